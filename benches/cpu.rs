@@ -1,0 +1,80 @@
+//! CPU throughput of the model: right-hand-side evaluations and RK4 steps per second on one
+//! core, f32 and f64, and the 4-second 300 rpm RKF45 reference run.
+//!
+//! `cargo bench --bench cpu`. Prints one line per measurement:
+//! `cpu_bench what=<rhs|rk4_step|rkf45_300rpm> precision=<f32|f64> per_s=<x>`.
+
+use rotorsweep::integrate::Rk4;
+use rotorsweep::integrate::rkf45::Rkf45Options;
+use rotorsweep::model::rhs::rhs;
+use rotorsweep::model::{NY, Params, PhaseClock, Real, static_equilibrium};
+use rotorsweep::simulate::{Method, RunConfig, deviation_coeffs, simulate};
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+/// Runs `f` repeatedly for about `budget`, returns calls per second (best of 3 rounds).
+fn rate(budget: Duration, mut f: impl FnMut() -> u64) -> f64 {
+    let mut best = 0.0f64;
+    for _ in 0..3 {
+        let start = Instant::now();
+        let mut work = 0u64;
+        while start.elapsed() < budget / 3 {
+            work += f();
+        }
+        best = best.max(work as f64 / start.elapsed().as_secs_f64());
+    }
+    best
+}
+
+fn bench_precision<T: Real>(name: &str) {
+    let p = Params::default();
+    let speed = 1000.0;
+    let eq = static_equilibrium(&p).expect("equilibrium");
+    let coeffs = deviation_coeffs(&p, &eq, speed).cast::<T>();
+    let clock = PhaseClock::new(&p, 512);
+    let mut y = [T::zero(); NY];
+    y[0] = T::from_f64(3.0);
+    y[1] = T::from_f64(-2.0);
+    let phase = clock.phase::<T>(3, 17);
+    let mut dy = [T::zero(); NY];
+    let rhs_rate = rate(Duration::from_secs(2), || {
+        for _ in 0..1000 {
+            rhs(&coeffs, &phase, black_box(&y), &mut dy);
+            black_box(&dy);
+        }
+        1000
+    });
+    println!("cpu_bench what=rhs precision={name} per_s={rhs_rate:.4e}");
+    let rk4 = Rk4::new(coeffs, clock);
+    let mut state = y;
+    let mut rev = 0u32;
+    let step_rate = rate(Duration::from_secs(2), || {
+        for step in 0..512 {
+            rk4.step(rev, step, &mut state);
+        }
+        rev += 1;
+        black_box(&state);
+        512
+    });
+    println!("cpu_bench what=rk4_step precision={name} per_s={step_rate:.4e}");
+}
+
+fn main() {
+    bench_precision::<f64>("f64");
+    bench_precision::<f32>("f32");
+    let config = RunConfig {
+        speed: 300.0 * std::f64::consts::TAU / 60.0,
+        t_end: 4.0,
+        steady_from: 1.0,
+        method: Method::Rkf45(Rkf45Options::default()),
+        samples_per_rev: 128,
+    };
+    let p = Params::default();
+    let start = Instant::now();
+    let run = simulate(&p, &config).expect("run");
+    let seconds = start.elapsed().as_secs_f64();
+    println!(
+        "cpu_bench what=rkf45_300rpm precision=f64 seconds={seconds:.3} status={:?}",
+        run.status
+    );
+}

@@ -1,0 +1,21 @@
+//! Analysis of simulated responses on plain slices: amplitudes, spectra, Poincaré sections.
+
+pub mod spectrum;
+
+pub use spectrum::{Peak, Spectrum, amplitude_spectrum};
+
+/// Peak-to-peak of a signal (max − min); 0 for an empty one, NaN if any sample is NaN.
+pub fn peak_to_peak(signal: &[f64]) -> f64 {
+    if signal.is_empty() {
+        return 0.0;
+    }
+    if signal.iter().any(|x| x.is_nan()) {
+        return f64::NAN;
+    }
+    let (lo, hi) = signal
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    hi - lo
+}

@@ -1,0 +1,64 @@
+//! Fixed-step RK4 with the phases from integer counters (model.md §8.3): the CPU twin of
+//! the GPU kernel (`shaders/rk4.wgsl`).
+
+use super::tableau::{RK4, low_storage_step};
+
+const _: () = assert!(RK4.is_subdiagonal());
+use crate::model::rhs::rhs;
+use crate::model::phase::HalfStepRotation;
+use crate::model::{Coeffs, NY, PhaseClock, Real};
+
+/// Twice each RK4 stage time c_i, as half steps: the stage phases sit on the integer clock.
+pub const RK4_STAGE_HALF_STEPS: [u32; 4] = [0, 1, 1, 2];
+
+/// A fixed-step RK4 integrator of the scaled equations at `N` steps per revolution.
+#[derive(Clone, Debug)]
+pub struct Rk4<T> {
+    pub coeffs: Coeffs<T>,
+    pub clock: PhaseClock,
+    /// Step in scaled time, 2π/N.
+    pub h: T,
+    pub half: HalfStepRotation<T>,
+}
+
+impl<T: Real> Rk4<T> {
+    pub fn new(coeffs: Coeffs<T>, clock: PhaseClock) -> Self {
+        let h = T::from_f64(std::f64::consts::TAU / clock.steps_per_rev as f64);
+        let half = clock.half_step_rotation();
+        Rk4 {
+            coeffs,
+            clock,
+            h,
+            half,
+        }
+    }
+
+    /// Advances `y` by step `step` (0 ≤ step < N) of revolution `rev`.
+    #[inline(always)]
+    pub fn step(&self, rev: u32, step: u32, y: &mut [T; NY]) {
+        let phases = self.clock.stage_phases(rev, step, &self.half);
+        low_storage_step(&RK4, self.h, y, |i, yi| {
+            let mut dy = [T::zero(); NY];
+            rhs(&self.coeffs, &phases[RK4_STAGE_HALF_STEPS[i] as usize], yi, &mut dy);
+            dy
+        });
+    }
+
+    /// Integrates whole revolutions `[first_rev, first_rev + revs)`, calling `observe` after
+    /// every step with (rev, step index 1..=N, state).
+    pub fn run(
+        &self,
+        y: &mut [T; NY],
+        first_rev: u32,
+        revs: u32,
+        mut observe: impl FnMut(u32, u32, &[T; NY]),
+    ) {
+        let n = self.clock.steps_per_rev;
+        for rev in first_rev..first_rev + revs {
+            for step in 0..n {
+                self.step(rev, step, y);
+                observe(rev, step + 1, y);
+            }
+        }
+    }
+}

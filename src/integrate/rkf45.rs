@@ -1,0 +1,172 @@
+//! Adaptive Runge–Kutta–Fehlberg 4(5) in f64: the reference integrator.
+//!
+//! Works on the scaled deviation equations with continuous scaled time τ = ω t, lands
+//! exactly on every requested output time, and returns a status with statistics instead of
+//! failing mid-loop.
+
+use super::tableau::{RKF45, Tableau, combine, stages};
+use crate::model::phase::phase_at_tau;
+use crate::model::rhs::rhs;
+use crate::model::{Coeffs, NQ, NY, Params};
+use serde::Serialize;
+
+/// Tolerances and limits of an adaptive solve.
+#[derive(Clone, Debug, Serialize)]
+pub struct Rkf45Options {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance in scaled units (µm for u, µm/rad for w).
+    pub atol: f64,
+    /// Largest step in scaled time [rad].
+    pub max_step: f64,
+    /// Largest number of attempted steps before giving up.
+    pub max_steps: u64,
+    /// |u_i| beyond this many µm counts as divergence.
+    pub diverge_um: f64,
+}
+
+impl Default for Rkf45Options {
+    fn default() -> Self {
+        Rkf45Options {
+            rtol: 1e-9,
+            atol: 1e-9,
+            max_step: 0.1,
+            max_steps: 50_000_000,
+            diverge_um: crate::model::rhs::DIVERGE_UM,
+        }
+    }
+}
+
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolveStatus {
+    Ok,
+    /// A state became NaN or infinite.
+    Nonfinite,
+    /// A deviation exceeded the divergence bound.
+    Diverged,
+    /// The step size fell below rounding level or the step budget ran out.
+    StepFailure,
+}
+
+/// Counts of an adaptive solve.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SolveStats {
+    pub accepted: u64,
+    pub rejected: u64,
+    pub rhs_evals: u64,
+    /// Smallest and largest accepted steps [scaled time].
+    pub min_step: f64,
+    pub max_step: f64,
+}
+
+/// Step-size controller (standard, Hairer–Nørsett–Wanner II.4): accept when the scaled error
+/// norm `err ≤ 1`; propose `h·clamp(0.9·err^(−1/(q+1)), 0.2, 5)` with q the lower order.
+#[derive(Clone, Copy, Debug)]
+pub struct Controller {
+    exponent: f64,
+}
+
+impl Controller {
+    pub fn for_tableau<const S: usize>(tab: &Tableau<S>) -> Self {
+        Controller {
+            exponent: 1.0 / (tab.order_embedded.min(tab.order) as f64 + 1.0),
+        }
+    }
+    pub fn accept(&self, err: f64) -> bool {
+        err <= 1.0
+    }
+    pub fn propose(&self, h: f64, err: f64) -> f64 {
+        let factor = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-self.exponent)).clamp(0.2, 5.0)
+        };
+        h * factor
+    }
+}
+
+/// RMS of the error scaled by `atol + rtol·max(|y|, |y_new|)`.
+fn error_norm(err: &[f64; NY], y: &[f64; NY], y_new: &[f64; NY], o: &Rkf45Options) -> f64 {
+    let sum: f64 = (0..NY)
+        .map(|i| {
+            let scale = o.atol + o.rtol * y[i].abs().max(y_new[i].abs());
+            (err[i] / scale).powi(2)
+        })
+        .sum();
+    (sum / NY as f64).sqrt()
+}
+
+/// Integrates the scaled equations from `y` at τ = `outputs[0]` through every τ in
+/// `outputs` (increasing), calling `emit(index, τ, y)` exactly at each.
+pub fn solve(
+    p: &Params,
+    coeffs: &Coeffs<f64>,
+    y: &mut [f64; NY],
+    outputs: &[f64],
+    options: &Rkf45Options,
+    mut emit: impl FnMut(usize, f64, &[f64; NY]),
+) -> (SolveStatus, SolveStats) {
+    let controller = Controller::for_tableau(&RKF45);
+    let mut stats = SolveStats {
+        min_step: f64::INFINITY,
+        ..SolveStats::default()
+    };
+    let Some(&start) = outputs.first() else {
+        return (SolveStatus::Ok, stats);
+    };
+    let mut tau = start;
+    emit(0, tau, y);
+    let mut h = (options.max_step * 0.01).max(1e-6);
+    let mut k = [[0.0; NY]; 6];
+    for (index, &target) in outputs.iter().enumerate().skip(1) {
+        while tau < target {
+            if stats.accepted + stats.rejected >= options.max_steps {
+                return (SolveStatus::StepFailure, stats);
+            }
+            let remaining = target - tau;
+            // Land exactly on the output time; a step within 1e-12 of it is stretched.
+            let landing = h >= remaining * (1.0 - 1e-12);
+            let h_try = if landing { remaining } else { h.min(options.max_step) };
+            if h_try <= tau.abs().max(1.0) * 1e-14 {
+                return (SolveStatus::StepFailure, stats);
+            }
+            stages(&RKF45, h_try, y, &mut k, |i, yi, dy| {
+                rhs(coeffs, &phase_at_tau(p, tau + RKF45.c[i] * h_try), yi, dy);
+            });
+            stats.rhs_evals += 6;
+            let y_new = combine(&RKF45.b, h_try, y, &k);
+            let y_low = combine(&RKF45.b_embedded, h_try, y, &k);
+            let diff: [f64; NY] = std::array::from_fn(|i| y_new[i] - y_low[i]);
+            let err = error_norm(&diff, y, &y_new, options);
+            if !err.is_finite() {
+                if y_new.iter().any(|v| !v.is_finite()) && h_try < 1e-9 {
+                    *y = y_new;
+                    return (SolveStatus::Nonfinite, stats);
+                }
+                stats.rejected += 1;
+                h = h_try * 0.2;
+                continue;
+            }
+            let proposal = controller.propose(h_try, err);
+            if controller.accept(err) {
+                stats.accepted += 1;
+                stats.min_step = stats.min_step.min(h_try);
+                stats.max_step = stats.max_step.max(h_try);
+                tau = if landing { target } else { tau + h_try };
+                *y = y_new;
+                if y[..NQ].iter().any(|u| u.abs() > options.diverge_um) {
+                    return (SolveStatus::Diverged, stats);
+                }
+                // After a shortened landing step keep the step the controller had.
+                h = if landing { h.max(proposal) } else { proposal };
+            } else {
+                stats.rejected += 1;
+                h = proposal;
+            }
+        }
+        emit(index, tau, y);
+    }
+    (SolveStatus::Ok, stats)
+}

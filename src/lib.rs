@@ -1,0 +1,10 @@
+//! rotorsweep: nonlinear dynamics of a rotor / ball-bearing / support / stator system with
+//! imbalance and rub (Chen, Li & Wang 2010), swept over parameter grids.
+//!
+//! Data flow: [`model::Params`] → static equilibrium and modes ([`model`]) → scaled
+//! coefficients ([`model::Coeffs`]) → integration ([`integrate`]) → analysis ([`analysis`]).
+
+pub mod model;
+pub mod analysis;
+pub mod integrate;
+pub mod simulate;

@@ -1,0 +1,185 @@
+//! Static equilibrium under gravity and the rub reference centre (model.md §4).
+
+use super::params::Params;
+use super::real::{DUAL_DIM, Dual};
+use super::rhs::{Coeffs, NQ, NY, Phase, Scaling, dof, forces};
+use nalgebra::{DMatrix, DVector};
+
+/// The static equilibrium: gravity, springs and the Hertz contacts in balance, no imbalance,
+/// no rub.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Equilibrium {
+    /// Absolute coordinates [m] at the cage phase `cage_phase0` (the origin of deviations).
+    pub q: [f64; NQ],
+    /// Static disk − stator offset [m], averaged over one ball pass (8 cage phases).
+    pub rub_centre: [f64; 2],
+    /// Newton iterations of the phase-`cage_phase0` solve.
+    pub iterations: usize,
+}
+
+/// How many cage phases over one ball pitch the rub reference centre averages (model.md §4).
+pub const RUB_CENTRE_PHASES: usize = 8;
+
+#[derive(Debug, thiserror::Error)]
+#[error("static equilibrium did not converge at cage angle {cage_angle:.4} rad (residual {residual:.3e} N after {iterations} Newton iterations)")]
+pub struct EquilibriumError {
+    pub cage_angle: f64,
+    pub residual: f64,
+    pub iterations: usize,
+}
+
+/// Static equilibrium of `p` (model.md §4). With gravity off the system rests at the origin:
+/// every ball has δ = −r0 < 0, so every force vanishes there.
+pub fn static_equilibrium(p: &Params) -> Result<Equilibrium, EquilibriumError> {
+    if !p.gravity {
+        return Ok(Equilibrium {
+            q: [0.0; NQ],
+            rub_centre: [0.0, 0.0],
+            iterations: 0,
+        });
+    }
+    let statics = Params {
+        e: 0.0,
+        kr: 0.0,
+        ..p.clone()
+    };
+    let coeffs = Coeffs::new(&statics, 0.0, &Scaling::si([0.0, 0.0]));
+    let pitch = std::f64::consts::TAU / p.nb as f64;
+    let mut guess = linear_guess(&coeffs, p);
+    let mut first = None;
+    let mut centre = [0.0; 2];
+    for k in 0..RUB_CENTRE_PHASES {
+        let cage = p.cage_phase0 + pitch * k as f64 / RUB_CENTRE_PHASES as f64;
+        let (q, iterations) = newton(&coeffs, cage, guess)?;
+        centre[0] += (q[dof::XRP] - q[dof::XC]) / RUB_CENTRE_PHASES as f64;
+        centre[1] += (q[dof::YRP] - q[dof::YC]) / RUB_CENTRE_PHASES as f64;
+        first.get_or_insert((q, iterations));
+        guess = q;
+    }
+    let (q, iterations) = first.expect("at least one phase");
+    Ok(Equilibrium {
+        q,
+        rub_centre: centre,
+        iterations,
+    })
+}
+
+/// Forces and their exact Jacobian ∂F/∂q (forward-mode duals) at zero velocity.
+pub fn forces_and_stiffness(
+    coeffs: &Coeffs<f64>,
+    phase: &Phase<f64>,
+    q: &[f64; NQ],
+) -> ([f64; NQ], DMatrix<f64>) {
+    let (f, jac) = state_jacobian(coeffs, phase, &pad_state(q));
+    let mut k = DMatrix::zeros(NQ, NQ);
+    for i in 0..NQ {
+        for j in 0..NQ {
+            k[(i, j)] = jac[(i, j)];
+        }
+    }
+    (f, k)
+}
+
+fn pad_state(q: &[f64; NQ]) -> [f64; NY] {
+    let mut y = [0.0; NY];
+    y[..NQ].copy_from_slice(q);
+    y
+}
+
+/// Forces at state `y` and their Jacobian ∂F/∂y (16 × 32).
+pub fn state_jacobian(
+    coeffs: &Coeffs<f64>,
+    phase: &Phase<f64>,
+    y: &[f64; NY],
+) -> ([f64; NQ], DMatrix<f64>) {
+    let c: Coeffs<Dual> = coeffs.cast();
+    let ph = phase.cast(Dual::constant);
+    let yd: [Dual; NY] = std::array::from_fn(|i| Dual::variable(y[i], i));
+    let f = forces(&c, &ph, &yd);
+    let mut jac = DMatrix::zeros(NQ, DUAL_DIM);
+    for i in 0..NQ {
+        for j in 0..DUAL_DIM {
+            jac[(i, j)] = f[i].grad[j];
+        }
+    }
+    (f.map(|d| d.value), jac)
+}
+
+/// A starting point for Newton: the bearings replaced by linear springs of the secant
+/// stiffness of a typical load, with their clearance closed at the bottom.
+fn linear_guess(coeffs: &Coeffs<f64>, p: &Params) -> [f64; NQ] {
+    const BEARING_SECANT: f64 = 4e7; // ≈ 200 N over ≈ 5 µm Hertz deformation
+    let linear = Coeffs {
+        hertz: 0.0,
+        ..*coeffs
+    };
+    let phase = Phase::from_angles(0.0, 0.0);
+    let (f0, k) = forces_and_stiffness(&linear, &phase, &[0.0; NQ]);
+    let mut stiffness = -k;
+    let mut load = DVector::from_iterator(NQ, f0.iter().map(|f| -f));
+    for (inner, outer) in [(dof::XRR, dof::XWR), (dof::XRL, dof::XWL)] {
+        for axis in 0..2 {
+            let (i, o) = (inner + axis, outer + axis);
+            stiffness[(i, i)] += BEARING_SECANT;
+            stiffness[(o, o)] += BEARING_SECANT;
+            stiffness[(i, o)] -= BEARING_SECANT;
+            stiffness[(o, i)] -= BEARING_SECANT;
+        }
+        // The spring is slack until the inner race has dropped by r0.
+        load[inner + 1] += BEARING_SECANT * p.r0;
+        load[outer + 1] -= BEARING_SECANT * p.r0;
+    }
+    let q = stiffness
+        .lu()
+        .solve(&-load)
+        .expect("the linearised structure is non-singular");
+    std::array::from_fn(|i| q[i])
+}
+
+/// Damped Newton on F(q) = 0 at one cage angle.
+fn newton(
+    coeffs: &Coeffs<f64>,
+    cage_angle: f64,
+    mut q: [f64; NQ],
+) -> Result<([f64; NQ], usize), EquilibriumError> {
+    const MAX_ITER: usize = 100;
+    let phase = Phase::from_angles(0.0, cage_angle);
+    let norm = |f: &[f64; NQ]| f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (mut f, mut k) = forces_and_stiffness(coeffs, &phase, &q);
+    // Converged when the force residual is at rounding level of the weights.
+    let scale = coeffs.bias.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    for iteration in 0..MAX_ITER {
+        if norm(&f) <= 1e-11 * scale {
+            return Ok((q, iteration));
+        }
+        let rhs = DVector::from_iterator(NQ, f.iter().map(|x| -x));
+        let step = match k.clone().lu().solve(&rhs) {
+            Some(s) => s,
+            None => break,
+        };
+        // Backtrack until the residual decreases.
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..40 {
+            let trial: [f64; NQ] = std::array::from_fn(|i| q[i] + alpha * step[i]);
+            let (ft, kt) = forces_and_stiffness(coeffs, &phase, &trial);
+            if norm(&ft) < norm(&f) {
+                (q, f, k) = (trial, ft, kt);
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    if norm(&f) <= 1e-11 * scale {
+        return Ok((q, MAX_ITER));
+    }
+    Err(EquilibriumError {
+        cage_angle,
+        residual: norm(&f),
+        iterations: MAX_ITER,
+    })
+}

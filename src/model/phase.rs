@@ -1,0 +1,236 @@
+//! Shaft and cage angles from integer counters (model.md §8.3, finding 1).
+//!
+//! Absolute time is never carried in floating point. A fixed-step integrator counts
+//! revolutions and half steps within the revolution; the angles follow from integers:
+//!
+//! * rotor angle `π·j/N` at half step `j` of `N` steps per revolution, reduced to a quadrant
+//!   in integer arithmetic, so the reduction is exact;
+//! * cage angle as a 32-bit fixed-point fraction of a turn,
+//!   `ψ = ψ0 + rev·Δψ_rev + j·Δψ_half (mod 2³²)`: wrapping integer arithmetic, identical on
+//!   the CPU and in WGSL.
+//!
+//! (cos, sin) come from a polynomial on the reduced angle, not from `cos`/`sin` builtins:
+//! f64 transcendentals are wrong on lavapipe (wgpu-notes.md), and the CPU twin must compute
+//! exactly what the shader computes. Keep in sync with `shaders/phase.wgsl`.
+
+use super::params::Params;
+use super::real::Real;
+use super::rhs::Phase;
+
+/// Taylor coefficients of sin r / r and cos r in r², accurate to < 1 ulp of f64 on |r| ≤ π/4.
+const SIN_COEFFS: [f64; 9] = [
+    1.0,
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5040.0,
+    1.0 / 362880.0,
+    -1.0 / 39916800.0,
+    1.0 / 6227020800.0,
+    -1.0 / 1307674368000.0,
+    1.0 / 355687428096000.0,
+];
+const COS_COEFFS: [f64; 10] = [
+    1.0,
+    -1.0 / 2.0,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40320.0,
+    -1.0 / 3628800.0,
+    1.0 / 479001600.0,
+    -1.0 / 87178291200.0,
+    1.0 / 20922789888000.0,
+    -1.0 / 6402373705728000.0,
+];
+
+/// (cos, sin) of `quadrant·π/2 + r` for |r| ≤ π/4, without transcendental functions.
+#[inline(always)]
+pub fn sincos_quadrant<T: Real>(quadrant: u32, r: T) -> (T, T) {
+    let r2 = r * r;
+    let mut s = T::from_f64(SIN_COEFFS[SIN_COEFFS.len() - 1]);
+    for k in (0..SIN_COEFFS.len() - 1).rev() {
+        s = s * r2 + T::from_f64(SIN_COEFFS[k]);
+    }
+    let s = s * r;
+    let mut c = T::from_f64(COS_COEFFS[COS_COEFFS.len() - 1]);
+    for k in (0..COS_COEFFS.len() - 1).rev() {
+        c = c * r2 + T::from_f64(COS_COEFFS[k]);
+    }
+    match quadrant & 3 {
+        0 => (c, s),
+        1 => (-s, c),
+        2 => (-c, -s),
+        _ => (s, -c),
+    }
+}
+
+/// 2π / 2³²: radians per unit of the fixed-point cage phase.
+const RAD_PER_FIXED: f64 = std::f64::consts::TAU / 4294967296.0;
+
+/// A fraction of a turn as a 32-bit fixed-point number (rounded, modulo one turn).
+fn turns_to_fixed(turns: f64) -> u32 {
+    let frac = turns - turns.floor();
+    ((frac * 4294967296.0).round() as u64 & 0xffff_ffff) as u32
+}
+
+/// The integer clock of a fixed-step integrator: `N` steps per revolution.
+/// Keep in sync with `struct Clock` in `shaders/phase.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PhaseClock {
+    /// Steps per revolution N.
+    pub steps_per_rev: u32,
+    /// Cage phase at t = 0 (θ0/2π), fixed point.
+    pub cage0: u32,
+    /// Cage advance per revolution, frac(Ri/(Ro+Ri)), fixed point.
+    pub cage_per_rev: u32,
+    /// Cage advance per half step, frac(Ri/(Ro+Ri)/(2N)), fixed point.
+    pub cage_per_half: u32,
+}
+
+impl PhaseClock {
+    pub fn new(p: &Params, steps_per_rev: u32) -> Self {
+        assert!(steps_per_rev > 0, "steps per revolution must be positive");
+        let ratio = p.cage_ratio();
+        PhaseClock {
+            steps_per_rev,
+            cage0: turns_to_fixed(p.cage_phase0 / std::f64::consts::TAU),
+            cage_per_rev: turns_to_fixed(ratio),
+            cage_per_half: turns_to_fixed(ratio / (2.0 * steps_per_rev as f64)),
+        }
+    }
+
+    /// The phase at half step `half` (0 ≤ half ≤ 2N) of revolution `rev`.
+    #[inline(always)]
+    pub fn phase<T: Real>(&self, rev: u32, half: u32) -> Phase<T> {
+        let n = self.steps_per_rev;
+        // Rotor: angle = π·half/N = (2·half)·π/(2N); quadrant = round(2·half / N).
+        let m = 2 * half;
+        let quadrant = (m + n / 2) / n;
+        let residual = m as i64 - (quadrant * n) as i64;
+        let r = T::from_f64(residual as f64) * T::from_f64(std::f64::consts::FRAC_PI_2 / n as f64);
+        let (rotor_cos, rotor_sin) = sincos_quadrant(quadrant, r);
+        let (cage_cos, cage_sin) = cage_sincos(self.cage_fixed(rev, half));
+        Phase {
+            rotor_cos,
+            rotor_sin,
+            cage_cos,
+            cage_sin,
+        }
+    }
+
+    /// The phases at the three distinct RK4 stage times of step `step` of revolution `rev`
+    /// (half steps 2·step, 2·step + 1, 2·step + 2). The first comes from the integers; the
+    /// other two rotate it by the exact half-step increments, so nothing accumulates from
+    /// one step to the next.
+    #[inline(always)]
+    pub fn stage_phases<T: Real>(&self, rev: u32, step: u32, half: &HalfStepRotation<T>) -> [Phase<T>; 3] {
+        let p0 = self.phase::<T>(rev, 2 * step);
+        let p1 = half.advance(&p0);
+        let p2 = half.advance(&p1);
+        [p0, p1, p2]
+    }
+
+    /// The rotations by one half step of the rotor and cage angles.
+    pub fn half_step_rotation<T: Real>(&self) -> HalfStepRotation<T> {
+        let rotor = std::f64::consts::PI / self.steps_per_rev as f64;
+        let cage = self.cage_per_half as f64 * RAD_PER_FIXED;
+        HalfStepRotation {
+            rotor_cos: T::from_f64(rotor.cos()),
+            rotor_sin: T::from_f64(rotor.sin()),
+            cage_cos: T::from_f64(cage.cos()),
+            cage_sin: T::from_f64(cage.sin()),
+        }
+    }
+
+    /// The cage phase as a fixed-point fraction of a turn.
+    #[inline(always)]
+    pub fn cage_fixed(&self, rev: u32, half: u32) -> u32 {
+        self.cage0
+            .wrapping_add(rev.wrapping_mul(self.cage_per_rev))
+            .wrapping_add(half.wrapping_mul(self.cage_per_half))
+    }
+}
+
+/// Rotations of the rotor and cage angles by one half step, as (cos, sin) pairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfStepRotation<T> {
+    pub rotor_cos: T,
+    pub rotor_sin: T,
+    pub cage_cos: T,
+    pub cage_sin: T,
+}
+
+impl<T: Real> HalfStepRotation<T> {
+    /// The phase half a step later.
+    #[inline(always)]
+    pub fn advance(&self, p: &Phase<T>) -> Phase<T> {
+        Phase {
+            rotor_cos: p.rotor_cos * self.rotor_cos - p.rotor_sin * self.rotor_sin,
+            rotor_sin: p.rotor_sin * self.rotor_cos + p.rotor_cos * self.rotor_sin,
+            cage_cos: p.cage_cos * self.cage_cos - p.cage_sin * self.cage_sin,
+            cage_sin: p.cage_sin * self.cage_cos + p.cage_cos * self.cage_sin,
+        }
+    }
+}
+
+/// (cos, sin) of a fixed-point cage angle: quadrant by the top bits, residual exact in i32.
+#[inline(always)]
+fn cage_sincos<T: Real>(psi: u32) -> (T, T) {
+    let quadrant = psi.wrapping_add(1 << 29) >> 30;
+    let residual = psi.wrapping_sub(quadrant << 30) as i32;
+    sincos_quadrant(
+        quadrant,
+        T::from_f64(residual as f64) * T::from_f64(RAD_PER_FIXED),
+    )
+}
+
+/// The phase at continuous scaled time τ = ω t (rotor angle τ, cage θ0 + τ·Ri/(Ro+Ri)).
+pub fn phase_at_tau(p: &Params, tau: f64) -> Phase<f64> {
+    let rotor = tau.rem_euclid(std::f64::consts::TAU);
+    let cage = (p.cage_phase0 + tau * p.cage_ratio()).rem_euclid(std::f64::consts::TAU);
+    Phase::from_angles(rotor, cage)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polynomial_sincos_matches_std() {
+        for i in 0..=2000 {
+            let r = -std::f64::consts::FRAC_PI_4 + i as f64 * std::f64::consts::FRAC_PI_2 / 2000.0;
+            for q in 0..4u32 {
+                let a = q as f64 * std::f64::consts::FRAC_PI_2 + r;
+                let (c, s) = sincos_quadrant(q, r);
+                assert!((c - a.cos()).abs() < 3e-16, "cos {a}");
+                assert!((s - a.sin()).abs() < 3e-16, "sin {a}");
+                let (c32, s32) = sincos_quadrant(q, r as f32);
+                assert!((c32 as f64 - a.cos()).abs() < 3e-7);
+                assert!((s32 as f64 - a.sin()).abs() < 3e-7);
+            }
+        }
+    }
+
+    #[test]
+    fn counter_phase_matches_continuous_phase() {
+        let p = Params {
+            cage_phase0: 0.3,
+            ..Params::default()
+        };
+        let clock = PhaseClock::new(&p, 300);
+        for (rev, half) in [(0, 0), (0, 1), (0, 299), (0, 600), (7, 123), (999, 451)] {
+            let tau = std::f64::consts::TAU * (rev as f64 + half as f64 / 600.0);
+            let exact = phase_at_tau(&p, tau);
+            let got: Phase<f64> = clock.phase(rev, half);
+            for (a, b) in [
+                (got.rotor_cos, exact.rotor_cos),
+                (got.rotor_sin, exact.rotor_sin),
+                (got.cage_cos, exact.cage_cos),
+                (got.cage_sin, exact.cage_sin),
+            ] {
+                // Fixed-point rounding: at most 2^-33 turn per revolution.
+                let bound = 1e-12 + std::f64::consts::TAU * (rev as f64 + 2.0) / 8.6e9;
+                assert!((a - b).abs() < bound, "rev {rev} half {half}: {a} vs {b}");
+            }
+        }
+    }
+}

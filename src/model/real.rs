@@ -1,0 +1,213 @@
+//! The number type the right-hand side is written over.
+//!
+//! The model equations are written once, generic over [`Real`]: `f64` for the reference,
+//! `f32` for the twin of the GPU kernel, and [`Dual`] (forward-mode derivatives) for the exact
+//! Jacobian used by the static equilibrium and the modal analysis. Every operation the model
+//! needs is branch-free (`max` instead of `if`), so a SIMD lane type can implement it too.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+
+/// A real scalar (or lane of scalars) the model can be evaluated in.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    fn from_f64(x: f64) -> Self;
+    fn sqrt(self) -> Self;
+    /// `max(self, other)`; for duals the derivative of the larger argument.
+    fn max(self, other: Self) -> Self;
+    fn abs(self) -> Self;
+    /// `self` with the sign of `sign`.
+    fn copysign(self, sign: Self) -> Self;
+    fn zero() -> Self {
+        Self::from_f64(0.0)
+    }
+    /// `max(self, 0)^{3/2}`, the Hertz contact law. Scalars branch, so unloaded balls
+    /// (most of them) cost no square root.
+    #[inline(always)]
+    fn pow_3_2_positive(self) -> Self {
+        let d = self.max(Self::zero());
+        d * d.sqrt()
+    }
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn pow_3_2_positive(self) -> Self {
+        if self > 0.0 { self * self.sqrt() } else { 0.0 }
+    }
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        // Written as a comparison (not f64::max) so the result matches the WGSL `max`
+        // on finite inputs and propagates NaN from `self`.
+        if self > other { self } else { other }
+    }
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f32::abs(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f32::copysign(self, sign)
+    }
+    #[inline(always)]
+    fn pow_3_2_positive(self) -> Self {
+        if self > 0.0 { self * self.sqrt() } else { 0.0 }
+    }
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f32::sqrt(self)
+    }
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        if self > other { self } else { other }
+    }
+}
+
+/// Number of independent variables a [`Dual`] carries derivatives for (the 32 states).
+pub const DUAL_DIM: usize = 32;
+
+/// A forward-mode dual number: a value and its gradient with respect to the 32 states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual {
+    pub value: f64,
+    pub grad: [f64; DUAL_DIM],
+}
+
+impl Dual {
+    pub fn constant(value: f64) -> Self {
+        Dual {
+            value,
+            grad: [0.0; DUAL_DIM],
+        }
+    }
+    /// The independent variable number `index` with the given value.
+    pub fn variable(value: f64, index: usize) -> Self {
+        let mut d = Dual::constant(value);
+        d.grad[index] = 1.0;
+        d
+    }
+    fn map_grad(self, scale: f64) -> [f64; DUAL_DIM] {
+        let mut g = self.grad;
+        g.iter_mut().for_each(|x| *x *= scale);
+        g
+    }
+}
+
+impl Add for Dual {
+    type Output = Dual;
+    fn add(mut self, o: Dual) -> Dual {
+        self.value += o.value;
+        self.grad.iter_mut().zip(o.grad).for_each(|(a, b)| *a += b);
+        self
+    }
+}
+impl Sub for Dual {
+    type Output = Dual;
+    fn sub(mut self, o: Dual) -> Dual {
+        self.value -= o.value;
+        self.grad.iter_mut().zip(o.grad).for_each(|(a, b)| *a -= b);
+        self
+    }
+}
+impl Mul for Dual {
+    type Output = Dual;
+    fn mul(self, o: Dual) -> Dual {
+        let mut grad = [0.0; DUAL_DIM];
+        for (i, g) in grad.iter_mut().enumerate() {
+            *g = self.grad[i] * o.value + self.value * o.grad[i];
+        }
+        Dual {
+            value: self.value * o.value,
+            grad,
+        }
+    }
+}
+impl Div for Dual {
+    type Output = Dual;
+    fn div(self, o: Dual) -> Dual {
+        let inv = 1.0 / o.value;
+        let value = self.value * inv;
+        let mut grad = [0.0; DUAL_DIM];
+        for (i, g) in grad.iter_mut().enumerate() {
+            *g = (self.grad[i] - value * o.grad[i]) * inv;
+        }
+        Dual { value, grad }
+    }
+}
+impl Neg for Dual {
+    type Output = Dual;
+    fn neg(self) -> Dual {
+        Dual {
+            value: -self.value,
+            grad: self.map_grad(-1.0),
+        }
+    }
+}
+impl AddAssign for Dual {
+    fn add_assign(&mut self, o: Dual) {
+        *self = *self + o;
+    }
+}
+impl SubAssign for Dual {
+    fn sub_assign(&mut self, o: Dual) {
+        *self = *self - o;
+    }
+}
+
+impl Real for Dual {
+    fn abs(self) -> Self {
+        if self.value < 0.0 { -self } else { self }
+    }
+    fn copysign(self, sign: Self) -> Self {
+        if (self.value < 0.0) != (sign.value < 0.0) { -self } else { self }
+    }
+    fn from_f64(x: f64) -> Self {
+        Dual::constant(x)
+    }
+    fn sqrt(self) -> Self {
+        let value = self.value.sqrt();
+        // d sqrt(x) = dx / (2 sqrt x); at x = 0 only reached with a zero gradient (max(δ,0)).
+        let scale = if value > 0.0 { 0.5 / value } else { 0.0 };
+        Dual {
+            value,
+            grad: self.map_grad(scale),
+        }
+    }
+    fn max(self, other: Self) -> Self {
+        if self.value > other.value {
+            self
+        } else {
+            other
+        }
+    }
+}

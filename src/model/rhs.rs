@@ -1,0 +1,496 @@
+//! The right-hand side of the 32 state equations (model.md §2), written once.
+//!
+//! The state is `y = [u, w]`, 16 coordinates and their rates, in a chosen [`Scaling`]:
+//! `u = (q − q_ref)/L`, `w = du/dτ` with `τ = ωs·t`. Two scalings are used:
+//!
+//! * **SI** (`L = 1 m`, `ωs = 1 rad/s`, `q_ref = 0`): the equations exactly as printed, with
+//!   absolute coordinates in metres and time in seconds.
+//! * **Deviation** (`L = 1 µm`, `ωs = ω`, `q_ref` = static equilibrium; model.md §8.3): `u` is
+//!   the deviation from static equilibrium in µm and one revolution is `τ = 2π`. Every
+//!   quantity is O(1e-3 … 1e3), which is what makes float32 adequate. The GPU kernels and
+//!   the CPU twin use this form.
+//!
+//! Both are the same function with different [`Coeffs`]; `tests/` checks that they agree to
+//! 1e-12 in f64. The shader `shaders/model.wgsl` transcribes [`forces`] line by line.
+
+use super::params::{MAX_BALLS, Params, RubReference};
+use super::real::Real;
+
+/// Number of generalised coordinates (model.md §1).
+pub const NQ: usize = 16;
+/// Number of states.
+pub const NY: usize = 2 * NQ;
+
+/// A deviation |u_i| beyond this many µm (1 mm) counts as divergence (model.md §8, §9.6).
+pub const DIVERGE_UM: f64 = 1000.0;
+
+/// Coordinate indices (model.md §1): x at even, y at odd positions.
+pub mod dof {
+    pub const XRP: usize = 0;
+    pub const YRP: usize = 1;
+    pub const XRR: usize = 2;
+    pub const YRR: usize = 3;
+    pub const XRL: usize = 4;
+    pub const YRL: usize = 5;
+    pub const XWR: usize = 6;
+    pub const YWR: usize = 7;
+    pub const XWL: usize = 8;
+    pub const YWL: usize = 9;
+    pub const XBR: usize = 10;
+    pub const YBR: usize = 11;
+    pub const XBL: usize = 12;
+    pub const YBL: usize = 13;
+    pub const XC: usize = 14;
+    pub const YC: usize = 15;
+    /// Names for tables and CSV headers, in index order.
+    pub const NAMES: [&str; super::NQ] = [
+        "xrp", "yrp", "xrR", "yrR", "xrL", "yrL", "xwR", "ywR", "xwL", "ywL", "xbR", "ybR", "xbL",
+        "ybL", "xc", "yc",
+    ];
+}
+
+/// The eight bodies; coordinate `i` belongs to body `i / 2`.
+pub const BODY_NAMES: [&str; 8] = [
+    "disk",
+    "rotor at right bearing",
+    "rotor at left bearing",
+    "outer race right",
+    "outer race left",
+    "housing right",
+    "housing left",
+    "stator",
+];
+
+/// Shaft and cage angles at one instant, as (cos, sin) pairs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase<T> {
+    /// Rotor angle ωt (drives the imbalance, seed eq. 1).
+    pub rotor_cos: T,
+    pub rotor_sin: T,
+    /// Angle θ_1 of ball 1 (seed eq. 6, model.md §2.1).
+    pub cage_cos: T,
+    pub cage_sin: T,
+}
+
+impl Phase<f64> {
+    /// From the angles in radians (continuous-time integrators).
+    pub fn from_angles(rotor: f64, cage: f64) -> Self {
+        Phase {
+            rotor_cos: rotor.cos(),
+            rotor_sin: rotor.sin(),
+            cage_cos: cage.cos(),
+            cage_sin: cage.sin(),
+        }
+    }
+}
+
+impl<T: Real> Phase<T> {
+    pub fn cast<U: Real>(self, f: impl Fn(T) -> U) -> Phase<U> {
+        Phase {
+            rotor_cos: f(self.rotor_cos),
+            rotor_sin: f(self.rotor_sin),
+            cage_cos: f(self.cage_cos),
+            cage_sin: f(self.cage_sin),
+        }
+    }
+}
+
+/// The change of variables `u = (q − q_ref)/L`, `τ = ωs t`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scaling {
+    /// Length unit L [m].
+    pub length: f64,
+    /// Time rate ωs [rad/s]: τ = ωs·t.
+    pub rate: f64,
+    /// Reference configuration q_ref [m] (the origin of u).
+    pub reference: [f64; NQ],
+    /// Rub reference centre ρ0 of disk − stator [m] (model.md §4).
+    pub rub_centre: [f64; 2],
+}
+
+impl Scaling {
+    /// Absolute SI coordinates: L = 1 m, τ = t.
+    pub fn si(rub_centre: [f64; 2]) -> Self {
+        Scaling {
+            length: 1.0,
+            rate: 1.0,
+            reference: [0.0; NQ],
+            rub_centre,
+        }
+    }
+
+    /// Deviation from `reference` in µm, with τ = ω t (model.md §8.3).
+    pub fn deviation(speed: f64, reference: [f64; NQ], rub_centre: [f64; 2]) -> Self {
+        Scaling {
+            length: 1e-6,
+            rate: speed,
+            reference,
+            rub_centre,
+        }
+    }
+
+    /// Absolute coordinates [m] of a scaled state's positions.
+    pub fn to_si_q(&self, u: &[f64]) -> [f64; NQ] {
+        std::array::from_fn(|i| self.reference[i] + self.length * u[i])
+    }
+
+    /// A scaled state from an SI state `[q (m), q̇ (m/s)]`.
+    pub fn from_si(&self, y_si: &[f64; NY]) -> [f64; NY] {
+        std::array::from_fn(|i| {
+            if i < NQ {
+                (y_si[i] - self.reference[i]) / self.length
+            } else {
+                y_si[i] / (self.length * self.rate)
+            }
+        })
+    }
+
+    /// An SI state from a scaled one.
+    pub fn to_si(&self, y: &[f64; NY]) -> [f64; NY] {
+        std::array::from_fn(|i| {
+            if i < NQ {
+                self.reference[i] + self.length * y[i]
+            } else {
+                y[i] * self.length * self.rate
+            }
+        })
+    }
+}
+
+/// The coefficients of [`forces`] in one scaling. Forces come out in newtons.
+///
+/// Support arrays are ordered `[RH, RV, LH, LV]` (right/left bearing, horizontal/vertical);
+/// stator arrays `[H, V]`. Keep in sync with `struct Coeffs` in `shaders/model.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coeffs<T> {
+    /// 1/(m L ωs²) per body (the factor from force to scaled acceleration).
+    pub inv_mass: [T; 8],
+    /// Shaft stiffness k·L [N per unit u].
+    pub k: T,
+    pub kt: [T; 4],
+    pub kf: [T; 4],
+    pub kc: [T; 2],
+    /// Damping c·L·ωs [N per unit w].
+    pub c: T,
+    pub crb: T,
+    pub ct: [T; 4],
+    pub cf: [T; 4],
+    pub cc: [T; 2],
+    /// Hertz constant Cb·L^1.5 [N].
+    pub hertz: T,
+    /// Bearing clearance r0/L.
+    pub r0: T,
+    /// Static inner − outer race offset /L, `[xR, yR, xL, yL]`.
+    pub bearing_offset: [T; 4],
+    /// Ball directions in the cage frame.
+    pub balls: Balls<T>,
+    /// Rub stiffness kr·L [N per unit u].
+    pub kr: T,
+    /// Rub clearance δ/L.
+    pub delta: T,
+    /// Signed friction coefficient s·f (model.md §2.2).
+    pub friction: T,
+    /// (q_ref disk − q_ref stator − ρ0)/L: where u = 0 sits relative to the rub centre.
+    pub rub_offset: [T; 2],
+    /// Imbalance force amplitude mrp·e·ω² [N] (seed eq. 1).
+    pub unbalance: T,
+    /// Constant forces at u = 0 [N]: the linear springs at q_ref plus gravity.
+    pub bias: [T; NQ],
+}
+
+/// Gravity force on every coordinate [N] (−m g in each y equation, model.md §1).
+fn gravity_forces(p: &Params) -> [f64; NQ] {
+    let masses = body_masses(p);
+    let g = if p.gravity { p.g } else { 0.0 };
+    std::array::from_fn(|i| if i % 2 == 1 { -masses[i / 2] * g } else { 0.0 })
+}
+
+/// Masses of the eight bodies, in [`BODY_NAMES`] order.
+pub fn body_masses(p: &Params) -> [f64; 8] {
+    [p.mrp, p.mr_r, p.mr_l, p.mw_r, p.mw_l, p.mb_r, p.mb_l, p.mc]
+}
+
+impl Coeffs<f64> {
+    /// The coefficients of `params` at rotor speed `speed` [rad/s] in `scaling`.
+    pub fn new(p: &Params, speed: f64, scaling: &Scaling) -> Self {
+        let l = scaling.length;
+        let ws = scaling.rate;
+        let masses = body_masses(p);
+        let damp = |c: f64| c * l * ws;
+        let r = &scaling.reference;
+        let mut coeffs = Coeffs {
+            inv_mass: masses.map(|m| 1.0 / (m * l * ws * ws)),
+            k: p.k * l,
+            kt: [p.kt_rh, p.kt_rv, p.kt_lh, p.kt_lv].map(|k| k * l),
+            kf: [p.kf_rh, p.kf_rv, p.kf_lh, p.kf_lv].map(|k| k * l),
+            kc: [p.kc_h, p.kc_v].map(|k| k * l),
+            c: damp(p.c),
+            crb: damp(p.crb),
+            ct: [p.ct_rh, p.ct_rv, p.ct_lh, p.ct_lv].map(damp),
+            cf: [p.cf_rh, p.cf_rv, p.cf_lh, p.cf_lv].map(damp),
+            cc: [p.cc_h, p.cc_v].map(damp),
+            hertz: p.cb * l.powf(1.5),
+            r0: p.r0 / l,
+            bearing_offset: [
+                (r[dof::XRR] - r[dof::XWR]) / l,
+                (r[dof::YRR] - r[dof::YWR]) / l,
+                (r[dof::XRL] - r[dof::XWL]) / l,
+                (r[dof::YRL] - r[dof::YWL]) / l,
+            ],
+            balls: Balls::new(p.nb),
+            kr: p.kr * l,
+            delta: p.delta / l,
+            friction: p.friction_sign as f64 * p.f,
+            rub_offset: [
+                (r[dof::XRP] - r[dof::XC] - scaling.rub_centre[0]) / l,
+                (r[dof::YRP] - r[dof::YC] - scaling.rub_centre[1]) / l,
+            ],
+            unbalance: p.mrp * p.e * speed * speed,
+            bias: gravity_forces(p),
+        };
+        // The linear springs at q_ref, evaluated in SI units (L = 1): K·q_ref.
+        let si = Coeffs {
+            bias: [0.0; NQ],
+            ..coeffs.with_length_scale(1.0 / l)
+        };
+        let mut y_ref = [0.0; NY];
+        y_ref[..NQ].copy_from_slice(r);
+        let springs = linear_forces(&si, &y_ref);
+        for (b, s) in coeffs.bias.iter_mut().zip(springs) {
+            *b += s;
+        }
+        coeffs
+    }
+
+    /// The same stiffnesses with lengths measured in a unit `factor` times longer.
+    fn with_length_scale(&self, factor: f64) -> Self {
+        let s = |x: f64| x * factor;
+        Coeffs {
+            k: s(self.k),
+            kt: self.kt.map(s),
+            kf: self.kf.map(s),
+            kc: self.kc.map(s),
+            ..*self
+        }
+    }
+
+    /// Converts every coefficient to another number type (f32 for the twin and the GPU).
+    pub fn cast<T: Real>(&self) -> Coeffs<T> {
+        let c = T::from_f64;
+        Coeffs {
+            inv_mass: self.inv_mass.map(c),
+            k: c(self.k),
+            kt: self.kt.map(c),
+            kf: self.kf.map(c),
+            kc: self.kc.map(c),
+            c: c(self.c),
+            crb: c(self.crb),
+            ct: self.ct.map(c),
+            cf: self.cf.map(c),
+            cc: self.cc.map(c),
+            hertz: c(self.hertz),
+            r0: c(self.r0),
+            bearing_offset: self.bearing_offset.map(c),
+            balls: Balls {
+                count: self.balls.count,
+                paired: self.balls.paired,
+                cos: self.balls.cos.map(c),
+                sin: self.balls.sin.map(c),
+            },
+            kr: c(self.kr),
+            delta: c(self.delta),
+            friction: c(self.friction),
+            rub_offset: self.rub_offset.map(c),
+            unbalance: c(self.unbalance),
+            bias: self.bias.map(c),
+        }
+    }
+}
+
+/// Rub reference centre used when no static equilibrium applies.
+pub fn rub_centre_for(p: &Params, static_centre: [f64; 2]) -> [f64; 2] {
+    match (p.rub_reference, p.gravity) {
+        (RubReference::Static, true) => static_centre,
+        _ => [0.0, 0.0],
+    }
+}
+
+/// Forces of the shaft, support, stator and damper elements at u (no bias): the linear
+/// terms of every equation of model.md §2, with the element signs as printed.
+#[inline(always)]
+pub fn linear_forces<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> [T; NQ] {
+    let u = |i: usize| y[i];
+    let w = |i: usize| y[NQ + i];
+    let mut f = [T::zero(); NQ];
+    for a in 0..2 {
+        // a = 0: x (H) equations, a = 1: y (V) equations.
+        let (rp, r_r, r_l, w_r, w_l, b_r, b_l, st) =
+            (a, 2 + a, 4 + a, 6 + a, 8 + a, 10 + a, 12 + a, 14 + a);
+        // Shaft: k(xrp − xrR) + k(xrp − xrL) on the disk, k(xrs − xrp) on each station.
+        let shaft_r = c.k * (u(rp) - u(r_r));
+        let shaft_l = c.k * (u(rp) - u(r_l));
+        f[rp] = -shaft_r - shaft_l - c.c * w(rp);
+        f[r_r] = shaft_r - c.crb * w(r_r);
+        f[r_l] = shaft_l - c.crb * w(r_l);
+        // Flexible support + SFD between outer race and housing: kt(xw − xb) + ct(ẋw − ẋb).
+        let sup_r = c.kt[a] * (u(w_r) - u(b_r)) + c.ct[a] * (w(w_r) - w(b_r));
+        let sup_l = c.kt[2 + a] * (u(w_l) - u(b_l)) + c.ct[2 + a] * (w(w_l) - w(b_l));
+        // Housing − stator: kf(xb − xc) + cf(ẋb − ẋc).
+        let hs_r = c.kf[a] * (u(b_r) - u(st)) + c.cf[a] * (w(b_r) - w(st));
+        let hs_l = c.kf[2 + a] * (u(b_l) - u(st)) + c.cf[2 + a] * (w(b_l) - w(st));
+        f[w_r] = -sup_r;
+        f[w_l] = -sup_l;
+        f[b_r] = sup_r - hs_r;
+        f[b_l] = sup_l - hs_l;
+        // Stator on the foundation: kc·xc + cc·ẋc.
+        f[st] = hs_r + hs_l - c.kc[a] * u(st) - c.cc[a] * w(st);
+    }
+    f
+}
+
+/// Ball directions are evaluated in chunks of this many (the table is padded to a multiple;
+/// a padding direction (0, 0) gives δ = −r0 ≤ 0 and no force). Fixed-size chunks unroll.
+pub const BALL_CHUNK: usize = 4;
+
+/// The ball directions e_j = (cos 2πj/Nb, sin 2πj/Nb) in the cage frame.
+///
+/// For even Nb ball j + Nb/2 is opposite ball j (e → −e), so only the first half is stored
+/// and each entry stands for the pair (`paired`): the projection p = Δ·e_j is computed once
+/// for both. Keep in sync with the `balls` buffer of `shaders/model.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Balls<T> {
+    /// Number of directions stored (Nb/2 when paired, else Nb).
+    pub count: u32,
+    pub paired: bool,
+    pub cos: [T; MAX_BALLS as usize],
+    pub sin: [T; MAX_BALLS as usize],
+}
+
+impl Balls<f64> {
+    pub fn new(nb: u32) -> Self {
+        let paired = nb % 2 == 0;
+        let count = if paired { nb / 2 } else { nb };
+        let angle = |j: usize| std::f64::consts::TAU * j as f64 / nb as f64;
+        let stored = |j: usize| j < count as usize;
+        Balls {
+            count,
+            paired,
+            cos: std::array::from_fn(|j| if stored(j) { angle(j).cos() } else { 0.0 }),
+            sin: std::array::from_fn(|j| if stored(j) { angle(j).sin() } else { 0.0 }),
+        }
+    }
+}
+
+/// Ball-bearing forces on the outer races of both bearings, seed eqs. 4–10 (model.md §2.1):
+/// `δ_j = Δx cos θ_j + Δy sin θ_j − r0`, `F = Cb Σ max(δ_j, 0)^{3/2} (cos θ_j, sin θ_j)`,
+/// with Δ = `d` the inner-race displacement relative to the outer race `[xR, yR, xL, yL]`.
+/// The inner races get −F.
+///
+/// Evaluated in the cage frame: with θ_j = θ_1 + 2π(j−1)/Nb, Δ·n_j = (R(−θ_1)Δ)·e_j, so Δ
+/// is rotated once, the ball directions e_j are constants, and the sum is rotated back.
+#[inline(always)]
+pub fn bearing_forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, d: [T; 4]) -> [T; 4] {
+    let (cc, sc) = (ph.cage_cos, ph.cage_sin);
+    // Δ in the cage frame, both bearings.
+    let (xr, yr) = (d[0] * cc + d[1] * sc, d[1] * cc - d[0] * sc);
+    let (xl, yl) = (d[2] * cc + d[3] * sc, d[3] * cc - d[2] * sc);
+    let mut g = [T::zero(); 4];
+    let b = &c.balls;
+    let r0 = c.r0;
+    // Net load along e_j of the ball at e_j (and, paired, of its opposite ball at −e_j).
+    let load = |p: T| {
+        if b.paired {
+            // At most one of the pair is loaded (r0 ≥ 0): the one on p's side.
+            (p.abs() - r0).pow_3_2_positive().copysign(p)
+        } else {
+            (p - r0).pow_3_2_positive()
+        }
+    };
+    for chunk in 0..b.count.div_ceil(BALL_CHUNK as u32) as usize {
+        for k in 0..BALL_CHUNK {
+            let j = chunk * BALL_CHUNK + k;
+            let (ej_c, ej_s) = (b.cos[j], b.sin[j]);
+            let fr = load(xr * ej_c + yr * ej_s);
+            let fl = load(xl * ej_c + yl * ej_s);
+            g[0] += fr * ej_c;
+            g[1] += fr * ej_s;
+            g[2] += fl * ej_c;
+            g[3] += fl * ej_s;
+        }
+    }
+    // Back to the fixed frame, times Cb.
+    let h = c.hertz;
+    [
+        h * (g[0] * cc - g[1] * sc),
+        h * (g[0] * sc + g[1] * cc),
+        h * (g[2] * cc - g[3] * sc),
+        h * (g[2] * sc + g[3] * cc),
+    ]
+}
+
+/// Disk − stator displacement relative to the rub centre, in units of L (model.md §2.2).
+#[inline(always)]
+pub fn rub_gap<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> (T, T) {
+    (
+        y[dof::XRP] - y[dof::XC] + c.rub_offset[0],
+        y[dof::YRP] - y[dof::YC] + c.rub_offset[1],
+    )
+}
+
+/// Rub force on the disk, seed eqs. 2–3 with friction sign s (model.md §2.2):
+/// `P = −kr(1 − δ/r)·(dx − s f dy, s f dx + dy)` for r > δ, else 0. Written branch-free:
+/// `max(1 − δ/r, 0)` is zero inside the clearance (and at r = 0).
+#[inline(always)]
+pub fn rub_force<T: Real>(c: &Coeffs<T>, dx: T, dy: T) -> (T, T) {
+    let r = (dx * dx + dy * dy).sqrt();
+    let factor = c.kr * (T::from_f64(1.0) - c.delta / r).max(T::zero());
+    (
+        -factor * (dx - c.friction * dy),
+        -factor * (c.friction * dx + dy),
+    )
+}
+
+/// All generalised forces [N] of model.md §2 at state y and phase ph.
+#[inline(always)]
+pub fn forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY]) -> [T; NQ] {
+    use dof::*;
+    let mut f = linear_forces(c, y);
+    for (fi, b) in f.iter_mut().zip(&c.bias) {
+        *fi += *b;
+    }
+    let [fx_r, fy_r, fx_l, fy_l] = bearing_forces(
+        c,
+        ph,
+        [
+            y[XRR] - y[XWR] + c.bearing_offset[0],
+            y[YRR] - y[YWR] + c.bearing_offset[1],
+            y[XRL] - y[XWL] + c.bearing_offset[2],
+            y[YRL] - y[YWL] + c.bearing_offset[3],
+        ],
+    );
+    f[XRR] -= fx_r;
+    f[YRR] -= fy_r;
+    f[XWR] += fx_r;
+    f[YWR] += fy_r;
+    f[XRL] -= fx_l;
+    f[YRL] -= fy_l;
+    f[XWL] += fx_l;
+    f[YWL] += fy_l;
+    let (gx, gy) = rub_gap(c, y);
+    let (px, py) = rub_force(c, gx, gy);
+    f[XRP] += px + c.unbalance * ph.rotor_cos;
+    f[YRP] += py + c.unbalance * ph.rotor_sin;
+    f[XC] -= px;
+    f[YC] -= py;
+    f
+}
+
+/// dy/dτ = [w, M⁻¹ F / (L ωs²)]: the 32 state equations of model.md §2.
+#[inline(always)]
+pub fn rhs<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY], dy: &mut [T; NY]) {
+    let f = forces(c, ph, y);
+    for i in 0..NQ {
+        dy[i] = y[NQ + i];
+        dy[NQ + i] = f[i] * c.inv_mass[i / 2];
+    }
+}

@@ -1,0 +1,327 @@
+//! One run at one speed: integrate, sample, and summarise (the `simulate` command).
+
+use crate::analysis::{Peak, amplitude_spectrum, peak_to_peak};
+use crate::integrate::rkf45::{self, Rkf45Options, SolveStats, SolveStatus};
+use crate::integrate::{RK4, Rk4};
+use crate::model::rhs::{DIVERGE_UM, dof, rub_centre_for, rub_gap};
+use crate::model::{
+    Coeffs, Equilibrium, NQ, NY, Params, PhaseClock, Real, Scaling, static_equilibrium,
+};
+use serde::Serialize;
+use std::f64::consts::TAU;
+
+/// Floating-point precision of a fixed-step run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    F32,
+    F64,
+}
+
+/// The integrator of a single run.
+#[derive(Clone, Debug)]
+pub enum Method {
+    /// Adaptive RKF45 in f64 (the reference).
+    Rkf45(Rkf45Options),
+    /// Fixed-step RK4 with integer phases.
+    Rk4 {
+        steps_per_rev: u32,
+        precision: Precision,
+    },
+}
+
+/// What to simulate.
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    /// Rotor speed ω [rad/s].
+    pub speed: f64,
+    /// Simulated time [s], from the static equilibrium at t = 0.
+    pub t_end: f64,
+    /// Start of the steady window the summary analyses [s].
+    pub steady_from: f64,
+    pub method: Method,
+    /// Output samples per revolution (RK4 rounds to a divisor of its steps).
+    pub samples_per_rev: u32,
+}
+
+/// The default steps per revolution: `max(256, ceil(2π/(ω·10 µs)))` (model.md §8.2).
+pub fn default_steps_per_rev(speed: f64) -> u32 {
+    const H_TARGET: f64 = 10e-6;
+    (TAU / (speed * H_TARGET)).ceil().max(256.0) as u32
+}
+
+/// Disk and stator signals at the output samples (deviations from static, µm).
+#[derive(Clone, Debug, Default)]
+pub struct Series {
+    pub t_s: Vec<f64>,
+    pub x_um: Vec<f64>,
+    pub y_um: Vec<f64>,
+    pub xc_um: Vec<f64>,
+    pub yc_um: Vec<f64>,
+    /// Radial disk − stator displacement from the rub centre [µm].
+    pub r_um: Vec<f64>,
+    /// Rub normal force kr(r − δ)⁺ [N].
+    pub rub_force_n: Vec<f64>,
+}
+
+/// Once-per-revolution Poincaré point of the disk: x, y [µm], ẋ, ẏ [mm/s].
+pub type PoincarePoint = [f64; 4];
+
+/// Integrator statistics of a run.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "method", rename_all = "lowercase")]
+pub enum IntegratorStats {
+    Rkf45 {
+        rtol: f64,
+        atol: f64,
+        accepted: u64,
+        rejected: u64,
+        rhs_evals: u64,
+        min_step_s: f64,
+        max_step_s: f64,
+    },
+    Rk4 {
+        precision: Precision,
+        steps_per_rev: u32,
+        step_s: f64,
+        steps: u64,
+        rhs_evals: u64,
+    },
+}
+
+/// A finished run.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub config: RunConfig,
+    pub equilibrium: Equilibrium,
+    pub series: Series,
+    /// Poincaré points of the revolutions that start inside the steady window.
+    pub poincare: Vec<PoincarePoint>,
+    pub sample_dt: f64,
+    pub status: SolveStatus,
+    pub stats: IntegratorStats,
+}
+
+/// Records the observables of one scaled state.
+struct Recorder<'a> {
+    coeffs: &'a Coeffs<f64>,
+    speed: f64,
+    series: Series,
+}
+
+impl Recorder<'_> {
+    fn record(&mut self, tau: f64, y: &[f64; NY]) {
+        let c = self.coeffs;
+        let (gx, gy) = rub_gap(c, y);
+        let r = (gx * gx + gy * gy).sqrt();
+        let s = &mut self.series;
+        s.t_s.push(tau / self.speed);
+        s.x_um.push(y[dof::XRP]);
+        s.y_um.push(y[dof::YRP]);
+        s.xc_um.push(y[dof::XC]);
+        s.yc_um.push(y[dof::YC]);
+        s.r_um.push(r);
+        s.rub_force_n.push(c.kr * (r - c.delta).max(0.0));
+    }
+}
+
+/// Disk Poincaré point of a scaled state at speed ω (velocity w·L·ω → mm/s).
+pub fn poincare_point(y: &[f64; NY], speed: f64) -> PoincarePoint {
+    [
+        y[dof::XRP],
+        y[dof::YRP],
+        y[NQ + dof::XRP] * speed * 1e-3,
+        y[NQ + dof::YRP] * speed * 1e-3,
+    ]
+}
+
+/// The deviation-form coefficients of `p` at `speed` about its static equilibrium.
+pub fn deviation_coeffs(p: &Params, eq: &Equilibrium, speed: f64) -> Coeffs<f64> {
+    let scaling = Scaling::deviation(speed, eq.q, rub_centre_for(p, eq.rub_centre));
+    Coeffs::new(p, speed, &scaling)
+}
+
+/// Integrates one run from the static equilibrium (model.md §4) and samples it.
+pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
+    let eq = static_equilibrium(p)?;
+    let coeffs = deviation_coeffs(p, &eq, config.speed);
+    let rev_s = TAU / config.speed;
+    let total_revs = config.t_end / rev_s;
+    let steady_rev = config.steady_from / rev_s;
+    let mut recorder = Recorder {
+        coeffs: &coeffs,
+        speed: config.speed,
+        series: Series::default(),
+    };
+    let mut poincare = Vec::new();
+    let mut y = [0.0; NY];
+    let (status, stats, sample_dt) = match &config.method {
+        Method::Rkf45(options) => {
+            let spr = config.samples_per_rev.max(1);
+            let count = (total_revs * spr as f64 + 1e-9).floor() as usize;
+            let outputs: Vec<f64> = (0..=count).map(|k| TAU * k as f64 / spr as f64).collect();
+            let (status, s) = rkf45::solve(p, &coeffs, &mut y, &outputs, options, |k, tau, y| {
+                recorder.record(tau, y);
+                if k % spr as usize == 0 && (k / spr as usize) as f64 >= steady_rev - 1e-9 {
+                    poincare.push(poincare_point(y, config.speed));
+                }
+            });
+            (status, rkf45_stats(options, &s, config.speed), rev_s / spr as f64)
+        }
+        Method::Rk4 {
+            steps_per_rev,
+            precision,
+        } => {
+            let n = *steps_per_rev;
+            let decimation = sample_decimation(n, config.samples_per_rev);
+            let revs = total_revs.floor() as u32;
+            let clock = PhaseClock::new(p, n);
+            recorder.record(0.0, &y);
+            if steady_rev <= 1e-9 {
+                poincare.push(poincare_point(&y, config.speed));
+            }
+            let observe = |rev: u32, step: u32, y: &[f64; NY]| {
+                if step % decimation == 0 {
+                    let tau = TAU * (rev as f64 + step as f64 / n as f64);
+                    recorder.record(tau, y);
+                }
+                if step == n && (rev + 1) as f64 >= steady_rev - 1e-9 {
+                    poincare.push(poincare_point(y, config.speed));
+                }
+            };
+            let status = match precision {
+                Precision::F64 => run_rk4::<f64>(&coeffs, clock, revs, &mut y, observe),
+                Precision::F32 => run_rk4::<f32>(&coeffs, clock, revs, &mut y, observe),
+            };
+            let steps = revs as u64 * n as u64;
+            let stats = IntegratorStats::Rk4 {
+                precision: *precision,
+                steps_per_rev: n,
+                step_s: rev_s / n as f64,
+                steps,
+                rhs_evals: steps * RK4.b.len() as u64,
+            };
+            (status, stats, rev_s * decimation as f64 / n as f64)
+        }
+    };
+    Ok(Run {
+        config: config.clone(),
+        equilibrium: eq,
+        series: recorder.series,
+        poincare,
+        sample_dt,
+        status,
+        stats,
+    })
+}
+
+fn rkf45_stats(o: &Rkf45Options, s: &SolveStats, speed: f64) -> IntegratorStats {
+    IntegratorStats::Rkf45 {
+        rtol: o.rtol,
+        atol: o.atol,
+        accepted: s.accepted,
+        rejected: s.rejected,
+        rhs_evals: s.rhs_evals,
+        min_step_s: s.min_step / speed,
+        max_step_s: s.max_step / speed,
+    }
+}
+
+/// The largest divisor d of n with n/d ≥ samples_per_rev (at least 1).
+pub fn sample_decimation(n: u32, samples_per_rev: u32) -> u32 {
+    let limit = (n / samples_per_rev.max(1)).max(1);
+    (1..=limit).rev().find(|d| n % d == 0).unwrap_or(1)
+}
+
+/// Fixed-step RK4 in precision T, observing the state (converted to f64) after every step;
+/// stops at the first non-finite or diverged state.
+fn run_rk4<T: Real + Into<f64>>(
+    coeffs: &Coeffs<f64>,
+    clock: PhaseClock,
+    revs: u32,
+    y64: &mut [f64; NY],
+    mut observe: impl FnMut(u32, u32, &[f64; NY]),
+) -> SolveStatus {
+    let rk4 = Rk4::new(coeffs.cast::<T>(), clock);
+    let mut y: [T; NY] = y64.map(T::from_f64);
+    for rev in 0..revs {
+        for step in 0..clock.steps_per_rev {
+            rk4.step(rev, step, &mut y);
+            *y64 = y.map(Into::into);
+            if let Some(status) = failure(y64) {
+                return status;
+            }
+            observe(rev, step + 1, y64);
+        }
+    }
+    SolveStatus::Ok
+}
+
+/// Non-finite or diverged state (model.md §9.6), checked on the deviations.
+pub fn failure(y: &[f64; NY]) -> Option<SolveStatus> {
+    if y.iter().any(|v| !v.is_finite()) {
+        Some(SolveStatus::Nonfinite)
+    } else if y[..NQ].iter().any(|u| u.abs() > DIVERGE_UM) {
+        Some(SolveStatus::Diverged)
+    } else {
+        None
+    }
+}
+
+/// What the summary reports about the steady window.
+#[derive(Clone, Debug, Serialize)]
+pub struct SteadySummary {
+    pub p2p_x_um: f64,
+    pub p2p_y_um: f64,
+    pub peaks_x: Vec<Peak>,
+    pub peaks_y: Vec<Peak>,
+    pub rub_contact_fraction: f64,
+    pub max_rub_force_n: f64,
+    pub r_max_um: f64,
+    pub samples_in_window: usize,
+    pub spectrum_resolution_hz: f64,
+}
+
+/// Lines reported per spectrum, and the floor relative to the strongest line.
+pub const MAX_PEAKS: usize = 16;
+pub const PEAK_FLOOR: f64 = 1e-3;
+
+impl Run {
+    /// Index of the first sample inside the steady window.
+    pub fn steady_start(&self) -> usize {
+        let t0 = self.config.steady_from - 1e-9 * self.sample_dt;
+        self.series.t_s.partition_point(|&t| t < t0)
+    }
+
+    /// Amplitudes, spectra and rub statistics over the steady window.
+    pub fn steady_summary(&self) -> SteadySummary {
+        let s = &self.series;
+        let from = self.steady_start();
+        let window = |v: &Vec<f64>| v[from.min(v.len())..].to_vec();
+        let (x, y, r, force) = (
+            window(&s.x_um),
+            window(&s.y_um),
+            window(&s.r_um),
+            window(&s.rub_force_n),
+        );
+        let rotation_hz = self.config.speed / TAU;
+        let spectrum_x = amplitude_spectrum(&x, self.sample_dt);
+        let spectrum_y = amplitude_spectrum(&y, self.sample_dt);
+        let in_contact = force.iter().filter(|&&f| f > 0.0).count();
+        SteadySummary {
+            p2p_x_um: peak_to_peak(&x),
+            p2p_y_um: peak_to_peak(&y),
+            peaks_x: spectrum_x.peaks(rotation_hz, PEAK_FLOOR, MAX_PEAKS),
+            peaks_y: spectrum_y.peaks(rotation_hz, PEAK_FLOOR, MAX_PEAKS),
+            rub_contact_fraction: if force.is_empty() {
+                0.0
+            } else {
+                in_contact as f64 / force.len() as f64
+            },
+            max_rub_force_n: force.iter().fold(0.0, |m: f64, &f| m.max(f)),
+            r_max_um: r.iter().fold(0.0, |m: f64, &v| m.max(v)),
+            samples_in_window: x.len(),
+            spectrum_resolution_hz: spectrum_x.resolution_hz,
+        }
+    }
+}
