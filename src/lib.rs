@@ -4,7 +4,9 @@
 //! Data flow: [`model::Params`] → static equilibrium and modes ([`model`]) → scaled
 //! coefficients ([`model::Coeffs`]) → integration ([`integrate`]) → analysis ([`analysis`]).
 
-pub mod model;
 pub mod analysis;
+pub mod cli;
 pub mod integrate;
+pub mod io;
+pub mod model;
 pub mod simulate;

@@ -166,7 +166,11 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
                     poincare.push(poincare_point(y, config.speed));
                 }
             });
-            (status, rkf45_stats(options, &s, config.speed), rev_s / spr as f64)
+            (
+                status,
+                rkf45_stats(options, &s, config.speed),
+                rev_s / spr as f64,
+            )
         }
         Method::Rk4 {
             steps_per_rev,

@@ -77,7 +77,11 @@ impl Spectrum {
                 // Parabolic interpolation of the peak position on the amplitude.
                 let (l, c, r) = (a[k - 1], a[k], a[k + 1]);
                 let denom = l - 2.0 * c + r;
-                let shift = if denom != 0.0 { 0.5 * (l - r) / denom } else { 0.0 };
+                let shift = if denom != 0.0 {
+                    0.5 * (l - r) / denom
+                } else {
+                    0.0
+                };
                 let freq_hz = (k as f64 + shift.clamp(-0.5, 0.5)) * self.resolution_hz;
                 Peak {
                     freq_hz,
@@ -96,7 +100,9 @@ impl Spectrum {
         if self.resolution_hz <= 0.0 {
             return 0.0;
         }
-        let lo = ((freq_hz - tolerance_hz) / self.resolution_hz).floor().max(0.0) as usize;
+        let lo = ((freq_hz - tolerance_hz) / self.resolution_hz)
+            .floor()
+            .max(0.0) as usize;
         let hi = ((freq_hz + tolerance_hz) / self.resolution_hz).ceil() as usize;
         self.amplitude
             .iter()

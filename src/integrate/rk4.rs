@@ -4,8 +4,8 @@
 use super::tableau::{RK4, low_storage_step};
 
 const _: () = assert!(RK4.is_subdiagonal());
-use crate::model::rhs::rhs;
 use crate::model::phase::HalfStepRotation;
+use crate::model::rhs::rhs;
 use crate::model::{Coeffs, NY, PhaseClock, Real};
 
 /// Twice each RK4 stage time c_i, as half steps: the stage phases sit on the integer clock.
@@ -39,7 +39,12 @@ impl<T: Real> Rk4<T> {
         let phases = self.clock.stage_phases(rev, step, &self.half);
         low_storage_step(&RK4, self.h, y, |i, yi| {
             let mut dy = [T::zero(); NY];
-            rhs(&self.coeffs, &phases[RK4_STAGE_HALF_STEPS[i] as usize], yi, &mut dy);
+            rhs(
+                &self.coeffs,
+                &phases[RK4_STAGE_HALF_STEPS[i] as usize],
+                yi,
+                &mut dy,
+            );
             dy
         });
     }

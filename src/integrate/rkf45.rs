@@ -128,7 +128,11 @@ pub fn solve(
             let remaining = target - tau;
             // Land exactly on the output time; a step within 1e-12 of it is stretched.
             let landing = h >= remaining * (1.0 - 1e-12);
-            let h_try = if landing { remaining } else { h.min(options.max_step) };
+            let h_try = if landing {
+                remaining
+            } else {
+                h.min(options.max_step)
+            };
             if h_try <= tau.abs().max(1.0) * 1e-14 {
                 return (SolveStatus::StepFailure, stats);
             }

@@ -21,7 +21,9 @@ pub struct Equilibrium {
 pub const RUB_CENTRE_PHASES: usize = 8;
 
 #[derive(Debug, thiserror::Error)]
-#[error("static equilibrium did not converge at cage angle {cage_angle:.4} rad (residual {residual:.3e} N after {iterations} Newton iterations)")]
+#[error(
+    "static equilibrium did not converge at cage angle {cage_angle:.4} rad (residual {residual:.3e} N after {iterations} Newton iterations)"
+)]
 pub struct EquilibriumError {
     pub cage_angle: f64,
     pub residual: f64,
@@ -182,4 +184,36 @@ fn newton(
         residual: norm(&f),
         iterations: MAX_ITER,
     })
+}
+
+/// The static equilibrium in the units of model.md §4 (µm), for reports.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StaticSummary {
+    pub disk_x_um: f64,
+    pub disk_y_um: f64,
+    pub stator_y_um: f64,
+    pub disk_minus_stator_y_um: f64,
+    /// Inner − outer race, right and left bearing, vertical.
+    pub race_offset_right_y_um: f64,
+    pub race_offset_left_y_um: f64,
+    /// Rub reference centre (disk − stator, averaged over one ball pass).
+    pub rub_centre_x_um: f64,
+    pub rub_centre_y_um: f64,
+}
+
+impl Equilibrium {
+    pub fn summary(&self) -> StaticSummary {
+        let q = &self.q;
+        let um = 1e6;
+        StaticSummary {
+            disk_x_um: q[dof::XRP] * um,
+            disk_y_um: q[dof::YRP] * um,
+            stator_y_um: q[dof::YC] * um,
+            disk_minus_stator_y_um: (q[dof::YRP] - q[dof::YC]) * um,
+            race_offset_right_y_um: (q[dof::YRR] - q[dof::YWR]) * um,
+            race_offset_left_y_um: (q[dof::YRL] - q[dof::YWL]) * um,
+            rub_centre_x_um: self.rub_centre[0] * um,
+            rub_centre_y_um: self.rub_centre[1] * um,
+        }
+    }
 }

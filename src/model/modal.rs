@@ -110,7 +110,12 @@ fn describe_mode(a: &DMatrix<f64>, lambda: Complex64) -> Mode {
     let n = a.nrows();
     let shift = lambda * (1.0 + 1e-9) + Complex64::new(1e-9, 1e-9);
     let shifted = DMatrix::from_fn(n, n, |i, j| {
-        Complex64::new(a[(i, j)], 0.0) - if i == j { shift } else { Complex64::new(0.0, 0.0) }
+        Complex64::new(a[(i, j)], 0.0)
+            - if i == j {
+                shift
+            } else {
+                Complex64::new(0.0, 0.0)
+            }
     });
     let lu = shifted.lu();
     let mut v = nalgebra::DVector::from_element(n, Complex64::new(1.0, 0.3));
@@ -136,7 +141,11 @@ fn describe_mode(a: &DMatrix<f64>, lambda: Complex64) -> Mode {
         re: lambda.re,
         im: lambda.im,
         omega_n,
-        zeta: if omega_n > 0.0 { -lambda.re / omega_n } else { 0.0 },
+        zeta: if omega_n > 0.0 {
+            -lambda.re / omega_n
+        } else {
+            0.0
+        },
         direction,
         disk_share: if amp[largest] > 0.0 {
             amp[parity] / amp[largest]

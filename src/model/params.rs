@@ -459,7 +459,12 @@ impl Params {
             "friction_sign" => {
                 let s = value
                     .as_integer()
-                    .or_else(|| value.as_float().filter(|x| x.fract() == 0.0).map(|x| x as i64))
+                    .or_else(|| {
+                        value
+                            .as_float()
+                            .filter(|x| x.fract() == 0.0)
+                            .map(|x| x as i64)
+                    })
                     .ok_or_else(|| bad(key, &shown, "must be +1 or -1"))?;
                 if s != 1 && s != -1 {
                     return Err(bad(key, s, "must be +1 or -1"));

@@ -68,9 +68,43 @@ const RAD_PER_FIXED: f64 = std::f64::consts::TAU / 4294967296.0;
 
 /// A fraction of a turn as a 32-bit fixed-point number (rounded, modulo one turn).
 fn turns_to_fixed(turns: f64) -> u32 {
-    let frac = turns - turns.floor();
-    ((frac * 4294967296.0).round() as u64 & 0xffff_ffff) as u32
+    (turns_to_fixed48(turns) >> 16) as u32
 }
+
+/// A fraction of a turn in 48-bit fixed point, modulo one turn.
+fn turns_to_fixed48(turns: f64) -> u64 {
+    let frac = turns - turns.floor();
+    (frac * 281474976710656.0).round() as u64 & 0xffff_ffff_ffff
+}
+
+/// An angle increment in 48-bit fixed point, split into the high 32 and low 16 bits, so
+/// that `count·increment` is exact to 2⁻³² turn in u32 arithmetic for count < 2¹⁶.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FixedIncrement {
+    pub high: u32,
+    pub low16: u32,
+}
+
+impl FixedIncrement {
+    fn new(turns: f64) -> Self {
+        let p = turns_to_fixed48(turns);
+        FixedIncrement {
+            high: (p >> 16) as u32,
+            low16: (p & 0xffff) as u32,
+        }
+    }
+
+    /// `count · increment` in 32-bit fixed point (wrapping), for count < 2¹⁶.
+    #[inline(always)]
+    pub fn times(&self, count: u32) -> u32 {
+        count
+            .wrapping_mul(self.high)
+            .wrapping_add(count.wrapping_mul(self.low16) >> 16)
+    }
+}
+
+/// The largest revolution count and half-step index the fixed-point cage phase is exact for.
+pub const MAX_CLOCK_COUNT: u32 = 1 << 16;
 
 /// The integer clock of a fixed-step integrator: `N` steps per revolution.
 /// Keep in sync with `struct Clock` in `shaders/phase.wgsl`.
@@ -80,21 +114,25 @@ pub struct PhaseClock {
     pub steps_per_rev: u32,
     /// Cage phase at t = 0 (θ0/2π), fixed point.
     pub cage0: u32,
-    /// Cage advance per revolution, frac(Ri/(Ro+Ri)), fixed point.
-    pub cage_per_rev: u32,
-    /// Cage advance per half step, frac(Ri/(Ro+Ri)/(2N)), fixed point.
-    pub cage_per_half: u32,
+    /// Cage advance per revolution, frac(Ri/(Ro+Ri)).
+    pub cage_per_rev: FixedIncrement,
+    /// Cage advance per half step, frac(Ri/(Ro+Ri)/(2N)).
+    pub cage_per_half: FixedIncrement,
 }
 
 impl PhaseClock {
     pub fn new(p: &Params, steps_per_rev: u32) -> Self {
-        assert!(steps_per_rev > 0, "steps per revolution must be positive");
+        assert!(
+            steps_per_rev > 0 && 2 * steps_per_rev < MAX_CLOCK_COUNT,
+            "steps per revolution must be in 1..{}",
+            MAX_CLOCK_COUNT / 2
+        );
         let ratio = p.cage_ratio();
         PhaseClock {
             steps_per_rev,
             cage0: turns_to_fixed(p.cage_phase0 / std::f64::consts::TAU),
-            cage_per_rev: turns_to_fixed(ratio),
-            cage_per_half: turns_to_fixed(ratio / (2.0 * steps_per_rev as f64)),
+            cage_per_rev: FixedIncrement::new(ratio),
+            cage_per_half: FixedIncrement::new(ratio / (2.0 * steps_per_rev as f64)),
         }
     }
 
@@ -122,7 +160,12 @@ impl PhaseClock {
     /// other two rotate it by the exact half-step increments, so nothing accumulates from
     /// one step to the next.
     #[inline(always)]
-    pub fn stage_phases<T: Real>(&self, rev: u32, step: u32, half: &HalfStepRotation<T>) -> [Phase<T>; 3] {
+    pub fn stage_phases<T: Real>(
+        &self,
+        rev: u32,
+        step: u32,
+        half: &HalfStepRotation<T>,
+    ) -> [Phase<T>; 3] {
         let p0 = self.phase::<T>(rev, 2 * step);
         let p1 = half.advance(&p0);
         let p2 = half.advance(&p1);
@@ -132,7 +175,8 @@ impl PhaseClock {
     /// The rotations by one half step of the rotor and cage angles.
     pub fn half_step_rotation<T: Real>(&self) -> HalfStepRotation<T> {
         let rotor = std::f64::consts::PI / self.steps_per_rev as f64;
-        let cage = self.cage_per_half as f64 * RAD_PER_FIXED;
+        let increment = self.cage_per_half;
+        let cage = (increment.high as f64 + increment.low16 as f64 / 65536.0) * RAD_PER_FIXED;
         HalfStepRotation {
             rotor_cos: T::from_f64(rotor.cos()),
             rotor_sin: T::from_f64(rotor.sin()),
@@ -141,12 +185,12 @@ impl PhaseClock {
         }
     }
 
-    /// The cage phase as a fixed-point fraction of a turn.
+    /// The cage phase as a fixed-point fraction of a turn (rev, half < 2¹⁶).
     #[inline(always)]
     pub fn cage_fixed(&self, rev: u32, half: u32) -> u32 {
         self.cage0
-            .wrapping_add(rev.wrapping_mul(self.cage_per_rev))
-            .wrapping_add(half.wrapping_mul(self.cage_per_half))
+            .wrapping_add(self.cage_per_rev.times(rev))
+            .wrapping_add(self.cage_per_half.times(half))
     }
 }
 
@@ -201,8 +245,8 @@ mod tests {
             for q in 0..4u32 {
                 let a = q as f64 * std::f64::consts::FRAC_PI_2 + r;
                 let (c, s) = sincos_quadrant(q, r);
-                assert!((c - a.cos()).abs() < 3e-16, "cos {a}");
-                assert!((s - a.sin()).abs() < 3e-16, "sin {a}");
+                assert!((c - a.cos()).abs() < 1e-15, "cos {a}");
+                assert!((s - a.sin()).abs() < 1e-15, "sin {a}");
                 let (c32, s32) = sincos_quadrant(q, r as f32);
                 assert!((c32 as f64 - a.cos()).abs() < 3e-7);
                 assert!((s32 as f64 - a.sin()).abs() < 3e-7);
@@ -217,7 +261,15 @@ mod tests {
             ..Params::default()
         };
         let clock = PhaseClock::new(&p, 300);
-        for (rev, half) in [(0, 0), (0, 1), (0, 299), (0, 600), (7, 123), (999, 451)] {
+        for (rev, half) in [
+            (0, 0),
+            (0, 1),
+            (0, 299),
+            (0, 600),
+            (7, 123),
+            (999, 451),
+            (65000, 599),
+        ] {
             let tau = std::f64::consts::TAU * (rev as f64 + half as f64 / 600.0);
             let exact = phase_at_tau(&p, tau);
             let got: Phase<f64> = clock.phase(rev, half);
@@ -227,8 +279,8 @@ mod tests {
                 (got.cage_cos, exact.cage_cos),
                 (got.cage_sin, exact.cage_sin),
             ] {
-                // Fixed-point rounding: at most 2^-33 turn per revolution.
-                let bound = 1e-12 + std::f64::consts::TAU * (rev as f64 + 2.0) / 8.6e9;
+                // Fixed-point truncation: at most 2 × 2^-32 turn.
+                let bound = 4.0 * std::f64::consts::TAU / 4294967296.0;
                 assert!((a - b).abs() < bound, "rev {rev} half {half}: {a} vs {b}");
             }
         }

@@ -28,8 +28,8 @@ pub trait Real:
     fn zero() -> Self {
         Self::from_f64(0.0)
     }
-    /// `max(self, 0)^{3/2}`, the Hertz contact law. Scalars branch, so unloaded balls
-    /// (most of them) cost no square root.
+    /// `max(self, 0)^{3/2}`, the Hertz contact law, branch-free (a branch on the sign
+    /// measured slower in RK4: the loaded set of balls changes as the cage turns).
     #[inline(always)]
     fn pow_3_2_positive(self) -> Self {
         let d = self.max(Self::zero());
@@ -45,10 +45,6 @@ impl Real for f64 {
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
         f64::copysign(self, sign)
-    }
-    #[inline(always)]
-    fn pow_3_2_positive(self) -> Self {
-        if self > 0.0 { self * self.sqrt() } else { 0.0 }
     }
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
@@ -74,10 +70,6 @@ impl Real for f32 {
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
         f32::copysign(self, sign)
-    }
-    #[inline(always)]
-    fn pow_3_2_positive(self) -> Self {
-        if self > 0.0 { self * self.sqrt() } else { 0.0 }
     }
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
@@ -189,7 +181,11 @@ impl Real for Dual {
         if self.value < 0.0 { -self } else { self }
     }
     fn copysign(self, sign: Self) -> Self {
-        if (self.value < 0.0) != (sign.value < 0.0) { -self } else { self }
+        if (self.value < 0.0) != (sign.value < 0.0) {
+            -self
+        } else {
+            self
+        }
     }
     fn from_f64(x: f64) -> Self {
         Dual::constant(x)

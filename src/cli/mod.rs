@@ -1,0 +1,40 @@
+//! The command line: flags → validated settings → one library call per command.
+
+mod modal;
+mod model_args;
+mod params;
+mod simulate;
+
+use clap::{Parser, Subcommand};
+
+/// Sweeps of the nonlinear dynamics of an aeroengine rotor on ball bearings, flexible
+/// supports and a moving stator, with imbalance and rotor-to-stator rub.
+#[derive(Parser, Debug)]
+#[command(name = "rotorsweep", version, about, long_about = None)]
+#[command(subcommand_required = true, arg_required_else_help = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate one run at one speed and write its series and summary.
+    #[command(allow_negative_numbers = true)]
+    Simulate(simulate::SimulateArgs),
+    /// Print the static equilibrium, the linearised modes and the RK4 step limit.
+    #[command(allow_negative_numbers = true)]
+    Modal(modal::ModalArgs),
+    /// Print the full parameter set as TOML (what --params reads back).
+    Params(params::ParamsArgs),
+}
+
+/// Parses the command line and runs the command.
+pub fn run() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Simulate(args) => simulate::run(args),
+        Command::Modal(args) => modal::run(args),
+        Command::Params(args) => params::run(args),
+    }
+}

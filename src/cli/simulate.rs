@@ -1,0 +1,267 @@
+//! `rotorsweep simulate`: one run, its series, spectrum, Poincaré points and summary.
+
+use super::model_args::ModelArgs;
+use crate::analysis::amplitude_spectrum;
+use crate::integrate::rkf45::{Rkf45Options, SolveStatus};
+use crate::io::{check_output_path, create_output_dir, csv_columns, write_atomic};
+use crate::model::{modal_analysis, static_equilibrium};
+use crate::simulate::{Method, Precision, RunConfig, default_steps_per_rev, simulate};
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use serde_json::json;
+use std::f64::consts::TAU;
+use std::path::PathBuf;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodName {
+    /// Adaptive Runge–Kutta–Fehlberg 4(5), f64 (the reference).
+    Rkf45,
+    /// Fixed-step RK4 with integer phases (the CPU twin of the GPU kernel).
+    Rk4,
+}
+
+#[derive(Args, Debug)]
+#[command(group = clap::ArgGroup::new("rotor_speed").required(true).args(["speed", "rpm"]))]
+pub struct SimulateArgs {
+    /// Rotor speed ω [rad/s].
+    #[arg(long, value_name = "RAD_S")]
+    pub speed: Option<f64>,
+    /// Rotor speed [rev/min].
+    #[arg(long, value_name = "RPM")]
+    pub rpm: Option<f64>,
+    /// Support stiffness kt [N/m] (all four ktRH … ktLV).
+    #[arg(long, value_name = "N_M")]
+    pub kt: Option<f64>,
+    /// Rub stiffness kr [N/m] (0: no rub).
+    #[arg(long, value_name = "N_M")]
+    pub kr: Option<f64>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Integrator.
+    #[arg(long, value_enum, default_value = "rkf45")]
+    pub method: MethodName,
+    /// RK4 steps per revolution [default: max(256, ceil(2π/(ω·10 µs)))].
+    #[arg(long, value_name = "N")]
+    pub steps_per_rev: Option<u32>,
+    /// RK4 precision.
+    #[arg(long, value_enum, default_value = "f64")]
+    pub precision: Precision,
+    /// RKF45 relative tolerance.
+    #[arg(long, default_value_t = 1e-9, value_name = "R")]
+    pub rtol: f64,
+    /// RKF45 absolute tolerance, in µm (positions) and µm/rad (rates).
+    #[arg(long, default_value_t = 1e-9, value_name = "A")]
+    pub atol: f64,
+    /// Simulated time [s], starting from the static equilibrium.
+    #[arg(long, value_name = "S")]
+    pub t_end: f64,
+    /// Start of the steady window the summary analyses [s] [default: t_end / 4].
+    #[arg(long, value_name = "S")]
+    pub steady_from: Option<f64>,
+    /// Output samples per revolution (RK4: rounded so that it divides the steps).
+    #[arg(long, default_value_t = 128, value_name = "N")]
+    pub samples_per_rev: u32,
+    /// Output directory (created): series.csv, spectrum.csv, poincare.csv, summary.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+fn positive(name: &str, x: f64) -> Result<f64> {
+    if !x.is_finite() || x <= 0.0 {
+        bail!("{name} = {x}: must be a finite number > 0");
+    }
+    Ok(x)
+}
+
+pub fn run(args: SimulateArgs) -> Result<()> {
+    let speed = match (args.speed, args.rpm) {
+        (Some(s), _) => positive("--speed", s)?,
+        (None, Some(rpm)) => positive("--rpm", rpm)? * TAU / 60.0,
+        (None, None) => unreachable!("clap requires one of --speed/--rpm"),
+    };
+    let p = args.model.build(args.kt, args.kr)?;
+    let t_end = positive("--t-end", args.t_end)?;
+    let rev_s = TAU / speed;
+    if t_end < rev_s {
+        bail!("--t-end {t_end} s is shorter than one revolution ({rev_s:.4e} s at {speed} rad/s)");
+    }
+    let steady_from = args.steady_from.unwrap_or(0.25 * t_end);
+    if !steady_from.is_finite() || steady_from < 0.0 || steady_from >= t_end - rev_s {
+        bail!(
+            "--steady-from {steady_from} s: must be >= 0 and leave at least one revolution ({rev_s:.4e} s) before --t-end {t_end} s"
+        );
+    }
+    if args.samples_per_rev < 4 {
+        bail!(
+            "--samples-per-rev {}: must be at least 4",
+            args.samples_per_rev
+        );
+    }
+    let method = match args.method {
+        MethodName::Rkf45 => {
+            if !(args.rtol > 0.0 && args.rtol < 0.1) {
+                bail!("--rtol {}: must be in (0, 0.1)", args.rtol);
+            }
+            positive("--atol", args.atol)?;
+            Method::Rkf45(Rkf45Options {
+                rtol: args.rtol,
+                atol: args.atol,
+                ..Rkf45Options::default()
+            })
+        }
+        MethodName::Rk4 => {
+            let n = args
+                .steps_per_rev
+                .unwrap_or_else(|| default_steps_per_rev(speed));
+            let modal = modal_analysis(&p, &static_equilibrium(&p)?);
+            let min = modal.min_steps_per_rev(speed);
+            if n < min.max(4) {
+                bail!(
+                    "--steps-per-rev {n}: the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {:.0} rad/s); use at least {} steps per revolution",
+                    rev_s / n as f64 * 1e6,
+                    modal.rk4_max_step * 1e6,
+                    modal.lambda_max,
+                    min.max(4)
+                );
+            }
+            Method::Rk4 {
+                steps_per_rev: n,
+                precision: args.precision,
+            }
+        }
+    };
+    check_output_path(&args.out)?;
+    let config = RunConfig {
+        speed,
+        t_end,
+        steady_from,
+        method,
+        samples_per_rev: args.samples_per_rev,
+    };
+    let start = std::time::Instant::now();
+    let run = simulate(&p, &config)?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let summary = run.steady_summary();
+
+    create_output_dir(&args.out)?;
+    let s = &run.series;
+    write_atomic(
+        &args.out.join("series.csv"),
+        csv_columns(
+            &[
+                "t_s",
+                "x_um",
+                "y_um",
+                "xc_um",
+                "yc_um",
+                "r_um",
+                "rub_force_n",
+            ],
+            &[
+                &s.t_s,
+                &s.x_um,
+                &s.y_um,
+                &s.xc_um,
+                &s.yc_um,
+                &s.r_um,
+                &s.rub_force_n,
+            ],
+        )
+        .as_bytes(),
+    )?;
+    let from = run.steady_start();
+    let sx = amplitude_spectrum(&s.x_um[from..], run.sample_dt);
+    let sy = amplitude_spectrum(&s.y_um[from..], run.sample_dt);
+    let rotation_hz = speed / TAU;
+    let freq: Vec<f64> = (0..sx.amplitude.len())
+        .map(|k| k as f64 * sx.resolution_hz)
+        .collect();
+    let order: Vec<f64> = freq.iter().map(|f| f / rotation_hz).collect();
+    write_atomic(
+        &args.out.join("spectrum.csv"),
+        csv_columns(
+            &["freq_hz", "order", "amp_x_um", "amp_y_um"],
+            &[&freq, &order, &sx.amplitude, &sy.amplitude],
+        )
+        .as_bytes(),
+    )?;
+    let column = |i: usize| -> Vec<f64> { run.poincare.iter().map(|pt| pt[i]).collect() };
+    write_atomic(
+        &args.out.join("poincare.csv"),
+        csv_columns(
+            &["x_um", "y_um", "vx_mm_s", "vy_mm_s"],
+            &[&column(0), &column(1), &column(2), &column(3)],
+        )
+        .as_bytes(),
+    )?;
+    let st = run.equilibrium.summary();
+    let report = json!({
+        "program_version": env!("CARGO_PKG_VERSION"),
+        "status": run.status,
+        "speed_rad_s": speed,
+        "rpm": speed * 60.0 / TAU,
+        "rotation_hz": rotation_hz,
+        "ball_pass_hz": p.ball_pass_order() * rotation_hz,
+        "ball_pass_order": p.ball_pass_order(),
+        "t_end_s": t_end,
+        "steady_from_s": steady_from,
+        "sample_dt_s": run.sample_dt,
+        "samples_in_window": summary.samples_in_window,
+        "spectrum_resolution_hz": summary.spectrum_resolution_hz,
+        "p2p_x_um": summary.p2p_x_um,
+        "p2p_y_um": summary.p2p_y_um,
+        "peaks_x": summary.peaks_x,
+        "peaks_y": summary.peaks_y,
+        "rub_contact_fraction": summary.rub_contact_fraction,
+        "max_rub_force_n": summary.max_rub_force_n,
+        "r_max_um": summary.r_max_um,
+        "poincare_points": run.poincare.len(),
+        "static_disk_y_um": st.disk_y_um,
+        "static_equilibrium": st,
+        "integrator": run.stats,
+        "wall_time_s": elapsed,
+        "preset": args.model.preset,
+        "params": p,
+    });
+    write_atomic(
+        &args.out.join("summary.json"),
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    println!(
+        "{} at {speed:.3} rad/s ({:.1} rpm), {t_end} s in {elapsed:.2} s: status {:?}",
+        match config.method {
+            Method::Rkf45(_) => "rkf45",
+            Method::Rk4 { .. } => "rk4",
+        },
+        speed * 60.0 / TAU,
+        run.status
+    );
+    println!(
+        "steady window from {steady_from} s: p2p x {:.4} µm, y {:.4} µm; rub contact {:.1} %, max rub force {:.3} N",
+        summary.p2p_x_um,
+        summary.p2p_y_um,
+        100.0 * summary.rub_contact_fraction,
+        summary.max_rub_force_n
+    );
+    for (axis, peaks) in [("x", &summary.peaks_x), ("y", &summary.peaks_y)] {
+        let lines: Vec<String> = peaks
+            .iter()
+            .take(5)
+            .map(|pk| {
+                format!(
+                    "{:.2} Hz ({:.3}X) {:.3} µm",
+                    pk.freq_hz, pk.order, pk.amp_um
+                )
+            })
+            .collect();
+        println!("  strongest {axis} lines: {}", lines.join(", "));
+    }
+    println!("wrote {}", args.out.display());
+    if run.status != SolveStatus::Ok {
+        eprintln!(
+            "warning: the run stopped early (status {:?}); the files hold what was computed",
+            run.status
+        );
+    }
+    Ok(())
+}

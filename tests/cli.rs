@@ -1,0 +1,258 @@
+//! The command line end to end: outputs, and bad input to every command.
+
+use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir};
+use std::fs;
+
+#[test]
+fn simulate_writes_series_and_summary() {
+    let dir = tempdir();
+    let out = dir.path().join("run");
+    let o = rotorsweep(&[
+        "simulate",
+        "--rpm",
+        "300",
+        "--kt",
+        "2.5e6",
+        "--kr",
+        "2.5e7",
+        "--t-end",
+        "1.2",
+        "--steady-from",
+        "0.4",
+        "--out",
+        path_str(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let series = fs::read_to_string(out.join("series.csv")).unwrap();
+    assert!(series.starts_with("t_s,x_um,y_um"));
+    let rows = series.lines().count() - 1;
+    assert_eq!(
+        rows,
+        6 * 128 + 1,
+        "1.2 s at 5 rev/s, 128 samples per revolution"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "p2p_x_um",
+        "p2p_y_um",
+        "peaks_x",
+        "peaks_y",
+        "rub_contact_fraction",
+        "max_rub_force_n",
+        "static_disk_y_um",
+        "params",
+        "integrator",
+        "sample_dt_s",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(summary["status"], "ok");
+    assert_eq!(summary["integrator"]["method"], "rkf45");
+    assert!(summary["integrator"]["accepted"].as_u64().unwrap() > 100);
+    let peak = &summary["peaks_x"][0];
+    assert!(peak["freq_hz"].is_number() && peak["order"].is_number() && peak["amp_um"].is_number());
+    assert!((summary["static_disk_y_um"].as_f64().unwrap() + 158.23).abs() < 0.01);
+    // No temporary files left behind.
+    for entry in fs::read_dir(&out).unwrap() {
+        let name = entry.unwrap().file_name().into_string().unwrap();
+        assert!(!name.starts_with('.'), "left over {name}");
+    }
+}
+
+#[test]
+fn simulate_rk4_reports_its_step() {
+    let dir = tempdir();
+    let out = dir.path().join("rk4");
+    let o = rotorsweep(&[
+        "simulate",
+        "--speed",
+        "1000",
+        "--t-end",
+        "0.1",
+        "--method",
+        "rk4",
+        "--steps-per-rev",
+        "256",
+        "--precision",
+        "f32",
+        "--out",
+        path_str(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["integrator"]["method"], "rk4");
+    assert_eq!(summary["integrator"]["steps_per_rev"], 256);
+    assert_eq!(summary["integrator"]["precision"], "f32");
+}
+
+#[test]
+fn params_round_trip_through_a_file() {
+    let dir = tempdir();
+    let o = rotorsweep(&["params", "--preset", "fig6e"]);
+    assert!(o.status.success());
+    let file = dir.path().join("p.toml");
+    fs::write(&file, stdout(&o)).unwrap();
+    let back = rotorsweep(&["params", "--params", path_str(&file)]);
+    assert!(back.status.success(), "{}", stderr(&back));
+    // Same values (the comment line names the preset used).
+    let body = |s: String| s.lines().skip(1).collect::<Vec<_>>().join("\n");
+    assert_eq!(body(stdout(&back)), body(stdout(&o)));
+    assert!(stdout(&o).contains("kr = 125000000.0"));
+}
+
+#[test]
+fn modal_prints_the_section_5_row() {
+    let o = rotorsweep(&["modal", "--kt", "2.5e6"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    for needle in ["271.4", "275.2", "2357.5", "2418.9", "373.6 µs", "-158.231"] {
+        assert!(
+            text.contains(needle),
+            "modal output lacks {needle}:\n{text}"
+        );
+    }
+    let json = rotorsweep(&["modal", "--kt", "2.5e6", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
+    assert!((v["lambda_max_rad_s"].as_f64().unwrap() - 7574.0).abs() < 76.0);
+    assert_eq!(v["modes"].as_array().unwrap().len(), 16);
+}
+
+/// Runs a command that must fail: non-zero exit, the message names `needle`, and the
+/// output directory was not created.
+fn refused<S: AsRef<str>>(args: &[S], needle: &str) {
+    let dir = tempdir();
+    let out = dir.path().join("out");
+    let mut full: Vec<&str> = args.iter().map(|s| s.as_ref()).collect();
+    if full[0] == "simulate" {
+        full.extend(["--out", path_str(&out)]);
+    }
+    let o = rotorsweep(&full);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{full:?} succeeded");
+    assert!(
+        err.contains(needle),
+        "{full:?}: message {err:?} does not name {needle:?}"
+    );
+    assert!(!err.contains("panicked"), "{full:?} panicked: {err}");
+    assert!(!out.exists(), "{full:?} left {} behind", out.display());
+}
+
+/// `simulate --rpm 300 --t-end 1` plus `extra`.
+fn sim(extra: &[&str]) -> Vec<String> {
+    ["simulate", "--rpm", "300", "--t-end", "1"]
+        .iter()
+        .chain(extra)
+        .map(|s| s.to_string())
+        .collect()
+}
+
+#[test]
+fn bad_parameters_are_refused_by_every_command() {
+    let commands: [Vec<String>; 3] = [sim(&[]), vec!["modal".into()], vec!["params".into()]];
+    for cmd in &commands {
+        let with = |extra: &[&str]| -> Vec<String> {
+            cmd.iter()
+                .cloned()
+                .chain(extra.iter().map(|s| s.to_string()))
+                .collect()
+        };
+        refused(&with(&["--set", "kt=-1"]), "kt");
+        refused(&with(&["--set", "mrp=0"]), "mrp");
+        refused(&with(&["--set", "c=-5"]), "`c`");
+        refused(&with(&["--set", "delta=-1e-6"]), "delta");
+        refused(&with(&["--set", "f=nan"]), "`f`");
+        refused(&with(&["--set", "e=inf"]), "`e`");
+        refused(&with(&["--set", "Nb=0"]), "Nb");
+        refused(&with(&["--set", "friction_sign=2"]), "friction_sign");
+        refused(&with(&["--set", "gravity=maybe"]), "gravity");
+        refused(&with(&["--set", "rub_reference=sideways"]), "rub_reference");
+        refused(&with(&["--set", "ktt=1e6"]), "ktt");
+        refused(&with(&["--set", "kt"]), "KEY=VALUE");
+        refused(&with(&["--set", "kt=abc"]), "kt");
+        refused(&with(&["--preset", "fig9"]), "fig9");
+    }
+}
+
+#[test]
+fn bad_parameter_files_are_refused() {
+    let dir = tempdir();
+    let cases = [
+        ("unknown.toml", "ktX = 1.0\n", "ktX"),
+        ("type.toml", "kt = \"stiff\"\n", "kt"),
+        ("syntax.toml", "kt = = 3\n", "syntax.toml"),
+        ("negative.json", "{\"Cb\": -1.0}", "Cb"),
+        ("nb.toml", "Nb = 2.5\n", "Nb"),
+    ];
+    for (name, text, needle) in cases {
+        let file = dir.path().join(name);
+        fs::write(&file, text).unwrap();
+        for cmd in ["modal", "params"] {
+            refused(&[cmd, "--params", path_str(&file)], needle);
+        }
+        refused(&sim(&["--params", path_str(&file)]), needle);
+    }
+    refused(
+        &["modal", "--params", "/nonexistent/p.toml"],
+        "/nonexistent/p.toml",
+    );
+}
+
+#[test]
+fn bad_run_settings_are_refused() {
+    refused(&["simulate", "--rpm", "0", "--t-end", "1"], "--rpm");
+    refused(&["simulate", "--speed", "-3", "--t-end", "1"], "--speed");
+    refused(&["simulate", "--rpm", "300", "--t-end", "0.1"], "--t-end");
+    refused(
+        &[
+            "simulate",
+            "--rpm",
+            "300",
+            "--t-end",
+            "1",
+            "--steady-from",
+            "2",
+        ],
+        "--steady-from",
+    );
+    refused(
+        &["simulate", "--rpm", "300", "--t-end", "1", "--rtol", "0"],
+        "--rtol",
+    );
+    refused(
+        &[
+            "simulate",
+            "--speed",
+            "1000",
+            "--t-end",
+            "1",
+            "--method",
+            "rk4",
+            "--steps-per-rev",
+            "8",
+        ],
+        "stability limit",
+    );
+    refused(&["simulate", "--t-end", "1"], "--speed");
+    refused(&["modal", "--kt", "-2"], "kt");
+}
+
+#[test]
+fn a_file_as_output_directory_is_refused_and_kept() {
+    let dir = tempdir();
+    let file = dir.path().join("taken");
+    fs::write(&file, "keep me").unwrap();
+    let o = rotorsweep(&[
+        "simulate",
+        "--rpm",
+        "300",
+        "--t-end",
+        "1",
+        "--out",
+        path_str(&file),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("not a directory"), "{}", stderr(&o));
+    assert_eq!(fs::read_to_string(&file).unwrap(), "keep me");
+}

@@ -1,0 +1,167 @@
+//! Integrator accuracy: measured convergence orders, RKF45 against fine RK4, f32 against f64.
+
+use crate::common::{log_log_slope, params_kt};
+use rotorsweep::analysis::peak_to_peak;
+use rotorsweep::integrate::RK4;
+use rotorsweep::integrate::rkf45::{Rkf45Options, SolveStatus};
+use rotorsweep::integrate::tableau::low_storage_step;
+use rotorsweep::model::Params;
+use rotorsweep::simulate::{Method, Precision, Run, RunConfig, simulate};
+use std::f64::consts::TAU;
+
+/// A forced, damped linear oscillator integrated with the RK4 tableau to time 10.
+fn linear_oscillator(h: f64) -> [f64; 2] {
+    let (omega, zeta) = (3.0, 0.05);
+    let f = |t: f64, y: &[f64; 2]| {
+        [
+            y[1],
+            -omega * omega * y[0] - 2.0 * zeta * omega * y[1] + t.cos(),
+        ]
+    };
+    let steps = (10.0 / h).round() as usize;
+    let mut y = [1.0, 0.0];
+    for n in 0..steps {
+        let t = n as f64 * h;
+        low_storage_step(&RK4, h, &mut y, |i, yi| f(t + RK4.c[i] * h, yi));
+    }
+    y
+}
+
+#[test]
+fn rk4_is_fourth_order_on_a_smooth_linear_system() {
+    let reference = linear_oscillator(1e-4);
+    let hs = [0.08, 0.04, 0.02, 0.01];
+    let errors: Vec<f64> = hs
+        .iter()
+        .map(|&h| {
+            let y = linear_oscillator(h);
+            (y[0] - reference[0]).abs().max((y[1] - reference[1]).abs())
+        })
+        .collect();
+    let order = log_log_slope(&hs, &errors);
+    assert!(
+        (3.8..=4.2).contains(&order),
+        "order {order}, errors {errors:?}"
+    );
+}
+
+fn rk4_run(p: &Params, speed: f64, t_end: f64, n: u32, precision: Precision) -> Run {
+    let config = RunConfig {
+        speed,
+        t_end,
+        steady_from: 0.0,
+        method: Method::Rk4 {
+            steps_per_rev: n,
+            precision,
+        },
+        samples_per_rev: 64,
+    };
+    let run = simulate(p, &config).unwrap();
+    assert_eq!(run.status, SolveStatus::Ok);
+    run
+}
+
+/// Largest |a − b| over the common samples, relative to the p2p of `b`.
+fn waveform_error(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let max = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    max / peak_to_peak(b)
+}
+
+/// RK4 waveform errors of disk x over 0.25 s from static equilibrium, N = 64 … 512 steps
+/// per revolution, against N = 8192; returns (h, error) pairs.
+fn rk4_errors(kt: f64, kr: f64, speed: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut p = params_kt(kt);
+    p.kr = kr;
+    let t_end = 0.25;
+    let reference = rk4_run(&p, speed, t_end, 8192, Precision::F64);
+    let mut hs = Vec::new();
+    let mut errors = Vec::new();
+    for n in [64u32, 128, 256, 512] {
+        let run = rk4_run(&p, speed, t_end, n, Precision::F64);
+        hs.push(TAU / (speed * n as f64));
+        errors.push(waveform_error(&run.series.x_um, &reference.series.x_um));
+    }
+    (hs, errors)
+}
+
+#[test]
+fn rk4_is_about_second_order_on_the_contact_model() {
+    // model.md §8.2: the force law is non-smooth, so RK4 loses its fourth order. With
+    // intermittent rub (kt 2.5e6, kr 2.5e7, ω 1000: the transient touches the stator) the
+    // rub force has a kink at r = δ: order ≈ 2.
+    let (hs, errors) = rk4_errors(2.5e6, 2.5e7, 1000.0);
+    let order = log_log_slope(&hs, &errors);
+    assert!(
+        (1.5..=2.5).contains(&order),
+        "rub: order {order}, errors {errors:?}"
+    );
+    // Ball contacts alone (no rub): δ^{3/2} has an unbounded second derivative at contact
+    // onset; the order falls between 2 and 4.
+    let (hs, errors) = rk4_errors(2.5e6, 0.0, 1000.0);
+    let order = log_log_slope(&hs, &errors);
+    assert!(
+        (2.0..=3.5).contains(&order),
+        "no rub: order {order}, errors {errors:?}"
+    );
+    // Well inside the §8.2 bounds at the recommended steps (≤ 7.2e-4 at N = 64).
+    assert!(errors[0] < 7.2e-4 && errors[2] < 4.5e-5, "{errors:?}");
+}
+
+#[test]
+fn rkf45_agrees_with_fine_step_rk4() {
+    for (kt, kr, speed) in [(2.5e6, 2.5e7, 1000.0), (2.5e7, 1.25e8, 1500.0)] {
+        let mut p = params_kt(kt);
+        p.kr = kr;
+        let t_end = 0.25;
+        let fine = rk4_run(&p, speed, t_end, 8192, Precision::F64);
+        let config = RunConfig {
+            speed,
+            t_end,
+            steady_from: 0.0,
+            method: Method::Rkf45(Rkf45Options {
+                rtol: 1e-11,
+                atol: 1e-11,
+                ..Rkf45Options::default()
+            }),
+            samples_per_rev: 64,
+        };
+        let adaptive = simulate(&p, &config).unwrap();
+        assert_eq!(adaptive.status, SolveStatus::Ok);
+        // RK4 covers whole revolutions only; compare the common samples.
+        let m = fine.series.x_um.len().min(adaptive.series.x_um.len());
+        assert!(m > 2000);
+        let err = waveform_error(&adaptive.series.x_um[..m], &fine.series.x_um[..m]);
+        assert!(
+            err < 1e-5,
+            "kt {kt}: RKF45 vs RK4 N=8192 waveform error {err}"
+        );
+        for (a, b) in adaptive.series.t_s[..m].iter().zip(&fine.series.t_s[..m]) {
+            assert!((a - b).abs() < 1e-12, "sample times {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn float32_with_integer_phases_tracks_float64_over_150_revolutions() {
+    // model.md §8.3: with the phase from integer counters, f32 stays within ~1e-6 of p2p.
+    let mut rub = params_kt(2.5e7);
+    rub.kr = 1.25e8;
+    let mut no_rub = params_kt(2.5e6);
+    no_rub.kr = 0.0;
+    for (p, speed, expect_rub) in [(no_rub, 1000.0, false), (rub, 1500.0, true)] {
+        let t_end = 150.0 * TAU / speed;
+        let a = rk4_run(&p, speed, t_end, 256, Precision::F32);
+        let b = rk4_run(&p, speed, t_end, 256, Precision::F64);
+        let err = waveform_error(&a.series.x_um, &b.series.x_um);
+        assert!(err < 1e-5, "speed {speed}: f32 vs f64 {err}");
+        let touches = b.series.rub_force_n.iter().any(|&f| f > 0.0);
+        assert_eq!(
+            touches, expect_rub,
+            "the rub case rubs, the other has no rub"
+        );
+    }
+}

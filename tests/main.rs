@@ -1,0 +1,9 @@
+//! All integration tests, compiled as one binary.
+
+mod cli;
+mod common;
+mod forces;
+mod integrators;
+mod modal;
+mod physics;
+mod statics;
