@@ -10,3 +10,5 @@ pub mod integrate;
 pub mod io;
 pub mod model;
 pub mod simulate;
+pub mod gpu;
+pub mod sweep;

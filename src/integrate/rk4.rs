@@ -4,7 +4,7 @@
 use super::tableau::{RK4, low_storage_step};
 
 const _: () = assert!(RK4.is_subdiagonal());
-use crate::model::phase::HalfStepRotation;
+use crate::model::phase::{CageHalfStep, RotorTable};
 use crate::model::rhs::rhs;
 use crate::model::{Coeffs, NY, PhaseClock, Real};
 
@@ -18,25 +18,28 @@ pub struct Rk4<T> {
     pub clock: PhaseClock,
     /// Step in scaled time, 2π/N.
     pub h: T,
-    pub half: HalfStepRotation<T>,
+    pub rotor: RotorTable<T>,
+    pub cage_half: CageHalfStep<T>,
 }
 
 impl<T: Real> Rk4<T> {
     pub fn new(coeffs: Coeffs<T>, clock: PhaseClock) -> Self {
         let h = T::from_f64(std::f64::consts::TAU / clock.steps_per_rev as f64);
-        let half = clock.half_step_rotation();
         Rk4 {
             coeffs,
             clock,
             h,
-            half,
+            rotor: RotorTable::new(clock.steps_per_rev).cast(),
+            cage_half: clock.cage_half_step(),
         }
     }
 
     /// Advances `y` by step `step` (0 ≤ step < N) of revolution `rev`.
     #[inline(always)]
     pub fn step(&self, rev: u32, step: u32, y: &mut [T; NY]) {
-        let phases = self.clock.stage_phases(rev, step, &self.half);
+        let phases = self
+            .clock
+            .stage_phases(&self.rotor, &self.cage_half, rev, step);
         low_storage_step(&RK4, self.h, y, |i, yi| {
             let mut dy = [T::zero(); NY];
             rhs(

@@ -3,13 +3,13 @@
 //! Absolute time is never carried in floating point. A fixed-step integrator counts
 //! revolutions and half steps within the revolution; the angles follow from integers:
 //!
-//! * rotor angle `π·j/N` at half step `j` of `N` steps per revolution, reduced to a quadrant
-//!   in integer arithmetic, so the reduction is exact;
+//! * rotor angle `π·j/N` at half step `j` of `N` steps per revolution, from a table of the
+//!   2N + 1 values (the same every revolution);
 //! * cage angle as a 32-bit fixed-point fraction of a turn,
 //!   `ψ = ψ0 + rev·Δψ_rev + j·Δψ_half (mod 2³²)`: wrapping integer arithmetic, identical on
 //!   the CPU and in WGSL.
 //!
-//! (cos, sin) come from a polynomial on the reduced angle, not from `cos`/`sin` builtins:
+//! The cage (cos, sin) come from a polynomial on the reduced angle, not from builtins:
 //! f64 transcendentals are wrong on lavapipe (wgpu-notes.md), and the CPU twin must compute
 //! exactly what the shader computes. Keep in sync with `shaders/phase.wgsl`.
 
@@ -138,50 +138,48 @@ impl PhaseClock {
 
     /// The phase at half step `half` (0 ≤ half ≤ 2N) of revolution `rev`.
     #[inline(always)]
-    pub fn phase<T: Real>(&self, rev: u32, half: u32) -> Phase<T> {
-        let n = self.steps_per_rev;
-        // Rotor: angle = π·half/N = (2·half)·π/(2N); quadrant = round(2·half / N).
-        let m = 2 * half;
-        let quadrant = (m + n / 2) / n;
-        let residual = m as i64 - (quadrant * n) as i64;
-        let r = T::from_f64(residual as f64) * T::from_f64(std::f64::consts::FRAC_PI_2 / n as f64);
-        let (rotor_cos, rotor_sin) = sincos_quadrant(quadrant, r);
+    pub fn phase<T: Real>(&self, rotor: &RotorTable<T>, rev: u32, half: u32) -> Phase<T> {
         let (cage_cos, cage_sin) = cage_sincos(self.cage_fixed(rev, half));
         Phase {
-            rotor_cos,
-            rotor_sin,
+            rotor_cos: rotor.cos[half as usize],
+            rotor_sin: rotor.sin[half as usize],
             cage_cos,
             cage_sin,
         }
     }
 
     /// The phases at the three distinct RK4 stage times of step `step` of revolution `rev`
-    /// (half steps 2·step, 2·step + 1, 2·step + 2). The first comes from the integers; the
-    /// other two rotate it by the exact half-step increments, so nothing accumulates from
-    /// one step to the next.
+    /// (half steps 2·step, 2·step + 1, 2·step + 2). The rotor angles come from the table;
+    /// the cage angle at 2·step from the integers, the other two rotate it by the exact
+    /// half-step increment, so nothing accumulates from one step to the next.
     #[inline(always)]
     pub fn stage_phases<T: Real>(
         &self,
+        rotor: &RotorTable<T>,
+        cage_half: &CageHalfStep<T>,
         rev: u32,
         step: u32,
-        half: &HalfStepRotation<T>,
     ) -> [Phase<T>; 3] {
-        let p0 = self.phase::<T>(rev, 2 * step);
-        let p1 = half.advance(&p0);
-        let p2 = half.advance(&p1);
-        [p0, p1, p2]
+        let h = 2 * step as usize;
+        let (c0, s0) = cage_sincos(self.cage_fixed(rev, 2 * step));
+        let (c1, s1) = cage_half.rotate(c0, s0);
+        let (c2, s2) = cage_half.rotate(c1, s1);
+        let phase = |k: usize, cage_cos: T, cage_sin: T| Phase {
+            rotor_cos: rotor.cos[h + k],
+            rotor_sin: rotor.sin[h + k],
+            cage_cos,
+            cage_sin,
+        };
+        [phase(0, c0, s0), phase(1, c1, s1), phase(2, c2, s2)]
     }
 
-    /// The rotations by one half step of the rotor and cage angles.
-    pub fn half_step_rotation<T: Real>(&self) -> HalfStepRotation<T> {
-        let rotor = std::f64::consts::PI / self.steps_per_rev as f64;
+    /// The rotation of the cage angle by one half step.
+    pub fn cage_half_step<T: Real>(&self) -> CageHalfStep<T> {
         let increment = self.cage_per_half;
         let cage = (increment.high as f64 + increment.low16 as f64 / 65536.0) * RAD_PER_FIXED;
-        HalfStepRotation {
-            rotor_cos: T::from_f64(rotor.cos()),
-            rotor_sin: T::from_f64(rotor.sin()),
-            cage_cos: T::from_f64(cage.cos()),
-            cage_sin: T::from_f64(cage.sin()),
+        CageHalfStep {
+            cos: T::from_f64(cage.cos()),
+            sin: T::from_f64(cage.sin()),
         }
     }
 
@@ -194,24 +192,48 @@ impl PhaseClock {
     }
 }
 
-/// Rotations of the rotor and cage angles by one half step, as (cos, sin) pairs.
+/// The rotation of the cage angle by one half step, as (cos, sin).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HalfStepRotation<T> {
-    pub rotor_cos: T,
-    pub rotor_sin: T,
-    pub cage_cos: T,
-    pub cage_sin: T,
+pub struct CageHalfStep<T> {
+    pub cos: T,
+    pub sin: T,
 }
 
-impl<T: Real> HalfStepRotation<T> {
-    /// The phase half a step later.
+impl<T: Real> CageHalfStep<T> {
+    /// (cos, sin) of the angle half a step later.
     #[inline(always)]
-    pub fn advance(&self, p: &Phase<T>) -> Phase<T> {
-        Phase {
-            rotor_cos: p.rotor_cos * self.rotor_cos - p.rotor_sin * self.rotor_sin,
-            rotor_sin: p.rotor_sin * self.rotor_cos + p.rotor_cos * self.rotor_sin,
-            cage_cos: p.cage_cos * self.cage_cos - p.cage_sin * self.cage_sin,
-            cage_sin: p.cage_sin * self.cage_cos + p.cage_cos * self.cage_sin,
+    pub fn rotate(&self, c: T, s: T) -> (T, T) {
+        (c * self.cos - s * self.sin, s * self.cos + c * self.sin)
+    }
+}
+
+/// The rotor angle πj/N at every half step j = 0 … 2N of a revolution, as (cos, sin): the
+/// same for every revolution, computed once in f64 and shared by all instances.
+/// Keep in sync with the `rotor` buffer of `shaders/common.wgsl`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RotorTable<T> {
+    pub cos: Vec<T>,
+    pub sin: Vec<T>,
+}
+
+impl RotorTable<f64> {
+    pub fn new(steps_per_rev: u32) -> Self {
+        let angle = |j: u32| std::f64::consts::PI * j as f64 / steps_per_rev as f64;
+        RotorTable {
+            cos: (0..=2 * steps_per_rev).map(|j| angle(j).cos()).collect(),
+            sin: (0..=2 * steps_per_rev).map(|j| angle(j).sin()).collect(),
+        }
+    }
+}
+
+impl<T: Real> RotorTable<T> {
+    pub fn cast<U: Real>(&self) -> RotorTable<U>
+    where
+        T: Into<f64>,
+    {
+        RotorTable {
+            cos: self.cos.iter().map(|&x| U::from_f64(x.into())).collect(),
+            sin: self.sin.iter().map(|&x| U::from_f64(x.into())).collect(),
         }
     }
 }
@@ -261,6 +283,7 @@ mod tests {
             ..Params::default()
         };
         let clock = PhaseClock::new(&p, 300);
+        let table = RotorTable::new(300);
         for (rev, half) in [
             (0, 0),
             (0, 1),
@@ -272,7 +295,7 @@ mod tests {
         ] {
             let tau = std::f64::consts::TAU * (rev as f64 + half as f64 / 600.0);
             let exact = phase_at_tau(&p, tau);
-            let got: Phase<f64> = clock.phase(rev, half);
+            let got: Phase<f64> = clock.phase(&table, rev, half);
             for (a, b) in [
                 (got.rotor_cos, exact.rotor_cos),
                 (got.rotor_sin, exact.rotor_sin),

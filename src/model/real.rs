@@ -22,6 +22,8 @@ pub trait Real:
     fn sqrt(self) -> Self;
     /// `max(self, other)`; for duals the derivative of the larger argument.
     fn max(self, other: Self) -> Self;
+    /// `min(self, other)`, the counterpart of [`Real::max`].
+    fn min(self, other: Self) -> Self;
     fn abs(self) -> Self;
     /// `self` with the sign of `sign`.
     fn copysign(self, sign: Self) -> Self;
@@ -38,6 +40,10 @@ pub trait Real:
 }
 
 impl Real for f64 {
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        if self < other { self } else { other }
+    }
     #[inline(always)]
     fn abs(self) -> Self {
         f64::abs(self)
@@ -63,6 +69,10 @@ impl Real for f64 {
 }
 
 impl Real for f32 {
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        if self < other { self } else { other }
+    }
     #[inline(always)]
     fn abs(self) -> Self {
         f32::abs(self)
@@ -177,6 +187,9 @@ impl SubAssign for Dual {
 }
 
 impl Real for Dual {
+    fn min(self, other: Self) -> Self {
+        if self.value < other.value { self } else { other }
+    }
     fn abs(self) -> Self {
         if self.value < 0.0 { -self } else { self }
     }

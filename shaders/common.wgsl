@@ -1,0 +1,88 @@
+// Shared structs and bindings of the sweep kernels.
+// `real` is f32 or f64: the host prepends `alias real = …;` (src/gpu/shader.rs).
+// Keep every struct in sync with src/gpu/layout.rs (checked by tests/gpu_layout.rs).
+
+// Settings of one dispatch (uniform).
+struct Run {
+    step0: u32,           // first global step (rev·N + step) of this chunk
+    steps: u32,           // steps in this chunk
+    steps_per_rev: u32,   // N
+    transient_revs: u32,  // revolutions before observables accumulate
+    sampled_revs: u32,    // revolutions observed
+    series_every: u32,    // steps between series samples (0: no series)
+    series_per_rev: u32,  // series samples per revolution
+    count: u32,           // instances in this batch
+}
+
+// Per-instance coefficients: src/model/rhs.rs `Coeffs` in the deviation scaling,
+// plus the cage half-step rotation. Forces are in newtons.
+struct Coeffs {
+    inv_mass: array<real, 8>,
+    k: real,
+    kt: array<real, 4>,
+    kf: array<real, 4>,
+    kc: array<real, 2>,
+    c: real,
+    crb: real,
+    ct: array<real, 4>,
+    cf: array<real, 4>,
+    cc: array<real, 2>,
+    hertz: real,
+    r0: real,
+    bearing_offset: array<real, 4>,
+    kr: real,
+    delta: real,
+    friction: real,
+    rub_offset: array<real, 2>,
+    unbalance: real,
+    bias: array<real, 16>,
+    cage_half_cos: real,
+    cage_half_sin: real,
+}
+
+// Per-instance integer clock: src/model/phase.rs `PhaseClock` (cage phase in fixed point).
+struct Clock {
+    cage0: u32,
+    rev_high: u32,
+    rev_low16: u32,
+    half_high: u32,
+    half_low16: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+// Values shared by every instance of a batch.
+struct Globals {
+    h: real,               // step in scaled time, 2π/N
+    diverge: real,         // |u| bound [µm]
+    _pad0: real,
+    _pad1: real,
+    ball_cos: array<real, 64>, // ball directions in the cage frame (src/model/rhs.rs `Balls`)
+    ball_sin: array<real, 64>,
+}
+
+// Ball directions stored (Nb/2 when paired) and whether they stand for opposite pairs.
+override BALL_DIRECTIONS: u32 = 4u;
+override BALLS_PAIRED: bool = true;
+
+@group(0) @binding(0) var<uniform> run: Run;
+@group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;
+@group(0) @binding(2) var<storage, read> clocks: array<Clock>;
+@group(0) @binding(3) var<storage, read> globals: Globals;
+// 32 states per instance, resident across dispatches.
+@group(0) @binding(4) var<storage, read_write> state: array<real>;
+// 6 per instance: x min, x max, y min, y max, r max, rub force max.
+@group(0) @binding(5) var<storage, read_write> obs_real: array<real>;
+// 5 per instance: status (0 ok, 1 nonfinite, 2 diverged), contact steps, fail rev,
+// fail step, steps done (checked by the host: some drivers cut long invocations short).
+@group(0) @binding(6) var<storage, read_write> obs_u32: array<u32>;
+// sampled_revs × (u_x, u_y, w_x, w_y) per instance.
+@group(0) @binding(7) var<storage, read_write> poincare: array<real>;
+// sampled_revs × series_per_rev × (u_x, u_y) per instance (one element when off).
+@group(0) @binding(8) var<storage, read_write> series: array<real>;
+// (cos, sin) of the rotor angle πj/N at half steps j = 0 … 2N (src/model/phase.rs RotorTable).
+@group(0) @binding(9) var<storage, read> rotor: array<vec2<real>>;
+
+var<private> C: Coeffs;
+var<private> K: Clock;

@@ -1,0 +1,204 @@
+// Fixed-step RK4 with on-device observables: the twin of src/integrate/rk4.rs and
+// src/sweep/cpu.rs. One instance per invocation.
+
+// RK4 as a subdiagonal tableau, low-storage (tableau.rs `low_storage_step`):
+// y_i = y + h a_{i,i−1} k_{i−1}; y_new = y + h Σ b_i k_i.
+fn rk4_step(y0: State, rev: u32, step: u32) -> State {
+    let h = globals.h;
+    // The three stage phases (PhaseClock::stage_phases).
+    let j = 2u * step;
+    let c0 = cage_at(rev, j);
+    let c1 = cage_rotate(c0);
+    let c2 = cage_rotate(c1);
+    let r0 = rotor[j];
+    let r1 = rotor[j + 1u];
+    let r2 = rotor[j + 2u];
+    let p0 = Phase(r0.x, r0.y, c0.x, c0.y);
+    let p1 = Phase(r1.x, r1.y, c1.x, c1.y);
+    let p2 = Phase(r2.x, r2.y, c2.x, c2.y);
+    let b0 = h * real(1.0 / 6.0);
+    let b1 = h * real(1.0 / 3.0);
+    let a1 = h * real(0.5);
+    var k = rhs(y0, p0);
+    var acc = axpy(b0, k, y0);
+    k = rhs(axpy(a1, k, y0), p1);
+    acc = axpy(b1, k, acc);
+    k = rhs(axpy(a1, k, y0), p1);
+    acc = axpy(b1, k, acc);
+    k = rhs(axpy(h, k, y0), p2);
+    return axpy(b0, k, acc);
+}
+
+// 0 while every deviation is finite and within the bound; else 1 (non-finite) or 2.
+// NaN is caught through a sum (max() drops NaN on some adapters).
+fn failure(s: State) -> u32 {
+    let m = max(max(max(abs(s.disk), abs(s.rot_r)), max(abs(s.rot_l), abs(s.outer_r))),
+        max(max(abs(s.outer_l), abs(s.house_r)), max(abs(s.house_l), abs(s.stator))));
+    let t = s.disk + s.rot_r + s.rot_l + s.outer_r + s.outer_l + s.house_r + s.house_l + s.stator;
+    let bound = globals.diverge;
+    if (t.x != t.x || t.y != t.y || !(m.x <= bound * real(1e30) && m.y <= bound * real(1e30))) {
+        return 1u;
+    }
+    if (m.x > bound || m.y > bound) {
+        return 2u;
+    }
+    return 0u;
+}
+
+fn pair_at(base: u32) -> vec2<real> {
+    return vec2<real>(state[base], state[base + 1u]);
+}
+
+fn load_state(i: u32) -> State {
+    let b = 32u * i;
+    return State(
+        pair_at(b), pair_at(b + 2u), pair_at(b + 4u), pair_at(b + 6u),
+        pair_at(b + 8u), pair_at(b + 10u), pair_at(b + 12u), pair_at(b + 14u),
+        pair_at(b + 16u), pair_at(b + 18u), pair_at(b + 20u), pair_at(b + 22u),
+        pair_at(b + 24u), pair_at(b + 26u), pair_at(b + 28u), pair_at(b + 30u),
+    );
+}
+
+fn store_pair(base: u32, v: vec2<real>) {
+    state[base] = v.x;
+    state[base + 1u] = v.y;
+}
+
+fn store_state(i: u32, s: State) {
+    let b = 32u * i;
+    store_pair(b, s.disk);
+    store_pair(b + 2u, s.rot_r);
+    store_pair(b + 4u, s.rot_l);
+    store_pair(b + 6u, s.outer_r);
+    store_pair(b + 8u, s.outer_l);
+    store_pair(b + 10u, s.house_r);
+    store_pair(b + 12u, s.house_l);
+    store_pair(b + 14u, s.stator);
+    store_pair(b + 16u, s.v_disk);
+    store_pair(b + 18u, s.v_rot_r);
+    store_pair(b + 20u, s.v_rot_l);
+    store_pair(b + 22u, s.v_outer_r);
+    store_pair(b + 24u, s.v_outer_l);
+    store_pair(b + 26u, s.v_house_r);
+    store_pair(b + 28u, s.v_house_l);
+    store_pair(b + 30u, s.v_stator);
+}
+
+@compute @workgroup_size(64)
+fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= run.count) {
+        return;
+    }
+    if (obs_u32[5u * i] != 0u) {
+        return; // failed earlier: this instance has stopped
+    }
+    C = coeffs[i];
+    K = clocks[i];
+    var y = load_state(i);
+    var x_min = obs_real[6u * i];
+    var x_max = obs_real[6u * i + 1u];
+    var y_min = obs_real[6u * i + 2u];
+    var y_max = obs_real[6u * i + 3u];
+    var r_max = obs_real[6u * i + 4u];
+    var force_max = obs_real[6u * i + 5u];
+    var contact = obs_u32[5u * i + 1u];
+    var done = obs_u32[5u * i + 4u];
+    var status = 0u;
+    var fail_rev = 0u;
+    var fail_step = 0u;
+    let n = run.steps_per_rev;
+    // Global steps [run.step0, run.step0 + run.steps), in spans that end at a revolution's
+    // end or the chunk's; a chunk may end mid-revolution. The failure check runs at each
+    // revolution's end, so it does not depend on where chunks end.
+    var rev = run.step0 / n;
+    var step = run.step0 % n;
+    var left = run.steps;
+    while (left > 0u) {
+        let span = min(n - step, left);
+        if (rev < run.transient_revs) {
+            for (var s = 0u; s < span; s++) {
+                y = rk4_step(y, rev, step + s);
+            }
+        } else {
+            let sampled = rev - run.transient_revs;
+            for (var s = 0u; s < span; s++) {
+                let st = step + s;
+                y = rk4_step(y, rev, st);
+                x_min = min(x_min, y.disk.x);
+                x_max = max(x_max, y.disk.x);
+                y_min = min(y_min, y.disk.y);
+                y_max = max(y_max, y.disk.y);
+                let gap = y.disk - y.stator + vec2<real>(C.rub_offset[0], C.rub_offset[1]);
+                let r = sqrt(gap.x * gap.x + gap.y * gap.y);
+                r_max = max(r_max, r);
+                if (r > C.delta && C.kr > real(0.0)) {
+                    contact += 1u;
+                    force_max = max(force_max, C.kr * (r - C.delta));
+                }
+                if (run.series_every != 0u && (st + 1u) % run.series_every == 0u) {
+                    let k = (i * run.sampled_revs + sampled) * run.series_per_rev
+                        + (st + 1u) / run.series_every - 1u;
+                    series[2u * k] = y.disk.x;
+                    series[2u * k + 1u] = y.disk.y;
+                }
+            }
+        }
+        done += span;
+        left -= span;
+        step += span;
+        if (step == n) {
+            status = failure(y);
+            if (status != 0u) {
+                fail_rev = rev;
+                fail_step = n;
+                break;
+            }
+            if (rev >= run.transient_revs) {
+                let p = 4u * (i * run.sampled_revs + rev - run.transient_revs);
+                poincare[p] = y.disk.x;
+                poincare[p + 1u] = y.disk.y;
+                poincare[p + 2u] = y.v_disk.x;
+                poincare[p + 3u] = y.v_disk.y;
+            }
+            step = 0u;
+            rev += 1u;
+        }
+    }
+    store_state(i, y);
+    obs_real[6u * i] = x_min;
+    obs_real[6u * i + 1u] = x_max;
+    obs_real[6u * i + 2u] = y_min;
+    obs_real[6u * i + 3u] = y_max;
+    obs_real[6u * i + 4u] = r_max;
+    obs_real[6u * i + 5u] = force_max;
+    obs_u32[5u * i] = status;
+    obs_u32[5u * i + 1u] = contact;
+    obs_u32[5u * i + 2u] = fail_rev;
+    obs_u32[5u * i + 3u] = fail_step;
+    obs_u32[5u * i + 4u] = done;
+}
+
+// The right-hand side once per instance at (rev, half) = (run.step0, run.steps), from
+// `state`, into `series` (32 per instance): the probe that tests compare with the CPU.
+@compute @workgroup_size(64)
+fn probe_rhs(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= run.count) {
+        return;
+    }
+    C = coeffs[i];
+    K = clocks[i];
+    let dy = rhs(load_state(i), phase_at(run.step0, run.steps));
+    // Write through the state layout into `series`.
+    let b = 32u * i;
+    let v = array<vec2<real>, 16>(
+        dy.disk, dy.rot_r, dy.rot_l, dy.outer_r, dy.outer_l, dy.house_r, dy.house_l, dy.stator,
+        dy.v_disk, dy.v_rot_r, dy.v_rot_l, dy.v_outer_r, dy.v_outer_l, dy.v_house_r,
+        dy.v_house_l, dy.v_stator,
+    );
+    for (var j = 0u; j < 16u; j++) {
+        series[b + 2u * j] = v[j].x;
+        series[b + 2u * j + 1u] = v[j].y;
+    }
+}

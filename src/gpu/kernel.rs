@@ -1,0 +1,651 @@
+//! The GPU backend: pipelines, device-resident buffers, the chunked dispatch loop, readback.
+
+use super::context::GpuContext;
+use super::layout::{
+    COEFF_LEN, GLOBALS_LEN, GpuClock, GpuReal, GpuRun, OBS_REALS, OBS_U32S, pack_coeffs,
+    pack_globals, pack_rotor,
+};
+use crate::model::phase::RotorTable;
+use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
+use crate::model::rhs::{DIVERGE_UM, NY};
+use crate::simulate::Precision;
+use crate::sweep::batch::{Backend, BackendInfo, Batch, InstanceResult, OBS_INIT, Status};
+use anyhow::{Context, Result, anyhow, bail};
+use std::time::{Duration, Instant};
+
+/// Wall time one submit aims at: long enough to hide the ≈ 0.2 ms submit round trip, short
+/// enough for responsive progress and to stay clear of OS GPU watchdogs.
+const TARGET_SUBMIT: Duration = Duration::from_millis(200);
+
+/// Steps per dispatch on software adapters. llvmpipe/lavapipe stop any shader loop after
+/// 65535 iterations in all per invocation (a step runs ≈ 100 inner-loop iterations), so
+/// one invocation must not run much over 600 steps; the kernel counts the steps it did and
+/// [`GpuBackend`] refuses results with a shortfall, whatever the driver.
+const SOFTWARE_STEPS_PER_DISPATCH: u32 = 256;
+/// Steps per dispatch on other adapters.
+const HARDWARE_STEPS_PER_DISPATCH: u32 = 2048;
+/// Dispatches encoded into one submit at most (one uniform slot each).
+const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
+/// Byte stride of the uniform slots (the largest min_uniform_buffer_offset_alignment).
+const RUN_SLOT: u64 = 256;
+
+/// Bytes each instance needs on the device, per buffer, in `precision`.
+pub fn bytes_per_instance(precision: Precision, sampled_revs: u32, series_len: usize) -> [u64; 7] {
+    let r = match precision {
+        Precision::F32 => 4,
+        Precision::F64 => 8,
+    };
+    [
+        COEFF_LEN as u64 * r,
+        std::mem::size_of::<GpuClock>() as u64,
+        NY as u64 * r,
+        OBS_REALS as u64 * r,
+        OBS_U32S as u64 * 4,
+        4 * sampled_revs as u64 * r,
+        2 * series_len as u64 * r,
+    ]
+}
+
+/// The largest batch the device limits allow: every per-instance buffer within the largest
+/// storage binding, the whole batch within `memory_budget` bytes, the dispatch within the
+/// workgroup-count limit.
+pub fn max_batch(
+    limits: &wgpu::Limits,
+    precision: Precision,
+    sampled_revs: u32,
+    series_len: usize,
+    memory_budget: u64,
+) -> usize {
+    let per = bytes_per_instance(precision, sampled_revs, series_len);
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let by_binding = per
+        .iter()
+        .filter(|&&b| b > 0)
+        .map(|&b| binding / b)
+        .min()
+        .unwrap_or(u64::MAX);
+    let total: u64 = per.iter().sum::<u64>() * 2; // device buffers + readback
+    let by_budget = memory_budget / total.max(1);
+    let by_dispatch = limits.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64;
+    by_binding.min(by_budget).min(by_dispatch).max(1) as usize
+}
+
+struct Pipelines {
+    ball_key: (u32, bool),
+    layout: wgpu::BindGroupLayout,
+    integrate: wgpu::ComputePipeline,
+    probe: wgpu::ComputePipeline,
+}
+
+struct Buffers {
+    capacity: usize,
+    sampled_revs: u32,
+    series_len: usize,
+    run: wgpu::Buffer,
+    coeffs: wgpu::Buffer,
+    clocks: wgpu::Buffer,
+    globals: wgpu::Buffer,
+    state: wgpu::Buffer,
+    obs_real: wgpu::Buffer,
+    obs_u32: wgpu::Buffer,
+    poincare: wgpu::Buffer,
+    series: wgpu::Buffer,
+    rotor: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    steps_per_rev: u32,
+}
+
+/// Runs batches with the WGSL RK4 kernel on one adapter.
+pub struct GpuBackend {
+    pub ctx: GpuContext,
+    pub precision: Precision,
+    module: wgpu::ShaderModule,
+    pipelines: Option<Pipelines>,
+    buffers: Option<Buffers>,
+    /// Dispatches per submit, adapted to [`TARGET_SUBMIT`] (results do not depend on it).
+    dispatches_per_submit: u32,
+}
+
+impl GpuBackend {
+    pub fn new(ctx: GpuContext, precision: Precision) -> Result<Self> {
+        let source = sweep_source(precision);
+        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        // Trusted: every loop in the kernels has a bound set by the host (revolutions,
+        // steps per revolution, ball count); naga's forced loop bounding costs 2.3× on lavapipe.
+        let module = unsafe {
+            ctx.device.create_shader_module_trusted(
+                wgpu::ShaderModuleDescriptor {
+                    label: Some("rotorsweep sweep kernels"),
+                    source: wgpu::ShaderSource::Wgsl(source.into()),
+                },
+                wgpu::ShaderRuntimeChecks {
+                    bounds_checks: true,
+                    force_loop_bounding: false,
+                    ..wgpu::ShaderRuntimeChecks::checked()
+                },
+            )
+        };
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            bail!("the sweep kernels failed shader validation: {e}");
+        }
+        Ok(GpuBackend {
+            ctx,
+            precision,
+            module,
+            pipelines: None,
+            buffers: None,
+            dispatches_per_submit: 1,
+        })
+    }
+
+    /// The backend's name in outputs: `gpu-vulkan`, `gpu-gl`, …
+    pub fn name(&self) -> String {
+        format!("gpu-{}", self.ctx.adapter.backend)
+    }
+
+    fn check_device(&self) -> Result<()> {
+        match self.ctx.take_error() {
+            Some(e) => Err(anyhow!("GPU error on {:?}: {e}", self.ctx.adapter.name)),
+            None => Ok(()),
+        }
+    }
+
+    fn pipelines(&mut self, ball_directions: u32, paired: bool) -> Result<()> {
+        if self
+            .pipelines
+            .as_ref()
+            .is_some_and(|p| p.ball_key == (ball_directions, paired))
+        {
+            return Ok(());
+        }
+        let device = &self.ctx.device;
+        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let mut entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: true,
+                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuRun>() as u64),
+            },
+            count: None,
+        }];
+        entries.extend((1..=3).map(|b| storage(b, true)));
+        entries.extend((4..=8).map(|b| storage(b, false)));
+        entries.push(storage(9, true));
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("rotorsweep sweep"),
+            entries: &entries,
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("rotorsweep sweep"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let constants = [
+            ("BALL_DIRECTIONS", ball_directions as f64),
+            ("BALLS_PAIRED", if paired { 1.0 } else { 0.0 }),
+        ];
+        let make = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &self.module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    zero_initialize_workgroup_memory: false,
+                },
+                cache: None,
+            })
+        };
+        let integrate = make(INTEGRATE_ENTRY);
+        let probe = make(PROBE_ENTRY);
+        self.check_device()
+            .context("the sweep kernels failed to compile")?;
+        self.pipelines = Some(Pipelines {
+            ball_key: (ball_directions, paired),
+            layout,
+            integrate,
+            probe,
+        });
+        self.buffers = None;
+        Ok(())
+    }
+
+    fn buffers(&mut self, count: usize, integ: &crate::sweep::Integration) {
+        let (sampled_revs, series_len) = (integ.sampled_revs, integ.series_len());
+        let fits = self.buffers.as_ref().is_some_and(|b| {
+            b.capacity >= count
+                && b.sampled_revs == sampled_revs
+                && b.series_len == series_len
+                && b.steps_per_rev == integ.steps_per_rev
+        });
+        if fits {
+            return;
+        }
+        let device = &self.ctx.device;
+        let per = bytes_per_instance(self.precision, sampled_revs, series_len);
+        let real = per[2] / NY as u64;
+        let make = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16).next_multiple_of(4),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        let n = count as u64;
+        let storage_in = U::STORAGE | U::COPY_DST;
+        let storage_out = U::STORAGE | U::COPY_DST | U::COPY_SRC;
+        // The probe writes 32 reals per instance into `series`.
+        let series_size = (per[6] * n).max(NY as u64 * real * n);
+        let run = make(
+            "run",
+            RUN_SLOT * MAX_DISPATCHES_PER_SUBMIT as u64,
+            U::UNIFORM | U::COPY_DST,
+        );
+        let coeffs = make("coeffs", per[0] * n, storage_in);
+        let clocks = make("clocks", per[1] * n, storage_in);
+        let globals = make("globals", GLOBALS_LEN as u64 * real, storage_in);
+        let state = make("state", per[2] * n, storage_out);
+        let obs_real = make("obs_real", per[3] * n, storage_out);
+        let obs_u32 = make("obs_u32", per[4] * n, storage_out);
+        let poincare = make("poincare", per[5] * n, storage_out);
+        let series = make("series", series_size, storage_out);
+        let rotor = make(
+            "rotor",
+            2 * (2 * integ.steps_per_rev as u64 + 1) * real,
+            storage_in,
+        );
+        let readback_size = (per[3] + per[4] + per[5]) * n + series_size;
+        let readback = make("readback", readback_size, U::MAP_READ | U::COPY_DST);
+        let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
+        fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            }
+        }
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("rotorsweep sweep"),
+            layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                        buffer: &run,
+                        offset: 0,
+                        size: wgpu::BufferSize::new(std::mem::size_of::<GpuRun>() as u64),
+                    }),
+                },
+                entry(1, &coeffs),
+                entry(2, &clocks),
+                entry(3, &globals),
+                entry(4, &state),
+                entry(5, &obs_real),
+                entry(6, &obs_u32),
+                entry(7, &poincare),
+                entry(8, &series),
+                entry(9, &rotor),
+            ],
+        });
+        self.buffers = Some(Buffers {
+            capacity: count,
+            sampled_revs,
+            series_len,
+            run,
+            coeffs,
+            clocks,
+            globals,
+            state,
+            obs_real,
+            obs_u32,
+            poincare,
+            series,
+            rotor,
+            readback,
+            bind_group,
+            steps_per_rev: integ.steps_per_rev,
+        });
+    }
+
+    /// Uploads the batch's coefficients, clocks and globals and resets its state and
+    /// accumulators to the static equilibrium / empty.
+    fn upload<T: GpuReal>(&mut self, batch: &Batch) -> Result<()> {
+        let count = batch.instances.len();
+        let integ = &batch.integration;
+        self.pipelines(batch.balls.count, batch.balls.paired)?;
+        self.buffers(count, integ);
+        let b = self.buffers.as_ref().expect("buffers");
+        let queue = &self.ctx.queue;
+        let mut coeffs: Vec<T> = Vec::with_capacity(count * COEFF_LEN);
+        let mut clocks: Vec<GpuClock> = Vec::with_capacity(count);
+        for setup in &batch.instances {
+            pack_coeffs::<T>(&setup.coeffs, &setup.clock.cage_half_step(), &mut coeffs);
+            clocks.push(GpuClock::from(&setup.clock));
+        }
+        let globals: Vec<T> = pack_globals(integ.steps_per_rev, DIVERGE_UM, &batch.balls);
+        let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
+        let obs: Vec<T> = (0..count).flat_map(|_| OBS_INIT.map(T::from_f64)).collect();
+        queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
+        queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
+        queue.write_buffer(&b.globals, 0, bytemuck::cast_slice(&globals));
+        queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
+        queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        for buffer in [&b.state, &b.obs_u32, &b.poincare, &b.series] {
+            encoder.clear_buffer(buffer, 0, None);
+        }
+        queue.submit([encoder.finish()]);
+        Ok(())
+    }
+
+    /// Encodes one dispatch per entry of `runs` into one submit, and waits for it.
+    fn dispatch(&self, probe: bool, runs: &[GpuRun]) -> Result<()> {
+        let b = self.buffers.as_ref().expect("buffers");
+        let p = self.pipelines.as_ref().expect("pipelines");
+        assert!(runs.len() <= MAX_DISPATCHES_PER_SUBMIT as usize);
+        let mut slots = vec![0u8; RUN_SLOT as usize * runs.len()];
+        for (k, run) in runs.iter().enumerate() {
+            let at = k * RUN_SLOT as usize;
+            slots[at..at + std::mem::size_of::<GpuRun>()].copy_from_slice(bytemuck::bytes_of(run));
+        }
+        self.ctx.queue.write_buffer(&b.run, 0, &slots);
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("rotorsweep"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(if probe { &p.probe } else { &p.integrate });
+            for (k, run) in runs.iter().enumerate() {
+                pass.set_bind_group(0, &b.bind_group, &[(k as u64 * RUN_SLOT) as u32]);
+                pass.dispatch_workgroups(run.count.div_ceil(WORKGROUP_SIZE), 1, 1);
+            }
+        }
+        let index = self.ctx.queue.submit([encoder.finish()]);
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| anyhow!("GPU wait failed: {e}"))?;
+        self.check_device()
+    }
+
+    /// Steps one dispatch runs: capped on software adapters (see
+    /// [`SOFTWARE_STEPS_PER_DISPATCH`]).
+    fn steps_per_dispatch(&self, steps_per_rev: u32) -> u32 {
+        if self.ctx.adapter.device_type == "cpu" {
+            SOFTWARE_STEPS_PER_DISPATCH
+        } else {
+            HARDWARE_STEPS_PER_DISPATCH.max(steps_per_rev)
+        }
+    }
+
+    /// Copies `ranges` (buffer, bytes) into the readback buffer and returns their bytes.
+    fn read(&self, parts: &[(&wgpu::Buffer, u64)]) -> Result<Vec<Vec<u8>>> {
+        let b = self.buffers.as_ref().expect("buffers");
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        let mut offset = 0;
+        for (buffer, size) in parts {
+            if *size > 0 {
+                encoder.copy_buffer_to_buffer(buffer, 0, &b.readback, offset, *size);
+            }
+            offset += size;
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        let slice = b.readback.slice(..offset.max(4));
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.ctx
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| anyhow!("GPU wait failed: {e}"))?;
+        rx.recv()
+            .context("readback callback dropped")?
+            .map_err(|e| anyhow!("GPU readback failed: {e}"))?;
+        let out = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| anyhow!("GPU readback failed: {e}"))?;
+            let mut start = 0usize;
+            parts
+                .iter()
+                .map(|(_, size)| {
+                    let part = view[start..start + *size as usize].to_vec();
+                    start += *size as usize;
+                    part
+                })
+                .collect()
+        };
+        b.readback.unmap();
+        self.check_device()?;
+        Ok(out)
+    }
+
+    fn run_typed<T: GpuReal>(
+        &mut self,
+        batch: &Batch,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<Vec<InstanceResult>> {
+        let count = batch.instances.len();
+        if count == 0 {
+            return Ok(Vec::new());
+        }
+        self.upload::<T>(batch)?;
+        let integ = batch.integration;
+        let n = integ.steps_per_rev;
+        let total = integ.steps();
+        let total_u32 = u32::try_from(total).context("more than 2^32 steps per instance")?;
+        let chunk = self.steps_per_dispatch(n);
+        let template = GpuRun {
+            step0: 0,
+            steps: 0,
+            steps_per_rev: n,
+            transient_revs: integ.transient_revs,
+            sampled_revs: integ.sampled_revs,
+            series_every: integ.series_every(),
+            series_per_rev: integ.series_per_rev,
+            count: count as u32,
+        };
+        let mut step = 0u32;
+        while step < total_u32 {
+            let runs: Vec<GpuRun> = (0..self.dispatches_per_submit)
+                .map(|k| step.saturating_add(k.saturating_mul(chunk)))
+                .take_while(|&s0| s0 < total_u32)
+                .map(|s0| GpuRun {
+                    step0: s0,
+                    steps: chunk.min(total_u32 - s0),
+                    ..template
+                })
+                .collect();
+            let steps: u32 = runs.iter().map(|r| r.steps).sum();
+            let start = Instant::now();
+            self.dispatch(false, &runs).with_context(|| {
+                format!(
+                    "while integrating steps {step}..{} of {total} (revolution {} of {})",
+                    step + steps,
+                    step / n,
+                    integ.total_revs()
+                )
+            })?;
+            let seconds = start.elapsed().as_secs_f64().max(1e-4);
+            let scale = (TARGET_SUBMIT.as_secs_f64() / seconds).clamp(0.25, 4.0);
+            self.dispatches_per_submit = ((runs.len() as f64 * scale).round() as u32)
+                .clamp(1, MAX_DISPATCHES_PER_SUBMIT);
+            step += steps;
+            progress(steps as u64 * count as u64);
+        }
+        let b = self.buffers.as_ref().expect("buffers");
+        let r = std::mem::size_of::<T>() as u64;
+        let n64 = count as u64;
+        let sizes = [
+            OBS_REALS as u64 * r * n64,
+            OBS_U32S as u64 * 4 * n64,
+            4 * integ.sampled_revs as u64 * r * n64,
+            2 * integ.series_len() as u64 * r * n64,
+        ];
+        let parts = self.read(&[
+            (&b.obs_real, sizes[0]),
+            (&b.obs_u32, sizes[1]),
+            (&b.poincare, sizes[2]),
+            (&b.series, sizes[3]),
+        ])?;
+        let reals = |bytes: &[u8]| -> Vec<f64> {
+            bytemuck::pod_collect_to_vec::<u8, T>(bytes)
+                .into_iter()
+                .map(Into::into)
+                .collect()
+        };
+        let obs = reals(&parts[0]);
+        let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&parts[1]);
+        let poincare = reals(&parts[2]);
+        let series = reals(&parts[3]);
+        let sampled = integ.sampled_revs as usize;
+        let series_len = integ.series_len();
+        let mut shortfall = None;
+        let results: Vec<InstanceResult> = (0..count)
+            .map(|i| {
+                let o = &obs[OBS_REALS * i..OBS_REALS * (i + 1)];
+                let u = &codes[OBS_U32S * i..OBS_U32S * (i + 1)];
+                let status = Status::from_code(u[0]);
+                let expected = if status == Status::Ok {
+                    total
+                } else {
+                    u[2] as u64 * n as u64 + u[3] as u64
+                };
+                if u[4] as u64 != expected {
+                    shortfall.get_or_insert((i, u[4], expected));
+                }
+                // A failed instance stopped at `fail_rev`: it has points of the revolutions
+                // it completed (as the CPU twin records them).
+                let completed = if status == Status::Ok {
+                    sampled
+                } else {
+                    (u[2].saturating_sub(integ.transient_revs) as usize).min(sampled)
+                };
+                // A failed instance keeps the series of the revolutions it completed.
+                let done_series = completed * integ.series_per_rev as usize;
+                let pc = &poincare[4 * sampled * i..];
+                let sr = &series[2 * series_len * i..];
+                InstanceResult {
+                    status,
+                    fail_rev: u[2],
+                    fail_step: u[3],
+                    x_min: o[0],
+                    x_max: o[1],
+                    y_min: o[2],
+                    y_max: o[3],
+                    r_max: o[4],
+                    force_max: o[5],
+                    contact_steps: u[1] as u64,
+                    poincare: (0..completed)
+                        .map(|k| [pc[4 * k], pc[4 * k + 1], pc[4 * k + 2], pc[4 * k + 3]])
+                        .collect(),
+                    series: (0..done_series).map(|k| [sr[2 * k], sr[2 * k + 1]]).collect(),
+                }
+            })
+            .collect();
+        if let Some((i, done, expected)) = shortfall {
+            bail!(
+                "adapter {:?} stopped the kernel early: instance {i} of the batch ran {done} of {expected} steps (a driver limit on loop iterations or run time); rerun with --backend cpu or another adapter",
+                self.ctx.adapter.name
+            );
+        }
+        Ok(results)
+    }
+
+    /// The right-hand side of each instance at its state, on the device (a test probe).
+    pub fn probe_rhs(
+        &mut self,
+        batch: &Batch,
+        states: &[[f64; NY]],
+        rev: u32,
+        half: u32,
+    ) -> Result<Vec<[f64; NY]>> {
+        match self.precision {
+            Precision::F32 => self.probe_typed::<f32>(batch, states, rev, half),
+            Precision::F64 => self.probe_typed::<f64>(batch, states, rev, half),
+        }
+    }
+
+    fn probe_typed<T: GpuReal>(
+        &mut self,
+        batch: &Batch,
+        states: &[[f64; NY]],
+        rev: u32,
+        half: u32,
+    ) -> Result<Vec<[f64; NY]>> {
+        let count = batch.instances.len();
+        if states.len() != count {
+            bail!("one state per instance");
+        }
+        self.upload::<T>(batch)?;
+        let b = self.buffers.as_ref().expect("buffers");
+        let flat: Vec<T> = states.iter().flatten().map(|&x| T::from_f64(x)).collect();
+        self.ctx
+            .queue
+            .write_buffer(&b.state, 0, bytemuck::cast_slice(&flat));
+        self.dispatch(
+            true,
+            &[GpuRun {
+                step0: rev,
+                steps: half,
+                steps_per_rev: batch.integration.steps_per_rev,
+                count: count as u32,
+                ..GpuRun::default()
+            }],
+        )?;
+        let b = self.buffers.as_ref().expect("buffers");
+        let size = (NY * count * std::mem::size_of::<T>()) as u64;
+        let parts = self.read(&[(&b.series, size)])?;
+        let values: Vec<T> = bytemuck::pod_collect_to_vec(&parts[0]);
+        Ok(values
+            .chunks(NY)
+            .map(|c| std::array::from_fn(|j| c[j].into()))
+            .collect())
+    }
+}
+
+impl Backend for GpuBackend {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            name: self.name(),
+            precision: self.precision,
+            adapter: Some(self.ctx.adapter.clone()),
+            threads: None,
+        }
+    }
+
+    fn run_batch(
+        &mut self,
+        batch: &Batch,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<Vec<InstanceResult>> {
+        match self.precision {
+            Precision::F32 => self.run_typed::<f32>(batch, progress),
+            Precision::F64 => self.run_typed::<f64>(batch, progress),
+        }
+    }
+}

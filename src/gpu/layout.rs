@@ -1,0 +1,145 @@
+//! Host mirrors of the WGSL structs in `shaders/common.wgsl`.
+//!
+//! The per-instance coefficient struct is packed as a flat array of `real` in the order of
+//! [`COEFF_FIELDS`]; `tests/` checks that order, each field's offset and the struct size
+//! against what naga computes for the WGSL struct, in both precisions.
+
+use crate::model::params::MAX_BALLS;
+use crate::model::phase::{CageHalfStep, PhaseClock, RotorTable};
+use crate::model::rhs::{Balls, Coeffs};
+use crate::model::Real;
+use bytemuck::{Pod, Zeroable};
+
+/// The fields of WGSL `struct Coeffs`, in order, with their lengths in `real`s.
+pub const COEFF_FIELDS: &[(&str, usize)] = &[
+    ("inv_mass", 8),
+    ("k", 1),
+    ("kt", 4),
+    ("kf", 4),
+    ("kc", 2),
+    ("c", 1),
+    ("crb", 1),
+    ("ct", 4),
+    ("cf", 4),
+    ("cc", 2),
+    ("hertz", 1),
+    ("r0", 1),
+    ("bearing_offset", 4),
+    ("kr", 1),
+    ("delta", 1),
+    ("friction", 1),
+    ("rub_offset", 2),
+    ("unbalance", 1),
+    ("bias", 16),
+    ("cage_half_cos", 1),
+    ("cage_half_sin", 1),
+];
+
+/// Number of `real`s in WGSL `struct Coeffs`.
+pub const COEFF_LEN: usize = 61;
+const _: () = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < COEFF_FIELDS.len() {
+        n += COEFF_FIELDS[i].1;
+        i += 1;
+    }
+    assert!(n == COEFF_LEN);
+};
+
+/// A real type the kernels run in.
+pub trait GpuReal: Pod + Real + Into<f64> {}
+impl GpuReal for f32 {}
+impl GpuReal for f64 {}
+
+/// Packs one instance's coefficients (and its cage half-step rotation) in field order.
+pub fn pack_coeffs<T: GpuReal>(c: &Coeffs<f64>, half: &CageHalfStep<f64>, out: &mut Vec<T>) {
+    let mut push = |xs: &[f64]| out.extend(xs.iter().map(|&x| T::from_f64(x)));
+    push(&c.inv_mass);
+    push(&[c.k]);
+    push(&c.kt);
+    push(&c.kf);
+    push(&c.kc);
+    push(&[c.c, c.crb]);
+    push(&c.ct);
+    push(&c.cf);
+    push(&c.cc);
+    push(&[c.hertz, c.r0]);
+    push(&c.bearing_offset);
+    push(&[c.kr, c.delta, c.friction]);
+    push(&c.rub_offset);
+    push(&[c.unbalance]);
+    push(&c.bias);
+    push(&[half.cos, half.sin]);
+}
+
+/// WGSL `struct Clock`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuClock {
+    pub cage0: u32,
+    pub rev_high: u32,
+    pub rev_low16: u32,
+    pub half_high: u32,
+    pub half_low16: u32,
+    pub _pad: [u32; 3],
+}
+
+impl From<&PhaseClock> for GpuClock {
+    fn from(c: &PhaseClock) -> Self {
+        GpuClock {
+            cage0: c.cage0,
+            rev_high: c.cage_per_rev.high,
+            rev_low16: c.cage_per_rev.low16,
+            half_high: c.cage_per_half.high,
+            half_low16: c.cage_per_half.low16,
+            _pad: [0; 3],
+        }
+    }
+}
+
+/// WGSL `struct Run` (uniform).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuRun {
+    pub step0: u32,
+    pub steps: u32,
+    pub steps_per_rev: u32,
+    pub transient_revs: u32,
+    pub sampled_revs: u32,
+    pub series_every: u32,
+    pub series_per_rev: u32,
+    pub count: u32,
+}
+
+/// Number of `real`s in WGSL `struct Globals`.
+pub const GLOBALS_LEN: usize = 4 + 2 * MAX_BALLS as usize;
+
+/// WGSL `struct Globals` as a flat array: h, the divergence bound, padding, then the ball
+/// directions.
+pub fn pack_globals<T: GpuReal>(steps_per_rev: u32, diverge: f64, balls: &Balls<f64>) -> Vec<T> {
+    let mut g: Vec<f64> = vec![
+        std::f64::consts::TAU / steps_per_rev as f64,
+        diverge,
+        0.0,
+        0.0,
+    ];
+    g.extend_from_slice(&balls.cos);
+    g.extend_from_slice(&balls.sin);
+    debug_assert_eq!(g.len(), GLOBALS_LEN);
+    g.into_iter().map(T::from_f64).collect()
+}
+
+/// WGSL `rotor: array<vec2<real>>`: (cos, sin) of the rotor angle at every half step.
+pub fn pack_rotor<T: GpuReal>(table: &RotorTable<f64>) -> Vec<T> {
+    table
+        .cos
+        .iter()
+        .zip(&table.sin)
+        .flat_map(|(&c, &s)| [T::from_f64(c), T::from_f64(s)])
+        .collect()
+}
+
+/// Observables per instance: reals and u32s (see the bindings in `shaders/common.wgsl`).
+pub const OBS_REALS: usize = 6;
+pub const OBS_U32S: usize = 5;

@@ -1,0 +1,46 @@
+//! WGSL sources, composed from `shaders/`, and their validation with naga.
+
+use crate::simulate::Precision;
+
+const COMMON: &str = include_str!("../../shaders/common.wgsl");
+const PHASE: &str = include_str!("../../shaders/phase.wgsl");
+const MODEL: &str = include_str!("../../shaders/model.wgsl");
+const RK4: &str = include_str!("../../shaders/rk4.wgsl");
+
+/// Entry points of the sweep module.
+pub const INTEGRATE_ENTRY: &str = "integrate";
+pub const PROBE_ENTRY: &str = "probe_rhs";
+
+/// Workgroup size of every entry point (`@workgroup_size(64)`).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The sweep module's source in `precision`: `alias real = f32|f64;` and the shader files.
+pub fn sweep_source(precision: Precision) -> String {
+    let real = match precision {
+        Precision::F32 => "f32",
+        Precision::F64 => "f64",
+    };
+    format!("alias real = {real};\n{COMMON}\n{PHASE}\n{MODEL}\n{RK4}")
+}
+
+/// The naga capabilities the module needs in `precision` (and nothing else, so that a stray
+/// f64 in the f32 kernel fails validation).
+pub fn capabilities(precision: Precision) -> naga::valid::Capabilities {
+    match precision {
+        Precision::F32 => naga::valid::Capabilities::empty(),
+        Precision::F64 => naga::valid::Capabilities::FLOAT64,
+    }
+}
+
+/// Parses and validates the module with exactly [`capabilities`].
+pub fn validate(precision: Precision) -> Result<naga::Module, String> {
+    let source = sweep_source(precision);
+    let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.emit_to_string(&source))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        capabilities(precision),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(&source))?;
+    Ok(module)
+}

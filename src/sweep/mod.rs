@@ -1,0 +1,6 @@
+//! Sweeps: a spec → a validated plan → batches on a backend → a results directory.
+
+pub mod batch;
+pub mod cpu;
+
+pub use batch::{Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, Status};
