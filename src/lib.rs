@@ -12,3 +12,5 @@ pub mod model;
 pub mod simulate;
 pub mod gpu;
 pub mod sweep;
+pub mod results;
+pub mod verify;

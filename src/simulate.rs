@@ -11,7 +11,7 @@ use serde::Serialize;
 use std::f64::consts::TAU;
 
 /// Floating-point precision of a fixed-step run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
     F32,

@@ -1,9 +1,12 @@
 //! The command line: flags → validated settings → one library call per command.
 
+mod info;
 mod modal;
 mod model_args;
 mod params;
 mod simulate;
+pub mod sweep;
+mod verify;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +30,12 @@ pub enum Command {
     Modal(modal::ModalArgs),
     /// Print the full parameter set as TOML (what --params reads back).
     Params(params::ParamsArgs),
+    /// Integrate every instance of a grid (speed × kt × kr × …) on a GPU or the CPU.
+    Sweep(sweep::SweepArgs),
+    /// List the GPU adapters and what --backend auto would choose.
+    Info(info::InfoArgs),
+    /// Re-run chosen instances of a finished sweep on the CPU reference and compare.
+    Verify(verify::VerifyArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -36,5 +45,8 @@ pub fn run() -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(args),
         Command::Modal(args) => modal::run(args),
         Command::Params(args) => params::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Info(args) => info::run(args),
+        Command::Verify(args) => verify::run(args),
     }
 }

@@ -2,11 +2,11 @@
 
 use crate::simulate::Precision;
 use anyhow::{Context, Result, anyhow, bail};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
 
 /// What an adapter is, as reported to users and written to manifests.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct AdapterSummary {
     /// Position in the list `rotorsweep info` prints (what `--adapter INDEX` means).
     pub index: usize,

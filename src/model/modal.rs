@@ -80,6 +80,17 @@ pub fn state_matrix(p: &Params, eq: &Equilibrium, speed: f64, y: &[f64; NY]) -> 
     a
 }
 
+/// The largest |λ| of the Jacobian at the static equilibrium (eigenvalues only; what the
+/// RK4 stability check needs).
+pub fn lambda_max(p: &Params, eq: &Equilibrium) -> f64 {
+    let mut y = [0.0; NY];
+    y[..NQ].copy_from_slice(&eq.q);
+    state_matrix(p, eq, 0.0, &y)
+        .complex_eigenvalues()
+        .iter()
+        .fold(0.0f64, |m, l| m.max(l.norm()))
+}
+
 /// Modes of the Jacobian at the static equilibrium, with the Hertz tangent stiffness of the
 /// loaded balls and (if in contact) the rub stiffness (model.md §5, §8.1).
 pub fn modal_analysis(p: &Params, eq: &Equilibrium) -> Modal {

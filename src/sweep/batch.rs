@@ -145,7 +145,7 @@ pub const OBS_INIT: [f64; 6] = [
 ];
 
 /// What ran a sweep, for manifests and bench lines.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct BackendInfo {
     /// `cpu`, `gpu-vulkan`, `gpu-gl`, …
     pub name: String,

@@ -1,0 +1,87 @@
+//! `rotorsweep verify`: re-runs chosen instances of a finished sweep on the CPU reference.
+
+use crate::io::write_atomic;
+use crate::results::Results;
+use crate::verify::{TOLERANCES, check_instance, choose_instances};
+use anyhow::{Result, bail};
+use clap::Args;
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct VerifyArgs {
+    /// A results directory written by `rotorsweep sweep`.
+    pub dir: PathBuf,
+    /// Instances to check: the grid corners, then seeded random ones.
+    #[arg(long, default_value_t = 8, value_name = "K")]
+    pub samples: usize,
+    /// Seed of the random choice.
+    #[arg(long, default_value_t = 1, value_name = "S")]
+    pub seed: u64,
+}
+
+pub fn run(args: VerifyArgs) -> Result<()> {
+    if args.samples == 0 {
+        bail!("--samples 0: check at least one instance");
+    }
+    let results = Results::open(&args.dir)?;
+    let m = &results.manifest;
+    let chosen = choose_instances(&m.grid_shape, m.instance_count, args.samples, args.seed);
+    eprintln!(
+        "verify: {} of {} instances against RKF45 f64 (rtol 1e-10) and the RK4 f64 twin (sweep ran on {}, {:?})",
+        chosen.len(),
+        m.instance_count,
+        m.backend.name,
+        m.precision
+    );
+    let checks: Vec<_> = chosen
+        .par_iter()
+        .map(|&g| check_instance(&results, g))
+        .collect::<Result<_>>()?;
+    println!(
+        "{:>8} {:>10} {:>10} {:>10} {:>14} {:>12} {:>12} {:>12}  verdict",
+        "index", "speed", "kt", "kr", "regime", "p2p x sweep", "p2p x ref", "p2p x twin"
+    );
+    for c in &checks {
+        println!(
+            "{:>8} {:>10.1} {:>10.3e} {:>10.3e} {:>14} {:>12.5} {:>12.5} {:>12.5}  {} ({})",
+            c.index,
+            c.speed_rad_s,
+            c.kt,
+            c.kr,
+            match c.regime {
+                crate::verify::Regime::Periodic(n) => format!("P{n}"),
+                crate::verify::Regime::NonPeriodic => "non-periodic".into(),
+                crate::verify::Regime::Failed => "failed".into(),
+            },
+            c.p2p_x_stored,
+            c.p2p_x_reference,
+            c.p2p_x_twin,
+            if c.agrees { "agrees" } else { "DISAGREES" },
+            c.reason
+        );
+    }
+    let passed = checks.iter().all(|c| c.agrees);
+    let report = serde_json::json!({
+        "program_version": env!("CARGO_PKG_VERSION"),
+        "seed": args.seed,
+        "samples": args.samples,
+        "tolerances": TOLERANCES,
+        "passed": passed,
+        "checks": checks,
+    });
+    write_atomic(
+        &args.dir.join("verify.json"),
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    if !passed {
+        bail!(
+            "{} of {} instances disagree with the CPU reference (see {})",
+            checks.iter().filter(|c| !c.agrees).count(),
+            checks.len(),
+            args.dir.join("verify.json").display()
+        );
+    }
+    println!("all {} instances agree; wrote {}", checks.len(), args.dir.join("verify.json").display());
+    Ok(())
+}

@@ -1,0 +1,31 @@
+//! The results directory of a sweep: `manifest.json`, `instances.csv`, `poincare.npy`,
+//! `series.npy`. Written once, read by `verify` (and `plot`) without recomputing.
+
+pub mod manifest;
+pub mod reader;
+pub mod writer;
+
+pub use reader::Results;
+pub use writer::ResultsWriter;
+
+/// File names inside a results directory.
+pub const MANIFEST: &str = "manifest.json";
+pub const INSTANCES: &str = "instances.csv";
+pub const POINCARE: &str = "poincare.npy";
+pub const SERIES: &str = "series.npy";
+
+/// Columns of the Poincaré array (last axis of poincare.npy).
+pub const POINCARE_COLUMNS: [&str; 4] = ["x_um", "y_um", "vx_mm_s", "vy_mm_s"];
+/// Columns of the series array (last axis of series.npy).
+pub const SERIES_COLUMNS: [&str; 2] = ["x_um", "y_um"];
+
+/// The observable columns of instances.csv after the axis columns.
+pub const OBSERVABLE_COLUMNS: [&str; 7] = [
+    "status",
+    "p2p_x_um",
+    "p2p_y_um",
+    "r_max_um",
+    "rub_fraction",
+    "max_rub_force_n",
+    "fail_rev",
+];

@@ -1,0 +1,215 @@
+//! Streams a sweep's per-instance results to disk in grid order; nothing is visible under
+//! its final name until the whole set is complete (temporary names, fsync, rename).
+
+use super::{INSTANCES, OBSERVABLE_COLUMNS, POINCARE, SERIES};
+use crate::io::format_number;
+use crate::simulate::Precision;
+use crate::sweep::spec::Plan;
+use crate::sweep::{InstanceResult, Status};
+use anyhow::{Context, Result};
+use npyz::WriterBuilder;
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+type Npy<T> = npyz::NpyWriter<T, BufWriter<File>>;
+
+/// An NPY array of the run's precision, written row by row.
+enum NpyOut {
+    F32(Npy<f32>),
+    F64(Npy<f64>),
+}
+
+impl NpyOut {
+    fn create(path: &Path, precision: Precision, shape: &[u64]) -> Result<Self> {
+        let file = BufWriter::new(
+            File::create(path).with_context(|| format!("cannot create {}", path.display()))?,
+        );
+        Ok(match precision {
+            Precision::F32 => NpyOut::F32(
+                npyz::WriteOptions::new()
+                    .default_dtype()
+                    .shape(shape)
+                    .writer(file)
+                    .begin_nd()?,
+            ),
+            Precision::F64 => NpyOut::F64(
+                npyz::WriteOptions::new()
+                    .default_dtype()
+                    .shape(shape)
+                    .writer(file)
+                    .begin_nd()?,
+            ),
+        })
+    }
+
+    /// Appends values; in f32 files they are rounded from the f64 the host holds (which came
+    /// from f32 without rounding).
+    fn extend(&mut self, values: &[f64]) -> Result<()> {
+        match self {
+            NpyOut::F32(w) => w.extend(values.iter().map(|&x| x as f32))?,
+            NpyOut::F64(w) => w.extend(values.iter().copied())?,
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<()> {
+        match self {
+            NpyOut::F32(w) => w.finish()?,
+            NpyOut::F64(w) => w.finish()?,
+        }
+        Ok(())
+    }
+}
+
+/// The per-instance files of a results directory, in the making.
+pub struct ResultsWriter<'a> {
+    plan: &'a Plan,
+    dir: PathBuf,
+    csv: BufWriter<File>,
+    poincare: NpyOut,
+    series: Option<NpyOut>,
+    next: u64,
+    pub status_counts: [u64; 3],
+}
+
+fn partial(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!(".{name}.partial"))
+}
+
+/// The header of instances.csv for `plan`.
+pub fn csv_header(plan: &Plan) -> String {
+    let mut cols: Vec<String> = ["index", "speed_rad_s", "kt", "kr"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    cols.extend(plan.extra_param_axes().iter().map(|a| a.name.clone()));
+    cols.extend(OBSERVABLE_COLUMNS.iter().map(|s| s.to_string()));
+    cols.join(",")
+}
+
+impl<'a> ResultsWriter<'a> {
+    pub fn create(plan: &'a Plan, dir: &Path, precision: Precision) -> Result<Self> {
+        let integ = &plan.integration;
+        let mut csv = BufWriter::new(
+            File::create(partial(dir, INSTANCES))
+                .with_context(|| format!("cannot write in {}", dir.display()))?,
+        );
+        writeln!(csv, "{}", csv_header(plan))?;
+        let poincare = NpyOut::create(
+            &partial(dir, POINCARE),
+            precision,
+            &[plan.count, integ.sampled_revs as u64, 4],
+        )?;
+        let series = if integ.series_per_rev > 0 {
+            Some(NpyOut::create(
+                &partial(dir, SERIES),
+                precision,
+                &[plan.count, integ.series_len() as u64, 2],
+            )?)
+        } else {
+            None
+        };
+        Ok(ResultsWriter {
+            plan,
+            dir: dir.to_path_buf(),
+            csv,
+            poincare,
+            series,
+            next: 0,
+            status_counts: [0; 3],
+        })
+    }
+
+    /// Appends the results of grid indices `first..first + results.len()` (in order).
+    pub fn write(&mut self, first: u64, results: &[InstanceResult]) -> Result<()> {
+        assert_eq!(first, self.next, "results are written in grid order");
+        let integ = self.plan.integration;
+        for (k, r) in results.iter().enumerate() {
+            let g = first + k as u64;
+            let (p, speed) = self.plan.instance(g);
+            let ok = r.status == Status::Ok;
+            let observed = |v: f64| if ok { v } else { f64::NAN };
+            let steps = integ.sampled_revs as f64 * integ.steps_per_rev as f64;
+            let mut row = vec![
+                g.to_string(),
+                format_number(speed),
+                format_number(p.kt_rh),
+                format_number(p.kr),
+            ];
+            for axis in self.plan.extra_param_axes() {
+                let key = match &axis.kind {
+                    crate::sweep::spec::AxisKind::Param(k) => k,
+                    _ => unreachable!("parameter axes only"),
+                };
+                row.push(format_number(p.get_f64(key).expect("validated key")));
+            }
+            row.push(r.status.name().to_string());
+            for v in [
+                r.x_max - r.x_min,
+                r.y_max - r.y_min,
+                r.r_max,
+                r.contact_steps as f64 / steps,
+                r.force_max,
+            ] {
+                row.push(format_number(observed(v)));
+            }
+            row.push(if ok {
+                String::new()
+            } else {
+                r.fail_rev.to_string()
+            });
+            writeln!(self.csv, "{}", row.join(","))?;
+            self.status_counts[r.status.code() as usize] += 1;
+            // Poincaré points in physical units; NaN rows for revolutions a failed instance
+            // did not complete.
+            let vel = speed * 1e-3; // w [µm/rad] · ω [rad/s] → µm/s → mm/s
+            let mut pts = Vec::with_capacity(4 * integ.sampled_revs as usize);
+            for k in 0..integ.sampled_revs as usize {
+                match r.poincare.get(k) {
+                    Some(q) => pts.extend([q[0], q[1], q[2] * vel, q[3] * vel]),
+                    None => pts.extend([f64::NAN; 4]),
+                }
+            }
+            self.poincare.extend(&pts)?;
+            if let Some(series) = &mut self.series {
+                let mut s = Vec::with_capacity(2 * integ.series_len());
+                for k in 0..integ.series_len() {
+                    match r.series.get(k) {
+                        Some(v) => s.extend(v),
+                        None => s.extend([f64::NAN; 2]),
+                    }
+                }
+                series.extend(&s)?;
+            }
+        }
+        self.next = first + results.len() as u64;
+        Ok(())
+    }
+
+    /// Flushes, fsyncs and renames every file to its final name.
+    pub fn finish(self) -> Result<[u64; 3]> {
+        assert_eq!(self.next, self.plan.count, "every instance written");
+        let dir = self.dir.clone();
+        let mut csv = self.csv;
+        csv.flush()?;
+        csv.get_ref().sync_all()?;
+        drop(csv);
+        self.poincare.finish()?;
+        let has_series = self.series.is_some();
+        if let Some(s) = self.series {
+            s.finish()?;
+        }
+        let mut names = vec![INSTANCES, POINCARE];
+        if has_series {
+            names.push(SERIES);
+        }
+        for name in names {
+            let tmp = partial(&dir, name);
+            File::open(&tmp)?.sync_all()?;
+            fs::rename(&tmp, dir.join(name))
+                .with_context(|| format!("cannot move {} into place", tmp.display()))?;
+        }
+        Ok(self.status_counts)
+    }
+}

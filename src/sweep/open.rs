@@ -1,0 +1,105 @@
+//! Choosing and opening a backend: `--backend auto|gpu|cpu`.
+
+use super::batch::Backend;
+use super::cpu::CpuBackend;
+use crate::gpu::context::{GpuContext, parse_backends};
+use crate::gpu::kernel::{GpuBackend, max_batch};
+use crate::simulate::Precision;
+use super::Integration;
+use anyhow::{Context, Result};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendChoice {
+    /// A GPU adapter when there is one (real GPUs first), otherwise the CPU.
+    Auto,
+    /// A GPU adapter; an error when none is found.
+    Gpu,
+    /// The CPU twin of the kernel, on all cores.
+    Cpu,
+}
+
+#[derive(Clone, Debug)]
+pub struct BackendOptions {
+    pub choice: BackendChoice,
+    pub precision: Precision,
+    /// `--adapter INDEX|NAME|PCI_BUS_ID`.
+    pub adapter: Option<String>,
+    /// `--gpu-backend vulkan|gl|…`.
+    pub gpu_backend: Option<String>,
+    /// CPU worker threads: `--threads`, else `SLURM_CPUS_PER_TASK`, else every core.
+    pub threads: Option<usize>,
+}
+
+/// An opened backend and the batch size that fits it.
+pub struct Opened {
+    pub backend: Box<dyn Backend>,
+    pub batch_size: usize,
+    /// What was chosen and why, for the user.
+    pub note: String,
+}
+
+/// Device memory a GPU batch may use.
+const GPU_MEMORY_BUDGET: u64 = 1 << 30;
+/// Instances per CPU batch (results of a batch are held in memory until written).
+const CPU_BATCH: usize = 4096;
+
+fn cpu_threads(explicit: Option<usize>) -> Option<usize> {
+    explicit.or_else(|| {
+        std::env::var("SLURM_CPUS_PER_TASK")
+            .ok()
+            .and_then(|v| v.parse().ok())
+    })
+}
+
+fn open_cpu(opts: &BackendOptions, why: &str) -> Result<Opened> {
+    let backend = CpuBackend::new(opts.precision, cpu_threads(opts.threads))?;
+    let threads = backend.info().threads.unwrap_or(1);
+    Ok(Opened {
+        backend: Box::new(backend),
+        batch_size: CPU_BATCH,
+        note: format!("backend cpu ({threads} threads, {:?}){why}", opts.precision),
+    })
+}
+
+fn open_gpu(opts: &BackendOptions, integ: &Integration) -> Result<Opened> {
+    let backends = parse_backends(opts.gpu_backend.as_deref())?;
+    let ctx = GpuContext::open(backends, opts.adapter.as_deref(), opts.precision)?;
+    let batch_size = max_batch(
+        &ctx.limits,
+        opts.precision,
+        integ.sampled_revs,
+        integ.series_len(),
+        GPU_MEMORY_BUDGET,
+    );
+    let a = ctx.adapter.clone();
+    let backend = GpuBackend::new(ctx, opts.precision)?;
+    Ok(Opened {
+        note: format!(
+            "backend {} on adapter [{}] {:?} ({}, driver {} {}), {:?}, batches of up to {batch_size}",
+            backend.name(),
+            a.index,
+            a.name,
+            a.device_type,
+            a.driver,
+            a.driver_info,
+            opts.precision
+        ),
+        backend: Box::new(backend),
+        batch_size,
+    })
+}
+
+/// Opens the backend `opts` asks for.
+pub fn open(opts: &BackendOptions, integ: &Integration) -> Result<Opened> {
+    match opts.choice {
+        BackendChoice::Cpu => open_cpu(opts, ""),
+        BackendChoice::Gpu => open_gpu(opts, integ).context("--backend gpu"),
+        BackendChoice::Auto => match open_gpu(opts, integ) {
+            Ok(opened) => Ok(opened),
+            Err(e) if opts.adapter.is_some() || opts.gpu_backend.is_some() => {
+                Err(e).context("--backend auto with an explicit adapter")
+            }
+            Err(e) => open_cpu(opts, &format!(" (no usable GPU adapter: {e:#})")),
+        },
+    }
+}

@@ -1,0 +1,464 @@
+//! The sweep spec (TOML) and its validation into a [`Plan`].
+
+use super::batch::Integration;
+use crate::model::modal::RK4_STABILITY_RADIUS;
+use crate::model::phase::MAX_CLOCK_COUNT;
+use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
+use anyhow::{Context, Result, bail};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::f64::consts::TAU;
+use std::path::Path;
+use std::sync::Arc;
+
+/// A sweep as written in `SPEC.toml` (documented in the README).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Parameter preset the overrides apply to.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Parameter overrides, keys as `rotorsweep params` prints them.
+    #[serde(default)]
+    pub params: toml::Table,
+    /// The grid axes, in order (the first varies slowest).
+    pub axes: toml::Table,
+    #[serde(default)]
+    pub integration: IntegrationSpec,
+    #[serde(default)]
+    pub outputs: OutputSpec,
+}
+
+fn default_preset() -> String {
+    "paper_printed".into()
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegrationSpec {
+    pub steps_per_rev: u32,
+    pub transient_revs: u32,
+    pub sampled_revs: u32,
+}
+
+impl Default for IntegrationSpec {
+    fn default() -> Self {
+        IntegrationSpec {
+            steps_per_rev: 256,
+            transient_revs: 100,
+            sampled_revs: 150,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// Decimated disk x/y series (for spectra) in `series.npy`.
+    pub series: bool,
+    /// Series samples per revolution (must divide steps_per_rev).
+    pub series_samples_per_rev: u32,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            series: false,
+            series_samples_per_rev: 32,
+        }
+    }
+}
+
+/// What an axis varies.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AxisKind {
+    /// Rotor speed; values in rad/s (`speed`) or rev/min (`speed_rpm`) as written.
+    Speed { rpm: bool },
+    /// A real-valued model parameter (or group key).
+    Param(String),
+}
+
+/// One grid axis with its values in the spec's units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The key as written in `[axes]`.
+    pub name: String,
+    pub kind: AxisKind,
+    pub values: Vec<f64>,
+}
+
+impl Axis {
+    /// The value in SI units (rad/s for speed).
+    pub fn si(&self, i: usize) -> f64 {
+        match self.kind {
+            AxisKind::Speed { rpm: true } => self.values[i] * TAU / 60.0,
+            _ => self.values[i],
+        }
+    }
+}
+
+/// Largest grid accepted (one instance costs ~100 bytes of results even without arrays).
+pub const MAX_INSTANCES: u64 = 1 << 32;
+
+/// A validated sweep: the base parameters, the axes, the integration settings.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub spec: SweepSpec,
+    pub base: Params,
+    pub axes: Vec<Axis>,
+    pub integration: Integration,
+    pub count: u64,
+    /// Static equilibria by the values of the axes they depend on.
+    statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
+}
+
+/// Parameters that do not change the static equilibrium nor its modes (model.md §4: the
+/// equilibrium has no imbalance and no rub; with the geometric rub reference the rub
+/// touches at rest, so kr counts then).
+fn dynamic_only(key: &str, p: &Params) -> bool {
+    matches!(key, "e" | "f" | "delta")
+        || (key == "kr" && p.rub_reference == RubReference::Static)
+}
+
+impl Plan {
+    /// Reads and validates a spec file.
+    pub fn from_file(path: &Path) -> Result<Plan> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read sweep spec {}", path.display()))?;
+        let spec: SweepSpec = toml::from_str(&text)
+            .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
+        Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
+    }
+
+    /// Validates a spec: parameters, axes, integration; refuses a step above the RK4
+    /// stability limit of the modal analysis. Nothing runs before this passes.
+    pub fn new(spec: SweepSpec) -> Result<Plan> {
+        let mut base = Params::preset(&spec.preset)?;
+        base.apply_table(&spec.params).context("in [params]")?;
+        base.validate().context("in [params]")?;
+        let axes = parse_axes(&spec.axes, &base)?;
+        let count = axes
+            .iter()
+            .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
+            .filter(|&n| n <= MAX_INSTANCES);
+        let Some(count) = count else {
+            let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
+            bail!(
+                "[axes]: the grid {} has more than {MAX_INSTANCES} instances; split it into several sweeps",
+                sizes.join(" × ")
+            );
+        };
+        let i = &spec.integration;
+        if i.steps_per_rev < 8 || 2 * i.steps_per_rev >= MAX_CLOCK_COUNT {
+            bail!(
+                "integration.steps_per_rev = {}: must be between 8 and {}",
+                i.steps_per_rev,
+                MAX_CLOCK_COUNT / 2 - 1
+            );
+        }
+        if i.sampled_revs == 0 {
+            bail!("integration.sampled_revs = 0: at least one revolution must be sampled");
+        }
+        let total = i.transient_revs as u64 + i.sampled_revs as u64;
+        if total >= MAX_CLOCK_COUNT as u64 {
+            bail!(
+                "integration: transient_revs + sampled_revs = {total}: must be below {MAX_CLOCK_COUNT}"
+            );
+        }
+        let o = &spec.outputs;
+        let series_per_rev = if o.series {
+            let s = o.series_samples_per_rev;
+            if s == 0 || i.steps_per_rev % s != 0 {
+                bail!(
+                    "outputs.series_samples_per_rev = {s}: must divide integration.steps_per_rev = {}",
+                    i.steps_per_rev
+                );
+            }
+            s
+        } else {
+            0
+        };
+        let integration = Integration {
+            steps_per_rev: i.steps_per_rev,
+            transient_revs: i.transient_revs,
+            sampled_revs: i.sampled_revs,
+            series_per_rev,
+        };
+        let plan = Plan {
+            spec: spec.clone(),
+            base,
+            axes,
+            integration,
+            count,
+            statics: Default::default(),
+        };
+        plan.check_stability()?;
+        Ok(plan)
+    }
+
+    /// Axis indices of grid index `g` (C order: the last axis varies fastest).
+    pub fn coords(&self, mut g: u64) -> Vec<usize> {
+        let mut c = vec![0; self.axes.len()];
+        for (k, axis) in self.axes.iter().enumerate().rev() {
+            let n = axis.values.len() as u64;
+            c[k] = (g % n) as usize;
+            g /= n;
+        }
+        c
+    }
+
+    /// The parameters and the speed [rad/s] of grid index `g`.
+    pub fn instance(&self, g: u64) -> (Params, f64) {
+        let mut p = self.base.clone();
+        let mut speed = f64::NAN;
+        for (axis, &i) in self.axes.iter().zip(&self.coords(g)) {
+            match &axis.kind {
+                AxisKind::Speed { .. } => speed = axis.si(i),
+                AxisKind::Param(key) => p.set_f64(key, axis.values[i]).expect("validated key"),
+            }
+        }
+        (p, speed)
+    }
+
+    /// The values of the axes the static equilibrium depends on, as a cache key.
+    fn static_key(&self, g: u64) -> Vec<u64> {
+        self.axes
+            .iter()
+            .zip(&self.coords(g))
+            .filter(|(a, _)| match &a.kind {
+                AxisKind::Param(key) => !dynamic_only(key, &self.base),
+                AxisKind::Speed { .. } => false,
+            })
+            .map(|(a, &i)| a.values[i].to_bits())
+            .collect()
+    }
+
+    /// The static equilibrium of grid index `g` (computed once per distinct structure).
+    pub fn equilibrium(&self, g: u64, p: &Params) -> Result<Arc<Equilibrium>> {
+        let key = self.static_key(g);
+        if let Some(eq) = self.statics.lock().expect("cache").get(&key) {
+            return Ok(eq.clone());
+        }
+        let eq = Arc::new(static_equilibrium(p)?);
+        self.statics
+            .lock()
+            .expect("cache")
+            .insert(key, eq.clone());
+        Ok(eq)
+    }
+
+    /// Refuses the sweep if any instance's step 2π/(ωN) is above 2.83/|λ|max of the
+    /// Jacobian at its static equilibrium (model.md §8.1).
+    fn check_stability(&self) -> Result<()> {
+        // The fastest speed of each distinct structure decides.
+        let mut fastest: HashMap<Vec<u64>, (f64, u64)> = HashMap::new();
+        let speed_axis = self
+            .axes
+            .iter()
+            .position(|a| matches!(a.kind, AxisKind::Speed { .. }))
+            .expect("validated: a speed axis");
+        let max_speed = (0..self.axes[speed_axis].values.len())
+            .map(|i| self.axes[speed_axis].si(i))
+            .fold(0.0, f64::max);
+        // Walk the structural axes only: one grid point per structure, at the top speed.
+        let structural: Vec<usize> = (0..self.axes.len())
+            .filter(|&k| match &self.axes[k].kind {
+                AxisKind::Param(key) => !dynamic_only(key, &self.base),
+                _ => false,
+            })
+            .collect();
+        let combos: u64 = structural
+            .iter()
+            .map(|&k| self.axes[k].values.len() as u64)
+            .product();
+        for c in 0..combos {
+            let mut coords = vec![0usize; self.axes.len()];
+            let mut rest = c;
+            for &k in structural.iter().rev() {
+                let n = self.axes[k].values.len() as u64;
+                coords[k] = (rest % n) as usize;
+                rest /= n;
+            }
+            let g = coords
+                .iter()
+                .zip(&self.axes)
+                .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64);
+            fastest.insert(self.static_key(g), (max_speed, g));
+        }
+        let n = self.integration.steps_per_rev;
+        for (speed, g) in fastest.values() {
+            let (p, _) = self.instance(*g);
+            let eq = self.equilibrium(*g, &p)?;
+            let lambda = crate::model::modal::lambda_max(&p, &eq);
+            let limit = RK4_STABILITY_RADIUS / lambda;
+            let h = TAU / (speed * n as f64);
+            if h > limit {
+                let needed = (TAU / (speed * limit)).ceil() as u32;
+                bail!(
+                    "integration.steps_per_rev = {n}: at {speed:.1} rad/s the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {lambda:.0} rad/s, kt = {:e}); use steps_per_rev ≥ {needed}",
+                    h * 1e6,
+                    limit * 1e6,
+                    p.kt_rh
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The names of the parameter axes other than kt and kr (extra columns of instances.csv).
+    pub fn extra_param_axes(&self) -> Vec<&Axis> {
+        self.axes
+            .iter()
+            .filter(|a| matches!(&a.kind, AxisKind::Param(k) if k != "kt" && k != "kr"))
+            .collect()
+    }
+}
+
+/// One axis value list from `[axes]`: a list, `{start, stop, num, scale}`, or a number.
+fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
+    let number = |v: &toml::Value, what: &str| -> Result<f64> {
+        let x = match v {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(i) => *i as f64,
+            other => bail!("axes.{name}{what}: expected a number, got {other}"),
+        };
+        if !x.is_finite() {
+            bail!("axes.{name}{what} = {x}: must be finite");
+        }
+        Ok(x)
+    };
+    let values = match value {
+        toml::Value::Array(items) => {
+            if items.is_empty() {
+                bail!("axes.{name} = []: an axis needs at least one value");
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| number(v, &format!("[{i}]")))
+                .collect::<Result<Vec<f64>>>()?
+        }
+        toml::Value::Table(t) => {
+            for key in t.keys() {
+                if !["start", "stop", "num", "scale"].contains(&key.as_str()) {
+                    bail!(
+                        "axes.{name}.{key}: unknown key (a range has start, stop, num, scale)"
+                    );
+                }
+            }
+            let get = |k: &str| {
+                t.get(k)
+                    .with_context(|| format!("axes.{name}: a range needs `{k}`"))
+            };
+            let start = number(get("start")?, ".start")?;
+            let stop = number(get("stop")?, ".stop")?;
+            let num = get("num")?
+                .as_integer()
+                .with_context(|| format!("axes.{name}.num: expected an integer"))?;
+            if num < 1 {
+                bail!("axes.{name}.num = {num}: an axis needs at least one value");
+            }
+            if num as u64 > MAX_INSTANCES {
+                bail!("axes.{name}.num = {num}: more than {MAX_INSTANCES} values");
+            }
+            let scale = match t.get("scale") {
+                None => "linear",
+                Some(toml::Value::String(s)) => s.as_str(),
+                Some(other) => bail!("axes.{name}.scale = {other}: expected \"linear\" or \"log\""),
+            };
+            let n = num as usize;
+            let frac = |i: usize| if n == 1 { 0.0 } else { i as f64 / (n - 1) as f64 };
+            match scale {
+                "linear" => (0..n).map(|i| start + (stop - start) * frac(i)).collect(),
+                "log" => {
+                    if start <= 0.0 || stop <= 0.0 {
+                        bail!("axes.{name}: a log range needs start and stop > 0 (got {start}, {stop})");
+                    }
+                    let (a, b) = (start.ln(), stop.ln());
+                    (0..n).map(|i| (a + (b - a) * frac(i)).exp()).collect()
+                }
+                other => bail!("axes.{name}.scale = \"{other}\": expected \"linear\" or \"log\""),
+            }
+        }
+        v @ (toml::Value::Float(_) | toml::Value::Integer(_)) => vec![number(v, "")?],
+        other => bail!("axes.{name} = {other}: expected a list, a range table or a number"),
+    };
+    Ok(values)
+}
+
+fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
+    if table.is_empty() {
+        bail!("[axes] is empty: give at least a speed axis (speed = [..] or speed_rpm = [..])");
+    }
+    let mut axes: Vec<Axis> = Vec::new();
+    for (name, value) in table {
+        let kind = match name.as_str() {
+            "speed" => AxisKind::Speed { rpm: false },
+            "speed_rpm" => AxisKind::Speed { rpm: true },
+            key if Params::is_numeric_key(key) => AxisKind::Param(key.to_string()),
+            key => {
+                let hint = if Params::known_keys().contains(&key) {
+                    " (not a real-valued parameter, so it cannot be swept)".to_string()
+                } else {
+                    format!(
+                        " (axes are speed, speed_rpm or a real-valued parameter: {})",
+                        Params::known_keys()
+                            .into_iter()
+                            .filter(|k| Params::is_numeric_key(k))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                };
+                bail!("[axes]: unknown axis `{key}`{hint}");
+            }
+        };
+        let values = axis_values(name, value)?;
+        match &kind {
+            AxisKind::Speed { .. } => {
+                if axes.iter().any(|a| matches!(a.kind, AxisKind::Speed { .. })) {
+                    bail!("[axes]: give one of `speed` and `speed_rpm`, not both");
+                }
+                if let Some(bad) = values.iter().find(|&&v| v <= 0.0) {
+                    bail!("axes.{name}: speed {bad} must be > 0");
+                }
+            }
+            AxisKind::Param(key) => {
+                for other in &axes {
+                    if let AxisKind::Param(k) = &other.kind {
+                        if overlaps(k, key) {
+                            bail!("[axes]: `{key}` and `{k}` set the same parameter");
+                        }
+                    }
+                }
+                for &v in &values {
+                    let mut p = base.clone();
+                    p.set_f64(key, v)?;
+                    p.validate()
+                        .with_context(|| format!("axes.{name}: value {v}"))?;
+                }
+            }
+        }
+        axes.push(Axis {
+            name: name.clone(),
+            kind,
+            values,
+        });
+    }
+    if !axes.iter().any(|a| matches!(a.kind, AxisKind::Speed { .. })) {
+        bail!("[axes]: no speed axis (add speed = [..] in rad/s, or speed_rpm = [..])");
+    }
+    Ok(axes)
+}
+
+/// Whether two keys set a common parameter (a group key and one of its members).
+fn overlaps(a: &str, b: &str) -> bool {
+    let members = |k: &str| -> Vec<String> {
+        crate::model::params::GROUP_KEYS
+            .iter()
+            .find(|(g, _)| *g == k)
+            .map(|(_, m)| m.iter().map(|s| s.to_string()).collect())
+            .unwrap_or_else(|| vec![k.to_string()])
+    };
+    let (ma, mb) = (members(a), members(b));
+    ma.iter().any(|x| mb.contains(x))
+}

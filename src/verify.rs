@@ -1,0 +1,288 @@
+//! Cross-checking a finished sweep against the CPU: the adaptive RKF45 f64 reference and the
+//! fixed-step RK4 f64 twin, on chosen instances (the `verify` command).
+
+use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
+use crate::model::rhs::{NQ, NY, dof};
+use crate::results::Results;
+use crate::sweep::cpu::integrate_instance;
+use crate::sweep::{InstanceResult, InstanceSetup, Integration, Status};
+use anyhow::Result;
+use rand::{RngExt, SeedableRng};
+use serde::Serialize;
+use std::f64::consts::TAU;
+
+/// Tolerances of the comparison (stated in the README and in verify.json).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Tolerances {
+    /// Poincaré points repeating within this fraction of p2p with a period ≤ `max_period`
+    /// revolutions make a response periodic.
+    pub periodic_repeat: f64,
+    pub max_period: usize,
+    /// Periodic: relative p2p difference.
+    pub p2p_rel: f64,
+    /// Periodic: Poincaré x, y difference relative to p2p (plus `abs_um`).
+    pub poincare_rel: f64,
+    pub abs_um: f64,
+    /// Quasi-periodic or chaotic: relative p2p difference.
+    pub invariant_p2p_rel: f64,
+    /// Quasi-periodic or chaotic: difference of the Poincaré mean and spread relative to p2p.
+    pub invariant_stat_rel: f64,
+}
+
+pub const TOLERANCES: Tolerances = Tolerances {
+    periodic_repeat: 0.01,
+    max_period: 16,
+    p2p_rel: 2e-3,
+    poincare_rel: 2e-3,
+    abs_um: 1e-3,
+    invariant_p2p_rel: 0.05,
+    invariant_stat_rel: 0.05,
+};
+
+/// How the reference response behaves over its sampled revolutions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Regime {
+    /// Poincaré points repeat with period n.
+    Periodic(usize),
+    /// No short period: quasi-periodic or chaotic (compared by invariants).
+    NonPeriodic,
+    /// The reference diverged or went non-finite.
+    Failed,
+}
+
+/// The verdict on one instance.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    pub index: u64,
+    pub speed_rad_s: f64,
+    pub kt: f64,
+    pub kr: f64,
+    pub regime: Regime,
+    pub stored_status: Status,
+    pub p2p_x_stored: f64,
+    pub p2p_x_reference: f64,
+    pub p2p_x_twin: f64,
+    /// Periodic: largest Poincaré (x, y) difference stored − reference relative to p2p.
+    /// Otherwise: largest difference of Poincaré mean and spread relative to p2p.
+    pub deviation: f64,
+    pub agrees: bool,
+    pub reason: String,
+}
+
+/// Observables of one instance integrated by adaptive RKF45 in f64, sampled at the same N
+/// points per revolution as the fixed-step backends.
+pub fn reference_instance(
+    setup: &InstanceSetup,
+    params: &crate::model::Params,
+    integ: &Integration,
+    rtol: f64,
+) -> InstanceResult {
+    let c = &setup.coeffs;
+    let n = integ.steps_per_rev as usize;
+    let total = integ.total_revs() as usize;
+    let outputs: Vec<f64> = (0..=total * n)
+        .map(|k| TAU * k as f64 / n as f64)
+        .collect();
+    let mut r = InstanceResult {
+        status: Status::Ok,
+        fail_rev: 0,
+        fail_step: 0,
+        x_min: f64::INFINITY,
+        x_max: f64::NEG_INFINITY,
+        y_min: f64::INFINITY,
+        y_max: f64::NEG_INFINITY,
+        r_max: 0.0,
+        force_max: 0.0,
+        contact_steps: 0,
+        poincare: Vec::new(),
+        series: Vec::new(),
+    };
+    let every = integ.series_every() as usize;
+    let transient = integ.transient_revs as usize;
+    let mut y = [0.0; NY];
+    let options = Rkf45Options {
+        rtol,
+        atol: rtol,
+        ..Rkf45Options::default()
+    };
+    let (status, _) = rkf45::solve(params, c, &mut y, &outputs, &options, |k, _, y| {
+        if k == 0 || (k - 1) / n < transient {
+            return;
+        }
+        r.x_min = r.x_min.min(y[dof::XRP]);
+        r.x_max = r.x_max.max(y[dof::XRP]);
+        r.y_min = r.y_min.min(y[dof::YRP]);
+        r.y_max = r.y_max.max(y[dof::YRP]);
+        let gx = y[dof::XRP] - y[dof::XC] + c.rub_offset[0];
+        let gy = y[dof::YRP] - y[dof::YC] + c.rub_offset[1];
+        let rr = (gx * gx + gy * gy).sqrt();
+        r.r_max = r.r_max.max(rr);
+        if rr > c.delta && c.kr > 0.0 {
+            r.contact_steps += 1;
+            r.force_max = r.force_max.max(c.kr * (rr - c.delta));
+        }
+        let step = (k - 1) % n + 1;
+        if every != 0 && step % every == 0 {
+            r.series.push([y[dof::XRP], y[dof::YRP]]);
+        }
+        if step == n {
+            r.poincare.push([
+                y[dof::XRP],
+                y[dof::YRP],
+                y[NQ + dof::XRP],
+                y[NQ + dof::YRP],
+            ]);
+        }
+    });
+    r.status = match status {
+        SolveStatus::Ok => Status::Ok,
+        SolveStatus::Diverged => Status::Diverged,
+        _ => Status::Nonfinite,
+    };
+    r
+}
+
+/// The shortest period (in revolutions) with which the last half of `points` repeats within
+/// `tol` (absolute, µm).
+pub fn period(points: &[[f64; 2]], tol: f64, max_period: usize) -> Option<usize> {
+    let start = points.len() / 2;
+    (1..=max_period).find(|&n| {
+        start + n < points.len()
+            && (start..points.len() - n).all(|k| {
+                let (a, b) = (points[k], points[k + n]);
+                (a[0] - b[0]).abs() <= tol && (a[1] - b[1]).abs() <= tol
+            })
+    })
+}
+
+fn mean_spread(v: &[f64]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    (mean, var.sqrt())
+}
+
+/// The instances `verify` checks: the grid corners, then seeded random ones, `samples` in all.
+pub fn choose_instances(shape: &[usize], count: u64, samples: usize, seed: u64) -> Vec<u64> {
+    let mut chosen: Vec<u64> = Vec::new();
+    for mask in 0..(1u64 << shape.len().min(20)) {
+        let g = shape.iter().enumerate().fold(0u64, |g, (k, &n)| {
+            let i = if mask >> k & 1 == 1 { n - 1 } else { 0 };
+            g * n as u64 + i as u64
+        });
+        if !chosen.contains(&g) {
+            chosen.push(g);
+        }
+    }
+    chosen.truncate(samples);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let wanted = samples.min(count as usize);
+    while chosen.len() < wanted {
+        let g = rng.random_range(0..count);
+        if !chosen.contains(&g) {
+            chosen.push(g);
+        }
+    }
+    chosen
+}
+
+/// Checks instance `g` of `results` against the CPU reference and twin.
+pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
+    let plan = &results.plan;
+    let integ = plan.integration;
+    let (p, speed) = plan.instance(g);
+    let eq = plan.equilibrium(g, &p)?;
+    let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
+    let reference = reference_instance(&setup, &p, &integ, 1e-10);
+    let twin = integrate_instance::<f64>(&setup, &integ);
+    let row = g as usize;
+    let status_col = results.column("status")?;
+    let stored_status = match results.rows[row][status_col].as_str() {
+        "ok" => Status::Ok,
+        "diverged" => Status::Diverged,
+        _ => Status::Nonfinite,
+    };
+    let p2p_stored = results.value(row, results.column("p2p_x_um")?);
+    let p2p_y_stored = results.value(row, results.column("p2p_y_um")?);
+    let p2p_ref = reference.x_max - reference.x_min;
+    let p2p_y_ref = reference.y_max - reference.y_min;
+    let mut check = Check {
+        index: g,
+        speed_rad_s: speed,
+        kt: p.kt_rh,
+        kr: p.kr,
+        regime: Regime::Failed,
+        stored_status,
+        p2p_x_stored: p2p_stored,
+        p2p_x_reference: p2p_ref,
+        p2p_x_twin: twin.x_max - twin.x_min,
+        deviation: f64::NAN,
+        agrees: false,
+        reason: String::new(),
+    };
+    let t = TOLERANCES;
+    if reference.status != Status::Ok || stored_status != Status::Ok {
+        check.agrees = reference.status != Status::Ok && stored_status != Status::Ok;
+        check.reason = format!(
+            "reference {}, sweep {}",
+            reference.status.name(),
+            stored_status.name()
+        );
+        return Ok(check);
+    }
+    let stored: Vec<[f64; 2]> = results
+        .poincare_of(row)
+        .iter()
+        .map(|q| [q[0], q[1]])
+        .collect();
+    let refpts: Vec<[f64; 2]> = reference.poincare.iter().map(|q| [q[0], q[1]]).collect();
+    let scale = p2p_ref.max(p2p_y_ref).max(t.abs_um);
+    check.regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
+        Some(n) => Regime::Periodic(n),
+        None => Regime::NonPeriodic,
+    };
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(t.abs_um);
+    match check.regime {
+        Regime::Periodic(_) => {
+            let dev = stored
+                .iter()
+                .zip(&refpts)
+                .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+                .fold(0.0, f64::max);
+            check.deviation = dev / scale;
+            let p2p_ok = rel(p2p_stored, p2p_ref) <= t.p2p_rel
+                && rel(p2p_y_stored, p2p_y_ref) <= t.p2p_rel;
+            let points_ok = dev <= t.poincare_rel * scale + t.abs_um;
+            check.agrees = p2p_ok && points_ok;
+            check.reason = format!(
+                "p2p x {:.2e}, y {:.2e} relative; Poincaré {:.2e} of p2p",
+                rel(p2p_stored, p2p_ref),
+                rel(p2p_y_stored, p2p_y_ref),
+                check.deviation
+            );
+        }
+        _ => {
+            let stat = |pts: &[[f64; 2]], axis: usize| {
+                mean_spread(&pts.iter().map(|q| q[axis]).collect::<Vec<_>>())
+            };
+            let mut dev = 0.0f64;
+            for axis in 0..2 {
+                let (ms, ss) = stat(&stored, axis);
+                let (mr, sr) = stat(&refpts, axis);
+                dev = dev.max((ms - mr).abs()).max((ss - sr).abs());
+            }
+            check.deviation = dev / scale;
+            let p2p_ok = rel(p2p_stored, p2p_ref) <= t.invariant_p2p_rel
+                && rel(p2p_y_stored, p2p_y_ref) <= t.invariant_p2p_rel;
+            check.agrees = p2p_ok && check.deviation <= t.invariant_stat_rel;
+            check.reason = format!(
+                "invariants: p2p x {:.2e}, y {:.2e} relative; Poincaré mean/spread {:.2e} of p2p",
+                rel(p2p_stored, p2p_ref),
+                rel(p2p_y_stored, p2p_y_ref),
+                check.deviation
+            );
+        }
+    }
+    Ok(check)
+}
