@@ -35,7 +35,11 @@ fn bench_precision<T: Real>(name: &str) {
     let mut y = [T::zero(); NY];
     y[0] = T::from_f64(3.0);
     y[1] = T::from_f64(-2.0);
-    let phase = clock.phase::<T>(&rotorsweep::model::phase::RotorTable::new(512).cast(), 3, 17);
+    let phase = clock.phase::<T>(
+        &rotorsweep::model::phase::RotorTable::new(512).cast(),
+        3,
+        17,
+    );
     let mut dy = [T::zero(); NY];
     let rhs_rate = rate(Duration::from_secs(2), || {
         for _ in 0..1000 {

@@ -1,6 +1,13 @@
 #!/usr/bin/env bash
-# The test suite, as CI runs it: set-up, then every test in release mode.
+# The test suite, as CI runs it: set-up, then every test in release mode. The GPU tests run
+# on both software adapters (Vulkan: lavapipe, GL: llvmpipe) and fail if either is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-debian.sh
+export ROTORSWEEP_REQUIRE_GPU="${ROTORSWEEP_REQUIRE_GPU:-vulkan,gl}"
+# lavapipe complains on stderr without a private runtime directory.
+if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
+  export XDG_RUNTIME_DIR="$(mktemp -d)"
+  chmod 0700 "$XDG_RUNTIME_DIR"
+fi
 cargo test --release

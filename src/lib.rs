@@ -6,11 +6,11 @@
 
 pub mod analysis;
 pub mod cli;
+pub mod gpu;
 pub mod integrate;
 pub mod io;
 pub mod model;
-pub mod simulate;
-pub mod gpu;
-pub mod sweep;
 pub mod results;
+pub mod simulate;
+pub mod sweep;
 pub mod verify;

@@ -185,7 +185,7 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
                 poincare.push(poincare_point(&y, config.speed));
             }
             let observe = |rev: u32, step: u32, y: &[f64; NY]| {
-                if step % decimation == 0 {
+                if step.is_multiple_of(decimation) {
                     let tau = TAU * (rev as f64 + step as f64 / n as f64);
                     recorder.record(tau, y);
                 }
@@ -234,7 +234,10 @@ fn rkf45_stats(o: &Rkf45Options, s: &SolveStats, speed: f64) -> IntegratorStats 
 /// The largest divisor d of n with n/d ≥ samples_per_rev (at least 1).
 pub fn sample_decimation(n: u32, samples_per_rev: u32) -> u32 {
     let limit = (n / samples_per_rev.max(1)).max(1);
-    (1..=limit).rev().find(|d| n % d == 0).unwrap_or(1)
+    (1..=limit)
+        .rev()
+        .find(|d| n.is_multiple_of(*d))
+        .unwrap_or(1)
 }
 
 /// Fixed-step RK4 in precision T, observing the state (converted to f64) after every step;

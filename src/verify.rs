@@ -81,9 +81,7 @@ pub fn reference_instance(
     let c = &setup.coeffs;
     let n = integ.steps_per_rev as usize;
     let total = integ.total_revs() as usize;
-    let outputs: Vec<f64> = (0..=total * n)
-        .map(|k| TAU * k as f64 / n as f64)
-        .collect();
+    let outputs: Vec<f64> = (0..=total * n).map(|k| TAU * k as f64 / n as f64).collect();
     let mut r = InstanceResult {
         status: Status::Ok,
         fail_rev: 0,
@@ -123,16 +121,12 @@ pub fn reference_instance(
             r.force_max = r.force_max.max(c.kr * (rr - c.delta));
         }
         let step = (k - 1) % n + 1;
-        if every != 0 && step % every == 0 {
+        if every != 0 && step.is_multiple_of(every) {
             r.series.push([y[dof::XRP], y[dof::YRP]]);
         }
         if step == n {
-            r.poincare.push([
-                y[dof::XRP],
-                y[dof::YRP],
-                y[NQ + dof::XRP],
-                y[NQ + dof::YRP],
-            ]);
+            r.poincare
+                .push([y[dof::XRP], y[dof::YRP], y[NQ + dof::XRP], y[NQ + dof::YRP]]);
         }
     });
     r.status = match status {
@@ -251,8 +245,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
                 .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
                 .fold(0.0, f64::max);
             check.deviation = dev / scale;
-            let p2p_ok = rel(p2p_stored, p2p_ref) <= t.p2p_rel
-                && rel(p2p_y_stored, p2p_y_ref) <= t.p2p_rel;
+            let p2p_ok =
+                rel(p2p_stored, p2p_ref) <= t.p2p_rel && rel(p2p_y_stored, p2p_y_ref) <= t.p2p_rel;
             let points_ok = dev <= t.poincare_rel * scale + t.abs_um;
             check.agrees = p2p_ok && points_ok;
             check.reason = format!(

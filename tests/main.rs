@@ -3,7 +3,9 @@
 mod cli;
 mod common;
 mod forces;
+mod gpu;
 mod integrators;
 mod modal;
 mod physics;
 mod statics;
+mod sweep;

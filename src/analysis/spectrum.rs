@@ -48,7 +48,7 @@ pub fn amplitude_spectrum(signal: &[f64], dt: f64) -> Spectrum {
         .iter()
         .enumerate()
         .map(|(k, z)| {
-            let one_sided = if k == 0 || (n % 2 == 0 && k == n / 2) {
+            let one_sided = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
                 1.0
             } else {
                 2.0

@@ -34,7 +34,10 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     }
     for a in &adapters {
         println!("[{}] {} ({})", a.index, a.name, a.backend);
-        println!("    device type {}, driver {} {}", a.device_type, a.driver, a.driver_info);
+        println!(
+            "    device type {}, driver {} {}",
+            a.device_type, a.driver, a.driver_info
+        );
         if !a.pci_bus_id.is_empty() {
             println!("    PCI bus id {}", a.pci_bus_id);
         }

@@ -82,6 +82,10 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             args.dir.join("verify.json").display()
         );
     }
-    println!("all {} instances agree; wrote {}", checks.len(), args.dir.join("verify.json").display());
+    println!(
+        "all {} instances agree; wrote {}",
+        checks.len(),
+        args.dir.join("verify.json").display()
+    );
     Ok(())
 }

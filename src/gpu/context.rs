@@ -105,7 +105,7 @@ fn summarise(index: usize, adapter: &wgpu::Adapter) -> AdapterSummary {
         driver_info: info.driver_info.clone(),
         pci_bus_id: info.device_pci_bus_id.clone(),
         shader_f64: adapter.features().contains(wgpu::Features::SHADER_F64),
-        max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size as u64,
+        max_storage_buffer_binding_size: limits.max_storage_buffer_binding_size,
         max_buffer_size: limits.max_buffer_size,
         max_storage_buffers_per_shader_stage: limits.max_storage_buffers_per_shader_stage,
         max_compute_workgroups_per_dimension: limits.max_compute_workgroups_per_dimension,
@@ -148,10 +148,9 @@ pub fn select(adapters: &[wgpu::Adapter], selector: &str) -> Result<usize> {
     }
     let wanted = selector.to_ascii_lowercase();
     let infos: Vec<wgpu::AdapterInfo> = adapters.iter().map(|a| a.get_info()).collect();
-    if let Some(i) = infos
-        .iter()
-        .position(|info| !info.device_pci_bus_id.is_empty() && info.device_pci_bus_id.eq_ignore_ascii_case(selector))
-    {
+    if let Some(i) = infos.iter().position(|info| {
+        !info.device_pci_bus_id.is_empty() && info.device_pci_bus_id.eq_ignore_ascii_case(selector)
+    }) {
         return Ok(i);
     }
     let matches: Vec<usize> = (0..infos.len())
@@ -160,7 +159,11 @@ pub fn select(adapters: &[wgpu::Adapter], selector: &str) -> Result<usize> {
     match matches.as_slice() {
         [] => bail!(
             "--adapter {selector:?}: no adapter has that index, PCI bus id or name (found: {})",
-            infos.iter().map(|i| format!("{:?}", i.name)).collect::<Vec<_>>().join(", ")
+            infos
+                .iter()
+                .map(|i| format!("{:?}", i.name))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         // Several backends may expose one device: take the preferred one.
         _ => Ok(*matches
@@ -182,7 +185,11 @@ pub struct GpuContext {
 
 impl GpuContext {
     /// Opens the adapter chosen by `selector` (or `auto`) among `backends`.
-    pub fn open(backends: wgpu::Backends, selector: Option<&str>, precision: Precision) -> Result<Self> {
+    pub fn open(
+        backends: wgpu::Backends,
+        selector: Option<&str>,
+        precision: Precision,
+    ) -> Result<Self> {
         let adapters = enumerate(backends);
         if adapters.is_empty() {
             bail!(

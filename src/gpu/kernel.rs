@@ -5,8 +5,8 @@ use super::layout::{
     COEFF_LEN, GLOBALS_LEN, GpuClock, GpuReal, GpuRun, OBS_REALS, OBS_U32S, pack_coeffs,
     pack_globals, pack_rotor,
 };
-use crate::model::phase::RotorTable;
 use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
+use crate::model::phase::RotorTable;
 use crate::model::rhs::{DIVERGE_UM, NY};
 use crate::simulate::Precision;
 use crate::sweep::batch::{Backend, BackendInfo, Batch, InstanceResult, OBS_INIT, Status};
@@ -492,8 +492,8 @@ impl GpuBackend {
             })?;
             let seconds = start.elapsed().as_secs_f64().max(1e-4);
             let scale = (TARGET_SUBMIT.as_secs_f64() / seconds).clamp(0.25, 4.0);
-            self.dispatches_per_submit = ((runs.len() as f64 * scale).round() as u32)
-                .clamp(1, MAX_DISPATCHES_PER_SUBMIT);
+            self.dispatches_per_submit =
+                ((runs.len() as f64 * scale).round() as u32).clamp(1, MAX_DISPATCHES_PER_SUBMIT);
             step += steps;
             progress(steps as u64 * count as u64);
         }
@@ -563,7 +563,9 @@ impl GpuBackend {
                     poincare: (0..completed)
                         .map(|k| [pc[4 * k], pc[4 * k + 1], pc[4 * k + 2], pc[4 * k + 3]])
                         .collect(),
-                    series: (0..done_series).map(|k| [sr[2 * k], sr[2 * k + 1]]).collect(),
+                    series: (0..done_series)
+                        .map(|k| [sr[2 * k], sr[2 * k + 1]])
+                        .collect(),
                 }
             })
             .collect();

@@ -4,10 +4,10 @@
 //! [`COEFF_FIELDS`]; `tests/` checks that order, each field's offset and the struct size
 //! against what naga computes for the WGSL struct, in both precisions.
 
+use crate::model::Real;
 use crate::model::params::MAX_BALLS;
 use crate::model::phase::{CageHalfStep, PhaseClock, RotorTable};
 use crate::model::rhs::{Balls, Coeffs};
-use crate::model::Real;
 use bytemuck::{Pod, Zeroable};
 
 /// The fields of WGSL `struct Coeffs`, in order, with their lengths in `real`s.

@@ -36,11 +36,8 @@ pub fn capabilities(precision: Precision) -> naga::valid::Capabilities {
 pub fn validate(precision: Precision) -> Result<naga::Module, String> {
     let source = sweep_source(precision);
     let module = naga::front::wgsl::parse_str(&source).map_err(|e| e.emit_to_string(&source))?;
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        capabilities(precision),
-    )
-    .validate(&module)
-    .map_err(|e| e.emit_to_string(&source))?;
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), capabilities(precision))
+        .validate(&module)
+        .map_err(|e| e.emit_to_string(&source))?;
     Ok(module)
 }

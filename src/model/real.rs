@@ -188,7 +188,11 @@ impl SubAssign for Dual {
 
 impl Real for Dual {
     fn min(self, other: Self) -> Self {
-        if self.value < other.value { self } else { other }
+        if self.value < other.value {
+            self
+        } else {
+            other
+        }
     }
     fn abs(self) -> Self {
         if self.value < 0.0 { -self } else { self }

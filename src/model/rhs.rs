@@ -368,7 +368,7 @@ pub struct Balls<T> {
 
 impl Balls<f64> {
     pub fn new(nb: u32) -> Self {
-        let paired = nb % 2 == 0;
+        let paired = nb.is_multiple_of(2);
         let count = if paired { nb / 2 } else { nb };
         let angle = |j: usize| std::f64::consts::TAU * j as f64 / nb as f64;
         let stored = |j: usize| j < count as usize;

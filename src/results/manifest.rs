@@ -112,14 +112,20 @@ impl Manifest {
                     file: super::POINCARE.into(),
                     shape: vec![plan.count, integ.sampled_revs as u64, 4],
                     dtype: dtype(precision),
-                    columns: super::POINCARE_COLUMNS.iter().map(|s| s.to_string()).collect(),
+                    columns: super::POINCARE_COLUMNS
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect(),
                     samples_per_rev: None,
                 },
                 series: (integ.series_per_rev > 0).then(|| ArrayRecord {
                     file: super::SERIES.into(),
                     shape: vec![plan.count, integ.series_len() as u64, 2],
                     dtype: dtype(precision),
-                    columns: super::SERIES_COLUMNS.iter().map(|s| s.to_string()).collect(),
+                    columns: super::SERIES_COLUMNS
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect(),
                     samples_per_rev: Some(integ.series_per_rev),
                 }),
             },

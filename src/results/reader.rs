@@ -28,11 +28,9 @@ fn read_npy(path: &Path) -> Result<(Vec<u64>, Vec<f64>)> {
         .with_context(|| format!("{} is not an NPY file", path.display()))?;
     let shape = npy.shape().to_vec();
     let data = match npy.dtype() {
-        npyz::DType::Plain(t) if t.to_string() == "<f4" => npy
-            .into_vec::<f32>()?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
+        npyz::DType::Plain(t) if t.to_string() == "<f4" => {
+            npy.into_vec::<f32>()?.into_iter().map(f64::from).collect()
+        }
         npyz::DType::Plain(t) if t.to_string() == "<f8" => npy.into_vec::<f64>()?,
         other => bail!("{}: unexpected dtype {other:?}", path.display()),
     };
@@ -53,8 +51,9 @@ impl Results {
         })?;
         let manifest: Manifest = serde_json::from_str(&text)
             .with_context(|| format!("{} is not a rotorsweep manifest", manifest_path.display()))?;
-        let plan = Plan::new(manifest.spec.clone())
-            .with_context(|| format!("the spec in {} does not validate", manifest_path.display()))?;
+        let plan = Plan::new(manifest.spec.clone()).with_context(|| {
+            format!("the spec in {} does not validate", manifest_path.display())
+        })?;
         if plan.count != manifest.instance_count {
             bail!(
                 "{}: instance_count {} does not match its spec ({})",
@@ -86,7 +85,10 @@ impl Results {
         }
         let (shape, poincare) = read_npy(&dir.join(&manifest.files.poincare.file))?;
         if shape != manifest.files.poincare.shape {
-            bail!("{}: shape {shape:?} does not match the manifest", manifest.files.poincare.file);
+            bail!(
+                "{}: shape {shape:?} does not match the manifest",
+                manifest.files.poincare.file
+            );
         }
         let series = match &manifest.files.series {
             Some(rec) => {
@@ -134,9 +136,12 @@ impl Results {
     /// The series of instance `g`, when stored.
     pub fn series_of(&self, g: usize) -> Option<Vec<[f64; 2]>> {
         let n = self.plan.integration.series_len();
-        self.series
-            .as_ref()
-            .map(|s| s[2 * n * g..2 * n * (g + 1)].chunks(2).map(|c| [c[0], c[1]]).collect())
+        self.series.as_ref().map(|s| {
+            s[2 * n * g..2 * n * (g + 1)]
+                .chunks(2)
+                .map(|c| [c[0], c[1]])
+                .collect()
+        })
     }
 
     /// Row fields by column name, for one instance.

@@ -1,9 +1,9 @@
 //! What a backend is given (a batch of instances) and what it returns (their observables):
 //! the seam between the sweep and its CPU and GPU backends.
 
+use crate::model::Coeffs;
 use crate::model::phase::PhaseClock;
 use crate::model::rhs::Balls;
-use crate::model::Coeffs;
 use crate::simulate::Precision;
 use serde::{Deserialize, Serialize};
 
@@ -26,11 +26,9 @@ impl Integration {
     }
     /// Steps between series samples (0 when off).
     pub fn series_every(&self) -> u32 {
-        if self.series_per_rev == 0 {
-            0
-        } else {
-            self.steps_per_rev / self.series_per_rev
-        }
+        self.steps_per_rev
+            .checked_div(self.series_per_rev)
+            .unwrap_or(0)
     }
     /// Series samples per instance.
     pub fn series_len(&self) -> usize {

@@ -5,8 +5,8 @@ use super::batch::{
     Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, OBS_INIT, Status,
 };
 use crate::integrate::Rk4;
-use crate::model::rhs::{DIVERGE_UM, NY, dof};
 use crate::model::Real;
+use crate::model::rhs::{DIVERGE_UM, NY, dof};
 use crate::simulate::Precision;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -74,7 +74,7 @@ fn failure<T: Real + Into<f64>>(y: &[T; NY], bound: f64) -> Option<Status> {
     let mut status = None;
     for v in &y[..NY / 2] {
         let v: f64 = (*v).into();
-        if !(v.abs() <= bound) {
+        if v.is_nan() || v.abs() > bound {
             if v.is_nan() || v.abs() > bound * 1e30 {
                 return Some(Status::Nonfinite);
             }
@@ -96,7 +96,14 @@ pub fn integrate_instance<T: Real + Into<f64>>(
     let every = integration.series_every();
     let mut y = [T::zero(); NY];
     let t = T::from_f64;
-    let [mut x_min, mut x_max, mut y_min, mut y_max, mut r_max, mut force_max] = OBS_INIT.map(t);
+    let [
+        mut x_min,
+        mut x_max,
+        mut y_min,
+        mut y_max,
+        mut r_max,
+        mut force_max,
+    ] = OBS_INIT.map(t);
     let (delta, kr): (f64, f64) = (c.delta.into(), c.kr.into());
     let mut result = InstanceResult {
         status: Status::Ok,

@@ -1,11 +1,11 @@
 //! Choosing and opening a backend: `--backend auto|gpu|cpu`.
 
+use super::Integration;
 use super::batch::Backend;
 use super::cpu::CpuBackend;
 use crate::gpu::context::{GpuContext, parse_backends};
 use crate::gpu::kernel::{GpuBackend, max_batch};
 use crate::simulate::Precision;
-use super::Integration;
 use anyhow::{Context, Result};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

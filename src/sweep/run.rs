@@ -75,7 +75,10 @@ pub fn run_sweep(
             .run_batch(&batch, &mut |s| {
                 done_steps += s;
                 bar.set_position(done_steps);
-                bar.set_message(format!("{:.2e} inst-steps/s", done_steps as f64 / start.elapsed().as_secs_f64()));
+                bar.set_message(format!(
+                    "{:.2e} inst-steps/s",
+                    done_steps as f64 / start.elapsed().as_secs_f64()
+                ));
             })
             .with_context(|| {
                 format!(

@@ -116,8 +116,7 @@ pub struct Plan {
 /// equilibrium has no imbalance and no rub; with the geometric rub reference the rub
 /// touches at rest, so kr counts then).
 fn dynamic_only(key: &str, p: &Params) -> bool {
-    matches!(key, "e" | "f" | "delta")
-        || (key == "kr" && p.rub_reference == RubReference::Static)
+    matches!(key, "e" | "f" | "delta") || (key == "kr" && p.rub_reference == RubReference::Static)
 }
 
 impl Plan {
@@ -168,7 +167,7 @@ impl Plan {
         let o = &spec.outputs;
         let series_per_rev = if o.series {
             let s = o.series_samples_per_rev;
-            if s == 0 || i.steps_per_rev % s != 0 {
+            if s == 0 || !i.steps_per_rev.is_multiple_of(s) {
                 bail!(
                     "outputs.series_samples_per_rev = {s}: must divide integration.steps_per_rev = {}",
                     i.steps_per_rev
@@ -240,10 +239,7 @@ impl Plan {
             return Ok(eq.clone());
         }
         let eq = Arc::new(static_equilibrium(p)?);
-        self.statics
-            .lock()
-            .expect("cache")
-            .insert(key, eq.clone());
+        self.statics.lock().expect("cache").insert(key, eq.clone());
         Ok(eq)
     }
 
@@ -341,9 +337,7 @@ fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
         toml::Value::Table(t) => {
             for key in t.keys() {
                 if !["start", "stop", "num", "scale"].contains(&key.as_str()) {
-                    bail!(
-                        "axes.{name}.{key}: unknown key (a range has start, stop, num, scale)"
-                    );
+                    bail!("axes.{name}.{key}: unknown key (a range has start, stop, num, scale)");
                 }
             }
             let get = |k: &str| {
@@ -367,12 +361,20 @@ fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
                 Some(other) => bail!("axes.{name}.scale = {other}: expected \"linear\" or \"log\""),
             };
             let n = num as usize;
-            let frac = |i: usize| if n == 1 { 0.0 } else { i as f64 / (n - 1) as f64 };
+            let frac = |i: usize| {
+                if n == 1 {
+                    0.0
+                } else {
+                    i as f64 / (n - 1) as f64
+                }
+            };
             match scale {
                 "linear" => (0..n).map(|i| start + (stop - start) * frac(i)).collect(),
                 "log" => {
                     if start <= 0.0 || stop <= 0.0 {
-                        bail!("axes.{name}: a log range needs start and stop > 0 (got {start}, {stop})");
+                        bail!(
+                            "axes.{name}: a log range needs start and stop > 0 (got {start}, {stop})"
+                        );
                     }
                     let (a, b) = (start.ln(), stop.ln());
                     (0..n).map(|i| (a + (b - a) * frac(i)).exp()).collect()
@@ -415,7 +417,10 @@ fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
         let values = axis_values(name, value)?;
         match &kind {
             AxisKind::Speed { .. } => {
-                if axes.iter().any(|a| matches!(a.kind, AxisKind::Speed { .. })) {
+                if axes
+                    .iter()
+                    .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
+                {
                     bail!("[axes]: give one of `speed` and `speed_rpm`, not both");
                 }
                 if let Some(bad) = values.iter().find(|&&v| v <= 0.0) {
@@ -424,10 +429,10 @@ fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
             }
             AxisKind::Param(key) => {
                 for other in &axes {
-                    if let AxisKind::Param(k) = &other.kind {
-                        if overlaps(k, key) {
-                            bail!("[axes]: `{key}` and `{k}` set the same parameter");
-                        }
+                    if let AxisKind::Param(k) = &other.kind
+                        && overlaps(k, key)
+                    {
+                        bail!("[axes]: `{key}` and `{k}` set the same parameter");
                     }
                 }
                 for &v in &values {
@@ -444,7 +449,10 @@ fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
             values,
         });
     }
-    if !axes.iter().any(|a| matches!(a.kind, AxisKind::Speed { .. })) {
+    if !axes
+        .iter()
+        .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
+    {
         bail!("[axes]: no speed axis (add speed = [..] in rad/s, or speed_rpm = [..])");
     }
     Ok(axes)

@@ -1,0 +1,406 @@
+//! GPU kernels: validation, layouts, and agreement with the CPU on every software adapter.
+//!
+//! Each test runs on every GPU API in `ROTORSWEEP_REQUIRE_GPU` (comma list, e.g.
+//! `vulkan,gl`, as `scripts/test.sh` sets it), and fails when one of those has no adapter;
+//! without the variable it runs on whichever of Vulkan and GL has an adapter and says so.
+
+use rotorsweep::gpu::GpuBackend;
+use rotorsweep::gpu::context::{GpuContext, parse_backends};
+use rotorsweep::gpu::layout::{
+    COEFF_FIELDS, COEFF_LEN, GLOBALS_LEN, GpuClock, GpuRun, pack_coeffs,
+};
+use rotorsweep::gpu::shader::validate;
+use rotorsweep::model::phase::RotorTable;
+use rotorsweep::model::rhs::{Balls, NY, rhs};
+use rotorsweep::model::{Params, static_equilibrium};
+use rotorsweep::simulate::Precision;
+use rotorsweep::sweep::cpu::integrate_instance;
+use rotorsweep::sweep::{Backend, Batch, InstanceResult, InstanceSetup, Integration, Status};
+
+/// The GPU APIs the tests must cover, and those to try.
+fn apis() -> (Vec<String>, Vec<String>) {
+    let required: Vec<String> = std::env::var("ROTORSWEEP_REQUIRE_GPU")
+        .unwrap_or_default()
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect();
+    let tried = if required.is_empty() {
+        vec!["vulkan".to_string(), "gl".to_string()]
+    } else {
+        required.clone()
+    };
+    (required, tried)
+}
+
+/// One backend per GPU API (required APIs must have an adapter).
+fn gpu_backends(precision: Precision) -> Vec<GpuBackend> {
+    let (required, tried) = apis();
+    let mut out = Vec::new();
+    for api in tried {
+        let backends = parse_backends(Some(&api)).unwrap();
+        match GpuContext::open(backends, None, precision) {
+            Ok(ctx) => {
+                eprintln!(
+                    "GPU test on {} ({}, {})",
+                    ctx.adapter.name, ctx.adapter.backend, ctx.adapter.driver
+                );
+                out.push(GpuBackend::new(ctx, precision).expect("kernels compile"));
+            }
+            Err(e) if precision == Precision::F64 && format!("{e}").contains("SHADER_F64") => {
+                eprintln!("{api}: no SHADER_F64, f64 kernel not tested there");
+            }
+            Err(e) => {
+                assert!(
+                    !required.contains(&api),
+                    "required GPU API {api} has no adapter: {e:#}"
+                );
+                eprintln!("GPU test skipped on {api}: {e:#}");
+            }
+        }
+    }
+    if !required.is_empty() && precision == Precision::F32 {
+        assert_eq!(
+            out.len(),
+            required.len(),
+            "every required API has an adapter"
+        );
+    }
+    out
+}
+
+fn integration(transient: u32, sampled: u32) -> Integration {
+    Integration {
+        steps_per_rev: 256,
+        transient_revs: transient,
+        sampled_revs: sampled,
+        series_per_rev: 16,
+    }
+}
+
+/// Instances over speed × kt × kr, with and without rub contact.
+fn setups(n: u32) -> Vec<InstanceSetup> {
+    let mut out = Vec::new();
+    for (kt, kr) in [(2.5e6, 0.0), (2.5e7, 1.25e8), (2.5e8, 2.5e7)] {
+        let mut p = Params::default();
+        p.set_f64("kt", kt).unwrap();
+        p.kr = kr;
+        let eq = static_equilibrium(&p).unwrap();
+        for speed in [600.0, 1500.0] {
+            out.push(InstanceSetup::new(&p, &eq, speed, n));
+        }
+    }
+    out
+}
+
+fn batch(instances: Vec<InstanceSetup>, integration: Integration) -> Batch {
+    Batch {
+        instances,
+        integration,
+        balls: Balls::new(8),
+    }
+}
+
+#[test]
+fn shaders_validate_with_the_capabilities_requested() {
+    validate(Precision::F32).expect("f32 kernels validate without FLOAT64");
+    validate(Precision::F64).expect("f64 kernels validate with FLOAT64");
+    // The f64 source really needs the capability (so the f32 check above means something).
+    let source = rotorsweep::gpu::shader::sweep_source(Precision::F64);
+    let module = naga::front::wgsl::parse_str(&source).unwrap();
+    let plain = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module);
+    assert!(plain.is_err(), "f64 kernels must need FLOAT64");
+    // No transcendental builtin in the kernels (f64 ones are wrong on lavapipe).
+    for line in source.lines().filter(|l| !l.trim_start().starts_with("//")) {
+        for f in [
+            "cos", "sin", "tan", "exp", "exp2", "log", "log2", "pow", "atan2",
+        ] {
+            let called = line.match_indices(&format!("{f}(")).any(|(at, _)| {
+                at == 0 || {
+                    let before = line.as_bytes()[at - 1];
+                    !(before.is_ascii_alphanumeric() || before == b'_')
+                }
+            });
+            assert!(!called, "the kernels call {f}: {line}");
+        }
+    }
+}
+
+fn wgsl_struct(module: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+    let ty = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("struct {name} in the shader"));
+    match &ty.1.inner {
+        naga::TypeInner::Struct { members, span } => (
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap(), m.offset))
+                .collect(),
+            *span,
+        ),
+        _ => panic!("{name} is not a struct"),
+    }
+}
+
+#[test]
+fn host_and_wgsl_layouts_agree() {
+    for (precision, real) in [(Precision::F32, 4u32), (Precision::F64, 8)] {
+        let module = validate(precision).unwrap();
+        let (members, span) = wgsl_struct(&module, "Coeffs");
+        assert_eq!(members.len(), COEFF_FIELDS.len());
+        let mut offset = 0u32;
+        for ((name, at), (field, len)) in members.iter().zip(COEFF_FIELDS) {
+            assert_eq!(name, field, "field order");
+            assert_eq!(*at, offset, "offset of {name} ({precision:?})");
+            offset += *len as u32 * real;
+        }
+        assert_eq!(span, COEFF_LEN as u32 * real, "Coeffs size");
+        let (members, span) = wgsl_struct(&module, "Clock");
+        assert_eq!(span as usize, std::mem::size_of::<GpuClock>());
+        let host = [
+            ("cage0", std::mem::offset_of!(GpuClock, cage0)),
+            ("rev_high", std::mem::offset_of!(GpuClock, rev_high)),
+            ("rev_low16", std::mem::offset_of!(GpuClock, rev_low16)),
+            ("half_high", std::mem::offset_of!(GpuClock, half_high)),
+            ("half_low16", std::mem::offset_of!(GpuClock, half_low16)),
+        ];
+        for (name, at) in host {
+            let m = members.iter().find(|(n, _)| n == name).unwrap();
+            assert_eq!(m.1 as usize, at, "Clock.{name}");
+        }
+        let (members, span) = wgsl_struct(&module, "Run");
+        assert_eq!(span as usize, std::mem::size_of::<GpuRun>());
+        let host = [
+            ("step0", std::mem::offset_of!(GpuRun, step0)),
+            ("steps", std::mem::offset_of!(GpuRun, steps)),
+            ("steps_per_rev", std::mem::offset_of!(GpuRun, steps_per_rev)),
+            (
+                "transient_revs",
+                std::mem::offset_of!(GpuRun, transient_revs),
+            ),
+            ("sampled_revs", std::mem::offset_of!(GpuRun, sampled_revs)),
+            ("series_every", std::mem::offset_of!(GpuRun, series_every)),
+            (
+                "series_per_rev",
+                std::mem::offset_of!(GpuRun, series_per_rev),
+            ),
+            ("count", std::mem::offset_of!(GpuRun, count)),
+        ];
+        for (name, at) in host {
+            let m = members.iter().find(|(n, _)| n == name).unwrap();
+            assert_eq!(m.1 as usize, at, "Run.{name}");
+        }
+        let (_, span) = wgsl_struct(&module, "Globals");
+        assert_eq!(span, GLOBALS_LEN as u32 * real, "Globals size");
+    }
+}
+
+#[test]
+fn coefficients_are_packed_in_field_order() {
+    let s = &setups(256)[1];
+    let mut packed: Vec<f64> = Vec::new();
+    pack_coeffs(&s.coeffs, &s.clock.cage_half_step(), &mut packed);
+    assert_eq!(packed.len(), COEFF_LEN);
+    let at = |name: &str| {
+        COEFF_FIELDS
+            .iter()
+            .take_while(|(f, _)| *f != name)
+            .map(|(_, n)| n)
+            .sum::<usize>()
+    };
+    let c = &s.coeffs;
+    assert_eq!(packed[at("inv_mass")..at("inv_mass") + 8], c.inv_mass);
+    assert_eq!(packed[at("kt")..at("kt") + 4], c.kt);
+    assert_eq!(packed[at("cf")..at("cf") + 4], c.cf);
+    assert_eq!(
+        packed[at("bearing_offset")..at("bearing_offset") + 4],
+        c.bearing_offset
+    );
+    assert_eq!(packed[at("kr")], c.kr);
+    assert_eq!(packed[at("friction")], c.friction);
+    assert_eq!(packed[at("rub_offset")..at("rub_offset") + 2], c.rub_offset);
+    assert_eq!(packed[at("unbalance")], c.unbalance);
+    assert_eq!(packed[at("bias")..at("bias") + 16], c.bias);
+    assert_eq!(
+        packed[at("cage_half_sin")],
+        s.clock.cage_half_step::<f64>().sin
+    );
+}
+
+/// Deterministic states ~10 µm from static, some in rub contact.
+fn probe_states(count: usize) -> Vec<[f64; NY]> {
+    (0..count)
+        .map(|k| {
+            std::array::from_fn(|i| {
+                let s = ((i * 7 + k * 13) as f64 * 0.37).sin();
+                if i < NY / 2 { 12.0 * s } else { 3.0 * s }
+            })
+        })
+        .collect()
+}
+
+fn rel_err(a: &[f64; NY], b: &[f64; NY]) -> f64 {
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+#[test]
+fn rhs_probe_matches_the_cpu_in_f32_and_f64() {
+    let integ = integration(0, 1);
+    let instances = setups(256);
+    let states = probe_states(instances.len());
+    let b = batch(instances.clone(), integ);
+    for precision in [Precision::F32, Precision::F64] {
+        for mut gpu in gpu_backends(precision) {
+            for (rev, half) in [(0u32, 0u32), (3, 17), (40, 511)] {
+                let got = gpu.probe_rhs(&b, &states, rev, half).unwrap();
+                let table = RotorTable::new(256);
+                for (k, setup) in instances.iter().enumerate() {
+                    let phase = setup.clock.phase::<f64>(&table, rev, half);
+                    let mut d64 = [0.0; NY];
+                    rhs(&setup.coeffs, &phase, &states[k], &mut d64);
+                    let c32 = setup.coeffs.cast::<f32>();
+                    let p32 = setup.clock.phase::<f32>(&table.cast(), rev, half);
+                    let y32 = states[k].map(|x| x as f32);
+                    let mut d32 = [0.0f32; NY];
+                    rhs(&c32, &p32, &y32, &mut d32);
+                    let d32 = d32.map(f64::from);
+                    let (e64, e32) = (rel_err(&got[k], &d64), rel_err(&got[k], &d32));
+                    let bound = if precision == Precision::F32 {
+                        1e-5
+                    } else {
+                        1e-12
+                    };
+                    assert!(
+                        e64 < bound,
+                        "{} {precision:?} instance {k}: vs CPU f64 {e64:e}",
+                        gpu.name()
+                    );
+                    if precision == Precision::F32 {
+                        assert!(
+                            e32 < 1e-5,
+                            "{} instance {k}: vs CPU f32 {e32:e}",
+                            gpu.name()
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
+    let p2p = (b.x_max - b.x_min).max(b.y_max - b.y_min);
+    let mut dev = ((a.x_max - a.x_min) - (b.x_max - b.x_min)).abs() / p2p;
+    dev = dev.max(((a.y_max - a.y_min) - (b.y_max - b.y_min)).abs() / p2p);
+    dev = dev.max((a.r_max - b.r_max).abs() / p2p);
+    for (p, q) in a.poincare.iter().zip(&b.poincare) {
+        dev = dev
+            .max((p[0] - q[0]).abs() / p2p)
+            .max((p[1] - q[1]).abs() / p2p);
+    }
+    for (p, q) in a.series.iter().zip(&b.series) {
+        dev = dev
+            .max((p[0] - q[0]).abs() / p2p)
+            .max((p[1] - q[1]).abs() / p2p);
+    }
+    dev
+}
+
+#[test]
+fn gpu_rk4_follows_the_cpu_twin() {
+    // Short horizon from static equilibrium, sampled from the first revolution on.
+    let integ = integration(0, 6);
+    let instances = setups(256);
+    let b = batch(instances.clone(), integ);
+    for precision in [Precision::F32, Precision::F64] {
+        for mut gpu in gpu_backends(precision) {
+            let got = gpu.run_batch(&b, &mut |_| {}).unwrap();
+            for (k, setup) in instances.iter().enumerate() {
+                let twin = match precision {
+                    Precision::F32 => integrate_instance::<f32>(setup, &integ),
+                    Precision::F64 => integrate_instance::<f64>(setup, &integ),
+                };
+                let reference = integrate_instance::<f64>(setup, &integ);
+                assert_eq!(got[k].status, Status::Ok);
+                assert_eq!(got[k].poincare.len(), 6);
+                assert_eq!(got[k].series.len(), 6 * 16);
+                assert_eq!(
+                    got[k].contact_steps,
+                    twin.contact_steps,
+                    "{} instance {k}",
+                    gpu.name()
+                );
+                let bound = if precision == Precision::F32 {
+                    1e-5
+                } else {
+                    1e-10
+                };
+                let (dt, dr) = (max_rel(&got[k], &twin), max_rel(&got[k], &reference));
+                assert!(
+                    dt < bound,
+                    "{} {precision:?} instance {k}: vs twin {dt:e}",
+                    gpu.name()
+                );
+                assert!(
+                    dr < 1e-5,
+                    "{} {precision:?} instance {k}: vs f64 {dr:e}",
+                    gpu.name()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_diverging_instance_is_flagged_and_its_neighbours_are_untouched() {
+    // f = 0.3 with kt 2.5e7, kr 1.25e8 at 1500 rad/s grows without bound (model.md §3).
+    let mut wild = Params::default();
+    wild.set_f64("kt", 2.5e7).unwrap();
+    wild.kr = 1.25e8;
+    wild.f = 0.3;
+    let eq = static_equilibrium(&wild).unwrap();
+    let failing = InstanceSetup::new(&wild, &eq, 1500.0, 256);
+    let neighbours = setups(256);
+    let integ = integration(20, 60);
+    let mut mixed = neighbours.clone();
+    mixed.insert(2, failing.clone());
+    let cpu = integrate_instance::<f32>(&failing, &integ);
+    assert_ne!(cpu.status, Status::Ok, "the CPU twin diverges too");
+    for mut gpu in gpu_backends(Precision::F32) {
+        let alone = gpu
+            .run_batch(&batch(neighbours.clone(), integ), &mut |_| {})
+            .unwrap();
+        let together = gpu
+            .run_batch(&batch(mixed.clone(), integ), &mut |_| {})
+            .unwrap();
+        let flagged = &together[2];
+        assert_ne!(
+            flagged.status,
+            Status::Ok,
+            "{}: the wild instance is flagged",
+            gpu.name()
+        );
+        assert_eq!(flagged.status, cpu.status);
+        assert_eq!(flagged.fail_rev, cpu.fail_rev);
+        assert!(flagged.poincare.len() < 60);
+        let rest: Vec<&InstanceResult> = together
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| *k != 2)
+            .map(|(_, r)| r)
+            .collect();
+        for (a, b) in rest.iter().zip(&alone) {
+            assert_eq!(*a, b, "{}: a neighbour changed", gpu.name());
+        }
+    }
+}

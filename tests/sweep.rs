@@ -1,0 +1,257 @@
+//! The sweep command end to end on the GPU and CPU backends, verify, and bad specs.
+
+use crate::common::{path_str, rotorsweep, stderr, tempdir};
+use std::fs;
+use std::path::Path;
+
+const SMALL: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = [500.0, 900.0, 1300.0, 1700.0]
+kt = [2.5e6, 2.5e7]
+kr = [0.0]
+[integration]
+steps_per_rev = 256
+transient_revs = 40
+sampled_revs = 30
+[outputs]
+series = true
+series_samples_per_rev = 16
+"#;
+
+fn write_spec(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+fn p2p_columns(dir: &Path) -> Vec<(f64, f64)> {
+    let csv = fs::read_to_string(dir.join("instances.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (ix, iy) = (
+        header.iter().position(|h| *h == "p2p_x_um").unwrap(),
+        header.iter().position(|h| *h == "p2p_y_um").unwrap(),
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[ix].parse().unwrap(), f[iy].parse().unwrap())
+        })
+        .collect()
+}
+
+/// GPU APIs to cover (as tests/gpu.rs): the required ones, else whatever has an adapter.
+fn gpu_apis() -> Vec<String> {
+    let required = std::env::var("ROTORSWEEP_REQUIRE_GPU").unwrap_or_default();
+    let apis: Vec<String> = required
+        .split(',')
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect();
+    if apis.is_empty() {
+        vec!["vulkan".into(), "gl".into()]
+    } else {
+        apis
+    }
+}
+
+#[test]
+fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
+    let dir = tempdir();
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let cpu = dir.path().join("cpu");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&cpu), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("backend cpu"));
+    let cpu_p2p = p2p_columns(&cpu);
+    assert_eq!(cpu_p2p.len(), 8);
+    let header = fs::read_to_string(cpu.join("instances.csv")).unwrap();
+    assert!(header.starts_with(
+        "index,speed_rad_s,kt,kr,status,p2p_x_um,p2p_y_um,r_max_um,rub_fraction,max_rub_force_n"
+    ));
+    let mut ran_gpu = 0;
+    for api in gpu_apis() {
+        let gpu = dir.path().join(format!("gpu-{api}"));
+        let o = rotorsweep(&[
+            "sweep",
+            &spec,
+            "--out",
+            path_str(&gpu),
+            "--backend",
+            "gpu",
+            "--gpu-backend",
+            &api,
+        ]);
+        if !o.status.success() && std::env::var("ROTORSWEEP_REQUIRE_GPU").is_err() {
+            eprintln!("no {api} adapter: {}", stderr(&o));
+            continue;
+        }
+        assert!(o.status.success(), "{api}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("backend gpu-{api}")),
+            "{}",
+            stderr(&o)
+        );
+        ran_gpu += 1;
+        for ((gx, gy), (cx, cy)) in p2p_columns(&gpu).iter().zip(&cpu_p2p) {
+            assert!(
+                (gx - cx).abs() <= 0.01 * cx,
+                "{api}: p2p x {gx} vs cpu {cx}"
+            );
+            assert!(
+                (gy - cy).abs() <= 0.01 * cy,
+                "{api}: p2p y {gy} vs cpu {cy}"
+            );
+            // Much closer than the 1 % the issue asks: f32 on both sides.
+            assert!((gx - cx).abs() <= 1e-4 * cx);
+        }
+        let manifest: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(gpu.join("manifest.json")).unwrap()).unwrap();
+        assert_eq!(manifest["instance_count"], 8);
+        assert_eq!(manifest["backend"]["name"], format!("gpu-{api}"));
+        assert!(manifest["backend"]["adapter"]["name"].is_string());
+        assert_eq!(manifest["precision"], "f32");
+        assert!(manifest["timings"]["total_s"].as_f64().unwrap() > 0.0);
+        assert_eq!(
+            manifest["files"]["poincare"]["shape"],
+            serde_json::json!([8, 30, 4])
+        );
+        assert_eq!(
+            manifest["files"]["series"]["shape"],
+            serde_json::json!([8, 480, 2])
+        );
+        let v = rotorsweep(&["verify", path_str(&gpu), "--samples", "5", "--seed", "7"]);
+        assert!(
+            v.status.success(),
+            "verify on {api}: {}{}",
+            crate::common::stdout(&v),
+            stderr(&v)
+        );
+        let report: serde_json::Value =
+            serde_json::from_str(&fs::read_to_string(gpu.join("verify.json")).unwrap()).unwrap();
+        assert_eq!(report["passed"], true);
+        assert_eq!(report["checks"].as_array().unwrap().len(), 5);
+    }
+    if std::env::var("ROTORSWEEP_REQUIRE_GPU").is_ok() {
+        assert!(ran_gpu > 0);
+    }
+}
+
+#[test]
+fn npy_arrays_hold_what_the_csv_says() {
+    let dir = tempdir();
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let out = dir.path().join("out");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bytes = fs::read(out.join("poincare.npy")).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY");
+    let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+    assert_eq!(npy.shape(), &[8, 30, 4]);
+    let values: Vec<f32> = npy.into_vec().unwrap();
+    // The x of the Poincaré points lies within the p2p band of each instance.
+    let p2p = p2p_columns(&out);
+    for (g, (px, _)) in p2p.iter().enumerate() {
+        let xs: Vec<f32> = (0..30).map(|k| values[(g * 30 + k) * 4]).collect();
+        let spread = xs.iter().cloned().fold(f32::MIN, f32::max)
+            - xs.iter().cloned().fold(f32::MAX, f32::min);
+        assert!(spread as f64 <= px + 1e-6, "instance {g}");
+    }
+}
+
+#[test]
+fn explicit_gpu_without_an_adapter_is_a_clear_error() {
+    let dir = tempdir();
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let out = dir.path().join("out");
+    // No Direct3D 12 adapter exists on Linux.
+    let o = rotorsweep(&[
+        "sweep",
+        &spec,
+        "--out",
+        path_str(&out),
+        "--backend",
+        "gpu",
+        "--gpu-backend",
+        "dx12",
+    ]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains("--backend gpu") && err.contains("no GPU adapter"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+    // auto falls back to the CPU and says so.
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "auto"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_specs_are_refused_before_anything_runs() {
+    let dir = tempdir();
+    let cases: &[(&str, &str)] = &[
+        (
+            "[axes]\nspeed = [1000.0]\n[integration]\nsteps = 3\n",
+            "steps",
+        ),
+        ("[axes]\nspeed = []\n", "axes.speed"),
+        (
+            "[axes]\nspeed = { start = 100.0, stop = 200.0, num = 0 }\n",
+            "axes.speed.num",
+        ),
+        ("[axes]\nspeed = [1000.0, nan]\n", "axes.speed[1]"),
+        ("[axes]\nspeed = [1000.0]\nkt = [-1.0]\n", "kt"),
+        ("[axes]\nspeed = [1000.0]\nktt = [1.0]\n", "ktt"),
+        ("[axes]\nspeed = [-5.0]\n", "axes.speed"),
+        ("[axes]\nkt = [2.5e6]\n", "speed axis"),
+        (
+            "[axes]\nspeed = [1000.0]\nkt = [2.5e6]\nktRH = [2.5e6]\n",
+            "ktRH",
+        ),
+        ("[params]\nf = -0.1\n[axes]\nspeed = [1000.0]\n", "`f`"),
+        ("preset = \"nope\"\n[axes]\nspeed = [1000.0]\n", "nope"),
+        (
+            "[axes]\nspeed = [500.0]\n[integration]\nsteps_per_rev = 8\n",
+            "stability limit",
+        ),
+        (
+            "[axes]\nspeed = [1000.0]\n[integration]\nsampled_revs = 0\n",
+            "sampled_revs",
+        ),
+        (
+            "[axes]\nspeed = [1000.0]\nkr = { start = 0.0, stop = 1e8, num = 4, scale = \"log\" }\n",
+            "log",
+        ),
+        (
+            "[axes]\nspeed = [1000.0]\n[outputs]\nseries = true\nseries_samples_per_rev = 7\n",
+            "series_samples_per_rev",
+        ),
+    ];
+    for (k, (text, needle)) in cases.iter().enumerate() {
+        let spec = write_spec(dir.path(), &format!("bad{k}.toml"), text);
+        let out = dir.path().join(format!("out{k}"));
+        let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "case {k} ran: {text}");
+        assert!(
+            err.contains(needle),
+            "case {k}: {err:?} does not name {needle:?}"
+        );
+        assert!(!out.exists(), "case {k} left output");
+    }
+}
+
+#[test]
+fn a_non_empty_output_directory_is_refused() {
+    let dir = tempdir();
+    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let out = dir.path().join("out");
+    fs::create_dir(&out).unwrap();
+    fs::write(out.join("keep.txt"), "x").unwrap();
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("not empty"), "{}", stderr(&o));
+    assert_eq!(fs::read_dir(&out).unwrap().count(), 1);
+}
