@@ -52,24 +52,26 @@ struct Clock {
     _pad2: u32,
 }
 
-// Values shared by every instance of a batch.
-struct Globals {
-    h: real,               // step in scaled time, 2π/N
-    diverge: real,         // |u| bound [µm]
-    _pad0: real,
-    _pad1: real,
-    ball_cos: array<real, 64>, // ball directions in the cage frame (src/model/rhs.rs `Balls`)
-    ball_sin: array<real, 64>,
-}
-
-// Ball directions stored (Nb/2 when paired) and whether they stand for opposite pairs.
+// Ball directions (Nb/2 when paired, src/model/rhs.rs `Balls`), whether they stand for
+// opposite pairs, and the pitch 2π/Nb between them.
 override BALL_DIRECTIONS: u32 = 4u;
 override BALLS_PAIRED: bool = true;
+override BALL_PITCH_COS: real = 0.7071067811865476;
+override BALL_PITCH_SIN: real = 0.7071067811865476;
+
+// Values shared by every instance of a sweep, as pipeline constants (no loads in the loop):
+// the step 2π/N in scaled time, the rotation of the rotor angle by a half step, π/N, and
+// the divergence bound |u| [µm].
+override STEP_H: real = 0.02454369260617026;
+override ROTOR_HALF_COS: real = 0.9999247018391445;
+override ROTOR_HALF_SIN: real = 0.012271538285719925;
+override DIVERGE_BOUND: real = 1000.0;
 
 @group(0) @binding(0) var<uniform> run: Run;
 @group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;
 @group(0) @binding(2) var<storage, read> clocks: array<Clock>;
-@group(0) @binding(3) var<storage, read> globals: Globals;
+// (cos, sin) of the rotor angle πj/N at half steps j = 0 … 2N (src/model/phase.rs RotorTable).
+@group(0) @binding(3) var<storage, read> rotor: array<vec2<real>>;
 // 32 states per instance, resident across dispatches.
 @group(0) @binding(4) var<storage, read_write> state: array<real>;
 // 6 per instance: x min, x max, y min, y max, r max, rub force max.
@@ -81,8 +83,7 @@ override BALLS_PAIRED: bool = true;
 @group(0) @binding(7) var<storage, read_write> poincare: array<real>;
 // sampled_revs × series_per_rev × (u_x, u_y) per instance (one element when off).
 @group(0) @binding(8) var<storage, read_write> series: array<real>;
-// (cos, sin) of the rotor angle πj/N at half steps j = 0 … 2N (src/model/phase.rs RotorTable).
-@group(0) @binding(9) var<storage, read> rotor: array<vec2<real>>;
+
 
 var<private> C: Coeffs;
 var<private> K: Clock;

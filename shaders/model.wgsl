@@ -62,9 +62,18 @@ fn bearing_forces(ph: Phase, d: vec4<real>) -> vec4<real> {
     let xl = d.z * cc + d.w * sc;
     let yl = d.w * cc - d.z * sc;
     var g = vec4<real>(real(0.0));
+    // Ball directions e_j by rotating e_0 = (1, 0) by the pitch: no table loads (on software
+    // adapters each load of a table entry is an 8-lane gather).
+    var ec = real(1.0);
+    var es = real(0.0);
+    let pc = BALL_PITCH_COS;
+    let ps = BALL_PITCH_SIN;
     for (var j = 0u; j < BALL_DIRECTIONS; j++) {
-        let ec = globals.ball_cos[j];
-        let es = globals.ball_sin[j];
+        if (j > 0u) {
+            let t = ec * pc - es * ps;
+            es = es * pc + ec * ps;
+            ec = t;
+        }
         let fr = ball_load(xr * ec + yr * es);
         let fl = ball_load(xl * ec + yl * es);
         g += vec4<real>(fr * ec, fr * es, fl * ec, fl * es);

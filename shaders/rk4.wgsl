@@ -4,15 +4,16 @@
 // RK4 as a subdiagonal tableau, low-storage (tableau.rs `low_storage_step`):
 // y_i = y + h a_{i,i−1} k_{i−1}; y_new = y + h Σ b_i k_i.
 fn rk4_step(y0: State, rev: u32, step: u32) -> State {
-    let h = globals.h;
+    let h = STEP_H;
     // The three stage phases (PhaseClock::stage_phases).
     let j = 2u * step;
     let c0 = cage_at(rev, j);
     let c1 = cage_rotate(c0);
     let c2 = cage_rotate(c1);
+    // Rotor angle from the table at the step start, rotated by the exact half step.
     let r0 = rotor[j];
-    let r1 = rotor[j + 1u];
-    let r2 = rotor[j + 2u];
+    let r1 = vec2<real>(r0.x * ROTOR_HALF_COS - r0.y * ROTOR_HALF_SIN, r0.y * ROTOR_HALF_COS + r0.x * ROTOR_HALF_SIN);
+    let r2 = vec2<real>(r1.x * ROTOR_HALF_COS - r1.y * ROTOR_HALF_SIN, r1.y * ROTOR_HALF_COS + r1.x * ROTOR_HALF_SIN);
     let p0 = Phase(r0.x, r0.y, c0.x, c0.y);
     let p1 = Phase(r1.x, r1.y, c1.x, c1.y);
     let p2 = Phase(r2.x, r2.y, c2.x, c2.y);
@@ -35,7 +36,7 @@ fn failure(s: State) -> u32 {
     let m = max(max(max(abs(s.disk), abs(s.rot_r)), max(abs(s.rot_l), abs(s.outer_r))),
         max(max(abs(s.outer_l), abs(s.house_r)), max(abs(s.house_l), abs(s.stator))));
     let t = s.disk + s.rot_r + s.rot_l + s.outer_r + s.outer_l + s.house_r + s.house_l + s.stator;
-    let bound = globals.diverge;
+    let bound = DIVERGE_BOUND;
     if (t.x != t.x || t.y != t.y || !(m.x <= bound * real(1e30) && m.y <= bound * real(1e30))) {
         return 1u;
     }

@@ -6,9 +6,7 @@
 
 use rotorsweep::gpu::GpuBackend;
 use rotorsweep::gpu::context::{GpuContext, parse_backends};
-use rotorsweep::gpu::layout::{
-    COEFF_FIELDS, COEFF_LEN, GLOBALS_LEN, GpuClock, GpuRun, pack_coeffs,
-};
+use rotorsweep::gpu::layout::{COEFF_FIELDS, COEFF_LEN, GpuClock, GpuRun, pack_coeffs};
 use rotorsweep::gpu::shader::validate;
 use rotorsweep::model::phase::RotorTable;
 use rotorsweep::model::rhs::{Balls, NY, rhs};
@@ -196,8 +194,6 @@ fn host_and_wgsl_layouts_agree() {
             let m = members.iter().find(|(n, _)| n == name).unwrap();
             assert_eq!(m.1 as usize, at, "Run.{name}");
         }
-        let (_, span) = wgsl_struct(&module, "Globals");
-        assert_eq!(span, GLOBALS_LEN as u32 * real, "Globals size");
     }
 }
 

@@ -2,11 +2,12 @@
 
 use super::context::GpuContext;
 use super::layout::{
-    COEFF_LEN, GLOBALS_LEN, GpuClock, GpuReal, GpuRun, OBS_REALS, OBS_U32S, pack_coeffs,
-    pack_globals, pack_rotor,
+    COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_REALS, OBS_U32S, pack_coeffs, pack_rotor,
+    pipeline_constants,
 };
 use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
 use crate::model::phase::RotorTable;
+use crate::model::rhs::Balls;
 use crate::model::rhs::{DIVERGE_UM, NY};
 use crate::simulate::Precision;
 use crate::sweep::batch::{Backend, BackendInfo, Batch, InstanceResult, OBS_INIT, Status};
@@ -73,7 +74,7 @@ pub fn max_batch(
 }
 
 struct Pipelines {
-    ball_key: (u32, bool),
+    key: (Balls<f64>, u32),
     layout: wgpu::BindGroupLayout,
     integrate: wgpu::ComputePipeline,
     probe: wgpu::ComputePipeline,
@@ -86,7 +87,6 @@ struct Buffers {
     run: wgpu::Buffer,
     coeffs: wgpu::Buffer,
     clocks: wgpu::Buffer,
-    globals: wgpu::Buffer,
     state: wgpu::Buffer,
     obs_real: wgpu::Buffer,
     obs_u32: wgpu::Buffer,
@@ -153,12 +153,9 @@ impl GpuBackend {
         }
     }
 
-    fn pipelines(&mut self, ball_directions: u32, paired: bool) -> Result<()> {
-        if self
-            .pipelines
-            .as_ref()
-            .is_some_and(|p| p.ball_key == (ball_directions, paired))
-        {
+    fn pipelines(&mut self, balls: &Balls<f64>, steps_per_rev: u32) -> Result<()> {
+        let key = (*balls, steps_per_rev);
+        if self.pipelines.as_ref().is_some_and(|p| p.key == key) {
             return Ok(());
         }
         let device = &self.ctx.device;
@@ -184,7 +181,6 @@ impl GpuBackend {
         }];
         entries.extend((1..=3).map(|b| storage(b, true)));
         entries.extend((4..=8).map(|b| storage(b, false)));
-        entries.push(storage(9, true));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("rotorsweep sweep"),
             entries: &entries,
@@ -194,10 +190,7 @@ impl GpuBackend {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let constants = [
-            ("BALL_DIRECTIONS", ball_directions as f64),
-            ("BALLS_PAIRED", if paired { 1.0 } else { 0.0 }),
-        ];
+        let constants = pipeline_constants(balls, steps_per_rev, DIVERGE_UM);
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -216,7 +209,7 @@ impl GpuBackend {
         self.check_device()
             .context("the sweep kernels failed to compile")?;
         self.pipelines = Some(Pipelines {
-            ball_key: (ball_directions, paired),
+            key,
             layout,
             integrate,
             probe,
@@ -260,7 +253,6 @@ impl GpuBackend {
         );
         let coeffs = make("coeffs", per[0] * n, storage_in);
         let clocks = make("clocks", per[1] * n, storage_in);
-        let globals = make("globals", GLOBALS_LEN as u64 * real, storage_in);
         let state = make("state", per[2] * n, storage_out);
         let obs_real = make("obs_real", per[3] * n, storage_out);
         let obs_u32 = make("obs_u32", per[4] * n, storage_out);
@@ -294,13 +286,12 @@ impl GpuBackend {
                 },
                 entry(1, &coeffs),
                 entry(2, &clocks),
-                entry(3, &globals),
+                entry(3, &rotor),
                 entry(4, &state),
                 entry(5, &obs_real),
                 entry(6, &obs_u32),
                 entry(7, &poincare),
                 entry(8, &series),
-                entry(9, &rotor),
             ],
         });
         self.buffers = Some(Buffers {
@@ -310,7 +301,6 @@ impl GpuBackend {
             run,
             coeffs,
             clocks,
-            globals,
             state,
             obs_real,
             obs_u32,
@@ -328,7 +318,7 @@ impl GpuBackend {
     fn upload<T: GpuReal>(&mut self, batch: &Batch) -> Result<()> {
         let count = batch.instances.len();
         let integ = &batch.integration;
-        self.pipelines(batch.balls.count, batch.balls.paired)?;
+        self.pipelines(&batch.balls, integ.steps_per_rev)?;
         self.buffers(count, integ);
         let b = self.buffers.as_ref().expect("buffers");
         let queue = &self.ctx.queue;
@@ -338,12 +328,10 @@ impl GpuBackend {
             pack_coeffs::<T>(&setup.coeffs, &setup.clock.cage_half_step(), &mut coeffs);
             clocks.push(GpuClock::from(&setup.clock));
         }
-        let globals: Vec<T> = pack_globals(integ.steps_per_rev, DIVERGE_UM, &batch.balls);
         let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
         let obs: Vec<T> = (0..count).flat_map(|_| OBS_INIT.map(T::from_f64)).collect();
         queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
         queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
-        queue.write_buffer(&b.globals, 0, bytemuck::cast_slice(&globals));
         queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
         queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());

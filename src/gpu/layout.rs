@@ -5,8 +5,7 @@
 //! against what naga computes for the WGSL struct, in both precisions.
 
 use crate::model::Real;
-use crate::model::params::MAX_BALLS;
-use crate::model::phase::{CageHalfStep, PhaseClock, RotorTable};
+use crate::model::phase::{PhaseClock, Rotation, RotorTable};
 use crate::model::rhs::{Balls, Coeffs};
 use bytemuck::{Pod, Zeroable};
 
@@ -53,7 +52,7 @@ impl GpuReal for f32 {}
 impl GpuReal for f64 {}
 
 /// Packs one instance's coefficients (and its cage half-step rotation) in field order.
-pub fn pack_coeffs<T: GpuReal>(c: &Coeffs<f64>, half: &CageHalfStep<f64>, out: &mut Vec<T>) {
+pub fn pack_coeffs<T: GpuReal>(c: &Coeffs<f64>, half: &Rotation<f64>, out: &mut Vec<T>) {
     let mut push = |xs: &[f64]| out.extend(xs.iter().map(|&x| T::from_f64(x)));
     push(&c.inv_mass);
     push(&[c.k]);
@@ -112,24 +111,6 @@ pub struct GpuRun {
     pub count: u32,
 }
 
-/// Number of `real`s in WGSL `struct Globals`.
-pub const GLOBALS_LEN: usize = 4 + 2 * MAX_BALLS as usize;
-
-/// WGSL `struct Globals` as a flat array: h, the divergence bound, padding, then the ball
-/// directions.
-pub fn pack_globals<T: GpuReal>(steps_per_rev: u32, diverge: f64, balls: &Balls<f64>) -> Vec<T> {
-    let mut g: Vec<f64> = vec![
-        std::f64::consts::TAU / steps_per_rev as f64,
-        diverge,
-        0.0,
-        0.0,
-    ];
-    g.extend_from_slice(&balls.cos);
-    g.extend_from_slice(&balls.sin);
-    debug_assert_eq!(g.len(), GLOBALS_LEN);
-    g.into_iter().map(T::from_f64).collect()
-}
-
 /// WGSL `rotor: array<vec2<real>>`: (cos, sin) of the rotor angle at every half step.
 pub fn pack_rotor<T: GpuReal>(table: &RotorTable<f64>) -> Vec<T> {
     table
@@ -138,6 +119,28 @@ pub fn pack_rotor<T: GpuReal>(table: &RotorTable<f64>) -> Vec<T> {
         .zip(&table.sin)
         .flat_map(|(&c, &s)| [T::from_f64(c), T::from_f64(s)])
         .collect()
+}
+
+/// The pipeline constants of the kernels (names as in `shaders/common.wgsl`): the ball set,
+/// the step 2π/N, the rotor half-step rotation and the divergence bound.
+pub fn pipeline_constants(
+    balls: &Balls<f64>,
+    steps_per_rev: u32,
+    diverge: f64,
+) -> [(&'static str, f64); 8] {
+    let half = std::f64::consts::PI / steps_per_rev as f64;
+    // The pitch between stored directions: e_1 = (cos, sin) of it.
+    let first = 1.min(balls.count as usize - 1);
+    [
+        ("BALL_DIRECTIONS", balls.count as f64),
+        ("BALLS_PAIRED", if balls.paired { 1.0 } else { 0.0 }),
+        ("BALL_PITCH_COS", balls.cos[first]),
+        ("BALL_PITCH_SIN", balls.sin[first]),
+        ("STEP_H", 2.0 * half),
+        ("ROTOR_HALF_COS", half.cos()),
+        ("ROTOR_HALF_SIN", half.sin()),
+        ("DIVERGE_BOUND", diverge),
+    ]
 }
 
 /// Observables per instance: reals and u32s (see the bindings in `shaders/common.wgsl`).

@@ -4,7 +4,7 @@
 use super::tableau::{RK4, low_storage_step};
 
 const _: () = assert!(RK4.is_subdiagonal());
-use crate::model::phase::{CageHalfStep, RotorTable};
+use crate::model::phase::{HalfSteps, RotorTable};
 use crate::model::rhs::rhs;
 use crate::model::{Coeffs, NY, PhaseClock, Real};
 
@@ -19,7 +19,7 @@ pub struct Rk4<T> {
     /// Step in scaled time, 2π/N.
     pub h: T,
     pub rotor: RotorTable<T>,
-    pub cage_half: CageHalfStep<T>,
+    pub half: HalfSteps<T>,
 }
 
 impl<T: Real> Rk4<T> {
@@ -30,16 +30,14 @@ impl<T: Real> Rk4<T> {
             clock,
             h,
             rotor: RotorTable::new(clock.steps_per_rev).cast(),
-            cage_half: clock.cage_half_step(),
+            half: clock.half_steps(),
         }
     }
 
     /// Advances `y` by step `step` (0 ≤ step < N) of revolution `rev`.
     #[inline(always)]
     pub fn step(&self, rev: u32, step: u32, y: &mut [T; NY]) {
-        let phases = self
-            .clock
-            .stage_phases(&self.rotor, &self.cage_half, rev, step);
+        let phases = self.clock.stage_phases(&self.rotor, &self.half, rev, step);
         low_storage_step(&RK4, self.h, y, |i, yi| {
             let mut dy = [T::zero(); NY];
             rhs(

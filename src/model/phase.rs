@@ -149,37 +149,48 @@ impl PhaseClock {
     }
 
     /// The phases at the three distinct RK4 stage times of step `step` of revolution `rev`
-    /// (half steps 2·step, 2·step + 1, 2·step + 2). The rotor angles come from the table;
-    /// the cage angle at 2·step from the integers, the other two rotate it by the exact
-    /// half-step increment, so nothing accumulates from one step to the next.
+    /// (half steps 2·step, 2·step + 1, 2·step + 2). At 2·step the rotor angle comes from the
+    /// table and the cage angle from the integers; the other two rotate them by the exact
+    /// half-step increments, so nothing accumulates from one step to the next.
     #[inline(always)]
     pub fn stage_phases<T: Real>(
         &self,
         rotor: &RotorTable<T>,
-        cage_half: &CageHalfStep<T>,
+        half: &HalfSteps<T>,
         rev: u32,
         step: u32,
     ) -> [Phase<T>; 3] {
         let h = 2 * step as usize;
         let (c0, s0) = cage_sincos(self.cage_fixed(rev, 2 * step));
-        let (c1, s1) = cage_half.rotate(c0, s0);
-        let (c2, s2) = cage_half.rotate(c1, s1);
-        let phase = |k: usize, cage_cos: T, cage_sin: T| Phase {
-            rotor_cos: rotor.cos[h + k],
-            rotor_sin: rotor.sin[h + k],
+        let (c1, s1) = half.cage.rotate(c0, s0);
+        let (c2, s2) = half.cage.rotate(c1, s1);
+        let (r0, q0) = (rotor.cos[h], rotor.sin[h]);
+        let (r1, q1) = half.rotor.rotate(r0, q0);
+        let (r2, q2) = half.rotor.rotate(r1, q1);
+        let phase = |rotor_cos, rotor_sin, cage_cos, cage_sin| Phase {
+            rotor_cos,
+            rotor_sin,
             cage_cos,
             cage_sin,
         };
-        [phase(0, c0, s0), phase(1, c1, s1), phase(2, c2, s2)]
+        [
+            phase(r0, q0, c0, s0),
+            phase(r1, q1, c1, s1),
+            phase(r2, q2, c2, s2),
+        ]
     }
 
     /// The rotation of the cage angle by one half step.
-    pub fn cage_half_step<T: Real>(&self) -> CageHalfStep<T> {
+    pub fn cage_half_step<T: Real>(&self) -> Rotation<T> {
         let increment = self.cage_per_half;
-        let cage = (increment.high as f64 + increment.low16 as f64 / 65536.0) * RAD_PER_FIXED;
-        CageHalfStep {
-            cos: T::from_f64(cage.cos()),
-            sin: T::from_f64(cage.sin()),
+        Rotation::by((increment.high as f64 + increment.low16 as f64 / 65536.0) * RAD_PER_FIXED)
+    }
+
+    /// The half-step rotations of the rotor (π/N) and of the cage.
+    pub fn half_steps<T: Real>(&self) -> HalfSteps<T> {
+        HalfSteps {
+            rotor: Rotation::by(std::f64::consts::PI / self.steps_per_rev as f64),
+            cage: self.cage_half_step(),
         }
     }
 
@@ -192,15 +203,30 @@ impl PhaseClock {
     }
 }
 
-/// The rotation of the cage angle by one half step, as (cos, sin).
+/// A rotation by a fixed angle, as (cos, sin): the half-step advance of the rotor or cage.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CageHalfStep<T> {
+pub struct Rotation<T> {
     pub cos: T,
     pub sin: T,
 }
 
-impl<T: Real> CageHalfStep<T> {
-    /// (cos, sin) of the angle half a step later.
+/// The rotor and cage rotations by one half step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfSteps<T> {
+    pub rotor: Rotation<T>,
+    pub cage: Rotation<T>,
+}
+
+impl<T: Real> Rotation<T> {
+    /// The rotation by `angle` [rad].
+    pub fn by(angle: f64) -> Self {
+        Rotation {
+            cos: T::from_f64(angle.cos()),
+            sin: T::from_f64(angle.sin()),
+        }
+    }
+
+    /// (cos, sin) of the angle after the rotation.
     #[inline(always)]
     pub fn rotate(&self, c: T, s: T) -> (T, T) {
         (c * self.cos - s * self.sin, s * self.cos + c * self.sin)
