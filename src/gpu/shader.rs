@@ -20,16 +20,6 @@ pub fn sweep_source(precision: Precision) -> String {
         Precision::F32 => "f32",
         Precision::F64 => "f64",
     };
-    if let Ok(dir) = std::env::var("EXP_SHADERS") {
-        let r = |f: &str| std::fs::read_to_string(format!("{dir}/{f}")).unwrap();
-        return format!(
-            "alias real = {real};\n{}\n{}\n{}\n{}",
-            r("common.wgsl"),
-            r("phase.wgsl"),
-            r("model.wgsl"),
-            r("rk4.wgsl")
-        );
-    }
     format!("alias real = {real};\n{COMMON}\n{PHASE}\n{MODEL}\n{RK4}")
 }
 
