@@ -78,6 +78,7 @@ fn main() {
         transient_revs: 4,
         sampled_revs: 4,
         series_per_rev: 0,
+        lyapunov: false,
     };
     let batch = Batch {
         instances: instances(count, integration.steps_per_rev),

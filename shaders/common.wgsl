@@ -66,13 +66,18 @@ override STEP_H: real = 0.02454369260617026;
 override ROTOR_HALF_COS: real = 0.9999247018391445;
 override ROTOR_HALF_SIN: real = 0.012271538285719925;
 override DIVERGE_BOUND: real = 1000.0;
+// Largest Lyapunov exponent by Benettin's method (model.md §6.2): a twin perturbed by
+// LYAP_D0 [µm] in the disk x, renormalised to that distance once per revolution.
+override LYAPUNOV: bool = false;
+override LYAP_D0: real = 0.01;
 
 @group(0) @binding(0) var<uniform> run: Run;
 @group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;
 @group(0) @binding(2) var<storage, read> clocks: array<Clock>;
 // (cos, sin) of the rotor angle πj/N at half steps j = 0 … 2N (src/model/phase.rs RotorTable).
 @group(0) @binding(3) var<storage, read> rotor: array<vec2<real>>;
-// 32 states per instance, resident across dispatches.
+// 32 states per instance, resident across dispatches; with LYAPUNOV the twins follow
+// (instance i's twin at run.count + i).
 @group(0) @binding(4) var<storage, read_write> state: array<real>;
 // 6 per instance: x min, x max, y min, y max, r max, rub force max.
 @group(0) @binding(5) var<storage, read_write> obs_real: array<real>;
@@ -83,6 +88,9 @@ override DIVERGE_BOUND: real = 1000.0;
 @group(0) @binding(7) var<storage, read_write> poincare: array<real>;
 // sampled_revs × series_per_rev × (u_x, u_y) per instance (one element when off).
 @group(0) @binding(8) var<storage, read_write> series: array<real>;
+// sampled_revs per instance with LYAPUNOV: twin distance / LYAP_D0 at each revolution's end
+// (the host takes the logarithms: f64 log is unreliable on some adapters).
+@group(0) @binding(9) var<storage, read_write> growth: array<real>;
 
 
 var<private> C: Coeffs;

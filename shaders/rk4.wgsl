@@ -46,6 +46,23 @@ fn failure(s: State) -> u32 {
     return 0u;
 }
 
+// Euclidean distance over the 32 scaled states (µm and µm/rad: model.md §6.2's
+// ‖Δq‖/L ⊕ ‖Δv‖/(Lω)), summed in state order.
+fn distance_between(a: State, b: State) -> real {
+    let d = axpy(real(-1.0), a, b);
+    var s = real(0.0);
+    let v = array<vec2<real>, 16>(
+        d.disk, d.rot_r, d.rot_l, d.outer_r, d.outer_l, d.house_r, d.house_l, d.stator,
+        d.v_disk, d.v_rot_r, d.v_rot_l, d.v_outer_r, d.v_outer_l, d.v_house_r, d.v_house_l,
+        d.v_stator,
+    );
+    for (var j = 0u; j < 16u; j++) {
+        s += v[j].x * v[j].x;
+        s += v[j].y * v[j].y;
+    }
+    return sqrt(s);
+}
+
 fn pair_at(base: u32) -> vec2<real> {
     return vec2<real>(state[base], state[base + 1u]);
 }
@@ -97,6 +114,10 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     C = coeffs[i];
     K = clocks[i];
     var y = load_state(i);
+    var z = y;
+    if (LYAPUNOV) {
+        z = load_state(run.count + i);
+    }
     var x_min = obs_real[6u * i];
     var x_max = obs_real[6u * i + 1u];
     var y_min = obs_real[6u * i + 2u];
@@ -120,12 +141,18 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (rev < run.transient_revs) {
             for (var s = 0u; s < span; s++) {
                 y = rk4_step(y, rev, step + s);
+                if (LYAPUNOV) {
+                    z = rk4_step(z, rev, step + s);
+                }
             }
         } else {
             let sampled = rev - run.transient_revs;
             for (var s = 0u; s < span; s++) {
                 let st = step + s;
                 y = rk4_step(y, rev, st);
+                if (LYAPUNOV) {
+                    z = rk4_step(z, rev, st);
+                }
                 x_min = min(x_min, y.disk.x);
                 x_max = max(x_max, y.disk.x);
                 y_min = min(y_min, y.disk.y);
@@ -162,11 +189,21 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 poincare[p + 2u] = y.v_disk.x;
                 poincare[p + 3u] = y.v_disk.y;
             }
+            if (LYAPUNOV) {
+                let d = distance_between(y, z);
+                if (rev >= run.transient_revs) {
+                    growth[i * run.sampled_revs + rev - run.transient_revs] = d / LYAP_D0;
+                }
+                z = axpy(LYAP_D0 / d, axpy(real(-1.0), y, z), y);
+            }
             step = 0u;
             rev += 1u;
         }
     }
     store_state(i, y);
+    if (LYAPUNOV) {
+        store_state(run.count + i, z);
+    }
     obs_real[6u * i] = x_min;
     obs_real[6u * i + 1u] = x_max;
     obs_real[6u * i + 2u] = y_min;

@@ -289,9 +289,9 @@ pub struct SteadySummary {
     pub spectrum_resolution_hz: f64,
 }
 
-/// Lines reported per spectrum, and the floor relative to the strongest line.
+/// Lines reported per spectrum.
 pub const MAX_PEAKS: usize = 16;
-pub const PEAK_FLOOR: f64 = 1e-3;
+use crate::analysis::spectrum::PEAK_FLOOR;
 
 impl Run {
     /// Index of the first sample inside the steady window.

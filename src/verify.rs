@@ -4,6 +4,8 @@
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
 use crate::model::rhs::{NQ, NY, dof};
 use crate::results::Results;
+use crate::simulate::Precision;
+use crate::sweep::batch::lyapunov_d0_um;
 use crate::sweep::cpu::integrate_instance;
 use crate::sweep::{InstanceResult, InstanceSetup, Integration, Status};
 use anyhow::Result;
@@ -95,6 +97,7 @@ pub fn reference_instance(
         contact_steps: 0,
         poincare: Vec::new(),
         series: Vec::new(),
+        lyap_growth: Vec::new(),
     };
     let every = integ.series_every() as usize;
     let transient = integ.transient_revs as usize;
@@ -189,7 +192,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let eq = plan.equilibrium(g, &p)?;
     let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
     let reference = reference_instance(&setup, &p, &integ, 1e-10);
-    let twin = integrate_instance::<f64>(&setup, &integ);
+    let twin = integrate_instance::<f64>(&setup, &integ, lyapunov_d0_um(Precision::F64));
     let row = g as usize;
     let status_col = results.column("status")?;
     let stored_status = match results.rows[row][status_col].as_str() {

@@ -73,6 +73,7 @@ fn integration(transient: u32, sampled: u32) -> Integration {
         transient_revs: transient,
         sampled_revs: sampled,
         series_per_rev: 16,
+        lyapunov: false,
     }
 }
 
@@ -323,10 +324,10 @@ fn gpu_rk4_follows_the_cpu_twin() {
             let got = gpu.run_batch(&b, &mut |_| {}).unwrap();
             for (k, setup) in instances.iter().enumerate() {
                 let twin = match precision {
-                    Precision::F32 => integrate_instance::<f32>(setup, &integ),
-                    Precision::F64 => integrate_instance::<f64>(setup, &integ),
+                    Precision::F32 => integrate_instance::<f32>(setup, &integ, 1e-2),
+                    Precision::F64 => integrate_instance::<f64>(setup, &integ, 1e-3),
                 };
-                let reference = integrate_instance::<f64>(setup, &integ);
+                let reference = integrate_instance::<f64>(setup, &integ, 1e-3);
                 assert_eq!(got[k].status, Status::Ok);
                 assert_eq!(got[k].poincare.len(), 6);
                 assert_eq!(got[k].series.len(), 6 * 16);
@@ -370,7 +371,7 @@ fn a_diverging_instance_is_flagged_and_its_neighbours_are_untouched() {
     let integ = integration(20, 60);
     let mut mixed = neighbours.clone();
     mixed.insert(2, failing.clone());
-    let cpu = integrate_instance::<f32>(&failing, &integ);
+    let cpu = integrate_instance::<f32>(&failing, &integ, 1e-2);
     assert_ne!(cpu.status, Status::Ok, "the CPU twin diverges too");
     for mut gpu in gpu_backends(Precision::F32) {
         let alone = gpu

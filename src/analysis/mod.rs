@@ -1,5 +1,6 @@
 //! Analysis of simulated responses on plain slices: amplitudes, spectra, Poincaré sections.
 
+pub mod classify;
 pub mod spectrum;
 
 pub use spectrum::{Peak, Spectrum, amplitude_spectrum};

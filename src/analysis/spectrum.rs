@@ -111,3 +111,35 @@ impl Spectrum {
             .fold(0.0, |m, &x| m.max(x))
     }
 }
+
+/// The strongest lines of a disk series sampled `samples_per_rev` times per revolution, in
+/// orders of the rotation frequency, and the amplitudes at chosen orders.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OrderLines {
+    /// (order, amplitude µm) of the strongest lines, strongest first.
+    pub strongest: Vec<(f64, f64)>,
+    /// Amplitude [µm] within one bin of each requested order.
+    pub at_orders: Vec<f64>,
+}
+
+/// Order analysis of one series (Hann window, mean removed).
+pub fn order_lines(
+    series: &[f64],
+    samples_per_rev: u32,
+    orders: &[f64],
+    strongest: usize,
+) -> OrderLines {
+    // With dt = 1/samples_per_rev revolutions, frequencies come out in orders directly.
+    let s = amplitude_spectrum(series, 1.0 / samples_per_rev as f64);
+    let peaks = s.peaks(1.0, PEAK_FLOOR, strongest);
+    OrderLines {
+        strongest: peaks.iter().map(|p| (p.order, p.amp_um)).collect(),
+        at_orders: orders
+            .iter()
+            .map(|&o| s.amplitude_near(o, s.resolution_hz))
+            .collect(),
+    }
+}
+
+/// Lines below this fraction of the strongest are not listed.
+pub const PEAK_FLOOR: f64 = 1e-3;

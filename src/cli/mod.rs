@@ -4,6 +4,7 @@ mod info;
 mod modal;
 mod model_args;
 mod params;
+mod plot;
 mod simulate;
 pub mod sweep;
 mod verify;
@@ -36,6 +37,8 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Re-run chosen instances of a finished sweep on the CPU reference and compare.
     Verify(verify::VerifyArgs),
+    /// Draw figures from a results directory (PNG and SVG in DIR/plots/).
+    Plot(plot::PlotArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -48,5 +51,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Sweep(args) => sweep::run(args),
         Command::Info(args) => info::run(args),
         Command::Verify(args) => verify::run(args),
+        Command::Plot(args) => plot::run(args),
     }
 }

@@ -81,6 +81,23 @@ pub fn run(args: SweepArgs) -> Result<()> {
         &args.out,
         std::io::stderr().is_terminal(),
     )?;
+    if plan.spec.outputs.plots {
+        // Figures are a view of the results: a failure here loses nothing computed.
+        let drawn = crate::results::Results::open(&args.out).and_then(|r| {
+            let kinds = crate::plots::fitting_kinds(&r);
+            crate::plots::plot_results(&r, &kinds, None)
+        });
+        match drawn {
+            Ok(files) => eprintln!(
+                "plots: {} files in {}",
+                files.len(),
+                args.out.join("plots").display()
+            ),
+            Err(e) => eprintln!(
+                "warning: plots not drawn ({e:#}); the results are complete, try `rotorsweep plot`"
+            ),
+        }
+    }
     let c = &manifest.status_counts;
     eprintln!(
         "done in {:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",

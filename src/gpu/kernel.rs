@@ -10,7 +10,9 @@ use crate::model::phase::RotorTable;
 use crate::model::rhs::Balls;
 use crate::model::rhs::{DIVERGE_UM, NY};
 use crate::simulate::Precision;
-use crate::sweep::batch::{Backend, BackendInfo, Batch, InstanceResult, OBS_INIT, Status};
+use crate::sweep::batch::{
+    Backend, BackendInfo, Batch, InstanceResult, Integration, OBS_INIT, Status, lyapunov_d0_um,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use std::time::{Duration, Instant};
 
@@ -30,20 +32,27 @@ const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 /// Byte stride of the uniform slots (the largest min_uniform_buffer_offset_alignment).
 const RUN_SLOT: u64 = 256;
 
-/// Bytes each instance needs on the device, per buffer, in `precision`.
-pub fn bytes_per_instance(precision: Precision, sampled_revs: u32, series_len: usize) -> [u64; 7] {
+/// Bytes each instance needs on the device, per buffer (coeffs, clock, state, obs_real,
+/// obs_u32, poincare, series, growth), in `precision`.
+pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 8] {
     let r = match precision {
         Precision::F32 => 4,
         Precision::F64 => 8,
     };
+    let twins = if integ.lyapunov { 2 } else { 1 };
     [
         COEFF_LEN as u64 * r,
         std::mem::size_of::<GpuClock>() as u64,
-        NY as u64 * r,
+        twins * NY as u64 * r,
         OBS_REALS as u64 * r,
         OBS_U32S as u64 * 4,
-        4 * sampled_revs as u64 * r,
-        2 * series_len as u64 * r,
+        4 * integ.sampled_revs as u64 * r,
+        2 * integ.series_len() as u64 * r,
+        if integ.lyapunov {
+            integ.sampled_revs as u64 * r
+        } else {
+            0
+        },
     ]
 }
 
@@ -53,11 +62,10 @@ pub fn bytes_per_instance(precision: Precision, sampled_revs: u32, series_len: u
 pub fn max_batch(
     limits: &wgpu::Limits,
     precision: Precision,
-    sampled_revs: u32,
-    series_len: usize,
+    integ: &Integration,
     memory_budget: u64,
 ) -> usize {
-    let per = bytes_per_instance(precision, sampled_revs, series_len);
+    let per = bytes_per_instance(precision, integ);
     let binding = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);
@@ -74,7 +82,7 @@ pub fn max_batch(
 }
 
 struct Pipelines {
-    key: (Balls<f64>, u32),
+    key: (Balls<f64>, u32, bool),
     layout: wgpu::BindGroupLayout,
     integrate: wgpu::ComputePipeline,
     probe: wgpu::ComputePipeline,
@@ -82,8 +90,6 @@ struct Pipelines {
 
 struct Buffers {
     capacity: usize,
-    sampled_revs: u32,
-    series_len: usize,
     run: wgpu::Buffer,
     coeffs: wgpu::Buffer,
     clocks: wgpu::Buffer,
@@ -93,9 +99,10 @@ struct Buffers {
     poincare: wgpu::Buffer,
     series: wgpu::Buffer,
     rotor: wgpu::Buffer,
+    growth: wgpu::Buffer,
     readback: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    steps_per_rev: u32,
+    integration: Integration,
 }
 
 /// Runs batches with the WGSL RK4 kernel on one adapter.
@@ -153,8 +160,8 @@ impl GpuBackend {
         }
     }
 
-    fn pipelines(&mut self, balls: &Balls<f64>, steps_per_rev: u32) -> Result<()> {
-        let key = (*balls, steps_per_rev);
+    fn pipelines(&mut self, balls: &Balls<f64>, integ: &Integration) -> Result<()> {
+        let key = (*balls, integ.steps_per_rev, integ.lyapunov);
         if self.pipelines.as_ref().is_some_and(|p| p.key == key) {
             return Ok(());
         }
@@ -180,7 +187,7 @@ impl GpuBackend {
             count: None,
         }];
         entries.extend((1..=3).map(|b| storage(b, true)));
-        entries.extend((4..=8).map(|b| storage(b, false)));
+        entries.extend((4..=9).map(|b| storage(b, false)));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("rotorsweep sweep"),
             entries: &entries,
@@ -190,7 +197,8 @@ impl GpuBackend {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let constants = pipeline_constants(balls, steps_per_rev, DIVERGE_UM);
+        let d0 = integ.lyapunov.then(|| lyapunov_d0_um(self.precision));
+        let constants = pipeline_constants(balls, integ.steps_per_rev, DIVERGE_UM, d0);
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -218,20 +226,17 @@ impl GpuBackend {
         Ok(())
     }
 
-    fn buffers(&mut self, count: usize, integ: &crate::sweep::Integration) {
-        let (sampled_revs, series_len) = (integ.sampled_revs, integ.series_len());
-        let fits = self.buffers.as_ref().is_some_and(|b| {
-            b.capacity >= count
-                && b.sampled_revs == sampled_revs
-                && b.series_len == series_len
-                && b.steps_per_rev == integ.steps_per_rev
-        });
+    fn buffers(&mut self, count: usize, integ: &Integration) {
+        let fits = self
+            .buffers
+            .as_ref()
+            .is_some_and(|b| b.capacity >= count && b.integration == *integ);
         if fits {
             return;
         }
         let device = &self.ctx.device;
-        let per = bytes_per_instance(self.precision, sampled_revs, series_len);
-        let real = per[2] / NY as u64;
+        let per = bytes_per_instance(self.precision, integ);
+        let real = per[0] / COEFF_LEN as u64;
         let make = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -263,7 +268,8 @@ impl GpuBackend {
             2 * (2 * integ.steps_per_rev as u64 + 1) * real,
             storage_in,
         );
-        let readback_size = (per[3] + per[4] + per[5]) * n + series_size;
+        let growth = make("growth", per[7] * n, storage_out);
+        let readback_size = (per[3] + per[4] + per[5] + per[7]) * n + series_size;
         let readback = make("readback", readback_size, U::MAP_READ | U::COPY_DST);
         let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
         fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
@@ -292,12 +298,11 @@ impl GpuBackend {
                 entry(6, &obs_u32),
                 entry(7, &poincare),
                 entry(8, &series),
+                entry(9, &growth),
             ],
         });
         self.buffers = Some(Buffers {
             capacity: count,
-            sampled_revs,
-            series_len,
             run,
             coeffs,
             clocks,
@@ -307,9 +312,10 @@ impl GpuBackend {
             poincare,
             series,
             rotor,
+            growth,
             readback,
             bind_group,
-            steps_per_rev: integ.steps_per_rev,
+            integration: *integ,
         });
     }
 
@@ -318,7 +324,7 @@ impl GpuBackend {
     fn upload<T: GpuReal>(&mut self, batch: &Batch) -> Result<()> {
         let count = batch.instances.len();
         let integ = &batch.integration;
-        self.pipelines(&batch.balls, integ.steps_per_rev)?;
+        self.pipelines(&batch.balls, integ)?;
         self.buffers(count, integ);
         let b = self.buffers.as_ref().expect("buffers");
         let queue = &self.ctx.queue;
@@ -335,10 +341,19 @@ impl GpuBackend {
         queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
         queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
-        for buffer in [&b.state, &b.obs_u32, &b.poincare, &b.series] {
+        for buffer in [&b.state, &b.obs_u32, &b.poincare, &b.series, &b.growth] {
             encoder.clear_buffer(buffer, 0, None);
         }
         queue.submit([encoder.finish()]);
+        if integ.lyapunov {
+            // Twins start at static equilibrium + d0 in the disk x (instance i at count + i).
+            let mut twins = vec![T::zero(); count * NY];
+            for twin in twins.chunks_mut(NY) {
+                twin[0] = T::from_f64(lyapunov_d0_um(self.precision));
+            }
+            let offset = (count * NY * std::mem::size_of::<T>()) as u64;
+            queue.write_buffer(&b.state, offset, bytemuck::cast_slice(&twins));
+        }
         Ok(())
     }
 
@@ -486,19 +501,14 @@ impl GpuBackend {
             progress(steps as u64 * count as u64);
         }
         let b = self.buffers.as_ref().expect("buffers");
-        let r = std::mem::size_of::<T>() as u64;
         let n64 = count as u64;
-        let sizes = [
-            OBS_REALS as u64 * r * n64,
-            OBS_U32S as u64 * 4 * n64,
-            4 * integ.sampled_revs as u64 * r * n64,
-            2 * integ.series_len() as u64 * r * n64,
-        ];
+        let per = bytes_per_instance(self.precision, &integ);
         let parts = self.read(&[
-            (&b.obs_real, sizes[0]),
-            (&b.obs_u32, sizes[1]),
-            (&b.poincare, sizes[2]),
-            (&b.series, sizes[3]),
+            (&b.obs_real, per[3] * n64),
+            (&b.obs_u32, per[4] * n64),
+            (&b.poincare, per[5] * n64),
+            (&b.series, per[6] * n64),
+            (&b.growth, per[7] * n64),
         ])?;
         let reals = |bytes: &[u8]| -> Vec<f64> {
             bytemuck::pod_collect_to_vec::<u8, T>(bytes)
@@ -510,6 +520,7 @@ impl GpuBackend {
         let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&parts[1]);
         let poincare = reals(&parts[2]);
         let series = reals(&parts[3]);
+        let growth = reals(&parts[4]);
         let sampled = integ.sampled_revs as usize;
         let series_len = integ.series_len();
         let mut shortfall = None;
@@ -536,6 +547,11 @@ impl GpuBackend {
                 // A failed instance keeps the series of the revolutions it completed.
                 let done_series = completed * integ.series_per_rev as usize;
                 let pc = &poincare[4 * sampled * i..];
+                let lyap_growth = if integ.lyapunov {
+                    growth[sampled * i..sampled * i + completed].to_vec()
+                } else {
+                    Vec::new()
+                };
                 let sr = &series[2 * series_len * i..];
                 InstanceResult {
                     status,
@@ -554,6 +570,7 @@ impl GpuBackend {
                     series: (0..done_series)
                         .map(|k| [sr[2 * k], sr[2 * k + 1]])
                         .collect(),
+                    lyap_growth,
                 }
             })
             .collect();

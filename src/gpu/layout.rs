@@ -127,7 +127,8 @@ pub fn pipeline_constants(
     balls: &Balls<f64>,
     steps_per_rev: u32,
     diverge: f64,
-) -> [(&'static str, f64); 8] {
+    lyapunov_d0: Option<f64>,
+) -> [(&'static str, f64); 10] {
     let half = std::f64::consts::PI / steps_per_rev as f64;
     // The pitch between stored directions: e_1 = (cos, sin) of it.
     let first = 1.min(balls.count as usize - 1);
@@ -140,6 +141,8 @@ pub fn pipeline_constants(
         ("ROTOR_HALF_COS", half.cos()),
         ("ROTOR_HALF_SIN", half.sin()),
         ("DIVERGE_BOUND", diverge),
+        ("LYAPUNOV", if lyapunov_d0.is_some() { 1.0 } else { 0.0 }),
+        ("LYAP_D0", lyapunov_d0.unwrap_or(1.0)),
     ]
 }
 

@@ -20,7 +20,7 @@ pub const POINCARE_COLUMNS: [&str; 4] = ["x_um", "y_um", "vx_mm_s", "vy_mm_s"];
 pub const SERIES_COLUMNS: [&str; 2] = ["x_um", "y_um"];
 
 /// The observable columns of instances.csv after the axis columns.
-pub const OBSERVABLE_COLUMNS: [&str; 7] = [
+pub const OBSERVABLE_COLUMNS: [&str; 10] = [
     "status",
     "p2p_x_um",
     "p2p_y_um",
@@ -28,4 +28,13 @@ pub const OBSERVABLE_COLUMNS: [&str; 7] = [
     "rub_fraction",
     "max_rub_force_n",
     "fail_rev",
+    "lyapunov_per_rev",
+    "poincare_clusters",
+    "class",
 ];
+
+/// Orders whose amplitude instances.csv reports when the series is stored: 0.5X, 1X, 2X,
+/// 3X, then the ball-passage order BN and 2·BN (appended per sweep).
+pub const FIXED_ORDERS: [(&str, f64); 4] = [("0.5x", 0.5), ("1x", 1.0), ("2x", 2.0), ("3x", 3.0)];
+/// Strongest lines of the disk x spectrum listed per instance.
+pub const LISTED_LINES: usize = 3;

@@ -1,7 +1,9 @@
 //! Streams a sweep's per-instance results to disk in grid order; nothing is visible under
 //! its final name until the whole set is complete (temporary names, fsync, rename).
 
-use super::{INSTANCES, OBSERVABLE_COLUMNS, POINCARE, SERIES};
+use super::{FIXED_ORDERS, INSTANCES, LISTED_LINES, OBSERVABLE_COLUMNS, POINCARE, SERIES};
+use crate::analysis::classify::classify;
+use crate::analysis::spectrum::order_lines;
 use crate::io::format_number;
 use crate::simulate::Precision;
 use crate::sweep::spec::Plan;
@@ -85,7 +87,26 @@ pub fn csv_header(plan: &Plan) -> String {
         .collect();
     cols.extend(plan.extra_param_axes().iter().map(|a| a.name.clone()));
     cols.extend(OBSERVABLE_COLUMNS.iter().map(|s| s.to_string()));
+    if plan.integration.series_per_rev > 0 {
+        for k in 1..=LISTED_LINES {
+            cols.push(format!("line{k}_order"));
+            cols.push(format!("line{k}_amp_um"));
+        }
+        for (name, _) in spectral_orders(plan) {
+            cols.push(format!("amp_{name}_um"));
+        }
+    }
     cols.join(",")
+}
+
+/// The orders of the amplitude columns: 0.5X, 1X, 2X, 3X, BN, 2BN.
+pub fn spectral_orders(plan: &Plan) -> Vec<(String, f64)> {
+    let bn = plan.base.ball_pass_order();
+    FIXED_ORDERS
+        .iter()
+        .map(|(n, o)| (n.to_string(), *o))
+        .chain([("bn".to_string(), bn), ("2bn".to_string(), 2.0 * bn)])
+        .collect()
 }
 
 impl<'a> ResultsWriter<'a> {
@@ -159,6 +180,42 @@ impl<'a> ResultsWriter<'a> {
             } else {
                 r.fail_rev.to_string()
             });
+            let lambda = r.lyapunov_per_rev();
+            row.push(if integ.lyapunov {
+                format_number(lambda)
+            } else {
+                String::new()
+            });
+            let points: Vec<[f64; 2]> = r.poincare.iter().map(|q| [q[0], q[1]]).collect();
+            let (clusters, class) = classify(
+                !ok,
+                &points,
+                r.x_max - r.x_min,
+                Some(lambda).filter(|l| l.is_finite()),
+            );
+            row.push(clusters.to_string());
+            row.push(class.name());
+            if integ.series_per_rev > 0 {
+                let x: Vec<f64> = r.series.iter().map(|s| s[0]).collect();
+                let orders: Vec<f64> = spectral_orders(self.plan).iter().map(|o| o.1).collect();
+                let lines = if ok && x.len() >= 8 {
+                    Some(order_lines(&x, integ.series_per_rev, &orders, LISTED_LINES))
+                } else {
+                    None
+                };
+                for k in 0..LISTED_LINES {
+                    let line = lines.as_ref().and_then(|l| l.strongest.get(k));
+                    row.push(line.map_or(String::new(), |l| format_number(l.0)));
+                    row.push(line.map_or(String::new(), |l| format_number(l.1)));
+                }
+                for k in 0..orders.len() {
+                    row.push(
+                        lines
+                            .as_ref()
+                            .map_or("nan".into(), |l| format_number(l.at_orders[k])),
+                    );
+                }
+            }
             writeln!(self.csv, "{}", row.join(","))?;
             self.status_counts[r.status.code() as usize] += 1;
             // Poincaré points in physical units; NaN rows for revolutions a failed instance

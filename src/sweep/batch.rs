@@ -18,6 +18,18 @@ pub struct Integration {
     pub sampled_revs: u32,
     /// Decimated disk x/y samples per sampled revolution (0: no series).
     pub series_per_rev: u32,
+    /// Largest Lyapunov exponent by a perturbed twin (doubles the cost).
+    #[serde(default)]
+    pub lyapunov: bool,
+}
+
+/// The Lyapunov twin's perturbation of the disk x [µm] in each precision: 1e-8 m in f32
+/// (≥ 1e3 ulps at the amplitudes met), 1e-9 m in f64 (model.md §6.2, §8.3).
+pub fn lyapunov_d0_um(precision: Precision) -> f64 {
+    match precision {
+        Precision::F32 => 1e-2,
+        Precision::F64 => 1e-3,
+    }
 }
 
 impl Integration {
@@ -130,6 +142,19 @@ pub struct InstanceResult {
     pub poincare: Vec<[f64; 4]>,
     /// Decimated (u_x, u_y) of the disk.
     pub series: Vec<[f64; 2]>,
+    /// With Lyapunov: the twin's distance / d0 at the end of each sampled revolution.
+    pub lyap_growth: Vec<f64>,
+}
+
+impl InstanceResult {
+    /// The largest Lyapunov exponent per revolution, mean of ln(d/d0) (NaN when not
+    /// computed or not finite).
+    pub fn lyapunov_per_rev(&self) -> f64 {
+        if self.lyap_growth.is_empty() || self.status != Status::Ok {
+            return f64::NAN;
+        }
+        self.lyap_growth.iter().map(|g| g.ln()).sum::<f64>() / self.lyap_growth.len() as f64
+    }
 }
 
 /// The start values of the accumulators (min/max) before any sample.

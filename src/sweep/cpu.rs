@@ -3,6 +3,7 @@
 
 use super::batch::{
     Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, OBS_INIT, Status,
+    lyapunov_d0_um,
 };
 use crate::integrate::Rk4;
 use crate::model::Real;
@@ -54,9 +55,10 @@ impl Backend for CpuBackend {
                 .instances
                 .par_iter()
                 .map(|setup| {
+                    let d0 = lyapunov_d0_um(precision);
                     let r = match precision {
-                        Precision::F32 => integrate_instance::<f32>(setup, &batch.integration),
-                        Precision::F64 => integrate_instance::<f64>(setup, &batch.integration),
+                        Precision::F32 => integrate_instance::<f32>(setup, &batch.integration, d0),
+                        Precision::F64 => integrate_instance::<f64>(setup, &batch.integration, d0),
                     };
                     done.fetch_add(steps, Ordering::Relaxed);
                     r
@@ -84,17 +86,32 @@ fn failure<T: Real + Into<f64>>(y: &[T; NY], bound: f64) -> Option<Status> {
     status
 }
 
+/// Euclidean distance over the 32 scaled states (model.md §6.2), in state order.
+fn distance<T: Real>(a: &[T; NY], b: &[T; NY]) -> T {
+    let mut s = T::zero();
+    for (x, y) in a.iter().zip(b) {
+        let d = *y - *x;
+        s += d * d;
+    }
+    s.sqrt()
+}
+
 /// Integrates one instance from its static equilibrium through the transient and sampled
-/// revolutions, accumulating the observables exactly as the kernel does.
+/// revolutions, accumulating the observables exactly as the kernel does; with Lyapunov on,
+/// a twin perturbed by `d0` µm in the disk x follows, renormalised every revolution.
 pub fn integrate_instance<T: Real + Into<f64>>(
     setup: &InstanceSetup,
     integration: &Integration,
+    d0: f64,
 ) -> InstanceResult {
     let rk4 = Rk4::new(setup.coeffs.cast::<T>(), setup.clock);
     let c = &rk4.coeffs;
     let n = integration.steps_per_rev;
     let every = integration.series_every();
     let mut y = [T::zero(); NY];
+    let d0 = T::from_f64(d0);
+    let mut z = y;
+    z[dof::XRP] = d0;
     let t = T::from_f64;
     let [
         mut x_min,
@@ -118,11 +135,15 @@ pub fn integrate_instance<T: Real + Into<f64>>(
         contact_steps: 0,
         poincare: Vec::with_capacity(integration.sampled_revs as usize),
         series: Vec::with_capacity(integration.series_len()),
+        lyap_growth: Vec::new(),
     };
     for rev in 0..integration.total_revs() {
         let sampling = rev >= integration.transient_revs;
         for step in 0..n {
             rk4.step(rev, step, &mut y);
+            if integration.lyapunov {
+                rk4.step(rev, step, &mut z);
+            }
             if sampling {
                 x_min = x_min.min(y[dof::XRP]);
                 x_max = x_max.max(y[dof::XRP]);
@@ -160,6 +181,17 @@ pub fn integrate_instance<T: Real + Into<f64>>(
                 y[w + dof::XRP].into(),
                 y[w + dof::YRP].into(),
             ]);
+        }
+        if integration.lyapunov {
+            let d = distance(&y, &z);
+            if sampling {
+                result.lyap_growth.push((d / d0).into());
+            }
+            // z = y + (d0/d)·(z − y), as the kernel's axpy.
+            let scale = d0 / d;
+            for (zi, yi) in z.iter_mut().zip(&y) {
+                *zi = *yi + scale * (*zi - *yi);
+            }
         }
     }
     result.x_min = x_min.into();

@@ -64,13 +64,7 @@ fn open_cpu(opts: &BackendOptions, why: &str) -> Result<Opened> {
 fn open_gpu(opts: &BackendOptions, integ: &Integration) -> Result<Opened> {
     let backends = parse_backends(opts.gpu_backend.as_deref())?;
     let ctx = GpuContext::open(backends, opts.adapter.as_deref(), opts.precision)?;
-    let batch_size = max_batch(
-        &ctx.limits,
-        opts.precision,
-        integ.sampled_revs,
-        integ.series_len(),
-        GPU_MEMORY_BUDGET,
-    );
+    let batch_size = max_batch(&ctx.limits, opts.precision, integ, GPU_MEMORY_BUDGET);
     let a = ctx.adapter.clone();
     let backend = GpuBackend::new(ctx, opts.precision)?;
     Ok(Opened {

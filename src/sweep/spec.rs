@@ -58,6 +58,10 @@ pub struct OutputSpec {
     pub series: bool,
     /// Series samples per revolution (must divide steps_per_rev).
     pub series_samples_per_rev: u32,
+    /// Largest Lyapunov exponent per instance (a perturbed twin: doubles the cost).
+    pub lyapunov: bool,
+    /// Draw the plots that fit the axes after the sweep.
+    pub plots: bool,
 }
 
 impl Default for OutputSpec {
@@ -65,6 +69,8 @@ impl Default for OutputSpec {
         OutputSpec {
             series: false,
             series_samples_per_rev: 32,
+            lyapunov: false,
+            plots: true,
         }
     }
 }
@@ -182,6 +188,7 @@ impl Plan {
             transient_revs: i.transient_revs,
             sampled_revs: i.sampled_revs,
             series_per_rev,
+            lyapunov: o.lyapunov,
         };
         let plan = Plan {
             spec: spec.clone(),

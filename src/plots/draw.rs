@@ -1,0 +1,405 @@
+//! The figure kinds, drawn from plain data (no dynamics is recomputed here).
+
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Figure size in pixels (PNG) and user units (SVG).
+pub const SIZE: (u32, u32) = (1500, 900);
+const FONT: &str = "sans-serif";
+
+static FONT_DATA: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// Registers the embedded DejaVu Sans font (once), so plots need no system fonts.
+pub fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, FONT_DATA)
+            .unwrap_or_else(|_| panic!("the embedded font is valid"));
+    });
+}
+
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("plot: {e}")
+}
+
+/// A figure that can be drawn on any plotters backend.
+pub enum Figure<'a> {
+    Panels(&'a str, &'a [Panel]),
+    Cascade(&'a Cascade),
+    Map(&'a Map),
+}
+
+impl Figure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        match self {
+            Figure::Panels(title, p) => panels(root, title, p),
+            Figure::Cascade(c) => cascade(root, c),
+            Figure::Map(m) => map(root, m),
+        }
+    }
+}
+
+/// Draws `figure` to `stem.png` and `stem.svg` (each written to a temporary name, then
+/// renamed).
+pub fn render(stem: &Path, figure: Figure) -> Result<Vec<std::path::PathBuf>> {
+    register_font();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    let tmp_png = stem.with_extension("tmp.png");
+    let tmp_svg = stem.with_extension("tmp.svg");
+    {
+        let root = BitMapBackend::new(&tmp_png, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        figure.draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    {
+        let root = SVGBackend::new(&tmp_svg, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        figure.draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    std::fs::rename(&tmp_png, &png)?;
+    std::fs::rename(&tmp_svg, &svg)?;
+    Ok(vec![png, svg])
+}
+
+/// A named curve of (x, y) points.
+#[derive(Clone, Debug)]
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+fn palette(i: usize) -> RGBColor {
+    const COLORS: [RGBColor; 10] = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(255, 127, 14),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+        RGBColor(188, 189, 34),
+        RGBColor(23, 190, 207),
+    ];
+    COLORS[i % COLORS.len()]
+}
+
+fn range(values: impl Iterator<Item = f64>, pad: f64) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let span = (hi - lo).max(1e-12 * hi.abs().max(1.0));
+    (lo - pad * span, hi + pad * span)
+}
+
+fn title_style(size: u32) -> TextStyle<'static> {
+    (FONT, size).into_font().into()
+}
+
+/// Line plots in panels side by side: each panel a title, axis labels and curves.
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub curves: Vec<Curve>,
+    /// Draw points instead of lines.
+    pub scatter: bool,
+    /// Vertical marker lines at these x (with labels), e.g. 1X, BN.
+    pub markers: Vec<(f64, String)>,
+}
+
+pub fn panels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+) -> Result<()> {
+    let root = root.titled(title, title_style(30)).map_err(err)?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (panel, area) in panels.iter().zip(areas) {
+        let all = || panel.curves.iter().flat_map(|c| c.points.iter());
+        let (x0, x1) = range(all().map(|p| p.0), 0.02);
+        let (mut y0, y1) = range(all().map(|p| p.1), 0.05);
+        if all().all(|p| p.1 >= 0.0 || p.1.is_nan()) {
+            y0 = 0.0; // amplitudes: start the axis at zero
+        }
+        let mut chart = ChartBuilder::on(&area)
+            .caption(&panel.title, title_style(22))
+            .margin(15)
+            .x_label_area_size(55)
+            .y_label_area_size(75)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&panel.x_label)
+            .y_desc(&panel.y_label)
+            .axis_desc_style(title_style(20))
+            .label_style(title_style(16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(err)?;
+        for (k, (x, label)) in panel.markers.iter().enumerate() {
+            if *x >= x0 && *x <= x1 {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(*x, y0), (*x, y1)],
+                        RGBColor(200, 200, 200),
+                    ))
+                    .map_err(err)?;
+                // Alternate heights so that neighbouring labels do not overlap.
+                let at = y1 - (y1 - y0) * if k % 2 == 0 { 0.0 } else { 0.04 };
+                chart
+                    .draw_series([Text::new(label.clone(), (*x, at), title_style(14))])
+                    .map_err(err)?;
+            }
+        }
+        for (i, curve) in panel.curves.iter().enumerate() {
+            let color = palette(i);
+            let finite: Vec<(f64, f64)> = curve
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
+            let series = if panel.scatter {
+                chart
+                    .draw_series(finite.iter().map(|&p| Circle::new(p, 2, color.filled())))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(finite, color.stroke_width(2)))
+                    .map_err(err)?
+            };
+            if !curve.label.is_empty() {
+                series.label(curve.label.clone()).legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(3))
+                });
+            }
+        }
+        if panel.curves.iter().any(|c| !c.label.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(title_style(16))
+                .draw()
+                .map_err(err)?;
+        }
+    }
+    Ok(())
+}
+
+/// A cascade (waterfall): one spectrum per speed, offset by the speed.
+pub struct Cascade {
+    pub title: String,
+    /// (speed [rad/s], orders, amplitudes [µm]) by increasing speed.
+    pub spectra: Vec<(f64, Vec<f64>, Vec<f64>)>,
+    pub max_order: f64,
+    pub markers: Vec<(f64, String)>,
+}
+
+pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -> Result<()> {
+    let speeds: Vec<f64> = c.spectra.iter().map(|s| s.0).collect();
+    let (s0, s1) = range(speeds.iter().copied(), 0.0);
+    let spacing = if speeds.len() > 1 {
+        (s1 - s0) / (speeds.len() - 1) as f64
+    } else {
+        1.0
+    };
+    let top = c
+        .spectra
+        .iter()
+        .flat_map(|s| s.2.iter().copied())
+        .filter(|a| a.is_finite())
+        .fold(0.0f64, f64::max)
+        .max(1e-12);
+    // The strongest line spans four speed spacings.
+    let scale = 4.0 * spacing / top;
+    let mut chart = ChartBuilder::on(root)
+        .caption(&c.title, title_style(28))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(90)
+        .build_cartesian_2d(0.0..c.max_order, (s0 - spacing)..(s1 + 5.0 * spacing))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("frequency [orders of the rotation frequency]")
+        .y_desc(format!(
+            "speed [rad/s]  (amplitude: {:.3} µm per {:.0} rad/s)",
+            top / 4.0,
+            spacing
+        ))
+        .axis_desc_style(title_style(20))
+        .label_style(title_style(16))
+        .light_line_style(RGBColor(240, 240, 240))
+        .draw()
+        .map_err(err)?;
+    for (x, label) in &c.markers {
+        chart
+            .draw_series(LineSeries::new(
+                [(*x, s0 - spacing), (*x, s1 + 5.0 * spacing)],
+                RGBColor(210, 210, 210),
+            ))
+            .map_err(err)?;
+        chart
+            .draw_series([Text::new(
+                label.clone(),
+                (*x, s1 + 4.6 * spacing),
+                title_style(15),
+            )])
+            .map_err(err)?;
+    }
+    for (speed, orders, amps) in &c.spectra {
+        let pts: Vec<(f64, f64)> = orders
+            .iter()
+            .zip(amps)
+            .filter(|(o, a)| **o <= c.max_order && a.is_finite())
+            .map(|(o, a)| (*o, speed + a * scale))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts, RGBColor(31, 80, 160).stroke_width(1)))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// A map over two axes: a categorical panel (class) and a continuous one (λ).
+pub struct Map {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Per cell (row-major over y then x): class name.
+    pub classes: Vec<String>,
+    /// Per cell: λ per revolution (NaN when not computed or failed).
+    pub lambda: Vec<f64>,
+}
+
+/// The legend group of a class name: longer periods share one colour.
+fn class_group(name: &str) -> &str {
+    match name {
+        "P1" | "P2" | "P3" | "chaotic" | "quasi-periodic" | "non-periodic" | "diverged" => name,
+        _ => "P4 and longer",
+    }
+}
+
+/// The colour of a class name.
+pub fn class_color(name: &str) -> RGBColor {
+    match class_group(name) {
+        "P1" => RGBColor(49, 130, 189),
+        "P2" => RGBColor(116, 196, 118),
+        "P3" => RGBColor(255, 217, 47),
+        "chaotic" => RGBColor(215, 25, 28),
+        "quasi-periodic" => RGBColor(253, 174, 97),
+        "non-periodic" => RGBColor(171, 130, 200),
+        "diverged" => RGBColor(30, 30, 30),
+        _ => RGBColor(0, 109, 44),
+    }
+}
+
+fn lambda_color(l: f64) -> RGBColor {
+    if !l.is_finite() {
+        return RGBColor(200, 200, 200);
+    }
+    // Blue (stable) … white (0) … red (chaotic), saturating at ±0.2 per revolution.
+    let t = (l / 0.2).clamp(-1.0, 1.0);
+    let mix = |a: u8, b: u8, f: f64| (a as f64 + (b as f64 - a as f64) * f) as u8;
+    if t < 0.0 {
+        RGBColor(mix(255, 33, -t), mix(255, 102, -t), mix(255, 172, -t))
+    } else {
+        RGBColor(mix(255, 178, t), mix(255, 24, t), mix(255, 43, t))
+    }
+}
+
+/// Cell edges along an axis (midpoints between values).
+fn edges(t: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let mut e = Vec::with_capacity(n + 1);
+    let half = |a: f64, b: f64| 0.5 * (a + b);
+    let step = if n > 1 { t[1] - t[0] } else { 1.0 };
+    e.push(t[0] - if n > 1 { 0.5 * step } else { 0.5 });
+    for k in 0..n.saturating_sub(1) {
+        e.push(half(t[k], t[k + 1]));
+    }
+    let last = if n > 1 { t[n - 1] - t[n - 2] } else { 1.0 };
+    e.push(t[n - 1] + 0.5 * last);
+    e
+}
+
+pub fn map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &Map) -> Result<()> {
+    let root = root.titled(&m.title, title_style(28)).map_err(err)?;
+    let (left, right) = root.split_horizontally(SIZE.0 / 2);
+    let legend_w = 150;
+    let (left, _) = left.split_horizontally(SIZE.0 / 2 - legend_w);
+    let legend_x = (SIZE.0 / 2 - legend_w + 5) as i32;
+    let ex = edges(&m.x);
+    let ey = edges(&m.y);
+    let nx = m.x.len();
+    for (area, continuous) in [(left, false), (right, true)] {
+        let caption = if continuous {
+            "largest Lyapunov exponent per revolution (blue < 0 < red, ±0.2 saturates)"
+        } else {
+            "class"
+        };
+        let mut chart = ChartBuilder::on(&area)
+            .caption(caption, title_style(18))
+            .margin(15)
+            .x_label_area_size(55)
+            .y_label_area_size(85)
+            .build_cartesian_2d(ex[0]..ex[nx], ey[0]..ey[m.y.len()])
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&m.x_label)
+            .y_desc(&m.y_label)
+            .axis_desc_style(title_style(18))
+            .label_style(title_style(14))
+            .disable_mesh()
+            .draw()
+            .map_err(err)?;
+        let cells = (0..m.y.len()).flat_map(|j| (0..nx).map(move |i| (i, j)));
+        chart
+            .draw_series(cells.map(|(i, j)| {
+                let k = j * nx + i;
+                let color = if continuous {
+                    lambda_color(m.lambda[k])
+                } else {
+                    class_color(&m.classes[k])
+                };
+                Rectangle::new([(ex[i], ey[j]), (ex[i + 1], ey[j + 1])], color.filled())
+            }))
+            .map_err(err)?;
+    }
+    // The class legend, in its own column to the right of the class panel.
+    let mut groups: Vec<&str> = m.classes.iter().map(|c| class_group(c)).collect();
+    groups.sort();
+    groups.dedup();
+    for (k, group) in groups.iter().enumerate() {
+        let y = 70 + 26 * k as i32;
+        let x = legend_x;
+        root.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            class_color(group).filled(),
+        ))
+        .map_err(err)?;
+        root.draw(&Text::new(
+            group.to_string(),
+            (x + 22, y + 1),
+            title_style(15),
+        ))
+        .map_err(err)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,605 @@
+//! Figures from a results directory (or a `simulate` directory), without recomputing the
+//! dynamics: amplitude–speed curves, cascades, bifurcation diagrams, chaos maps, and the
+//! waveform/spectrum/Poincaré view of one instance. PNG and SVG, in `DIR/plots/`.
+
+pub mod draw;
+
+use crate::analysis::amplitude_spectrum;
+use crate::results::Results;
+use crate::sweep::spec::AxisKind;
+use anyhow::{Context, Result, bail};
+use draw::{Cascade, Curve, Figure, Map, Panel};
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+
+/// The figure kinds of `rotorsweep plot --kind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Kind {
+    /// Peak-to-peak against speed, one curve per value of the other axes (paper Fig. 5).
+    Amplitude,
+    /// Spectra against speed, a waterfall (paper Figs. 6 and 10); needs the series.
+    Cascade,
+    /// Poincaré x against the speed (or another swept axis).
+    Bifurcation,
+    /// Class and Lyapunov exponent over two swept axes.
+    Map,
+    /// One instance: waveform, spectrum and Poincaré map (paper Figs. 3, 4, 7).
+    Instance,
+}
+
+/// At most this many figures per kind (one per combination of the other axes).
+const MAX_FIGURES: usize = 8;
+/// At most this many curves in one amplitude figure.
+const MAX_CURVES: usize = 12;
+/// Orders shown in spectra and cascades.
+const MAX_ORDER: f64 = 6.0;
+
+fn short(x: f64) -> String {
+    if x == 0.0 {
+        "0".into()
+    } else if (1e-3..1e4).contains(&x.abs()) {
+        format!("{}", (x * 1e4).round() / 1e4)
+    } else {
+        format!("{x:.3e}")
+            .replace(".000e", "e")
+            .replace("00e", "e")
+            .replace("0e", "e")
+    }
+}
+
+/// The grid of a results directory, for grouping instances.
+struct Grid<'a> {
+    r: &'a Results,
+    shape: Vec<usize>,
+}
+
+impl<'a> Grid<'a> {
+    fn new(r: &'a Results) -> Self {
+        Grid {
+            r,
+            shape: r.plan.axes.iter().map(|a| a.values.len()).collect(),
+        }
+    }
+    fn speed_axis(&self) -> usize {
+        self.r
+            .plan
+            .axes
+            .iter()
+            .position(|a| matches!(a.kind, AxisKind::Speed { .. }))
+            .expect("a validated plan has a speed axis")
+    }
+    fn index(&self, coords: &[usize]) -> usize {
+        coords
+            .iter()
+            .zip(&self.shape)
+            .fold(0, |g, (&i, &n)| g * n + i)
+    }
+    /// Every combination of the axes other than `free` (coordinates with `free` at 0).
+    fn combinations(&self, free: &[usize]) -> Vec<Vec<usize>> {
+        let mut out = vec![vec![0usize; self.shape.len()]];
+        for (k, &n) in self.shape.iter().enumerate() {
+            if free.contains(&k) {
+                continue;
+            }
+            out = out
+                .into_iter()
+                .flat_map(|c| {
+                    (0..n).map(move |i| {
+                        let mut c = c.clone();
+                        c[k] = i;
+                        c
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+    /// "kt=2.5e6, kr=0" for the fixed axes of a combination.
+    fn label(&self, coords: &[usize], free: &[usize]) -> String {
+        self.r
+            .plan
+            .axes
+            .iter()
+            .enumerate()
+            .filter(|(k, a)| !free.contains(k) && a.values.len() > 1)
+            .map(|(k, a)| format!("{}={}", a.name, short(a.values[coords[k]])))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+    fn slug(&self, coords: &[usize], free: &[usize]) -> String {
+        // No dots: the slug ends a file stem (a dot would start the extension).
+        let l = self
+            .label(coords, free)
+            .replace(", ", "_")
+            .replace('.', "p");
+        if l.is_empty() {
+            String::new()
+        } else {
+            format!("_{l}")
+        }
+    }
+    fn column(&self, name: &str) -> Result<usize> {
+        self.r.column(name)
+    }
+}
+
+/// Evenly chosen items, at most `n`.
+fn thin<T: Clone>(items: &[T], n: usize) -> Vec<T> {
+    if items.len() <= n {
+        return items.to_vec();
+    }
+    (0..n)
+        .map(|k| items[k * (items.len() - 1) / (n - 1)].clone())
+        .collect()
+}
+
+fn amplitude(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let sp = g.speed_axis();
+    let speed = &g.r.plan.axes[sp];
+    let (cx, cy) = (g.column("p2p_x_um")?, g.column("p2p_y_um")?);
+    let combos = thin(&g.combinations(&[sp]), MAX_CURVES);
+    let curves = |col: usize| -> Vec<Curve> {
+        combos
+            .iter()
+            .map(|c| Curve {
+                label: g.label(c, &[sp]),
+                points: (0..speed.values.len())
+                    .map(|i| {
+                        let mut at = c.clone();
+                        at[sp] = i;
+                        (speed.values[i], g.r.value(g.index(&at), col))
+                    })
+                    .collect(),
+            })
+            .collect()
+    };
+    let unit = if speed.name == "speed_rpm" {
+        "rev/min"
+    } else {
+        "rad/s"
+    };
+    let x_label = format!("rotor speed [{unit}]");
+    let figure_panels = [
+        Panel {
+            title: "disk x, horizontal".into(),
+            x_label: x_label.clone(),
+            y_label: "peak-to-peak [µm]".into(),
+            curves: curves(cx),
+            scatter: false,
+            markers: vec![],
+        },
+        Panel {
+            title: "disk y, vertical".into(),
+            x_label,
+            y_label: "peak-to-peak [µm]".into(),
+            curves: curves(cy),
+            scatter: false,
+            markers: vec![],
+        },
+    ];
+    let title = "Vibration amplitude against rotor speed (steady state, deviation from static)";
+    draw::render(
+        &dir.join("amplitude"),
+        Figure::Panels(title, &figure_panels),
+    )
+}
+
+/// The disk x spectrum of a stored series, in orders.
+fn series_spectrum(series: &[[f64; 2]], samples_per_rev: u32, axis: usize) -> (Vec<f64>, Vec<f64>) {
+    let x: Vec<f64> = series.iter().map(|s| s[axis]).collect();
+    let s = amplitude_spectrum(&x, 1.0 / samples_per_rev as f64);
+    let orders = (0..s.amplitude.len())
+        .map(|k| k as f64 * s.resolution_hz)
+        .collect();
+    (orders, s.amplitude)
+}
+
+fn order_markers(bn: f64) -> Vec<(f64, String)> {
+    vec![
+        (0.5, "0.5X".into()),
+        (1.0, "1X".into()),
+        (2.0, "2X".into()),
+        (3.0, "3X".into()),
+        (bn, "BN".into()),
+        (2.0 * bn, "2BN".into()),
+    ]
+}
+
+fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let spr = g.r.plan.integration.series_per_rev;
+    if spr == 0 {
+        bail!("cascade: the sweep stored no series (set [outputs] series = true)");
+    }
+    let sp = g.speed_axis();
+    let speed = &g.r.plan.axes[sp];
+    let status = g.column("status")?;
+    let mut files = Vec::new();
+    for c in g.combinations(&[sp]).iter().take(MAX_FIGURES) {
+        let spectra = (0..speed.values.len())
+            .filter_map(|i| {
+                let mut at = c.clone();
+                at[sp] = i;
+                let k = g.index(&at);
+                if g.r.rows[k][status] != "ok" {
+                    return None;
+                }
+                let series = g.r.series_of(k)?;
+                let (orders, amps) = series_spectrum(&series, spr, 0);
+                Some((speed.si(i), orders, amps))
+            })
+            .collect();
+        let label = g.label(c, &[sp]);
+        let figure = Cascade {
+            title: format!(
+                "Cascade of the disk x response{}",
+                if label.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({label})")
+                }
+            ),
+            spectra,
+            max_order: MAX_ORDER,
+            markers: order_markers(g.r.plan.base.ball_pass_order()),
+        };
+        files.extend(draw::render(
+            &dir.join(format!("cascade{}", g.slug(c, &[sp]))),
+            Figure::Cascade(&figure),
+        )?);
+    }
+    Ok(files)
+}
+
+fn bifurcation(g: &Grid, dir: &Path, axis: usize) -> Result<Vec<PathBuf>> {
+    let a = &g.r.plan.axes[axis];
+    let mut files = Vec::new();
+    for c in g.combinations(&[axis]).iter().take(MAX_FIGURES) {
+        let mut points = Vec::new();
+        for i in 0..a.values.len() {
+            let mut at = c.clone();
+            at[axis] = i;
+            for q in g.r.poincare_of(g.index(&at)) {
+                points.push((a.values[i], q[0]));
+            }
+        }
+        let label = g.label(c, &[axis]);
+        let panel = [Panel {
+            title: if label.is_empty() {
+                String::new()
+            } else {
+                label
+            },
+            x_label: format!("{} [{}]", a.name, unit_of(&a.name)),
+            y_label: "Poincaré x of the disk [µm]".into(),
+            curves: vec![Curve {
+                label: String::new(),
+                points,
+            }],
+            scatter: true,
+            markers: vec![],
+        }];
+        let title = "Bifurcation diagram: once-per-revolution disk x";
+        files.extend(draw::render(
+            &dir.join(format!("bifurcation{}", g.slug(c, &[axis]))),
+            Figure::Panels(title, &panel),
+        )?);
+    }
+    Ok(files)
+}
+
+fn unit_of(name: &str) -> &'static str {
+    match name {
+        "speed" => "rad/s",
+        "speed_rpm" => "rev/min",
+        n if n.starts_with('k') || n == "Cb" => "N/m",
+        n if n.starts_with('c') => "N s/m",
+        n if n.starts_with('m') => "kg",
+        "delta" | "e" | "r0" => "m",
+        _ => "SI",
+    }
+}
+
+/// Values and label of a map axis; log10 when the values are geometrically spaced.
+fn map_axis(values: &[f64], name: &str) -> (Vec<f64>, String) {
+    let geometric = values.len() > 2 && values.iter().all(|&v| v > 0.0) && {
+        let r = values[1] / values[0];
+        r > 1.0 + 1e-9
+            && values
+                .windows(2)
+                .all(|w| ((w[1] / w[0]) / r - 1.0).abs() < 1e-6)
+    };
+    if geometric {
+        (
+            values.iter().map(|v| v.log10()).collect(),
+            format!("log10 {name} [{}]", unit_of(name)),
+        )
+    } else {
+        (values.to_vec(), format!("{name} [{}]", unit_of(name)))
+    }
+}
+
+fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let free: Vec<usize> = (0..g.shape.len())
+        .filter(|&k| g.shape[k] > 1)
+        .take(2)
+        .collect();
+    if free.len() < 2 {
+        bail!("map: needs two swept axes with more than one value");
+    }
+    let (ax, ay) = (free[0], free[1]);
+    let (cc, cl) = (g.column("class")?, g.column("lyapunov_per_rev")?);
+    let (x, x_label) = map_axis(&g.r.plan.axes[ax].values, &g.r.plan.axes[ax].name);
+    let (y, y_label) = map_axis(&g.r.plan.axes[ay].values, &g.r.plan.axes[ay].name);
+    let mut files = Vec::new();
+    for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let mut classes = Vec::new();
+        let mut lambda = Vec::new();
+        for j in 0..y.len() {
+            for i in 0..x.len() {
+                let mut at = c.clone();
+                at[ax] = i;
+                at[ay] = j;
+                let k = g.index(&at);
+                classes.push(g.r.rows[k][cc].clone());
+                lambda.push(g.r.value(k, cl));
+            }
+        }
+        let label = g.label(c, &free);
+        let figure = Map {
+            title: format!(
+                "Chaos map{}",
+                if label.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({label})")
+                }
+            ),
+            x_label: x_label.clone(),
+            y_label: y_label.clone(),
+            x: x.clone(),
+            y: y.clone(),
+            classes,
+            lambda,
+        };
+        files.extend(draw::render(
+            &dir.join(format!("map{}", g.slug(c, &free))),
+            Figure::Map(&figure),
+        )?);
+    }
+    Ok(files)
+}
+
+/// The data of one instance's figure: series in seconds, spectrum, Poincaré points.
+pub struct InstanceData {
+    pub title: String,
+    pub t_s: Vec<f64>,
+    pub x_um: Vec<f64>,
+    pub y_um: Vec<f64>,
+    pub sample_dt: f64,
+    pub rotation_hz: f64,
+    pub ball_pass_order: f64,
+    pub poincare: Vec<[f64; 2]>,
+}
+
+/// Waveform, spectrum and Poincaré map side by side.
+pub fn instance_figure(d: &InstanceData, stem: &Path) -> Result<Vec<PathBuf>> {
+    let sx = amplitude_spectrum(&d.x_um, d.sample_dt);
+    let sy = amplitude_spectrum(&d.y_um, d.sample_dt);
+    // Up to 6X, or past 3·BN when the ball passage is strong at low speed.
+    let max_hz = MAX_ORDER.max(3.3 * d.ball_pass_order) * d.rotation_hz;
+    let spectrum = |s: &crate::analysis::Spectrum| -> Vec<(f64, f64)> {
+        s.amplitude
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| (k as f64 * s.resolution_hz, a))
+            .filter(|p| p.0 <= max_hz)
+            .collect()
+    };
+    let markers = order_markers(d.ball_pass_order)
+        .into_iter()
+        .map(|(o, l)| (o * d.rotation_hz, l))
+        .collect();
+    let figure_panels = [
+        Panel {
+            title: "time waveform".into(),
+            x_label: "time [s]".into(),
+            y_label: "displacement from static [µm]".into(),
+            curves: vec![
+                Curve {
+                    label: "x".into(),
+                    points: d.t_s.iter().copied().zip(d.x_um.iter().copied()).collect(),
+                },
+                Curve {
+                    label: "y".into(),
+                    points: d.t_s.iter().copied().zip(d.y_um.iter().copied()).collect(),
+                },
+            ],
+            scatter: false,
+            markers: vec![],
+        },
+        Panel {
+            title: "amplitude spectrum (Hann)".into(),
+            x_label: "frequency [Hz]".into(),
+            y_label: "amplitude [µm]".into(),
+            curves: vec![
+                Curve {
+                    label: "x".into(),
+                    points: spectrum(&sx),
+                },
+                Curve {
+                    label: "y".into(),
+                    points: spectrum(&sy),
+                },
+            ],
+            scatter: false,
+            markers,
+        },
+        Panel {
+            title: "Poincaré map (once per revolution)".into(),
+            x_label: "x [µm]".into(),
+            y_label: "y [µm]".into(),
+            curves: vec![Curve {
+                label: String::new(),
+                points: d.poincare.iter().map(|p| (p[0], p[1])).collect(),
+            }],
+            scatter: true,
+            markers: vec![],
+        },
+    ];
+    draw::render(stem, Figure::Panels(&d.title, &figure_panels))
+}
+
+/// The instance figure of a `rotorsweep simulate` directory (series.csv, poincare.csv,
+/// summary.json), over its steady window.
+pub fn plot_simulation(dir: &Path) -> Result<Vec<PathBuf>> {
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json"))
+            .with_context(|| format!("{} has no summary.json", dir.display()))?,
+    )
+    .with_context(|| format!("{}/summary.json is not a simulate summary", dir.display()))?;
+    let number = |k: &str| {
+        summary[k]
+            .as_f64()
+            .with_context(|| format!("{}/summary.json lacks {k}", dir.display()))
+    };
+    let steady = number("steady_from_s")?;
+    let read_csv = |name: &str| -> Result<Vec<Vec<f64>>> {
+        let text = std::fs::read_to_string(dir.join(name))
+            .with_context(|| format!("cannot read {}/{name}", dir.display()))?;
+        Ok(text
+            .lines()
+            .skip(1)
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect())
+    };
+    let rows: Vec<Vec<f64>> = read_csv("series.csv")?
+        .into_iter()
+        .filter(|r| r.len() >= 3 && r[0] >= steady - 1e-12)
+        .collect();
+    let poincare = read_csv("poincare.csv")?
+        .into_iter()
+        .filter(|r| r.len() >= 2)
+        .map(|r| [r[0], r[1]])
+        .collect();
+    let plots = dir.join("plots");
+    std::fs::create_dir_all(&plots)?;
+    let params = &summary["params"];
+    let data = InstanceData {
+        title: format!(
+            "{:.1} rad/s ({:.0} rpm), kt {:e}, kr {:e} N/m, gravity {}, friction sign {}",
+            number("speed_rad_s")?,
+            number("rpm")?,
+            params["ktRH"].as_f64().unwrap_or(f64::NAN),
+            params["kr"].as_f64().unwrap_or(f64::NAN),
+            if params["gravity"].as_bool().unwrap_or(true) {
+                "on"
+            } else {
+                "off"
+            },
+            params["friction_sign"]
+        ),
+        t_s: rows.iter().map(|r| r[0]).collect(),
+        x_um: rows.iter().map(|r| r[1]).collect(),
+        y_um: rows.iter().map(|r| r[2]).collect(),
+        sample_dt: number("sample_dt_s")?,
+        rotation_hz: number("rotation_hz")?,
+        ball_pass_order: number("ball_pass_order")?,
+        poincare,
+    };
+    instance_figure(&data, &plots.join("instance"))
+}
+
+fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
+    let r = g.r;
+    if index as u64 >= r.plan.count {
+        bail!(
+            "--instance {index}: the sweep has {} instances (0..{})",
+            r.plan.count,
+            r.plan.count - 1
+        );
+    }
+    let integ = r.plan.integration;
+    let series = r
+        .series_of(index)
+        .context("instance: the sweep stored no series (set [outputs] series = true)")?;
+    let (p, speed) = r.plan.instance(index as u64);
+    let rev_s = TAU / speed;
+    let dt = rev_s / integ.series_per_rev as f64;
+    let t0 = integ.transient_revs as f64 * rev_s;
+    let row = r.row_map(index);
+    let data = InstanceData {
+        title: format!(
+            "Instance {index}: speed {:.1} rad/s, kt {:e}, kr {:e} N/m — {}",
+            speed,
+            p.kt_rh,
+            p.kr,
+            row.get("class").copied().unwrap_or("")
+        ),
+        t_s: (0..series.len())
+            .map(|k| t0 + (k + 1) as f64 * dt)
+            .collect(),
+        x_um: series.iter().map(|s| s[0]).collect(),
+        y_um: series.iter().map(|s| s[1]).collect(),
+        sample_dt: dt,
+        rotation_hz: speed / TAU,
+        ball_pass_order: p.ball_pass_order(),
+        poincare: r.poincare_of(index).iter().map(|q| [q[0], q[1]]).collect(),
+    };
+    instance_figure(&data, &dir.join(format!("instance_{index}")))
+}
+
+/// The kinds that fit a sweep's axes and outputs.
+pub fn fitting_kinds(r: &Results) -> Vec<Kind> {
+    let g = Grid::new(r);
+    let speed_n = g.shape[g.speed_axis()];
+    let swept = g.shape.iter().filter(|&&n| n > 1).count();
+    let has_series = r.plan.integration.series_per_rev > 0;
+    let mut kinds = Vec::new();
+    if speed_n > 1 {
+        kinds.push(Kind::Amplitude);
+        kinds.push(Kind::Bifurcation);
+        if has_series {
+            kinds.push(Kind::Cascade);
+        }
+    }
+    if swept >= 2 {
+        kinds.push(Kind::Map);
+    }
+    if has_series {
+        kinds.push(Kind::Instance);
+    }
+    kinds
+}
+
+/// Draws `kinds` (default: those that fit) into `DIR/plots/`; returns the files written.
+pub fn plot_results(
+    r: &Results,
+    kinds: &[Kind],
+    instance_index: Option<usize>,
+) -> Result<Vec<PathBuf>> {
+    let dir = r.dir.join("plots");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let g = Grid::new(r);
+    let mut files = Vec::new();
+    for kind in kinds {
+        files.extend(match kind {
+            Kind::Amplitude => amplitude(&g, &dir)?,
+            Kind::Cascade => cascade(&g, &dir)?,
+            Kind::Bifurcation => {
+                let axis = if g.shape[g.speed_axis()] > 1 {
+                    g.speed_axis()
+                } else {
+                    (0..g.shape.len()).find(|&k| g.shape[k] > 1).unwrap_or(0)
+                };
+                bifurcation(&g, &dir, axis)?
+            }
+            Kind::Map => map(&g, &dir)?,
+            Kind::Instance => instance(&g, &dir, instance_index.unwrap_or(0))?,
+        });
+    }
+    Ok(files)
+}
