@@ -10,6 +10,7 @@ pub mod gpu;
 pub mod integrate;
 pub mod io;
 pub mod model;
+pub mod paper;
 pub mod plots;
 pub mod results;
 pub mod simulate;

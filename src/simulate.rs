@@ -332,3 +332,102 @@ impl Run {
         }
     }
 }
+
+/// Writes a run's files into `dir` (which exists): series.csv, spectrum.csv, poincare.csv,
+/// summary.json, each atomically.
+pub fn write_outputs(
+    run: &Run,
+    p: &Params,
+    preset: &str,
+    wall_s: f64,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
+    use crate::io::{csv_columns, write_atomic};
+    use serde_json::json;
+    let summary = run.steady_summary();
+    let s = &run.series;
+    write_atomic(
+        &dir.join("series.csv"),
+        csv_columns(
+            &[
+                "t_s",
+                "x_um",
+                "y_um",
+                "xc_um",
+                "yc_um",
+                "r_um",
+                "rub_force_n",
+            ],
+            &[
+                &s.t_s,
+                &s.x_um,
+                &s.y_um,
+                &s.xc_um,
+                &s.yc_um,
+                &s.r_um,
+                &s.rub_force_n,
+            ],
+        )
+        .as_bytes(),
+    )?;
+    let from = run.steady_start();
+    let sx = amplitude_spectrum(&s.x_um[from..], run.sample_dt);
+    let sy = amplitude_spectrum(&s.y_um[from..], run.sample_dt);
+    let speed = run.config.speed;
+    let rotation_hz = speed / TAU;
+    let freq: Vec<f64> = (0..sx.amplitude.len())
+        .map(|k| k as f64 * sx.resolution_hz)
+        .collect();
+    let order: Vec<f64> = freq.iter().map(|f| f / rotation_hz).collect();
+    write_atomic(
+        &dir.join("spectrum.csv"),
+        csv_columns(
+            &["freq_hz", "order", "amp_x_um", "amp_y_um"],
+            &[&freq, &order, &sx.amplitude, &sy.amplitude],
+        )
+        .as_bytes(),
+    )?;
+    let column = |i: usize| -> Vec<f64> { run.poincare.iter().map(|pt| pt[i]).collect() };
+    write_atomic(
+        &dir.join("poincare.csv"),
+        csv_columns(
+            &["x_um", "y_um", "vx_mm_s", "vy_mm_s"],
+            &[&column(0), &column(1), &column(2), &column(3)],
+        )
+        .as_bytes(),
+    )?;
+    let st = run.equilibrium.summary();
+    let report = json!({
+        "program_version": env!("CARGO_PKG_VERSION"),
+        "status": run.status,
+        "speed_rad_s": speed,
+        "rpm": speed * 60.0 / TAU,
+        "rotation_hz": rotation_hz,
+        "ball_pass_hz": p.ball_pass_order() * rotation_hz,
+        "ball_pass_order": p.ball_pass_order(),
+        "t_end_s": run.config.t_end,
+        "steady_from_s": run.config.steady_from,
+        "sample_dt_s": run.sample_dt,
+        "samples_in_window": summary.samples_in_window,
+        "spectrum_resolution_hz": summary.spectrum_resolution_hz,
+        "p2p_x_um": summary.p2p_x_um,
+        "p2p_y_um": summary.p2p_y_um,
+        "peaks_x": summary.peaks_x,
+        "peaks_y": summary.peaks_y,
+        "rub_contact_fraction": summary.rub_contact_fraction,
+        "max_rub_force_n": summary.max_rub_force_n,
+        "r_max_um": summary.r_max_um,
+        "poincare_points": run.poincare.len(),
+        "static_disk_y_um": st.disk_y_um,
+        "static_equilibrium": st,
+        "integrator": run.stats,
+        "wall_time_s": wall_s,
+        "preset": preset,
+        "params": p,
+    });
+    write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(&report)?.as_bytes(),
+    )?;
+    Ok(())
+}

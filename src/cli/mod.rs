@@ -3,6 +3,7 @@
 mod info;
 mod modal;
 mod model_args;
+mod paper;
 mod params;
 mod plot;
 mod simulate;
@@ -39,6 +40,8 @@ pub enum Command {
     Verify(verify::VerifyArgs),
     /// Draw figures from a results directory (PNG and SVG in DIR/plots/).
     Plot(plot::PlotArgs),
+    /// Rerun the paper's studies (Figs. 3–7) and compare with its claims.
+    Paper(paper::PaperArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -52,5 +55,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Info(args) => info::run(args),
         Command::Verify(args) => verify::run(args),
         Command::Plot(args) => plot::run(args),
+        Command::Paper(args) => paper::run(args),
     }
 }

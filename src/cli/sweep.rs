@@ -61,7 +61,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             args.out.display()
         );
     }
-    let mut opened = open(&args.backend.options(), &plan.integration)?;
+    let mut opened = open(&args.backend.options())?;
     eprintln!(
         "rotorsweep sweep: {} instances ({}), {} steps each; {}",
         plan.count,
@@ -77,7 +77,6 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let manifest = run_sweep(
         &plan,
         opened.backend.as_mut(),
-        opened.batch_size,
         &args.out,
         std::io::stderr().is_terminal(),
     )?;

@@ -635,7 +635,19 @@ impl GpuBackend {
     }
 }
 
+/// Device memory a batch may use.
+const GPU_MEMORY_BUDGET: u64 = 1 << 30;
+
 impl Backend for GpuBackend {
+    fn max_batch(&self, integration: &Integration) -> usize {
+        max_batch(
+            &self.ctx.limits,
+            self.precision,
+            integration,
+            GPU_MEMORY_BUDGET,
+        )
+    }
+
     fn info(&self) -> BackendInfo {
         BackendInfo {
             name: self.name(),

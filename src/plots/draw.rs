@@ -223,8 +223,9 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
         .filter(|a| a.is_finite())
         .fold(0.0f64, f64::max)
         .max(1e-12);
-    // The strongest line spans four speed spacings.
-    let scale = 4.0 * spacing / top;
+    // Heights grow with the square root of the amplitude (weak rub harmonics stay visible
+    // beside 1X); the strongest line spans four speed spacings.
+    let height = |a: f64| 4.0 * spacing * (a / top).max(0.0).sqrt();
     let mut chart = ChartBuilder::on(root)
         .caption(&c.title, title_style(28))
         .margin(20)
@@ -236,9 +237,9 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
         .configure_mesh()
         .x_desc("frequency [orders of the rotation frequency]")
         .y_desc(format!(
-            "speed [rad/s]  (amplitude: {:.3} µm per {:.0} rad/s)",
-            top / 4.0,
-            spacing
+            "speed [rad/s]   (line height ∝ √amplitude; {:.3} µm = {:.0} rad/s)",
+            top,
+            4.0 * spacing
         ))
         .axis_desc_style(title_style(20))
         .label_style(title_style(16))
@@ -265,7 +266,7 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
             .iter()
             .zip(amps)
             .filter(|(o, a)| **o <= c.max_order && a.is_finite())
-            .map(|(o, a)| (*o, speed + a * scale))
+            .map(|(o, a)| (*o, speed + height(*a)))
             .collect();
         chart
             .draw_series(LineSeries::new(pts, RGBColor(31, 80, 160).stroke_width(1)))

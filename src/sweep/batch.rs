@@ -183,6 +183,8 @@ pub struct BackendInfo {
 /// instance's result never depends on which other instances share its batch.
 pub trait Backend {
     fn info(&self) -> BackendInfo;
+    /// The largest batch this backend takes for `integration` (device or host memory).
+    fn max_batch(&self, integration: &Integration) -> usize;
     /// Integrates every instance of `batch`; `progress(steps)` reports instance-steps done.
     fn run_batch(
         &mut self,

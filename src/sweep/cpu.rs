@@ -32,7 +32,14 @@ impl CpuBackend {
     }
 }
 
+/// Instances per CPU batch (a batch's results stay in memory until written).
+const CPU_BATCH: usize = 4096;
+
 impl Backend for CpuBackend {
+    fn max_batch(&self, _integration: &Integration) -> usize {
+        CPU_BATCH
+    }
+
     fn info(&self) -> BackendInfo {
         BackendInfo {
             name: "cpu".into(),

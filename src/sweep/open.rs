@@ -1,10 +1,9 @@
 //! Choosing and opening a backend: `--backend auto|gpu|cpu`.
 
-use super::Integration;
 use super::batch::Backend;
 use super::cpu::CpuBackend;
 use crate::gpu::context::{GpuContext, parse_backends};
-use crate::gpu::kernel::{GpuBackend, max_batch};
+use crate::gpu::kernel::GpuBackend;
 use crate::simulate::Precision;
 use anyhow::{Context, Result};
 
@@ -30,18 +29,12 @@ pub struct BackendOptions {
     pub threads: Option<usize>,
 }
 
-/// An opened backend and the batch size that fits it.
+/// An opened backend.
 pub struct Opened {
     pub backend: Box<dyn Backend>,
-    pub batch_size: usize,
     /// What was chosen and why, for the user.
     pub note: String,
 }
-
-/// Device memory a GPU batch may use.
-const GPU_MEMORY_BUDGET: u64 = 1 << 30;
-/// Instances per CPU batch (results of a batch are held in memory until written).
-const CPU_BATCH: usize = 4096;
 
 fn cpu_threads(explicit: Option<usize>) -> Option<usize> {
     explicit.or_else(|| {
@@ -56,20 +49,18 @@ fn open_cpu(opts: &BackendOptions, why: &str) -> Result<Opened> {
     let threads = backend.info().threads.unwrap_or(1);
     Ok(Opened {
         backend: Box::new(backend),
-        batch_size: CPU_BATCH,
         note: format!("backend cpu ({threads} threads, {:?}){why}", opts.precision),
     })
 }
 
-fn open_gpu(opts: &BackendOptions, integ: &Integration) -> Result<Opened> {
+fn open_gpu(opts: &BackendOptions) -> Result<Opened> {
     let backends = parse_backends(opts.gpu_backend.as_deref())?;
     let ctx = GpuContext::open(backends, opts.adapter.as_deref(), opts.precision)?;
-    let batch_size = max_batch(&ctx.limits, opts.precision, integ, GPU_MEMORY_BUDGET);
     let a = ctx.adapter.clone();
     let backend = GpuBackend::new(ctx, opts.precision)?;
     Ok(Opened {
         note: format!(
-            "backend {} on adapter [{}] {:?} ({}, driver {} {}), {:?}, batches of up to {batch_size}",
+            "backend {} on adapter [{}] {:?} ({}, driver {} {}), {:?}",
             backend.name(),
             a.index,
             a.name,
@@ -79,16 +70,15 @@ fn open_gpu(opts: &BackendOptions, integ: &Integration) -> Result<Opened> {
             opts.precision
         ),
         backend: Box::new(backend),
-        batch_size,
     })
 }
 
 /// Opens the backend `opts` asks for.
-pub fn open(opts: &BackendOptions, integ: &Integration) -> Result<Opened> {
+pub fn open(opts: &BackendOptions) -> Result<Opened> {
     match opts.choice {
         BackendChoice::Cpu => open_cpu(opts, ""),
-        BackendChoice::Gpu => open_gpu(opts, integ).context("--backend gpu"),
-        BackendChoice::Auto => match open_gpu(opts, integ) {
+        BackendChoice::Gpu => open_gpu(opts).context("--backend gpu"),
+        BackendChoice::Auto => match open_gpu(opts) {
             Ok(opened) => Ok(opened),
             Err(e) if opts.adapter.is_some() || opts.gpu_backend.is_some() => {
                 Err(e).context("--backend auto with an explicit adapter")

@@ -48,15 +48,15 @@ fn progress_bar(total: u64, show: bool) -> ProgressBar {
     bar
 }
 
-/// Integrates every instance of `plan` on `backend` in batches of at most `batch_size`,
-/// and writes `dir` (which must exist and be empty).
+/// Integrates every instance of `plan` on `backend` in batches as large as it takes, and
+/// writes `dir` (which must exist and be empty).
 pub fn run_sweep(
     plan: &Plan,
     backend: &mut dyn Backend,
-    batch_size: usize,
     dir: &Path,
     show_progress: bool,
 ) -> Result<Manifest> {
+    let batch_size = backend.max_batch(&plan.integration).max(1);
     let start = Instant::now();
     let info = backend.info();
     let mut writer = ResultsWriter::create(plan, dir, info.precision)?;

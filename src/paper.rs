@@ -1,0 +1,727 @@
+//! `rotorsweep paper`: the paper's studies rerun with the model's presets, their figures, and
+//! a table of the paper's claims against what this model gives (`claims.md`, `claims.json`).
+
+use crate::analysis::spectrum::order_lines;
+use crate::integrate::rkf45::Rkf45Options;
+use crate::io::write_atomic;
+use crate::model::Params;
+use crate::plots::{Kind, plot_results, plot_simulation};
+use crate::results::Results;
+use crate::simulate::{Method, Run, RunConfig, simulate};
+use crate::sweep::Backend;
+use crate::sweep::run::run_sweep;
+use crate::sweep::spec::{Plan, SweepSpec};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Agreement of a claim with the measurement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    Agrees,
+    Partly,
+    Disagrees,
+}
+
+impl Verdict {
+    fn from(ok: bool) -> Verdict {
+        if ok {
+            Verdict::Agrees
+        } else {
+            Verdict::Disagrees
+        }
+    }
+    fn name(self) -> &'static str {
+        match self {
+            Verdict::Agrees => "agrees",
+            Verdict::Partly => "partly",
+            Verdict::Disagrees => "disagrees",
+        }
+    }
+}
+
+/// One claim of the paper and what rotorsweep measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct Claim {
+    pub id: String,
+    pub figure: String,
+    /// What the paper says.
+    pub paper: String,
+    /// What rotorsweep measured, in words with numbers.
+    pub measured: String,
+    pub verdict: Verdict,
+    /// The measured numbers.
+    pub values: serde_json::Value,
+}
+
+/// Grid densities of a run (`--quick` is coarser).
+struct Density {
+    fig5_speeds: usize,
+    fig6_speeds: usize,
+    fig7_speeds: usize,
+    transient: u32,
+    sampled: u32,
+    simulate_s: f64,
+}
+
+const QUICK: Density = Density {
+    fig5_speeds: 48,
+    fig6_speeds: 36,
+    fig7_speeds: 17,
+    transient: 80,
+    sampled: 80,
+    simulate_s: 0.6,
+};
+const FULL: Density = Density {
+    fig5_speeds: 145,
+    fig6_speeds: 113,
+    fig7_speeds: 81,
+    transient: 100,
+    sampled: 150,
+    simulate_s: 1.2,
+};
+
+/// Runs a sweep given as TOML text into `dir` and reads it back.
+fn sweep(spec: &str, dir: &Path, backend: &mut dyn Backend) -> Result<Results> {
+    let spec: SweepSpec = toml::from_str(spec).context("internal sweep spec")?;
+    let plan = Plan::new(spec)?;
+    crate::io::create_output_dir(dir)?;
+    run_sweep(&plan, backend, dir, false)?;
+    Results::open(dir)
+}
+
+fn simulate_into(p: &Params, speed: f64, t_end: f64, steady: f64, dir: &Path) -> Result<Run> {
+    let run = simulate(
+        p,
+        &RunConfig {
+            speed,
+            t_end,
+            steady_from: steady,
+            method: Method::Rkf45(Rkf45Options::default()),
+            samples_per_rev: 128,
+        },
+    )?;
+    crate::io::create_output_dir(dir)?;
+    crate::simulate::write_outputs(&run, p, "paper", 0.0, dir)?;
+    Ok(run)
+}
+
+/// Local maxima of a curve that stand out: at least 25 % of the largest value and 20 % above
+/// the lower of the valleys on either side.
+pub fn resonance_peaks(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    let top = y
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let mut peaks = Vec::new();
+    for i in 1..y.len().saturating_sub(1) {
+        if !(y[i] > y[i - 1] && y[i] >= y[i + 1] && y[i] >= 0.25 * top) {
+            continue;
+        }
+        let left = y[..i].iter().copied().fold(f64::INFINITY, f64::min);
+        let right = y[i + 1..].iter().copied().fold(f64::INFINITY, f64::min);
+        let valley = left.max(right);
+        if y[i] >= 1.2 * valley {
+            peaks.push((x[i], y[i]));
+        }
+    }
+    peaks
+}
+
+fn col(r: &Results, name: &str) -> Result<Vec<f64>> {
+    let c = r.column(name)?;
+    Ok((0..r.rows.len()).map(|k| r.value(k, c)).collect())
+}
+
+fn fmt_peaks(p: &[(f64, f64)]) -> String {
+    if p.is_empty() {
+        return "none".into();
+    }
+    p.iter()
+        .map(|(s, a)| format!("{s:.0} rad/s ({a:.1} µm)"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Figs. 3/4: 300 rpm with and without gravity.
+fn figs_3_4(out: &Path, d: &Density, claims: &mut Vec<Claim>) -> Result<()> {
+    let speed = 300.0 * TAU / 60.0;
+    let p = Params::default();
+    let t_end = 1.0 + 3.0 * d.simulate_s / FULL.simulate_s;
+    let run = simulate_into(&p, speed, t_end, 1.0, &out.join("fig3_4_gravity"))?;
+    let s = run.steady_summary();
+    let dry = Params {
+        gravity: false,
+        ..p.clone()
+    };
+    let run0 = simulate_into(&dry, speed, t_end, 1.0, &out.join("fig3_4_no_gravity"))?;
+    let s0 = run0.steady_summary();
+    for dir in ["fig3_4_gravity", "fig3_4_no_gravity"] {
+        plot_simulation(&out.join(dir))?;
+    }
+    let f_rot = speed / TAU;
+    let vc = p.ball_pass_order() * f_rot;
+    let bin = s.spectrum_resolution_hz;
+    let top = &s.peaks_x[0];
+    let has = |k: f64| {
+        s.peaks_x
+            .iter()
+            .any(|pk| (pk.freq_hz - k * vc).abs() <= bin)
+    };
+    claims.push(Claim {
+        id: "fig3-vc".into(),
+        figure: "Figs. 3/4".into(),
+        paper: "At 300 rpm the disk response is dominated by the ball-passage (VC) frequency, BN = 3.08 times the rotation frequency.".into(),
+        measured: format!(
+            "strongest x line at {:.2} Hz = {:.3}X (VC = {:.2} Hz, bins {:.2} Hz), {:.3} µm; p2p x {:.3} µm, y {:.3} µm",
+            top.freq_hz, top.order, vc, bin, top.amp_um, s.p2p_x_um, s.p2p_y_um
+        ),
+        verdict: Verdict::from((top.freq_hz - vc).abs() <= bin),
+        values: serde_json::json!({"strongest_hz": top.freq_hz, "vc_hz": vc, "p2p_x_um": s.p2p_x_um, "p2p_y_um": s.p2p_y_um}),
+    });
+    claims.push(Claim {
+        id: "fig3-harmonics".into(),
+        figure: "Figs. 3/4".into(),
+        paper: "The spectra show the VC frequency and its multiple harmonics.".into(),
+        measured: format!(
+            "2·VC {}, 3·VC {} among the x lines; 1X at {:.3} µm",
+            if has(2.0) { "present" } else { "absent" },
+            if has(3.0) { "present" } else { "absent" },
+            s.peaks_x
+                .iter()
+                .find(|pk| (pk.order - 1.0).abs() < 0.05)
+                .map_or(0.0, |pk| pk.amp_um)
+        ),
+        verdict: Verdict::from(has(2.0) && has(3.0)),
+        values: serde_json::json!({"peaks_x": s.peaks_x}),
+    });
+    let clusters = crate::analysis::classify::poincare_clusters(
+        &run.poincare
+            .iter()
+            .map(|q| [q[0], q[1]])
+            .collect::<Vec<_>>(),
+        0.01 * s.p2p_x_um,
+        64,
+    );
+    claims.push(Claim {
+        id: "fig3-periodic".into(),
+        figure: "Figs. 3/4".into(),
+        paper: "The motions in x and y are periodic.".into(),
+        measured: format!(
+            "the waveform repeats to the eye, but BN is irrational: the once-per-revolution points form {clusters} clusters at 1 % of p2p (a ball-passage torus), i.e. quasi-periodic"
+        ),
+        verdict: Verdict::Partly,
+        values: serde_json::json!({"poincare_clusters": clusters}),
+    });
+    let vc0 = s0
+        .peaks_x
+        .iter()
+        .filter(|pk| (pk.order - p.ball_pass_order()).abs() < 0.05)
+        .map(|pk| pk.amp_um)
+        .fold(0.0, f64::max);
+    claims.push(Claim {
+        id: "fig3-gravity".into(),
+        figure: "Figs. 3/4".into(),
+        paper: "The VC vibration comes from the bearing stiffness varying as the loaded balls pass (the vertical radial load on the bearing is taken into account).".into(),
+        measured: format!(
+            "without gravity the bearings are unloaded: pure 1X ({:.3}X strongest), p2p x {:.2} µm, VC line {:.1e} µm against {:.3} µm with gravity",
+            s0.peaks_x[0].order, s0.p2p_x_um, vc0, top.amp_um
+        ),
+        verdict: Verdict::from(vc0 < 0.01 * top.amp_um),
+        values: serde_json::json!({"vc_amp_no_gravity_um": vc0, "vc_amp_gravity_um": top.amp_um}),
+    });
+    Ok(())
+}
+
+/// Fig. 5: amplitude–speed curves for flexible and rigid supports, kf as printed and 7.5e8.
+fn fig_5(
+    out: &Path,
+    d: &Density,
+    backend: &mut dyn Backend,
+    claims: &mut Vec<Claim>,
+) -> Result<()> {
+    let spec = format!(
+        r#"
+preset = "paper_printed"
+[params]
+kr = 0.0
+[axes]
+kf = [7.5e6, 7.5e8]
+kt = [5e5, 2.5e6, 2.5e8, 2.5e9]
+speed = {{ start = 100.0, stop = 3000.0, num = {} }}
+[integration]
+steps_per_rev = 512
+transient_revs = {}
+sampled_revs = {}
+[outputs]
+plots = false
+"#,
+        d.fig5_speeds,
+        d.transient.min(80),
+        (d.sampled / 2).max(30)
+    );
+    let r = sweep(&spec, &out.join("fig5"), backend)?;
+    plot_results(&r, &[Kind::Amplitude], None)?;
+    let p2p = col(&r, "p2p_x_um")?;
+    let n = d.fig5_speeds;
+    let speeds = &r.plan.axes[2].values;
+    let curve = |kf: usize, kt: usize| -> Vec<f64> {
+        let base = (kf * 4 + kt) * n;
+        p2p[base..base + n].to_vec()
+    };
+    for (kf_i, label) in [
+        (0usize, "kf 7.5e6 (as printed)"),
+        (1, "kf 7.5e8 (paper_fig5)"),
+    ] {
+        let flexible: Vec<Vec<(f64, f64)>> = (0..2)
+            .map(|k| resonance_peaks(speeds, &curve(kf_i, k)))
+            .collect();
+        let rigid: Vec<Vec<(f64, f64)>> = (2..4)
+            .map(|k| resonance_peaks(speeds, &curve(kf_i, k)))
+            .collect();
+        let two = flexible.iter().all(|p| p.len() >= 2);
+        claims.push(Claim {
+            id: format!("fig5-flexible-two-peaks-{kf_i}"),
+            figure: "Fig. 5a/5b".into(),
+            paper: "With the support softer than the shaft (kt = k/50, k/10) two resonance peaks appear: the rigid-body critical and the bending critical.".into(),
+            measured: format!(
+                "{label}: kt 5e5 peaks {}; kt 2.5e6 peaks {}",
+                fmt_peaks(&flexible[0]),
+                fmt_peaks(&flexible[1])
+            ),
+            verdict: Verdict::from(two),
+            values: serde_json::json!({"kf": r.plan.axes[0].values[kf_i], "kt_5e5": flexible[0], "kt_2p5e6": flexible[1]}),
+        });
+        let cr2: Vec<f64> = flexible
+            .iter()
+            .filter_map(|p| p.last().map(|q| q.0))
+            .collect();
+        let near_2500 = !cr2.is_empty() && cr2.iter().all(|&w| (w - 2500.0).abs() <= 250.0);
+        claims.push(Claim {
+            id: format!("fig5-cr2-{kf_i}"),
+            figure: "Fig. 5a/5b".into(),
+            paper: "With flexible supports the bending critical (second critical) is ωcr2 ≈ 2500 rad/s.".into(),
+            measured: format!("{label}: highest flexible-support peak at {}", cr2.iter().map(|w| format!("{w:.0}")).collect::<Vec<_>>().join(", ") + " rad/s"),
+            verdict: if near_2500 { Verdict::Agrees } else if cr2.iter().any(|&w| (w - 2500.0).abs() <= 400.0) { Verdict::Partly } else { Verdict::Disagrees },
+            values: serde_json::json!({"omega_cr2": cr2}),
+        });
+        let single = rigid.iter().all(|p| p.len() == 1);
+        let cr1: Vec<f64> = rigid
+            .iter()
+            .filter_map(|p| p.iter().max_by(|a, b| a.1.total_cmp(&b.1)).map(|q| q.0))
+            .collect();
+        let near_1000 = cr1.iter().all(|&w| (w - 1000.0).abs() <= 150.0);
+        claims.push(Claim {
+            id: format!("fig5-rigid-one-peak-{kf_i}"),
+            figure: "Fig. 5c/5d".into(),
+            paper: "With the support stiffer than the shaft only one resonance peak appears, the first bending critical ωcr1 ≈ 1000 rad/s.".into(),
+            measured: format!(
+                "{label}: kt 2.5e8 peaks {}; kt 2.5e9 peaks {}",
+                fmt_peaks(&rigid[0]),
+                fmt_peaks(&rigid[1])
+            ),
+            verdict: match (single, near_1000) {
+                (true, true) => Verdict::Agrees,
+                (false, false) => Verdict::Disagrees,
+                _ => Verdict::Partly,
+            },
+            values: serde_json::json!({"kt_2p5e8": rigid[0], "kt_2p5e9": rigid[1]}),
+        });
+        let max_of = |k: usize| {
+            curve(kf_i, k)
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(0.0, f64::max)
+        };
+        let (flex, stiff) = (max_of(0).max(max_of(1)), max_of(2).min(max_of(3)));
+        claims.push(Claim {
+            id: format!("fig5-lower-resonance-{kf_i}"),
+            figure: "Fig. 5".into(),
+            paper: "The resonance response with a flexible support is much lower than with a rigid one.".into(),
+            measured: format!("{label}: largest p2p x {flex:.1} µm (flexible) against {stiff:.1} µm (rigid)"),
+            verdict: Verdict::from(flex < 0.8 * stiff),
+            values: serde_json::json!({"flexible_max_um": flex, "rigid_max_um": stiff}),
+        });
+    }
+    Ok(())
+}
+
+/// The Table 2 conditions of Fig. 6 (kt, kr).
+const TABLE_2: [(&str, f64, f64); 6] = [
+    ("6a", 2.5e7, 0.0),
+    ("6b", 2.5e7, 2.5e7),
+    ("6c", 2.5e6, 2.5e7),
+    ("6d", 2.5e8, 2.5e7),
+    ("6e", 2.5e7, 1.25e8),
+    ("6f", 2.5e7, 5e6),
+];
+
+/// Per condition: counts of instances with rub, chaos, strong multiples, strong fractionals.
+#[derive(Clone, Debug, Serialize)]
+struct CascadeStats {
+    figure: &'static str,
+    kt: f64,
+    kr: f64,
+    instances: usize,
+    rubbing: usize,
+    chaotic: usize,
+    multiples_below: usize,
+    rubbing_below: usize,
+    fractional_below: usize,
+    fractional_above: usize,
+    rubbing_above: usize,
+    critical: f64,
+}
+
+fn fig_6(
+    out: &Path,
+    d: &Density,
+    backend: &mut dyn Backend,
+    claims: &mut Vec<Claim>,
+) -> Result<()> {
+    let mut stats = Vec::new();
+    for (fig, kt, kr) in TABLE_2 {
+        let spec = format!(
+            r#"
+preset = "paper_printed"
+[params]
+kt = {kt:e}
+kr = {kr:e}
+[axes]
+speed = {{ start = 200.0, stop = 3000.0, num = {} }}
+[integration]
+steps_per_rev = 256
+transient_revs = {}
+sampled_revs = {}
+[outputs]
+series = true
+series_samples_per_rev = 32
+lyapunov = true
+plots = false
+"#,
+            d.fig6_speeds, d.transient, d.sampled
+        );
+        let r = sweep(&spec, &out.join(format!("fig{fig}")), backend)?;
+        plot_results(
+            &r,
+            &[Kind::Cascade, Kind::Amplitude, Kind::Bifurcation],
+            None,
+        )?;
+        let speeds = col(&r, "speed_rad_s")?;
+        let p2p = col(&r, "p2p_x_um")?;
+        let rub = col(&r, "rub_fraction")?;
+        let class_col = r.column("class")?;
+        // The resonance of this structure: where the amplitude peaks.
+        let critical = speeds
+            .iter()
+            .zip(&p2p)
+            .filter(|(_, a)| a.is_finite())
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .map_or(f64::NAN, |(s, _)| *s);
+        let mut s = CascadeStats {
+            figure: fig,
+            kt,
+            kr,
+            instances: speeds.len(),
+            rubbing: 0,
+            chaotic: 0,
+            multiples_below: 0,
+            rubbing_below: 0,
+            fractional_below: 0,
+            fractional_above: 0,
+            rubbing_above: 0,
+            critical,
+        };
+        for k in 0..speeds.len() {
+            if r.rows[k][class_col] == "chaotic" {
+                s.chaotic += 1;
+            }
+            let rubbing = rub[k] > 0.0;
+            s.rubbing += rubbing as usize;
+            let Some(series) = r.series_of(k) else {
+                continue;
+            };
+            let x: Vec<f64> = series.iter().map(|q| q[0]).collect();
+            if x.iter().any(|v| !v.is_finite()) || !rubbing {
+                continue;
+            }
+            let lines = order_lines(&x, 32, &[1.0, 2.0, 3.0], 12);
+            let one = lines.at_orders[0].max(1e-12);
+            let multiples = lines.at_orders[1].max(lines.at_orders[2]) > 0.02 * one;
+            // A fractional line: strong, below 1X, away from the integer orders.
+            let fractional = lines.strongest.iter().any(|(o, a)| {
+                *o > 0.05 && *o < 0.95 && (o - o.round()).abs() > 0.05 && *a > 0.05 * one
+            });
+            if speeds[k] < critical {
+                s.rubbing_below += 1;
+                s.multiples_below += multiples as usize;
+                s.fractional_below += fractional as usize;
+            } else {
+                s.rubbing_above += 1;
+                s.fractional_above += fractional as usize;
+            }
+        }
+        stats.push(s);
+    }
+    let by = |f: &str| stats.iter().find(|s| s.figure == f).expect("every figure");
+    let b = by("6b");
+    claims.push(Claim {
+        id: "fig6-below-critical".into(),
+        figure: "Fig. 6b".into(),
+        paper: "Below the critical speed rub excites multiple harmonics (1X, 2X, …); fractional components are hard to excite.".into(),
+        measured: format!(
+            "6b (kt 2.5e7, kr 2.5e7), below the amplitude peak at {:.0} rad/s: {} rubbing speeds, {} with 2X or 3X above 2 % of 1X, {} with a fractional line above 5 % of 1X",
+            b.critical, b.rubbing_below, b.multiples_below, b.fractional_below
+        ),
+        verdict: if b.rubbing_below == 0 {
+            Verdict::Disagrees
+        } else if b.multiples_below * 2 >= b.rubbing_below && b.fractional_below * 4 <= b.rubbing_below {
+            Verdict::Agrees
+        } else {
+            Verdict::Partly
+        },
+        values: serde_json::to_value(b)?,
+    });
+    claims.push(Claim {
+        id: "fig6-above-critical".into(),
+        figure: "Fig. 6b".into(),
+        paper: "Above the critical speed rub excites fractional harmonic components.".into(),
+        measured: format!(
+            "6b above {:.0} rad/s: {} rubbing speeds, {} with a fractional line above 5 % of 1X",
+            b.critical, b.rubbing_above, b.fractional_above
+        ),
+        verdict: if b.fractional_above == 0 {
+            Verdict::Disagrees
+        } else if b.fractional_above * 2 >= b.rubbing_above.max(1) {
+            Verdict::Agrees
+        } else {
+            Verdict::Partly
+        },
+        values: serde_json::to_value(b)?,
+    });
+    let (c, d6) = (by("6c"), by("6d"));
+    let harm = |s: &CascadeStats| s.multiples_below + s.fractional_below + s.fractional_above;
+    claims.push(Claim {
+        id: "fig6-flexible-fewer-harmonics".into(),
+        figure: "Figs. 6b–6d".into(),
+        paper: "With a flexible support the multiple and fractional components caused by rub are much less, and chaos is greatly reduced compared with a rigid support.".into(),
+        measured: format!(
+            "speeds with strong rub harmonics: 6c (kt 2.5e6) {}, 6b (kt 2.5e7) {}, 6d (kt 2.5e8) {}; chaotic speeds: {}, {}, {}; rubbing speeds: {}, {}, {}",
+            harm(c), harm(b), harm(d6), c.chaotic, b.chaotic, d6.chaotic, c.rubbing, b.rubbing, d6.rubbing
+        ),
+        verdict: if harm(c) < harm(d6) && c.chaotic <= d6.chaotic {
+            Verdict::Agrees
+        } else if harm(c) <= harm(d6) || c.chaotic <= d6.chaotic {
+            Verdict::Partly
+        } else {
+            Verdict::Disagrees
+        },
+        values: serde_json::json!({"6b": b, "6c": c, "6d": d6}),
+    });
+    let (e, f) = (by("6e"), by("6f"));
+    claims.push(Claim {
+        id: "fig6-kr-chaos".into(),
+        figure: "Figs. 6e/6f".into(),
+        paper: "A larger rub stiffness (kr 1.25e8) excites more multiple and fractional components and more chaos; a lower one (5e6) much less.".into(),
+        measured: format!(
+            "chaotic speeds (λ > 0.02/rev): 6f (kr 5e6) {}, 6b (kr 2.5e7) {}, 6e (kr 1.25e8) {}; speeds with strong rub harmonics {}, {}, {}",
+            f.chaotic, b.chaotic, e.chaotic, harm(f), harm(b), harm(e)
+        ),
+        verdict: if e.chaotic > b.chaotic && b.chaotic >= f.chaotic && harm(e) >= harm(f) {
+            Verdict::Agrees
+        } else if e.chaotic >= f.chaotic && harm(e) >= harm(f) {
+            Verdict::Partly
+        } else {
+            Verdict::Disagrees
+        },
+        values: serde_json::json!({"6b": b, "6e": e, "6f": f}),
+    });
+    let a = by("6a");
+    claims.push(Claim {
+        id: "fig6-no-rub".into(),
+        figure: "Fig. 6a".into(),
+        paper:
+            "Without rub (kr = 0) the cascade shows the imbalance response without rub harmonics."
+                .into(),
+        measured: format!(
+            "6a: {} of {} speeds chaotic; no rub contact by construction",
+            a.chaotic, a.instances
+        ),
+        verdict: Verdict::from(a.chaotic == 0),
+        values: serde_json::to_value(a)?,
+    });
+    Ok(())
+}
+
+/// Fig. 7: 1500 rad/s, kt 2.5e7, kr 1.25e8, both friction signs, and λ along speed.
+fn fig_7(
+    out: &Path,
+    d: &Density,
+    backend: &mut dyn Backend,
+    claims: &mut Vec<Claim>,
+) -> Result<()> {
+    let mut at_1500 = Vec::new();
+    for (sign, name) in [(1, "s+1"), (-1, "s-1")] {
+        let mut p = Params::preset("fig6e")?;
+        p.friction_sign = sign;
+        let dir = out.join(format!("fig7_{name}"));
+        simulate_into(&p, 1500.0, d.simulate_s, d.simulate_s / 3.0, &dir)?;
+        plot_simulation(&dir)?;
+        let spec = format!(
+            r#"
+preset = "fig6e"
+[params]
+friction_sign = {sign}
+[axes]
+speed = {{ start = 1300.0, stop = 1700.0, num = {} }}
+[integration]
+steps_per_rev = 256
+transient_revs = 100
+sampled_revs = 150
+[outputs]
+series = true
+series_samples_per_rev = 32
+lyapunov = true
+plots = false
+"#,
+            d.fig7_speeds
+        );
+        let r = sweep(&spec, &out.join(format!("fig7_lyapunov_{name}")), backend)?;
+        plot_results(&r, &[Kind::Bifurcation, Kind::Amplitude], None)?;
+        let speeds = col(&r, "speed_rad_s")?;
+        let lambda = col(&r, "lyapunov_per_rev")?;
+        let class_col = r.column("class")?;
+        let i1500 = (0..speeds.len())
+            .min_by(|&a, &b| {
+                (speeds[a] - 1500.0)
+                    .abs()
+                    .total_cmp(&(speeds[b] - 1500.0).abs())
+            })
+            .expect("speeds");
+        let chaotic: Vec<f64> = (0..speeds.len())
+            .filter(|&k| r.rows[k][class_col] == "chaotic")
+            .map(|k| speeds[k])
+            .collect();
+        at_1500.push((
+            sign,
+            lambda[i1500],
+            r.rows[i1500][class_col].clone(),
+            chaotic,
+            speeds.len(),
+        ));
+    }
+    let describe = |(sign, l, class, chaotic, n): &(i32, f64, String, Vec<f64>, usize)| {
+        format!(
+            "s = {sign:+}: λ(1500) = {l:+.3}/rev ({class}); chaotic at {} of {n} speeds in 1300–1700 rad/s{}",
+            chaotic.len(),
+            if chaotic.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " ({})",
+                    chaotic
+                        .iter()
+                        .map(|s| format!("{s:.0}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }
+        )
+    };
+    let plus = &at_1500[0];
+    let minus = &at_1500[1];
+    claims.push(Claim {
+        id: "fig7-chaos-1500".into(),
+        figure: "Fig. 7".into(),
+        paper: "At 1500 rad/s (kt 2.5e7, kr 1.25e8) the spectrum is continuous and the Poincaré map scattered: the motion is chaotic.".into(),
+        measured: format!("{}; {}", describe(plus), describe(minus)),
+        verdict: if plus.2 == "chaotic" {
+            Verdict::Agrees
+        } else if minus.2 == "chaotic" || !minus.3.is_empty() {
+            Verdict::Partly
+        } else {
+            Verdict::Disagrees
+        },
+        values: serde_json::json!({
+            "s_plus": {"lambda_1500": plus.1, "class_1500": plus.2, "chaotic_speeds": plus.3},
+            "s_minus": {"lambda_1500": minus.1, "class_1500": minus.2, "chaotic_speeds": minus.3},
+        }),
+    });
+    Ok(())
+}
+
+/// Where this model and the paper part ways before any run (model.md §9).
+const KNOWN_DIFFERENCES: &str = "\
+Known differences between this model and the paper, before any run (model.md §9):
+
+1. The outer-race mass mw and the friction coefficient f are not given in the paper: mw = 2 kg (calibrated to ωcr2 ≈ 2500 rad/s) and f = 0.1 are choices.
+2. Friction sign: the printed eq. 3 corresponds to friction along the spin (s = −1, preset `paper_literal_friction`); the default is the physical s = +1.
+3. The rub clearance is measured from the static equilibrium: measured from the axis, the rotor would rub at rest (static sag 72–937 µm ≫ δ = 10 µm).
+4. With the printed kf = 7.5e6 the stiff-support critical is 1160–1500 rad/s plus a 400 rad/s kf mode, against the paper's single 1000 rad/s peak; kf = 7.5e8 (preset `paper_fig5`) is closer.
+5. Rub harmonics are weak below critical at kr = 2.5e7; fractional components are strong only for kr = 1.25e8 or rigid supports.
+6. The model has no penetration or wear limit: friction-driven whirl can grow without bound (flagged `diverged`).
+";
+
+/// Reruns the paper's studies into `out` on `backend` and writes claims.md / claims.json.
+pub fn run(out: &Path, quick: bool, backend: &mut dyn Backend) -> Result<Vec<Claim>> {
+    let start = Instant::now();
+    let d = if quick { &QUICK } else { &FULL };
+    let mut claims = Vec::new();
+    figs_3_4(out, d, &mut claims)?;
+    fig_5(out, d, backend, &mut claims)?;
+    fig_6(out, d, backend, &mut claims)?;
+    fig_7(out, d, backend, &mut claims)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let info = backend.info();
+    let json = serde_json::json!({
+        "program_version": env!("CARGO_PKG_VERSION"),
+        "quick": quick,
+        "backend": info,
+        "seconds": seconds,
+        "claims": claims,
+    });
+    write_atomic(
+        &out.join("claims.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    let mut md = format!(
+        "# The paper's claims against rotorsweep {}\n\nChen, Li & Wang, J. Eng. Gas Turbines Power 132 (2010) 022501, rerun with the presets of model.md ({} grids, backend {}, {:.1} s).\n\n{KNOWN_DIFFERENCES}\n| id | figure | the paper says | rotorsweep measured | verdict |\n|---|---|---|---|---|\n",
+        env!("CARGO_PKG_VERSION"),
+        if quick { "quick" } else { "full" },
+        info.name,
+        seconds
+    );
+    for c in &claims {
+        md.push_str(&format!(
+            "| {} | {} | {} | {} | **{}** |\n",
+            c.id,
+            c.figure,
+            c.paper,
+            c.measured.replace('|', "/"),
+            c.verdict.name()
+        ));
+    }
+    md.push_str("\nFigures: `fig3_4_*/plots/`, `fig5/plots/`, `fig6*/plots/`, `fig7_*/plots/`.\n");
+    write_atomic(&out.join("claims.md"), md.as_bytes())?;
+    Ok(claims)
+}
+
+/// Every figure file written under `out`.
+pub fn figures(out: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    if let Ok(entries) = std::fs::read_dir(out) {
+        for e in entries.flatten() {
+            let plots = e.path().join("plots");
+            if let Ok(p) = std::fs::read_dir(&plots) {
+                files.extend(p.flatten().map(|f| f.path()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
