@@ -578,6 +578,7 @@ preset = "fig6e"
 [params]
 friction_sign = {sign}
 [axes]
+kr = [5e7, 7.5e7, 1e8, 1.25e8, 1.5e8]
 speed = {{ start = 1300.0, stop = 1700.0, num = {} }}
 [integration]
 steps_per_rev = 256
@@ -592,27 +593,32 @@ plots = false
             d.fig7_speeds
         );
         let r = sweep(&spec, &out.join(format!("fig7_lyapunov_{name}")), backend)?;
-        plot_results(&r, &[Kind::Bifurcation, Kind::Amplitude], None)?;
+        plot_results(&r, &[Kind::Map, Kind::Bifurcation, Kind::Amplitude], None)?;
         let speeds = col(&r, "speed_rad_s")?;
+        let krs = col(&r, "kr")?;
         let lambda = col(&r, "lyapunov_per_rev")?;
         let class_col = r.column("class")?;
-        let i1500 = (0..speeds.len())
-            .min_by(|&a, &b| {
+        // The kr = 1.25e8 row (Fig. 7's condition); the map shows kr around it.
+        let row: Vec<usize> = (0..speeds.len()).filter(|&k| krs[k] == 1.25e8).collect();
+        let i1500 = *row
+            .iter()
+            .min_by(|&&a, &&b| {
                 (speeds[a] - 1500.0)
                     .abs()
                     .total_cmp(&(speeds[b] - 1500.0).abs())
             })
             .expect("speeds");
-        let chaotic: Vec<f64> = (0..speeds.len())
-            .filter(|&k| r.rows[k][class_col] == "chaotic")
-            .map(|k| speeds[k])
+        let chaotic: Vec<f64> = row
+            .iter()
+            .filter(|&&k| r.rows[k][class_col] == "chaotic")
+            .map(|&k| speeds[k])
             .collect();
         at_1500.push((
             sign,
             lambda[i1500],
             r.rows[i1500][class_col].clone(),
             chaotic,
-            speeds.len(),
+            row.len(),
         ));
     }
     let describe = |(sign, l, class, chaotic, n): &(i32, f64, String, Vec<f64>, usize)| {

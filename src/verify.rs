@@ -25,10 +25,16 @@ pub struct Tolerances {
     /// Periodic: Poincaré x, y difference relative to p2p (plus `abs_um`).
     pub poincare_rel: f64,
     pub abs_um: f64,
-    /// Quasi-periodic or chaotic: relative p2p difference.
+    /// Quasi-periodic: relative p2p difference.
     pub invariant_p2p_rel: f64,
+    /// Chaotic (λ > 0.02/rev in the sweep or the twin): relative p2p difference (p2p is an
+    /// extreme of a chaotic trajectory, the noisiest invariant).
+    pub chaotic_p2p_rel: f64,
     /// Quasi-periodic or chaotic: difference of the Poincaré mean and spread relative to p2p.
     pub invariant_stat_rel: f64,
+    /// Lyapunov exponents (sweep against the f64 twin) agree when on the same side of the
+    /// chaos threshold 0.02/rev, or within this much of each other.
+    pub lambda_abs: f64,
 }
 
 pub const TOLERANCES: Tolerances = Tolerances {
@@ -38,7 +44,9 @@ pub const TOLERANCES: Tolerances = Tolerances {
     poincare_rel: 2e-3,
     abs_um: 1e-3,
     invariant_p2p_rel: 0.05,
+    chaotic_p2p_rel: 0.10,
     invariant_stat_rel: 0.05,
+    lambda_abs: 0.03,
 };
 
 /// How the reference response behaves over its sampled revolutions.
@@ -65,6 +73,10 @@ pub struct Check {
     pub p2p_x_stored: f64,
     pub p2p_x_reference: f64,
     pub p2p_x_twin: f64,
+    /// Largest Lyapunov exponent per revolution: the sweep's and the f64 twin's (NaN when
+    /// the sweep did not compute it).
+    pub lambda_stored: f64,
+    pub lambda_twin: f64,
     /// Periodic: largest Poincaré (x, y) difference stored − reference relative to p2p.
     /// Otherwise: largest difference of Poincaré mean and spread relative to p2p.
     pub deviation: f64,
@@ -161,7 +173,27 @@ fn mean_spread(v: &[f64]) -> (f64, f64) {
 }
 
 /// The instances `verify` checks: the grid corners, then seeded random ones, `samples` in all.
-pub fn choose_instances(shape: &[usize], count: u64, samples: usize, seed: u64) -> Vec<u64> {
+/// With `among`, only those indices (e.g. every instance of one class), seeded at random.
+pub fn choose_instances(
+    shape: &[usize],
+    count: u64,
+    samples: usize,
+    seed: u64,
+    among: Option<&[u64]>,
+) -> Vec<u64> {
+    if let Some(pool) = among {
+        let mut pool = pool.to_vec();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        // Partial Fisher–Yates: the first `samples` of a seeded shuffle, in index order.
+        let n = samples.min(pool.len());
+        for k in 0..n {
+            let j = rng.random_range(k..pool.len());
+            pool.swap(k, j);
+        }
+        pool.truncate(n);
+        pool.sort();
+        return pool;
+    }
     let mut chosen: Vec<u64> = Vec::new();
     for mask in 0..(1u64 << shape.len().min(20)) {
         let g = shape.iter().enumerate().fold(0u64, |g, (k, &n)| {
@@ -214,6 +246,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         p2p_x_stored: p2p_stored,
         p2p_x_reference: p2p_ref,
         p2p_x_twin: twin.x_max - twin.x_min,
+        lambda_stored: results.value(row, results.column("lyapunov_per_rev")?),
+        lambda_twin: twin.lyapunov_per_rev(),
         deviation: f64::NAN,
         agrees: false,
         reason: String::new(),
@@ -270,8 +304,14 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
                 dev = dev.max((ms - mr).abs()).max((ss - sr).abs());
             }
             check.deviation = dev / scale;
-            let p2p_ok = rel(p2p_stored, p2p_ref) <= t.invariant_p2p_rel
-                && rel(p2p_y_stored, p2p_y_ref) <= t.invariant_p2p_rel;
+            let chaos = crate::analysis::classify::LAMBDA_CHAOS;
+            let chaotic = check.lambda_stored > chaos || check.lambda_twin > chaos;
+            let bound = if chaotic {
+                t.chaotic_p2p_rel
+            } else {
+                t.invariant_p2p_rel
+            };
+            let p2p_ok = rel(p2p_stored, p2p_ref) <= bound && rel(p2p_y_stored, p2p_y_ref) <= bound;
             check.agrees = p2p_ok && check.deviation <= t.invariant_stat_rel;
             check.reason = format!(
                 "invariants: p2p x {:.2e}, y {:.2e} relative; Poincaré mean/spread {:.2e} of p2p",
@@ -280,6 +320,15 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
                 check.deviation
             );
         }
+    }
+    if integ.lyapunov && check.agrees {
+        let (ls, lt) = (check.lambda_stored, check.lambda_twin);
+        let chaos = crate::analysis::classify::LAMBDA_CHAOS;
+        let lambda_ok = ((ls > chaos) == (lt > chaos)) || (ls - lt).abs() <= t.lambda_abs;
+        check.agrees = lambda_ok;
+        check
+            .reason
+            .push_str(&format!("; λ {ls:+.3} sweep, {lt:+.3} twin"));
     }
     Ok(check)
 }

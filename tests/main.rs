@@ -1,7 +1,9 @@
 //! All integration tests, compiled as one binary.
 
+mod chaos;
 mod cli;
 mod common;
+mod figures;
 mod forces;
 mod gpu;
 mod integrators;

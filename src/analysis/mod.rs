@@ -1,6 +1,7 @@
 //! Analysis of simulated responses on plain slices: amplitudes, spectra, Poincaré sections.
 
 pub mod classify;
+pub mod lyapunov;
 pub mod spectrum;
 
 pub use spectrum::{Peak, Spectrum, amplitude_spectrum};

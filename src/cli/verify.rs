@@ -18,6 +18,9 @@ pub struct VerifyArgs {
     /// Seed of the random choice.
     #[arg(long, default_value_t = 1, value_name = "S")]
     pub seed: u64,
+    /// Only instances of this class (e.g. `chaotic`, `P2`), up to --samples of them.
+    #[arg(long, value_name = "CLASS")]
+    pub class: Option<String>,
 }
 
 pub fn run(args: VerifyArgs) -> Result<()> {
@@ -26,7 +29,30 @@ pub fn run(args: VerifyArgs) -> Result<()> {
     }
     let results = Results::open(&args.dir)?;
     let m = &results.manifest;
-    let chosen = choose_instances(&m.grid_shape, m.instance_count, args.samples, args.seed);
+    let pool: Option<Vec<u64>> = match &args.class {
+        Some(class) => {
+            let c = results.column("class")?;
+            let pool: Vec<u64> = (0..results.rows.len())
+                .filter(|&k| results.rows[k][c] == *class)
+                .map(|k| k as u64)
+                .collect();
+            if pool.is_empty() {
+                bail!(
+                    "--class {class}: no instance of that class in {}",
+                    args.dir.display()
+                );
+            }
+            Some(pool)
+        }
+        None => None,
+    };
+    let chosen = choose_instances(
+        &m.grid_shape,
+        m.instance_count,
+        args.samples,
+        args.seed,
+        pool.as_deref(),
+    );
     eprintln!(
         "verify: {} of {} instances against RKF45 f64 (rtol 1e-10) and the RK4 f64 twin (sweep ran on {}, {:?})",
         chosen.len(),
@@ -39,12 +65,21 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         .map(|&g| check_instance(&results, g))
         .collect::<Result<_>>()?;
     println!(
-        "{:>8} {:>10} {:>10} {:>10} {:>14} {:>12} {:>12} {:>12}  verdict",
-        "index", "speed", "kt", "kr", "regime", "p2p x sweep", "p2p x ref", "p2p x twin"
+        "{:>8} {:>10} {:>10} {:>10} {:>14} {:>12} {:>12} {:>12} {:>8} {:>8}  verdict",
+        "index",
+        "speed",
+        "kt",
+        "kr",
+        "regime",
+        "p2p x sweep",
+        "p2p x ref",
+        "p2p x twin",
+        "λ sweep",
+        "λ twin"
     );
     for c in &checks {
         println!(
-            "{:>8} {:>10.1} {:>10.3e} {:>10.3e} {:>14} {:>12.5} {:>12.5} {:>12.5}  {} ({})",
+            "{:>8} {:>10.1} {:>10.3e} {:>10.3e} {:>14} {:>12.5} {:>12.5} {:>12.5} {:>8.3} {:>8.3}  {} ({})",
             c.index,
             c.speed_rad_s,
             c.kt,
@@ -57,6 +92,8 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             c.p2p_x_stored,
             c.p2p_x_reference,
             c.p2p_x_twin,
+            c.lambda_stored,
+            c.lambda_twin,
             if c.agrees { "agrees" } else { "DISAGREES" },
             c.reason
         );
@@ -66,6 +103,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "program_version": env!("CARGO_PKG_VERSION"),
         "seed": args.seed,
         "samples": args.samples,
+        "class": args.class,
         "tolerances": TOLERANCES,
         "passed": passed,
         "checks": checks,

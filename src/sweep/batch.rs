@@ -150,10 +150,10 @@ impl InstanceResult {
     /// The largest Lyapunov exponent per revolution, mean of ln(d/d0) (NaN when not
     /// computed or not finite).
     pub fn lyapunov_per_rev(&self) -> f64 {
-        if self.lyap_growth.is_empty() || self.status != Status::Ok {
+        if self.status != Status::Ok {
             return f64::NAN;
         }
-        self.lyap_growth.iter().map(|g| g.ln()).sum::<f64>() / self.lyap_growth.len() as f64
+        crate::analysis::lyapunov::exponent(&self.lyap_growth)
     }
 }
 

@@ -5,6 +5,7 @@ use super::batch::{
     Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, OBS_INIT, Status,
     lyapunov_d0_um,
 };
+use crate::analysis::lyapunov::renormalise;
 use crate::integrate::Rk4;
 use crate::model::Real;
 use crate::model::rhs::{DIVERGE_UM, NY, dof};
@@ -91,16 +92,6 @@ fn failure<T: Real + Into<f64>>(y: &[T; NY], bound: f64) -> Option<Status> {
         }
     }
     status
-}
-
-/// Euclidean distance over the 32 scaled states (model.md §6.2), in state order.
-fn distance<T: Real>(a: &[T; NY], b: &[T; NY]) -> T {
-    let mut s = T::zero();
-    for (x, y) in a.iter().zip(b) {
-        let d = *y - *x;
-        s += d * d;
-    }
-    s.sqrt()
 }
 
 /// Integrates one instance from its static equilibrium through the transient and sampled
@@ -190,14 +181,9 @@ pub fn integrate_instance<T: Real + Into<f64>>(
             ]);
         }
         if integration.lyapunov {
-            let d = distance(&y, &z);
+            let growth = renormalise(&y, &mut z, d0);
             if sampling {
-                result.lyap_growth.push((d / d0).into());
-            }
-            // z = y + (d0/d)·(z − y), as the kernel's axpy.
-            let scale = d0 / d;
-            for (zi, yi) in z.iter_mut().zip(&y) {
-                *zi = *yi + scale * (*zi - *yi);
+                result.lyap_growth.push(growth);
             }
         }
     }
