@@ -42,6 +42,10 @@ pub enum Command {
     Plot(plot::PlotArgs),
     /// Rerun the paper's studies (Figs. 3–7) and compare with its claims.
     Paper(paper::PaperArgs),
+    /// Print the shards of a sharded sweep that are still missing (comma list).
+    Missing(sweep::MissingArgs),
+    /// Join the shards of a sharded sweep into instances.csv, the arrays and the manifest.
+    Merge(sweep::MergeArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -56,5 +60,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Verify(args) => verify::run(args),
         Command::Plot(args) => plot::run(args),
         Command::Paper(args) => paper::run(args),
+        Command::Missing(args) => sweep::missing_command(args),
+        Command::Merge(args) => sweep::merge_command(args),
     }
 }

@@ -2,7 +2,9 @@
 
 use crate::simulate::Precision;
 use crate::sweep::open::{BackendChoice, BackendOptions, open};
-use crate::sweep::run::run_sweep;
+use crate::sweep::run::{
+    RunOptions, Shard, ShardOutcome, finish_single, merge, missing, prepare_dir, run_shard,
+};
 use crate::sweep::spec::Plan;
 use anyhow::{Result, bail};
 use clap::Args;
@@ -45,25 +47,111 @@ impl BackendArgs {
 pub struct SweepArgs {
     /// The sweep spec (TOML; see the README and examples/).
     pub spec: PathBuf,
-    /// Output directory (created; must be empty).
+    /// Output directory (created). A single run needs it empty (or --resume); the shards of
+    /// one sweep share it.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Split the grid into N shards (strided: shard I owns g mod N = I); this process runs
+    /// one of them and writes DIR/shard-I-of-N.bin. N is never inferred.
+    #[arg(long, value_name = "N")]
+    pub shards: Option<u64>,
+    /// The shard to run; default SLURM_ARRAY_TASK_ID, then JOB_COMPLETION_INDEX.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Continue an interrupted run from the batches it persisted.
+    #[arg(long)]
+    pub resume: bool,
+    /// Recompute a shard that is already complete (or partly done).
+    #[arg(long)]
+    pub force: bool,
+    /// At most this many instances per batch (default: what the backend's memory allows).
+    #[arg(long, value_name = "N")]
+    pub batch_size: Option<usize>,
     #[command(flatten)]
     pub backend: BackendArgs,
 }
 
+/// The shard this process runs: `--shard I/N`, else I from the scheduler's environment with
+/// N from `--shards`; without either, the whole grid.
+fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
+    let parse = |what: &str, v: &str| -> Result<u64> {
+        v.trim()
+            .parse()
+            .map_err(|_| anyhow::anyhow!("{what} = {v:?}: expected a non-negative integer"))
+    };
+    let (index, count) = match (&args.shard, args.shards) {
+        (None, None) => return Ok(None),
+        (Some(text), shards) => {
+            let Some((i, n)) = text.split_once('/') else {
+                bail!("--shard {text:?}: expected I/N, e.g. --shard 3/16");
+            };
+            let (i, n) = (parse("--shard I", i)?, parse("--shard N", n)?);
+            if let Some(s) = shards {
+                if s != n {
+                    bail!("--shard {text} and --shards {s} disagree on N");
+                }
+            }
+            (i, n)
+        }
+        (None, Some(n)) => {
+            let i = match (
+                std::env::var("SLURM_ARRAY_TASK_ID"),
+                std::env::var("JOB_COMPLETION_INDEX"),
+            ) {
+                (Ok(v), _) => parse("SLURM_ARRAY_TASK_ID", &v)?,
+                (_, Ok(v)) => parse("JOB_COMPLETION_INDEX", &v)?,
+                _ => bail!(
+                    "--shards {n}: which shard? give --shard I/{n}, or run as a Slurm array task (SLURM_ARRAY_TASK_ID) or a Kubernetes indexed job (JOB_COMPLETION_INDEX); for PBS, LSF or SGE pass --shard (their indices may be 1-based)"
+                ),
+            };
+            (i, n)
+        }
+    };
+    if count == 0 {
+        bail!("--shards 0: need at least one shard");
+    }
+    if index >= count {
+        bail!(
+            "shard index {index} is not below the shard count {count} (indices run 0..{}; a 1-based array index?)",
+            count - 1
+        );
+    }
+    Ok(Some(Shard { index, count }))
+}
+
 pub fn run(args: SweepArgs) -> Result<()> {
     let plan = Plan::from_file(&args.spec)?;
+    let shard = shard_of(&args)?;
     crate::io::check_output_path(&args.out)?;
-    if args.out.is_dir() && std::fs::read_dir(&args.out)?.next().is_some() {
+    let occupied = args.out.is_dir() && std::fs::read_dir(&args.out)?.next().is_some();
+    if shard.is_none() && args.out.join(crate::results::MANIFEST).exists() && !args.force {
         bail!(
-            "output directory {} is not empty (results of an earlier run?): choose another --out or remove it",
+            "{} already holds a finished sweep: choose another --out (or --force to recompute it)",
             args.out.display()
         );
     }
+    if shard.is_none() && occupied && !args.resume && !args.force {
+        bail!(
+            "output directory {} is not empty (an earlier run?): rerun with --resume to continue an interrupted run of this spec, or choose another --out",
+            args.out.display()
+        );
+    }
+    if args.resume && !occupied {
+        bail!(
+            "--resume: {} holds no earlier run to continue",
+            args.out.display()
+        );
+    }
+    if let Some(b) = args.batch_size {
+        if b == 0 {
+            bail!("--batch-size 0: at least one instance per batch");
+        }
+    }
     let mut opened = open(&args.backend.options())?;
+    let precision = opened.backend.info().precision;
+    let this = shard.unwrap_or(Shard::SINGLE);
     eprintln!(
-        "rotorsweep sweep: {} instances ({}), {} steps each; {}",
+        "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
         plan.count,
         plan.axes
             .iter()
@@ -71,41 +159,160 @@ pub fn run(args: SweepArgs) -> Result<()> {
             .collect::<Vec<_>>()
             .join(" × "),
         plan.integration.steps(),
+        match shard {
+            Some(s) => format!(
+                "; shard {}/{} ({} instances)",
+                s.index,
+                s.count,
+                s.len(plan.count)
+            ),
+            None => String::new(),
+        },
         opened.note
     );
     crate::io::create_output_dir(&args.out)?;
-    let manifest = run_sweep(
+    if args.force && shard.is_none() {
+        for name in [
+            crate::results::MANIFEST,
+            crate::results::INSTANCES,
+            crate::results::POINCARE,
+            crate::results::SERIES,
+        ] {
+            let _ = std::fs::remove_file(args.out.join(name));
+        }
+    }
+    prepare_dir(&args.out, &plan, this.count, precision)?;
+    let outcome = run_shard(
         &plan,
         opened.backend.as_mut(),
         &args.out,
-        std::io::stderr().is_terminal(),
+        this,
+        RunOptions {
+            resume: args.resume,
+            force: args.force,
+            batch_size: args.batch_size,
+            progress: std::io::stderr().is_terminal(),
+        },
     )?;
-    if plan.spec.outputs.plots {
-        // Figures are a view of the results: a failure here loses nothing computed.
-        let drawn = crate::results::Results::open(&args.out).and_then(|r| {
-            let kinds = crate::plots::fitting_kinds(&r);
-            crate::plots::plot_results(&r, &kinds, None)
-        });
-        match drawn {
-            Ok(files) => eprintln!(
-                "plots: {} files in {}",
-                files.len(),
-                args.out.join("plots").display()
-            ),
-            Err(e) => eprintln!(
-                "warning: plots not drawn ({e:#}); the results are complete, try `rotorsweep plot`"
-            ),
+    let (computed, seconds) = match outcome {
+        ShardOutcome::AlreadyComplete => {
+            eprintln!(
+                "shard {}/{} is already complete in {} (skipped; --force recomputes it)",
+                this.index,
+                this.count,
+                args.out.display()
+            );
+            return Ok(());
         }
+        ShardOutcome::Done {
+            computed,
+            resumed,
+            seconds,
+        } => {
+            if resumed > 0 {
+                eprintln!(
+                    "resumed: {resumed} instances from the earlier run, {computed} computed now"
+                );
+            }
+            (computed, seconds)
+        }
+    };
+    let rate = (computed * plan.integration.steps()) as f64 / seconds.max(1e-9);
+    if shard.is_some() {
+        eprintln!(
+            "shard {}/{} done in {seconds:.2} s ({rate:.3e} instance-steps/s); `rotorsweep missing {dir}` lists the shards still to run, `rotorsweep merge {dir}` joins them",
+            this.index,
+            this.count,
+            dir = args.out.display()
+        );
+        return Ok(());
+    }
+    let mut manifest = merge(&args.out)?;
+    manifest.timings.integrate_s = seconds;
+    manifest.timings.total_s = seconds + manifest.timings.write_s;
+    manifest.timings.inst_steps_per_s = rate;
+    crate::io::write_atomic(
+        &args.out.join(crate::results::MANIFEST),
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )?;
+    finish_single(&args.out)?;
+    if plan.spec.outputs.plots {
+        draw_plots(&args.out);
     }
     let c = &manifest.status_counts;
     eprintln!(
-        "done in {:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",
-        manifest.timings.total_s,
-        manifest.timings.inst_steps_per_s,
+        "done in {seconds:.2} s ({rate:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",
         c.ok,
         c.diverged,
         c.nonfinite,
         args.out.display()
     );
+    Ok(())
+}
+
+/// Draws the plots that fit; a failure here loses nothing computed.
+pub fn draw_plots(dir: &std::path::Path) {
+    let drawn = crate::results::Results::open(dir).and_then(|r| {
+        let kinds = crate::plots::fitting_kinds(&r);
+        crate::plots::plot_results(&r, &kinds, None)
+    });
+    match drawn {
+        Ok(files) => eprintln!(
+            "plots: {} files in {}",
+            files.len(),
+            dir.join("plots").display()
+        ),
+        Err(e) => eprintln!(
+            "warning: plots not drawn ({e:#}); the results are complete, try `rotorsweep plot`"
+        ),
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct MissingArgs {
+    /// The directory of a sharded sweep.
+    pub dir: PathBuf,
+}
+
+/// `rotorsweep missing DIR`: the absent shard indices as a comma list (nothing when complete).
+pub fn missing_command(args: MissingArgs) -> Result<()> {
+    let absent = missing(&args.dir)?;
+    if !absent.is_empty() {
+        println!(
+            "{}",
+            absent
+                .iter()
+                .map(u64::to_string)
+                .collect::<Vec<_>>()
+                .join(",")
+        );
+    }
+    Ok(())
+}
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// The directory of a sharded sweep whose shards are all complete.
+    pub dir: PathBuf,
+    /// Do not draw the plots after merging.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// `rotorsweep merge DIR`: joins the shards into the files a single process writes.
+pub fn merge_command(args: MergeArgs) -> Result<()> {
+    let manifest = merge(&args.dir)?;
+    let c = &manifest.status_counts;
+    eprintln!(
+        "merged {} instances: {} ok, {} diverged, {} non-finite; wrote {}",
+        manifest.instance_count,
+        c.ok,
+        c.diverged,
+        c.nonfinite,
+        args.dir.display()
+    );
+    if manifest.spec.outputs.plots && !args.no_plots {
+        draw_plots(&args.dir);
+    }
     Ok(())
 }

@@ -3,6 +3,7 @@
 
 pub mod manifest;
 pub mod reader;
+pub mod shard;
 pub mod writer;
 
 pub use reader::Results;
