@@ -86,10 +86,8 @@ fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
                 bail!("--shard {text:?}: expected I/N, e.g. --shard 3/16");
             };
             let (i, n) = (parse("--shard I", i)?, parse("--shard N", n)?);
-            if let Some(s) = shards {
-                if s != n {
-                    bail!("--shard {text} and --shards {s} disagree on N");
-                }
+            if let Some(s) = shards.filter(|&s| s != n) {
+                bail!("--shard {text} and --shards {s} disagree on N");
             }
             (i, n)
         }
@@ -142,10 +140,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
             args.out.display()
         );
     }
-    if let Some(b) = args.batch_size {
-        if b == 0 {
-            bail!("--batch-size 0: at least one instance per batch");
-        }
+    if args.batch_size == Some(0) {
+        bail!("--batch-size 0: at least one instance per batch");
     }
     let mut opened = open(&args.backend.options())?;
     let precision = opened.backend.info().precision;
