@@ -27,11 +27,17 @@ fn read_npy(path: &Path) -> Result<(Vec<u64>, Vec<f64>)> {
     let npy = npyz::NpyFile::new(&bytes[..])
         .with_context(|| format!("{} is not an NPY file", path.display()))?;
     let shape = npy.shape().to_vec();
+    let damaged = || format!("{} is truncated or damaged", path.display());
     let data = match npy.dtype() {
-        npyz::DType::Plain(t) if t.to_string() == "<f4" => {
-            npy.into_vec::<f32>()?.into_iter().map(f64::from).collect()
+        npyz::DType::Plain(t) if t.to_string() == "<f4" => npy
+            .into_vec::<f32>()
+            .with_context(damaged)?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        npyz::DType::Plain(t) if t.to_string() == "<f8" => {
+            npy.into_vec::<f64>().with_context(damaged)?
         }
-        npyz::DType::Plain(t) if t.to_string() == "<f8" => npy.into_vec::<f64>()?,
         other => bail!("{}: unexpected dtype {other:?}", path.display()),
     };
     Ok((shape, data))

@@ -1,0 +1,439 @@
+//! Malformed and hostile input to every command: each gets a clear message that names the
+//! problem, a non-zero exit, no panic and no partial output.
+
+use crate::common::{path_str, rotorsweep, stderr, tempdir};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+const GOOD: &str = r#"
+[axes]
+speed = [900.0, 1300.0]
+kr = [0.0, 2.5e7]
+[integration]
+steps_per_rev = 128
+transient_revs = 10
+sampled_revs = 10
+[outputs]
+series = true
+series_samples_per_rev = 8
+plots = false
+"#;
+
+struct Case {
+    name: &'static str,
+    args: Vec<String>,
+    needle: &'static str,
+    /// Must not exist afterwards.
+    untouched: Option<PathBuf>,
+}
+
+fn write(dir: &Path, name: &str, text: &[u8]) -> String {
+    let p = dir.join(name);
+    fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+/// A spec with `body` in place of its text.
+fn spec_case(dir: &Path, name: &'static str, body: &str, needle: &'static str) -> Case {
+    let spec = write(dir, &format!("{name}.toml"), body.as_bytes());
+    let out = dir.join(format!("out-{name}"));
+    Case {
+        name,
+        args: vec![
+            "sweep".into(),
+            spec,
+            "--out".into(),
+            path_str(&out).into(),
+            "--backend".into(),
+            "cpu".into(),
+        ],
+        needle,
+        untouched: Some(out),
+    }
+}
+
+fn args(list: &[&str]) -> Vec<String> {
+    list.iter().map(|s| s.to_string()).collect()
+}
+
+#[test]
+fn hostile_inputs_are_refused_cleanly() {
+    let dir = tempdir();
+    let d = dir.path();
+    // A finished results directory to damage.
+    let good_spec = write(d, "good.toml", GOOD.as_bytes());
+    let good = d.join("good");
+    let o = rotorsweep(&[
+        "sweep",
+        &good_spec,
+        "--out",
+        path_str(&good),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let damaged = |name: &str, file: &str, edit: &dyn Fn(Vec<u8>) -> Vec<u8>| -> PathBuf {
+        let copy = d.join(name);
+        fs::create_dir_all(&copy).unwrap();
+        for entry in fs::read_dir(&good).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_file() {
+                fs::copy(&p, copy.join(p.file_name().unwrap())).unwrap();
+            }
+        }
+        let target = copy.join(file);
+        let bytes = fs::read(&target).unwrap();
+        fs::write(&target, edit(bytes)).unwrap();
+        copy
+    };
+    let truncated_csv = damaged("trunc-csv", "instances.csv", &|b| b[..b.len() / 2].to_vec());
+    let truncated_npy = damaged("trunc-npy", "poincare.npy", &|b| b[..b.len() - 64].to_vec());
+    let garbage_manifest = damaged("bad-manifest", "manifest.json", &|_| b"{ not json".to_vec());
+    let foreign = d.join("foreign");
+    fs::create_dir_all(&foreign).unwrap();
+    fs::write(foreign.join("notes.txt"), "hello").unwrap();
+    let a_file = PathBuf::from(write(d, "a-file", b"keep"));
+    let under_file = a_file.join("sub");
+
+    let mut cases = vec![
+        spec_case(
+            d,
+            "toml-syntax",
+            "[axes\nspeed = [1.0]",
+            "not a valid sweep spec",
+        ),
+        spec_case(
+            d,
+            "unknown-top",
+            "color = \"red\"\n[axes]\nspeed = [1000.0]",
+            "color",
+        ),
+        spec_case(
+            d,
+            "unknown-integration",
+            "[axes]\nspeed = [1000.0]\n[integration]\nrk_order = 4",
+            "rk_order",
+        ),
+        spec_case(
+            d,
+            "unknown-output",
+            "[axes]\nspeed = [1000.0]\n[outputs]\nmovie = true",
+            "movie",
+        ),
+        spec_case(
+            d,
+            "wrong-type",
+            "[axes]\nspeed = [1000.0]\n[integration]\nsteps_per_rev = \"many\"",
+            "steps_per_rev",
+        ),
+        spec_case(
+            d,
+            "float-count",
+            "[axes]\nspeed = [1000.0]\n[integration]\nsampled_revs = 1.5",
+            "sampled_revs",
+        ),
+        spec_case(
+            d,
+            "nan-axis",
+            "[axes]\nspeed = [1000.0, nan]",
+            "axes.speed[1]",
+        ),
+        spec_case(
+            d,
+            "inf-param",
+            "[params]\nkt = inf\n[axes]\nspeed = [1000.0]",
+            "kt",
+        ),
+        spec_case(
+            d,
+            "negative-axis",
+            "[axes]\nspeed = [1000.0]\nkf = [-7.5e6]",
+            "kf",
+        ),
+        spec_case(
+            d,
+            "negative-clearance",
+            "[params]\nr0 = -1e-6\n[axes]\nspeed = [1000.0]",
+            "r0",
+        ),
+        spec_case(
+            d,
+            "empty-axis",
+            "[axes]\nspeed = [1000.0]\nkr = []",
+            "axes.kr",
+        ),
+        spec_case(d, "no-axes", "preset = \"paper_printed\"", "axes"),
+        spec_case(
+            d,
+            "huge-grid",
+            "[axes]\nspeed = { start = 1.0, stop = 2.0, num = 1000000 }\nkr = { start = 1.0, stop = 2.0, num = 1000000 }",
+            "1000000 × 1000000",
+        ),
+        spec_case(
+            d,
+            "huge-axis",
+            "[axes]\nspeed = { start = 1.0, stop = 2.0, num = 1000000000000 }",
+            "axes.speed.num",
+        ),
+        spec_case(
+            d,
+            "unstable-step",
+            "[axes]\nspeed = [1000.0]\n[integration]\nsteps_per_rev = 12",
+            "RK4 stability limit",
+        ),
+        spec_case(
+            d,
+            "zero-revs",
+            "[axes]\nspeed = [1000.0]\n[integration]\nsampled_revs = 0",
+            "sampled_revs",
+        ),
+        spec_case(
+            d,
+            "too-many-revs",
+            "[axes]\nspeed = [1000.0]\n[integration]\ntransient_revs = 70000",
+            "transient_revs",
+        ),
+        spec_case(d, "zero-speed", "[axes]\nspeed_rpm = [0.0]", "speed"),
+        spec_case(
+            d,
+            "bad-scale",
+            "[axes]\nspeed = { start = 1e3, stop = 2e3, num = 3, scale = \"cubic\" }",
+            "cubic",
+        ),
+        spec_case(
+            d,
+            "range-key",
+            "[axes]\nspeed = { start = 1e3, stop = 2e3, step = 10 }",
+            "axes.speed.step",
+        ),
+        spec_case(
+            d,
+            "both-speeds",
+            "[axes]\nspeed = [1e3]\nspeed_rpm = [1e4]",
+            "speed_rpm",
+        ),
+        spec_case(d, "int-key-axis", "[axes]\nspeed = [1e3]\nNb = [8.0]", "Nb"),
+        spec_case(
+            d,
+            "binary-spec",
+            "\u{0}\u{1}\u{2}\u{ff}",
+            "not a valid sweep spec",
+        ),
+        Case {
+            name: "spec-missing",
+            args: args(&[
+                "sweep",
+                "/nonexistent/spec.toml",
+                "--out",
+                path_str(&d.join("o1")),
+            ]),
+            needle: "/nonexistent/spec.toml",
+            untouched: Some(d.join("o1")),
+        },
+        Case {
+            name: "spec-is-dir",
+            args: vec![
+                "sweep".into(),
+                path_str(d).into(),
+                "--out".into(),
+                path_str(&d.join("o2")).into(),
+            ],
+            needle: "cannot read sweep spec",
+            untouched: Some(d.join("o2")),
+        },
+        Case {
+            name: "out-is-file",
+            args: vec![
+                "sweep".into(),
+                good_spec.clone(),
+                "--out".into(),
+                path_str(&a_file).into(),
+                "--backend".into(),
+                "cpu".into(),
+            ],
+            needle: "not a directory",
+            untouched: None,
+        },
+        Case {
+            name: "out-under-file",
+            args: vec![
+                "sweep".into(),
+                good_spec.clone(),
+                "--out".into(),
+                path_str(&under_file).into(),
+                "--backend".into(),
+                "cpu".into(),
+            ],
+            needle: "not a directory",
+            untouched: Some(under_file.clone()),
+        },
+        Case {
+            name: "batch-size-zero",
+            args: vec![
+                "sweep".into(),
+                good_spec.clone(),
+                "--out".into(),
+                path_str(&d.join("o3")).into(),
+                "--batch-size".into(),
+                "0".into(),
+            ],
+            needle: "--batch-size 0",
+            untouched: Some(d.join("o3")),
+        },
+        Case {
+            name: "gpu-api-bogus",
+            args: args(&["info", "--gpu-backend", "glide"]),
+            needle: "glide",
+            untouched: None,
+        },
+        Case {
+            name: "simulate-nan-time",
+            args: args(&[
+                "simulate",
+                "--rpm",
+                "300",
+                "--t-end",
+                "NaN",
+                "--out",
+                path_str(&d.join("o4")),
+            ]),
+            needle: "--t-end",
+            untouched: Some(d.join("o4")),
+        },
+        Case {
+            name: "simulate-samples-zero",
+            args: args(&[
+                "simulate",
+                "--rpm",
+                "300",
+                "--t-end",
+                "1",
+                "--samples-per-rev",
+                "0",
+                "--out",
+                path_str(&d.join("o5")),
+            ]),
+            needle: "--samples-per-rev",
+            untouched: Some(d.join("o5")),
+        },
+        Case {
+            name: "modal-negative-cb",
+            args: args(&["modal", "--set", "Cb=-1"]),
+            needle: "Cb",
+            untouched: None,
+        },
+        Case {
+            name: "params-bad-preset",
+            args: args(&["params", "--preset", "fig8z"]),
+            needle: "fig8z",
+            untouched: None,
+        },
+        Case {
+            name: "plot-foreign",
+            args: vec!["plot".into(), path_str(&foreign).into()],
+            needle: "manifest.json",
+            untouched: Some(foreign.join("plots")),
+        },
+        Case {
+            name: "plot-truncated-csv",
+            args: vec!["plot".into(), path_str(&truncated_csv).into()],
+            needle: "truncated",
+            untouched: Some(truncated_csv.join("plots")),
+        },
+        Case {
+            name: "verify-truncated-npy",
+            args: vec!["verify".into(), path_str(&truncated_npy).into()],
+            needle: "poincare.npy",
+            untouched: Some(truncated_npy.join("verify.json")),
+        },
+        Case {
+            name: "verify-garbage-manifest",
+            args: vec!["verify".into(), path_str(&garbage_manifest).into()],
+            needle: "not a rotorsweep manifest",
+            untouched: Some(garbage_manifest.join("verify.json")),
+        },
+        Case {
+            name: "verify-zero-samples",
+            args: vec![
+                "verify".into(),
+                path_str(&good).into(),
+                "--samples".into(),
+                "0".into(),
+            ],
+            needle: "--samples 0",
+            untouched: Some(good.join("verify.json")),
+        },
+        Case {
+            name: "merge-foreign",
+            args: vec!["merge".into(), path_str(&foreign).into()],
+            needle: "sweep.json",
+            untouched: Some(foreign.join("instances.csv")),
+        },
+        Case {
+            name: "missing-foreign",
+            args: vec!["missing".into(), path_str(&foreign).into()],
+            needle: "not the directory of a sharded",
+            untouched: None,
+        },
+        Case {
+            name: "merge-finished-single",
+            args: vec!["merge".into(), path_str(&good).into()],
+            needle: "sweep.json",
+            untouched: None,
+        },
+        Case {
+            name: "paper-out-file",
+            args: vec![
+                "paper".into(),
+                "--quick".into(),
+                "--out".into(),
+                path_str(&a_file).into(),
+            ],
+            needle: "not a directory",
+            untouched: None,
+        },
+        Case {
+            name: "paper-foreign-dir",
+            args: vec![
+                "paper".into(),
+                "--quick".into(),
+                "--out".into(),
+                path_str(&foreign).into(),
+            ],
+            needle: "not empty",
+            untouched: Some(foreign.join("claims.md")),
+        },
+        Case {
+            name: "resume-nothing",
+            args: vec![
+                "sweep".into(),
+                good_spec.clone(),
+                "--out".into(),
+                path_str(&d.join("o6")).into(),
+                "--resume".into(),
+            ],
+            needle: "--resume",
+            untouched: Some(d.join("o6")),
+        },
+    ];
+    assert!(cases.len() >= 25, "{} cases", cases.len());
+    for case in cases.drain(..) {
+        let list: Vec<&str> = case.args.iter().map(String::as_str).collect();
+        let o = rotorsweep(&list);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{}: succeeded", case.name);
+        assert!(
+            err.contains(case.needle),
+            "{}: {err:?} does not name {:?}",
+            case.name,
+            case.needle
+        );
+        assert!(!err.contains("panicked"), "{}: panicked: {err}", case.name);
+        if let Some(p) = case.untouched {
+            assert!(!p.exists(), "{}: left {}", case.name, p.display());
+        }
+    }
+    // The damaged and foreign inputs were left as they were.
+    assert_eq!(fs::read_to_string(&a_file).unwrap(), "keep");
+    assert_eq!(fs::read_dir(&foreign).unwrap().count(), 1);
+}
