@@ -6,6 +6,8 @@ set -euo pipefail
 packages=(
   # Software GPU adapters: Vulkan (lavapipe); GL (llvmpipe through EGL) for the GL backend.
   mesa-vulkan-drivers libvulkan1 libegl1 libegl-mesa0 libgl1-mesa-dri
+  # A single-node Slurm cluster for the job-array round trip (scripts/slurm-local.sh).
+  slurm-wlm munge
 )
 
 missing=()

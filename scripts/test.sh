@@ -5,6 +5,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-debian.sh
 export ROTORSWEEP_REQUIRE_GPU="${ROTORSWEEP_REQUIRE_GPU:-vulkan,gl}"
+# The real Slurm round trip needs root (it starts munged, slurmctld and slurmd on loopback).
+if [ "$(id -u)" -eq 0 ]; then
+  export ROTORSWEEP_REQUIRE_SLURM="${ROTORSWEEP_REQUIRE_SLURM:-1}"
+fi
 # lavapipe complains on stderr without a private runtime directory.
 if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
   export XDG_RUNTIME_DIR="$(mktemp -d)"

@@ -11,5 +11,6 @@ mod integrators;
 mod modal;
 mod physics;
 mod shards;
+mod slurm;
 mod statics;
 mod sweep;

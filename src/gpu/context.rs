@@ -148,9 +148,11 @@ pub fn select(adapters: &[wgpu::Adapter], selector: &str) -> Result<usize> {
     }
     let wanted = selector.to_ascii_lowercase();
     let infos: Vec<wgpu::AdapterInfo> = adapters.iter().map(|a| a.get_info()).collect();
-    if let Some(i) = infos.iter().position(|info| {
-        !info.device_pci_bus_id.is_empty() && info.device_pci_bus_id.eq_ignore_ascii_case(selector)
-    }) {
+    let bus = pci_bus_id(selector);
+    if let Some(i) = infos
+        .iter()
+        .position(|info| bus.is_some() && pci_bus_id(&info.device_pci_bus_id) == bus)
+    {
         return Ok(i);
     }
     let matches: Vec<usize> = (0..infos.len())
@@ -171,6 +173,20 @@ pub fn select(adapters: &[wgpu::Adapter], selector: &str) -> Result<usize> {
             .min_by_key(|&&i| rank(&infos[i]))
             .expect("non-empty")),
     }
+}
+
+/// A PCI bus id `[domain:]bus:device.function` (hex) as numbers, so that nvidia-smi's
+/// `00000000:17:00.0` and the driver's `0000:17:00.0` compare equal.
+fn pci_bus_id(text: &str) -> Option<(u32, u32, u32, u32)> {
+    let (rest, function) = text.trim().rsplit_once('.')?;
+    let parts: Vec<&str> = rest.split(':').collect();
+    let hex = |s: &str| u32::from_str_radix(s, 16).ok();
+    let (domain, bus, device) = match parts.as_slice() {
+        [d, b, v] => (hex(d)?, hex(b)?, hex(v)?),
+        [b, v] => (0, hex(b)?, hex(v)?),
+        _ => return None,
+    };
+    Some((domain, bus, device, hex(function)?))
 }
 
 /// A device ready for the sweep kernels.
@@ -244,5 +260,19 @@ impl GpuContext {
     /// The first device error since the context opened, if any.
     pub fn take_error(&self) -> Option<String> {
         self.errors.lock().expect("error slot").clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pci_bus_id;
+
+    #[test]
+    fn pci_bus_ids_compare_by_value() {
+        assert_eq!(pci_bus_id("00000000:17:00.0"), pci_bus_id("0000:17:00.0"));
+        assert_eq!(pci_bus_id("17:00.0"), Some((0, 0x17, 0, 0)));
+        assert_eq!(pci_bus_id("0000:3B:00.1"), Some((0, 0x3b, 0, 1)));
+        assert_eq!(pci_bus_id("llvmpipe"), None);
+        assert_eq!(pci_bus_id("0"), None);
     }
 }
