@@ -229,7 +229,11 @@ fn a_complete_shard_is_skipped_unless_forced() {
 #[test]
 fn a_killed_sweep_resumes_to_identical_output() {
     let dir = tempdir();
-    let spec = spec(dir.path());
+    // Longer transients than SPEC: each batch of 2 takes tens of milliseconds, so the kill
+    // lands mid-run on any machine.
+    let spec = dir.path().join("long.toml");
+    fs::write(&spec, SPEC.replace("transient_revs = 20", "transient_revs = 300")).unwrap();
+    let spec = spec.to_str().unwrap().to_string();
     let whole = dir.path().join("whole");
     let o = sweep(&[
         &spec,
