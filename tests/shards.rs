@@ -232,7 +232,11 @@ fn a_killed_sweep_resumes_to_identical_output() {
     // Longer transients than SPEC: each batch of 2 takes tens of milliseconds, so the kill
     // lands mid-run on any machine.
     let spec = dir.path().join("long.toml");
-    fs::write(&spec, SPEC.replace("transient_revs = 20", "transient_revs = 300")).unwrap();
+    fs::write(
+        &spec,
+        SPEC.replace("transient_revs = 20", "transient_revs = 300"),
+    )
+    .unwrap();
     let spec = spec.to_str().unwrap().to_string();
     let whole = dir.path().join("whole");
     let o = sweep(&[
@@ -386,4 +390,73 @@ fn shard_indices_are_checked() {
         "{}",
         stderr(&o)
     );
+}
+
+/// A backend that fails after `good` batches, as a lost device would.
+struct Failing {
+    inner: rotorsweep::sweep::cpu::CpuBackend,
+    good: usize,
+}
+
+impl rotorsweep::sweep::Backend for Failing {
+    fn info(&self) -> rotorsweep::sweep::BackendInfo {
+        self.inner.info()
+    }
+    fn max_batch(&self, i: &rotorsweep::sweep::Integration) -> usize {
+        self.inner.max_batch(i)
+    }
+    fn run_batch(
+        &mut self,
+        batch: &rotorsweep::sweep::Batch,
+        progress: &mut dyn FnMut(u64),
+    ) -> anyhow::Result<Vec<rotorsweep::sweep::InstanceResult>> {
+        if self.good == 0 {
+            anyhow::bail!("device lost (simulated)");
+        }
+        self.good -= 1;
+        self.inner.run_batch(batch, progress)
+    }
+}
+
+#[test]
+fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
+    use rotorsweep::simulate::Precision;
+    use rotorsweep::sweep::cpu::CpuBackend;
+    use rotorsweep::sweep::run::{RunOptions, Shard, merge, prepare_dir, run_shard};
+    let dir = tempdir();
+    let spec = spec(dir.path());
+    let plan = rotorsweep::sweep::spec::Plan::from_file(Path::new(&spec)).unwrap();
+    let reference = dir.path().join("reference");
+    let o = sweep(&[&spec, "--out", path_str(&reference), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    fs::create_dir_all(&out).unwrap();
+    prepare_dir(&out, &plan, 1, Precision::F32).unwrap();
+    let options = RunOptions {
+        batch_size: Some(5),
+        ..RunOptions::default()
+    };
+    let mut failing = Failing {
+        inner: CpuBackend::new(Precision::F32, Some(1)).unwrap(),
+        good: 2,
+    };
+    let err = run_shard(&plan, &mut failing, &out, Shard::SINGLE, options).unwrap_err();
+    let text = format!("{err:#}");
+    assert!(
+        text.contains("device lost") && text.contains("--resume"),
+        "{text}"
+    );
+    let parts = fs::read_dir(out.join(".partial/shard-0000-of-0001"))
+        .unwrap()
+        .count();
+    assert_eq!(parts, 2, "the two finished batches are kept");
+    // Resume on another backend instance.
+    let mut good = CpuBackend::new(Precision::F32, None).unwrap();
+    let resumed = RunOptions {
+        resume: true,
+        ..RunOptions::default()
+    };
+    run_shard(&plan, &mut good, &out, Shard::SINGLE, resumed).unwrap();
+    merge(&out).unwrap();
+    assert_same_outputs(&reference, &out);
 }
