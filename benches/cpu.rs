@@ -27,6 +27,11 @@ fn rate(budget: Duration, mut f: impl FnMut() -> u64) -> f64 {
 }
 
 fn bench_precision<T: Real>(name: &str) {
+    bench_lanes::<T>(name, 1);
+}
+
+/// `lanes` instances per value of T (SIMD types hold several).
+fn bench_lanes<T: Real>(name: &str, lanes: u64) {
     let p = Params::default();
     let speed = 1000.0;
     let eq = static_equilibrium(&p).expect("equilibrium");
@@ -48,7 +53,10 @@ fn bench_precision<T: Real>(name: &str) {
         }
         1000
     });
-    println!("cpu_bench what=rhs precision={name} per_s={rhs_rate:.4e}");
+    println!(
+        "cpu_bench what=rhs precision={name} per_s={:.4e}",
+        rhs_rate * lanes as f64
+    );
     let rk4 = Rk4::new(coeffs, clock);
     let mut state = y;
     let mut rev = 0u32;
@@ -60,12 +68,18 @@ fn bench_precision<T: Real>(name: &str) {
         black_box(&state);
         512
     });
-    println!("cpu_bench what=rk4_step precision={name} per_s={step_rate:.4e}");
+    println!(
+        "cpu_bench what=rk4_step precision={name} per_s={:.4e}",
+        step_rate * lanes as f64
+    );
 }
 
 fn main() {
     bench_precision::<f64>("f64");
     bench_precision::<f32>("f32");
+    // One instance per SIMD lane (instance-steps per second).
+    bench_lanes::<wide::f64x4>("f64x4", 4);
+    bench_lanes::<wide::f32x8>("f32x8", 8);
     let config = RunConfig {
         speed: 300.0 * std::f64::consts::TAU / 60.0,
         t_end: 4.0,

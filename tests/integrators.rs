@@ -5,8 +5,10 @@ use rotorsweep::analysis::peak_to_peak;
 use rotorsweep::integrate::RK4;
 use rotorsweep::integrate::rkf45::{Rkf45Options, SolveStatus};
 use rotorsweep::integrate::tableau::low_storage_step;
-use rotorsweep::model::Params;
+use rotorsweep::model::{Params, static_equilibrium};
 use rotorsweep::simulate::{Method, Precision, Run, RunConfig, simulate};
+use rotorsweep::sweep::cpu::{integrate_instance, integrate_lanes};
+use rotorsweep::sweep::{InstanceResult, InstanceSetup, Integration};
 use std::f64::consts::TAU;
 
 /// A forced, damped linear oscillator integrated with the RK4 tableau to time 10.
@@ -163,5 +165,69 @@ fn float32_with_integer_phases_tracks_float64_over_150_revolutions() {
             touches, expect_rub,
             "the rub case rubs, the other has no rub"
         );
+    }
+}
+
+/// Instances with and without rub, plus one that diverges (f = 0.3, model.md §3).
+fn mixed_setups() -> Vec<InstanceSetup> {
+    let mut out = Vec::new();
+    for (kt, kr, f) in [
+        (2.5e6, 0.0, 0.1),
+        (2.5e7, 1.25e8, 0.1),
+        (2.5e7, 1.25e8, 0.3),
+    ] {
+        let mut p = Params::default();
+        p.set_f64("kt", kt).unwrap();
+        p.kr = kr;
+        p.f = f;
+        let eq = static_equilibrium(&p).unwrap();
+        for speed in [600.0, 1500.0, 2200.0] {
+            out.push(InstanceSetup::new(&p, &eq, speed, 256));
+        }
+    }
+    out
+}
+
+#[test]
+fn simd_lanes_compute_bit_for_bit_what_one_instance_computes_alone() {
+    let integ = Integration {
+        steps_per_rev: 256,
+        transient_revs: 20,
+        sampled_revs: 20,
+        series_per_rev: 16,
+        lyapunov: true,
+    };
+    let setups = mixed_setups();
+    // Debug text: exact for every f64 (NaN included), so equal text is equal bits.
+    let text = |r: &InstanceResult| format!("{r:?}");
+    let alone32: Vec<String> = setups
+        .iter()
+        .map(|s| text(&integrate_instance::<f32>(s, &integ, 1e-2)))
+        .collect();
+    let alone64: Vec<String> = setups
+        .iter()
+        .map(|s| text(&integrate_instance::<f64>(s, &integ, 1e-3)))
+        .collect();
+    assert!(
+        alone32.iter().any(|t| !t.contains("status: Ok")),
+        "one instance fails, so a pack mixes running and stopped lanes"
+    );
+    // Full and partial packs, starting at different offsets.
+    for start in [0, 3] {
+        let refs: Vec<&InstanceSetup> = setups[start..].iter().collect();
+        for (p, pack) in refs.chunks(8).enumerate() {
+            let got = integrate_lanes::<wide::f32x8>(pack, &integ, 1e-2);
+            assert_eq!(got.len(), pack.len());
+            for (k, r) in got.iter().enumerate() {
+                assert_eq!(text(r), alone32[start + 8 * p + k], "f32x8 lane {k}");
+            }
+        }
+        for (p, pack) in refs.chunks(4).enumerate() {
+            let got = integrate_lanes::<wide::f64x4>(pack, &integ, 1e-3);
+            assert_eq!(got.len(), pack.len());
+            for (k, r) in got.iter().enumerate() {
+                assert_eq!(text(r), alone64[start + 4 * p + k], "f64x4 lane {k}");
+            }
+        }
     }
 }

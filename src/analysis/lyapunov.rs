@@ -6,7 +6,7 @@ use crate::model::Real;
 /// growth d/d0 over the last interval (Euclidean distance over all states):
 /// z ← y + (d0/d)(z − y). The mean of ln(d/d0) over the intervals is the largest Lyapunov
 /// exponent per interval. The kernel's `distance_between` and renormalisation mirror this.
-pub fn renormalise<T: Real + Into<f64>, const N: usize>(y: &[T; N], z: &mut [T; N], d0: T) -> f64 {
+pub fn renormalise<T: Real, const N: usize>(y: &[T; N], z: &mut [T; N], d0: T) -> T {
     let mut s = T::zero();
     for (a, b) in y.iter().zip(z.iter()) {
         let d = *b - *a;
@@ -17,7 +17,7 @@ pub fn renormalise<T: Real + Into<f64>, const N: usize>(y: &[T; N], z: &mut [T; 
     for (zi, yi) in z.iter_mut().zip(y) {
         *zi = *yi + scale * (*zi - *yi);
     }
-    (d / d0).into()
+    d / d0
 }
 
 /// The exponent per interval from the recorded growths (NaN when empty or not finite).

@@ -6,7 +6,7 @@ use super::tableau::{RK4, low_storage_step};
 const _: () = assert!(RK4.is_subdiagonal());
 use crate::model::phase::{HalfSteps, RotorTable};
 use crate::model::rhs::rhs;
-use crate::model::{Coeffs, NY, PhaseClock, Real};
+use crate::model::{Coeffs, NY, Phase, PhaseClock, Real};
 
 /// Twice each RK4 stage time c_i, as half steps: the stage phases sit on the integer clock.
 pub const RK4_STAGE_HALF_STEPS: [u32; 4] = [0, 1, 1, 2];
@@ -38,6 +38,13 @@ impl<T: Real> Rk4<T> {
     #[inline(always)]
     pub fn step(&self, rev: u32, step: u32, y: &mut [T; NY]) {
         let phases = self.clock.stage_phases(&self.rotor, &self.half, rev, step);
+        self.advance(&phases, y);
+    }
+
+    /// Advances `y` by one step whose three stage phases are `phases` (for lanes of
+    /// instances, each lane's from its own clock).
+    #[inline(always)]
+    pub fn advance(&self, phases: &[Phase<T>; 3], y: &mut [T; NY]) {
         low_storage_step(&RK4, self.h, y, |i, yi| {
             let mut dy = [T::zero(); NY];
             rhs(

@@ -45,6 +45,18 @@ const COS_COEFFS: [f64; 10] = [
 /// (cos, sin) of `quadrant·π/2 + r` for |r| ≤ π/4, without transcendental functions.
 #[inline(always)]
 pub fn sincos_quadrant<T: Real>(quadrant: u32, r: T) -> (T, T) {
+    let (c, s) = sincos_small(r);
+    match quadrant & 3 {
+        0 => (c, s),
+        1 => (-s, c),
+        2 => (-c, -s),
+        _ => (s, -c),
+    }
+}
+
+/// (cos r, sin r) for |r| ≤ π/4: the Taylor polynomials of [`sincos_quadrant`].
+#[inline(always)]
+pub fn sincos_small<T: Real>(r: T) -> (T, T) {
     let r2 = r * r;
     let mut s = T::from_f64(SIN_COEFFS[SIN_COEFFS.len() - 1]);
     for k in (0..SIN_COEFFS.len() - 1).rev() {
@@ -55,16 +67,11 @@ pub fn sincos_quadrant<T: Real>(quadrant: u32, r: T) -> (T, T) {
     for k in (0..COS_COEFFS.len() - 1).rev() {
         c = c * r2 + T::from_f64(COS_COEFFS[k]);
     }
-    match quadrant & 3 {
-        0 => (c, s),
-        1 => (-s, c),
-        2 => (-c, -s),
-        _ => (s, -c),
-    }
+    (c, s)
 }
 
 /// 2π / 2³²: radians per unit of the fixed-point cage phase.
-const RAD_PER_FIXED: f64 = std::f64::consts::TAU / 4294967296.0;
+pub const RAD_PER_FIXED: f64 = std::f64::consts::TAU / 4294967296.0;
 
 /// A fraction of a turn as a 32-bit fixed-point number (rounded, modulo one turn).
 fn turns_to_fixed(turns: f64) -> u32 {
@@ -267,12 +274,21 @@ impl<T: Real> RotorTable<T> {
 /// (cos, sin) of a fixed-point cage angle: quadrant by the top bits, residual exact in i32.
 #[inline(always)]
 fn cage_sincos<T: Real>(psi: u32) -> (T, T) {
+    let (quadrant, residual) = split_fixed(psi);
+    sincos_quadrant(quadrant, residual_radians(residual))
+}
+
+/// A fixed-point angle as the nearest quadrant and the residual from it (|residual| ≤ 2²⁹).
+#[inline(always)]
+pub fn split_fixed(psi: u32) -> (u32, i32) {
     let quadrant = psi.wrapping_add(1 << 29) >> 30;
-    let residual = psi.wrapping_sub(quadrant << 30) as i32;
-    sincos_quadrant(
-        quadrant,
-        T::from_f64(residual as f64) * T::from_f64(RAD_PER_FIXED),
-    )
+    (quadrant, psi.wrapping_sub(quadrant << 30) as i32)
+}
+
+/// The residual of [`split_fixed`] in radians, rounded as every path rounds it.
+#[inline(always)]
+pub fn residual_radians<T: Real>(residual: i32) -> T {
+    T::from_f64(residual as f64) * T::from_f64(RAD_PER_FIXED)
 }
 
 /// The phase at continuous scaled time τ = ω t (rotor angle τ, cage θ0 + τ·Ri/(Ro+Ri)).

@@ -224,3 +224,89 @@ impl Real for Dual {
         }
     }
 }
+
+/// A pack of independent instances evaluated together, one per lane: the plain scalars (one
+/// lane) and the `wide` SIMD vectors. Every lane computes bit for bit what the scalar type
+/// [`Lanes::Scalar`] computes alone, so results do not depend on how instances are packed.
+pub trait Lanes: Real {
+    /// The number type of one lane.
+    type Scalar: Real + Into<f64>;
+    /// Instances per value.
+    const LANES: usize;
+    /// The lanes from their scalars.
+    fn from_scalars(lane: impl Fn(usize) -> Self::Scalar) -> Self;
+    /// Lane `i`.
+    fn lane(self, i: usize) -> Self::Scalar;
+    /// Lane by lane, `a` where `pick_a(lane)` and `b` elsewhere.
+    #[inline(always)]
+    fn choose(a: Self, b: Self, pick_a: impl Fn(usize) -> bool) -> Self {
+        Self::from_scalars(|i| if pick_a(i) { a.lane(i) } else { b.lane(i) })
+    }
+}
+
+macro_rules! scalar_lanes {
+    ($t:ty) => {
+        impl Lanes for $t {
+            type Scalar = $t;
+            const LANES: usize = 1;
+            #[inline(always)]
+            fn from_scalars(lane: impl Fn(usize) -> $t) -> Self {
+                lane(0)
+            }
+            #[inline(always)]
+            fn lane(self, _i: usize) -> $t {
+                self
+            }
+        }
+    };
+}
+scalar_lanes!(f32);
+scalar_lanes!(f64);
+
+/// SIMD lanes with the scalar semantics lane by lane: `max`/`min` are the comparisons of
+/// [`Real::max`] for f32 and f64 (the platform's vector max differs on NaN on some targets).
+macro_rules! simd_lanes {
+    ($t:ty, $scalar:ty, $n:expr) => {
+        impl Real for $t {
+            #[inline(always)]
+            fn from_f64(x: f64) -> Self {
+                <$t>::splat(x as $scalar)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                <$t>::sqrt(self)
+            }
+            #[inline(always)]
+            fn max(self, other: Self) -> Self {
+                self.simd_gt(other).select(self, other)
+            }
+            #[inline(always)]
+            fn min(self, other: Self) -> Self {
+                self.simd_lt(other).select(self, other)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                <$t>::abs(self)
+            }
+            #[inline(always)]
+            fn copysign(self, sign: Self) -> Self {
+                let mask = <$t>::splat(-0.0);
+                (self & !mask) | (sign & mask)
+            }
+        }
+        impl Lanes for $t {
+            type Scalar = $scalar;
+            const LANES: usize = $n;
+            #[inline(always)]
+            fn from_scalars(lane: impl Fn(usize) -> $scalar) -> Self {
+                <$t>::new(std::array::from_fn(lane))
+            }
+            #[inline(always)]
+            fn lane(self, i: usize) -> $scalar {
+                self.to_array()[i]
+            }
+        }
+    };
+}
+simd_lanes!(wide::f32x8, f32, 8);
+simd_lanes!(wide::f64x4, f64, 4);

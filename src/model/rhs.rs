@@ -14,7 +14,7 @@
 //! 1e-12 in f64. The shader `shaders/model.wgsl` transcribes [`forces`] line by line.
 
 use super::params::{MAX_BALLS, Params, RubReference};
-use super::real::Real;
+use super::real::{Lanes, Real};
 
 /// Number of generalised coordinates (model.md §1).
 pub const NQ: usize = 16;
@@ -276,33 +276,58 @@ impl Coeffs<f64> {
 
     /// Converts every coefficient to another number type (f32 for the twin and the GPU).
     pub fn cast<T: Real>(&self) -> Coeffs<T> {
-        let c = T::from_f64;
+        Coeffs::rebuild(&self.balls, |field| T::from_f64(field(self)))
+    }
+
+    /// One instance's coefficients per lane (lane i from `sets[i]`, the last set repeated
+    /// when there are fewer sets than lanes), rounded as [`Coeffs::cast`] rounds them. The
+    /// ball directions, shared by a batch, come from the first set.
+    pub fn pack<T: Lanes>(sets: &[&Coeffs<f64>]) -> Coeffs<T> {
+        let set = |i: usize| sets[i.min(sets.len() - 1)];
+        Coeffs::rebuild(&sets[0].balls, |field| {
+            T::from_scalars(|i| T::Scalar::from_f64(field(set(i))))
+        })
+    }
+
+    /// A coefficient set in another number type: each coefficient is `value(field)`, where
+    /// `field` reads that coefficient from a set in f64.
+    fn rebuild<T: Real>(
+        balls: &Balls<f64>,
+        value: impl Fn(&dyn Fn(&Coeffs<f64>) -> f64) -> T,
+    ) -> Coeffs<T> {
+        let v = &value;
+        fn array<T, const N: usize>(
+            v: &impl Fn(&dyn Fn(&Coeffs<f64>) -> f64) -> T,
+            get: impl Fn(&Coeffs<f64>) -> &[f64; N],
+        ) -> [T; N] {
+            std::array::from_fn(|j| v(&|c| get(c)[j]))
+        }
         Coeffs {
-            inv_mass: self.inv_mass.map(c),
-            k: c(self.k),
-            kt: self.kt.map(c),
-            kf: self.kf.map(c),
-            kc: self.kc.map(c),
-            c: c(self.c),
-            crb: c(self.crb),
-            ct: self.ct.map(c),
-            cf: self.cf.map(c),
-            cc: self.cc.map(c),
-            hertz: c(self.hertz),
-            r0: c(self.r0),
-            bearing_offset: self.bearing_offset.map(c),
+            inv_mass: array(v, |c| &c.inv_mass),
+            k: v(&|c| c.k),
+            kt: array(v, |c| &c.kt),
+            kf: array(v, |c| &c.kf),
+            kc: array(v, |c| &c.kc),
+            c: v(&|c| c.c),
+            crb: v(&|c| c.crb),
+            ct: array(v, |c| &c.ct),
+            cf: array(v, |c| &c.cf),
+            cc: array(v, |c| &c.cc),
+            hertz: v(&|c| c.hertz),
+            r0: v(&|c| c.r0),
+            bearing_offset: array(v, |c| &c.bearing_offset),
             balls: Balls {
-                count: self.balls.count,
-                paired: self.balls.paired,
-                cos: self.balls.cos.map(c),
-                sin: self.balls.sin.map(c),
+                count: balls.count,
+                paired: balls.paired,
+                cos: balls.cos.map(T::from_f64),
+                sin: balls.sin.map(T::from_f64),
             },
-            kr: c(self.kr),
-            delta: c(self.delta),
-            friction: c(self.friction),
-            rub_offset: self.rub_offset.map(c),
-            unbalance: c(self.unbalance),
-            bias: self.bias.map(c),
+            kr: v(&|c| c.kr),
+            delta: v(&|c| c.delta),
+            friction: v(&|c| c.friction),
+            rub_offset: array(v, |c| &c.rub_offset),
+            unbalance: v(&|c| c.unbalance),
+            bias: array(v, |c| &c.bias),
         }
     }
 }

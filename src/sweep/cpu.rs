@@ -7,8 +7,12 @@ use super::batch::{
 };
 use crate::analysis::lyapunov::renormalise;
 use crate::integrate::Rk4;
-use crate::model::Real;
+use crate::model::phase::{
+    HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed,
+};
+use crate::model::real::Lanes;
 use crate::model::rhs::{DIVERGE_UM, NY, dof};
+use crate::model::{Coeffs, Phase, PhaseClock, Real};
 use crate::simulate::Precision;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -58,32 +62,38 @@ impl Backend for CpuBackend {
         let done = AtomicU64::new(0);
         let steps = batch.integration.steps();
         let precision = self.precision;
-        let results = self.pool.install(|| {
+        // One pack of SIMD lanes per task; a lane's results do not depend on its pack.
+        let lanes = match precision {
+            Precision::F32 => <wide::f32x8 as Lanes>::LANES,
+            Precision::F64 => <wide::f64x4 as Lanes>::LANES,
+        };
+        let d0 = lyapunov_d0_um(precision);
+        let results: Vec<Vec<InstanceResult>> = self.pool.install(|| {
             batch
                 .instances
-                .par_iter()
-                .map(|setup| {
-                    let d0 = lyapunov_d0_um(precision);
+                .par_chunks(lanes)
+                .map(|pack| {
+                    let pack: Vec<&InstanceSetup> = pack.iter().collect();
+                    let integ = &batch.integration;
                     let r = match precision {
-                        Precision::F32 => integrate_instance::<f32>(setup, &batch.integration, d0),
-                        Precision::F64 => integrate_instance::<f64>(setup, &batch.integration, d0),
+                        Precision::F32 => integrate_lanes::<wide::f32x8>(&pack, integ, d0),
+                        Precision::F64 => integrate_lanes::<wide::f64x4>(&pack, integ, d0),
                     };
-                    done.fetch_add(steps, Ordering::Relaxed);
+                    done.fetch_add(steps * pack.len() as u64, Ordering::Relaxed);
                     r
                 })
                 .collect()
         });
         progress(done.load(Ordering::Relaxed));
-        Ok(results)
+        Ok(results.into_iter().flatten().collect())
     }
 }
 
 /// None while every deviation is finite and within the bound, else the failure status
 /// (shaders/rk4.wgsl `failure`: positions only; NaN or beyond 1e30·bound is non-finite).
-fn failure<T: Real + Into<f64>>(y: &[T; NY], bound: f64) -> Option<Status> {
+fn failure(positions: impl Iterator<Item = f64>, bound: f64) -> Option<Status> {
     let mut status = None;
-    for v in &y[..NY / 2] {
-        let v: f64 = (*v).into();
+    for v in positions {
         if v.is_nan() || v.abs() > bound {
             if v.is_nan() || v.abs() > bound * 1e30 {
                 return Some(Status::Nonfinite);
@@ -97,101 +107,241 @@ fn failure<T: Real + Into<f64>>(y: &[T; NY], bound: f64) -> Option<Status> {
 /// Integrates one instance from its static equilibrium through the transient and sampled
 /// revolutions, accumulating the observables exactly as the kernel does; with Lyapunov on,
 /// a twin perturbed by `d0` µm in the disk x follows, renormalised every revolution.
-pub fn integrate_instance<T: Real + Into<f64>>(
+pub fn integrate_instance<T: Lanes<Scalar = T>>(
     setup: &InstanceSetup,
     integration: &Integration,
     d0: f64,
 ) -> InstanceResult {
-    let rk4 = Rk4::new(setup.coeffs.cast::<T>(), setup.clock);
-    let c = &rk4.coeffs;
+    integrate_lanes::<T>(&[setup], integration, d0).remove(0)
+}
+
+/// Most lanes a [`Lanes`] type may have here (`wide::f32x8` has 8).
+const MAX_LANES: usize = 8;
+
+/// [`integrate_instance`] for up to `L::LANES` instances at once, one per SIMD lane: each
+/// lane computes bit for bit what `integrate_instance::<L::Scalar>` computes for it.
+pub fn integrate_lanes<L: Lanes>(
+    setups: &[&InstanceSetup],
+    integration: &Integration,
+    d0: f64,
+) -> Vec<InstanceResult> {
+    let lanes = setups.len();
+    assert!((1..=L::LANES.min(MAX_LANES)).contains(&lanes));
+    let coeffs: Vec<_> = setups.iter().map(|s| &s.coeffs).collect();
+    let rk4 = Rk4::new(Coeffs::pack::<L>(&coeffs), setups[0].clock);
+    let clocks = LaneClocks::<L>::new(setups);
     let n = integration.steps_per_rev;
-    let every = integration.series_every();
-    let mut y = [T::zero(); NY];
-    let d0 = T::from_f64(d0);
+    let mut y = [L::zero(); NY];
     let mut z = y;
-    z[dof::XRP] = d0;
-    let t = T::from_f64;
-    let [
-        mut x_min,
-        mut x_max,
-        mut y_min,
-        mut y_max,
-        mut r_max,
-        mut force_max,
-    ] = OBS_INIT.map(t);
-    let (delta, kr): (f64, f64) = (c.delta.into(), c.kr.into());
-    let mut result = InstanceResult {
-        status: Status::Ok,
-        fail_rev: 0,
-        fail_step: 0,
-        x_min: 0.0,
-        x_max: 0.0,
-        y_min: 0.0,
-        y_max: 0.0,
-        r_max: 0.0,
-        force_max: 0.0,
-        contact_steps: 0,
-        poincare: Vec::with_capacity(integration.sampled_revs as usize),
-        series: Vec::with_capacity(integration.series_len()),
-        lyap_growth: Vec::new(),
-    };
+    z[dof::XRP] = L::from_f64(d0);
+    let d0 = L::from_f64(d0);
+    let mut observers: Vec<_> = setups
+        .iter()
+        .map(|s| Observer::<L::Scalar>::new(s, integration))
+        .collect();
+    // x min, x max, y min, y max, r max of every lane.
+    let mut extremes: [L; 5] = std::array::from_fn(|k| L::from_f64(OBS_INIT[k]));
+    let lane_extremes = |e: &[L; 5], i: usize| e.map(|v| v.lane(i));
+    let rub_offset = rk4.coeffs.rub_offset;
+    // Lanes still integrating (a failed lane stops recording; its arithmetic runs on).
+    let mut running = vec![true; lanes];
+    let w = NY / 2;
     for rev in 0..integration.total_revs() {
         let sampling = rev >= integration.transient_revs;
         for step in 0..n {
-            rk4.step(rev, step, &mut y);
+            let phases = clocks.stage_phases(rev, step);
+            rk4.advance(&phases, &mut y);
             if integration.lyapunov {
-                rk4.step(rev, step, &mut z);
+                rk4.advance(&phases, &mut z);
             }
             if sampling {
-                x_min = x_min.min(y[dof::XRP]);
-                x_max = x_max.max(y[dof::XRP]);
-                y_min = y_min.min(y[dof::YRP]);
-                y_max = y_max.max(y[dof::YRP]);
-                let gx = y[dof::XRP] - y[dof::XC] + c.rub_offset[0];
-                let gy = y[dof::YRP] - y[dof::YC] + c.rub_offset[1];
+                let (x, yd) = (y[dof::XRP], y[dof::YRP]);
+                let [x_min, x_max, y_min, y_max, r_max] = &mut extremes;
+                *x_min = x_min.min(x);
+                *x_max = x_max.max(x);
+                *y_min = y_min.min(yd);
+                *y_max = y_max.max(yd);
+                let gx = x - y[dof::XC] + rub_offset[0];
+                let gy = yd - y[dof::YC] + rub_offset[1];
                 let r = (gx * gx + gy * gy).sqrt();
-                r_max = r_max.max(r);
-                if Into::<f64>::into(r) > delta && kr > 0.0 {
-                    result.contact_steps += 1;
-                    force_max = force_max.max(c.kr * (r - c.delta));
-                }
-                if every != 0 && (step + 1) % every == 0 {
-                    result.series.push([y[dof::XRP].into(), y[dof::YRP].into()]);
+                *r_max = r_max.max(r);
+                for (i, obs) in observers.iter_mut().enumerate() {
+                    if running[i] {
+                        obs.observe(r.lane(i), || [x.lane(i), yd.lane(i)], step);
+                    }
                 }
             }
         }
         // Checked once per revolution, as the kernel does.
-        if let Some(status) = failure(&y, DIVERGE_UM) {
-            result.status = status;
-            result.fail_rev = rev;
-            result.fail_step = n;
-            let completed = rev.saturating_sub(integration.transient_revs) as usize;
-            result
-                .series
-                .truncate(completed * integration.series_per_rev as usize);
-            break;
-        }
-        if sampling {
-            let w = NY / 2;
-            result.poincare.push([
-                y[dof::XRP].into(),
-                y[dof::YRP].into(),
-                y[w + dof::XRP].into(),
-                y[w + dof::YRP].into(),
-            ]);
+        for (i, obs) in observers.iter_mut().enumerate() {
+            if !running[i] {
+                continue;
+            }
+            if let Some(status) = failure(y[..w].iter().map(|v| v.lane(i).into()), DIVERGE_UM) {
+                obs.fail(status, rev, lane_extremes(&extremes, i), integration);
+                running[i] = false;
+            } else if sampling {
+                let disk = [dof::XRP, dof::YRP, w + dof::XRP, w + dof::YRP];
+                obs.result.poincare.push(disk.map(|j| y[j].lane(i).into()));
+            }
         }
         if integration.lyapunov {
             let growth = renormalise(&y, &mut z, d0);
-            if sampling {
-                result.lyap_growth.push(growth);
+            for (i, obs) in observers.iter_mut().enumerate() {
+                if running[i] && sampling {
+                    obs.result.lyap_growth.push(growth.lane(i).into());
+                }
             }
         }
+        if !running.contains(&true) {
+            break;
+        }
     }
-    result.x_min = x_min.into();
-    result.x_max = x_max.into();
-    result.y_min = y_min.into();
-    result.y_max = y_max.into();
-    result.r_max = r_max.into();
-    result.force_max = force_max.into();
-    result
+    observers
+        .into_iter()
+        .enumerate()
+        .map(|(i, obs)| obs.finish(lane_extremes(&extremes, i)))
+        .collect()
+}
+
+/// The phase clocks of a pack of lanes: each lane's stage phases exactly as [`Rk4::step`]
+/// computes them for that instance alone, with the polynomials evaluated across lanes.
+struct LaneClocks<L: Lanes> {
+    clocks: Vec<PhaseClock>,
+    rotor: RotorTable<L>,
+    half: HalfSteps<L>,
+}
+
+impl<L: Lanes> LaneClocks<L> {
+    fn new(setups: &[&InstanceSetup]) -> Self {
+        let clocks: Vec<PhaseClock> = (0..L::LANES)
+            .map(|i| setups[i.min(setups.len() - 1)].clock)
+            .collect();
+        let halves: Vec<HalfSteps<L::Scalar>> = clocks.iter().map(|c| c.half_steps()).collect();
+        let lanes =
+            |f: &dyn Fn(&HalfSteps<L::Scalar>) -> L::Scalar| L::from_scalars(|i| f(&halves[i]));
+        LaneClocks {
+            rotor: RotorTable::new(clocks[0].steps_per_rev).cast(),
+            half: HalfSteps {
+                // The rotor turns by π/N in every lane; the cage rate is each lane's own.
+                rotor: clocks[0].half_steps().rotor,
+                cage: Rotation {
+                    cos: lanes(&|h| h.cage.cos),
+                    sin: lanes(&|h| h.cage.sin),
+                },
+            },
+            clocks,
+        }
+    }
+
+    /// PhaseClock::stage_phases, lane by lane.
+    #[inline(always)]
+    fn stage_phases(&self, rev: u32, step: u32) -> [Phase<L>; 3] {
+        let mut split = [(0u32, 0i32); MAX_LANES];
+        for (s, clock) in split.iter_mut().zip(&self.clocks) {
+            *s = split_fixed(clock.cage_fixed(rev, 2 * step));
+        }
+        let residual = L::from_scalars(|i| L::Scalar::from_f64(split[i].1 as f64));
+        let (c, s) = sincos_small(residual * L::from_f64(RAD_PER_FIXED));
+        // sincos_quadrant's (c, s), (−s, c), (−c, −s), (s, −c): a swap, then exact signs.
+        let swap = |i: usize| split[i].0 & 1 == 1;
+        let sign = |negate: &dyn Fn(u32) -> bool| {
+            L::from_scalars(|i| {
+                L::Scalar::from_f64(if negate(split[i].0 & 3) { -1.0 } else { 1.0 })
+            })
+        };
+        let c0 = L::choose(s, c, swap) * sign(&|q| q == 1 || q == 2);
+        let s0 = L::choose(c, s, swap) * sign(&|q| q >= 2);
+        let (c1, s1) = self.half.cage.rotate(c0, s0);
+        let (c2, s2) = self.half.cage.rotate(c1, s1);
+        let h = 2 * step as usize;
+        let (r0, q0) = (self.rotor.cos[h], self.rotor.sin[h]);
+        let (r1, q1) = self.half.rotor.rotate(r0, q0);
+        let (r2, q2) = self.half.rotor.rotate(r1, q1);
+        let phase = |rotor_cos, rotor_sin, cage_cos, cage_sin| Phase {
+            rotor_cos,
+            rotor_sin,
+            cage_cos,
+            cage_sin,
+        };
+        [
+            phase(r0, q0, c0, s0),
+            phase(r1, q1, c1, s1),
+            phase(r2, q2, c2, s2),
+        ]
+    }
+}
+
+/// One instance's observables besides the extremes (those run across lanes), in its own
+/// precision `T`, accumulated as the kernel accumulates them.
+struct Observer<T> {
+    force_max: T,
+    delta: T,
+    kr: T,
+    series_every: u32,
+    /// x min, x max, y min, y max, r max as of the failure, once failed.
+    frozen: Option<[T; 5]>,
+    result: InstanceResult,
+}
+
+impl<T: Real + Into<f64>> Observer<T> {
+    fn new(setup: &InstanceSetup, integration: &Integration) -> Self {
+        Observer {
+            force_max: T::from_f64(OBS_INIT[5]),
+            delta: T::from_f64(setup.coeffs.delta),
+            kr: T::from_f64(setup.coeffs.kr),
+            series_every: integration.series_every(),
+            frozen: None,
+            result: InstanceResult {
+                status: Status::Ok,
+                fail_rev: 0,
+                fail_step: 0,
+                x_min: 0.0,
+                x_max: 0.0,
+                y_min: 0.0,
+                y_max: 0.0,
+                r_max: 0.0,
+                force_max: 0.0,
+                contact_steps: 0,
+                poincare: Vec::with_capacity(integration.sampled_revs as usize),
+                series: Vec::with_capacity(integration.series_len()),
+                lyap_growth: Vec::new(),
+            },
+        }
+    }
+
+    /// After step `step` of a sampled revolution: rub contact at distance `r` from the rub
+    /// centre, and the disk position `disk()` for the series.
+    #[inline(always)]
+    fn observe(&mut self, r: T, disk: impl Fn() -> [T; 2], step: u32) {
+        if Into::<f64>::into(r) > self.delta.into() && Into::<f64>::into(self.kr) > 0.0 {
+            self.result.contact_steps += 1;
+            self.force_max = self.force_max.max(self.kr * (r - self.delta));
+        }
+        let every = self.series_every;
+        if every != 0 && (step + 1).is_multiple_of(every) {
+            self.result.series.push(disk().map(Into::into));
+        }
+    }
+
+    /// The instance failed at the end of revolution `rev` with these extremes: keep the
+    /// completed revolutions.
+    fn fail(&mut self, status: Status, rev: u32, extremes: [T; 5], integration: &Integration) {
+        self.frozen = Some(extremes);
+        self.result.status = status;
+        self.result.fail_rev = rev;
+        self.result.fail_step = integration.steps_per_rev;
+        let completed = rev.saturating_sub(integration.transient_revs) as usize;
+        self.result
+            .series
+            .truncate(completed * integration.series_per_rev as usize);
+    }
+
+    fn finish(mut self, extremes: [T; 5]) -> InstanceResult {
+        let [x_min, x_max, y_min, y_max, r_max] = self.frozen.unwrap_or(extremes).map(Into::into);
+        let r = &mut self.result;
+        (r.x_min, r.x_max, r.y_min, r.y_max, r.r_max) = (x_min, x_max, y_min, y_max, r_max);
+        r.force_max = self.force_max.into();
+        self.result
+    }
 }
