@@ -167,24 +167,8 @@ impl PhaseClock {
         rev: u32,
         step: u32,
     ) -> [Phase<T>; 3] {
-        let h = 2 * step as usize;
-        let (c0, s0) = cage_sincos(self.cage_fixed(rev, 2 * step));
-        let (c1, s1) = half.cage.rotate(c0, s0);
-        let (c2, s2) = half.cage.rotate(c1, s1);
-        let (r0, q0) = (rotor.cos[h], rotor.sin[h]);
-        let (r1, q1) = half.rotor.rotate(r0, q0);
-        let (r2, q2) = half.rotor.rotate(r1, q1);
-        let phase = |rotor_cos, rotor_sin, cage_cos, cage_sin| Phase {
-            rotor_cos,
-            rotor_sin,
-            cage_cos,
-            cage_sin,
-        };
-        [
-            phase(r0, q0, c0, s0),
-            phase(r1, q1, c1, s1),
-            phase(r2, q2, c2, s2),
-        ]
+        let cage = cage_sincos(self.cage_fixed(rev, 2 * step));
+        stage_phases_from(rotor, half, step, cage)
     }
 
     /// The rotation of the cage angle by one half step.
@@ -208,6 +192,34 @@ impl PhaseClock {
             .wrapping_add(self.cage_per_rev.times(rev))
             .wrapping_add(self.cage_per_half.times(half))
     }
+}
+
+/// The three RK4 stage phases of step `step` from the cage angle (cos, sin) at its start:
+/// the rotor angle from the table, both rotated by the exact half-step increments.
+#[inline(always)]
+pub fn stage_phases_from<T: Real>(
+    rotor: &RotorTable<T>,
+    half: &HalfSteps<T>,
+    step: u32,
+    (c0, s0): (T, T),
+) -> [Phase<T>; 3] {
+    let h = 2 * step as usize;
+    let (c1, s1) = half.cage.rotate(c0, s0);
+    let (c2, s2) = half.cage.rotate(c1, s1);
+    let (r0, q0) = (rotor.cos[h], rotor.sin[h]);
+    let (r1, q1) = half.rotor.rotate(r0, q0);
+    let (r2, q2) = half.rotor.rotate(r1, q1);
+    let phase = |rotor_cos, rotor_sin, cage_cos, cage_sin| Phase {
+        rotor_cos,
+        rotor_sin,
+        cage_cos,
+        cage_sin,
+    };
+    [
+        phase(r0, q0, c0, s0),
+        phase(r1, q1, c1, s1),
+        phase(r2, q2, c2, s2),
+    ]
 }
 
 /// A rotation by a fixed angle, as (cos, sin): the half-step advance of the rotor or cage.

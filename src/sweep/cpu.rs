@@ -8,7 +8,7 @@ use super::batch::{
 use crate::analysis::lyapunov::renormalise;
 use crate::integrate::Rk4;
 use crate::model::phase::{
-    HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed,
+    HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
 };
 use crate::model::real::Lanes;
 use crate::model::rhs::{DIVERGE_UM, NY, dof};
@@ -252,23 +252,7 @@ impl<L: Lanes> LaneClocks<L> {
         };
         let c0 = L::choose(s, c, swap) * sign(&|q| q == 1 || q == 2);
         let s0 = L::choose(c, s, swap) * sign(&|q| q >= 2);
-        let (c1, s1) = self.half.cage.rotate(c0, s0);
-        let (c2, s2) = self.half.cage.rotate(c1, s1);
-        let h = 2 * step as usize;
-        let (r0, q0) = (self.rotor.cos[h], self.rotor.sin[h]);
-        let (r1, q1) = self.half.rotor.rotate(r0, q0);
-        let (r2, q2) = self.half.rotor.rotate(r1, q1);
-        let phase = |rotor_cos, rotor_sin, cage_cos, cage_sin| Phase {
-            rotor_cos,
-            rotor_sin,
-            cage_cos,
-            cage_sin,
-        };
-        [
-            phase(r0, q0, c0, s0),
-            phase(r1, q1, c1, s1),
-            phase(r2, q2, c2, s2),
-        ]
+        stage_phases_from(&self.rotor, &self.half, step, (c0, s0))
     }
 }
 
