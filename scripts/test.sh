@@ -14,4 +14,8 @@ if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
   export XDG_RUNTIME_DIR="$(mktemp -d)"
   chmod 0700 "$XDG_RUNTIME_DIR"
 fi
+# .cargo/config.toml builds for x86-64-v3 (AVX2, FMA); on an older x86 CPU build for baseline.
+if [ "$(uname -m)" = x86_64 ] && ! { grep -qw avx2 /proc/cpuinfo && grep -qw fma /proc/cpuinfo; }; then
+  export RUSTFLAGS="${RUSTFLAGS:--C target-cpu=x86-64}"
+fi
 cargo test --release
