@@ -1,5 +1,6 @@
 //! The CPU backend: the fixed-step RK4 twin of the GPU kernel (`shaders/rk4.wgsl`), the
-//! same observables, over all cores.
+//! same observables, over all cores, with instances packed into SIMD lanes (the packing
+//! never changes a result: each lane computes what the instance computes alone).
 
 use super::batch::{
     Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, OBS_INIT, Status,
