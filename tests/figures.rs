@@ -1,9 +1,9 @@
 //! Every plot kind renders a real image from a small results directory; `paper --quick`
 //! runs end to end.
 
-use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir};
+use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir, write_file};
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 const SPEC: &str = r#"
 [axes]
@@ -42,21 +42,19 @@ fn assert_real_png(path: &Path) {
     );
 }
 
+/// Sweeps `spec` on the CPU backend into `dir/out`.
+fn cpu_sweep(dir: &Path, spec: &str) -> PathBuf {
+    let spec = write_file(dir, "spec.toml", spec);
+    let out = dir.join("out");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}
+
 #[test]
 fn every_plot_kind_renders_from_a_results_directory() {
     let dir = tempdir();
-    let spec = dir.path().join("spec.toml");
-    fs::write(&spec, SPEC).unwrap();
-    let out = dir.path().join("out");
-    let o = rotorsweep(&[
-        "sweep",
-        path_str(&spec),
-        "--out",
-        path_str(&out),
-        "--backend",
-        "cpu",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let out = cpu_sweep(dir.path(), SPEC);
     let csv = fs::read_to_string(out.join("instances.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for col in [
@@ -114,18 +112,7 @@ fn every_plot_kind_renders_from_a_results_directory() {
 #[test]
 fn plots_refuse_what_does_not_fit() {
     let dir = tempdir();
-    let spec = dir.path().join("spec.toml");
-    fs::write(&spec, SPEC.replace("series = true", "series = false")).unwrap();
-    let out = dir.path().join("out");
-    let o = rotorsweep(&[
-        "sweep",
-        path_str(&spec),
-        "--out",
-        path_str(&out),
-        "--backend",
-        "cpu",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let out = cpu_sweep(dir.path(), &SPEC.replace("series = true", "series = false"));
     let o = rotorsweep(&["plot", path_str(&out), "--kind", "cascade"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("series"), "{}", stderr(&o));

@@ -1,7 +1,7 @@
 //! Malformed and hostile input to every command: each gets a clear message that names the
 //! problem, a non-zero exit, no panic and no partial output.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir};
+use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -27,15 +27,9 @@ struct Case {
     untouched: Option<PathBuf>,
 }
 
-fn write(dir: &Path, name: &str, text: &[u8]) -> String {
-    let p = dir.join(name);
-    fs::write(&p, text).unwrap();
-    p.to_str().unwrap().to_string()
-}
-
 /// A spec with `body` in place of its text.
 fn spec_case(dir: &Path, name: &'static str, body: &str, needle: &'static str) -> Case {
-    let spec = write(dir, &format!("{name}.toml"), body.as_bytes());
+    let spec = write_file(dir, &format!("{name}.toml"), body.as_bytes());
     let out = dir.join(format!("out-{name}"));
     Case {
         name,
@@ -61,7 +55,7 @@ fn hostile_inputs_are_refused_cleanly() {
     let dir = tempdir();
     let d = dir.path();
     // A finished results directory to damage.
-    let good_spec = write(d, "good.toml", GOOD.as_bytes());
+    let good_spec = write_file(d, "good.toml", GOOD.as_bytes());
     let good = d.join("good");
     let o = rotorsweep(&[
         "sweep",
@@ -92,7 +86,7 @@ fn hostile_inputs_are_refused_cleanly() {
     let foreign = d.join("foreign");
     fs::create_dir_all(&foreign).unwrap();
     fs::write(foreign.join("notes.txt"), "hello").unwrap();
-    let a_file = PathBuf::from(write(d, "a-file", b"keep"));
+    let a_file = PathBuf::from(write_file(d, "a-file", b"keep"));
     let under_file = a_file.join("sub");
 
     let mut cases = vec![

@@ -1,6 +1,6 @@
 //! Shards, merge, missing, kill-and-resume and determinism: all byte-identical to one run.
 
-use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir};
+use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir, write_file};
 use std::fs;
 use std::path::Path;
 use std::process::Command;
@@ -26,9 +26,7 @@ plots = false
 "#;
 
 fn spec(dir: &Path) -> String {
-    let p = dir.join("spec.toml");
-    fs::write(&p, SPEC).unwrap();
-    p.to_str().unwrap().into()
+    write_file(dir, "spec.toml", SPEC)
 }
 
 fn sweep(args: &[&str]) -> std::process::Output {

@@ -1,6 +1,6 @@
 //! The sweep command end to end on the GPU and CPU backends, verify, and bad specs.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir};
+use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
 use std::fs;
 use std::path::Path;
 
@@ -18,12 +18,6 @@ sampled_revs = 30
 series = true
 series_samples_per_rev = 16
 "#;
-
-fn write_spec(dir: &Path, name: &str, text: &str) -> String {
-    let path = dir.join(name);
-    fs::write(&path, text).unwrap();
-    path.to_str().unwrap().to_string()
-}
 
 fn p2p_columns(dir: &Path) -> Vec<(f64, f64)> {
     let csv = fs::read_to_string(dir.join("instances.csv")).unwrap();
@@ -59,7 +53,7 @@ fn gpu_apis() -> Vec<String> {
 #[test]
 fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
     let dir = tempdir();
-    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", SMALL);
     let cpu = dir.path().join("cpu");
     let o = rotorsweep(&["sweep", &spec, "--out", path_str(&cpu), "--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -141,7 +135,7 @@ fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
 #[test]
 fn npy_arrays_hold_what_the_csv_says() {
     let dir = tempdir();
-    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("out");
     let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -163,7 +157,7 @@ fn npy_arrays_hold_what_the_csv_says() {
 #[test]
 fn explicit_gpu_without_an_adapter_is_a_clear_error() {
     let dir = tempdir();
-    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("out");
     // No Direct3D 12 adapter exists on Linux.
     let o = rotorsweep(&[
@@ -230,7 +224,7 @@ fn bad_specs_are_refused_before_anything_runs() {
         ),
     ];
     for (k, (text, needle)) in cases.iter().enumerate() {
-        let spec = write_spec(dir.path(), &format!("bad{k}.toml"), text);
+        let spec = write_file(dir.path(), &format!("bad{k}.toml"), text);
         let out = dir.path().join(format!("out{k}"));
         let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
         let err = stderr(&o);
@@ -246,7 +240,7 @@ fn bad_specs_are_refused_before_anything_runs() {
 #[test]
 fn a_non_empty_output_directory_is_refused() {
     let dir = tempdir();
-    let spec = write_spec(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", SMALL);
     let out = dir.path().join("out");
     fs::create_dir(&out).unwrap();
     fs::write(out.join("keep.txt"), "x").unwrap();
