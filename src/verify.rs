@@ -1,8 +1,9 @@
 //! Cross-checking a finished sweep against the CPU: the adaptive RKF45 f64 reference and the
 //! fixed-step RK4 f64 twin, on chosen instances (the `verify` command).
 
+use crate::analysis::classify::repeats_with_period;
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
-use crate::model::rhs::{NQ, NY, dof};
+use crate::model::rhs::{NQ, NY, dof, rub_gap};
 use crate::results::Results;
 use crate::simulate::Precision;
 use crate::sweep::batch::lyapunov_d0_um;
@@ -127,8 +128,7 @@ pub fn reference_instance(
         r.x_max = r.x_max.max(y[dof::XRP]);
         r.y_min = r.y_min.min(y[dof::YRP]);
         r.y_max = r.y_max.max(y[dof::YRP]);
-        let gx = y[dof::XRP] - y[dof::XC] + c.rub_offset[0];
-        let gy = y[dof::YRP] - y[dof::YC] + c.rub_offset[1];
+        let (gx, gy) = rub_gap(c, y);
         let rr = (gx * gx + gy * gy).sqrt();
         r.r_max = r.r_max.max(rr);
         if rr > c.delta && c.kr > 0.0 {
@@ -155,14 +155,8 @@ pub fn reference_instance(
 /// The shortest period (in revolutions) with which the last half of `points` repeats within
 /// `tol` (absolute, µm).
 pub fn period(points: &[[f64; 2]], tol: f64, max_period: usize) -> Option<usize> {
-    let start = points.len() / 2;
-    (1..=max_period).find(|&n| {
-        start + n < points.len()
-            && (start..points.len() - n).all(|k| {
-                let (a, b) = (points[k], points[k + n]);
-                (a[0] - b[0]).abs() <= tol && (a[1] - b[1]).abs() <= tol
-            })
-    })
+    let last_half = &points[points.len() / 2..];
+    (1..=max_period).find(|&n| repeats_with_period(last_half, n, tol))
 }
 
 fn mean_spread(v: &[f64]) -> (f64, f64) {

@@ -48,11 +48,7 @@ pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 8]
         OBS_U32S as u64 * 4,
         4 * integ.sampled_revs as u64 * r,
         2 * integ.series_len() as u64 * r,
-        if integ.lyapunov {
-            integ.sampled_revs as u64 * r
-        } else {
-            0
-        },
+        integ.growth_len() as u64 * r,
     ]
 }
 

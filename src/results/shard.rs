@@ -60,11 +60,7 @@ impl RecordLayout {
         RecordLayout {
             sampled: integ.sampled_revs as usize,
             series: integ.series_len(),
-            growth: if integ.lyapunov {
-                integ.sampled_revs as usize
-            } else {
-                0
-            },
+            growth: integ.growth_len(),
         }
     }
 

@@ -46,6 +46,14 @@ impl Integration {
     pub fn series_len(&self) -> usize {
         self.sampled_revs as usize * self.series_per_rev as usize
     }
+    /// Lyapunov growth factors per instance (one per sampled revolution when computed).
+    pub fn growth_len(&self) -> usize {
+        if self.lyapunov {
+            self.sampled_revs as usize
+        } else {
+            0
+        }
+    }
     /// RK4 steps per instance.
     pub fn steps(&self) -> u64 {
         self.total_revs() as u64 * self.steps_per_rev as u64

@@ -12,7 +12,7 @@ use crate::model::phase::{
     HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
 };
 use crate::model::real::Lanes;
-use crate::model::rhs::{DIVERGE_UM, NY, dof};
+use crate::model::rhs::{DIVERGE_UM, NY, dof, rub_gap};
 use crate::model::{Coeffs, Phase, PhaseClock, Real};
 use crate::simulate::Precision;
 use rayon::prelude::*;
@@ -143,7 +143,6 @@ pub fn integrate_lanes<L: Lanes>(
     // x min, x max, y min, y max, r max of every lane.
     let mut extremes: [L; 5] = std::array::from_fn(|k| L::from_f64(OBS_INIT[k]));
     let lane_extremes = |e: &[L; 5], i: usize| e.map(|v| v.lane(i));
-    let rub_offset = rk4.coeffs.rub_offset;
     // Lanes still integrating (a failed lane stops recording; its arithmetic runs on).
     let mut running = vec![true; lanes];
     let w = NY / 2;
@@ -162,8 +161,7 @@ pub fn integrate_lanes<L: Lanes>(
                 *x_max = x_max.max(x);
                 *y_min = y_min.min(yd);
                 *y_max = y_max.max(yd);
-                let gx = x - y[dof::XC] + rub_offset[0];
-                let gy = yd - y[dof::YC] + rub_offset[1];
+                let (gx, gy) = rub_gap(&rk4.coeffs, &y);
                 let r = (gx * gx + gy * gy).sqrt();
                 *r_max = r_max.max(r);
                 for (i, obs) in observers.iter_mut().enumerate() {
