@@ -3,7 +3,8 @@
 use crate::simulate::Precision;
 use crate::sweep::open::{BackendChoice, BackendOptions, open};
 use crate::sweep::run::{
-    RunOptions, Shard, ShardOutcome, finish_single, merge, missing, prepare_dir, run_shard,
+    RunOptions, Shard, ShardOutcome, finish_single_run, inst_steps_per_s, merge, missing,
+    prepare_dir, run_shard,
 };
 use crate::sweep::spec::Plan;
 use anyhow::{Result, bail};
@@ -213,7 +214,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             (computed, seconds)
         }
     };
-    let rate = (computed * plan.integration.steps()) as f64 / seconds.max(1e-9);
+    let rate = inst_steps_per_s(&plan, computed, seconds);
     if shard.is_some() {
         eprintln!(
             "shard {}/{} done in {seconds:.2} s ({rate:.3e} instance-steps/s); `rotorsweep missing {dir}` lists the shards still to run, `rotorsweep merge {dir}` joins them",
@@ -223,15 +224,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let mut manifest = merge(&args.out)?;
-    manifest.timings.integrate_s = seconds;
-    manifest.timings.total_s = seconds + manifest.timings.write_s;
-    manifest.timings.inst_steps_per_s = rate;
-    crate::io::write_atomic(
-        &args.out.join(crate::results::MANIFEST),
-        serde_json::to_string_pretty(&manifest)?.as_bytes(),
-    )?;
-    finish_single(&args.out)?;
+    let manifest = finish_single_run(&args.out, &plan, Some((computed, seconds)))?;
     if plan.spec.outputs.plots {
         draw_plots(&args.out);
     }

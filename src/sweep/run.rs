@@ -402,6 +402,11 @@ pub fn missing(dir: &Path) -> Result<Vec<u64>> {
 /// a single process writes them. Refuses missing shards, foreign hashes and any grid index
 /// absent or repeated.
 pub fn merge(dir: &Path) -> Result<Manifest> {
+    merge_with(dir, |_| {})
+}
+
+/// [`merge`], with `edit` applied to the manifest before it is written.
+fn merge_with(dir: &Path, edit: impl FnOnce(&mut Manifest)) -> Result<Manifest> {
     let start = Instant::now();
     let sweep = read_sweep_file(dir)?;
     let plan = Plan::new(sweep.spec.clone()).context("the spec in sweep.json does not validate")?;
@@ -477,6 +482,7 @@ pub fn merge(dir: &Path) -> Result<Manifest> {
         diverged: counts[2],
     };
     manifest.timings.write_s = start.elapsed().as_secs_f64();
+    edit(&mut manifest);
     write_atomic(
         &dir.join(MANIFEST),
         serde_json::to_string_pretty(&manifest)?.as_bytes(),
@@ -504,20 +510,30 @@ pub fn run_sweep(
             ..RunOptions::default()
         },
     )?;
-    let mut manifest = merge(dir)?;
-    if let ShardOutcome::Done {
-        seconds, computed, ..
-    } = outcome
-    {
-        manifest.timings.integrate_s = seconds;
-        manifest.timings.total_s = seconds + manifest.timings.write_s;
-        manifest.timings.inst_steps_per_s =
-            (computed * plan.integration.steps()) as f64 / seconds.max(1e-9);
-        write_atomic(
-            &dir.join(MANIFEST),
-            serde_json::to_string_pretty(&manifest)?.as_bytes(),
-        )?;
-    }
+    let timing = match outcome {
+        ShardOutcome::Done {
+            seconds, computed, ..
+        } => Some((computed, seconds)),
+        _ => None,
+    };
+    finish_single_run(dir, plan, timing)
+}
+
+/// Instance-steps per second of `computed` instances of `plan` integrated in `seconds`.
+pub fn inst_steps_per_s(plan: &Plan, computed: u64, seconds: f64) -> f64 {
+    (computed * plan.integration.steps()) as f64 / seconds.max(1e-9)
+}
+
+/// Merges a single-process run, with its integration timing (instances computed, seconds)
+/// in the manifest, and removes the shard bookkeeping.
+pub fn finish_single_run(dir: &Path, plan: &Plan, timing: Option<(u64, f64)>) -> Result<Manifest> {
+    let manifest = merge_with(dir, |m| {
+        if let Some((computed, seconds)) = timing {
+            m.timings.integrate_s = seconds;
+            m.timings.total_s = seconds + m.timings.write_s;
+            m.timings.inst_steps_per_s = inst_steps_per_s(plan, computed, seconds);
+        }
+    })?;
     finish_single(dir)?;
     Ok(manifest)
 }
