@@ -25,6 +25,11 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     result
 }
 
+/// Writes `value` as pretty-printed JSON to `path` atomically ([`write_atomic`]).
+pub fn write_json_atomic(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    write_atomic(path, serde_json::to_string_pretty(value)?.as_bytes())
+}
+
 /// `DIR/.NAME.tmp-PID`: hidden, in the same directory so the rename is atomic.
 fn temporary_name(path: &Path) -> PathBuf {
     let name = path

@@ -3,7 +3,7 @@
 
 use crate::analysis::spectrum::order_lines;
 use crate::integrate::rkf45::Rkf45Options;
-use crate::io::write_atomic;
+use crate::io::{write_atomic, write_json_atomic};
 use crate::model::Params;
 use crate::plots::{Kind, plot_results, plot_simulation};
 use crate::results::Results;
@@ -691,10 +691,7 @@ pub fn run(out: &Path, quick: bool, backend: &mut dyn Backend) -> Result<Vec<Cla
         "seconds": seconds,
         "claims": claims,
     });
-    write_atomic(
-        &out.join("claims.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
-    )?;
+    write_json_atomic(&out.join("claims.json"), &json)?;
     let mut md = format!(
         "# The paper's claims against rotorsweep {}\n\nChen, Li & Wang, J. Eng. Gas Turbines Power 132 (2010) 022501, rerun with the presets of model.md ({} grids, backend {}, {:.1} s).\n\n{KNOWN_DIFFERENCES}\n| id | figure | the paper says | rotorsweep measured | verdict |\n|---|---|---|---|---|\n",
         env!("CARGO_PKG_VERSION"),

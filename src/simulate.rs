@@ -342,7 +342,7 @@ pub fn write_outputs(
     wall_s: f64,
     dir: &std::path::Path,
 ) -> anyhow::Result<()> {
-    use crate::io::{csv_columns, write_atomic};
+    use crate::io::{csv_columns, write_atomic, write_json_atomic};
     use serde_json::json;
     let summary = run.steady_summary();
     let s = &run.series;
@@ -425,9 +425,6 @@ pub fn write_outputs(
         "preset": preset,
         "params": p,
     });
-    write_atomic(
-        &dir.join("summary.json"),
-        serde_json::to_string_pretty(&report)?.as_bytes(),
-    )?;
+    write_json_atomic(&dir.join("summary.json"), &report)?;
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! `rotorsweep verify`: re-runs chosen instances of a finished sweep on the CPU reference.
 
-use crate::io::write_atomic;
+use crate::io::write_json_atomic;
 use crate::results::Results;
 use crate::verify::{TOLERANCES, check_instance, choose_instances};
 use anyhow::{Result, bail};
@@ -108,10 +108,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "passed": passed,
         "checks": checks,
     });
-    write_atomic(
-        &args.dir.join("verify.json"),
-        serde_json::to_string_pretty(&report)?.as_bytes(),
-    )?;
+    write_json_atomic(&args.dir.join("verify.json"), &report)?;
     if !passed {
         bail!(
             "{} of {} instances disagree with the CPU reference (see {})",

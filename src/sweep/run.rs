@@ -8,7 +8,7 @@
 
 use super::batch::{Backend, Batch, InstanceResult, InstanceSetup};
 use super::spec::{Plan, SweepSpec};
-use crate::io::write_atomic;
+use crate::io::{write_atomic, write_json_atomic};
 use crate::model::rhs::Balls;
 use crate::results::manifest::{Manifest, StatusCounts};
 use crate::results::shard::{ShardHeader, ShardReader, copy_records, encode_file, sweep_hash};
@@ -171,10 +171,7 @@ pub fn prepare_dir(
         }
         return Ok(old);
     }
-    write_atomic(
-        &dir.join(SWEEP_FILE),
-        serde_json::to_string_pretty(&file)?.as_bytes(),
-    )?;
+    write_json_atomic(&dir.join(SWEEP_FILE), &file)?;
     Ok(file)
 }
 
@@ -483,10 +480,7 @@ fn merge_with(dir: &Path, edit: impl FnOnce(&mut Manifest)) -> Result<Manifest> 
     };
     manifest.timings.write_s = start.elapsed().as_secs_f64();
     edit(&mut manifest);
-    write_atomic(
-        &dir.join(MANIFEST),
-        serde_json::to_string_pretty(&manifest)?.as_bytes(),
-    )?;
+    write_json_atomic(&dir.join(MANIFEST), &manifest)?;
     Ok(manifest)
 }
 
