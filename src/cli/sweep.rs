@@ -3,8 +3,8 @@
 use crate::simulate::Precision;
 use crate::sweep::open::{BackendChoice, BackendOptions, open};
 use crate::sweep::run::{
-    RunOptions, Shard, ShardOutcome, finish_single_run, inst_steps_per_s, merge, missing,
-    prepare_dir, run_shard,
+    RunOptions, Shard, ShardOutcome, array_list, finish_single_run, inst_steps_per_s, merge,
+    missing, prepare_dir, run_shard,
 };
 use crate::sweep::spec::Plan;
 use anyhow::{Result, bail};
@@ -267,14 +267,7 @@ pub struct MissingArgs {
 pub fn missing_command(args: MissingArgs) -> Result<()> {
     let absent = missing(&args.dir)?;
     if !absent.is_empty() {
-        println!(
-            "{}",
-            absent
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(",")
-        );
+        println!("{}", array_list(&absent));
     }
     Ok(())
 }

@@ -57,7 +57,7 @@ impl Results {
         })?;
         let manifest: Manifest = serde_json::from_str(&text)
             .with_context(|| format!("{} is not a rotorsweep manifest", manifest_path.display()))?;
-        let plan = Plan::new(manifest.spec.clone()).with_context(|| {
+        let plan = Plan::reopen(manifest.spec.clone()).with_context(|| {
             format!("the spec in {} does not validate", manifest_path.display())
         })?;
         if plan.count != manifest.instance_count {

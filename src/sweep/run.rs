@@ -380,19 +380,23 @@ fn join_parts(
 
 /// The shard indices whose shard file is absent (the files are the truth).
 pub fn missing(dir: &Path) -> Result<Vec<u64>> {
-    let sweep = read_sweep_file(dir)?;
-    Ok((0..sweep.shards)
-        .filter(|&i| {
-            !dir.join(
-                Shard {
-                    index: i,
-                    count: sweep.shards,
-                }
-                .file_name(),
-            )
-            .is_file()
-        })
-        .collect())
+    Ok(absent_shards(dir, read_sweep_file(dir)?.shards))
+}
+
+/// Shard indices as a comma list, the form `sbatch --array=` takes.
+pub fn array_list(indices: &[u64]) -> String {
+    indices
+        .iter()
+        .map(u64::to_string)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The indices among `count` shards whose shard file is not in `dir`.
+fn absent_shards(dir: &Path, count: u64) -> Vec<u64> {
+    (0..count)
+        .filter(|&index| !dir.join(Shard { index, count }.file_name()).is_file())
+        .collect()
 }
 
 /// Merges every shard of `dir` into instances.csv, the arrays and manifest.json, exactly as
@@ -406,23 +410,15 @@ pub fn merge(dir: &Path) -> Result<Manifest> {
 fn merge_with(dir: &Path, edit: impl FnOnce(&mut Manifest)) -> Result<Manifest> {
     let start = Instant::now();
     let sweep = read_sweep_file(dir)?;
-    let plan = Plan::new(sweep.spec.clone()).context("the spec in sweep.json does not validate")?;
-    let absent = missing(dir)?;
+    let plan =
+        Plan::reopen(sweep.spec.clone()).context("the spec in sweep.json does not validate")?;
+    let absent = absent_shards(dir, sweep.shards);
     if !absent.is_empty() {
+        let list = array_list(&absent);
         bail!(
-            "cannot merge {}: shards {} of {} are missing (resubmit them: sbatch --array={} …)",
+            "cannot merge {}: shards {list} of {} are missing (resubmit them: sbatch --array={list} …)",
             dir.display(),
-            absent
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(","),
             sweep.shards,
-            absent
-                .iter()
-                .map(u64::to_string)
-                .collect::<Vec<_>>()
-                .join(",")
         );
     }
     let mut readers = Vec::new();

@@ -138,6 +138,15 @@ impl Plan {
     /// Validates a spec: parameters, axes, integration; refuses a step above the RK4
     /// stability limit of the modal analysis. Nothing runs before this passes.
     pub fn new(spec: SweepSpec) -> Result<Plan> {
+        let plan = Plan::reopen(spec)?;
+        plan.check_stability()?;
+        Ok(plan)
+    }
+
+    /// The plan of a sweep that has run (its spec read back from the results): the same
+    /// validation as [`Plan::new`] without the stability check, which passed before it ran
+    /// and costs an eigen-analysis per structure.
+    pub fn reopen(spec: SweepSpec) -> Result<Plan> {
         let mut base = Params::preset(&spec.preset)?;
         base.apply_table(&spec.params).context("in [params]")?;
         base.validate().context("in [params]")?;
@@ -190,16 +199,14 @@ impl Plan {
             series_per_rev,
             lyapunov: o.lyapunov,
         };
-        let plan = Plan {
-            spec: spec.clone(),
+        Ok(Plan {
+            spec,
             base,
             axes,
             integration,
             count,
             statics: Default::default(),
-        };
-        plan.check_stability()?;
-        Ok(plan)
+        })
     }
 
     /// Axis indices of grid index `g` (C order: the last axis varies fastest).
