@@ -1,6 +1,7 @@
 //! `rotorsweep paper`: the paper's studies rerun with the model's presets, their figures, and
 //! a table of the paper's claims against what this model gives (`claims.md`, `claims.json`).
 
+use crate::analysis::classify;
 use crate::analysis::spectrum::order_lines;
 use crate::integrate::rkf45::Rkf45Options;
 use crate::io::{write_atomic, write_json_atomic};
@@ -199,14 +200,7 @@ fn figs_3_4(out: &Path, d: &Density, claims: &mut Vec<Claim>) -> Result<()> {
         verdict: Verdict::from(has(2.0) && has(3.0)),
         values: serde_json::json!({"peaks_x": s.peaks_x}),
     });
-    let clusters = crate::analysis::classify::poincare_clusters(
-        &run.poincare
-            .iter()
-            .map(|q| [q[0], q[1]])
-            .collect::<Vec<_>>(),
-        0.01 * s.p2p_x_um,
-        64,
-    );
+    let clusters = classify::cluster_count(&classify::positions(&run.poincare), s.p2p_x_um);
     claims.push(Claim {
         id: "fig3-periodic".into(),
         figure: "Figs. 3/4".into(),

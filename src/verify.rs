@@ -1,7 +1,7 @@
 //! Cross-checking a finished sweep against the CPU: the adaptive RKF45 f64 reference and the
 //! fixed-step RK4 f64 twin, on chosen instances (the `verify` command).
 
-use crate::analysis::classify::repeats_with_period;
+use crate::analysis::classify::{positions, repeats_with_period};
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
 use crate::model::rhs::{NQ, NY, dof, rub_gap};
 use crate::results::Results;
@@ -256,12 +256,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         );
         return Ok(check);
     }
-    let stored: Vec<[f64; 2]> = results
-        .poincare_of(row)
-        .iter()
-        .map(|q| [q[0], q[1]])
-        .collect();
-    let refpts: Vec<[f64; 2]> = reference.poincare.iter().map(|q| [q[0], q[1]]).collect();
+    let stored = positions(&results.poincare_of(row));
+    let refpts = positions(&reference.poincare);
     let scale = p2p_ref.max(p2p_y_ref).max(t.abs_um);
     check.regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
         Some(n) => Regime::Periodic(n),

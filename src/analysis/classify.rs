@@ -79,6 +79,21 @@ impl Class {
     }
 }
 
+/// The cluster tolerance of a response with disk x peak-to-peak `p2p_x` (µm).
+fn cluster_tolerance(p2p_x: f64) -> f64 {
+    CLUSTER_TOLERANCE * p2p_x.max(1e-9)
+}
+
+/// Poincaré clusters of `points` at the classifier's tolerance and cap.
+pub fn cluster_count(points: &[[f64; 2]], p2p_x: f64) -> usize {
+    poincare_clusters(points, cluster_tolerance(p2p_x), CLUSTER_CAP)
+}
+
+/// The disk (x, y) of Poincaré points (x, y, ẋ, ẏ).
+pub fn positions(poincare: &[[f64; 4]]) -> Vec<[f64; 2]> {
+    poincare.iter().map(|q| [q[0], q[1]]).collect()
+}
+
 /// Classifies a response from its Poincaré points (x, y in µm), its x peak-to-peak and its
 /// largest Lyapunov exponent per revolution, if computed and finite (model.md §6.2): λ decides chaos, because a
 /// cluster count cannot separate chaos from the ball-passage torus; a periodic orbit has n
@@ -92,7 +107,7 @@ pub fn classify(
     if failed || points.is_empty() {
         return (0, Class::Diverged);
     }
-    let tol = CLUSTER_TOLERANCE * p2p_x.max(1e-9);
+    let tol = cluster_tolerance(p2p_x);
     let clusters = poincare_clusters(points, tol, CLUSTER_CAP);
     let class = match lambda {
         Some(l) if l > LAMBDA_CHAOS => Class::Chaotic,

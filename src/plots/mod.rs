@@ -547,7 +547,7 @@ fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
         sample_dt: dt,
         rotation_hz: speed / TAU,
         ball_pass_order: p.ball_pass_order(),
-        poincare: r.poincare_of(index).iter().map(|q| [q[0], q[1]]).collect(),
+        poincare: crate::analysis::classify::positions(&r.poincare_of(index)),
     };
     instance_figure(&data, &dir.join(format!("instance_{index}")))
 }

@@ -186,7 +186,7 @@ impl<'a> ResultsWriter<'a> {
             } else {
                 String::new()
             });
-            let points: Vec<[f64; 2]> = r.poincare.iter().map(|q| [q[0], q[1]]).collect();
+            let points = crate::analysis::classify::positions(&r.poincare);
             let (clusters, class) = classify(
                 !ok,
                 &points,
