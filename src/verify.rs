@@ -97,21 +97,7 @@ pub fn reference_instance(
     let n = integ.steps_per_rev as usize;
     let total = integ.total_revs() as usize;
     let outputs: Vec<f64> = (0..=total * n).map(|k| TAU * k as f64 / n as f64).collect();
-    let mut r = InstanceResult {
-        status: Status::Ok,
-        fail_rev: 0,
-        fail_step: 0,
-        x_min: f64::INFINITY,
-        x_max: f64::NEG_INFINITY,
-        y_min: f64::INFINITY,
-        y_max: f64::NEG_INFINITY,
-        r_max: 0.0,
-        force_max: 0.0,
-        contact_steps: 0,
-        poincare: Vec::new(),
-        series: Vec::new(),
-        lyap_growth: Vec::new(),
-    };
+    let mut r = InstanceResult::start(integ);
     let every = integ.series_every() as usize;
     let transient = integ.transient_revs as usize;
     let mut y = [0.0; NY];

@@ -155,6 +155,27 @@ pub struct InstanceResult {
 }
 
 impl InstanceResult {
+    /// A result before any step: status ok, the accumulators at [`OBS_INIT`], room for the
+    /// arrays of `integration`.
+    pub fn start(integration: &Integration) -> Self {
+        let [x_min, x_max, y_min, y_max, r_max, force_max] = OBS_INIT;
+        InstanceResult {
+            status: Status::Ok,
+            fail_rev: 0,
+            fail_step: 0,
+            x_min,
+            x_max,
+            y_min,
+            y_max,
+            r_max,
+            force_max,
+            contact_steps: 0,
+            poincare: Vec::with_capacity(integration.sampled_revs as usize),
+            series: Vec::with_capacity(integration.series_len()),
+            lyap_growth: Vec::with_capacity(integration.growth_len()),
+        }
+    }
+
     /// The largest Lyapunov exponent per revolution, mean of ln(d/d0) (NaN when not
     /// computed or not finite).
     pub fn lyapunov_per_rev(&self) -> f64 {

@@ -275,21 +275,7 @@ impl<T: Real + Into<f64>> Observer<T> {
             kr: T::from_f64(setup.coeffs.kr),
             series_every: integration.series_every(),
             frozen: None,
-            result: InstanceResult {
-                status: Status::Ok,
-                fail_rev: 0,
-                fail_step: 0,
-                x_min: 0.0,
-                x_max: 0.0,
-                y_min: 0.0,
-                y_max: 0.0,
-                r_max: 0.0,
-                force_max: 0.0,
-                contact_steps: 0,
-                poincare: Vec::with_capacity(integration.sampled_revs as usize),
-                series: Vec::with_capacity(integration.series_len()),
-                lyap_growth: Vec::new(),
-            },
+            result: InstanceResult::start(integration),
         }
     }
 
