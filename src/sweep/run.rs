@@ -282,17 +282,7 @@ pub fn run_shard(
                         dir.display()
                     )
                 })?;
-            let header = ShardHeader {
-                hash: hash.clone(),
-                program_version: env!("CARGO_PKG_VERSION").into(),
-                shard: shard.index,
-                shards: shard.count,
-                first: k0,
-                count: k1 - k0,
-                integration: plan.integration,
-                precision: info.precision,
-                backend: info.clone(),
-            };
+            let header = shard_header(&hash, shard, k0..k1, plan.integration, &info);
             let records: Vec<(u64, &InstanceResult)> =
                 indices.iter().copied().zip(&results).collect();
             write_atomic(
@@ -320,6 +310,27 @@ pub fn run_shard(
         resumed,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The header of the records at `positions` of `shard`'s index list.
+fn shard_header(
+    hash: &str,
+    shard: Shard,
+    positions: std::ops::Range<u64>,
+    integration: super::Integration,
+    info: &super::BackendInfo,
+) -> ShardHeader {
+    ShardHeader {
+        hash: hash.into(),
+        program_version: env!("CARGO_PKG_VERSION").into(),
+        shard: shard.index,
+        shards: shard.count,
+        first: positions.start,
+        count: positions.end - positions.start,
+        integration,
+        precision: info.precision,
+        backend: info.clone(),
+    }
 }
 
 /// Joins the parts of a shard, in order, into its shard file (temporary name, fsync, rename).
@@ -351,17 +362,7 @@ fn join_parts(
             shard.count
         );
     }
-    let header = ShardHeader {
-        hash: hash.into(),
-        program_version: env!("CARGO_PKG_VERSION").into(),
-        shard: shard.index,
-        shards: shard.count,
-        first: 0,
-        count: total,
-        integration,
-        precision: info.precision,
-        backend: info.clone(),
-    };
+    let header = shard_header(hash, shard, 0..total, integration, info);
     let tmp = shard_path.with_extension("bin.partial");
     {
         let mut out = std::io::BufWriter::new(
