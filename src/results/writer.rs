@@ -71,6 +71,10 @@ pub struct ResultsWriter<'a> {
     csv: BufWriter<File>,
     poincare: NpyOut,
     series: Option<NpyOut>,
+    /// The keys of the parameter axes other than kt and kr, in column order.
+    extra_keys: Vec<String>,
+    /// The orders of the amplitude columns ([`spectral_orders`]).
+    orders: Vec<f64>,
     next: u64,
     pub status_counts: [u64; 3],
 }
@@ -131,12 +135,22 @@ impl<'a> ResultsWriter<'a> {
         } else {
             None
         };
+        let extra_keys = plan
+            .extra_param_axes()
+            .iter()
+            .map(|axis| match &axis.kind {
+                crate::sweep::spec::AxisKind::Param(key) => key.clone(),
+                _ => unreachable!("parameter axes only"),
+            })
+            .collect();
         Ok(ResultsWriter {
             plan,
             dir: dir.to_path_buf(),
             csv,
             poincare,
             series,
+            extra_keys,
+            orders: spectral_orders(plan).iter().map(|o| o.1).collect(),
             next: 0,
             status_counts: [0; 3],
         })
@@ -146,23 +160,19 @@ impl<'a> ResultsWriter<'a> {
     pub fn write(&mut self, first: u64, results: &[InstanceResult]) -> Result<()> {
         assert_eq!(first, self.next, "results are written in grid order");
         let integ = self.plan.integration;
+        let sampled_steps = integ.sampled_revs as f64 * integ.steps_per_rev as f64;
         for (k, r) in results.iter().enumerate() {
             let g = first + k as u64;
             let (p, speed) = self.plan.instance(g);
             let ok = r.status == Status::Ok;
             let observed = |v: f64| if ok { v } else { f64::NAN };
-            let steps = integ.sampled_revs as f64 * integ.steps_per_rev as f64;
             let mut row = vec![
                 g.to_string(),
                 format_number(speed),
                 format_number(p.kt_rh),
                 format_number(p.kr),
             ];
-            for axis in self.plan.extra_param_axes() {
-                let key = match &axis.kind {
-                    crate::sweep::spec::AxisKind::Param(k) => k,
-                    _ => unreachable!("parameter axes only"),
-                };
+            for key in &self.extra_keys {
                 row.push(format_number(p.get_f64(key).expect("validated key")));
             }
             row.push(r.status.name().to_string());
@@ -170,7 +180,7 @@ impl<'a> ResultsWriter<'a> {
                 r.x_max - r.x_min,
                 r.y_max - r.y_min,
                 r.r_max,
-                r.contact_steps as f64 / steps,
+                r.contact_steps as f64 / sampled_steps,
                 r.force_max,
             ] {
                 row.push(format_number(observed(v)));
@@ -197,9 +207,13 @@ impl<'a> ResultsWriter<'a> {
             row.push(class.name());
             if integ.series_per_rev > 0 {
                 let x: Vec<f64> = r.series.iter().map(|s| s[0]).collect();
-                let orders: Vec<f64> = spectral_orders(self.plan).iter().map(|o| o.1).collect();
                 let lines = if ok && x.len() >= 8 {
-                    Some(order_lines(&x, integ.series_per_rev, &orders, LISTED_LINES))
+                    Some(order_lines(
+                        &x,
+                        integ.series_per_rev,
+                        &self.orders,
+                        LISTED_LINES,
+                    ))
                 } else {
                     None
                 };
@@ -208,7 +222,7 @@ impl<'a> ResultsWriter<'a> {
                     row.push(line.map_or(String::new(), |l| format_number(l.0)));
                     row.push(line.map_or(String::new(), |l| format_number(l.1)));
                 }
-                for k in 0..orders.len() {
+                for k in 0..self.orders.len() {
                     row.push(
                         lines
                             .as_ref()
@@ -250,7 +264,6 @@ impl<'a> ResultsWriter<'a> {
         let dir = self.dir.clone();
         let mut csv = self.csv;
         csv.flush()?;
-        csv.get_ref().sync_all()?;
         drop(csv);
         self.poincare.finish()?;
         let has_series = self.series.is_some();
@@ -261,6 +274,7 @@ impl<'a> ResultsWriter<'a> {
         if has_series {
             names.push(SERIES);
         }
+        // Each file is fsynced once, here, before it takes its final name.
         for name in names {
             let tmp = partial(&dir, name);
             File::open(&tmp)?.sync_all()?;
