@@ -1,6 +1,6 @@
 //! One run at one speed: integrate, sample, and summarise (the `simulate` command).
 
-use crate::analysis::{Peak, amplitude_spectrum, peak_to_peak};
+use crate::analysis::{Peak, Spectrum, amplitude_spectrum, peak_to_peak};
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStats, SolveStatus};
 use crate::integrate::{RK4, Rk4};
 use crate::model::rhs::{DIVERGE_UM, dof, rub_centre_for, rub_gap};
@@ -302,6 +302,18 @@ impl Run {
 
     /// Amplitudes, spectra and rub statistics over the steady window.
     pub fn steady_summary(&self) -> SteadySummary {
+        self.summary_with(&self.steady_spectra())
+    }
+
+    /// Amplitude spectra of disk x and y over the steady window.
+    pub fn steady_spectra(&self) -> [Spectrum; 2] {
+        let from = self.steady_start();
+        let s = &self.series;
+        [&s.x_um, &s.y_um].map(|v| amplitude_spectrum(&v[from.min(v.len())..], self.sample_dt))
+    }
+
+    /// [`Run::steady_summary`] with the window's spectra already computed.
+    fn summary_with(&self, [spectrum_x, spectrum_y]: &[Spectrum; 2]) -> SteadySummary {
         let s = &self.series;
         let from = self.steady_start();
         let window = |v: &Vec<f64>| v[from.min(v.len())..].to_vec();
@@ -312,8 +324,6 @@ impl Run {
             window(&s.rub_force_n),
         );
         let rotation_hz = self.config.speed / TAU;
-        let spectrum_x = amplitude_spectrum(&x, self.sample_dt);
-        let spectrum_y = amplitude_spectrum(&y, self.sample_dt);
         let in_contact = force.iter().filter(|&&f| f > 0.0).count();
         SteadySummary {
             p2p_x_um: peak_to_peak(&x),
@@ -334,17 +344,18 @@ impl Run {
 }
 
 /// Writes a run's files into `dir` (which exists): series.csv, spectrum.csv, poincare.csv,
-/// summary.json, each atomically.
+/// summary.json, each atomically; returns the steady summary it wrote.
 pub fn write_outputs(
     run: &Run,
     p: &Params,
     preset: &str,
     wall_s: f64,
     dir: &std::path::Path,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<SteadySummary> {
     use crate::io::{csv_columns, write_atomic, write_json_atomic};
     use serde_json::json;
-    let summary = run.steady_summary();
+    let spectra = run.steady_spectra();
+    let summary = run.summary_with(&spectra);
     let s = &run.series;
     write_atomic(
         &dir.join("series.csv"),
@@ -370,9 +381,7 @@ pub fn write_outputs(
         )
         .as_bytes(),
     )?;
-    let from = run.steady_start();
-    let sx = amplitude_spectrum(&s.x_um[from..], run.sample_dt);
-    let sy = amplitude_spectrum(&s.y_um[from..], run.sample_dt);
+    let [sx, sy] = &spectra;
     let speed = run.config.speed;
     let rotation_hz = speed / TAU;
     let freq: Vec<f64> = (0..sx.amplitude.len())
@@ -426,5 +435,5 @@ pub fn write_outputs(
         "params": p,
     });
     write_json_atomic(&dir.join("summary.json"), &report)?;
-    Ok(())
+    Ok(summary)
 }

@@ -141,10 +141,8 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let run = simulate(&p, &config)?;
     let elapsed = start.elapsed().as_secs_f64();
-    let summary = run.steady_summary();
-
     create_output_dir(&args.out)?;
-    write_outputs(&run, &p, &args.model.preset, elapsed, &args.out)?;
+    let summary = write_outputs(&run, &p, &args.model.preset, elapsed, &args.out)?;
     println!(
         "{} at {speed:.3} rad/s ({:.1} rpm), {t_end} s in {elapsed:.2} s: status {:?}",
         match config.method {
