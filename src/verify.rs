@@ -9,7 +9,7 @@ use crate::simulate::Precision;
 use crate::sweep::batch::lyapunov_d0_um;
 use crate::sweep::cpu::integrate_instance;
 use crate::sweep::{InstanceResult, InstanceSetup, Integration, Status};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use std::f64::consts::TAU;
@@ -207,11 +207,10 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let twin = integrate_instance::<f64>(&setup, &integ, lyapunov_d0_um(Precision::F64));
     let row = g as usize;
     let status_col = results.column("status")?;
-    let stored_status = match results.rows[row][status_col].as_str() {
-        "ok" => Status::Ok,
-        "diverged" => Status::Diverged,
-        _ => Status::Nonfinite,
-    };
+    let status_text = &results.rows[row][status_col];
+    let stored_status = Status::parse(status_text).with_context(|| {
+        format!("instances.csv, index {g}: status {status_text:?} is not ok, nonfinite or diverged")
+    })?;
     let p2p_stored = results.value(row, results.column("p2p_x_um")?);
     let p2p_y_stored = results.value(row, results.column("p2p_y_um")?);
     let p2p_ref = reference.x_max - reference.x_min;

@@ -83,6 +83,12 @@ fn hostile_inputs_are_refused_cleanly() {
     let truncated_csv = damaged("trunc-csv", "instances.csv", &|b| b[..b.len() / 2].to_vec());
     let truncated_npy = damaged("trunc-npy", "poincare.npy", &|b| b[..b.len() - 64].to_vec());
     let garbage_manifest = damaged("bad-manifest", "manifest.json", &|_| b"{ not json".to_vec());
+    let bad_status = damaged("bad-status", "instances.csv", &|b| {
+        String::from_utf8(b)
+            .unwrap()
+            .replace(",ok,", ",okay,")
+            .into_bytes()
+    });
     let foreign = d.join("foreign");
     fs::create_dir_all(&foreign).unwrap();
     fs::write(foreign.join("notes.txt"), "hello").unwrap();
@@ -345,6 +351,12 @@ fn hostile_inputs_are_refused_cleanly() {
             args: vec!["verify".into(), path_str(&garbage_manifest).into()],
             needle: "not a rotorsweep manifest",
             untouched: Some(garbage_manifest.join("verify.json")),
+        },
+        Case {
+            name: "verify-bad-status",
+            args: vec!["verify".into(), path_str(&bad_status).into()],
+            needle: "status \"okay\"",
+            untouched: Some(bad_status.join("verify.json")),
         },
         Case {
             name: "verify-zero-samples",

@@ -126,6 +126,12 @@ impl Status {
             Status::Diverged => "diverged",
         }
     }
+    /// The status that [`Status::name`] calls `name`.
+    pub fn parse(name: &str) -> Option<Status> {
+        [Status::Ok, Status::Nonfinite, Status::Diverged]
+            .into_iter()
+            .find(|s| s.name() == name)
+    }
 }
 
 /// Reduced observables of one instance over its sampled revolutions (scaled units: µm
