@@ -106,6 +106,15 @@ impl<'a> Grid<'a> {
             .collect::<Vec<_>>()
             .join(", ")
     }
+    /// `title`, with the fixed axes' values in parentheses when there are any.
+    fn titled(&self, title: &str, coords: &[usize], free: &[usize]) -> String {
+        let label = self.label(coords, free);
+        if label.is_empty() {
+            title.to_string()
+        } else {
+            format!("{title} ({label})")
+        }
+    }
     fn slug(&self, coords: &[usize], free: &[usize]) -> String {
         // No dots: the slug ends a file stem (a dot would start the extension).
         let l = self
@@ -228,16 +237,8 @@ fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 Some((speed.si(i), orders, amps))
             })
             .collect();
-        let label = g.label(c, &[sp]);
         let figure = Cascade {
-            title: format!(
-                "Cascade of the disk x response{}",
-                if label.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({label})")
-                }
-            ),
+            title: g.titled("Cascade of the disk x response", c, &[sp]),
             spectra,
             max_order: MAX_ORDER,
             markers: order_markers(g.r.plan.base.ball_pass_order()),
@@ -262,13 +263,8 @@ fn bifurcation(g: &Grid, dir: &Path, axis: usize) -> Result<Vec<PathBuf>> {
                 points.push((a.values[i], q[0]));
             }
         }
-        let label = g.label(c, &[axis]);
         let panel = [Panel {
-            title: if label.is_empty() {
-                String::new()
-            } else {
-                label
-            },
+            title: g.label(c, &[axis]),
             x_label: format!("{} [{}]", a.name, unit_of(&a.name)),
             y_label: "Poincaré x of the disk [µm]".into(),
             curves: vec![Curve {
@@ -344,16 +340,8 @@ fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 lambda.push(g.r.value(k, cl));
             }
         }
-        let label = g.label(c, &free);
         let figure = Map {
-            title: format!(
-                "Chaos map{}",
-                if label.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({label})")
-                }
-            ),
+            title: g.titled("Chaos map", c, &free),
             x_label: x_label.clone(),
             y_label: y_label.clone(),
             x: x.clone(),
