@@ -3,7 +3,9 @@
 //!
 //! One line per backend: `throughput backend=<gpu-vulkan|gpu-gl|cpu> precision=<f32|f64>
 //! instances=<n> steps=<s> inst_steps_per_s=<x>`. `ROTORSWEEP_BENCH_INSTANCES` sets the
-//! instance count (default 4096; a large GPU wants 10^5 or more).
+//! instance count (default 4096; a large GPU wants 10^5 or more);
+//! `ROTORSWEEP_BENCH_TRANSIENT_REVS` and `ROTORSWEEP_BENCH_SAMPLED_REVS` the revolutions
+//! (default 4 + 4, at 256 steps per revolution).
 
 use rotorsweep::gpu::GpuBackend;
 use rotorsweep::gpu::context::{GpuContext, parse_backends};
@@ -73,10 +75,16 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(4096);
+    let revs = |name: &str, default: u32| -> u32 {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
     let integration = Integration {
         steps_per_rev: 256,
-        transient_revs: 4,
-        sampled_revs: 4,
+        transient_revs: revs("ROTORSWEEP_BENCH_TRANSIENT_REVS", 4),
+        sampled_revs: revs("ROTORSWEEP_BENCH_SAMPLED_REVS", 4),
         series_per_rev: 0,
         lyapunov: false,
     };
