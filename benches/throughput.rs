@@ -70,21 +70,20 @@ fn measure(name: &str, precision: Precision, backend: &mut dyn Backend, batch: &
     );
 }
 
-fn main() {
-    let count: usize = std::env::var("ROTORSWEEP_BENCH_INSTANCES")
+/// The value of environment variable `name`, or `default` when unset or unparsable.
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(4096);
-    let revs = |name: &str, default: u32| -> u32 {
-        std::env::var(name)
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(default)
-    };
+        .unwrap_or(default)
+}
+
+fn main() {
+    let count: usize = env_or("ROTORSWEEP_BENCH_INSTANCES", 4096);
     let integration = Integration {
         steps_per_rev: 256,
-        transient_revs: revs("ROTORSWEEP_BENCH_TRANSIENT_REVS", 4),
-        sampled_revs: revs("ROTORSWEEP_BENCH_SAMPLED_REVS", 4),
+        transient_revs: env_or("ROTORSWEEP_BENCH_TRANSIENT_REVS", 4),
+        sampled_revs: env_or("ROTORSWEEP_BENCH_SAMPLED_REVS", 4),
         series_per_rev: 0,
         lyapunov: false,
     };
