@@ -6,9 +6,10 @@
 
 use rotorsweep::integrate::Rk4;
 use rotorsweep::integrate::rkf45::Rkf45Options;
+use rotorsweep::model::deviation_coeffs;
 use rotorsweep::model::rhs::rhs;
 use rotorsweep::model::{NY, Params, PhaseClock, Real, static_equilibrium};
-use rotorsweep::simulate::{Method, RunConfig, deviation_coeffs, simulate};
+use rotorsweep::simulate::{Method, RunConfig, simulate};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 

@@ -66,6 +66,8 @@ override STEP_H: real = 0.02454369260617026;
 override ROTOR_HALF_COS: real = 0.9999247018391445;
 override ROTOR_HALF_SIN: real = 0.012271538285719925;
 override DIVERGE_BOUND: real = 1000.0;
+// Beyond this a deviation counts as non-finite (DIVERGE_BOUND · vocab.rs NONFINITE_FACTOR).
+override NONFINITE_BOUND: real = 1e33;
 // Largest Lyapunov exponent by Benettin's method (model.md §6.2): a twin perturbed by
 // LYAP_D0 [µm] in the disk x, renormalised to that distance once per revolution.
 override LYAPUNOV: bool = false;

@@ -62,8 +62,9 @@ fn bearing_forces(ph: Phase, d: vec4<real>) -> vec4<real> {
     let xl = d.z * cc + d.w * sc;
     let yl = d.w * cc - d.z * sc;
     var g = vec4<real>(real(0.0));
-    // Ball directions e_j by rotating e_0 = (1, 0) by the pitch: no table loads (on software
-    // adapters each load of a table entry is an 8-lane gather).
+    // Ball directions e_j by rotating e_0 = (1, 0) by the pitch (rhs.rs `Balls`, the same
+    // rotation on the CPU): no table loads (on software adapters each load of a table entry
+    // is an 8-lane gather).
     var ec = real(1.0);
     var es = real(0.0);
     let pc = BALL_PITCH_COS;

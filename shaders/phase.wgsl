@@ -39,9 +39,10 @@ fn sincos_quadrant(quadrant: u32, r: real) -> vec2<real> {
     }
 }
 
-// count · increment in 32-bit fixed point (FixedIncrement::times), count < 2^16.
+// count · increment in 32-bit fixed point (FixedIncrement::times), exact for every u32
+// count: the low part split at 2^16 so that no product overflows.
 fn fixed_times(high: u32, low16: u32, count: u32) -> u32 {
-    return count * high + ((count * low16) >> 16u);
+    return count * high + (count >> 16u) * low16 + (((count & 0xffffu) * low16) >> 16u);
 }
 
 // (cos, sin) of the cage angle at half step `half` of revolution `rev`, from the fixed-point

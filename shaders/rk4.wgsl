@@ -1,5 +1,16 @@
 // Fixed-step RK4 with on-device observables: the twin of src/integrate/rk4.rs and
-// src/sweep/cpu.rs. One instance per invocation.
+// src/sweep/cpu.rs (`integrate_lanes`), with the observables of src/analysis/observe.rs and
+// the divergence rule of src/vocab.rs. One instance per invocation.
+//
+// Where the kernel and its CPU twin differ, and why:
+// * The CPU reads the rotor angle of every stage from its table and rotates it; so does the
+//   kernel. Both rotate the cage angle from its integer value at the step start.
+// * The kernel keeps each body's (x, y) in a vec2 (software adapters gather run-time-indexed
+//   private arrays slowly); the CPU indexes an array. The operations and their order are
+//   the same; adapters may fuse a multiply and an add (the CPU never does), a difference of
+//   rounding only (≈ 1e-6 of p2p in f32, tests/gpu.rs).
+// * NaN detection: max() drops NaN on some adapters, so the kernel tests a sum of the
+//   positions where the CPU tests each value (the same verdict).
 
 // RK4 as a subdiagonal tableau, low-storage (tableau.rs `low_storage_step`):
 // y_i = y + h a_{i,i−1} k_{i−1}; y_new = y + h Σ b_i k_i.
@@ -30,17 +41,18 @@ fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     return axpy(b0, k, acc);
 }
 
-// 0 while every deviation is finite and within the bound; else 1 (non-finite) or 2.
-// NaN is caught through a sum (max() drops NaN on some adapters).
+// 0 while every deviation is finite and within the bound; else 1 (non-finite) or 2: the
+// divergence rule of src/vocab.rs `failure` (bound DIVERGE_UM, non-finite beyond
+// NONFINITE_FACTOR · bound), on the 16 positions at each revolution's end. NaN is caught
+// through a sum (max() drops NaN on some adapters).
 fn failure(s: State) -> u32 {
     let m = max(max(max(abs(s.disk), abs(s.rot_r)), max(abs(s.rot_l), abs(s.outer_r))),
         max(max(abs(s.outer_l), abs(s.house_r)), max(abs(s.house_l), abs(s.stator))));
     let t = s.disk + s.rot_r + s.rot_l + s.outer_r + s.outer_l + s.house_r + s.house_l + s.stator;
-    let bound = DIVERGE_BOUND;
-    if (t.x != t.x || t.y != t.y || !(m.x <= bound * real(1e30) && m.y <= bound * real(1e30))) {
+    if (t.x != t.x || t.y != t.y || !(m.x <= NONFINITE_BOUND && m.y <= NONFINITE_BOUND)) {
         return 1u;
     }
-    if (m.x > bound || m.y > bound) {
+    if (m.x > DIVERGE_BOUND || m.y > DIVERGE_BOUND) {
         return 2u;
     }
     return 0u;
@@ -153,12 +165,13 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 if (LYAPUNOV) {
                     z = rk4_step(z, rev, st);
                 }
+                // observe.rs: rub_distance, Extremes::record, RubContact::record.
+                let gap = y.disk - y.stator + vec2<real>(C.rub_offset[0], C.rub_offset[1]);
+                let r = sqrt(gap.x * gap.x + gap.y * gap.y);
                 x_min = min(x_min, y.disk.x);
                 x_max = max(x_max, y.disk.x);
                 y_min = min(y_min, y.disk.y);
                 y_max = max(y_max, y.disk.y);
-                let gap = y.disk - y.stator + vec2<real>(C.rub_offset[0], C.rub_offset[1]);
-                let r = sqrt(gap.x * gap.x + gap.y * gap.y);
                 r_max = max(r_max, r);
                 if (r > C.delta && C.kr > real(0.0)) {
                     contact += 1u;

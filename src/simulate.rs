@@ -1,22 +1,19 @@
 //! One run at one speed: integrate, sample, and summarise (the `simulate` command).
 
-use crate::analysis::{Peak, Spectrum, amplitude_spectrum, peak_to_peak};
+use crate::analysis::observe::{Extremes, RubContact, rub_distance, rub_normal_force};
+use crate::analysis::{Peak, Spectrum, amplitude_spectrum};
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStats, SolveStatus};
 use crate::integrate::{RK4, Rk4};
-use crate::model::rhs::{DIVERGE_UM, dof, rub_centre_for, rub_gap};
+use crate::model::phase::{MAX_REVOLUTIONS, MAX_STEPS_PER_REV};
+use crate::model::rhs::dof;
 use crate::model::{
-    Coeffs, Equilibrium, NQ, NY, Params, PhaseClock, Real, Scaling, static_equilibrium,
+    Coeffs, Equilibrium, NQ, NY, Params, PhaseClock, Real, deviation_coeffs, static_equilibrium,
 };
+use crate::vocab::{DIVERGE_UM, Precision, failure};
+use anyhow::bail;
 use serde::Serialize;
 use std::f64::consts::TAU;
-
-/// Floating-point precision of a fixed-step run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Precision {
-    F32,
-    F64,
-}
+use std::ops::ControlFlow;
 
 /// The integrator of a single run.
 #[derive(Clone, Debug)]
@@ -44,10 +41,14 @@ pub struct RunConfig {
     pub samples_per_rev: u32,
 }
 
-/// The default steps per revolution: `max(256, ceil(2π/(ω·10 µs)))` (model.md §8.2).
+/// The default steps per revolution: `max(256, ceil(2π/(ω·10 µs)))` (model.md §8.2),
+/// at most [`MAX_STEPS_PER_REV`] (below ≈ 19 rad/s the step is then longer than 10 µs; the
+/// stability check still applies).
 pub fn default_steps_per_rev(speed: f64) -> u32 {
     const H_TARGET: f64 = 10e-6;
-    (TAU / (speed * H_TARGET)).ceil().max(256.0) as u32
+    (TAU / (speed * H_TARGET))
+        .ceil()
+        .clamp(256.0, MAX_STEPS_PER_REV as f64) as u32
 }
 
 /// Disk and stator signals at the output samples (deviations from static, µm).
@@ -94,6 +95,9 @@ pub enum IntegratorStats {
 pub struct Run {
     pub config: RunConfig,
     pub equilibrium: Equilibrium,
+    /// The deviation-form coefficients integrated (the rub clearance and stiffness of the
+    /// observables).
+    pub coeffs: Coeffs<f64>,
     pub series: Series,
     /// Poincaré points of the revolutions that start inside the steady window.
     pub poincare: Vec<PoincarePoint>,
@@ -112,8 +116,7 @@ struct Recorder<'a> {
 impl Recorder<'_> {
     fn record(&mut self, tau: f64, y: &[f64; NY]) {
         let c = self.coeffs;
-        let (gx, gy) = rub_gap(c, y);
-        let r = (gx * gx + gy * gy).sqrt();
+        let r = rub_distance(c, y);
         let s = &mut self.series;
         s.t_s.push(tau / self.speed);
         s.x_um.push(y[dof::XRP]);
@@ -121,7 +124,7 @@ impl Recorder<'_> {
         s.xc_um.push(y[dof::XC]);
         s.yc_um.push(y[dof::YC]);
         s.r_um.push(r);
-        s.rub_force_n.push(c.kr * (r - c.delta).max(0.0));
+        s.rub_force_n.push(rub_normal_force(r, c.delta, c.kr));
     }
 }
 
@@ -135,14 +138,27 @@ pub fn poincare_point(y: &[f64; NY], speed: f64) -> PoincarePoint {
     ]
 }
 
-/// The deviation-form coefficients of `p` at `speed` about its static equilibrium.
-pub fn deviation_coeffs(p: &Params, eq: &Equilibrium, speed: f64) -> Coeffs<f64> {
-    let scaling = Scaling::deviation(speed, eq.q, rub_centre_for(p, eq.rub_centre));
-    Coeffs::new(p, speed, &scaling)
+/// Whole revolutions of a run of `t_end` seconds at `speed`, refused beyond what the integer
+/// phase clock represents exactly ([`MAX_REVOLUTIONS`]).
+pub fn revolutions(speed: f64, t_end: f64) -> anyhow::Result<u64> {
+    let revs = t_end * speed / TAU;
+    if !(revs.is_finite() && revs <= MAX_REVOLUTIONS as f64) {
+        bail!(
+            "{t_end} s at {speed} rad/s is {revs:.3e} revolutions: the phase clock counts at most {MAX_REVOLUTIONS}"
+        );
+    }
+    Ok(revs.floor() as u64)
 }
 
-/// Integrates one run from the static equilibrium (model.md §4) and samples it.
+/// Integrates one run from the static equilibrium (model.md §4) and samples it. Refuses
+/// (never panics on) steps per revolution and revolution counts the clock cannot represent.
 pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
+    revolutions(config.speed, config.t_end)?;
+    if let Method::Rk4 { steps_per_rev, .. } = config.method
+        && !(1..=MAX_STEPS_PER_REV).contains(&steps_per_rev)
+    {
+        bail!("steps per revolution {steps_per_rev}: must be between 1 and {MAX_STEPS_PER_REV}");
+    }
     let eq = static_equilibrium(p)?;
     let coeffs = deviation_coeffs(p, &eq, config.speed);
     let rev_s = TAU / config.speed;
@@ -162,9 +178,16 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
             let outputs: Vec<f64> = (0..=count).map(|k| TAU * k as f64 / spr as f64).collect();
             let (status, s) = rkf45::solve(p, &coeffs, &mut y, &outputs, options, |k, tau, y| {
                 recorder.record(tau, y);
-                if k % spr as usize == 0 && (k / spr as usize) as f64 >= steady_rev - 1e-9 {
-                    poincare.push(poincare_point(y, config.speed));
+                if k % spr as usize == 0 {
+                    // A revolution ends: the divergence rule, then the Poincaré point.
+                    if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
+                        return ControlFlow::Break(SolveStatus::from_failure(status));
+                    }
+                    if (k / spr as usize) as f64 >= steady_rev - 1e-9 {
+                        poincare.push(poincare_point(y, config.speed));
+                    }
                 }
+                ControlFlow::Continue(())
             });
             (
                 status,
@@ -178,7 +201,7 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
         } => {
             let n = *steps_per_rev;
             let decimation = sample_decimation(n, config.samples_per_rev);
-            let revs = total_revs.floor() as u32;
+            let revs = total_revs.floor() as u32; // ≤ MAX_REVOLUTIONS, checked above
             let clock = PhaseClock::new(p, n);
             recorder.record(0.0, &y);
             if steady_rev <= 1e-9 {
@@ -208,10 +231,12 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
             (status, stats, rev_s * decimation as f64 / n as f64)
         }
     };
+    let series = recorder.series;
     Ok(Run {
         config: config.clone(),
         equilibrium: eq,
-        series: recorder.series,
+        coeffs,
+        series,
         poincare,
         sample_dt,
         status,
@@ -241,7 +266,8 @@ pub fn sample_decimation(n: u32, samples_per_rev: u32) -> u32 {
 }
 
 /// Fixed-step RK4 in precision T, observing the state (converted to f64) after every step;
-/// stops at the first non-finite or diverged state.
+/// stops at the end of the first revolution that fails the divergence rule (checked once
+/// per revolution, as every fixed-step path checks it).
 fn run_rk4<T: Real + Into<f64>>(
     coeffs: &Coeffs<f64>,
     clock: PhaseClock,
@@ -255,24 +281,13 @@ fn run_rk4<T: Real + Into<f64>>(
         for step in 0..clock.steps_per_rev {
             rk4.step(rev, step, &mut y);
             *y64 = y.map(Into::into);
-            if let Some(status) = failure(y64) {
-                return status;
-            }
             observe(rev, step + 1, y64);
+        }
+        if let Some(status) = failure(y64[..NQ].iter().copied(), DIVERGE_UM) {
+            return SolveStatus::from_failure(status);
         }
     }
     SolveStatus::Ok
-}
-
-/// Non-finite or diverged state (model.md §9.6), checked on the deviations.
-pub fn failure(y: &[f64; NY]) -> Option<SolveStatus> {
-    if y.iter().any(|v| !v.is_finite()) {
-        Some(SolveStatus::Nonfinite)
-    } else if y[..NQ].iter().any(|u| u.abs() > DIVERGE_UM) {
-        Some(SolveStatus::Diverged)
-    } else {
-        None
-    }
 }
 
 /// What the summary reports about the steady window.
@@ -317,26 +332,29 @@ impl Run {
         let s = &self.series;
         let from = self.steady_start();
         let window = |v: &Vec<f64>| v[from.min(v.len())..].to_vec();
-        let (x, y, r, force) = (
-            window(&s.x_um),
-            window(&s.y_um),
-            window(&s.r_um),
-            window(&s.rub_force_n),
-        );
+        let (x, y, r) = (window(&s.x_um), window(&s.y_um), window(&s.r_um));
         let rotation_hz = self.config.speed / TAU;
-        let in_contact = force.iter().filter(|&&f| f > 0.0).count();
+        // The observables of the sweeps (analysis::observe), over the window's samples.
+        let (delta, kr) = (self.coeffs.delta, self.coeffs.kr);
+        let mut extremes = Extremes::new();
+        let mut contact = RubContact::new();
+        for k in 0..x.len() {
+            extremes.record(x[k], y[k], r[k]);
+            contact.record(r[k], delta, kr);
+        }
+        let p2p = |lo: f64, hi: f64| if x.is_empty() { 0.0 } else { hi - lo };
         SteadySummary {
-            p2p_x_um: peak_to_peak(&x),
-            p2p_y_um: peak_to_peak(&y),
+            p2p_x_um: p2p(extremes.x_min, extremes.x_max),
+            p2p_y_um: p2p(extremes.y_min, extremes.y_max),
             peaks_x: spectrum_x.peaks(rotation_hz, PEAK_FLOOR, MAX_PEAKS),
             peaks_y: spectrum_y.peaks(rotation_hz, PEAK_FLOOR, MAX_PEAKS),
-            rub_contact_fraction: if force.is_empty() {
+            rub_contact_fraction: if x.is_empty() {
                 0.0
             } else {
-                in_contact as f64 / force.len() as f64
+                contact.steps as f64 / x.len() as f64
             },
-            max_rub_force_n: force.iter().fold(0.0, |m: f64, &f| m.max(f)),
-            r_max_um: r.iter().fold(0.0, |m: f64, &v| m.max(v)),
+            max_rub_force_n: contact.force_max,
+            r_max_um: extremes.r_max,
             samples_in_window: x.len(),
             spectrum_resolution_hz: spectrum_x.resolution_hz,
         }

@@ -1,65 +1,144 @@
 //! Cross-checking a finished sweep against the CPU: the adaptive RKF45 f64 reference and the
 //! fixed-step RK4 f64 twin, on chosen instances (the `verify` command).
+//!
+//! Every column of a checked row is checked: the parameters against the grid of the
+//! manifest (exactly), the observables against the re-run (with the tolerances of
+//! [`TOLERANCES`]), and the derived columns (clusters, class, spectral lines) against what
+//! the row's own stored arrays give (exactly).
+//!
+//! The comparison follows the physics (model.md §8.2, §8.3): a response whose reference λ
+//! is negative (periodic or quasi-periodic, stable) is compared point by point — the f32
+//! sweep, the f64 twin and the f64 reference follow one trajectory, errors do not grow — and
+//! only one with λ ≥ 0 (chaotic or marginal) by invariants.
 
 use crate::analysis::classify::{positions, repeats_with_period};
+use crate::analysis::lyapunov;
+use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
-use crate::model::rhs::{NQ, NY, dof, rub_gap};
+use crate::model::rhs::{NQ, NY};
 use crate::results::Results;
-use crate::simulate::Precision;
-use crate::sweep::batch::lyapunov_d0_um;
+use crate::results::writer::Derived;
 use crate::sweep::cpu::integrate_instance;
+use crate::sweep::spec::AxisKind;
 use crate::sweep::{InstanceResult, InstanceSetup, Integration, Status};
+use crate::vocab::{DIVERGE_UM, Precision, failure};
 use anyhow::{Context, Result};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use std::f64::consts::TAU;
+use std::ops::ControlFlow;
 
-/// Tolerances of the comparison (stated in the README and in verify.json).
+/// Tolerances of the comparison, in one place (quoted in the README and in verify.json).
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Tolerances {
-    /// Poincaré points repeating within this fraction of p2p with a period ≤ `max_period`
-    /// revolutions make a response periodic.
+    /// RKF45 relative (and absolute, µm) tolerance of the reference.
+    pub reference_rtol: f64,
+    /// Stable responses, sweep against the f64 twin (the same RK4 at the same N, differing
+    /// only by rounding): difference relative to the response scale, in f32 and in f64.
+    /// f32 rounding gives ≈ 1e-6 of p2p on attracting orbits (model.md §8.3).
+    pub rounding_f32: f64,
+    pub rounding_f64: f64,
+    /// Stable responses, f64 twin against the RKF45 reference: RK4's truncation error at N
+    /// steps per revolution, `truncation_at_32 · (32/N)²` relative to the response scale,
+    /// three times the upper envelope of model.md §8.2 (5.3e-3 at N = 32, observed order ≈ 2).
+    pub truncation_at_32: f64,
+    /// An orbit that decays slowly (|λ| small) accumulates the per-revolution error over
+    /// ≈ 1/|λ| revolutions: the truncation tolerance grows by max(1, `decay_lambda`/|λ|)
+    /// (model.md §8.2's runs decay at ≈ 0.05/rev), at most `max_amplification`-fold.
+    pub decay_lambda: f64,
+    pub max_amplification: f64,
+    /// Absolute floor [µm] of every position difference (and of the response scale).
+    pub abs_um: f64,
+    /// Chaotic or marginal (reference λ ≥ 0): relative p2p and r max difference (extremes
+    /// of a chaotic trajectory, the noisiest invariants).
+    pub chaotic_p2p_rel: f64,
+    /// Chaotic: difference of the Poincaré mean and spread relative to the response scale.
+    pub chaotic_stat_rel: f64,
+    /// Chaotic: difference of the rub contact fraction, and relative difference of the
+    /// largest rub force.
+    pub chaotic_rub_fraction_abs: f64,
+    pub chaotic_force_rel: f64,
+    /// Lyapunov exponents (sweep against the f64 twin) agree when on the same side of the
+    /// chaos threshold 0.02/rev, or within this much of each other (±0.01–0.02/rev
+    /// finite-window scatter, model.md §11).
+    pub lambda_abs: f64,
+    /// Reporting only: Poincaré points repeating within this fraction of p2p with a period
+    /// of at most `max_period` revolutions label the regime `P<n>`.
     pub periodic_repeat: f64,
     pub max_period: usize,
-    /// Periodic: relative p2p difference.
-    pub p2p_rel: f64,
-    /// Periodic: Poincaré x, y difference relative to p2p (plus `abs_um`).
-    pub poincare_rel: f64,
-    pub abs_um: f64,
-    /// Quasi-periodic: relative p2p difference.
-    pub invariant_p2p_rel: f64,
-    /// Chaotic (λ > 0.02/rev in the sweep or the twin): relative p2p difference (p2p is an
-    /// extreme of a chaotic trajectory, the noisiest invariant).
-    pub chaotic_p2p_rel: f64,
-    /// Quasi-periodic or chaotic: difference of the Poincaré mean and spread relative to p2p.
-    pub invariant_stat_rel: f64,
-    /// Lyapunov exponents (sweep against the f64 twin) agree when on the same side of the
-    /// chaos threshold 0.02/rev, or within this much of each other.
-    pub lambda_abs: f64,
 }
 
 pub const TOLERANCES: Tolerances = Tolerances {
+    reference_rtol: 1e-10,
+    rounding_f32: 1e-4,
+    rounding_f64: 1e-9,
+    truncation_at_32: 1.6e-2,
+    decay_lambda: 0.05,
+    max_amplification: 20.0,
+    abs_um: 1e-3,
+    chaotic_p2p_rel: 0.10,
+    chaotic_stat_rel: 0.05,
+    chaotic_rub_fraction_abs: 0.05,
+    chaotic_force_rel: 0.25,
+    lambda_abs: 0.03,
     periodic_repeat: 0.01,
     max_period: 16,
-    p2p_rel: 2e-3,
-    poincare_rel: 2e-3,
-    abs_um: 1e-3,
-    invariant_p2p_rel: 0.05,
-    chaotic_p2p_rel: 0.10,
-    invariant_stat_rel: 0.05,
-    lambda_abs: 0.03,
 };
 
-/// How the reference response behaves over its sampled revolutions.
+impl Tolerances {
+    /// RK4's truncation tolerance relative to the response scale at N steps per revolution
+    /// for a response decaying at λ per revolution (λ < 0).
+    pub fn truncation(&self, steps_per_rev: u32, lambda: f64) -> f64 {
+        let amplification =
+            (self.decay_lambda / lambda.abs().max(1e-12)).clamp(1.0, self.max_amplification);
+        self.truncation_at_32 * (32.0 / steps_per_rev as f64).powi(2) * amplification
+    }
+
+    /// The rounding tolerance of a sweep run in `precision`.
+    pub fn rounding(&self, precision: Precision) -> f64 {
+        match precision {
+            Precision::F32 => self.rounding_f32,
+            Precision::F64 => self.rounding_f64,
+        }
+    }
+}
+
+/// How the reference response behaves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Regime {
-    /// Poincaré points repeat with period n.
+    /// Reference λ < 0 and the Poincaré points repeat with period n: pointwise.
     Periodic(usize),
-    /// No short period: quasi-periodic or chaotic (compared by invariants).
-    NonPeriodic,
-    /// The reference diverged or went non-finite.
+    /// Reference λ < 0, no short period (a torus): pointwise.
+    QuasiPeriodic,
+    /// Reference λ ≥ 0: by invariants.
+    Chaotic,
+    /// The reference or the sweep diverged or went non-finite.
     Failed,
+}
+
+impl Regime {
+    pub fn name(self) -> String {
+        match self {
+            Regime::Periodic(n) => format!("P{n}"),
+            Regime::QuasiPeriodic => "quasi-periodic".into(),
+            Regime::Chaotic => "chaotic".into(),
+            Regime::Failed => "failed".into(),
+        }
+    }
+}
+
+/// One compared quantity.
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    /// The column or array (e.g. `p2p_x_um`, `poincare.npy`).
+    pub what: String,
+    /// Against what: `twin` (RK4 f64), `reference` (RKF45 f64), `manifest`, `arrays`.
+    pub against: &'static str,
+    /// The largest difference, in the unit of `bound`.
+    pub difference: f64,
+    pub bound: f64,
+    pub ok: bool,
 }
 
 /// The verdict on one instance.
@@ -74,19 +153,19 @@ pub struct Check {
     pub p2p_x_stored: f64,
     pub p2p_x_reference: f64,
     pub p2p_x_twin: f64,
-    /// Largest Lyapunov exponent per revolution: the sweep's and the f64 twin's (NaN when
-    /// the sweep did not compute it).
+    /// Largest Lyapunov exponent per revolution: the sweep's (NaN when it did not compute
+    /// it) and the f64 twin's (always computed: it decides the regime).
     pub lambda_stored: f64,
     pub lambda_twin: f64,
-    /// Periodic: largest Poincaré (x, y) difference stored − reference relative to p2p.
-    /// Otherwise: largest difference of Poincaré mean and spread relative to p2p.
-    pub deviation: f64,
+    pub comparisons: Vec<Comparison>,
     pub agrees: bool,
+    /// The comparisons that failed, in words (empty when it agrees).
     pub reason: String,
 }
 
 /// Observables of one instance integrated by adaptive RKF45 in f64, sampled at the same N
-/// points per revolution as the fixed-step backends.
+/// points per revolution as the fixed-step backends, with the same observables
+/// (analysis::observe) and the same divergence rule at every revolution's end.
 pub fn reference_instance(
     setup: &InstanceSetup,
     params: &crate::model::Params,
@@ -98,6 +177,8 @@ pub fn reference_instance(
     let total = integ.total_revs() as usize;
     let outputs: Vec<f64> = (0..=total * n).map(|k| TAU * k as f64 / n as f64).collect();
     let mut r = InstanceResult::start(integ);
+    let mut extremes = Extremes::new();
+    let mut contact = RubContact::new();
     let every = integ.series_every() as usize;
     let transient = integ.transient_revs as usize;
     let mut y = [0.0; NY];
@@ -106,35 +187,39 @@ pub fn reference_instance(
         atol: rtol,
         ..Rkf45Options::default()
     };
+    let mut fail_rev = 0;
     let (status, _) = rkf45::solve(params, c, &mut y, &outputs, &options, |k, _, y| {
-        if k == 0 || (k - 1) / n < transient {
-            return;
+        if k == 0 {
+            return ControlFlow::Continue(());
         }
-        r.x_min = r.x_min.min(y[dof::XRP]);
-        r.x_max = r.x_max.max(y[dof::XRP]);
-        r.y_min = r.y_min.min(y[dof::YRP]);
-        r.y_max = r.y_max.max(y[dof::YRP]);
-        let (gx, gy) = rub_gap(c, y);
-        let rr = (gx * gx + gy * gy).sqrt();
-        r.r_max = r.r_max.max(rr);
-        if rr > c.delta && c.kr > 0.0 {
-            r.contact_steps += 1;
-            r.force_max = r.force_max.max(c.kr * (rr - c.delta));
-        }
-        let step = (k - 1) % n + 1;
-        if every != 0 && step.is_multiple_of(every) {
-            r.series.push([y[dof::XRP], y[dof::YRP]]);
+        let (rev, step) = ((k - 1) / n, (k - 1) % n + 1);
+        if rev >= transient {
+            let (x, yd) = disk(y);
+            let rr = rub_distance(c, y);
+            extremes.record(x, yd, rr);
+            contact.record(rr, c.delta, c.kr);
+            if every != 0 && step.is_multiple_of(every) {
+                r.series.push([x, yd]);
+            }
         }
         if step == n {
-            r.poincare
-                .push([y[dof::XRP], y[dof::YRP], y[NQ + dof::XRP], y[NQ + dof::YRP]]);
+            if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
+                fail_rev = rev as u32;
+                return ControlFlow::Break(SolveStatus::from_failure(status));
+            }
+            if rev >= transient {
+                r.poincare.push([y[0], y[1], y[NQ], y[NQ + 1]]);
+            }
         }
+        ControlFlow::Continue(())
     });
-    r.status = match status {
-        SolveStatus::Ok => Status::Ok,
-        SolveStatus::Diverged => Status::Diverged,
-        _ => Status::Nonfinite,
-    };
+    r.status = status.instance_status();
+    if r.status != Status::Ok {
+        r.fail_rev = fail_rev;
+        r.fail_step = integ.steps_per_rev;
+    }
+    r.extremes = extremes;
+    r.contact = contact;
     r
 }
 
@@ -196,25 +281,154 @@ pub fn choose_instances(
     chosen
 }
 
-/// Checks instance `g` of `results` against the CPU reference and twin.
+/// The comparisons of one check, collected as they are made.
+struct Ledger(Vec<Comparison>);
+
+impl Ledger {
+    fn push(&mut self, what: &str, against: &'static str, difference: f64, bound: f64) {
+        // A NaN difference (a non-finite stored value) never passes.
+        let ok = difference <= bound;
+        self.0.push(Comparison {
+            what: what.into(),
+            against,
+            difference,
+            bound,
+            ok,
+        });
+    }
+    /// `stored` equals `expected` exactly (the text of a cell).
+    fn exact(&mut self, what: &str, against: &'static str, stored: &str, expected: &str) {
+        let ok = stored == expected;
+        self.0.push(Comparison {
+            what: format!("{what} ({stored:?}, expected {expected:?})"),
+            against,
+            difference: if ok { 0.0 } else { 1.0 },
+            bound: 0.0,
+            ok,
+        });
+    }
+}
+
+/// The observables of a row or a re-run, in the units of instances.csv.
+struct Observed {
+    p2p_x: f64,
+    p2p_y: f64,
+    r_max: f64,
+    rub_fraction: f64,
+    force_max: f64,
+    /// Poincaré points (x, y µm; vx, vy mm/s).
+    points: Vec<[f64; 4]>,
+}
+
+impl Observed {
+    fn of(r: &InstanceResult, integ: &Integration, speed: f64) -> Self {
+        let (p2p_x, p2p_y) = r.p2p();
+        let vel = speed * 1e-3;
+        Observed {
+            p2p_x,
+            p2p_y,
+            r_max: r.extremes.r_max,
+            rub_fraction: r.contact.steps as f64 / integ.sampled_steps() as f64,
+            force_max: r.contact.force_max,
+            points: r
+                .poincare
+                .iter()
+                .map(|q| [q[0], q[1], q[2] * vel, q[3] * vel])
+                .collect(),
+        }
+    }
+}
+
+/// Checks instance `g` of `results` against the CPU reference and twin, column by column.
 pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let plan = &results.plan;
     let integ = plan.integration;
     let (p, speed) = plan.instance(g);
     let eq = plan.equilibrium(g, &p)?;
     let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
-    let reference = reference_instance(&setup, &p, &integ, 1e-10);
-    let twin = integrate_instance::<f64>(&setup, &integ, lyapunov_d0_um(Precision::F64));
+    let t = TOLERANCES;
+    let reference = reference_instance(&setup, &p, &integ, t.reference_rtol);
+    let with_lambda = Integration {
+        lyapunov: true,
+        ..integ
+    };
+    let twin = integrate_instance::<f64>(&setup, &with_lambda, lyapunov::d0_um(Precision::F64));
     let row = g as usize;
-    let status_col = results.column("status")?;
-    let status_text = &results.rows[row][status_col];
+    let cell = |name: &str| -> Result<&str> { Ok(&results.rows[row][results.column(name)?]) };
+    let number = |name: &str| -> Result<f64> { Ok(results.value(row, results.column(name)?)) };
+    let status_text = cell("status")?;
     let stored_status = Status::parse(status_text).with_context(|| {
         format!("instances.csv, index {g}: status {status_text:?} is not ok, nonfinite or diverged")
     })?;
-    let p2p_stored = results.value(row, results.column("p2p_x_um")?);
-    let p2p_y_stored = results.value(row, results.column("p2p_y_um")?);
-    let p2p_ref = reference.x_max - reference.x_min;
-    let p2p_y_ref = reference.y_max - reference.y_min;
+    let mut ledger = Ledger(Vec::new());
+    // The row's parameters against the grid of the manifest: exactly (the writer's numbers
+    // round-trip).
+    ledger.exact("index", "manifest", cell("index")?, &g.to_string());
+    let fmt = crate::io::format_number;
+    ledger.exact("speed_rad_s", "manifest", cell("speed_rad_s")?, &fmt(speed));
+    ledger.exact("kt", "manifest", cell("kt")?, &fmt(p.kt_rh));
+    ledger.exact("kr", "manifest", cell("kr")?, &fmt(p.kr));
+    for axis in plan.extra_param_axes() {
+        if let AxisKind::Param(key) = &axis.kind {
+            ledger.exact(
+                &axis.name,
+                "manifest",
+                cell(&axis.name)?,
+                &fmt(p.get_f64(key)?),
+            );
+        }
+    }
+    // The derived columns against the row's own arrays and λ.
+    let stored_points = results.poincare_of(row);
+    let stored_series_x: Vec<f64> = results
+        .series_of(row)
+        .unwrap_or_default()
+        .iter()
+        .map(|s| s[0])
+        .take_while(|x| !x.is_nan())
+        .collect();
+    let completed: Vec<[f64; 2]> = positions(&stored_points)
+        .into_iter()
+        .take_while(|q| !q[0].is_nan())
+        .collect();
+    let stored = Observed {
+        p2p_x: number("p2p_x_um")?,
+        p2p_y: number("p2p_y_um")?,
+        r_max: number("r_max_um")?,
+        rub_fraction: number("rub_fraction")?,
+        force_max: number("max_rub_force_n")?,
+        points: stored_points,
+    };
+    let lambda_stored = number("lyapunov_per_rev")?;
+    let ok = stored_status == Status::Ok;
+    let derived = Derived::new(plan).cells(
+        ok,
+        &completed,
+        stored.p2p_x,
+        lambda_stored,
+        &stored_series_x,
+    );
+    let first_derived = results.column("poincare_clusters")?;
+    for (k, expected) in derived.iter().enumerate() {
+        let name = &results.header[first_derived + k];
+        ledger.exact(
+            name,
+            "arrays",
+            &results.rows[row][first_derived + k],
+            expected,
+        );
+    }
+    let fail_rev = cell("fail_rev")?;
+    ledger.exact(
+        "fail_rev",
+        "status",
+        if fail_rev.is_empty() { "" } else { "set" },
+        if ok { "" } else { "set" },
+    );
+    let twin_obs = Observed::of(&twin, &integ, speed);
+    let ref_obs = Observed::of(&reference, &integ, speed);
+    let lambda_twin = twin.lyapunov_per_rev();
+    let scale = ref_obs.p2p_x.max(ref_obs.p2p_y).max(t.abs_um);
     let mut check = Check {
         index: g,
         speed_rad_s: speed,
@@ -222,88 +436,208 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         kr: p.kr,
         regime: Regime::Failed,
         stored_status,
-        p2p_x_stored: p2p_stored,
-        p2p_x_reference: p2p_ref,
-        p2p_x_twin: twin.x_max - twin.x_min,
-        lambda_stored: results.value(row, results.column("lyapunov_per_rev")?),
-        lambda_twin: twin.lyapunov_per_rev(),
-        deviation: f64::NAN,
+        p2p_x_stored: stored.p2p_x,
+        p2p_x_reference: ref_obs.p2p_x,
+        p2p_x_twin: twin_obs.p2p_x,
+        lambda_stored,
+        lambda_twin,
+        comparisons: Vec::new(),
         agrees: false,
         reason: String::new(),
     };
-    let t = TOLERANCES;
-    if reference.status != Status::Ok || stored_status != Status::Ok {
-        check.agrees = reference.status != Status::Ok && stored_status != Status::Ok;
-        check.reason = format!(
-            "reference {}, sweep {}",
-            reference.status.name(),
-            stored_status.name()
+    if reference.status != Status::Ok || !ok || twin.status != Status::Ok {
+        // Failed instances agree when every path failed.
+        let all_failed = reference.status != Status::Ok && !ok && twin.status != Status::Ok;
+        ledger.push(
+            &format!(
+                "status (sweep {}, twin {}, reference {})",
+                stored_status.name(),
+                twin.status.name(),
+                reference.status.name()
+            ),
+            "reference",
+            if all_failed { 0.0 } else { 1.0 },
+            0.0,
         );
-        return Ok(check);
+        return Ok(finish(check, ledger));
     }
-    let stored = positions(&results.poincare_of(row));
-    let refpts = positions(&reference.poincare);
-    let scale = p2p_ref.max(p2p_y_ref).max(t.abs_um);
-    check.regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
-        Some(n) => Regime::Periodic(n),
-        None => Regime::NonPeriodic,
-    };
-    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(t.abs_um);
-    match check.regime {
-        Regime::Periodic(_) => {
-            let dev = stored
-                .iter()
-                .zip(&refpts)
-                .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
-                .fold(0.0, f64::max);
-            check.deviation = dev / scale;
-            let p2p_ok =
-                rel(p2p_stored, p2p_ref) <= t.p2p_rel && rel(p2p_y_stored, p2p_y_ref) <= t.p2p_rel;
-            let points_ok = dev <= t.poincare_rel * scale + t.abs_um;
-            check.agrees = p2p_ok && points_ok;
-            check.reason = format!(
-                "p2p x {:.2e}, y {:.2e} relative; Poincaré {:.2e} of p2p",
-                rel(p2p_stored, p2p_ref),
-                rel(p2p_y_stored, p2p_y_ref),
-                check.deviation
+    let velocity_scale = velocity_scale(&ref_obs.points).max(t.abs_um);
+    if lambda_twin < 0.0 {
+        let refpts = positions(&reference.poincare);
+        check.regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
+            Some(n) => Regime::Periodic(n),
+            None => Regime::QuasiPeriodic,
+        };
+        // Point by point: the sweep against the twin at rounding level, the twin against
+        // the reference at RK4's truncation level (scaled for slow decay).
+        let rounding = t.rounding(results.manifest.precision);
+        let truncation = t.truncation(integ.steps_per_rev, lambda_twin);
+        let n = integ.steps_per_rev as f64;
+        for (a, b, against, tol) in [
+            (&stored, &twin_obs, "twin", rounding),
+            (&twin_obs, &ref_obs, "reference", truncation),
+            (&stored, &ref_obs, "reference", rounding + truncation),
+        ] {
+            let label = |what: &str| {
+                if std::ptr::eq(a, &stored) {
+                    what.to_string()
+                } else {
+                    format!("{what} (twin)")
+                }
+            };
+            let pos = |d: f64| d / scale;
+            ledger.push(
+                &label("p2p_x_um"),
+                against,
+                pos((a.p2p_x - b.p2p_x).abs()),
+                tol,
+            );
+            ledger.push(
+                &label("p2p_y_um"),
+                against,
+                pos((a.p2p_y - b.p2p_y).abs()),
+                tol,
+            );
+            ledger.push(
+                &label("r_max_um"),
+                against,
+                pos((a.r_max - b.r_max).abs()),
+                tol,
+            );
+            // A distance error ε moves the contact boundary by ≈ ε/p2p of a revolution at
+            // each crossing (two per revolution), plus one step of quantisation each.
+            ledger.push(
+                &label("rub_fraction"),
+                against,
+                (a.rub_fraction - b.rub_fraction).abs(),
+                2.0 * tol + 2.0 / n,
+            );
+            // The force of the distance tolerance: kr [N/µm] · tol · scale.
+            ledger.push(
+                &label("max_rub_force_n"),
+                against,
+                (a.force_max - b.force_max).abs() / (setup.coeffs.kr * scale).max(1e-12),
+                tol,
+            );
+            ledger.push(
+                &label("poincare.npy"),
+                against,
+                pointwise(&a.points, &b.points, scale, velocity_scale),
+                tol,
             );
         }
-        _ => {
-            let stat = |pts: &[[f64; 2]], axis: usize| {
-                mean_spread(&pts.iter().map(|q| q[axis]).collect::<Vec<_>>())
-            };
-            let mut dev = 0.0f64;
-            for axis in 0..2 {
-                let (ms, ss) = stat(&stored, axis);
-                let (mr, sr) = stat(&refpts, axis);
-                dev = dev.max((ms - mr).abs()).max((ss - sr).abs());
-            }
-            check.deviation = dev / scale;
-            let chaos = crate::analysis::classify::LAMBDA_CHAOS;
-            let chaotic = check.lambda_stored > chaos || check.lambda_twin > chaos;
-            let bound = if chaotic {
-                t.chaotic_p2p_rel
-            } else {
-                t.invariant_p2p_rel
-            };
-            let p2p_ok = rel(p2p_stored, p2p_ref) <= bound && rel(p2p_y_stored, p2p_y_ref) <= bound;
-            check.agrees = p2p_ok && check.deviation <= t.invariant_stat_rel;
-            check.reason = format!(
-                "invariants: p2p x {:.2e}, y {:.2e} relative; Poincaré mean/spread {:.2e} of p2p",
-                rel(p2p_stored, p2p_ref),
-                rel(p2p_y_stored, p2p_y_ref),
-                check.deviation
+    } else {
+        check.regime = Regime::Chaotic;
+        let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(t.abs_um);
+        for (a, label) in [(&stored, ""), (&twin_obs, " (twin)")] {
+            let b = &ref_obs;
+            let w = |what: &str| format!("{what}{label}");
+            ledger.push(
+                &w("p2p_x_um"),
+                "reference",
+                rel(a.p2p_x, b.p2p_x),
+                t.chaotic_p2p_rel,
+            );
+            ledger.push(
+                &w("p2p_y_um"),
+                "reference",
+                rel(a.p2p_y, b.p2p_y),
+                t.chaotic_p2p_rel,
+            );
+            ledger.push(
+                &w("r_max_um"),
+                "reference",
+                rel(a.r_max, b.r_max),
+                t.chaotic_p2p_rel,
+            );
+            ledger.push(
+                &w("rub_fraction"),
+                "reference",
+                (a.rub_fraction - b.rub_fraction).abs(),
+                t.chaotic_rub_fraction_abs,
+            );
+            ledger.push(
+                &w("max_rub_force_n"),
+                "reference",
+                (a.force_max - b.force_max).abs() / b.force_max.max(a.force_max).max(1e-9),
+                t.chaotic_force_rel,
+            );
+            ledger.push(
+                &w("poincare.npy (mean, spread)"),
+                "reference",
+                statistics(&a.points, &b.points) / scale,
+                t.chaotic_stat_rel,
             );
         }
     }
-    if integ.lyapunov && check.agrees {
-        let (ls, lt) = (check.lambda_stored, check.lambda_twin);
+    if integ.lyapunov {
+        let (ls, lt) = (lambda_stored, lambda_twin);
         let chaos = crate::analysis::classify::LAMBDA_CHAOS;
-        let lambda_ok = ((ls > chaos) == (lt > chaos)) || (ls - lt).abs() <= t.lambda_abs;
-        check.agrees = lambda_ok;
-        check
-            .reason
-            .push_str(&format!("; λ {ls:+.3} sweep, {lt:+.3} twin"));
+        let same_side = (ls > chaos) == (lt > chaos);
+        ledger.push(
+            &format!("lyapunov_per_rev ({ls:+.3} sweep, {lt:+.3} twin)"),
+            "twin",
+            if same_side { 0.0 } else { (ls - lt).abs() },
+            t.lambda_abs,
+        );
     }
-    Ok(check)
+    Ok(finish(check, ledger))
+}
+
+fn finish(mut check: Check, ledger: Ledger) -> Check {
+    let failed: Vec<String> = ledger
+        .0
+        .iter()
+        .filter(|c| !c.ok)
+        .map(|c| {
+            format!(
+                "{} against the {}: {:.3e} > {:.3e}",
+                c.what, c.against, c.difference, c.bound
+            )
+        })
+        .collect();
+    check.agrees = failed.is_empty();
+    check.reason = failed.join("; ");
+    check.comparisons = ledger.0;
+    check
+}
+
+/// The spread of the reference velocities [mm/s], the scale of the velocity comparison.
+fn velocity_scale(points: &[[f64; 4]]) -> f64 {
+    let spread = |k: usize| {
+        let (lo, hi) = points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(q[k]), hi.max(q[k]))
+            });
+        hi - lo
+    };
+    spread(2).max(spread(3)).max(0.0)
+}
+
+/// The largest difference of matching Poincaré points, positions relative to `scale` and
+/// velocities relative to `velocity_scale` (a missing or NaN point counts as infinite).
+fn pointwise(a: &[[f64; 4]], b: &[[f64; 4]], scale: f64, velocity_scale: f64) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    a.iter().zip(b).fold(0.0, |m: f64, (p, q)| {
+        let d = ((p[0] - q[0]).abs().max((p[1] - q[1]).abs()) / scale)
+            .max((p[2] - q[2]).abs().max((p[3] - q[3]).abs()) / velocity_scale);
+        if d.is_nan() { f64::INFINITY } else { m.max(d) }
+    })
+}
+
+/// The largest difference [µm] of the mean and spread of the Poincaré x and y.
+fn statistics(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
+    let stat = |pts: &[[f64; 4]], axis: usize| {
+        mean_spread(&pts.iter().map(|q| q[axis]).collect::<Vec<_>>())
+    };
+    let mut dev = 0.0f64;
+    for axis in 0..2 {
+        let (ma, sa) = stat(a, axis);
+        let (mb, sb) = stat(b, axis);
+        dev = dev.max((ma - mb).abs()).max((sa - sb).abs());
+    }
+    if dev.is_nan() { f64::INFINITY } else { dev }
 }

@@ -2,6 +2,7 @@
 //! periodic and chaotic instances (on the CPU twin and on the GPU).
 
 use rotorsweep::analysis::classify::{Class, classify, poincare_clusters};
+use rotorsweep::analysis::lyapunov::d0_um as lyapunov_d0_um;
 use rotorsweep::analysis::lyapunov::{exponent, renormalise};
 use rotorsweep::gpu::GpuBackend;
 use rotorsweep::gpu::context::{GpuContext, parse_backends};
@@ -9,10 +10,9 @@ use rotorsweep::integrate::RK4;
 use rotorsweep::integrate::tableau::low_storage_step;
 use rotorsweep::model::rhs::Balls;
 use rotorsweep::model::{Params, static_equilibrium};
-use rotorsweep::simulate::Precision;
-use rotorsweep::sweep::batch::lyapunov_d0_um;
 use rotorsweep::sweep::cpu::integrate_instance;
 use rotorsweep::sweep::{Backend, Batch, InstanceResult, InstanceSetup, Integration, Status};
+use rotorsweep::vocab::Precision;
 
 #[test]
 fn benettin_gives_minus_zeta_omega_for_a_damped_oscillator() {
@@ -108,6 +108,25 @@ fn the_classifier_reads_constructed_sections() {
         Class::QuasiPeriodic
     );
     assert_eq!(classify(true, &p1, 20.0, Some(-0.5)).1, Class::Diverged);
+    // model.md §6.2: a period needs λ < −0.02 when λ is known. The same P1 and P3 sections
+    // in the marginal band are not periodic; just below it they are.
+    for marginal in [-0.02, -0.015, 0.0, 0.02] {
+        assert_eq!(
+            classify(false, &p1, 20.0, Some(marginal)),
+            (1, Class::QuasiPeriodic),
+            "λ = {marginal}"
+        );
+        assert_eq!(
+            classify(false, &p3, 20.0, Some(marginal)).1,
+            Class::QuasiPeriodic
+        );
+    }
+    assert_eq!(
+        classify(false, &p3, 20.0, Some(-0.021)).1,
+        Class::Periodic(3)
+    );
+    // Without λ the cluster test alone decides.
+    assert_eq!(classify(false, &p3, 20.0, None).1, Class::Periodic(3));
     // A closed curve of ~20 clusters (like the 200 rad/s VC torus of model.md §6.2, 18
     // clusters) is quasi-periodic, not P20: its points are not visited in turn.
     let coarse = ring(150, 1.0);
@@ -152,7 +171,7 @@ fn class_of(r: &InstanceResult) -> Class {
     classify(
         r.status != Status::Ok,
         &pts,
-        r.x_max - r.x_min,
+        r.p2p().0,
         Some(r.lyapunov_per_rev()),
     )
     .1

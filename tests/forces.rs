@@ -59,20 +59,7 @@ fn paired_balls_agree_with_every_ball_evaluated() {
     let full = Balls {
         count: 8,
         paired: false,
-        cos: std::array::from_fn(|j| {
-            if j < 8 {
-                (PI * j as f64 / 4.0).cos()
-            } else {
-                0.0
-            }
-        }),
-        sin: std::array::from_fn(|j| {
-            if j < 8 {
-                (PI * j as f64 / 4.0).sin()
-            } else {
-                0.0
-            }
-        }),
+        ..Balls::new(8)
     };
     let unpaired = Coeffs {
         balls: full,

@@ -11,9 +11,9 @@ use rotorsweep::gpu::shader::validate;
 use rotorsweep::model::phase::RotorTable;
 use rotorsweep::model::rhs::{Balls, NY, rhs};
 use rotorsweep::model::{Params, static_equilibrium};
-use rotorsweep::simulate::Precision;
 use rotorsweep::sweep::cpu::integrate_instance;
 use rotorsweep::sweep::{Backend, Batch, InstanceResult, InstanceSetup, Integration, Status};
+use rotorsweep::vocab::Precision;
 
 /// The GPU APIs the tests must cover, and those to try.
 fn apis() -> (Vec<String>, Vec<String>) {
@@ -296,10 +296,11 @@ fn rhs_probe_matches_the_cpu_in_f32_and_f64() {
 }
 
 fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
-    let p2p = (b.x_max - b.x_min).max(b.y_max - b.y_min);
-    let mut dev = ((a.x_max - a.x_min) - (b.x_max - b.x_min)).abs() / p2p;
-    dev = dev.max(((a.y_max - a.y_min) - (b.y_max - b.y_min)).abs() / p2p);
-    dev = dev.max((a.r_max - b.r_max).abs() / p2p);
+    let ((ax, ay), (bx, by)) = (a.p2p(), b.p2p());
+    let p2p = bx.max(by);
+    let mut dev = (ax - bx).abs() / p2p;
+    dev = dev.max((ay - by).abs() / p2p);
+    dev = dev.max((a.extremes.r_max - b.extremes.r_max).abs() / p2p);
     for (p, q) in a.poincare.iter().zip(&b.poincare) {
         dev = dev
             .max((p[0] - q[0]).abs() / p2p)
@@ -332,8 +333,8 @@ fn gpu_rk4_follows_the_cpu_twin() {
                 assert_eq!(got[k].poincare.len(), 6);
                 assert_eq!(got[k].series.len(), 6 * 16);
                 assert_eq!(
-                    got[k].contact_steps,
-                    twin.contact_steps,
+                    got[k].contact.steps,
+                    twin.contact.steps,
                     "{} instance {k}",
                     gpu.name()
                 );
@@ -398,6 +399,46 @@ fn a_diverging_instance_is_flagged_and_its_neighbours_are_untouched() {
             .collect();
         for (a, b) in rest.iter().zip(&alone) {
             assert_eq!(*a, b, "{}: a neighbour changed", gpu.name());
+        }
+    }
+}
+
+#[test]
+fn hardware_chunking_gives_the_software_results_bit_for_bit() {
+    use rotorsweep::gpu::kernel::{
+        HARDWARE_STEPS_PER_DISPATCH, SOFTWARE_STEPS_PER_DISPATCH, steps_per_dispatch,
+    };
+    // The policy: software adapters get short dispatches, hardware ones 2048 steps (at least
+    // a revolution).
+    assert_eq!(steps_per_dispatch("cpu", 256), SOFTWARE_STEPS_PER_DISPATCH);
+    assert_eq!(
+        steps_per_dispatch("discrete", 300),
+        HARDWARE_STEPS_PER_DISPATCH
+    );
+    assert_eq!(steps_per_dispatch("integrated", 4096), 4096);
+    // N = 300 does not divide 2048: hardware dispatches end mid-revolution, mid-series
+    // sample and mid-Lyapunov interval; the results must not change by one bit.
+    let integ = Integration {
+        steps_per_rev: 300,
+        transient_revs: 3,
+        sampled_revs: 5,
+        series_per_rev: 20,
+        lyapunov: true,
+    };
+    let b = batch(setups(300), integ);
+    for precision in [Precision::F32, Precision::F64] {
+        for mut gpu in gpu_backends(precision) {
+            let software = gpu.run_batch(&b, &mut |_| {}).unwrap();
+            for steps in [HARDWARE_STEPS_PER_DISPATCH, 77] {
+                gpu.set_steps_per_dispatch(steps);
+                let hardware = gpu.run_batch(&b, &mut |_| {}).unwrap();
+                assert_eq!(
+                    hardware,
+                    software,
+                    "{} {precision:?}: {steps} steps per dispatch",
+                    gpu.name()
+                );
+            }
         }
     }
 }

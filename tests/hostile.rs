@@ -190,7 +190,7 @@ fn hostile_inputs_are_refused_cleanly() {
         spec_case(
             d,
             "too-many-revs",
-            "[axes]\nspeed = [1000.0]\n[integration]\ntransient_revs = 70000",
+            "[axes]\nspeed = [1000.0]\n[integration]\ntransient_revs = 4000000000",
             "transient_revs",
         ),
         spec_case(d, "zero-speed", "[axes]\nspeed_rpm = [0.0]", "speed"),

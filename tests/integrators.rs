@@ -6,9 +6,10 @@ use rotorsweep::integrate::RK4;
 use rotorsweep::integrate::rkf45::{Rkf45Options, SolveStatus};
 use rotorsweep::integrate::tableau::low_storage_step;
 use rotorsweep::model::{Params, static_equilibrium};
-use rotorsweep::simulate::{Method, Precision, Run, RunConfig, simulate};
+use rotorsweep::simulate::{Method, Run, RunConfig, simulate};
 use rotorsweep::sweep::cpu::{integrate_instance, integrate_lanes};
 use rotorsweep::sweep::{InstanceResult, InstanceSetup, Integration};
+use rotorsweep::vocab::Precision;
 use std::f64::consts::TAU;
 
 /// A forced, damped linear oscillator integrated with the RK4 tableau to time 10.

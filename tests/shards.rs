@@ -418,9 +418,9 @@ impl rotorsweep::sweep::Backend for Failing {
 
 #[test]
 fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
-    use rotorsweep::simulate::Precision;
+    use rotorsweep::runner::{RunOptions, Shard, merge, prepare_dir, run_shard};
     use rotorsweep::sweep::cpu::CpuBackend;
-    use rotorsweep::sweep::run::{RunOptions, Shard, merge, prepare_dir, run_shard};
+    use rotorsweep::vocab::Precision;
     let dir = tempdir();
     let spec = spec(dir.path());
     let plan = rotorsweep::sweep::spec::Plan::from_file(Path::new(&spec)).unwrap();

@@ -47,7 +47,7 @@ pub enum Class {
     /// Periodic with n Poincaré clusters visited in turn.
     Periodic(usize),
     /// Bounded, not chaotic (λ ≤ 0.02/rev), no short period: a torus (the ball passage
-    /// alone makes one, BN being irrational).
+    /// alone makes one, BN being irrational); or λ in the marginal band |λ| ≤ 0.02/rev.
     QuasiPeriodic,
     /// λ > 0.02 per revolution.
     Chaotic,
@@ -95,9 +95,11 @@ pub fn positions(poincare: &[[f64; 4]]) -> Vec<[f64; 2]> {
 }
 
 /// Classifies a response from its Poincaré points (x, y in µm), its x peak-to-peak and its
-/// largest Lyapunov exponent per revolution, if computed and finite (model.md §6.2): λ decides chaos, because a
-/// cluster count cannot separate chaos from the ball-passage torus; a periodic orbit has n
-/// clusters visited in turn with period n.
+/// largest Lyapunov exponent per revolution, if computed and finite (model.md §6.2): λ decides
+/// chaos, because a cluster count cannot separate chaos from the ball-passage torus.
+/// λ > 0.02 is chaotic; |λ| ≤ 0.02 is the marginal band, quasi-periodic whatever the section
+/// looks like; a periodic P<n> needs λ < −0.02 (when λ was computed) and n clusters visited
+/// in turn with period n.
 pub fn classify(
     failed: bool,
     points: &[[f64; 2]],
@@ -111,6 +113,7 @@ pub fn classify(
     let clusters = poincare_clusters(points, tol, CLUSTER_CAP);
     let class = match lambda {
         Some(l) if l > LAMBDA_CHAOS => Class::Chaotic,
+        Some(l) if l >= -LAMBDA_CHAOS => Class::QuasiPeriodic,
         _ if clusters <= MAX_PERIOD && repeats_with_period(points, clusters, tol) => {
             Class::Periodic(clusters)
         }

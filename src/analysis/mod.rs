@@ -2,6 +2,7 @@
 
 pub mod classify;
 pub mod lyapunov;
+pub mod observe;
 pub mod spectrum;
 
 pub use spectrum::{Peak, Spectrum, amplitude_spectrum};

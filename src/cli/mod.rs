@@ -1,5 +1,6 @@
 //! The command line: flags → validated settings → one library call per command.
 
+mod bench;
 mod info;
 mod modal;
 mod model_args;
@@ -10,7 +11,22 @@ mod simulate;
 pub mod sweep;
 mod verify;
 
+use crate::backends::BackendChoice;
+use crate::vocab::Precision;
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand};
+
+/// `--precision f32|f64` (the shared vocabulary carries no command-line derives).
+fn precision_parser() -> impl TypedValueParser<Value = Precision> {
+    PossibleValuesParser::new(["f32", "f64"])
+        .map(|s| Precision::parse(&s).expect("one of the listed values"))
+}
+
+/// `--backend auto|gpu|cpu`.
+fn backend_parser() -> impl TypedValueParser<Value = BackendChoice> {
+    PossibleValuesParser::new(BackendChoice::ALL.map(BackendChoice::name))
+        .map(|s| BackendChoice::parse(&s).expect("one of the listed values"))
+}
 
 /// Sweeps of the nonlinear dynamics of an aeroengine rotor on ball bearings, flexible
 /// supports and a moving stator, with imbalance and rotor-to-stator rub.
@@ -46,6 +62,8 @@ pub enum Command {
     Missing(sweep::MissingArgs),
     /// Join the shards of a sharded sweep into instances.csv, the arrays and the manifest.
     Merge(sweep::MergeArgs),
+    /// Measure instance-steps per second on a backend (and the time of a whole sweep).
+    Bench(bench::BenchArgs),
 }
 
 /// Parses the command line and runs the command.
@@ -62,5 +80,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Paper(args) => paper::run(args),
         Command::Missing(args) => sweep::missing_command(args),
         Command::Merge(args) => sweep::merge_command(args),
+        Command::Bench(args) => bench::run(args),
     }
 }

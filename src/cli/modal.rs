@@ -1,7 +1,7 @@
 //! `rotorsweep modal`: static equilibrium, modes and the RK4 step limit.
 
 use super::model_args::ModelArgs;
-use crate::model::modal::DISK_MODE_THRESHOLD;
+use crate::model::modal::{DISK_MODE_THRESHOLD, rk4_step_limit};
 use crate::model::{Params, modal_analysis, static_equilibrium};
 use clap::Args;
 use serde_json::json;
@@ -22,6 +22,7 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
     let p: Params = args.model.build(args.kt, None)?;
     let eq = static_equilibrium(&p)?;
     let modal = modal_analysis(&p, &eq);
+    let guard = rk4_step_limit(&p, &eq);
     let st = eq.summary();
     if args.json {
         let report = json!({
@@ -32,6 +33,7 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
             "disk_mode_threshold": DISK_MODE_THRESHOLD,
             "lambda_max_rad_s": modal.lambda_max,
             "rk4_max_step_s": modal.rk4_max_step,
+            "rk4_guard": guard,
             "params": p,
         });
         println!("{}", serde_json::to_string_pretty(&report)?);
@@ -79,10 +81,18 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
         modal.lambda_max,
         modal.rk4_max_step * 1e6
     );
+    if p.kr > 0.0 {
+        println!(
+            "with the rub engaged (kr = {:e} N/m, the guard of sweeps and simulate): |λ| = {:.0} rad/s → {:.1} µs",
+            p.kr,
+            guard.lambda_max,
+            guard.max_step * 1e6
+        );
+    }
     for speed in [300.0, 1000.0, 3000.0] {
         println!(
             "  at {speed:>6.0} rad/s: at least {} steps per revolution",
-            modal.min_steps_per_rev(speed)
+            guard.min_steps_per_rev(speed)
         );
     }
     Ok(())

@@ -1,8 +1,8 @@
 //! `rotorsweep paper`: the paper's studies, figures and claims table.
 
 use super::sweep::BackendArgs;
+use crate::backends::open;
 use crate::paper::{Verdict, figures, run as run_paper};
-use crate::sweep::open::open;
 use anyhow::{Result, bail};
 use clap::Args;
 use std::path::PathBuf;

@@ -1,13 +1,15 @@
 //! `rotorsweep simulate`: one run, its series, spectrum, Poincaré points and summary.
 
 use super::model_args::ModelArgs;
+use super::precision_parser;
 use crate::integrate::rkf45::{Rkf45Options, SolveStatus};
 use crate::io::{check_output_path, create_output_dir};
-use crate::model::{modal_analysis, static_equilibrium};
-use crate::simulate::{
-    Method, Precision, RunConfig, default_steps_per_rev, simulate, write_outputs,
-};
-use anyhow::{Result, bail};
+use crate::model::modal::rk4_step_limit;
+use crate::model::phase::MAX_STEPS_PER_REV;
+use crate::model::static_equilibrium;
+use crate::simulate::{Method, RunConfig, default_steps_per_rev, simulate, write_outputs};
+use crate::vocab::Precision;
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 use std::f64::consts::TAU;
 use std::path::PathBuf;
@@ -44,7 +46,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "N")]
     pub steps_per_rev: Option<u32>,
     /// RK4 precision.
-    #[arg(long, value_enum, default_value = "f64")]
+    #[arg(long, default_value = "f64", value_parser = precision_parser())]
     pub precision: Precision,
     /// RKF45 relative tolerance.
     #[arg(long, default_value_t = 1e-9, value_name = "R")]
@@ -82,6 +84,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     let p = args.model.build(args.kt, args.kr)?;
     let t_end = positive("--t-end", args.t_end)?;
     let rev_s = TAU / speed;
+    crate::simulate::revolutions(speed, t_end).context("--t-end")?;
     if t_end < rev_s {
         bail!("--t-end {t_end} s is shorter than one revolution ({rev_s:.4e} s at {speed} rad/s)");
     }
@@ -110,18 +113,36 @@ pub fn run(args: SimulateArgs) -> Result<()> {
             })
         }
         MethodName::Rk4 => {
-            let n = args
-                .steps_per_rev
-                .unwrap_or_else(|| default_steps_per_rev(speed));
-            let modal = modal_analysis(&p, &static_equilibrium(&p)?);
-            let min = modal.min_steps_per_rev(speed);
-            if n < min.max(4) {
+            let n = match args.steps_per_rev {
+                Some(n) if !(1..=MAX_STEPS_PER_REV).contains(&n) => bail!(
+                    "--steps-per-rev {n}: must be between 1 and {MAX_STEPS_PER_REV} (the integer phase clock)"
+                ),
+                Some(n) => n,
+                None => default_steps_per_rev(speed),
+            };
+            // The RK4 stability guard of the sweeps (model.md §8.1).
+            let limit = rk4_step_limit(&p, &static_equilibrium(&p)?);
+            let step = rev_s / n as f64;
+            if step > limit.max_step {
+                let needed = limit.min_steps_per_rev(speed);
+                let advice = if needed <= MAX_STEPS_PER_REV as u64 {
+                    format!("use --steps-per-rev {needed} or more")
+                } else {
+                    format!(
+                        "no steps per revolution up to {MAX_STEPS_PER_REV} passes below {:.2} rad/s: use --method rkf45",
+                        limit.min_speed(MAX_STEPS_PER_REV)
+                    )
+                };
                 bail!(
-                    "--steps-per-rev {n}: the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {:.0} rad/s); use at least {} steps per revolution",
-                    rev_s / n as f64 * 1e6,
-                    modal.rk4_max_step * 1e6,
-                    modal.lambda_max,
-                    min.max(4)
+                    "{} {n} at {speed} rad/s: the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {:.0} rad/s); {advice}",
+                    if args.steps_per_rev.is_some() {
+                        "--steps-per-rev"
+                    } else {
+                        "the default steps per revolution"
+                    },
+                    step * 1e6,
+                    limit.max_step * 1e6,
+                    limit.lambda_max
                 );
             }
             Method::Rk4 {

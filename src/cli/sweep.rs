@@ -1,12 +1,13 @@
 //! `rotorsweep sweep`: a spec over a grid, on the GPU or the CPU, into a results directory.
 
-use crate::simulate::Precision;
-use crate::sweep::open::{BackendChoice, BackendOptions, open};
-use crate::sweep::run::{
+use super::{backend_parser, precision_parser};
+use crate::backends::{BackendChoice, BackendOptions, open};
+use crate::runner::{
     RunOptions, Shard, ShardOutcome, array_list, finish_single_run, inst_steps_per_s, merge,
     missing, prepare_dir, run_shard,
 };
 use crate::sweep::spec::Plan;
+use crate::vocab::Precision;
 use anyhow::{Result, bail};
 use clap::Args;
 use std::io::IsTerminal;
@@ -16,10 +17,10 @@ use std::path::PathBuf;
 #[derive(Args, Debug, Clone)]
 pub struct BackendArgs {
     /// Where to integrate: a GPU adapter when there is one (auto), a GPU (gpu), or the CPU.
-    #[arg(long, value_enum, default_value = "auto")]
+    #[arg(long, default_value = "auto", value_parser = backend_parser())]
     pub backend: BackendChoice,
     /// Floating-point precision of the integration.
-    #[arg(long, value_enum, default_value = "f32")]
+    #[arg(long, default_value = "f32", value_parser = precision_parser())]
     pub precision: Precision,
     /// GPU adapter: an index from `rotorsweep info`, a PCI bus id, or part of its name.
     #[arg(long, value_name = "INDEX|NAME")]

@@ -84,18 +84,18 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             c.speed_rad_s,
             c.kt,
             c.kr,
-            match c.regime {
-                crate::verify::Regime::Periodic(n) => format!("P{n}"),
-                crate::verify::Regime::NonPeriodic => "non-periodic".into(),
-                crate::verify::Regime::Failed => "failed".into(),
-            },
+            c.regime.name(),
             c.p2p_x_stored,
             c.p2p_x_reference,
             c.p2p_x_twin,
             c.lambda_stored,
             c.lambda_twin,
             if c.agrees { "agrees" } else { "DISAGREES" },
-            c.reason
+            if c.agrees {
+                format!("{} comparisons", c.comparisons.len())
+            } else {
+                c.reason.clone()
+            }
         );
     }
     let passed = checks.iter().all(|c| c.agrees);
@@ -110,11 +110,17 @@ pub fn run(args: VerifyArgs) -> Result<()> {
     });
     write_json_atomic(&args.dir.join("verify.json"), &report)?;
     if !passed {
+        let bad: Vec<String> = checks
+            .iter()
+            .filter(|c| !c.agrees)
+            .map(|c| format!("instance {}: {}", c.index, c.reason))
+            .collect();
         bail!(
-            "{} of {} instances disagree with the CPU reference (see {})",
-            checks.iter().filter(|c| !c.agrees).count(),
+            "{} of {} instances disagree with the CPU reference (see {}):\n  {}",
+            bad.len(),
             checks.len(),
-            args.dir.join("verify.json").display()
+            args.dir.join("verify.json").display(),
+            bad.join("\n  ")
         );
     }
     println!(

@@ -1,30 +1,9 @@
 //! Adapter discovery and selection, and the device of a GPU run.
 
-use crate::simulate::Precision;
+pub use crate::sweep::AdapterSummary;
+use crate::vocab::Precision;
 use anyhow::{Context, Result, anyhow, bail};
-use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
-
-/// What an adapter is, as reported to users and written to manifests.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct AdapterSummary {
-    /// Position in the list `rotorsweep info` prints (what `--adapter INDEX` means).
-    pub index: usize,
-    pub name: String,
-    /// "vulkan", "gl", "metal", "dx12".
-    pub backend: String,
-    /// "discrete", "integrated", "virtual", "cpu", "other".
-    pub device_type: String,
-    pub driver: String,
-    pub driver_info: String,
-    pub pci_bus_id: String,
-    pub shader_f64: bool,
-    pub max_storage_buffer_binding_size: u64,
-    pub max_buffer_size: u64,
-    pub max_storage_buffers_per_shader_stage: u32,
-    pub max_compute_workgroups_per_dimension: u32,
-    pub max_compute_invocations_per_workgroup: u32,
-}
 
 /// The wgpu backends named by `--gpu-backend` (comma list), or all of them.
 pub fn parse_backends(name: Option<&str>) -> Result<wgpu::Backends> {

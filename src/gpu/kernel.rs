@@ -6,13 +6,12 @@ use super::layout::{
     pipeline_constants,
 };
 use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
+use crate::analysis::lyapunov;
+use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::phase::RotorTable;
-use crate::model::rhs::Balls;
-use crate::model::rhs::{DIVERGE_UM, NY};
-use crate::simulate::Precision;
-use crate::sweep::batch::{
-    Backend, BackendInfo, Batch, InstanceResult, Integration, OBS_INIT, Status, lyapunov_d0_um,
-};
+use crate::model::rhs::{Balls, NY};
+use crate::sweep::batch::{Backend, BackendInfo, Batch, InstanceResult, Integration, Status};
+use crate::vocab::{DIVERGE_UM, Precision};
 use anyhow::{Context, Result, anyhow, bail};
 use std::time::{Duration, Instant};
 
@@ -24,9 +23,9 @@ const TARGET_SUBMIT: Duration = Duration::from_millis(200);
 /// 65535 iterations in all per invocation (a step runs ≈ 100 inner-loop iterations), so
 /// one invocation must not run much over 600 steps; the kernel counts the steps it did and
 /// [`GpuBackend`] refuses results with a shortfall, whatever the driver.
-const SOFTWARE_STEPS_PER_DISPATCH: u32 = 256;
+pub const SOFTWARE_STEPS_PER_DISPATCH: u32 = 256;
 /// Steps per dispatch on other adapters.
-const HARDWARE_STEPS_PER_DISPATCH: u32 = 2048;
+pub const HARDWARE_STEPS_PER_DISPATCH: u32 = 2048;
 /// Dispatches encoded into one submit at most (one uniform slot each).
 const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 /// Byte stride of the uniform slots (the largest min_uniform_buffer_offset_alignment).
@@ -110,6 +109,9 @@ pub struct GpuBackend {
     buffers: Option<Buffers>,
     /// Dispatches per submit, adapted to [`TARGET_SUBMIT`] (results do not depend on it).
     dispatches_per_submit: u32,
+    /// Steps per dispatch, when set instead of the adapter's policy (tests run the hardware
+    /// chunking on software adapters with it).
+    steps_per_dispatch: Option<u32>,
 }
 
 impl GpuBackend {
@@ -141,6 +143,7 @@ impl GpuBackend {
             pipelines: None,
             buffers: None,
             dispatches_per_submit: 1,
+            steps_per_dispatch: None,
         })
     }
 
@@ -193,7 +196,7 @@ impl GpuBackend {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let d0 = integ.lyapunov.then(|| lyapunov_d0_um(self.precision));
+        let d0 = integ.lyapunov.then(|| lyapunov::d0_um(self.precision));
         let constants = pipeline_constants(balls, integ.steps_per_rev, DIVERGE_UM, d0);
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -331,7 +334,10 @@ impl GpuBackend {
             clocks.push(GpuClock::from(&setup.clock));
         }
         let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
-        let obs: Vec<T> = (0..count).flat_map(|_| OBS_INIT.map(T::from_f64)).collect();
+        // The accumulators before any sample (analysis::observe): the extremes, the force.
+        let e = Extremes::<f64>::new();
+        let start = [e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0];
+        let obs: Vec<T> = (0..count).flat_map(|_| start.map(T::from_f64)).collect();
         queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
         queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
         queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
@@ -345,7 +351,7 @@ impl GpuBackend {
             // Twins start at static equilibrium + d0 in the disk x (instance i at count + i).
             let mut twins = vec![T::zero(); count * NY];
             for twin in twins.chunks_mut(NY) {
-                twin[0] = T::from_f64(lyapunov_d0_um(self.precision));
+                twin[0] = T::from_f64(lyapunov::d0_um(self.precision));
             }
             let offset = (count * NY * std::mem::size_of::<T>()) as u64;
             queue.write_buffer(&b.state, offset, bytemuck::cast_slice(&twins));
@@ -387,14 +393,17 @@ impl GpuBackend {
         self.check_device()
     }
 
-    /// Steps one dispatch runs: capped on software adapters (see
-    /// [`SOFTWARE_STEPS_PER_DISPATCH`]).
+    /// Runs every later batch with `steps` steps per dispatch instead of the adapter's
+    /// policy ([`steps_per_dispatch`]); results do not depend on it (chunks may end
+    /// mid-revolution), which is what the tests check with it.
+    pub fn set_steps_per_dispatch(&mut self, steps: u32) {
+        self.steps_per_dispatch = Some(steps.max(1));
+    }
+
+    /// Steps one dispatch runs.
     fn steps_per_dispatch(&self, steps_per_rev: u32) -> u32 {
-        if self.ctx.adapter.device_type == "cpu" {
-            SOFTWARE_STEPS_PER_DISPATCH
-        } else {
-            HARDWARE_STEPS_PER_DISPATCH.max(steps_per_rev)
-        }
+        self.steps_per_dispatch
+            .unwrap_or_else(|| steps_per_dispatch(&self.ctx.adapter.device_type, steps_per_rev))
     }
 
     /// Copies `ranges` (buffer, bytes) into the readback buffer and returns their bytes.
@@ -553,13 +562,17 @@ impl GpuBackend {
                     status,
                     fail_rev: u[2],
                     fail_step: u[3],
-                    x_min: o[0],
-                    x_max: o[1],
-                    y_min: o[2],
-                    y_max: o[3],
-                    r_max: o[4],
-                    force_max: o[5],
-                    contact_steps: u[1] as u64,
+                    extremes: Extremes {
+                        x_min: o[0],
+                        x_max: o[1],
+                        y_min: o[2],
+                        y_max: o[3],
+                        r_max: o[4],
+                    },
+                    contact: RubContact {
+                        steps: u[1] as u64,
+                        force_max: o[5],
+                    },
                     poincare: (0..completed)
                         .map(|k| [pc[4 * k], pc[4 * k + 1], pc[4 * k + 2], pc[4 * k + 3]])
                         .collect(),
@@ -628,6 +641,17 @@ impl GpuBackend {
             .chunks(NY)
             .map(|c| std::array::from_fn(|j| c[j].into()))
             .collect())
+    }
+}
+
+/// The steps one dispatch runs on an adapter of `device_type`: capped on software adapters
+/// (see [`SOFTWARE_STEPS_PER_DISPATCH`]); on hardware at least a revolution, so that
+/// thousands of steps amortise the submit (a chunk may end mid-revolution either way).
+pub fn steps_per_dispatch(device_type: &str, steps_per_rev: u32) -> u32 {
+    if device_type == "cpu" {
+        SOFTWARE_STEPS_PER_DISPATCH
+    } else {
+        HARDWARE_STEPS_PER_DISPATCH.max(steps_per_rev)
     }
 }
 

@@ -128,19 +128,18 @@ pub fn pipeline_constants(
     steps_per_rev: u32,
     diverge: f64,
     lyapunov_d0: Option<f64>,
-) -> [(&'static str, f64); 10] {
+) -> [(&'static str, f64); 11] {
     let half = std::f64::consts::PI / steps_per_rev as f64;
-    // The pitch between stored directions: e_1 = (cos, sin) of it.
-    let first = 1.min(balls.count as usize - 1);
     [
         ("BALL_DIRECTIONS", balls.count as f64),
         ("BALLS_PAIRED", if balls.paired { 1.0 } else { 0.0 }),
-        ("BALL_PITCH_COS", balls.cos[first]),
-        ("BALL_PITCH_SIN", balls.sin[first]),
+        ("BALL_PITCH_COS", balls.pitch_cos),
+        ("BALL_PITCH_SIN", balls.pitch_sin),
         ("STEP_H", 2.0 * half),
         ("ROTOR_HALF_COS", half.cos()),
         ("ROTOR_HALF_SIN", half.sin()),
         ("DIVERGE_BOUND", diverge),
+        ("NONFINITE_BOUND", diverge * crate::vocab::NONFINITE_FACTOR),
         ("LYAPUNOV", if lyapunov_d0.is_some() { 1.0 } else { 0.0 }),
         ("LYAP_D0", lyapunov_d0.unwrap_or(1.0)),
     ]

@@ -1,6 +1,6 @@
 //! WGSL sources, composed from `shaders/`, and their validation with naga.
 
-use crate::simulate::Precision;
+use crate::vocab::Precision;
 
 const COMMON: &str = include_str!("../../shaders/common.wgsl");
 const PHASE: &str = include_str!("../../shaders/phase.wgsl");

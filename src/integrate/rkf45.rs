@@ -7,8 +7,10 @@
 use super::tableau::{RKF45, Tableau, combine, stages};
 use crate::model::phase::phase_at_tau;
 use crate::model::rhs::rhs;
-use crate::model::{Coeffs, NQ, NY, Params};
+use crate::model::{Coeffs, NY, Params};
+use crate::vocab::Status;
 use serde::Serialize;
+use std::ops::ControlFlow;
 
 /// Tolerances and limits of an adaptive solve.
 #[derive(Clone, Debug, Serialize)]
@@ -21,8 +23,6 @@ pub struct Rkf45Options {
     pub max_step: f64,
     /// Largest number of attempted steps before giving up.
     pub max_steps: u64,
-    /// |u_i| beyond this many µm counts as divergence.
-    pub diverge_um: f64,
 }
 
 impl Default for Rkf45Options {
@@ -32,7 +32,6 @@ impl Default for Rkf45Options {
             atol: 1e-9,
             max_step: 0.1,
             max_steps: 50_000_000,
-            diverge_um: crate::model::rhs::DIVERGE_UM,
         }
     }
 }
@@ -48,6 +47,26 @@ pub enum SolveStatus {
     Diverged,
     /// The step size fell below rounding level or the step budget ran out.
     StepFailure,
+}
+
+impl SolveStatus {
+    /// The instance status of a solve that stopped here (a step failure has no finite state).
+    pub fn instance_status(self) -> Status {
+        match self {
+            SolveStatus::Ok => Status::Ok,
+            SolveStatus::Diverged => Status::Diverged,
+            SolveStatus::Nonfinite | SolveStatus::StepFailure => Status::Nonfinite,
+        }
+    }
+
+    /// A stop by the divergence rule.
+    pub fn from_failure(status: Status) -> SolveStatus {
+        match status {
+            Status::Ok => SolveStatus::Ok,
+            Status::Nonfinite => SolveStatus::Nonfinite,
+            Status::Diverged => SolveStatus::Diverged,
+        }
+    }
 }
 
 /// Counts of an adaptive solve.
@@ -99,14 +118,15 @@ fn error_norm(err: &[f64; NY], y: &[f64; NY], y_new: &[f64; NY], o: &Rkf45Option
 }
 
 /// Integrates the scaled equations from `y` at τ = `outputs[0]` through every τ in
-/// `outputs` (increasing), calling `emit(index, τ, y)` exactly at each.
+/// `outputs` (increasing), calling `emit(index, τ, y)` exactly at each; `emit` stops the
+/// solve by breaking with a status (the caller's divergence rule, [`crate::vocab::failure`]).
 pub fn solve(
     p: &Params,
     coeffs: &Coeffs<f64>,
     y: &mut [f64; NY],
     outputs: &[f64],
     options: &Rkf45Options,
-    mut emit: impl FnMut(usize, f64, &[f64; NY]),
+    mut emit: impl FnMut(usize, f64, &[f64; NY]) -> ControlFlow<SolveStatus>,
 ) -> (SolveStatus, SolveStats) {
     let controller = Controller::for_tableau(&RKF45);
     let mut stats = SolveStats {
@@ -117,7 +137,9 @@ pub fn solve(
         return (SolveStatus::Ok, stats);
     };
     let mut tau = start;
-    emit(0, tau, y);
+    if let ControlFlow::Break(status) = emit(0, tau, y) {
+        return (status, stats);
+    }
     let mut h = (options.max_step * 0.01).max(1e-6);
     let mut k = [[0.0; NY]; 6];
     for (index, &target) in outputs.iter().enumerate().skip(1) {
@@ -160,9 +182,6 @@ pub fn solve(
                 stats.max_step = stats.max_step.max(h_try);
                 tau = if landing { target } else { tau + h_try };
                 *y = y_new;
-                if y[..NQ].iter().any(|u| u.abs() > options.diverge_um) {
-                    return (SolveStatus::Diverged, stats);
-                }
                 // After a shortened landing step keep the step the controller had.
                 h = if landing { h.max(proposal) } else { proposal };
             } else {
@@ -170,7 +189,9 @@ pub fn solve(
                 h = proposal;
             }
         }
-        emit(index, tau, y);
+        if let ControlFlow::Break(status) = emit(index, tau, y) {
+            return (status, stats);
+        }
     }
     (SolveStatus::Ok, stats)
 }

@@ -13,4 +13,4 @@ pub use modal::{Modal, modal_analysis};
 pub use params::{ParamError, Params, RubReference};
 pub use phase::PhaseClock;
 pub use real::Real;
-pub use rhs::{Coeffs, NQ, NY, Phase, Scaling};
+pub use rhs::{Coeffs, NQ, NY, Phase, Scaling, deviation_coeffs};

@@ -56,11 +56,6 @@ impl Modal {
             .iter()
             .filter(|m| m.disk_share >= DISK_MODE_THRESHOLD)
     }
-
-    /// Smallest integer steps per revolution that keeps RK4 stable at `speed` [rad/s].
-    pub fn min_steps_per_rev(&self, speed: f64) -> u32 {
-        (std::f64::consts::TAU / (speed * self.rk4_max_step)).ceil() as u32
-    }
 }
 
 /// The 32 × 32 state Jacobian of the SI equations at `y` (exact, from forward-mode duals).
@@ -80,15 +75,71 @@ pub fn state_matrix(p: &Params, eq: &Equilibrium, speed: f64, y: &[f64; NY]) -> 
     a
 }
 
-/// The largest |λ| of the Jacobian at the static equilibrium (eigenvalues only; what the
-/// RK4 stability check needs).
-pub fn lambda_max(p: &Params, eq: &Equilibrium) -> f64 {
+/// The step limit of fixed-step RK4 for one parameter set (model.md §8.1): the rule every
+/// fixed-step run is checked against before it runs (sweeps, `simulate --method rk4`,
+/// `modal`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct StepLimit {
+    /// The largest |λ| [rad/s] (see [`rk4_step_limit`]).
+    pub lambda_max: f64,
+    /// RK4's stable step 2.83/|λ|max [s].
+    pub max_step: f64,
+}
+
+impl StepLimit {
+    /// The smallest steps per revolution that keep RK4 stable at `speed` [rad/s] (a u64:
+    /// at very low speeds it exceeds every representable count).
+    pub fn min_steps_per_rev(&self, speed: f64) -> u64 {
+        (std::f64::consts::TAU / (speed * self.max_step))
+            .ceil()
+            .min(u64::MAX as f64) as u64
+    }
+
+    /// The slowest speed [rad/s] at which `steps_per_rev` steps per revolution are stable.
+    pub fn min_speed(&self, steps_per_rev: u32) -> f64 {
+        std::f64::consts::TAU / (steps_per_rev as f64 * self.max_step)
+    }
+}
+
+/// The RK4 stability limit of `p` about its static equilibrium `eq` (model.md §8.1):
+/// 2.83/|λ|max of the state Jacobian with the Hertz tangent stiffness of the loaded balls
+/// and, when the rub is on (kr > 0), the rub engaged. The rub's tangent stiffness is kr
+/// along the contact normal and kr(1 − δ/r) < kr across it, with the friction coupling
+/// s·f·kr, so it is taken at its stiffest, deep contact: P = −kr·[[1, −sf], [sf, 1]]·d on the
+/// disk and −P on the stator (model.md §2.2). The largest step is then safe whether or not
+/// an orbit touches.
+pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> StepLimit {
     let mut y = [0.0; NY];
     y[..NQ].copy_from_slice(&eq.q);
-    state_matrix(p, eq, 0.0, &y)
+    let mut a = state_matrix(p, eq, 0.0, &y);
+    if p.kr > 0.0 {
+        let sf = p.friction_sign as f64 * p.f;
+        let coupling = [[1.0, -sf], [sf, 1.0]];
+        let (disk, stator) = (super::rhs::dof::XRP, super::rhs::dof::XC);
+        // ∂P/∂q_disk = −kr·A, ∂P/∂q_stator = +kr·A; the stator feels −P.
+        for (row, row_sign, mass) in [(disk, 1.0, p.mrp), (stator, -1.0, p.mc)] {
+            for (col, col_sign) in [(disk, -1.0), (stator, 1.0)] {
+                for i in 0..2 {
+                    for j in 0..2 {
+                        a[(NQ + row + i, col + j)] +=
+                            row_sign * col_sign * p.kr * coupling[i][j] / mass;
+                    }
+                }
+            }
+        }
+    }
+    let lambda_max = a
         .complex_eigenvalues()
         .iter()
-        .fold(0.0f64, |m, l| m.max(l.norm()))
+        .fold(0.0f64, |m, l| m.max(l.norm()));
+    StepLimit {
+        lambda_max,
+        max_step: if lambda_max > 0.0 {
+            RK4_STABILITY_RADIUS / lambda_max
+        } else {
+            f64::INFINITY
+        },
+    }
 }
 
 /// Modes of the Jacobian at the static equilibrium, with the Hertz tangent stiffness of the

@@ -85,7 +85,7 @@ fn turns_to_fixed48(turns: f64) -> u64 {
 }
 
 /// An angle increment in 48-bit fixed point, split into the high 32 and low 16 bits, so
-/// that `count·increment` is exact to 2⁻³² turn in u32 arithmetic for count < 2¹⁶.
+/// that `count·increment` is exact to 2⁻³² turn in u32 arithmetic for every u32 count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FixedIncrement {
     pub high: u32,
@@ -101,17 +101,27 @@ impl FixedIncrement {
         }
     }
 
-    /// `count · increment` in 32-bit fixed point (wrapping), for count < 2¹⁶.
+    /// `count · increment` in 32-bit fixed point (wrapping): ⌊count·(high·2¹⁶ + low16)/2¹⁶⌋
+    /// mod 2³², exact for every u32 count. The low part is split at 2¹⁶ so that no product
+    /// overflows: count·low16 = c_hi·low16·2¹⁶ + c_lo·low16 with c_lo·low16 < 2³². For
+    /// count < 2¹⁶ (c_hi = 0) this is count·high + (count·low16 ≫ 16).
     #[inline(always)]
     pub fn times(&self, count: u32) -> u32 {
+        let (c_hi, c_lo) = (count >> 16, count & 0xffff);
         count
             .wrapping_mul(self.high)
-            .wrapping_add(count.wrapping_mul(self.low16) >> 16)
+            .wrapping_add(c_hi.wrapping_mul(self.low16))
+            .wrapping_add(c_lo.wrapping_mul(self.low16) >> 16)
     }
 }
 
-/// The largest revolution count and half-step index the fixed-point cage phase is exact for.
-pub const MAX_CLOCK_COUNT: u32 = 1 << 16;
+/// The most steps per revolution: half-step indices 0 … 2N stay below 2¹⁶ (the rotor table
+/// and the half-step counter), so N ≤ 32767.
+pub const MAX_STEPS_PER_REV: u32 = (1 << 15) - 1;
+/// The most revolutions a clock counts (a u32 revolution counter; [`FixedIncrement::times`]
+/// is exact for all of them). The cage increment itself is rounded to 2⁻⁴⁸ turn, so after
+/// R revolutions the cage angle is within R·2⁻⁴⁸ turn of the exact one (3e-9 rad at 10⁵).
+pub const MAX_REVOLUTIONS: u64 = u32::MAX as u64;
 
 /// The integer clock of a fixed-step integrator: `N` steps per revolution.
 /// Keep in sync with `struct Clock` in `shaders/phase.wgsl`.
@@ -128,11 +138,12 @@ pub struct PhaseClock {
 }
 
 impl PhaseClock {
+    /// The clock of `p` at `steps_per_rev` (1 ..= [`MAX_STEPS_PER_REV`]: every caller
+    /// validates it first and refuses other values with a message).
     pub fn new(p: &Params, steps_per_rev: u32) -> Self {
         assert!(
-            steps_per_rev > 0 && 2 * steps_per_rev < MAX_CLOCK_COUNT,
-            "steps per revolution must be in 1..{}",
-            MAX_CLOCK_COUNT / 2
+            (1..=MAX_STEPS_PER_REV).contains(&steps_per_rev),
+            "steps per revolution must be in 1..={MAX_STEPS_PER_REV} (validated by the caller)"
         );
         let ratio = p.cage_ratio();
         PhaseClock {
@@ -185,7 +196,7 @@ impl PhaseClock {
         }
     }
 
-    /// The cage phase as a fixed-point fraction of a turn (rev, half < 2¹⁶).
+    /// The cage phase as a fixed-point fraction of a turn (any rev, half ≤ 2N < 2¹⁶).
     #[inline(always)]
     pub fn cage_fixed(&self, rev: u32, half: u32) -> u32 {
         self.cage0

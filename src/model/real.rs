@@ -230,7 +230,7 @@ impl Real for Dual {
 /// [`Lanes::Scalar`] computes alone, so results do not depend on how instances are packed.
 pub trait Lanes: Real {
     /// The number type of one lane.
-    type Scalar: Real + Into<f64>;
+    type Scalar: Real + PartialOrd + Into<f64>;
     /// Instances per value.
     const LANES: usize;
     /// The lanes from their scalars.

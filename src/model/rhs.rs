@@ -13,16 +13,13 @@
 //! Both are the same function with different [`Coeffs`]; `tests/` checks that they agree to
 //! 1e-12 in f64. The shader `shaders/model.wgsl` transcribes [`forces`] line by line.
 
-use super::params::{MAX_BALLS, Params, RubReference};
+use super::params::{Params, RubReference};
 use super::real::{Lanes, Real};
 
 /// Number of generalised coordinates (model.md §1).
 pub const NQ: usize = 16;
 /// Number of states.
 pub const NY: usize = 2 * NQ;
-
-/// A deviation |u_i| beyond this many µm (1 mm) counts as divergence (model.md §8, §9.6).
-pub const DIVERGE_UM: f64 = 1000.0;
 
 /// Coordinate indices (model.md §1): x at even, y at odd positions.
 pub mod dof {
@@ -316,12 +313,7 @@ impl Coeffs<f64> {
             hertz: v(&|c| c.hertz),
             r0: v(&|c| c.r0),
             bearing_offset: array(v, |c| &c.bearing_offset),
-            balls: Balls {
-                count: balls.count,
-                paired: balls.paired,
-                cos: balls.cos.map(T::from_f64),
-                sin: balls.sin.map(T::from_f64),
-            },
+            balls: balls.cast(T::from_f64),
             kr: v(&|c| c.kr),
             delta: v(&|c| c.delta),
             friction: v(&|c| c.friction),
@@ -330,6 +322,13 @@ impl Coeffs<f64> {
             bias: array(v, |c| &c.bias),
         }
     }
+}
+
+/// The deviation-form coefficients of `p` at `speed` [rad/s] about its static equilibrium
+/// `eq` (model.md §8.3): what every fixed-step path and the RKF45 reference integrate.
+pub fn deviation_coeffs(p: &Params, eq: &super::Equilibrium, speed: f64) -> Coeffs<f64> {
+    let scaling = Scaling::deviation(speed, eq.q, rub_centre_for(p, eq.rub_centre));
+    Coeffs::new(p, speed, &scaling)
 }
 
 /// Rub reference centre used when no static equilibrium applies.
@@ -373,35 +372,45 @@ pub fn linear_forces<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> [T; NQ] {
     f
 }
 
-/// Ball directions are evaluated in chunks of this many (the table is padded to a multiple;
-/// a padding direction (0, 0) gives δ = −r0 ≤ 0 and no force). Fixed-size chunks unroll.
-pub const BALL_CHUNK: usize = 4;
-
-/// The ball directions e_j = (cos 2πj/Nb, sin 2πj/Nb) in the cage frame.
+/// The ball directions e_j = (cos 2πj/Nb, sin 2πj/Nb) in the cage frame, as the pitch
+/// rotation that takes e_j to e_{j+1}: e_0 = (1, 0) and each next direction by one rotation,
+/// exactly as the kernel builds them (`shaders/model.wgsl` `bearing_forces`; on software
+/// adapters a table load is an 8-lane gather, so the kernel rotates and the CPU does the same).
 ///
-/// For even Nb ball j + Nb/2 is opposite ball j (e → −e), so only the first half is stored
-/// and each entry stands for the pair (`paired`): the projection p = Δ·e_j is computed once
-/// for both. Keep in sync with the `balls` buffer of `shaders/model.wgsl`.
+/// For even Nb ball j + Nb/2 is opposite ball j (e → −e), so only the first half is visited
+/// and each direction stands for the pair (`paired`): the projection p = Δ·e_j is computed
+/// once for both. Keep in sync with the pipeline constants of `shaders/common.wgsl`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Balls<T> {
-    /// Number of directions stored (Nb/2 when paired, else Nb).
+    /// Number of directions visited (Nb/2 when paired, else Nb).
     pub count: u32,
     pub paired: bool,
-    pub cos: [T; MAX_BALLS as usize],
-    pub sin: [T; MAX_BALLS as usize],
+    /// The rotation by the pitch 2π/Nb between neighbouring directions.
+    pub pitch_cos: T,
+    pub pitch_sin: T,
 }
 
 impl Balls<f64> {
     pub fn new(nb: u32) -> Self {
         let paired = nb.is_multiple_of(2);
-        let count = if paired { nb / 2 } else { nb };
-        let angle = |j: usize| std::f64::consts::TAU * j as f64 / nb as f64;
-        let stored = |j: usize| j < count as usize;
+        let pitch = std::f64::consts::TAU / nb as f64;
         Balls {
-            count,
+            count: if paired { nb / 2 } else { nb },
             paired,
-            cos: std::array::from_fn(|j| if stored(j) { angle(j).cos() } else { 0.0 }),
-            sin: std::array::from_fn(|j| if stored(j) { angle(j).sin() } else { 0.0 }),
+            pitch_cos: pitch.cos(),
+            pitch_sin: pitch.sin(),
+        }
+    }
+}
+
+impl<T: Real> Balls<T> {
+    /// The same ball set with its pitch rotation in another number type.
+    pub fn cast<U: Real>(&self, f: impl Fn(T) -> U) -> Balls<U> {
+        Balls {
+            count: self.count,
+            paired: self.paired,
+            pitch_cos: f(self.pitch_cos),
+            pitch_sin: f(self.pitch_sin),
         }
     }
 }
@@ -431,17 +440,21 @@ pub fn bearing_forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, d: [T; 4]) -> [T; 4
             (p - r0).pow_3_2_positive()
         }
     };
-    for chunk in 0..b.count.div_ceil(BALL_CHUNK as u32) as usize {
-        for k in 0..BALL_CHUNK {
-            let j = chunk * BALL_CHUNK + k;
-            let (ej_c, ej_s) = (b.cos[j], b.sin[j]);
-            let fr = load(xr * ej_c + yr * ej_s);
-            let fl = load(xl * ej_c + yl * ej_s);
-            g[0] += fr * ej_c;
-            g[1] += fr * ej_s;
-            g[2] += fl * ej_c;
-            g[3] += fl * ej_s;
+    // e_0 = (1, 0); each next direction one pitch rotation on (the kernel's order).
+    let (pc, ps) = (b.pitch_cos, b.pitch_sin);
+    let (mut ec, mut es) = (T::from_f64(1.0), T::zero());
+    for j in 0..b.count {
+        if j > 0 {
+            let t = ec * pc - es * ps;
+            es = es * pc + ec * ps;
+            ec = t;
         }
+        let fr = load(xr * ec + yr * es);
+        let fl = load(xl * ec + yl * es);
+        g[0] += fr * ec;
+        g[1] += fr * es;
+        g[2] += fl * ec;
+        g[3] += fl * es;
     }
     // Back to the fixed frame, times Cb.
     let h = c.hertz;

@@ -1,8 +1,8 @@
 //! `manifest.json`: what was run, how, and where the arrays are.
 
-use crate::simulate::Precision;
 use crate::sweep::spec::{Plan, SweepSpec};
 use crate::sweep::{BackendInfo, Integration};
+use crate::vocab::Precision;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -7,9 +7,10 @@
 //! value is stored in f64 (the f32 values of an f32 run convert exactly), so a merged result
 //! is exactly what one process would have written.
 
-use crate::simulate::Precision;
+use crate::analysis::observe::{Extremes, RubContact};
 use crate::sweep::spec::SweepSpec;
 use crate::sweep::{BackendInfo, InstanceResult, Integration, Status};
+use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -83,9 +84,17 @@ impl RecordLayout {
         ] {
             out.extend_from_slice(&v.to_le_bytes());
         }
-        out.extend_from_slice(&r.contact_steps.to_le_bytes());
+        out.extend_from_slice(&r.contact.steps.to_le_bytes());
         let mut put = |x: f64| out.extend_from_slice(&x.to_le_bytes());
-        for x in [r.x_min, r.x_max, r.y_min, r.y_max, r.r_max, r.force_max] {
+        let e = &r.extremes;
+        for x in [
+            e.x_min,
+            e.x_max,
+            e.y_min,
+            e.y_max,
+            e.r_max,
+            r.contact.force_max,
+        ] {
             put(x);
         }
         for k in 0..self.sampled {
@@ -133,13 +142,17 @@ impl RecordLayout {
                 status: Status::from_code(code),
                 fail_rev: u32_at(12),
                 fail_step: u32_at(16),
-                contact_steps: u64_at(32),
-                x_min: obs[0],
-                x_max: obs[1],
-                y_min: obs[2],
-                y_max: obs[3],
-                r_max: obs[4],
-                force_max: obs[5],
+                extremes: Extremes {
+                    x_min: obs[0],
+                    x_max: obs[1],
+                    y_min: obs[2],
+                    y_max: obs[3],
+                    r_max: obs[4],
+                },
+                contact: RubContact {
+                    steps: u64_at(32),
+                    force_max: obs[5],
+                },
                 poincare: (0..np)
                     .map(|k| std::array::from_fn(|j| f64_at(p0 + 4 * k + j)))
                     .collect(),

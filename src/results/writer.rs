@@ -5,9 +5,9 @@ use super::{FIXED_ORDERS, INSTANCES, LISTED_LINES, OBSERVABLE_COLUMNS, POINCARE,
 use crate::analysis::classify::classify;
 use crate::analysis::spectrum::order_lines;
 use crate::io::format_number;
-use crate::simulate::Precision;
 use crate::sweep::spec::Plan;
 use crate::sweep::{InstanceResult, Status};
+use crate::vocab::Precision;
 use anyhow::{Context, Result};
 use npyz::WriterBuilder;
 use std::fs::{self, File};
@@ -73,8 +73,7 @@ pub struct ResultsWriter<'a> {
     series: Option<NpyOut>,
     /// The keys of the parameter axes other than kt and kr, in column order.
     extra_keys: Vec<String>,
-    /// The orders of the amplitude columns ([`spectral_orders`]).
-    orders: Vec<f64>,
+    derived: Derived,
     next: u64,
     pub status_counts: [u64; 3],
 }
@@ -111,6 +110,57 @@ pub fn spectral_orders(plan: &Plan) -> Vec<(String, f64)> {
         .map(|(n, o)| (n.to_string(), *o))
         .chain([("bn".to_string(), bn), ("2bn".to_string(), 2.0 * bn)])
         .collect()
+}
+
+/// The columns of a row that follow from the instance's stored arrays and λ:
+/// `poincare_clusters`, `class`, and with the series the strongest lines and the amplitudes
+/// at the orders. Defined once, for the writer and for `verify`, which checks a stored row
+/// against its stored arrays.
+pub struct Derived {
+    series_per_rev: u32,
+    /// The orders of the amplitude columns ([`spectral_orders`]).
+    orders: Vec<f64>,
+}
+
+impl Derived {
+    pub fn new(plan: &Plan) -> Self {
+        Derived {
+            series_per_rev: plan.integration.series_per_rev,
+            orders: spectral_orders(plan).iter().map(|o| o.1).collect(),
+        }
+    }
+
+    /// The cells, from the disk (x, y) Poincaré points [µm], the x peak-to-peak, λ (NaN when
+    /// not computed) and the series' disk x [µm].
+    pub fn cells(
+        &self,
+        ok: bool,
+        points: &[[f64; 2]],
+        p2p_x: f64,
+        lambda: f64,
+        series_x: &[f64],
+    ) -> Vec<String> {
+        let (clusters, class) =
+            classify(!ok, points, p2p_x, Some(lambda).filter(|l| l.is_finite()));
+        let mut row = vec![clusters.to_string(), class.name()];
+        if self.series_per_rev > 0 {
+            let lines = (ok && series_x.len() >= 8)
+                .then(|| order_lines(series_x, self.series_per_rev, &self.orders, LISTED_LINES));
+            for k in 0..LISTED_LINES {
+                let line = lines.as_ref().and_then(|l| l.strongest.get(k));
+                row.push(line.map_or(String::new(), |l| format_number(l.0)));
+                row.push(line.map_or(String::new(), |l| format_number(l.1)));
+            }
+            for k in 0..self.orders.len() {
+                row.push(
+                    lines
+                        .as_ref()
+                        .map_or("nan".into(), |l| format_number(l.at_orders[k])),
+                );
+            }
+        }
+        row
+    }
 }
 
 impl<'a> ResultsWriter<'a> {
@@ -150,7 +200,7 @@ impl<'a> ResultsWriter<'a> {
             poincare,
             series,
             extra_keys,
-            orders: spectral_orders(plan).iter().map(|o| o.1).collect(),
+            derived: Derived::new(plan),
             next: 0,
             status_counts: [0; 3],
         })
@@ -160,7 +210,7 @@ impl<'a> ResultsWriter<'a> {
     pub fn write(&mut self, first: u64, results: &[InstanceResult]) -> Result<()> {
         assert_eq!(first, self.next, "results are written in grid order");
         let integ = self.plan.integration;
-        let sampled_steps = integ.sampled_revs as f64 * integ.steps_per_rev as f64;
+        let sampled_steps = integ.sampled_steps() as f64;
         for (k, r) in results.iter().enumerate() {
             let g = first + k as u64;
             let (p, speed) = self.plan.instance(g);
@@ -176,12 +226,13 @@ impl<'a> ResultsWriter<'a> {
                 row.push(format_number(p.get_f64(key).expect("validated key")));
             }
             row.push(r.status.name().to_string());
+            let (p2p_x, p2p_y) = r.p2p();
             for v in [
-                r.x_max - r.x_min,
-                r.y_max - r.y_min,
-                r.r_max,
-                r.contact_steps as f64 / sampled_steps,
-                r.force_max,
+                p2p_x,
+                p2p_y,
+                r.extremes.r_max,
+                r.contact.steps as f64 / sampled_steps,
+                r.contact.force_max,
             ] {
                 row.push(format_number(observed(v)));
             }
@@ -197,39 +248,8 @@ impl<'a> ResultsWriter<'a> {
                 String::new()
             });
             let points = crate::analysis::classify::positions(&r.poincare);
-            let (clusters, class) = classify(
-                !ok,
-                &points,
-                r.x_max - r.x_min,
-                Some(lambda).filter(|l| l.is_finite()),
-            );
-            row.push(clusters.to_string());
-            row.push(class.name());
-            if integ.series_per_rev > 0 {
-                let x: Vec<f64> = r.series.iter().map(|s| s[0]).collect();
-                let lines = if ok && x.len() >= 8 {
-                    Some(order_lines(
-                        &x,
-                        integ.series_per_rev,
-                        &self.orders,
-                        LISTED_LINES,
-                    ))
-                } else {
-                    None
-                };
-                for k in 0..LISTED_LINES {
-                    let line = lines.as_ref().and_then(|l| l.strongest.get(k));
-                    row.push(line.map_or(String::new(), |l| format_number(l.0)));
-                    row.push(line.map_or(String::new(), |l| format_number(l.1)));
-                }
-                for k in 0..self.orders.len() {
-                    row.push(
-                        lines
-                            .as_ref()
-                            .map_or("nan".into(), |l| format_number(l.at_orders[k])),
-                    );
-                }
-            }
+            let x: Vec<f64> = r.series.iter().map(|s| s[0]).collect();
+            row.extend(self.derived.cells(ok, &points, p2p_x, lambda, &x));
             writeln!(self.csv, "{}", row.join(","))?;
             self.status_counts[r.status.code() as usize] += 1;
             // Poincaré points in physical units; NaN rows for revolutions a failed instance

@@ -1,64 +1,12 @@
 //! What a backend is given (a batch of instances) and what it returns (their observables):
 //! the seam between the sweep and its CPU and GPU backends.
 
+use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::Coeffs;
 use crate::model::phase::PhaseClock;
 use crate::model::rhs::Balls;
-use crate::simulate::Precision;
+pub use crate::vocab::{Integration, Precision, Status};
 use serde::{Deserialize, Serialize};
-
-/// Integration settings shared by every instance of a sweep.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Integration {
-    /// RK4 steps per revolution N.
-    pub steps_per_rev: u32,
-    /// Revolutions integrated before observables accumulate.
-    pub transient_revs: u32,
-    /// Revolutions observed.
-    pub sampled_revs: u32,
-    /// Decimated disk x/y samples per sampled revolution (0: no series).
-    pub series_per_rev: u32,
-    /// Largest Lyapunov exponent by a perturbed twin (doubles the cost).
-    #[serde(default)]
-    pub lyapunov: bool,
-}
-
-/// The Lyapunov twin's perturbation of the disk x [µm] in each precision: 1e-8 m in f32
-/// (≥ 1e3 ulps at the amplitudes met), 1e-9 m in f64 (model.md §6.2, §8.3).
-pub fn lyapunov_d0_um(precision: Precision) -> f64 {
-    match precision {
-        Precision::F32 => 1e-2,
-        Precision::F64 => 1e-3,
-    }
-}
-
-impl Integration {
-    pub fn total_revs(&self) -> u32 {
-        self.transient_revs + self.sampled_revs
-    }
-    /// Steps between series samples (0 when off).
-    pub fn series_every(&self) -> u32 {
-        self.steps_per_rev
-            .checked_div(self.series_per_rev)
-            .unwrap_or(0)
-    }
-    /// Series samples per instance.
-    pub fn series_len(&self) -> usize {
-        self.sampled_revs as usize * self.series_per_rev as usize
-    }
-    /// Lyapunov growth factors per instance (one per sampled revolution when computed).
-    pub fn growth_len(&self) -> usize {
-        if self.lyapunov {
-            self.sampled_revs as usize
-        } else {
-            0
-        }
-    }
-    /// RK4 steps per instance.
-    pub fn steps(&self) -> u64 {
-        self.total_revs() as u64 * self.steps_per_rev as u64
-    }
-}
 
 /// One instance, ready to integrate: deviation-form coefficients and its clock.
 #[derive(Clone, Debug)]
@@ -78,7 +26,7 @@ impl InstanceSetup {
     ) -> Self {
         InstanceSetup {
             speed,
-            coeffs: crate::simulate::deviation_coeffs(p, eq, speed),
+            coeffs: crate::model::deviation_coeffs(p, eq, speed),
             clock: PhaseClock::new(p, steps_per_rev),
         }
     }
@@ -93,47 +41,6 @@ pub struct Batch {
     pub balls: Balls<f64>,
 }
 
-/// How an instance ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    Ok,
-    /// A coordinate became NaN or infinite.
-    Nonfinite,
-    /// A deviation exceeded 1 mm (model.md §9.6).
-    Diverged,
-}
-
-impl Status {
-    pub fn from_code(code: u32) -> Status {
-        match code {
-            0 => Status::Ok,
-            1 => Status::Nonfinite,
-            _ => Status::Diverged,
-        }
-    }
-    pub fn code(self) -> u32 {
-        match self {
-            Status::Ok => 0,
-            Status::Nonfinite => 1,
-            Status::Diverged => 2,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Nonfinite => "nonfinite",
-            Status::Diverged => "diverged",
-        }
-    }
-    /// The status that [`Status::name`] calls `name`.
-    pub fn parse(name: &str) -> Option<Status> {
-        [Status::Ok, Status::Nonfinite, Status::Diverged]
-            .into_iter()
-            .find(|s| s.name() == name)
-    }
-}
-
 /// Reduced observables of one instance over its sampled revolutions (scaled units: µm
 /// and µm/rad, converted from the backend's precision without rounding).
 #[derive(Clone, Debug, PartialEq)]
@@ -142,16 +49,10 @@ pub struct InstanceResult {
     /// Revolution and step (1..=N) of the failure; 0 when ok.
     pub fail_rev: u32,
     pub fail_step: u32,
-    pub x_min: f64,
-    pub x_max: f64,
-    pub y_min: f64,
-    pub y_max: f64,
-    /// Largest radial disk − stator distance from the rub centre [µm].
-    pub r_max: f64,
-    /// Largest rub normal force [N].
-    pub force_max: f64,
-    /// Steps (of the sampled revolutions) in rub contact.
-    pub contact_steps: u64,
+    /// Disk x, y extremes and the largest rub distance [µm] (analysis::observe).
+    pub extremes: Extremes<f64>,
+    /// Steps (of the sampled revolutions) in rub contact and the largest rub force [N].
+    pub contact: RubContact<f64>,
     /// Once per revolution (u_x, u_y, w_x, w_y) of the disk.
     pub poincare: Vec<[f64; 4]>,
     /// Decimated (u_x, u_y) of the disk.
@@ -161,25 +62,25 @@ pub struct InstanceResult {
 }
 
 impl InstanceResult {
-    /// A result before any step: status ok, the accumulators at [`OBS_INIT`], room for the
-    /// arrays of `integration`.
+    /// A result before any step: status ok, the accumulators empty, room for the arrays of
+    /// `integration`.
     pub fn start(integration: &Integration) -> Self {
-        let [x_min, x_max, y_min, y_max, r_max, force_max] = OBS_INIT;
         InstanceResult {
             status: Status::Ok,
             fail_rev: 0,
             fail_step: 0,
-            x_min,
-            x_max,
-            y_min,
-            y_max,
-            r_max,
-            force_max,
-            contact_steps: 0,
+            extremes: Extremes::new(),
+            contact: RubContact::new(),
             poincare: Vec::with_capacity(integration.sampled_revs as usize),
             series: Vec::with_capacity(integration.series_len()),
             lyap_growth: Vec::with_capacity(integration.growth_len()),
         }
+    }
+
+    /// Disk peak-to-peak in x and y [µm] over the sampled revolutions.
+    pub fn p2p(&self) -> (f64, f64) {
+        let e = &self.extremes;
+        (e.x_max - e.x_min, e.y_max - e.y_min)
     }
 
     /// The largest Lyapunov exponent per revolution, mean of ln(d/d0) (NaN when not
@@ -192,15 +93,27 @@ impl InstanceResult {
     }
 }
 
-/// The start values of the accumulators (min/max) before any sample.
-pub const OBS_INIT: [f64; 6] = [
-    f64::INFINITY,
-    f64::NEG_INFINITY,
-    f64::INFINITY,
-    f64::NEG_INFINITY,
-    0.0,
-    0.0,
-];
+/// What a GPU adapter is, as reported to users and written to manifests (filled in by the
+/// GPU backend; plain data, so that the seam knows nothing of wgpu).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct AdapterSummary {
+    /// Position in the list `rotorsweep info` prints (what `--adapter INDEX` means).
+    pub index: usize,
+    pub name: String,
+    /// "vulkan", "gl", "metal", "dx12".
+    pub backend: String,
+    /// "discrete", "integrated", "virtual", "cpu", "other".
+    pub device_type: String,
+    pub driver: String,
+    pub driver_info: String,
+    pub pci_bus_id: String,
+    pub shader_f64: bool,
+    pub max_storage_buffer_binding_size: u64,
+    pub max_buffer_size: u64,
+    pub max_storage_buffers_per_shader_stage: u32,
+    pub max_compute_workgroups_per_dimension: u32,
+    pub max_compute_invocations_per_workgroup: u32,
+}
 
 /// What ran a sweep, for manifests and bench lines.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -209,7 +122,7 @@ pub struct BackendInfo {
     pub name: String,
     pub precision: Precision,
     /// The adapter (GPU backends).
-    pub adapter: Option<crate::gpu::context::AdapterSummary>,
+    pub adapter: Option<AdapterSummary>,
     /// Worker threads (CPU backend).
     pub threads: Option<usize>,
 }

@@ -3,18 +3,18 @@
 //! never changes a result: each lane computes what the instance computes alone).
 
 use super::batch::{
-    Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, OBS_INIT, Status,
-    lyapunov_d0_um,
+    Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, Status,
 };
-use crate::analysis::lyapunov::renormalise;
+use crate::analysis::lyapunov::{self, renormalise};
+use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
 use crate::integrate::Rk4;
 use crate::model::phase::{
     HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
 };
 use crate::model::real::Lanes;
-use crate::model::rhs::{DIVERGE_UM, NY, dof, rub_gap};
+use crate::model::rhs::{NY, dof};
 use crate::model::{Coeffs, Phase, PhaseClock, Real};
-use crate::simulate::Precision;
+use crate::vocab::{DIVERGE_UM, Precision, failure};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -68,7 +68,7 @@ impl Backend for CpuBackend {
             Precision::F32 => <wide::f32x8 as Lanes>::LANES,
             Precision::F64 => <wide::f64x4 as Lanes>::LANES,
         };
-        let d0 = lyapunov_d0_um(precision);
+        let d0 = lyapunov::d0_um(precision);
         let results: Vec<Vec<InstanceResult>> = self.pool.install(|| {
             batch
                 .instances
@@ -88,21 +88,6 @@ impl Backend for CpuBackend {
         progress(done.load(Ordering::Relaxed));
         Ok(results.into_iter().flatten().collect())
     }
-}
-
-/// None while every deviation is finite and within the bound, else the failure status
-/// (shaders/rk4.wgsl `failure`: positions only; NaN or beyond 1e30·bound is non-finite).
-fn failure(positions: impl Iterator<Item = f64>, bound: f64) -> Option<Status> {
-    let mut status = None;
-    for v in positions {
-        if v.is_nan() || v.abs() > bound {
-            if v.is_nan() || v.abs() > bound * 1e30 {
-                return Some(Status::Nonfinite);
-            }
-            status = Some(Status::Diverged);
-        }
-    }
-    status
 }
 
 /// Integrates one instance from its static equilibrium through the transient and sampled
@@ -140,9 +125,9 @@ pub fn integrate_lanes<L: Lanes>(
         .iter()
         .map(|s| Observer::<L::Scalar>::new(s, integration))
         .collect();
-    // x min, x max, y min, y max, r max of every lane.
-    let mut extremes: [L; 5] = std::array::from_fn(|k| L::from_f64(OBS_INIT[k]));
-    let lane_extremes = |e: &[L; 5], i: usize| e.map(|v| v.lane(i));
+    // The extremes of every lane at once; the rub contact lane by lane.
+    let mut extremes = Extremes::<L>::new();
+    let lane_extremes = |e: &Extremes<L>, i: usize| e.map(|v| v.lane(i));
     // Lanes still integrating (a failed lane stops recording; its arithmetic runs on).
     let mut running = vec![true; lanes];
     let w = NY / 2;
@@ -155,15 +140,9 @@ pub fn integrate_lanes<L: Lanes>(
                 rk4.advance(&phases, &mut z);
             }
             if sampling {
-                let (x, yd) = (y[dof::XRP], y[dof::YRP]);
-                let [x_min, x_max, y_min, y_max, r_max] = &mut extremes;
-                *x_min = x_min.min(x);
-                *x_max = x_max.max(x);
-                *y_min = y_min.min(yd);
-                *y_max = y_max.max(yd);
-                let (gx, gy) = rub_gap(&rk4.coeffs, &y);
-                let r = (gx * gx + gy * gy).sqrt();
-                *r_max = r_max.max(r);
+                let (x, yd) = disk(&y);
+                let r = rub_distance(&rk4.coeffs, &y);
+                extremes.record(x, yd, r);
                 for (i, obs) in observers.iter_mut().enumerate() {
                     if running[i] {
                         obs.observe(r.lane(i), || [x.lane(i), yd.lane(i)], step);
@@ -258,19 +237,19 @@ impl<L: Lanes> LaneClocks<L> {
 /// One instance's observables besides the extremes (those run across lanes), in its own
 /// precision `T`, accumulated as the kernel accumulates them.
 struct Observer<T> {
-    force_max: T,
+    contact: RubContact<T>,
     delta: T,
     kr: T,
     series_every: u32,
-    /// x min, x max, y min, y max, r max as of the failure, once failed.
-    frozen: Option<[T; 5]>,
+    /// The extremes as of the failure, once failed.
+    frozen: Option<Extremes<T>>,
     result: InstanceResult,
 }
 
-impl<T: Real + Into<f64>> Observer<T> {
+impl<T: Real + PartialOrd + Into<f64>> Observer<T> {
     fn new(setup: &InstanceSetup, integration: &Integration) -> Self {
         Observer {
-            force_max: T::from_f64(OBS_INIT[5]),
+            contact: RubContact::new(),
             delta: T::from_f64(setup.coeffs.delta),
             kr: T::from_f64(setup.coeffs.kr),
             series_every: integration.series_every(),
@@ -283,10 +262,7 @@ impl<T: Real + Into<f64>> Observer<T> {
     /// centre, and the disk position `disk()` for the series.
     #[inline(always)]
     fn observe(&mut self, r: T, disk: impl Fn() -> [T; 2], step: u32) {
-        if Into::<f64>::into(r) > self.delta.into() && Into::<f64>::into(self.kr) > 0.0 {
-            self.result.contact_steps += 1;
-            self.force_max = self.force_max.max(self.kr * (r - self.delta));
-        }
+        self.contact.record(r, self.delta, self.kr);
         let every = self.series_every;
         if every != 0 && (step + 1).is_multiple_of(every) {
             self.result.series.push(disk().map(Into::into));
@@ -295,7 +271,7 @@ impl<T: Real + Into<f64>> Observer<T> {
 
     /// The instance failed at the end of revolution `rev` with these extremes: keep the
     /// completed revolutions.
-    fn fail(&mut self, status: Status, rev: u32, extremes: [T; 5], integration: &Integration) {
+    fn fail(&mut self, status: Status, rev: u32, extremes: Extremes<T>, integration: &Integration) {
         self.frozen = Some(extremes);
         self.result.status = status;
         self.result.fail_rev = rev;
@@ -306,11 +282,12 @@ impl<T: Real + Into<f64>> Observer<T> {
             .truncate(completed * integration.series_per_rev as usize);
     }
 
-    fn finish(mut self, extremes: [T; 5]) -> InstanceResult {
-        let [x_min, x_max, y_min, y_max, r_max] = self.frozen.unwrap_or(extremes).map(Into::into);
-        let r = &mut self.result;
-        (r.x_min, r.x_max, r.y_min, r.y_max, r.r_max) = (x_min, x_max, y_min, y_max, r_max);
-        r.force_max = self.force_max.into();
+    fn finish(mut self, extremes: Extremes<T>) -> InstanceResult {
+        self.result.extremes = self.frozen.unwrap_or(extremes).map(Into::into);
+        self.result.contact = RubContact {
+            steps: self.contact.steps,
+            force_max: self.contact.force_max.into(),
+        };
         self.result
     }
 }

@@ -1,9 +1,11 @@
-//! Sweeps: a spec → a validated plan → batches on a backend → a results directory.
+//! Sweeps: a spec → a validated plan → batches on a backend. Defines the [`Backend`] seam
+//! (batch in, observables out) and implements its CPU side; the GPU side lives in `gpu`,
+//! and `runner` takes plans through backends into results directories.
 
 pub mod batch;
 pub mod cpu;
-pub mod open;
-pub mod run;
 pub mod spec;
 
-pub use batch::{Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, Status};
+pub use batch::{
+    AdapterSummary, Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, Status,
+};

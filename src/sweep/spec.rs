@@ -1,10 +1,11 @@
 //! The sweep spec (TOML) and its validation into a [`Plan`].
 
 use super::batch::Integration;
-use crate::model::modal::RK4_STABILITY_RADIUS;
-use crate::model::phase::MAX_CLOCK_COUNT;
+use crate::model::modal::{StepLimit, rk4_step_limit};
+use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
 use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::f64::consts::TAU;
@@ -105,6 +106,10 @@ impl Axis {
 
 /// Largest grid accepted (one instance costs ~100 bytes of results even without arrays).
 pub const MAX_INSTANCES: u64 = 1 << 32;
+/// The fewest steps per revolution a sweep takes (fewer cannot resolve a revolution).
+pub const MIN_STEPS_PER_REV: u32 = 8;
+/// The most steps one instance integrates: the kernel counts global steps in a u32.
+pub const MAX_STEPS_PER_INSTANCE: u64 = u32::MAX as u64;
 
 /// A validated sweep: the base parameters, the axes, the integration settings.
 #[derive(Clone, Debug)]
@@ -163,20 +168,21 @@ impl Plan {
             );
         };
         let i = &spec.integration;
-        if i.steps_per_rev < 8 || 2 * i.steps_per_rev >= MAX_CLOCK_COUNT {
+        if !(MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&i.steps_per_rev) {
             bail!(
-                "integration.steps_per_rev = {}: must be between 8 and {}",
-                i.steps_per_rev,
-                MAX_CLOCK_COUNT / 2 - 1
+                "integration.steps_per_rev = {}: must be between {MIN_STEPS_PER_REV} and {MAX_STEPS_PER_REV}",
+                i.steps_per_rev
             );
         }
         if i.sampled_revs == 0 {
             bail!("integration.sampled_revs = 0: at least one revolution must be sampled");
         }
         let total = i.transient_revs as u64 + i.sampled_revs as u64;
-        if total >= MAX_CLOCK_COUNT as u64 {
+        if total * i.steps_per_rev as u64 > MAX_STEPS_PER_INSTANCE {
             bail!(
-                "integration: transient_revs + sampled_revs = {total}: must be below {MAX_CLOCK_COUNT}"
+                "integration: (transient_revs + sampled_revs) × steps_per_rev = {total} × {} is more than {MAX_STEPS_PER_INSTANCE} steps per instance (at most {} revolutions at this steps_per_rev)",
+                i.steps_per_rev,
+                MAX_STEPS_PER_INSTANCE / i.steps_per_rev as u64
             );
         }
         let o = &spec.outputs;
@@ -257,20 +263,30 @@ impl Plan {
         Ok(eq)
     }
 
-    /// Refuses the sweep if any instance's step 2π/(ωN) is above 2.83/|λ|max of the
-    /// Jacobian at its static equilibrium (model.md §8.1).
-    fn check_stability(&self) -> Result<()> {
-        // The fastest speed of each distinct structure decides.
-        let mut fastest: HashMap<Vec<u64>, (f64, u64)> = HashMap::new();
-        let speed_axis = self
+    /// The worst case of every structure for the RK4 stability guard (model.md §8.1): with N
+    /// steps per revolution the step 2π/(ωN) is largest at the slowest speed, and |λ|max
+    /// grows with the stiffnesses: the structural parameters through the static equilibrium,
+    /// the rub stiffness kr (and its friction coupling f) when the disk touches. So each
+    /// distinct structure is checked at the slowest speed of the grid with the largest kr
+    /// and f of the grid; if these pass, every instance of the structure passes.
+    pub fn stability_cases(&self) -> Result<Vec<StabilityCase>> {
+        let slowest = self
             .axes
             .iter()
-            .position(|a| matches!(a.kind, AxisKind::Speed { .. }))
+            .find(|a| matches!(a.kind, AxisKind::Speed { .. }))
+            .map(|a| {
+                (0..a.values.len())
+                    .map(|i| a.si(i))
+                    .fold(f64::INFINITY, f64::min)
+            })
             .expect("validated: a speed axis");
-        let max_speed = (0..self.axes[speed_axis].values.len())
-            .map(|i| self.axes[speed_axis].si(i))
-            .fold(0.0, f64::max);
-        // Walk the structural axes only: one grid point per structure, at the top speed.
+        // At every non-structural parameter axis, the index of its largest value (kr and f
+        // decide; e and δ do not enter the linearisation).
+        let worst_index = |a: &Axis| {
+            (0..a.values.len())
+                .max_by(|&i, &j| a.values[i].total_cmp(&a.values[j]))
+                .unwrap_or(0)
+        };
         let structural: Vec<usize> = (0..self.axes.len())
             .filter(|&k| match &self.axes[k].kind {
                 AxisKind::Param(key) => !dynamic_only(key, &self.base),
@@ -281,38 +297,103 @@ impl Plan {
             .iter()
             .map(|&k| self.axes[k].values.len() as u64)
             .product();
-        for c in 0..combos {
-            let mut coords = vec![0usize; self.axes.len()];
-            let mut rest = c;
-            for &k in structural.iter().rev() {
-                let n = self.axes[k].values.len() as u64;
-                coords[k] = (rest % n) as usize;
-                rest /= n;
-            }
-            let g = coords
-                .iter()
-                .zip(&self.axes)
-                .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64);
-            fastest.insert(self.static_key(g), (max_speed, g));
-        }
+        (0..combos)
+            .into_par_iter()
+            .map(|c| {
+                let mut coords: Vec<usize> = self.axes.iter().map(worst_index).collect();
+                let mut rest = c;
+                for &k in structural.iter().rev() {
+                    let n = self.axes[k].values.len() as u64;
+                    coords[k] = (rest % n) as usize;
+                    rest /= n;
+                }
+                let g = coords
+                    .iter()
+                    .zip(&self.axes)
+                    .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64);
+                let (p, _) = self.instance(g);
+                let eq = self.equilibrium(g, &p)?;
+                let structure = structural
+                    .iter()
+                    .map(|&k| {
+                        format!(
+                            "{} = {:e}",
+                            self.axes[k].name, self.axes[k].values[coords[k]]
+                        )
+                    })
+                    .chain(
+                        self.axes
+                            .iter()
+                            .zip(&coords)
+                            .filter(|(a, _)| {
+                                matches!(&a.kind, AxisKind::Param(k) if k == "kr" || k == "f")
+                                    && dynamic_only(&a.name, &self.base)
+                            })
+                            .map(|(a, &i)| format!("{} = {:e}", a.name, a.values[i])),
+                    )
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                Ok(StabilityCase {
+                    speed: slowest,
+                    structure,
+                    limit: rk4_step_limit(&p, &eq),
+                })
+            })
+            .collect()
+    }
+
+    /// The smallest steps per revolution with which every instance passes the RK4 stability
+    /// guard (it may exceed [`MAX_STEPS_PER_REV`]).
+    pub fn min_stable_steps_per_rev(&self) -> Result<u64> {
+        Ok(self
+            .stability_cases()?
+            .iter()
+            .map(|c| c.limit.min_steps_per_rev(c.speed))
+            .max()
+            .unwrap_or(0))
+    }
+
+    /// Refuses the sweep if any instance's step 2π/(ωN) is above its RK4 stability limit,
+    /// naming the worst structure and speed, the limit, and the smallest steps_per_rev that
+    /// passes (or, beyond the largest N, the slowest speed that can pass).
+    fn check_stability(&self) -> Result<()> {
+        let cases = self.stability_cases()?;
         let n = self.integration.steps_per_rev;
-        for (speed, g) in fastest.values() {
-            let (p, _) = self.instance(*g);
-            let eq = self.equilibrium(*g, &p)?;
-            let lambda = crate::model::modal::lambda_max(&p, &eq);
-            let limit = RK4_STABILITY_RADIUS / lambda;
-            let h = TAU / (speed * n as f64);
-            if h > limit {
-                let needed = (TAU / (speed * limit)).ceil() as u32;
-                bail!(
-                    "integration.steps_per_rev = {n}: at {speed:.1} rad/s the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {lambda:.0} rad/s, kt = {:e}); use steps_per_rev ≥ {needed}",
-                    h * 1e6,
-                    limit * 1e6,
-                    p.kt_rh
-                );
-            }
-        }
-        Ok(())
+        let step = |speed: f64| TAU / (speed * n as f64);
+        let Some(worst) = cases
+            .iter()
+            .filter(|c| step(c.speed) > c.limit.max_step)
+            .max_by(|a, b| {
+                (step(a.speed) / a.limit.max_step).total_cmp(&(step(b.speed) / b.limit.max_step))
+            })
+        else {
+            return Ok(());
+        };
+        let needed = cases
+            .iter()
+            .map(|c| c.limit.min_steps_per_rev(c.speed))
+            .max()
+            .unwrap_or(0);
+        let advice = if needed <= MAX_STEPS_PER_REV as u64 {
+            format!("use steps_per_rev ≥ {needed}")
+        } else {
+            format!(
+                "no steps_per_rev up to the largest, {MAX_STEPS_PER_REV}, passes: raise the slowest speed of [axes] to ≥ {:.1} rad/s",
+                worst.limit.min_speed(MAX_STEPS_PER_REV)
+            )
+        };
+        bail!(
+            "integration.steps_per_rev = {n}: at {:.1} rad/s, the slowest speed of the grid, with {} the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {:.0} rad/s); {advice}",
+            worst.speed,
+            if worst.structure.is_empty() {
+                "the base parameters".to_string()
+            } else {
+                worst.structure.clone()
+            },
+            step(worst.speed) * 1e6,
+            worst.limit.max_step * 1e6,
+            worst.limit.lambda_max
+        )
     }
 
     /// The names of the parameter axes other than kt and kr (extra columns of instances.csv).
@@ -322,6 +403,16 @@ impl Plan {
             .filter(|a| matches!(&a.kind, AxisKind::Param(k) if k != "kt" && k != "kr"))
             .collect()
     }
+}
+
+/// The worst case of one structure for the RK4 stability guard ([`Plan::stability_cases`]).
+#[derive(Clone, Debug)]
+pub struct StabilityCase {
+    /// The slowest speed of the grid [rad/s].
+    pub speed: f64,
+    /// The structural axis values (and the largest kr, f), e.g. `kt = 2.5e9, kr = 1.25e8`.
+    pub structure: String,
+    pub limit: StepLimit,
 }
 
 /// One axis value list from `[axes]`: a list, `{start, stop, num, scale}`, or a number.

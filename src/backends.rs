@@ -1,13 +1,14 @@
-//! Choosing and opening a backend: `--backend auto|gpu|cpu`.
+//! Choosing and opening a backend (`--backend auto|gpu|cpu`): above both the sweep, which
+//! defines the [`Backend`] seam, and the GPU module, which implements it.
 
-use super::batch::Backend;
-use super::cpu::CpuBackend;
 use crate::gpu::context::{GpuContext, parse_backends};
 use crate::gpu::kernel::GpuBackend;
-use crate::simulate::Precision;
+use crate::sweep::Backend;
+use crate::sweep::cpu::CpuBackend;
+use crate::vocab::Precision;
 use anyhow::{Context, Result};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
     /// A GPU adapter when there is one (real GPUs first), otherwise the CPU.
     Auto,
@@ -15,6 +16,24 @@ pub enum BackendChoice {
     Gpu,
     /// The CPU twin of the kernel, on all cores.
     Cpu,
+}
+
+impl BackendChoice {
+    pub const ALL: [BackendChoice; 3] =
+        [BackendChoice::Auto, BackendChoice::Gpu, BackendChoice::Cpu];
+
+    /// `auto`, `gpu` or `cpu`, as `--backend` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Gpu => "gpu",
+            BackendChoice::Cpu => "cpu",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<BackendChoice> {
+        BackendChoice::ALL.into_iter().find(|c| c.name() == name)
+    }
 }
 
 #[derive(Clone, Debug)]

@@ -1,4 +1,4 @@
-//! Runs a plan on a backend into a results directory: shard by shard (a strided partition of
+//! Running a plan on a backend into a results directory: shard by shard (a strided partition of
 //! the grid), batch by batch with every finished batch persisted (so a killed run resumes),
 //! then merged into the files a single process writes.
 //!
@@ -6,14 +6,14 @@
 //! `.partial/shard-I-of-N/part-K.bin` (finished batches), `shard-I-of-N.bin` (finished
 //! shards). After the merge: `manifest.json`, `instances.csv`, `poincare.npy`, `series.npy`.
 
-use super::batch::{Backend, Batch, InstanceResult, InstanceSetup};
-use super::spec::{Plan, SweepSpec};
 use crate::io::{write_atomic, write_json_atomic};
 use crate::model::rhs::Balls;
 use crate::results::manifest::{Manifest, StatusCounts};
 use crate::results::shard::{ShardHeader, ShardReader, copy_records, encode_file, sweep_hash};
 use crate::results::{MANIFEST, ResultsWriter};
-use crate::simulate::Precision;
+use crate::sweep::spec::{Plan, SweepSpec};
+use crate::sweep::{Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration};
+use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -317,8 +317,8 @@ fn shard_header(
     hash: &str,
     shard: Shard,
     positions: std::ops::Range<u64>,
-    integration: super::Integration,
-    info: &super::BackendInfo,
+    integration: Integration,
+    info: &BackendInfo,
 ) -> ShardHeader {
     ShardHeader {
         hash: hash.into(),
@@ -340,8 +340,8 @@ fn join_parts(
     shard: Shard,
     total: u64,
     hash: &str,
-    info: &super::BackendInfo,
-    integration: super::Integration,
+    info: &BackendInfo,
+    integration: Integration,
 ) -> Result<()> {
     let found = finished_parts(parts, hash)?;
     let mut at = 0;

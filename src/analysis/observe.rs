@@ -1,0 +1,113 @@
+//! The observables of the sampled revolutions, each rule defined once: the disk extremes
+//! (whose differences are the peak-to-peak amplitudes), the largest disk − stator distance
+//! from the rub centre, the steps in rub contact and the largest rub force (model.md §2.2).
+//!
+//! Every path records them with these functions after each step of a sampled revolution:
+//! the CPU twin ([`crate::sweep::cpu`], the extremes across SIMD lanes), the RKF45
+//! reference of `verify` (at the same N points per revolution), `simulate` (at its output
+//! samples of the steady window). The kernel (`shaders/rk4.wgsl`, `integrate`) mirrors
+//! [`Extremes::record`] and [`RubContact::record`] line for line.
+
+use crate::model::rhs::{dof, rub_gap};
+use crate::model::{Coeffs, NY, Real};
+
+/// Smallest and largest disk x, y [µm] and largest rub distance r [µm] seen so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extremes<T> {
+    pub x_min: T,
+    pub x_max: T,
+    pub y_min: T,
+    pub y_max: T,
+    pub r_max: T,
+}
+
+impl<T: Real> Extremes<T> {
+    /// Before any sample: ±∞ for the extremes (any sample replaces them), 0 for r max.
+    pub fn new() -> Self {
+        Extremes {
+            x_min: T::from_f64(f64::INFINITY),
+            x_max: T::from_f64(f64::NEG_INFINITY),
+            y_min: T::from_f64(f64::INFINITY),
+            y_max: T::from_f64(f64::NEG_INFINITY),
+            r_max: T::zero(),
+        }
+    }
+
+    /// One sample: disk deviation (x, y) and rub distance r.
+    #[inline(always)]
+    pub fn record(&mut self, x: T, y: T, r: T) {
+        self.x_min = self.x_min.min(x);
+        self.x_max = self.x_max.max(x);
+        self.y_min = self.y_min.min(y);
+        self.y_max = self.y_max.max(y);
+        self.r_max = self.r_max.max(r);
+    }
+
+    /// The same extremes in another number type (lane `i` of a SIMD pack, or f64).
+    pub fn map<U>(self, f: impl Fn(T) -> U) -> Extremes<U> {
+        Extremes {
+            x_min: f(self.x_min),
+            x_max: f(self.x_max),
+            y_min: f(self.y_min),
+            y_max: f(self.y_max),
+            r_max: f(self.r_max),
+        }
+    }
+}
+
+impl<T: Real> Default for Extremes<T> {
+    fn default() -> Self {
+        Extremes::new()
+    }
+}
+
+/// The distance r [µm] of disk − stator from the rub centre (model.md §2.2).
+#[inline(always)]
+pub fn rub_distance<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> T {
+    let (gx, gy) = rub_gap(c, y);
+    (gx * gx + gy * gy).sqrt()
+}
+
+/// The disk deviation (x, y) [µm] of a scaled state.
+#[inline(always)]
+pub fn disk<T: Copy>(y: &[T; NY]) -> (T, T) {
+    (y[dof::XRP], y[dof::YRP])
+}
+
+/// Rub contact of one instance: the samples in contact and the largest normal force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RubContact<T> {
+    pub steps: u64,
+    /// Largest normal force kr(r − δ) [N] (0 before any contact).
+    pub force_max: T,
+}
+
+impl<T: Real + PartialOrd> RubContact<T> {
+    pub fn new() -> Self {
+        RubContact {
+            steps: 0,
+            force_max: T::zero(),
+        }
+    }
+
+    /// One sample at rub distance `r` with clearance `delta` and rub stiffness `kr` (in the
+    /// units of [`Coeffs`]): in contact when r > δ and the rub is on (kr > 0).
+    #[inline(always)]
+    pub fn record(&mut self, r: T, delta: T, kr: T) {
+        if r > delta && kr > T::zero() {
+            self.steps += 1;
+            self.force_max = self.force_max.max(kr * (r - delta));
+        }
+    }
+}
+
+impl<T: Real + PartialOrd> Default for RubContact<T> {
+    fn default() -> Self {
+        RubContact::new()
+    }
+}
+
+/// The rub normal force at distance r, kr(r − δ)⁺ [N] (model.md §2.2), for series output.
+pub fn rub_normal_force(r: f64, delta: f64, kr: f64) -> f64 {
+    kr * (r - delta).max(0.0)
+}

@@ -1,0 +1,127 @@
+//! Throughput measurement: instance-steps per second of the full model on a backend, the
+//! workload of `cargo bench --bench throughput`, `rotorsweep bench` and `scripts/gpu-bench.sh`.
+//!
+//! The workload: speed 500–2500 rad/s × kt {2.5e6, 2.5e7} × kr {0, 2.5e7, 1.25e8} (with
+//! and without rub contact), 256 steps per revolution. Instances are set up batch by batch
+//! (10⁶ of them never sit in memory at once), and only the integration is timed.
+
+use crate::model::rhs::Balls;
+use crate::model::{Equilibrium, Params, static_equilibrium};
+use crate::sweep::{Backend, Batch, InstanceSetup, Integration};
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::time::Instant;
+
+/// The six structures of the workload, with their static equilibria.
+fn structures() -> Result<Vec<(Params, Equilibrium)>> {
+    let mut out = Vec::new();
+    for kt in [2.5e6, 2.5e7] {
+        for kr in [0.0, 2.5e7, 1.25e8] {
+            let mut p = Params::default();
+            p.set_f64("kt", kt)?;
+            p.kr = kr;
+            let eq = static_equilibrium(&p)?;
+            out.push((p, eq));
+        }
+    }
+    Ok(out)
+}
+
+/// Instances `first..first + len` of a workload of `count`: the structures interleaved, the
+/// speed rising from 500 to 2500 rad/s along the list.
+fn workload(
+    structures: &[(Params, Equilibrium)],
+    count: usize,
+    first: usize,
+    len: usize,
+    steps_per_rev: u32,
+) -> Vec<InstanceSetup> {
+    let per = (count / structures.len()).max(1) as f64;
+    (first..first + len)
+        .map(|i| {
+            let (p, eq) = &structures[i % structures.len()];
+            let speed = 500.0 + 2000.0 * (i / structures.len()) as f64 / per;
+            InstanceSetup::new(p, eq, speed, steps_per_rev)
+        })
+        .collect()
+}
+
+/// The integration settings of the workload: 256 steps per revolution, `transient` +
+/// `sampled` revolutions, no series, no Lyapunov twin.
+pub fn integration(transient: u32, sampled: u32) -> Integration {
+    Integration {
+        steps_per_rev: 256,
+        transient_revs: transient,
+        sampled_revs: sampled,
+        series_per_rev: 0,
+        lyapunov: false,
+    }
+}
+
+/// One throughput measurement.
+#[derive(Clone, Debug, Serialize)]
+pub struct Measurement {
+    pub backend: String,
+    pub precision: String,
+    pub instances: usize,
+    pub steps_per_instance: u64,
+    pub batches: usize,
+    /// Integration time [s], warm-up and set-up excluded.
+    pub seconds: f64,
+    pub inst_steps_per_s: f64,
+}
+
+/// Integrates `count` workload instances on `backend` in batches of at most its
+/// `max_batch`, after a warm-up batch (pipeline compilation, first-touch allocation), and
+/// times the integration.
+pub fn measure(
+    backend: &mut dyn Backend,
+    count: usize,
+    integration: Integration,
+) -> Result<Measurement> {
+    let structures = structures()?;
+    let n = integration.steps_per_rev;
+    let warm = Batch {
+        instances: workload(&structures, count, 0, count.min(64), n),
+        integration: Integration {
+            transient_revs: 0,
+            sampled_revs: 1,
+            ..integration
+        },
+        balls: Balls::new(8),
+    };
+    backend.run_batch(&warm, &mut |_| {}).context("warm-up")?;
+    let batch_size = backend.max_batch(&integration).max(1);
+    let mut seconds = 0.0;
+    let mut batches = 0;
+    let mut first = 0;
+    while first < count {
+        let len = batch_size.min(count - first);
+        let batch = Batch {
+            instances: workload(&structures, count, first, len, n),
+            integration,
+            balls: Balls::new(8),
+        };
+        let start = Instant::now();
+        let results = backend.run_batch(&batch, &mut |_| {})?;
+        seconds += start.elapsed().as_secs_f64();
+        anyhow::ensure!(
+            results.len() == len,
+            "the backend returned {} results",
+            results.len()
+        );
+        first += len;
+        batches += 1;
+    }
+    let info = backend.info();
+    let steps = integration.steps();
+    Ok(Measurement {
+        backend: info.name,
+        precision: info.precision.name().into(),
+        instances: count,
+        steps_per_instance: steps,
+        batches,
+        seconds,
+        inst_steps_per_s: (count as u64 * steps) as f64 / seconds.max(1e-9),
+    })
+}

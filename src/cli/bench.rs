@@ -1,0 +1,160 @@
+//! `rotorsweep bench`: instance-steps per second of the full model on one backend, at
+//! several instance counts and precisions, and optionally the time of a whole sweep (what
+//! `scripts/gpu-bench.sh` records on a machine with a GPU).
+
+use super::backend_parser;
+use crate::backends::{BackendChoice, BackendOptions, open};
+use crate::bench::{Measurement, integration, measure};
+use crate::io::write_json_atomic;
+use crate::runner::run_sweep;
+use crate::sweep::spec::Plan;
+use crate::vocab::Precision;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Instance counts to measure (comma list; 1e5 style accepted).
+    #[arg(long, default_value = "4096", value_name = "N,N,…")]
+    pub instances: String,
+    /// Precisions to measure (comma list); f64 is skipped, with a note, where the adapter
+    /// has no SHADER_F64.
+    #[arg(long, default_value = "f32,f64", value_name = "f32,f64")]
+    pub precisions: String,
+    /// Revolutions before observing and observed (256 steps each).
+    #[arg(long, default_value_t = 4, value_name = "N")]
+    pub transient_revs: u32,
+    #[arg(long, default_value_t = 4, value_name = "N")]
+    pub sampled_revs: u32,
+    /// Also run this sweep spec end to end (into a scratch directory, removed after) and
+    /// record its time.
+    #[arg(long, value_name = "SPEC")]
+    pub map: Option<PathBuf>,
+    /// Write the results as one JSON file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Where to integrate (auto: a GPU adapter when there is one).
+    #[arg(long, default_value = "auto", value_parser = backend_parser())]
+    pub backend: BackendChoice,
+    /// GPU adapter: an index from `rotorsweep info`, a PCI bus id, or part of its name.
+    #[arg(long, value_name = "INDEX|NAME")]
+    pub adapter: Option<String>,
+    /// GPU API: vulkan, gl, metal, dx12.
+    #[arg(long, value_name = "API")]
+    pub gpu_backend: Option<String>,
+    /// CPU backend threads.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+/// A comma list of counts, each an integer or a float such as 1e5.
+fn counts(text: &str) -> Result<Vec<usize>> {
+    text.split(',')
+        .map(|item| {
+            let x: f64 = item
+                .trim()
+                .parse()
+                .with_context(|| format!("--instances {item:?}: not a number"))?;
+            if !((1.0..=1e8).contains(&x) && x.fract() == 0.0) {
+                bail!("--instances {item}: must be a whole number from 1 to 1e8");
+            }
+            Ok(x as usize)
+        })
+        .collect()
+}
+
+pub fn run(args: BenchArgs) -> Result<()> {
+    let counts = counts(&args.instances)?;
+    let precisions: Vec<Precision> = args
+        .precisions
+        .split(',')
+        .map(|p| {
+            Precision::parse(p.trim())
+                .with_context(|| format!("--precisions {p:?}: expected f32 or f64"))
+        })
+        .collect::<Result<_>>()?;
+    if args.transient_revs + args.sampled_revs == 0 || args.sampled_revs == 0 {
+        bail!("--sampled-revs 0: at least one revolution must be sampled");
+    }
+    let integ = integration(args.transient_revs, args.sampled_revs);
+    let mut measurements: Vec<Measurement> = Vec::new();
+    let mut notes: Vec<String> = Vec::new();
+    let mut map = serde_json::Value::Null;
+    for (k, &precision) in precisions.iter().enumerate() {
+        let options = BackendOptions {
+            choice: args.backend,
+            precision,
+            adapter: args.adapter.clone(),
+            gpu_backend: args.gpu_backend.clone(),
+            threads: args.threads,
+        };
+        let mut opened = match open(&options) {
+            Ok(o) => o,
+            Err(e) if precision == Precision::F64 && format!("{e:#}").contains("SHADER_F64") => {
+                notes.push(format!("f64 not measured: {e:#}"));
+                eprintln!("bench: f64 skipped ({e:#})");
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        eprintln!("bench: {}", opened.note);
+        for &count in &counts {
+            let m = measure(opened.backend.as_mut(), count, integ)?;
+            println!(
+                "throughput backend={} precision={} instances={} steps={} batches={} seconds={:.3} inst_steps_per_s={:.4e}",
+                m.backend,
+                m.precision,
+                m.instances,
+                m.steps_per_instance,
+                m.batches,
+                m.seconds,
+                m.inst_steps_per_s
+            );
+            measurements.push(m);
+        }
+        if let (Some(spec), 0) = (&args.map, k) {
+            let plan = Plan::from_file(spec)?;
+            let scratch =
+                std::env::temp_dir().join(format!("rotorsweep-bench-{}", std::process::id()));
+            crate::io::create_output_dir(&scratch)?;
+            let result = run_sweep(&plan, opened.backend.as_mut(), &scratch, false);
+            let _ = std::fs::remove_dir_all(&scratch);
+            let manifest = result?;
+            let t = &manifest.timings;
+            println!(
+                "sweep {}: {} instances in {:.2} s ({:.3e} instance-steps/s) on {}",
+                spec.display(),
+                manifest.instance_count,
+                t.total_s,
+                t.inst_steps_per_s,
+                manifest.backend.name
+            );
+            map = serde_json::json!({
+                "spec": spec.display().to_string(),
+                "instances": manifest.instance_count,
+                "grid_shape": manifest.grid_shape,
+                "backend": manifest.backend.name,
+                "precision": manifest.precision,
+                "integrate_s": t.integrate_s,
+                "total_s": t.total_s,
+                "inst_steps_per_s": t.inst_steps_per_s,
+                "status_counts": manifest.status_counts,
+            });
+        }
+    }
+    if let Some(path) = &args.json {
+        let report = serde_json::json!({
+            "program_version": env!("CARGO_PKG_VERSION"),
+            "cpus": std::thread::available_parallelism().map_or(1, |n| n.get()),
+            "workload": "speed 500–2500 rad/s × kt {2.5e6, 2.5e7} × kr {0, 2.5e7, 1.25e8}, 256 steps/rev",
+            "integration": integ,
+            "throughput": measurements,
+            "sweep": map,
+            "notes": notes,
+        });
+        write_json_atomic(path, &report)?;
+        eprintln!("bench: wrote {}", path.display());
+    }
+    Ok(())
+}
