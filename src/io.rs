@@ -121,3 +121,84 @@ pub fn format_number(x: f64) -> String {
         format!("{x:e}")
     }
 }
+
+/// The memory the system can give a new process [bytes] (`MemAvailable` of /proc/meminfo),
+/// when known.
+pub fn available_memory() -> Option<u64> {
+    let text = fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// A byte count for messages: `1.5 GiB`, `320 MiB`, `12 KiB`.
+pub fn human_bytes(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", b / (1u64 << 30) as f64)
+    } else if b >= (1u64 << 20) as f64 {
+        format!("{:.0} MiB", b / (1u64 << 20) as f64)
+    } else {
+        format!("{:.0} KiB", (b / 1024.0).ceil())
+    }
+}
+
+/// `x` to `digits` significant digits for messages: `2.5e8`, `75.4`, `1.2346e-5` (never
+/// the hundreds of digits `{:.0}` gives a huge number).
+pub fn sig(x: f64, digits: usize) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let exponent = x.abs().log10().floor() as i32;
+    if (-3..6).contains(&exponent) {
+        let decimals = (digits as i32 - 1 - exponent).max(0) as usize;
+        let text = format!("{x:.decimals$}");
+        if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            text
+        }
+    } else {
+        let text = format!("{x:.prec$e}", prec = digits.saturating_sub(1));
+        let (mantissa, exp) = text.split_once('e').expect("exponent form");
+        let mantissa = if mantissa.contains('.') {
+            mantissa.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            mantissa
+        };
+        format!("{mantissa}e{exp}")
+    }
+}
+
+/// `x` > 0 rounded up to `digits` significant digits: a bound quoted in a message that
+/// must itself pass ("raise the speed to ≥ …").
+pub fn ceil_sig(x: f64, digits: i32) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return x;
+    }
+    let unit = 10f64.powi(x.log10().floor() as i32 - (digits - 1));
+    (x / unit).ceil() * unit
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ceil_sig, sig};
+
+    #[test]
+    fn bounds_round_up() {
+        assert_eq!(ceil_sig(2.542871, 5), 2.5429);
+        assert!(ceil_sig(2.54287, 5) >= 2.54287);
+        assert_eq!(ceil_sig(1234.0, 2), 1300.0);
+    }
+
+    #[test]
+    fn significant_digits_stay_short() {
+        assert_eq!(sig(2.499999999999998e8, 4), "2.5e8");
+        assert_eq!(sig(75.39, 3), "75.4");
+        assert_eq!(sig(37529.3, 5), "37529");
+        assert_eq!(sig(1e300, 4), "1e300");
+        assert_eq!(sig(-0.000123456, 3), "-1.23e-4");
+        assert_eq!(sig(0.0, 3), "0");
+        assert_eq!(sig(100.0, 4), "100");
+    }
+}

@@ -150,6 +150,27 @@ pub fn revolutions(speed: f64, t_end: f64) -> anyhow::Result<u64> {
     Ok(revs.floor() as u64)
 }
 
+/// The output samples per revolution a run records: RK4 rounds `samples_per_rev` to a
+/// divisor of its steps ([`sample_decimation`]).
+pub fn recorded_samples_per_rev(config: &RunConfig) -> u32 {
+    match config.method {
+        Method::Rkf45(_) => config.samples_per_rev.max(1),
+        Method::Rk4 { steps_per_rev, .. } => {
+            steps_per_rev / sample_decimation(steps_per_rev, config.samples_per_rev)
+        }
+    }
+}
+
+/// The memory [bytes] a run holds (its series: 7 columns of f64 per sample) and the disk it
+/// writes (series.csv at about 20 characters a number), estimated before it runs.
+pub fn footprint(config: &RunConfig) -> (u64, u64) {
+    let samples = (config.t_end * config.speed / TAU).max(0.0)
+        * recorded_samples_per_rev(config) as f64
+        + 1.0;
+    let samples = samples.min(u64::MAX as f64 / 200.0) as u64;
+    (samples * 7 * 8, samples * 7 * 20)
+}
+
 /// Integrates one run from the static equilibrium (model.md §4) and samples it. Refuses
 /// (never panics on) steps per revolution and revolution counts the clock cannot represent.
 pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {

@@ -38,15 +38,23 @@ pub struct Tolerances {
     /// f32 rounding gives ≈ 1e-6 of p2p on attracting orbits (model.md §8.3).
     pub rounding_f32: f64,
     pub rounding_f64: f64,
-    /// Stable responses, f64 twin against the RKF45 reference: RK4's truncation error at N
-    /// steps per revolution, `truncation_at_32 · (32/N)²` relative to the response scale,
-    /// three times the upper envelope of model.md §8.2 (5.3e-3 at N = 32, observed order ≈ 2).
-    pub truncation_at_32: f64,
-    /// An orbit that decays slowly (|λ| small) accumulates the per-revolution error over
-    /// ≈ 1/|λ| revolutions: the truncation tolerance grows by max(1, `decay_lambda`/|λ|)
-    /// (model.md §8.2's runs decay at ≈ 0.05/rev), at most `max_amplification`-fold.
+    /// Stable responses, f64 twin against the RKF45 reference: RK4's truncation error at the
+    /// step h = 2π/(ωN), `truncation_at_10us · (h / 10 µs)²` relative to the response scale:
+    /// about three times the upper envelope of model.md §8.2 (order ≈ 2 in h, 2–3e-5 of
+    /// p2p at 10 µs). The error is set by h, not by N: the stiff modes have fixed time scales.
+    pub truncation_at_10us: f64,
+    /// An orbit that decays slowly (|λ| small) accumulates the errors of ≈ 1/|λ|
+    /// revolutions: both tolerances grow by max(1, `decay_lambda`/|λ|) (model.md §8.2's
+    /// runs decay at ≈ 0.05/rev), at most `max_slow_decay`-fold.
     pub decay_lambda: f64,
-    pub max_amplification: f64,
+    pub max_slow_decay: f64,
+    /// A transient that amplifies perturbations (transient chaos before a stable orbit)
+    /// amplifies the rounding and truncation errors alike: both tolerances are multiplied
+    /// by A, the largest growth of the twin's Benettin perturbation over any stretch of the
+    /// run, transient included (A = 1 when every perturbation decays). Where the scaled
+    /// tolerance passes `pointwise_limit` the trajectories have separated: the response is
+    /// compared by invariants (regime `sensitive`).
+    pub pointwise_limit: f64,
     /// Absolute floor [µm] of every position difference (and of the response scale).
     pub abs_um: f64,
     /// Chaotic or marginal (reference λ ≥ 0): relative p2p and r max difference (extremes
@@ -72,9 +80,10 @@ pub const TOLERANCES: Tolerances = Tolerances {
     reference_rtol: 1e-10,
     rounding_f32: 1e-4,
     rounding_f64: 1e-9,
-    truncation_at_32: 1.6e-2,
+    truncation_at_10us: 1e-4,
     decay_lambda: 0.05,
-    max_amplification: 20.0,
+    max_slow_decay: 20.0,
+    pointwise_limit: 0.01,
     abs_um: 1e-3,
     chaotic_p2p_rel: 0.10,
     chaotic_stat_rel: 0.05,
@@ -86,12 +95,16 @@ pub const TOLERANCES: Tolerances = Tolerances {
 };
 
 impl Tolerances {
-    /// RK4's truncation tolerance relative to the response scale at N steps per revolution
-    /// for a response decaying at λ per revolution (λ < 0).
-    pub fn truncation(&self, steps_per_rev: u32, lambda: f64) -> f64 {
-        let amplification =
-            (self.decay_lambda / lambda.abs().max(1e-12)).clamp(1.0, self.max_amplification);
-        self.truncation_at_32 * (32.0 / steps_per_rev as f64).powi(2) * amplification
+    /// RK4's truncation tolerance relative to the response scale at the step `h` [s].
+    pub fn truncation(&self, h: f64) -> f64 {
+        self.truncation_at_10us * (h / 10e-6).powi(2)
+    }
+
+    /// The factor by which errors accumulate in a response decaying at λ per revolution
+    /// (λ < 0) after a transient that amplified perturbations at most `amplification`-fold.
+    pub fn accumulation(&self, lambda: f64, amplification: f64) -> f64 {
+        let slow = (self.decay_lambda / lambda.abs().max(1e-12)).clamp(1.0, self.max_slow_decay);
+        slow * amplification.max(1.0)
     }
 
     /// The rounding tolerance of a sweep run in `precision`.
@@ -111,6 +124,9 @@ pub enum Regime {
     Periodic(usize),
     /// Reference λ < 0, no short period (a torus): pointwise.
     QuasiPeriodic,
+    /// Reference λ < 0, but a transient separated the trajectories beyond what a pointwise
+    /// comparison can use: by invariants.
+    Sensitive,
     /// Reference λ ≥ 0: by invariants.
     Chaotic,
     /// The reference or the sweep diverged or went non-finite.
@@ -122,6 +138,7 @@ impl Regime {
         match self {
             Regime::Periodic(n) => format!("P{n}"),
             Regime::QuasiPeriodic => "quasi-periodic".into(),
+            Regime::Sensitive => "sensitive".into(),
             Regime::Chaotic => "chaotic".into(),
             Regime::Failed => "failed".into(),
         }
@@ -157,6 +174,8 @@ pub struct Check {
     /// it) and the f64 twin's (always computed: it decides the regime).
     pub lambda_stored: f64,
     pub lambda_twin: f64,
+    /// The largest growth of the twin's perturbation over any stretch of the run (≥ 1).
+    pub amplification: f64,
     pub comparisons: Vec<Comparison>,
     pub agrees: bool,
     /// The comparisons that failed, in words (empty when it agrees).
@@ -348,11 +367,21 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
     let t = TOLERANCES;
     let reference = reference_instance(&setup, &p, &integ, t.reference_rtol);
-    let with_lambda = Integration {
+    let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
+    // λ over the whole run: the same Benettin twin as the sweep's (renormalised every
+    // revolution), its growth recorded from the first revolution on.
+    let whole = Integration {
+        transient_revs: 0,
+        sampled_revs: integ.total_revs(),
+        series_per_rev: 0,
         lyapunov: true,
         ..integ
     };
-    let twin = integrate_instance::<f64>(&setup, &with_lambda, lyapunov::d0_um(Precision::F64));
+    let growth =
+        integrate_instance::<f64>(&setup, &whole, lyapunov::d0_um(Precision::F64)).lyap_growth;
+    let window = &growth[growth.len().saturating_sub(integ.sampled_revs as usize)..];
+    let lambda_twin = lyapunov::exponent(window);
+    let amplification = lyapunov::largest_amplification(&growth);
     let row = g as usize;
     let cell = |name: &str| -> Result<&str> { Ok(&results.rows[row][results.column(name)?]) };
     let number = |name: &str| -> Result<f64> { Ok(results.value(row, results.column(name)?)) };
@@ -427,7 +456,6 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     );
     let twin_obs = Observed::of(&twin, &integ, speed);
     let ref_obs = Observed::of(&reference, &integ, speed);
-    let lambda_twin = twin.lyapunov_per_rev();
     let scale = ref_obs.p2p_x.max(ref_obs.p2p_y).max(t.abs_um);
     let mut check = Check {
         index: g,
@@ -441,6 +469,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         p2p_x_twin: twin_obs.p2p_x,
         lambda_stored,
         lambda_twin,
+        amplification,
         comparisons: Vec::new(),
         agrees: false,
         reason: String::new(),
@@ -461,17 +490,19 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         );
         return Ok(finish(check, ledger));
     }
-    let velocity_scale = velocity_scale(&ref_obs.points).max(t.abs_um);
-    if lambda_twin < 0.0 {
+    // The velocity of a 1X motion of the position scale [mm/s]: vx = w·ω with w = du/dτ.
+    let velocity_scale = scale * speed * 1e-3;
+    let accumulation = t.accumulation(lambda_twin, amplification);
+    let rounding = t.rounding(results.manifest.precision) * accumulation;
+    let truncation = t.truncation(TAU / (speed * integ.steps_per_rev as f64)) * accumulation;
+    if lambda_twin < 0.0 && rounding + truncation <= t.pointwise_limit {
         let refpts = positions(&reference.poincare);
         check.regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
             Some(n) => Regime::Periodic(n),
             None => Regime::QuasiPeriodic,
         };
         // Point by point: the sweep against the twin at rounding level, the twin against
-        // the reference at RK4's truncation level (scaled for slow decay).
-        let rounding = t.rounding(results.manifest.precision);
-        let truncation = t.truncation(integ.steps_per_rev, lambda_twin);
+        // the reference at RK4's truncation level (both scaled by how errors accumulate).
         let n = integ.steps_per_rev as f64;
         for (a, b, against, tol) in [
             (&stored, &twin_obs, "twin", rounding),
@@ -520,14 +551,24 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
                 tol,
             );
             ledger.push(
-                &label("poincare.npy"),
+                &label("poincare.npy x, y"),
                 against,
-                pointwise(&a.points, &b.points, scale, velocity_scale),
+                pointwise(&a.points, &b.points, 0, scale),
+                tol,
+            );
+            ledger.push(
+                &label("poincare.npy vx, vy"),
+                against,
+                pointwise(&a.points, &b.points, 2, velocity_scale),
                 tol,
             );
         }
     } else {
-        check.regime = Regime::Chaotic;
+        check.regime = if lambda_twin < 0.0 {
+            Regime::Sensitive
+        } else {
+            Regime::Chaotic
+        };
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(t.abs_um);
         for (a, label) in [(&stored, ""), (&twin_obs, " (twin)")] {
             let b = &ref_obs;
@@ -602,28 +643,17 @@ fn finish(mut check: Check, ledger: Ledger) -> Check {
     check
 }
 
-/// The spread of the reference velocities [mm/s], the scale of the velocity comparison.
-fn velocity_scale(points: &[[f64; 4]]) -> f64 {
-    let spread = |k: usize| {
-        let (lo, hi) = points
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), q| {
-                (lo.min(q[k]), hi.max(q[k]))
-            });
-        hi - lo
-    };
-    spread(2).max(spread(3)).max(0.0)
-}
-
-/// The largest difference of matching Poincaré points, positions relative to `scale` and
-/// velocities relative to `velocity_scale` (a missing or NaN point counts as infinite).
-fn pointwise(a: &[[f64; 4]], b: &[[f64; 4]], scale: f64, velocity_scale: f64) -> f64 {
+/// The largest difference of matching Poincaré points in columns `first` and `first + 1`
+/// (x, y or vx, vy) relative to `scale` (a missing or NaN point counts as infinite).
+fn pointwise(a: &[[f64; 4]], b: &[[f64; 4]], first: usize, scale: f64) -> f64 {
     if a.len() != b.len() {
         return f64::INFINITY;
     }
     a.iter().zip(b).fold(0.0, |m: f64, (p, q)| {
-        let d = ((p[0] - q[0]).abs().max((p[1] - q[1]).abs()) / scale)
-            .max((p[2] - q[2]).abs().max((p[3] - q[3]).abs()) / velocity_scale);
+        let d = (p[first] - q[first])
+            .abs()
+            .max((p[first + 1] - q[first + 1]).abs())
+            / scale;
         if d.is_nan() { f64::INFINITY } else { m.max(d) }
     })
 }

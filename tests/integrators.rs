@@ -149,6 +149,30 @@ fn rkf45_agrees_with_fine_step_rk4() {
 }
 
 #[test]
+fn rkf45_lands_on_its_output_times_without_stalling() {
+    // Fig. 6e at 1000 rad/s, rtol 1e-10: a step that stopped 5e-12 short of an output time
+    // used to leave a sliver below rounding level, and the solve ended in a step failure.
+    let p = Params::preset("fig6e").unwrap();
+    let config = RunConfig {
+        speed: 1000.0,
+        t_end: 1.6,
+        steady_from: 0.4,
+        method: Method::Rkf45(Rkf45Options {
+            rtol: 1e-10,
+            atol: 1e-10,
+            ..Rkf45Options::default()
+        }),
+        samples_per_rev: 256,
+    };
+    let run = simulate(&p, &config).unwrap();
+    assert_eq!(run.status, SolveStatus::Ok);
+    assert_eq!(
+        run.series.t_s.len(),
+        1 + (1.6 * 1000.0 / TAU * 256.0) as usize
+    );
+}
+
+#[test]
 fn float32_with_integer_phases_tracks_float64_over_150_revolutions() {
     // model.md §8.3: with the phase from integer counters, f32 stays within ~1e-6 of p2p.
     let mut rub = params_kt(2.5e7);

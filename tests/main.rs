@@ -14,3 +14,4 @@ mod shards;
 mod slurm;
 mod statics;
 mod sweep;
+mod trust;

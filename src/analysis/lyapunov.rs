@@ -37,3 +37,31 @@ pub fn exponent(growth: &[f64]) -> f64 {
     }
     growth.iter().map(|g| g.ln()).sum::<f64>() / growth.len() as f64
 }
+
+/// The largest growth of a perturbation over any stretch of consecutive intervals,
+/// exp(max over s ≤ k of Σ_{s..k} ln gᵢ), at least 1: how much the run amplified errors
+/// made anywhere along it (1 when every interval shrinks them).
+pub fn largest_amplification(growth: &[f64]) -> f64 {
+    let (mut best, mut run) = (0.0f64, 0.0f64);
+    for g in growth {
+        if g.is_nan() {
+            return f64::INFINITY;
+        }
+        run = (run + g.ln()).max(0.0);
+        best = best.max(run);
+    }
+    best.exp()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_largest_amplification_is_the_best_stretch() {
+        use super::largest_amplification as a;
+        assert_eq!(a(&[0.5, 0.9, 0.1]), 1.0);
+        assert!((a(&[0.5, 2.0, 3.0, 0.1, 4.0]) - 6.0).abs() < 1e-12);
+        assert!((a(&[2.0, 0.25, 8.0, 0.5]) - 8.0).abs() < 1e-12);
+        assert_eq!(a(&[1.5, f64::NAN]), f64::INFINITY);
+        assert_eq!(a(&[]), 1.0);
+    }
+}

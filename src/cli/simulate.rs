@@ -3,11 +3,15 @@
 use super::model_args::ModelArgs;
 use super::precision_parser;
 use crate::integrate::rkf45::{Rkf45Options, SolveStatus};
+use crate::io::{ceil_sig, human_bytes, sig};
 use crate::io::{check_output_path, create_output_dir};
 use crate::model::modal::rk4_step_limit;
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::static_equilibrium;
-use crate::simulate::{Method, RunConfig, default_steps_per_rev, simulate, write_outputs};
+use crate::simulate::{
+    Method, RunConfig, default_steps_per_rev, footprint, recorded_samples_per_rev, simulate,
+    write_outputs,
+};
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
@@ -129,20 +133,20 @@ pub fn run(args: SimulateArgs) -> Result<()> {
                     format!("use --steps-per-rev {needed} or more")
                 } else {
                     format!(
-                        "no steps per revolution up to {MAX_STEPS_PER_REV} passes below {:.2} rad/s: use --method rkf45",
-                        limit.min_speed(MAX_STEPS_PER_REV)
+                        "no steps per revolution up to {MAX_STEPS_PER_REV} passes below {} rad/s: use --method rkf45",
+                        sig(ceil_sig(limit.min_speed(MAX_STEPS_PER_REV), 5), 6)
                     )
                 };
                 bail!(
-                    "{} {n} at {speed} rad/s: the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {:.0} rad/s); {advice}",
+                    "{} {n} at {speed} rad/s: the step {} µs is above the RK4 stability limit {} µs (2.83/|λ|max, |λ|max = {} rad/s); {advice}",
                     if args.steps_per_rev.is_some() {
                         "--steps-per-rev"
                     } else {
                         "the default steps per revolution"
                     },
-                    step * 1e6,
-                    limit.max_step * 1e6,
-                    limit.lambda_max
+                    sig(step * 1e6, 4),
+                    sig(limit.max_step * 1e6, 4),
+                    sig(limit.lambda_max, 5)
                 );
             }
             Method::Rk4 {
@@ -159,6 +163,18 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         method,
         samples_per_rev: args.samples_per_rev,
     };
+    // Bounded before it runs: the series is held in memory, then written.
+    let (memory, disk) = footprint(&config);
+    let available = crate::io::available_memory().unwrap_or(8 << 30);
+    if memory > available / 2 {
+        bail!(
+            "--t-end {t_end} s at {speed} rad/s with {} samples per revolution holds about {} of series in memory (and writes about {}); {} is available: shorten --t-end or lower --samples-per-rev",
+            recorded_samples_per_rev(&config),
+            human_bytes(memory),
+            human_bytes(disk),
+            human_bytes(available)
+        );
+    }
     let start = std::time::Instant::now();
     let run = simulate(&p, &config)?;
     let elapsed = start.elapsed().as_secs_f64();

@@ -148,8 +148,16 @@ pub fn solve(
                 return (SolveStatus::StepFailure, stats);
             }
             let remaining = target - tau;
-            // Land exactly on the output time; a step within 1e-12 of it is stretched.
-            let landing = h >= remaining * (1.0 - 1e-12);
+            // A leftover at rounding level of τ counts as arrived (the steps before summed to
+            // the target up to the last bits of τ).
+            if remaining <= tau.abs().max(1.0) * 1e-13 {
+                tau = target;
+                break;
+            }
+            // Land exactly on the output time: a step within 0.1 % short of it is stretched,
+            // so no sliver of an interval is left for a later step (a sliver below rounding
+            // level would stall the solve).
+            let landing = h * (1.0 + 1e-3) >= remaining;
             let h_try = if landing {
                 remaining
             } else {

@@ -342,6 +342,30 @@ mod tests {
     }
 
     #[test]
+    fn fixed_increments_are_exact_for_every_count() {
+        // times(count) = ⌊count · inc48 / 2¹⁶⌋ mod 2³², computed here in u128.
+        for turns in [0.3855769230769231, 0.9999999, 1.2345e-5, 0.5] {
+            let inc = FixedIncrement::new(turns);
+            let inc48 = ((inc.high as u128) << 16) | inc.low16 as u128;
+            for count in [
+                0u32,
+                1,
+                65_535,
+                65_536,
+                65_537,
+                131_071,
+                1 << 20,
+                123_456_789,
+                u32::MAX - 1,
+                u32::MAX,
+            ] {
+                let exact = ((count as u128 * inc48) >> 16) as u32;
+                assert_eq!(inc.times(count), exact, "turns {turns}, count {count}");
+            }
+        }
+    }
+
+    #[test]
     fn counter_phase_matches_continuous_phase() {
         let p = Params {
             cage_phase0: 0.3,
@@ -357,6 +381,10 @@ mod tests {
             (7, 123),
             (999, 451),
             (65000, 599),
+            // Past 2¹⁶ revolutions (the old u32 products overflowed there).
+            (65536, 0),
+            (70_000, 17),
+            (1_000_003, 555),
         ] {
             let tau = std::f64::consts::TAU * (rev as f64 + half as f64 / 600.0);
             let exact = phase_at_tau(&p, tau);
@@ -367,8 +395,12 @@ mod tests {
                 (got.cage_cos, exact.cage_cos),
                 (got.cage_sin, exact.cage_sin),
             ] {
-                // Fixed-point truncation: at most 2 × 2^-32 turn.
-                let bound = 4.0 * std::f64::consts::TAU / 4294967296.0;
+                // Fixed-point truncation (2 × 2^-32 turn), the per-revolution increment's
+                // rounding to 2^-49 turn times the revolutions, and the f64 reference's own
+                // rounding of τ.
+                let bound = 4.0 * std::f64::consts::TAU / 4294967296.0
+                    + (rev as f64 + 1.0) * std::f64::consts::TAU / 2f64.powi(49)
+                    + 4.0 * f64::EPSILON * tau;
                 assert!((a - b).abs() < bound, "rev {rev} half {half}: {a} vs {b}");
             }
         }

@@ -1,6 +1,7 @@
 //! The sweep spec (TOML) and its validation into a [`Plan`].
 
 use super::batch::Integration;
+use crate::io::{ceil_sig, sig};
 use crate::model::modal::{StepLimit, rk4_step_limit};
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
@@ -316,10 +317,8 @@ impl Plan {
                 let structure = structural
                     .iter()
                     .map(|&k| {
-                        format!(
-                            "{} = {:e}",
-                            self.axes[k].name, self.axes[k].values[coords[k]]
-                        )
+                        let value = self.axes[k].values[coords[k]];
+                        format!("{} = {}", self.axes[k].name, sig(value, 5))
                     })
                     .chain(
                         self.axes
@@ -329,7 +328,7 @@ impl Plan {
                                 matches!(&a.kind, AxisKind::Param(k) if k == "kr" || k == "f")
                                     && dynamic_only(&a.name, &self.base)
                             })
-                            .map(|(a, &i)| format!("{} = {:e}", a.name, a.values[i])),
+                            .map(|(a, &i)| format!("{} = {}", a.name, sig(a.values[i], 5))),
                     )
                     .collect::<Vec<_>>()
                     .join(", ");
@@ -378,21 +377,21 @@ impl Plan {
             format!("use steps_per_rev ≥ {needed}")
         } else {
             format!(
-                "no steps_per_rev up to the largest, {MAX_STEPS_PER_REV}, passes: raise the slowest speed of [axes] to ≥ {:.1} rad/s",
-                worst.limit.min_speed(MAX_STEPS_PER_REV)
+                "no steps_per_rev up to the largest, {MAX_STEPS_PER_REV}, passes: raise the slowest speed of [axes] to ≥ {} rad/s",
+                sig(ceil_sig(worst.limit.min_speed(MAX_STEPS_PER_REV), 5), 6)
             )
         };
         bail!(
-            "integration.steps_per_rev = {n}: at {:.1} rad/s, the slowest speed of the grid, with {} the step {:.1} µs is above the RK4 stability limit {:.1} µs (2.83/|λ|max, |λ|max = {:.0} rad/s); {advice}",
-            worst.speed,
+            "integration.steps_per_rev = {n}: at {} rad/s, the slowest speed of the grid, with {} the step {} µs is above the RK4 stability limit {} µs (2.83/|λ|max, |λ|max = {} rad/s); {advice}",
+            sig(worst.speed, 5),
             if worst.structure.is_empty() {
                 "the base parameters".to_string()
             } else {
                 worst.structure.clone()
             },
-            step(worst.speed) * 1e6,
-            worst.limit.max_step * 1e6,
-            worst.limit.lambda_max
+            sig(step(worst.speed) * 1e6, 4),
+            sig(worst.limit.max_step * 1e6, 4),
+            sig(worst.limit.lambda_max, 5)
         )
     }
 

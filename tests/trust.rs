@@ -1,0 +1,591 @@
+//! Every result right or refused: the RK4 stability guard at the worst end of every axis,
+//! no panic on edge inputs, `verify` that catches a wrong result, a quiet first run.
+
+use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use rotorsweep::sweep::spec::{Plan, SweepSpec};
+use std::fs;
+use std::path::Path;
+use std::process::Command;
+
+fn plan(spec: &str) -> anyhow::Result<Plan> {
+    let spec: SweepSpec = toml::from_str(spec).expect("test spec parses");
+    Plan::new(spec)
+}
+
+fn message(r: anyhow::Result<Plan>) -> String {
+    match r {
+        Ok(_) => panic!("expected a refusal"),
+        Err(e) => format!("{e:#}"),
+    }
+}
+
+const GUARD: &str = r#"
+[params]
+kr = 0.0
+[axes]
+speed = SPEEDS
+kt = [2.5e9]
+[integration]
+steps_per_rev = 512
+"#;
+
+#[test]
+fn the_guard_checks_the_slowest_speed_of_every_structure() {
+    // With N steps per revolution the step 2π/(ωN) is largest at the slowest speed.
+    let both = message(plan(&GUARD.replace("SPEEDS", "[100.0, 3000.0]")));
+    assert!(
+        both.contains("at 100 rad/s, the slowest speed")
+            && both.contains("kt = 2.5e9")
+            && both.contains("75.41 µs")
+            && both.contains("steps_per_rev ≥ 834"),
+        "{both}"
+    );
+    assert!(plan(&GUARD.replace("SPEEDS", "[3000.0]")).is_ok());
+    // The suggestion is a value the program accepts, and it passes.
+    let fixed = GUARD
+        .replace("SPEEDS", "[100.0, 3000.0]")
+        .replace("512", "834");
+    assert!(plan(&fixed).is_ok());
+    assert!(plan(&fixed.replace("834", "833")).is_err());
+    // Below what even the largest N can stabilise, the advice is the speed instead.
+    let slow = message(plan(&GUARD.replace("SPEEDS", "[1.0]")));
+    assert!(
+        slow.contains("no steps_per_rev up to the largest, 32767")
+            && slow.contains("≥ 2.5429 rad/s"),
+        "{slow}"
+    );
+    assert!(plan(&GUARD.replace("SPEEDS", "[2.5429]").replace("512", "32767")).is_ok());
+}
+
+#[test]
+fn the_guard_takes_the_rub_engaged_at_the_largest_kr() {
+    // kr adds stiffness when the disk touches: the stiffest the rub gets decides.
+    let spec = r#"
+[axes]
+speed = [1500.0]
+kr = KR
+[integration]
+steps_per_rev = 64
+"#;
+    assert!(plan(&spec.replace("KR", "[0.0, 1.25e8]")).is_ok());
+    let stiff = message(plan(&spec.replace("KR", "[0.0, 1.25e8, 5e10]")));
+    assert!(stiff.contains("kr = 5e10"), "{stiff}");
+}
+
+#[test]
+fn a_million_instance_grid_that_would_blow_up_is_refused_before_anything_runs() {
+    let dir = tempdir();
+    let spec = write_file(
+        dir.path(),
+        "big.toml",
+        r#"
+[params]
+kr = 2.5e7
+[axes]
+speed = { start = 500.0, stop = 3000.0, num = 1000 }
+kt = { start = 2.5e6, stop = 2.5e8, num = 1000, scale = "log" }
+[integration]
+steps_per_rev = 32
+"#,
+    );
+    let out = dir.path().join("out");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("at 500 rad/s") && e.contains("kt = 2.5e8") && e.contains("≥ 59"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing ran, nothing was written");
+}
+
+#[test]
+fn simulate_rk4_at_low_speed_runs_and_matches_the_reference() {
+    let dir = tempdir();
+    let summary = |method: &str| -> serde_json::Value {
+        let out = dir.path().join(method);
+        let o = rotorsweep(&[
+            "simulate",
+            "--rpm",
+            "100",
+            "--method",
+            method,
+            "--t-end",
+            "2",
+            "--steady-from",
+            "1",
+            "--out",
+            path_str(&out),
+        ]);
+        assert!(o.status.success(), "{method}: {}", stderr(&o));
+        serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let rk4 = summary("rk4");
+    let rkf45 = summary("rkf45");
+    // The default steps per revolution stop at the clock's 32767 (h = 18 µs at 10.5 rad/s).
+    assert_eq!(rk4["integrator"]["steps_per_rev"], 32767);
+    let (a, b) = (
+        rk4["p2p_x_um"].as_f64().unwrap(),
+        rkf45["p2p_x_um"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() < 1e-3 * b, "RK4 {a} against RKF45 {b}");
+}
+
+/// Runs the binary with a deadline: a hang fails the test instead of blocking it.
+fn run_bounded(args: &[&str]) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed().as_secs() > 120 {
+            let _ = child.kill();
+            panic!("rotorsweep {args:?} did not finish in 120 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn no_command_panics_on_edge_values() {
+    let dir = tempdir();
+    let d = dir.path();
+    let out = |name: &str| path_str(&d.join(name)).to_string();
+    let spec = |name: &str, body: &str| write_file(d, name, body);
+    let s_slow = spec(
+        "slow.toml",
+        "[axes]\nspeed = [1e-6]\n[integration]\nsteps_per_rev = 32767",
+    );
+    let s_fast = spec(
+        "fast.toml",
+        "[axes]\nspeed = [1e9]\n[integration]\ntransient_revs = 0\nsampled_revs = 1",
+    );
+    let s_many = spec(
+        "many.toml",
+        "[axes]\nspeed = [1000.0]\n[integration]\nsteps_per_rev = 32767\nsampled_revs = 4000000000",
+    );
+    let s_huge_n = spec(
+        "huge_n.toml",
+        "[axes]\nspeed = [1000.0]\n[integration]\nsteps_per_rev = 4294967295",
+    );
+    let s_tiny_n = spec(
+        "tiny_n.toml",
+        "[axes]\nspeed = [1000.0]\n[integration]\nsteps_per_rev = 1",
+    );
+    // Each: the arguments and a word the message must contain.
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec![
+                "simulate", "--rpm", "100", "--method", "rk4", "--t-end", "1",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("a")])
+            .collect(),
+            "",
+        ),
+        (
+            vec![
+                "simulate", "--speed", "1e-6", "--method", "rk4", "--t-end", "1",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("b")])
+            .collect(),
+            "t-end",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1e-3",
+                "--method",
+                "rk4",
+                "--t-end",
+                "1e4",
+                "--steps-per-rev",
+                "32767",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("b2")])
+            .collect(),
+            "stability",
+        ),
+        (
+            vec![
+                "simulate", "--speed", "1e9", "--method", "rk4", "--t-end", "1e-6",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("c")])
+            .collect(),
+            "stability",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1000",
+                "--method",
+                "rk4",
+                "--steps-per-rev",
+                "0",
+                "--t-end",
+                "0.1",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("d")])
+            .collect(),
+            "--steps-per-rev 0",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1000",
+                "--method",
+                "rk4",
+                "--steps-per-rev",
+                "40000",
+                "--t-end",
+                "0.1",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("e")])
+            .collect(),
+            "32767",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1000",
+                "--method",
+                "rk4",
+                "--steps-per-rev",
+                "4294967295",
+                "--t-end",
+                "0.1",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("f")])
+            .collect(),
+            "32767",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1000",
+                "--method",
+                "rk4",
+                "--steps-per-rev",
+                "4294967296",
+                "--t-end",
+                "0.1",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("g")])
+            .collect(),
+            "steps-per-rev",
+        ),
+        (
+            vec!["simulate", "--speed", "1000", "--t-end", "0"]
+                .into_iter()
+                .map(String::from)
+                .chain(["--out".into(), out("h")])
+                .collect(),
+            "--t-end",
+        ),
+        (
+            vec!["simulate", "--speed", "1000", "--t-end", "1e-9"]
+                .into_iter()
+                .map(String::from)
+                .chain(["--out".into(), out("i")])
+                .collect(),
+            "--t-end",
+        ),
+        (
+            vec![
+                "simulate", "--speed", "1000", "--method", "rk4", "--t-end", "1e300",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("j")])
+            .collect(),
+            "revolutions",
+        ),
+        (
+            vec![
+                "simulate", "--speed", "1000", "--method", "rk4", "--t-end", "1e6",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("k")])
+            .collect(),
+            "memory",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1000",
+                "--t-end",
+                "1",
+                "--samples-per-rev",
+                "100000000",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("l")])
+            .collect(),
+            "memory",
+        ),
+        (
+            vec![
+                "simulate",
+                "--speed",
+                "1000",
+                "--t-end",
+                "1",
+                "--samples-per-rev",
+                "0",
+            ]
+            .into_iter()
+            .map(String::from)
+            .chain(["--out".into(), out("m")])
+            .collect(),
+            "samples-per-rev",
+        ),
+        (
+            vec!["sweep".to_string(), s_slow, "--out".into(), out("n")],
+            "steps_per_rev",
+        ),
+        (
+            vec!["sweep".to_string(), s_fast, "--out".into(), out("o")],
+            "steps_per_rev",
+        ),
+        (
+            vec!["sweep".to_string(), s_many, "--out".into(), out("p")],
+            "steps per instance",
+        ),
+        (
+            vec!["sweep".to_string(), s_huge_n, "--out".into(), out("q")],
+            "steps_per_rev",
+        ),
+        (
+            vec!["sweep".to_string(), s_tiny_n, "--out".into(), out("r")],
+            "steps_per_rev",
+        ),
+        (
+            vec!["modal", "--kt", "1e-30"]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "",
+        ),
+        (
+            vec!["modal", "--kt", "1e300"]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "",
+        ),
+        (
+            vec!["bench", "--instances", "0", "--backend", "cpu"]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "--instances",
+        ),
+        (
+            vec!["bench", "--instances", "1e12", "--backend", "cpu"]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "--instances",
+        ),
+    ];
+    for (args, needle) in &cases {
+        let argv: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run_bounded(&argv);
+        let e = stderr(&o);
+        assert_ne!(o.status.code(), Some(101), "{argv:?} panicked: {e}");
+        assert!(o.status.code().is_some(), "{argv:?} was killed: {e}");
+        assert!(!e.contains("panicked"), "{argv:?}: {e}");
+        if !o.status.success() {
+            assert!(e.starts_with("error: "), "{argv:?}: {e}");
+            assert!(e.contains(needle), "{argv:?}: expected {needle:?} in {e}");
+        }
+    }
+}
+
+const SMALL: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = [500.0, 900.0, 1300.0, 1700.0]
+kt = [2.5e6, 2.5e7]
+kr = [0.0]
+[integration]
+steps_per_rev = 256
+transient_revs = 40
+sampled_revs = 30
+"#;
+
+/// A small no-rub sweep on the CPU backend, and a fresh copy of its directory per edit.
+fn swept(dir: &Path) -> std::path::PathBuf {
+    let spec = write_file(dir, "small.toml", SMALL);
+    let out = dir.join("sweep");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_file() {
+            fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// Replaces cell `column` of instance `row` in instances.csv by `edit(old)`.
+fn edit_cell(dir: &Path, row: usize, column: &str, edit: impl Fn(&str) -> String) {
+    let path = dir.join("instances.csv");
+    let text = fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let c = lines[0].split(',').position(|h| h == column).unwrap();
+    let mut cells: Vec<String> = lines[row + 1].split(',').map(String::from).collect();
+    cells[c] = edit(&cells[c]);
+    lines[row + 1] = cells.join(",");
+    fs::write(&path, lines.join("\n") + "\n").unwrap();
+}
+
+/// Scales one f32 value of poincare.npy: instance `g`, revolution `k`, column `j`.
+fn edit_poincare(dir: &Path, sampled: usize, g: usize, k: usize, j: usize, by: f32) {
+    let path = dir.join("poincare.npy");
+    let mut bytes = fs::read(&path).unwrap();
+    let header = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let at = 10 + header + 4 * ((g * sampled + k) * 4 + j);
+    let v = f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) + by;
+    bytes[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    fs::write(&path, bytes).unwrap();
+}
+
+fn verify_fails_naming(dir: &Path, instance: usize, what: &str) {
+    let o = rotorsweep(&["verify", path_str(dir), "--samples", "8"]);
+    let e = stderr(&o);
+    assert!(
+        !o.status.success(),
+        "verify passed an edited directory ({what})"
+    );
+    assert!(
+        e.contains(&format!("instance {instance}:")) && e.contains(what),
+        "expected instance {instance} and {what:?} in: {e}"
+    );
+}
+
+#[test]
+fn verify_catches_a_wrong_result() {
+    let dir = tempdir();
+    let out = swept(dir.path());
+    let o = rotorsweep(&["verify", path_str(&out), "--samples", "8"]);
+    assert!(
+        o.status.success(),
+        "the honest sweep verifies: {}",
+        stderr(&o)
+    );
+    // The ball-passage torus with λ < 0 is compared point by point: 5 % of one p2p fails.
+    let p2p = dir.path().join("p2p");
+    copy_dir(&out, &p2p);
+    edit_cell(&p2p, 5, "p2p_x_um", |v| {
+        (v.parse::<f64>().unwrap() * 1.05).to_string()
+    });
+    verify_fails_naming(&p2p, 5, "p2p_x_um");
+    // One Poincaré point moved by 5 % of p2p (≈ 1 µm).
+    let point = dir.path().join("point");
+    copy_dir(&out, &point);
+    edit_poincare(&point, 30, 3, 17, 0, 0.5);
+    verify_fails_naming(&point, 3, "poincare.npy x, y");
+    // A parameter of the row relabelled (5 % faster).
+    let speed = dir.path().join("speed");
+    copy_dir(&out, &speed);
+    edit_cell(&speed, 2, "speed_rad_s", |v| {
+        (v.parse::<f64>().unwrap() * 1.05).to_string()
+    });
+    verify_fails_naming(&speed, 2, "speed_rad_s");
+    // A derived column that its arrays do not give.
+    let class = dir.path().join("class");
+    copy_dir(&out, &class);
+    edit_cell(&class, 6, "class", |_| "chaotic".into());
+    verify_fails_naming(&class, 6, "class");
+    // r max and the rub force are compared too.
+    let r_max = dir.path().join("r_max");
+    copy_dir(&out, &r_max);
+    edit_cell(&r_max, 1, "r_max_um", |v| {
+        (v.parse::<f64>().unwrap() * 1.05).to_string()
+    });
+    verify_fails_naming(&r_max, 1, "r_max_um");
+}
+
+#[test]
+fn a_first_run_without_a_runtime_dir_prints_no_error_line() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "small.toml", SMALL);
+    for runtime in [None, Some("relative/dir"), Some("/nonexistent/runtime")] {
+        let run = |args: &[&str]| {
+            let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+            cmd.args(args);
+            match runtime {
+                None => cmd.env_remove("XDG_RUNTIME_DIR"),
+                Some(v) => cmd.env("XDG_RUNTIME_DIR", v),
+            };
+            cmd.output().unwrap()
+        };
+        let o = run(&["info"]);
+        assert!(o.status.success());
+        assert!(!stderr(&o).contains("error"), "info: {}", stderr(&o));
+        let out = dir
+            .path()
+            .join(format!("out-{}", runtime.unwrap_or("unset").len()));
+        let o = run(&["sweep", &spec, "--out", path_str(&out)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("error"), "sweep: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn the_gpu_bench_script_runs_in_its_quick_mode() {
+    let dir = tempdir();
+    let json = dir.path().join("bench.json");
+    let bin = Path::new(env!("CARGO_BIN_EXE_rotorsweep"))
+        .parent()
+        .unwrap();
+    let o = Command::new("scripts/gpu-bench.sh")
+        .args(["--quick", "--bin", path_str(bin), "--out", path_str(&json)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(report["info"]["adapters"].is_array());
+    let rows = report["bench"]["throughput"].as_array().unwrap();
+    assert!(rows.len() >= 2, "{rows:?}");
+    for r in rows {
+        assert!(r["inst_steps_per_s"].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(report["bench"]["sweep"]["instances"], 256);
+}
