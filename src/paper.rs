@@ -606,10 +606,14 @@ plots = false
             "Without rub (kr = 0) the cascade shows the imbalance response without rub harmonics."
                 .into(),
         measured: format!(
-            "6a (kr = 0): {} of {} speeds chaotic; {} with 2X or 3X above 2 % of 1X, {} with a fractional line above 5 % of 1X (from the bearings alone)",
-            a.chaotic, a.instances, a.multiples_any, a.fractional_any
+            "6a (kr = 0): {} of {} speeds chaotic; {} with 2X or 3X above 2 % of 1X, {} with a fractional line above 5 % of 1X (from the bearings alone), against {} and {} for 6b (the same kt with kr 2.5e7)",
+            a.chaotic, a.instances, a.multiples_any, a.fractional_any, b.multiples_any, b.fractional_any
         ),
-        verdict: verdicts::clean_without_rub(a.instances, a.chaotic, a.multiples_any.max(a.fractional_any)),
+        verdict: verdicts::clean_without_rub(
+            a.chaotic,
+            a.multiples_any + a.fractional_any,
+            b.multiples_any + b.fractional_any,
+        ),
         integration: integration.clone(),
         values: serde_json::to_value(a)?,
     });
@@ -946,12 +950,13 @@ pub mod verdicts {
         }
     }
 
-    /// Without rub: no chaos and no speed with rub-like harmonics agrees; no chaos and such
-    /// harmonics at no more than a tenth of the speeds partly.
-    pub fn clean_without_rub(speeds: usize, chaotic: usize, harmonic: usize) -> Verdict {
-        if chaotic == 0 && harmonic == 0 {
+    /// Without rub: no chaos and at most half as many speeds with 2X/3X or fractional lines
+    /// as the same structure with rub agrees (the rub harmonics are what rub adds); no chaos
+    /// and fewer partly.
+    pub fn clean_without_rub(chaotic: usize, harmonic: usize, harmonic_with_rub: usize) -> Verdict {
+        if chaotic == 0 && harmonic * 2 <= harmonic_with_rub {
             Agrees
-        } else if chaotic == 0 && harmonic * 10 <= speeds {
+        } else if chaotic == 0 && harmonic < harmonic_with_rub {
             Partly
         } else {
             Disagrees
@@ -1072,13 +1077,13 @@ pub mod verdicts {
             );
             assert_eq!(
                 [
-                    clean_without_rub(36, 0, 0),
-                    clean_without_rub(36, 0, 3),
-                    clean_without_rub(36, 1, 0)
+                    clean_without_rub(0, 3, 20),
+                    clean_without_rub(0, 15, 20),
+                    clean_without_rub(0, 20, 20)
                 ],
                 [Agrees, Partly, Disagrees]
             );
-            assert_eq!(clean_without_rub(36, 0, 4), Disagrees);
+            assert_eq!(clean_without_rub(1, 0, 20), Disagrees);
             assert_eq!(
                 [
                     chaos_at(true, false),

@@ -57,13 +57,15 @@ pub struct Tolerances {
     pub pointwise_limit: f64,
     /// Absolute floor [µm] of every position difference (and of the response scale).
     pub abs_um: f64,
-    /// Chaotic or marginal (reference λ ≥ 0): relative p2p and r max difference (extremes
-    /// of a chaotic trajectory, the noisiest invariants).
+    /// Chaotic or sensitive: each invariant agrees within these stated bounds — relative p2p
+    /// and r max (extremes of a chaotic trajectory, the noisiest invariants); the Poincaré
+    /// mean and spread relative to the response scale; the rub contact fraction
+    /// (absolute); the largest rub force (relative) — or, where the response itself
+    /// scatters more, within `window_scatter` times the difference between its values over
+    /// the two halves of the reference's sampled window (an intermittent response).
+    pub window_scatter: f64,
     pub chaotic_p2p_rel: f64,
-    /// Chaotic: difference of the Poincaré mean and spread relative to the response scale.
     pub chaotic_stat_rel: f64,
-    /// Chaotic: difference of the rub contact fraction, and relative difference of the
-    /// largest rub force.
     pub chaotic_rub_fraction_abs: f64,
     pub chaotic_force_rel: f64,
     /// Lyapunov exponents (sweep against the f64 twin) agree when on the same side of the
@@ -85,6 +87,7 @@ pub const TOLERANCES: Tolerances = Tolerances {
     max_slow_decay: 20.0,
     pointwise_limit: 0.01,
     abs_um: 1e-3,
+    window_scatter: 2.0,
     chaotic_p2p_rel: 0.10,
     chaotic_stat_rel: 0.05,
     chaotic_rub_fraction_abs: 0.05,
@@ -191,6 +194,20 @@ pub fn reference_instance(
     integ: &Integration,
     rtol: f64,
 ) -> InstanceResult {
+    reference_with_revolutions(setup, params, integ, rtol).0
+}
+
+/// The observables of one revolution alone.
+pub type RevolutionObservables = (Extremes<f64>, RubContact<f64>);
+
+/// [`reference_instance`], with the observables of each sampled revolution alone (for the
+/// finite-window scatter of the invariants).
+pub fn reference_with_revolutions(
+    setup: &InstanceSetup,
+    params: &crate::model::Params,
+    integ: &Integration,
+    rtol: f64,
+) -> (InstanceResult, Vec<RevolutionObservables>) {
     let c = &setup.coeffs;
     let n = integ.steps_per_rev as usize;
     let total = integ.total_revs() as usize;
@@ -207,6 +224,7 @@ pub fn reference_instance(
         ..Rkf45Options::default()
     };
     let mut fail_rev = 0;
+    let mut per_rev = Vec::with_capacity(integ.sampled_revs as usize);
     let (status, _) = rkf45::solve(params, c, &mut y, &outputs, &options, |k, _, y| {
         if k == 0 {
             return ControlFlow::Continue(());
@@ -217,6 +235,14 @@ pub fn reference_instance(
             let rr = rub_distance(c, y);
             extremes.record(x, yd, rr);
             contact.record(rr, c.delta, c.kr);
+            if step == 1 {
+                per_rev.push((Extremes::new(), RubContact::new()));
+            }
+            let (pe, pc) = per_rev
+                .last_mut()
+                .expect("pushed at the revolution's first step");
+            pe.record(x, yd, rr);
+            pc.record(rr, c.delta, c.kr);
             if every != 0 && step.is_multiple_of(every) {
                 r.series.push([x, yd]);
             }
@@ -239,7 +265,7 @@ pub fn reference_instance(
     }
     r.extremes = extremes;
     r.contact = contact;
-    r
+    (r, per_rev)
 }
 
 /// The shortest period (in revolutions) with which the last half of `points` repeats within
@@ -340,6 +366,36 @@ struct Observed {
 }
 
 impl Observed {
+    /// The observables of revolutions `revs` of the sampled window alone.
+    fn of_revolutions(
+        per_rev: &[RevolutionObservables],
+        points: &[[f64; 4]],
+        revs: std::ops::Range<usize>,
+        steps_per_rev: u32,
+        speed: f64,
+    ) -> Self {
+        let mut e = Extremes::new();
+        let mut contact = RubContact::<f64>::new();
+        for (x, r) in &per_rev[revs.clone()] {
+            e.record(x.x_min, x.y_min, x.r_max);
+            e.record(x.x_max, x.y_max, x.r_max);
+            contact.steps += r.steps;
+            contact.force_max = contact.force_max.max(r.force_max);
+        }
+        let vel = speed * 1e-3;
+        Observed {
+            p2p_x: e.x_max - e.x_min,
+            p2p_y: e.y_max - e.y_min,
+            r_max: e.r_max,
+            rub_fraction: contact.steps as f64 / (revs.len() as f64 * steps_per_rev as f64),
+            force_max: contact.force_max,
+            points: points[revs]
+                .iter()
+                .map(|q| [q[0], q[1], q[2] * vel, q[3] * vel])
+                .collect(),
+        }
+    }
+
     fn of(r: &InstanceResult, integ: &Integration, speed: f64) -> Self {
         let (p2p_x, p2p_y) = r.p2p();
         let vel = speed * 1e-3;
@@ -366,7 +422,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let eq = plan.equilibrium(g, &p)?;
     let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
     let t = TOLERANCES;
-    let reference = reference_instance(&setup, &p, &integ, t.reference_rtol);
+    let (reference, per_rev) = reference_with_revolutions(&setup, &p, &integ, t.reference_rtol);
     let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
     // λ over the whole run: the same Benettin twin as the sweep's (renormalised every
     // revolution), its growth recorded from the first revolution on.
@@ -569,45 +625,68 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         } else {
             Regime::Chaotic
         };
+        // The reference's own finite-window scatter: its two half windows.
+        let half = per_rev.len() / 2;
+        let part = |revs| {
+            let n = integ.steps_per_rev;
+            Observed::of_revolutions(&per_rev, &reference.poincare, revs, n, speed)
+        };
+        let (h1, h2) = (part(0..half), part(half..per_rev.len()));
         let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(t.abs_um);
+        let bound = |floor: f64, scatter: f64| floor.max(t.window_scatter * scatter);
+        let force_rel = |a: f64, b: f64| (a - b).abs() / a.max(b).max(1e-9);
+        let b = &ref_obs;
+        let bounds = [
+            bound(t.chaotic_p2p_rel, rel(h1.p2p_x, h2.p2p_x)),
+            bound(t.chaotic_p2p_rel, rel(h1.p2p_y, h2.p2p_y)),
+            bound(t.chaotic_p2p_rel, rel(h1.r_max, h2.r_max)),
+            bound(
+                t.chaotic_rub_fraction_abs,
+                (h1.rub_fraction - h2.rub_fraction).abs(),
+            ),
+            bound(t.chaotic_force_rel, force_rel(h1.force_max, h2.force_max)),
+            bound(
+                t.chaotic_stat_rel,
+                statistics(&h1.points, &h2.points) / scale,
+            ),
+        ];
         for (a, label) in [(&stored, ""), (&twin_obs, " (twin)")] {
-            let b = &ref_obs;
             let w = |what: &str| format!("{what}{label}");
             ledger.push(
                 &w("p2p_x_um"),
                 "reference",
                 rel(a.p2p_x, b.p2p_x),
-                t.chaotic_p2p_rel,
+                bounds[0],
             );
             ledger.push(
                 &w("p2p_y_um"),
                 "reference",
                 rel(a.p2p_y, b.p2p_y),
-                t.chaotic_p2p_rel,
+                bounds[1],
             );
             ledger.push(
                 &w("r_max_um"),
                 "reference",
                 rel(a.r_max, b.r_max),
-                t.chaotic_p2p_rel,
+                bounds[2],
             );
             ledger.push(
                 &w("rub_fraction"),
                 "reference",
                 (a.rub_fraction - b.rub_fraction).abs(),
-                t.chaotic_rub_fraction_abs,
+                bounds[3],
             );
             ledger.push(
                 &w("max_rub_force_n"),
                 "reference",
-                (a.force_max - b.force_max).abs() / b.force_max.max(a.force_max).max(1e-9),
-                t.chaotic_force_rel,
+                force_rel(a.force_max, b.force_max),
+                bounds[4],
             );
             ledger.push(
                 &w("poincare.npy (mean, spread)"),
                 "reference",
                 statistics(&a.points, &b.points) / scale,
-                t.chaotic_stat_rel,
+                bounds[5],
             );
         }
     }

@@ -161,6 +161,22 @@ fn paper_quick_runs_end_to_end() {
     }
     // Honest either way: the model parts ways with the paper somewhere (model.md §9).
     assert!(list.iter().any(|c| c["verdict"] != "agrees"));
+    assert!(list.iter().any(|c| c["id"] == "fig10a-rub-multiples"));
+    for c in list {
+        assert!(
+            c["integration"].as_str().unwrap().contains("steps/rev")
+                || c["integration"].as_str().unwrap().contains("RKF45")
+        );
+    }
+    // Every grid is planned to pass the stability guard: no numerical blow-up (Fig. 5 runs
+    // from 100 rad/s with kt up to 2.5e9, which 512 steps per revolution would not hold).
+    let fig5 = fs::read_to_string(out.join("fig5/instances.csv")).unwrap();
+    assert!(!fig5.contains("nonfinite") && !fig5.contains("diverged"));
+    assert!(
+        fs::read_to_string(out.join("fig5/manifest.json"))
+            .unwrap()
+            .contains("\"steps_per_rev\": 864")
+    );
     let md = fs::read_to_string(out.join("claims.md")).unwrap();
     assert!(md.contains("| id | figure |") && md.contains("model.md §9"));
     // The five figure kinds.

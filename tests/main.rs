@@ -8,6 +8,7 @@ mod forces;
 mod gpu;
 mod hostile;
 mod integrators;
+mod layering;
 mod modal;
 mod physics;
 mod shards;
