@@ -1,28 +1,142 @@
 //! Output files that are complete or absent: write to a temporary name, fsync, rename.
+//! Every file operation of the results paths goes through the functions here, so each
+//! names its path on failure and each is a fault point for the kill-and-resume tests.
 
 use anyhow::{Context, Result, bail};
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// A fault injected at the N-th file operation of a process (`ROTORSWEEP_FAULT`), for the
+/// tests that kill a run at every step of its writes and resume it:
+/// `kill@N` aborts the process (no cleanup, as SIGKILL), `enospc@N` fails that operation
+/// with "No space left on device", `trace` prints every operation with its number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fault {
+    Kill(u64),
+    NoSpace(u64),
+    Trace,
+}
+
+fn fault() -> Option<Fault> {
+    static FAULT: OnceLock<Option<Fault>> = OnceLock::new();
+    *FAULT.get_or_init(|| {
+        let text = std::env::var("ROTORSWEEP_FAULT").ok()?;
+        let at = |prefix: &str| text.strip_prefix(prefix).and_then(|n| n.parse().ok());
+        if text == "trace" {
+            Some(Fault::Trace)
+        } else if let Some(n) = at("kill@") {
+            Some(Fault::Kill(n))
+        } else {
+            at("enospc@").map(Fault::NoSpace)
+        }
+    })
+}
+
+/// Counts one file operation and applies the injected fault, if any, to it.
+fn fault_point(what: &str, path: &Path) -> std::io::Result<()> {
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    let Some(f) = fault() else {
+        return Ok(());
+    };
+    let n = COUNT.fetch_add(1, Ordering::SeqCst) + 1;
+    match f {
+        Fault::Trace => eprintln!("fault point {n}: {what} {}", path.display()),
+        Fault::Kill(k) if k == n => std::process::abort(),
+        Fault::NoSpace(k) if k == n => {
+            return Err(std::io::Error::from(std::io::ErrorKind::StorageFull));
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// Creates (truncates) `path` for writing.
+pub fn create(path: &Path) -> Result<File> {
+    fault_point("create", path)
+        .and_then(|_| File::create(path))
+        .with_context(|| format!("cannot create {}", path.display()))
+}
+
+/// Flushes `file` (at `path`) to the disk.
+pub fn sync(file: &File, path: &Path) -> Result<()> {
+    fault_point("sync", path)
+        .and_then(|_| file.sync_all())
+        .with_context(|| format!("cannot write {} to the disk", path.display()))
+}
+
+/// Renames `from` to `to` (replacing `to`), atomically.
+pub fn rename(from: &Path, to: &Path) -> Result<()> {
+    fault_point("rename", to)
+        .and_then(|_| fs::rename(from, to))
+        .with_context(|| format!("cannot rename {} to {}", from.display(), to.display()))
+}
+
+/// Removes the file `path`; a file already absent is fine.
+pub fn remove_file(path: &Path) -> Result<()> {
+    fault_point("remove", path)
+        .and_then(|_| match fs::remove_file(path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            other => other,
+        })
+        .with_context(|| format!("cannot remove {}", path.display()))
+}
+
+/// Removes the directory `path` and everything in it; one already absent is fine.
+pub fn remove_dir_all(path: &Path) -> Result<()> {
+    fault_point("remove", path)
+        .and_then(|_| match fs::remove_dir_all(path) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            other => other,
+        })
+        .with_context(|| format!("cannot remove {}", path.display()))
+}
 
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, fsync, rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = temporary_name(path);
     let result = (|| -> Result<()> {
-        let mut file =
-            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-        file.write_all(bytes)
+        let mut file = create(&tmp)?;
+        fault_point("write", &tmp)
+            .and_then(|_| file.write_all(bytes))
             .with_context(|| format!("cannot write {}", tmp.display()))?;
-        file.sync_all()
-            .with_context(|| format!("cannot sync {}", tmp.display()))?;
-        fs::rename(&tmp, path)
-            .with_context(|| format!("cannot rename {} to {}", tmp.display(), path.display()))?;
-        Ok(())
+        sync(&file, &tmp)?;
+        rename(&tmp, path)
     })();
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
     result
+}
+
+/// Reads a file the program is given (a spec, a parameter file, a results file), refusing
+/// one larger than `limit` bytes before reading it.
+pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    let len = fs::metadata(path)
+        .with_context(|| format!("cannot read {what} {}", path.display()))?
+        .len();
+    if len > limit {
+        bail!(
+            "{what} {} is {}: larger than the {} such a file may be",
+            path.display(),
+            human_bytes(len),
+            human_bytes(limit)
+        );
+    }
+    fs::read(path).with_context(|| format!("cannot read {what} {}", path.display()))
+}
+
+/// [`read_limited`] as UTF-8 text.
+pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String> {
+    String::from_utf8(read_limited(path, limit, what)?)
+        .with_context(|| format!("{what} {} is not UTF-8 text", path.display()))
+}
+
+/// The disk space left to a new file in `dir` [bytes], when known.
+pub fn available_disk(dir: &Path) -> Option<u64> {
+    fs4::available_space(dir).ok()
 }
 
 /// Writes `value` as pretty-printed JSON to `path` atomically ([`write_atomic`]).

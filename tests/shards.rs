@@ -418,7 +418,9 @@ impl rotorsweep::sweep::Backend for Failing {
 
 #[test]
 fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
-    use rotorsweep::runner::{RunOptions, Shard, merge, prepare_dir, run_shard};
+    use rotorsweep::runner::{
+        DirGuard, RunOptions, Shard, finish_single_run, run_shard, start_sweep,
+    };
     use rotorsweep::sweep::cpu::CpuBackend;
     use rotorsweep::vocab::Precision;
     let dir = tempdir();
@@ -429,7 +431,8 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("out");
     fs::create_dir_all(&out).unwrap();
-    prepare_dir(&out, &plan, 1, Precision::F32).unwrap();
+    let guard = DirGuard::exclusive(&out).unwrap();
+    start_sweep(&guard, &out, &plan, 1, Precision::F32, Vec::new()).unwrap();
     let options = RunOptions {
         batch_size: Some(5),
         ..RunOptions::default()
@@ -438,7 +441,7 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
         inner: CpuBackend::new(Precision::F32, Some(1)).unwrap(),
         good: 2,
     };
-    let err = run_shard(&plan, &mut failing, &out, Shard::SINGLE, options).unwrap_err();
+    let err = run_shard(&guard, &plan, &mut failing, &out, Shard::SINGLE, options).unwrap_err();
     let text = format!("{err:#}");
     assert!(
         text.contains("device lost") && text.contains("--resume"),
@@ -454,7 +457,7 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
         resume: true,
         ..RunOptions::default()
     };
-    run_shard(&plan, &mut good, &out, Shard::SINGLE, resumed).unwrap();
-    merge(&out).unwrap();
+    run_shard(&guard, &plan, &mut good, &out, Shard::SINGLE, resumed).unwrap();
+    finish_single_run(&guard, &out, &plan, None).unwrap();
     assert_same_outputs(&reference, &out);
 }

@@ -2,13 +2,16 @@
 
 use super::{backend_parser, precision_parser};
 use crate::backends::{BackendChoice, BackendOptions, open};
+use crate::io::human_bytes;
+use crate::results::shard::sweep_hash;
+use crate::runner::state::{Action, Request, decide, inspect};
 use crate::runner::{
-    RunOptions, Shard, ShardOutcome, array_list, finish_single_run, inst_steps_per_s, merge,
-    missing, prepare_dir, run_shard,
+    DirGuard, RunOptions, Shard, ShardOutcome, array_list, finish_single_run, inst_steps_per_s,
+    join_sharded_sweep, merge, missing, run_shard, start_sweep, tidy_single,
 };
 use crate::sweep::spec::Plan;
 use crate::vocab::Precision;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -122,32 +125,35 @@ fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
 pub fn run(args: SweepArgs) -> Result<()> {
     let plan = Plan::from_file(&args.spec)?;
     let shard = shard_of(&args)?;
-    crate::io::check_output_path(&args.out)?;
-    let occupied = args.out.is_dir() && std::fs::read_dir(&args.out)?.next().is_some();
-    if shard.is_none() && args.out.join(crate::results::MANIFEST).exists() && !args.force {
+    if let Some(s) = shard
+        && s.count > plan.count
+    {
         bail!(
-            "{} already holds a finished sweep: choose another --out (or --force to recompute it)",
-            args.out.display()
-        );
-    }
-    if shard.is_none() && occupied && !args.resume && !args.force {
-        bail!(
-            "output directory {} is not empty (an earlier run?): rerun with --resume to continue an interrupted run of this spec, or choose another --out",
-            args.out.display()
-        );
-    }
-    if args.resume && !occupied {
-        bail!(
-            "--resume: {} holds no earlier run to continue",
-            args.out.display()
+            "--shards {}: more shards than the {} instances of the grid (use at most {})",
+            s.count,
+            plan.count,
+            plan.count
         );
     }
     if args.batch_size == Some(0) {
         bail!("--batch-size 0: at least one instance per batch");
     }
-    let mut opened = open(&args.backend.options())?;
-    let precision = opened.backend.info().precision;
+    crate::io::check_output_path(&args.out)?;
     let this = shard.unwrap_or(Shard::SINGLE);
+    let precision = args.backend.precision;
+    let hash = sweep_hash(&plan.spec, precision);
+    let request = Request {
+        shard,
+        resume: args.resume,
+        force: args.force,
+        hash: &hash,
+    };
+    // Every check before anything is created, opened or removed: the directory as it is…
+    let action = decide(&args.out, &inspect(&args.out)?, &request)?;
+    if matches!(action, Action::Start { .. } | Action::RunShard) {
+        check_resources(&plan, &args.out, this, precision)?;
+    }
+    let mut opened = open(&args.backend.options())?;
     eprintln!(
         "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
         plan.count,
@@ -168,32 +174,46 @@ pub fn run(args: SweepArgs) -> Result<()> {
         },
         opened.note
     );
+    // …then under the directory's lock, judged again (another run may have come first).
     crate::io::create_output_dir(&args.out)?;
-    if args.force && shard.is_none() {
-        for name in [
-            crate::results::MANIFEST,
-            crate::results::INSTANCES,
-            crate::results::POINCARE,
-            crate::results::SERIES,
-        ] {
-            let _ = std::fs::remove_file(args.out.join(name));
+    let guard = match shard {
+        None => DirGuard::exclusive(&args.out)?,
+        Some(s) => DirGuard::shard(&args.out, s.index, s.count)?,
+    };
+    let action = decide(&args.out, &inspect(&args.out)?, &request)?;
+    match &action {
+        Action::Start { replaces } => {
+            start_sweep(&guard, &args.out, &plan, 1, precision, replaces.clone())?;
+        }
+        Action::RunShard => {
+            join_sharded_sweep(&guard, &args.out, &plan, this.count, precision)?;
+        }
+        Action::Continue => {}
+        Action::Complete => {
+            tidy_single(&guard, &args.out)?;
+            eprintln!(
+                "{} already holds this sweep, finished: nothing to resume",
+                args.out.display()
+            );
+            return Ok(());
         }
     }
-    prepare_dir(&args.out, &plan, this.count, precision)?;
     let outcome = run_shard(
+        &guard,
         &plan,
         opened.backend.as_mut(),
         &args.out,
         this,
         RunOptions {
-            resume: args.resume,
-            force: args.force,
+            // A fresh start has nothing to resume; a continued run resumes its batches.
+            resume: args.resume || action == Action::Continue,
+            force: args.force && action != Action::Continue,
             batch_size: args.batch_size,
             progress: std::io::stderr().is_terminal(),
         },
     )?;
     let (computed, seconds) = match outcome {
-        ShardOutcome::AlreadyComplete => {
+        ShardOutcome::AlreadyComplete if shard.is_some() => {
             eprintln!(
                 "shard {}/{} is already complete in {} (skipped; --force recomputes it)",
                 this.index,
@@ -202,6 +222,8 @@ pub fn run(args: SweepArgs) -> Result<()> {
             );
             return Ok(());
         }
+        // A single run killed after its shard was assembled: commit it now.
+        ShardOutcome::AlreadyComplete => (0, 0.0),
         ShardOutcome::Done {
             computed,
             resumed,
@@ -225,7 +247,14 @@ pub fn run(args: SweepArgs) -> Result<()> {
         );
         return Ok(());
     }
-    let manifest = finish_single_run(&args.out, &plan, Some((computed, seconds)))?;
+    let timing = (computed > 0).then_some((computed, seconds));
+    let manifest = finish_single_run(&guard, &args.out, &plan, timing).with_context(|| {
+        format!(
+            "the results are computed and kept in {}: free what is wrong and rerun the same command with --resume to write them",
+            args.out.display()
+        )
+    })?;
+    drop(guard);
     if plan.spec.outputs.plots {
         draw_plots(&args.out);
     }
@@ -237,6 +266,53 @@ pub fn run(args: SweepArgs) -> Result<()> {
         c.nonfinite,
         args.out.display()
     );
+    Ok(())
+}
+
+/// Refuses a sweep whose files would not fit on the disk of `dir`, naming the estimate:
+/// the persisted batches and the shard file (f64 records, held together while the shard
+/// is assembled) and the final files.
+fn check_resources(
+    plan: &Plan,
+    dir: &std::path::Path,
+    shard: Shard,
+    precision: Precision,
+) -> Result<()> {
+    let integ = &plan.integration;
+    let record = crate::results::shard::RecordLayout::new(integ).bytes() as u64;
+    let real = match precision {
+        Precision::F32 => 4,
+        Precision::F64 => 8,
+    };
+    let arrays = (4 * integ.sampled_revs as u64 + 2 * integ.series_len() as u64) * real;
+    let row = 40 * (crate::results::writer::csv_header(plan).split(',').count() as u64);
+    let mine = shard.len(plan.count);
+    let need = 2 * mine * record
+        + if shard.count == 1 {
+            plan.count * (arrays + row)
+        } else {
+            0
+        };
+    let probe = std::iter::successors(Some(dir), |d| d.parent())
+        .find(|d| d.exists())
+        .unwrap_or(std::path::Path::new("."));
+    if let Some(free) = crate::io::available_disk(probe)
+        && need > free
+    {
+        bail!(
+            "this sweep needs about {} of disk in {} ({} instances: {} of batch and shard files{}), {} is free: free space, shard the grid (--shards) or choose another --out",
+            human_bytes(need),
+            dir.display(),
+            mine,
+            human_bytes(2 * mine * record),
+            if shard.count == 1 {
+                format!(", {} of results", human_bytes(plan.count * (arrays + row)))
+            } else {
+                String::new()
+            },
+            human_bytes(free)
+        );
+    }
     Ok(())
 }
 

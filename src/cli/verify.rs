@@ -27,7 +27,12 @@ pub fn run(args: VerifyArgs) -> Result<()> {
     if args.samples == 0 {
         bail!("--samples 0: check at least one instance");
     }
-    let results = Results::open(&args.dir)?;
+    // Structural damage is refused; edits and checksum mismatches are reported with the
+    // checks of the instances (and make verify fail).
+    let (results, problems) = Results::load(&args.dir)?;
+    for p in &problems {
+        eprintln!("verify: {p}");
+    }
     let m = &results.manifest;
     let pool: Option<Vec<u64>> = match &args.class {
         Some(class) => {
@@ -98,7 +103,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             }
         );
     }
-    let passed = checks.iter().all(|c| c.agrees);
+    let passed = checks.iter().all(|c| c.agrees) && problems.is_empty();
     let report = serde_json::json!({
         "program_version": env!("CARGO_PKG_VERSION"),
         "seed": args.seed,
@@ -106,6 +111,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "class": args.class,
         "tolerances": TOLERANCES,
         "passed": passed,
+        "problems": problems,
         "checks": checks,
     });
     write_json_atomic(&args.dir.join("verify.json"), &report)?;
@@ -115,8 +121,13 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             .filter(|c| !c.agrees)
             .map(|c| format!("instance {}: {}", c.index, c.reason))
             .collect();
+        let files = if problems.is_empty() {
+            String::new()
+        } else {
+            format!("{}; ", problems.join("; "))
+        };
         bail!(
-            "{} of {} instances disagree with the CPU reference (see {}):\n  {}",
+            "{files}{} of {} instances disagree with the CPU reference (see {}):\n  {}",
             bad.len(),
             checks.len(),
             args.dir.join("verify.json").display(),

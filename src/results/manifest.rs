@@ -23,11 +23,17 @@ pub struct ArrayRecord {
     /// Series only: samples per revolution (dt = 2π/(ω·samples_per_rev)).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub samples_per_rev: Option<u32>,
+    /// SHA-256 of the file's content (hex), checked on reading.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sha256: Option<String>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Files {
     pub instances: String,
+    /// SHA-256 of instances.csv (hex), checked on reading.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub instances_sha256: Option<String>,
     pub poincare: ArrayRecord,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub series: Option<ArrayRecord>,
@@ -59,6 +65,13 @@ pub struct Manifest {
     pub program_version: String,
     /// The spec as run (preset, params, axes, integration, outputs).
     pub spec: SweepSpec,
+    /// The sweep hash of the spec, the precision and the program version (what shard files
+    /// carry); recomputed from `spec` on reading, never trusted as written.
+    #[serde(default)]
+    pub sweep_hash: String,
+    /// The run that wrote it (as in that run's sweep.json).
+    #[serde(default)]
+    pub run_id: String,
     pub instance_count: u64,
     /// Axis lengths, first axis slowest: instances.csv rows and array rows are in this
     /// C order, so `poincare.reshape(*grid_shape, sampled_revs, 4)` works.
@@ -70,6 +83,10 @@ pub struct Manifest {
     pub files: Files,
     pub status_counts: StatusCounts,
     pub timings: Timings,
+    /// SHA-256 of this manifest as written without this field: an edit after writing is
+    /// detected on reading.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub integrity: Option<String>,
 }
 
 fn dtype(p: Precision) -> String {
@@ -117,6 +134,7 @@ impl Manifest {
                         .map(|s| s.to_string())
                         .collect(),
                     samples_per_rev: None,
+                    sha256: None,
                 },
                 series: (integ.series_per_rev > 0).then(|| ArrayRecord {
                     file: super::SERIES.into(),
@@ -127,10 +145,59 @@ impl Manifest {
                         .map(|s| s.to_string())
                         .collect(),
                     samples_per_rev: Some(integ.series_per_rev),
+                    sha256: None,
                 }),
+                instances_sha256: None,
             },
             status_counts: StatusCounts::default(),
             timings: Timings::default(),
+            sweep_hash: super::shard::sweep_hash(&plan.spec, precision),
+            run_id: String::new(),
+            integrity: None,
         }
+    }
+
+    /// The SHA-256 of this manifest serialised without its integrity field.
+    pub fn digest(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let unsealed = Manifest {
+            integrity: None,
+            ..self.clone()
+        };
+        let text = serde_json::to_string(&unsealed).expect("a manifest serialises");
+        Sha256::digest(text.as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
+    /// Records the digest, as the last step before writing.
+    pub fn seal(&mut self) {
+        self.integrity = Some(self.digest());
+    }
+
+    /// Records the checksum of a committed file by its name.
+    pub fn set_checksum(&mut self, name: &str, sha256: &str) {
+        let files = &mut self.files;
+        if name == files.instances {
+            files.instances_sha256 = Some(sha256.into());
+        } else if name == files.poincare.file {
+            files.poincare.sha256 = Some(sha256.into());
+        } else if let Some(series) = files.series.as_mut().filter(|s| s.file == name) {
+            series.sha256 = Some(sha256.into());
+        }
+    }
+
+    /// Every file the manifest describes, with its recorded checksum.
+    pub fn described_files(&self) -> Vec<(&str, Option<&str>)> {
+        let f = &self.files;
+        let mut out = vec![
+            (f.instances.as_str(), f.instances_sha256.as_deref()),
+            (f.poincare.file.as_str(), f.poincare.sha256.as_deref()),
+        ];
+        if let Some(s) = &f.series {
+            out.push((s.file.as_str(), s.sha256.as_deref()));
+        }
+        out
     }
 }

@@ -1,11 +1,21 @@
-//! Reading a finished results directory back.
+//! Reading a finished results directory back, checked against what it claims: the manifest
+//! against its own checksum and the grid its spec gives, every file against its recorded
+//! checksum and shape, every row of instances.csv against the grid.
 
 use super::manifest::Manifest;
+use super::writer::{csv_header, file_sha256};
 use super::{INSTANCES, MANIFEST};
-use crate::sweep::spec::Plan;
+use crate::io::{format_number, read_limited, read_text_limited};
+use crate::sweep::spec::{AxisKind, Plan};
+use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+
+/// The largest manifest read (its axis values included).
+const MANIFEST_LIMIT: u64 = 256 << 20;
+/// Bytes per row of instances.csv at most, for its size limit.
+const ROW_LIMIT: u64 = 4096;
 
 /// A results directory, loaded.
 pub struct Results {
@@ -22,55 +32,109 @@ pub struct Results {
     pub series: Option<Vec<f64>>,
 }
 
-fn read_npy(path: &Path) -> Result<(Vec<u64>, Vec<f64>)> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+fn read_npy(path: &Path, limit: u64) -> Result<(Vec<u64>, String, Vec<f64>)> {
+    let bytes = read_limited(path, limit, "array")?;
     let npy = npyz::NpyFile::new(&bytes[..])
         .with_context(|| format!("{} is not an NPY file", path.display()))?;
     let shape = npy.shape().to_vec();
     let damaged = || format!("{} is truncated or damaged", path.display());
-    let data = match npy.dtype() {
-        npyz::DType::Plain(t) if t.to_string() == "<f4" => npy
-            .into_vec::<f32>()
-            .with_context(damaged)?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        npyz::DType::Plain(t) if t.to_string() == "<f8" => {
-            npy.into_vec::<f64>().with_context(damaged)?
-        }
+    let (dtype, data) = match npy.dtype() {
+        npyz::DType::Plain(t) if t.to_string() == "<f4" => (
+            "<f4".to_string(),
+            npy.into_vec::<f32>()
+                .with_context(damaged)?
+                .into_iter()
+                .map(f64::from)
+                .collect(),
+        ),
+        npyz::DType::Plain(t) if t.to_string() == "<f8" => (
+            "<f8".to_string(),
+            npy.into_vec::<f64>().with_context(damaged)?,
+        ),
         other => bail!("{}: unexpected dtype {other:?}", path.display()),
     };
-    Ok((shape, data))
+    Ok((shape, dtype, data))
+}
+
+/// Reads and parses `DIR/manifest.json` alone (no checks beyond its size and syntax).
+pub fn read_manifest(dir: &Path) -> Result<Manifest> {
+    let path = dir.join(MANIFEST);
+    let text = read_text_limited(&path, MANIFEST_LIMIT, "manifest")?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a rotorsweep manifest", path.display()))
 }
 
 impl Results {
+    /// Opens a results directory and refuses it if anything in it is damaged, edited or
+    /// inconsistent (naming the file and what is wrong).
     pub fn open(dir: &Path) -> Result<Results> {
+        let (results, problems) = Results::load(dir)?;
+        if !problems.is_empty() {
+            bail!(
+                "{} is not as it was written: {}",
+                dir.display(),
+                problems.join("; ")
+            );
+        }
+        Ok(results)
+    }
+
+    /// Opens a results directory: refuses one whose structure does not hold together
+    /// (missing or unreadable files, a manifest that does not describe its own grid, files of
+    /// the wrong shape or length); returns, beside it, the content problems found (a file
+    /// whose checksum differs from the manifest's, an edited manifest, rows that do not
+    /// match the grid), for `verify` to report with its own checks.
+    pub fn load(dir: &Path) -> Result<(Results, Vec<String>)> {
         if !dir.is_dir() {
             bail!("{} is not a results directory", dir.display());
         }
         let manifest_path = dir.join(MANIFEST);
-        let text = std::fs::read_to_string(&manifest_path).with_context(|| {
-            format!(
+        if !manifest_path.is_file() {
+            bail!(
                 "{} has no {MANIFEST}: not a finished rotorsweep sweep",
                 dir.display()
-            )
-        })?;
-        let manifest: Manifest = serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a rotorsweep manifest", manifest_path.display()))?;
+            );
+        }
+        let manifest = read_manifest(dir)?;
+        let mut problems = Vec::new();
+        match &manifest.integrity {
+            Some(sealed) if *sealed != manifest.digest() => problems.push(format!(
+                "{MANIFEST} was edited after it was written (its checksum does not match its content)"
+            )),
+            Some(_) => {}
+            None => problems.push(format!(
+                "{MANIFEST} carries no checksum (written by rotorsweep {}, before 0.2): its files cannot be checked",
+                manifest.program_version
+            )),
+        }
         let plan = Plan::reopen(manifest.spec.clone()).with_context(|| {
             format!("the spec in {} does not validate", manifest_path.display())
         })?;
-        if plan.count != manifest.instance_count {
-            bail!(
-                "{}: instance_count {} does not match its spec ({})",
-                manifest_path.display(),
-                manifest.instance_count,
-                plan.count
-            );
+        let hash = super::shard::sweep_hash(&plan.spec, manifest.precision);
+        if manifest.integrity.is_some() && manifest.sweep_hash != hash {
+            problems.push(format!(
+                "{MANIFEST}: its spec hashes to {}…, it says {}… (the spec was edited)",
+                &hash[..12],
+                &manifest.sweep_hash[..12.min(manifest.sweep_hash.len())]
+            ));
+        }
+        check_manifest(&manifest, &plan, &manifest_path)?;
+        // Every described file against its checksum.
+        for (name, sha) in manifest.described_files() {
+            let path = dir.join(name);
+            if !path.is_file() {
+                bail!("{} is missing (the manifest describes it)", path.display());
+            }
+            if let Some(sha) = sha
+                && file_sha256(&path)? != sha
+            {
+                problems.push(format!(
+                    "{name} differs from the checksum {MANIFEST} recorded (edited or damaged)"
+                ));
+            }
         }
         let csv_path = dir.join(INSTANCES);
-        let csv = std::fs::read_to_string(&csv_path)
-            .with_context(|| format!("cannot read {}", csv_path.display()))?;
+        let csv = read_text_limited(&csv_path, (plan.count + 1) * ROW_LIMIT, "table")?;
         let mut lines = csv.lines();
         let header: Vec<String> = lines
             .next()
@@ -78,6 +142,13 @@ impl Results {
             .split(',')
             .map(str::to_string)
             .collect();
+        let expected_header = csv_header(&plan);
+        if header.join(",") != expected_header {
+            bail!(
+                "{}: its header is not the one its spec gives ({expected_header})",
+                csv_path.display()
+            );
+        }
         let rows: Vec<Vec<String>> = lines
             .map(|l| l.split(',').map(str::to_string).collect())
             .collect();
@@ -89,32 +160,50 @@ impl Results {
                 header.len()
             );
         }
-        let (shape, poincare) = read_npy(&dir.join(&manifest.files.poincare.file))?;
-        if shape != manifest.files.poincare.shape {
+        problems.extend(check_rows(&plan, &header, &rows));
+        let array_limit = |rec: &super::manifest::ArrayRecord| {
+            rec.shape.iter().product::<u64>().saturating_mul(8) + (1 << 16)
+        };
+        let (shape, dtype, poincare) = read_npy(
+            &dir.join(&manifest.files.poincare.file),
+            array_limit(&manifest.files.poincare),
+        )?;
+        let rec = &manifest.files.poincare;
+        if shape != rec.shape || dtype != rec.dtype {
             bail!(
-                "{}: shape {shape:?} does not match the manifest",
-                manifest.files.poincare.file
+                "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
+                rec.file,
+                rec.shape,
+                rec.dtype
             );
         }
         let series = match &manifest.files.series {
             Some(rec) => {
-                let (shape, data) = read_npy(&dir.join(&rec.file))?;
-                if shape != rec.shape {
-                    bail!("{}: shape {shape:?} does not match the manifest", rec.file);
+                let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
+                if shape != rec.shape || dtype != rec.dtype {
+                    bail!(
+                        "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
+                        rec.file,
+                        rec.shape,
+                        rec.dtype
+                    );
                 }
                 Some(data)
             }
             None => None,
         };
-        Ok(Results {
-            dir: dir.to_path_buf(),
-            manifest,
-            plan,
-            header,
-            rows,
-            poincare,
-            series,
-        })
+        Ok((
+            Results {
+                dir: dir.to_path_buf(),
+                manifest,
+                plan,
+                header,
+                rows,
+                poincare,
+                series,
+            },
+            problems,
+        ))
     }
 
     /// Column index by name.
@@ -158,4 +247,143 @@ impl Results {
             .zip(self.rows[g].iter().map(String::as_str))
             .collect()
     }
+}
+
+/// The manifest against the grid its own spec gives: instance count, grid shape, axes,
+/// integration, array shapes and dtypes. Refuses, naming what does not match.
+fn check_manifest(m: &Manifest, plan: &Plan, path: &Path) -> Result<()> {
+    let wrong = |what: &str, found: String, expected: String| {
+        anyhow::anyhow!(
+            "{}: {what} is {found}, but its spec gives {expected}",
+            path.display()
+        )
+    };
+    let shape: Vec<usize> = plan.axes.iter().map(|a| a.values.len()).collect();
+    if m.instance_count != plan.count {
+        return Err(wrong(
+            "instance_count",
+            m.instance_count.to_string(),
+            plan.count.to_string(),
+        ));
+    }
+    if m.grid_shape != shape {
+        return Err(wrong(
+            "grid_shape",
+            format!("{:?}", m.grid_shape),
+            format!("{shape:?}"),
+        ));
+    }
+    let names: Vec<&str> = m.axes.iter().map(|a| a.name.as_str()).collect();
+    let expected: Vec<&str> = plan.axes.iter().map(|a| a.name.as_str()).collect();
+    if names != expected {
+        return Err(wrong(
+            "the axes",
+            format!("{names:?}"),
+            format!("{expected:?}"),
+        ));
+    }
+    for (a, b) in m.axes.iter().zip(&plan.axes) {
+        if a.values != b.values {
+            return Err(wrong(
+                &format!("axis {}", a.name),
+                format!("{} values", a.values.len()),
+                "other values".into(),
+            ));
+        }
+    }
+    if m.integration != plan.integration {
+        return Err(wrong(
+            "integration",
+            format!("{:?}", m.integration),
+            format!("{:?}", plan.integration),
+        ));
+    }
+    let fresh = Manifest::new(plan, m.backend.clone());
+    let dtype = match m.precision {
+        Precision::F32 => "<f4",
+        Precision::F64 => "<f8",
+    };
+    let arrays = [
+        (Some(&m.files.poincare), Some(&fresh.files.poincare)),
+        (m.files.series.as_ref(), fresh.files.series.as_ref()),
+    ];
+    for (found, expected) in arrays {
+        match (found, expected) {
+            (Some(f), Some(e)) => {
+                if f.file != e.file || f.shape != e.shape || f.dtype != dtype {
+                    return Err(wrong(
+                        &format!("array {}", f.file),
+                        format!("{} {:?} {}", f.file, f.shape, f.dtype),
+                        format!("{} {:?} {dtype}", e.file, e.shape),
+                    ));
+                }
+            }
+            (None, None) => {}
+            (f, e) => {
+                return Err(wrong(
+                    "the series array",
+                    if f.is_some() { "present" } else { "absent" }.into(),
+                    if e.is_some() { "present" } else { "absent" }.into(),
+                ));
+            }
+        }
+    }
+    if m.files.instances != INSTANCES {
+        return Err(wrong(
+            "files.instances",
+            m.files.instances.clone(),
+            INSTANCES.into(),
+        ));
+    }
+    Ok(())
+}
+
+/// Rows whose index or parameter cells are not those of their grid point (at most a few
+/// named).
+fn check_rows(plan: &Plan, header: &[String], rows: &[Vec<String>]) -> Vec<String> {
+    let mut columns: Vec<(usize, Option<&str>)> = vec![(0, None)];
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let key_of = |name: &str| -> Option<&str> {
+        plan.axes.iter().find_map(|a| match &a.kind {
+            AxisKind::Param(k) if a.name == name => Some(k.as_str()),
+            _ => None,
+        })
+    };
+    for name in ["speed_rad_s", "kt", "kr"] {
+        if let Some(c) = col(name) {
+            columns.push((c, Some(name)));
+        }
+    }
+    for a in plan.extra_param_axes() {
+        if let Some(c) = col(&a.name) {
+            columns.push((c, Some(a.name.as_str())));
+        }
+    }
+    let mut bad = Vec::new();
+    for (g, row) in rows.iter().enumerate() {
+        let (p, speed) = plan.instance(g as u64);
+        for &(c, name) in &columns {
+            let expected = match name {
+                None => g.to_string(),
+                Some("speed_rad_s") => format_number(speed),
+                Some("kt") => format_number(p.kt_rh),
+                Some("kr") => format_number(p.kr),
+                Some(other) => {
+                    let key = key_of(other).unwrap_or(other);
+                    format_number(p.get_f64(key).unwrap_or(f64::NAN))
+                }
+            };
+            if row[c] != expected {
+                bad.push(format!(
+                    "instances.csv, row of instance {g}: {} is {} where the grid gives {expected}",
+                    header[c], row[c]
+                ));
+            }
+        }
+        if bad.len() >= 5 {
+            bad.push("instances.csv: further rows not listed".into());
+            break;
+        }
+    }
+    bad
 }

@@ -2,10 +2,12 @@
 //! one shard of a sweep (and, while it runs, by each finished batch so that a killed run
 //! resumes).
 //!
-//! Layout: a first line `ROTORSWEEP-SHARD 1`, a JSON header line ([`ShardHeader`]), then
-//! fixed-size little-endian records in increasing grid index (see [`RecordLayout`]). Every
-//! value is stored in f64 (the f32 values of an f32 run convert exactly), so a merged result
-//! is exactly what one process would have written.
+//! Layout: a first line `ROTORSWEEP-SHARD 2`, a JSON header line ([`ShardHeader`]: the
+//! sweep hash it belongs to, its place in the grid), fixed-size little-endian records in
+//! increasing grid index (see [`RecordLayout`]), and last the SHA-256 of everything before
+//! it (32 bytes), checked whenever the file is opened: a flipped byte anywhere is refused
+//! naming the file. Every value is stored in f64 (the f32 values of an f32 run convert
+//! exactly), so a merged result is exactly what one process would have written.
 
 use crate::analysis::observe::{Extremes, RubContact};
 use crate::sweep::spec::SweepSpec;
@@ -14,10 +16,12 @@ use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read, Seek, Write};
 use std::path::Path;
 
-const MAGIC: &str = "ROTORSWEEP-SHARD 1";
+const MAGIC: &str = "ROTORSWEEP-SHARD 2";
+/// The trailing SHA-256 of a shard or part file.
+const CHECKSUM_BYTES: u64 = 32;
 
 /// The hash that ties shards to one sweep: the spec (grid, parameters, integration and
 /// outputs), the precision and the program version.
@@ -165,18 +169,73 @@ impl RecordLayout {
     }
 }
 
-/// The bytes of a part or shard file.
+/// The bytes of a part or shard file: header, records, checksum.
 pub fn encode_file(header: &ShardHeader, records: &[(u64, &InstanceResult)]) -> Result<Vec<u8>> {
     let layout = RecordLayout::new(&header.integration);
-    let mut out = format!("{MAGIC}\n{}\n", serde_json::to_string(header)?).into_bytes();
-    out.reserve(records.len() * layout.bytes());
+    let mut out = header_bytes(header)?;
+    out.reserve(records.len() * layout.bytes() + CHECKSUM_BYTES as usize);
     for (g, r) in records {
         layout.encode(*g, r, &mut out);
     }
+    let digest = Sha256::digest(&out);
+    out.extend_from_slice(&digest);
     Ok(out)
 }
 
-/// A shard or part file opened for reading its records in order.
+fn header_bytes(header: &ShardHeader) -> Result<Vec<u8>> {
+    Ok(format!("{MAGIC}\n{}\n", serde_json::to_string(header)?).into_bytes())
+}
+
+/// A shard file being assembled from the records of its parts (streamed, hashed as written;
+/// the checksum is appended by [`ShardWriter::finish`]).
+pub struct ShardWriter {
+    out: std::io::BufWriter<std::fs::File>,
+    hasher: Sha256,
+    path: std::path::PathBuf,
+}
+
+impl ShardWriter {
+    pub fn create(path: &Path, header: &ShardHeader) -> Result<Self> {
+        let file = crate::io::create(path)?;
+        let mut w = ShardWriter {
+            out: std::io::BufWriter::new(file),
+            hasher: Sha256::new(),
+            path: path.to_path_buf(),
+        };
+        w.write(&header_bytes(header)?)?;
+        Ok(w)
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<()> {
+        self.hasher.update(bytes);
+        self.out
+            .write_all(bytes)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// Appends every record of `from` (already opened and checked), as stored.
+    pub fn copy_records(&mut self, from: &mut ShardReader) -> Result<u64> {
+        let mut n = 0;
+        while let Some(bytes) = from.next_raw()? {
+            self.write(&bytes)?;
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// Appends the checksum, flushes and fsyncs.
+    pub fn finish(mut self) -> Result<()> {
+        let digest = self.hasher.finalize_reset();
+        self.out
+            .write_all(&digest)
+            .and_then(|_| self.out.flush())
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        crate::io::sync(self.out.get_ref(), &self.path)
+    }
+}
+
+/// A shard or part file opened for reading its records in order: its length and checksum
+/// checked on opening.
 pub struct ShardReader {
     pub header: ShardHeader,
     layout: RecordLayout,
@@ -187,29 +246,78 @@ pub struct ShardReader {
 
 impl ShardReader {
     pub fn open(path: &Path) -> Result<Self> {
+        let damaged = |what: &str| {
+            anyhow::anyhow!(
+                "{} is damaged or was edited after it was written: {what}",
+                path.display()
+            )
+        };
         let file =
             std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-        let len = file.metadata()?.len();
+        let len = file
+            .metadata()
+            .with_context(|| format!("cannot read {}", path.display()))?
+            .len();
         let mut reader = BufReader::new(file);
         let mut line = String::new();
-        reader.read_line(&mut line)?;
+        reader
+            .by_ref()
+            .take(64)
+            .read_line(&mut line)
+            .map_err(|_| damaged("not a text header"))?;
         if line.trim_end() != MAGIC {
-            bail!("{} is not a rotorsweep shard file", path.display());
-        }
-        let mut json = String::new();
-        reader.read_line(&mut json)?;
-        let header: ShardHeader = serde_json::from_str(&json)
-            .with_context(|| format!("{}: unreadable shard header", path.display()))?;
-        let layout = RecordLayout::new(&header.integration);
-        let body = len - (line.len() + json.len()) as u64;
-        if body != header.count * layout.bytes() as u64 {
             bail!(
-                "{} is truncated or damaged: {body} bytes of records, expected {} × {}",
+                "{} is not a rotorsweep shard file of this version (first line {:?}, expected {MAGIC:?})",
                 path.display(),
-                header.count,
-                layout.bytes()
+                line.trim_end()
             );
         }
+        let mut json = String::new();
+        reader
+            .by_ref()
+            .take(1 << 20)
+            .read_line(&mut json)
+            .map_err(|_| damaged("unreadable header"))?;
+        let header: ShardHeader = serde_json::from_str(&json)
+            .map_err(|e| damaged(&format!("unreadable header ({e})")))?;
+        let layout = RecordLayout::new(&header.integration);
+        let start = (line.len() + json.len()) as u64;
+        let expected = header
+            .count
+            .checked_mul(layout.bytes() as u64)
+            .and_then(|b| b.checked_add(start + CHECKSUM_BYTES));
+        if expected != Some(len) {
+            return Err(damaged(&format!(
+                "{len} bytes, expected {} (a header, {} records of {} bytes and a checksum): truncated?",
+                expected.map_or("more than 2⁶⁴".into(), |e| e.to_string()),
+                header.count,
+                layout.bytes()
+            )));
+        }
+        // The checksum over header and records, before any record is trusted.
+        let mut hasher = Sha256::new();
+        hasher.update(line.as_bytes());
+        hasher.update(json.as_bytes());
+        let mut left = len - start - CHECKSUM_BYTES;
+        let mut buf = vec![0u8; 1 << 16];
+        while left > 0 {
+            let n = (left as usize).min(buf.len());
+            reader
+                .read_exact(&mut buf[..n])
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            hasher.update(&buf[..n]);
+            left -= n as u64;
+        }
+        let mut stored = [0u8; CHECKSUM_BYTES as usize];
+        reader
+            .read_exact(&mut stored)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        if hasher.finalize()[..] != stored {
+            return Err(damaged("its SHA-256 does not match the content"));
+        }
+        reader
+            .seek(std::io::SeekFrom::Start(start))
+            .with_context(|| format!("cannot read {}", path.display()))?;
         Ok(ShardReader {
             left: header.count,
             header,
@@ -219,18 +327,19 @@ impl ShardReader {
         })
     }
 
-    /// The next record, checked to be the grid index expected at its position.
-    pub fn next_record(&mut self) -> Result<Option<(u64, InstanceResult)>> {
+    /// The raw bytes of the next record, checked to hold the grid index expected at its
+    /// position.
+    fn next_raw(&mut self) -> Result<Option<Vec<u8>>> {
         if self.left == 0 {
             return Ok(None);
         }
         let mut buf = vec![0u8; self.layout.bytes()];
         self.reader
             .read_exact(&mut buf)
-            .with_context(|| format!("reading {}", self.path.display()))?;
+            .with_context(|| format!("cannot read {}", self.path.display()))?;
         let position = self.header.first + (self.header.count - self.left);
         self.left -= 1;
-        let (g, r) = self.layout.decode(&buf)?;
+        let g = u64::from_le_bytes(buf[..8].try_into().expect("8 bytes"));
         let expected = self.header.shard + position * self.header.shards;
         if g != expected {
             bail!(
@@ -238,19 +347,18 @@ impl ShardReader {
                 self.path.display()
             );
         }
-        Ok(Some((g, r)))
+        Ok(Some(buf))
     }
-}
 
-/// Appends the records of `from` (already opened) to `out`.
-pub fn copy_records(from: &mut ShardReader, out: &mut impl Write) -> Result<u64> {
-    let mut n = 0;
-    let mut buf = Vec::with_capacity(from.layout.bytes());
-    while let Some((g, r)) = from.next_record()? {
-        buf.clear();
-        from.layout.encode(g, &r, &mut buf);
-        out.write_all(&buf)?;
-        n += 1;
+    /// The next record, checked to be the grid index expected at its position.
+    pub fn next_record(&mut self) -> Result<Option<(u64, InstanceResult)>> {
+        match self.next_raw()? {
+            None => Ok(None),
+            Some(buf) => self
+                .layout
+                .decode(&buf)
+                .with_context(|| format!("in {}", self.path.display()))
+                .map(Some),
+        }
     }
-    Ok(n)
 }

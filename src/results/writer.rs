@@ -1,5 +1,7 @@
-//! Streams a sweep's per-instance results to disk in grid order; nothing is visible under
-//! its final name until the whole set is complete (temporary names, fsync, rename).
+//! Streams a sweep's per-instance results to disk in grid order, under temporary names:
+//! [`ResultsWriter::stage`] flushes and fsyncs them and returns their checksums; the runner
+//! commits them (renames them into place, then writes the manifest that records the
+//! checksums), so nothing is visible under its final name until the whole set is complete.
 
 use super::{FIXED_ORDERS, INSTANCES, LISTED_LINES, OBSERVABLE_COLUMNS, POINCARE, SERIES};
 use crate::analysis::classify::classify;
@@ -10,7 +12,7 @@ use crate::sweep::{InstanceResult, Status};
 use crate::vocab::Precision;
 use anyhow::{Context, Result};
 use npyz::WriterBuilder;
-use std::fs::{self, File};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -24,9 +26,7 @@ enum NpyOut {
 
 impl NpyOut {
     fn create(path: &Path, precision: Precision, shape: &[u64]) -> Result<Self> {
-        let file = BufWriter::new(
-            File::create(path).with_context(|| format!("cannot create {}", path.display()))?,
-        );
+        let file = BufWriter::new(crate::io::create(path)?);
         Ok(match precision {
             Precision::F32 => NpyOut::F32(
                 npyz::WriteOptions::new()
@@ -55,13 +55,42 @@ impl NpyOut {
         Ok(())
     }
 
-    fn finish(self) -> Result<()> {
+    fn finish(self) -> std::io::Result<()> {
         match self {
-            NpyOut::F32(w) => w.finish()?,
-            NpyOut::F64(w) => w.finish()?,
+            NpyOut::F32(w) => w.finish(),
+            NpyOut::F64(w) => w.finish(),
         }
-        Ok(())
     }
+}
+
+/// A finished file under its temporary name, flushed to the disk, with its checksum.
+#[derive(Clone, Debug)]
+pub struct Staged {
+    pub temporary: PathBuf,
+    /// The final name in the results directory.
+    pub name: &'static str,
+    pub sha256: String,
+}
+
+/// The SHA-256 of a file's content, hex.
+pub fn file_sha256(path: &Path) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let mut file = File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut hasher = Sha256::new();
+    let mut buf = vec![0u8; 1 << 16];
+    loop {
+        let n = std::io::Read::read(&mut file, &mut buf)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        hasher.update(&buf[..n]);
+    }
+    Ok(hasher
+        .finalize()
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// The per-instance files of a results directory, in the making.
@@ -166,11 +195,10 @@ impl Derived {
 impl<'a> ResultsWriter<'a> {
     pub fn create(plan: &'a Plan, dir: &Path, precision: Precision) -> Result<Self> {
         let integ = &plan.integration;
-        let mut csv = BufWriter::new(
-            File::create(partial(dir, INSTANCES))
-                .with_context(|| format!("cannot write in {}", dir.display()))?,
-        );
-        writeln!(csv, "{}", csv_header(plan))?;
+        let csv_path = partial(dir, INSTANCES);
+        let mut csv = BufWriter::new(crate::io::create(&csv_path)?);
+        writeln!(csv, "{}", csv_header(plan))
+            .with_context(|| format!("cannot write {}", csv_path.display()))?;
         let poincare = NpyOut::create(
             &partial(dir, POINCARE),
             precision,
@@ -250,7 +278,9 @@ impl<'a> ResultsWriter<'a> {
             let points = crate::analysis::classify::positions(&r.poincare);
             let x: Vec<f64> = r.series.iter().map(|s| s[0]).collect();
             row.extend(self.derived.cells(ok, &points, p2p_x, lambda, &x));
-            writeln!(self.csv, "{}", row.join(","))?;
+            writeln!(self.csv, "{}", row.join(",")).with_context(|| {
+                format!("cannot write {}", partial(&self.dir, INSTANCES).display())
+            })?;
             self.status_counts[r.status.code() as usize] += 1;
             // Poincaré points in physical units; NaN rows for revolutions a failed instance
             // did not complete.
@@ -262,7 +292,9 @@ impl<'a> ResultsWriter<'a> {
                     None => pts.extend([f64::NAN; 4]),
                 }
             }
-            self.poincare.extend(&pts)?;
+            self.poincare.extend(&pts).with_context(|| {
+                format!("cannot write {}", partial(&self.dir, POINCARE).display())
+            })?;
             if let Some(series) = &mut self.series {
                 let mut s = Vec::with_capacity(2 * integ.series_len());
                 for k in 0..integ.series_len() {
@@ -271,36 +303,41 @@ impl<'a> ResultsWriter<'a> {
                         None => s.extend([f64::NAN; 2]),
                     }
                 }
-                series.extend(&s)?;
+                series.extend(&s).with_context(|| {
+                    format!("cannot write {}", partial(&self.dir, SERIES).display())
+                })?;
             }
         }
         self.next = first + results.len() as u64;
         Ok(())
     }
 
-    /// Flushes, fsyncs and renames every file to its final name.
-    pub fn finish(self) -> Result<[u64; 3]> {
+    /// Flushes and fsyncs every file under its temporary name and returns them with their
+    /// checksums and the status counts (ok, nonfinite, diverged), ready to be committed.
+    pub fn stage(self) -> Result<(Vec<Staged>, [u64; 3])> {
         assert_eq!(self.next, self.plan.count, "every instance written");
         let dir = self.dir.clone();
+        let written = |name: &str| format!("cannot write {}", partial(&dir, name).display());
         let mut csv = self.csv;
-        csv.flush()?;
+        csv.flush().with_context(|| written(INSTANCES))?;
         drop(csv);
-        self.poincare.finish()?;
-        let has_series = self.series.is_some();
-        if let Some(s) = self.series {
-            s.finish()?;
-        }
+        self.poincare.finish().with_context(|| written(POINCARE))?;
         let mut names = vec![INSTANCES, POINCARE];
-        if has_series {
+        if let Some(s) = self.series {
+            s.finish().with_context(|| written(SERIES))?;
             names.push(SERIES);
         }
-        // Each file is fsynced once, here, before it takes its final name.
+        let mut staged = Vec::new();
         for name in names {
             let tmp = partial(&dir, name);
-            File::open(&tmp)?.sync_all()?;
-            fs::rename(&tmp, dir.join(name))
-                .with_context(|| format!("cannot move {} into place", tmp.display()))?;
+            let file = File::open(&tmp).with_context(|| written(name))?;
+            crate::io::sync(&file, &tmp)?;
+            staged.push(Staged {
+                sha256: file_sha256(&tmp)?,
+                temporary: tmp,
+                name,
+            });
         }
-        Ok(self.status_counts)
+        Ok((staged, self.status_counts))
     }
 }

@@ -1,16 +1,24 @@
-//! Running a plan on a backend into a results directory: shard by shard (a strided partition of
-//! the grid), batch by batch with every finished batch persisted (so a killed run resumes),
-//! then merged into the files a single process writes.
+//! Running a plan on a backend into a results directory: shard by shard (a strided partition
+//! of the grid), batch by batch with every finished batch persisted (so a killed run
+//! resumes), then committed into the files a single process writes.
 //!
-//! Directory layout while running: `sweep.json` (the sweep and its hash),
+//! Directory layout while running: `sweep.json` (the sweep, its hash and run id),
 //! `.partial/shard-I-of-N/part-K.bin` (finished batches), `shard-I-of-N.bin` (finished
-//! shards). After the merge: `manifest.json`, `instances.csv`, `poincare.npy`, `series.npy`.
+//! shards), the lock files (`lock`). After the commit: `manifest.json`, `instances.csv`,
+//! `poincare.npy`, `series.npy`. Every file is complete or absent (temporary name, fsync,
+//! rename), every shard and part file carries its checksum, and what a directory holds is
+//! read and judged (`state`) before anything in it is changed.
 
-use crate::io::{write_atomic, write_json_atomic};
+pub mod commit;
+pub mod lock;
+pub mod state;
+
+pub use commit::{finish_single_run, merge, tidy_single};
+pub use lock::DirGuard;
+
+use crate::io::{read_text_limited, write_atomic, write_json_atomic};
 use crate::model::rhs::Balls;
-use crate::results::manifest::{Manifest, StatusCounts};
-use crate::results::shard::{ShardHeader, ShardReader, copy_records, encode_file, sweep_hash};
-use crate::results::{MANIFEST, ResultsWriter};
+use crate::results::shard::{ShardHeader, ShardReader, ShardWriter, encode_file, sweep_hash};
 use crate::sweep::spec::{Plan, SweepSpec};
 use crate::sweep::{Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration};
 use crate::vocab::Precision;
@@ -19,7 +27,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -52,34 +59,77 @@ impl Shard {
     }
 }
 
-/// `sweep.json`: what a sharded directory holds.
+/// `sweep.json`: what a directory's sweep is while it runs (and, sharded, after).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SweepFile {
     pub hash: String,
     pub shards: u64,
     pub precision: Precision,
     pub program_version: String,
+    /// Unique per run that created this file; the manifest of its commit carries the same,
+    /// which tells a finished sweep from one still replacing an earlier one.
+    #[serde(default)]
+    pub run_id: String,
+    /// Files of an earlier sweep in the directory that this run replaces (`--force`):
+    /// removed when it commits, not before.
+    #[serde(default)]
+    pub replaces: Vec<String>,
     pub spec: SweepSpec,
 }
 
 pub const SWEEP_FILE: &str = "sweep.json";
 const PARTIAL: &str = ".partial";
+/// The largest sweep.json read (a spec with long axis lists).
+const SWEEP_FILE_LIMIT: u64 = 256 << 20;
 
 fn partial_dir(dir: &Path, shard: Shard) -> PathBuf {
     dir.join(PARTIAL)
         .join(shard.file_name().trim_end_matches(".bin"))
 }
 
-/// Reads `DIR/sweep.json`.
+/// A run id: unique enough for one directory (time, process, host).
+fn new_run_id() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let host = fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    format!("{nanos:x}-{}-{}", std::process::id(), host.trim())
+}
+
+/// Reads `DIR/sweep.json` and checks it: the hash is recomputed from the stored spec and
+/// precision, never trusted as written.
 pub fn read_sweep_file(dir: &Path) -> Result<SweepFile> {
     let path = dir.join(SWEEP_FILE);
-    let text = fs::read_to_string(&path).with_context(|| {
-        format!(
+    if !path.is_file() {
+        bail!(
             "{} has no {SWEEP_FILE}: not the directory of a sharded rotorsweep sweep",
             dir.display()
-        )
-    })?;
-    serde_json::from_str(&text).with_context(|| format!("{} is damaged", path.display()))
+        );
+    }
+    let text = read_text_limited(&path, SWEEP_FILE_LIMIT, "sweep file")?;
+    let file: SweepFile = serde_json::from_str(&text)
+        .with_context(|| format!("{} is damaged: not a sweep file", path.display()))?;
+    if file.program_version != env!("CARGO_PKG_VERSION") {
+        bail!(
+            "{} was written by rotorsweep {}, this is {}: finish that sweep with its version",
+            path.display(),
+            file.program_version,
+            env!("CARGO_PKG_VERSION")
+        );
+    }
+    let hash = sweep_hash(&file.spec, file.precision);
+    if hash != file.hash {
+        bail!(
+            "{} was edited or damaged: its spec hashes to {}…, it records {}…",
+            path.display(),
+            &hash[..12],
+            &file.hash[..12.min(file.hash.len())]
+        );
+    }
+    if file.shards == 0 {
+        bail!("{} was edited or damaged: 0 shards", path.display());
+    }
+    Ok(file)
 }
 
 /// The instances of grid indices `indices`, ready for a backend.
@@ -143,46 +193,68 @@ pub enum ShardOutcome {
     AlreadyComplete,
 }
 
-/// Writes `sweep.json`, or checks that the one there describes the same sweep.
-pub fn prepare_dir(
+/// Writes `sweep.json` for a new run of `plan` (replacing any there: the caller decided),
+/// listing the earlier sweep's files it replaces.
+pub fn start_sweep(
+    _guard: &DirGuard,
     dir: &Path,
     plan: &Plan,
     shards: u64,
     precision: Precision,
+    replaces: Vec<String>,
 ) -> Result<SweepFile> {
     let file = SweepFile {
         hash: sweep_hash(&plan.spec, precision),
         shards,
         precision,
         program_version: env!("CARGO_PKG_VERSION").into(),
+        run_id: new_run_id(),
+        replaces,
         spec: plan.spec.clone(),
     };
-    if dir.join(SWEEP_FILE).exists() {
-        let old = read_sweep_file(dir)?;
-        if old.hash != file.hash || old.shards != shards {
-            bail!(
-                "{} holds another sweep (hash {}…, {} shards; this one {}…, {shards} shards, precision {:?}): use another --out",
-                dir.display(),
-                &old.hash[..12],
-                old.shards,
-                &file.hash[..12],
-                precision
-            );
-        }
-        return Ok(old);
-    }
     write_json_atomic(&dir.join(SWEEP_FILE), &file)?;
     Ok(file)
 }
 
-/// The position ranges [first, first + count) of the parts already in `parts`.
+/// The sweep.json of a sharded sweep: the one there when it describes this sweep, or a new
+/// one. Shards of one job array may start at once: each writes the same sweep atomically
+/// and then every one adopts the file that won.
+pub fn join_sharded_sweep(
+    guard: &DirGuard,
+    dir: &Path,
+    plan: &Plan,
+    shards: u64,
+    precision: Precision,
+) -> Result<SweepFile> {
+    let hash = sweep_hash(&plan.spec, precision);
+    if !dir.join(SWEEP_FILE).exists() {
+        start_sweep(guard, dir, plan, shards, precision, Vec::new())?;
+    }
+    let file = read_sweep_file(dir)?;
+    if file.hash != hash || file.shards != shards {
+        bail!(
+            "{} holds another sweep (hash {}…, {} shards; this one {}…, {shards} shards, precision {}): use another --out",
+            dir.display(),
+            &file.hash[..12],
+            file.shards,
+            &hash[..12],
+            precision.name()
+        );
+    }
+    Ok(file)
+}
+
+/// The position ranges [first, first + count) of the parts already in `parts`, each
+/// checked (checksum, sweep hash) as it is found.
 fn finished_parts(parts: &Path, hash: &str) -> Result<Vec<(u64, u64, PathBuf)>> {
     let mut found = Vec::new();
     let Ok(entries) = fs::read_dir(parts) else {
         return Ok(found);
     };
     for entry in entries {
-        let path = entry?.path();
+        let path = entry
+            .with_context(|| format!("cannot list {}", parts.display()))?
+            .path();
         let name = path
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
@@ -190,8 +262,12 @@ fn finished_parts(parts: &Path, hash: &str) -> Result<Vec<(u64, u64, PathBuf)>> 
         if !(name.starts_with("part-") && name.ends_with(".bin")) {
             continue; // temporary files of a write that was cut short
         }
-        let reader = ShardReader::open(&path)
-            .with_context(|| format!("a persisted batch is unreadable: {}", path.display()))?;
+        let reader = ShardReader::open(&path).with_context(|| {
+            format!(
+                "a persisted batch is unreadable: remove {} to recompute its instances",
+                path.display()
+            )
+        })?;
         if reader.header.hash != hash {
             bail!("{} belongs to another sweep", path.display());
         }
@@ -201,9 +277,12 @@ fn finished_parts(parts: &Path, hash: &str) -> Result<Vec<(u64, u64, PathBuf)>> 
     Ok(found)
 }
 
-/// Runs one shard into `dir` (which holds `sweep.json`): batch by batch, each persisted as it
-/// finishes; when all are done they are joined into `shard-I-of-N.bin`.
+/// Runs one shard into `dir` (which holds this sweep's `sweep.json`): batch by batch, each
+/// persisted as it finishes; when all are done they are joined into `shard-I-of-N.bin`.
+/// With `force`, this shard's earlier batches are discarded; its earlier shard file stays
+/// until the new one replaces it.
 pub fn run_shard(
+    _guard: &DirGuard,
     plan: &Plan,
     backend: &mut dyn Backend,
     dir: &Path,
@@ -216,10 +295,12 @@ pub fn run_shard(
     let shard_path = dir.join(shard.file_name());
     let parts = partial_dir(dir, shard);
     if options.force {
-        let _ = fs::remove_file(&shard_path);
-        let _ = fs::remove_dir_all(&parts);
+        crate::io::remove_dir_all(&parts)?;
     } else if shard_path.exists() {
-        ShardReader::open(&shard_path)?; // complete and readable, or an error
+        let reader = ShardReader::open(&shard_path)?; // complete and readable, or an error
+        if reader.header.hash != hash {
+            bail!("{} belongs to another sweep", shard_path.display());
+        }
         return Ok(ShardOutcome::AlreadyComplete);
     }
     let done = finished_parts(&parts, &hash)?;
@@ -256,6 +337,12 @@ pub fn run_shard(
     let bar = progress_bar((total - resumed) * steps, options.progress);
     let mut done_steps = 0u64;
     let mut computed = 0u64;
+    let keep = |what: String| {
+        format!(
+            "{what}; the finished batches are kept in {}: rerun the same command with --resume (on this or another --backend) to continue",
+            dir.display()
+        )
+    };
     for (from, to) in todo {
         let mut k0 = from;
         while k0 < to {
@@ -272,15 +359,14 @@ pub fn run_shard(
                     ));
                 })
                 .with_context(|| {
-                    format!(
-                        "shard {}/{} stopped in instances {}..{} on {}; the finished batches are kept in {}: rerun the same command with --resume (on this or another --backend) to continue",
+                    keep(format!(
+                        "shard {}/{} stopped in instances {}..{} on {}",
                         shard.index,
                         shard.count,
                         indices[0],
                         indices[indices.len() - 1],
-                        info.name,
-                        dir.display()
-                    )
+                        info.name
+                    ))
                 })?;
             let header = shard_header(&hash, shard, k0..k1, plan.integration, &info);
             let records: Vec<(u64, &InstanceResult)> =
@@ -288,7 +374,8 @@ pub fn run_shard(
             write_atomic(
                 &parts.join(format!("part-{k0:012}.bin")),
                 &encode_file(&header, &records)?,
-            )?;
+            )
+            .with_context(|| keep("a finished batch could not be stored".into()))?;
             computed += k1 - k0;
             k0 = k1;
         }
@@ -302,8 +389,14 @@ pub fn run_shard(
         &hash,
         &info,
         plan.integration,
-    )?;
-    let _ = fs::remove_dir_all(&parts);
+    )
+    .with_context(|| {
+        keep(format!(
+            "shard {}/{} could not be assembled",
+            shard.index, shard.count
+        ))
+    })?;
+    crate::io::remove_dir_all(&parts)?;
     let _ = fs::remove_dir(dir.join(PARTIAL)); // only when no other shard is running
     Ok(ShardOutcome::Done {
         computed,
@@ -364,19 +457,12 @@ fn join_parts(
     }
     let header = shard_header(hash, shard, 0..total, integration, info);
     let tmp = shard_path.with_extension("bin.partial");
-    {
-        let mut out = std::io::BufWriter::new(
-            fs::File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?,
-        );
-        out.write_all(&encode_file(&header, &[])?)?;
-        for (_, _, path) in &found {
-            copy_records(&mut ShardReader::open(path)?, &mut out)?;
-        }
-        out.flush()?;
-        out.get_ref().sync_all()?;
+    let mut out = ShardWriter::create(&tmp, &header)?;
+    for (_, _, path) in &found {
+        out.copy_records(&mut ShardReader::open(path)?)?;
     }
-    fs::rename(&tmp, shard_path)?;
-    Ok(())
+    out.finish()?;
+    crate::io::rename(&tmp, shard_path)
 }
 
 /// The shard indices whose shard file is absent (the files are the truth).
@@ -400,98 +486,20 @@ fn absent_shards(dir: &Path, count: u64) -> Vec<u64> {
         .collect()
 }
 
-/// Merges every shard of `dir` into instances.csv, the arrays and manifest.json, exactly as
-/// a single process writes them. Refuses missing shards, foreign hashes and any grid index
-/// absent or repeated.
-pub fn merge(dir: &Path) -> Result<Manifest> {
-    merge_with(dir, |_| {})
-}
-
-/// [`merge`], with `edit` applied to the manifest before it is written.
-fn merge_with(dir: &Path, edit: impl FnOnce(&mut Manifest)) -> Result<Manifest> {
-    let start = Instant::now();
-    let sweep = read_sweep_file(dir)?;
-    let plan =
-        Plan::reopen(sweep.spec.clone()).context("the spec in sweep.json does not validate")?;
-    let absent = absent_shards(dir, sweep.shards);
-    if !absent.is_empty() {
-        let list = array_list(&absent);
-        bail!(
-            "cannot merge {}: shards {list} of {} are missing (resubmit them: sbatch --array={list} …)",
-            dir.display(),
-            sweep.shards,
-        );
-    }
-    let mut readers = Vec::new();
-    for i in 0..sweep.shards {
-        let shard = Shard {
-            index: i,
-            count: sweep.shards,
-        };
-        let r = ShardReader::open(&dir.join(shard.file_name()))?;
-        if r.header.hash != sweep.hash {
-            bail!(
-                "{}: hash {}… does not match sweep.json ({}…): it belongs to another sweep or program version",
-                shard.file_name(),
-                &r.header.hash[..12.min(r.header.hash.len())],
-                &sweep.hash[..12]
-            );
-        }
-        if r.header.shard != i
-            || r.header.shards != sweep.shards
-            || r.header.count != shard.len(plan.count)
-        {
-            bail!(
-                "{}: header does not match its name or the grid",
-                shard.file_name()
-            );
-        }
-        readers.push(r);
-    }
-    let backend = readers[0].header.backend.clone();
-    let mut writer = ResultsWriter::create(&plan, dir, sweep.precision)?;
-    const CHUNK: u64 = 1024;
-    let mut g = 0u64;
-    while g < plan.count {
-        let end = (g + CHUNK).min(plan.count);
-        let mut chunk = Vec::with_capacity((end - g) as usize);
-        for expected in g..end {
-            let reader = &mut readers[(expected % sweep.shards) as usize];
-            let (found, result) = reader
-                .next_record()?
-                .with_context(|| format!("instance {expected} is missing from its shard"))?;
-            if found != expected {
-                bail!("instance {expected} expected, {found} found");
-            }
-            chunk.push(result);
-        }
-        writer.write(g, &chunk)?;
-        g = end;
-    }
-    let counts = writer.finish()?;
-    let mut manifest = Manifest::new(&plan, backend);
-    manifest.status_counts = StatusCounts {
-        ok: counts[0],
-        nonfinite: counts[1],
-        diverged: counts[2],
-    };
-    manifest.timings.write_s = start.elapsed().as_secs_f64();
-    edit(&mut manifest);
-    write_json_atomic(&dir.join(MANIFEST), &manifest)?;
-    Ok(manifest)
-}
-
-/// One process, one shard: runs the whole plan into `dir`, merges, and leaves only the
-/// merged files (what `paper` and the tests use).
+/// One process, one shard, into a directory the caller holds and judged empty: runs the
+/// whole plan into `dir`, commits, and leaves only the final files (what `paper`, `bench`
+/// and the tests use).
 pub fn run_sweep(
     plan: &Plan,
     backend: &mut dyn Backend,
     dir: &Path,
     progress: bool,
-) -> Result<Manifest> {
+) -> Result<crate::results::manifest::Manifest> {
+    let guard = DirGuard::exclusive(dir)?;
     let precision = backend.info().precision;
-    prepare_dir(dir, plan, 1, precision)?;
+    start_sweep(&guard, dir, plan, 1, precision, Vec::new())?;
     let outcome = run_shard(
+        &guard,
         plan,
         backend,
         dir,
@@ -507,32 +515,10 @@ pub fn run_sweep(
         } => Some((computed, seconds)),
         _ => None,
     };
-    finish_single_run(dir, plan, timing)
+    finish_single_run(&guard, dir, plan, timing)
 }
 
 /// Instance-steps per second of `computed` instances of `plan` integrated in `seconds`.
 pub fn inst_steps_per_s(plan: &Plan, computed: u64, seconds: f64) -> f64 {
     (computed * plan.integration.steps()) as f64 / seconds.max(1e-9)
-}
-
-/// Merges a single-process run, with its integration timing (instances computed, seconds)
-/// in the manifest, and removes the shard bookkeeping.
-pub fn finish_single_run(dir: &Path, plan: &Plan, timing: Option<(u64, f64)>) -> Result<Manifest> {
-    let manifest = merge_with(dir, |m| {
-        if let Some((computed, seconds)) = timing {
-            m.timings.integrate_s = seconds;
-            m.timings.total_s = seconds + m.timings.write_s;
-            m.timings.inst_steps_per_s = inst_steps_per_s(plan, computed, seconds);
-        }
-    })?;
-    finish_single(dir)?;
-    Ok(manifest)
-}
-
-/// Removes the shard bookkeeping of a single-process run once it is merged.
-pub fn finish_single(dir: &Path) -> Result<()> {
-    let _ = fs::remove_file(dir.join(Shard::SINGLE.file_name()));
-    let _ = fs::remove_file(dir.join(SWEEP_FILE));
-    let _ = fs::remove_dir_all(dir.join(PARTIAL));
-    Ok(())
 }

@@ -1,0 +1,148 @@
+//! One writer per results directory: advisory file locks (flock), held for the whole run.
+//!
+//! `DIR/.rotorsweep.lock` is taken exclusively by a single-process run and by `merge`, and
+//! shared by every shard of a sharded sweep, each of which also holds its own
+//! `DIR/.rotorsweep-shard-I-of-N.lock` exclusively: the shards of a job array run side by
+//! side, while a second single run, a merge or a run of another kind is refused at once,
+//! naming the holder. The kernel releases a lock when its process dies, so a killed run
+//! leaves no stale lock behind: `--resume` takes it again. The lock files stay (removing
+//! a lock file another process may be opening would let two processes lock two files).
+
+use anyhow::{Context, Result, bail};
+use std::fs::{File, OpenOptions, TryLockError};
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+pub const DIR_LOCK: &str = ".rotorsweep.lock";
+
+/// The lock file of shard `index` of `count`.
+pub fn shard_lock_name(index: u64, count: u64) -> String {
+    format!(".rotorsweep-shard-{index:04}-of-{count:04}.lock")
+}
+
+/// Held locks; dropping the guard releases them.
+#[derive(Debug)]
+pub struct DirGuard {
+    _files: Vec<File>,
+    pub dir: PathBuf,
+}
+
+fn open(path: &Path) -> Result<File> {
+    OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .with_context(|| format!("cannot open the lock file {}", path.display()))
+}
+
+/// Who holds a lock, as the holder wrote it (pid, host, start, command).
+fn holder(path: &Path) -> String {
+    let mut text = String::new();
+    let _ = File::open(path).and_then(|mut f| f.read_to_string(&mut text));
+    let text = text.trim();
+    if text.is_empty() {
+        "another rotorsweep process".into()
+    } else {
+        text.to_string()
+    }
+}
+
+/// Writes who holds the lock into it (for the message of the one refused).
+fn sign(file: &mut File) {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    let command: Vec<String> = std::env::args().collect();
+    let started = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let _ = file.set_len(0);
+    let _ = file.rewind();
+    let _ = write!(
+        file,
+        "pid {} on {} since unix time {started}: {}",
+        std::process::id(),
+        host.trim(),
+        command.join(" ")
+    );
+    let _ = file.flush();
+}
+
+fn refused(path: &Path, what: &str) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{} is in use: {what} ({}); wait for it to finish, or use another --out",
+        path.parent().unwrap_or(path).display(),
+        holder(path)
+    )
+}
+
+impl DirGuard {
+    /// The whole directory, for a single-process run or a merge.
+    pub fn exclusive(dir: &Path) -> Result<DirGuard> {
+        let path = dir.join(DIR_LOCK);
+        let mut file = open(&path)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                return Err(refused(&path, "a run or the shards of a sweep hold it"));
+            }
+            Err(TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+            }
+        }
+        sign(&mut file);
+        Ok(DirGuard {
+            _files: vec![file],
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// One shard of a sharded sweep: the directory shared, the shard's own lock exclusive.
+    pub fn shard(dir: &Path, index: u64, count: u64) -> Result<DirGuard> {
+        let path = dir.join(DIR_LOCK);
+        let shared = open(&path)?;
+        match shared.try_lock_shared() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                return Err(refused(&path, "a single-process run or a merge holds it"));
+            }
+            Err(TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+            }
+        }
+        let own = dir.join(shard_lock_name(index, count));
+        let mut file = open(&own)?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(TryLockError::WouldBlock) => {
+                bail!(
+                    "shard {index}/{count} of {} is already running ({}): one process per shard",
+                    dir.display(),
+                    holder(&own)
+                );
+            }
+            Err(TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("cannot lock {}", own.display()));
+            }
+        }
+        sign(&mut file);
+        Ok(DirGuard {
+            _files: vec![shared, file],
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// The shards among `count` whose lock is held by a running process right now.
+    pub fn running_shards(dir: &Path, count: u64) -> Vec<(u64, String)> {
+        (0..count)
+            .filter_map(|index| {
+                let path = dir.join(shard_lock_name(index, count));
+                let file = File::open(&path).ok()?;
+                match file.try_lock_shared() {
+                    Err(TryLockError::WouldBlock) => Some((index, holder(&path))),
+                    _ => None,
+                }
+            })
+            .collect()
+    }
+}
