@@ -55,20 +55,37 @@ pub struct Opened {
     pub note: String,
 }
 
-fn cpu_threads(explicit: Option<usize>) -> Option<usize> {
-    explicit.or_else(|| {
-        std::env::var("SLURM_CPUS_PER_TASK")
-            .ok()
-            .and_then(|v| v.parse().ok())
-    })
+/// The CPU worker threads: `--threads`, else `SLURM_CPUS_PER_TASK`, else every core; more
+/// than the machine runs at once is refused (a thread per core is what the work can use).
+fn cpu_threads(explicit: Option<usize>) -> Result<Option<usize>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (n, source) = match explicit {
+        Some(n) => (Some(n), "--threads"),
+        None => (
+            std::env::var("SLURM_CPUS_PER_TASK")
+                .ok()
+                .and_then(|v| v.trim().parse().ok()),
+            "SLURM_CPUS_PER_TASK",
+        ),
+    };
+    match n {
+        Some(0) => anyhow::bail!("{source} 0: at least one thread"),
+        Some(n) if n > cores => anyhow::bail!(
+            "{source} {n}: this machine runs {cores} threads at once; use at most {cores}"
+        ),
+        n => Ok(n),
+    }
 }
 
 fn open_cpu(opts: &BackendOptions, why: &str) -> Result<Opened> {
-    let backend = CpuBackend::new(opts.precision, cpu_threads(opts.threads))?;
+    let backend = CpuBackend::new(opts.precision, cpu_threads(opts.threads)?)?;
     let threads = backend.info().threads.unwrap_or(1);
     Ok(Opened {
         backend: Box::new(backend),
-        note: format!("backend cpu ({threads} threads, {:?}){why}", opts.precision),
+        note: format!(
+            "backend cpu ({threads} threads, {}){why}",
+            opts.precision.name()
+        ),
     })
 }
 
@@ -92,8 +109,9 @@ fn open_gpu(opts: &BackendOptions) -> Result<Opened> {
     })
 }
 
-/// Opens the backend `opts` asks for.
+/// Opens the backend `opts` asks for (its settings checked first, whichever it opens).
 pub fn open(opts: &BackendOptions) -> Result<Opened> {
+    cpu_threads(opts.threads)?;
     match opts.choice {
         BackendChoice::Cpu => open_cpu(opts, ""),
         BackendChoice::Gpu => open_gpu(opts).context("--backend gpu"),

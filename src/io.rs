@@ -46,7 +46,8 @@ fn fault_point(what: &str, path: &Path) -> std::io::Result<()> {
         Fault::Trace => eprintln!("fault point {n}: {what} {}", path.display()),
         Fault::Kill(k) if k == n => std::process::abort(),
         Fault::NoSpace(k) if k == n => {
-            return Err(std::io::Error::from(std::io::ErrorKind::StorageFull));
+            // ENOSPC, as the kernel reports a full disk (Linux: 28).
+            return Err(std::io::Error::from_raw_os_error(28));
         }
         _ => {}
     }

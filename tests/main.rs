@@ -8,6 +8,7 @@ mod forces;
 mod gpu;
 mod hostile;
 mod integrators;
+mod integrity;
 mod layering;
 mod modal;
 mod physics;

@@ -32,11 +32,19 @@ impl ModelArgs {
         if let Some(kr) = kr {
             p.set_f64("kr", kr)?;
         }
+        let mut pairs = Vec::new();
         for item in &self.set {
             let Some((key, value)) = item.split_once('=') else {
                 bail!("--set {item:?}: expected KEY=VALUE");
             };
-            p.set_str(key.trim(), value)
+            pairs.push((item, key.trim(), value));
+        }
+        // The command line as one set of keys (--kt, --kr and every --set).
+        let flags = [kt.map(|_| "kt"), kr.map(|_| "kr")].into_iter().flatten();
+        Params::check_distinct(flags.chain(pairs.iter().map(|(_, k, _)| *k)))
+            .context("on the command line")?;
+        for (item, key, value) in pairs {
+            p.set_str(key, value)
                 .with_context(|| format!("in --set {item}"))?;
         }
         p.validate()?;

@@ -175,6 +175,20 @@ pub fn run(args: SimulateArgs) -> Result<()> {
             human_bytes(available)
         );
     }
+    let probe = std::iter::successors(Some(args.out.as_path()), |d| d.parent())
+        .find(|d| d.exists())
+        .unwrap_or(std::path::Path::new("."));
+    if let Some(free) = crate::io::available_disk(probe)
+        && disk > free
+    {
+        bail!(
+            "--t-end {t_end} s with {} samples per revolution writes about {} into {}, {} is free: shorten --t-end, lower --samples-per-rev or choose another --out",
+            recorded_samples_per_rev(&config),
+            human_bytes(disk),
+            args.out.display(),
+            human_bytes(free)
+        );
+    }
     let start = std::time::Instant::now();
     let run = simulate(&p, &config)?;
     let elapsed = start.elapsed().as_secs_f64();

@@ -279,6 +279,18 @@ fn check_resources(
     precision: Precision,
 ) -> Result<()> {
     let integ = &plan.integration;
+    // One instance's results are held whole in memory (a batch, the merge).
+    let one = crate::sweep::cpu::result_bytes(integ);
+    let memory = crate::io::available_memory().unwrap_or(8 << 30);
+    if one > memory / 4 {
+        bail!(
+            "one instance's results (sampled_revs = {}, series samples {}) take {} in memory, {} is available: sample fewer revolutions",
+            integ.sampled_revs,
+            integ.series_len(),
+            human_bytes(one),
+            human_bytes(memory)
+        );
+    }
     let record = crate::results::shard::RecordLayout::new(integ).bytes() as u64;
     let real = match precision {
         Precision::F32 => 4,

@@ -194,6 +194,8 @@ pub enum ParamError {
     },
     #[error("unknown preset `{name}` (known presets: {known})")]
     UnknownPreset { name: String, known: String },
+    #[error("`{first}` and `{second}` set the same parameter: give one of them")]
+    Conflict { first: String, second: String },
 }
 
 fn bad(key: &str, value: impl fmt::Display, reason: impl Into<String>) -> ParamError {
@@ -506,8 +508,38 @@ impl Params {
         self.set_value(key, &value)
     }
 
-    /// Applies every key of a TOML table on top of `self`, in order.
+    /// Whether two keys set a common parameter: equal, or a group key and one of its
+    /// members (`kt` and `ktRH`).
+    pub fn keys_overlap(a: &str, b: &str) -> bool {
+        fn members(k: &str) -> Vec<&str> {
+            GROUP_KEYS
+                .iter()
+                .find(|(g, _)| *g == k)
+                .map_or_else(|| vec![k], |(_, m)| m.to_vec())
+        }
+        let (ma, mb) = (members(a), members(b));
+        ma.iter().any(|x| mb.contains(x))
+    }
+
+    /// Refuses a set of keys given together (one table, one command line) in which two set
+    /// the same parameter: their order would decide the value, and a TOML table has none.
+    pub fn check_distinct<'a>(keys: impl IntoIterator<Item = &'a str>) -> Result<(), ParamError> {
+        let keys: Vec<&str> = keys.into_iter().collect();
+        for (i, a) in keys.iter().enumerate() {
+            if let Some(b) = keys[..i].iter().find(|b| Params::keys_overlap(a, b)) {
+                return Err(ParamError::Conflict {
+                    first: b.to_string(),
+                    second: a.to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Applies every key of a TOML table on top of `self`; refuses a group key together
+    /// with one of its members.
     pub fn apply_table(&mut self, table: &toml::Table) -> Result<(), ParamError> {
+        Params::check_distinct(table.keys().map(String::as_str))?;
         for (key, value) in table {
             self.set_value(key, value)?;
         }
@@ -517,8 +549,7 @@ impl Params {
     /// Reads a parameter file (TOML, or JSON by extension `.json`) as overrides of `self`.
     pub fn apply_file(&mut self, path: &Path) -> anyhow::Result<()> {
         use anyhow::Context;
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read parameter file {}", path.display()))?;
+        let text = crate::io::read_text_limited(path, 1 << 20, "parameter file")?;
         let table: toml::Table = if path.extension().is_some_and(|e| e == "json") {
             serde_json::from_str(&text)
                 .with_context(|| format!("{} is not a JSON object of parameters", path.display()))?

@@ -70,6 +70,13 @@ pub fn tidy_single(_guard: &DirGuard, dir: &Path) -> Result<()> {
         remove_replaced(dir, &sweep)?;
     }
     remove_dir_all(&dir.join(PARTIAL))?;
+    // Temporary files of earlier runs killed mid-write (never anything else).
+    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot list {}", dir.display()))? {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && (name.contains(".tmp-") || name.ends_with(".partial")) {
+            remove_file(&dir.join(&name))?;
+        }
+    }
     remove_file(&dir.join(Shard::SINGLE.file_name()))?;
     remove_file(&dir.join(SWEEP_FILE))
 }

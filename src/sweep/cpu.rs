@@ -38,12 +38,22 @@ impl CpuBackend {
     }
 }
 
-/// Instances per CPU batch (a batch's results stay in memory until written).
+/// Instances per CPU batch at most (a batch's results stay in memory until written)…
 const CPU_BATCH: usize = 4096;
+/// …and the host memory their results may take [bytes].
+const CPU_BATCH_MEMORY: u64 = 1 << 30;
+
+/// Bytes of host memory one instance's results take (arrays in f64).
+pub fn result_bytes(integration: &Integration) -> u64 {
+    let reals = 4 * integration.sampled_revs as u64
+        + 2 * integration.series_len() as u64
+        + integration.growth_len() as u64;
+    8 * reals + std::mem::size_of::<InstanceResult>() as u64
+}
 
 impl Backend for CpuBackend {
-    fn max_batch(&self, _integration: &Integration) -> usize {
-        CPU_BATCH
+    fn max_batch(&self, integration: &Integration) -> usize {
+        (CPU_BATCH_MEMORY / result_bytes(integration)).clamp(1, CPU_BATCH as u64) as usize
     }
 
     fn info(&self) -> BackendInfo {

@@ -107,6 +107,8 @@ impl Axis {
 
 /// Largest grid accepted (one instance costs ~100 bytes of results even without arrays).
 pub const MAX_INSTANCES: u64 = 1 << 32;
+/// The largest spec file read (a spec with long axis lists stays far below).
+pub const SPEC_LIMIT: u64 = 64 << 20;
 /// The fewest steps per revolution a sweep takes (fewer cannot resolve a revolution).
 pub const MIN_STEPS_PER_REV: u32 = 8;
 /// The most steps one instance integrates: the kernel counts global steps in a u32.
@@ -134,8 +136,7 @@ fn dynamic_only(key: &str, p: &Params) -> bool {
 impl Plan {
     /// Reads and validates a spec file.
     pub fn from_file(path: &Path) -> Result<Plan> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read sweep spec {}", path.display()))?;
+        let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
         let spec: SweepSpec = toml::from_str(&text)
             .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
         Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
@@ -156,7 +157,7 @@ impl Plan {
         let mut base = Params::preset(&spec.preset)?;
         base.apply_table(&spec.params).context("in [params]")?;
         base.validate().context("in [params]")?;
-        let axes = parse_axes(&spec.axes, &base)?;
+        let axes = parse_axes(&spec.axes, &spec.params, &base)?;
         let count = axes
             .iter()
             .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
@@ -492,7 +493,7 @@ fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
     Ok(values)
 }
 
-fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
+fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
     if table.is_empty() {
         bail!("[axes] is empty: give at least a speed axis (speed = [..] or speed_rpm = [..])");
     }
@@ -532,9 +533,14 @@ fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
                 }
             }
             AxisKind::Param(key) => {
+                if let Some(p) = params.keys().find(|p| Params::keys_overlap(p, key)) {
+                    bail!(
+                        "[params].{p} and [axes].{key} set the same parameter: give it in one of them"
+                    );
+                }
                 for other in &axes {
                     if let AxisKind::Param(k) = &other.kind
-                        && overlaps(k, key)
+                        && Params::keys_overlap(k, key)
                     {
                         bail!("[axes]: `{key}` and `{k}` set the same parameter");
                     }
@@ -560,17 +566,4 @@ fn parse_axes(table: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
         bail!("[axes]: no speed axis (add speed = [..] in rad/s, or speed_rpm = [..])");
     }
     Ok(axes)
-}
-
-/// Whether two keys set a common parameter (a group key and one of its members).
-fn overlaps(a: &str, b: &str) -> bool {
-    let members = |k: &str| -> Vec<String> {
-        crate::model::params::GROUP_KEYS
-            .iter()
-            .find(|(g, _)| *g == k)
-            .map(|(_, m)| m.iter().map(|s| s.to_string()).collect())
-            .unwrap_or_else(|| vec![k.to_string()])
-    };
-    let (ma, mb) = (members(a), members(b));
-    ma.iter().any(|x| mb.contains(x))
 }

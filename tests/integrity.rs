@@ -1,0 +1,686 @@
+//! Nothing lost, nothing forged: refusals that change nothing, a kill at every file operation
+//! resumed to identical files, one writer per directory, damaged and edited files refused
+//! naming them, bounded resources, one rule for group keys.
+
+use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use rotorsweep::results::Results;
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// 12 instances in 3 batches of 4 (with --batch-size 4), with rub, series and λ.
+const SPEC: &str = r#"
+[axes]
+speed = [600.0, 1200.0, 1800.0]
+kr = [0.0, 1.25e8]
+kt = [2.5e6, 2.5e7]
+[integration]
+steps_per_rev = 64
+transient_revs = 10
+sampled_revs = 10
+[outputs]
+series = true
+series_samples_per_rev = 8
+lyapunov = true
+plots = false
+"#;
+
+/// Another sweep (no series), to be replaced by or to replace the first.
+const OTHER: &str = r#"
+[axes]
+speed = [700.0, 1300.0]
+kt = [2.5e6]
+[integration]
+steps_per_rev = 64
+transient_revs = 10
+sampled_revs = 10
+[outputs]
+plots = false
+"#;
+
+fn run(args: &[&str], env: Option<(&str, &str)>) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+    cmd.args(args).env_remove("ROTORSWEEP_FAULT");
+    if let Some((k, v)) = env {
+        cmd.env(k, v);
+    }
+    cmd.output().unwrap()
+}
+
+fn sweep(spec: &str, out: &Path, extra: &[&str], env: Option<(&str, &str)>) -> Output {
+    let mut args = vec![
+        "sweep",
+        spec,
+        "--out",
+        path_str(out),
+        "--backend",
+        "cpu",
+        "--batch-size",
+        "4",
+        "--threads",
+        "1",
+    ];
+    args.extend_from_slice(extra);
+    run(&args, env)
+}
+
+/// Every file under `dir` (recursively), by relative path, with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, at: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in fs::read_dir(at).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else {
+                out.insert(p.strip_prefix(root).unwrap().into(), fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// A refusal: non-zero exit, the needle in the message, every earlier file untouched
+/// (lock files may appear: they are bookkeeping, never results).
+fn assert_refused_untouched(
+    o: &Output,
+    needle: &str,
+    dir: &Path,
+    before: &BTreeMap<PathBuf, Vec<u8>>,
+) {
+    assert!(!o.status.success(), "expected a refusal ({needle})");
+    assert!(
+        stderr(o).contains(needle),
+        "expected {needle:?} in: {}",
+        stderr(o)
+    );
+    let after = snapshot(dir);
+    for (path, bytes) in before {
+        assert_eq!(
+            after.get(path),
+            Some(bytes),
+            "{} changed or vanished",
+            path.display()
+        );
+    }
+    for path in after.keys() {
+        let name = path.file_name().unwrap().to_string_lossy();
+        assert!(
+            before.contains_key(path) || name.ends_with(".lock"),
+            "{} appeared",
+            path.display()
+        );
+    }
+}
+
+const FINAL: [&str; 3] = ["instances.csv", "poincare.npy", "series.npy"];
+
+fn assert_final_files(reference: &Path, out: &Path, names: &[&str]) {
+    for f in names {
+        let (a, b) = (fs::read(reference.join(f)).unwrap(), fs::read(out.join(f)));
+        assert!(
+            b.as_ref().is_ok_and(|b| *b == a),
+            "{f} differs from the clean run in {}",
+            out.display()
+        );
+    }
+    Results::open(out).expect("the resumed directory opens, checked");
+    for leftover in ["sweep.json", ".partial", "shard-0000-of-0001.bin"] {
+        assert!(
+            !out.join(leftover).exists(),
+            "{leftover} left in {}",
+            out.display()
+        );
+    }
+}
+
+#[test]
+fn refusals_change_nothing_and_force_replaces_only_at_commit() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let other = write_file(dir.path(), "other.toml", OTHER);
+    let single = dir.path().join("single");
+    assert!(sweep(&spec, &single, &[], None).status.success());
+    // A merged sharded sweep.
+    let sharded = dir.path().join("sharded");
+    for i in 0..2 {
+        let o = sweep(&spec, &sharded, &["--shard", &format!("{i}/2")], None);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert!(
+        run(&["merge", path_str(&sharded), "--no-plots"], None)
+            .status
+            .success()
+    );
+    let before = snapshot(&sharded);
+    // A single run into it: refused (with or without --resume), nothing touched.
+    assert_refused_untouched(
+        &sweep(&spec, &sharded, &[], None),
+        "finished sharded sweep",
+        &sharded,
+        &before,
+    );
+    assert_refused_untouched(
+        &sweep(&other, &sharded, &["--resume"], None),
+        "finished sharded sweep",
+        &sharded,
+        &before,
+    );
+    // A sharded run of another sweep: refused.
+    assert_refused_untouched(
+        &sweep(&other, &sharded, &["--shard", "0/2"], None),
+        "another sharded sweep",
+        &sharded,
+        &before,
+    );
+    // A sharded run into a finished single-process directory: refused.
+    let before_single = snapshot(&single);
+    assert_refused_untouched(
+        &sweep(&spec, &single, &["--shard", "0/2"], None),
+        "single-process sweep",
+        &single,
+        &before_single,
+    );
+    // A single run into a finished one without --force.
+    assert_refused_untouched(
+        &sweep(&spec, &single, &[], None),
+        "already holds a finished sweep",
+        &single,
+        &before_single,
+    );
+    // --force replaces the merged sharded sweep by a single run of another spec: its shard
+    // files, sweep.json and series.npy (which the new sweep has not) go at the commit.
+    let o = sweep(&other, &sharded, &["--force"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference = dir.path().join("other");
+    assert!(sweep(&other, &reference, &[], None).status.success());
+    assert_final_files(&reference, &sharded, &["instances.csv", "poincare.npy"]);
+    for gone in [
+        "series.npy",
+        "shard-0000-of-0002.bin",
+        "shard-0001-of-0002.bin",
+    ] {
+        assert!(
+            !sharded.join(gone).exists(),
+            "{gone} of the replaced sweep remains"
+        );
+    }
+    // An unfinished sharded sweep refuses a single run even with --force.
+    let half = dir.path().join("half");
+    assert!(
+        sweep(&spec, &half, &["--shard", "1/2"], None)
+            .status
+            .success()
+    );
+    let before_half = snapshot(&half);
+    assert_refused_untouched(
+        &sweep(&spec, &half, &["--force"], None),
+        "unfinished sharded sweep",
+        &half,
+        &before_half,
+    );
+    // A directory of other files.
+    let foreign = dir.path().join("foreign");
+    fs::create_dir_all(&foreign).unwrap();
+    fs::write(foreign.join("notes.txt"), "mine").unwrap();
+    let before_foreign = snapshot(&foreign);
+    assert_refused_untouched(
+        &sweep(&spec, &foreign, &["--force"], None),
+        "notes.txt",
+        &foreign,
+        &before_foreign,
+    );
+}
+
+/// How many fault points a run passes, from a traced run.
+fn fault_points(spec: &str, out: &Path, extra: &[&str]) -> usize {
+    let o = sweep(spec, out, extra, Some(("ROTORSWEEP_FAULT", "trace")));
+    assert!(o.status.success(), "{}", stderr(&o));
+    stderr(&o)
+        .lines()
+        .filter(|l| l.starts_with("fault point "))
+        .count()
+}
+
+/// Kills the run at fault point n, then resumes it (or, killed before it wrote anything,
+/// starts it again).
+fn kill_then_resume(spec: &str, out: &Path, n: usize, extra: &[&str]) {
+    let fault = format!("kill@{n}");
+    let o = sweep(spec, out, extra, Some(("ROTORSWEEP_FAULT", &fault)));
+    assert!(
+        !o.status.success(),
+        "fault point {n}: the run was not killed"
+    );
+    let o = sweep(spec, out, &["--resume"], None);
+    if !o.status.success() {
+        assert!(
+            stderr(&o).contains("no earlier run"),
+            "point {n}: {}",
+            stderr(&o)
+        );
+        let o = sweep(spec, out, extra, None);
+        assert!(o.status.success(), "point {n}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_kill_at_every_file_operation_resumes_to_identical_files() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let reference = dir.path().join("reference");
+    let points = fault_points(&spec, &reference, &[]);
+    // sweep.json, three batches, the shard, the final files, the manifest, the bookkeeping.
+    assert!(points >= 25, "{points} fault points");
+    for n in 1..=points {
+        let out = dir.path().join(format!("kill{n}"));
+        kill_then_resume(&spec, &out, n, &[]);
+        assert_final_files(&reference, &out, &FINAL);
+        fs::remove_dir_all(&out).unwrap();
+    }
+}
+
+#[test]
+fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let other = write_file(dir.path(), "other.toml", OTHER);
+    let reference = dir.path().join("reference");
+    assert!(sweep(&other, &reference, &[], None).status.success());
+    let old = dir.path().join("old");
+    assert!(sweep(&spec, &old, &[], None).status.success());
+    let probe = dir.path().join("probe");
+    copy(&old, &probe);
+    let points = fault_points(&other, &probe, &["--force"]);
+    assert!(points >= 15, "{points} fault points");
+    for n in 1..=points {
+        let out = dir.path().join(format!("replace{n}"));
+        copy(&old, &out);
+        let fault = format!("kill@{n}");
+        let o = sweep(
+            &other,
+            &out,
+            &["--force"],
+            Some(("ROTORSWEEP_FAULT", &fault)),
+        );
+        assert!(!o.status.success(), "point {n}: not killed");
+        // Until the new sweep commits, the old one is intact or the directory resumable.
+        let o = sweep(&other, &out, &["--resume"], None);
+        if !o.status.success() {
+            // Killed before the new sweep.json: the old sweep is still whole.
+            assert!(
+                stderr(&o).contains("already holds a finished sweep"),
+                "point {n}: {}",
+                stderr(&o)
+            );
+            Results::open(&out).expect("the old sweep is intact");
+            let o = sweep(&other, &out, &["--force"], None);
+            assert!(o.status.success(), "point {n}: {}", stderr(&o));
+        }
+        assert_final_files(&reference, &out, &["instances.csv", "poincare.npy"]);
+        assert!(
+            !out.join("series.npy").exists(),
+            "point {n}: the old series.npy remains"
+        );
+        fs::remove_dir_all(&out).unwrap();
+    }
+}
+
+fn copy(from: &Path, to: &Path) {
+    fs::create_dir_all(to).unwrap();
+    for e in fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_file() {
+            fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
+    let dir = tempdir();
+    let long = SPEC.replace("transient_revs = 10", "transient_revs = 6000");
+    let spec = write_file(dir.path(), "long.toml", &long);
+    let out = dir.path().join("out");
+    let mut first = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+        .args([
+            "sweep",
+            &spec,
+            "--out",
+            path_str(&out),
+            "--backend",
+            "cpu",
+            "--threads",
+            "1",
+            "--batch-size",
+            "4",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let lock = out.join(".rotorsweep.lock");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid")) {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the first run never locked"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let started = std::time::Instant::now();
+    let o = sweep(&spec, &out, &["--resume"], None);
+    assert!(started.elapsed().as_secs() < 30, "the second run waited");
+    let e = stderr(&o);
+    assert!(!o.status.success() && e.contains("is in use"), "{e}");
+    assert!(
+        e.contains(&format!("pid {}", first.id())),
+        "the holder is named: {e}"
+    );
+    let o = sweep(&spec, &out, &["--force"], None);
+    assert!(!o.status.success() && stderr(&o).contains("is in use"));
+    // SIGKILL: the kernel releases the lock; --resume takes it and finishes.
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let o = sweep(&spec, &out, &["--resume"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
+    let dir = tempdir();
+    let long = SPEC.replace("transient_revs = 10", "transient_revs = 6000");
+    let spec = write_file(dir.path(), "long.toml", &long);
+    let out = dir.path().join("out");
+    let mut shards: Vec<_> = (0..2)
+        .map(|i| {
+            Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+                .args([
+                    "sweep",
+                    &spec,
+                    "--out",
+                    path_str(&out),
+                    "--backend",
+                    "cpu",
+                    "--threads",
+                    "1",
+                    "--shard",
+                    &format!("{i}/2"),
+                ])
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    for i in 0..2 {
+        let lock = out.join(format!(".rotorsweep-shard-{i:04}-of-0002.lock"));
+        while !fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid")) {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "shard {i} never started"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
+    // Both hold their shard; a merge or a single run is refused meanwhile.
+    let o = run(&["merge", path_str(&out)], None);
+    assert!(
+        !o.status.success() && stderr(&o).contains("still running"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sweep(&spec, &out, &["--shard", "1/2"], None);
+    assert!(
+        !o.status.success() && stderr(&o).contains("already running"),
+        "{}",
+        stderr(&o)
+    );
+    for s in &mut shards {
+        s.kill().unwrap();
+        s.wait().unwrap();
+    }
+    // Resumed one after the other (or side by side), then merged.
+    for i in 0..2 {
+        let o = sweep(
+            &spec,
+            &out,
+            &["--shard", &format!("{i}/2"), "--resume"],
+            None,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert!(
+        run(&["merge", path_str(&out), "--no-plots"], None)
+            .status
+            .success()
+    );
+}
+
+fn flip_byte(path: &Path, at_end: u64) {
+    let mut bytes = fs::read(path).unwrap();
+    let i = bytes.len() - at_end as usize;
+    bytes[i] ^= 0x40;
+    fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn damaged_or_edited_files_are_refused_naming_them() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    // A flipped byte in a shard file, in a record and in the checksum: merge refuses.
+    let sharded = dir.path().join("sharded");
+    for i in 0..2 {
+        assert!(
+            sweep(&spec, &sharded, &["--shard", &format!("{i}/2")], None)
+                .status
+                .success()
+        );
+    }
+    for at_end in [100, 5] {
+        let bad = dir.path().join(format!("bad{at_end}"));
+        copy(&sharded, &bad);
+        flip_byte(&bad.join("shard-0001-of-0002.bin"), at_end);
+        let o = run(&["merge", path_str(&bad)], None);
+        let e = stderr(&o);
+        assert!(
+            !o.status.success() && e.contains("shard-0001-of-0002.bin") && e.contains("SHA-256"),
+            "{e}"
+        );
+        assert!(!bad.join("instances.csv").exists());
+    }
+    // An edited spec in sweep.json: its hash is recomputed, not trusted.
+    let edited = dir.path().join("edited");
+    copy(&sharded, &edited);
+    let text = fs::read_to_string(edited.join("sweep.json")).unwrap();
+    fs::write(
+        edited.join("sweep.json"),
+        text.replacen("1800.0", "1900.0", 1),
+    )
+    .unwrap();
+    let o = run(&["merge", path_str(&edited)], None);
+    assert!(
+        !o.status.success() && stderr(&o).contains("sweep.json was edited"),
+        "{}",
+        stderr(&o)
+    );
+    // A flipped byte in a persisted batch: --resume refuses naming it.
+    let killed = dir.path().join("killed");
+    let o = sweep(&spec, &killed, &[], Some(("ROTORSWEEP_FAULT", "kill@12")));
+    assert!(!o.status.success());
+    let parts = killed.join(".partial/shard-0000-of-0001");
+    let part = fs::read_dir(&parts)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "bin"))
+        .expect("a batch was persisted");
+    flip_byte(&part, 40);
+    let o = sweep(&spec, &killed, &["--resume"], None);
+    let e = stderr(&o);
+    assert!(
+        !o.status.success()
+            && e.contains(part.file_name().unwrap().to_str().unwrap())
+            && e.contains("SHA-256"),
+        "{e}"
+    );
+    // A finished directory: an edited manifest, an edited row, a grid_shape that does not
+    // fit its axes: plot refuses, verify reports, nothing panics.
+    let done = dir.path().join("done");
+    assert!(sweep(&spec, &done, &[], None).status.success());
+    let cases: [(&str, &str, &str, &str); 3] = [
+        (
+            "manifest.json",
+            "\"cpu\"",
+            "\"gpu-vulkan\"",
+            "manifest.json was edited",
+        ),
+        (
+            "instances.csv",
+            ",125000000,",
+            ",130000000,",
+            "instances.csv differs from the checksum",
+        ),
+        (
+            "manifest.json",
+            "\"grid_shape\": [\n    3,",
+            "\"grid_shape\": [\n    4,",
+            "grid_shape",
+        ),
+    ];
+    for (k, (file, from, to, needle)) in cases.iter().enumerate() {
+        let d = dir.path().join(format!("edit{k}"));
+        copy(&done, &d);
+        let text = fs::read_to_string(d.join(file)).unwrap();
+        assert!(text.contains(from), "{file} holds {from:?}");
+        fs::write(d.join(file), text.replacen(from, to, 1)).unwrap();
+        let o = run(&["plot", path_str(&d)], None);
+        assert!(
+            !o.status.success() && stderr(&o).contains(needle),
+            "plot, {needle}: {}",
+            stderr(&o)
+        );
+        let o = run(&["verify", path_str(&d), "--samples", "2"], None);
+        assert!(
+            !o.status.success() && stderr(&o).contains(needle),
+            "verify, {needle}: {}",
+            stderr(&o)
+        );
+        assert_ne!(o.status.code(), Some(101));
+    }
+}
+
+#[test]
+fn resources_are_bounded_and_failures_name_the_path() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let out = dir.path().join("out");
+    let o = run(
+        &[
+            "sweep",
+            &spec,
+            "--out",
+            path_str(&out),
+            "--backend",
+            "cpu",
+            "--threads",
+            "100000",
+        ],
+        None,
+    );
+    assert!(
+        !o.status.success() && stderr(&o).contains("use at most"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sweep(&spec, &out, &["--shards", "13", "--shard", "0/13"], None);
+    assert!(
+        !o.status.success() && stderr(&o).contains("more shards than the 12 instances"),
+        "{}",
+        stderr(&o)
+    );
+    // 10⁶ instances of 20000 sampled revolutions: terabytes of records, refused up front.
+    let huge = write_file(
+        dir.path(),
+        "huge.toml",
+        "[axes]\nspeed = { start = 500.0, stop = 3000.0, num = 1000 }\nkt = { start = 2.5e6, stop = 2.5e7, num = 1000 }\n[integration]\nsteps_per_rev = 64\ntransient_revs = 0\nsampled_revs = 20000\n",
+    );
+    let o = sweep(&huge, &out, &[], None);
+    assert!(
+        !o.status.success() && stderr(&o).contains("of disk"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists(), "nothing was created");
+    // No space left while the shard is assembled (injected): the message names the file
+    // and how to resume; the resumed run completes to the same files.
+    let reference = dir.path().join("reference");
+    let trace = sweep(&spec, &reference, &[], Some(("ROTORSWEEP_FAULT", "trace")));
+    let assembly = stderr(&trace)
+        .lines()
+        .find(|l| l.contains("create") && l.contains("shard-0000-of-0001.bin.partial"))
+        .and_then(|l| {
+            l.strip_prefix("fault point ")?
+                .split(':')
+                .next()?
+                .parse::<usize>()
+                .ok()
+        })
+        .expect("a fault point creates the shard file");
+    let full = dir.path().join("full");
+    let fault = format!("enospc@{assembly}");
+    let o = sweep(&spec, &full, &[], Some(("ROTORSWEEP_FAULT", &fault)));
+    let e = stderr(&o);
+    assert!(!o.status.success(), "{e}");
+    assert!(
+        e.contains("shard-0000-of-0001.bin.partial")
+            && e.contains("--resume")
+            && e.contains("No space left"),
+        "{e}"
+    );
+    let o = sweep(&spec, &full, &["--resume"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_final_files(&reference, &full, &FINAL);
+}
+
+#[test]
+fn a_group_key_and_its_member_are_refused_wherever_they_meet() {
+    let dir = tempdir();
+    let d = dir.path();
+    let out = path_str(&d.join("out")).to_string();
+    let params = write_file(d, "params.toml", "kt = 2.5e7\nktRH = 2.5e6\n");
+    let in_params = write_file(
+        d,
+        "a.toml",
+        "[params]\nkt = 2.5e7\nktRH = 2.5e6\n[axes]\nspeed = [1000.0]\n",
+    );
+    let params_axes = write_file(
+        d,
+        "b.toml",
+        "[params]\nktRH = 2.5e6\n[axes]\nspeed = [1000.0]\nkt = [2.5e7]\n",
+    );
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["sweep", &in_params, "--out", &out], "`kt` and `ktRH`"),
+        (
+            vec!["sweep", &params_axes, "--out", &out],
+            "[params].ktRH and [axes].kt",
+        ),
+        (vec!["params", "--params", &params], "`kt` and `ktRH`"),
+        (
+            vec!["params", "--set", "kt=1e7", "--set", "ktRH=2e7"],
+            "`kt` and `ktRH`",
+        ),
+        (
+            vec!["modal", "--kt", "1e7", "--set", "ktLV=2e7"],
+            "`kt` and `ktLV`",
+        ),
+        (
+            vec!["params", "--set", "f=0.1", "--set", "f=0.2"],
+            "`f` and `f`",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = rotorsweep(&args);
+        assert!(!o.status.success(), "{args:?} was accepted");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+}
