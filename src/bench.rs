@@ -55,6 +55,7 @@ pub fn integration(transient: u32, sampled: u32) -> Integration {
         sampled_revs: sampled,
         series_per_rev: 0,
         lyapunov: false,
+        states: false,
     }
 }
 

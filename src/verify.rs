@@ -11,11 +11,12 @@
 //! sweep, the f64 twin and the f64 reference follow one trajectory, errors do not grow — and
 //! only one with λ ≥ 0 (chaotic or marginal) by invariants.
 
-use crate::analysis::classify::{positions, repeats_with_period};
+use crate::analysis::attractors::Features;
+use crate::analysis::classify::{Class, classify, positions, repeats_with_period};
 use crate::analysis::lyapunov;
 use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
-use crate::model::rhs::{NQ, NY};
+use crate::model::rhs::NQ;
 use crate::results::Results;
 use crate::results::writer::Derived;
 use crate::sweep::cpu::integrate_instance;
@@ -217,7 +218,11 @@ pub fn reference_with_revolutions(
     let mut contact = RubContact::new();
     let every = integ.series_every() as usize;
     let transient = integ.transient_revs as usize;
-    let mut y = [0.0; NY];
+    // From the instance's start; the continuous cage phase from its clock's start.
+    let mut y = setup.initial;
+    let mut params = params.clone();
+    params.cage_phase0 = setup.clock.cage0 as f64 / 4294967296.0 * TAU;
+    let params = &params;
     let options = Rkf45Options {
         rtol,
         atol: rtol,
@@ -420,7 +425,14 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let integ = plan.integration;
     let (p, speed) = plan.instance(g);
     let eq = plan.equilibrium(g, &p)?;
-    let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
+    // From exactly where the sweep started it: its recorded start (all 32 states and the
+    // cage phase), or the static equilibrium.
+    let setup = match results.start_of(g as usize) {
+        Some((state, cage)) => {
+            InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev).with_start(state, cage)
+        }
+        None => InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev),
+    };
     let t = TOLERANCES;
     let (reference, per_rev) = reference_with_revolutions(&setup, &p, &integ, t.reference_rtol);
     let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
@@ -689,6 +701,54 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
                 bounds[5],
             );
         }
+    }
+    if plan.has_starts() {
+        // The grouping: the reference lands on the attractor the sweep put this instance on
+        // (the attractor's first member stands for it, as in the grouping itself).
+        let attractor = cell("attractor")?;
+        let block = plan.point_block() as usize;
+        let first = row - row % block;
+        let column = results.column("attractor")?;
+        let representative = (first..first + block)
+            .find(|&k| results.rows[k][column] == attractor)
+            .context("the attractor has a member")?;
+        let features_of = |k: usize, points: &[[f64; 4]]| -> Result<Features> {
+            let class =
+                Class::parse(&results.rows[k][results.column("class")?]).unwrap_or(Class::Diverged);
+            let value = |name: &str| -> Result<f64> { Ok(results.value(k, results.column(name)?)) };
+            Ok(Features::new(
+                class,
+                value("lyapunov_per_rev")?,
+                [value("p2p_x_um")?, value("p2p_y_um")?],
+                points,
+                speed,
+            ))
+        };
+        let stored_points: Vec<[f64; 4]> = results
+            .poincare_of(representative)
+            .into_iter()
+            .take_while(|q| !q[0].is_nan())
+            .collect();
+        let theirs = features_of(representative, &stored_points)?;
+        let (_, ref_class) = classify(
+            reference.status != Status::Ok,
+            &positions(&reference.poincare),
+            ref_obs.p2p_x,
+            Some(lambda_twin).filter(|l| l.is_finite()),
+        );
+        let ours = Features::new(
+            ref_class,
+            lambda_twin,
+            [ref_obs.p2p_x, ref_obs.p2p_y],
+            &ref_obs.points,
+            speed,
+        );
+        ledger.push(
+            &format!("attractor {attractor} (its first member, instance {representative})"),
+            "reference",
+            if ours.same(&theirs) { 0.0 } else { 1.0 },
+            0.0,
+        );
     }
     if integ.lyapunov {
         let (ls, lt) = (lambda_stored, lambda_twin);

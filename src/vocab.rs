@@ -109,6 +109,10 @@ pub struct Integration {
     /// Largest Lyapunov exponent by a perturbed twin (doubles the cost).
     #[serde(default)]
     pub lyapunov: bool,
+    /// Record each instance's start and end state (all 32 states and the cage phase):
+    /// initial-condition sweeps and continuations.
+    #[serde(default)]
+    pub states: bool,
 }
 
 impl Integration {

@@ -164,6 +164,7 @@ const LYAPUNOV: Integration = Integration {
     sampled_revs: 150,
     series_per_rev: 0,
     lyapunov: true,
+    states: false,
 };
 
 fn class_of(r: &InstanceResult) -> Class {

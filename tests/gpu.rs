@@ -74,6 +74,7 @@ fn integration(transient: u32, sampled: u32) -> Integration {
         sampled_revs: sampled,
         series_per_rev: 16,
         lyapunov: false,
+        states: false,
     }
 }
 
@@ -424,6 +425,7 @@ fn hardware_chunking_gives_the_software_results_bit_for_bit() {
         sampled_revs: 5,
         series_per_rev: 20,
         lyapunov: true,
+        states: false,
     };
     let b = batch(setups(300), integ);
     for precision in [Precision::F32, Precision::F64] {

@@ -11,6 +11,7 @@ mod integrators;
 mod integrity;
 mod layering;
 mod modal;
+mod multistability;
 mod physics;
 mod shards;
 mod slurm;

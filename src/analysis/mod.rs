@@ -1,5 +1,6 @@
 //! Analysis of simulated responses on plain slices: amplitudes, spectra, Poincaré sections.
 
+pub mod attractors;
 pub mod classify;
 pub mod lyapunov;
 pub mod observe;

@@ -138,6 +138,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
     if args.batch_size == Some(0) {
         bail!("--batch-size 0: at least one instance per batch");
     }
+    if shard.is_some_and(|s| s.count > 1) && plan.continuation.is_some() {
+        bail!(
+            "--shards with [continuation]: a continuation runs in one process (each chain walks its axis in sequence); drop --shards"
+        );
+    }
     crate::io::check_output_path(&args.out)?;
     let this = shard.unwrap_or(Shard::SINGLE);
     let precision = args.backend.precision;

@@ -10,7 +10,9 @@ use crate::analysis::lyapunov;
 use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
-use crate::sweep::batch::{Backend, BackendInfo, Batch, InstanceResult, Integration, Status};
+use crate::sweep::batch::{
+    Backend, BackendInfo, Batch, InstanceResult, Integration, StateRecord, Status,
+};
 use crate::vocab::{DIVERGE_UM, Precision};
 use anyhow::{Context, Result, anyhow, bail};
 use std::time::{Duration, Instant};
@@ -268,7 +270,7 @@ impl GpuBackend {
             storage_in,
         );
         let growth = make("growth", per[7] * n, storage_out);
-        let readback_size = (per[3] + per[4] + per[5] + per[7]) * n + series_size;
+        let readback_size = (per[2] + per[3] + per[4] + per[5] + per[7]) * n + series_size;
         let readback = make("readback", readback_size, U::MAP_READ | U::COPY_DST);
         let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
         fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
@@ -343,19 +345,27 @@ impl GpuBackend {
         queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
         queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
-        for buffer in [&b.state, &b.obs_u32, &b.poincare, &b.series, &b.growth] {
+        for buffer in [&b.obs_u32, &b.poincare, &b.series, &b.growth] {
             encoder.clear_buffer(buffer, 0, None);
         }
         queue.submit([encoder.finish()]);
-        if integ.lyapunov {
-            // Twins start at static equilibrium + d0 in the disk x (instance i at count + i).
-            let mut twins = vec![T::zero(); count * NY];
-            for twin in twins.chunks_mut(NY) {
-                twin[0] = T::from_f64(lyapunov::d0_um(self.precision));
-            }
-            let offset = (count * NY * std::mem::size_of::<T>()) as u64;
-            queue.write_buffer(&b.state, offset, bytemuck::cast_slice(&twins));
+        // Every instance from its start (the static equilibrium unless set), rounded as the
+        // CPU twin rounds it; the Lyapunov twins (instance i at count + i) from the start
+        // plus d0 in the disk x, added in `real` as the CPU twin adds it.
+        let mut states: Vec<T> =
+            Vec::with_capacity(count * NY * if integ.lyapunov { 2 } else { 1 });
+        for setup in &batch.instances {
+            states.extend(setup.initial.map(T::from_f64));
         }
+        if integ.lyapunov {
+            let d0 = T::from_f64(lyapunov::d0_um(self.precision));
+            for setup in &batch.instances {
+                let mut twin = setup.initial.map(T::from_f64);
+                twin[0] += d0;
+                states.extend(twin);
+            }
+        }
+        queue.write_buffer(&b.state, 0, bytemuck::cast_slice(&states));
         Ok(())
     }
 
@@ -508,12 +518,18 @@ impl GpuBackend {
         let b = self.buffers.as_ref().expect("buffers");
         let n64 = count as u64;
         let per = bytes_per_instance(self.precision, &integ);
+        let state_bytes = if integ.states {
+            (NY * count * std::mem::size_of::<T>()) as u64
+        } else {
+            0
+        };
         let parts = self.read(&[
             (&b.obs_real, per[3] * n64),
             (&b.obs_u32, per[4] * n64),
             (&b.poincare, per[5] * n64),
             (&b.series, per[6] * n64),
             (&b.growth, per[7] * n64),
+            (&b.state, state_bytes),
         ])?;
         let reals = |bytes: &[u8]| -> Vec<f64> {
             bytemuck::pod_collect_to_vec::<u8, T>(bytes)
@@ -526,6 +542,7 @@ impl GpuBackend {
         let poincare = reals(&parts[2]);
         let series = reals(&parts[3]);
         let growth = reals(&parts[4]);
+        let ends = reals(&parts[5]);
         let sampled = integ.sampled_revs as usize;
         let series_len = integ.series_len();
         let mut shortfall = None;
@@ -558,6 +575,22 @@ impl GpuBackend {
                     Vec::new()
                 };
                 let sr = &series[2 * series_len * i..];
+                // The start as uploaded; the end where the kernel stopped (the revolution of
+                // a failure included).
+                let start = integ.states.then(|| {
+                    let setup = &batch.instances[i];
+                    let revs = if status == Status::Ok {
+                        integ.total_revs()
+                    } else {
+                        u[2] + 1
+                    };
+                    Box::new(StateRecord {
+                        start: setup.initial.map(|v| T::from_f64(v).into()),
+                        start_cage: setup.clock.cage0,
+                        end: std::array::from_fn(|j| ends[NY * i + j]),
+                        end_cage: setup.clock.cage_fixed(revs, 0),
+                    })
+                });
                 InstanceResult {
                     status,
                     fail_rev: u[2],
@@ -580,6 +613,7 @@ impl GpuBackend {
                         .map(|k| [sr[2 * k], sr[2 * k + 1]])
                         .collect(),
                     lyap_growth,
+                    start,
                 }
             })
             .collect();

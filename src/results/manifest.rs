@@ -37,6 +37,20 @@ pub struct Files {
     pub poincare: ArrayRecord,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub series: Option<ArrayRecord>,
+    /// The start of every instance (initial offsets, samples, continuations).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub initial: Option<ArrayRecord>,
+    /// Further tables (attractors.csv, hysteresis.csv, …), with their checksums.
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub tables: Vec<TableRecord>,
+}
+
+/// A CSV table of a results directory beside instances.csv.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TableRecord {
+    pub file: String,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sha256: Option<String>,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -147,6 +161,28 @@ impl Manifest {
                     samples_per_rev: Some(integ.series_per_rev),
                     sha256: None,
                 }),
+                initial: plan.has_starts().then(|| ArrayRecord {
+                    file: super::INITIAL.into(),
+                    shape: vec![plan.count, super::INITIAL_COLUMNS.len() as u64],
+                    dtype: "<f8".into(),
+                    columns: super::INITIAL_COLUMNS
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect(),
+                    samples_per_rev: None,
+                    sha256: None,
+                }),
+                tables: [
+                    plan.has_starts().then_some(super::ATTRACTORS),
+                    plan.continuation.map(|_| super::HYSTERESIS),
+                ]
+                .into_iter()
+                .flatten()
+                .map(|file| TableRecord {
+                    file: file.into(),
+                    sha256: None,
+                })
+                .collect(),
                 instances_sha256: None,
             },
             status_counts: StatusCounts::default(),
@@ -185,6 +221,10 @@ impl Manifest {
             files.poincare.sha256 = Some(sha256.into());
         } else if let Some(series) = files.series.as_mut().filter(|s| s.file == name) {
             series.sha256 = Some(sha256.into());
+        } else if let Some(initial) = files.initial.as_mut().filter(|s| s.file == name) {
+            initial.sha256 = Some(sha256.into());
+        } else if let Some(table) = files.tables.iter_mut().find(|t| t.file == name) {
+            table.sha256 = Some(sha256.into());
         }
     }
 
@@ -197,6 +237,12 @@ impl Manifest {
         ];
         if let Some(s) = &f.series {
             out.push((s.file.as_str(), s.sha256.as_deref()));
+        }
+        if let Some(s) = &f.initial {
+            out.push((s.file.as_str(), s.sha256.as_deref()));
+        }
+        for t in &f.tables {
+            out.push((t.file.as_str(), t.sha256.as_deref()));
         }
         out
     }

@@ -14,6 +14,49 @@ pub const MANIFEST: &str = "manifest.json";
 pub const INSTANCES: &str = "instances.csv";
 pub const POINCARE: &str = "poincare.npy";
 pub const SERIES: &str = "series.npy";
+/// Starts recorded (initial offsets, samples, continuations).
+pub const INITIAL: &str = "initial.npy";
+pub const ATTRACTORS: &str = "attractors.csv";
+pub const HYSTERESIS: &str = "hysteresis.csv";
+
+/// Columns of initial.npy: the 32 scaled states at the start (u in µm, w = du/dτ in µm/rad,
+/// in the order of model.md §1), then the cage and rotor angles in turns.
+pub const INITIAL_COLUMNS: [&str; 34] = [
+    "u_xrp",
+    "u_yrp",
+    "u_xrR",
+    "u_yrR",
+    "u_xrL",
+    "u_yrL",
+    "u_xwR",
+    "u_ywR",
+    "u_xwL",
+    "u_ywL",
+    "u_xbR",
+    "u_ybR",
+    "u_xbL",
+    "u_ybL",
+    "u_xc",
+    "u_yc",
+    "w_xrp",
+    "w_yrp",
+    "w_xrR",
+    "w_yrR",
+    "w_xrL",
+    "w_yrL",
+    "w_xwR",
+    "w_ywR",
+    "w_xwL",
+    "w_ywL",
+    "w_xbR",
+    "w_ybR",
+    "w_xbL",
+    "w_ybL",
+    "w_xc",
+    "w_yc",
+    "cage_turns",
+    "rotor_turns",
+];
 
 /// Columns of the Poincaré array (last axis of poincare.npy).
 pub const POINCARE_COLUMNS: [&str; 4] = ["x_um", "y_um", "vx_mm_s", "vy_mm_s"];

@@ -30,6 +30,8 @@ pub struct Results {
     pub poincare: Vec<f64>,
     /// series.npy, flattened (instance, sample, 2), when present.
     pub series: Option<Vec<f64>>,
+    /// initial.npy, flattened (instance, 34), when the sweep recorded its starts.
+    pub initial: Option<Vec<f64>>,
 }
 
 fn read_npy(path: &Path, limit: u64) -> Result<(Vec<u64>, String, Vec<f64>)> {
@@ -192,6 +194,20 @@ impl Results {
             }
             None => None,
         };
+        let initial = match &manifest.files.initial {
+            Some(rec) => {
+                let (shape, _, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
+                if shape != rec.shape {
+                    bail!(
+                        "{}: shape {shape:?} does not match the manifest ({:?})",
+                        rec.file,
+                        rec.shape
+                    );
+                }
+                Some(data)
+            }
+            None => None,
+        };
         Ok((
             Results {
                 dir: dir.to_path_buf(),
@@ -201,6 +217,7 @@ impl Results {
                 rows,
                 poincare,
                 series,
+                initial,
             },
             problems,
         ))
@@ -237,6 +254,16 @@ impl Results {
                 .map(|c| [c[0], c[1]])
                 .collect()
         })
+    }
+
+    /// The recorded start of instance `g`: its 32 scaled states and the cage phase
+    /// (fixed-point turns), when the sweep recorded starts.
+    pub fn start_of(&self, g: usize) -> Option<([f64; crate::model::NY], u32)> {
+        let width = super::INITIAL_COLUMNS.len();
+        let row = &self.initial.as_ref()?[width * g..width * (g + 1)];
+        let state = std::array::from_fn(|j| row[j]);
+        let cage = (row[crate::model::NY] * 4294967296.0).round() as u64 as u32;
+        Some((state, cage))
     }
 
     /// Row fields by column name, for one instance.
@@ -303,10 +330,54 @@ fn check_manifest(m: &Manifest, plan: &Plan, path: &Path) -> Result<()> {
         Precision::F32 => "<f4",
         Precision::F64 => "<f8",
     };
+    if m.files.tables
+        != fresh
+            .files
+            .tables
+            .iter()
+            .map(|t| super::manifest::TableRecord {
+                sha256: m
+                    .files
+                    .tables
+                    .iter()
+                    .find(|x| x.file == t.file)
+                    .and_then(|x| x.sha256.clone()),
+                ..t.clone()
+            })
+            .collect::<Vec<_>>()
+    {
+        return Err(wrong(
+            "the tables",
+            format!(
+                "{:?}",
+                m.files.tables.iter().map(|t| &t.file).collect::<Vec<_>>()
+            ),
+            format!(
+                "{:?}",
+                fresh
+                    .files
+                    .tables
+                    .iter()
+                    .map(|t| &t.file)
+                    .collect::<Vec<_>>()
+            ),
+        ));
+    }
     let arrays = [
         (Some(&m.files.poincare), Some(&fresh.files.poincare)),
         (m.files.series.as_ref(), fresh.files.series.as_ref()),
     ];
+    match (&m.files.initial, &fresh.files.initial) {
+        (Some(f), Some(e)) if f.file == e.file && f.shape == e.shape && f.dtype == e.dtype => {}
+        (None, None) => {}
+        (f, _) => {
+            return Err(wrong(
+                "the initial-state array",
+                format!("{:?}", f.as_ref().map(|r| (&r.file, &r.shape))),
+                "the one its spec gives".into(),
+            ));
+        }
+    }
     for (found, expected) in arrays {
         match (found, expected) {
             (Some(f), Some(e)) => {

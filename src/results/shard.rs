@@ -10,6 +10,8 @@
 //! exactly), so a merged result is exactly what one process would have written.
 
 use crate::analysis::observe::{Extremes, RubContact};
+use crate::model::rhs::NY;
+use crate::sweep::batch::StateRecord;
 use crate::sweep::spec::SweepSpec;
 use crate::sweep::{BackendInfo, InstanceResult, Integration, Status};
 use crate::vocab::Precision;
@@ -58,6 +60,8 @@ pub struct RecordLayout {
     sampled: usize,
     series: usize,
     growth: usize,
+    /// With `Integration::states`: the start and end states and cage phases.
+    states: bool,
 }
 
 impl RecordLayout {
@@ -66,13 +70,16 @@ impl RecordLayout {
             sampled: integ.sampled_revs as usize,
             series: integ.series_len(),
             growth: integ.growth_len(),
+            states: integ.states,
         }
     }
 
     /// g (u64), 6 u32 (status, fail rev, fail step, Poincaré/series/growth counts),
-    /// contact steps (u64), 6 observables, then the arrays, in f64.
+    /// contact steps (u64), 6 observables, then the arrays, in f64; with states the two
+    /// cage phases (u32) and the start and end states (2 × 32 f64) last.
     pub fn bytes(&self) -> usize {
-        8 + 24 + 8 + 8 * (6 + 4 * self.sampled + 2 * self.series + self.growth)
+        let states = if self.states { 8 + 8 * 2 * NY } else { 0 };
+        8 + 24 + 8 + 8 * (6 + 4 * self.sampled + 2 * self.series + self.growth) + states
     }
 
     pub fn encode(&self, g: u64, r: &InstanceResult, out: &mut Vec<u8>) {
@@ -111,6 +118,20 @@ impl RecordLayout {
         }
         for k in 0..self.growth {
             put(r.lyap_growth.get(k).copied().unwrap_or(f64::NAN));
+        }
+        if self.states {
+            let none = StateRecord {
+                start: [f64::NAN; NY],
+                start_cage: 0,
+                end: [f64::NAN; NY],
+                end_cage: 0,
+            };
+            let s = r.start.as_deref().unwrap_or(&none);
+            out.extend_from_slice(&s.start_cage.to_le_bytes());
+            out.extend_from_slice(&s.end_cage.to_le_bytes());
+            for x in s.start.iter().chain(&s.end) {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
         }
         debug_assert_eq!(out.len() - start, self.bytes());
     }
@@ -164,6 +185,23 @@ impl RecordLayout {
                     .map(|k| std::array::from_fn(|j| f64_at(s0 + 2 * k + j)))
                     .collect(),
                 lyap_growth: (0..ngr).map(|k| f64_at(g0 + k)).collect(),
+                start: self.states.then(|| {
+                    let at = 40 + 8 * (g0 + self.growth);
+                    let u = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
+                    let f = |k: usize| {
+                        f64::from_le_bytes(
+                            b[at + 8 + 8 * k..at + 16 + 8 * k]
+                                .try_into()
+                                .expect("8 bytes"),
+                        )
+                    };
+                    Box::new(StateRecord {
+                        start_cage: u(at),
+                        end_cage: u(at + 4),
+                        start: std::array::from_fn(f),
+                        end: std::array::from_fn(|k| f(NY + k)),
+                    })
+                }),
             },
         ))
     }

@@ -3,11 +3,18 @@
 //! commits them (renames them into place, then writes the manifest that records the
 //! checksums), so nothing is visible under its final name until the whole set is complete.
 
-use super::{FIXED_ORDERS, INSTANCES, LISTED_LINES, OBSERVABLE_COLUMNS, POINCARE, SERIES};
+use super::{
+    ATTRACTORS, FIXED_ORDERS, HYSTERESIS, INITIAL, INITIAL_COLUMNS, INSTANCES, LISTED_LINES,
+    OBSERVABLE_COLUMNS, POINCARE, SERIES,
+};
+use crate::analysis::attractors::Features;
+use crate::analysis::classify::Class;
 use crate::analysis::classify::classify;
 use crate::analysis::spectrum::order_lines;
 use crate::io::format_number;
+use crate::model::rhs::{NQ, dof};
 use crate::sweep::spec::Plan;
+use crate::sweep::spec::{AxisKind, Branch};
 use crate::sweep::{InstanceResult, Status};
 use crate::vocab::Precision;
 use anyhow::{Context, Result};
@@ -100,11 +107,29 @@ pub struct ResultsWriter<'a> {
     csv: BufWriter<File>,
     poincare: NpyOut,
     series: Option<NpyOut>,
+    /// The start states (with starts): (instances, 34).
+    initial: Option<NpyOut>,
+    /// attractors.csv (with starts).
+    attractors: Option<BufWriter<File>>,
+    /// The rows of the parameter point being written, waiting for its attractors.
+    pending: Vec<Pending>,
+    /// Continuation: (class, p2p x, features) of every instance, for hysteresis.csv.
+    branches: Vec<(String, f64, Features)>,
     /// The keys of the parameter axes other than kt and kr, in column order.
     extra_keys: Vec<String>,
     derived: Derived,
     next: u64,
     pub status_counts: [u64; 3],
+}
+
+/// A row of instances.csv before its attractor is known.
+struct Pending {
+    g: u64,
+    row: Vec<String>,
+    features: crate::analysis::attractors::Features,
+    class: String,
+    p2p: (f64, f64),
+    lambda: f64,
 }
 
 fn partial(dir: &Path, name: &str) -> PathBuf {
@@ -118,6 +143,12 @@ pub fn csv_header(plan: &Plan) -> String {
         .map(|s| s.to_string())
         .collect();
     cols.extend(plan.extra_param_axes().iter().map(|a| a.name.clone()));
+    if plan.has_starts() {
+        cols.extend(START_COLUMNS.iter().map(|s| s.to_string()));
+    }
+    if plan.continuation.is_some() {
+        cols.push("branch".into());
+    }
     cols.extend(OBSERVABLE_COLUMNS.iter().map(|s| s.to_string()));
     if plan.integration.series_per_rev > 0 {
         for k in 1..=LISTED_LINES {
@@ -128,7 +159,40 @@ pub fn csv_header(plan: &Plan) -> String {
             cols.push(format!("amp_{name}_um"));
         }
     }
+    if plan.has_starts() {
+        cols.push("attractor".into());
+    }
     cols.join(",")
+}
+
+/// The start columns of instances.csv: the disk's offset from its static equilibrium when
+/// the instance started (a continuation's carried state included).
+pub const START_COLUMNS: [&str; 4] = ["x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s"];
+
+/// The header of attractors.csv: the parameter columns of instances.csv, then these.
+pub const ATTRACTOR_COLUMNS: [&str; 8] = [
+    "attractor",
+    "count",
+    "fraction",
+    "class",
+    "p2p_x_um",
+    "p2p_y_um",
+    "lyapunov_per_rev",
+    "representative",
+];
+
+/// The p2p difference [relative to the larger] above which the two branches of a
+/// continuation differ (with any difference of class): the regular tolerance of the
+/// attractor grouping.
+pub const HYSTERESIS_P2P: f64 = crate::analysis::attractors::REGULAR_TOLERANCE;
+
+/// The parameter columns of instances.csv (index excluded): speed, kt, kr and the extras.
+fn parameter_columns(plan: &Plan) -> Vec<String> {
+    ["speed_rad_s", "kt", "kr"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(plan.extra_param_axes().iter().map(|a| a.name.clone()))
+        .collect()
 }
 
 /// The orders of the amplitude columns: 0.5X, 1X, 2X, 3X, BN, 2BN.
@@ -221,12 +285,34 @@ impl<'a> ResultsWriter<'a> {
                 _ => unreachable!("parameter axes only"),
             })
             .collect();
+        let (initial, attractors) = if plan.has_starts() {
+            let path = partial(dir, ATTRACTORS);
+            let mut table = BufWriter::new(crate::io::create(&path)?);
+            let mut header = parameter_columns(plan);
+            header.extend(ATTRACTOR_COLUMNS.iter().map(|s| s.to_string()));
+            writeln!(table, "{}", header.join(","))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            (
+                Some(NpyOut::create(
+                    &partial(dir, INITIAL),
+                    Precision::F64,
+                    &[plan.count, INITIAL_COLUMNS.len() as u64],
+                )?),
+                Some(table),
+            )
+        } else {
+            (None, None)
+        };
         Ok(ResultsWriter {
             plan,
             dir: dir.to_path_buf(),
             csv,
             poincare,
             series,
+            initial,
+            attractors,
+            pending: Vec::new(),
+            branches: Vec::new(),
             extra_keys,
             derived: Derived::new(plan),
             next: 0,
@@ -253,6 +339,30 @@ impl<'a> ResultsWriter<'a> {
             for key in &self.extra_keys {
                 row.push(format_number(p.get_f64(key).expect("validated key")));
             }
+            let vel = speed * 1e-3; // w [µm/rad] · ω [rad/s] → µm/s → mm/s
+            if let Some(init) = &mut self.initial {
+                let rec = r
+                    .start
+                    .as_ref()
+                    .context("a sweep with starts records them")?;
+                let s0 = &rec.start;
+                for v in [
+                    s0[dof::XRP],
+                    s0[dof::YRP],
+                    s0[NQ + dof::XRP] * vel,
+                    s0[NQ + dof::YRP] * vel,
+                ] {
+                    row.push(format_number(v));
+                }
+                let mut values = s0.to_vec();
+                values.extend([rec.start_cage as f64 / 4294967296.0, 0.0]);
+                init.extend(&values).with_context(|| {
+                    format!("cannot write {}", partial(&self.dir, INITIAL).display())
+                })?;
+            }
+            if let Some(b) = self.plan.branch(g) {
+                row.push(b.name().into());
+            }
             row.push(r.status.name().to_string());
             let (p2p_x, p2p_y) = r.p2p();
             for v in [
@@ -277,14 +387,45 @@ impl<'a> ResultsWriter<'a> {
             });
             let points = crate::analysis::classify::positions(&r.poincare);
             let x: Vec<f64> = r.series.iter().map(|s| s[0]).collect();
-            row.extend(self.derived.cells(ok, &points, p2p_x, lambda, &x));
-            writeln!(self.csv, "{}", row.join(",")).with_context(|| {
-                format!("cannot write {}", partial(&self.dir, INSTANCES).display())
-            })?;
+            let cells = self.derived.cells(ok, &points, p2p_x, lambda, &x);
+            let class = cells[1].clone();
+            row.extend(cells);
             self.status_counts[r.status.code() as usize] += 1;
+            if self.attractors.is_some() {
+                let physical: Vec<[f64; 4]> = r
+                    .poincare
+                    .iter()
+                    .map(|q| [q[0], q[1], q[2] * vel, q[3] * vel])
+                    .collect();
+                let features = Features::new(
+                    Class::parse(&class).unwrap_or(Class::Diverged),
+                    lambda,
+                    [observed(p2p_x), observed(p2p_y)],
+                    &physical,
+                    speed,
+                );
+                if self.plan.continuation.is_some() {
+                    self.branches
+                        .push((class.clone(), observed(p2p_x), features.clone()));
+                }
+                self.pending.push(Pending {
+                    g,
+                    row,
+                    features,
+                    class,
+                    p2p: (observed(p2p_x), observed(p2p_y)),
+                    lambda,
+                });
+                if self.pending.len() as u64 == self.plan.point_block() {
+                    self.flush_point()?;
+                }
+            } else {
+                writeln!(self.csv, "{}", row.join(",")).with_context(|| {
+                    format!("cannot write {}", partial(&self.dir, INSTANCES).display())
+                })?;
+            }
             // Poincaré points in physical units; NaN rows for revolutions a failed instance
             // did not complete.
-            let vel = speed * 1e-3; // w [µm/rad] · ω [rad/s] → µm/s → mm/s
             let mut pts = Vec::with_capacity(4 * integ.sampled_revs as usize);
             for k in 0..integ.sampled_revs as usize {
                 match r.poincare.get(k) {
@@ -312,12 +453,137 @@ impl<'a> ResultsWriter<'a> {
         Ok(())
     }
 
+    /// The rows of one parameter point, with their attractors (analysis::attractors), and
+    /// the point's rows of attractors.csv.
+    fn flush_point(&mut self) -> Result<()> {
+        let pending = std::mem::take(&mut self.pending);
+        let features: Vec<Features> = pending.iter().map(|p| p.features.clone()).collect();
+        let (ids, groups) = crate::analysis::attractors::group(&features);
+        for (p, id) in pending.iter().zip(&ids) {
+            writeln!(self.csv, "{},{id}", p.row.join(",")).with_context(|| {
+                format!("cannot write {}", partial(&self.dir, INSTANCES).display())
+            })?;
+        }
+        let table = self
+            .attractors
+            .as_mut()
+            .expect("grouping writes attractors.csv");
+        let point = &pending[0].row[1..1 + 3 + self.extra_keys.len()];
+        let total = pending.len() as f64;
+        for (id, members) in groups.iter().enumerate() {
+            let rep = &pending[members[0]];
+            writeln!(
+                table,
+                "{},{id},{},{},{},{},{},{},{}",
+                point.join(","),
+                members.len(),
+                format_number(members.len() as f64 / total),
+                rep.class,
+                format_number(rep.p2p.0),
+                format_number(rep.p2p.1),
+                if self.plan.integration.lyapunov {
+                    format_number(rep.lambda)
+                } else {
+                    String::new()
+                },
+                rep.g
+            )
+            .with_context(|| {
+                format!("cannot write {}", partial(&self.dir, ATTRACTORS).display())
+            })?;
+        }
+        Ok(())
+    }
+
+    /// hysteresis.csv of a continuation: for each combination of the other axes, every run
+    /// of consecutive values of the continuation axis where the branches differ — where
+    /// they are not one attractor by the grouping rule (analysis::attractors: a regular
+    /// response against a chaotic one, or p2p x, y or the Poincaré statistics apart by more
+    /// than [`HYSTERESIS_P2P`] of the larger p2p for regular ones) — with the values where
+    /// they differ most. A class that changes between two periods of the same statistics (a
+    /// period doubling still settling) is not a jump.
+    fn hysteresis(&self) -> Result<Option<String>> {
+        let Some(k) = self.plan.continuation else {
+            return Ok(None);
+        };
+        let plan = self.plan;
+        let names: Vec<&str> = plan
+            .axes
+            .iter()
+            .enumerate()
+            .filter(|(j, a)| *j != k && a.kind != AxisKind::Branch)
+            .map(|(_, a)| a.name.as_str())
+            .collect();
+        let mut out = names.join(",");
+        if !out.is_empty() {
+            out.push(',');
+        }
+        out.push_str("from,to,up_p2p_x_um,down_p2p_x_um,up_class,down_class\n");
+        if plan.axes.last().map(|a| a.values.len()) != Some(2) {
+            return Ok(Some(out)); // one branch: nothing to compare
+        }
+        let axis = &plan.axes[k];
+        let m = axis.values.len();
+        for chain in plan
+            .chains()
+            .iter()
+            .filter(|c| plan.branch(c[0]) == Some(Branch::Up))
+        {
+            let coords = plan.coords(chain[0]);
+            let at = |i: usize, branch: usize| {
+                let mut c = coords.clone();
+                c[k] = i;
+                *c.last_mut().expect("branch axis") = branch;
+                &self.branches[plan.index_of(&c) as usize]
+            };
+            let differs = |i: usize| !at(i, 0).2.same(&at(i, 1).2);
+            let others: Vec<String> = coords
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k && plan.axes[*j].kind != AxisKind::Branch)
+                .map(|(j, &i)| format_number(plan.axes[j].values[i]))
+                .collect();
+            let mut i = 0;
+            while i < m {
+                if !differs(i) {
+                    i += 1;
+                    continue;
+                }
+                let start = i;
+                while i < m && differs(i) {
+                    i += 1;
+                }
+                let worst = (start..i)
+                    .max_by(|&a, &b| {
+                        let d = |j: usize| (at(j, 0).1 - at(j, 1).1).abs();
+                        d(a).total_cmp(&d(b))
+                    })
+                    .expect("a run of one value at least");
+                let (up, down) = (at(worst, 0), at(worst, 1));
+                let mut row = others.clone();
+                row.extend([
+                    format_number(axis.values[start]),
+                    format_number(axis.values[i - 1]),
+                    format_number(up.1),
+                    format_number(down.1),
+                    up.0.clone(),
+                    down.0.clone(),
+                ]);
+                out.push_str(&row.join(","));
+                out.push('\n');
+            }
+        }
+        Ok(Some(out))
+    }
+
     /// Flushes and fsyncs every file under its temporary name and returns them with their
     /// checksums and the status counts (ok, nonfinite, diverged), ready to be committed.
     pub fn stage(self) -> Result<(Vec<Staged>, [u64; 3])> {
         assert_eq!(self.next, self.plan.count, "every instance written");
+        assert!(self.pending.is_empty(), "every parameter point complete");
         let dir = self.dir.clone();
         let written = |name: &str| format!("cannot write {}", partial(&dir, name).display());
+        let hysteresis = self.hysteresis()?;
         let mut csv = self.csv;
         csv.flush().with_context(|| written(INSTANCES))?;
         drop(csv);
@@ -326,6 +592,21 @@ impl<'a> ResultsWriter<'a> {
         if let Some(s) = self.series {
             s.finish().with_context(|| written(SERIES))?;
             names.push(SERIES);
+        }
+        if let Some(s) = self.initial {
+            s.finish().with_context(|| written(INITIAL))?;
+            names.push(INITIAL);
+        }
+        if let Some(mut t) = self.attractors {
+            t.flush().with_context(|| written(ATTRACTORS))?;
+            names.push(ATTRACTORS);
+        }
+        if let Some(text) = hysteresis {
+            let path = partial(&dir, HYSTERESIS);
+            let mut f = crate::io::create(&path)?;
+            f.write_all(text.as_bytes())
+                .with_context(|| written(HYSTERESIS))?;
+            names.push(HYSTERESIS);
         }
         let mut staged = Vec::new();
         for name in names {

@@ -18,7 +18,9 @@ pub use lock::DirGuard;
 
 use crate::io::{read_text_limited, write_atomic, write_json_atomic};
 use crate::model::rhs::Balls;
+use crate::model::rhs::{NQ, NY};
 use crate::results::shard::{ShardHeader, ShardReader, ShardWriter, encode_file, sweep_hash};
+use crate::sweep::batch::StateRecord;
 use crate::sweep::spec::{Plan, SweepSpec};
 use crate::sweep::{Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration};
 use crate::vocab::Precision;
@@ -132,17 +134,100 @@ pub fn read_sweep_file(dir: &Path) -> Result<SweepFile> {
     Ok(file)
 }
 
+/// The instance of grid index `g`, from its static equilibrium offset by its initial
+/// offset (if the sweep has any).
+pub fn setup(plan: &Plan, g: u64) -> Result<InstanceSetup> {
+    let (p, speed) = plan.instance(g);
+    let eq = plan.equilibrium(g, &p)?;
+    let setup = InstanceSetup::new(&p, &eq, speed, plan.integration.steps_per_rev);
+    Ok(if plan.has_starts() {
+        setup.with_offset(plan.start_offset(g))
+    } else {
+        setup
+    })
+}
+
 /// The instances of grid indices `indices`, ready for a backend.
 pub fn setups(plan: &Plan, indices: &[u64]) -> Result<Vec<InstanceSetup>> {
-    let n = plan.integration.steps_per_rev;
-    indices
-        .par_iter()
-        .map(|&g| {
-            let (p, speed) = plan.instance(g);
-            let eq = plan.equilibrium(g, &p)?;
-            Ok(InstanceSetup::new(&p, &eq, speed, n))
-        })
-        .collect()
+    indices.par_iter().map(|&g| setup(plan, g)).collect()
+}
+
+/// The start of the next value of a continuation from where the previous one ended:
+/// the same physical positions and velocities re-expressed in the next instance's
+/// deviation form (u about its static equilibrium, w = du/dτ at its speed), the cage phase
+/// carried over (the rotor angle is 0 at every revolution's end).
+pub fn carry(
+    end: &StateRecord,
+    prev: (&[f64; NQ], f64),
+    next: (&[f64; NQ], f64),
+) -> ([f64; NY], u32) {
+    let (prev_ref, prev_speed) = prev;
+    let (next_ref, next_speed) = next;
+    let length = 1e-6; // the deviation form's unit, 1 µm (model.md §8.3)
+    let state = std::array::from_fn(|i| {
+        if i < NQ {
+            end.end[i] + (prev_ref[i] - next_ref[i]) / length
+        } else {
+            end.end[i] * prev_speed / next_speed
+        }
+    });
+    (state, end.end_cage)
+}
+
+/// A continuation (model.md §11): every chain (a combination of the other axes and a
+/// branch) walks the continuation axis value by value, each value starting from the end
+/// of the previous one (its first from the static equilibrium or its initial offset; after
+/// a failed value, from there again). The chains run side by side, as many per batch as
+/// the backend takes; the values of a chain run in sequence.
+fn run_continuation(
+    plan: &Plan,
+    backend: &mut dyn Backend,
+    batch_size: usize,
+    progress: &mut dyn FnMut(u64),
+) -> Result<Vec<InstanceResult>> {
+    let chains = plan.chains();
+    let mut results: Vec<Option<InstanceResult>> = vec![None; plan.count as usize];
+    for group in chains.chunks(batch_size.max(1)) {
+        // The end of each chain's previous value, its static reference and speed.
+        let mut carried: Vec<Option<(StateRecord, [f64; NQ], f64)>> = vec![None; group.len()];
+        for k in 0..group[0].len() {
+            let mut instances = Vec::with_capacity(group.len());
+            let mut references = Vec::with_capacity(group.len());
+            for (c, chain) in group.iter().enumerate() {
+                let g = chain[k];
+                let (p, speed) = plan.instance(g);
+                let eq = plan.equilibrium(g, &p)?;
+                let fresh = InstanceSetup::new(&p, &eq, speed, plan.integration.steps_per_rev);
+                instances.push(match &carried[c] {
+                    Some((end, reference, prev_speed)) => {
+                        let (state, cage) = carry(end, (reference, *prev_speed), (&eq.q, speed));
+                        fresh.with_start(state, cage)
+                    }
+                    None => fresh.with_offset(plan.start_offset(g)),
+                });
+                references.push((eq.q, speed));
+            }
+            let batch = Batch {
+                instances,
+                integration: plan.integration,
+                balls: Balls::new(plan.base.nb),
+            };
+            let out = backend.run_batch(&batch, progress)?;
+            for (c, r) in out.into_iter().enumerate() {
+                carried[c] = match (&r.start, r.status) {
+                    (Some(rec), crate::vocab::Status::Ok) => {
+                        Some(((**rec).clone(), references[c].0, references[c].1))
+                    }
+                    _ => None,
+                };
+                results[group[c][k] as usize] = Some(r);
+            }
+        }
+    }
+    Ok(results
+        .into_iter()
+        .map(|r| r.expect("every instance lies on one chain"))
+        .collect())
 }
 
 /// A batch of grid indices.
@@ -333,10 +418,41 @@ pub fn run_shard(
         .unwrap_or(usize::MAX)
         .min(backend.max_batch(&plan.integration))
         .max(1) as u64;
+    let mut continued = 0;
+    if plan.continuation.is_some() && !todo.is_empty() {
+        if shard.count > 1 {
+            bail!(
+                "a continuation runs in one process (its chains walk the axis in sequence): drop --shards"
+            );
+        }
+        // The chains' values depend on each other: computed together, then persisted.
+        let bar = progress_bar(plan.count * plan.integration.steps(), options.progress);
+        let mut done_steps = 0u64;
+        let results = run_continuation(plan, backend, batch_size as usize, &mut |s| {
+            done_steps += s;
+            bar.set_position(done_steps);
+        })
+        .with_context(|| format!("the continuation stopped on {}: rerun the same command with --resume to start it again", info.name))?;
+        bar.finish_and_clear();
+        let mut k0 = 0;
+        while k0 < total {
+            let k1 = (k0 + batch_size).min(total);
+            let header = shard_header(&hash, shard, k0..k1, plan.integration, &info);
+            let records: Vec<(u64, &InstanceResult)> =
+                (k0..k1).map(|g| (g, &results[g as usize])).collect();
+            write_atomic(
+                &parts.join(format!("part-{k0:012}.bin")),
+                &encode_file(&header, &records)?,
+            )?;
+            k0 = k1;
+        }
+        todo.clear();
+        continued = total;
+    }
     let steps = plan.integration.steps();
     let bar = progress_bar((total - resumed) * steps, options.progress);
     let mut done_steps = 0u64;
-    let mut computed = 0u64;
+    let mut computed = continued;
     let keep = |what: String| {
         format!(
             "{what}; the finished batches are kept in {}: rerun the same command with --resume (on this or another --backend) to continue",

@@ -5,15 +5,21 @@ use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::Coeffs;
 use crate::model::phase::PhaseClock;
 use crate::model::rhs::Balls;
+use crate::model::rhs::{NQ, NY, dof};
 pub use crate::vocab::{Integration, Precision, Status};
 use serde::{Deserialize, Serialize};
 
-/// One instance, ready to integrate: deviation-form coefficients and its clock.
+/// One instance, ready to integrate: deviation-form coefficients, its clock, and the state
+/// it starts from.
 #[derive(Clone, Debug)]
 pub struct InstanceSetup {
     pub speed: f64,
     pub coeffs: Coeffs<f64>,
+    /// The integer clock; its `cage0` is the cage phase at the start.
     pub clock: PhaseClock,
+    /// The scaled state at the start (deviation from static, µm and µm/rad): zero from
+    /// the static equilibrium.
+    pub initial: [f64; NY],
 }
 
 impl InstanceSetup {
@@ -28,7 +34,27 @@ impl InstanceSetup {
             speed,
             coeffs: crate::model::deviation_coeffs(p, eq, speed),
             clock: PhaseClock::new(p, steps_per_rev),
+            initial: [0.0; NY],
         }
+    }
+
+    /// The same instance started with the disk offset from its static equilibrium by
+    /// `offset` = (x, y [µm], vx, vy [mm/s]): w = v/(L ω) in the deviation form.
+    pub fn with_offset(mut self, offset: [f64; 4]) -> Self {
+        let to_rate = 1e3 / self.speed; // mm/s → µm/s, then per rad at ω
+        self.initial[dof::XRP] = offset[0];
+        self.initial[dof::YRP] = offset[1];
+        self.initial[NQ + dof::XRP] = offset[2] * to_rate;
+        self.initial[NQ + dof::YRP] = offset[3] * to_rate;
+        self
+    }
+
+    /// The same instance started from `state` (scaled, as this instance's deviation form)
+    /// with the cage at `cage` (fixed-point turns).
+    pub fn with_start(mut self, state: [f64; NY], cage: u32) -> Self {
+        self.initial = state;
+        self.clock.cage0 = cage;
+        self
     }
 }
 
@@ -59,6 +85,19 @@ pub struct InstanceResult {
     pub series: Vec<[f64; 2]>,
     /// With Lyapunov: the twin's distance / d0 at the end of each sampled revolution.
     pub lyap_growth: Vec<f64>,
+    /// With `Integration::states`: the state it started from and the one it ended in
+    /// (scaled, f64 of the backend's precision), and the cage phase (fixed-point turns) at
+    /// both ends. A failed instance's end is where it stopped.
+    pub start: Option<Box<StateRecord>>,
+}
+
+/// The start and end of one instance (continuations carry the end to the next value).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateRecord {
+    pub start: [f64; NY],
+    pub start_cage: u32,
+    pub end: [f64; NY],
+    pub end_cage: u32,
 }
 
 impl InstanceResult {
@@ -74,6 +113,7 @@ impl InstanceResult {
             poincare: Vec::with_capacity(integration.sampled_revs as usize),
             series: Vec::with_capacity(integration.series_len()),
             lyap_growth: Vec::with_capacity(integration.growth_len()),
+            start: None,
         }
     }
 

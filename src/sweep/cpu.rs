@@ -3,7 +3,7 @@
 //! never changes a result: each lane computes what the instance computes alone).
 
 use super::batch::{
-    Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, Status,
+    Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, StateRecord, Status,
 };
 use crate::analysis::lyapunov::{self, renormalise};
 use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
@@ -100,9 +100,10 @@ impl Backend for CpuBackend {
     }
 }
 
-/// Integrates one instance from its static equilibrium through the transient and sampled
-/// revolutions, accumulating the observables exactly as the kernel does; with Lyapunov on,
-/// a twin perturbed by `d0` µm in the disk x follows, renormalised every revolution.
+/// Integrates one instance from its start (`setup.initial`, the static equilibrium unless
+/// set) through the transient and sampled revolutions, accumulating the observables exactly
+/// as the kernel does; with Lyapunov on, a twin perturbed by `d0` µm in the disk x follows,
+/// renormalised every revolution.
 pub fn integrate_instance<T: Lanes<Scalar = T>>(
     setup: &InstanceSetup,
     integration: &Integration,
@@ -127,9 +128,12 @@ pub fn integrate_lanes<L: Lanes>(
     let rk4 = Rk4::new(Coeffs::pack::<L>(&coeffs), setups[0].clock);
     let clocks = LaneClocks::<L>::new(setups);
     let n = integration.steps_per_rev;
-    let mut y = [L::zero(); NY];
+    let lane_setup = |i: usize| setups[i.min(lanes - 1)];
+    let mut y: [L; NY] =
+        std::array::from_fn(|j| L::from_scalars(|i| L::Scalar::from_f64(lane_setup(i).initial[j])));
+    let start = y;
     let mut z = y;
-    z[dof::XRP] = L::from_f64(d0);
+    z[dof::XRP] += L::from_f64(d0);
     let d0 = L::from_f64(d0);
     let mut observers: Vec<_> = setups
         .iter()
@@ -167,6 +171,7 @@ pub fn integrate_lanes<L: Lanes>(
             }
             if let Some(status) = failure(y[..w].iter().map(|v| v.lane(i).into()), DIVERGE_UM) {
                 obs.fail(status, rev, lane_extremes(&extremes, i), integration);
+                obs.end = Some((y.map(|v| v.lane(i).into()), rev + 1));
                 running[i] = false;
             } else if sampling {
                 let disk = [dof::XRP, dof::YRP, w + dof::XRP, w + dof::YRP];
@@ -185,10 +190,26 @@ pub fn integrate_lanes<L: Lanes>(
             break;
         }
     }
+    let total = integration.total_revs();
     observers
         .into_iter()
         .enumerate()
-        .map(|(i, obs)| obs.finish(lane_extremes(&extremes, i)))
+        .map(|(i, mut obs)| {
+            if integration.states {
+                let clock = &lane_setup(i).clock;
+                let (end, revs) = obs
+                    .end
+                    .take()
+                    .unwrap_or_else(|| (y.map(|v| v.lane(i).into()), total));
+                obs.result.start = Some(Box::new(StateRecord {
+                    start: start.map(|v| v.lane(i).into()),
+                    start_cage: clock.cage0,
+                    end,
+                    end_cage: clock.cage_fixed(revs, 0),
+                }));
+            }
+            obs.finish(lane_extremes(&extremes, i))
+        })
         .collect()
 }
 
@@ -253,6 +274,8 @@ struct Observer<T> {
     series_every: u32,
     /// The extremes as of the failure, once failed.
     frozen: Option<Extremes<T>>,
+    /// The state where it failed, and the revolutions completed then.
+    end: Option<([f64; NY], u32)>,
     result: InstanceResult,
 }
 
@@ -264,6 +287,7 @@ impl<T: Real + PartialOrd + Into<f64>> Observer<T> {
             kr: T::from_f64(setup.coeffs.kr),
             series_every: integration.series_every(),
             frozen: None,
+            end: None,
             result: InstanceResult::start(integration),
         }
     }

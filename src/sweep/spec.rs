@@ -29,7 +29,96 @@ pub struct SweepSpec {
     pub integration: IntegrationSpec,
     #[serde(default)]
     pub outputs: OutputSpec,
+    /// Random initial states per parameter point (multistability).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialSpec>,
+    /// Natural-parameter continuation along one axis, up and/or down (hysteresis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<ContinuationSpec>,
 }
+
+/// `[initial]`: random initial offsets of the disk from the static equilibrium, `samples`
+/// per parameter point, uniform in a box, from a seeded generator.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    pub samples: u32,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Half-width of the box of disk displacement offsets [µm].
+    #[serde(default = "default_disk_um")]
+    pub disk_um: f64,
+    /// Half-width of the box of disk velocity offsets [mm/s].
+    #[serde(default = "default_disk_mm_s")]
+    pub disk_mm_s: f64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_disk_um() -> f64 {
+    100.0
+}
+fn default_disk_mm_s() -> f64 {
+    200.0
+}
+
+/// `[continuation]`: which axis is walked in sequence, and which way.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContinuationSpec {
+    pub axis: String,
+    #[serde(default = "default_direction")]
+    pub direction: String,
+}
+
+fn default_direction() -> String {
+    "both".into()
+}
+
+/// A branch of a continuation: the axis walked from its first value to its last (`up`) or
+/// back (`down`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Branch {
+    Up,
+    Down,
+}
+
+impl Branch {
+    pub fn name(self) -> &'static str {
+        match self {
+            Branch::Up => "up",
+            Branch::Down => "down",
+        }
+    }
+}
+
+/// The initial offsets of the disk from its static equilibrium an axis can vary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Offset {
+    /// `x0_um`, `y0_um` [µm].
+    X,
+    Y,
+    /// `vx0_mm_s`, `vy0_mm_s` [mm/s].
+    Vx,
+    Vy,
+}
+
+impl Offset {
+    pub const KEYS: [(&str, Offset); 4] = [
+        ("x0_um", Offset::X),
+        ("y0_um", Offset::Y),
+        ("vx0_mm_s", Offset::Vx),
+        ("vy0_mm_s", Offset::Vy),
+    ];
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The largest initial displacement accepted [µm]: below the divergence bound.
+pub const MAX_OFFSET_UM: f64 = 500.0;
 
 fn default_preset() -> String {
     "paper_printed".into()
@@ -84,6 +173,20 @@ pub enum AxisKind {
     Speed { rpm: bool },
     /// A real-valued model parameter (or group key).
     Param(String),
+    /// An initial offset of the disk (`x0_um`, `y0_um`, `vx0_mm_s`, `vy0_mm_s`).
+    Initial(Offset),
+    /// The random initial state of `[initial]` (`sample`, values 0 … samples − 1).
+    Sample,
+    /// The branch of a continuation (`branch`: 0 up, 1 down).
+    Branch,
+}
+
+impl AxisKind {
+    /// Whether the axis varies the parameter point (speed or a parameter), rather than the
+    /// start within one point (initial offsets, samples, branches).
+    pub fn is_parameter(&self) -> bool {
+        matches!(self, AxisKind::Speed { .. } | AxisKind::Param(_))
+    }
 }
 
 /// One grid axis with its values in the spec's units.
@@ -122,6 +225,9 @@ pub struct Plan {
     pub axes: Vec<Axis>,
     pub integration: Integration,
     pub count: u64,
+    /// The continuation: the index of the axis walked in sequence (the branches are the
+    /// `branch` axis).
+    pub continuation: Option<usize>,
     /// Static equilibria by the values of the axes they depend on.
     statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
 }
@@ -157,7 +263,79 @@ impl Plan {
         let mut base = Params::preset(&spec.preset)?;
         base.apply_table(&spec.params).context("in [params]")?;
         base.validate().context("in [params]")?;
-        let axes = parse_axes(&spec.axes, &spec.params, &base)?;
+        let mut axes = parse_axes(&spec.axes, &spec.params, &base)?;
+        if let Some(init) = &spec.initial {
+            if axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_))) {
+                bail!(
+                    "[initial] and initial-offset axes (x0_um, …) together: give a grid of offsets or random samples, not both"
+                );
+            }
+            if !(1..=1_000_000).contains(&init.samples) {
+                bail!(
+                    "initial.samples = {}: must be between 1 and 1000000",
+                    init.samples
+                );
+            }
+            if !(init.disk_um.is_finite() && (0.0..=MAX_OFFSET_UM).contains(&init.disk_um)) {
+                bail!(
+                    "initial.disk_um = {}: must be between 0 and {MAX_OFFSET_UM} µm",
+                    init.disk_um
+                );
+            }
+            if !(init.disk_mm_s.is_finite() && init.disk_mm_s >= 0.0) {
+                bail!(
+                    "initial.disk_mm_s = {}: must be a finite number ≥ 0",
+                    init.disk_mm_s
+                );
+            }
+            axes.push(Axis {
+                name: "sample".into(),
+                kind: AxisKind::Sample,
+                values: (0..init.samples).map(f64::from).collect(),
+            });
+        }
+        let continuation = match &spec.continuation {
+            None => None,
+            Some(c) => {
+                let Some(k) = axes.iter().position(|a| a.name == c.axis) else {
+                    bail!(
+                        "continuation.axis = {:?}: not an axis of [axes] ({})",
+                        c.axis,
+                        axes.iter()
+                            .filter(|a| a.kind.is_parameter())
+                            .map(|a| a.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                };
+                if !axes[k].kind.is_parameter() {
+                    bail!(
+                        "continuation.axis = {:?}: continue along speed or a parameter, not an initial offset",
+                        c.axis
+                    );
+                }
+                if axes[k].values.len() < 2 {
+                    bail!(
+                        "continuation.axis = {:?}: the axis needs at least two values to walk",
+                        c.axis
+                    );
+                }
+                let branches: Vec<f64> = match c.direction.as_str() {
+                    "up" => vec![0.0],
+                    "down" => vec![1.0],
+                    "both" => vec![0.0, 1.0],
+                    other => bail!(
+                        "continuation.direction = {other:?}: expected \"up\", \"down\" or \"both\""
+                    ),
+                };
+                axes.push(Axis {
+                    name: "branch".into(),
+                    kind: AxisKind::Branch,
+                    values: branches,
+                });
+                Some(k)
+            }
+        };
         let count = axes
             .iter()
             .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
@@ -200,12 +378,16 @@ impl Plan {
         } else {
             0
         };
+        let starts = spec.initial.is_some()
+            || continuation.is_some()
+            || axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_)));
         let integration = Integration {
             steps_per_rev: i.steps_per_rev,
             transient_revs: i.transient_revs,
             sampled_revs: i.sampled_revs,
             series_per_rev,
             lyapunov: o.lyapunov,
+            states: starts,
         };
         Ok(Plan {
             spec,
@@ -213,6 +395,7 @@ impl Plan {
             axes,
             integration,
             count,
+            continuation,
             statics: Default::default(),
         })
     }
@@ -228,6 +411,14 @@ impl Plan {
         c
     }
 
+    /// The grid index of axis indices `coords`.
+    pub fn index_of(&self, coords: &[usize]) -> u64 {
+        coords
+            .iter()
+            .zip(&self.axes)
+            .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64)
+    }
+
     /// The parameters and the speed [rad/s] of grid index `g`.
     pub fn instance(&self, g: u64) -> (Params, f64) {
         let mut p = self.base.clone();
@@ -236,9 +427,105 @@ impl Plan {
             match &axis.kind {
                 AxisKind::Speed { .. } => speed = axis.si(i),
                 AxisKind::Param(key) => p.set_f64(key, axis.values[i]).expect("validated key"),
+                _ => {}
             }
         }
         (p, speed)
+    }
+
+    /// Whether the instances record their start and end states (initial offsets, samples,
+    /// continuation).
+    pub fn has_starts(&self) -> bool {
+        self.integration.states
+    }
+
+    /// The initial offset of the disk of grid index `g` from its static equilibrium:
+    /// x, y [µm] and vx, vy [mm/s], from the offset axes or the `[initial]` sample (uniform
+    /// in the box, from a generator seeded by the seed and the parameter point, so that
+    /// neither shards nor batches change it).
+    pub fn start_offset(&self, g: u64) -> [f64; 4] {
+        use rand::{RngExt, SeedableRng};
+        let mut offset = [0.0; 4];
+        let coords = self.coords(g);
+        for (axis, &i) in self.axes.iter().zip(&coords) {
+            match axis.kind {
+                AxisKind::Initial(o) => offset[o.index()] = axis.values[i],
+                AxisKind::Sample => {
+                    let init = self
+                        .spec
+                        .initial
+                        .expect("a sample axis comes from [initial]");
+                    let point = g / self.point_block();
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
+                        init.seed ^ point.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    );
+                    for _ in 0..=i {
+                        for (k, half) in
+                            [init.disk_um, init.disk_um, init.disk_mm_s, init.disk_mm_s]
+                                .into_iter()
+                                .enumerate()
+                        {
+                            offset[k] = if half > 0.0 {
+                                rng.random_range(-half..=half)
+                            } else {
+                                0.0
+                            };
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        offset
+    }
+
+    /// The branch of grid index `g` (continuation sweeps).
+    pub fn branch(&self, g: u64) -> Option<Branch> {
+        let k = self.axes.iter().position(|a| a.kind == AxisKind::Branch)?;
+        let v = self.axes[k].values[self.coords(g)[k]];
+        Some(if v == 0.0 { Branch::Up } else { Branch::Down })
+    }
+
+    /// The number of consecutive grid indices that share one parameter point (the axes of
+    /// starts — offsets, samples, branches — vary fastest).
+    pub fn point_block(&self) -> u64 {
+        self.axes
+            .iter()
+            .filter(|a| !a.kind.is_parameter())
+            .map(|a| a.values.len() as u64)
+            .product()
+    }
+
+    /// The chains of a continuation: for every combination of the other axes and every
+    /// branch, the grid indices along the continuation axis in walk order (up: first to
+    /// last value; down: last to first).
+    pub fn chains(&self) -> Vec<Vec<u64>> {
+        let Some(k) = self.continuation else {
+            return Vec::new();
+        };
+        let n = self.axes[k].values.len();
+        let mut chains = Vec::new();
+        for g in 0..self.count {
+            let coords = self.coords(g);
+            if coords[k] != 0 {
+                continue;
+            }
+            let branch = self.branch(g).expect("a continuation has a branch axis");
+            let walk: Vec<usize> = match branch {
+                Branch::Up => (0..n).collect(),
+                Branch::Down => (0..n).rev().collect(),
+            };
+            chains.push(
+                walk.into_iter()
+                    .map(|i| {
+                        let mut c = coords.clone();
+                        c[k] = i;
+                        self.index_of(&c)
+                    })
+                    .collect(),
+            );
+        }
+        chains
     }
 
     /// The values of the axes the static equilibrium depends on, as a cache key.
@@ -248,7 +535,7 @@ impl Plan {
             .zip(&self.coords(g))
             .filter(|(a, _)| match &a.kind {
                 AxisKind::Param(key) => !dynamic_only(key, &self.base),
-                AxisKind::Speed { .. } => false,
+                _ => false,
             })
             .map(|(a, &i)| a.values[i].to_bits())
             .collect()
@@ -503,12 +790,19 @@ fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Resul
             "speed" => AxisKind::Speed { rpm: false },
             "speed_rpm" => AxisKind::Speed { rpm: true },
             key if Params::is_numeric_key(key) => AxisKind::Param(key.to_string()),
+            key if Offset::KEYS.iter().any(|(k, _)| *k == key) => AxisKind::Initial(
+                Offset::KEYS
+                    .iter()
+                    .find(|(k, _)| *k == key)
+                    .expect("listed")
+                    .1,
+            ),
             key => {
                 let hint = if Params::known_keys().contains(&key) {
                     " (not a real-valued parameter, so it cannot be swept)".to_string()
                 } else {
                     format!(
-                        " (axes are speed, speed_rpm or a real-valued parameter: {})",
+                        " (axes are speed, speed_rpm, an initial offset x0_um, y0_um, vx0_mm_s, vy0_mm_s, or a real-valued parameter: {})",
                         Params::known_keys()
                             .into_iter()
                             .filter(|k| Params::is_numeric_key(k))
@@ -552,6 +846,24 @@ fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Resul
                         .with_context(|| format!("axes.{name}: value {v}"))?;
                 }
             }
+            AxisKind::Initial(o) => {
+                let limit = match o {
+                    Offset::X | Offset::Y => MAX_OFFSET_UM,
+                    Offset::Vx | Offset::Vy => 1e6,
+                };
+                if let Some(bad) = values.iter().find(|v| v.abs() > limit) {
+                    bail!("axes.{name} = {bad}: an initial offset must be within ±{limit}");
+                }
+            }
+            _ => unreachable!("[axes] names speed, parameters and offsets only"),
+        }
+        if kind.is_parameter()
+            && let Some(first) = axes.iter().find(|a| matches!(a.kind, AxisKind::Initial(_)))
+        {
+            bail!(
+                "[axes]: `{name}` comes after the initial offset `{}`: list the offsets last (the instances of one parameter point are then consecutive)",
+                first.name
+            );
         }
         axes.push(Axis {
             name: name.clone(),

@@ -1,0 +1,239 @@
+//! Grouping the responses of one parameter point, reached from different starts, into
+//! attractors (model.md §11), in the spirit of Attractors.jl's featurize-and-group: each
+//! response becomes a feature vector, and responses whose features agree within the
+//! finite-window scatter of their kind are one attractor.
+//!
+//! The features of a response over its sampled revolutions: its kind — failed, chaotic
+//! (λ > 0.02/rev), marginal (|λ| ≤ 0.02/rev, the band where the finite-window λ of a
+//! periodic orbit and of a chaotic attractor overlap: model.md §6.2, §11), regular — its disk
+//! peak-to-peak in x and y, and the mean and spread of its once-per-revolution points in x,
+//! y, vx, vy. Failed responses are one attractor; regular ones never join chaotic ones; a
+//! marginal one may join either. Two responses are the same attractor when
+//!
+//! * both regular, or one regular and one marginal: every feature within [`REGULAR_TOLERANCE`] of the
+//!   response scale (the larger p2p; the velocity scale is that times ω). A stable orbit or
+//!   torus reached from two starts is the same set: its statistics agree to the rounding and
+//!   truncation level (`verify`'s pointwise tolerances, ≤ 1e-3), and a torus's points at
+//!   different places along it have the same mean and spread over a window of many
+//!   revolutions, so one torus is not split; two distinct orbits (contact against no
+//!   contact, forward against backward whirl, P1 against P2) differ in amplitude, mean or
+//!   velocity statistics by far more than 2 %.
+//! * otherwise (chaotic, marginal, or non-periodic without λ): p2p within [`CHAOTIC_P2P`] and the statistics
+//!   within [`CHAOTIC_STATS`] of the scale — the invariant tolerances of `verify`, because
+//!   a chaotic attractor's window statistics scatter.
+//!
+//! Each response joins the first attractor whose first member it matches (the members are
+//! visited in grid order); attractors are then numbered by basin size, the largest 0.
+
+use super::classify::{Class, LAMBDA_CHAOS};
+
+/// Regular responses: every feature within this fraction of the response scale.
+pub const REGULAR_TOLERANCE: f64 = 0.02;
+/// Chaotic responses: p2p within this fraction…
+pub const CHAOTIC_P2P: f64 = 0.10;
+/// …and the Poincaré statistics within this fraction of the scale.
+pub const CHAOTIC_STATS: f64 = 0.05;
+/// Absolute floor of the scale [µm].
+pub const SCALE_FLOOR_UM: f64 = 1e-3;
+
+/// What kind of response a feature vector describes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Failed,
+    Chaotic,
+    Marginal,
+    Regular,
+}
+
+/// The features of one response.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Features {
+    pub kind: Kind,
+    pub p2p: [f64; 2],
+    /// Mean and spread of the Poincaré x, y [µm] and vx, vy [mm/s].
+    pub mean: [f64; 4],
+    pub spread: [f64; 4],
+    /// ω [rad/s], for the velocity scale.
+    pub speed: f64,
+}
+
+impl Features {
+    /// The features of a response: its class and λ (model.md §6.2; NaN when not
+    /// computed), p2p, and Poincaré points (x, y µm; vx, vy mm/s) of the completed sampled
+    /// revolutions.
+    pub fn new(class: Class, lambda: f64, p2p: [f64; 2], points: &[[f64; 4]], speed: f64) -> Self {
+        let kind = match class {
+            Class::Diverged => Kind::Failed,
+            Class::Chaotic | Class::NonPeriodic => Kind::Chaotic,
+            _ if lambda.abs() <= LAMBDA_CHAOS => Kind::Marginal,
+            Class::Periodic(_) | Class::QuasiPeriodic => Kind::Regular,
+        };
+        let n = points.len().max(1) as f64;
+        let mean: [f64; 4] = std::array::from_fn(|k| points.iter().map(|q| q[k]).sum::<f64>() / n);
+        let spread = std::array::from_fn(|k| {
+            (points.iter().map(|q| (q[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt()
+        });
+        Features {
+            kind,
+            p2p,
+            mean,
+            spread,
+            speed,
+        }
+    }
+
+    /// Whether `self` and `other` are one attractor (see the module's rule).
+    pub fn same(&self, other: &Features) -> bool {
+        use Kind::*;
+        let regular = match (self.kind, other.kind) {
+            (Failed, Failed) => return true,
+            (Failed, _) | (_, Failed) | (Regular, Chaotic) | (Chaotic, Regular) => return false,
+            (Regular, Regular) | (Regular, Marginal) | (Marginal, Regular) => true,
+            _ => false,
+        };
+        let scale = self.p2p[0]
+            .max(self.p2p[1])
+            .max(other.p2p[0])
+            .max(other.p2p[1])
+            .max(SCALE_FLOOR_UM);
+        // Velocities of a 1X motion of the scale, in mm/s.
+        let vscale = scale * self.speed.max(other.speed) * 1e-3;
+        let (p2p_tol, stat_tol) = if regular {
+            (REGULAR_TOLERANCE, REGULAR_TOLERANCE)
+        } else {
+            (CHAOTIC_P2P, CHAOTIC_STATS)
+        };
+        let p2p_ok = (0..2).all(|k| (self.p2p[k] - other.p2p[k]).abs() <= p2p_tol * scale);
+        let stats_ok = (0..4).all(|k| {
+            let s = if k < 2 { scale } else { vscale };
+            (self.mean[k] - other.mean[k]).abs() <= stat_tol * s
+                && (self.spread[k] - other.spread[k]).abs() <= stat_tol * s
+        });
+        p2p_ok && stats_ok
+    }
+}
+
+/// The attractor of each response (0 for the largest basin; ties by first appearance) and
+/// the members of each attractor in that numbering.
+pub fn group(features: &[Features]) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, f) in features.iter().enumerate() {
+        match groups.iter_mut().find(|g| features[g[0]].same(f)) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    // By basin size, largest first; ties keep the order of first appearance.
+    groups.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].cmp(&b[0])));
+    let mut id = vec![0; features.len()];
+    for (k, g) in groups.iter().enumerate() {
+        for &i in g {
+            id[i] = k;
+        }
+    }
+    (id, groups)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ring(n: usize, r: f64, phase: f64) -> Vec<[f64; 4]> {
+        // Points on an irrationally rotating circle: a torus section.
+        (0..n)
+            .map(|k| {
+                let a = phase + k as f64 * 2.399963;
+                [r * a.cos(), r * a.sin(), -r * a.sin(), r * a.cos()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn one_torus_is_kept_whole_and_two_orbits_split() {
+        let speed = 1000.0;
+        // One torus entered at four different places along it: one attractor.
+        let torus: Vec<Features> = [0.0, 0.7, 2.1, 4.0]
+            .iter()
+            .map(|&phase| {
+                let pts = ring(150, 5.0, phase);
+                Features::new(Class::QuasiPeriodic, -0.5, [10.0, 10.0], &pts, speed)
+            })
+            .collect();
+        let (id, groups) = group(&torus);
+        assert_eq!(groups.len(), 1, "{id:?}");
+        // Two P1 orbits: the no-contact one (8 µm) and a contact one (25 µm); and the same
+        // amplitude whirling backwards (velocities mirrored).
+        let p1 = |x: f64, y: f64, vx: f64, vy: f64, p2p: f64| {
+            Features::new(
+                Class::Periodic(1),
+                -0.3,
+                [p2p, p2p],
+                &[[x, y, vx, vy]; 150],
+                speed,
+            )
+        };
+        let responses = vec![
+            p1(3.0, -1.0, 2.0, 5.0, 8.0),
+            p1(3.0, -1.0, 2.0, 5.0, 8.0),
+            p1(12.0, 4.0, -9.0, 20.0, 25.0),
+            p1(3.0, -1.0, -2.0, -5.0, 8.0),
+            p1(3.0, -1.0, 2.0, 5.0, 8.0),
+        ];
+        let (id, groups) = group(&responses);
+        assert_eq!(groups.len(), 3);
+        assert_eq!(id, vec![0, 0, 1, 2, 0], "the largest basin is attractor 0");
+        // Kinds never mix: a chaotic response and a failed one are their own attractors.
+        let chaotic = Features::new(
+            Class::Chaotic,
+            0.08,
+            [8.0, 8.0],
+            &ring(150, 4.0, 0.0),
+            speed,
+        );
+        let failed = Features::new(Class::Diverged, f64::NAN, [f64::NAN, f64::NAN], &[], speed);
+        let (_, groups) = group(&[
+            responses[0].clone(),
+            chaotic.clone(),
+            failed.clone(),
+            failed,
+        ]);
+        assert_eq!(
+            groups.iter().map(Vec::len).collect::<Vec<_>>(),
+            vec![2, 1, 1]
+        );
+        // A chaotic attractor whose finite-window λ fell into the marginal band stays with
+        // it; a regular orbit of the same size does not.
+        let marginal = Features::new(
+            Class::QuasiPeriodic,
+            0.015,
+            [8.3, 8.1],
+            &ring(150, 4.1, 1.0),
+            speed,
+        );
+        assert!(chaotic.same(&marginal));
+        let regular = Features::new(
+            Class::QuasiPeriodic,
+            -0.3,
+            [8.3, 8.1],
+            &ring(150, 4.1, 1.0),
+            speed,
+        );
+        assert!(!chaotic.same(&regular));
+    }
+
+    #[test]
+    fn the_tolerance_decides_at_its_edge() {
+        let speed = 1000.0;
+        let at = |p2p: f64| {
+            Features::new(
+                Class::Periodic(1),
+                -0.3,
+                [p2p, 10.0],
+                &[[1.0, 1.0, 0.0, 0.0]; 10],
+                speed,
+            )
+        };
+        assert!(at(10.0).same(&at(10.19)));
+        assert!(!at(10.0).same(&at(10.25)));
+    }
+}
