@@ -131,6 +131,22 @@ fn random_starts_find_the_coexisting_attractors_and_their_basins() {
     );
     assert_eq!(at("1500").len(), 1);
     assert_eq!(at("1500")[0][col(&ah, "class")], "P1");
+    // The figures of starts.
+    for kind in ["basins", "fractions", "bifurcation"] {
+        let o = rotorsweep(&["plot", path_str(&out), "--kind", kind]);
+        assert!(o.status.success(), "{kind}: {}", stderr(&o));
+    }
+    let plots: Vec<String> = fs::read_dir(out.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    for stem in [
+        "basins_speed=1047p6.png",
+        "fractions.png",
+        "bifurcation.png",
+    ] {
+        assert!(plots.iter().any(|p| p == stem), "{stem} not in {plots:?}");
+    }
     // Every start is recorded: the sweep re-run from it on the CPU twin gives the row.
     let results = Results::open(&out).unwrap();
     for g in [0usize, 5, 12] {

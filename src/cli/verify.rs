@@ -3,7 +3,7 @@
 use crate::io::write_json_atomic;
 use crate::results::Results;
 use crate::verify::{TOLERANCES, check_instance, choose_instances};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -21,6 +21,10 @@ pub struct VerifyArgs {
     /// Only instances of this class (e.g. `chaotic`, `P2`), up to --samples of them.
     #[arg(long, value_name = "CLASS")]
     pub class: Option<String>,
+    /// Exactly these instances (grid indices, comma list), e.g. the members of two
+    /// coexisting attractors.
+    #[arg(long, value_name = "G,G,…", conflicts_with = "class")]
+    pub instances: Option<String>,
 }
 
 pub fn run(args: VerifyArgs) -> Result<()> {
@@ -51,13 +55,32 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         }
         None => None,
     };
-    let chosen = choose_instances(
-        &m.grid_shape,
-        m.instance_count,
-        args.samples,
-        args.seed,
-        pool.as_deref(),
-    );
+    let chosen = match &args.instances {
+        Some(list) => list
+            .split(',')
+            .map(|v| {
+                let g: u64 = v
+                    .trim()
+                    .parse()
+                    .with_context(|| format!("--instances {v:?}: not a grid index"))?;
+                if g >= m.instance_count {
+                    bail!(
+                        "--instances {g}: the grid has {} instances (0..{})",
+                        m.instance_count,
+                        m.instance_count - 1
+                    );
+                }
+                Ok(g)
+            })
+            .collect::<Result<Vec<u64>>>()?,
+        None => choose_instances(
+            &m.grid_shape,
+            m.instance_count,
+            args.samples,
+            args.seed,
+            pool.as_deref(),
+        ),
+    };
     eprintln!(
         "verify: {} of {} instances against RKF45 f64 (rtol 1e-10) and the RK4 f64 twin (sweep ran on {}, {:?})",
         chosen.len(),

@@ -29,6 +29,7 @@ pub enum Figure<'a> {
     Panels(&'a str, &'a [Panel]),
     Cascade(&'a Cascade),
     Map(&'a Map),
+    Cells(&'a Cells),
 }
 
 impl Figure<'_> {
@@ -37,6 +38,7 @@ impl Figure<'_> {
             Figure::Panels(title, p) => panels(root, title, p),
             Figure::Cascade(c) => cascade(root, c),
             Figure::Map(m) => map(root, m),
+            Figure::Cells(c) => cells(root, c),
         }
     }
 }
@@ -116,6 +118,9 @@ pub struct Panel {
     pub scatter: bool,
     /// Vertical marker lines at these x (with labels), e.g. 1X, BN.
     pub markers: Vec<(f64, String)>,
+    /// Fill each curve down to zero, the first curve in front (stacked shares: give the
+    /// curves cumulatively).
+    pub stacked: bool,
 }
 
 pub fn panels<DB: DrawingBackend>(
@@ -163,7 +168,14 @@ pub fn panels<DB: DrawingBackend>(
                     .map_err(err)?;
             }
         }
-        for (i, curve) in panel.curves.iter().enumerate() {
+        // Stacked areas are drawn from the top share down, so each lower one lies in front.
+        let order: Vec<usize> = if panel.stacked {
+            (0..panel.curves.len()).rev().collect()
+        } else {
+            (0..panel.curves.len()).collect()
+        };
+        for i in order {
+            let curve = &panel.curves[i];
             let color = palette(i);
             let finite: Vec<(f64, f64)> = curve
                 .points
@@ -171,7 +183,11 @@ pub fn panels<DB: DrawingBackend>(
                 .copied()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
                 .collect();
-            let series = if panel.scatter {
+            let series = if panel.stacked {
+                chart
+                    .draw_series(AreaSeries::new(finite, 0.0, color.mix(0.85).filled()))
+                    .map_err(err)?
+            } else if panel.scatter {
                 chart
                     .draw_series(finite.iter().map(|&p| Circle::new(p, 2, color.filled())))
                     .map_err(err)?
@@ -401,6 +417,60 @@ pub fn map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &Map) -> Result
             title_style(15),
         ))
         .map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Categorical cells over two axes (e.g. the number of coexisting attractors), with a
+/// legend of the categories in the order given.
+pub struct Cells {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Per cell (row-major over y then x): the index of its category.
+    pub category: Vec<usize>,
+    pub legend: Vec<String>,
+}
+
+pub fn cells<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cells) -> Result<()> {
+    let root = root.titled(&c.title, title_style(28)).map_err(err)?;
+    let legend_w = 260;
+    let (area, _) = root.split_horizontally(SIZE.0 - legend_w);
+    let (ex, ey) = (edges(&c.x), edges(&c.y));
+    let nx = c.x.len();
+    let mut chart = ChartBuilder::on(&area)
+        .margin(15)
+        .x_label_area_size(55)
+        .y_label_area_size(85)
+        .build_cartesian_2d(ex[0]..ex[nx], ey[0]..ey[c.y.len()])
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc(&c.x_label)
+        .y_desc(&c.y_label)
+        .axis_desc_style(title_style(18))
+        .label_style(title_style(14))
+        .disable_mesh()
+        .draw()
+        .map_err(err)?;
+    let all = (0..c.y.len()).flat_map(|j| (0..nx).map(move |i| (i, j)));
+    chart
+        .draw_series(all.map(|(i, j)| {
+            let color = palette(c.category[j * nx + i]);
+            Rectangle::new([(ex[i], ey[j]), (ex[i + 1], ey[j + 1])], color.filled())
+        }))
+        .map_err(err)?;
+    for (k, name) in c.legend.iter().enumerate() {
+        let (x, y) = ((SIZE.0 - legend_w + 10) as i32, 80 + 26 * k as i32);
+        root.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            palette(k).filled(),
+        ))
+        .map_err(err)?;
+        root.draw(&Text::new(name.clone(), (x + 22, y + 1), title_style(15)))
+            .map_err(err)?;
     }
     Ok(())
 }

@@ -25,6 +25,12 @@ pub enum Kind {
     Map,
     /// One instance: waveform, spectrum and Poincaré map (paper Figs. 3, 4, 7).
     Instance,
+    /// The attractor each start reaches, over its initial offsets, per parameter point.
+    Basins,
+    /// Basin fractions of the attractors (largest first, stacked) against the first axis.
+    Fractions,
+    /// The number of coexisting attractors over two parameter axes.
+    Multistability,
 }
 
 /// At most this many figures per kind (one per combination of the other axes).
@@ -175,6 +181,7 @@ fn amplitude(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
             y_label: "peak-to-peak [µm]".into(),
             curves: curves(cx),
             scatter: false,
+            stacked: false,
             markers: vec![],
         },
         Panel {
@@ -183,6 +190,7 @@ fn amplitude(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
             y_label: "peak-to-peak [µm]".into(),
             curves: curves(cy),
             scatter: false,
+            stacked: false,
             markers: vec![],
         },
     ];
@@ -253,31 +261,319 @@ fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
 
 fn bifurcation(g: &Grid, dir: &Path, axis: usize) -> Result<Vec<PathBuf>> {
     let a = &g.r.plan.axes[axis];
+    // With a continuation the two branches are overlaid (the branch axis is not a figure
+    // of its own) and its jumps marked.
+    let branch =
+        g.r.plan
+            .axes
+            .iter()
+            .position(|x| x.kind == AxisKind::Branch);
+    // Every start of a point (offsets, samples) lands in one cloud; branches apart.
+    let mut free = start_axes(g);
+    free.push(axis);
+    let jumps = hysteresis_rows(g.r)?;
     let mut files = Vec::new();
-    for c in g.combinations(&[axis]).iter().take(MAX_FIGURES) {
-        let mut points = Vec::new();
-        for i in 0..a.values.len() {
-            let mut at = c.clone();
-            at[axis] = i;
-            for q in g.r.poincare_of(g.index(&at)) {
-                points.push((a.values[i], q[0]));
+    for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let branches: Vec<(usize, String)> = match branch {
+            Some(b) => g.r.plan.axes[b]
+                .values
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    (
+                        i,
+                        format!("{} branch", if *v == 0.0 { "up" } else { "down" }),
+                    )
+                })
+                .collect(),
+            None => vec![(0, String::new())],
+        };
+        let mut curves = Vec::new();
+        let block = g.r.plan.point_block() as usize;
+        let branches_n = branch.map_or(1, |b| g.shape[b]);
+        for (bi, label) in branches {
+            let mut points = Vec::new();
+            for i in 0..a.values.len() {
+                let mut at = c.clone();
+                at[axis] = i;
+                let first = g.index(&at);
+                // The starts of the point with this branch (the branch axis is the last).
+                for k in (first..first + block).filter(|k| (k - first) % branches_n == bi) {
+                    for q in g.r.poincare_of(k) {
+                        points.push((a.values[i], q[0]));
+                    }
+                }
             }
+            curves.push(Curve { label, points });
         }
+        let label = g.label(c, &free);
+        let markers = jumps
+            .iter()
+            .filter(|(others, _, _)| *others == label)
+            .flat_map(|(_, from, to)| [(*from, "jump".to_string()), (*to, String::new())])
+            .collect();
         let panel = [Panel {
-            title: g.label(c, &[axis]),
+            title: label,
             x_label: format!("{} [{}]", a.name, unit_of(&a.name)),
             y_label: "Poincaré x of the disk [µm]".into(),
-            curves: vec![Curve {
-                label: String::new(),
-                points,
-            }],
+            curves,
             scatter: true,
+            stacked: false,
+            markers,
+        }];
+        let title = if branch.is_some() {
+            "Bifurcation diagram: once-per-revolution disk x, continuation up and down (jumps marked)"
+        } else {
+            "Bifurcation diagram: once-per-revolution disk x"
+        };
+        files.extend(draw::render(
+            &dir.join(format!("bifurcation{}", g.slug(c, &free))),
+            Figure::Panels(title, &panel),
+        )?);
+    }
+    Ok(files)
+}
+
+/// The jumps of hysteresis.csv: (the other axes' label as [`Grid::label`] writes it, from,
+/// to), empty without a continuation.
+fn hysteresis_rows(r: &Results) -> Result<Vec<(String, f64, f64)>> {
+    let path = r.dir.join(crate::results::HYSTERESIS);
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(Vec::new());
+    };
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let from = header
+        .iter()
+        .position(|h| *h == "from")
+        .context("hysteresis.csv: no from column")?;
+    Ok(lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            let label = header[..from]
+                .iter()
+                .zip(&cells)
+                .filter(|(name, _)| {
+                    r.plan
+                        .axes
+                        .iter()
+                        .any(|a| a.name == **name && a.values.len() > 1)
+                })
+                .map(|(name, v)| format!("{name}={}", short(v.parse().unwrap_or(f64::NAN))))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let at = |k: usize| {
+                cells
+                    .get(k)
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(f64::NAN)
+            };
+            (label, at(from), at(from + 1))
+        })
+        .collect())
+}
+
+/// The axes of the starts (offsets, samples, branches) and of the parameter point.
+fn start_axes(g: &Grid) -> Vec<usize> {
+    (0..g.shape.len())
+        .filter(|&k| !g.r.plan.axes[k].kind.is_parameter())
+        .collect()
+}
+
+/// `--kind basins`: per parameter point, the initial offsets of its starts (the first two
+/// offset axes, or x0, y0 of random samples) coloured by the attractor each reached.
+fn basins(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let starts = start_axes(g);
+    let offsets: Vec<usize> = starts
+        .iter()
+        .copied()
+        .filter(|&k| matches!(g.r.plan.axes[k].kind, AxisKind::Initial(_)) && g.shape[k] > 1)
+        .collect();
+    let (xc, yc) = match offsets.as_slice() {
+        [a, b, ..] => (
+            g.r.plan.axes[*a].name.clone(),
+            g.r.plan.axes[*b].name.clone(),
+        ),
+        _ => ("x0_um".to_string(), "y0_um".to_string()),
+    };
+    let (cx, cy, ca, cc) = (
+        g.column(&xc)?,
+        g.column(&yc)?,
+        g.column("attractor")?,
+        g.column("class")?,
+    );
+    let mut files = Vec::new();
+    for c in g.combinations(&starts).iter().take(MAX_FIGURES) {
+        let first = g.index(c);
+        let block = g.r.plan.point_block() as usize;
+        let mut curves: Vec<Curve> = Vec::new();
+        for k in first..first + block {
+            let a: usize = g.r.rows[k][ca].parse().unwrap_or(0);
+            while curves.len() <= a {
+                curves.push(Curve {
+                    label: String::new(),
+                    points: Vec::new(),
+                });
+            }
+            if curves[a].label.is_empty() {
+                curves[a].label = format!("attractor {a}: {}", g.r.rows[k][cc]);
+            }
+            curves[a].points.push((g.r.value(k, cx), g.r.value(k, cy)));
+        }
+        for curve in &mut curves {
+            let share = curve.points.len() as f64 / block as f64;
+            curve.label = format!("{} ({:.0} %)", curve.label, 100.0 * share);
+        }
+        let panel = [Panel {
+            title: g.label(c, &starts),
+            x_label: format!("{xc} (start)"),
+            y_label: format!("{yc} (start)"),
+            curves,
+            scatter: true,
+            stacked: false,
             markers: vec![],
         }];
-        let title = "Bifurcation diagram: once-per-revolution disk x";
         files.extend(draw::render(
-            &dir.join(format!("bifurcation{}", g.slug(c, &[axis]))),
-            Figure::Panels(title, &panel),
+            &dir.join(format!("basins{}", g.slug(c, &starts))),
+            Figure::Panels(
+                "Basins of attraction: the attractor each start reaches",
+                &panel,
+            ),
+        )?);
+    }
+    Ok(files)
+}
+
+/// The attractors.csv rows (fraction by attractor id) of every parameter point, keyed by
+/// the grid index of the point's first instance.
+fn attractor_fractions(
+    r: &Results,
+) -> Result<std::collections::HashMap<usize, Vec<(f64, String)>>> {
+    let path = r.dir.join(crate::results::ATTRACTORS);
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let at = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .context("attractors.csv column")
+    };
+    let (rep, frac, class) = (at("representative")?, at("fraction")?, at("class")?);
+    let block = r.plan.point_block() as usize;
+    let mut out: std::collections::HashMap<usize, Vec<(f64, String)>> = Default::default();
+    for l in lines {
+        let cells: Vec<&str> = l.split(',').collect();
+        let g: usize = cells[rep]
+            .parse()
+            .context("attractors.csv representative")?;
+        out.entry(g - g % block).or_default().push((
+            cells[frac].parse().unwrap_or(f64::NAN),
+            cells[class].to_string(),
+        ));
+    }
+    Ok(out)
+}
+
+/// `--kind fractions`: the basin fractions of the attractors (largest first, stacked)
+/// against the first swept parameter axis.
+fn fractions(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let axis = (0..g.shape.len())
+        .find(|&k| g.r.plan.axes[k].kind.is_parameter() && g.shape[k] > 1)
+        .context("fractions: no swept parameter axis")?;
+    let a = &g.r.plan.axes[axis];
+    let by_point = attractor_fractions(g.r)?;
+    let mut free = start_axes(g);
+    free.push(axis);
+    let mut files = Vec::new();
+    for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let most = (0..a.values.len())
+            .map(|i| {
+                let mut at = c.clone();
+                at[axis] = i;
+                by_point.get(&g.index(&at)).map_or(0, Vec::len)
+            })
+            .max()
+            .unwrap_or(0);
+        let curves = (0..most)
+            .map(|rank| Curve {
+                label: if rank == 0 {
+                    "largest basin".into()
+                } else {
+                    format!("+ basin {}", rank + 1)
+                },
+                points: (0..a.values.len())
+                    .map(|i| {
+                        let mut at = c.clone();
+                        at[axis] = i;
+                        let shares = by_point.get(&g.index(&at)).cloned().unwrap_or_default();
+                        (a.values[i], shares.iter().take(rank + 1).map(|s| s.0).sum())
+                    })
+                    .collect(),
+            })
+            .collect();
+        let panel = [Panel {
+            title: g.label(c, &free),
+            x_label: format!("{} [{}]", a.name, unit_of(&a.name)),
+            y_label: "cumulative basin fraction".into(),
+            curves,
+            scatter: false,
+            stacked: true,
+            markers: vec![],
+        }];
+        files.extend(draw::render(
+            &dir.join(format!("fractions{}", g.slug(c, &free))),
+            Figure::Panels(
+                "Basin fractions of the coexisting attractors (largest first)",
+                &panel,
+            ),
+        )?);
+    }
+    Ok(files)
+}
+
+/// `--kind multistability`: how many attractors coexist at each point of the first two
+/// swept parameter axes.
+fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let params: Vec<usize> = (0..g.shape.len())
+        .filter(|&k| g.r.plan.axes[k].kind.is_parameter() && g.shape[k] > 1)
+        .take(2)
+        .collect();
+    let [ax, ay] = params[..] else {
+        bail!("multistability: needs two swept parameter axes");
+    };
+    let by_point = attractor_fractions(g.r)?;
+    let (x, x_label) = map_axis(&g.r.plan.axes[ax].values, &g.r.plan.axes[ax].name);
+    let (y, y_label) = map_axis(&g.r.plan.axes[ay].values, &g.r.plan.axes[ay].name);
+    let mut free = start_axes(g);
+    free.extend([ax, ay]);
+    let mut files = Vec::new();
+    for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let mut category = Vec::new();
+        for j in 0..y.len() {
+            for i in 0..x.len() {
+                let mut at = c.clone();
+                at[ax] = i;
+                at[ay] = j;
+                category.push(by_point.get(&g.index(&at)).map_or(1, Vec::len).max(1) - 1);
+            }
+        }
+        let most = category.iter().copied().max().unwrap_or(0);
+        let figure = draw::Cells {
+            title: g.titled("Coexisting attractors", c, &free),
+            x_label: x_label.clone(),
+            y_label: y_label.clone(),
+            x: x.clone(),
+            y: y.clone(),
+            category,
+            legend: (1..=most + 1)
+                .map(|n| format!("{n} attractor{}", if n == 1 { "" } else { "s" }))
+                .collect(),
+        };
+        files.extend(draw::render(
+            &dir.join(format!("multistability{}", g.slug(c, &free))),
+            Figure::Cells(&figure),
         )?);
     }
     Ok(files)
@@ -316,7 +612,7 @@ fn map_axis(values: &[f64], name: &str) -> (Vec<f64>, String) {
 
 fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     let free: Vec<usize> = (0..g.shape.len())
-        .filter(|&k| g.shape[k] > 1)
+        .filter(|&k| g.shape[k] > 1 && g.r.plan.axes[k].kind.is_parameter())
         .take(2)
         .collect();
     if free.len() < 2 {
@@ -403,6 +699,7 @@ pub fn instance_figure(d: &InstanceData, stem: &Path) -> Result<Vec<PathBuf>> {
                 },
             ],
             scatter: false,
+            stacked: false,
             markers: vec![],
         },
         Panel {
@@ -420,6 +717,7 @@ pub fn instance_figure(d: &InstanceData, stem: &Path) -> Result<Vec<PathBuf>> {
                 },
             ],
             scatter: false,
+            stacked: false,
             markers,
         },
         Panel {
@@ -431,6 +729,7 @@ pub fn instance_figure(d: &InstanceData, stem: &Path) -> Result<Vec<PathBuf>> {
                 points: d.poincare.iter().map(|p| (p[0], p[1])).collect(),
             }],
             scatter: true,
+            stacked: false,
             markers: vec![],
         },
     ];
@@ -544,7 +843,9 @@ fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
 pub fn fitting_kinds(r: &Results) -> Vec<Kind> {
     let g = Grid::new(r);
     let speed_n = g.shape[g.speed_axis()];
-    let swept = g.shape.iter().filter(|&&n| n > 1).count();
+    let swept = (0..g.shape.len())
+        .filter(|&k| g.shape[k] > 1 && r.plan.axes[k].kind.is_parameter())
+        .count();
     let has_series = r.plan.integration.series_per_rev > 0;
     let mut kinds = Vec::new();
     if speed_n > 1 {
@@ -559,6 +860,18 @@ pub fn fitting_kinds(r: &Results) -> Vec<Kind> {
     }
     if has_series {
         kinds.push(Kind::Instance);
+    }
+    if r.plan.has_starts() && r.plan.continuation.is_none() {
+        kinds.push(Kind::Basins);
+        let swept: Vec<usize> = (0..g.shape.len())
+            .filter(|&k| r.plan.axes[k].kind.is_parameter() && g.shape[k] > 1)
+            .collect();
+        if !swept.is_empty() {
+            kinds.push(Kind::Fractions);
+        }
+        if swept.len() >= 2 {
+            kinds.push(Kind::Multistability);
+        }
     }
     kinds
 }
@@ -578,15 +891,21 @@ pub fn plot_results(
             Kind::Amplitude => amplitude(&g, &dir)?,
             Kind::Cascade => cascade(&g, &dir)?,
             Kind::Bifurcation => {
-                let axis = if g.shape[g.speed_axis()] > 1 {
-                    g.speed_axis()
-                } else {
-                    (0..g.shape.len()).find(|&k| g.shape[k] > 1).unwrap_or(0)
+                let axis = match r.plan.continuation {
+                    Some(k) => k,
+                    None if g.shape[g.speed_axis()] > 1 => g.speed_axis(),
+                    None => (0..g.shape.len()).find(|&k| g.shape[k] > 1).unwrap_or(0),
                 };
                 bifurcation(&g, &dir, axis)?
             }
             Kind::Map => map(&g, &dir)?,
             Kind::Instance => instance(&g, &dir, instance_index.unwrap_or(0))?,
+            Kind::Basins | Kind::Fractions | Kind::Multistability if !r.plan.has_starts() => {
+                bail!("{kind:?}: needs a sweep of starts ([initial] or initial-offset axes)")
+            }
+            Kind::Basins => basins(&g, &dir)?,
+            Kind::Fractions => fractions(&g, &dir)?,
+            Kind::Multistability => multistability(&g, &dir)?,
         });
     }
     Ok(files)
