@@ -12,6 +12,10 @@ struct Run {
     series_every: u32,    // steps between series samples (0: no series)
     series_per_rev: u32,  // series samples per revolution
     count: u32,           // instances in this batch
+    bins: u32,            // ramp speed bins per instance (0: no ramp)
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // Per-instance coefficients: src/model/rhs.rs `Coeffs` in the deviation scaling,
@@ -36,6 +40,8 @@ struct Coeffs {
     rub_offset: array<real, 2>,
     unbalance: real,
     bias: array<real, 16>,
+    // A speed ramp (model.md §10, src/model/ramp.rs RampCoeffs): ω0², 2α, 1/ωr, α, m e.
+    ramp: array<real, 5>,
     cage_half_cos: real,
     cage_half_sin: real,
 }
@@ -47,7 +53,7 @@ struct Clock {
     rev_low16: u32,
     half_high: u32,
     half_low16: u32,
-    _pad0: u32,
+    total_revs: u32,      // revolutions this instance integrates (ramps differ in length)
     _pad1: u32,
     _pad2: u32,
 }
@@ -72,6 +78,10 @@ override NONFINITE_BOUND: real = 1e33;
 // LYAP_D0 [µm] in the disk x, renormalised to that distance once per revolution.
 override LYAPUNOV: bool = false;
 override LYAP_D0: real = 0.01;
+// Speed ramps (model.md §10): after the transient revolutions the drive follows the ramp;
+// the shaft angle of half step j of the ramp is j·RAMP_HALF_ANGLE (π/N).
+override RAMP: bool = false;
+override RAMP_HALF_ANGLE: real = 0.012271846303085129;
 
 @group(0) @binding(0) var<uniform> run: Run;
 @group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;
@@ -93,6 +103,11 @@ override LYAP_D0: real = 0.01;
 // sampled_revs per instance with LYAPUNOV: twin distance / LYAP_D0 at each revolution's end
 // (the host takes the logarithms: f64 log is unreliable on some adapters).
 @group(0) @binding(9) var<storage, read_write> growth: array<real>;
+// Ramps: per instance and speed bin 10 accumulators (Σ x cos φ, Σ x sin φ, steps, x min,
+// x max, y min, y max, r max, contact steps, rub force max), and the ramp revolution each
+// bin starts at (bins + 1 per instance).
+@group(0) @binding(10) var<storage, read_write> bins: array<real>;
+@group(0) @binding(11) var<storage, read> bin_starts: array<u32>;
 
 
 var<private> C: Coeffs;

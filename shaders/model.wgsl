@@ -99,8 +99,77 @@ fn pair(a: real, b: real) -> vec2<real> {
     return vec2<real>(a, b);
 }
 
-// dy/dτ of the 32 states (model.md §2; rhs.rs `linear_forces`, `forces`, `rhs`).
+// The generalised forces [N] on the eight bodies (rhs.rs `forces_with`).
+struct Forces {
+    disk: vec2<real>,
+    rot_r: vec2<real>,
+    rot_l: vec2<real>,
+    outer_r: vec2<real>,
+    outer_l: vec2<real>,
+    house_r: vec2<real>,
+    house_l: vec2<real>,
+    stator: vec2<real>,
+}
+
+// The drive of one RK4 stage of a ramp (src/model/ramp.rs `Drive`).
+struct Drive {
+    k: real,
+    inv_k2: real,
+    drag: real,
+    imbalance: vec2<real>,
+}
+
+// Drive::at: ω² = ω0² + 2αφ, k = ω/ωr, 1/k², α/ω², m e (ω² cos φ + α sin φ, ω² sin φ − α cos φ).
+fn drive_at(phi: real, rc: real, rs: real) -> Drive {
+    let w2 = max(C.ramp[0] + C.ramp[1] * phi, real(0.0));
+    let w = sqrt(w2);
+    let k = w * C.ramp[2];
+    return Drive(k, real(1.0) / (k * k), C.ramp[3] / w2,
+        vec2<real>(C.ramp[4] * (w2 * rc + C.ramp[3] * rs), C.ramp[4] * (w2 * rs - C.ramp[3] * rc)));
+}
+
+// dy/dτ of the 32 states at constant speed (model.md §2; rhs.rs `rhs`).
 fn rhs(s: State, ph: Phase) -> State {
+    let f = forces_with(s, ph, C.unbalance * pair(ph.rotor_cos, ph.rotor_sin));
+    return State(
+        s.v_disk, s.v_rot_r, s.v_rot_l, s.v_outer_r, s.v_outer_l, s.v_house_r, s.v_house_l,
+        s.v_stator,
+        f.disk * C.inv_mass[0], f.rot_r * C.inv_mass[1], f.rot_l * C.inv_mass[2],
+        f.outer_r * C.inv_mass[3], f.outer_l * C.inv_mass[4], f.house_r * C.inv_mass[5],
+        f.house_l * C.inv_mass[6], f.stator * C.inv_mass[7],
+    );
+}
+
+// dy/dφ under a speed ramp (model.md §10; rhs.rs `rhs_ramp`): the forces see k·w and
+// dw/dφ = F·inv_mass/k² − (α/ω²)·w.
+fn rhs_ramp(s: State, ph: Phase, d: Drive) -> State {
+    var fast = s;
+    fast.v_disk = s.v_disk * d.k;
+    fast.v_rot_r = s.v_rot_r * d.k;
+    fast.v_rot_l = s.v_rot_l * d.k;
+    fast.v_outer_r = s.v_outer_r * d.k;
+    fast.v_outer_l = s.v_outer_l * d.k;
+    fast.v_house_r = s.v_house_r * d.k;
+    fast.v_house_l = s.v_house_l * d.k;
+    fast.v_stator = s.v_stator * d.k;
+    let f = forces_with(fast, ph, d.imbalance);
+    return State(
+        s.v_disk, s.v_rot_r, s.v_rot_l, s.v_outer_r, s.v_outer_l, s.v_house_r, s.v_house_l,
+        s.v_stator,
+        f.disk * C.inv_mass[0] * d.inv_k2 - d.drag * s.v_disk,
+        f.rot_r * C.inv_mass[1] * d.inv_k2 - d.drag * s.v_rot_r,
+        f.rot_l * C.inv_mass[2] * d.inv_k2 - d.drag * s.v_rot_l,
+        f.outer_r * C.inv_mass[3] * d.inv_k2 - d.drag * s.v_outer_r,
+        f.outer_l * C.inv_mass[4] * d.inv_k2 - d.drag * s.v_outer_l,
+        f.house_r * C.inv_mass[5] * d.inv_k2 - d.drag * s.v_house_r,
+        f.house_l * C.inv_mass[6] * d.inv_k2 - d.drag * s.v_house_l,
+        f.stator * C.inv_mass[7] * d.inv_k2 - d.drag * s.v_stator,
+    );
+}
+
+// The forces of every element (model.md §2; rhs.rs `linear_forces`, `forces_with`), with the
+// imbalance force on the disk given.
+fn forces_with(s: State, ph: Phase, imbalance: vec2<real>) -> Forces {
     // Shaft: k(xrp − xrR) + k(xrp − xrL) on the disk, k(xrs − xrp) on each station.
     let shaft_r = C.k * (s.disk - s.rot_r);
     let shaft_l = C.k * (s.disk - s.rot_l);
@@ -143,13 +212,7 @@ fn rhs(s: State, ph: Phase) -> State {
     f_outer_l += fb.zw;
     // Rub (disk − stator, from the rub centre) and imbalance on the disk.
     let p = rub_force(s.disk - s.stator + pair(C.rub_offset[0], C.rub_offset[1]));
-    f_disk += p + C.unbalance * pair(ph.rotor_cos, ph.rotor_sin);
+    f_disk += p + imbalance;
     f_stator -= p;
-    return State(
-        s.v_disk, s.v_rot_r, s.v_rot_l, s.v_outer_r, s.v_outer_l, s.v_house_r, s.v_house_l,
-        s.v_stator,
-        f_disk * C.inv_mass[0], f_rot_r * C.inv_mass[1], f_rot_l * C.inv_mass[2],
-        f_outer_r * C.inv_mass[3], f_outer_l * C.inv_mass[4], f_house_r * C.inv_mass[5],
-        f_house_l * C.inv_mass[6], f_stator * C.inv_mass[7],
-    );
+    return Forces(f_disk, f_rot_r, f_rot_l, f_outer_r, f_outer_l, f_house_r, f_house_l, f_stator);
 }

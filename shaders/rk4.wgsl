@@ -14,6 +14,14 @@
 
 // RK4 as a subdiagonal tableau, low-storage (tableau.rs `low_storage_step`):
 // y_i = y + h a_{i,i−1} k_{i−1}; y_new = y + h Σ b_i k_i.
+// One stage's right-hand side: under the ramp's drive once the ramp has started.
+fn stage(s: State, ph: Phase, driven: bool, half: u32) -> State {
+    if (driven) {
+        return rhs_ramp(s, ph, drive_at(real(half) * RAMP_HALF_ANGLE, ph.rotor_cos, ph.rotor_sin));
+    }
+    return rhs(s, ph);
+}
+
 fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     let h = STEP_H;
     // The three stage phases (PhaseClock::stage_phases).
@@ -31,13 +39,16 @@ fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     let b0 = h * real(1.0 / 6.0);
     let b1 = h * real(1.0 / 3.0);
     let a1 = h * real(0.5);
-    var k = rhs(y0, p0);
+    // Ramps: the half steps since the ramp began (src/sweep/cpu.rs `ramp_halves`).
+    let driven = RAMP && rev >= run.transient_revs;
+    let half = select(0u, ((rev - run.transient_revs) * run.steps_per_rev + step) * 2u, driven);
+    var k = stage(y0, p0, driven, half);
     var acc = axpy(b0, k, y0);
-    k = rhs(axpy(a1, k, y0), p1);
+    k = stage(axpy(a1, k, y0), p1, driven, half + 1u);
     acc = axpy(b1, k, acc);
-    k = rhs(axpy(a1, k, y0), p1);
+    k = stage(axpy(a1, k, y0), p1, driven, half + 1u);
     acc = axpy(b1, k, acc);
-    k = rhs(axpy(h, k, y0), p2);
+    k = stage(axpy(h, k, y0), p2, driven, half + 2u);
     return axpy(b0, k, acc);
 }
 
@@ -136,7 +147,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var y_max = obs_real[6u * i + 3u];
     var r_max = obs_real[6u * i + 4u];
     var force_max = obs_real[6u * i + 5u];
-    var contact = obs_u32[5u * i + 1u];
+    var contact = select(obs_u32[5u * i + 1u], 0u, RAMP);
     var done = obs_u32[5u * i + 4u];
     var status = 0u;
     var fail_rev = 0u;
@@ -147,7 +158,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     // revolution's end, so it does not depend on where chunks end.
     var rev = run.step0 / n;
     var step = run.step0 % n;
-    var left = run.steps;
+    // An instance stops after its own revolutions (ramps differ in length).
+    var left = min(run.steps, (K.total_revs * n) - min(run.step0, K.total_revs * n));
+    var bin = obs_u32[5u * i + 1u];
     while (left > 0u) {
         let span = min(n - step, left);
         if (rev < run.transient_revs) {
@@ -183,6 +196,29 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                     series[2u * k] = y.disk.x;
                     series[2u * k + 1u] = y.disk.y;
                 }
+                if (RAMP) {
+                    // The speed bin of this ramp revolution (cpu.rs `BinAccumulator`).
+                    let starts = (run.bins + 1u) * i;
+                    while (bin < run.bins && sampled >= bin_starts[starts + bin + 1u]) {
+                        bin += 1u;
+                    }
+                    if (bin < run.bins && sampled >= bin_starts[starts + bin]) {
+                        let b = 10u * (i * run.bins + bin);
+                        let rot = rotor[2u * st + 2u];
+                        bins[b] += y.disk.x * rot.x;
+                        bins[b + 1u] += y.disk.x * rot.y;
+                        bins[b + 2u] += real(1.0);
+                        bins[b + 3u] = min(bins[b + 3u], y.disk.x);
+                        bins[b + 4u] = max(bins[b + 4u], y.disk.x);
+                        bins[b + 5u] = min(bins[b + 5u], y.disk.y);
+                        bins[b + 6u] = max(bins[b + 6u], y.disk.y);
+                        bins[b + 7u] = max(bins[b + 7u], r);
+                        if (r > C.delta && C.kr > real(0.0)) {
+                            bins[b + 8u] += real(1.0);
+                            bins[b + 9u] = max(bins[b + 9u], C.kr * (r - C.delta));
+                        }
+                    }
+                }
             }
         }
         done += span;
@@ -195,7 +231,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 fail_step = n;
                 break;
             }
-            if (rev >= run.transient_revs) {
+            if (!RAMP && rev >= run.transient_revs) {
                 let p = 4u * (i * run.sampled_revs + rev - run.transient_revs);
                 poincare[p] = y.disk.x;
                 poincare[p + 1u] = y.disk.y;
@@ -224,7 +260,8 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     obs_real[6u * i + 4u] = r_max;
     obs_real[6u * i + 5u] = force_max;
     obs_u32[5u * i] = status;
-    obs_u32[5u * i + 1u] = contact;
+    // Ramps keep their rub contact per bin; this slot then holds the current bin.
+    obs_u32[5u * i + 1u] = select(contact, bin, RAMP);
     obs_u32[5u * i + 2u] = fail_rev;
     obs_u32[5u * i + 3u] = fail_step;
     obs_u32[5u * i + 4u] = done;

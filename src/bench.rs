@@ -56,6 +56,7 @@ pub fn integration(transient: u32, sampled: u32) -> Integration {
         series_per_rev: 0,
         lyapunov: false,
         states: false,
+        ramp_bins: 0,
     }
 }
 

@@ -113,6 +113,11 @@ pub struct Integration {
     /// initial-condition sweeps and continuations.
     #[serde(default)]
     pub states: bool,
+    /// Speed ramps: the speed bins each instance's observables are order-tracked in (0: a
+    /// constant-speed sweep). A ramp has no Poincaré section (its revolutions differ), its
+    /// transient is a settling at the start speed, and `sampled_revs` is the longest ramp.
+    #[serde(default)]
+    pub ramp_bins: u32,
 }
 
 impl Integration {
@@ -140,6 +145,14 @@ impl Integration {
     /// RK4 steps per instance.
     pub fn steps(&self) -> u64 {
         self.total_revs() as u64 * self.steps_per_rev as u64
+    }
+    /// Once-per-revolution Poincaré points per instance (none on a ramp).
+    pub fn poincare_len(&self) -> usize {
+        if self.ramp_bins > 0 {
+            0
+        } else {
+            self.sampled_revs as usize
+        }
     }
     /// Sampled steps per instance (the denominator of the rub contact fraction).
     pub fn sampled_steps(&self) -> u64 {

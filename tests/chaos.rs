@@ -165,6 +165,7 @@ const LYAPUNOV: Integration = Integration {
     series_per_rev: 0,
     lyapunov: true,
     states: false,
+    ramp_bins: 0,
 };
 
 fn class_of(r: &InstanceResult) -> Class {

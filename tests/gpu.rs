@@ -75,6 +75,7 @@ fn integration(transient: u32, sampled: u32) -> Integration {
         series_per_rev: 16,
         lyapunov: false,
         states: false,
+        ramp_bins: 0,
     }
 }
 
@@ -426,6 +427,7 @@ fn hardware_chunking_gives_the_software_results_bit_for_bit() {
         series_per_rev: 20,
         lyapunov: true,
         states: false,
+        ramp_bins: 0,
     };
     let b = batch(setups(300), integ);
     for precision in [Precision::F32, Precision::F64] {

@@ -89,8 +89,8 @@ fn random_starts_find_the_coexisting_attractors_and_their_basins() {
     }
     let (ah, attractors) = table(&out.join("attractors.csv"));
     assert_eq!(
-        ah[ah.len() - 8..].join(","),
-        "attractor,count,fraction,class,p2p_x_um,p2p_y_um,lyapunov_per_rev,representative"
+        ah[ah.len() - 9..].join(","),
+        "attractor,count,fraction,class,p2p_x_um,p2p_y_um,lyapunov_per_rev,representative,kind"
     );
     // Fractions sum to 1 at every point; counts match the instances' attractor column;
     // every representative is an instance of its point on its attractor.

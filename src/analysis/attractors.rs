@@ -22,6 +22,13 @@
 //!   within [`CHAOTIC_STATS`] of the scale — the invariant tolerances of `verify`, because
 //!   a chaotic attractor's window statistics scatter.
 //!
+//! A regular response (λ < −0.02/rev) that is still drifting — the mean or spread of its
+//! once-per-revolution points over the first half of the window differs from the second
+//! half's by more than [`REGULAR_TOLERANCE`] of the scale — has not settled onto its
+//! attractor (a slow transient): it is of kind `Unsettled`, which joins only other
+//! unsettled responses, and is not counted as an attractor: the transient was too short.
+//! (A marginal response is not tested: its halves may scatter as a chaotic one's do.)
+//!
 //! Each response joins the first attractor whose first member it matches (the members are
 //! visited in grid order); attractors are then numbered by basin size, the largest 0.
 
@@ -43,6 +50,30 @@ pub enum Kind {
     Chaotic,
     Marginal,
     Regular,
+    /// Still drifting at the end of the window (module docs): no attractor yet.
+    Unsettled,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Failed => "failed",
+            Kind::Chaotic => "chaotic",
+            Kind::Marginal => "marginal",
+            Kind::Regular => "regular",
+            Kind::Unsettled => "unsettled",
+        }
+    }
+}
+
+/// Mean and spread of each coordinate of `points`.
+fn moments(points: &[[f64; 4]]) -> ([f64; 4], [f64; 4]) {
+    let n = points.len().max(1) as f64;
+    let mean: [f64; 4] = std::array::from_fn(|k| points.iter().map(|q| q[k]).sum::<f64>() / n);
+    let spread = std::array::from_fn(|k| {
+        (points.iter().map(|q| (q[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt()
+    });
+    (mean, spread)
 }
 
 /// The features of one response.
@@ -68,13 +99,20 @@ impl Features {
             _ if lambda.abs() <= LAMBDA_CHAOS => Kind::Marginal,
             Class::Periodic(_) | Class::QuasiPeriodic => Kind::Regular,
         };
-        let n = points.len().max(1) as f64;
-        let mean: [f64; 4] = std::array::from_fn(|k| points.iter().map(|q| q[k]).sum::<f64>() / n);
-        let spread = std::array::from_fn(|k| {
-            (points.iter().map(|q| (q[k] - mean[k]).powi(2)).sum::<f64>() / n).sqrt()
-        });
+        let (mean, spread) = moments(points);
+        let scale = p2p[0].max(p2p[1]).max(SCALE_FLOOR_UM);
+        let vscale = scale * speed * 1e-3;
+        let drifting = kind == Kind::Regular && points.len() >= 8 && {
+            let (a, b) = points.split_at(points.len() / 2);
+            let ((ma, sa), (mb, sb)) = (moments(a), moments(b));
+            (0..4).any(|k| {
+                let s = if k < 2 { scale } else { vscale };
+                (ma[k] - mb[k]).abs() > REGULAR_TOLERANCE * s
+                    || (sa[k] - sb[k]).abs() > REGULAR_TOLERANCE * s
+            })
+        };
         Features {
-            kind,
+            kind: if drifting { Kind::Unsettled } else { kind },
             p2p,
             mean,
             spread,
@@ -86,8 +124,9 @@ impl Features {
     pub fn same(&self, other: &Features) -> bool {
         use Kind::*;
         let regular = match (self.kind, other.kind) {
-            (Failed, Failed) => return true,
-            (Failed, _) | (_, Failed) | (Regular, Chaotic) | (Chaotic, Regular) => return false,
+            (Failed, Failed) | (Unsettled, Unsettled) => return true,
+            (Failed, _) | (_, Failed) | (Unsettled, _) | (_, Unsettled) => return false,
+            (Regular, Chaotic) | (Chaotic, Regular) => return false,
             (Regular, Regular) | (Regular, Marginal) | (Marginal, Regular) => true,
             _ => false,
         };
@@ -219,6 +258,33 @@ mod tests {
             speed,
         );
         assert!(!chaotic.same(&regular));
+    }
+
+    #[test]
+    fn a_drifting_response_is_unsettled_and_no_attractor() {
+        let speed = 1000.0;
+        // A P1 orbit whose Poincaré point still creeps towards its fixed point, e^(−0.02 n):
+        // after the first half of the window it has moved by more than 2 % of its p2p.
+        let creeping = |d0: f64| -> Vec<[f64; 4]> {
+            (0..150)
+                .map(|n| [3.0 + d0 * (-0.02 * n as f64).exp(), -1.0, 2.0, 5.0])
+                .collect()
+        };
+        let f = |pts: &[[f64; 4]]| Features::new(Class::Periodic(1), -0.03, [8.0, 8.0], pts, speed);
+        let (slow, settled) = (f(&creeping(10.0)), f(&creeping(0.1)));
+        assert_eq!(slow.kind, Kind::Unsettled);
+        assert_eq!(
+            settled.kind,
+            Kind::Regular,
+            "drift 0.1·(1 − e^−1.5) µm < 2 % of 8 µm"
+        );
+        let (id, groups) = group(&[slow.clone(), settled.clone(), f(&creeping(12.0))]);
+        assert_eq!(groups.len(), 2);
+        assert_eq!(id[0], id[2], "unsettled responses are kept together, apart");
+        assert!(!slow.same(&settled));
+        // A chaotic response's halves scatter: never unsettled.
+        let chaotic = Features::new(Class::Chaotic, 0.1, [8.0, 8.0], &creeping(10.0), speed);
+        assert_eq!(chaotic.kind, Kind::Chaotic);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
 use crate::sweep::batch::{
-    Backend, BackendInfo, Batch, InstanceResult, Integration, StateRecord, Status,
+    BIN_VALUES, Backend, BackendInfo, Batch, InstanceResult, Integration, StateRecord, Status,
 };
 use crate::vocab::{DIVERGE_UM, Precision};
 use anyhow::{Context, Result, anyhow, bail};
@@ -34,8 +34,8 @@ const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 const RUN_SLOT: u64 = 256;
 
 /// Bytes each instance needs on the device, per buffer (coeffs, clock, state, obs_real,
-/// obs_u32, poincare, series, growth), in `precision`.
-pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 8] {
+/// obs_u32, poincare, series, growth, bins, bin_starts), in `precision`.
+pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 10] {
     let r = match precision {
         Precision::F32 => 4,
         Precision::F64 => 8,
@@ -47,9 +47,15 @@ pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 8]
         twins * NY as u64 * r,
         OBS_REALS as u64 * r,
         OBS_U32S as u64 * 4,
-        4 * integ.sampled_revs as u64 * r,
+        4 * integ.poincare_len() as u64 * r,
         2 * integ.series_len() as u64 * r,
         integ.growth_len() as u64 * r,
+        BIN_VALUES as u64 * integ.ramp_bins as u64 * r,
+        if integ.ramp_bins > 0 {
+            4 * (integ.ramp_bins as u64 + 1)
+        } else {
+            0
+        },
     ]
 }
 
@@ -97,6 +103,8 @@ struct Buffers {
     series: wgpu::Buffer,
     rotor: wgpu::Buffer,
     growth: wgpu::Buffer,
+    bins: wgpu::Buffer,
+    bin_starts: wgpu::Buffer,
     readback: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     integration: Integration,
@@ -188,7 +196,8 @@ impl GpuBackend {
             count: None,
         }];
         entries.extend((1..=3).map(|b| storage(b, true)));
-        entries.extend((4..=9).map(|b| storage(b, false)));
+        entries.extend((4..=10).map(|b| storage(b, false)));
+        entries.push(storage(11, true));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("rotorsweep sweep"),
             entries: &entries,
@@ -199,7 +208,13 @@ impl GpuBackend {
             immediate_size: 0,
         });
         let d0 = integ.lyapunov.then(|| lyapunov::d0_um(self.precision));
-        let constants = pipeline_constants(balls, integ.steps_per_rev, DIVERGE_UM, d0);
+        let constants = pipeline_constants(
+            balls,
+            integ.steps_per_rev,
+            DIVERGE_UM,
+            d0,
+            integ.ramp_bins > 0,
+        );
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -270,7 +285,9 @@ impl GpuBackend {
             storage_in,
         );
         let growth = make("growth", per[7] * n, storage_out);
-        let readback_size = (per[2] + per[3] + per[4] + per[5] + per[7]) * n + series_size;
+        let bins = make("bins", per[8] * n, storage_out);
+        let bin_starts = make("bin_starts", per[9] * n, storage_in);
+        let readback_size = (per[2] + per[3] + per[4] + per[5] + per[7] + per[8]) * n + series_size;
         let readback = make("readback", readback_size, U::MAP_READ | U::COPY_DST);
         let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
         fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
@@ -300,6 +317,8 @@ impl GpuBackend {
                 entry(7, &poincare),
                 entry(8, &series),
                 entry(9, &growth),
+                entry(10, &bins),
+                entry(11, &bin_starts),
             ],
         });
         self.buffers = Some(Buffers {
@@ -314,6 +333,8 @@ impl GpuBackend {
             series,
             rotor,
             growth,
+            bins,
+            bin_starts,
             readback,
             bind_group,
             integration: *integ,
@@ -333,7 +354,7 @@ impl GpuBackend {
         let mut clocks: Vec<GpuClock> = Vec::with_capacity(count);
         for setup in &batch.instances {
             pack_coeffs::<T>(&setup.coeffs, &setup.clock.cage_half_step(), &mut coeffs);
-            clocks.push(GpuClock::from(&setup.clock));
+            clocks.push(GpuClock::new(&setup.clock, setup.total_revs(integ)));
         }
         let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
         // The accumulators before any sample (analysis::observe): the extremes, the force.
@@ -366,6 +387,21 @@ impl GpuBackend {
             }
         }
         queue.write_buffer(&b.state, 0, bytemuck::cast_slice(&states));
+        if integ.ramp_bins > 0 {
+            let empty = crate::sweep::batch::empty_bin().map(T::from_f64);
+            let nbins = integ.ramp_bins as usize;
+            let bins: Vec<T> = (0..count * nbins).flat_map(|_| empty).collect();
+            queue.write_buffer(&b.bins, 0, bytemuck::cast_slice(&bins));
+            let mut starts: Vec<u32> = Vec::with_capacity(count * (nbins + 1));
+            for setup in &batch.instances {
+                let ramp = setup
+                    .ramp
+                    .as_ref()
+                    .context("a ramp sweep's instances have ramps")?;
+                starts.extend(&ramp.bin_starts);
+            }
+            queue.write_buffer(&b.bin_starts, 0, bytemuck::cast_slice(&starts));
+        }
         Ok(())
     }
 
@@ -486,6 +522,8 @@ impl GpuBackend {
             series_every: integ.series_every(),
             series_per_rev: integ.series_per_rev,
             count: count as u32,
+            bins: integ.ramp_bins,
+            _pad: [0; 3],
         };
         let mut step = 0u32;
         while step < total_u32 {
@@ -530,6 +568,7 @@ impl GpuBackend {
             (&b.series, per[6] * n64),
             (&b.growth, per[7] * n64),
             (&b.state, state_bytes),
+            (&b.bins, per[8] * n64),
         ])?;
         let reals = |bytes: &[u8]| -> Vec<f64> {
             bytemuck::pod_collect_to_vec::<u8, T>(bytes)
@@ -543,7 +582,10 @@ impl GpuBackend {
         let series = reals(&parts[3]);
         let growth = reals(&parts[4]);
         let ends = reals(&parts[5]);
+        let bins = reals(&parts[6]);
+        let nbins = integ.ramp_bins as usize;
         let sampled = integ.sampled_revs as usize;
+        let points = integ.poincare_len();
         let series_len = integ.series_len();
         let mut shortfall = None;
         let results: Vec<InstanceResult> = (0..count)
@@ -551,8 +593,9 @@ impl GpuBackend {
                 let o = &obs[OBS_REALS * i..OBS_REALS * (i + 1)];
                 let u = &codes[OBS_U32S * i..OBS_U32S * (i + 1)];
                 let status = Status::from_code(u[0]);
+                let setup = &batch.instances[i];
                 let expected = if status == Status::Ok {
-                    total
+                    setup.total_revs(&integ) as u64 * n as u64
                 } else {
                     u[2] as u64 * n as u64 + u[3] as u64
                 };
@@ -561,14 +604,15 @@ impl GpuBackend {
                 }
                 // A failed instance stopped at `fail_rev`: it has points of the revolutions
                 // it completed (as the CPU twin records them).
+                let own = (setup.total_revs(&integ) - integ.transient_revs) as usize;
                 let completed = if status == Status::Ok {
-                    sampled
+                    own
                 } else {
-                    (u[2].saturating_sub(integ.transient_revs) as usize).min(sampled)
+                    (u[2].saturating_sub(integ.transient_revs) as usize).min(own)
                 };
                 // A failed instance keeps the series of the revolutions it completed.
                 let done_series = completed * integ.series_per_rev as usize;
-                let pc = &poincare[4 * sampled * i..];
+                let pc = &poincare[4 * points * i..];
                 let lyap_growth = if integ.lyapunov {
                     growth[sampled * i..sampled * i + completed].to_vec()
                 } else {
@@ -578,7 +622,6 @@ impl GpuBackend {
                 // The start as uploaded; the end where the kernel stopped (the revolution of
                 // a failure included).
                 let start = integ.states.then(|| {
-                    let setup = &batch.instances[i];
                     let revs = if status == Status::Ok {
                         integ.total_revs()
                     } else {
@@ -606,8 +649,11 @@ impl GpuBackend {
                         steps: u[1] as u64,
                         force_max: o[5],
                     },
-                    poincare: (0..completed)
+                    poincare: (0..completed.min(points))
                         .map(|k| [pc[4 * k], pc[4 * k + 1], pc[4 * k + 2], pc[4 * k + 3]])
+                        .collect(),
+                    bins: (0..nbins)
+                        .map(|k| std::array::from_fn(|j| bins[BIN_VALUES * (nbins * i + k) + j]))
                         .collect(),
                     series: (0..done_series)
                         .map(|k| [sr[2 * k], sr[2 * k + 1]])

@@ -30,12 +30,13 @@ pub const COEFF_FIELDS: &[(&str, usize)] = &[
     ("rub_offset", 2),
     ("unbalance", 1),
     ("bias", 16),
+    ("ramp", 5),
     ("cage_half_cos", 1),
     ("cage_half_sin", 1),
 ];
 
 /// Number of `real`s in WGSL `struct Coeffs`.
-pub const COEFF_LEN: usize = 61;
+pub const COEFF_LEN: usize = 66;
 const _: () = {
     let mut n = 0;
     let mut i = 0;
@@ -69,6 +70,7 @@ pub fn pack_coeffs<T: GpuReal>(c: &Coeffs<f64>, half: &Rotation<f64>, out: &mut 
     push(&c.rub_offset);
     push(&[c.unbalance]);
     push(&c.bias);
+    push(&c.ramp);
     push(&[half.cos, half.sin]);
 }
 
@@ -81,18 +83,21 @@ pub struct GpuClock {
     pub rev_low16: u32,
     pub half_high: u32,
     pub half_low16: u32,
-    pub _pad: [u32; 3],
+    /// The revolutions this instance integrates.
+    pub total_revs: u32,
+    pub _pad: [u32; 2],
 }
 
-impl From<&PhaseClock> for GpuClock {
-    fn from(c: &PhaseClock) -> Self {
+impl GpuClock {
+    pub fn new(c: &PhaseClock, total_revs: u32) -> Self {
         GpuClock {
             cage0: c.cage0,
             rev_high: c.cage_per_rev.high,
             rev_low16: c.cage_per_rev.low16,
             half_high: c.cage_per_half.high,
             half_low16: c.cage_per_half.low16,
-            _pad: [0; 3],
+            total_revs,
+            _pad: [0; 2],
         }
     }
 }
@@ -109,6 +114,8 @@ pub struct GpuRun {
     pub series_every: u32,
     pub series_per_rev: u32,
     pub count: u32,
+    pub bins: u32,
+    pub _pad: [u32; 3],
 }
 
 /// WGSL `rotor: array<vec2<real>>`: (cos, sin) of the rotor angle at every half step.
@@ -128,7 +135,8 @@ pub fn pipeline_constants(
     steps_per_rev: u32,
     diverge: f64,
     lyapunov_d0: Option<f64>,
-) -> [(&'static str, f64); 11] {
+    ramp: bool,
+) -> [(&'static str, f64); 13] {
     let half = std::f64::consts::PI / steps_per_rev as f64;
     [
         ("BALL_DIRECTIONS", balls.count as f64),
@@ -142,6 +150,8 @@ pub fn pipeline_constants(
         ("NONFINITE_BOUND", diverge * crate::vocab::NONFINITE_FACTOR),
         ("LYAPUNOV", if lyapunov_d0.is_some() { 1.0 } else { 0.0 }),
         ("LYAP_D0", lyapunov_d0.unwrap_or(1.0)),
+        ("RAMP", if ramp { 1.0 } else { 0.0 }),
+        ("RAMP_HALF_ANGLE", half),
     ]
 }
 

@@ -5,7 +5,8 @@ use super::tableau::{RK4, low_storage_step};
 
 const _: () = assert!(RK4.is_subdiagonal());
 use crate::model::phase::{HalfSteps, RotorTable};
-use crate::model::rhs::rhs;
+use crate::model::ramp::Drive;
+use crate::model::rhs::{rhs, rhs_ramp};
 use crate::model::{Coeffs, NY, Phase, PhaseClock, Real};
 
 /// Twice each RK4 stage time c_i, as half steps: the stage phases sit on the integer clock.
@@ -53,6 +54,18 @@ impl<T: Real> Rk4<T> {
                 yi,
                 &mut dy,
             );
+            dy
+        });
+    }
+
+    /// Advances `y` by one step of a speed ramp: stage i under `drives` of its stage time
+    /// (model.md §10, `rhs_ramp`).
+    #[inline(always)]
+    pub fn advance_ramp(&self, phases: &[Phase<T>; 3], drives: &[Drive<T>; 3], y: &mut [T; NY]) {
+        low_storage_step(&RK4, self.h, y, |i, yi| {
+            let mut dy = [T::zero(); NY];
+            let s = RK4_STAGE_HALF_STEPS[i] as usize;
+            rhs_ramp(&self.coeffs, &phases[s], &drives[s], yi, &mut dy);
             dy
         });
     }

@@ -5,6 +5,7 @@ pub mod equilibrium;
 pub mod modal;
 pub mod params;
 pub mod phase;
+pub mod ramp;
 pub mod real;
 pub mod rhs;
 

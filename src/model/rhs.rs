@@ -193,6 +193,9 @@ pub struct Coeffs<T> {
     pub unbalance: T,
     /// Constant forces at u = 0 [N]: the linear springs at q_ref plus gravity.
     pub bias: [T; NQ],
+    /// A speed ramp's constants [ω0², 2α, 1/ωr, α, m e] (model.md §10, `ramp::RampCoeffs`);
+    /// zero at constant speed.
+    pub ramp: [T; 5],
 }
 
 /// Gravity force on every coordinate [N] (−m g in each y equation, model.md §1).
@@ -244,6 +247,7 @@ impl Coeffs<f64> {
             ],
             unbalance: p.mrp * p.e * speed * speed,
             bias: gravity_forces(p),
+            ramp: [0.0; 5],
         };
         // The linear springs at q_ref, evaluated in SI units (L = 1): K·q_ref.
         let si = Coeffs {
@@ -320,6 +324,7 @@ impl Coeffs<f64> {
             rub_offset: array(v, |c| &c.rub_offset),
             unbalance: v(&|c| c.unbalance),
             bias: array(v, |c| &c.bias),
+            ramp: array(v, |c| &c.ramp),
         }
     }
 }
@@ -488,9 +493,21 @@ pub fn rub_force<T: Real>(c: &Coeffs<T>, dx: T, dy: T) -> (T, T) {
     )
 }
 
-/// All generalised forces [N] of model.md §2 at state y and phase ph.
+/// All generalised forces [N] of model.md §2 at state y and phase ph, at constant speed.
 #[inline(always)]
 pub fn forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY]) -> [T; NQ] {
+    let imbalance = (c.unbalance * ph.rotor_cos, c.unbalance * ph.rotor_sin);
+    forces_with(c, ph, y, imbalance)
+}
+
+/// [`forces`] with the imbalance force on the disk given (a speed ramp's, model.md §10).
+#[inline(always)]
+pub fn forces_with<T: Real>(
+    c: &Coeffs<T>,
+    ph: &Phase<T>,
+    y: &[T; NY],
+    imbalance: (T, T),
+) -> [T; NQ] {
     use dof::*;
     let mut f = linear_forces(c, y);
     for (fi, b) in f.iter_mut().zip(&c.bias) {
@@ -516,8 +533,8 @@ pub fn forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY]) -> [T; NQ] {
     f[YWL] += fy_l;
     let (gx, gy) = rub_gap(c, y);
     let (px, py) = rub_force(c, gx, gy);
-    f[XRP] += px + c.unbalance * ph.rotor_cos;
-    f[YRP] += py + c.unbalance * ph.rotor_sin;
+    f[XRP] += px + imbalance.0;
+    f[YRP] += py + imbalance.1;
     f[XC] -= px;
     f[YC] -= py;
     f
@@ -530,5 +547,26 @@ pub fn rhs<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY], dy: &mut [T; NY])
     for i in 0..NQ {
         dy[i] = y[NQ + i];
         dy[NQ + i] = f[i] * c.inv_mass[i / 2];
+    }
+}
+
+/// dy/dφ under a speed ramp (model.md §10, `ramp`): the forces see the velocities k·w, and
+/// dw/dφ = F·inv_mass/k² − (α/ω²)·w.
+#[inline(always)]
+pub fn rhs_ramp<T: Real>(
+    c: &Coeffs<T>,
+    ph: &Phase<T>,
+    drive: &super::ramp::Drive<T>,
+    y: &[T; NY],
+    dy: &mut [T; NY],
+) {
+    let mut fast = *y;
+    for v in &mut fast[NQ..] {
+        *v = *v * drive.k;
+    }
+    let f = forces_with(c, ph, &fast, drive.imbalance);
+    for i in 0..NQ {
+        dy[i] = y[NQ + i];
+        dy[NQ + i] = f[i] * c.inv_mass[i / 2] * drive.inv_k2 - drive.drag * y[NQ + i];
     }
 }

@@ -444,11 +444,16 @@ fn basins(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// The attractors.csv rows (fraction by attractor id) of every parameter point, keyed by
-/// the grid index of the point's first instance.
-fn attractor_fractions(
-    r: &Results,
-) -> Result<std::collections::HashMap<usize, Vec<(f64, String)>>> {
+/// One row of attractors.csv: its basin fraction and kind.
+#[derive(Clone)]
+struct Basin {
+    fraction: f64,
+    kind: String,
+}
+
+/// The attractors.csv rows of every parameter point (by attractor id), keyed by the grid
+/// index of the point's first instance.
+fn attractor_fractions(r: &Results) -> Result<std::collections::HashMap<usize, Vec<Basin>>> {
     let path = r.dir.join(crate::results::ATTRACTORS);
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("cannot read {}", path.display()))?;
@@ -460,18 +465,18 @@ fn attractor_fractions(
             .position(|h| *h == name)
             .context("attractors.csv column")
     };
-    let (rep, frac, class) = (at("representative")?, at("fraction")?, at("class")?);
+    let (rep, frac, kind) = (at("representative")?, at("fraction")?, at("kind")?);
     let block = r.plan.point_block() as usize;
-    let mut out: std::collections::HashMap<usize, Vec<(f64, String)>> = Default::default();
+    let mut out: std::collections::HashMap<usize, Vec<Basin>> = Default::default();
     for l in lines {
         let cells: Vec<&str> = l.split(',').collect();
         let g: usize = cells[rep]
             .parse()
             .context("attractors.csv representative")?;
-        out.entry(g - g % block).or_default().push((
-            cells[frac].parse().unwrap_or(f64::NAN),
-            cells[class].to_string(),
-        ));
+        out.entry(g - g % block).or_default().push(Basin {
+            fraction: cells[frac].parse().unwrap_or(f64::NAN),
+            kind: cells[kind].to_string(),
+        });
     }
     Ok(out)
 }
@@ -508,7 +513,10 @@ fn fractions(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                         let mut at = c.clone();
                         at[axis] = i;
                         let shares = by_point.get(&g.index(&at)).cloned().unwrap_or_default();
-                        (a.values[i], shares.iter().take(rank + 1).map(|s| s.0).sum())
+                        (
+                            a.values[i],
+                            shares.iter().take(rank + 1).map(|s| s.fraction).sum(),
+                        )
                     })
                     .collect(),
             })
@@ -533,8 +541,12 @@ fn fractions(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The attractor counts the multistability map tells apart (the last: that many or more).
+const MOST_COUNTED: usize = 5;
+
 /// `--kind multistability`: how many attractors coexist at each point of the first two
-/// swept parameter axes.
+/// swept parameter axes; a point where some start had not settled (analysis::attractors)
+/// is marked as such, not counted.
 fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     let params: Vec<usize> = (0..g.shape.len())
         .filter(|&k| g.r.plan.axes[k].kind.is_parameter() && g.shape[k] > 1)
@@ -556,10 +568,14 @@ fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 let mut at = c.clone();
                 at[ax] = i;
                 at[ay] = j;
-                category.push(by_point.get(&g.index(&at)).map_or(1, Vec::len).max(1) - 1);
+                let basins = by_point.get(&g.index(&at)).map_or(&[][..], Vec::as_slice);
+                category.push(if basins.iter().any(|b| b.kind == "unsettled") {
+                    MOST_COUNTED
+                } else {
+                    basins.len().clamp(1, MOST_COUNTED) - 1
+                });
             }
         }
-        let most = category.iter().copied().max().unwrap_or(0);
         let figure = draw::Cells {
             title: g.titled("Coexisting attractors", c, &free),
             x_label: x_label.clone(),
@@ -567,8 +583,13 @@ fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
             x: x.clone(),
             y: y.clone(),
             category,
-            legend: (1..=most + 1)
-                .map(|n| format!("{n} attractor{}", if n == 1 { "" } else { "s" }))
+            legend: (1..=MOST_COUNTED)
+                .map(|n| match n {
+                    1 => "1 attractor".to_string(),
+                    MOST_COUNTED => format!("≥ {n} attractors"),
+                    n => format!("{n} attractors"),
+                })
+                .chain(["not settled (raise transient_revs)".to_string()])
                 .collect(),
         };
         files.extend(draw::render(

@@ -141,7 +141,7 @@ impl Manifest {
                 instances: super::INSTANCES.into(),
                 poincare: ArrayRecord {
                     file: super::POINCARE.into(),
-                    shape: vec![plan.count, integ.sampled_revs as u64, 4],
+                    shape: vec![plan.count, integ.poincare_len() as u64, 4],
                     dtype: dtype(precision),
                     columns: super::POINCARE_COLUMNS
                         .iter()

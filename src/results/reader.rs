@@ -238,7 +238,7 @@ impl Results {
 
     /// The Poincaré points of instance `g`: (x µm, y µm, vx mm/s, vy mm/s) per revolution.
     pub fn poincare_of(&self, g: usize) -> Vec<[f64; 4]> {
-        let n = self.plan.integration.sampled_revs as usize;
+        let n = self.plan.integration.poincare_len();
         self.poincare[4 * n * g..4 * n * (g + 1)]
             .chunks(4)
             .map(|c| [c[0], c[1], c[2], c[3]])

@@ -11,7 +11,7 @@
 
 use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::rhs::NY;
-use crate::sweep::batch::StateRecord;
+use crate::sweep::batch::{BIN_VALUES, StateRecord};
 use crate::sweep::spec::SweepSpec;
 use crate::sweep::{BackendInfo, InstanceResult, Integration, Status};
 use crate::vocab::Precision;
@@ -62,24 +62,31 @@ pub struct RecordLayout {
     growth: usize,
     /// With `Integration::states`: the start and end states and cage phases.
     states: bool,
+    /// Ramps: speed bins.
+    bins: usize,
 }
 
 impl RecordLayout {
     pub fn new(integ: &Integration) -> Self {
         RecordLayout {
-            sampled: integ.sampled_revs as usize,
+            sampled: integ.poincare_len(),
             series: integ.series_len(),
             growth: integ.growth_len(),
             states: integ.states,
+            bins: integ.ramp_bins as usize,
         }
     }
 
     /// g (u64), 6 u32 (status, fail rev, fail step, Poincaré/series/growth counts),
     /// contact steps (u64), 6 observables, then the arrays, in f64; with states the two
-    /// cage phases (u32) and the start and end states (2 × 32 f64) last.
+    /// cage phases (u32) and the start and end states (2 × 32 f64), then the ramp's bins.
     pub fn bytes(&self) -> usize {
         let states = if self.states { 8 + 8 * 2 * NY } else { 0 };
-        8 + 24 + 8 + 8 * (6 + 4 * self.sampled + 2 * self.series + self.growth) + states
+        8 + 24
+            + 8
+            + 8 * (6 + 4 * self.sampled + 2 * self.series + self.growth)
+            + states
+            + 8 * BIN_VALUES * self.bins
     }
 
     pub fn encode(&self, g: u64, r: &InstanceResult, out: &mut Vec<u8>) {
@@ -130,6 +137,12 @@ impl RecordLayout {
             out.extend_from_slice(&s.start_cage.to_le_bytes());
             out.extend_from_slice(&s.end_cage.to_le_bytes());
             for x in s.start.iter().chain(&s.end) {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        for k in 0..self.bins {
+            let bin = r.bins.get(k).copied().unwrap_or([f64::NAN; BIN_VALUES]);
+            for x in bin {
                 out.extend_from_slice(&x.to_le_bytes());
             }
         }
@@ -185,6 +198,18 @@ impl RecordLayout {
                     .map(|k| std::array::from_fn(|j| f64_at(s0 + 2 * k + j)))
                     .collect(),
                 lyap_growth: (0..ngr).map(|k| f64_at(g0 + k)).collect(),
+                bins: {
+                    let at =
+                        40 + 8 * (g0 + self.growth) + if self.states { 8 + 16 * NY } else { 0 };
+                    let f = |k: usize| {
+                        f64::from_le_bytes(
+                            b[at + 8 * k..at + 8 * k + 8].try_into().expect("8 bytes"),
+                        )
+                    };
+                    (0..self.bins)
+                        .map(|k| std::array::from_fn(|j| f(BIN_VALUES * k + j)))
+                        .collect()
+                },
                 start: self.states.then(|| {
                     let at = 40 + 8 * (g0 + self.growth);
                     let u = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));

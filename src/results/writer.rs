@@ -170,7 +170,7 @@ pub fn csv_header(plan: &Plan) -> String {
 pub const START_COLUMNS: [&str; 4] = ["x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s"];
 
 /// The header of attractors.csv: the parameter columns of instances.csv, then these.
-pub const ATTRACTOR_COLUMNS: [&str; 8] = [
+pub const ATTRACTOR_COLUMNS: [&str; 9] = [
     "attractor",
     "count",
     "fraction",
@@ -179,6 +179,7 @@ pub const ATTRACTOR_COLUMNS: [&str; 8] = [
     "p2p_y_um",
     "lyapunov_per_rev",
     "representative",
+    "kind",
 ];
 
 /// The p2p difference [relative to the larger] above which the two branches of a
@@ -266,7 +267,7 @@ impl<'a> ResultsWriter<'a> {
         let poincare = NpyOut::create(
             &partial(dir, POINCARE),
             precision,
-            &[plan.count, integ.sampled_revs as u64, 4],
+            &[plan.count, integ.poincare_len() as u64, 4],
         )?;
         let series = if integ.series_per_rev > 0 {
             Some(NpyOut::create(
@@ -426,8 +427,8 @@ impl<'a> ResultsWriter<'a> {
             }
             // Poincaré points in physical units; NaN rows for revolutions a failed instance
             // did not complete.
-            let mut pts = Vec::with_capacity(4 * integ.sampled_revs as usize);
-            for k in 0..integ.sampled_revs as usize {
+            let mut pts = Vec::with_capacity(4 * integ.poincare_len());
+            for k in 0..integ.poincare_len() {
                 match r.poincare.get(k) {
                     Some(q) => pts.extend([q[0], q[1], q[2] * vel, q[3] * vel]),
                     None => pts.extend([f64::NAN; 4]),
@@ -474,7 +475,7 @@ impl<'a> ResultsWriter<'a> {
             let rep = &pending[members[0]];
             writeln!(
                 table,
-                "{},{id},{},{},{},{},{},{},{}",
+                "{},{id},{},{},{},{},{},{},{},{}",
                 point.join(","),
                 members.len(),
                 format_number(members.len() as f64 / total),
@@ -486,7 +487,8 @@ impl<'a> ResultsWriter<'a> {
                 } else {
                     String::new()
                 },
-                rep.g
+                rep.g,
+                rep.features.kind.name()
             )
             .with_context(|| {
                 format!("cannot write {}", partial(&self.dir, ATTRACTORS).display())

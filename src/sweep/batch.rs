@@ -4,6 +4,7 @@
 use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::Coeffs;
 use crate::model::phase::PhaseClock;
+use crate::model::ramp::{Ramp, RampCoeffs};
 use crate::model::rhs::Balls;
 use crate::model::rhs::{NQ, NY, dof};
 pub use crate::vocab::{Integration, Precision, Status};
@@ -20,6 +21,31 @@ pub struct InstanceSetup {
     /// The scaled state at the start (deviation from static, µm and µm/rad): zero from
     /// the static equilibrium.
     pub initial: [f64; NY],
+    /// A speed ramp after the transient revolutions (settled at its start speed).
+    pub ramp: Option<RampSetup>,
+}
+
+/// An instance's ramp: its revolutions and where its speed bins begin.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RampSetup {
+    pub ramp: Ramp,
+    /// Whole revolutions of the ramp.
+    pub revs: u32,
+    /// The ramp revolution at which each speed bin begins, and the end (bins + 1): bin b
+    /// holds revolutions `bin_starts[b] .. bin_starts[b + 1]`.
+    pub bin_starts: Vec<u32>,
+}
+
+/// Accumulators per speed bin of a ramp: Σ x cos φ, Σ x sin φ, steps, x min, x max, y min,
+/// y max, r max, contact steps, rub force max (the kernel's `bins`).
+pub const BIN_VALUES: usize = 10;
+
+/// A bin before any sample.
+pub fn empty_bin() -> [f64; BIN_VALUES] {
+    let e = Extremes::<f64>::new();
+    [
+        0.0, 0.0, 0.0, e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0, 0.0,
+    ]
 }
 
 impl InstanceSetup {
@@ -35,6 +61,37 @@ impl InstanceSetup {
             coeffs: crate::model::deviation_coeffs(p, eq, speed),
             clock: PhaseClock::new(p, steps_per_rev),
             initial: [0.0; NY],
+            ramp: None,
+        }
+    }
+
+    /// The same instance (set up at the ramp's start speed) under `ramp` after its
+    /// transient, its observables order-tracked in bins of speed with these `edges` [rad/s]
+    /// (in the ramp's direction).
+    pub fn with_ramp(mut self, ramp: Ramp, me: f64, edges: &[f64]) -> Self {
+        let r = RampCoeffs::new(&ramp, me);
+        self.coeffs.ramp = [r.w0_sq, r.two_alpha, r.inv_rate, r.alpha, r.me];
+        let revs = ramp.revolutions() as u32;
+        let bin_starts = edges
+            .iter()
+            .map(|&w| {
+                let turns = ramp.angle_at_speed(w) / std::f64::consts::TAU;
+                (turns.max(0.0).ceil() as u32).min(revs)
+            })
+            .collect();
+        self.ramp = Some(RampSetup {
+            ramp,
+            revs,
+            bin_starts,
+        });
+        self
+    }
+
+    /// The revolutions this instance integrates (its transient, then its ramp or window).
+    pub fn total_revs(&self, integration: &Integration) -> u32 {
+        match &self.ramp {
+            Some(r) => integration.transient_revs + r.revs,
+            None => integration.total_revs(),
         }
     }
 
@@ -85,6 +142,8 @@ pub struct InstanceResult {
     pub series: Vec<[f64; 2]>,
     /// With Lyapunov: the twin's distance / d0 at the end of each sampled revolution.
     pub lyap_growth: Vec<f64>,
+    /// Ramps: the accumulators of each speed bin ([`BIN_VALUES`] each).
+    pub bins: Vec<[f64; BIN_VALUES]>,
     /// With `Integration::states`: the state it started from and the one it ended in
     /// (scaled, f64 of the backend's precision), and the cage phase (fixed-point turns) at
     /// both ends. A failed instance's end is where it stopped.
@@ -113,6 +172,7 @@ impl InstanceResult {
             poincare: Vec::with_capacity(integration.sampled_revs as usize),
             series: Vec::with_capacity(integration.series_len()),
             lyap_growth: Vec::with_capacity(integration.growth_len()),
+            bins: vec![empty_bin(); integration.ramp_bins as usize],
             start: None,
         }
     }

@@ -3,7 +3,8 @@
 //! never changes a result: each lane computes what the instance computes alone).
 
 use super::batch::{
-    Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, StateRecord, Status,
+    BIN_VALUES, Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration,
+    StateRecord, Status,
 };
 use crate::analysis::lyapunov::{self, renormalise};
 use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
@@ -11,6 +12,7 @@ use crate::integrate::Rk4;
 use crate::model::phase::{
     HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
 };
+use crate::model::ramp::{Drive, RampCoeffs};
 use crate::model::real::Lanes;
 use crate::model::rhs::{NY, dof};
 use crate::model::{Coeffs, Phase, PhaseClock, Real};
@@ -45,7 +47,8 @@ const CPU_BATCH_MEMORY: u64 = 1 << 30;
 
 /// Bytes of host memory one instance's results take (arrays in f64).
 pub fn result_bytes(integration: &Integration) -> u64 {
-    let reals = 4 * integration.sampled_revs as u64
+    let reals = 4 * integration.poincare_len() as u64
+        + (crate::sweep::batch::BIN_VALUES as u64) * integration.ramp_bins as u64
         + 2 * integration.series_len() as u64
         + integration.growth_len() as u64;
     8 * reals + std::mem::size_of::<InstanceResult>() as u64
@@ -142,14 +145,49 @@ pub fn integrate_lanes<L: Lanes>(
     // The extremes of every lane at once; the rub contact lane by lane.
     let mut extremes = Extremes::<L>::new();
     let lane_extremes = |e: &Extremes<L>, i: usize| e.map(|v| v.lane(i));
-    // Lanes still integrating (a failed lane stops recording; its arithmetic runs on).
+    // Lanes still integrating (a failed or finished lane stops recording; its arithmetic
+    // runs on).
     let mut running = vec![true; lanes];
     let w = NY / 2;
-    for rev in 0..integration.total_revs() {
+    let totals: Vec<u32> = (0..lanes)
+        .map(|i| setups[i].total_revs(integration))
+        .collect();
+    let ramp = integration.ramp_bins > 0;
+    let ramp_coeffs = {
+        let r = &rk4.coeffs.ramp;
+        RampCoeffs {
+            w0_sq: r[0],
+            two_alpha: r[1],
+            inv_rate: r[2],
+            alpha: r[3],
+            me: r[4],
+        }
+    };
+    let half_angle = L::from_f64(std::f64::consts::PI / n as f64);
+    let mut bins: Vec<BinAccumulator<L::Scalar>> = (0..lanes)
+        .map(|i| BinAccumulator::new(setups[i], integration))
+        .collect();
+    for rev in 0..totals.iter().copied().max().unwrap_or(0) {
         let sampling = rev >= integration.transient_revs;
+        let driven = ramp && sampling;
+        for (i, b) in bins.iter_mut().enumerate() {
+            if driven && running[i] {
+                b.enter(rev - integration.transient_revs);
+            }
+        }
         for step in 0..n {
             let phases = clocks.stage_phases(rev, step);
-            rk4.advance(&phases, &mut y);
+            if driven {
+                // The half steps since the ramp began (shaders/rk4.wgsl `rk4_step`).
+                let half = ((rev - integration.transient_revs) * n + step) * 2;
+                let drives: [Drive<L>; 3] = std::array::from_fn(|s| {
+                    let phi = L::from_f64((half + s as u32) as f64) * half_angle;
+                    Drive::at(&ramp_coeffs, phi, phases[s].rotor_cos, phases[s].rotor_sin)
+                });
+                rk4.advance_ramp(&phases, &drives, &mut y);
+            } else {
+                rk4.advance(&phases, &mut y);
+            }
             if integration.lyapunov {
                 rk4.advance(&phases, &mut z);
             }
@@ -160,6 +198,18 @@ pub fn integrate_lanes<L: Lanes>(
                 for (i, obs) in observers.iter_mut().enumerate() {
                     if running[i] {
                         obs.observe(r.lane(i), || [x.lane(i), yd.lane(i)], step);
+                        if driven {
+                            let (c, s) = (phases[2].rotor_cos.lane(i), phases[2].rotor_sin.lane(i));
+                            bins[i].record(
+                                x.lane(i),
+                                yd.lane(i),
+                                r.lane(i),
+                                c,
+                                s,
+                                obs.delta,
+                                obs.kr,
+                            );
+                        }
                     }
                 }
             }
@@ -173,7 +223,12 @@ pub fn integrate_lanes<L: Lanes>(
                 obs.fail(status, rev, lane_extremes(&extremes, i), integration);
                 obs.end = Some((y.map(|v| v.lane(i).into()), rev + 1));
                 running[i] = false;
-            } else if sampling {
+            } else if rev + 1 == totals[i] && totals[i] < integration.total_revs() {
+                // A shorter ramp than the batch's longest: done, its extremes kept.
+                obs.frozen = Some(lane_extremes(&extremes, i));
+                obs.end = Some((y.map(|v| v.lane(i).into()), rev + 1));
+                running[i] = false;
+            } else if sampling && !ramp {
                 let disk = [dof::XRP, dof::YRP, w + dof::XRP, w + dof::YRP];
                 obs.result.poincare.push(disk.map(|j| y[j].lane(i).into()));
             }
@@ -200,7 +255,7 @@ pub fn integrate_lanes<L: Lanes>(
                 let (end, revs) = obs
                     .end
                     .take()
-                    .unwrap_or_else(|| (y.map(|v| v.lane(i).into()), total));
+                    .unwrap_or_else(|| (y.map(|v| v.lane(i).into()), total.min(totals[i])));
                 obs.result.start = Some(Box::new(StateRecord {
                     start: start.map(|v| v.lane(i).into()),
                     start_cage: clock.cage0,
@@ -208,9 +263,73 @@ pub fn integrate_lanes<L: Lanes>(
                     end_cage: clock.cage_fixed(revs, 0),
                 }));
             }
+            obs.result.bins = bins[i].values();
             obs.finish(lane_extremes(&extremes, i))
         })
         .collect()
+}
+
+/// The speed bins of one instance's ramp, accumulated as the kernel accumulates them
+/// (`shaders/rk4.wgsl`, the `RAMP` block of `integrate`).
+struct BinAccumulator<T> {
+    starts: Vec<u32>,
+    bin: usize,
+    /// Whether the current revolution lies in a bin.
+    current: bool,
+    values: Vec<[T; BIN_VALUES]>,
+}
+
+impl<T: Real + PartialOrd + Into<f64>> BinAccumulator<T> {
+    fn new(setup: &InstanceSetup, integration: &Integration) -> Self {
+        let empty = crate::sweep::batch::empty_bin().map(T::from_f64);
+        BinAccumulator {
+            starts: setup
+                .ramp
+                .as_ref()
+                .map_or_else(Vec::new, |r| r.bin_starts.clone()),
+            bin: 0,
+            current: false,
+            values: vec![empty; integration.ramp_bins as usize],
+        }
+    }
+
+    /// At the start of ramp revolution `rev`: the bin it belongs to.
+    fn enter(&mut self, rev: u32) {
+        let bins = self.values.len();
+        while self.bin < bins && rev >= self.starts[self.bin + 1] {
+            self.bin += 1;
+        }
+        self.current = self.bin < bins && rev >= self.starts[self.bin];
+    }
+
+    /// After a step: the disk (x, y), the rub distance r, the rotor at the step's end.
+    #[inline(always)]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the kernel's per-step values, as it has them"
+    )]
+    fn record(&mut self, x: T, y: T, r: T, cos: T, sin: T, delta: T, kr: T) {
+        if !self.current {
+            return;
+        }
+        let b = &mut self.values[self.bin];
+        b[0] += x * cos;
+        b[1] += x * sin;
+        b[2] += T::from_f64(1.0);
+        b[3] = b[3].min(x);
+        b[4] = b[4].max(x);
+        b[5] = b[5].min(y);
+        b[6] = b[6].max(y);
+        b[7] = b[7].max(r);
+        if r > delta && kr > T::zero() {
+            b[8] += T::from_f64(1.0);
+            b[9] = b[9].max(kr * (r - delta));
+        }
+    }
+
+    fn values(&self) -> Vec<[f64; BIN_VALUES]> {
+        self.values.iter().map(|b| b.map(Into::into)).collect()
+    }
 }
 
 /// The phase clocks of a pack of lanes: each lane's stage phases exactly as [`Rk4::step`]

@@ -4,6 +4,7 @@ use super::batch::Integration;
 use crate::io::{ceil_sig, sig};
 use crate::model::modal::{StepLimit, rk4_step_limit};
 use crate::model::phase::MAX_STEPS_PER_REV;
+use crate::model::ramp::Ramp;
 use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
@@ -35,7 +36,27 @@ pub struct SweepSpec {
     /// Natural-parameter continuation along one axis, up and/or down (hysteresis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub continuation: Option<ContinuationSpec>,
+    /// A speed ramp (run-up or coast-down) instead of a speed axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<RampSpec>,
 }
+
+/// `[ramp]`: ω from `from` to `to` at |dω/dt| = `rate` (a `ramp_rate` axis may vary it),
+/// order-tracked in speed bins of `bin_width` rad/s.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RampSpec {
+    pub from: f64,
+    pub to: f64,
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// Width of the order-tracking speed bins [rad/s] (default: 1/100 of the span).
+    #[serde(default)]
+    pub bin_width: Option<f64>,
+}
+
+/// The most speed bins of a ramp.
+pub const MAX_RAMP_BINS: u32 = 10_000;
 
 /// `[initial]`: random initial offsets of the disk from the static equilibrium, `samples`
 /// per parameter point, uniform in a box, from a seeded generator.
@@ -179,13 +200,18 @@ pub enum AxisKind {
     Sample,
     /// The branch of a continuation (`branch`: 0 up, 1 down).
     Branch,
+    /// The rate |dω/dt| of a `[ramp]` (`ramp_rate`, rad/s²).
+    RampRate,
 }
 
 impl AxisKind {
     /// Whether the axis varies the parameter point (speed or a parameter), rather than the
     /// start within one point (initial offsets, samples, branches).
     pub fn is_parameter(&self) -> bool {
-        matches!(self, AxisKind::Speed { .. } | AxisKind::Param(_))
+        matches!(
+            self,
+            AxisKind::Speed { .. } | AxisKind::Param(_) | AxisKind::RampRate
+        )
     }
 }
 
@@ -228,6 +254,8 @@ pub struct Plan {
     /// The continuation: the index of the axis walked in sequence (the branches are the
     /// `branch` axis).
     pub continuation: Option<usize>,
+    /// A ramp sweep: its speed-bin edges [rad/s], from the start speed to the end one.
+    pub ramp_edges: Option<Vec<f64>>,
     /// Static equilibria by the values of the axes they depend on.
     statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
 }
@@ -263,7 +291,7 @@ impl Plan {
         let mut base = Params::preset(&spec.preset)?;
         base.apply_table(&spec.params).context("in [params]")?;
         base.validate().context("in [params]")?;
-        let mut axes = parse_axes(&spec.axes, &spec.params, &base)?;
+        let mut axes = parse_axes(&spec.axes, &spec.params, &base, spec.ramp.is_some())?;
         if let Some(init) = &spec.initial {
             if axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_))) {
                 bail!(
@@ -381,13 +409,85 @@ impl Plan {
         let starts = spec.initial.is_some()
             || continuation.is_some()
             || axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_)));
+        // A ramp: its rate from [ramp] or the ramp_rate axis, its bins, its longest run.
+        let (ramp_edges, sampled_revs) = match &spec.ramp {
+            None => (None, i.sampled_revs),
+            Some(r) => {
+                if starts || o.lyapunov {
+                    bail!(
+                        "[ramp] with [initial], [continuation], offset axes or outputs.lyapunov: a ramp runs from the static equilibrium, without a Lyapunov twin"
+                    );
+                }
+                for (name, v) in [("ramp.from", r.from), ("ramp.to", r.to)] {
+                    if !(v.is_finite() && v > 0.0) {
+                        bail!("{name} = {v}: a speed must be a finite number > 0 rad/s");
+                    }
+                }
+                if r.from == r.to {
+                    bail!("ramp.from = ramp.to = {}: a ramp needs two speeds", r.from);
+                }
+                let rates: Vec<f64> =
+                    match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
+                        (Some(_), Some(_)) => {
+                            bail!("ramp.rate and a ramp_rate axis together: give one")
+                        }
+                        (None, None) => bail!("[ramp] needs rate (rad/s²) or a ramp_rate axis"),
+                        (Some(rate), None) => vec![rate],
+                        (None, Some(a)) => a.values.clone(),
+                    };
+                if let Some(bad) = rates.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                    bail!("ramp rate {bad}: must be a finite number > 0 rad/s²");
+                }
+                let span = (r.to - r.from).abs();
+                let width = r.bin_width.unwrap_or(span / 100.0);
+                if !(width.is_finite() && width > 0.0) {
+                    bail!("ramp.bin_width = {width}: must be a finite number > 0 rad/s");
+                }
+                let bins = (span / width).ceil();
+                if bins > MAX_RAMP_BINS as f64 {
+                    bail!(
+                        "ramp.bin_width = {width}: {bins} bins over the ramp, at most {MAX_RAMP_BINS}"
+                    );
+                }
+                let bins = bins as usize;
+                let dir = (r.to - r.from).signum();
+                let edges: Vec<f64> = (0..=bins)
+                    .map(|b| {
+                        if b == bins {
+                            r.to
+                        } else {
+                            r.from + dir * width * b as f64
+                        }
+                    })
+                    .collect();
+                let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
+                let longest = Ramp {
+                    from: r.from,
+                    to: r.to,
+                    rate: slowest_rate,
+                }
+                .revolutions();
+                let revs = u32::try_from(longest).ok().filter(|&n| {
+                    (n as u64 + i.transient_revs as u64) * i.steps_per_rev as u64
+                        <= MAX_STEPS_PER_INSTANCE
+                });
+                let Some(revs) = revs else {
+                    bail!(
+                        "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, more than the {MAX_STEPS_PER_INSTANCE} steps an instance may take at steps_per_rev = {}: ramp faster or take fewer steps per revolution",
+                        i.steps_per_rev
+                    );
+                };
+                (Some(edges), revs)
+            }
+        };
         let integration = Integration {
             steps_per_rev: i.steps_per_rev,
             transient_revs: i.transient_revs,
-            sampled_revs: i.sampled_revs,
+            sampled_revs,
             series_per_rev,
             lyapunov: o.lyapunov,
             states: starts,
+            ramp_bins: ramp_edges.as_ref().map_or(0, |e| e.len() as u32 - 1),
         };
         Ok(Plan {
             spec,
@@ -396,6 +496,7 @@ impl Plan {
             integration,
             count,
             continuation,
+            ramp_edges,
             statics: Default::default(),
         })
     }
@@ -419,10 +520,31 @@ impl Plan {
             .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64)
     }
 
-    /// The parameters and the speed [rad/s] of grid index `g`.
+    /// The ramp of grid index `g` (ramp sweeps).
+    pub fn ramp(&self, g: u64) -> Option<Ramp> {
+        let r = self.spec.ramp?;
+        let rate = match r.rate {
+            Some(rate) => rate,
+            None => {
+                let k = self
+                    .axes
+                    .iter()
+                    .position(|a| a.kind == AxisKind::RampRate)?;
+                self.axes[k].values[self.coords(g)[k]]
+            }
+        };
+        Some(Ramp {
+            from: r.from,
+            to: r.to,
+            rate,
+        })
+    }
+
+    /// The parameters and the speed [rad/s] of grid index `g` (a ramp's start speed: its
+    /// transient settles there and its deviation form is scaled at it).
     pub fn instance(&self, g: u64) -> (Params, f64) {
         let mut p = self.base.clone();
-        let mut speed = f64::NAN;
+        let mut speed = self.spec.ramp.map_or(f64::NAN, |r| r.from);
         for (axis, &i) in self.axes.iter().zip(&self.coords(g)) {
             match &axis.kind {
                 AxisKind::Speed { .. } => speed = axis.si(i),
@@ -552,15 +674,13 @@ impl Plan {
         Ok(eq)
     }
 
-    /// The worst case of every structure for the RK4 stability guard (model.md §8.1): with N
-    /// steps per revolution the step 2π/(ωN) is largest at the slowest speed, and |λ|max
-    /// grows with the stiffnesses: the structural parameters through the static equilibrium,
-    /// the rub stiffness kr (and its friction coupling f) when the disk touches. So each
-    /// distinct structure is checked at the slowest speed of the grid with the largest kr
-    /// and f of the grid; if these pass, every instance of the structure passes.
-    pub fn stability_cases(&self) -> Result<Vec<StabilityCase>> {
-        let slowest = self
-            .axes
+    /// The slowest speed of the grid [rad/s]: of its speed axis, or of its ramp (a ramp's
+    /// step dt = Δφ/ω is largest where it runs slowest).
+    pub fn slowest_speed(&self) -> f64 {
+        if let Some(r) = &self.spec.ramp {
+            return r.from.min(r.to);
+        }
+        self.axes
             .iter()
             .find(|a| matches!(a.kind, AxisKind::Speed { .. }))
             .map(|a| {
@@ -568,7 +688,17 @@ impl Plan {
                     .map(|i| a.si(i))
                     .fold(f64::INFINITY, f64::min)
             })
-            .expect("validated: a speed axis");
+            .expect("validated: a speed axis or a ramp")
+    }
+
+    /// The worst case of every structure for the RK4 stability guard (model.md §8.1): with N
+    /// steps per revolution the step 2π/(ωN) is largest at the slowest speed, and |λ|max
+    /// grows with the stiffnesses: the structural parameters through the static equilibrium,
+    /// the rub stiffness kr (and its friction coupling f) when the disk touches. So each
+    /// distinct structure is checked at the slowest speed of the grid with the largest kr
+    /// and f of the grid; if these pass, every instance of the structure passes.
+    pub fn stability_cases(&self) -> Result<Vec<StabilityCase>> {
+        let slowest = self.slowest_speed();
         // At every non-structural parameter axis, the index of its largest value (kr and f
         // decide; e and δ do not enter the linearisation).
         let worst_index = |a: &Axis| {
@@ -665,7 +795,12 @@ impl Plan {
             format!("use steps_per_rev ≥ {needed}")
         } else {
             format!(
-                "no steps_per_rev up to the largest, {MAX_STEPS_PER_REV}, passes: raise the slowest speed of [axes] to ≥ {} rad/s",
+                "no steps_per_rev up to the largest, {MAX_STEPS_PER_REV}, passes: raise the slowest speed of {} to ≥ {} rad/s",
+                if self.spec.ramp.is_some() {
+                    "[ramp]"
+                } else {
+                    "[axes]"
+                },
                 sig(ceil_sig(worst.limit.min_speed(MAX_STEPS_PER_REV), 5), 6)
             )
         };
@@ -780,8 +915,13 @@ fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
     Ok(values)
 }
 
-fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Result<Vec<Axis>> {
-    if table.is_empty() {
+fn parse_axes(
+    table: &toml::Table,
+    params: &toml::Table,
+    base: &Params,
+    ramp: bool,
+) -> Result<Vec<Axis>> {
+    if table.is_empty() && !ramp {
         bail!("[axes] is empty: give at least a speed axis (speed = [..] or speed_rpm = [..])");
     }
     let mut axes: Vec<Axis> = Vec::new();
@@ -789,6 +929,8 @@ fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Resul
         let kind = match name.as_str() {
             "speed" => AxisKind::Speed { rpm: false },
             "speed_rpm" => AxisKind::Speed { rpm: true },
+            "ramp_rate" if ramp => AxisKind::RampRate,
+            "ramp_rate" => bail!("[axes]: `ramp_rate` varies the rate of a [ramp]: add one"),
             key if Params::is_numeric_key(key) => AxisKind::Param(key.to_string()),
             key if Offset::KEYS.iter().any(|(k, _)| *k == key) => AxisKind::Initial(
                 Offset::KEYS
@@ -815,7 +957,13 @@ fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Resul
         };
         let values = axis_values(name, value)?;
         match &kind {
+            AxisKind::RampRate => {}
             AxisKind::Speed { .. } => {
+                if ramp {
+                    bail!(
+                        "[axes].{name} with [ramp]: the ramp sets the speed (vary its rate with a ramp_rate axis)"
+                    );
+                }
                 if axes
                     .iter()
                     .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
@@ -871,9 +1019,10 @@ fn parse_axes(table: &toml::Table, params: &toml::Table, base: &Params) -> Resul
             values,
         });
     }
-    if !axes
-        .iter()
-        .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
+    if !ramp
+        && !axes
+            .iter()
+            .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
     {
         bail!("[axes]: no speed axis (add speed = [..] in rad/s, or speed_rpm = [..])");
     }
