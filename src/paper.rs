@@ -221,7 +221,7 @@ fn figs_3_4(out: &Path, d: &Density, claims: &mut Vec<Claim>) -> Result<()> {
     let run0 = simulate_into(&dry, speed, t_end, 1.0, &out.join("fig3_4_no_gravity"))?;
     let s0 = run0.steady_summary();
     for dir in ["fig3_4_gravity", "fig3_4_no_gravity"] {
-        plot_simulation(&out.join(dir))?;
+        plot_simulation(&out.join(dir), &[Kind::Instance])?;
     }
     let rkf45 = format!("{}, 300 rpm, {t_end:.1} s (steady from 1 s)", rkf45_label());
     let f_rot = speed / TAU;
@@ -328,7 +328,7 @@ plots = false
         (d.sampled / 2).max(30)
     );
     let (r, integration) = sweep(&spec, &out.join("fig5"), backend)?;
-    plot_results(&r, &[Kind::Amplitude], None)?;
+    plot_results(&r, &[Kind::Amplitude], None, &[])?;
     let p2p = col(&r, "p2p_x_um")?;
     let n = d.fig5_speeds;
     let speeds = &r.plan.axes[2].values;
@@ -486,6 +486,7 @@ plots = false
             &r,
             &[Kind::Cascade, Kind::Amplitude, Kind::Bifurcation],
             None,
+            &[],
         )?;
         let speeds = col(&r, "speed_rad_s")?;
         let p2p = col(&r, "p2p_x_um")?;
@@ -659,7 +660,7 @@ fn fig_7(
         p.friction_sign = sign;
         let dir = out.join(format!("fig7_{name}"));
         simulate_into(&p, 1500.0, d.simulate_s, d.simulate_s / 3.0, &dir)?;
-        plot_simulation(&dir)?;
+        plot_simulation(&dir, &[Kind::Instance])?;
         let spec = format!(
             r#"
 preset = "fig6e"
@@ -682,7 +683,12 @@ plots = false
         );
         let (r, label) = sweep(&spec, &out.join(format!("fig7_lyapunov_{name}")), backend)?;
         integration = label;
-        plot_results(&r, &[Kind::Map, Kind::Bifurcation, Kind::Amplitude], None)?;
+        plot_results(
+            &r,
+            &[Kind::Map, Kind::Bifurcation, Kind::Amplitude],
+            None,
+            &[],
+        )?;
         let speeds = col(&r, "speed_rad_s")?;
         let krs = col(&r, "kr")?;
         let lambda = col(&r, "lyapunov_per_rev")?;

@@ -197,19 +197,20 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
             let spr = config.samples_per_rev.max(1);
             let count = (total_revs * spr as f64 + 1e-9).floor() as usize;
             let outputs: Vec<f64> = (0..=count).map(|k| TAU * k as f64 / spr as f64).collect();
-            let (status, s) = rkf45::solve(p, &coeffs, &mut y, &outputs, options, |k, tau, y| {
-                recorder.record(tau, y);
-                if k % spr as usize == 0 {
-                    // A revolution ends: the divergence rule, then the Poincaré point.
-                    if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
-                        return ControlFlow::Break(SolveStatus::from_failure(status));
+            let (status, s) =
+                rkf45::solve(p, &coeffs, None, &mut y, &outputs, options, |k, tau, y| {
+                    recorder.record(tau, y);
+                    if k % spr as usize == 0 {
+                        // A revolution ends: the divergence rule, then the Poincaré point.
+                        if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
+                            return ControlFlow::Break(SolveStatus::from_failure(status));
+                        }
+                        if (k / spr as usize) as f64 >= steady_rev - 1e-9 {
+                            poincare.push(poincare_point(y, config.speed));
+                        }
                     }
-                    if (k / spr as usize) as f64 >= steady_rev - 1e-9 {
-                        poincare.push(poincare_point(y, config.speed));
-                    }
-                }
-                ControlFlow::Continue(())
-            });
+                    ControlFlow::Continue(())
+                });
             (
                 status,
                 rkf45_stats(options, &s, config.speed),

@@ -4,6 +4,7 @@ pub mod attractors;
 pub mod classify;
 pub mod lyapunov;
 pub mod observe;
+pub mod runup;
 pub mod spectrum;
 
 pub use spectrum::{Peak, Spectrum, amplitude_spectrum};

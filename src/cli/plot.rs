@@ -13,20 +13,28 @@ pub struct PlotArgs {
     /// Figure kind (default: every kind that fits the sweep's axes and outputs).
     #[arg(long, value_enum)]
     pub kind: Option<Kind>,
-    /// The instance of `--kind instance` (grid index, default 0).
+    /// The instance of `--kind instance` (grid index, default 0); of `runup` and `orbit`,
+    /// the one instance to draw (default: the first of each ramp rate).
     #[arg(long, value_name = "I")]
     pub instance: Option<usize>,
+    /// Speeds of `--kind orbit` [rad/s], comma-separated (default: five over the ramp or
+    /// the speed axis; a constant-speed sweep takes the nearest on its speed axis).
+    #[arg(long, value_name = "W,...", value_delimiter = ',')]
+    pub speeds: Vec<f64>,
 }
 
 pub fn run(args: PlotArgs) -> Result<()> {
     if args.dir.join("summary.json").is_file() && !args.dir.join("manifest.json").exists() {
-        if matches!(args.kind, Some(k) if k != Kind::Instance) {
+        if matches!(args.kind, Some(k) if k != Kind::Instance && k != Kind::Orbit) {
             bail!(
-                "{} holds one run: only --kind instance applies",
+                "{} holds one run: only --kind instance and --kind orbit apply",
                 args.dir.display()
             );
         }
-        for f in plot_simulation(&args.dir)? {
+        let kinds = args
+            .kind
+            .map_or(vec![Kind::Instance, Kind::Orbit], |k| vec![k]);
+        for f in plot_simulation(&args.dir, &kinds)? {
             println!("wrote {}", f.display());
         }
         return Ok(());
@@ -39,7 +47,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
     if kinds.is_empty() {
         bail!("no figure fits this sweep (one speed, one value per axis, no series)");
     }
-    for f in plot_results(&results, &kinds, args.instance)? {
+    for f in plot_results(&results, &kinds, args.instance, &args.speeds)? {
         println!("wrote {}", f.display());
     }
     Ok(())

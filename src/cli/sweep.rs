@@ -337,7 +337,7 @@ fn check_resources(
 pub fn draw_plots(dir: &std::path::Path) {
     let drawn = crate::results::Results::open(dir).and_then(|r| {
         let kinds = crate::plots::fitting_kinds(&r);
-        crate::plots::plot_results(&r, &kinds, None)
+        crate::plots::plot_results(&r, &kinds, None, &[])
     });
     match drawn {
         Ok(files) => eprintln!(

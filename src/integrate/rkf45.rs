@@ -6,7 +6,8 @@
 
 use super::tableau::{RKF45, Tableau, combine, stages};
 use crate::model::phase::phase_at_tau;
-use crate::model::rhs::rhs;
+use crate::model::ramp::{Drive, RampCoeffs};
+use crate::model::rhs::{rhs, rhs_ramp};
 use crate::model::{Coeffs, NY, Params};
 use crate::vocab::Status;
 use serde::Serialize;
@@ -117,12 +118,23 @@ fn error_norm(err: &[f64; NY], y: &[f64; NY], y_new: &[f64; NY], o: &Rkf45Option
     (sum / NY as f64).sqrt()
 }
 
+/// A speed ramp that begins at scaled time (shaft angle) `start` [rad]: from there the
+/// solve integrates in the shaft angle under the ramp's drive (model.md §10,
+/// [`crate::model::ramp`]); before it, at the constant start speed.
+#[derive(Clone, Copy, Debug)]
+pub struct RampFrom {
+    pub coeffs: RampCoeffs<f64>,
+    pub start: f64,
+}
+
 /// Integrates the scaled equations from `y` at τ = `outputs[0]` through every τ in
 /// `outputs` (increasing), calling `emit(index, τ, y)` exactly at each; `emit` stops the
 /// solve by breaking with a status (the caller's divergence rule, [`crate::vocab::failure`]).
+/// With `ramp`, τ is the shaft angle and the speed follows the ramp past its start.
 pub fn solve(
     p: &Params,
     coeffs: &Coeffs<f64>,
+    ramp: Option<&RampFrom>,
     y: &mut [f64; NY],
     outputs: &[f64],
     options: &Rkf45Options,
@@ -167,7 +179,16 @@ pub fn solve(
                 return (SolveStatus::StepFailure, stats);
             }
             stages(&RKF45, h_try, y, &mut k, |i, yi, dy| {
-                rhs(coeffs, &phase_at_tau(p, tau + RKF45.c[i] * h_try), yi, dy);
+                let at = tau + RKF45.c[i] * h_try;
+                let phase = phase_at_tau(p, at);
+                match ramp {
+                    Some(r) if at >= r.start => {
+                        let drive =
+                            Drive::at(&r.coeffs, at - r.start, phase.rotor_cos, phase.rotor_sin);
+                        rhs_ramp(coeffs, &phase, &drive, yi, dy);
+                    }
+                    _ => rhs(coeffs, &phase, yi, dy),
+                }
             });
             stats.rhs_evals += 6;
             let y_new = combine(&RKF45.b, h_try, y, &k);

@@ -53,6 +53,13 @@ impl Ramp {
         (self.angle() / TAU).ceil() as u64
     }
 
+    /// ω [rad/s] at the end of the ramp's last whole revolution (at or just past `to`:
+    /// the integration runs whole revolutions).
+    pub fn end_speed(&self) -> f64 {
+        let w2 = self.from * self.from + 2.0 * self.alpha() * self.revolutions() as f64 * TAU;
+        w2.max(0.0).sqrt()
+    }
+
     /// ω [rad/s] at shaft angle φ [rad] from the ramp's start (held at `to` beyond it).
     pub fn speed_at(&self, phi: f64) -> f64 {
         let w2 = self.from * self.from + 2.0 * self.alpha() * phi.min(self.angle());
@@ -86,6 +93,19 @@ pub struct RampCoeffs<T> {
     pub alpha: T,
     /// m e [kg m]: the imbalance force is m e (ω² cos φ + α sin φ, ω² sin φ − α cos φ).
     pub me: T,
+}
+
+impl<T: Copy> RampCoeffs<T> {
+    /// From the five constants as `Coeffs::ramp` packs them (the kernel's order).
+    pub fn from_packed(r: &[T; 5]) -> Self {
+        RampCoeffs {
+            w0_sq: r[0],
+            two_alpha: r[1],
+            inv_rate: r[2],
+            alpha: r[3],
+            me: r[4],
+        }
+    }
 }
 
 impl RampCoeffs<f64> {

@@ -3,6 +3,7 @@
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::f64::consts::TAU;
 use std::path::Path;
 
 /// Figure size in pixels (PNG) and user units (SVG).
@@ -222,6 +223,9 @@ pub struct Cascade {
     pub spectra: Vec<(f64, Vec<f64>, Vec<f64>)>,
     pub max_order: f64,
     pub markers: Vec<(f64, String)>,
+    /// The spectra's x in Hz (a run-up's waterfall): the order markers become the lines
+    /// f = order·ω/2π, x up to `max_order` at the top speed.
+    pub hz: bool,
 }
 
 pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -> Result<()> {
@@ -242,16 +246,24 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
     // Heights grow with the square root of the amplitude (weak rub harmonics stay visible
     // beside 1X); the strongest line spans four speed spacings.
     let height = |a: f64| 4.0 * spacing * (a / top).max(0.0).sqrt();
+    // x of an order at a speed: the order itself, or its frequency in Hz.
+    let at = |order: f64, speed: f64| if c.hz { order * speed / TAU } else { order };
+    let (y0, y1) = (s0 - spacing, s1 + 5.0 * spacing);
+    let x_end = at(c.max_order, s1);
     let mut chart = ChartBuilder::on(root)
         .caption(&c.title, title_style(28))
         .margin(20)
         .x_label_area_size(55)
         .y_label_area_size(90)
-        .build_cartesian_2d(0.0..c.max_order, (s0 - spacing)..(s1 + 5.0 * spacing))
+        .build_cartesian_2d(0.0..x_end, (s0 - spacing)..(s1 + 5.0 * spacing))
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("frequency [orders of the rotation frequency]")
+        .x_desc(if c.hz {
+            "frequency [Hz]"
+        } else {
+            "frequency [orders of the rotation frequency]"
+        })
         .y_desc(format!(
             "speed [rad/s]   (line height ∝ √amplitude; {:.3} µm = {:.0} rad/s)",
             top,
@@ -265,14 +277,14 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
     for (x, label) in &c.markers {
         chart
             .draw_series(LineSeries::new(
-                [(*x, s0 - spacing), (*x, s1 + 5.0 * spacing)],
+                [(at(*x, y0), y0), (at(*x, y1), y1)],
                 RGBColor(210, 210, 210),
             ))
             .map_err(err)?;
         chart
             .draw_series([Text::new(
                 label.clone(),
-                (*x, s1 + 4.6 * spacing),
+                (at(*x, s1 + 4.6 * spacing), s1 + 4.6 * spacing),
                 title_style(15),
             )])
             .map_err(err)?;
@@ -282,7 +294,7 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
             .iter()
             .zip(amps)
             .filter(|(o, a)| **o <= c.max_order && a.is_finite())
-            .map(|(o, a)| (*o, speed + height(*a)))
+            .map(|(o, a)| (at(*o, *speed), speed + height(*a)))
             .collect();
         chart
             .draw_series(LineSeries::new(pts, RGBColor(31, 80, 160).stroke_width(1)))

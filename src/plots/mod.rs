@@ -3,6 +3,7 @@
 //! waveform/spectrum/Poincaré view of one instance. PNG and SVG, in `DIR/plots/`.
 
 pub mod draw;
+mod runup;
 
 use crate::analysis::amplitude_spectrum;
 use crate::results::Results;
@@ -31,6 +32,14 @@ pub enum Kind {
     Fractions,
     /// The number of coexisting attractors over two parameter axes.
     Multistability,
+    /// A ramp's waterfall of the disk x against speed, in orders and in Hz; needs the series.
+    Runup,
+    /// A ramp's 1X amplitude and phase against speed, one curve per ramp rate.
+    Bode,
+    /// A ramp's 1X vector against speed.
+    Polar,
+    /// x–y orbits at chosen speeds (`--speeds`), with the rub clearance; needs the series.
+    Orbit,
 }
 
 /// At most this many figures per kind (one per combination of the other axes).
@@ -66,13 +75,14 @@ impl<'a> Grid<'a> {
             shape: r.plan.axes.iter().map(|a| a.values.len()).collect(),
         }
     }
-    fn speed_axis(&self) -> usize {
+    /// The speed axis (none in a ramp sweep).
+    fn speed_axis(&self) -> Result<usize> {
         self.r
             .plan
             .axes
             .iter()
             .position(|a| matches!(a.kind, AxisKind::Speed { .. }))
-            .expect("a validated plan has a speed axis")
+            .context("a ramp sweep has no speed axis: its figures are runup, bode, polar and orbit")
     }
     fn index(&self, coords: &[usize]) -> usize {
         coords
@@ -149,7 +159,7 @@ fn thin<T: Clone>(items: &[T], n: usize) -> Vec<T> {
 }
 
 fn amplitude(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
-    let sp = g.speed_axis();
+    let sp = g.speed_axis()?;
     let speed = &g.r.plan.axes[sp];
     let (cx, cy) = (g.column("p2p_x_um")?, g.column("p2p_y_um")?);
     let combos = thin(&g.combinations(&[sp]), MAX_CURVES);
@@ -227,7 +237,7 @@ fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     if spr == 0 {
         bail!("cascade: the sweep stored no series (set [outputs] series = true)");
     }
-    let sp = g.speed_axis();
+    let sp = g.speed_axis()?;
     let speed = &g.r.plan.axes[sp];
     let status = g.column("status")?;
     let mut files = Vec::new();
@@ -250,6 +260,7 @@ fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
             spectra,
             max_order: MAX_ORDER,
             markers: order_markers(g.r.plan.base.ball_pass_order()),
+            hz: false,
         };
         files.extend(draw::render(
             &dir.join(format!("cascade{}", g.slug(c, &[sp]))),
@@ -759,7 +770,7 @@ pub fn instance_figure(d: &InstanceData, stem: &Path) -> Result<Vec<PathBuf>> {
 
 /// The instance figure of a `rotorsweep simulate` directory (series.csv, poincare.csv,
 /// summary.json), over its steady window.
-pub fn plot_simulation(dir: &Path) -> Result<Vec<PathBuf>> {
+pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("summary.json"))
             .with_context(|| format!("{} has no summary.json", dir.display()))?,
@@ -818,7 +829,20 @@ pub fn plot_simulation(dir: &Path) -> Result<Vec<PathBuf>> {
         ball_pass_order: number("ball_pass_order")?,
         poincare,
     };
-    instance_figure(&data, &plots.join("instance"))
+    let mut files = Vec::new();
+    if kinds.contains(&Kind::Instance) {
+        files.extend(instance_figure(&data, &plots.join("instance"))?);
+    }
+    if kinds.contains(&Kind::Orbit) {
+        let p: crate::model::Params = serde_json::from_value(params.clone())
+            .with_context(|| format!("{}/summary.json: its params do not parse", dir.display()))?;
+        let speed = number("speed_rad_s")?;
+        let per_rev = (TAU / speed / data.sample_dt).round().max(1.0) as usize;
+        files.extend(runup::simulation_orbit(
+            &plots, &data.x_um, &data.y_um, per_rev, &p, speed,
+        )?);
+    }
+    Ok(files)
 }
 
 fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
@@ -863,11 +887,18 @@ fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
 /// The kinds that fit a sweep's axes and outputs.
 pub fn fitting_kinds(r: &Results) -> Vec<Kind> {
     let g = Grid::new(r);
-    let speed_n = g.shape[g.speed_axis()];
+    let has_series = r.plan.integration.series_per_rev > 0;
+    let Ok(speed_axis) = g.speed_axis() else {
+        let mut kinds = vec![Kind::Bode, Kind::Polar];
+        if has_series {
+            kinds.extend([Kind::Runup, Kind::Orbit]);
+        }
+        return kinds;
+    };
+    let speed_n = g.shape[speed_axis];
     let swept = (0..g.shape.len())
         .filter(|&k| g.shape[k] > 1 && r.plan.axes[k].kind.is_parameter())
         .count();
-    let has_series = r.plan.integration.series_per_rev > 0;
     let mut kinds = Vec::new();
     if speed_n > 1 {
         kinds.push(Kind::Amplitude);
@@ -902,6 +933,7 @@ pub fn plot_results(
     r: &Results,
     kinds: &[Kind],
     instance_index: Option<usize>,
+    speeds: &[f64],
 ) -> Result<Vec<PathBuf>> {
     let dir = r.dir.join("plots");
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -914,7 +946,7 @@ pub fn plot_results(
             Kind::Bifurcation => {
                 let axis = match r.plan.continuation {
                     Some(k) => k,
-                    None if g.shape[g.speed_axis()] > 1 => g.speed_axis(),
+                    None if g.speed_axis().is_ok_and(|s| g.shape[s] > 1) => g.speed_axis()?,
                     None => (0..g.shape.len()).find(|&k| g.shape[k] > 1).unwrap_or(0),
                 };
                 bifurcation(&g, &dir, axis)?
@@ -927,6 +959,10 @@ pub fn plot_results(
             Kind::Basins => basins(&g, &dir)?,
             Kind::Fractions => fractions(&g, &dir)?,
             Kind::Multistability => multistability(&g, &dir)?,
+            Kind::Runup => runup::waterfall(&g, &dir, instance_index)?,
+            Kind::Bode => runup::bode_or_polar(&g, &dir, false)?,
+            Kind::Polar => runup::bode_or_polar(&g, &dir, true)?,
+            Kind::Orbit => runup::orbits(&g, &dir, instance_index, speeds)?,
         });
     }
     Ok(files)

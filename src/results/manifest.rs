@@ -175,6 +175,7 @@ impl Manifest {
                 tables: [
                     plan.has_starts().then_some(super::ATTRACTORS),
                     plan.continuation.map(|_| super::HYSTERESIS),
+                    (plan.integration.ramp_bins > 0).then_some(super::RUNUP),
                 ]
                 .into_iter()
                 .flatten()

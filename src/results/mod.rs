@@ -18,6 +18,8 @@ pub const SERIES: &str = "series.npy";
 pub const INITIAL: &str = "initial.npy";
 pub const ATTRACTORS: &str = "attractors.csv";
 pub const HYSTERESIS: &str = "hysteresis.csv";
+/// Ramps: one row per instance and speed bin (analysis::runup).
+pub const RUNUP: &str = "runup.csv";
 
 /// Columns of initial.npy: the 32 scaled states at the start (u in µm, w = du/dτ in µm/rad,
 /// in the order of model.md §1), then the cage and rotor angles in turns.

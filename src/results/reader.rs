@@ -4,7 +4,8 @@
 
 use super::manifest::Manifest;
 use super::writer::{csv_header, file_sha256};
-use super::{INSTANCES, MANIFEST};
+use super::{INSTANCES, MANIFEST, RUNUP};
+use crate::analysis::runup::RUNUP_COLUMNS;
 use crate::io::{format_number, read_limited, read_text_limited};
 use crate::sweep::spec::{AxisKind, Plan};
 use crate::vocab::Precision;
@@ -32,6 +33,8 @@ pub struct Results {
     pub series: Option<Vec<f64>>,
     /// initial.npy, flattened (instance, 34), when the sweep recorded its starts.
     pub initial: Option<Vec<f64>>,
+    /// runup.csv (ramps): rows as strings, instance by instance, `ramp_bins` rows each.
+    pub runup: Option<Vec<Vec<String>>>,
 }
 
 fn read_npy(path: &Path, limit: u64) -> Result<(Vec<u64>, String, Vec<f64>)> {
@@ -208,6 +211,11 @@ impl Results {
             }
             None => None,
         };
+        let runup = if plan.integration.ramp_bins > 0 {
+            Some(read_runup(&dir.join(RUNUP), &plan)?)
+        } else {
+            None
+        };
         Ok((
             Results {
                 dir: dir.to_path_buf(),
@@ -218,6 +226,7 @@ impl Results {
                 poincare,
                 series,
                 initial,
+                runup,
             },
             problems,
         ))
@@ -266,6 +275,12 @@ impl Results {
         Some((state, cage))
     }
 
+    /// The runup.csv rows of instance `g` (ramps), one per speed bin.
+    pub fn runup_of(&self, g: usize) -> Option<&[Vec<String>]> {
+        let n = self.plan.integration.ramp_bins as usize;
+        self.runup.as_ref().map(|t| &t[n * g..n * (g + 1)])
+    }
+
     /// Row fields by column name, for one instance.
     pub fn row_map(&self, g: usize) -> HashMap<&str, &str> {
         self.header
@@ -274,6 +289,45 @@ impl Results {
             .zip(self.rows[g].iter().map(String::as_str))
             .collect()
     }
+}
+
+/// runup.csv: its header, `ramp_bins` rows per instance in grid order, each row's index.
+fn read_runup(path: &Path, plan: &Plan) -> Result<Vec<Vec<String>>> {
+    let bins = plan.integration.ramp_bins as u64;
+    let text = read_text_limited(path, (plan.count * bins + 1) * 512, "table")?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default();
+    if header != RUNUP_COLUMNS.join(",") {
+        bail!(
+            "{}: its header is not {}",
+            path.display(),
+            RUNUP_COLUMNS.join(",")
+        );
+    }
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    if rows.len() as u64 != plan.count * bins {
+        bail!(
+            "{}: expected {} rows ({} instances × {bins} speed bins), found {} (truncated or foreign file)",
+            path.display(),
+            plan.count * bins,
+            plan.count,
+            rows.len()
+        );
+    }
+    for (k, row) in rows.iter().enumerate() {
+        let g = k as u64 / bins;
+        if row.len() != RUNUP_COLUMNS.len() || row[0] != g.to_string() {
+            bail!(
+                "{}, row {}: expected {} columns of instance {g}",
+                path.display(),
+                k + 2,
+                RUNUP_COLUMNS.len()
+            );
+        }
+    }
+    Ok(rows)
 }
 
 /// The manifest against the grid its own spec gives: instance count, grid shape, axes,

@@ -5,11 +5,12 @@
 
 use super::{
     ATTRACTORS, FIXED_ORDERS, HYSTERESIS, INITIAL, INITIAL_COLUMNS, INSTANCES, LISTED_LINES,
-    OBSERVABLE_COLUMNS, POINCARE, SERIES,
+    OBSERVABLE_COLUMNS, POINCARE, RUNUP, SERIES,
 };
 use crate::analysis::attractors::Features;
 use crate::analysis::classify::Class;
 use crate::analysis::classify::classify;
+use crate::analysis::runup::{self, RUNUP_COLUMNS};
 use crate::analysis::spectrum::order_lines;
 use crate::io::format_number;
 use crate::model::rhs::{NQ, dof};
@@ -111,6 +112,8 @@ pub struct ResultsWriter<'a> {
     initial: Option<NpyOut>,
     /// attractors.csv (with starts).
     attractors: Option<BufWriter<File>>,
+    /// runup.csv (ramps).
+    runup: Option<BufWriter<File>>,
     /// The rows of the parameter point being written, waiting for its attractors.
     pending: Vec<Pending>,
     /// Continuation: (class, p2p x, features) of every instance, for hysteresis.csv.
@@ -138,6 +141,22 @@ fn partial(dir: &Path, name: &str) -> PathBuf {
 
 /// The header of instances.csv for `plan`.
 pub fn csv_header(plan: &Plan) -> String {
+    if plan.integration.ramp_bins > 0 {
+        let mut cols: Vec<String> = [
+            "index",
+            "ramp_from_rad_s",
+            "ramp_to_rad_s",
+            "ramp_rate_rad_s2",
+            "kt",
+            "kr",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        cols.extend(plan.extra_param_axes().iter().map(|a| a.name.clone()));
+        cols.extend(RAMP_COLUMNS.iter().map(|s| s.to_string()));
+        return cols.join(",");
+    }
     let mut cols: Vec<String> = ["index", "speed_rad_s", "kt", "kr"]
         .iter()
         .map(|s| s.to_string())
@@ -164,6 +183,20 @@ pub fn csv_header(plan: &Plan) -> String {
     }
     cols.join(",")
 }
+
+/// The observable columns of a ramp sweep's instances.csv (analysis::runup `Summary`, the
+/// largest rub distance and force over the ramp, the status).
+pub const RAMP_COLUMNS: [&str; 9] = [
+    "status",
+    "peak_p2p_x_um",
+    "peak_speed_rad_s",
+    "peak_amp_1x_um",
+    "rub_onset_speed_rad_s",
+    "rub_end_speed_rad_s",
+    "r_max_um",
+    "max_rub_force_n",
+    "fail_rev",
+];
 
 /// The start columns of instances.csv: the disk's offset from its static equilibrium when
 /// the instance started (a continuation's carried state included).
@@ -304,6 +337,15 @@ impl<'a> ResultsWriter<'a> {
         } else {
             (None, None)
         };
+        let runup = if integ.ramp_bins > 0 {
+            let path = partial(dir, RUNUP);
+            let mut table = BufWriter::new(crate::io::create(&path)?);
+            writeln!(table, "{}", RUNUP_COLUMNS.join(","))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some(table)
+        } else {
+            None
+        };
         Ok(ResultsWriter {
             plan,
             dir: dir.to_path_buf(),
@@ -312,6 +354,7 @@ impl<'a> ResultsWriter<'a> {
             series,
             initial,
             attractors,
+            runup,
             pending: Vec::new(),
             branches: Vec::new(),
             extra_keys,
@@ -328,6 +371,11 @@ impl<'a> ResultsWriter<'a> {
         let sampled_steps = integ.sampled_steps() as f64;
         for (k, r) in results.iter().enumerate() {
             let g = first + k as u64;
+            if self.runup.is_some() {
+                self.write_ramp(g, r)?;
+                self.write_arrays(r, f64::NAN)?; // a ramp has no Poincaré points
+                continue;
+            }
             let (p, speed) = self.plan.instance(g);
             let ok = r.status == Status::Ok;
             let observed = |v: f64| if ok { v } else { f64::NAN };
@@ -425,6 +473,72 @@ impl<'a> ResultsWriter<'a> {
                     format!("cannot write {}", partial(&self.dir, INSTANCES).display())
                 })?;
             }
+            self.write_arrays(r, vel)?;
+        }
+        self.next = first + results.len() as u64;
+        Ok(())
+    }
+
+    /// A ramp instance's row of instances.csv and its rows of runup.csv (analysis::runup).
+    fn write_ramp(&mut self, g: u64, r: &InstanceResult) -> Result<()> {
+        let plan = self.plan;
+        let (p, _) = plan.instance(g);
+        let ramp = plan
+            .ramp(g)
+            .context("a ramp sweep's instances have ramps")?;
+        let edges = plan.ramp_edges.as_ref().context("a ramp sweep has bins")?;
+        let bins = runup::bins(&ramp, &runup::bin_starts(&ramp, edges), &r.bins);
+        let ok = r.status == Status::Ok;
+        let observed = |v: f64| format_number(if ok { v } else { f64::NAN });
+        let blank_nan = |v: f64| {
+            if v.is_nan() {
+                String::new()
+            } else {
+                format_number(v)
+            }
+        };
+        let mut row = vec![
+            g.to_string(),
+            format_number(ramp.from),
+            format_number(ramp.to),
+            format_number(ramp.rate),
+            format_number(p.kt_rh),
+            format_number(p.kr),
+        ];
+        for key in &self.extra_keys {
+            row.push(format_number(p.get_f64(key).expect("validated key")));
+        }
+        let sum = runup::summary(&bins);
+        row.push(r.status.name().to_string());
+        row.extend([sum.peak_p2p_x, sum.peak_speed, sum.peak_amp_1x].map(observed));
+        // Empty when the disk does not rub (or the instance failed).
+        row.extend(
+            [sum.rub_onset_speed, sum.rub_end_speed]
+                .map(|v| if ok { blank_nan(v) } else { String::new() }),
+        );
+        row.extend([r.extremes.r_max, r.contact.force_max].map(observed));
+        row.push(if ok {
+            String::new()
+        } else {
+            r.fail_rev.to_string()
+        });
+        self.status_counts[r.status.code() as usize] += 1;
+        writeln!(self.csv, "{}", row.join(","))
+            .with_context(|| format!("cannot write {}", partial(&self.dir, INSTANCES).display()))?;
+        let table = self.runup.as_mut().expect("a ramp sweep writes runup.csv");
+        for b in &bins {
+            let cells: Vec<String> = b.cells().iter().map(|&v| format_number(v)).collect();
+            writeln!(table, "{g},{}", cells.join(","))
+                .with_context(|| format!("cannot write {}", partial(&self.dir, RUNUP).display()))?;
+        }
+        Ok(())
+    }
+
+    /// An instance's rows of poincare.npy and series.npy.
+    /// `vel` converts the scaled velocities (µm/rad) to mm/s at the instance's speed.
+    fn write_arrays(&mut self, r: &InstanceResult, vel: f64) -> Result<()> {
+        let integ = self.plan.integration;
+        {
             // Poincaré points in physical units; NaN rows for revolutions a failed instance
             // did not complete.
             let mut pts = Vec::with_capacity(4 * integ.poincare_len());
@@ -450,7 +564,6 @@ impl<'a> ResultsWriter<'a> {
                 })?;
             }
         }
-        self.next = first + results.len() as u64;
         Ok(())
     }
 
@@ -602,6 +715,10 @@ impl<'a> ResultsWriter<'a> {
         if let Some(mut t) = self.attractors {
             t.flush().with_context(|| written(ATTRACTORS))?;
             names.push(ATTRACTORS);
+        }
+        if let Some(mut t) = self.runup {
+            t.flush().with_context(|| written(RUNUP))?;
+            names.push(RUNUP);
         }
         if let Some(text) = hysteresis {
             let path = partial(&dir, HYSTERESIS);

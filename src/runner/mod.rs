@@ -140,6 +140,9 @@ pub fn setup(plan: &Plan, g: u64) -> Result<InstanceSetup> {
     let (p, speed) = plan.instance(g);
     let eq = plan.equilibrium(g, &p)?;
     let setup = InstanceSetup::new(&p, &eq, speed, plan.integration.steps_per_rev);
+    if let (Some(ramp), Some(edges)) = (plan.ramp(g), &plan.ramp_edges) {
+        return Ok(setup.with_ramp(ramp, p.mrp * p.e, edges));
+    }
     Ok(if plan.has_starts() {
         setup.with_offset(plan.start_offset(g))
     } else {

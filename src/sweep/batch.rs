@@ -36,17 +36,7 @@ pub struct RampSetup {
     pub bin_starts: Vec<u32>,
 }
 
-/// Accumulators per speed bin of a ramp: Σ x cos φ, Σ x sin φ, steps, x min, x max, y min,
-/// y max, r max, contact steps, rub force max (the kernel's `bins`).
-pub const BIN_VALUES: usize = 10;
-
-/// A bin before any sample.
-pub fn empty_bin() -> [f64; BIN_VALUES] {
-    let e = Extremes::<f64>::new();
-    [
-        0.0, 0.0, 0.0, e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0, 0.0,
-    ]
-}
+pub use crate::analysis::runup::{BIN_VALUES, empty_bin};
 
 impl InstanceSetup {
     /// The instance of `p` at `speed` [rad/s], from its static equilibrium `eq`.
@@ -72,13 +62,7 @@ impl InstanceSetup {
         let r = RampCoeffs::new(&ramp, me);
         self.coeffs.ramp = [r.w0_sq, r.two_alpha, r.inv_rate, r.alpha, r.me];
         let revs = ramp.revolutions() as u32;
-        let bin_starts = edges
-            .iter()
-            .map(|&w| {
-                let turns = ramp.angle_at_speed(w) / std::f64::consts::TAU;
-                (turns.max(0.0).ceil() as u32).min(revs)
-            })
-            .collect();
+        let bin_starts = crate::analysis::runup::bin_starts(&ramp, edges);
         self.ramp = Some(RampSetup {
             ramp,
             revs,

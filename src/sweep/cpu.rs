@@ -3,11 +3,11 @@
 //! never changes a result: each lane computes what the instance computes alone).
 
 use super::batch::{
-    BIN_VALUES, Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration,
-    StateRecord, Status,
+    Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, StateRecord, Status,
 };
 use crate::analysis::lyapunov::{self, renormalise};
 use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
+use crate::analysis::runup::BinAccumulator;
 use crate::integrate::Rk4;
 use crate::model::phase::{
     HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
@@ -153,19 +153,16 @@ pub fn integrate_lanes<L: Lanes>(
         .map(|i| setups[i].total_revs(integration))
         .collect();
     let ramp = integration.ramp_bins > 0;
-    let ramp_coeffs = {
-        let r = &rk4.coeffs.ramp;
-        RampCoeffs {
-            w0_sq: r[0],
-            two_alpha: r[1],
-            inv_rate: r[2],
-            alpha: r[3],
-            me: r[4],
-        }
-    };
+    let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
     let half_angle = L::from_f64(std::f64::consts::PI / n as f64);
     let mut bins: Vec<BinAccumulator<L::Scalar>> = (0..lanes)
-        .map(|i| BinAccumulator::new(setups[i], integration))
+        .map(|i| {
+            let starts = setups[i]
+                .ramp
+                .as_ref()
+                .map_or(&[][..], |r| &r.bin_starts[..]);
+            BinAccumulator::new(starts)
+        })
         .collect();
     for rev in 0..totals.iter().copied().max().unwrap_or(0) {
         let sampling = rev >= integration.transient_revs;
@@ -267,69 +264,6 @@ pub fn integrate_lanes<L: Lanes>(
             obs.finish(lane_extremes(&extremes, i))
         })
         .collect()
-}
-
-/// The speed bins of one instance's ramp, accumulated as the kernel accumulates them
-/// (`shaders/rk4.wgsl`, the `RAMP` block of `integrate`).
-struct BinAccumulator<T> {
-    starts: Vec<u32>,
-    bin: usize,
-    /// Whether the current revolution lies in a bin.
-    current: bool,
-    values: Vec<[T; BIN_VALUES]>,
-}
-
-impl<T: Real + PartialOrd + Into<f64>> BinAccumulator<T> {
-    fn new(setup: &InstanceSetup, integration: &Integration) -> Self {
-        let empty = crate::sweep::batch::empty_bin().map(T::from_f64);
-        BinAccumulator {
-            starts: setup
-                .ramp
-                .as_ref()
-                .map_or_else(Vec::new, |r| r.bin_starts.clone()),
-            bin: 0,
-            current: false,
-            values: vec![empty; integration.ramp_bins as usize],
-        }
-    }
-
-    /// At the start of ramp revolution `rev`: the bin it belongs to.
-    fn enter(&mut self, rev: u32) {
-        let bins = self.values.len();
-        while self.bin < bins && rev >= self.starts[self.bin + 1] {
-            self.bin += 1;
-        }
-        self.current = self.bin < bins && rev >= self.starts[self.bin];
-    }
-
-    /// After a step: the disk (x, y), the rub distance r, the rotor at the step's end.
-    #[inline(always)]
-    #[expect(
-        clippy::too_many_arguments,
-        reason = "the kernel's per-step values, as it has them"
-    )]
-    fn record(&mut self, x: T, y: T, r: T, cos: T, sin: T, delta: T, kr: T) {
-        if !self.current {
-            return;
-        }
-        let b = &mut self.values[self.bin];
-        b[0] += x * cos;
-        b[1] += x * sin;
-        b[2] += T::from_f64(1.0);
-        b[3] = b[3].min(x);
-        b[4] = b[4].max(x);
-        b[5] = b[5].min(y);
-        b[6] = b[6].max(y);
-        b[7] = b[7].max(r);
-        if r > delta && kr > T::zero() {
-            b[8] += T::from_f64(1.0);
-            b[9] = b[9].max(kr * (r - delta));
-        }
-    }
-
-    fn values(&self) -> Vec<[f64; BIN_VALUES]> {
-        self.values.iter().map(|b| b.map(Into::into)).collect()
-    }
 }
 
 /// The phase clocks of a pack of lanes: each lane's stage phases exactly as [`Rk4::step`]

@@ -460,6 +460,20 @@ impl Plan {
                         }
                     })
                     .collect();
+                for &rate in &rates {
+                    let ramp = Ramp {
+                        from: r.from,
+                        to: r.to,
+                        rate,
+                    };
+                    if ramp.end_speed() < 0.5 * r.to {
+                        bail!(
+                            "ramp.to = {}: at {rate} rad/s² the last whole revolution of the coast-down ends at {} rad/s, below half of `to`: raise ramp.to or lower the rate",
+                            r.to,
+                            sig(ramp.end_speed(), 4)
+                        );
+                    }
+                }
                 let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
                 let longest = Ramp {
                     from: r.from,
@@ -518,6 +532,18 @@ impl Plan {
             .iter()
             .zip(&self.axes)
             .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64)
+    }
+
+    /// The rates of a ramp sweep [rad/s²]: its `ramp.rate` or the `ramp_rate` axis values.
+    pub fn ramp_rates(&self) -> Vec<f64> {
+        match (
+            self.spec.ramp.and_then(|r| r.rate),
+            self.axes.iter().find(|a| a.kind == AxisKind::RampRate),
+        ) {
+            (Some(rate), _) => vec![rate],
+            (None, Some(a)) => a.values.clone(),
+            (None, None) => Vec::new(),
+        }
     }
 
     /// The ramp of grid index `g` (ramp sweeps).
@@ -678,7 +704,17 @@ impl Plan {
     /// step dt = Δφ/ω is largest where it runs slowest).
     pub fn slowest_speed(&self) -> f64 {
         if let Some(r) = &self.spec.ramp {
-            return r.from.min(r.to);
+            // A coast-down's last whole revolution ends just below `to`, the faster the
+            // further.
+            return self.ramp_rates().iter().fold(r.from.min(r.to), |w, &rate| {
+                w.min(
+                    Ramp {
+                        rate,
+                        ..self.ramp(0).expect("a ramp")
+                    }
+                    .end_speed(),
+                )
+            });
         }
         self.axes
             .iter()

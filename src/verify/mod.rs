@@ -11,11 +11,15 @@
 //! sweep, the f64 twin and the f64 reference follow one trajectory, errors do not grow — and
 //! only one with λ ≥ 0 (chaotic or marginal) by invariants.
 
+mod ramp;
+
 use crate::analysis::attractors::Features;
 use crate::analysis::classify::{Class, classify, positions, repeats_with_period};
 use crate::analysis::lyapunov;
 use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
+use crate::analysis::runup::BinAccumulator;
 use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
+use crate::model::ramp::RampCoeffs;
 use crate::model::rhs::NQ;
 use crate::results::Results;
 use crate::results::writer::Derived;
@@ -133,6 +137,11 @@ pub enum Regime {
     Sensitive,
     /// Reference λ ≥ 0: by invariants.
     Chaotic,
+    /// A ramp whose twin and reference stay together in every bin: bin by bin, pointwise.
+    Ramp,
+    /// A ramp with n bins where rounding alone separates trajectories: those by invariants,
+    /// the others pointwise.
+    RampSeparated(usize),
     /// The reference or the sweep diverged or went non-finite.
     Failed,
 }
@@ -144,6 +153,8 @@ impl Regime {
             Regime::QuasiPeriodic => "quasi-periodic".into(),
             Regime::Sensitive => "sensitive".into(),
             Regime::Chaotic => "chaotic".into(),
+            Regime::Ramp => "ramp".into(),
+            Regime::RampSeparated(k) => format!("ramp ({k} bins sensitive)"),
             Regime::Failed => "failed".into(),
         }
     }
@@ -211,7 +222,14 @@ pub fn reference_with_revolutions(
 ) -> (InstanceResult, Vec<RevolutionObservables>) {
     let c = &setup.coeffs;
     let n = integ.steps_per_rev as usize;
-    let total = integ.total_revs() as usize;
+    let total = setup.total_revs(integ) as usize;
+    // A ramp starts after the transient at its start speed (as the backends run it).
+    let ramp = setup.ramp.as_ref().map(|_| rkf45::RampFrom {
+        coeffs: RampCoeffs::from_packed(&c.ramp),
+        start: TAU * integ.transient_revs as f64,
+    });
+    let mut bins =
+        BinAccumulator::<f64>::new(setup.ramp.as_ref().map_or(&[][..], |r| &r.bin_starts[..]));
     let outputs: Vec<f64> = (0..=total * n).map(|k| TAU * k as f64 / n as f64).collect();
     let mut r = InstanceResult::start(integ);
     let mut extremes = Extremes::new();
@@ -230,39 +248,54 @@ pub fn reference_with_revolutions(
     };
     let mut fail_rev = 0;
     let mut per_rev = Vec::with_capacity(integ.sampled_revs as usize);
-    let (status, _) = rkf45::solve(params, c, &mut y, &outputs, &options, |k, _, y| {
-        if k == 0 {
-            return ControlFlow::Continue(());
-        }
-        let (rev, step) = ((k - 1) / n, (k - 1) % n + 1);
-        if rev >= transient {
-            let (x, yd) = disk(y);
-            let rr = rub_distance(c, y);
-            extremes.record(x, yd, rr);
-            contact.record(rr, c.delta, c.kr);
-            if step == 1 {
-                per_rev.push((Extremes::new(), RubContact::new()));
+    let (status, _) = rkf45::solve(
+        params,
+        c,
+        ramp.as_ref(),
+        &mut y,
+        &outputs,
+        &options,
+        |k, _, y| {
+            if k == 0 {
+                return ControlFlow::Continue(());
             }
-            let (pe, pc) = per_rev
-                .last_mut()
-                .expect("pushed at the revolution's first step");
-            pe.record(x, yd, rr);
-            pc.record(rr, c.delta, c.kr);
-            if every != 0 && step.is_multiple_of(every) {
-                r.series.push([x, yd]);
-            }
-        }
-        if step == n {
-            if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
-                fail_rev = rev as u32;
-                return ControlFlow::Break(SolveStatus::from_failure(status));
+            let (rev, step) = ((k - 1) / n, (k - 1) % n + 1);
+            if ramp.is_some() && rev >= transient && step == 1 {
+                bins.enter((rev - transient) as u32);
             }
             if rev >= transient {
-                r.poincare.push([y[0], y[1], y[NQ], y[NQ + 1]]);
+                let (x, yd) = disk(y);
+                let rr = rub_distance(c, y);
+                extremes.record(x, yd, rr);
+                contact.record(rr, c.delta, c.kr);
+                if step == 1 {
+                    per_rev.push((Extremes::new(), RubContact::new()));
+                }
+                let (pe, pc) = per_rev
+                    .last_mut()
+                    .expect("pushed at the revolution's first step");
+                pe.record(x, yd, rr);
+                pc.record(rr, c.delta, c.kr);
+                if every != 0 && step.is_multiple_of(every) {
+                    r.series.push([x, yd]);
+                }
+                if ramp.is_some() {
+                    let rotor = TAU * k as f64 / n as f64;
+                    bins.record(x, yd, rr, rotor.cos(), rotor.sin(), c.delta, c.kr);
+                }
             }
-        }
-        ControlFlow::Continue(())
-    });
+            if step == n {
+                if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
+                    fail_rev = rev as u32;
+                    return ControlFlow::Break(SolveStatus::from_failure(status));
+                }
+                if rev >= transient && ramp.is_none() {
+                    r.poincare.push([y[0], y[1], y[NQ], y[NQ + 1]]);
+                }
+            }
+            ControlFlow::Continue(())
+        },
+    );
     r.status = status.instance_status();
     if r.status != Status::Ok {
         r.fail_rev = fail_rev;
@@ -270,6 +303,7 @@ pub fn reference_with_revolutions(
     }
     r.extremes = extremes;
     r.contact = contact;
+    r.bins = bins.values();
     (r, per_rev)
 }
 
@@ -422,6 +456,9 @@ impl Observed {
 /// Checks instance `g` of `results` against the CPU reference and twin, column by column.
 pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let plan = &results.plan;
+    if plan.integration.ramp_bins > 0 {
+        return ramp::check_ramp_instance(results, g);
+    }
     let integ = plan.integration;
     let (p, speed) = plan.instance(g);
     let eq = plan.equilibrium(g, &p)?;

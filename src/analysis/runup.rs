@@ -1,0 +1,307 @@
+//! Order tracking of a speed ramp (model.md §10): each speed bin's accumulators, as the
+//! backends fill them (`sweep::batch::BIN_VALUES`), become one row of runup.csv, and the
+//! rows of an instance its run-up summary. Defined once, for the writer, `verify` and
+//! `simulate`.
+//!
+//! A bin holds whole revolutions of the ramp (it starts at the first revolution that starts
+//! at or after its lower speed edge), so the 1X sums are over whole periods of the shaft
+//! angle: with x ≈ A cos(φ − θ) over n steps, Σ x cos φ = n A cos θ / 2 and
+//! Σ x sin φ = n A sin θ / 2, so A = (2/n)|Σ| and the phase lag behind the imbalance mark
+//! (the rotor angle φ = 0 at t = 0) θ = atan2(Σ x sin φ, Σ x cos φ). A constant offset (rub
+//! pushing the disk aside) does not enter the 1X over whole revolutions.
+
+use super::observe::Extremes;
+use crate::model::ramp::Ramp;
+use crate::model::real::Real;
+use std::f64::consts::TAU;
+
+/// Accumulators per speed bin of a ramp: Σ x cos φ, Σ x sin φ, steps, x min, x max, y min,
+/// y max, r max, contact steps, rub force max (the kernel's `bins`).
+pub const BIN_VALUES: usize = 10;
+
+/// A bin before any sample.
+pub fn empty_bin() -> [f64; BIN_VALUES] {
+    let e = Extremes::<f64>::new();
+    [
+        0.0, 0.0, 0.0, e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0, 0.0,
+    ]
+}
+
+/// The columns of runup.csv.
+pub const RUNUP_COLUMNS: [&str; 10] = [
+    "index",
+    "speed_rad_s",
+    "t_s",
+    "amp_1x_um",
+    "phase_1x_deg",
+    "p2p_x_um",
+    "p2p_y_um",
+    "r_max_um",
+    "rub_fraction",
+    "max_rub_force_n",
+];
+
+/// The ramp revolution at which each speed bin begins, and the end (edges.len() values):
+/// bin b holds revolutions `starts[b] .. starts[b + 1]`, those that start at or after the
+/// ramp passed `edges[b]`.
+pub fn bin_starts(ramp: &Ramp, edges: &[f64]) -> Vec<u32> {
+    let revs = ramp.revolutions() as u32;
+    edges
+        .iter()
+        .map(|&w| {
+            let turns = ramp.angle_at_speed(w) / TAU;
+            // A hair below an integer is that integer: the edge at the ramp's start is 0.
+            ((turns - 1e-9).max(0.0).ceil() as u32).min(revs)
+        })
+        .collect()
+}
+
+/// One speed bin of a ramp, in physical units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bin {
+    /// ω and t at the middle of the bin's revolutions [rad/s, s].
+    pub speed: f64,
+    pub t: f64,
+    /// 1X of the disk x [µm] and its phase lag behind the imbalance mark [deg, (−180, 180]].
+    pub amp_1x: f64,
+    pub phase_1x: f64,
+    pub p2p_x: f64,
+    pub p2p_y: f64,
+    pub r_max: f64,
+    /// Share of the bin's steps in rub contact, and the largest rub force [N].
+    pub rub_fraction: f64,
+    pub max_rub_force: f64,
+    /// Speed range of the bin's revolutions [rad/s].
+    pub from: f64,
+    pub to: f64,
+}
+
+impl Bin {
+    /// The bin's row of runup.csv after `index`.
+    pub fn cells(&self) -> [f64; 9] {
+        [
+            self.speed,
+            self.t,
+            self.amp_1x,
+            self.phase_1x,
+            self.p2p_x,
+            self.p2p_y,
+            self.r_max,
+            self.rub_fraction,
+            self.max_rub_force,
+        ]
+    }
+}
+
+/// The bins of one instance's ramp from its accumulators (`sweep::batch::BIN_VALUES` per
+/// bin: Σ x cos φ, Σ x sin φ, steps, x min, x max, y min, y max, r max, contact steps, rub
+/// force max). A bin without a revolution of its own (a fast ramp's narrow bins), or one the
+/// instance did not reach (it failed), is all NaN but its speed and time.
+pub fn bins(ramp: &Ramp, starts: &[u32], values: &[[f64; 10]]) -> Vec<Bin> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(b, v)| {
+            let (r0, r1) = (starts[b] as f64, starts[b + 1] as f64);
+            let mid = 0.5 * (r0 + r1) * TAU;
+            let n = v[2];
+            let nan_if_empty = |x: f64| if n > 0.0 { x } else { f64::NAN };
+            Bin {
+                speed: ramp.speed_at(mid),
+                t: ramp.time_at(mid),
+                amp_1x: nan_if_empty(2.0 / n * v[0].hypot(v[1])),
+                phase_1x: nan_if_empty(v[1].atan2(v[0]).to_degrees()),
+                p2p_x: nan_if_empty(v[4] - v[3]),
+                p2p_y: nan_if_empty(v[6] - v[5]),
+                r_max: nan_if_empty(v[7]),
+                rub_fraction: nan_if_empty(v[8] / n),
+                max_rub_force: nan_if_empty(v[9]),
+                from: ramp.speed_at(r0 * TAU),
+                to: ramp.speed_at(r1 * TAU),
+            }
+        })
+        .collect()
+}
+
+/// What an instance's run-up shows: its largest p2p and 1X and where the 1X peaks, and the
+/// speeds between which the disk rubs (NaN when it does not: instances.csv leaves them
+/// empty). Rub onset and end are known to one bin: the start of the first bin with contact
+/// and the end of the last one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Summary {
+    pub peak_p2p_x: f64,
+    pub peak_speed: f64,
+    pub peak_amp_1x: f64,
+    pub rub_onset_speed: f64,
+    pub rub_end_speed: f64,
+}
+
+/// The run-up summary of `bins`.
+pub fn summary(bins: &[Bin]) -> Summary {
+    let finite = |x: &f64| x.is_finite();
+    let peak_p2p_x = bins
+        .iter()
+        .map(|b| b.p2p_x)
+        .filter(finite)
+        .fold(f64::NAN, f64::max);
+    let peak = bins
+        .iter()
+        .filter(|b| b.amp_1x.is_finite())
+        .max_by(|a, b| a.amp_1x.total_cmp(&b.amp_1x));
+    let rubbing: Vec<&Bin> = bins.iter().filter(|b| b.rub_fraction > 0.0).collect();
+    Summary {
+        peak_p2p_x,
+        peak_speed: peak.map_or(f64::NAN, |b| b.speed),
+        peak_amp_1x: peak.map_or(f64::NAN, |b| b.amp_1x),
+        rub_onset_speed: rubbing.first().map_or(f64::NAN, |b| b.from),
+        rub_end_speed: rubbing.last().map_or(f64::NAN, |b| b.to),
+    }
+}
+
+/// The speed bins of one instance's ramp, accumulated as the kernel accumulates them
+/// (`shaders/rk4.wgsl`, the `RAMP` block of `integrate`), by the CPU backend and the
+/// RKF45 reference alike.
+pub struct BinAccumulator<T> {
+    starts: Vec<u32>,
+    bin: usize,
+    /// Whether the current revolution lies in a bin.
+    current: bool,
+    values: Vec<[T; BIN_VALUES]>,
+}
+
+impl<T: Real + PartialOrd + Into<f64>> BinAccumulator<T> {
+    /// For a ramp whose bins start at ramp revolutions `starts` ([`bin_starts`]).
+    pub fn new(starts: &[u32]) -> Self {
+        let empty = empty_bin().map(T::from_f64);
+        BinAccumulator {
+            starts: starts.to_vec(),
+            bin: 0,
+            current: false,
+            values: vec![empty; starts.len().saturating_sub(1)],
+        }
+    }
+
+    /// At the start of ramp revolution `rev`: the bin it belongs to.
+    pub fn enter(&mut self, rev: u32) {
+        let bins = self.values.len();
+        while self.bin < bins && rev >= self.starts[self.bin + 1] {
+            self.bin += 1;
+        }
+        self.current = self.bin < bins && rev >= self.starts[self.bin];
+    }
+
+    /// After a step: the disk (x, y), the rub distance r, the rotor at the step's end.
+    #[inline(always)]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the kernel's per-step values, as it has them"
+    )]
+    pub fn record(&mut self, x: T, y: T, r: T, cos: T, sin: T, delta: T, kr: T) {
+        if !self.current {
+            return;
+        }
+        let b = &mut self.values[self.bin];
+        b[0] += x * cos;
+        b[1] += x * sin;
+        b[2] += T::from_f64(1.0);
+        b[3] = b[3].min(x);
+        b[4] = b[4].max(x);
+        b[5] = b[5].min(y);
+        b[6] = b[6].max(y);
+        b[7] = b[7].max(r);
+        if r > delta && kr > T::zero() {
+            b[8] += T::from_f64(1.0);
+            b[9] = b[9].max(kr * (r - delta));
+        }
+    }
+
+    pub fn values(&self) -> Vec<[f64; BIN_VALUES]> {
+        self.values.iter().map(|b| b.map(Into::into)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_pure_1x_motion_is_recovered_with_its_lag() {
+        // x = A cos(φ − θ) sampled at N steps per revolution over whole revolutions.
+        let (a, theta, n) = (7.5, 45f64.to_radians(), 64); // θ on the sampling grid: p2p exact
+        let mut v = [
+            0.0,
+            0.0,
+            0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        for k in 1..=(3 * n) {
+            let phi = TAU * k as f64 / n as f64;
+            let x = 2.0 + a * (phi - theta).cos();
+            v[0] += x * phi.cos();
+            v[1] += x * phi.sin();
+            v[2] += 1.0;
+            v[3] = v[3].min(x);
+            v[4] = v[4].max(x);
+        }
+        let ramp = Ramp {
+            from: 100.0,
+            to: 200.0,
+            rate: 10.0,
+        };
+        let b = bins(&ramp, &[0, 3], &[v])[0];
+        assert!((b.amp_1x - a).abs() < 1e-12 * a, "{}", b.amp_1x);
+        assert!((b.phase_1x - 45.0).abs() < 1e-9, "{}", b.phase_1x);
+        assert!((b.p2p_x - 2.0 * a).abs() < 1e-9);
+        // The bin's speed is the ramp's at the middle of its three revolutions.
+        assert!((b.speed - ramp.speed_at(1.5 * TAU)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bins_start_at_whole_revolutions_and_empty_ones_are_nan() {
+        let ramp = Ramp {
+            from: 200.0,
+            to: 300.0,
+            rate: 2000.0,
+        };
+        // 200 → 300 rad/s at 2000 rad/s² sweeps (300² − 200²)/4000 = 12.5 rad ≈ 1.99 rev.
+        let edges = [200.0, 210.0, 250.0, 300.0];
+        let starts = bin_starts(&ramp, &edges);
+        assert_eq!(starts[0], 0);
+        assert_eq!(*starts.last().unwrap(), ramp.revolutions() as u32);
+        assert!(starts.windows(2).all(|w| w[0] <= w[1]));
+        // Revolution 0 starts in the first bin (200–210 rad/s); the ramp passes 250 rad/s
+        // 0.9 revolutions in, so the second bin holds no revolution of its own.
+        assert_eq!(starts, vec![0, 1, 1, 2]);
+        let empty = empty_bin();
+        let b = bins(&ramp, &starts, &[empty; 3]);
+        assert!(b[1].amp_1x.is_nan() && b[1].speed.is_finite());
+        let s = summary(&b);
+        assert!(s.peak_speed.is_nan() && s.rub_onset_speed.is_nan());
+    }
+
+    #[test]
+    fn rub_onset_and_end_are_the_edges_of_the_rubbing_bins() {
+        let ramp = Ramp {
+            from: 100.0,
+            to: 400.0,
+            rate: 50.0,
+        };
+        let edges = [100.0, 200.0, 300.0, 400.0];
+        let starts = bin_starts(&ramp, &edges);
+        let mut v = [[1.0, 0.0, 10.0, -1.0, 1.0, -1.0, 1.0, 1.0, 0.0, 0.0]; 3];
+        v[1][8] = 4.0; // contact in the middle bin only
+        v[1][0] = 30.0; // and its 1X the largest
+        let b = bins(&ramp, &starts, &v);
+        let s = summary(&b);
+        assert_eq!(s.rub_onset_speed, b[1].from);
+        assert_eq!(s.rub_end_speed, b[1].to);
+        assert_eq!(s.peak_speed, b[1].speed);
+        assert!(b[1].from >= 200.0 && b[1].to >= 300.0 && b[1].to < 310.0);
+    }
+}

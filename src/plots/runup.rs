@@ -1,0 +1,423 @@
+//! Run-up and coast-down figures (the figures of a run-up test report): the waterfall of
+//! the disk x against speed (orders and Hz), Bode (1X amplitude and phase against speed),
+//! polar (the 1X vector), and x–y orbits at chosen speeds (also for constant-speed sweeps
+//! and `simulate` directories), with the rub clearance drawn.
+
+use super::draw::{self, Cascade, Curve, Figure, Panel};
+use super::{Grid, MAX_CURVES, MAX_FIGURES, MAX_ORDER, order_markers, series_spectrum, thin};
+use crate::model::Params;
+use crate::model::ramp::Ramp;
+use crate::sweep::spec::AxisKind;
+use anyhow::{Context, Result, bail};
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+
+/// Revolutions of an orbit drawn at one speed.
+const ORBIT_REVS: usize = 4;
+/// Speeds of the orbits when none are asked for.
+const DEFAULT_ORBITS: usize = 5;
+
+fn need_ramp(g: &Grid, kind: &str) -> Result<()> {
+    if g.r.plan.integration.ramp_bins == 0 {
+        bail!(
+            "{kind}: needs a ramp sweep ([ramp]); for a constant-speed sweep use amplitude or cascade"
+        );
+    }
+    Ok(())
+}
+
+/// The axis whose values become the curves of a figure: the ramp rate when it varies, else
+/// the first axis that varies.
+fn curve_axis(g: &Grid) -> usize {
+    let axes = &g.r.plan.axes;
+    (0..axes.len())
+        .find(|&k| axes[k].kind == AxisKind::RampRate && g.shape[k] > 1)
+        .or_else(|| (0..axes.len()).find(|&k| g.shape[k] > 1))
+        .unwrap_or(0)
+}
+
+/// One instance's runup.csv as (speed, amp 1X, phase 1X [deg]) of the bins it has.
+fn one_x(g: &Grid, k: usize) -> Result<Vec<(f64, f64, f64)>> {
+    let rows = g.r.runup_of(k).context("the sweep has no runup.csv")?;
+    let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    Ok(rows
+        .iter()
+        .map(|r| (num(&r[1]), num(&r[3]), num(&r[4])))
+        .filter(|b| b.1.is_finite())
+        .collect())
+}
+
+/// Degrees made continuous (no jumps of 360°).
+fn unwrap_degrees(phase: &[f64]) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::with_capacity(phase.len());
+    for &p in phase {
+        let v = match out.last() {
+            Some(&last) => p + 360.0 * ((last - p) / 360.0).round(),
+            None => p,
+        };
+        out.push(v);
+    }
+    out
+}
+
+/// Bode and polar figures: one curve per value of the curve axis, one figure per value of
+/// the others.
+pub fn bode_or_polar(g: &Grid, dir: &Path, polar: bool) -> Result<Vec<PathBuf>> {
+    need_ramp(g, if polar { "polar" } else { "bode" })?;
+    let ax = curve_axis(g);
+    let axis = &g.r.plan.axes[ax];
+    let mut files = Vec::new();
+    for c in g.combinations(&[ax]).iter().take(MAX_FIGURES) {
+        let mut amp = Vec::new();
+        let mut phase = Vec::new();
+        let mut vector = Vec::new();
+        for i in thin(&(0..axis.values.len()).collect::<Vec<_>>(), MAX_CURVES) {
+            let mut at = c.clone();
+            at[ax] = i;
+            let bins = one_x(g, g.index(&at))?;
+            let label = format!("{}={}", axis.name, super::short(axis.values[i]));
+            let lag = unwrap_degrees(&bins.iter().map(|b| b.2).collect::<Vec<_>>());
+            amp.push(Curve {
+                label: label.clone(),
+                points: bins.iter().map(|b| (b.0, b.1)).collect(),
+            });
+            phase.push(Curve {
+                label: label.clone(),
+                points: bins.iter().zip(&lag).map(|(b, &l)| (b.0, l)).collect(),
+            });
+            vector.push(Curve {
+                label,
+                points: bins
+                    .iter()
+                    .map(|b| {
+                        let th = b.2.to_radians();
+                        (b.1 * th.cos(), -b.1 * th.sin())
+                    })
+                    .collect(),
+            });
+        }
+        let panel = |title: &str, x: &str, y: &str, curves| Panel {
+            title: title.into(),
+            x_label: x.into(),
+            y_label: y.into(),
+            curves,
+            scatter: false,
+            stacked: false,
+            markers: vec![],
+        };
+        let (stem, figure_panels, title) = if polar {
+            (
+                "polar",
+                vec![panel(
+                    "1X vector of the disk x (phase lag clockwise from the imbalance mark)",
+                    "in phase with the mark [µm]",
+                    "lagging by 90° [µm] (down)",
+                    vector,
+                )],
+                "Polar plot of the 1X response over the ramp",
+            )
+        } else {
+            (
+                "bode",
+                vec![
+                    panel(
+                        "1X amplitude of the disk x",
+                        "rotor speed [rad/s]",
+                        "1X amplitude [µm]",
+                        amp,
+                    ),
+                    panel(
+                        "1X phase lag behind the imbalance mark (unwrapped)",
+                        "rotor speed [rad/s]",
+                        "phase lag [deg]",
+                        phase,
+                    ),
+                ],
+                "Bode plot: 1X order-tracked over the ramp",
+            )
+        };
+        files.extend(draw::render(
+            &dir.join(format!("{stem}{}", g.slug(c, &[ax]))),
+            Figure::Panels(&g.titled(title, c, &[ax]), &figure_panels),
+        )?);
+    }
+    Ok(files)
+}
+
+/// Revolutions per waterfall window: at least 8 (an order resolution of 1/8), about 60
+/// windows over the ramp, at most 64.
+fn window_revs(total_revs: usize) -> usize {
+    (total_revs / 60).clamp(8, 64)
+}
+
+/// The instances of a waterfall or orbit figure: `--instance`, or the first of each value
+/// of the curve axis (at most [`MAX_FIGURES`]).
+fn chosen_instances(g: &Grid, instance: Option<usize>) -> Result<Vec<usize>> {
+    if let Some(i) = instance {
+        if i as u64 >= g.r.plan.count {
+            bail!("--instance {i}: the sweep has {} instances", g.r.plan.count);
+        }
+        return Ok(vec![i]);
+    }
+    let ax = curve_axis(g);
+    Ok((0..g.shape[ax].min(MAX_FIGURES))
+        .map(|i| {
+            let mut at = vec![0; g.shape.len()];
+            at[ax] = i;
+            g.index(&at)
+        })
+        .collect())
+}
+
+/// The stored series of a ramp instance as (speed, x, y) per sample, its samples per
+/// revolution, and its ramp.
+/// Series samples of a ramp as (speed [rad/s], x, y [µm]).
+type RampSamples = Vec<(f64, f64, f64)>;
+
+fn ramp_series(g: &Grid, k: usize) -> Result<(RampSamples, usize, Ramp)> {
+    let spr = g.r.plan.integration.series_per_rev as usize;
+    let series =
+        g.r.series_of(k)
+            .context("the sweep stored no series (set [outputs] series = true)")?;
+    let ramp = g.r.plan.ramp(k as u64).context("a ramp instance")?;
+    let samples = series
+        .iter()
+        .take_while(|s| s[0].is_finite())
+        .enumerate()
+        .map(|(j, s)| (ramp.speed_at(TAU * (j + 1) as f64 / spr as f64), s[0], s[1]))
+        .collect();
+    Ok((samples, spr, ramp))
+}
+
+/// The waterfall of the disk x over a ramp, in orders and in Hz, with the 1X, 2X, 0.5X and
+/// BN lines.
+pub fn waterfall(g: &Grid, dir: &Path, instance: Option<usize>) -> Result<Vec<PathBuf>> {
+    need_ramp(g, "runup")?;
+    let mut files = Vec::new();
+    for k in chosen_instances(g, instance)? {
+        let (samples, spr, ramp) = ramp_series(g, k)?;
+        let w = window_revs(samples.len() / spr) * spr;
+        let mut spectra: Vec<(f64, Vec<f64>, Vec<f64>)> = samples
+            .chunks_exact(w)
+            .map(|win| {
+                let xy: Vec<[f64; 2]> = win.iter().map(|s| [s.1, s.2]).collect();
+                let (orders, amps) = series_spectrum(&xy, spr as u32, 0);
+                (win[w / 2].0, orders, amps)
+            })
+            .collect();
+        spectra.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (p, _) = g.r.plan.instance(k as u64);
+        let markers: Vec<(f64, String)> = order_markers(p.ball_pass_order())
+            .into_iter()
+            .filter(|(o, _)| [0.5, 1.0, 2.0, 3.0].contains(o) || !o.is_nan() && o <= &MAX_ORDER)
+            .collect();
+        let title = format!(
+            "Run-up waterfall of the disk x, instance {k}: {} → {} rad/s at {} rad/s²",
+            super::short(ramp.from),
+            super::short(ramp.to),
+            super::short(ramp.rate)
+        );
+        for hz in [false, true] {
+            let figure = Cascade {
+                title: format!("{title}{}", if hz { " (Hz)" } else { "" }),
+                spectra: spectra.clone(),
+                max_order: MAX_ORDER,
+                markers: markers.clone(),
+                hz,
+            };
+            let stem = format!("runup_{k}{}", if hz { "_hz" } else { "" });
+            files.extend(draw::render(&dir.join(stem), Figure::Cascade(&figure))?);
+        }
+    }
+    Ok(files)
+}
+
+/// The rub clearance circle in the disk's coordinates (µm from its static position, the
+/// stator at rest): centred on the rub centre, radius δ.
+fn clearance_circle(p: &Params) -> Result<Curve> {
+    let eq = crate::model::equilibrium::static_equilibrium(p)?;
+    let c = crate::model::rhs::deviation_coeffs(p, &eq, 1000.0);
+    let (cx, cy, r) = (-c.rub_offset[0], -c.rub_offset[1], c.delta);
+    Ok(Curve {
+        label: format!("clearance δ = {} µm", super::short(r)),
+        points: (0..=180)
+            .map(|i| {
+                let a = TAU * i as f64 / 180.0;
+                (cx + r * a.cos(), cy + r * a.sin())
+            })
+            .collect(),
+    })
+}
+
+fn orbit_figure(
+    title: &str,
+    orbits: Vec<Curve>,
+    circle: Curve,
+    stem: &Path,
+) -> Result<Vec<PathBuf>> {
+    let mut curves = orbits;
+    curves.push(circle);
+    let figure_panels = [Panel {
+        title: "disk orbit (from its static position)".into(),
+        x_label: "x [µm]".into(),
+        y_label: "y [µm]".into(),
+        curves,
+        scatter: false,
+        stacked: false,
+        markers: vec![],
+    }];
+    draw::render(stem, Figure::Panels(title, &figure_panels))
+}
+
+/// Orbits at chosen speeds [rad/s] (default: evenly over the ramp or the speed axis).
+pub fn orbits(
+    g: &Grid,
+    dir: &Path,
+    instance: Option<usize>,
+    speeds: &[f64],
+) -> Result<Vec<PathBuf>> {
+    let spr = g.r.plan.integration.series_per_rev as usize;
+    if spr == 0 {
+        bail!("orbit: the sweep stored no series (set [outputs] series = true)");
+    }
+    let mut files = Vec::new();
+    if g.r.plan.integration.ramp_bins > 0 {
+        for k in chosen_instances(g, instance)? {
+            let (samples, spr, ramp) = ramp_series(g, k)?;
+            let wanted = if speeds.is_empty() {
+                (0..DEFAULT_ORBITS)
+                    .map(|i| {
+                        ramp.from + (ramp.to - ramp.from) * (i as f64 + 0.5) / DEFAULT_ORBITS as f64
+                    })
+                    .collect()
+            } else {
+                speeds.to_vec()
+            };
+            let mut curves = Vec::new();
+            for w in wanted {
+                if (w - ramp.from) * (w - ramp.to) > 0.0 {
+                    bail!(
+                        "orbit: speed {w} rad/s is outside the ramp {} → {} rad/s",
+                        ramp.from,
+                        ramp.to
+                    );
+                }
+                // The revolutions starting where the ramp passes w.
+                let rev = (ramp.angle_at_speed(w) / TAU).floor().max(0.0) as usize;
+                let part: Vec<(f64, f64)> = samples
+                    .iter()
+                    .skip(rev * spr)
+                    .take(ORBIT_REVS * spr)
+                    .map(|s| (s.1, s.2))
+                    .collect();
+                curves.push(Curve {
+                    label: format!("{} rad/s", super::short(w)),
+                    points: part,
+                });
+            }
+            let (p, _) = g.r.plan.instance(k as u64);
+            let title = format!(
+                "Orbits over the ramp, instance {k} ({ORBIT_REVS} revolutions at each speed)"
+            );
+            files.extend(orbit_figure(
+                &title,
+                curves,
+                clearance_circle(&p)?,
+                &dir.join(format!("orbit_{k}")),
+            )?);
+        }
+        return Ok(files);
+    }
+    // Constant speed: the last revolutions of the instances along the speed axis nearest the
+    // asked speeds, the other axes at `--instance`'s coordinates (or their first values).
+    let sp = g
+        .speed_axis()
+        .context("orbit: needs a speed axis or a ramp")?;
+    let speed = &g.r.plan.axes[sp];
+    let base = g.r.plan.coords(instance.unwrap_or(0) as u64);
+    let picks: Vec<usize> = if speeds.is_empty() {
+        thin(&(0..speed.values.len()).collect::<Vec<_>>(), DEFAULT_ORBITS)
+    } else {
+        speeds
+            .iter()
+            .map(|&w| {
+                (0..speed.values.len())
+                    .min_by(|&a, &b| (speed.si(a) - w).abs().total_cmp(&(speed.si(b) - w).abs()))
+                    .unwrap_or(0)
+            })
+            .collect()
+    };
+    let mut curves = Vec::new();
+    for i in picks {
+        let mut at = base.clone();
+        at[sp] = i;
+        let k = g.index(&at);
+        let series = g.r.series_of(k).unwrap_or_default();
+        let done: Vec<[f64; 2]> = series
+            .into_iter()
+            .take_while(|s| s[0].is_finite())
+            .collect();
+        curves.push(Curve {
+            label: format!("{} rad/s", super::short(speed.si(i))),
+            points: done
+                .iter()
+                .skip(done.len().saturating_sub(ORBIT_REVS * spr))
+                .map(|s| (s[0], s[1]))
+                .collect(),
+        });
+    }
+    let (p, _) = g.r.plan.instance(g.index(&base) as u64);
+    let title = g.titled(
+        &format!("Orbits at steady state (last {ORBIT_REVS} revolutions)"),
+        &base,
+        &[sp],
+    );
+    files.extend(orbit_figure(
+        &title,
+        curves,
+        clearance_circle(&p)?,
+        &dir.join(format!("orbit{}", g.slug(&base, &[sp]))),
+    )?);
+    Ok(files)
+}
+
+/// The orbit of a `simulate` directory: the last revolutions of its steady window.
+pub fn simulation_orbit(
+    dir: &Path,
+    x: &[f64],
+    y: &[f64],
+    samples_per_rev: usize,
+    p: &Params,
+    speed: f64,
+) -> Result<Vec<PathBuf>> {
+    let n = (ORBIT_REVS * samples_per_rev).min(x.len());
+    let points = x[x.len() - n..]
+        .iter()
+        .copied()
+        .zip(y[y.len() - n..].iter().copied())
+        .collect();
+    let curves = vec![Curve {
+        label: format!("{} rad/s", super::short(speed)),
+        points,
+    }];
+    orbit_figure(
+        &format!(
+            "Orbit at {} rad/s (last {ORBIT_REVS} revolutions)",
+            super::short(speed)
+        ),
+        curves,
+        clearance_circle(p)?,
+        &dir.join("orbit"),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unwrapping_removes_the_jumps_of_a_lag_through_180() {
+        let lag = unwrap_degrees(&[170.0, 179.0, -175.0, -160.0]);
+        assert_eq!(lag, vec![170.0, 179.0, 185.0, 200.0]);
+    }
+}

@@ -1,0 +1,325 @@
+//! `verify` for a run-up or coast-down instance: its row of instances.csv and its rows of
+//! runup.csv against the RKF45 f64 reference and the RK4 f64 twin, speed bin by speed bin.
+//!
+//! A ramp is a transient: there is no steady λ to decide how it compares, and a ramp may
+//! pass sensitive stretches (rub-impact chaos) where rounding errors grow and then settle
+//! again. What decides is how far rounding alone moves each bin: the same RK4 run in f32 on
+//! the CPU (the kernel's arithmetic) against the f64 twin gives, bin by bin, the rounding
+//! sensitivity s (relative to the response scale, the peak p2p). The sweep may differ from
+//! the f64 twin by `RAMP_ROUNDING_MARGIN`·s (another f32 run with other rounding), at
+//! least the rounding tolerance; the twin from the reference by RK4's truncation tolerance
+//! at the bin's step times the amplification s/rounding. Where the
+//! sweep's bound passes `pointwise_limit` the bin has separated: it is compared by
+//! invariants (1X, p2p, r max within the chaotic bound of the response scale).
+
+use super::{Check, Ledger, Regime, TOLERANCES, finish, reference_instance};
+use crate::analysis::runup::{self, Bin};
+use crate::io::format_number;
+use crate::results::Results;
+use crate::sweep::Status;
+use crate::sweep::cpu::integrate_instance;
+use anyhow::{Context, Result};
+use std::f64::consts::TAU;
+
+/// How many times the f32 CPU run's distance from the f64 twin the sweep may lie (two f32
+/// runs with different rounding separate alike, within an order of magnitude).
+pub const RAMP_ROUNDING_MARGIN: f64 = 10.0;
+
+/// The largest difference between two bins' 1X vectors, p2p and r max [µm].
+fn bin_difference(a: &Bin, b: &Bin) -> f64 {
+    let vector = |x: &Bin| {
+        let th = x.phase_1x.to_radians();
+        (x.amp_1x * th.cos(), x.amp_1x * th.sin())
+    };
+    let (va, vb) = (vector(a), vector(b));
+    [
+        (va.0 - vb.0).hypot(va.1 - vb.1),
+        (a.p2p_x - b.p2p_x).abs(),
+        (a.p2p_y - b.p2p_y).abs(),
+        (a.r_max - b.r_max).abs(),
+    ]
+    .into_iter()
+    // A bin one side has and the other lacks is a difference without bound.
+    .map(|d| if d.is_nan() { f64::INFINITY } else { d })
+    .fold(0.0, f64::max)
+}
+
+/// A bin without a revolution of its own (a fast ramp's narrow bin) on both sides.
+fn both_empty(a: &Bin, b: &Bin) -> bool {
+    a.amp_1x.is_nan() && b.amp_1x.is_nan()
+}
+
+/// Checks ramp instance `g` of `results` (see the module docs).
+pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
+    let plan = &results.plan;
+    let integ = plan.integration;
+    let t = TOLERANCES;
+    let (p, _) = plan.instance(g);
+    let ramp = plan
+        .ramp(g)
+        .context("a ramp sweep's instances have ramps")?;
+    let edges = plan.ramp_edges.as_ref().context("a ramp sweep has bins")?;
+    let starts = runup::bin_starts(&ramp, edges);
+    let setup = crate::runner::setup(plan, g)?;
+    let reference = reference_instance(&setup, &p, &integ, t.reference_rtol);
+    let twin = integrate_instance::<f64>(&setup, &integ, 0.0);
+    let single = integrate_instance::<f32>(&setup, &integ, 0.0);
+    let row = g as usize;
+    let cell = |name: &str| -> Result<&str> { Ok(&results.rows[row][results.column(name)?]) };
+    let status_text = cell("status")?;
+    let stored_status = Status::parse(status_text).with_context(|| {
+        format!("instances.csv, index {g}: status {status_text:?} is not ok, nonfinite or diverged")
+    })?;
+    let ok = stored_status == Status::Ok;
+    let mut ledger = Ledger(Vec::new());
+    // The row's parameters against the grid of the manifest, exactly.
+    ledger.exact("index", "manifest", cell("index")?, &g.to_string());
+    for (name, v) in [
+        ("ramp_from_rad_s", ramp.from),
+        ("ramp_to_rad_s", ramp.to),
+        ("ramp_rate_rad_s2", ramp.rate),
+        ("kt", p.kt_rh),
+        ("kr", p.kr),
+    ] {
+        ledger.exact(name, "manifest", cell(name)?, &format_number(v));
+    }
+    for axis in plan.extra_param_axes() {
+        if let crate::sweep::spec::AxisKind::Param(key) = &axis.kind {
+            ledger.exact(
+                &axis.name,
+                "manifest",
+                cell(&axis.name)?,
+                &format_number(p.get_f64(key)?),
+            );
+        }
+    }
+    // The stored bins: their speed and time exactly as the plan gives them, the summary
+    // columns exactly as the stored bins give them.
+    let table = results
+        .runup_of(row)
+        .context("a ramp sweep has runup.csv")?;
+    let number = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    let expected = runup::bins(&ramp, &starts, &vec![runup::empty_bin(); starts.len() - 1]);
+    let stored: Vec<Bin> = table
+        .iter()
+        .zip(&expected)
+        .map(|(cells, e)| {
+            let v: Vec<f64> = cells[1..].iter().map(|c| number(c)).collect();
+            Bin {
+                speed: v[0],
+                t: v[1],
+                amp_1x: v[2],
+                phase_1x: v[3],
+                p2p_x: v[4],
+                p2p_y: v[5],
+                r_max: v[6],
+                rub_fraction: v[7],
+                max_rub_force: v[8],
+                from: e.from,
+                to: e.to,
+            }
+        })
+        .collect();
+    for (k, (cells, e)) in table.iter().zip(&expected).enumerate() {
+        ledger.exact(
+            &format!("runup.csv bin {k} speed_rad_s"),
+            "manifest",
+            &cells[1],
+            &format_number(e.speed),
+        );
+        ledger.exact(
+            &format!("runup.csv bin {k} t_s"),
+            "manifest",
+            &cells[2],
+            &format_number(e.t),
+        );
+    }
+    let sum = runup::summary(&stored);
+    let blank = |v: f64| {
+        if v.is_nan() || !ok {
+            String::new()
+        } else {
+            format_number(v)
+        }
+    };
+    let observed = |v: f64| format_number(if ok { v } else { f64::NAN });
+    for (name, v) in [
+        ("peak_p2p_x_um", observed(sum.peak_p2p_x)),
+        ("peak_speed_rad_s", observed(sum.peak_speed)),
+        ("peak_amp_1x_um", observed(sum.peak_amp_1x)),
+        ("rub_onset_speed_rad_s", blank(sum.rub_onset_speed)),
+        ("rub_end_speed_rad_s", blank(sum.rub_end_speed)),
+    ] {
+        ledger.exact(name, "runup.csv", cell(name)?, &v);
+    }
+    let fail_rev = cell("fail_rev")?;
+    ledger.exact(
+        "fail_rev",
+        "status",
+        if fail_rev.is_empty() { "" } else { "set" },
+        if ok { "" } else { "set" },
+    );
+    let twin_bins = runup::bins(&ramp, &starts, &twin.bins);
+    let ref_bins = runup::bins(&ramp, &starts, &reference.bins);
+    let single_bins = runup::bins(&ramp, &starts, &single.bins);
+    let ref_sum = runup::summary(&ref_bins);
+    let scale = ref_sum.peak_p2p_x.max(t.abs_um);
+    let mut check = Check {
+        index: g,
+        speed_rad_s: ramp.from,
+        kt: p.kt_rh,
+        kr: p.kr,
+        regime: Regime::Failed,
+        stored_status,
+        p2p_x_stored: number(cell("peak_p2p_x_um")?),
+        p2p_x_reference: ref_sum.peak_p2p_x,
+        p2p_x_twin: runup::summary(&twin_bins).peak_p2p_x,
+        lambda_stored: f64::NAN,
+        lambda_twin: f64::NAN,
+        amplification: f64::NAN,
+        comparisons: Vec::new(),
+        agrees: false,
+        reason: String::new(),
+    };
+    if reference.status != Status::Ok || !ok || twin.status != Status::Ok {
+        let all_failed = reference.status != Status::Ok && !ok && twin.status != Status::Ok;
+        ledger.push(
+            &format!(
+                "status (sweep {}, twin {}, reference {})",
+                stored_status.name(),
+                twin.status.name(),
+                reference.status.name()
+            ),
+            "reference",
+            if all_failed { 0.0 } else { 1.0 },
+            0.0,
+        );
+        return Ok(finish(check, ledger));
+    }
+    let slow = t.max_slow_decay;
+    let rounding = t.rounding(results.manifest.precision);
+    let n = integ.steps_per_rev as f64;
+    let mut separated = 0;
+    let mut largest_amplification: f64 = 1.0;
+    for (k, (((s, w), r), f)) in stored
+        .iter()
+        .zip(&twin_bins)
+        .zip(&ref_bins)
+        .zip(&single_bins)
+        .enumerate()
+    {
+        if both_empty(w, r) && both_empty(s, r) {
+            continue;
+        }
+        let sensitivity = bin_difference(f, w) / scale;
+        let amplification = (sensitivity / t.rounding_f32).max(1.0);
+        largest_amplification = largest_amplification.max(amplification);
+        let sweep_tol = rounding.max(RAMP_ROUNDING_MARGIN * sensitivity);
+        let truncation = t.truncation(TAU / (r.speed * n)) * amplification;
+        if sweep_tol + truncation > t.pointwise_limit {
+            separated += 1;
+            // By invariants: the bin's extremes and 1X relative to the response scale.
+            for (a, who) in [(s, ""), (w, " (twin)")] {
+                ledger.push(
+                    &format!("runup.csv bin {k} (1X, p2p, r max){who}, by invariants"),
+                    "reference",
+                    bin_difference(a, r) / scale,
+                    t.chaotic_p2p_rel,
+                );
+            }
+            continue;
+        }
+        let steps = ((starts[k + 1] - starts[k]) as f64 * n).max(1.0);
+        for (a, b, against, tol) in [
+            (s, w, "twin", sweep_tol),
+            (w, r, "reference", truncation),
+            (s, r, "reference", sweep_tol + truncation),
+        ] {
+            let who = if std::ptr::eq(a, s) { "" } else { " (twin)" };
+            ledger.push(
+                &format!("runup.csv bin {k} (1X, p2p, r max){who}"),
+                against,
+                bin_difference(a, b) / scale,
+                tol,
+            );
+            // A distance error ε moves the contact boundary by ≈ ε/p2p of a revolution at
+            // each crossing, plus one step of quantisation each (as at constant speed).
+            let revs = steps / n;
+            ledger.push(
+                &format!("runup.csv bin {k} rub_fraction{who}"),
+                against,
+                (a.rub_fraction - b.rub_fraction).abs(),
+                2.0 * tol + 2.0 * revs / steps,
+            );
+            ledger.push(
+                &format!("runup.csv bin {k} max_rub_force_n{who}"),
+                against,
+                (a.max_rub_force - b.max_rub_force).abs() / (setup.coeffs.kr * scale).max(1e-12),
+                tol,
+            );
+        }
+    }
+    check.amplification = largest_amplification;
+    check.regime = if separated == 0 {
+        Regime::Ramp
+    } else {
+        Regime::RampSeparated(separated)
+    };
+    // Over the whole ramp: the largest distance and force, as instances.csv holds them.
+    let (r_max, force) = (number(cell("r_max_um")?), number(cell("max_rub_force_n")?));
+    let tol = if separated > 0 {
+        t.chaotic_p2p_rel
+    } else {
+        rounding + t.truncation(TAU / (plan.slowest_speed() * n)) * slow
+    };
+    ledger.push(
+        "r_max_um",
+        "reference",
+        (r_max - reference.extremes.r_max).abs() / scale,
+        tol,
+    );
+    ledger.push(
+        "max_rub_force_n",
+        "reference",
+        (force - reference.contact.force_max).abs() / (setup.coeffs.kr * scale).max(1e-12),
+        tol.max(if separated > 0 {
+            t.chaotic_force_rel
+        } else {
+            0.0
+        }),
+    );
+    Ok(finish(check, ledger))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bin(amp: f64, phase: f64, p2p: f64) -> Bin {
+        Bin {
+            speed: 1.0,
+            t: 0.0,
+            amp_1x: amp,
+            phase_1x: phase,
+            p2p_x: p2p,
+            p2p_y: p2p,
+            r_max: p2p / 2.0,
+            rub_fraction: 0.0,
+            max_rub_force: 0.0,
+            from: 0.0,
+            to: 2.0,
+        }
+    }
+
+    #[test]
+    fn the_1x_vector_difference_sees_a_phase_error() {
+        // 10 µm at 0° against 10 µm at 6°: |Δ| = 2·10·sin 3° ≈ 1.05 µm, while the amplitudes
+        // agree.
+        let d = bin_difference(&bin(10.0, 0.0, 20.0), &bin(10.0, 6.0, 20.0));
+        assert!((d - 20.0 * 3f64.to_radians().sin()).abs() < 1e-9, "{d}");
+        // A bin that one side lacks never agrees.
+        assert!(
+            bin_difference(&bin(f64::NAN, f64::NAN, f64::NAN), &bin(1.0, 0.0, 2.0)).is_infinite()
+        );
+    }
+}
