@@ -39,7 +39,7 @@ fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     let b0 = h * real(1.0 / 6.0);
     let b1 = h * real(1.0 / 3.0);
     let a1 = h * real(0.5);
-    // Ramps: the half steps since the ramp began (src/sweep/cpu.rs `ramp_halves`).
+    // Ramps: the half steps since the ramp began (src/sweep/cpu.rs `integrate_lanes`, `half`).
     let driven = RAMP && rev >= run.transient_revs;
     let half = select(0u, ((rev - run.transient_revs) * run.steps_per_rev + step) * 2u, driven);
     var k = stage(y0, p0, driven, half);

@@ -13,6 +13,7 @@ mod layering;
 mod modal;
 mod multistability;
 mod physics;
+mod runup;
 mod shards;
 mod slurm;
 mod statics;

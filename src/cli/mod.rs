@@ -8,6 +8,7 @@ mod paper;
 mod params;
 mod plot;
 mod simulate;
+mod simulate_ramp;
 pub mod sweep;
 mod verify;
 

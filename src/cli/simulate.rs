@@ -27,7 +27,7 @@ pub enum MethodName {
 }
 
 #[derive(Args, Debug)]
-#[command(group = clap::ArgGroup::new("rotor_speed").required(true).args(["speed", "rpm"]))]
+#[command(group = clap::ArgGroup::new("rotor_speed").required(true).args(["speed", "rpm", "ramp_from"]))]
 pub struct SimulateArgs {
     /// Rotor speed ω [rad/s].
     #[arg(long, value_name = "RAD_S")]
@@ -58,9 +58,25 @@ pub struct SimulateArgs {
     /// RKF45 absolute tolerance, in µm (positions) and µm/rad (rates).
     #[arg(long, default_value_t = 1e-9, value_name = "A")]
     pub atol: f64,
-    /// Simulated time [s], starting from the static equilibrium.
-    #[arg(long, value_name = "S")]
-    pub t_end: f64,
+    /// Simulated time [s], starting from the static equilibrium (constant speed).
+    #[arg(long, value_name = "S", required_unless_present = "ramp_from")]
+    pub t_end: Option<f64>,
+    /// A speed ramp instead of one speed: ω at its start [rad/s] (after a settling of
+    /// --transient-revs revolutions there). Writes runup.csv, series.csv, summary.json.
+    #[arg(long, value_name = "RAD_S", requires_all = ["ramp_to", "ramp_rate"], conflicts_with_all = ["speed", "rpm", "t_end", "steady_from"])]
+    pub ramp_from: Option<f64>,
+    /// ω at the ramp's end [rad/s] (below --ramp-from: a coast-down).
+    #[arg(long, value_name = "RAD_S", requires = "ramp_from")]
+    pub ramp_to: Option<f64>,
+    /// |dω/dt| of the ramp [rad/s²].
+    #[arg(long, value_name = "RAD_S2", requires = "ramp_from")]
+    pub ramp_rate: Option<f64>,
+    /// Width of the ramp's order-tracking speed bins [rad/s] [default: 1/100 of the span].
+    #[arg(long, value_name = "RAD_S", requires = "ramp_from")]
+    pub bin_width: Option<f64>,
+    /// Revolutions at the ramp's start speed before it starts.
+    #[arg(long, default_value_t = 50, value_name = "N", requires = "ramp_from")]
+    pub transient_revs: u32,
     /// Start of the steady window the summary analyses [s] [default: t_end / 4].
     #[arg(long, value_name = "S")]
     pub steady_from: Option<f64>,
@@ -72,7 +88,7 @@ pub struct SimulateArgs {
     pub out: PathBuf,
 }
 
-fn positive(name: &str, x: f64) -> Result<f64> {
+pub(super) fn positive(name: &str, x: f64) -> Result<f64> {
     if !x.is_finite() || x <= 0.0 {
         bail!("{name} = {x}: must be a finite number > 0");
     }
@@ -80,13 +96,19 @@ fn positive(name: &str, x: f64) -> Result<f64> {
 }
 
 pub fn run(args: SimulateArgs) -> Result<()> {
+    if args.ramp_from.is_some() {
+        return super::simulate_ramp::run(&args);
+    }
     let speed = match (args.speed, args.rpm) {
         (Some(s), _) => positive("--speed", s)?,
         (None, Some(rpm)) => positive("--rpm", rpm)? * TAU / 60.0,
-        (None, None) => unreachable!("clap requires one of --speed/--rpm"),
+        (None, None) => bail!("give --speed, --rpm or --ramp-from"),
     };
     let p = args.model.build(args.kt, args.kr)?;
-    let t_end = positive("--t-end", args.t_end)?;
+    let t_end = positive(
+        "--t-end",
+        args.t_end.context("--t-end is required at one speed")?,
+    )?;
     let rev_s = TAU / speed;
     crate::simulate::revolutions(speed, t_end).context("--t-end")?;
     if t_end < rev_s {

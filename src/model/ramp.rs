@@ -20,6 +20,10 @@ use super::real::Real;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
+/// The most RK4 steps a ramp may take: the backends count its half steps (2 per step, for
+/// the shaft angle of ω(φ)) in a u32, as the constant-speed clock counts its steps.
+pub const MAX_RAMP_STEPS: u64 = (u32::MAX / 2) as u64;
+
 /// A linear speed ramp from `from` to `to` at |dω/dt| = `rate` [rad/s, rad/s²].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ramp {

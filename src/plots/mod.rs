@@ -781,6 +781,11 @@ pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
             .as_f64()
             .with_context(|| format!("{}/summary.json lacks {k}", dir.display()))
     };
+    if summary.get("ramp").is_some() {
+        let plots = dir.join("plots");
+        std::fs::create_dir_all(&plots)?;
+        return runup::simulation_ramp(dir, &plots);
+    }
     let steady = number("steady_from_s")?;
     let read_csv = |name: &str| -> Result<Vec<Vec<f64>>> {
         let text = std::fs::read_to_string(dir.join(name))

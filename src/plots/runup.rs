@@ -60,87 +60,133 @@ fn unwrap_degrees(phase: &[f64]) -> Vec<f64> {
     out
 }
 
+/// One curve of a Bode or polar figure: its label and (speed, 1X amplitude, phase lag).
+type OneX = (String, Vec<(f64, f64, f64)>);
+
+/// A Bode figure (1X amplitude and unwrapped phase lag against speed) or a polar one (the
+/// 1X vector, lag clockwise), one curve per ramp.
+fn one_x_figure(title: &str, curves: &[OneX], polar: bool, stem: &Path) -> Result<Vec<PathBuf>> {
+    let curve = |label: &str, points: Vec<(f64, f64)>| Curve {
+        label: label.to_string(),
+        points,
+    };
+    let panel = |title: &str, x: &str, y: &str, curves| Panel {
+        title: title.into(),
+        x_label: x.into(),
+        y_label: y.into(),
+        curves,
+        scatter: false,
+        stacked: false,
+        markers: vec![],
+    };
+    let figure_panels = if polar {
+        let vectors = curves
+            .iter()
+            .map(|(l, bins)| {
+                curve(
+                    l,
+                    bins.iter()
+                        .map(|b| {
+                            let th = b.2.to_radians();
+                            (b.1 * th.cos(), -b.1 * th.sin())
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        vec![panel(
+            "1X vector of the disk x (phase lag clockwise from the imbalance mark)",
+            "in phase with the mark [µm]",
+            "lagging by 90° [µm] (down)",
+            vectors,
+        )]
+    } else {
+        let amp = curves
+            .iter()
+            .map(|(l, bins)| curve(l, bins.iter().map(|b| (b.0, b.1)).collect()))
+            .collect();
+        let phase = curves
+            .iter()
+            .map(|(l, bins)| {
+                let lag = unwrap_degrees(&bins.iter().map(|b| b.2).collect::<Vec<_>>());
+                curve(l, bins.iter().zip(&lag).map(|(b, &v)| (b.0, v)).collect())
+            })
+            .collect();
+        vec![
+            panel(
+                "1X amplitude of the disk x",
+                "rotor speed [rad/s]",
+                "1X amplitude [µm]",
+                amp,
+            ),
+            panel(
+                "1X phase lag behind the imbalance mark (unwrapped)",
+                "rotor speed [rad/s]",
+                "phase lag [deg]",
+                phase,
+            ),
+        ]
+    };
+    draw::render(stem, Figure::Panels(title, &figure_panels))
+}
+
 /// Bode and polar figures: one curve per value of the curve axis, one figure per value of
 /// the others.
 pub fn bode_or_polar(g: &Grid, dir: &Path, polar: bool) -> Result<Vec<PathBuf>> {
     need_ramp(g, if polar { "polar" } else { "bode" })?;
     let ax = curve_axis(g);
     let axis = &g.r.plan.axes[ax];
+    let (stem, title) = if polar {
+        ("polar", "Polar plot of the 1X response over the ramp")
+    } else {
+        ("bode", "Bode plot: 1X order-tracked over the ramp")
+    };
     let mut files = Vec::new();
     for c in g.combinations(&[ax]).iter().take(MAX_FIGURES) {
-        let mut amp = Vec::new();
-        let mut phase = Vec::new();
-        let mut vector = Vec::new();
+        let mut curves = Vec::new();
         for i in thin(&(0..axis.values.len()).collect::<Vec<_>>(), MAX_CURVES) {
             let mut at = c.clone();
             at[ax] = i;
-            let bins = one_x(g, g.index(&at))?;
             let label = format!("{}={}", axis.name, super::short(axis.values[i]));
-            let lag = unwrap_degrees(&bins.iter().map(|b| b.2).collect::<Vec<_>>());
-            amp.push(Curve {
-                label: label.clone(),
-                points: bins.iter().map(|b| (b.0, b.1)).collect(),
-            });
-            phase.push(Curve {
-                label: label.clone(),
-                points: bins.iter().zip(&lag).map(|(b, &l)| (b.0, l)).collect(),
-            });
-            vector.push(Curve {
-                label,
-                points: bins
-                    .iter()
-                    .map(|b| {
-                        let th = b.2.to_radians();
-                        (b.1 * th.cos(), -b.1 * th.sin())
-                    })
-                    .collect(),
-            });
+            curves.push((label, one_x(g, g.index(&at))?));
         }
-        let panel = |title: &str, x: &str, y: &str, curves| Panel {
-            title: title.into(),
-            x_label: x.into(),
-            y_label: y.into(),
-            curves,
-            scatter: false,
-            stacked: false,
-            markers: vec![],
-        };
-        let (stem, figure_panels, title) = if polar {
-            (
-                "polar",
-                vec![panel(
-                    "1X vector of the disk x (phase lag clockwise from the imbalance mark)",
-                    "in phase with the mark [µm]",
-                    "lagging by 90° [µm] (down)",
-                    vector,
-                )],
-                "Polar plot of the 1X response over the ramp",
-            )
-        } else {
-            (
-                "bode",
-                vec![
-                    panel(
-                        "1X amplitude of the disk x",
-                        "rotor speed [rad/s]",
-                        "1X amplitude [µm]",
-                        amp,
-                    ),
-                    panel(
-                        "1X phase lag behind the imbalance mark (unwrapped)",
-                        "rotor speed [rad/s]",
-                        "phase lag [deg]",
-                        phase,
-                    ),
-                ],
-                "Bode plot: 1X order-tracked over the ramp",
-            )
-        };
-        files.extend(draw::render(
+        files.extend(one_x_figure(
+            &g.titled(title, c, &[ax]),
+            &curves,
+            polar,
             &dir.join(format!("{stem}{}", g.slug(c, &[ax]))),
-            Figure::Panels(&g.titled(title, c, &[ax]), &figure_panels),
         )?);
     }
+    Ok(files)
+}
+
+/// Bode and polar figures of a `simulate` ramp directory (its runup.csv).
+pub fn simulation_ramp(dir: &Path, plots: &Path) -> Result<Vec<PathBuf>> {
+    let path = dir.join("runup.csv");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let num = |s: Option<&str>| s.and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let bins: Vec<(f64, f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (
+                num(c.get(1).copied()),
+                num(c.get(3).copied()),
+                num(c.get(4).copied()),
+            )
+        })
+        .filter(|b| b.1.is_finite())
+        .collect();
+    let curves = [("ramp".to_string(), bins)];
+    let mut files = one_x_figure("Bode plot of the run", &curves, false, &plots.join("bode"))?;
+    files.extend(one_x_figure(
+        "Polar plot of the run",
+        &curves,
+        true,
+        &plots.join("polar"),
+    )?);
     Ok(files)
 }
 

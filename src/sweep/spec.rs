@@ -4,7 +4,7 @@ use super::batch::Integration;
 use crate::io::{ceil_sig, sig};
 use crate::model::modal::{StepLimit, rk4_step_limit};
 use crate::model::phase::MAX_STEPS_PER_REV;
-use crate::model::ramp::Ramp;
+use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
 use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
@@ -57,6 +57,65 @@ pub struct RampSpec {
 
 /// The most speed bins of a ramp.
 pub const MAX_RAMP_BINS: u32 = 10_000;
+
+impl RampSpec {
+    /// The speed-bin edges [rad/s] from `from` to `to`, `bin_width` apart (the last bin
+    /// ends at `to`); refuses speeds and widths that give no ramp or too many bins.
+    pub fn edges(&self) -> Result<Vec<f64>> {
+        for (name, v) in [("ramp.from", self.from), ("ramp.to", self.to)] {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{name} = {v}: a speed must be a finite number > 0 rad/s");
+            }
+        }
+        if self.from == self.to {
+            bail!(
+                "ramp.from = ramp.to = {}: a ramp needs two speeds",
+                self.from
+            );
+        }
+        let span = (self.to - self.from).abs();
+        let width = self.bin_width.unwrap_or(span / 100.0);
+        if !(width.is_finite() && width > 0.0) {
+            bail!("ramp.bin_width = {width}: must be a finite number > 0 rad/s");
+        }
+        let bins = (span / width).ceil();
+        if bins > MAX_RAMP_BINS as f64 {
+            bail!("ramp.bin_width = {width}: {bins} bins over the ramp, at most {MAX_RAMP_BINS}");
+        }
+        let bins = bins as usize;
+        let dir = (self.to - self.from).signum();
+        Ok((0..=bins)
+            .map(|b| {
+                if b == bins {
+                    self.to
+                } else {
+                    self.from + dir * width * b as f64
+                }
+            })
+            .collect())
+    }
+
+    /// The ramp at `rate` [rad/s²]: refuses a rate that is not a positive number and a
+    /// coast-down whose last whole revolution would end below half of `to`.
+    pub fn ramp(&self, rate: f64) -> Result<Ramp> {
+        if !(rate.is_finite() && rate > 0.0) {
+            bail!("ramp rate {rate}: must be a finite number > 0 rad/s²");
+        }
+        let ramp = Ramp {
+            from: self.from,
+            to: self.to,
+            rate,
+        };
+        if ramp.end_speed() < 0.5 * self.to {
+            bail!(
+                "ramp.to = {}: at {rate} rad/s² the last whole revolution of the coast-down ends at {} rad/s, below half of `to`: raise ramp.to or lower the rate",
+                self.to,
+                sig(ramp.end_speed(), 4)
+            );
+        }
+        Ok(ramp)
+    }
+}
 
 /// `[initial]`: random initial offsets of the disk from the static equilibrium, `samples`
 /// per parameter point, uniform in a box, from a seeded generator.
@@ -418,14 +477,7 @@ impl Plan {
                         "[ramp] with [initial], [continuation], offset axes or outputs.lyapunov: a ramp runs from the static equilibrium, without a Lyapunov twin"
                     );
                 }
-                for (name, v) in [("ramp.from", r.from), ("ramp.to", r.to)] {
-                    if !(v.is_finite() && v > 0.0) {
-                        bail!("{name} = {v}: a speed must be a finite number > 0 rad/s");
-                    }
-                }
-                if r.from == r.to {
-                    bail!("ramp.from = ramp.to = {}: a ramp needs two speeds", r.from);
-                }
+                let edges = r.edges()?;
                 let rates: Vec<f64> =
                     match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
                         (Some(_), Some(_)) => {
@@ -435,44 +487,8 @@ impl Plan {
                         (Some(rate), None) => vec![rate],
                         (None, Some(a)) => a.values.clone(),
                     };
-                if let Some(bad) = rates.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                    bail!("ramp rate {bad}: must be a finite number > 0 rad/s²");
-                }
-                let span = (r.to - r.from).abs();
-                let width = r.bin_width.unwrap_or(span / 100.0);
-                if !(width.is_finite() && width > 0.0) {
-                    bail!("ramp.bin_width = {width}: must be a finite number > 0 rad/s");
-                }
-                let bins = (span / width).ceil();
-                if bins > MAX_RAMP_BINS as f64 {
-                    bail!(
-                        "ramp.bin_width = {width}: {bins} bins over the ramp, at most {MAX_RAMP_BINS}"
-                    );
-                }
-                let bins = bins as usize;
-                let dir = (r.to - r.from).signum();
-                let edges: Vec<f64> = (0..=bins)
-                    .map(|b| {
-                        if b == bins {
-                            r.to
-                        } else {
-                            r.from + dir * width * b as f64
-                        }
-                    })
-                    .collect();
                 for &rate in &rates {
-                    let ramp = Ramp {
-                        from: r.from,
-                        to: r.to,
-                        rate,
-                    };
-                    if ramp.end_speed() < 0.5 * r.to {
-                        bail!(
-                            "ramp.to = {}: at {rate} rad/s² the last whole revolution of the coast-down ends at {} rad/s, below half of `to`: raise ramp.to or lower the rate",
-                            r.to,
-                            sig(ramp.end_speed(), 4)
-                        );
-                    }
+                    r.ramp(rate)?;
                 }
                 let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
                 let longest = Ramp {
@@ -484,10 +500,12 @@ impl Plan {
                 let revs = u32::try_from(longest).ok().filter(|&n| {
                     (n as u64 + i.transient_revs as u64) * i.steps_per_rev as u64
                         <= MAX_STEPS_PER_INSTANCE
+                        && n as u64 * i.steps_per_rev as u64 <= MAX_RAMP_STEPS
                 });
                 let Some(revs) = revs else {
                     bail!(
-                        "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, more than the {MAX_STEPS_PER_INSTANCE} steps an instance may take at steps_per_rev = {}: ramp faster or take fewer steps per revolution",
+                        "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",
+                        longest.saturating_mul(i.steps_per_rev as u64),
                         i.steps_per_rev
                     );
                 };
