@@ -19,7 +19,13 @@ fn table(path: &Path) -> Vec<HashMap<String, String>> {
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     lines
-        .map(|l| header.iter().cloned().zip(l.split(',').map(String::from)).collect())
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
         .collect()
 }
 
@@ -85,7 +91,11 @@ fn peak(curve: &[(f64, f64)]) -> (f64, f64) {
 #[test]
 fn the_angle_at_the_end_of_a_long_ramp_is_the_closed_form() {
     // 100 → 3000 rad/s at 2 rad/s²: ≈ 3.6e5 revolutions, 9.2e7 steps at N = 256.
-    let ramp = Ramp { from: 100.0, to: 3000.0, rate: 2.0 };
+    let ramp = Ramp {
+        from: 100.0,
+        to: 3000.0,
+        rate: 2.0,
+    };
     let n = 256u32;
     let revs = ramp.revolutions() as u32;
     // The backends' arithmetic at the ramp's last step end: the rotor from the integer
@@ -110,24 +120,39 @@ fn the_angle_at_the_end_of_a_long_ramp_is_the_closed_form() {
     assert!((closed - angle).abs() < 1e-6 * angle, "{closed} vs {angle}");
     let omega = ramp.from + ramp.alpha() * t;
     let speed = drive.k as f64 * ramp.from;
-    assert!((speed - omega).abs() < 1e-6 * omega, "ω {speed} vs the closed form {omega}");
+    assert!(
+        (speed - omega).abs() < 1e-6 * omega,
+        "ω {speed} vs the closed form {omega}"
+    );
     // The imbalance force: m e (ω² cos φ + α sin φ, ω² sin φ − α cos φ) at φ(t).
     let (fx, fy) = (
         omega * omega * closed.cos() + ramp.alpha() * closed.sin(),
         omega * omega * closed.sin() - ramp.alpha() * closed.cos(),
     );
     let f = fx.hypot(fy);
-    assert!((drive.imbalance.0 as f64 - fx).abs() < 2e-6 * f, "{:?} vs {fx}", drive.imbalance);
-    assert!((drive.imbalance.1 as f64 - fy).abs() < 2e-6 * f, "{:?} vs {fy}", drive.imbalance);
+    assert!(
+        (drive.imbalance.0 as f64 - fx).abs() < 2e-6 * f,
+        "{:?} vs {fx}",
+        drive.imbalance
+    );
+    assert!(
+        (drive.imbalance.1 as f64 - fy).abs() < 2e-6 * f,
+        "{:?} vs {fy}",
+        drive.imbalance
+    );
     // The guard has teeth: time accumulated in f32 step by step misses the end by far more.
     let mut t32 = 0f32;
     let dphi = (TAU / n as f64) as f32;
     for k in 0..(revs * n) {
-        let w = ((ramp.from.powi(2) + 2.0 * ramp.alpha() * (k as f64 + 0.5) * dphi as f64).sqrt()) as f32;
+        let w = ((ramp.from.powi(2) + 2.0 * ramp.alpha() * (k as f64 + 0.5) * dphi as f64).sqrt())
+            as f32;
         t32 += dphi / w;
     }
     let naive = ramp.from * t32 as f64 + 0.5 * ramp.alpha() * (t32 as f64).powi(2);
-    assert!((naive - angle).abs() > 1e3 * 1e-6 * angle, "f32 accumulation: {naive} vs {angle}");
+    assert!(
+        (naive - angle).abs() > 1e3 * 1e-6 * angle,
+        "f32 accumulation: {naive} vs {angle}"
+    );
 }
 
 #[test]
@@ -135,25 +160,42 @@ fn a_slow_ramp_follows_the_steady_amplitude_curve_and_peaks_at_the_critical() {
     let dir = tempdir();
     let steady = steady_curve(dir.path());
     let (critical, steady_peak) = peak(&steady);
-    assert!((1100.0..1250.0).contains(&critical), "steady critical {critical}");
+    assert!(
+        (1100.0..1250.0).contains(&critical),
+        "steady critical {critical}"
+    );
     // 20 rad/s²: α/ω_c² ≈ 1.5e-5, far below the damping (quasi-static). Each 10 rad/s bin
     // averages its 1X over ≈ 90 revolutions; the steady curve is interpolated between its
     // 10 rad/s points. Tolerance: 3 % of the steady peak per bin (the bin average over a
     // peak of ≈ 100 rad/s half-width and the interpolation, ≈ 1 %, with margin); the peak
     // within one bin width plus one grid step of the steady critical.
     let extra = "[outputs]\nplots = false\n";
-    let out = sweep(dir.path(), "slow", &ramp_spec(1000.0, 1350.0, "[20.0]", 0.0, extra), &["--backend", "cpu"]);
+    let out = sweep(
+        dir.path(),
+        "slow",
+        &ramp_spec(1000.0, 1350.0, "[20.0]", 0.0, extra),
+        &["--backend", "cpu"],
+    );
     let bins = one_x(&out, 0);
     assert!(bins.len() > 30, "{} bins", bins.len());
     for &(w, a) in &bins {
         if (1005.0..1345.0).contains(&w) {
             let s = interpolate(&steady, w);
-            assert!((a - s).abs() < 0.03 * steady_peak, "at {w} rad/s: ramp 1X {a} µm, steady {s} µm");
+            assert!(
+                (a - s).abs() < 0.03 * steady_peak,
+                "at {w} rad/s: ramp 1X {a} µm, steady {s} µm"
+            );
         }
     }
     let (w_peak, a_peak) = peak(&bins);
-    assert!((w_peak - critical).abs() <= 20.0, "slow ramp peaks at {w_peak}, steady at {critical}");
-    assert!((a_peak - steady_peak).abs() < 0.03 * steady_peak, "{a_peak} vs {steady_peak}");
+    assert!(
+        (w_peak - critical).abs() <= 20.0,
+        "slow ramp peaks at {w_peak}, steady at {critical}"
+    );
+    assert!(
+        (a_peak - steady_peak).abs() < 0.03 * steady_peak,
+        "{a_peak} vs {steady_peak}"
+    );
 }
 
 #[test]
@@ -164,20 +206,52 @@ fn a_fast_run_up_peaks_later_and_lower_and_a_coast_down_earlier() {
     // response can build up, the peak comes after the critical on the way up, before it on
     // the way down, and lower. α/ω_c² = 7e-3 up, 1.5e-3 down (the bearing's hardening lets a
     // run-up ride the upper branch: it needs the faster ramp to show the drop).
-    let up = sweep(dir.path(), "up", &ramp_spec(800.0, 1600.0, "[20.0, 10000.0]", 0.0, extra), &["--backend", "cpu"]);
-    let down = sweep(dir.path(), "down", &ramp_spec(1600.0, 800.0, "[20.0, 2000.0]", 0.0, extra), &["--backend", "cpu"]);
+    let up = sweep(
+        dir.path(),
+        "up",
+        &ramp_spec(800.0, 1600.0, "[20.0, 10000.0]", 0.0, extra),
+        &["--backend", "cpu"],
+    );
+    let down = sweep(
+        dir.path(),
+        "down",
+        &ramp_spec(1600.0, 800.0, "[20.0, 2000.0]", 0.0, extra),
+        &["--backend", "cpu"],
+    );
     let rows = |d: &Path| table(&d.join("instances.csv"));
     let (u, d) = (rows(&up), rows(&down));
     let (slow_up, fast_up) = (&u[0], &u[1]);
     let (slow_down, fast_down) = (&d[0], &d[1]);
     let speed = |r: &HashMap<String, String>| num(r, "peak_speed_rad_s");
     let amp = |r: &HashMap<String, String>| num(r, "peak_amp_1x_um");
-    assert!(speed(fast_up) > speed(slow_up) + 50.0, "up: {} vs {}", speed(fast_up), speed(slow_up));
-    assert!(amp(fast_up) < 0.9 * amp(slow_up), "up: {} vs {}", amp(fast_up), amp(slow_up));
-    assert!(speed(fast_down) < speed(slow_down) - 20.0, "down: {} vs {}", speed(fast_down), speed(slow_down));
-    assert!(amp(fast_down) < 0.9 * amp(slow_down), "down: {} vs {}", amp(fast_down), amp(slow_down));
+    assert!(
+        speed(fast_up) > speed(slow_up) + 50.0,
+        "up: {} vs {}",
+        speed(fast_up),
+        speed(slow_up)
+    );
+    assert!(
+        amp(fast_up) < 0.9 * amp(slow_up),
+        "up: {} vs {}",
+        amp(fast_up),
+        amp(slow_up)
+    );
+    assert!(
+        speed(fast_down) < speed(slow_down) - 20.0,
+        "down: {} vs {}",
+        speed(fast_down),
+        speed(slow_down)
+    );
+    assert!(
+        amp(fast_down) < 0.9 * amp(slow_down),
+        "down: {} vs {}",
+        amp(fast_down),
+        amp(slow_down)
+    );
     // Without rub the rub columns are empty.
-    assert!(slow_up["rub_onset_speed_rad_s"].is_empty() && slow_up["rub_end_speed_rad_s"].is_empty());
+    assert!(
+        slow_up["rub_onset_speed_rad_s"].is_empty() && slow_up["rub_end_speed_rad_s"].is_empty()
+    );
 }
 
 /// The GPU APIs the tests must cover (`ROTORSWEEP_REQUIRE_GPU`, as scripts/test.sh sets it).
@@ -196,13 +270,21 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
     // The Fig. 6b condition (kr 2.5e7: the disk rubs), its critical region.
     let extra = "[outputs]\nseries = true\nseries_samples_per_rev = 32\n";
     let spec = ramp_spec(1000.0, 1500.0, "[20.0, 200.0, 2000.0]", 2.5e7, extra);
-    let mut runs = vec![("cpu".to_string(), sweep(dir.path(), "cpu", &spec, &["--backend", "cpu"]))];
+    let mut runs = vec![(
+        "cpu".to_string(),
+        sweep(dir.path(), "cpu", &spec, &["--backend", "cpu"]),
+    )];
     let gpus = required_gpus();
     if gpus.is_empty() {
         eprintln!("ROTORSWEEP_REQUIRE_GPU unset: the ramp runs on the CPU backend only here");
     }
     for api in &gpus {
-        let out = sweep(dir.path(), api, &spec, &["--backend", "gpu", "--gpu-backend", api]);
+        let out = sweep(
+            dir.path(),
+            api,
+            &spec,
+            &["--backend", "gpu", "--gpu-backend", api],
+        );
         runs.push((api.clone(), out));
     }
     let cpu_bins: Vec<Vec<(f64, f64)>> = (0..3).map(|g| one_x(&runs[0].1, g)).collect();
@@ -210,10 +292,22 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
         let rows = table(&out.join("instances.csv"));
         assert_eq!(rows.len(), 3);
         let peaks: Vec<f64> = rows.iter().map(|r| num(r, "peak_speed_rad_s")).collect();
-        assert!(peaks[2] > peaks[0], "{name}: the 2000 rad/s² ramp peaks at {}, the 20 at {}", peaks[2], peaks[0]);
-        assert!(rows.iter().all(|r| !r["rub_onset_speed_rad_s"].is_empty()), "{name}: the disk rubs");
+        assert!(
+            peaks[2] > peaks[0],
+            "{name}: the 2000 rad/s² ramp peaks at {}, the 20 at {}",
+            peaks[2],
+            peaks[0]
+        );
+        assert!(
+            rows.iter().all(|r| !r["rub_onset_speed_rad_s"].is_empty()),
+            "{name}: the disk rubs"
+        );
         let runup = table(&out.join("runup.csv"));
-        assert_eq!(runup.len(), 3 * 50, "{name}: 50 bins of 10 rad/s per instance");
+        assert_eq!(
+            runup.len(),
+            3 * 50,
+            "{name}: 50 bins of 10 rad/s per instance"
+        );
         // The four figure kinds, drawn after the sweep.
         for stem in ["bode", "polar", "runup_0", "runup_0_hz", "orbit_0"] {
             let found = std::fs::read_dir(out.join("plots"))
@@ -223,12 +317,18 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
         }
         // f32 on the GPU against f32 on the CPU: the same arithmetic, different rounding;
         // this stable ramp keeps them within 1e-3 of the peak in every bin.
-        for g in 0..3 {
+        for (g, cpu) in cpu_bins.iter().enumerate() {
             let bins = one_x(out, g);
-            let scale = peak(&cpu_bins[g]).1;
-            assert_eq!(bins.len(), cpu_bins[g].len());
-            for (a, b) in bins.iter().zip(&cpu_bins[g]) {
-                assert!((a.1 - b.1).abs() < 1e-3 * scale, "{name}, instance {g} at {}: {} vs {}", a.0, a.1, b.1);
+            let scale = peak(cpu).1;
+            assert_eq!(bins.len(), cpu.len());
+            for (a, b) in bins.iter().zip(cpu) {
+                assert!(
+                    (a.1 - b.1).abs() < 1e-3 * scale,
+                    "{name}, instance {g} at {}: {} vs {}",
+                    a.0,
+                    a.1,
+                    b.1
+                );
             }
         }
         // The reference re-runs every instance on RKF45 f64 and the RK4 f64 twin.
@@ -240,7 +340,13 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
 #[test]
 fn verify_catches_a_wrong_bin() {
     let dir = tempdir();
-    let spec = ramp_spec(1000.0, 1300.0, "[2000.0]", 0.0, "[outputs]\nplots = false\n");
+    let spec = ramp_spec(
+        1000.0,
+        1300.0,
+        "[2000.0]",
+        0.0,
+        "[outputs]\nplots = false\n",
+    );
     let out = sweep(dir.path(), "ramp", &spec, &["--backend", "cpu"]);
     let path = out.join("runup.csv");
     let text = std::fs::read_to_string(&path).unwrap();
@@ -261,22 +367,60 @@ fn ramps_past_the_limits_are_refused_naming_them() {
     let dir = tempdir();
     let run = |name: &str, spec: &str| {
         let path = write_file(dir.path(), &format!("{name}.toml"), spec);
-        let o = rotorsweep(&["sweep", &path, "--out", path_str(&dir.path().join(name)), "--backend", "cpu"]);
+        let o = rotorsweep(&[
+            "sweep",
+            &path,
+            "--out",
+            path_str(&dir.path().join(name)),
+            "--backend",
+            "cpu",
+        ]);
         assert!(!o.status.success(), "{name} ran");
         stderr(&o)
     };
     // The half-step counter: 100 → 3000 rad/s at 0.01 rad/s² is 7e7 revolutions.
     let e = run("long", &ramp_spec(100.0, 3000.0, "[0.01]", 0.0, ""));
-    assert!(e.contains("more than the 2147483647 a ramp may take"), "{e}");
+    assert!(
+        e.contains("more than the 2147483647 a ramp may take"),
+        "{e}"
+    );
     // The step at the slowest speed of the ramp (here its start) above the stability limit.
-    let e = run("slow_start", &ramp_spec(20.0, 3000.0, "[2000.0]", 0.0, "").replace("steps_per_rev = 128", "steps_per_rev = 32"));
-    assert!(e.contains("the slowest speed of the grid") && e.contains("stability limit"), "{e}");
+    let e = run(
+        "slow_start",
+        &ramp_spec(20.0, 3000.0, "[2000.0]", 0.0, "")
+            .replace("steps_per_rev = 128", "steps_per_rev = 32"),
+    );
+    assert!(
+        e.contains("the slowest speed of the grid") && e.contains("stability limit"),
+        "{e}"
+    );
     // A coast-down whose last whole revolution would run past standstill.
     let e = run("past_zero", &ramp_spec(3000.0, 200.0, "[10000.0]", 0.0, ""));
-    assert!(e.contains("ramp.to = 200") && e.contains("below half of `to`"), "{e}");
+    assert!(
+        e.contains("ramp.to = 200") && e.contains("below half of `to`"),
+        "{e}"
+    );
     // The faster end of the ramp passes, on the same rule (the guard looks at the slowest).
-    let path = write_file(dir.path(), "fast_end.toml", ramp_spec(1000.0, 3000.0, "[2000.0]", 0.0, "[outputs]\nplots = false\n").replace("steps_per_rev = 128", "steps_per_rev = 32"));
-    let o = rotorsweep(&["sweep", &path, "--out", path_str(&dir.path().join("fast_end")), "--backend", "cpu"]);
+    let path = write_file(
+        dir.path(),
+        "fast_end.toml",
+        ramp_spec(
+            1000.0,
+            3000.0,
+            "[2000.0]",
+            0.0,
+            "[outputs]\nplots = false\n",
+        )
+        .replace("steps_per_rev = 128", "steps_per_rev = 32"),
+    );
+    let o = rotorsweep(&[
+        "sweep",
+        &path,
+        "--out",
+        path_str(&dir.path().join("fast_end")),
+        "--backend",
+        "cpu",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -287,8 +431,25 @@ fn simulate_runs_a_ramp_on_the_reference_and_the_twin_alike() {
     for method in ["rkf45", "rk4"] {
         let out = dir.path().join(method);
         let o = rotorsweep(&[
-            "simulate", "--ramp-from", "1000", "--ramp-to", "1300", "--ramp-rate", "2000", "--kt", "2.5e7", "--kr", "0",
-            "--method", method, "--steps-per-rev", "256", "--bin-width", "10", "--out", path_str(&out),
+            "simulate",
+            "--ramp-from",
+            "1000",
+            "--ramp-to",
+            "1300",
+            "--ramp-rate",
+            "2000",
+            "--kt",
+            "2.5e7",
+            "--kr",
+            "0",
+            "--method",
+            method,
+            "--steps-per-rev",
+            "256",
+            "--bin-width",
+            "10",
+            "--out",
+            path_str(&out),
         ]);
         assert!(o.status.success(), "{method}: {}", stderr(&o));
         for f in ["runup.csv", "series.csv", "summary.json"] {
@@ -301,7 +462,13 @@ fn simulate_runs_a_ramp_on_the_reference_and_the_twin_alike() {
     assert_eq!(a.len(), b.len());
     // RK4 at h ≤ 10 µs... here ≤ 25 µs against RKF45: truncation ≈ 1e-4 of the peak.
     for (x, y) in a.iter().zip(&b) {
-        assert!((x.1 - y.1).abs() < 1e-3 * scale, "at {}: {} vs {}", x.0, x.1, y.1);
+        assert!(
+            (x.1 - y.1).abs() < 1e-3 * scale,
+            "at {}: {} vs {}",
+            x.0,
+            x.1,
+            y.1
+        );
     }
     let o = rotorsweep(&["plot", path_str(&outs[0])]);
     assert!(o.status.success(), "{}", stderr(&o));
