@@ -8,6 +8,8 @@ packages=(
   mesa-vulkan-drivers libvulkan1 libegl1 libegl-mesa0 libgl1-mesa-dri
   # A single-node Slurm cluster for the job-array round trip (scripts/slurm-local.sh).
   slurm-wlm munge
+  # The Python package's tests, in a fresh virtual environment (scripts/test-python.sh).
+  python3 python3-venv python3-pip
 )
 
 missing=()

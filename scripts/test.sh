@@ -19,3 +19,5 @@ if [ "$(uname -m)" = x86_64 ] && ! { grep -qw avx2 /proc/cpuinfo && grep -qw fma
   export RUSTFLAGS="${RUSTFLAGS:--C target-cpu=x86-64}"
 fi
 cargo test --release
+# The Python package (python/), in a fresh virtual environment, against the release build.
+scripts/test-python.sh

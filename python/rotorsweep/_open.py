@@ -1,0 +1,368 @@
+"""Reading a rotorsweep results directory (or a ``simulate`` directory) as an xarray Dataset.
+
+The files are the contract (README, "Results directory"): ``manifest.json`` describes the
+grid (its axes in grid order, the last varying fastest), ``instances.csv`` holds one row per
+instance in grid order, the NPY arrays hold the Poincaré points, the series and the starts,
+and the CSV tables the run-up bins, the attractors and the hysteresis jumps. Every file the
+manifest records a checksum for is checked against it before it is read.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import math
+import os
+import re
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+__all__ = ["open", "RotorsweepError"]
+
+# Axes that vary the start within one parameter point, not the parameter point.
+START_AXES = {"x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s", "sample", "branch"}
+UNITS_BY_SUFFIX = [
+    ("_rad_s2", "rad/s^2"),
+    ("_rad_s", "rad/s"),
+    ("_mm_s", "mm/s"),
+    ("_per_rev", "1/rev"),
+    ("_um", "µm"),
+    ("_deg", "deg"),
+    ("_n", "N"),
+    ("_s", "s"),
+]
+CATEGORICAL = {"status", "class", "kind", "branch", "up_class", "down_class"}
+
+
+class RotorsweepError(Exception):
+    """A results directory that cannot be opened, or a sweep the rotorsweep command refused
+    (the message is the command's own: it names the offending key or value)."""
+
+
+def _axis_units(name: str, unit: str) -> str:
+    """An axis's units: the manifest's, or for a model parameter (written "SI") the SI unit
+    its name gives (as the plots label them)."""
+    if unit and unit != "SI":
+        return unit
+    if name in ("sample", "branch"):
+        return ""
+    if name == "ramp_rate":
+        return "rad/s^2"
+    if name.startswith("k") or name == "Cb":
+        return "N/m"
+    if name.startswith("c"):
+        return "N s/m"
+    if name.startswith("m"):
+        return "kg"
+    if name in ("delta", "e", "r0", "Ri", "Ro"):
+        return "m"
+    return _units(name)
+
+
+def _units(name: str) -> str:
+    for suffix, unit in UNITS_BY_SUFFIX:
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _checked(path: Path, sha: str | None) -> Path:
+    if not path.is_file():
+        raise RotorsweepError(f"{path} is missing (the manifest describes it)")
+    if sha is not None and _sha256(path) != sha:
+        raise RotorsweepError(
+            f"{path.name} differs from the checksum manifest.json recorded (edited or damaged)"
+        )
+    return path
+
+
+def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
+    with path.open(newline="") as f:
+        rows = list(csv.reader(f))
+    if not rows:
+        raise RotorsweepError(f"{path} is empty")
+    return rows[0], rows[1:]
+
+
+def _column(values: list[str], name: str) -> np.ndarray:
+    """A CSV column as float (empty or 'nan' cells NaN), or as strings when it is not
+    numeric (status, class, …)."""
+    if name not in CATEGORICAL:
+        try:
+            return np.array([float(v) if v != "" else math.nan for v in values])
+        except ValueError:
+            pass
+    return np.array(values, dtype=str)
+
+
+def _var(data: np.ndarray, dims: tuple, name: str, description: str = "") -> xr.Variable:
+    attrs = {"units": _units(name)}
+    if description:
+        attrs["description"] = description
+    if data.dtype.kind in "US":
+        attrs = {"categories": ",".join(sorted(set(data.ravel().tolist())))}
+        if description:
+            attrs["description"] = description
+    return xr.Variable(dims, data, attrs)
+
+
+def _unmerged(dir: Path) -> None:
+    """Refuses a sharded directory whose shards have not been merged, naming them."""
+    names = [p.name for p in dir.iterdir()] if dir.is_dir() else []
+    shards = [re.fullmatch(r"shard-(\d+)-of-(\d+)\.bin", n) for n in names]
+    shards = [m for m in shards if m]
+    if not shards and "sweep.json" not in names:
+        raise RotorsweepError(
+            f"{dir} has no manifest.json: not a finished rotorsweep results directory"
+        )
+    count = int(shards[0].group(2)) if shards else None
+    done = sorted(int(m.group(1)) for m in shards)
+    if count is not None:
+        missing = [i for i in range(count) if i not in done]
+        if missing:
+            raise RotorsweepError(
+                f"{dir} is a sharded sweep with shards {','.join(map(str, missing))} of "
+                f"{count} missing: run them, then `rotorsweep merge {dir}`"
+            )
+    raise RotorsweepError(
+        f"{dir} holds the shards of a sweep, not yet merged: run `rotorsweep merge {dir}`"
+    )
+
+
+def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users expect)
+    """Opens a rotorsweep results directory (``sweep``, merged shards, ``paper`` studies)
+    or a ``simulate`` directory as an :class:`xarray.Dataset`.
+
+    Dimensions are the sweep's axes in grid order (``speed`` in rad/s, ``kt``, ``kr``, any
+    other swept parameter, the initial-offset axes or ``sample``, ``branch``; a ramp sweep's
+    ``ramp_rate``), plus ``rev`` for Poincaré points, ``t`` for series samples and
+    ``speed_bin`` for run-up bins. Every column of ``instances.csv`` is a data variable.
+    """
+    dir = Path(dir)
+    if (dir / "summary.json").is_file() and not (dir / "manifest.json").exists():
+        return _open_simulation(dir)
+    manifest_path = dir / "manifest.json"
+    if not manifest_path.is_file():
+        _unmerged(dir)
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except json.JSONDecodeError as e:
+        raise RotorsweepError(f"{manifest_path} is not a rotorsweep manifest: {e}") from None
+    files = manifest["files"]
+    axes = manifest["axes"]
+    shape = [len(a["values"]) for a in axes]
+    if shape != list(manifest["grid_shape"]) or math.prod(shape) != manifest["instance_count"]:
+        raise RotorsweepError(f"{manifest_path}: grid_shape does not match its axes")
+    count = manifest["instance_count"]
+
+    dims = []
+    coords: dict[str, xr.Variable] = {}
+    for a in axes:
+        name, values = a["name"], np.array(a["values"], dtype=float)
+        unit = a.get("unit", "")
+        if name == "speed_rpm":
+            coords["speed_rpm"] = xr.Variable(("speed",), values, {"units": "rev/min"})
+            name, values, unit = "speed", values * 2 * math.pi / 60, "rad/s"
+        if name == "branch":
+            coords[name] = xr.Variable((name,), np.array(["up", "down"][: len(values)]))
+        elif name == "sample":
+            coords[name] = xr.Variable((name,), values.astype(int), {"units": ""})
+        else:
+            coords[name] = xr.Variable((name,), values, {"units": _axis_units(name, unit)})
+        dims.append(name)
+    dims = tuple(dims)
+
+    header, rows = _read_csv(_checked(dir / files["instances"], files.get("instances_sha256")))
+    if len(rows) != count or any(len(r) != len(header) for r in rows):
+        raise RotorsweepError(
+            f"{dir / files['instances']}: expected {count} rows of {len(header)} columns"
+        )
+    data: dict[str, xr.Variable] = {}
+    columns = list(zip(*rows)) if rows else [[] for _ in header]
+    skip = set(dims) | {"speed_rad_s" if "speed" in dims else ""}
+    for name, values in zip(header, columns):
+        if name in skip:
+            continue
+        column = _column(list(values), name)
+        if name == "index":
+            column = column.astype(np.int64)
+        data[name] = _var(column.reshape(shape), dims, name)
+
+    integ = manifest["integration"]
+    rec = files["poincare"]
+    points = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+    if list(points.shape) != list(rec["shape"]):
+        raise RotorsweepError(f"{rec['file']}: shape {points.shape} is not {rec['shape']}")
+    if points.shape[1] > 0:
+        for j, col in enumerate(rec["columns"]):
+            data[f"poincare_{col}"] = _var(
+                points[:, :, j].reshape(shape + [points.shape[1]]),
+                dims + ("rev",),
+                col,
+                "Poincaré section once per revolution (NaN past a failed instance's end)",
+            )
+        coords["rev"] = xr.Variable(
+            ("rev",),
+            np.arange(points.shape[1]) + integ["transient_revs"] + 1,
+            {"units": "rev", "description": "revolution (from the start) at the section"},
+        )
+    ramp_bins = integ.get("ramp_bins", 0)
+    if files.get("series"):
+        rec = files["series"]
+        series = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        per_rev = rec.get("samples_per_rev") or integ["series_per_rev"]
+        n = series.shape[1]
+        for j, col in enumerate(rec["columns"]):
+            data[f"series_{col}"] = _var(
+                series[:, :, j].reshape(shape + [n]), dims + ("t",), col, "disk displacement from static"
+            )
+        coords["t"] = xr.Variable(
+            ("t",),
+            (np.arange(n) + 1) / per_rev,
+            {
+                "units": "rev",
+                "description": "shaft revolutions since the sampled window (a ramp: the ramp) began; "
+                "series_t_s gives seconds",
+            },
+        )
+        if ramp_bins == 0 and "speed" in dims:
+            speed = coords["speed"].values[:, None]
+            t_s = (integ["transient_revs"] + coords["t"].values[None, :]) * 2 * math.pi / speed
+            data["series_t_s"] = xr.Variable(("speed", "t"), t_s, {"units": "s"})
+    if files.get("initial"):
+        rec = files["initial"]
+        initial = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        data["initial_state"] = xr.Variable(
+            dims + ("state",),
+            initial.reshape(shape + [initial.shape[1]]),
+            {"description": "each instance's start: the 32 scaled states (µm, µm/rad), cage and rotor turns"},
+        )
+        coords["state"] = xr.Variable(("state",), np.array(rec["columns"], dtype=str))
+    tables = {t["file"]: t.get("sha256") for t in files.get("tables", [])}
+    if "runup.csv" in tables:
+        _add_runup(dir, tables["runup.csv"], manifest, dims, shape, ramp_bins, data, coords)
+    if "attractors.csv" in tables:
+        _add_attractors(dir, tables["attractors.csv"], dims, coords, data)
+    if "hysteresis.csv" in tables:
+        h_header, h_rows = _read_csv(_checked(dir / "hysteresis.csv", tables["hysteresis.csv"]))
+        h_cols = list(zip(*h_rows)) if h_rows else [[] for _ in h_header]
+        for name, values in zip(h_header, h_cols):
+            data[f"jump_{name}"] = _var(_column(list(values), name), ("jump",), name, "hysteresis.csv")
+
+    attrs = {
+        "program": manifest.get("program", "rotorsweep"),
+        "program_version": manifest["program_version"],
+        "backend": manifest["backend"]["name"],
+        "adapter": json.dumps(manifest["backend"].get("adapter")),
+        "precision": manifest["precision"],
+        "spec": json.dumps(manifest["spec"]),
+        "integration": json.dumps(integ),
+        "sweep_hash": manifest["sweep_hash"],
+        "source": str(dir),
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _add_runup(dir, sha, manifest, dims, shape, bins, data, coords):
+    header, rows = _read_csv(_checked(dir / "runup.csv", sha))
+    count = manifest["instance_count"]
+    if len(rows) != count * bins:
+        raise RotorsweepError(f"{dir / 'runup.csv'}: expected {count * bins} rows")
+    columns = dict(zip(header, zip(*rows)))
+    for name in header:
+        if name == "index":
+            continue
+        values = _column(list(columns[name]), name).reshape(shape + [bins])
+        data["bin_" + name] = _var(
+            values, dims + ("speed_bin",), name, "runup.csv: order-tracked per speed bin"
+        )
+    ramp = manifest["spec"]["ramp"]
+    span = abs(ramp["to"] - ramp["from"])
+    width = ramp.get("bin_width") or span / 100
+    step = math.copysign(width, ramp["to"] - ramp["from"])
+    edges = [ramp["from"] + step * b for b in range(bins)] + [ramp["to"]]
+    coords["speed_bin"] = xr.Variable(
+        ("speed_bin",),
+        np.array([(a + b) / 2 for a, b in zip(edges, edges[1:])]),
+        {"units": "rad/s", "description": "nominal centre of the speed bin; bin_speed_rad_s is each instance's own (the middle of its revolutions)"},
+    )
+    coords["speed_bin_edges"] = xr.Variable(
+        ("speed_bin", "edge"), np.array(list(zip(edges, edges[1:]))), {"units": "rad/s"}
+    )
+
+
+def _add_attractors(dir, sha, dims, coords, data):
+    """attractors.csv as variables over the parameter axes and `attractor` (padded with NaN
+    where a point has fewer attractors)."""
+    header, rows = _read_csv(_checked(dir / "attractors.csv", sha))
+    params = [d for d in dims if d not in START_AXES]
+    key = {d: ("speed_rad_s" if d == "speed" else d) for d in params}
+    col = {name: k for k, name in enumerate(header)}
+    most = max((int(r[col["attractor"]]) for r in rows), default=-1) + 1
+    pshape = [len(coords[d]) for d in params]
+    fields = [h for h in header if h not in key.values() and h != "attractor"]
+    table = {f: np.full(pshape + [most], math.nan if f not in CATEGORICAL else "", dtype=object) for f in fields}
+    for r in rows:
+        at = []
+        for d in params:
+            v = float(r[col[key[d]]])
+            at.append(int(np.argmin(np.abs(coords[d].values - v))))
+        a = int(r[col["attractor"]])
+        for f in fields:
+            table[f][tuple(at) + (a,)] = r[col[f]]
+    for f in fields:
+        flat = [str(v) if not (isinstance(v, float) and math.isnan(v)) else "" for v in table[f].ravel()]
+        values = _column(flat, f).reshape(pshape + [most])
+        data[f"attractor_{f}"] = _var(values, tuple(params) + ("attractor_id",), f, "attractors.csv")
+    coords["attractor_id"] = xr.Variable(("attractor_id",), np.arange(most))
+
+
+def _open_simulation(dir: Path) -> xr.Dataset:
+    """A ``rotorsweep simulate`` directory: its series over ``t`` (s), its Poincaré points
+    over ``rev``, its spectrum over ``frequency``; a ramp run's bins over ``speed_bin``."""
+    summary = json.loads((dir / "summary.json").read_text())
+    data: dict[str, xr.Variable] = {}
+    coords: dict[str, xr.Variable] = {}
+    header, rows = _read_csv(dir / "series.csv")
+    cols = {h: np.array([float(r[k]) for r in rows]) for k, h in enumerate(header)}
+    coords["t"] = xr.Variable(("t",), cols.pop("t_s"), {"units": "s"})
+    for name, values in cols.items():
+        data[f"series_{name}" if name != "speed_rad_s" else name] = _var(values, ("t",), name)
+    if (dir / "poincare.csv").is_file():
+        header, rows = _read_csv(dir / "poincare.csv")
+        coords["rev"] = xr.Variable(("rev",), np.arange(len(rows)), {"units": "rev"})
+        for k, h in enumerate(header):
+            data[f"poincare_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("rev",), h)
+    if (dir / "spectrum.csv").is_file():
+        header, rows = _read_csv(dir / "spectrum.csv")
+        coords["frequency"] = xr.Variable(("frequency",), np.array([float(r[0]) for r in rows]), {"units": "Hz"})
+        for k, h in enumerate(header[1:], start=1):
+            data[f"spectrum_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("frequency",), h)
+    if (dir / "runup.csv").is_file():
+        header, rows = _read_csv(dir / "runup.csv")
+        coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(len(rows)))
+        for k, h in enumerate(header[1:], start=1):
+            values = _column([r[k] for r in rows], h)
+            data["bin_" + h] = _var(values, ("speed_bin",), h)
+    attrs = {
+        "program": "rotorsweep simulate",
+        "program_version": summary.get("program_version", ""),
+        "summary": json.dumps({k: v for k, v in summary.items() if k != "params"}),
+        "params": json.dumps(summary.get("params", {})),
+        "source": str(dir),
+    }
+    for k in ("speed_rad_s", "status", "p2p_x_um", "p2p_y_um", "peak_speed_rad_s", "peak_amp_1x_um"):
+        if k in summary and isinstance(summary[k], (int, float, str)):
+            attrs[k] = summary[k]
+    return xr.Dataset(data, coords=coords, attrs=attrs)

@@ -1,0 +1,152 @@
+"""Running a sweep from Python: the spec (a TOML path, or a dict in the TOML spec's shape) is
+handed to the ``rotorsweep sweep`` command, so validation and its messages are the
+command's own; the finished directory is opened as a Dataset."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from ._open import RotorsweepError, open as open_results
+
+__all__ = ["sweep", "find_binary", "to_toml"]
+
+
+def find_binary() -> str:
+    """The ``rotorsweep`` command: ``$ROTORSWEEP_BIN``, else on ``PATH``, else the release
+    build of the checkout this package sits in (``target/release/rotorsweep``)."""
+    env = os.environ.get("ROTORSWEEP_BIN")
+    if env:
+        return env
+    found = shutil.which("rotorsweep")
+    if found:
+        return found
+    checkout = Path(__file__).resolve().parents[2] / "target" / "release" / "rotorsweep"
+    if checkout.is_file():
+        return str(checkout)
+    raise RotorsweepError(
+        "no rotorsweep command: build it (cargo build --release) and put it on PATH, or set ROTORSWEEP_BIN"
+    )
+
+
+def _value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v)  # a TOML basic string
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if hasattr(v, "tolist"):  # numpy arrays and scalars
+        return _value(v.tolist())
+    if isinstance(v, dict):
+        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
+    raise RotorsweepError(f"spec value {v!r}: not a TOML value (number, string, bool, list, table)")
+
+
+def _key(k) -> str:
+    k = str(k)
+    return k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
+
+
+def to_toml(spec: dict) -> str:
+    """A spec dict as TOML: top-level values first, then one [table] per nested dict (its
+    own nested dicts inline, e.g. an axis range ``{start, stop, num}``)."""
+    lines = []
+    tables = []
+    for k, v in spec.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        else:
+            lines.append(f"{_key(k)} = {_value(v)}")
+    for name, table in tables:
+        lines.append(f"\n[{_key(name)}]")
+        lines.extend(f"{_key(k)} = {_value(v)}" for k, v in table.items())
+    return "\n".join(lines) + "\n"
+
+
+def _notebook() -> bool:
+    return "ipykernel" in sys.modules
+
+
+def sweep(
+    spec,
+    out=None,
+    backend: str = "auto",
+    precision: str = "f32",
+    *,
+    force: bool = False,
+    progress: bool = True,
+    binary: str | None = None,
+    extra_args=(),
+):
+    """Runs a sweep and returns its results as an :class:`xarray.Dataset`.
+
+    ``spec`` is a path to a spec TOML file or a dict in its shape (``{"preset": …,
+    "axes": {"speed": {"start": 200.0, "stop": 3000.0, "num": 64}, …}, …}``). ``out`` is
+    the results directory (default: a new temporary one). ``backend`` is ``auto``, ``gpu``
+    or ``cpu``; ``precision`` ``f32`` or ``f64``. A spec the command refuses raises
+    :class:`RotorsweepError` with the command's message (it names the key or value).
+    Progress (the command's own lines, and the time so far) is printed as it runs.
+    """
+    exe = binary or find_binary()
+    workdir = Path(tempfile.mkdtemp(prefix="rotorsweep-"))
+    if isinstance(spec, dict):
+        spec_path = workdir / "spec.toml"
+        spec_path.write_text(to_toml(spec))
+    else:
+        spec_path = Path(spec)
+        if not spec_path.is_file():
+            raise RotorsweepError(f"spec {spec_path}: no such file")
+    out = Path(out) if out is not None else workdir / "results"
+    args = [exe, "sweep", str(spec_path), "--out", str(out), "--backend", backend, "--precision", precision]
+    if force:
+        args.append("--force")
+    args.extend(extra_args)
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    captured: list[str] = []
+
+    def relay(stream, sink):
+        for line in stream:
+            captured.append(line)
+            if progress and not line.startswith("error"):
+                print(line.rstrip(), file=sink, flush=True)
+
+    readers = [
+        threading.Thread(target=relay, args=(proc.stdout, sys.stdout), daemon=True),
+        threading.Thread(target=relay, args=(proc.stderr, sys.stderr), daemon=True),
+    ]
+    for r in readers:
+        r.start()
+    start = time.monotonic()
+    last = start
+    while proc.poll() is None:
+        time.sleep(0.2)
+        now = time.monotonic()
+        if progress and now - last >= (5.0 if not _notebook() else 2.0):
+            partial = out / ".partial"
+            batches = sum(1 for _ in partial.rglob("part-*.bin")) if partial.is_dir() else 0
+            print(f"rotorsweep: running, {now - start:.0f} s, {batches} batches done", file=sys.stderr, flush=True)
+            last = now
+    for r in readers:
+        r.join()
+    if proc.returncode != 0:
+        errors = [l.strip() for l in captured if l.strip()]
+        message = "\n".join(l for l in errors if not l.startswith("rotorsweep sweep:")) or "failed"
+        raise RotorsweepError(message.removeprefix("error: "))
+    return open_results(out)

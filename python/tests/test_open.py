@@ -1,0 +1,198 @@
+"""rotorsweep.open and rotorsweep.sweep on every kind of results directory, written by the
+real command (ROTORSWEEP_BIN, or the checkout's release build)."""
+
+import csv
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rotorsweep
+
+BASE = {
+    "preset": "paper_printed",
+    "integration": {"steps_per_rev": 128, "transient_revs": 30, "sampled_revs": 20},
+}
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def run(*args):
+    out = subprocess.run([rotorsweep.find_binary(), *args], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def speed_sweep(tmp_path_factory):
+    spec = dict(
+        BASE,
+        axes={"speed": {"start": 600.0, "stop": 1400.0, "num": 5}, "kt": [2.5e6, 2.5e7], "kr": [0.0, 2.5e7]},
+        outputs={"series": True, "series_samples_per_rev": 16, "lyapunov": True, "plots": False},
+    )
+    out = tmp_path_factory.mktemp("speed") / "out"
+    ds = rotorsweep.sweep(spec, out=out, backend="cpu", progress=False)
+    return out, ds
+
+
+def test_a_constant_speed_sweep_has_its_axes_as_dimensions_in_grid_order(speed_sweep):
+    out, ds = speed_sweep
+    assert list(ds["p2p_x_um"].dims) == ["speed", "kt", "kr"]
+    assert ds.sizes["rev"] == 20 and ds.sizes["t"] == 20 * 16
+    np.testing.assert_array_equal(ds.speed.values, np.linspace(600.0, 1400.0, 5))
+    np.testing.assert_array_equal(ds.kt.values, [2.5e6, 2.5e7])
+    assert ds.speed.attrs["units"] == "rad/s" and ds.kt.attrs["units"] == "N/m"
+    assert ds.p2p_x_um.attrs["units"] == "µm"
+    assert ds.attrs["backend"] == "cpu" and ds.attrs["precision"] == "f32"
+    assert "speed" in ds.attrs["spec"]
+
+
+def test_a_value_through_the_dataset_is_the_one_in_instances_csv(speed_sweep):
+    out, ds = speed_sweep
+    table = rows(out / "instances.csv")
+    for r in table:
+        cell = ds.sel(speed=float(r["speed_rad_s"]), kt=float(r["kt"]), kr=float(r["kr"]))
+        assert int(cell.index) == int(r["index"])
+        assert float(cell.p2p_x_um) == float(r["p2p_x_um"])
+        assert float(cell.lyapunov_per_rev) == float(r["lyapunov_per_rev"])
+        assert str(cell["class"].values) == r["class"]
+        assert str(cell.status.values) == r["status"]
+    # The arrays: instance 7's Poincaré x and series, as the NPY files hold them.
+    g = 7
+    i = np.unravel_index(g, (5, 2, 2))
+    points = np.load(out / "poincare.npy")
+    series = np.load(out / "series.npy")
+    np.testing.assert_array_equal(ds.poincare_x_um.values[i], points[g, :, 0])
+    np.testing.assert_array_equal(ds.series_y_um.values[i], series[g, :, 1])
+
+
+def test_a_cell_selects_by_nearest_speed(speed_sweep):
+    _, ds = speed_sweep
+    cell = ds.sel(speed=1010.0, kr=2.5e7, kt=2.5e7, method="nearest")
+    assert float(cell.speed) == 1000.0
+
+
+def test_initial_condition_samples_and_their_attractors(tmp_path):
+    spec = dict(
+        BASE,
+        axes={"speed": [1047.6], "kr": [6.77e7], "kt": [2.5e7]},
+        initial={"samples": 4, "seed": 1},
+        outputs={"lyapunov": True, "plots": False},
+    )
+    spec["preset"] = "paper_literal_friction"
+    ds = rotorsweep.sweep(spec, out=tmp_path / "s", backend="cpu", progress=False)
+    assert list(ds.p2p_x_um.dims) == ["speed", "kr", "kt", "sample"]
+    assert ds.sizes["state"] == 34
+    table = rows(tmp_path / "s" / "attractors.csv")
+    assert ds.sizes["attractor_id"] == len(table)
+    for r in table:
+        a = ds.sel(attractor_id=int(r["attractor"])).isel(speed=0, kr=0, kt=0)
+        assert float(a.attractor_fraction) == float(r["fraction"])
+        assert str(a.attractor_class.values) == r["class"]
+    # Every instance's attractor id is one of the table's.
+    assert set(np.unique(ds.attractor.values)) <= set(range(len(table)))
+
+
+def test_a_continuation_has_a_branch_dimension_and_its_jumps(tmp_path):
+    spec = dict(
+        BASE,
+        axes={"speed": {"start": 1200.0, "stop": 1600.0, "num": 3}},
+        continuation={"axis": "speed", "direction": "both"},
+        outputs={"plots": False},
+    )
+    spec["preset"] = "fig6e"
+    ds = rotorsweep.sweep(spec, out=tmp_path / "c", backend="cpu", progress=False)
+    assert list(ds.p2p_x_um.dims) == ["speed", "branch"]
+    assert list(ds.branch.values) == ["up", "down"]
+    table = rows(tmp_path / "c" / "instances.csv")
+    for r in table:
+        cell = ds.sel(speed=float(r["speed_rad_s"]), branch=r["branch"])
+        assert float(cell.p2p_x_um) == float(r["p2p_x_um"])
+    assert "jump" in ds.dims or (tmp_path / "c" / "hysteresis.csv").stat().st_size > 0
+
+
+def test_a_run_up_has_its_speed_bins(tmp_path):
+    spec = dict(
+        BASE,
+        ramp={"from": 1000.0, "to": 1300.0, "bin_width": 20.0},
+        axes={"ramp_rate": [200.0, 2000.0], "kt": [2.5e7], "kr": [2.5e7]},
+        outputs={"series": True, "series_samples_per_rev": 16, "plots": False},
+    )
+    del spec["integration"]["sampled_revs"]
+    ds = rotorsweep.sweep(spec, out=tmp_path / "r", backend="cpu", progress=False)
+    assert list(ds.bin_amp_1x_um.dims) == ["ramp_rate", "kt", "kr", "speed_bin"]
+    assert ds.sizes["speed_bin"] == 15
+    np.testing.assert_allclose(ds.speed_bin.values, np.arange(1010.0, 1300.0, 20.0))
+    table = rows(tmp_path / "r" / "runup.csv")
+    for k, r in enumerate(table):
+        g, b = divmod(k, 15)
+        v = ds.bin_amp_1x_um.isel(ramp_rate=g, kt=0, kr=0, speed_bin=b)
+        assert (np.isnan(float(v)) and r["amp_1x_um"] in ("", "NaN", "nan")) or float(v) == float(r["amp_1x_um"])
+    inst = rows(tmp_path / "r" / "instances.csv")
+    assert float(ds.peak_speed_rad_s.isel(ramp_rate=1, kt=0, kr=0)) == float(inst[1]["peak_speed_rad_s"])
+
+
+def test_a_simulate_directory_opens(tmp_path):
+    out = tmp_path / "sim"
+    run("simulate", "--speed", "1200", "--kt", "2.5e7", "--kr", "0", "--t-end", "0.1", "--out", str(out))
+    ds = rotorsweep.open(out)
+    series = rows(out / "series.csv")
+    assert ds.sizes["t"] == len(series)
+    assert float(ds.series_x_um.isel(t=10)) == float(series[10]["x_um"])
+    assert ds.attrs["speed_rad_s"] == 1200.0
+    assert ds.sizes["rev"] == len(rows(out / "poincare.csv"))
+    ramp = tmp_path / "ramp"
+    run("simulate", "--ramp-from", "1000", "--ramp-to", "1200", "--ramp-rate", "2000", "--kt", "2.5e7",
+        "--method", "rk4", "--out", str(ramp))
+    dr = rotorsweep.open(ramp)
+    assert dr.sizes["speed_bin"] == len(rows(ramp / "runup.csv"))
+
+
+def test_a_sharded_directory_opens_only_after_merge(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(rotorsweep.to_toml(dict(BASE, axes={"speed": [800.0, 1000.0, 1200.0, 1400.0]},
+                                            outputs={"plots": False})))
+    out = tmp_path / "sharded"
+    run("sweep", str(spec), "--out", str(out), "--backend", "cpu", "--shard", "0/2")
+    with pytest.raises(rotorsweep.RotorsweepError, match="shards 1 of 2 missing"):
+        rotorsweep.open(out)
+    run("sweep", str(spec), "--out", str(out), "--backend", "cpu", "--shard", "1/2")
+    if not (out / "manifest.json").exists():
+        run("merge", str(out))
+    ds = rotorsweep.open(out)
+    assert ds.sizes["speed"] == 4
+
+
+def test_an_edited_file_is_refused(speed_sweep, tmp_path):
+    out, _ = speed_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    text = (copy / "instances.csv").read_text().replace(",ok,", ",diverged,", 1)
+    (copy / "instances.csv").write_text(text)
+    with pytest.raises(rotorsweep.RotorsweepError, match="instances.csv differs from the checksum"):
+        rotorsweep.open(copy)
+
+
+def test_a_bad_spec_key_raises_naming_it(tmp_path):
+    spec = dict(BASE, axes={"speed": [1000.0], "ktt": [2.5e7]}, outputs={"plots": False})
+    with pytest.raises(rotorsweep.RotorsweepError, match="ktt"):
+        rotorsweep.sweep(spec, out=tmp_path / "bad", backend="cpu", progress=False)
+    spec = dict(BASE, axes={"speed": [1000.0]}, integration={"steps_per_rev": 128, "transient_revs": 10, "sampld_revs": 5})
+    with pytest.raises(rotorsweep.RotorsweepError, match="sampld_revs"):
+        rotorsweep.sweep(spec, out=tmp_path / "bad2", backend="cpu", progress=False)
+    assert not (tmp_path / "bad").exists() or not (tmp_path / "bad" / "manifest.json").exists()
+
+
+def test_the_dataset_saves_to_netcdf_and_reads_back(speed_sweep, tmp_path):
+    xr = pytest.importorskip("xarray")
+    _, ds = speed_sweep
+    path = tmp_path / "sweep.nc"
+    ds.to_netcdf(path)
+    back = xr.open_dataset(path)
+    np.testing.assert_array_equal(back.p2p_x_um.values, ds.p2p_x_um.values)
+    assert list(back.status.values.ravel()) == list(ds.status.values.ravel())
