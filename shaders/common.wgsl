@@ -13,7 +13,7 @@ struct Run {
     series_per_rev: u32,  // series samples per revolution
     count: u32,           // instances in this batch
     bins: u32,            // ramp speed bins per instance (0: no ramp)
-    _pad0: u32,
+    casing: u32,          // 1: series samples carry the stator's scaled acceleration too
     _pad1: u32,
     _pad2: u32,
 }

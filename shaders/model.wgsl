@@ -167,6 +167,19 @@ fn rhs_ramp(s: State, ph: Phase, d: Drive) -> State {
     );
 }
 
+// The force on the stator [N] (model.md §2; rhs.rs `stator_force`): housing–stator springs
+// and dampers, the foundation, the constant forces and the rub reaction, the velocities at
+// `rate` (a ramp's k).
+fn stator_force(s: State, rate: real) -> vec2<real> {
+    let hs_r = pair(C.kf[0], C.kf[1]) * (s.house_r - s.stator)
+        + pair(C.cf[0], C.cf[1]) * (s.v_house_r - s.v_stator) * rate;
+    let hs_l = pair(C.kf[2], C.kf[3]) * (s.house_l - s.stator)
+        + pair(C.cf[2], C.cf[3]) * (s.v_house_l - s.v_stator) * rate;
+    let p = rub_force(s.disk - s.stator + pair(C.rub_offset[0], C.rub_offset[1]));
+    return hs_r + hs_l - pair(C.kc[0], C.kc[1]) * s.stator
+        - pair(C.cc[0], C.cc[1]) * s.v_stator * rate + pair(C.bias[14], C.bias[15]) - p;
+}
+
 // The forces of every element (model.md §2; rhs.rs `linear_forces`, `forces_with`), with the
 // imbalance force on the disk given.
 fn forces_with(s: State, ph: Phase, imbalance: vec2<real>) -> Forces {

@@ -193,8 +193,21 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 if (run.series_every != 0u && (st + 1u) % run.series_every == 0u) {
                     let k = (i * run.sampled_revs + sampled) * run.series_per_rev
                         + (st + 1u) / run.series_every - 1u;
-                    series[2u * k] = y.disk.x;
-                    series[2u * k + 1u] = y.disk.y;
+                    let width = 2u + 2u * run.casing;
+                    series[width * k] = y.disk.x;
+                    series[width * k + 1u] = y.disk.y;
+                    if (run.casing != 0u) {
+                        // cpu.rs: the stator's scaled acceleration, the velocities at the
+                        // step end's rate k under a ramp (1 at constant speed).
+                        var rate = real(1.0);
+                        if (RAMP) {
+                            let half = (sampled * n + st) * 2u + 2u;
+                            rate = sqrt(max(C.ramp[0] + C.ramp[1] * real(half) * RAMP_HALF_ANGLE, real(0.0))) * C.ramp[2];
+                        }
+                        let a = stator_force(y, rate) * C.inv_mass[7];
+                        series[width * k + 2u] = a.x;
+                        series[width * k + 3u] = a.y;
+                    }
                 }
                 if (RAMP) {
                     // The speed bin of this ramp revolution (cpu.rs `BinAccumulator`).

@@ -57,6 +57,7 @@ pub fn integration(transient: u32, sampled: u32) -> Integration {
         lyapunov: false,
         states: false,
         ramp_bins: 0,
+        casing: false,
     }
 }
 

@@ -118,6 +118,9 @@ pub struct Integration {
     /// transient is a settling at the start speed, and `sampled_revs` is the longest ramp.
     #[serde(default)]
     pub ramp_bins: u32,
+    /// With the series: the stator (casing) acceleration at each series sample too.
+    #[serde(default)]
+    pub casing: bool,
 }
 
 impl Integration {
@@ -125,6 +128,11 @@ impl Integration {
         self.transient_revs + self.sampled_revs
     }
     /// Steps between series samples (0 when off).
+    /// Reals per series sample on the device: the disk x, y, and the stator's scaled
+    /// acceleration x, y with `casing`.
+    pub fn series_values(&self) -> usize {
+        if self.casing { 4 } else { 2 }
+    }
     pub fn series_every(&self) -> u32 {
         self.steps_per_rev
             .checked_div(self.series_per_rev)

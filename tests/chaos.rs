@@ -166,6 +166,7 @@ const LYAPUNOV: Integration = Integration {
     lyapunov: true,
     states: false,
     ramp_bins: 0,
+    casing: false,
 };
 
 fn class_of(r: &InstanceResult) -> Class {

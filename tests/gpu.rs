@@ -76,6 +76,7 @@ fn integration(transient: u32, sampled: u32) -> Integration {
         lyapunov: false,
         states: false,
         ramp_bins: 0,
+        casing: false,
     }
 }
 
@@ -428,6 +429,7 @@ fn hardware_chunking_gives_the_software_results_bit_for_bit() {
         lyapunov: true,
         states: false,
         ramp_bins: 0,
+        casing: false,
     };
     let b = batch(setups(300), integ);
     for precision in [Precision::F32, Precision::F64] {

@@ -268,7 +268,8 @@ fn required_gpus() -> Vec<String> {
 fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
     let dir = tempdir();
     // The Fig. 6b condition (kr 2.5e7: the disk rubs), its critical region.
-    let extra = "[outputs]\nseries = true\nseries_samples_per_rev = 32\n";
+    let extra =
+        "[outputs]\nseries = true\nseries_samples_per_rev = 32\ncasing_acceleration = true\n";
     let spec = ramp_spec(1000.0, 1500.0, "[20.0, 200.0, 2000.0]", 2.5e7, extra);
     let mut runs = vec![(
         "cpu".to_string(),
@@ -288,6 +289,17 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
         runs.push((api.clone(), out));
     }
     let cpu_bins: Vec<Vec<(f64, f64)>> = (0..3).map(|g| one_x(&runs[0].1, g)).collect();
+    let casing_of = |d: &Path| {
+        rotorsweep::results::Results::open(d)
+            .unwrap()
+            .casing
+            .expect("casing.npy")
+    };
+    let cpu_casing = casing_of(&runs[0].1);
+    let casing_scale = cpu_casing
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
     for (name, out) in &runs {
         let rows = table(&out.join("instances.csv"));
         assert_eq!(rows.len(), 3);
@@ -331,6 +343,19 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
                 );
             }
         }
+        // The casing acceleration over the ramps, GPU f32 against CPU f32: within 1e-3 of its
+        // largest value (the rub reaction included).
+        let casing = casing_of(out);
+        assert_eq!(casing.len(), cpu_casing.len());
+        let worst = casing
+            .iter()
+            .zip(&cpu_casing)
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            worst < 1e-3 * casing_scale,
+            "{name}: casing {worst} m/s² of {casing_scale}"
+        );
         // The reference re-runs every instance on RKF45 f64 and the RK4 f64 twin.
         let o = rotorsweep(&["verify", path_str(out), "--samples", "3"]);
         assert!(o.status.success(), "{name}: verify: {}", stderr(&o));
@@ -473,4 +498,116 @@ fn simulate_runs_a_ramp_on_the_reference_and_the_twin_alike() {
     let o = rotorsweep(&["plot", path_str(&outs[0])]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(outs[0].join("plots/bode.png").is_file());
+}
+
+/// The 1X amplitude of samples `v` taken at times `t` [s] at speed `w` [rad/s].
+fn one_x_amplitude(v: &[f64], t: &[f64], w: f64) -> f64 {
+    let (c, s) = v.iter().zip(t).fold((0.0, 0.0), |(c, s), (&x, &tk)| {
+        (c + x * (w * tk).cos(), s + x * (w * tk).sin())
+    });
+    2.0 / v.len() as f64 * c.hypot(s)
+}
+
+#[test]
+fn the_casing_acceleration_is_the_stator_motion_differentiated_twice() {
+    let dir = tempdir();
+    // 1200 rad/s, no rub: a steady orbit. The sweep's casing.npy (F_c/m_c, m/s²) against
+    // ω² × the 1X of the stator displacement that `simulate` writes (the same RK4 at the
+    // same N, f64): within 0.5 % (f32 rounding and the window, ≈ 1e-3 measured).
+    let spec = "preset = \"paper_printed\"\n[axes]\nspeed = [1200.0]\nkt = [2.5e7]\nkr = [0.0]\n\
+                [integration]\nsteps_per_rev = 256\ntransient_revs = 200\nsampled_revs = 32\n\
+                [outputs]\nseries = true\nseries_samples_per_rev = 64\ncasing_acceleration = true\nplots = false\n";
+    let out = sweep(dir.path(), "casing", spec, &["--backend", "cpu"]);
+    let r = rotorsweep::results::Results::open(&out).unwrap();
+    let casing = r.casing.as_ref().expect("casing.npy");
+    let w = 1200.0;
+    let n = 32 * 64;
+    let ax: Vec<f64> = (0..n).map(|k| casing[2 * k]).collect();
+    let t_a: Vec<f64> = (0..n)
+        .map(|k| (200.0 + (k + 1) as f64 / 64.0) * TAU / w)
+        .collect();
+    let sim = dir.path().join("sim");
+    let t_end = format!("{}", 232.0 * TAU / w);
+    let o = rotorsweep(&[
+        "simulate",
+        "--speed",
+        "1200",
+        "--kt",
+        "2.5e7",
+        "--kr",
+        "0",
+        "--method",
+        "rk4",
+        "--steps-per-rev",
+        "256",
+        "--t-end",
+        &t_end,
+        "--samples-per-rev",
+        "64",
+        "--out",
+        path_str(&sim),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = table(&sim.join("series.csv"));
+    let last = &rows[rows.len() - n..];
+    let xc: Vec<f64> = last.iter().map(|r| num(r, "xc_um") * 1e-6).collect();
+    let t_c: Vec<f64> = last.iter().map(|r| num(r, "t_s")).collect();
+    let (a1, x1) = (one_x_amplitude(&ax, &t_a, w), one_x_amplitude(&xc, &t_c, w));
+    assert!(a1 > 0.05, "casing 1X {a1} m/s²");
+    assert!(
+        (a1 - w * w * x1).abs() < 5e-3 * a1,
+        "casing 1X {a1} m/s², ω²·xc {} m/s²",
+        w * w * x1
+    );
+    // A spec asking for it without the series is refused, naming both keys.
+    let bad = write_file(dir.path(), "bad.toml", spec.replace("series = true\n", ""));
+    let o = rotorsweep(&[
+        "sweep",
+        &bad,
+        "--out",
+        path_str(&dir.path().join("bad")),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("casing_acceleration = true needs outputs.series = true")
+    );
+}
+
+#[test]
+fn a_sharded_ramp_with_casing_merges_to_the_single_run() {
+    let dir = tempdir();
+    let extra = "[outputs]\nseries = true\nseries_samples_per_rev = 16\ncasing_acceleration = true\nplots = false\n";
+    let spec = ramp_spec(1000.0, 1200.0, "[2000.0, 4000.0, 8000.0]", 2.5e7, extra);
+    let single = sweep(dir.path(), "single", &spec, &["--backend", "cpu"]);
+    let path = write_file(dir.path(), "sharded.toml", &spec);
+    let out = dir.path().join("sharded");
+    for shard in ["0/2", "1/2"] {
+        let o = rotorsweep(&[
+            "sweep",
+            &path,
+            "--out",
+            path_str(&out),
+            "--backend",
+            "cpu",
+            "--shard",
+            shard,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    if !out.join("manifest.json").exists() {
+        let o = rotorsweep(&["merge", path_str(&out)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for f in ["instances.csv", "runup.csv", "series.npy", "casing.npy"] {
+        let (a, b) = (
+            std::fs::read(single.join(f)).unwrap(),
+            std::fs::read(out.join(f)).unwrap(),
+        );
+        assert!(
+            a == b,
+            "{f} differs between the single run and the merged shards"
+        );
+    }
 }

@@ -240,6 +240,15 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
             speed = coords["speed"].values[:, None]
             t_s = (integ["transient_revs"] + coords["t"].values[None, :]) * 2 * math.pi / speed
             data["series_t_s"] = xr.Variable(("speed", "t"), t_s, {"units": "s"})
+    if files.get("casing"):
+        rec = files["casing"]
+        casing = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        for j, col in enumerate(rec["columns"]):
+            data[f"casing_{col}"] = xr.Variable(
+                dims + ("t",),
+                casing[:, :, j].reshape(shape + [casing.shape[1]]),
+                {"units": "m/s^2", "description": "stator (casing) acceleration at the series samples"},
+            )
     if files.get("initial"):
         rec = files["initial"]
         initial = np.load(_checked(dir / rec["file"], rec.get("sha256")))

@@ -121,7 +121,7 @@ def test_a_run_up_has_its_speed_bins(tmp_path):
         BASE,
         ramp={"from": 1000.0, "to": 1300.0, "bin_width": 20.0},
         axes={"ramp_rate": [200.0, 2000.0], "kt": [2.5e7], "kr": [2.5e7]},
-        outputs={"series": True, "series_samples_per_rev": 16, "plots": False},
+        outputs={"series": True, "series_samples_per_rev": 16, "casing_acceleration": True, "plots": False},
     )
     del spec["integration"]["sampled_revs"]
     ds = rotorsweep.sweep(spec, out=tmp_path / "r", backend="cpu", progress=False)
@@ -133,6 +133,11 @@ def test_a_run_up_has_its_speed_bins(tmp_path):
         g, b = divmod(k, 15)
         v = ds.bin_amp_1x_um.isel(ramp_rate=g, kt=0, kr=0, speed_bin=b)
         assert (np.isnan(float(v)) and r["amp_1x_um"] in ("", "NaN", "nan")) or float(v) == float(r["amp_1x_um"])
+    # The casing acceleration beside the series, in m/s², as casing.npy holds it.
+    casing = np.load(tmp_path / "r" / "casing.npy")
+    assert ds.casing_ax_m_s2.dims == ("ramp_rate", "kt", "kr", "t")
+    assert ds.casing_ax_m_s2.attrs["units"] == "m/s^2"
+    np.testing.assert_array_equal(ds.casing_ay_m_s2.values[1, 0, 0], casing[1, :, 1])
     inst = rows(tmp_path / "r" / "instances.csv")
     assert float(ds.peak_speed_rad_s.isel(ramp_rate=1, kt=0, kr=0)) == float(inst[1]["peak_speed_rad_s"])
 

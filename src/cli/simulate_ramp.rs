@@ -94,6 +94,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         lyapunov: false,
         states: false,
         ramp_bins: edges.len() as u32 - 1,
+        casing: false,
     };
     let setup = InstanceSetup::new(&p, &eq, ramp.from, n).with_ramp(ramp, p.mrp * p.e, &edges);
     let start = std::time::Instant::now();

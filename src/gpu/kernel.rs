@@ -48,7 +48,7 @@ pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 10
         OBS_REALS as u64 * r,
         OBS_U32S as u64 * 4,
         4 * integ.poincare_len() as u64 * r,
-        2 * integ.series_len() as u64 * r,
+        integ.series_values() as u64 * integ.series_len() as u64 * r,
         integ.growth_len() as u64 * r,
         BIN_VALUES as u64 * integ.ramp_bins as u64 * r,
         if integ.ramp_bins > 0 {
@@ -523,7 +523,8 @@ impl GpuBackend {
             series_per_rev: integ.series_per_rev,
             count: count as u32,
             bins: integ.ramp_bins,
-            _pad: [0; 3],
+            casing: integ.casing as u32,
+            _pad: [0; 2],
         };
         let mut step = 0u32;
         while step < total_u32 {
@@ -618,7 +619,8 @@ impl GpuBackend {
                 } else {
                     Vec::new()
                 };
-                let sr = &series[2 * series_len * i..];
+                let width = integ.series_values();
+                let sr = &series[width * series_len * i..];
                 // The start as uploaded; the end where the kernel stopped (the revolution of
                 // a failure included).
                 let start = integ.states.then(|| {
@@ -656,8 +658,15 @@ impl GpuBackend {
                         .map(|k| std::array::from_fn(|j| bins[BIN_VALUES * (nbins * i + k) + j]))
                         .collect(),
                     series: (0..done_series)
-                        .map(|k| [sr[2 * k], sr[2 * k + 1]])
+                        .map(|k| [sr[width * k], sr[width * k + 1]])
                         .collect(),
+                    casing: if integ.casing {
+                        (0..done_series)
+                            .map(|k| [sr[width * k + 2], sr[width * k + 3]])
+                            .collect()
+                    } else {
+                        Vec::new()
+                    },
                     lyap_growth,
                     start,
                 }

@@ -115,7 +115,9 @@ pub struct GpuRun {
     pub series_per_rev: u32,
     pub count: u32,
     pub bins: u32,
-    pub _pad: [u32; 3],
+    /// 1: each series sample carries the stator's scaled acceleration too (4 reals).
+    pub casing: u32,
+    pub _pad: [u32; 2],
 }
 
 /// WGSL `rotor: array<vec2<real>>`: (cos, sin) of the rotor angle at every half step.

@@ -540,6 +540,28 @@ pub fn forces_with<T: Real>(
     f
 }
 
+/// The force on the stator (casing) [N], its equation of model.md §2: the housing–stator
+/// springs and dampers, the foundation kc·xc + cc·ẋc, the constant forces at u = 0 and the
+/// rub reaction −P. The velocities are scaled by `rate` (a ramp's k = ω/ωr, 1 at constant
+/// speed), as the forces see them; F·inv_mass[7]·L·ωr² is then the stator acceleration in
+/// m/s² (what a casing accelerometer measures). The kernel's twin is `stator_force` in
+/// `shaders/model.wgsl`.
+#[inline(always)]
+pub fn stator_force<T: Real>(c: &Coeffs<T>, y: &[T; NY], rate: T) -> (T, T) {
+    use dof::*;
+    let u = |i: usize| y[i];
+    let w = |i: usize| y[NQ + i];
+    let axis = |a: usize| {
+        let st = XC + a;
+        let hs_r = c.kf[a] * (u(XBR + a) - u(st)) + c.cf[a] * (w(XBR + a) - w(st)) * rate;
+        let hs_l = c.kf[2 + a] * (u(XBL + a) - u(st)) + c.cf[2 + a] * (w(XBL + a) - w(st)) * rate;
+        hs_r + hs_l - c.kc[a] * u(st) - c.cc[a] * w(st) * rate + c.bias[st]
+    };
+    let (gx, gy) = rub_gap(c, y);
+    let (px, py) = rub_force(c, gx, gy);
+    (axis(0) - px, axis(1) - py)
+}
+
 /// dy/dτ = [w, M⁻¹ F / (L ωs²)]: the 32 state equations of model.md §2.
 #[inline(always)]
 pub fn rhs<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY], dy: &mut [T; NY]) {

@@ -37,6 +37,9 @@ pub struct Files {
     pub poincare: ArrayRecord,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub series: Option<ArrayRecord>,
+    /// The stator acceleration at the series samples (`outputs.casing_acceleration`).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub casing: Option<ArrayRecord>,
     /// The start of every instance (initial offsets, samples, continuations).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub initial: Option<ArrayRecord>,
@@ -161,6 +164,17 @@ impl Manifest {
                     samples_per_rev: Some(integ.series_per_rev),
                     sha256: None,
                 }),
+                casing: integ.casing.then(|| ArrayRecord {
+                    file: super::CASING.into(),
+                    shape: vec![plan.count, integ.series_len() as u64, 2],
+                    dtype: dtype(precision),
+                    columns: super::CASING_COLUMNS
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect(),
+                    samples_per_rev: Some(integ.series_per_rev),
+                    sha256: None,
+                }),
                 initial: plan.has_starts().then(|| ArrayRecord {
                     file: super::INITIAL.into(),
                     shape: vec![plan.count, super::INITIAL_COLUMNS.len() as u64],
@@ -222,6 +236,8 @@ impl Manifest {
             files.poincare.sha256 = Some(sha256.into());
         } else if let Some(series) = files.series.as_mut().filter(|s| s.file == name) {
             series.sha256 = Some(sha256.into());
+        } else if let Some(casing) = files.casing.as_mut().filter(|s| s.file == name) {
+            casing.sha256 = Some(sha256.into());
         } else if let Some(initial) = files.initial.as_mut().filter(|s| s.file == name) {
             initial.sha256 = Some(sha256.into());
         } else if let Some(table) = files.tables.iter_mut().find(|t| t.file == name) {
@@ -237,6 +253,9 @@ impl Manifest {
             (f.poincare.file.as_str(), f.poincare.sha256.as_deref()),
         ];
         if let Some(s) = &f.series {
+            out.push((s.file.as_str(), s.sha256.as_deref()));
+        }
+        if let Some(s) = &f.casing {
             out.push((s.file.as_str(), s.sha256.as_deref()));
         }
         if let Some(s) = &f.initial {

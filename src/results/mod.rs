@@ -14,6 +14,8 @@ pub const MANIFEST: &str = "manifest.json";
 pub const INSTANCES: &str = "instances.csv";
 pub const POINCARE: &str = "poincare.npy";
 pub const SERIES: &str = "series.npy";
+/// The stator (casing) acceleration at the series samples (`outputs.casing_acceleration`).
+pub const CASING: &str = "casing.npy";
 /// Starts recorded (initial offsets, samples, continuations).
 pub const INITIAL: &str = "initial.npy";
 pub const ATTRACTORS: &str = "attractors.csv";
@@ -64,6 +66,8 @@ pub const INITIAL_COLUMNS: [&str; 34] = [
 pub const POINCARE_COLUMNS: [&str; 4] = ["x_um", "y_um", "vx_mm_s", "vy_mm_s"];
 /// Columns of the series array (last axis of series.npy).
 pub const SERIES_COLUMNS: [&str; 2] = ["x_um", "y_um"];
+/// Columns of casing.npy: the stator acceleration [m/s²].
+pub const CASING_COLUMNS: [&str; 2] = ["ax_m_s2", "ay_m_s2"];
 
 /// The observable columns of instances.csv after the axis columns.
 pub const OBSERVABLE_COLUMNS: [&str; 10] = [

@@ -31,6 +31,8 @@ pub struct Results {
     pub poincare: Vec<f64>,
     /// series.npy, flattened (instance, sample, 2), when present.
     pub series: Option<Vec<f64>>,
+    /// casing.npy, flattened (instance, sample, 2) [m/s²], when present.
+    pub casing: Option<Vec<f64>>,
     /// initial.npy, flattened (instance, 34), when the sweep recorded its starts.
     pub initial: Option<Vec<f64>>,
     /// runup.csv (ramps): rows as strings, instance by instance, `ramp_bins` rows each.
@@ -197,6 +199,21 @@ impl Results {
             }
             None => None,
         };
+        let casing = match &manifest.files.casing {
+            Some(rec) => {
+                let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
+                if shape != rec.shape || dtype != rec.dtype {
+                    bail!(
+                        "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
+                        rec.file,
+                        rec.shape,
+                        rec.dtype
+                    );
+                }
+                Some(data)
+            }
+            None => None,
+        };
         let initial = match &manifest.files.initial {
             Some(rec) => {
                 let (shape, _, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
@@ -225,6 +242,7 @@ impl Results {
                 rows,
                 poincare,
                 series,
+                casing,
                 initial,
                 runup,
             },
@@ -420,6 +438,7 @@ fn check_manifest(m: &Manifest, plan: &Plan, path: &Path) -> Result<()> {
     let arrays = [
         (Some(&m.files.poincare), Some(&fresh.files.poincare)),
         (m.files.series.as_ref(), fresh.files.series.as_ref()),
+        (m.files.casing.as_ref(), fresh.files.casing.as_ref()),
     ];
     match (&m.files.initial, &fresh.files.initial) {
         (Some(f), Some(e)) if f.file == e.file && f.shape == e.shape && f.dtype == e.dtype => {}
@@ -446,7 +465,7 @@ fn check_manifest(m: &Manifest, plan: &Plan, path: &Path) -> Result<()> {
             (None, None) => {}
             (f, e) => {
                 return Err(wrong(
-                    "the series array",
+                    "the series or casing array",
                     if f.is_some() { "present" } else { "absent" }.into(),
                     if e.is_some() { "present" } else { "absent" }.into(),
                 ));

@@ -64,6 +64,8 @@ pub struct RecordLayout {
     states: bool,
     /// Ramps: speed bins.
     bins: usize,
+    /// Casing acceleration samples (the series length, with `Integration::casing`).
+    casing: usize,
 }
 
 impl RecordLayout {
@@ -74,12 +76,14 @@ impl RecordLayout {
             growth: integ.growth_len(),
             states: integ.states,
             bins: integ.ramp_bins as usize,
+            casing: if integ.casing { integ.series_len() } else { 0 },
         }
     }
 
     /// g (u64), 6 u32 (status, fail rev, fail step, Poincaré/series/growth counts),
     /// contact steps (u64), 6 observables, then the arrays, in f64; with states the two
-    /// cage phases (u32) and the start and end states (2 × 32 f64), then the ramp's bins.
+    /// cage phases (u32) and the start and end states (2 × 32 f64), then the ramp's bins,
+    /// then the casing acceleration samples (2 f64 each).
     pub fn bytes(&self) -> usize {
         let states = if self.states { 8 + 8 * 2 * NY } else { 0 };
         8 + 24
@@ -87,6 +91,7 @@ impl RecordLayout {
             + 8 * (6 + 4 * self.sampled + 2 * self.series + self.growth)
             + states
             + 8 * BIN_VALUES * self.bins
+            + 8 * 2 * self.casing
     }
 
     pub fn encode(&self, g: u64, r: &InstanceResult, out: &mut Vec<u8>) {
@@ -146,6 +151,12 @@ impl RecordLayout {
                 out.extend_from_slice(&x.to_le_bytes());
             }
         }
+        for k in 0..self.casing {
+            let a = r.casing.get(k).copied().unwrap_or([f64::NAN; 2]);
+            for x in a {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
         debug_assert_eq!(out.len() - start, self.bytes());
     }
 
@@ -197,6 +208,18 @@ impl RecordLayout {
                 series: (0..ns)
                     .map(|k| std::array::from_fn(|j| f64_at(s0 + 2 * k + j)))
                     .collect(),
+                casing: {
+                    // The last 2 × casing f64 of the record, for the samples the series has.
+                    let at = b.len() - 16 * self.casing;
+                    let f = |k: usize| {
+                        f64::from_le_bytes(
+                            b[at + 8 * k..at + 8 * k + 8].try_into().expect("8 bytes"),
+                        )
+                    };
+                    (0..ns.min(self.casing))
+                        .map(|k| [f(2 * k), f(2 * k + 1)])
+                        .collect()
+                },
                 lyap_growth: (0..ngr).map(|k| f64_at(g0 + k)).collect(),
                 bins: {
                     let at =

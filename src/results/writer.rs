@@ -4,8 +4,8 @@
 //! checksums), so nothing is visible under its final name until the whole set is complete.
 
 use super::{
-    ATTRACTORS, FIXED_ORDERS, HYSTERESIS, INITIAL, INITIAL_COLUMNS, INSTANCES, LISTED_LINES,
-    OBSERVABLE_COLUMNS, POINCARE, RUNUP, SERIES,
+    ATTRACTORS, CASING, FIXED_ORDERS, HYSTERESIS, INITIAL, INITIAL_COLUMNS, INSTANCES,
+    LISTED_LINES, OBSERVABLE_COLUMNS, POINCARE, RUNUP, SERIES,
 };
 use crate::analysis::attractors::Features;
 use crate::analysis::classify::Class;
@@ -108,6 +108,8 @@ pub struct ResultsWriter<'a> {
     csv: BufWriter<File>,
     poincare: NpyOut,
     series: Option<NpyOut>,
+    /// casing.npy (with `outputs.casing_acceleration`), in m/s².
+    casing: Option<NpyOut>,
     /// The start states (with starts): (instances, 34).
     initial: Option<NpyOut>,
     /// attractors.csv (with starts).
@@ -311,6 +313,15 @@ impl<'a> ResultsWriter<'a> {
         } else {
             None
         };
+        let casing = if integ.casing {
+            Some(NpyOut::create(
+                &partial(dir, CASING),
+                precision,
+                &[plan.count, integ.series_len() as u64, 2],
+            )?)
+        } else {
+            None
+        };
         let extra_keys = plan
             .extra_param_axes()
             .iter()
@@ -352,6 +363,7 @@ impl<'a> ResultsWriter<'a> {
             csv,
             poincare,
             series,
+            casing,
             initial,
             attractors,
             runup,
@@ -373,7 +385,9 @@ impl<'a> ResultsWriter<'a> {
             let g = first + k as u64;
             if self.runup.is_some() {
                 self.write_ramp(g, r)?;
-                self.write_arrays(r, f64::NAN)?; // a ramp has no Poincaré points
+                // A ramp has no Poincaré points; its scaling rate is its start speed.
+                let from = self.plan.ramp(g).map_or(f64::NAN, |ramp| ramp.from);
+                self.write_arrays(r, f64::NAN, from)?;
                 continue;
             }
             let (p, speed) = self.plan.instance(g);
@@ -473,7 +487,7 @@ impl<'a> ResultsWriter<'a> {
                     format!("cannot write {}", partial(&self.dir, INSTANCES).display())
                 })?;
             }
-            self.write_arrays(r, vel)?;
+            self.write_arrays(r, vel, speed)?;
         }
         self.next = first + results.len() as u64;
         Ok(())
@@ -536,7 +550,8 @@ impl<'a> ResultsWriter<'a> {
 
     /// An instance's rows of poincare.npy and series.npy.
     /// `vel` converts the scaled velocities (µm/rad) to mm/s at the instance's speed.
-    fn write_arrays(&mut self, r: &InstanceResult, vel: f64) -> Result<()> {
+    /// `accel_rate` is the rate ωr the instance is scaled at (its speed, a ramp's start).
+    fn write_arrays(&mut self, r: &InstanceResult, vel: f64, accel_rate: f64) -> Result<()> {
         let integ = self.plan.integration;
         {
             // Poincaré points in physical units; NaN rows for revolutions a failed instance
@@ -561,6 +576,20 @@ impl<'a> ResultsWriter<'a> {
                 }
                 series.extend(&s).with_context(|| {
                     format!("cannot write {}", partial(&self.dir, SERIES).display())
+                })?;
+            }
+            if let Some(casing) = &mut self.casing {
+                // Scaled (F·inv_mass, per rad² at the scaling rate ωr) to m/s²: × L ωr².
+                let to_si = 1e-6 * accel_rate * accel_rate;
+                let mut a = Vec::with_capacity(2 * integ.series_len());
+                for k in 0..integ.series_len() {
+                    match r.casing.get(k) {
+                        Some(v) => a.extend(v.map(|x| x * to_si)),
+                        None => a.extend([f64::NAN; 2]),
+                    }
+                }
+                casing.extend(&a).with_context(|| {
+                    format!("cannot write {}", partial(&self.dir, CASING).display())
                 })?;
             }
         }
@@ -707,6 +736,10 @@ impl<'a> ResultsWriter<'a> {
         if let Some(s) = self.series {
             s.finish().with_context(|| written(SERIES))?;
             names.push(SERIES);
+        }
+        if let Some(s) = self.casing {
+            s.finish().with_context(|| written(CASING))?;
+            names.push(CASING);
         }
         if let Some(s) = self.initial {
             s.finish().with_context(|| written(INITIAL))?;

@@ -124,6 +124,9 @@ pub struct InstanceResult {
     pub poincare: Vec<[f64; 4]>,
     /// Decimated (u_x, u_y) of the disk.
     pub series: Vec<[f64; 2]>,
+    /// With `Integration::casing`: the stator's scaled acceleration F_c·inv_mass at each
+    /// series sample ([`crate::model::rhs::stator_force`]; × L ωr² gives m/s²).
+    pub casing: Vec<[f64; 2]>,
     /// With Lyapunov: the twin's distance / d0 at the end of each sampled revolution.
     pub lyap_growth: Vec<f64>,
     /// Ramps: the accumulators of each speed bin ([`BIN_VALUES`] each).
@@ -155,6 +158,11 @@ impl InstanceResult {
             contact: RubContact::new(),
             poincare: Vec::with_capacity(integration.sampled_revs as usize),
             series: Vec::with_capacity(integration.series_len()),
+            casing: Vec::with_capacity(if integration.casing {
+                integration.series_len()
+            } else {
+                0
+            }),
             lyap_growth: Vec::with_capacity(integration.growth_len()),
             bins: vec![empty_bin(); integration.ramp_bins as usize],
             start: None,

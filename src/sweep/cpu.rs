@@ -14,7 +14,7 @@ use crate::model::phase::{
 };
 use crate::model::ramp::{Drive, RampCoeffs};
 use crate::model::real::Lanes;
-use crate::model::rhs::{NY, dof};
+use crate::model::rhs::{NY, dof, stator_force};
 use crate::model::{Coeffs, Phase, PhaseClock, Real};
 use crate::vocab::{DIVERGE_UM, Precision, failure};
 use rayon::prelude::*;
@@ -131,6 +131,7 @@ pub fn integrate_lanes<L: Lanes>(
     let rk4 = Rk4::new(Coeffs::pack::<L>(&coeffs), setups[0].clock);
     let clocks = LaneClocks::<L>::new(setups);
     let n = integration.steps_per_rev;
+    let every = integration.series_every();
     let lane_setup = |i: usize| setups[i.min(lanes - 1)];
     let mut y: [L; NY] =
         std::array::from_fn(|j| L::from_scalars(|i| L::Scalar::from_f64(lane_setup(i).initial[j])));
@@ -192,9 +193,27 @@ pub fn integrate_lanes<L: Lanes>(
                 let (x, yd) = disk(&y);
                 let r = rub_distance(&rk4.coeffs, &y);
                 extremes.record(x, yd, r);
+                // The stator's scaled acceleration at a series sample (stator_force; the
+                // forces see the velocities at the step end's rate k under a ramp).
+                let casing = (integration.casing && every != 0 && (step + 1).is_multiple_of(every))
+                    .then(|| {
+                        let rate = if driven {
+                            let half = ((rev - integration.transient_revs) * n + step) * 2 + 2;
+                            let phi = L::from_f64(half as f64) * half_angle;
+                            let w2 =
+                                (ramp_coeffs.w0_sq + ramp_coeffs.two_alpha * phi).max(L::zero());
+                            w2.sqrt() * ramp_coeffs.inv_rate
+                        } else {
+                            L::from_f64(1.0)
+                        };
+                        let (fx, fy) = stator_force(&rk4.coeffs, &y, rate);
+                        let inv = rk4.coeffs.inv_mass[7];
+                        (fx * inv, fy * inv)
+                    });
                 for (i, obs) in observers.iter_mut().enumerate() {
                     if running[i] {
-                        obs.observe(r.lane(i), || [x.lane(i), yd.lane(i)], step);
+                        let a = casing.map(|(ax, ay)| [ax.lane(i), ay.lane(i)]);
+                        obs.observe(r.lane(i), || [x.lane(i), yd.lane(i)], a, step);
                         if driven {
                             let (c, s) = (phases[2].rotor_cos.lane(i), phases[2].rotor_sin.lane(i));
                             bins[i].record(
@@ -346,13 +365,17 @@ impl<T: Real + PartialOrd + Into<f64>> Observer<T> {
     }
 
     /// After step `step` of a sampled revolution: rub contact at distance `r` from the rub
-    /// centre, and the disk position `disk()` for the series.
+    /// centre, the disk position `disk()` for the series, and with it the stator's scaled
+    /// acceleration `casing` when the sweep records it.
     #[inline(always)]
-    fn observe(&mut self, r: T, disk: impl Fn() -> [T; 2], step: u32) {
+    fn observe(&mut self, r: T, disk: impl Fn() -> [T; 2], casing: Option<[T; 2]>, step: u32) {
         self.contact.record(r, self.delta, self.kr);
         let every = self.series_every;
         if every != 0 && (step + 1).is_multiple_of(every) {
             self.result.series.push(disk().map(Into::into));
+            if let Some(a) = casing {
+                self.result.casing.push(a.map(Into::into));
+            }
         }
     }
 
@@ -364,9 +387,9 @@ impl<T: Real + PartialOrd + Into<f64>> Observer<T> {
         self.result.fail_rev = rev;
         self.result.fail_step = integration.steps_per_rev;
         let completed = rev.saturating_sub(integration.transient_revs) as usize;
-        self.result
-            .series
-            .truncate(completed * integration.series_per_rev as usize);
+        let kept = completed * integration.series_per_rev as usize;
+        self.result.series.truncate(kept);
+        self.result.casing.truncate(kept);
     }
 
     fn finish(mut self, extremes: Extremes<T>) -> InstanceResult {

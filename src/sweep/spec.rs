@@ -233,6 +233,11 @@ pub struct OutputSpec {
     pub lyapunov: bool,
     /// Draw the plots that fit the axes after the sweep.
     pub plots: bool,
+    /// With the series: the stator (casing) acceleration x, y [m/s²] at each series sample
+    /// (`casing.npy`), what a casing accelerometer measures. Not serialized when off, so
+    /// the sweep hash of a spec without it is unchanged.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub casing_acceleration: bool,
 }
 
 impl Default for OutputSpec {
@@ -242,6 +247,7 @@ impl Default for OutputSpec {
             series_samples_per_rev: 32,
             lyapunov: false,
             plots: true,
+            casing_acceleration: false,
         }
     }
 }
@@ -453,6 +459,11 @@ impl Plan {
             );
         }
         let o = &spec.outputs;
+        if o.casing_acceleration && !o.series {
+            bail!(
+                "outputs.casing_acceleration = true needs outputs.series = true (it is sampled with the series)"
+            );
+        }
         let series_per_rev = if o.series {
             let s = o.series_samples_per_rev;
             if s == 0 || !i.steps_per_rev.is_multiple_of(s) {
@@ -520,6 +531,7 @@ impl Plan {
             lyapunov: o.lyapunov,
             states: starts,
             ramp_bins: ramp_edges.as_ref().map_or(0, |e| e.len() as u32 - 1),
+            casing: o.casing_acceleration,
         };
         Ok(Plan {
             spec,
