@@ -111,16 +111,22 @@ pub struct Integration {
     pub lyapunov: bool,
     /// Record each instance's start and end state (all 32 states and the cage phase):
     /// initial-condition sweeps and continuations.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub states: bool,
     /// Speed ramps: the speed bins each instance's observables are order-tracked in (0: a
     /// constant-speed sweep). A ramp has no Poincaré section (its revolutions differ), its
     /// transient is a settling at the start speed, and `sampled_revs` is the longest ramp.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub ramp_bins: u32,
     /// With the series: the stator (casing) acceleration at each series sample too.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub casing: bool,
+}
+
+/// Settings added after 0.2's first results are left out when off, so the manifests (and
+/// their digests) of earlier runs read back unchanged.
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 impl Integration {

@@ -183,11 +183,15 @@ pub fn integrate_lanes<L: Lanes>(
                     Drive::at(&ramp_coeffs, phi, phases[s].rotor_cos, phases[s].rotor_sin)
                 });
                 rk4.advance_ramp(&phases, &drives, &mut y);
+                // The twin under the same drive (the kernel's `rk4_step` drives both).
+                if integration.lyapunov {
+                    rk4.advance_ramp(&phases, &drives, &mut z);
+                }
             } else {
                 rk4.advance(&phases, &mut y);
-            }
-            if integration.lyapunov {
-                rk4.advance(&phases, &mut z);
+                if integration.lyapunov {
+                    rk4.advance(&phases, &mut z);
+                }
             }
             if sampling {
                 let (x, yd) = disk(&y);

@@ -1,29 +1,31 @@
 //! `verify` for a run-up or coast-down instance: its row of instances.csv and its rows of
 //! runup.csv against the RKF45 f64 reference and the RK4 f64 twin, speed bin by speed bin.
 //!
-//! A ramp is a transient: there is no steady λ to decide how it compares, and a ramp may
-//! pass sensitive stretches (rub-impact chaos) where rounding errors grow and then settle
-//! again. What decides is how far rounding alone moves each bin: the same RK4 run in f32 on
-//! the CPU (the kernel's arithmetic) against the f64 twin gives, bin by bin, the rounding
-//! sensitivity s (relative to the response scale, the peak p2p). The sweep may differ from
-//! the f64 twin by `RAMP_ROUNDING_MARGIN`·s (another f32 run with other rounding), at
-//! least the rounding tolerance; the twin from the reference by RK4's truncation tolerance
-//! at the bin's step times the amplification s/rounding. Where the
-//! sweep's bound passes `pointwise_limit` the bin has separated: it is compared by
-//! invariants (1X, p2p, r max within the chaotic bound of the response scale).
+//! A ramp is a transient: there is no steady λ, and a ramp may pass sensitive stretches
+//! (rub-impact chaos, slow passages through bifurcations) where errors grow and then
+//! settle again. What sets how far rounding and truncation errors carry is how the
+//! trajectory treats perturbations, measured as at constant speed: the f64 twin runs with
+//! its Benettin perturbation under the same drive, renormalised every revolution, giving the
+//! growth g_j of revolution j. An error made in every revolution has, at revolution j, been
+//! accumulated E_j = g_j·E_{j−1} + 1 times (the sum of its amplifications), and the
+//! tolerances scale by max(1, `decay_lambda`·E_j), the largest in the bin: on an orbit
+//! decaying at `decay_lambda` per revolution E ≈ 1/`decay_lambda` (the factor 1 the
+//! constant-speed tolerances are set for); at slower decay it is `decay_lambda`/|λ|, after a
+//! stretch that amplified A-fold it is A times more, as at constant speed. Where the scaled
+//! tolerance passes `pointwise_limit` the trajectories have separated there: the bin is
+//! compared by invariants (1X, p2p, r max within the chaotic bound of the response scale,
+//! the peak p2p).
 
 use super::{Check, Ledger, Regime, TOLERANCES, finish, reference_instance};
+use crate::analysis::lyapunov;
 use crate::analysis::runup::{self, Bin};
 use crate::io::format_number;
 use crate::results::Results;
-use crate::sweep::Status;
 use crate::sweep::cpu::integrate_instance;
+use crate::sweep::{Integration, Status};
+use crate::vocab::Precision;
 use anyhow::{Context, Result};
 use std::f64::consts::TAU;
-
-/// How many times the f32 CPU run's distance from the f64 twin the sweep may lie (two f32
-/// runs with different rounding separate alike, within an order of magnitude).
-pub const RAMP_ROUNDING_MARGIN: f64 = 10.0;
 
 /// The largest difference between two bins' 1X vectors, p2p and r max [µm].
 fn bin_difference(a: &Bin, b: &Bin) -> f64 {
@@ -62,8 +64,14 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     let starts = runup::bin_starts(&ramp, edges);
     let setup = crate::runner::setup(plan, g)?;
     let reference = reference_instance(&setup, &p, &integ, t.reference_rtol);
-    let twin = integrate_instance::<f64>(&setup, &integ, 0.0);
-    let single = integrate_instance::<f32>(&setup, &integ, 0.0);
+    let twin = integrate_instance::<f64>(
+        &setup,
+        &Integration {
+            lyapunov: true,
+            ..integ
+        },
+        lyapunov::d0_um(Precision::F64),
+    );
     let row = g as usize;
     let cell = |name: &str| -> Result<&str> { Ok(&results.rows[row][results.column(name)?]) };
     let status_text = cell("status")?;
@@ -161,7 +169,6 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     );
     let twin_bins = runup::bins(&ramp, &starts, &twin.bins);
     let ref_bins = runup::bins(&ramp, &starts, &reference.bins);
-    let single_bins = runup::bins(&ramp, &starts, &single.bins);
     let ref_sum = runup::summary(&ref_bins);
     let scale = ref_sum.peak_p2p_x.max(t.abs_um);
     let mut check = Check {
@@ -196,26 +203,33 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         );
         return Ok(finish(check, ledger));
     }
-    let slow = t.max_slow_decay;
     let rounding = t.rounding(results.manifest.precision);
     let n = integ.steps_per_rev as f64;
     let mut separated = 0;
     let mut largest_amplification: f64 = 1.0;
-    for (k, (((s, w), r), f)) in stored
-        .iter()
-        .zip(&twin_bins)
-        .zip(&ref_bins)
-        .zip(&single_bins)
-        .enumerate()
-    {
+    // E_j after each ramp revolution, from the settled start (E = 1/decay_lambda there).
+    let growth = &twin.lyap_growth;
+    let mut carried = Vec::with_capacity(growth.len() + 1);
+    carried.push(1.0 / t.decay_lambda);
+    for g in growth {
+        let e = g * carried.last().copied().unwrap_or(0.0) + 1.0;
+        carried.push(if e.is_nan() { f64::INFINITY } else { e });
+    }
+    let mut worst_tol: f64 = 0.0;
+    for (k, ((s, w), r)) in stored.iter().zip(&twin_bins).zip(&ref_bins).enumerate() {
         if both_empty(w, r) && both_empty(s, r) {
             continue;
         }
-        let sensitivity = bin_difference(f, w) / scale;
-        let amplification = (sensitivity / t.rounding_f32).max(1.0);
-        largest_amplification = largest_amplification.max(amplification);
-        let sweep_tol = rounding.max(RAMP_ROUNDING_MARGIN * sensitivity);
-        let truncation = t.truncation(TAU / (r.speed * n)) * amplification;
+        let (r0, r1) = (
+            starts[k] as usize,
+            (starts[k + 1] as usize).min(growth.len()),
+        );
+        let accumulation = carried[r0.min(r1)..=r1]
+            .iter()
+            .fold(1.0f64, |m, &e| m.max(t.decay_lambda * e));
+        largest_amplification = largest_amplification.max(accumulation);
+        let sweep_tol = rounding * accumulation;
+        let truncation = t.truncation(TAU / (r.speed * n)) * accumulation;
         if sweep_tol + truncation > t.pointwise_limit {
             separated += 1;
             // By invariants: the bin's extremes and 1X relative to the response scale.
@@ -229,6 +243,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
             }
             continue;
         }
+        worst_tol = worst_tol.max(sweep_tol + truncation);
         let steps = ((starts[k + 1] - starts[k]) as f64 * n).max(1.0);
         for (a, b, against, tol) in [
             (s, w, "twin", sweep_tol),
@@ -267,10 +282,11 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     };
     // Over the whole ramp: the largest distance and force, as instances.csv holds them.
     let (r_max, force) = (number(cell("r_max_um")?), number(cell("max_rub_force_n")?));
+    // The largest bin tolerance covers the whole ramp's extremes.
     let tol = if separated > 0 {
         t.chaotic_p2p_rel
     } else {
-        rounding + t.truncation(TAU / (plan.slowest_speed() * n)) * slow
+        worst_tol.max(rounding)
     };
     ledger.push(
         "r_max_um",
