@@ -71,6 +71,8 @@ pub enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        // A ramp (--ramp-from) is its own run: simulate_ramp, on the same flags.
+        Command::Simulate(args) if args.ramp_from.is_some() => simulate_ramp::run(&args),
         Command::Simulate(args) => simulate::run(args),
         Command::Modal(args) => modal::run(args),
         Command::Params(args) => params::run(args),

@@ -96,9 +96,6 @@ pub(super) fn positive(name: &str, x: f64) -> Result<f64> {
 }
 
 pub fn run(args: SimulateArgs) -> Result<()> {
-    if args.ramp_from.is_some() {
-        return super::simulate_ramp::run(&args);
-    }
     let speed = match (args.speed, args.rpm) {
         (Some(s), _) => positive("--speed", s)?,
         (None, Some(rpm)) => positive("--rpm", rpm)? * TAU / 60.0,
