@@ -190,10 +190,14 @@ pub fn simulation_ramp(dir: &Path, plots: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-/// Revolutions per waterfall window: at least 8 (an order resolution of 1/8), about 60
-/// windows over the ramp, at most 64.
+/// Spectra in a waterfall at most (more lines than this merge into a block).
+const WATERFALL_LINES: usize = 70;
+
+/// Revolutions per waterfall window: at least 8 (an order resolution of 1/8), about
+/// [`WATERFALL_LINES`] windows over the ramp, at most 64 (a long ramp's windows are then
+/// spaced apart, each short enough that the speed barely changes within it).
 fn window_revs(total_revs: usize) -> usize {
-    (total_revs / 60).clamp(8, 64)
+    (total_revs / WATERFALL_LINES).clamp(8, 64)
 }
 
 /// The instances of a waterfall or orbit figure: `--instance`, or the first of each value
@@ -243,8 +247,9 @@ pub fn waterfall(g: &Grid, dir: &Path, instance: Option<usize>) -> Result<Vec<Pa
     for k in chosen_instances(g, instance)? {
         let (samples, spr, ramp) = ramp_series(g, k)?;
         let w = window_revs(samples.len() / spr) * spr;
-        let mut spectra: Vec<(f64, Vec<f64>, Vec<f64>)> = samples
-            .chunks_exact(w)
+        let windows: Vec<&[(f64, f64, f64)]> = samples.chunks_exact(w).collect();
+        let mut spectra: Vec<(f64, Vec<f64>, Vec<f64>)> = thin(&windows, WATERFALL_LINES)
+            .into_iter()
             .map(|win| {
                 let xy: Vec<[f64; 2]> = win.iter().map(|s| [s.1, s.2]).collect();
                 let (orders, amps) = series_spectrum(&xy, spr as u32, 0);
