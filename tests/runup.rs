@@ -497,7 +497,14 @@ fn simulate_runs_a_ramp_on_the_reference_and_the_twin_alike() {
     }
     let o = rotorsweep(&["plot", path_str(&outs[0])]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(outs[0].join("plots/bode.png").is_file());
+    assert!(outs[0].join("plots/bode.png").is_file() && outs[0].join("plots/polar.png").is_file());
+    // The kinds of a constant-speed run do not apply to a ramp, and say which do.
+    let o = rotorsweep(&["plot", path_str(&outs[0]), "--kind", "orbit"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("only --kind bode and --kind polar apply"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// The 1X amplitude of samples `v` taken at times `t` [s] at speed `w` [rad/s].

@@ -25,15 +25,27 @@ pub struct PlotArgs {
 
 pub fn run(args: PlotArgs) -> Result<()> {
     if args.dir.join("summary.json").is_file() && !args.dir.join("manifest.json").exists() {
-        if matches!(args.kind, Some(k) if k != Kind::Instance && k != Kind::Orbit) {
+        // One run: instance and orbit at one speed, bode and polar for a ramp.
+        let ramp = args.dir.join("runup.csv").is_file();
+        let fitting = if ramp {
+            vec![Kind::Bode, Kind::Polar]
+        } else {
+            vec![Kind::Instance, Kind::Orbit]
+        };
+        if let Some(k) = args.kind.filter(|k| !fitting.contains(k)) {
+            let names: Vec<String> = fitting
+                .iter()
+                .map(|k| format!("--kind {}", format!("{k:?}").to_lowercase()))
+                .collect();
             bail!(
-                "{} holds one run: only --kind instance and --kind orbit apply",
-                args.dir.display()
+                "--kind {}: {} holds one {}: only {} apply",
+                format!("{k:?}").to_lowercase(),
+                args.dir.display(),
+                if ramp { "ramp" } else { "run at one speed" },
+                names.join(" and ")
             );
         }
-        let kinds = args
-            .kind
-            .map_or(vec![Kind::Instance, Kind::Orbit], |k| vec![k]);
+        let kinds = args.kind.map_or(fitting, |k| vec![k]);
         for f in plot_simulation(&args.dir, &kinds)? {
             println!("wrote {}", f.display());
         }

@@ -784,7 +784,7 @@ pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
     if summary.get("ramp").is_some() {
         let plots = dir.join("plots");
         std::fs::create_dir_all(&plots)?;
-        return runup::simulation_ramp(dir, &plots);
+        return runup::simulation_ramp(dir, &plots, kinds);
     }
     let steady = number("steady_from_s")?;
     let read_csv = |name: &str| -> Result<Vec<Vec<f64>>> {

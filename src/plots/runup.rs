@@ -161,7 +161,7 @@ pub fn bode_or_polar(g: &Grid, dir: &Path, polar: bool) -> Result<Vec<PathBuf>> 
 }
 
 /// Bode and polar figures of a `simulate` ramp directory (its runup.csv).
-pub fn simulation_ramp(dir: &Path, plots: &Path) -> Result<Vec<PathBuf>> {
+pub fn simulation_ramp(dir: &Path, plots: &Path, kinds: &[super::Kind]) -> Result<Vec<PathBuf>> {
     let path = dir.join("runup.csv");
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("cannot read {}", path.display()))?;
@@ -180,13 +180,23 @@ pub fn simulation_ramp(dir: &Path, plots: &Path) -> Result<Vec<PathBuf>> {
         .filter(|b| b.1.is_finite())
         .collect();
     let curves = [("ramp".to_string(), bins)];
-    let mut files = one_x_figure("Bode plot of the run", &curves, false, &plots.join("bode"))?;
-    files.extend(one_x_figure(
-        "Polar plot of the run",
-        &curves,
-        true,
-        &plots.join("polar"),
-    )?);
+    let mut files = Vec::new();
+    if kinds.contains(&super::Kind::Bode) {
+        files.extend(one_x_figure(
+            "Bode plot of the run",
+            &curves,
+            false,
+            &plots.join("bode"),
+        )?);
+    }
+    if kinds.contains(&super::Kind::Polar) {
+        files.extend(one_x_figure(
+            "Polar plot of the run",
+            &curves,
+            true,
+            &plots.join("polar"),
+        )?);
+    }
     Ok(files)
 }
 
