@@ -12,7 +12,6 @@ import subprocess
 import sys
 import tempfile
 import threading
-import time
 from pathlib import Path
 
 from ._open import RotorsweepError, open as open_results
@@ -80,10 +79,6 @@ def to_toml(spec: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _notebook() -> bool:
-    return "ipykernel" in sys.modules
-
-
 def sweep(
     spec,
     out=None,
@@ -102,7 +97,8 @@ def sweep(
     the results directory (default: a new temporary one). ``backend`` is ``auto``, ``gpu``
     or ``cpu``; ``precision`` ``f32`` or ``f64``. A spec the command refuses raises
     :class:`RotorsweepError` with the command's message (it names the key or value).
-    Progress (the command's own lines, and the time so far) is printed as it runs.
+    Progress (the command's own lines: the grid, then the share of instance-steps done about
+    once a second, then the summary) is printed as it runs, in a notebook too.
     """
     exe = binary or find_binary()
     workdir = Path(tempfile.mkdtemp(prefix="rotorsweep-"))
@@ -118,7 +114,9 @@ def sweep(
     if force:
         args.append("--force")
     args.extend(extra_args)
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The command's progress as plain lines (about one a second) through the pipe.
+    env = dict(os.environ, ROTORSWEEP_PROGRESS="lines") if progress else None
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     captured: list[str] = []
 
     def relay(stream, sink):
@@ -133,16 +131,7 @@ def sweep(
     ]
     for r in readers:
         r.start()
-    start = time.monotonic()
-    last = start
-    while proc.poll() is None:
-        time.sleep(0.2)
-        now = time.monotonic()
-        if progress and now - last >= (5.0 if not _notebook() else 2.0):
-            partial = out / ".partial"
-            batches = sum(1 for _ in partial.rglob("part-*.bin")) if partial.is_dir() else 0
-            print(f"rotorsweep: running, {now - start:.0f} s, {batches} batches done", file=sys.stderr, flush=True)
-            last = now
+    proc.wait()
     for r in readers:
         r.join()
     if proc.returncode != 0:
