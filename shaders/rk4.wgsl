@@ -201,8 +201,9 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                         // step end's rate k under a ramp (1 at constant speed).
                         var rate = real(1.0);
                         if (RAMP) {
+                            // The step end's drive (the last stage of rk4_step).
                             let half = (sampled * n + st) * 2u + 2u;
-                            rate = sqrt(max(C.ramp[0] + C.ramp[1] * real(half) * RAMP_HALF_ANGLE, real(0.0))) * C.ramp[2];
+                            rate = drive_at(real(half) * RAMP_HALF_ANGLE, real(0.0), real(0.0)).k;
                         }
                         let a = stator_force(y, rate) * C.inv_mass[7];
                         series[width * k + 2u] = a.x;

@@ -17,12 +17,7 @@ use rotorsweep::vocab::Precision;
 
 /// The GPU APIs the tests must cover, and those to try.
 fn apis() -> (Vec<String>, Vec<String>) {
-    let required: Vec<String> = std::env::var("ROTORSWEEP_REQUIRE_GPU")
-        .unwrap_or_default()
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .collect();
+    let required = crate::common::required_gpus();
     let tried = if required.is_empty() {
         vec!["vulkan".to_string(), "gl".to_string()]
     } else {

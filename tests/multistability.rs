@@ -1,7 +1,7 @@
 //! Coexisting attractors and hysteresis: initial-condition sweeps, the grouping into
 //! attractors, continuation with its carried state, on the CPU and the GPU.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{path_str, rotorsweep, stderr, sweep, tempdir, write_file};
 use rotorsweep::results::Results;
 use rotorsweep::runner::{carry, setup};
 use rotorsweep::sweep::InstanceSetup;
@@ -44,16 +44,6 @@ sampled_revs = 40
 [outputs]
 plots = false
 "#;
-
-fn sweep(dir: &Path, name: &str, spec: &str, backend: &[&str]) -> std::path::PathBuf {
-    let path = write_file(dir, &format!("{name}.toml"), spec);
-    let out = dir.join(name);
-    let mut args = vec!["sweep", &path, "--out", path_str(&out)];
-    args.extend_from_slice(backend);
-    let o = rotorsweep(&args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    out
-}
 
 fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = fs::read_to_string(path).unwrap();

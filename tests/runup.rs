@@ -6,7 +6,7 @@
 //! The rotor is the Fig. 6b structure (kt 2.5e7 N/m) without rub unless a test says: its
 //! steady 1X peaks at ≈ 1160 rad/s (a constant-speed sweep here finds it).
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{path_str, required_gpus, rotorsweep, stderr, sweep, tempdir, write_file};
 use rotorsweep::model::phase::RotorTable;
 use rotorsweep::model::ramp::{Drive, Ramp, RampCoeffs};
 use std::collections::HashMap;
@@ -49,16 +49,6 @@ fn ramp_spec(from: f64, to: f64, rates: &str, kr: f64, extra: &str) -> String {
          [axes]\nramp_rate = {rates}\nkt = [2.5e7]\nkr = [{kr:?}]\n\
          [integration]\nsteps_per_rev = 128\ntransient_revs = 50\n{extra}"
     )
-}
-
-fn sweep(dir: &Path, name: &str, spec: &str, backend: &[&str]) -> std::path::PathBuf {
-    let path = write_file(dir, &format!("{name}.toml"), spec);
-    let out = dir.join(name);
-    let mut args = vec!["sweep", &path, "--out", path_str(&out)];
-    args.extend_from_slice(backend);
-    let o = rotorsweep(&args);
-    assert!(o.status.success(), "{name}: {}", stderr(&o));
-    out
 }
 
 /// The steady 1X amplitude against speed from a constant-speed sweep (amp_1x_um).
@@ -252,16 +242,6 @@ fn a_fast_run_up_peaks_later_and_lower_and_a_coast_down_earlier() {
     assert!(
         slow_up["rub_onset_speed_rad_s"].is_empty() && slow_up["rub_end_speed_rad_s"].is_empty()
     );
-}
-
-/// The GPU APIs the tests must cover (`ROTORSWEEP_REQUIRE_GPU`, as scripts/test.sh sets it).
-fn required_gpus() -> Vec<String> {
-    std::env::var("ROTORSWEEP_REQUIRE_GPU")
-        .unwrap_or_default()
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .collect()
 }
 
 #[test]

@@ -77,6 +77,16 @@ pub struct Bin {
 }
 
 impl Bin {
+    /// The bin's row of runup.csv for instance `index` (RUNUP_COLUMNS).
+    pub fn csv_row(&self, index: u64) -> String {
+        let cells: Vec<String> = self
+            .cells()
+            .iter()
+            .map(|&v| crate::io::format_number(v))
+            .collect();
+        format!("{index},{}", cells.join(","))
+    }
+
     /// The bin's row of runup.csv after `index`.
     pub fn cells(&self) -> [f64; 9] {
         [

@@ -118,8 +118,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     create_output_dir(&args.out)?;
     let mut table = RUNUP_COLUMNS.join(",") + "\n";
     for b in &bins {
-        let cells: Vec<String> = b.cells().iter().map(|&v| format_number(v)).collect();
-        table += &format!("0,{}\n", cells.join(","));
+        table += &(b.csv_row(0) + "\n");
     }
     write_atomic(&args.out.join("runup.csv"), table.as_bytes())?;
     let mut series = String::from("t_s,speed_rad_s,x_um,y_um\n");

@@ -171,49 +171,23 @@ impl Results {
         let array_limit = |rec: &super::manifest::ArrayRecord| {
             rec.shape.iter().product::<u64>().saturating_mul(8) + (1 << 16)
         };
-        let (shape, dtype, poincare) = read_npy(
-            &dir.join(&manifest.files.poincare.file),
-            array_limit(&manifest.files.poincare),
-        )?;
-        let rec = &manifest.files.poincare;
-        if shape != rec.shape || dtype != rec.dtype {
-            bail!(
-                "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
-                rec.file,
-                rec.shape,
-                rec.dtype
-            );
-        }
-        let series = match &manifest.files.series {
-            Some(rec) => {
-                let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
-                if shape != rec.shape || dtype != rec.dtype {
-                    bail!(
-                        "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
-                        rec.file,
-                        rec.shape,
-                        rec.dtype
-                    );
-                }
-                Some(data)
+        // An array the manifest describes, refused unless its shape and dtype are the ones
+        // recorded.
+        let read_array = |rec: &super::manifest::ArrayRecord| -> Result<Vec<f64>> {
+            let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
+            if shape != rec.shape || dtype != rec.dtype {
+                bail!(
+                    "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
+                    rec.file,
+                    rec.shape,
+                    rec.dtype
+                );
             }
-            None => None,
+            Ok(data)
         };
-        let casing = match &manifest.files.casing {
-            Some(rec) => {
-                let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
-                if shape != rec.shape || dtype != rec.dtype {
-                    bail!(
-                        "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
-                        rec.file,
-                        rec.shape,
-                        rec.dtype
-                    );
-                }
-                Some(data)
-            }
-            None => None,
-        };
+        let poincare = read_array(&manifest.files.poincare)?;
+        let series = manifest.files.series.as_ref().map(read_array).transpose()?;
+        let casing = manifest.files.casing.as_ref().map(read_array).transpose()?;
         let initial = match &manifest.files.initial {
             Some(rec) => {
                 let (shape, _, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;

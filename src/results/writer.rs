@@ -541,8 +541,7 @@ impl<'a> ResultsWriter<'a> {
             .with_context(|| format!("cannot write {}", partial(&self.dir, INSTANCES).display()))?;
         let table = self.runup.as_mut().expect("a ramp sweep writes runup.csv");
         for b in &bins {
-            let cells: Vec<String> = b.cells().iter().map(|&v| format_number(v)).collect();
-            writeln!(table, "{g},{}", cells.join(","))
+            writeln!(table, "{}", b.csv_row(g))
                 .with_context(|| format!("cannot write {}", partial(&self.dir, RUNUP).display()))?;
         }
         Ok(())

@@ -175,17 +175,19 @@ pub fn integrate_lanes<L: Lanes>(
         }
         for step in 0..n {
             let phases = clocks.stage_phases(rev, step);
-            if driven {
-                // The half steps since the ramp began (shaders/rk4.wgsl `rk4_step`).
+            // The half steps since the ramp began (shaders/rk4.wgsl `rk4_step`).
+            let drives: Option<[Drive<L>; 3]> = driven.then(|| {
                 let half = ((rev - integration.transient_revs) * n + step) * 2;
-                let drives: [Drive<L>; 3] = std::array::from_fn(|s| {
+                std::array::from_fn(|s| {
                     let phi = L::from_f64((half + s as u32) as f64) * half_angle;
                     Drive::at(&ramp_coeffs, phi, phases[s].rotor_cos, phases[s].rotor_sin)
-                });
-                rk4.advance_ramp(&phases, &drives, &mut y);
+                })
+            });
+            if let Some(drives) = &drives {
+                rk4.advance_ramp(&phases, drives, &mut y);
                 // The twin under the same drive (the kernel's `rk4_step` drives both).
                 if integration.lyapunov {
-                    rk4.advance_ramp(&phases, &drives, &mut z);
+                    rk4.advance_ramp(&phases, drives, &mut z);
                 }
             } else {
                 rk4.advance(&phases, &mut y);
@@ -201,15 +203,8 @@ pub fn integrate_lanes<L: Lanes>(
                 // forces see the velocities at the step end's rate k under a ramp).
                 let casing = (integration.casing && every != 0 && (step + 1).is_multiple_of(every))
                     .then(|| {
-                        let rate = if driven {
-                            let half = ((rev - integration.transient_revs) * n + step) * 2 + 2;
-                            let phi = L::from_f64(half as f64) * half_angle;
-                            let w2 =
-                                (ramp_coeffs.w0_sq + ramp_coeffs.two_alpha * phi).max(L::zero());
-                            w2.sqrt() * ramp_coeffs.inv_rate
-                        } else {
-                            L::from_f64(1.0)
-                        };
+                        // The step end's drive (its last stage).
+                        let rate = drives.as_ref().map_or(L::from_f64(1.0), |d| d[2].k);
                         let (fx, fy) = stator_force(&rk4.coeffs, &y, rate);
                         let inv = rk4.coeffs.inv_mass[7];
                         (fx * inv, fy * inv)

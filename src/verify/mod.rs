@@ -369,6 +369,48 @@ pub fn choose_instances(
 struct Ledger(Vec<Comparison>);
 
 impl Ledger {
+    /// The row's cells of the swept parameters beyond speed, kt and kr, exactly as the
+    /// grid of the manifest gives them.
+    fn extra_parameters(
+        &mut self,
+        results: &Results,
+        row: usize,
+        p: &crate::model::Params,
+    ) -> Result<()> {
+        for axis in results.plan.extra_param_axes() {
+            if let AxisKind::Param(key) = &axis.kind {
+                let stored = &results.rows[row][results.column(&axis.name)?];
+                self.exact(
+                    &axis.name,
+                    "manifest",
+                    stored,
+                    &crate::io::format_number(p.get_f64(key)?),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// When the sweep, the twin or the reference failed: the status comparison (failed
+    /// instances agree when every path failed), and true — the check ends there.
+    fn failed_paths(&mut self, stored: Status, twin: Status, reference: Status) -> bool {
+        let failed = [stored, twin, reference].map(|s| s != Status::Ok);
+        if !failed.contains(&true) {
+            return false;
+        }
+        self.push(
+            &format!(
+                "status (sweep {}, twin {}, reference {})",
+                stored.name(),
+                twin.name(),
+                reference.name()
+            ),
+            "reference",
+            if failed.contains(&false) { 1.0 } else { 0.0 },
+            0.0,
+        );
+        true
+    }
     fn push(&mut self, what: &str, against: &'static str, difference: f64, bound: f64) {
         // A NaN difference (a non-finite stored value) never passes.
         let ok = difference <= bound;
@@ -502,16 +544,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     ledger.exact("speed_rad_s", "manifest", cell("speed_rad_s")?, &fmt(speed));
     ledger.exact("kt", "manifest", cell("kt")?, &fmt(p.kt_rh));
     ledger.exact("kr", "manifest", cell("kr")?, &fmt(p.kr));
-    for axis in plan.extra_param_axes() {
-        if let AxisKind::Param(key) = &axis.kind {
-            ledger.exact(
-                &axis.name,
-                "manifest",
-                cell(&axis.name)?,
-                &fmt(p.get_f64(key)?),
-            );
-        }
-    }
+    ledger.extra_parameters(results, row, &p)?;
     // The derived columns against the row's own arrays and λ.
     let stored_points = results.poincare_of(row);
     let stored_series_x: Vec<f64> = results
@@ -579,20 +612,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         agrees: false,
         reason: String::new(),
     };
-    if reference.status != Status::Ok || !ok || twin.status != Status::Ok {
-        // Failed instances agree when every path failed.
-        let all_failed = reference.status != Status::Ok && !ok && twin.status != Status::Ok;
-        ledger.push(
-            &format!(
-                "status (sweep {}, twin {}, reference {})",
-                stored_status.name(),
-                twin.status.name(),
-                reference.status.name()
-            ),
-            "reference",
-            if all_failed { 0.0 } else { 1.0 },
-            0.0,
-        );
+    if ledger.failed_paths(stored_status, twin.status, reference.status) {
         return Ok(finish(check, ledger));
     }
     // The velocity of a 1X motion of the position scale [mm/s]: vx = w·ω with w = du/dτ.

@@ -91,16 +91,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     ] {
         ledger.exact(name, "manifest", cell(name)?, &format_number(v));
     }
-    for axis in plan.extra_param_axes() {
-        if let crate::sweep::spec::AxisKind::Param(key) = &axis.kind {
-            ledger.exact(
-                &axis.name,
-                "manifest",
-                cell(&axis.name)?,
-                &format_number(p.get_f64(key)?),
-            );
-        }
-    }
+    ledger.extra_parameters(results, row, &p)?;
     // The stored bins: their speed and time exactly as the plan gives them, the summary
     // columns exactly as the stored bins give them.
     let table = results
@@ -188,19 +179,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         agrees: false,
         reason: String::new(),
     };
-    if reference.status != Status::Ok || !ok || twin.status != Status::Ok {
-        let all_failed = reference.status != Status::Ok && !ok && twin.status != Status::Ok;
-        ledger.push(
-            &format!(
-                "status (sweep {}, twin {}, reference {})",
-                stored_status.name(),
-                twin.status.name(),
-                reference.status.name()
-            ),
-            "reference",
-            if all_failed { 0.0 } else { 1.0 },
-            0.0,
-        );
+    if ledger.failed_paths(stored_status, twin.status, reference.status) {
         return Ok(finish(check, ledger));
     }
     let rounding = t.rounding(results.manifest.precision);

@@ -44,6 +44,18 @@ pub fn write_file(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> String 
     path_str(&path).to_string()
 }
 
+/// Writes `spec` to `dir/name.toml` and sweeps it into `dir/name` with `backend` flags;
+/// the run must succeed.
+pub fn sweep(dir: &Path, name: &str, spec: &str, backend: &[&str]) -> std::path::PathBuf {
+    let path = write_file(dir, &format!("{name}.toml"), spec);
+    let out = dir.join(name);
+    let mut args = vec!["sweep", &path, "--out", path_str(&out)];
+    args.extend_from_slice(backend);
+    let o = rotorsweep(&args);
+    assert!(o.status.success(), "{name}: {}", stderr(&o));
+    out
+}
+
 pub fn path_str(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
@@ -57,4 +69,14 @@ pub fn log_log_slope(x: &[f64], y: &[f64]) -> f64 {
     let sxy: f64 = lx.iter().zip(&ly).map(|(a, b)| (a - mx) * (b - my)).sum();
     let sxx: f64 = lx.iter().map(|a| (a - mx).powi(2)).sum();
     sxy / sxx
+}
+
+/// The GPU APIs the tests must cover (`ROTORSWEEP_REQUIRE_GPU`, as scripts/test.sh sets it).
+pub fn required_gpus() -> Vec<String> {
+    std::env::var("ROTORSWEEP_REQUIRE_GPU")
+        .unwrap_or_default()
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect()
 }
