@@ -3,7 +3,7 @@
 //!
 //! Data flow: [`model::Params`] → static equilibrium and modes ([`model`]) → scaled
 //! coefficients ([`model::Coeffs`]) → integration ([`integrate`]) → analysis ([`analysis`]).
-//! A sweep spec becomes a [`sweep::spec::Plan`], whose batches a [`sweep::Backend`] (the
+//! A sweep spec becomes a [`spec::Plan`], whose batches a [`sweep::Backend`] (the
 //! CPU twin in [`sweep::cpu`], the WGSL kernel in [`gpu`], chosen by [`backends`])
 //! integrates; [`runner`] persists them into a results directory ([`results`]), which
 //! [`verify`], [`plots`] and [`paper`] read.
@@ -26,6 +26,7 @@ pub mod plots;
 pub mod results;
 pub mod runner;
 pub mod simulate;
+pub mod spec;
 pub mod sweep;
 pub mod verify;
 pub mod vocab;

@@ -12,7 +12,7 @@ use crate::results::Results;
 use crate::runner::run_sweep;
 use crate::simulate::{Method, Run, RunConfig, simulate};
 use crate::sweep::cpu::integrate_instance;
-use crate::sweep::spec::{Plan, SweepSpec};
+use crate::spec::{Plan, SweepSpec};
 use crate::sweep::{Backend, InstanceSetup, Integration, Status};
 use crate::vocab::Precision;
 use anyhow::{Context, Result};

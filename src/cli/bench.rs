@@ -7,7 +7,7 @@ use crate::backends::{BackendChoice, BackendOptions, open};
 use crate::bench::{Measurement, integration, measure};
 use crate::io::write_json_atomic;
 use crate::runner::run_sweep;
-use crate::sweep::spec::Plan;
+use crate::spec::Plan;
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use clap::Args;

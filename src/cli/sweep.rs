@@ -9,7 +9,7 @@ use crate::runner::{
     DirGuard, RunOptions, Shard, ShardOutcome, array_list, finish_single_run, inst_steps_per_s,
     join_sharded_sweep, merge, missing, run_shard, start_sweep, tidy_single,
 };
-use crate::sweep::spec::Plan;
+use crate::spec::Plan;
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use clap::Args;

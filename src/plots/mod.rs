@@ -7,7 +7,7 @@ mod runup;
 
 use crate::analysis::amplitude_spectrum;
 use crate::results::Results;
-use crate::sweep::spec::AxisKind;
+use crate::spec::AxisKind;
 use anyhow::{Context, Result, bail};
 use draw::{Cascade, Curve, Figure, Map, Panel};
 use std::f64::consts::TAU;

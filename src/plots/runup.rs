@@ -7,7 +7,7 @@ use super::draw::{self, Cascade, Curve, Figure, Panel};
 use super::{Grid, MAX_CURVES, MAX_FIGURES, MAX_ORDER, order_markers, series_spectrum, thin};
 use crate::model::Params;
 use crate::model::ramp::Ramp;
-use crate::sweep::spec::AxisKind;
+use crate::spec::AxisKind;
 use anyhow::{Context, Result, bail};
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};

@@ -1,6 +1,6 @@
 //! `manifest.json`: what was run, how, and where the arrays are.
 
-use crate::sweep::spec::{Plan, SweepSpec};
+use crate::spec::{Plan, SweepSpec};
 use crate::sweep::{BackendInfo, Integration};
 use crate::vocab::Precision;
 use serde::{Deserialize, Serialize};

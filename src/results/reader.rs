@@ -7,7 +7,7 @@ use super::writer::{csv_header, file_sha256};
 use super::{INSTANCES, MANIFEST, RUNUP};
 use crate::analysis::runup::RUNUP_COLUMNS;
 use crate::io::{format_number, read_limited, read_text_limited};
-use crate::sweep::spec::{AxisKind, Plan};
+use crate::spec::{AxisKind, Plan};
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use std::collections::HashMap;

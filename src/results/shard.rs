@@ -12,7 +12,7 @@
 use crate::analysis::observe::{Extremes, RubContact};
 use crate::model::rhs::NY;
 use crate::sweep::batch::{BIN_VALUES, StateRecord};
-use crate::sweep::spec::SweepSpec;
+use crate::spec::SweepSpec;
 use crate::sweep::{BackendInfo, InstanceResult, Integration, Status};
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};

@@ -14,8 +14,8 @@ use crate::analysis::runup::{self, RUNUP_COLUMNS};
 use crate::analysis::spectrum::order_lines;
 use crate::io::format_number;
 use crate::model::rhs::{NQ, dof};
-use crate::sweep::spec::Plan;
-use crate::sweep::spec::{AxisKind, Branch};
+use crate::spec::Plan;
+use crate::spec::{AxisKind, Branch};
 use crate::sweep::{InstanceResult, Status};
 use crate::vocab::Precision;
 use anyhow::{Context, Result};
@@ -326,7 +326,7 @@ impl<'a> ResultsWriter<'a> {
             .extra_param_axes()
             .iter()
             .map(|axis| match &axis.kind {
-                crate::sweep::spec::AxisKind::Param(key) => key.clone(),
+                crate::spec::AxisKind::Param(key) => key.clone(),
                 _ => unreachable!("parameter axes only"),
             })
             .collect();

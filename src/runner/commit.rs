@@ -16,7 +16,7 @@ use crate::io::{remove_dir_all, remove_file, rename, write_json_atomic};
 use crate::results::manifest::{Manifest, StatusCounts};
 use crate::results::shard::ShardReader;
 use crate::results::{MANIFEST, ResultsWriter};
-use crate::sweep::spec::Plan;
+use crate::spec::Plan;
 use anyhow::{Context, Result, bail};
 use std::path::Path;
 use std::time::Instant;

@@ -21,7 +21,7 @@ use crate::model::rhs::Balls;
 use crate::model::rhs::{NQ, NY};
 use crate::results::shard::{ShardHeader, ShardReader, ShardWriter, encode_file, sweep_hash};
 use crate::sweep::batch::StateRecord;
-use crate::sweep::spec::{Plan, SweepSpec};
+use crate::spec::{Plan, SweepSpec};
 use crate::sweep::{Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration};
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};

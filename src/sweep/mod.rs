@@ -4,7 +4,7 @@
 
 pub mod batch;
 pub mod cpu;
-pub mod spec;
+
 
 pub use batch::{
     AdapterSummary, Backend, BackendInfo, Batch, InstanceResult, InstanceSetup, Integration, Status,

@@ -24,7 +24,7 @@ use crate::model::rhs::NQ;
 use crate::results::Results;
 use crate::results::writer::Derived;
 use crate::sweep::cpu::integrate_instance;
-use crate::sweep::spec::AxisKind;
+use crate::spec::AxisKind;
 use crate::sweep::{InstanceResult, InstanceSetup, Integration, Status};
 use crate::vocab::{DIVERGE_UM, Precision, failure};
 use anyhow::{Context, Result};

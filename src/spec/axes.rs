@@ -1,0 +1,273 @@
+//! `[axes]`: what each axis varies and its values, parsed and checked value by value.
+
+use crate::model::Params;
+use anyhow::{Context, Result, bail};
+use std::f64::consts::TAU;
+
+/// The initial offsets of the disk from its static equilibrium an axis can vary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Offset {
+    /// `x0_um`, `y0_um` [µm].
+    X,
+    Y,
+    /// `vx0_mm_s`, `vy0_mm_s` [mm/s].
+    Vx,
+    Vy,
+}
+
+impl Offset {
+    pub const KEYS: [(&str, Offset); 4] = [
+        ("x0_um", Offset::X),
+        ("y0_um", Offset::Y),
+        ("vx0_mm_s", Offset::Vx),
+        ("vy0_mm_s", Offset::Vy),
+    ];
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// The largest initial displacement accepted [µm]: below the divergence bound.
+pub const MAX_OFFSET_UM: f64 = 500.0;
+
+/// What an axis varies.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AxisKind {
+    /// Rotor speed; values in rad/s (`speed`) or rev/min (`speed_rpm`) as written.
+    Speed { rpm: bool },
+    /// A real-valued model parameter (or group key).
+    Param(String),
+    /// An initial offset of the disk (`x0_um`, `y0_um`, `vx0_mm_s`, `vy0_mm_s`).
+    Initial(Offset),
+    /// The random initial state of `[initial]` (`sample`, values 0 … samples − 1).
+    Sample,
+    /// The branch of a continuation (`branch`: 0 up, 1 down).
+    Branch,
+    /// The rate |dω/dt| of a `[ramp]` (`ramp_rate`, rad/s²).
+    RampRate,
+}
+
+impl AxisKind {
+    /// Whether the axis varies the parameter point (speed or a parameter), rather than the
+    /// start within one point (initial offsets, samples, branches).
+    pub fn is_parameter(&self) -> bool {
+        matches!(
+            self,
+            AxisKind::Speed { .. } | AxisKind::Param(_) | AxisKind::RampRate
+        )
+    }
+}
+
+/// One grid axis with its values in the spec's units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The key as written in `[axes]`.
+    pub name: String,
+    pub kind: AxisKind,
+    pub values: Vec<f64>,
+}
+
+impl Axis {
+    /// The value in SI units (rad/s for speed).
+    pub fn si(&self, i: usize) -> f64 {
+        match self.kind {
+            AxisKind::Speed { rpm: true } => self.values[i] * TAU / 60.0,
+            _ => self.values[i],
+        }
+    }
+}
+
+/// Largest grid accepted (one instance costs ~100 bytes of results even without arrays).
+pub const MAX_INSTANCES: u64 = 1 << 32;
+
+/// One axis value list from `[axes]`: a list, `{start, stop, num, scale}`, or a number.
+fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
+    let number = |v: &toml::Value, what: &str| -> Result<f64> {
+        let x = match v {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(i) => *i as f64,
+            other => bail!("axes.{name}{what}: expected a number, got {other}"),
+        };
+        if !x.is_finite() {
+            bail!("axes.{name}{what} = {x}: must be finite");
+        }
+        Ok(x)
+    };
+    let values = match value {
+        toml::Value::Array(items) => {
+            if items.is_empty() {
+                bail!("axes.{name} = []: an axis needs at least one value");
+            }
+            items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| number(v, &format!("[{i}]")))
+                .collect::<Result<Vec<f64>>>()?
+        }
+        toml::Value::Table(t) => {
+            for key in t.keys() {
+                if !["start", "stop", "num", "scale"].contains(&key.as_str()) {
+                    bail!("axes.{name}.{key}: unknown key (a range has start, stop, num, scale)");
+                }
+            }
+            let get = |k: &str| {
+                t.get(k)
+                    .with_context(|| format!("axes.{name}: a range needs `{k}`"))
+            };
+            let start = number(get("start")?, ".start")?;
+            let stop = number(get("stop")?, ".stop")?;
+            let num = get("num")?
+                .as_integer()
+                .with_context(|| format!("axes.{name}.num: expected an integer"))?;
+            if num < 1 {
+                bail!("axes.{name}.num = {num}: an axis needs at least one value");
+            }
+            if num as u64 > MAX_INSTANCES {
+                bail!("axes.{name}.num = {num}: more than {MAX_INSTANCES} values");
+            }
+            let scale = match t.get("scale") {
+                None => "linear",
+                Some(toml::Value::String(s)) => s.as_str(),
+                Some(other) => bail!("axes.{name}.scale = {other}: expected \"linear\" or \"log\""),
+            };
+            let n = num as usize;
+            let frac = |i: usize| {
+                if n == 1 {
+                    0.0
+                } else {
+                    i as f64 / (n - 1) as f64
+                }
+            };
+            match scale {
+                "linear" => (0..n).map(|i| start + (stop - start) * frac(i)).collect(),
+                "log" => {
+                    if start <= 0.0 || stop <= 0.0 {
+                        bail!(
+                            "axes.{name}: a log range needs start and stop > 0 (got {start}, {stop})"
+                        );
+                    }
+                    let (a, b) = (start.ln(), stop.ln());
+                    (0..n).map(|i| (a + (b - a) * frac(i)).exp()).collect()
+                }
+                other => bail!("axes.{name}.scale = \"{other}\": expected \"linear\" or \"log\""),
+            }
+        }
+        v @ (toml::Value::Float(_) | toml::Value::Integer(_)) => vec![number(v, "")?],
+        other => bail!("axes.{name} = {other}: expected a list, a range table or a number"),
+    };
+    Ok(values)
+}
+
+pub(super) fn parse_axes(
+    table: &toml::Table,
+    params: &toml::Table,
+    base: &Params,
+    ramp: bool,
+) -> Result<Vec<Axis>> {
+    if table.is_empty() && !ramp {
+        bail!("[axes] is empty: give at least a speed axis (speed = [..] or speed_rpm = [..])");
+    }
+    let mut axes: Vec<Axis> = Vec::new();
+    for (name, value) in table {
+        let kind = match name.as_str() {
+            "speed" => AxisKind::Speed { rpm: false },
+            "speed_rpm" => AxisKind::Speed { rpm: true },
+            "ramp_rate" if ramp => AxisKind::RampRate,
+            "ramp_rate" => bail!("[axes]: `ramp_rate` varies the rate of a [ramp]: add one"),
+            key if Params::is_numeric_key(key) => AxisKind::Param(key.to_string()),
+            key if Offset::KEYS.iter().any(|(k, _)| *k == key) => AxisKind::Initial(
+                Offset::KEYS
+                    .iter()
+                    .find(|(k, _)| *k == key)
+                    .expect("listed")
+                    .1,
+            ),
+            key => {
+                let hint = if Params::known_keys().contains(&key) {
+                    " (not a real-valued parameter, so it cannot be swept)".to_string()
+                } else {
+                    format!(
+                        " (axes are speed, speed_rpm, an initial offset x0_um, y0_um, vx0_mm_s, vy0_mm_s, or a real-valued parameter: {})",
+                        Params::known_keys()
+                            .into_iter()
+                            .filter(|k| Params::is_numeric_key(k))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                };
+                bail!("[axes]: unknown axis `{key}`{hint}");
+            }
+        };
+        let values = axis_values(name, value)?;
+        match &kind {
+            AxisKind::RampRate => {}
+            AxisKind::Speed { .. } => {
+                if ramp {
+                    bail!(
+                        "[axes].{name} with [ramp]: the ramp sets the speed (vary its rate with a ramp_rate axis)"
+                    );
+                }
+                if axes
+                    .iter()
+                    .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
+                {
+                    bail!("[axes]: give one of `speed` and `speed_rpm`, not both");
+                }
+                if let Some(bad) = values.iter().find(|&&v| v <= 0.0) {
+                    bail!("axes.{name}: speed {bad} must be > 0");
+                }
+            }
+            AxisKind::Param(key) => {
+                if let Some(p) = params.keys().find(|p| Params::keys_overlap(p, key)) {
+                    bail!(
+                        "[params].{p} and [axes].{key} set the same parameter: give it in one of them"
+                    );
+                }
+                for other in &axes {
+                    if let AxisKind::Param(k) = &other.kind
+                        && Params::keys_overlap(k, key)
+                    {
+                        bail!("[axes]: `{key}` and `{k}` set the same parameter");
+                    }
+                }
+                for &v in &values {
+                    let mut p = base.clone();
+                    p.set_f64(key, v)?;
+                    p.validate()
+                        .with_context(|| format!("axes.{name}: value {v}"))?;
+                }
+            }
+            AxisKind::Initial(o) => {
+                let limit = match o {
+                    Offset::X | Offset::Y => MAX_OFFSET_UM,
+                    Offset::Vx | Offset::Vy => 1e6,
+                };
+                if let Some(bad) = values.iter().find(|v| v.abs() > limit) {
+                    bail!("axes.{name} = {bad}: an initial offset must be within ±{limit}");
+                }
+            }
+            _ => unreachable!("[axes] names speed, parameters and offsets only"),
+        }
+        if kind.is_parameter()
+            && let Some(first) = axes.iter().find(|a| matches!(a.kind, AxisKind::Initial(_)))
+        {
+            bail!(
+                "[axes]: `{name}` comes after the initial offset `{}`: list the offsets last (the instances of one parameter point are then consecutive)",
+                first.name
+            );
+        }
+        axes.push(Axis {
+            name: name.clone(),
+            kind,
+            values,
+        });
+    }
+    if !ramp
+        && !axes
+            .iter()
+            .any(|a| matches!(a.kind, AxisKind::Speed { .. }))
+    {
+        bail!("[axes]: no speed axis (add speed = [..] in rad/s, or speed_rpm = [..])");
+    }
+    Ok(axes)
+}

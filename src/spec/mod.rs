@@ -1,0 +1,228 @@
+//! The sweep spec as written in `SPEC.toml` (the README's *The spec*), and its validation:
+//! [`axes`] parses `[axes]`, [`plan`] turns a spec into a validated [`Plan`], and
+//! [`stability`] holds the RK4 stability guard (docs/model.md §8.1) that sweeps and
+//! `simulate` share.
+
+pub mod axes;
+pub mod plan;
+pub mod stability;
+
+pub use axes::{Axis, AxisKind, MAX_OFFSET_UM, Offset};
+pub use plan::Plan;
+
+use crate::io::sig;
+use crate::model::ramp::Ramp;
+use anyhow::{Result, bail};
+use serde::{Deserialize, Serialize};
+
+/// A sweep as written in `SPEC.toml` (documented in the README).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Parameter preset the overrides apply to.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Parameter overrides, keys as `rotorsweep params` prints them.
+    #[serde(default)]
+    pub params: toml::Table,
+    /// The grid axes, in order (the first varies slowest).
+    pub axes: toml::Table,
+    #[serde(default)]
+    pub integration: IntegrationSpec,
+    #[serde(default)]
+    pub outputs: OutputSpec,
+    /// Random initial states per parameter point (multistability).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<InitialSpec>,
+    /// Natural-parameter continuation along one axis, up and/or down (hysteresis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<ContinuationSpec>,
+    /// A speed ramp (run-up or coast-down) instead of a speed axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp: Option<RampSpec>,
+}
+
+/// `[ramp]`: ω from `from` to `to` at |dω/dt| = `rate` (a `ramp_rate` axis may vary it),
+/// order-tracked in speed bins of `bin_width` rad/s.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RampSpec {
+    pub from: f64,
+    pub to: f64,
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// Width of the order-tracking speed bins [rad/s] (default: 1/100 of the span).
+    #[serde(default)]
+    pub bin_width: Option<f64>,
+}
+
+/// The most speed bins of a ramp.
+pub const MAX_RAMP_BINS: u32 = 10_000;
+
+impl RampSpec {
+    /// The speed-bin edges [rad/s] from `from` to `to`, `bin_width` apart (the last bin
+    /// ends at `to`); refuses speeds and widths that give no ramp or too many bins.
+    pub fn edges(&self) -> Result<Vec<f64>> {
+        for (name, v) in [("ramp.from", self.from), ("ramp.to", self.to)] {
+            if !(v.is_finite() && v > 0.0) {
+                bail!("{name} = {v}: a speed must be a finite number > 0 rad/s");
+            }
+        }
+        if self.from == self.to {
+            bail!(
+                "ramp.from = ramp.to = {}: a ramp needs two speeds",
+                self.from
+            );
+        }
+        let span = (self.to - self.from).abs();
+        let width = self.bin_width.unwrap_or(span / 100.0);
+        if !(width.is_finite() && width > 0.0) {
+            bail!("ramp.bin_width = {width}: must be a finite number > 0 rad/s");
+        }
+        let bins = (span / width).ceil();
+        if bins > MAX_RAMP_BINS as f64 {
+            bail!("ramp.bin_width = {width}: {bins} bins over the ramp, at most {MAX_RAMP_BINS}");
+        }
+        let bins = bins as usize;
+        let dir = (self.to - self.from).signum();
+        Ok((0..=bins)
+            .map(|b| {
+                if b == bins {
+                    self.to
+                } else {
+                    self.from + dir * width * b as f64
+                }
+            })
+            .collect())
+    }
+
+    /// The ramp at `rate` [rad/s²]: refuses a rate that is not a positive number and a
+    /// coast-down whose last whole revolution would end below half of `to`.
+    pub fn ramp(&self, rate: f64) -> Result<Ramp> {
+        if !(rate.is_finite() && rate > 0.0) {
+            bail!("ramp rate {rate}: must be a finite number > 0 rad/s²");
+        }
+        let ramp = Ramp {
+            from: self.from,
+            to: self.to,
+            rate,
+        };
+        if ramp.end_speed() < 0.5 * self.to {
+            bail!(
+                "ramp.to = {}: at {rate} rad/s² the last whole revolution of the coast-down ends at {} rad/s, below half of `to`: raise ramp.to or lower the rate",
+                self.to,
+                sig(ramp.end_speed(), 4)
+            );
+        }
+        Ok(ramp)
+    }
+}
+
+/// `[initial]`: random initial offsets of the disk from the static equilibrium, `samples`
+/// per parameter point, uniform in a box, from a seeded generator.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    pub samples: u32,
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Half-width of the box of disk displacement offsets [µm].
+    #[serde(default = "default_disk_um")]
+    pub disk_um: f64,
+    /// Half-width of the box of disk velocity offsets [mm/s].
+    #[serde(default = "default_disk_mm_s")]
+    pub disk_mm_s: f64,
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_disk_um() -> f64 {
+    100.0
+}
+fn default_disk_mm_s() -> f64 {
+    200.0
+}
+
+/// `[continuation]`: which axis is walked in sequence, and which way.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ContinuationSpec {
+    pub axis: String,
+    #[serde(default = "default_direction")]
+    pub direction: String,
+}
+
+fn default_direction() -> String {
+    "both".into()
+}
+
+/// A branch of a continuation: the axis walked from its first value to its last (`up`) or
+/// back (`down`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Branch {
+    Up,
+    Down,
+}
+
+impl Branch {
+    pub fn name(self) -> &'static str {
+        match self {
+            Branch::Up => "up",
+            Branch::Down => "down",
+        }
+    }
+}
+
+fn default_preset() -> String {
+    "paper_printed".into()
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegrationSpec {
+    pub steps_per_rev: u32,
+    pub transient_revs: u32,
+    pub sampled_revs: u32,
+}
+
+impl Default for IntegrationSpec {
+    fn default() -> Self {
+        IntegrationSpec {
+            steps_per_rev: 256,
+            transient_revs: 100,
+            sampled_revs: 150,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// Decimated disk x/y series (for spectra) in `series.npy`.
+    pub series: bool,
+    /// Series samples per revolution (must divide steps_per_rev).
+    pub series_samples_per_rev: u32,
+    /// Largest Lyapunov exponent per instance (a perturbed twin: doubles the cost).
+    pub lyapunov: bool,
+    /// Draw the plots that fit the axes after the sweep.
+    pub plots: bool,
+    /// With the series: the stator (casing) acceleration x, y [m/s²] at each series sample
+    /// (`casing.npy`), what a casing accelerometer measures. Not serialized when off, so
+    /// the sweep hash of a spec without it is unchanged.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub casing_acceleration: bool,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec {
+            series: false,
+            series_samples_per_rev: 32,
+            lyapunov: false,
+            plots: true,
+            casing_acceleration: false,
+        }
+    }
+}

@@ -1,0 +1,453 @@
+//! A validated sweep: the spec's parameters, axes and integration settings, and what each
+//! grid index means (its parameters, speed, ramp, start, branch, static equilibrium).
+
+use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_UM, parse_axes};
+use super::{Branch, SweepSpec};
+use crate::model::phase::MAX_STEPS_PER_REV;
+use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
+use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
+use crate::vocab::Integration;
+use anyhow::{Context, Result, bail};
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+/// The largest spec file read (a spec with long axis lists stays far below).
+pub const SPEC_LIMIT: u64 = 64 << 20;
+/// The fewest steps per revolution a sweep takes (fewer cannot resolve a revolution).
+pub const MIN_STEPS_PER_REV: u32 = 8;
+/// The most steps one instance integrates: the kernel counts global steps in a u32.
+pub const MAX_STEPS_PER_INSTANCE: u64 = u32::MAX as u64;
+
+/// A validated sweep: the base parameters, the axes, the integration settings.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub spec: SweepSpec,
+    pub base: Params,
+    pub axes: Vec<Axis>,
+    pub integration: Integration,
+    pub count: u64,
+    /// The continuation: the index of the axis walked in sequence (the branches are the
+    /// `branch` axis).
+    pub continuation: Option<usize>,
+    /// A ramp sweep: its speed-bin edges [rad/s], from the start speed to the end one.
+    pub ramp_edges: Option<Vec<f64>>,
+    /// Static equilibria by the values of the axes they depend on.
+    statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
+}
+
+/// Parameters that do not change the static equilibrium nor its modes (model.md §4: the
+/// equilibrium has no imbalance and no rub; with the geometric rub reference the rub
+/// touches at rest, so kr counts then).
+pub(super) fn dynamic_only(key: &str, p: &Params) -> bool {
+    matches!(key, "e" | "f" | "delta") || (key == "kr" && p.rub_reference == RubReference::Static)
+}
+
+impl Plan {
+    /// Reads and validates a spec file.
+    pub fn from_file(path: &Path) -> Result<Plan> {
+        let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
+        let spec: SweepSpec = toml::from_str(&text)
+            .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
+        Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
+    }
+
+    /// Validates a spec: parameters, axes, integration; refuses a step above the RK4
+    /// stability limit of the modal analysis. Nothing runs before this passes.
+    pub fn new(spec: SweepSpec) -> Result<Plan> {
+        let plan = Plan::reopen(spec)?;
+        plan.check_stability()?;
+        Ok(plan)
+    }
+
+    /// The plan of a sweep that has run (its spec read back from the results): the same
+    /// validation as [`Plan::new`] without the stability check, which passed before it ran
+    /// and costs an eigen-analysis per structure.
+    pub fn reopen(spec: SweepSpec) -> Result<Plan> {
+        let mut base = Params::preset(&spec.preset)?;
+        base.apply_table(&spec.params).context("in [params]")?;
+        base.validate().context("in [params]")?;
+        let mut axes = parse_axes(&spec.axes, &spec.params, &base, spec.ramp.is_some())?;
+        if let Some(init) = &spec.initial {
+            if axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_))) {
+                bail!(
+                    "[initial] and initial-offset axes (x0_um, …) together: give a grid of offsets or random samples, not both"
+                );
+            }
+            if !(1..=1_000_000).contains(&init.samples) {
+                bail!(
+                    "initial.samples = {}: must be between 1 and 1000000",
+                    init.samples
+                );
+            }
+            if !(init.disk_um.is_finite() && (0.0..=MAX_OFFSET_UM).contains(&init.disk_um)) {
+                bail!(
+                    "initial.disk_um = {}: must be between 0 and {MAX_OFFSET_UM} µm",
+                    init.disk_um
+                );
+            }
+            if !(init.disk_mm_s.is_finite() && init.disk_mm_s >= 0.0) {
+                bail!(
+                    "initial.disk_mm_s = {}: must be a finite number ≥ 0",
+                    init.disk_mm_s
+                );
+            }
+            axes.push(Axis {
+                name: "sample".into(),
+                kind: AxisKind::Sample,
+                values: (0..init.samples).map(f64::from).collect(),
+            });
+        }
+        let continuation = match &spec.continuation {
+            None => None,
+            Some(c) => {
+                let Some(k) = axes.iter().position(|a| a.name == c.axis) else {
+                    bail!(
+                        "continuation.axis = {:?}: not an axis of [axes] ({})",
+                        c.axis,
+                        axes.iter()
+                            .filter(|a| a.kind.is_parameter())
+                            .map(|a| a.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                };
+                if !axes[k].kind.is_parameter() {
+                    bail!(
+                        "continuation.axis = {:?}: continue along speed or a parameter, not an initial offset",
+                        c.axis
+                    );
+                }
+                if axes[k].values.len() < 2 {
+                    bail!(
+                        "continuation.axis = {:?}: the axis needs at least two values to walk",
+                        c.axis
+                    );
+                }
+                let branches: Vec<f64> = match c.direction.as_str() {
+                    "up" => vec![0.0],
+                    "down" => vec![1.0],
+                    "both" => vec![0.0, 1.0],
+                    other => bail!(
+                        "continuation.direction = {other:?}: expected \"up\", \"down\" or \"both\""
+                    ),
+                };
+                axes.push(Axis {
+                    name: "branch".into(),
+                    kind: AxisKind::Branch,
+                    values: branches,
+                });
+                Some(k)
+            }
+        };
+        let count = axes
+            .iter()
+            .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
+            .filter(|&n| n <= MAX_INSTANCES);
+        let Some(count) = count else {
+            let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
+            bail!(
+                "[axes]: the grid {} has more than {MAX_INSTANCES} instances; split it into several sweeps",
+                sizes.join(" × ")
+            );
+        };
+        let i = &spec.integration;
+        if !(MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&i.steps_per_rev) {
+            bail!(
+                "integration.steps_per_rev = {}: must be between {MIN_STEPS_PER_REV} and {MAX_STEPS_PER_REV}",
+                i.steps_per_rev
+            );
+        }
+        if i.sampled_revs == 0 {
+            bail!("integration.sampled_revs = 0: at least one revolution must be sampled");
+        }
+        let total = i.transient_revs as u64 + i.sampled_revs as u64;
+        if total * i.steps_per_rev as u64 > MAX_STEPS_PER_INSTANCE {
+            bail!(
+                "integration: (transient_revs + sampled_revs) × steps_per_rev = {total} × {} is more than {MAX_STEPS_PER_INSTANCE} steps per instance (at most {} revolutions at this steps_per_rev)",
+                i.steps_per_rev,
+                MAX_STEPS_PER_INSTANCE / i.steps_per_rev as u64
+            );
+        }
+        let o = &spec.outputs;
+        if o.casing_acceleration && !o.series {
+            bail!(
+                "outputs.casing_acceleration = true needs outputs.series = true (it is sampled with the series)"
+            );
+        }
+        let series_per_rev = if o.series {
+            let s = o.series_samples_per_rev;
+            if s == 0 || !i.steps_per_rev.is_multiple_of(s) {
+                bail!(
+                    "outputs.series_samples_per_rev = {s}: must divide integration.steps_per_rev = {}",
+                    i.steps_per_rev
+                );
+            }
+            s
+        } else {
+            0
+        };
+        let starts = spec.initial.is_some()
+            || continuation.is_some()
+            || axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_)));
+        // A ramp: its rate from [ramp] or the ramp_rate axis, its bins, its longest run.
+        let (ramp_edges, sampled_revs) = match &spec.ramp {
+            None => (None, i.sampled_revs),
+            Some(r) => {
+                if starts || o.lyapunov {
+                    bail!(
+                        "[ramp] with [initial], [continuation], offset axes or outputs.lyapunov: a ramp runs from the static equilibrium, without a Lyapunov twin"
+                    );
+                }
+                let edges = r.edges()?;
+                let rates: Vec<f64> =
+                    match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
+                        (Some(_), Some(_)) => {
+                            bail!("ramp.rate and a ramp_rate axis together: give one")
+                        }
+                        (None, None) => bail!("[ramp] needs rate (rad/s²) or a ramp_rate axis"),
+                        (Some(rate), None) => vec![rate],
+                        (None, Some(a)) => a.values.clone(),
+                    };
+                for &rate in &rates {
+                    r.ramp(rate)?;
+                }
+                let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
+                let longest = Ramp {
+                    from: r.from,
+                    to: r.to,
+                    rate: slowest_rate,
+                }
+                .revolutions();
+                let revs = u32::try_from(longest).ok().filter(|&n| {
+                    (n as u64 + i.transient_revs as u64) * i.steps_per_rev as u64
+                        <= MAX_STEPS_PER_INSTANCE
+                        && n as u64 * i.steps_per_rev as u64 <= MAX_RAMP_STEPS
+                });
+                let Some(revs) = revs else {
+                    bail!(
+                        "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",
+                        longest.saturating_mul(i.steps_per_rev as u64),
+                        i.steps_per_rev
+                    );
+                };
+                (Some(edges), revs)
+            }
+        };
+        let integration = Integration {
+            steps_per_rev: i.steps_per_rev,
+            transient_revs: i.transient_revs,
+            sampled_revs,
+            series_per_rev,
+            lyapunov: o.lyapunov,
+            states: starts,
+            ramp_bins: ramp_edges.as_ref().map_or(0, |e| e.len() as u32 - 1),
+            casing: o.casing_acceleration,
+        };
+        Ok(Plan {
+            spec,
+            base,
+            axes,
+            integration,
+            count,
+            continuation,
+            ramp_edges,
+            statics: Default::default(),
+        })
+    }
+
+    /// Axis indices of grid index `g` (C order: the last axis varies fastest).
+    pub fn coords(&self, mut g: u64) -> Vec<usize> {
+        let mut c = vec![0; self.axes.len()];
+        for (k, axis) in self.axes.iter().enumerate().rev() {
+            let n = axis.values.len() as u64;
+            c[k] = (g % n) as usize;
+            g /= n;
+        }
+        c
+    }
+
+    /// The grid index of axis indices `coords`.
+    pub fn index_of(&self, coords: &[usize]) -> u64 {
+        coords
+            .iter()
+            .zip(&self.axes)
+            .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64)
+    }
+
+    /// The rates of a ramp sweep [rad/s²]: its `ramp.rate` or the `ramp_rate` axis values.
+    pub fn ramp_rates(&self) -> Vec<f64> {
+        match (
+            self.spec.ramp.and_then(|r| r.rate),
+            self.axes.iter().find(|a| a.kind == AxisKind::RampRate),
+        ) {
+            (Some(rate), _) => vec![rate],
+            (None, Some(a)) => a.values.clone(),
+            (None, None) => Vec::new(),
+        }
+    }
+
+    /// The ramp of grid index `g` (ramp sweeps).
+    pub fn ramp(&self, g: u64) -> Option<Ramp> {
+        let r = self.spec.ramp?;
+        let rate = match r.rate {
+            Some(rate) => rate,
+            None => {
+                let k = self
+                    .axes
+                    .iter()
+                    .position(|a| a.kind == AxisKind::RampRate)?;
+                self.axes[k].values[self.coords(g)[k]]
+            }
+        };
+        Some(Ramp {
+            from: r.from,
+            to: r.to,
+            rate,
+        })
+    }
+
+    /// The parameters and the speed [rad/s] of grid index `g` (a ramp's start speed: its
+    /// transient settles there and its deviation form is scaled at it).
+    pub fn instance(&self, g: u64) -> (Params, f64) {
+        let mut p = self.base.clone();
+        let mut speed = self.spec.ramp.map_or(f64::NAN, |r| r.from);
+        for (axis, &i) in self.axes.iter().zip(&self.coords(g)) {
+            match &axis.kind {
+                AxisKind::Speed { .. } => speed = axis.si(i),
+                AxisKind::Param(key) => p.set_f64(key, axis.values[i]).expect("validated key"),
+                _ => {}
+            }
+        }
+        (p, speed)
+    }
+
+    /// Whether the instances record their start and end states (initial offsets, samples,
+    /// continuation).
+    pub fn has_starts(&self) -> bool {
+        self.integration.states
+    }
+
+    /// The initial offset of the disk of grid index `g` from its static equilibrium:
+    /// x, y [µm] and vx, vy [mm/s], from the offset axes or the `[initial]` sample (uniform
+    /// in the box, from a generator seeded by the seed and the parameter point, so that
+    /// neither shards nor batches change it).
+    pub fn start_offset(&self, g: u64) -> [f64; 4] {
+        use rand::{RngExt, SeedableRng};
+        let mut offset = [0.0; 4];
+        let coords = self.coords(g);
+        for (axis, &i) in self.axes.iter().zip(&coords) {
+            match axis.kind {
+                AxisKind::Initial(o) => offset[o.index()] = axis.values[i],
+                AxisKind::Sample => {
+                    let init = self
+                        .spec
+                        .initial
+                        .expect("a sample axis comes from [initial]");
+                    let point = g / self.point_block();
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
+                        init.seed ^ point.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    );
+                    for _ in 0..=i {
+                        for (k, half) in
+                            [init.disk_um, init.disk_um, init.disk_mm_s, init.disk_mm_s]
+                                .into_iter()
+                                .enumerate()
+                        {
+                            offset[k] = if half > 0.0 {
+                                rng.random_range(-half..=half)
+                            } else {
+                                0.0
+                            };
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        offset
+    }
+
+    /// The branch of grid index `g` (continuation sweeps).
+    pub fn branch(&self, g: u64) -> Option<Branch> {
+        let k = self.axes.iter().position(|a| a.kind == AxisKind::Branch)?;
+        let v = self.axes[k].values[self.coords(g)[k]];
+        Some(if v == 0.0 { Branch::Up } else { Branch::Down })
+    }
+
+    /// The number of consecutive grid indices that share one parameter point (the axes of
+    /// starts — offsets, samples, branches — vary fastest).
+    pub fn point_block(&self) -> u64 {
+        self.axes
+            .iter()
+            .filter(|a| !a.kind.is_parameter())
+            .map(|a| a.values.len() as u64)
+            .product()
+    }
+
+    /// The chains of a continuation: for every combination of the other axes and every
+    /// branch, the grid indices along the continuation axis in walk order (up: first to
+    /// last value; down: last to first).
+    pub fn chains(&self) -> Vec<Vec<u64>> {
+        let Some(k) = self.continuation else {
+            return Vec::new();
+        };
+        let n = self.axes[k].values.len();
+        let mut chains = Vec::new();
+        for g in 0..self.count {
+            let coords = self.coords(g);
+            if coords[k] != 0 {
+                continue;
+            }
+            let branch = self.branch(g).expect("a continuation has a branch axis");
+            let walk: Vec<usize> = match branch {
+                Branch::Up => (0..n).collect(),
+                Branch::Down => (0..n).rev().collect(),
+            };
+            chains.push(
+                walk.into_iter()
+                    .map(|i| {
+                        let mut c = coords.clone();
+                        c[k] = i;
+                        self.index_of(&c)
+                    })
+                    .collect(),
+            );
+        }
+        chains
+    }
+
+    /// The values of the axes the static equilibrium depends on, as a cache key.
+    fn static_key(&self, g: u64) -> Vec<u64> {
+        self.axes
+            .iter()
+            .zip(&self.coords(g))
+            .filter(|(a, _)| match &a.kind {
+                AxisKind::Param(key) => !dynamic_only(key, &self.base),
+                _ => false,
+            })
+            .map(|(a, &i)| a.values[i].to_bits())
+            .collect()
+    }
+
+    /// The static equilibrium of grid index `g` (computed once per distinct structure).
+    pub fn equilibrium(&self, g: u64, p: &Params) -> Result<Arc<Equilibrium>> {
+        let key = self.static_key(g);
+        if let Some(eq) = self.statics.lock().expect("cache").get(&key) {
+            return Ok(eq.clone());
+        }
+        let eq = Arc::new(static_equilibrium(p)?);
+        self.statics.lock().expect("cache").insert(key, eq.clone());
+        Ok(eq)
+    }
+
+    /// The slowest speed of the grid [rad/s]: of its speed axis, or of its ramp (a ramp's
+
+    /// The names of the parameter axes other than kt and kr (extra columns of instances.csv).
+    pub fn extra_param_axes(&self) -> Vec<&Axis> {
+        self.axes
+            .iter()
+            .filter(|a| matches!(&a.kind, AxisKind::Param(k) if k != "kt" && k != "kr"))
+            .collect()
+    }
+}
