@@ -5,9 +5,11 @@
 //! and without rub contact), 256 steps per revolution. Instances are set up batch by batch
 //! (10⁶ of them never sit in memory at once), and only the integration is timed.
 
+use crate::instance::InstanceSetup;
 use crate::model::rhs::Balls;
 use crate::model::{Equilibrium, Params, static_equilibrium};
-use crate::sweep::{Backend, Batch, InstanceSetup, Integration};
+use crate::sweep::{Backend, Batch};
+use crate::vocab::Integration;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::time::Instant;

@@ -18,6 +18,7 @@ pub mod backends;
 pub mod bench;
 pub mod cli;
 pub mod gpu;
+pub mod instance;
 pub mod integrate;
 pub mod io;
 pub mod model;

@@ -6,13 +6,15 @@ use rotorsweep::analysis::lyapunov::d0_um as lyapunov_d0_um;
 use rotorsweep::analysis::lyapunov::{exponent, renormalise};
 use rotorsweep::gpu::GpuBackend;
 use rotorsweep::gpu::context::{GpuContext, parse_backends};
+use rotorsweep::instance::twin::integrate_instance;
+use rotorsweep::instance::{InstanceResult, InstanceSetup};
 use rotorsweep::integrate::RK4;
 use rotorsweep::integrate::tableau::low_storage_step;
 use rotorsweep::model::rhs::Balls;
 use rotorsweep::model::{Params, static_equilibrium};
-use rotorsweep::sweep::cpu::integrate_instance;
-use rotorsweep::sweep::{Backend, Batch, InstanceResult, InstanceSetup, Integration, Status};
+use rotorsweep::sweep::{Backend, Batch};
 use rotorsweep::vocab::Precision;
+use rotorsweep::vocab::{Integration, Status};
 
 #[test]
 fn benettin_gives_minus_zeta_omega_for_a_damped_oscillator() {

@@ -8,12 +8,14 @@ use rotorsweep::gpu::GpuBackend;
 use rotorsweep::gpu::context::{GpuContext, parse_backends};
 use rotorsweep::gpu::layout::{COEFF_FIELDS, COEFF_LEN, GpuClock, GpuRun, pack_coeffs};
 use rotorsweep::gpu::shader::validate;
+use rotorsweep::instance::twin::integrate_instance;
+use rotorsweep::instance::{InstanceResult, InstanceSetup};
 use rotorsweep::model::phase::RotorTable;
 use rotorsweep::model::rhs::{Balls, NY, rhs};
 use rotorsweep::model::{Params, static_equilibrium};
-use rotorsweep::sweep::cpu::integrate_instance;
-use rotorsweep::sweep::{Backend, Batch, InstanceResult, InstanceSetup, Integration, Status};
+use rotorsweep::sweep::{Backend, Batch};
 use rotorsweep::vocab::Precision;
+use rotorsweep::vocab::{Integration, Status};
 
 /// The GPU APIs the tests must cover, and those to try.
 fn apis() -> (Vec<String>, Vec<String>) {

@@ -2,13 +2,14 @@
 
 use crate::common::{log_log_slope, params_kt};
 use rotorsweep::analysis::peak_to_peak;
+use rotorsweep::instance::twin::{integrate_instance, integrate_lanes};
+use rotorsweep::instance::{InstanceResult, InstanceSetup};
 use rotorsweep::integrate::RK4;
 use rotorsweep::integrate::rkf45::{Rkf45Options, SolveStatus};
 use rotorsweep::integrate::tableau::low_storage_step;
 use rotorsweep::model::{Params, static_equilibrium};
 use rotorsweep::simulate::{Method, Run, RunConfig, simulate};
-use rotorsweep::sweep::cpu::{integrate_instance, integrate_lanes};
-use rotorsweep::sweep::{InstanceResult, InstanceSetup, Integration};
+use rotorsweep::vocab::Integration;
 use rotorsweep::vocab::Precision;
 use std::f64::consts::TAU;
 

@@ -2,10 +2,10 @@
 //! attractors, continuation with its carried state, on the CPU and the GPU.
 
 use crate::common::{path_str, rotorsweep, stderr, sweep, tempdir, write_file};
+use rotorsweep::instance::InstanceSetup;
+use rotorsweep::instance::setup::carry;
+use rotorsweep::instance::twin::integrate_instance;
 use rotorsweep::results::Results;
-use rotorsweep::runner::{carry, setup};
-use rotorsweep::sweep::InstanceSetup;
-use rotorsweep::sweep::cpu::integrate_instance;
 use std::collections::HashMap;
 use std::fs;
 use std::path::Path;
@@ -142,7 +142,7 @@ fn random_starts_find_the_coexisting_attractors_and_their_basins() {
     for g in [0usize, 5, 12] {
         let (state, cage) = results.start_of(g).unwrap();
         let plan = &results.plan;
-        let fresh = setup(plan, g as u64).unwrap();
+        let fresh = InstanceSetup::of_plan(plan, g as u64).unwrap();
         assert_eq!(fresh.clock.cage0, cage);
         let again = InstanceSetup { ..fresh }.with_start(state, cage);
         let r = integrate_instance::<f32>(&again, &plan.integration, 1e-2);
@@ -198,7 +198,9 @@ fn a_continuation_carries_its_state_from_value_to_value() {
             // The previous value re-run from its recorded start ends where the next one
             // starts (all 32 states and the cage phase), in the next one's deviation form…
             let (state, cage) = results.start_of(prev).unwrap();
-            let s = setup(plan, prev as u64).unwrap().with_start(state, cage);
+            let s = InstanceSetup::of_plan(plan, prev as u64)
+                .unwrap()
+                .with_start(state, cage);
             let r = integrate_instance::<f32>(&s, &plan.integration, 1e-2);
             let end = r.start.as_deref().unwrap();
             let (p_prev, speed_prev) = plan.instance(prev as u64);
@@ -215,7 +217,7 @@ fn a_continuation_carries_its_state_from_value_to_value() {
                 );
             }
             // …and a fresh run from that carried state is the continuation's value.
-            let fresh = setup(plan, next as u64)
+            let fresh = InstanceSetup::of_plan(plan, next as u64)
                 .unwrap()
                 .with_start(carried, carried_cage);
             let again = integrate_instance::<f32>(&fresh, &plan.integration, 1e-2);

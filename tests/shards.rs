@@ -400,14 +400,14 @@ impl rotorsweep::sweep::Backend for Failing {
     fn info(&self) -> rotorsweep::sweep::BackendInfo {
         self.inner.info()
     }
-    fn max_batch(&self, i: &rotorsweep::sweep::Integration) -> usize {
+    fn max_batch(&self, i: &rotorsweep::vocab::Integration) -> usize {
         self.inner.max_batch(i)
     }
     fn run_batch(
         &mut self,
         batch: &rotorsweep::sweep::Batch,
         progress: &mut dyn FnMut(u64),
-    ) -> anyhow::Result<Vec<rotorsweep::sweep::InstanceResult>> {
+    ) -> anyhow::Result<Vec<rotorsweep::instance::InstanceResult>> {
         if self.good == 0 {
             anyhow::bail!("device lost (simulated)");
         }

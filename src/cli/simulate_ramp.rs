@@ -5,6 +5,8 @@
 
 use super::simulate::{MethodName, SimulateArgs, positive};
 use crate::analysis::runup::{self, RUNUP_COLUMNS};
+use crate::instance::InstanceSetup;
+use crate::instance::twin::integrate_instance;
 use crate::io::{
     create_output_dir, format_number, human_bytes, sig, write_atomic, write_json_atomic,
 };
@@ -13,10 +15,9 @@ use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::ramp::MAX_RAMP_STEPS;
 use crate::model::static_equilibrium;
 use crate::simulate::{default_steps_per_rev, sample_decimation};
-use crate::sweep::cpu::integrate_instance;
 use crate::spec::RampSpec;
 use crate::spec::plan::MAX_STEPS_PER_INSTANCE;
-use crate::sweep::{InstanceSetup, Integration};
+use crate::vocab::Integration;
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use std::f64::consts::TAU;
@@ -101,7 +102,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let start = std::time::Instant::now();
     let (result, method) = match args.method {
         MethodName::Rkf45 => (
-            crate::verify::reference_instance(&setup, &p, &integ, args.rtol),
+            crate::instance::reference::reference_instance(&setup, &p, &integ, args.rtol),
             format!("rkf45 (rtol {:e})", args.rtol),
         ),
         MethodName::Rk4 => (

@@ -2,16 +2,11 @@
 
 use super::{backend_parser, precision_parser};
 use crate::backends::{BackendChoice, BackendOptions, open};
-use crate::io::human_bytes;
-use crate::results::shard::sweep_hash;
-use crate::runner::state::{Action, Request, decide, inspect};
-use crate::runner::{
-    DirGuard, RunOptions, Shard, ShardOutcome, array_list, finish_single_run, inst_steps_per_s,
-    join_sharded_sweep, merge, missing, run_shard, start_sweep, tidy_single,
-};
+use crate::runner::protocol::{self, SweepOutcome, SweepRequest};
+use crate::runner::{Shard, array_list, inst_steps_per_s, merge, missing};
 use crate::spec::Plan;
 use crate::vocab::Precision;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -125,210 +120,91 @@ fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
 pub fn run(args: SweepArgs) -> Result<()> {
     let plan = Plan::from_file(&args.spec)?;
     let shard = shard_of(&args)?;
-    if let Some(s) = shard
-        && s.count > plan.count
-    {
-        bail!(
-            "--shards {}: more shards than the {} instances of the grid (use at most {})",
-            s.count,
-            plan.count,
-            plan.count
-        );
-    }
-    if args.batch_size == Some(0) {
-        bail!("--batch-size 0: at least one instance per batch");
-    }
-    if shard.is_some_and(|s| s.count > 1) && plan.continuation.is_some() {
-        bail!(
-            "--shards with [continuation]: a continuation runs in one process (each chain walks its axis in sequence); drop --shards"
-        );
-    }
-    crate::io::check_output_path(&args.out)?;
-    let this = shard.unwrap_or(Shard::SINGLE);
-    let precision = args.backend.precision;
-    let hash = sweep_hash(&plan.spec, precision);
-    let request = Request {
+    let request = SweepRequest {
+        plan: &plan,
+        dir: &args.out,
         shard,
         resume: args.resume,
         force: args.force,
-        hash: &hash,
+        batch_size: args.batch_size,
+        precision: args.backend.precision,
+        progress: std::io::stderr().is_terminal(),
     };
-    // Every check before anything is created, opened or removed: the directory as it is…
-    let action = decide(&args.out, &inspect(&args.out)?, &request)?;
-    if matches!(action, Action::Start { .. } | Action::RunShard) {
-        check_resources(&plan, &args.out, this, precision)?;
-    }
-    let mut opened = open(&args.backend.options())?;
-    eprintln!(
-        "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
-        plan.count,
-        plan.axes
-            .iter()
-            .map(|a| format!("{} {}", a.name, a.values.len()))
-            .collect::<Vec<_>>()
-            .join(" × "),
-        plan.integration.steps(),
-        match shard {
-            Some(s) => format!(
-                "; shard {}/{} ({} instances)",
-                s.index,
-                s.count,
-                s.len(plan.count)
-            ),
-            None => String::new(),
-        },
-        opened.note
-    );
-    // …then under the directory's lock, judged again (another run may have come first).
-    crate::io::create_output_dir(&args.out)?;
-    let guard = match shard {
-        None => DirGuard::exclusive(&args.out)?,
-        Some(s) => DirGuard::shard(&args.out, s.index, s.count)?,
+    let outcome = protocol::sweep(&request, || {
+        let opened = open(&args.backend.options())?;
+        eprintln!(
+            "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
+            plan.count,
+            plan.axes
+                .iter()
+                .map(|a| format!("{} {}", a.name, a.values.len()))
+                .collect::<Vec<_>>()
+                .join(" × "),
+            plan.integration.steps(),
+            match shard {
+                Some(s) => format!(
+                    "; shard {}/{} ({} instances)",
+                    s.index,
+                    s.count,
+                    s.len(plan.count)
+                ),
+                None => String::new(),
+            },
+            opened.note
+        );
+        Ok(opened.backend)
+    })?;
+    let this = shard.unwrap_or(Shard::SINGLE);
+    let resumed_note = |resumed: u64, computed: u64| {
+        if resumed > 0 {
+            eprintln!("resumed: {resumed} instances from the earlier run, {computed} computed now");
+        }
     };
-    let action = decide(&args.out, &inspect(&args.out)?, &request)?;
-    match &action {
-        Action::Start { replaces } => {
-            start_sweep(&guard, &args.out, &plan, 1, precision, replaces.clone())?;
-        }
-        Action::RunShard => {
-            join_sharded_sweep(&guard, &args.out, &plan, this.count, precision)?;
-        }
-        Action::Continue => {}
-        Action::Complete => {
-            tidy_single(&guard, &args.out)?;
-            eprintln!(
-                "{} already holds this sweep, finished: nothing to resume",
-                args.out.display()
-            );
-            return Ok(());
-        }
-    }
-    let outcome = run_shard(
-        &guard,
-        &plan,
-        opened.backend.as_mut(),
-        &args.out,
-        this,
-        RunOptions {
-            // A fresh start has nothing to resume; a continued run resumes its batches.
-            resume: args.resume || action == Action::Continue,
-            force: args.force && action != Action::Continue,
-            batch_size: args.batch_size,
-            progress: std::io::stderr().is_terminal(),
-        },
-    )?;
-    let (computed, seconds) = match outcome {
-        ShardOutcome::AlreadyComplete if shard.is_some() => {
-            eprintln!(
-                "shard {}/{} is already complete in {} (skipped; --force recomputes it)",
-                this.index,
-                this.count,
-                args.out.display()
-            );
-            return Ok(());
-        }
-        // A single run killed after its shard was assembled: commit it now.
-        ShardOutcome::AlreadyComplete => (0, 0.0),
-        ShardOutcome::Done {
+    match outcome {
+        SweepOutcome::AlreadyFinished => eprintln!(
+            "{} already holds this sweep, finished: nothing to resume",
+            args.out.display()
+        ),
+        SweepOutcome::ShardAlreadyComplete => eprintln!(
+            "shard {}/{} is already complete in {} (skipped; --force recomputes it)",
+            this.index,
+            this.count,
+            args.out.display()
+        ),
+        SweepOutcome::ShardDone {
             computed,
             resumed,
             seconds,
         } => {
-            if resumed > 0 {
-                eprintln!(
-                    "resumed: {resumed} instances from the earlier run, {computed} computed now"
-                );
-            }
-            (computed, seconds)
+            resumed_note(resumed, computed);
+            eprintln!(
+                "shard {}/{} done in {seconds:.2} s ({:.3e} instance-steps/s); `rotorsweep missing {dir}` lists the shards still to run, `rotorsweep merge {dir}` joins them",
+                this.index,
+                this.count,
+                inst_steps_per_s(&plan, computed, seconds),
+                dir = args.out.display()
+            );
         }
-    };
-    let rate = inst_steps_per_s(&plan, computed, seconds);
-    if shard.is_some() {
-        eprintln!(
-            "shard {}/{} done in {seconds:.2} s ({rate:.3e} instance-steps/s); `rotorsweep missing {dir}` lists the shards still to run, `rotorsweep merge {dir}` joins them",
-            this.index,
-            this.count,
-            dir = args.out.display()
-        );
-        return Ok(());
-    }
-    let timing = (computed > 0).then_some((computed, seconds));
-    let manifest = finish_single_run(&guard, &args.out, &plan, timing).with_context(|| {
-        format!(
-            "the results are computed and kept in {}: free what is wrong and rerun the same command with --resume to write them",
-            args.out.display()
-        )
-    })?;
-    drop(guard);
-    if plan.spec.outputs.plots {
-        draw_plots(&args.out);
-    }
-    let c = &manifest.status_counts;
-    eprintln!(
-        "done in {seconds:.2} s ({rate:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",
-        c.ok,
-        c.diverged,
-        c.nonfinite,
-        args.out.display()
-    );
-    Ok(())
-}
-
-/// Refuses a sweep whose files would not fit on the disk of `dir`, naming the estimate:
-/// the persisted batches and the shard file (f64 records, held together while the shard
-/// is assembled) and the final files.
-fn check_resources(
-    plan: &Plan,
-    dir: &std::path::Path,
-    shard: Shard,
-    precision: Precision,
-) -> Result<()> {
-    let integ = &plan.integration;
-    // One instance's results are held whole in memory (a batch, the merge).
-    let one = crate::sweep::cpu::result_bytes(integ);
-    let memory = crate::io::available_memory().unwrap_or(8 << 30);
-    if one > memory / 4 {
-        bail!(
-            "one instance's results (sampled_revs = {}, series samples {}) take {} in memory, {} is available: sample fewer revolutions",
-            integ.sampled_revs,
-            integ.series_len(),
-            human_bytes(one),
-            human_bytes(memory)
-        );
-    }
-    let record = crate::results::shard::RecordLayout::new(integ).bytes() as u64;
-    let real = match precision {
-        Precision::F32 => 4,
-        Precision::F64 => 8,
-    };
-    let arrays = (4 * integ.sampled_revs as u64 + 2 * integ.series_len() as u64) * real;
-    let row = 40 * (crate::results::writer::csv_header(plan).split(',').count() as u64);
-    let mine = shard.len(plan.count);
-    let need = 2 * mine * record
-        + if shard.count == 1 {
-            plan.count * (arrays + row)
-        } else {
-            0
-        };
-    let probe = std::iter::successors(Some(dir), |d| d.parent())
-        .find(|d| d.exists())
-        .unwrap_or(std::path::Path::new("."));
-    if let Some(free) = crate::io::available_disk(probe)
-        && need > free
-    {
-        bail!(
-            "this sweep needs about {} of disk in {} ({} instances: {} of batch and shard files{}), {} is free: free space, shard the grid (--shards) or choose another --out",
-            human_bytes(need),
-            dir.display(),
-            mine,
-            human_bytes(2 * mine * record),
-            if shard.count == 1 {
-                format!(", {} of results", human_bytes(plan.count * (arrays + row)))
-            } else {
-                String::new()
-            },
-            human_bytes(free)
-        );
+        SweepOutcome::Finished {
+            manifest,
+            computed,
+            resumed,
+            seconds,
+        } => {
+            resumed_note(resumed, computed);
+            if plan.spec.outputs.plots {
+                draw_plots(&args.out);
+            }
+            let c = &manifest.status_counts;
+            eprintln!(
+                "done in {seconds:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",
+                inst_steps_per_s(&plan, computed, seconds),
+                c.ok,
+                c.diverged,
+                c.nonfinite,
+                args.out.display()
+            );
+        }
     }
     Ok(())
 }

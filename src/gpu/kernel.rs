@@ -8,12 +8,12 @@ use super::layout::{
 use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
 use crate::analysis::lyapunov;
 use crate::analysis::observe::{Extremes, RubContact};
+use crate::instance::result::{BIN_VALUES, InstanceResult, StateRecord};
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
-use crate::sweep::batch::{
-    BIN_VALUES, Backend, BackendInfo, Batch, InstanceResult, Integration, StateRecord, Status,
-};
+use crate::sweep::{Backend, BackendInfo, Batch};
 use crate::vocab::{DIVERGE_UM, Precision};
+use crate::vocab::{Integration, Status};
 use anyhow::{Context, Result, anyhow, bail};
 use std::time::{Duration, Instant};
 
@@ -388,7 +388,7 @@ impl GpuBackend {
         }
         queue.write_buffer(&b.state, 0, bytemuck::cast_slice(&states));
         if integ.ramp_bins > 0 {
-            let empty = crate::sweep::batch::empty_bin().map(T::from_f64);
+            let empty = crate::instance::result::empty_bin().map(T::from_f64);
             let nbins = integ.ramp_bins as usize;
             let bins: Vec<T> = (0..count * nbins).flat_map(|_| empty).collect();
             queue.write_buffer(&b.bins, 0, bytemuck::cast_slice(&bins));

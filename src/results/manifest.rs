@@ -1,7 +1,8 @@
 //! `manifest.json`: what was run, how, and where the arrays are.
 
 use crate::spec::{Plan, SweepSpec};
-use crate::sweep::{BackendInfo, Integration};
+use crate::sweep::BackendInfo;
+use crate::vocab::Integration;
 use crate::vocab::Precision;
 use serde::{Deserialize, Serialize};
 

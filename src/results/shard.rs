@@ -10,11 +10,12 @@
 //! exactly), so a merged result is exactly what one process would have written.
 
 use crate::analysis::observe::{Extremes, RubContact};
+use crate::instance::result::{BIN_VALUES, InstanceResult, StateRecord};
 use crate::model::rhs::NY;
-use crate::sweep::batch::{BIN_VALUES, StateRecord};
 use crate::spec::SweepSpec;
-use crate::sweep::{BackendInfo, InstanceResult, Integration, Status};
+use crate::sweep::BackendInfo;
 use crate::vocab::Precision;
+use crate::vocab::{Integration, Status};
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};

@@ -2,6 +2,7 @@
 //! grid index means (its parameters, speed, ramp, start, branch, static equilibrium).
 
 use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_UM, parse_axes};
+use super::stability::ramp_revolutions;
 use super::{Branch, SweepSpec};
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
@@ -219,11 +220,7 @@ impl Plan {
                     rate: slowest_rate,
                 }
                 .revolutions();
-                let revs = u32::try_from(longest).ok().filter(|&n| {
-                    (n as u64 + i.transient_revs as u64) * i.steps_per_rev as u64
-                        <= MAX_STEPS_PER_INSTANCE
-                        && n as u64 * i.steps_per_rev as u64 <= MAX_RAMP_STEPS
-                });
+                let revs = ramp_revolutions(longest, i.transient_revs, i.steps_per_rev);
                 let Some(revs) = revs else {
                     bail!(
                         "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",

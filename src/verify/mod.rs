@@ -16,22 +16,20 @@ mod ramp;
 use crate::analysis::attractors::Features;
 use crate::analysis::classify::{Class, classify, positions, repeats_with_period};
 use crate::analysis::lyapunov;
-use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
-use crate::analysis::runup::BinAccumulator;
-use crate::integrate::rkf45::{self, Rkf45Options, SolveStatus};
-use crate::model::ramp::RampCoeffs;
-use crate::model::rhs::NQ;
+use crate::analysis::observe::{Extremes, RubContact};
+use crate::instance::observer::RevolutionObservables;
+use crate::instance::reference::reference_with_revolutions;
+use crate::instance::twin::integrate_instance;
+use crate::instance::{InstanceResult, InstanceSetup};
 use crate::results::Results;
 use crate::results::writer::Derived;
-use crate::sweep::cpu::integrate_instance;
 use crate::spec::AxisKind;
-use crate::sweep::{InstanceResult, InstanceSetup, Integration, Status};
-use crate::vocab::{DIVERGE_UM, Precision, failure};
+use crate::vocab::Precision;
+use crate::vocab::{Integration, Status};
 use anyhow::{Context, Result};
 use rand::{RngExt, SeedableRng};
 use serde::Serialize;
 use std::f64::consts::TAU;
-use std::ops::ControlFlow;
 
 /// Tolerances of the comparison, in one place (quoted in the README and in verify.json).
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -195,116 +193,6 @@ pub struct Check {
     pub agrees: bool,
     /// The comparisons that failed, in words (empty when it agrees).
     pub reason: String,
-}
-
-/// Observables of one instance integrated by adaptive RKF45 in f64, sampled at the same N
-/// points per revolution as the fixed-step backends, with the same observables
-/// (analysis::observe) and the same divergence rule at every revolution's end.
-pub fn reference_instance(
-    setup: &InstanceSetup,
-    params: &crate::model::Params,
-    integ: &Integration,
-    rtol: f64,
-) -> InstanceResult {
-    reference_with_revolutions(setup, params, integ, rtol).0
-}
-
-/// The observables of one revolution alone.
-pub type RevolutionObservables = (Extremes<f64>, RubContact<f64>);
-
-/// [`reference_instance`], with the observables of each sampled revolution alone (for the
-/// finite-window scatter of the invariants).
-pub fn reference_with_revolutions(
-    setup: &InstanceSetup,
-    params: &crate::model::Params,
-    integ: &Integration,
-    rtol: f64,
-) -> (InstanceResult, Vec<RevolutionObservables>) {
-    let c = &setup.coeffs;
-    let n = integ.steps_per_rev as usize;
-    let total = setup.total_revs(integ) as usize;
-    // A ramp starts after the transient at its start speed (as the backends run it).
-    let ramp = setup.ramp.as_ref().map(|_| rkf45::RampFrom {
-        coeffs: RampCoeffs::from_packed(&c.ramp),
-        start: TAU * integ.transient_revs as f64,
-    });
-    let mut bins =
-        BinAccumulator::<f64>::new(setup.ramp.as_ref().map_or(&[][..], |r| &r.bin_starts[..]));
-    let outputs: Vec<f64> = (0..=total * n).map(|k| TAU * k as f64 / n as f64).collect();
-    let mut r = InstanceResult::start(integ);
-    let mut extremes = Extremes::new();
-    let mut contact = RubContact::new();
-    let every = integ.series_every() as usize;
-    let transient = integ.transient_revs as usize;
-    // From the instance's start; the continuous cage phase from its clock's start.
-    let mut y = setup.initial;
-    let mut params = params.clone();
-    params.cage_phase0 = setup.clock.cage0 as f64 / 4294967296.0 * TAU;
-    let params = &params;
-    let options = Rkf45Options {
-        rtol,
-        atol: rtol,
-        ..Rkf45Options::default()
-    };
-    let mut fail_rev = 0;
-    let mut per_rev = Vec::with_capacity(integ.sampled_revs as usize);
-    let (status, _) = rkf45::solve(
-        params,
-        c,
-        ramp.as_ref(),
-        &mut y,
-        &outputs,
-        &options,
-        |k, _, y| {
-            if k == 0 {
-                return ControlFlow::Continue(());
-            }
-            let (rev, step) = ((k - 1) / n, (k - 1) % n + 1);
-            if ramp.is_some() && rev >= transient && step == 1 {
-                bins.enter((rev - transient) as u32);
-            }
-            if rev >= transient {
-                let (x, yd) = disk(y);
-                let rr = rub_distance(c, y);
-                extremes.record(x, yd, rr);
-                contact.record(rr, c.delta, c.kr);
-                if step == 1 {
-                    per_rev.push((Extremes::new(), RubContact::new()));
-                }
-                let (pe, pc) = per_rev
-                    .last_mut()
-                    .expect("pushed at the revolution's first step");
-                pe.record(x, yd, rr);
-                pc.record(rr, c.delta, c.kr);
-                if every != 0 && step.is_multiple_of(every) {
-                    r.series.push([x, yd]);
-                }
-                if ramp.is_some() {
-                    let rotor = TAU * k as f64 / n as f64;
-                    bins.record(x, yd, rr, rotor.cos(), rotor.sin(), c.delta, c.kr);
-                }
-            }
-            if step == n {
-                if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
-                    fail_rev = rev as u32;
-                    return ControlFlow::Break(SolveStatus::from_failure(status));
-                }
-                if rev >= transient && ramp.is_none() {
-                    r.poincare.push([y[0], y[1], y[NQ], y[NQ + 1]]);
-                }
-            }
-            ControlFlow::Continue(())
-        },
-    );
-    r.status = status.instance_status();
-    if r.status != Status::Ok {
-        r.fail_rev = fail_rev;
-        r.fail_step = integ.steps_per_rev;
-    }
-    r.extremes = extremes;
-    r.contact = contact;
-    r.bins = bins.values();
-    (r, per_rev)
 }
 
 /// The shortest period (in revolutions) with which the last half of `points` repeats within
@@ -503,15 +391,9 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     }
     let integ = plan.integration;
     let (p, speed) = plan.instance(g);
-    let eq = plan.equilibrium(g, &p)?;
     // From exactly where the sweep started it: its recorded start (all 32 states and the
     // cage phase), or the static equilibrium.
-    let setup = match results.start_of(g as usize) {
-        Some((state, cage)) => {
-            InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev).with_start(state, cage)
-        }
-        None => InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev),
-    };
+    let setup = InstanceSetup::recorded(plan, g, results.start_of(g as usize))?;
     let t = TOLERANCES;
     let (reference, per_rev) = reference_with_revolutions(&setup, &p, &integ, t.reference_rtol);
     let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));

@@ -16,14 +16,15 @@
 //! compared by invariants (1X, p2p, r max within the chaotic bound of the response scale,
 //! the peak p2p).
 
-use super::{Check, Ledger, Regime, TOLERANCES, finish, reference_instance};
+use super::{Check, Ledger, Regime, TOLERANCES, finish};
 use crate::analysis::lyapunov;
 use crate::analysis::runup::{self, Bin};
+use crate::instance::reference::reference_instance;
+use crate::instance::twin::integrate_instance;
 use crate::io::format_number;
 use crate::results::Results;
-use crate::sweep::cpu::integrate_instance;
-use crate::sweep::{Integration, Status};
 use crate::vocab::Precision;
+use crate::vocab::{Integration, Status};
 use anyhow::{Context, Result};
 use std::f64::consts::TAU;
 
@@ -62,7 +63,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         .context("a ramp sweep's instances have ramps")?;
     let edges = plan.ramp_edges.as_ref().context("a ramp sweep has bins")?;
     let starts = runup::bin_starts(&ramp, edges);
-    let setup = crate::runner::setup(plan, g)?;
+    let setup = crate::instance::InstanceSetup::of_plan(plan, g)?;
     let reference = reference_instance(&setup, &p, &integ, t.reference_rtol);
     let twin = integrate_instance::<f64>(
         &setup,

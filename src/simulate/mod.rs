@@ -2,18 +2,19 @@
 
 use crate::analysis::observe::{Extremes, RubContact, rub_distance, rub_normal_force};
 use crate::analysis::{Peak, Spectrum, amplitude_spectrum};
-use crate::integrate::rkf45::{self, Rkf45Options, SolveStats, SolveStatus};
-use crate::integrate::{RK4, Rk4};
+use crate::instance::observer::{Observe, RevolutionEnd, StepView};
+use crate::instance::reference::{self, Sampling};
+use crate::instance::{InstanceSetup, twin};
+use crate::integrate::RK4;
+use crate::integrate::rkf45::{Rkf45Options, SolveStats, SolveStatus};
 use crate::model::phase::{MAX_REVOLUTIONS, MAX_STEPS_PER_REV};
+use crate::model::real::Lanes;
 use crate::model::rhs::dof;
-use crate::model::{
-    Coeffs, Equilibrium, NQ, NY, Params, PhaseClock, Real, deviation_coeffs, static_equilibrium,
-};
-use crate::vocab::{DIVERGE_UM, Precision, failure};
+use crate::model::{Coeffs, Equilibrium, NQ, NY, Params, static_equilibrium};
+use crate::vocab::{Integration, Precision};
 use anyhow::bail;
 use serde::Serialize;
 use std::f64::consts::TAU;
-use std::ops::ControlFlow;
 
 /// The integrator of a single run.
 #[derive(Clone, Debug)]
@@ -106,11 +107,20 @@ pub struct Run {
     pub stats: IntegratorStats,
 }
 
-/// Records the observables of one scaled state.
+/// What a `simulate` run records, called by the integration loops of `instance`: every
+/// `every`-th output point (the disk and the stator, the rub distance and force) and, at each
+/// completed revolution inside the steady window, the disk's Poincaré point.
 struct Recorder<'a> {
     coeffs: &'a Coeffs<f64>,
     speed: f64,
+    /// Output points per recorded sample.
+    every: u32,
+    /// The first revolution of the steady window (fractional).
+    steady_rev: f64,
     series: Series,
+    poincare: Vec<PoincarePoint>,
+    /// The divergence rule's verdict, when it stopped the run.
+    failed: Option<crate::vocab::Status>,
 }
 
 impl Recorder<'_> {
@@ -125,6 +135,34 @@ impl Recorder<'_> {
         s.yc_um.push(y[dof::YC]);
         s.r_um.push(r);
         s.rub_force_n.push(rub_normal_force(r, c.delta, c.kr));
+    }
+
+    /// The start, before any step: its sample, and its Poincaré point when the steady
+    /// window starts there.
+    fn start(&mut self, y: &[f64; NY]) {
+        self.record(0.0, y);
+        if self.steady_rev <= 1e-9 {
+            self.poincare.push(poincare_point(y, self.speed));
+        }
+    }
+}
+
+impl<L: Lanes> Observe<L> for Recorder<'_> {
+    fn step(&mut self, v: &StepView<L>, _running: &[bool]) {
+        if (v.step + 1).is_multiple_of(self.every) {
+            let y: [f64; NY] = v.y.map(|x| x.lane(0).into());
+            self.record(v.angle, &y);
+        }
+    }
+
+    fn end_revolution(&mut self, _lane: usize, rev: u32, y: &[f64; NY], end: RevolutionEnd) {
+        match end {
+            RevolutionEnd::Failed(status) => self.failed = Some(status),
+            _ if (rev + 1) as f64 >= self.steady_rev - 1e-9 => {
+                self.poincare.push(poincare_point(y, self.speed));
+            }
+            _ => {}
+        }
     }
 }
 
@@ -171,8 +209,9 @@ pub fn footprint(config: &RunConfig) -> (u64, u64) {
     (samples * 7 * 8, samples * 7 * 20)
 }
 
-/// Integrates one run from the static equilibrium (model.md §4) and samples it. Refuses
-/// (never panics on) steps per revolution and revolution counts the clock cannot represent.
+/// Integrates one run from the static equilibrium (docs/model.md §4) and samples it, on the
+/// RKF45 reference or the RK4 twin of `instance`. Refuses (never panics on) steps per
+/// revolution and revolution counts the clock cannot represent.
 pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
     revolutions(config.speed, config.t_end)?;
     if let Method::Rk4 { steps_per_rev, .. } = config.method
@@ -181,67 +220,67 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
         bail!("steps per revolution {steps_per_rev}: must be between 1 and {MAX_STEPS_PER_REV}");
     }
     let eq = static_equilibrium(p)?;
-    let coeffs = deviation_coeffs(p, &eq, config.speed);
     let rev_s = TAU / config.speed;
     let total_revs = config.t_end / rev_s;
-    let steady_rev = config.steady_from / rev_s;
-    let mut recorder = Recorder {
-        coeffs: &coeffs,
-        speed: config.speed,
-        series: Series::default(),
+    let steps_per_rev = match config.method {
+        Method::Rk4 { steps_per_rev, .. } => steps_per_rev,
+        Method::Rkf45(_) => config.samples_per_rev.max(1),
     };
-    let mut poincare = Vec::new();
-    let mut y = [0.0; NY];
+    let setup = InstanceSetup::new(p, &eq, config.speed, steps_per_rev);
+    let mut recorder = Recorder {
+        coeffs: &setup.coeffs,
+        speed: config.speed,
+        every: 1,
+        steady_rev: config.steady_from / rev_s,
+        series: Series::default(),
+        poincare: Vec::new(),
+        failed: None,
+    };
+    recorder.start(&setup.initial);
     let (status, stats, sample_dt) = match &config.method {
         Method::Rkf45(options) => {
             let spr = config.samples_per_rev.max(1);
-            let count = (total_revs * spr as f64 + 1e-9).floor() as usize;
-            let outputs: Vec<f64> = (0..=count).map(|k| TAU * k as f64 / spr as f64).collect();
-            let (status, s) =
-                rkf45::solve(p, &coeffs, None, &mut y, &outputs, options, |k, tau, y| {
-                    recorder.record(tau, y);
-                    if k % spr as usize == 0 {
-                        // A revolution ends: the divergence rule, then the Poincaré point.
-                        if let Some(status) = failure(y[..NQ].iter().copied(), DIVERGE_UM) {
-                            return ControlFlow::Break(SolveStatus::from_failure(status));
-                        }
-                        if (k / spr as usize) as f64 >= steady_rev - 1e-9 {
-                            poincare.push(poincare_point(y, config.speed));
-                        }
-                    }
-                    ControlFlow::Continue(())
-                });
+            let sampling = Sampling {
+                per_rev: spr,
+                count: (total_revs * spr as f64 + 1e-9).floor() as usize,
+            };
+            let solved = reference::run(&setup, p, 0, sampling, options, &mut recorder);
             (
-                status,
-                rkf45_stats(options, &s, config.speed),
+                solved.status,
+                rkf45_stats(options, &solved.stats, config.speed),
                 rev_s / spr as f64,
             )
         }
         Method::Rk4 {
-            steps_per_rev,
+            steps_per_rev: n,
             precision,
         } => {
-            let n = *steps_per_rev;
+            let n = *n;
             let decimation = sample_decimation(n, config.samples_per_rev);
+            recorder.every = decimation;
             let revs = total_revs.floor() as u32; // ≤ MAX_REVOLUTIONS, checked above
-            let clock = PhaseClock::new(p, n);
-            recorder.record(0.0, &y);
-            if steady_rev <= 1e-9 {
-                poincare.push(poincare_point(&y, config.speed));
+            let integration = Integration {
+                steps_per_rev: n,
+                transient_revs: 0,
+                sampled_revs: revs,
+                series_per_rev: 0,
+                lyapunov: false,
+                states: false,
+                ramp_bins: 0,
+                casing: false,
+            };
+            // The last state is not needed: the recorder has what the run reports.
+            match precision {
+                Precision::F64 => {
+                    twin::run::<f64, _>(&[&setup], &integration, 0.0, &mut recorder);
+                }
+                Precision::F32 => {
+                    twin::run::<f32, _>(&[&setup], &integration, 0.0, &mut recorder);
+                }
             }
-            let observe = |rev: u32, step: u32, y: &[f64; NY]| {
-                if step.is_multiple_of(decimation) {
-                    let tau = TAU * (rev as f64 + step as f64 / n as f64);
-                    recorder.record(tau, y);
-                }
-                if step == n && (rev + 1) as f64 >= steady_rev - 1e-9 {
-                    poincare.push(poincare_point(y, config.speed));
-                }
-            };
-            let status = match precision {
-                Precision::F64 => run_rk4::<f64>(&coeffs, clock, revs, &mut y, observe),
-                Precision::F32 => run_rk4::<f32>(&coeffs, clock, revs, &mut y, observe),
-            };
+            let status = recorder
+                .failed
+                .map_or(SolveStatus::Ok, SolveStatus::from_failure);
             let steps = revs as u64 * n as u64;
             let stats = IntegratorStats::Rk4 {
                 precision: *precision,
@@ -253,11 +292,13 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
             (status, stats, rev_s * decimation as f64 / n as f64)
         }
     };
-    let series = recorder.series;
+    let Recorder {
+        series, poincare, ..
+    } = recorder;
     Ok(Run {
         config: config.clone(),
         equilibrium: eq,
-        coeffs,
+        coeffs: setup.coeffs,
         series,
         poincare,
         sample_dt,
@@ -285,31 +326,6 @@ pub fn sample_decimation(n: u32, samples_per_rev: u32) -> u32 {
         .rev()
         .find(|d| n.is_multiple_of(*d))
         .unwrap_or(1)
-}
-
-/// Fixed-step RK4 in precision T, observing the state (converted to f64) after every step;
-/// stops at the end of the first revolution that fails the divergence rule (checked once
-/// per revolution, as every fixed-step path checks it).
-fn run_rk4<T: Real + Into<f64>>(
-    coeffs: &Coeffs<f64>,
-    clock: PhaseClock,
-    revs: u32,
-    y64: &mut [f64; NY],
-    mut observe: impl FnMut(u32, u32, &[f64; NY]),
-) -> SolveStatus {
-    let rk4 = Rk4::new(coeffs.cast::<T>(), clock);
-    let mut y: [T; NY] = y64.map(T::from_f64);
-    for rev in 0..revs {
-        for step in 0..clock.steps_per_rev {
-            rk4.step(rev, step, &mut y);
-            *y64 = y.map(Into::into);
-            observe(rev, step + 1, y64);
-        }
-        if let Some(status) = failure(y64[..NQ].iter().copied(), DIVERGE_UM) {
-            return SolveStatus::from_failure(status);
-        }
-    }
-    SolveStatus::Ok
 }
 
 /// What the summary reports about the steady window.

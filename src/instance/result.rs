@@ -1,0 +1,84 @@
+//! What one instance's run returns: its status and the reduced observables of its sampled
+//! revolutions (scaled units: µm and µm/rad, converted from the run's precision without
+//! rounding), the same from every backend and from the reference.
+
+use crate::analysis::observe::{Extremes, RubContact};
+pub use crate::analysis::runup::{BIN_VALUES, empty_bin};
+use crate::model::rhs::NY;
+use crate::vocab::{Integration, Status};
+
+/// Reduced observables of one instance over its sampled revolutions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceResult {
+    pub status: Status,
+    /// Revolution and step (1..=N) of the failure; 0 when ok.
+    pub fail_rev: u32,
+    pub fail_step: u32,
+    /// Disk x, y extremes and the largest rub distance [µm] (analysis::observe).
+    pub extremes: Extremes<f64>,
+    /// Steps (of the sampled revolutions) in rub contact and the largest rub force [N].
+    pub contact: RubContact<f64>,
+    /// Once per revolution (u_x, u_y, w_x, w_y) of the disk.
+    pub poincare: Vec<[f64; 4]>,
+    /// Decimated (u_x, u_y) of the disk.
+    pub series: Vec<[f64; 2]>,
+    /// With `Integration::casing`: the stator's scaled acceleration F_c·inv_mass at each
+    /// series sample ([`crate::model::rhs::stator_force`]; × L ωr² gives m/s²).
+    pub casing: Vec<[f64; 2]>,
+    /// With Lyapunov: the twin's distance / d0 at the end of each sampled revolution.
+    pub lyap_growth: Vec<f64>,
+    /// Ramps: the accumulators of each speed bin ([`BIN_VALUES`] each).
+    pub bins: Vec<[f64; BIN_VALUES]>,
+    /// With `Integration::states`: the state it started from and the one it ended in
+    /// (scaled, f64 of the backend's precision), and the cage phase (fixed-point turns) at
+    /// both ends. A failed instance's end is where it stopped.
+    pub start: Option<Box<StateRecord>>,
+}
+
+/// The start and end of one instance (continuations carry the end to the next value).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateRecord {
+    pub start: [f64; NY],
+    pub start_cage: u32,
+    pub end: [f64; NY],
+    pub end_cage: u32,
+}
+
+impl InstanceResult {
+    /// A result before any step: status ok, the accumulators empty, room for the arrays of
+    /// `integration`.
+    pub fn start(integration: &Integration) -> Self {
+        InstanceResult {
+            status: Status::Ok,
+            fail_rev: 0,
+            fail_step: 0,
+            extremes: Extremes::new(),
+            contact: RubContact::new(),
+            poincare: Vec::with_capacity(integration.poincare_len()),
+            series: Vec::with_capacity(integration.series_len()),
+            casing: Vec::with_capacity(if integration.casing {
+                integration.series_len()
+            } else {
+                0
+            }),
+            lyap_growth: Vec::with_capacity(integration.growth_len()),
+            bins: vec![empty_bin(); integration.ramp_bins as usize],
+            start: None,
+        }
+    }
+
+    /// Disk peak-to-peak in x and y [µm] over the sampled revolutions.
+    pub fn p2p(&self) -> (f64, f64) {
+        let e = &self.extremes;
+        (e.x_max - e.x_min, e.y_max - e.y_min)
+    }
+
+    /// The largest Lyapunov exponent per revolution, mean of ln(d/d0) (NaN when not
+    /// computed or not finite).
+    pub fn lyapunov_per_rev(&self) -> f64 {
+        if self.status != Status::Ok {
+            return f64::NAN;
+        }
+        crate::analysis::lyapunov::exponent(&self.lyap_growth)
+    }
+}

@@ -1,0 +1,210 @@
+//! The fixed-step RK4 twin of the GPU kernel (`shaders/rk4.wgsl`, `integrate`): instances
+//! packed into the lanes of a SIMD vector, each lane computing bit for bit what the instance
+//! computes alone, driving an [`Observe`]r in the kernel's order — the step (under the ramp's
+//! drive once a ramp has started, the Lyapunov twin alongside), the observation of a sampled
+//! step, the divergence rule at each revolution's end, the Lyapunov renormalisation.
+
+use super::observer::{Observe, RevolutionEnd, StepView, SweepObserver};
+use super::result::InstanceResult;
+use super::setup::InstanceSetup;
+use crate::analysis::lyapunov::renormalise;
+use crate::integrate::Rk4;
+use crate::model::phase::{
+    HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
+};
+use crate::model::ramp::{Drive, RampCoeffs};
+use crate::model::real::Lanes;
+use crate::model::rhs::{NQ, NY, dof};
+use crate::model::{Coeffs, Phase, PhaseClock, Real};
+use crate::vocab::{DIVERGE_UM, Integration, failure};
+use std::f64::consts::TAU;
+
+/// Most lanes a [`Lanes`] type may have here (`wide::f32x8` has 8).
+pub const MAX_LANES: usize = 8;
+
+/// Integrates one instance from its start (`setup.initial`, the static equilibrium unless
+/// set) through the transient and sampled revolutions, with the sweep's observables; with
+/// Lyapunov on, a twin perturbed by `d0` µm in the disk x follows, renormalised every
+/// revolution.
+pub fn integrate_instance<T: Lanes<Scalar = T>>(
+    setup: &InstanceSetup,
+    integration: &Integration,
+    d0: f64,
+) -> InstanceResult {
+    integrate_lanes::<T>(&[setup], integration, d0).remove(0)
+}
+
+/// [`integrate_instance`] for up to `L::LANES` instances at once, one per SIMD lane: each
+/// lane computes bit for bit what `integrate_instance::<L::Scalar>` computes for it.
+pub fn integrate_lanes<L: Lanes>(
+    setups: &[&InstanceSetup],
+    integration: &Integration,
+    d0: f64,
+) -> Vec<InstanceResult> {
+    let mut observer = SweepObserver::<L>::new(setups, integration);
+    let y = run(setups, integration, d0, &mut observer);
+    observer.finish(&y)
+}
+
+/// Runs `setups` (one per lane) for their revolutions, calling `observer` (module docs), and
+/// returns the last state of every lane. A lane that failed or finished stops being
+/// observed; its arithmetic runs on until every lane has stopped.
+pub fn run<L: Lanes, O: Observe<L>>(
+    setups: &[&InstanceSetup],
+    integration: &Integration,
+    d0: f64,
+    observer: &mut O,
+) -> [L; NY] {
+    let lanes = setups.len();
+    assert!((1..=L::LANES.min(MAX_LANES)).contains(&lanes));
+    let coeffs: Vec<_> = setups.iter().map(|s| &s.coeffs).collect();
+    let rk4 = Rk4::new(Coeffs::pack::<L>(&coeffs), setups[0].clock);
+    let clocks = LaneClocks::<L>::new(setups);
+    let n = integration.steps_per_rev;
+    let lane_setup = |i: usize| setups[i.min(lanes - 1)];
+    let mut y: [L; NY] =
+        std::array::from_fn(|j| L::from_scalars(|i| L::Scalar::from_f64(lane_setup(i).initial[j])));
+    let mut z = y;
+    z[dof::XRP] += L::from_f64(d0);
+    let d0 = L::from_f64(d0);
+    let mut running = vec![true; lanes];
+    let totals: Vec<u32> = setups.iter().map(|s| s.total_revs(integration)).collect();
+    let ramp = integration.ramp_bins > 0;
+    let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
+    let half_angle = L::from_f64(std::f64::consts::PI / n as f64);
+    let one = L::from_f64(1.0);
+    for rev in 0..totals.iter().copied().max().unwrap_or(0) {
+        let sampling = rev >= integration.transient_revs;
+        let driven = ramp && sampling;
+        observer.begin_revolution(rev, &running);
+        for step in 0..n {
+            let phases = clocks.stage_phases(rev, step);
+            // The drive of each stage: the half steps since the ramp began (rk4.wgsl
+            // `ramp_half_steps`).
+            let drives: Option<[Drive<L>; 3]> = driven.then(|| {
+                let half = ramp_half_steps(rev - integration.transient_revs, n, step);
+                std::array::from_fn(|s| {
+                    let phi = L::from_f64((half + s as u32) as f64) * half_angle;
+                    Drive::at(&ramp_coeffs, phi, phases[s].rotor_cos, phases[s].rotor_sin)
+                })
+            });
+            if let Some(drives) = &drives {
+                rk4.advance_ramp(&phases, drives, &mut y);
+                // The twin under the same drive (the kernel's `rk4_step` drives both).
+                if integration.lyapunov {
+                    rk4.advance_ramp(&phases, drives, &mut z);
+                }
+            } else {
+                rk4.advance(&phases, &mut y);
+                if integration.lyapunov {
+                    rk4.advance(&phases, &mut z);
+                }
+            }
+            if sampling {
+                let view = StepView {
+                    rev,
+                    step,
+                    y: &y,
+                    angle: TAU * (rev as f64 + (step + 1) as f64 / n as f64),
+                    coeffs: &rk4.coeffs,
+                    rotor: (phases[2].rotor_cos, phases[2].rotor_sin),
+                    // The step end's drive (its last stage).
+                    rate: drives.as_ref().map_or(one, |d| d[2].k),
+                    driven,
+                };
+                observer.step(&view, &running);
+            }
+        }
+        // The divergence rule once per revolution, as the kernel checks it.
+        let mut last = vec![false; lanes];
+        for i in 0..lanes {
+            if !running[i] {
+                continue;
+            }
+            let lane: [f64; NY] = y.map(|v| v.lane(i).into());
+            let end = match failure(lane[..NQ].iter().copied(), DIVERGE_UM) {
+                Some(status) => RevolutionEnd::Failed(status),
+                None if rev + 1 == totals[i] => RevolutionEnd::Last,
+                None => RevolutionEnd::Continues,
+            };
+            observer.end_revolution(i, rev, &lane, end);
+            match end {
+                RevolutionEnd::Failed(_) => running[i] = false,
+                RevolutionEnd::Last => last[i] = true,
+                RevolutionEnd::Continues => {}
+            }
+        }
+        if integration.lyapunov {
+            let growth = renormalise(&y, &mut z, d0);
+            for i in (0..lanes).filter(|&i| running[i]) {
+                observer.growth(i, rev, growth.lane(i).into());
+            }
+        }
+        for (r, l) in running.iter_mut().zip(last) {
+            *r &= !l;
+        }
+        if !running.contains(&true) {
+            break;
+        }
+    }
+    y
+}
+
+/// The half steps since a ramp began at step `step` of its revolution `ramp_rev` (twice the
+/// steps: the stages sit on half steps): φ = half · π/N (docs/model.md §10).
+#[inline(always)]
+pub fn ramp_half_steps(ramp_rev: u32, steps_per_rev: u32, step: u32) -> u32 {
+    (ramp_rev * steps_per_rev + step) * 2
+}
+
+/// The phase clocks of a pack of lanes: each lane's stage phases exactly as [`Rk4::step`]
+/// computes them for that instance alone, with the polynomials evaluated across lanes.
+struct LaneClocks<L: Lanes> {
+    clocks: Vec<PhaseClock>,
+    rotor: RotorTable<L>,
+    half: HalfSteps<L>,
+}
+
+impl<L: Lanes> LaneClocks<L> {
+    fn new(setups: &[&InstanceSetup]) -> Self {
+        let clocks: Vec<PhaseClock> = (0..L::LANES)
+            .map(|i| setups[i.min(setups.len() - 1)].clock)
+            .collect();
+        let halves: Vec<HalfSteps<L::Scalar>> = clocks.iter().map(|c| c.half_steps()).collect();
+        let lanes =
+            |f: &dyn Fn(&HalfSteps<L::Scalar>) -> L::Scalar| L::from_scalars(|i| f(&halves[i]));
+        LaneClocks {
+            rotor: RotorTable::new(clocks[0].steps_per_rev).cast(),
+            half: HalfSteps {
+                // The rotor turns by π/N in every lane; the cage rate is each lane's own.
+                rotor: clocks[0].half_steps().rotor,
+                cage: Rotation {
+                    cos: lanes(&|h| h.cage.cos),
+                    sin: lanes(&|h| h.cage.sin),
+                },
+            },
+            clocks,
+        }
+    }
+
+    /// PhaseClock::stage_phases, lane by lane.
+    #[inline(always)]
+    fn stage_phases(&self, rev: u32, step: u32) -> [Phase<L>; 3] {
+        let mut split = [(0u32, 0i32); MAX_LANES];
+        for (s, clock) in split.iter_mut().zip(&self.clocks) {
+            *s = split_fixed(clock.cage_fixed(rev, 2 * step));
+        }
+        let residual = L::from_scalars(|i| L::Scalar::from_f64(split[i].1 as f64));
+        let (c, s) = sincos_small(residual * L::from_f64(RAD_PER_FIXED));
+        // sincos_quadrant's (c, s), (−s, c), (−c, −s), (s, −c): a swap, then exact signs.
+        let swap = |i: usize| split[i].0 & 1 == 1;
+        let sign = |negate: &dyn Fn(u32) -> bool| {
+            L::from_scalars(|i| {
+                L::Scalar::from_f64(if negate(split[i].0 & 3) { -1.0 } else { 1.0 })
+            })
+        };
+        let c0 = L::choose(s, c, swap) * sign(&|q| q == 1 || q == 2);
+        let s0 = L::choose(c, s, swap) * sign(&|q| q >= 2);
+        stage_phases_from(&self.rotor, &self.half, step, (c0, s0))
+    }
+}
