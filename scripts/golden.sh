@@ -8,10 +8,15 @@
 # from run to run (timings, run id, the manifest's own digest, the adapter's driver string).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release --quiet
-bin="$PWD/target/release/rotorsweep"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
+# ROTORSWEEP_GOLDEN_BIN runs another build (an earlier commit's); ROTORSWEEP_GOLDEN_KEEP keeps
+# the results directories there for a closer look.
+if [ -z "${ROTORSWEEP_GOLDEN_BIN:-}" ]; then cargo build --release --quiet; fi
+bin="${ROTORSWEEP_GOLDEN_BIN:-$PWD/target/release/rotorsweep}"
+if [ -n "${ROTORSWEEP_GOLDEN_KEEP:-}" ]; then
+  work="$ROTORSWEEP_GOLDEN_KEEP"; rm -rf "$work"; mkdir -p "$work"
+else
+  work="$(mktemp -d)"; trap 'rm -rf "$work"' EXIT
+fi
 if [ -z "${XDG_RUNTIME_DIR:-}" ] || [ ! -d "${XDG_RUNTIME_DIR}" ]; then
   export XDG_RUNTIME_DIR="$work/xdg"; mkdir -m 0700 "$XDG_RUNTIME_DIR"
 fi

@@ -1,6 +1,6 @@
 // Shared structs and bindings of the sweep kernels.
 // `real` is f32 or f64: the host prepends `alias real = …;` (src/gpu/shader.rs).
-// Keep every struct in sync with src/gpu/layout.rs (checked by tests/gpu_layout.rs).
+// Keep every struct in sync with src/gpu/layout.rs (checked by tests/gpu.rs).
 
 // Settings of one dispatch (uniform).
 struct Run {
@@ -91,10 +91,11 @@ override RAMP_HALF_ANGLE: real = 0.012271846303085129;
 // 32 states per instance, resident across dispatches; with LYAPUNOV the twins follow
 // (instance i's twin at run.count + i).
 @group(0) @binding(4) var<storage, read_write> state: array<real>;
-// 6 per instance: x min, x max, y min, y max, r max, rub force max.
+// OBS_REALS per instance (rk4.wgsl's slots): x min, x max, y min, y max, r max, rub force max.
 @group(0) @binding(5) var<storage, read_write> obs_real: array<real>;
-// 5 per instance: status (0 ok, 1 nonfinite, 2 diverged), contact steps, fail rev,
-// fail step, steps done (checked by the host: some drivers cut long invocations short).
+// OBS_U32S per instance (rk4.wgsl's slots): status (0 ok, 1 nonfinite, 2 diverged), contact
+// steps, fail rev, fail step, steps done (checked by the host: some drivers cut long
+// invocations short), a ramp's current speed bin.
 @group(0) @binding(6) var<storage, read_write> obs_u32: array<u32>;
 // sampled_revs × (u_x, u_y, w_x, w_y) per instance.
 @group(0) @binding(7) var<storage, read_write> poincare: array<real>;
@@ -110,5 +111,6 @@ override RAMP_HALF_ANGLE: real = 0.012271846303085129;
 @group(0) @binding(11) var<storage, read> bin_starts: array<u32>;
 
 
-var<private> C: Coeffs;
-var<private> K: Clock;
+// This invocation's instance: its coefficients and its clock, loaded once per dispatch.
+var<private> coef: Coeffs;
+var<private> clock: Clock;

@@ -48,18 +48,18 @@ fn fixed_times(high: u32, low16: u32, count: u32) -> u32 {
 // (cos, sin) of the cage angle at half step `half` of revolution `rev`, from the fixed-point
 // clock (PhaseClock::cage_fixed, cage_sincos).
 fn cage_at(rev: u32, half: u32) -> vec2<real> {
-    let psi = K.cage0 + fixed_times(K.rev_high, K.rev_low16, rev)
-        + fixed_times(K.half_high, K.half_low16, half);
+    let psi = clock.cage0 + fixed_times(clock.rev_high, clock.rev_low16, rev)
+        + fixed_times(clock.half_high, clock.half_low16, half);
     let q = (psi + (1u << 29u)) >> 30u;
     let r = i32(psi - (q << 30u));
     return sincos_quadrant(q, real(r) * real(1.4629180792671596e-9));
 }
 
-// The cage angle half a step later (CageHalfStep::rotate).
+// The cage angle half a step later (Rotation::rotate of PhaseClock::half_steps).
 fn cage_rotate(p: vec2<real>) -> vec2<real> {
     return vec2<real>(
-        p.x * C.cage_half_cos - p.y * C.cage_half_sin,
-        p.y * C.cage_half_cos + p.x * C.cage_half_sin,
+        p.x * coef.cage_half_cos - p.y * coef.cage_half_sin,
+        p.y * coef.cage_half_cos + p.x * coef.cage_half_sin,
     );
 }
 

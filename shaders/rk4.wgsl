@@ -1,8 +1,16 @@
-// Fixed-step RK4 with on-device observables: the twin of src/integrate/rk4.rs and
-// src/sweep/cpu.rs (`integrate_lanes`), with the observables of src/analysis/observe.rs and
-// the divergence rule of src/vocab.rs. One instance per invocation.
+// Fixed-step RK4 with on-device observables, one instance per invocation: the twin of
+// src/integrate/rk4.rs (the step), src/instance/twin.rs `run` (the loop: the step, the
+// sampled step's observation, the divergence rule at each revolution's end, the Lyapunov
+// renormalisation, in that order) and src/instance/observer.rs `SweepObserver` (what is
+// observed, what a failed run keeps), with the observables of src/analysis/observe.rs and
+// the divergence rule of src/vocab.rs. The states are named by the paper's symbols as
+// src/model/rhs.rs `dof` names them (model.wgsl `State`).
 //
 // Where the kernel and its CPU twin differ, and why:
+// * The kernel runs in chunks of steps (dispatches), keeping its accumulators in buffers
+//   between them; a chunk may end mid-revolution, and the divergence rule runs at each
+//   revolution's end, so where chunks end changes nothing. A ramp's current speed bin is
+//   kept (slot OBS_BIN) instead of entered at each revolution's start.
 // * The CPU reads the rotor angle of every stage from its table and rotates it; so does the
 //   kernel. Both rotate the cage angle from its integer value at the step start.
 // * The kernel keeps each body's (x, y) in a vec2 (software adapters gather run-time-indexed
@@ -22,6 +30,12 @@ fn stage(s: State, ph: Phase, driven: bool, half: u32) -> State {
     return rhs(s, ph);
 }
 
+// The half steps since a ramp began at step `step` of its revolution `ramp_rev`: the shaft
+// angle is half · RAMP_HALF_ANGLE (twin.rs `ramp_half_steps`, docs/model.md §10).
+fn ramp_half_steps(ramp_rev: u32, step: u32) -> u32 {
+    return (ramp_rev * run.steps_per_rev + step) * 2u;
+}
+
 fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     let h = STEP_H;
     // The three stage phases (PhaseClock::stage_phases).
@@ -39,9 +53,9 @@ fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     let b0 = h * real(1.0 / 6.0);
     let b1 = h * real(1.0 / 3.0);
     let a1 = h * real(0.5);
-    // Ramps: the half steps since the ramp began (src/sweep/cpu.rs `integrate_lanes`, `half`).
+    // Ramps: the half steps since the ramp began (twin.rs `ramp_half_steps`).
     let driven = RAMP && rev >= run.transient_revs;
-    let half = select(0u, ((rev - run.transient_revs) * run.steps_per_rev + step) * 2u, driven);
+    let half = select(0u, ramp_half_steps(rev - run.transient_revs, step), driven);
     var k = stage(y0, p0, driven, half);
     var acc = axpy(b0, k, y0);
     k = stage(axpy(a1, k, y0), p1, driven, half + 1u);
@@ -57,9 +71,9 @@ fn rk4_step(y0: State, rev: u32, step: u32) -> State {
 // NONFINITE_FACTOR · bound), on the 16 positions at each revolution's end. NaN is caught
 // through a sum (max() drops NaN on some adapters).
 fn failure(s: State) -> u32 {
-    let m = max(max(max(abs(s.disk), abs(s.rot_r)), max(abs(s.rot_l), abs(s.outer_r))),
-        max(max(abs(s.outer_l), abs(s.house_r)), max(abs(s.house_l), abs(s.stator))));
-    let t = s.disk + s.rot_r + s.rot_l + s.outer_r + s.outer_l + s.house_r + s.house_l + s.stator;
+    let m = max(max(max(abs(s.rp), abs(s.rR)), max(abs(s.rL), abs(s.wR))),
+        max(max(abs(s.wL), abs(s.bR)), max(abs(s.bL), abs(s.c))));
+    let t = s.rp + s.rR + s.rL + s.wR + s.wL + s.bR + s.bL + s.c;
     if (t.x != t.x || t.y != t.y || !(m.x <= NONFINITE_BOUND && m.y <= NONFINITE_BOUND)) {
         return 1u;
     }
@@ -75,9 +89,9 @@ fn distance_between(a: State, b: State) -> real {
     let d = axpy(real(-1.0), a, b);
     var s = real(0.0);
     let v = array<vec2<real>, 16>(
-        d.disk, d.rot_r, d.rot_l, d.outer_r, d.outer_l, d.house_r, d.house_l, d.stator,
-        d.v_disk, d.v_rot_r, d.v_rot_l, d.v_outer_r, d.v_outer_l, d.v_house_r, d.v_house_l,
-        d.v_stator,
+        d.rp, d.rR, d.rL, d.wR, d.wL, d.bR, d.bL, d.c,
+        d.v_rp, d.v_rR, d.v_rL, d.v_wR, d.v_wL, d.v_bR, d.v_bL,
+        d.v_c,
     );
     for (var j = 0u; j < 16u; j++) {
         s += v[j].x * v[j].x;
@@ -107,23 +121,39 @@ fn store_pair(base: u32, v: vec2<real>) {
 
 fn store_state(i: u32, s: State) {
     let b = 32u * i;
-    store_pair(b, s.disk);
-    store_pair(b + 2u, s.rot_r);
-    store_pair(b + 4u, s.rot_l);
-    store_pair(b + 6u, s.outer_r);
-    store_pair(b + 8u, s.outer_l);
-    store_pair(b + 10u, s.house_r);
-    store_pair(b + 12u, s.house_l);
-    store_pair(b + 14u, s.stator);
-    store_pair(b + 16u, s.v_disk);
-    store_pair(b + 18u, s.v_rot_r);
-    store_pair(b + 20u, s.v_rot_l);
-    store_pair(b + 22u, s.v_outer_r);
-    store_pair(b + 24u, s.v_outer_l);
-    store_pair(b + 26u, s.v_house_r);
-    store_pair(b + 28u, s.v_house_l);
-    store_pair(b + 30u, s.v_stator);
+    store_pair(b, s.rp);
+    store_pair(b + 2u, s.rR);
+    store_pair(b + 4u, s.rL);
+    store_pair(b + 6u, s.wR);
+    store_pair(b + 8u, s.wL);
+    store_pair(b + 10u, s.bR);
+    store_pair(b + 12u, s.bL);
+    store_pair(b + 14u, s.c);
+    store_pair(b + 16u, s.v_rp);
+    store_pair(b + 18u, s.v_rR);
+    store_pair(b + 20u, s.v_rL);
+    store_pair(b + 22u, s.v_wR);
+    store_pair(b + 24u, s.v_wL);
+    store_pair(b + 26u, s.v_bR);
+    store_pair(b + 28u, s.v_bL);
+    store_pair(b + 30u, s.v_c);
 }
+
+// The slots of obs_real and obs_u32 per instance (src/gpu/layout.rs `ObsReals`, `ObsCodes`).
+const OBS_X_MIN: u32 = 0u;
+const OBS_X_MAX: u32 = 1u;
+const OBS_Y_MIN: u32 = 2u;
+const OBS_Y_MAX: u32 = 3u;
+const OBS_R_MAX: u32 = 4u;
+const OBS_FORCE_MAX: u32 = 5u;
+const OBS_REALS: u32 = 6u;
+const OBS_STATUS: u32 = 0u;
+const OBS_CONTACT: u32 = 1u;
+const OBS_FAIL_REV: u32 = 2u;
+const OBS_FAIL_STEP: u32 = 3u;
+const OBS_DONE: u32 = 4u;
+const OBS_BIN: u32 = 5u;
+const OBS_U32S: u32 = 6u;
 
 @compute @workgroup_size(64)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -131,24 +161,27 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= run.count) {
         return;
     }
-    if (obs_u32[5u * i] != 0u) {
+    let ru = OBS_REALS * i;
+    let cu = OBS_U32S * i;
+    if (obs_u32[cu + OBS_STATUS] != 0u) {
         return; // failed earlier: this instance has stopped
     }
-    C = coeffs[i];
-    K = clocks[i];
+    coef = coeffs[i];
+    clock = clocks[i];
     var y = load_state(i);
     var z = y;
     if (LYAPUNOV) {
         z = load_state(run.count + i);
     }
-    var x_min = obs_real[6u * i];
-    var x_max = obs_real[6u * i + 1u];
-    var y_min = obs_real[6u * i + 2u];
-    var y_max = obs_real[6u * i + 3u];
-    var r_max = obs_real[6u * i + 4u];
-    var force_max = obs_real[6u * i + 5u];
-    var contact = select(obs_u32[5u * i + 1u], 0u, RAMP);
-    var done = obs_u32[5u * i + 4u];
+    var x_min = obs_real[ru + OBS_X_MIN];
+    var x_max = obs_real[ru + OBS_X_MAX];
+    var y_min = obs_real[ru + OBS_Y_MIN];
+    var y_max = obs_real[ru + OBS_Y_MAX];
+    var r_max = obs_real[ru + OBS_R_MAX];
+    var force_max = obs_real[ru + OBS_FORCE_MAX];
+    var contact = obs_u32[cu + OBS_CONTACT];
+    var done = obs_u32[cu + OBS_DONE];
+    var bin = obs_u32[cu + OBS_BIN];
     var status = 0u;
     var fail_rev = 0u;
     var fail_step = 0u;
@@ -159,78 +192,75 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var rev = run.step0 / n;
     var step = run.step0 % n;
     // An instance stops after its own revolutions (ramps differ in length).
-    var left = min(run.steps, (K.total_revs * n) - min(run.step0, K.total_revs * n));
-    var bin = obs_u32[5u * i + 1u];
+    var left = min(run.steps, (clock.total_revs * n) - min(run.step0, clock.total_revs * n));
     while (left > 0u) {
         let span = min(n - step, left);
-        if (rev < run.transient_revs) {
-            for (var s = 0u; s < span; s++) {
-                y = rk4_step(y, rev, step + s);
-                if (LYAPUNOV) {
-                    z = rk4_step(z, rev, step + s);
+        let sampling = rev >= run.transient_revs;
+        let sampled = rev - run.transient_revs;
+        for (var s = 0u; s < span; s++) {
+            let st = step + s;
+            // twin.rs: the step, the Lyapunov twin alongside.
+            y = rk4_step(y, rev, st);
+            if (LYAPUNOV) {
+                z = rk4_step(z, rev, st);
+            }
+            if (!sampling) {
+                continue;
+            }
+            // observer.rs `SweepObserver::step`: rub_distance, Extremes::record,
+            // RubContact::record, the series (and casing) sample, the ramp's speed bin.
+            let gap = y.rp - y.c + vec2<real>(coef.rub_offset[0], coef.rub_offset[1]);
+            let r = sqrt(gap.x * gap.x + gap.y * gap.y);
+            x_min = min(x_min, y.rp.x);
+            x_max = max(x_max, y.rp.x);
+            y_min = min(y_min, y.rp.y);
+            y_max = max(y_max, y.rp.y);
+            r_max = max(r_max, r);
+            let in_contact = r > coef.delta && coef.kr > real(0.0);
+            if (in_contact) {
+                contact += 1u;
+                force_max = max(force_max, coef.kr * (r - coef.delta));
+            }
+            if (run.series_every != 0u && (st + 1u) % run.series_every == 0u) {
+                let k = (i * run.sampled_revs + sampled) * run.series_per_rev
+                    + (st + 1u) / run.series_every - 1u;
+                let width = 2u + 2u * run.casing;
+                series[width * k] = y.rp.x;
+                series[width * k + 1u] = y.rp.y;
+                if (run.casing != 0u) {
+                    // The stator's scaled acceleration, the velocities at the step end's
+                    // rate k under a ramp (1 at constant speed).
+                    var rate = real(1.0);
+                    if (RAMP) {
+                        // The step end's drive (the last stage of rk4_step).
+                        rate = drive_at(real(ramp_half_steps(sampled, st) + 2u) * RAMP_HALF_ANGLE,
+                            real(0.0), real(0.0)).k;
+                    }
+                    let a = stator_force(y, rate) * coef.inv_mass[7];
+                    series[width * k + 2u] = a.x;
+                    series[width * k + 3u] = a.y;
                 }
             }
-        } else {
-            let sampled = rev - run.transient_revs;
-            for (var s = 0u; s < span; s++) {
-                let st = step + s;
-                y = rk4_step(y, rev, st);
-                if (LYAPUNOV) {
-                    z = rk4_step(z, rev, st);
+            if (RAMP) {
+                // The speed bin of this ramp revolution (runup.rs `BinAccumulator`).
+                let starts = (run.bins + 1u) * i;
+                while (bin < run.bins && sampled >= bin_starts[starts + bin + 1u]) {
+                    bin += 1u;
                 }
-                // observe.rs: rub_distance, Extremes::record, RubContact::record.
-                let gap = y.disk - y.stator + vec2<real>(C.rub_offset[0], C.rub_offset[1]);
-                let r = sqrt(gap.x * gap.x + gap.y * gap.y);
-                x_min = min(x_min, y.disk.x);
-                x_max = max(x_max, y.disk.x);
-                y_min = min(y_min, y.disk.y);
-                y_max = max(y_max, y.disk.y);
-                r_max = max(r_max, r);
-                if (r > C.delta && C.kr > real(0.0)) {
-                    contact += 1u;
-                    force_max = max(force_max, C.kr * (r - C.delta));
-                }
-                if (run.series_every != 0u && (st + 1u) % run.series_every == 0u) {
-                    let k = (i * run.sampled_revs + sampled) * run.series_per_rev
-                        + (st + 1u) / run.series_every - 1u;
-                    let width = 2u + 2u * run.casing;
-                    series[width * k] = y.disk.x;
-                    series[width * k + 1u] = y.disk.y;
-                    if (run.casing != 0u) {
-                        // cpu.rs: the stator's scaled acceleration, the velocities at the
-                        // step end's rate k under a ramp (1 at constant speed).
-                        var rate = real(1.0);
-                        if (RAMP) {
-                            // The step end's drive (the last stage of rk4_step).
-                            let half = (sampled * n + st) * 2u + 2u;
-                            rate = drive_at(real(half) * RAMP_HALF_ANGLE, real(0.0), real(0.0)).k;
-                        }
-                        let a = stator_force(y, rate) * C.inv_mass[7];
-                        series[width * k + 2u] = a.x;
-                        series[width * k + 3u] = a.y;
-                    }
-                }
-                if (RAMP) {
-                    // The speed bin of this ramp revolution (cpu.rs `BinAccumulator`).
-                    let starts = (run.bins + 1u) * i;
-                    while (bin < run.bins && sampled >= bin_starts[starts + bin + 1u]) {
-                        bin += 1u;
-                    }
-                    if (bin < run.bins && sampled >= bin_starts[starts + bin]) {
-                        let b = 10u * (i * run.bins + bin);
-                        let rot = rotor[2u * st + 2u];
-                        bins[b] += y.disk.x * rot.x;
-                        bins[b + 1u] += y.disk.x * rot.y;
-                        bins[b + 2u] += real(1.0);
-                        bins[b + 3u] = min(bins[b + 3u], y.disk.x);
-                        bins[b + 4u] = max(bins[b + 4u], y.disk.x);
-                        bins[b + 5u] = min(bins[b + 5u], y.disk.y);
-                        bins[b + 6u] = max(bins[b + 6u], y.disk.y);
-                        bins[b + 7u] = max(bins[b + 7u], r);
-                        if (r > C.delta && C.kr > real(0.0)) {
-                            bins[b + 8u] += real(1.0);
-                            bins[b + 9u] = max(bins[b + 9u], C.kr * (r - C.delta));
-                        }
+                if (bin < run.bins && sampled >= bin_starts[starts + bin]) {
+                    let b = 10u * (i * run.bins + bin);
+                    let rot = rotor[2u * st + 2u];
+                    bins[b] += y.rp.x * rot.x;
+                    bins[b + 1u] += y.rp.x * rot.y;
+                    bins[b + 2u] += real(1.0);
+                    bins[b + 3u] = min(bins[b + 3u], y.rp.x);
+                    bins[b + 4u] = max(bins[b + 4u], y.rp.x);
+                    bins[b + 5u] = min(bins[b + 5u], y.rp.y);
+                    bins[b + 6u] = max(bins[b + 6u], y.rp.y);
+                    bins[b + 7u] = max(bins[b + 7u], r);
+                    if (in_contact) {
+                        bins[b + 8u] += real(1.0);
+                        bins[b + 9u] = max(bins[b + 9u], coef.kr * (r - coef.delta));
                     }
                 }
             }
@@ -239,23 +269,27 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         left -= span;
         step += span;
         if (step == n) {
+            // twin.rs: the divergence rule at the revolution's end; observer.rs
+            // `end_revolution`: a failed instance keeps its completed revolutions, a running
+            // one its Poincaré point.
             status = failure(y);
             if (status != 0u) {
                 fail_rev = rev;
                 fail_step = n;
                 break;
             }
-            if (!RAMP && rev >= run.transient_revs) {
-                let p = 4u * (i * run.sampled_revs + rev - run.transient_revs);
-                poincare[p] = y.disk.x;
-                poincare[p + 1u] = y.disk.y;
-                poincare[p + 2u] = y.v_disk.x;
-                poincare[p + 3u] = y.v_disk.y;
+            if (!RAMP && sampling) {
+                let p = 4u * (i * run.sampled_revs + sampled);
+                poincare[p] = y.rp.x;
+                poincare[p + 1u] = y.rp.y;
+                poincare[p + 2u] = y.v_rp.x;
+                poincare[p + 3u] = y.v_rp.y;
             }
             if (LYAPUNOV) {
+                // lyapunov.rs `renormalise`; observer.rs `growth`.
                 let d = distance_between(y, z);
-                if (rev >= run.transient_revs) {
-                    growth[i * run.sampled_revs + rev - run.transient_revs] = d / LYAP_D0;
+                if (sampling) {
+                    growth[i * run.sampled_revs + sampled] = d / LYAP_D0;
                 }
                 z = axpy(LYAP_D0 / d, axpy(real(-1.0), y, z), y);
             }
@@ -267,18 +301,18 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (LYAPUNOV) {
         store_state(run.count + i, z);
     }
-    obs_real[6u * i] = x_min;
-    obs_real[6u * i + 1u] = x_max;
-    obs_real[6u * i + 2u] = y_min;
-    obs_real[6u * i + 3u] = y_max;
-    obs_real[6u * i + 4u] = r_max;
-    obs_real[6u * i + 5u] = force_max;
-    obs_u32[5u * i] = status;
-    // Ramps keep their rub contact per bin; this slot then holds the current bin.
-    obs_u32[5u * i + 1u] = select(contact, bin, RAMP);
-    obs_u32[5u * i + 2u] = fail_rev;
-    obs_u32[5u * i + 3u] = fail_step;
-    obs_u32[5u * i + 4u] = done;
+    obs_real[ru + OBS_X_MIN] = x_min;
+    obs_real[ru + OBS_X_MAX] = x_max;
+    obs_real[ru + OBS_Y_MIN] = y_min;
+    obs_real[ru + OBS_Y_MAX] = y_max;
+    obs_real[ru + OBS_R_MAX] = r_max;
+    obs_real[ru + OBS_FORCE_MAX] = force_max;
+    obs_u32[cu + OBS_STATUS] = status;
+    obs_u32[cu + OBS_CONTACT] = contact;
+    obs_u32[cu + OBS_FAIL_REV] = fail_rev;
+    obs_u32[cu + OBS_FAIL_STEP] = fail_step;
+    obs_u32[cu + OBS_DONE] = done;
+    obs_u32[cu + OBS_BIN] = bin;
 }
 
 // The right-hand side once per instance at (rev, half) = (run.step0, run.steps), from
@@ -289,15 +323,15 @@ fn probe_rhs(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= run.count) {
         return;
     }
-    C = coeffs[i];
-    K = clocks[i];
+    coef = coeffs[i];
+    clock = clocks[i];
     let dy = rhs(load_state(i), phase_at(run.step0, run.steps));
     // Write through the state layout into `series`.
     let b = 32u * i;
     let v = array<vec2<real>, 16>(
-        dy.disk, dy.rot_r, dy.rot_l, dy.outer_r, dy.outer_l, dy.house_r, dy.house_l, dy.stator,
-        dy.v_disk, dy.v_rot_r, dy.v_rot_l, dy.v_outer_r, dy.v_outer_l, dy.v_house_r,
-        dy.v_house_l, dy.v_stator,
+        dy.rp, dy.rR, dy.rL, dy.wR, dy.wL, dy.bR, dy.bL, dy.c,
+        dy.v_rp, dy.v_rR, dy.v_rL, dy.v_wR, dy.v_wL, dy.v_bR,
+        dy.v_bL, dy.v_c,
     );
     for (var j = 0u; j < 16u; j++) {
         series[b + 2u * j] = v[j].x;

@@ -165,7 +165,7 @@ pub fn resonance_peaks(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 
 fn col(r: &Results, name: &str) -> Result<Vec<f64>> {
     let c = r.column(name)?;
-    Ok((0..r.rows.len()).map(|k| r.value(k, c)).collect())
+    Ok((0..r.instances.rows.len()).map(|k| r.value(k, c)).collect())
 }
 
 fn fmt_peaks(p: &[(f64, f64)]) -> String {
@@ -511,7 +511,7 @@ plots = false
             ..CascadeStats::default()
         };
         for k in 0..speeds.len() {
-            if r.rows[k][class_col] == "chaotic" {
+            if r.instances.rows[k][class_col] == "chaotic" {
                 s.chaotic += 1;
             }
             let rubbing = rub[k] > 0.0;
@@ -708,13 +708,13 @@ plots = false
             .expect("speeds");
         let chaotic: Vec<f64> = row
             .iter()
-            .filter(|&&k| r.rows[k][class_col] == "chaotic")
+            .filter(|&&k| r.instances.rows[k][class_col] == "chaotic")
             .map(|&k| speeds[k])
             .collect();
         at_1500.push((
             sign,
             lambda[i1500],
-            r.rows[i1500][class_col].clone(),
+            r.instances.rows[i1500][class_col].clone(),
             chaotic,
             row.len(),
         ));

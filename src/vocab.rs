@@ -95,6 +95,25 @@ pub fn failure(positions: impl IntoIterator<Item = f64>, bound: f64) -> Option<S
     status
 }
 
+/// A column of a results table or array: its name and unit (empty for a count, a ratio or
+/// a label), recorded in the manifest so that readers never guess units from names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Column {
+    pub name: &'static str,
+    pub unit: &'static str,
+}
+
+impl Column {
+    pub const fn new(name: &'static str, unit: &'static str) -> Self {
+        Column { name, unit }
+    }
+}
+
+/// The names of `columns`, joined as a CSV header.
+pub fn header(columns: &[Column]) -> String {
+    columns.iter().map(|c| c.name).collect::<Vec<_>>().join(",")
+}
+
 /// Integration settings shared by every instance of a sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Integration {

@@ -1,7 +1,11 @@
-//! Analysis of simulated responses on plain slices: amplitudes, spectra, Poincaré sections.
+//! Analysis of simulated responses on plain slices: the observables, amplitudes, spectra,
+//! Poincaré sections and classes, Lyapunov exponents, attractors and hysteresis, run-up
+//! order tracking — each rule defined once, for every path that computes it.
 
 pub mod attractors;
 pub mod classify;
+pub mod derived;
+pub mod hysteresis;
 pub mod lyapunov;
 pub mod observe;
 pub mod runup;

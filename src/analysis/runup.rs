@@ -1,5 +1,5 @@
 //! Order tracking of a speed ramp (model.md §10): each speed bin's accumulators, as the
-//! backends fill them (`sweep::batch::BIN_VALUES`), become one row of runup.csv, and the
+//! backends fill them (`instance::result::BIN_VALUES`), become one row of runup.csv, and the
 //! rows of an instance its run-up summary. Defined once, for the writer, `verify` and
 //! `simulate`.
 //!
@@ -11,6 +11,7 @@
 //! pushing the disk aside) does not enter the 1X over whole revolutions.
 
 use super::observe::Extremes;
+use crate::vocab::Column;
 use crate::model::ramp::Ramp;
 use crate::model::real::Real;
 use std::f64::consts::TAU;
@@ -27,18 +28,19 @@ pub fn empty_bin() -> [f64; BIN_VALUES] {
     ]
 }
 
-/// The columns of runup.csv.
-pub const RUNUP_COLUMNS: [&str; 10] = [
-    "index",
-    "speed_rad_s",
-    "t_s",
-    "amp_1x_um",
-    "phase_1x_deg",
-    "p2p_x_um",
-    "p2p_y_um",
-    "r_max_um",
-    "rub_fraction",
-    "max_rub_force_n",
+/// The columns of runup.csv, with their units: the instance's grid index, then a bin's
+/// [`Bin::cells`] in order.
+pub const RUNUP_COLUMNS: [Column; 10] = [
+    Column::new("index", ""),
+    Column::new("speed_rad_s", "rad/s"),
+    Column::new("t_s", "s"),
+    Column::new("amp_1x_um", "µm"),
+    Column::new("phase_1x_deg", "deg"),
+    Column::new("p2p_x_um", "µm"),
+    Column::new("p2p_y_um", "µm"),
+    Column::new("r_max_um", "µm"),
+    Column::new("rub_fraction", ""),
+    Column::new("max_rub_force_n", "N"),
 ];
 
 /// The ramp revolution at which each speed bin begins, and the end (edges.len() values):
@@ -87,7 +89,7 @@ impl Bin {
         format!("{index},{}", cells.join(","))
     }
 
-    /// The bin's row of runup.csv after `index`.
+    /// The bin's row of runup.csv after `index` (the order of [`RUNUP_COLUMNS`]).
     pub fn cells(&self) -> [f64; 9] {
         [
             self.speed,
@@ -101,9 +103,26 @@ impl Bin {
             self.max_rub_force,
         ]
     }
+
+    /// The bin of [`Bin::cells`] `c` read back, its revolutions' speed range `from`..`to`.
+    pub fn from_cells(c: [f64; 9], from: f64, to: f64) -> Bin {
+        Bin {
+            speed: c[0],
+            t: c[1],
+            amp_1x: c[2],
+            phase_1x: c[3],
+            p2p_x: c[4],
+            p2p_y: c[5],
+            r_max: c[6],
+            rub_fraction: c[7],
+            max_rub_force: c[8],
+            from,
+            to,
+        }
+    }
 }
 
-/// The bins of one instance's ramp from its accumulators (`sweep::batch::BIN_VALUES` per
+/// The bins of one instance's ramp from its accumulators (`instance::result::BIN_VALUES` per
 /// bin: Σ x cos φ, Σ x sin φ, steps, x min, x max, y min, y max, r max, contact steps, rub
 /// force max). A bin without a revolution of its own (a fast ramp's narrow bins), or one the
 /// instance did not reach (it failed), is all NaN but its speed and time.

@@ -2,8 +2,8 @@
 //! several instance counts and precisions, and optionally the time of a whole sweep (what
 //! `scripts/gpu-bench.sh` records on a machine with a GPU).
 
-use super::backend_parser;
-use crate::backends::{BackendChoice, BackendOptions, open};
+use super::DeviceArgs;
+use crate::backends::open;
 use crate::bench::{Measurement, integration, measure};
 use crate::io::write_json_atomic;
 use crate::runner::run_sweep;
@@ -34,18 +34,8 @@ pub struct BenchArgs {
     /// Write the results as one JSON file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Where to integrate (auto: a GPU adapter when there is one).
-    #[arg(long, default_value = "auto", value_parser = backend_parser())]
-    pub backend: BackendChoice,
-    /// GPU adapter: an index from `rotorsweep info`, a PCI bus id, or part of its name.
-    #[arg(long, value_name = "INDEX|NAME")]
-    pub adapter: Option<String>,
-    /// GPU API: vulkan, gl, metal, dx12.
-    #[arg(long, value_name = "API")]
-    pub gpu_backend: Option<String>,
-    /// CPU backend threads.
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
 }
 
 /// A comma list of counts, each an integer or a float such as 1e5.
@@ -82,14 +72,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     let mut notes: Vec<String> = Vec::new();
     let mut map = serde_json::Value::Null;
     for (k, &precision) in precisions.iter().enumerate() {
-        let options = BackendOptions {
-            choice: args.backend,
-            precision,
-            adapter: args.adapter.clone(),
-            gpu_backend: args.gpu_backend.clone(),
-            threads: args.threads,
-        };
-        let mut opened = match open(&options) {
+        let mut opened = match open(&args.device.options(precision)) {
             Ok(o) => o,
             Err(e) if precision == Precision::F64 && format!("{e:#}").contains("SHADER_F64") => {
                 notes.push(format!("f64 not measured: {e:#}"));

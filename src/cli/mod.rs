@@ -12,10 +12,10 @@ mod simulate_ramp;
 pub mod sweep;
 mod verify;
 
-use crate::backends::BackendChoice;
+use crate::backends::{BackendChoice, BackendOptions};
 use crate::vocab::Precision;
 use clap::builder::{PossibleValuesParser, TypedValueParser};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 
 /// `--precision f32|f64` (the shared vocabulary carries no command-line derives).
 fn precision_parser() -> impl TypedValueParser<Value = Precision> {
@@ -27,6 +27,52 @@ fn precision_parser() -> impl TypedValueParser<Value = Precision> {
 fn backend_parser() -> impl TypedValueParser<Value = BackendChoice> {
     PossibleValuesParser::new(BackendChoice::ALL.map(BackendChoice::name))
         .map(|s| BackendChoice::parse(&s).expect("one of the listed values"))
+}
+
+/// Which backend, adapter and CPU threads run the work (`sweep`, `paper`, `bench`).
+#[derive(Args, Debug, Clone)]
+pub struct DeviceArgs {
+    /// Where to integrate: a GPU adapter when there is one (auto), a GPU (gpu), or the CPU.
+    #[arg(long, default_value = "auto", value_parser = backend_parser())]
+    pub backend: BackendChoice,
+    /// GPU adapter: an index from `rotorsweep info`, a PCI bus id, or part of its name.
+    #[arg(long, value_name = "INDEX|NAME")]
+    pub adapter: Option<String>,
+    /// GPU API: vulkan, gl, metal, dx12 (comma list; default: all, or WGPU_BACKEND).
+    #[arg(long, value_name = "API")]
+    pub gpu_backend: Option<String>,
+    /// CPU backend threads (default: SLURM_CPUS_PER_TASK, else every core).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+}
+
+impl DeviceArgs {
+    /// The backend options in `precision`.
+    pub fn options(&self, precision: Precision) -> BackendOptions {
+        BackendOptions {
+            choice: self.backend,
+            precision,
+            adapter: self.adapter.clone(),
+            gpu_backend: self.gpu_backend.clone(),
+            threads: self.threads,
+        }
+    }
+}
+
+/// The device flags and one precision (`sweep`, `paper`).
+#[derive(Args, Debug, Clone)]
+pub struct BackendArgs {
+    /// Floating-point precision of the integration.
+    #[arg(long, default_value = "f32", value_parser = precision_parser())]
+    pub precision: Precision,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+impl BackendArgs {
+    pub fn options(&self) -> BackendOptions {
+        self.device.options(self.precision)
+    }
 }
 
 /// Sweeps of the nonlinear dynamics of an aeroengine rotor on ball bearings, flexible

@@ -1,6 +1,6 @@
 //! `rotorsweep paper`: the paper's studies, figures and claims table.
 
-use super::sweep::BackendArgs;
+use super::BackendArgs;
 use crate::backends::open;
 use crate::paper::{Verdict, figures, run as run_paper};
 use anyhow::{Result, bail};

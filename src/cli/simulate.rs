@@ -3,15 +3,9 @@
 use super::model_args::ModelArgs;
 use super::precision_parser;
 use crate::integrate::rkf45::{Rkf45Options, SolveStatus};
-use crate::io::{ceil_sig, human_bytes, sig};
 use crate::io::{check_output_path, create_output_dir};
-use crate::model::modal::rk4_step_limit;
-use crate::model::phase::MAX_STEPS_PER_REV;
-use crate::model::static_equilibrium;
-use crate::simulate::{
-    Method, RunConfig, default_steps_per_rev, footprint, recorded_samples_per_rev, simulate,
-    write_outputs,
-};
+use crate::simulate::check::check_footprint;
+use crate::simulate::{Method, RunConfig, default_steps_per_rev, simulate, write_outputs};
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
@@ -106,75 +100,20 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         "--t-end",
         args.t_end.context("--t-end is required at one speed")?,
     )?;
-    let rev_s = TAU / speed;
-    crate::simulate::revolutions(speed, t_end).context("--t-end")?;
-    if t_end < rev_s {
-        bail!("--t-end {t_end} s is shorter than one revolution ({rev_s:.4e} s at {speed} rad/s)");
-    }
     let steady_from = args.steady_from.unwrap_or(0.25 * t_end);
-    if !steady_from.is_finite() || steady_from < 0.0 || steady_from >= t_end - rev_s {
-        bail!(
-            "--steady-from {steady_from} s: must be >= 0 and leave at least one revolution ({rev_s:.4e} s) before --t-end {t_end} s"
-        );
-    }
-    if args.samples_per_rev < 4 {
-        bail!(
-            "--samples-per-rev {}: must be at least 4",
-            args.samples_per_rev
-        );
-    }
     let method = match args.method {
-        MethodName::Rkf45 => {
-            if !(args.rtol > 0.0 && args.rtol < 0.1) {
-                bail!("--rtol {}: must be in (0, 0.1)", args.rtol);
-            }
-            positive("--atol", args.atol)?;
-            Method::Rkf45(Rkf45Options {
-                rtol: args.rtol,
-                atol: args.atol,
-                ..Rkf45Options::default()
-            })
-        }
-        MethodName::Rk4 => {
-            let n = match args.steps_per_rev {
-                Some(n) if !(1..=MAX_STEPS_PER_REV).contains(&n) => bail!(
-                    "--steps-per-rev {n}: must be between 1 and {MAX_STEPS_PER_REV} (the integer phase clock)"
-                ),
-                Some(n) => n,
-                None => default_steps_per_rev(speed),
-            };
-            // The RK4 stability guard of the sweeps (model.md §8.1).
-            let limit = rk4_step_limit(&p, &static_equilibrium(&p)?);
-            let step = rev_s / n as f64;
-            if step > limit.max_step {
-                let needed = limit.min_steps_per_rev(speed);
-                let advice = if needed <= MAX_STEPS_PER_REV as u64 {
-                    format!("use --steps-per-rev {needed} or more")
-                } else {
-                    format!(
-                        "no steps per revolution up to {MAX_STEPS_PER_REV} passes below {} rad/s: use --method rkf45",
-                        sig(ceil_sig(limit.min_speed(MAX_STEPS_PER_REV), 5), 6)
-                    )
-                };
-                bail!(
-                    "{} {n} at {speed} rad/s: the step {} µs is above the RK4 stability limit {} µs (2.83/|λ|max, |λ|max = {} rad/s); {advice}",
-                    if args.steps_per_rev.is_some() {
-                        "--steps-per-rev"
-                    } else {
-                        "the default steps per revolution"
-                    },
-                    sig(step * 1e6, 4),
-                    sig(limit.max_step * 1e6, 4),
-                    sig(limit.lambda_max, 5)
-                );
-            }
-            Method::Rk4 {
-                steps_per_rev: n,
-                precision: args.precision,
-            }
-        }
+        MethodName::Rkf45 => Method::Rkf45(Rkf45Options {
+            rtol: args.rtol,
+            atol: args.atol,
+            ..Rkf45Options::default()
+        }),
+        MethodName::Rk4 => Method::Rk4 {
+            steps_per_rev: args
+                .steps_per_rev
+                .unwrap_or_else(|| default_steps_per_rev(speed)),
+            precision: args.precision,
+        },
     };
-    check_output_path(&args.out)?;
     let config = RunConfig {
         speed,
         t_end,
@@ -182,32 +121,9 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         method,
         samples_per_rev: args.samples_per_rev,
     };
-    // Bounded before it runs: the series is held in memory, then written.
-    let (memory, disk) = footprint(&config);
-    let available = crate::io::available_memory().unwrap_or(8 << 30);
-    if memory > available / 2 {
-        bail!(
-            "--t-end {t_end} s at {speed} rad/s with {} samples per revolution holds about {} of series in memory (and writes about {}); {} is available: shorten --t-end or lower --samples-per-rev",
-            recorded_samples_per_rev(&config),
-            human_bytes(memory),
-            human_bytes(disk),
-            human_bytes(available)
-        );
-    }
-    let probe = std::iter::successors(Some(args.out.as_path()), |d| d.parent())
-        .find(|d| d.exists())
-        .unwrap_or(std::path::Path::new("."));
-    if let Some(free) = crate::io::available_disk(probe)
-        && disk > free
-    {
-        bail!(
-            "--t-end {t_end} s with {} samples per revolution writes about {} into {}, {} is free: shorten --t-end, lower --samples-per-rev or choose another --out",
-            recorded_samples_per_rev(&config),
-            human_bytes(disk),
-            args.out.display(),
-            human_bytes(free)
-        );
-    }
+    config.check(&p, args.steps_per_rev.is_some())?;
+    check_output_path(&args.out)?;
+    check_footprint(&config, &args.out)?;
     let start = std::time::Instant::now();
     let run = simulate(&p, &config)?;
     let elapsed = start.elapsed().as_secs_f64();

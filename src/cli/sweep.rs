@@ -1,47 +1,14 @@
 //! `rotorsweep sweep`: a spec over a grid, on the GPU or the CPU, into a results directory.
 
-use super::{backend_parser, precision_parser};
-use crate::backends::{BackendChoice, BackendOptions, open};
+use super::BackendArgs;
+use crate::backends::open;
 use crate::runner::protocol::{self, SweepOutcome, SweepRequest};
 use crate::runner::{Shard, array_list, inst_steps_per_s, merge, missing};
 use crate::spec::Plan;
-use crate::vocab::Precision;
 use anyhow::{Result, bail};
 use clap::Args;
 use std::io::IsTerminal;
 use std::path::PathBuf;
-
-/// Backend flags shared by `sweep` and the benches.
-#[derive(Args, Debug, Clone)]
-pub struct BackendArgs {
-    /// Where to integrate: a GPU adapter when there is one (auto), a GPU (gpu), or the CPU.
-    #[arg(long, default_value = "auto", value_parser = backend_parser())]
-    pub backend: BackendChoice,
-    /// Floating-point precision of the integration.
-    #[arg(long, default_value = "f32", value_parser = precision_parser())]
-    pub precision: Precision,
-    /// GPU adapter: an index from `rotorsweep info`, a PCI bus id, or part of its name.
-    #[arg(long, value_name = "INDEX|NAME")]
-    pub adapter: Option<String>,
-    /// GPU API: vulkan, gl, metal, dx12 (comma list; default: all, or WGPU_BACKEND).
-    #[arg(long, value_name = "API")]
-    pub gpu_backend: Option<String>,
-    /// CPU backend threads (default: SLURM_CPUS_PER_TASK, else every core).
-    #[arg(long, value_name = "N")]
-    pub threads: Option<usize>,
-}
-
-impl BackendArgs {
-    pub fn options(&self) -> BackendOptions {
-        BackendOptions {
-            choice: self.backend,
-            precision: self.precision,
-            adapter: self.adapter.clone(),
-            gpu_backend: self.gpu_backend.clone(),
-            threads: self.threads,
-        }
-    }
-}
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {

@@ -41,8 +41,8 @@ pub fn run(args: VerifyArgs) -> Result<()> {
     let pool: Option<Vec<u64>> = match &args.class {
         Some(class) => {
             let c = results.column("class")?;
-            let pool: Vec<u64> = (0..results.rows.len())
-                .filter(|&k| results.rows[k][c] == *class)
+            let pool: Vec<u64> = (0..results.instances.rows.len())
+                .filter(|&k| results.instances.rows[k][c] == *class)
                 .map(|k| k as u64)
                 .collect();
             if pool.is_empty() {

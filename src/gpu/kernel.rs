@@ -1,19 +1,19 @@
 //! The GPU backend: pipelines, device-resident buffers, the chunked dispatch loop, readback.
 
 use super::context::GpuContext;
+use super::decode::{Readback, decode};
 use super::layout::{
-    COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_REALS, OBS_U32S, pack_coeffs, pack_rotor,
+    COEFF_LEN, GpuClock, GpuReal, GpuRun, ObsReals, pack_coeffs, pack_rotor,
     pipeline_constants,
 };
 use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
+use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
 use crate::analysis::lyapunov;
-use crate::analysis::observe::{Extremes, RubContact};
-use crate::instance::result::{BIN_VALUES, InstanceResult, StateRecord};
+use crate::instance::InstanceResult;
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
 use crate::sweep::{Backend, BackendInfo, Batch};
-use crate::vocab::{DIVERGE_UM, Precision};
-use crate::vocab::{Integration, Status};
+use crate::vocab::{DIVERGE_UM, Integration, Precision};
 use anyhow::{Context, Result, anyhow, bail};
 use std::time::{Duration, Instant};
 
@@ -32,57 +32,6 @@ pub const HARDWARE_STEPS_PER_DISPATCH: u32 = 2048;
 const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 /// Byte stride of the uniform slots (the largest min_uniform_buffer_offset_alignment).
 const RUN_SLOT: u64 = 256;
-
-/// Bytes each instance needs on the device, per buffer (coeffs, clock, state, obs_real,
-/// obs_u32, poincare, series, growth, bins, bin_starts), in `precision`.
-pub fn bytes_per_instance(precision: Precision, integ: &Integration) -> [u64; 10] {
-    let r = match precision {
-        Precision::F32 => 4,
-        Precision::F64 => 8,
-    };
-    let twins = if integ.lyapunov { 2 } else { 1 };
-    [
-        COEFF_LEN as u64 * r,
-        std::mem::size_of::<GpuClock>() as u64,
-        twins * NY as u64 * r,
-        OBS_REALS as u64 * r,
-        OBS_U32S as u64 * 4,
-        4 * integ.poincare_len() as u64 * r,
-        integ.series_values() as u64 * integ.series_len() as u64 * r,
-        integ.growth_len() as u64 * r,
-        BIN_VALUES as u64 * integ.ramp_bins as u64 * r,
-        if integ.ramp_bins > 0 {
-            4 * (integ.ramp_bins as u64 + 1)
-        } else {
-            0
-        },
-    ]
-}
-
-/// The largest batch the device limits allow: every per-instance buffer within the largest
-/// storage binding, the whole batch within `memory_budget` bytes, the dispatch within the
-/// workgroup-count limit.
-pub fn max_batch(
-    limits: &wgpu::Limits,
-    precision: Precision,
-    integ: &Integration,
-    memory_budget: u64,
-) -> usize {
-    let per = bytes_per_instance(precision, integ);
-    let binding = limits
-        .max_storage_buffer_binding_size
-        .min(limits.max_buffer_size);
-    let by_binding = per
-        .iter()
-        .filter(|&&b| b > 0)
-        .map(|&b| binding / b)
-        .min()
-        .unwrap_or(u64::MAX);
-    let total: u64 = per.iter().sum::<u64>() * 2; // device buffers + readback
-    let by_budget = memory_budget / total.max(1);
-    let by_dispatch = limits.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64;
-    by_binding.min(by_budget).min(by_dispatch).max(1) as usize
-}
 
 struct Pipelines {
     key: (Balls<f64>, u32, bool),
@@ -251,8 +200,8 @@ impl GpuBackend {
             return;
         }
         let device = &self.ctx.device;
-        let per = bytes_per_instance(self.precision, integ);
-        let real = per[0] / COEFF_LEN as u64;
+        let per = DeviceBytes::new(self.precision, integ);
+        let real = per.real;
         let make = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -266,28 +215,30 @@ impl GpuBackend {
         let storage_in = U::STORAGE | U::COPY_DST;
         let storage_out = U::STORAGE | U::COPY_DST | U::COPY_SRC;
         // The probe writes 32 reals per instance into `series`.
-        let series_size = (per[6] * n).max(NY as u64 * real * n);
+        let series_size = (per.series * n).max(NY as u64 * real * n);
         let run = make(
             "run",
             RUN_SLOT * MAX_DISPATCHES_PER_SUBMIT as u64,
             U::UNIFORM | U::COPY_DST,
         );
-        let coeffs = make("coeffs", per[0] * n, storage_in);
-        let clocks = make("clocks", per[1] * n, storage_in);
-        let state = make("state", per[2] * n, storage_out);
-        let obs_real = make("obs_real", per[3] * n, storage_out);
-        let obs_u32 = make("obs_u32", per[4] * n, storage_out);
-        let poincare = make("poincare", per[5] * n, storage_out);
+        let coeffs = make("coeffs", per.coeffs * n, storage_in);
+        let clocks = make("clocks", per.clock * n, storage_in);
+        let state = make("state", per.state * n, storage_out);
+        let obs_real = make("obs_real", per.obs_real * n, storage_out);
+        let obs_u32 = make("obs_u32", per.obs_u32 * n, storage_out);
+        let poincare = make("poincare", per.poincare * n, storage_out);
         let series = make("series", series_size, storage_out);
         let rotor = make(
             "rotor",
             2 * (2 * integ.steps_per_rev as u64 + 1) * real,
             storage_in,
         );
-        let growth = make("growth", per[7] * n, storage_out);
-        let bins = make("bins", per[8] * n, storage_out);
-        let bin_starts = make("bin_starts", per[9] * n, storage_in);
-        let readback_size = (per[2] + per[3] + per[4] + per[5] + per[7] + per[8]) * n + series_size;
+        let growth = make("growth", per.growth * n, storage_out);
+        let bins = make("bins", per.bins * n, storage_out);
+        let bin_starts = make("bin_starts", per.bin_starts * n, storage_in);
+        let readback_size =
+            (per.state + per.obs_real + per.obs_u32 + per.poincare + per.growth + per.bins) * n
+                + series_size;
         let readback = make("readback", readback_size, U::MAP_READ | U::COPY_DST);
         let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
         fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
@@ -358,8 +309,7 @@ impl GpuBackend {
         }
         let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
         // The accumulators before any sample (analysis::observe): the extremes, the force.
-        let e = Extremes::<f64>::new();
-        let start = [e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0];
+        let start = ObsReals::start();
         let obs: Vec<T> = (0..count).flat_map(|_| start.map(T::from_f64)).collect();
         queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
         queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
@@ -503,12 +453,32 @@ impl GpuBackend {
         batch: &Batch,
         progress: &mut dyn FnMut(u64),
     ) -> Result<Vec<InstanceResult>> {
-        let count = batch.instances.len();
-        if count == 0 {
+        if batch.instances.is_empty() {
             return Ok(Vec::new());
         }
         self.upload::<T>(batch)?;
-        let integ = batch.integration;
+        self.integrate(&batch.integration, batch.instances.len(), progress)?;
+        let back = self.read_back::<T>(&batch.integration, batch.instances.len())?;
+        decode(batch, &back, |v| T::from_f64(v).into()).map_err(|s| {
+            anyhow!(
+                "adapter {:?} stopped the kernel early: instance {} of the batch ran {} of {} steps (a driver limit on loop iterations or run time); rerun with --backend cpu or another adapter",
+                self.ctx.adapter.name,
+                s.instance,
+                s.done,
+                s.expected
+            )
+        })
+    }
+
+    /// Runs every step of the uploaded batch of `count` instances, in dispatches of
+    /// [`GpuBackend::steps_per_dispatch`] steps, as many per submit as take about
+    /// [`TARGET_SUBMIT`] (results do not depend on either).
+    fn integrate(
+        &mut self,
+        integ: &Integration,
+        count: usize,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<()> {
         let n = integ.steps_per_rev;
         let total = integ.steps();
         let total_u32 = u32::try_from(total).context("more than 2^32 steps per instance")?;
@@ -554,22 +524,27 @@ impl GpuBackend {
             step += steps;
             progress(steps as u64 * count as u64);
         }
+        Ok(())
+    }
+
+    /// The observables, arrays and (with starts) end states of `count` instances.
+    fn read_back<T: GpuReal>(&self, integ: &Integration, count: usize) -> Result<Readback> {
         let b = self.buffers.as_ref().expect("buffers");
-        let n64 = count as u64;
-        let per = bytes_per_instance(self.precision, &integ);
+        let n = count as u64;
+        let per = DeviceBytes::new(self.precision, integ);
         let state_bytes = if integ.states {
             (NY * count * std::mem::size_of::<T>()) as u64
         } else {
             0
         };
         let parts = self.read(&[
-            (&b.obs_real, per[3] * n64),
-            (&b.obs_u32, per[4] * n64),
-            (&b.poincare, per[5] * n64),
-            (&b.series, per[6] * n64),
-            (&b.growth, per[7] * n64),
+            (&b.obs_real, per.obs_real * n),
+            (&b.obs_u32, per.obs_u32 * n),
+            (&b.poincare, per.poincare * n),
+            (&b.series, per.series * n),
+            (&b.growth, per.growth * n),
             (&b.state, state_bytes),
-            (&b.bins, per[8] * n64),
+            (&b.bins, per.bins * n),
         ])?;
         let reals = |bytes: &[u8]| -> Vec<f64> {
             bytemuck::pod_collect_to_vec::<u8, T>(bytes)
@@ -577,108 +552,15 @@ impl GpuBackend {
                 .map(Into::into)
                 .collect()
         };
-        let obs = reals(&parts[0]);
-        let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&parts[1]);
-        let poincare = reals(&parts[2]);
-        let series = reals(&parts[3]);
-        let growth = reals(&parts[4]);
-        let ends = reals(&parts[5]);
-        let bins = reals(&parts[6]);
-        let nbins = integ.ramp_bins as usize;
-        let sampled = integ.sampled_revs as usize;
-        let points = integ.poincare_len();
-        let series_len = integ.series_len();
-        let mut shortfall = None;
-        let results: Vec<InstanceResult> = (0..count)
-            .map(|i| {
-                let o = &obs[OBS_REALS * i..OBS_REALS * (i + 1)];
-                let u = &codes[OBS_U32S * i..OBS_U32S * (i + 1)];
-                let status = Status::from_code(u[0]);
-                let setup = &batch.instances[i];
-                let expected = if status == Status::Ok {
-                    setup.total_revs(&integ) as u64 * n as u64
-                } else {
-                    u[2] as u64 * n as u64 + u[3] as u64
-                };
-                if u[4] as u64 != expected {
-                    shortfall.get_or_insert((i, u[4], expected));
-                }
-                // A failed instance stopped at `fail_rev`: it has points of the revolutions
-                // it completed (as the CPU twin records them).
-                let own = (setup.total_revs(&integ) - integ.transient_revs) as usize;
-                let completed = if status == Status::Ok {
-                    own
-                } else {
-                    (u[2].saturating_sub(integ.transient_revs) as usize).min(own)
-                };
-                // A failed instance keeps the series of the revolutions it completed.
-                let done_series = completed * integ.series_per_rev as usize;
-                let pc = &poincare[4 * points * i..];
-                let lyap_growth = if integ.lyapunov {
-                    growth[sampled * i..sampled * i + completed].to_vec()
-                } else {
-                    Vec::new()
-                };
-                let width = integ.series_values();
-                let sr = &series[width * series_len * i..];
-                // The start as uploaded; the end where the kernel stopped (the revolution of
-                // a failure included).
-                let start = integ.states.then(|| {
-                    let revs = if status == Status::Ok {
-                        integ.total_revs()
-                    } else {
-                        u[2] + 1
-                    };
-                    Box::new(StateRecord {
-                        start: setup.initial.map(|v| T::from_f64(v).into()),
-                        start_cage: setup.clock.cage0,
-                        end: std::array::from_fn(|j| ends[NY * i + j]),
-                        end_cage: setup.clock.cage_fixed(revs, 0),
-                    })
-                });
-                InstanceResult {
-                    status,
-                    fail_rev: u[2],
-                    fail_step: u[3],
-                    extremes: Extremes {
-                        x_min: o[0],
-                        x_max: o[1],
-                        y_min: o[2],
-                        y_max: o[3],
-                        r_max: o[4],
-                    },
-                    contact: RubContact {
-                        steps: u[1] as u64,
-                        force_max: o[5],
-                    },
-                    poincare: (0..completed.min(points))
-                        .map(|k| [pc[4 * k], pc[4 * k + 1], pc[4 * k + 2], pc[4 * k + 3]])
-                        .collect(),
-                    bins: (0..nbins)
-                        .map(|k| std::array::from_fn(|j| bins[BIN_VALUES * (nbins * i + k) + j]))
-                        .collect(),
-                    series: (0..done_series)
-                        .map(|k| [sr[width * k], sr[width * k + 1]])
-                        .collect(),
-                    casing: if integ.casing {
-                        (0..done_series)
-                            .map(|k| [sr[width * k + 2], sr[width * k + 3]])
-                            .collect()
-                    } else {
-                        Vec::new()
-                    },
-                    lyap_growth,
-                    start,
-                }
-            })
-            .collect();
-        if let Some((i, done, expected)) = shortfall {
-            bail!(
-                "adapter {:?} stopped the kernel early: instance {i} of the batch ran {done} of {expected} steps (a driver limit on loop iterations or run time); rerun with --backend cpu or another adapter",
-                self.ctx.adapter.name
-            );
-        }
-        Ok(results)
+        Ok(Readback {
+            obs_real: reals(&parts[0]),
+            obs_u32: bytemuck::pod_collect_to_vec(&parts[1]),
+            poincare: reals(&parts[2]),
+            series: reals(&parts[3]),
+            growth: reals(&parts[4]),
+            state: reals(&parts[5]),
+            bins: reals(&parts[6]),
+        })
     }
 
     /// The right-hand side of each instance at its state, on the device (a test probe).
@@ -743,9 +625,6 @@ pub fn steps_per_dispatch(device_type: &str, steps_per_rev: u32) -> u32 {
         HARDWARE_STEPS_PER_DISPATCH.max(steps_per_rev)
     }
 }
-
-/// Device memory a batch may use.
-const GPU_MEMORY_BUDGET: u64 = 1 << 30;
 
 impl Backend for GpuBackend {
     fn max_batch(&self, integration: &Integration) -> usize {

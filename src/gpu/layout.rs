@@ -4,6 +4,7 @@
 //! [`COEFF_FIELDS`]; `tests/` checks that order, each field's offset and the struct size
 //! against what naga computes for the WGSL struct, in both precisions.
 
+use crate::analysis::observe::Extremes;
 use crate::model::Real;
 use crate::model::phase::{PhaseClock, Rotation, RotorTable};
 use crate::model::rhs::{Balls, Coeffs};
@@ -157,6 +158,69 @@ pub fn pipeline_constants(
     ]
 }
 
-/// Observables per instance: reals and u32s (see the bindings in `shaders/common.wgsl`).
+/// The real observables of one instance, slot by slot as the kernel keeps them in
+/// `obs_real` (rk4.wgsl `OBS_X_MIN` …): the disk extremes, r max, the largest rub force.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ObsReals {
+    pub extremes: Extremes<f64>,
+    pub force_max: f64,
+}
+
+/// Reals per instance in `obs_real`.
 pub const OBS_REALS: usize = 6;
-pub const OBS_U32S: usize = 5;
+
+impl ObsReals {
+    /// Before any sample (analysis::observe's accumulators empty).
+    pub fn start() -> [f64; OBS_REALS] {
+        let e = Extremes::<f64>::new();
+        [e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0]
+    }
+
+    /// One instance's slots.
+    pub fn read(slots: &[f64]) -> Self {
+        ObsReals {
+            extremes: Extremes {
+                x_min: slots[0],
+                x_max: slots[1],
+                y_min: slots[2],
+                y_max: slots[3],
+                r_max: slots[4],
+            },
+            force_max: slots[5],
+        }
+    }
+}
+
+/// The u32 observables of one instance, slot by slot as the kernel keeps them in `obs_u32`
+/// (rk4.wgsl `OBS_STATUS` …).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ObsCodes {
+    /// 0 ok, 1 non-finite, 2 diverged (`Status::code`).
+    pub status: u32,
+    /// Sampled steps in rub contact.
+    pub contact: u32,
+    /// The revolution and step of a failure (0 when ok).
+    pub fail_rev: u32,
+    pub fail_step: u32,
+    /// Steps the kernel ran (checked by the host: some drivers cut long invocations short).
+    pub steps_done: u32,
+    /// Ramps: the speed bin the instance is in.
+    pub bin: u32,
+}
+
+/// u32s per instance in `obs_u32`.
+pub const OBS_U32S: usize = 6;
+
+impl ObsCodes {
+    /// One instance's slots.
+    pub fn read(slots: &[u32]) -> Self {
+        ObsCodes {
+            status: slots[0],
+            contact: slots[1],
+            fail_rev: slots[2],
+            fail_step: slots[3],
+            steps_done: slots[4],
+            bin: slots[5],
+        }
+    }
+}

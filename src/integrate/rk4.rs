@@ -69,22 +69,4 @@ impl<T: Real> Rk4<T> {
             dy
         });
     }
-
-    /// Integrates whole revolutions `[first_rev, first_rev + revs)`, calling `observe` after
-    /// every step with (rev, step index 1..=N, state).
-    pub fn run(
-        &self,
-        y: &mut [T; NY],
-        first_rev: u32,
-        revs: u32,
-        mut observe: impl FnMut(u32, u32, &[T; NY]),
-    ) {
-        let n = self.clock.steps_per_rev;
-        for rev in first_rev..first_rev + revs {
-            for step in 0..n {
-                self.step(rev, step, y);
-                observe(rev, step + 1, y);
-            }
-        }
-    }
 }

@@ -227,50 +227,50 @@ enum Rule {
     Finite,
 }
 
-/// Every real-valued key, with its validation rule (model.md §3).
-const NUMERIC_KEYS: &[(&str, Rule)] = &[
-    ("mrp", Rule::Positive),
-    ("mrR", Rule::Positive),
-    ("mrL", Rule::Positive),
-    ("mwR", Rule::Positive),
-    ("mwL", Rule::Positive),
-    ("mbR", Rule::Positive),
-    ("mbL", Rule::Positive),
-    ("mc", Rule::Positive),
-    ("k", Rule::Positive),
-    ("c", Rule::NonNegative),
-    ("crb", Rule::NonNegative),
-    ("ktRH", Rule::Positive),
-    ("ktRV", Rule::Positive),
-    ("ktLH", Rule::Positive),
-    ("ktLV", Rule::Positive),
-    ("ctRH", Rule::NonNegative),
-    ("ctRV", Rule::NonNegative),
-    ("ctLH", Rule::NonNegative),
-    ("ctLV", Rule::NonNegative),
-    ("kfRH", Rule::Positive),
-    ("kfRV", Rule::Positive),
-    ("kfLH", Rule::Positive),
-    ("kfLV", Rule::Positive),
-    ("cfRH", Rule::NonNegative),
-    ("cfRV", Rule::NonNegative),
-    ("cfLH", Rule::NonNegative),
-    ("cfLV", Rule::NonNegative),
-    ("kcH", Rule::Positive),
-    ("kcV", Rule::Positive),
-    ("ccH", Rule::NonNegative),
-    ("ccV", Rule::NonNegative),
+/// Every real-valued key, with its validation rule and its SI unit (docs/model.md §3).
+const NUMERIC_KEYS: &[(&str, Rule, &str)] = &[
+    ("mrp", Rule::Positive, "kg"),
+    ("mrR", Rule::Positive, "kg"),
+    ("mrL", Rule::Positive, "kg"),
+    ("mwR", Rule::Positive, "kg"),
+    ("mwL", Rule::Positive, "kg"),
+    ("mbR", Rule::Positive, "kg"),
+    ("mbL", Rule::Positive, "kg"),
+    ("mc", Rule::Positive, "kg"),
+    ("k", Rule::Positive, "N/m"),
+    ("c", Rule::NonNegative, "N s/m"),
+    ("crb", Rule::NonNegative, "N s/m"),
+    ("ktRH", Rule::Positive, "N/m"),
+    ("ktRV", Rule::Positive, "N/m"),
+    ("ktLH", Rule::Positive, "N/m"),
+    ("ktLV", Rule::Positive, "N/m"),
+    ("ctRH", Rule::NonNegative, "N s/m"),
+    ("ctRV", Rule::NonNegative, "N s/m"),
+    ("ctLH", Rule::NonNegative, "N s/m"),
+    ("ctLV", Rule::NonNegative, "N s/m"),
+    ("kfRH", Rule::Positive, "N/m"),
+    ("kfRV", Rule::Positive, "N/m"),
+    ("kfLH", Rule::Positive, "N/m"),
+    ("kfLV", Rule::Positive, "N/m"),
+    ("cfRH", Rule::NonNegative, "N s/m"),
+    ("cfRV", Rule::NonNegative, "N s/m"),
+    ("cfLH", Rule::NonNegative, "N s/m"),
+    ("cfLV", Rule::NonNegative, "N s/m"),
+    ("kcH", Rule::Positive, "N/m"),
+    ("kcV", Rule::Positive, "N/m"),
+    ("ccH", Rule::NonNegative, "N s/m"),
+    ("ccV", Rule::NonNegative, "N s/m"),
     // kr = 0 is the paper's "no rub" case (Table 2, Fig. 6a).
-    ("kr", Rule::NonNegative),
-    ("delta", Rule::NonNegative),
-    ("f", Rule::NonNegative),
-    ("e", Rule::NonNegative),
-    ("Cb", Rule::Positive),
-    ("r0", Rule::NonNegative),
-    ("Ro", Rule::Positive),
-    ("Ri", Rule::Positive),
-    ("g", Rule::NonNegative),
-    ("cage_phase0", Rule::Finite),
+    ("kr", Rule::NonNegative, "N/m"),
+    ("delta", Rule::NonNegative, "m"),
+    ("f", Rule::NonNegative, ""),
+    ("e", Rule::NonNegative, "m"),
+    ("Cb", Rule::Positive, "N/m^1.5"),
+    ("r0", Rule::NonNegative, "m"),
+    ("Ro", Rule::Positive, "m"),
+    ("Ri", Rule::Positive, "m"),
+    ("g", Rule::NonNegative, "m/s^2"),
+    ("cage_phase0", Rule::Finite, "rad"),
 ];
 
 /// The largest ball count the kernels accept (their ball loop is bounded by it).
@@ -368,15 +368,27 @@ impl Params {
 
     /// Every key `set` accepts: the real-valued keys, the group keys and the option keys.
     pub fn known_keys() -> Vec<&'static str> {
-        let mut keys: Vec<&str> = NUMERIC_KEYS.iter().map(|(k, _)| *k).collect();
+        let mut keys: Vec<&str> = NUMERIC_KEYS.iter().map(|(k, _, _)| *k).collect();
         keys.extend(GROUP_KEYS.iter().map(|(k, _)| *k));
         keys.extend(["Nb", "gravity", "rub_reference", "friction_sign"]);
         keys
     }
 
     /// Whether `key` names a real-valued parameter (or group) that a sweep axis can vary.
+    /// The SI unit of a real-valued key (a group key: its members'), empty for a ratio.
+    pub fn unit(key: &str) -> Option<&'static str> {
+        let member = GROUP_KEYS
+            .iter()
+            .find(|(g, _)| *g == key)
+            .map_or(key, |(_, members)| members[0]);
+        NUMERIC_KEYS
+            .iter()
+            .find(|(k, _, _)| *k == member)
+            .map(|(_, _, unit)| *unit)
+    }
+
     pub fn is_numeric_key(key: &str) -> bool {
-        NUMERIC_KEYS.iter().any(|(k, _)| *k == key) || GROUP_KEYS.iter().any(|(k, _)| *k == key)
+        NUMERIC_KEYS.iter().any(|(k, _, _)| *k == key) || GROUP_KEYS.iter().any(|(k, _)| *k == key)
     }
 
     fn unknown(key: &str) -> ParamError {
@@ -565,7 +577,7 @@ impl Params {
     /// Checks every value before anything runs (model.md §3): positive masses and
     /// stiffnesses, non-negative damping and clearances, finite values, 1 ≤ Nb ≤ 64.
     pub fn validate(&self) -> Result<(), ParamError> {
-        for (key, rule) in NUMERIC_KEYS {
+        for (key, rule, _) in NUMERIC_KEYS {
             let v = self.numeric(key).expect("listed keys exist");
             if !v.is_finite() {
                 return Err(bad(key, v, "must be finite"));
@@ -635,7 +647,7 @@ mod tests {
         for (key, value) in &table {
             if value.is_float() {
                 assert!(
-                    NUMERIC_KEYS.iter().any(|(k, _)| k == key),
+                    NUMERIC_KEYS.iter().any(|(k, _, _)| k == key),
                     "{key} missing from NUMERIC_KEYS"
                 );
             }

@@ -7,6 +7,7 @@ mod runup;
 
 use crate::analysis::amplitude_spectrum;
 use crate::results::Results;
+use crate::results::table::Table;
 use crate::spec::AxisKind;
 use anyhow::{Context, Result, bail};
 use draw::{Cascade, Curve, Figure, Map, Panel};
@@ -44,6 +45,8 @@ pub enum Kind {
 
 /// At most this many figures per kind (one per combination of the other axes).
 const MAX_FIGURES: usize = 8;
+/// The largest table of a `simulate` directory read [bytes].
+const TABLE_LIMIT: u64 = 4 << 30;
 /// At most this many curves in one amplitude figure.
 const MAX_CURVES: usize = 12;
 /// Orders shown in spectra and cascades.
@@ -247,7 +250,7 @@ fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 let mut at = c.clone();
                 at[sp] = i;
                 let k = g.index(&at);
-                if g.r.rows[k][status] != "ok" {
+                if g.r.instances.rows[k][status] != "ok" {
                     return None;
                 }
                 let series = g.r.series_of(k)?;
@@ -325,7 +328,7 @@ fn bifurcation(g: &Grid, dir: &Path, axis: usize) -> Result<Vec<PathBuf>> {
             .collect();
         let panel = [Panel {
             title: label,
-            x_label: format!("{} [{}]", a.name, unit_of(&a.name)),
+            x_label: axis_label(g.r, axis, false),
             y_label: "Poincaré x of the disk [µm]".into(),
             curves,
             scatter: true,
@@ -348,38 +351,26 @@ fn bifurcation(g: &Grid, dir: &Path, axis: usize) -> Result<Vec<PathBuf>> {
 /// The jumps of hysteresis.csv: (the other axes' label as [`Grid::label`] writes it, from,
 /// to), empty without a continuation.
 fn hysteresis_rows(r: &Results) -> Result<Vec<(String, f64, f64)>> {
-    let path = r.dir.join(crate::results::HYSTERESIS);
-    let Ok(text) = std::fs::read_to_string(&path) else {
+    let Some(table) = &r.hysteresis else {
         return Ok(Vec::new());
     };
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let from = header
-        .iter()
-        .position(|h| *h == "from")
-        .context("hysteresis.csv: no from column")?;
-    Ok(lines
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            let label = header[..from]
+    let from = table.column("from")?;
+    let to = table.column("to")?;
+    Ok((0..table.rows.len())
+        .map(|k| {
+            let label = table.header[..from]
                 .iter()
-                .zip(&cells)
-                .filter(|(name, _)| {
+                .enumerate()
+                .filter(|(_, name)| {
                     r.plan
                         .axes
                         .iter()
                         .any(|a| a.name == **name && a.values.len() > 1)
                 })
-                .map(|(name, v)| format!("{name}={}", short(v.parse().unwrap_or(f64::NAN))))
+                .map(|(c, name)| format!("{name}={}", short(table.value(k, c))))
                 .collect::<Vec<_>>()
                 .join(", ");
-            let at = |k: usize| {
-                cells
-                    .get(k)
-                    .and_then(|v| v.parse().ok())
-                    .unwrap_or(f64::NAN)
-            };
-            (label, at(from), at(from + 1))
+            (label, table.value(k, from), table.value(k, to))
         })
         .collect())
 }
@@ -419,7 +410,7 @@ fn basins(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
         let block = g.r.plan.point_block() as usize;
         let mut curves: Vec<Curve> = Vec::new();
         for k in first..first + block {
-            let a: usize = g.r.rows[k][ca].parse().unwrap_or(0);
+            let a: usize = g.r.instances.rows[k][ca].parse().unwrap_or(0);
             while curves.len() <= a {
                 curves.push(Curve {
                     label: String::new(),
@@ -427,7 +418,7 @@ fn basins(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 });
             }
             if curves[a].label.is_empty() {
-                curves[a].label = format!("attractor {a}: {}", g.r.rows[k][cc]);
+                curves[a].label = format!("attractor {a}: {}", g.r.instances.rows[k][cc]);
             }
             curves[a].points.push((g.r.value(k, cx), g.r.value(k, cy)));
         }
@@ -465,28 +456,24 @@ struct Basin {
 /// The attractors.csv rows of every parameter point (by attractor id), keyed by the grid
 /// index of the point's first instance.
 fn attractor_fractions(r: &Results) -> Result<std::collections::HashMap<usize, Vec<Basin>>> {
-    let path = r.dir.join(crate::results::ATTRACTORS);
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
-    let at = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .context("attractors.csv column")
-    };
-    let (rep, frac, kind) = (at("representative")?, at("fraction")?, at("kind")?);
+    let table = r
+        .attractors
+        .as_ref()
+        .context("the sweep has no attractors.csv (it has no starts)")?;
+    let (rep, frac, kind) = (
+        table.column("representative")?,
+        table.column("fraction")?,
+        table.column("kind")?,
+    );
     let block = r.plan.point_block() as usize;
     let mut out: std::collections::HashMap<usize, Vec<Basin>> = Default::default();
-    for l in lines {
-        let cells: Vec<&str> = l.split(',').collect();
-        let g: usize = cells[rep]
+    for row in &table.rows {
+        let g: usize = row[rep]
             .parse()
             .context("attractors.csv representative")?;
         out.entry(g - g % block).or_default().push(Basin {
-            fraction: cells[frac].parse().unwrap_or(f64::NAN),
-            kind: cells[kind].to_string(),
+            fraction: row[frac].parse().unwrap_or(f64::NAN),
+            kind: row[kind].to_string(),
         });
     }
     Ok(out)
@@ -534,7 +521,7 @@ fn fractions(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
             .collect();
         let panel = [Panel {
             title: g.label(c, &free),
-            x_label: format!("{} [{}]", a.name, unit_of(&a.name)),
+            x_label: axis_label(g.r, axis, false),
             y_label: "cumulative basin fraction".into(),
             curves,
             scatter: false,
@@ -567,8 +554,8 @@ fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
         bail!("multistability: needs two swept parameter axes");
     };
     let by_point = attractor_fractions(g.r)?;
-    let (x, x_label) = map_axis(&g.r.plan.axes[ax].values, &g.r.plan.axes[ax].name);
-    let (y, y_label) = map_axis(&g.r.plan.axes[ay].values, &g.r.plan.axes[ay].name);
+    let (x, x_label) = map_axis(g.r, ax);
+    let (y, y_label) = map_axis(g.r, ay);
     let mut free = start_axes(g);
     free.extend([ax, ay]);
     let mut files = Vec::new();
@@ -611,20 +598,21 @@ fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn unit_of(name: &str) -> &'static str {
-    match name {
-        "speed" => "rad/s",
-        "speed_rpm" => "rev/min",
-        n if n.starts_with('k') || n == "Cb" => "N/m",
-        n if n.starts_with('c') => "N s/m",
-        n if n.starts_with('m') => "kg",
-        "delta" | "e" | "r0" => "m",
-        _ => "SI",
+/// "name [unit]" of axis `k`, its unit as the manifest records it.
+fn axis_label(r: &Results, k: usize, log10: bool) -> String {
+    let name = &r.plan.axes[k].name;
+    let unit = r.manifest.axes.get(k).map_or("", |a| a.unit.as_str());
+    let scale = if log10 { "log10 " } else { "" };
+    if unit.is_empty() {
+        format!("{scale}{name}")
+    } else {
+        format!("{scale}{name} [{unit}]")
     }
 }
 
-/// Values and label of a map axis; log10 when the values are geometrically spaced.
-fn map_axis(values: &[f64], name: &str) -> (Vec<f64>, String) {
+/// Values and label of map axis `k`; log10 when the values are geometrically spaced.
+fn map_axis(r: &Results, k: usize) -> (Vec<f64>, String) {
+    let values = &r.plan.axes[k].values;
     let geometric = values.len() > 2 && values.iter().all(|&v| v > 0.0) && {
         let r = values[1] / values[0];
         r > 1.0 + 1e-9
@@ -635,10 +623,10 @@ fn map_axis(values: &[f64], name: &str) -> (Vec<f64>, String) {
     if geometric {
         (
             values.iter().map(|v| v.log10()).collect(),
-            format!("log10 {name} [{}]", unit_of(name)),
+            axis_label(r, k, true),
         )
     } else {
-        (values.to_vec(), format!("{name} [{}]", unit_of(name)))
+        (values.to_vec(), axis_label(r, k, false))
     }
 }
 
@@ -652,8 +640,8 @@ fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     }
     let (ax, ay) = (free[0], free[1]);
     let (cc, cl) = (g.column("class")?, g.column("lyapunov_per_rev")?);
-    let (x, x_label) = map_axis(&g.r.plan.axes[ax].values, &g.r.plan.axes[ax].name);
-    let (y, y_label) = map_axis(&g.r.plan.axes[ay].values, &g.r.plan.axes[ay].name);
+    let (x, x_label) = map_axis(g.r, ax);
+    let (y, y_label) = map_axis(g.r, ay);
     let mut files = Vec::new();
     for c in g.combinations(&free).iter().take(MAX_FIGURES) {
         let mut classes = Vec::new();
@@ -664,7 +652,7 @@ fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 at[ax] = i;
                 at[ay] = j;
                 let k = g.index(&at);
-                classes.push(g.r.rows[k][cc].clone());
+                classes.push(g.r.instances.rows[k][cc].clone());
                 lambda.push(g.r.value(k, cl));
             }
         }
@@ -787,28 +775,16 @@ pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
         return runup::simulation_ramp(dir, &plots, kinds);
     }
     let steady = number("steady_from_s")?;
-    let read_csv = |name: &str| -> Result<Vec<Vec<f64>>> {
-        let text = std::fs::read_to_string(dir.join(name))
-            .with_context(|| format!("cannot read {}/{name}", dir.display()))?;
-        Ok(text
-            .lines()
-            .skip(1)
-            .map(|l| {
-                l.split(',')
-                    .map(|v| v.parse().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect())
-    };
-    let rows: Vec<Vec<f64>> = read_csv("series.csv")?
-        .into_iter()
-        .filter(|r| r.len() >= 3 && r[0] >= steady - 1e-12)
-        .collect();
-    let poincare = read_csv("poincare.csv")?
-        .into_iter()
-        .filter(|r| r.len() >= 2)
-        .map(|r| [r[0], r[1]])
-        .collect();
+    let series = Table::read(&dir.join("series.csv"), TABLE_LIMIT)?;
+    let (t, x, y) = (
+        series.numbers("t_s")?,
+        series.numbers("x_um")?,
+        series.numbers("y_um")?,
+    );
+    let steady_rows: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= steady - 1e-12).collect();
+    let section = Table::read(&dir.join("poincare.csv"), TABLE_LIMIT)?;
+    let (px, py) = (section.numbers("x_um")?, section.numbers("y_um")?);
+    let poincare = (0..px.len()).map(|k| [px[k], py[k]]).collect();
     let plots = dir.join("plots");
     std::fs::create_dir_all(&plots)?;
     let params = &summary["params"];
@@ -826,9 +802,9 @@ pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
             },
             params["friction_sign"]
         ),
-        t_s: rows.iter().map(|r| r[0]).collect(),
-        x_um: rows.iter().map(|r| r[1]).collect(),
-        y_um: rows.iter().map(|r| r[2]).collect(),
+        t_s: steady_rows.iter().map(|&k| t[k]).collect(),
+        x_um: steady_rows.iter().map(|&k| x[k]).collect(),
+        y_um: steady_rows.iter().map(|&k| y[k]).collect(),
         sample_dt: number("sample_dt_s")?,
         rotation_hz: number("rotation_hz")?,
         ball_pass_order: number("ball_pass_order")?,
@@ -867,14 +843,13 @@ fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
     let rev_s = TAU / speed;
     let dt = rev_s / integ.series_per_rev as f64;
     let t0 = integ.transient_revs as f64 * rev_s;
-    let row = r.row_map(index);
     let data = InstanceData {
         title: format!(
             "Instance {index}: speed {:.1} rad/s, kt {:e}, kr {:e} N/m — {}",
             speed,
             p.kt_rh,
             p.kr,
-            row.get("class").copied().unwrap_or("")
+            r.cell(index, "class").unwrap_or("")
         ),
         t_s: (0..series.len())
             .map(|k| t0 + (k + 1) as f64 * dt)

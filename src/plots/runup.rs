@@ -7,7 +7,9 @@ use super::draw::{self, Cascade, Curve, Figure, Panel};
 use super::{Grid, MAX_CURVES, MAX_FIGURES, MAX_ORDER, order_markers, series_spectrum, thin};
 use crate::model::Params;
 use crate::model::ramp::Ramp;
+use crate::results::table::Table;
 use crate::spec::AxisKind;
+use super::TABLE_LIMIT;
 use anyhow::{Context, Result, bail};
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
@@ -38,11 +40,10 @@ fn curve_axis(g: &Grid) -> usize {
 
 /// One instance's runup.csv as (speed, amp 1X, phase 1X [deg]) of the bins it has.
 fn one_x(g: &Grid, k: usize) -> Result<Vec<(f64, f64, f64)>> {
-    let rows = g.r.runup_of(k).context("the sweep has no runup.csv")?;
-    let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
-    Ok(rows
+    let bins = g.r.runup_of(k).context("the sweep has no runup.csv")?;
+    Ok(bins
         .iter()
-        .map(|r| (num(&r[1]), num(&r[3]), num(&r[4])))
+        .map(|b| (b.speed, b.amp_1x, b.phase_1x))
         .filter(|b| b.1.is_finite())
         .collect())
 }
@@ -162,21 +163,14 @@ pub fn bode_or_polar(g: &Grid, dir: &Path, polar: bool) -> Result<Vec<PathBuf>> 
 
 /// Bode and polar figures of a `simulate` ramp directory (its runup.csv).
 pub fn simulation_ramp(dir: &Path, plots: &Path, kinds: &[super::Kind]) -> Result<Vec<PathBuf>> {
-    let path = dir.join("runup.csv");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let num = |s: Option<&str>| s.and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
-    let bins: Vec<(f64, f64, f64)> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            (
-                num(c.get(1).copied()),
-                num(c.get(3).copied()),
-                num(c.get(4).copied()),
-            )
-        })
+    let table = Table::read(&dir.join("runup.csv"), TABLE_LIMIT)?;
+    let (speed, amp, phase) = (
+        table.numbers("speed_rad_s")?,
+        table.numbers("amp_1x_um")?,
+        table.numbers("phase_1x_deg")?,
+    );
+    let bins: Vec<(f64, f64, f64)> = (0..speed.len())
+        .map(|k| (speed[k], amp[k], phase[k]))
         .filter(|b| b.1.is_finite())
         .collect();
     let curves = [("ramp".to_string(), bins)];

@@ -1,6 +1,9 @@
 //! `manifest.json`: what was run, how, and where the arrays are.
 
+use super::columns::{CASING_COLUMNS, POINCARE_COLUMNS, SERIES_COLUMNS, initial_columns};
 use crate::spec::{Plan, SweepSpec};
+use crate::vocab::Column;
+use std::collections::BTreeMap;
 use crate::sweep::BackendInfo;
 use crate::vocab::Integration;
 use crate::vocab::Precision;
@@ -99,12 +102,23 @@ pub struct Manifest {
     pub precision: Precision,
     pub backend: BackendInfo,
     pub files: Files,
+    /// Every column's unit, file by file (results::columns); empty in manifests written
+    /// before units were recorded.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub units: BTreeMap<String, BTreeMap<String, String>>,
+    /// Ramps: the edges of the speed bins [rad/s], from the start speed to the end one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ramp_bin_edges_rad_s: Option<Vec<f64>>,
     pub status_counts: StatusCounts,
     pub timings: Timings,
     /// SHA-256 of this manifest as written without this field: an edit after writing is
     /// detected on reading.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub integrity: Option<String>,
+}
+
+fn names(columns: &[Column]) -> Vec<String> {
+    columns.iter().map(|c| c.name.to_string()).collect()
 }
 
 fn dtype(p: Precision) -> String {
@@ -129,12 +143,7 @@ impl Manifest {
                 .iter()
                 .map(|a| AxisRecord {
                     name: a.name.clone(),
-                    unit: match a.name.as_str() {
-                        "speed" => "rad/s",
-                        "speed_rpm" => "rev/min",
-                        _ => "SI",
-                    }
-                    .into(),
+                    unit: a.unit().into(),
                     values: a.values.clone(),
                 })
                 .collect(),
@@ -147,10 +156,7 @@ impl Manifest {
                     file: super::POINCARE.into(),
                     shape: vec![plan.count, integ.poincare_len() as u64, 4],
                     dtype: dtype(precision),
-                    columns: super::POINCARE_COLUMNS
-                        .iter()
-                        .map(|s| s.to_string())
-                        .collect(),
+                    columns: names(&POINCARE_COLUMNS),
                     samples_per_rev: None,
                     sha256: None,
                 },
@@ -158,10 +164,7 @@ impl Manifest {
                     file: super::SERIES.into(),
                     shape: vec![plan.count, integ.series_len() as u64, 2],
                     dtype: dtype(precision),
-                    columns: super::SERIES_COLUMNS
-                        .iter()
-                        .map(|s| s.to_string())
-                        .collect(),
+                    columns: names(&SERIES_COLUMNS),
                     samples_per_rev: Some(integ.series_per_rev),
                     sha256: None,
                 }),
@@ -169,21 +172,15 @@ impl Manifest {
                     file: super::CASING.into(),
                     shape: vec![plan.count, integ.series_len() as u64, 2],
                     dtype: dtype(precision),
-                    columns: super::CASING_COLUMNS
-                        .iter()
-                        .map(|s| s.to_string())
-                        .collect(),
+                    columns: names(&CASING_COLUMNS),
                     samples_per_rev: Some(integ.series_per_rev),
                     sha256: None,
                 }),
                 initial: plan.has_starts().then(|| ArrayRecord {
                     file: super::INITIAL.into(),
-                    shape: vec![plan.count, super::INITIAL_COLUMNS.len() as u64],
+                    shape: vec![plan.count, initial_columns().len() as u64],
                     dtype: "<f8".into(),
-                    columns: super::INITIAL_COLUMNS
-                        .iter()
-                        .map(|s| s.to_string())
-                        .collect(),
+                    columns: initial_columns().into_iter().map(|c| c.name).collect(),
                     samples_per_rev: None,
                     sha256: None,
                 }),
@@ -201,6 +198,8 @@ impl Manifest {
                 .collect(),
                 instances_sha256: None,
             },
+            units: super::columns::units(plan),
+            ramp_bin_edges_rad_s: plan.ramp_edges.clone(),
             status_counts: StatusCounts::default(),
             timings: Timings::default(),
             sweep_hash: super::shard::sweep_hash(&plan.spec, precision),

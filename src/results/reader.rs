@@ -3,14 +3,15 @@
 //! checksum and shape, every row of instances.csv against the grid.
 
 use super::manifest::Manifest;
-use super::writer::{csv_header, file_sha256};
-use super::{INSTANCES, MANIFEST, RUNUP};
-use crate::analysis::runup::RUNUP_COLUMNS;
+use super::table::Table;
+use super::columns::{self, csv_header};
+use super::writer::file_sha256;
+use super::{ATTRACTORS, HYSTERESIS, INSTANCES, MANIFEST, RUNUP};
+use crate::analysis::runup::{self, Bin, RUNUP_COLUMNS};
 use crate::io::{format_number, read_limited, read_text_limited};
 use crate::spec::{AxisKind, Plan};
-use crate::vocab::Precision;
+use crate::vocab::{Precision, header};
 use anyhow::{Context, Result, bail};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The largest manifest read (its axis values included).
@@ -24,9 +25,8 @@ pub struct Results {
     pub manifest: Manifest,
     /// The plan rebuilt from the manifest's spec.
     pub plan: Plan,
-    pub header: Vec<String>,
-    /// instances.csv rows as strings, in grid order.
-    pub rows: Vec<Vec<String>>,
+    /// instances.csv, one row per instance in grid order.
+    pub instances: Table,
     /// poincare.npy, flattened (instance, revolution, 4), as f64.
     pub poincare: Vec<f64>,
     /// series.npy, flattened (instance, sample, 2), when present.
@@ -35,8 +35,12 @@ pub struct Results {
     pub casing: Option<Vec<f64>>,
     /// initial.npy, flattened (instance, 34), when the sweep recorded its starts.
     pub initial: Option<Vec<f64>>,
-    /// runup.csv (ramps): rows as strings, instance by instance, `ramp_bins` rows each.
-    pub runup: Option<Vec<Vec<String>>>,
+    /// runup.csv (ramps): instance by instance, `ramp_bins` rows each.
+    pub runup: Option<Table>,
+    /// attractors.csv (sweeps with starts).
+    pub attractors: Option<Table>,
+    /// hysteresis.csv (continuations).
+    pub hysteresis: Option<Table>,
 }
 
 fn read_npy(path: &Path, limit: u64) -> Result<(Vec<u64>, String, Vec<f64>)> {
@@ -141,33 +145,23 @@ impl Results {
             }
         }
         let csv_path = dir.join(INSTANCES);
-        let csv = read_text_limited(&csv_path, (plan.count + 1) * ROW_LIMIT, "table")?;
-        let mut lines = csv.lines();
-        let header: Vec<String> = lines
-            .next()
-            .with_context(|| format!("{} is empty", csv_path.display()))?
-            .split(',')
-            .map(str::to_string)
-            .collect();
+        let instances = Table::read(&csv_path, (plan.count + 1) * ROW_LIMIT)?;
         let expected_header = csv_header(&plan);
-        if header.join(",") != expected_header {
+        if instances.header_line() != expected_header {
             bail!(
                 "{}: its header is not the one its spec gives ({expected_header})",
                 csv_path.display()
             );
         }
-        let rows: Vec<Vec<String>> = lines
-            .map(|l| l.split(',').map(str::to_string).collect())
-            .collect();
-        if rows.len() as u64 != plan.count || rows.iter().any(|r| r.len() != header.len()) {
+        if instances.rows.len() as u64 != plan.count {
             bail!(
                 "{}: expected {} rows of {} columns (truncated or foreign file)",
                 csv_path.display(),
                 plan.count,
-                header.len()
+                instances.header.len()
             );
         }
-        problems.extend(check_rows(&plan, &header, &rows));
+        problems.extend(check_rows(&plan, &instances.header, &instances.rows));
         let array_limit = |rec: &super::manifest::ArrayRecord| {
             rec.shape.iter().product::<u64>().saturating_mul(8) + (1 << 16)
         };
@@ -207,34 +201,50 @@ impl Results {
         } else {
             None
         };
+        let table = |name: &str, expected: String| -> Result<Option<Table>> {
+            if !manifest.files.tables.iter().any(|t| t.file == name) {
+                return Ok(None);
+            }
+            let path = dir.join(name);
+            let t = Table::read(&path, (plan.count + 1) * ROW_LIMIT)?;
+            if t.header_line() != expected {
+                bail!("{}: its header is not {expected}", path.display());
+            }
+            Ok(Some(t))
+        };
+        let attractors = table(ATTRACTORS, columns::header(&columns::attractors(&plan)))?;
+        let hysteresis = table(HYSTERESIS, columns::header(&columns::hysteresis(&plan)))?;
         Ok((
             Results {
                 dir: dir.to_path_buf(),
                 manifest,
                 plan,
-                header,
-                rows,
+                instances,
                 poincare,
                 series,
                 casing,
                 initial,
                 runup,
+                attractors,
+                hysteresis,
             },
             problems,
         ))
     }
 
-    /// Column index by name.
+    /// Column index of instances.csv by name.
     pub fn column(&self, name: &str) -> Result<usize> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("instances.csv has no column {name}"))
+        self.instances.column(name)
     }
 
-    /// A numeric cell (NaN for an empty or `nan` cell).
+    /// A numeric cell of instances.csv (NaN for an empty or `nan` cell).
     pub fn value(&self, row: usize, column: usize) -> f64 {
-        self.rows[row][column].parse().unwrap_or(f64::NAN)
+        self.instances.value(row, column)
+    }
+
+    /// The cell of instance `row` of instances.csv in column `name`.
+    pub fn cell(&self, row: usize, name: &str) -> Result<&str> {
+        self.instances.cell(row, name)
     }
 
     /// The Poincaré points of instance `g`: (x µm, y µm, vx mm/s, vy mm/s) per revolution.
@@ -260,57 +270,60 @@ impl Results {
     /// The recorded start of instance `g`: its 32 scaled states and the cage phase
     /// (fixed-point turns), when the sweep recorded starts.
     pub fn start_of(&self, g: usize) -> Option<([f64; crate::model::NY], u32)> {
-        let width = super::INITIAL_COLUMNS.len();
+        let width = columns::initial_columns().len();
         let row = &self.initial.as_ref()?[width * g..width * (g + 1)];
         let state = std::array::from_fn(|j| row[j]);
         let cage = (row[crate::model::NY] * 4294967296.0).round() as u64 as u32;
         Some((state, cage))
     }
 
-    /// The runup.csv rows of instance `g` (ramps), one per speed bin.
-    pub fn runup_of(&self, g: usize) -> Option<&[Vec<String>]> {
+    /// The speed bins of ramp instance `g`, read back from runup.csv by column name.
+    pub fn runup_of(&self, g: usize) -> Option<Vec<Bin>> {
+        let table = self.runup.as_ref()?;
+        let ramp = self.plan.ramp(g as u64)?;
+        let edges = self.plan.ramp_edges.as_ref()?;
         let n = self.plan.integration.ramp_bins as usize;
-        self.runup.as_ref().map(|t| &t[n * g..n * (g + 1)])
-    }
-
-    /// Row fields by column name, for one instance.
-    pub fn row_map(&self, g: usize) -> HashMap<&str, &str> {
-        self.header
+        let empty = vec![runup::empty_bin(); n];
+        let nominal = runup::bins(&ramp, &runup::bin_starts(&ramp, edges), &empty);
+        let columns: Vec<usize> = RUNUP_COLUMNS[1..]
             .iter()
-            .map(String::as_str)
-            .zip(self.rows[g].iter().map(String::as_str))
-            .collect()
+            .map(|c| table.column(c.name).expect("read_runup checked the header"))
+            .collect();
+        Some(
+            (0..n)
+                .map(|b| {
+                    let cells = std::array::from_fn(|k| table.value(n * g + b, columns[k]));
+                    Bin::from_cells(cells, nominal[b].from, nominal[b].to)
+                })
+                .collect(),
+        )
     }
 }
 
 /// runup.csv: its header, `ramp_bins` rows per instance in grid order, each row's index.
-fn read_runup(path: &Path, plan: &Plan) -> Result<Vec<Vec<String>>> {
+fn read_runup(path: &Path, plan: &Plan) -> Result<Table> {
     let bins = plan.integration.ramp_bins as u64;
-    let text = read_text_limited(path, (plan.count * bins + 1) * 512, "table")?;
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or_default();
-    if header != RUNUP_COLUMNS.join(",") {
+    let table = Table::read(path, (plan.count * bins + 1) * 512)?;
+    if table.header_line() != header(&RUNUP_COLUMNS) {
         bail!(
             "{}: its header is not {}",
             path.display(),
-            RUNUP_COLUMNS.join(",")
+            header(&RUNUP_COLUMNS)
         );
     }
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    if rows.len() as u64 != plan.count * bins {
+    if table.rows.len() as u64 != plan.count * bins {
         bail!(
             "{}: expected {} rows ({} instances × {bins} speed bins), found {} (truncated or foreign file)",
             path.display(),
             plan.count * bins,
             plan.count,
-            rows.len()
+            table.rows.len()
         );
     }
-    for (k, row) in rows.iter().enumerate() {
+    let index = table.column("index")?;
+    for (k, row) in table.rows.iter().enumerate() {
         let g = k as u64 / bins;
-        if row.len() != RUNUP_COLUMNS.len() || row[0] != g.to_string() {
+        if row[index] != g.to_string() {
             bail!(
                 "{}, row {}: expected {} columns of instance {g}",
                 path.display(),
@@ -319,7 +332,7 @@ fn read_runup(path: &Path, plan: &Plan) -> Result<Vec<Vec<String>>> {
             );
         }
     }
-    Ok(rows)
+    Ok(table)
 }
 
 /// The manifest against the grid its own spec gives: instance count, grid shape, axes,

@@ -3,15 +3,13 @@
 //! commits them (renames them into place, then writes the manifest that records the
 //! checksums), so nothing is visible under its final name until the whole set is complete.
 
-use super::{
-    ATTRACTORS, CASING, FIXED_ORDERS, HYSTERESIS, INITIAL, INITIAL_COLUMNS, INSTANCES,
-    LISTED_LINES, OBSERVABLE_COLUMNS, POINCARE, RUNUP, SERIES,
-};
+use super::columns::{self, derived_columns, initial_columns};
+use super::{ATTRACTORS, CASING, HYSTERESIS, INITIAL, INSTANCES, POINCARE, RUNUP, SERIES};
 use crate::analysis::attractors::Features;
 use crate::analysis::classify::Class;
-use crate::analysis::classify::classify;
+use crate::analysis::derived::Derived;
+use crate::analysis::hysteresis::{BranchPoint, jumps};
 use crate::analysis::runup::{self, RUNUP_COLUMNS};
-use crate::analysis::spectrum::order_lines;
 use crate::instance::InstanceResult;
 use crate::io::format_number;
 use crate::model::rhs::{NQ, dof};
@@ -119,8 +117,8 @@ pub struct ResultsWriter<'a> {
     runup: Option<BufWriter<File>>,
     /// The rows of the parameter point being written, waiting for its attractors.
     pending: Vec<Pending>,
-    /// Continuation: (class, p2p x, features) of every instance, for hysteresis.csv.
-    branches: Vec<(String, f64, Features)>,
+    /// Continuation: every instance's response, for hysteresis.csv.
+    branches: Vec<BranchPoint>,
     /// The keys of the parameter axes other than kt and kr, in column order.
     extra_keys: Vec<String>,
     derived: Derived,
@@ -142,163 +140,12 @@ fn partial(dir: &Path, name: &str) -> PathBuf {
     dir.join(format!(".{name}.partial"))
 }
 
-/// The header of instances.csv for `plan`.
-pub fn csv_header(plan: &Plan) -> String {
-    if plan.integration.ramp_bins > 0 {
-        let mut cols: Vec<String> = [
-            "index",
-            "ramp_from_rad_s",
-            "ramp_to_rad_s",
-            "ramp_rate_rad_s2",
-            "kt",
-            "kr",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        cols.extend(plan.extra_param_axes().iter().map(|a| a.name.clone()));
-        cols.extend(RAMP_COLUMNS.iter().map(|s| s.to_string()));
-        return cols.join(",");
-    }
-    let mut cols: Vec<String> = ["index", "speed_rad_s", "kt", "kr"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    cols.extend(plan.extra_param_axes().iter().map(|a| a.name.clone()));
-    if plan.has_starts() {
-        cols.extend(START_COLUMNS.iter().map(|s| s.to_string()));
-    }
-    if plan.continuation.is_some() {
-        cols.push("branch".into());
-    }
-    cols.extend(OBSERVABLE_COLUMNS.iter().map(|s| s.to_string()));
-    if plan.integration.series_per_rev > 0 {
-        for k in 1..=LISTED_LINES {
-            cols.push(format!("line{k}_order"));
-            cols.push(format!("line{k}_amp_um"));
-        }
-        for (name, _) in spectral_orders(plan) {
-            cols.push(format!("amp_{name}_um"));
-        }
-    }
-    if plan.has_starts() {
-        cols.push("attractor".into());
-    }
-    cols.join(",")
-}
-
-/// The observable columns of a ramp sweep's instances.csv (analysis::runup `Summary`, the
-/// largest rub distance and force over the ramp, the status).
-pub const RAMP_COLUMNS: [&str; 9] = [
-    "status",
-    "peak_p2p_x_um",
-    "peak_speed_rad_s",
-    "peak_amp_1x_um",
-    "rub_onset_speed_rad_s",
-    "rub_end_speed_rad_s",
-    "r_max_um",
-    "max_rub_force_n",
-    "fail_rev",
-];
-
-/// The start columns of instances.csv: the disk's offset from its static equilibrium when
-/// the instance started (a continuation's carried state included).
-pub const START_COLUMNS: [&str; 4] = ["x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s"];
-
-/// The header of attractors.csv: the parameter columns of instances.csv, then these.
-pub const ATTRACTOR_COLUMNS: [&str; 9] = [
-    "attractor",
-    "count",
-    "fraction",
-    "class",
-    "p2p_x_um",
-    "p2p_y_um",
-    "lyapunov_per_rev",
-    "representative",
-    "kind",
-];
-
-/// The p2p difference [relative to the larger] above which the two branches of a
-/// continuation differ (with any difference of class): the regular tolerance of the
-/// attractor grouping.
-pub const HYSTERESIS_P2P: f64 = crate::analysis::attractors::REGULAR_TOLERANCE;
-
-/// The parameter columns of instances.csv (index excluded): speed, kt, kr and the extras.
-fn parameter_columns(plan: &Plan) -> Vec<String> {
-    ["speed_rad_s", "kt", "kr"]
-        .iter()
-        .map(|s| s.to_string())
-        .chain(plan.extra_param_axes().iter().map(|a| a.name.clone()))
-        .collect()
-}
-
-/// The orders of the amplitude columns: 0.5X, 1X, 2X, 3X, BN, 2BN.
-pub fn spectral_orders(plan: &Plan) -> Vec<(String, f64)> {
-    let bn = plan.base.ball_pass_order();
-    FIXED_ORDERS
-        .iter()
-        .map(|(n, o)| (n.to_string(), *o))
-        .chain([("bn".to_string(), bn), ("2bn".to_string(), 2.0 * bn)])
-        .collect()
-}
-
-/// The columns of a row that follow from the instance's stored arrays and λ:
-/// `poincare_clusters`, `class`, and with the series the strongest lines and the amplitudes
-/// at the orders. Defined once, for the writer and for `verify`, which checks a stored row
-/// against its stored arrays.
-pub struct Derived {
-    series_per_rev: u32,
-    /// The orders of the amplitude columns ([`spectral_orders`]).
-    orders: Vec<f64>,
-}
-
-impl Derived {
-    pub fn new(plan: &Plan) -> Self {
-        Derived {
-            series_per_rev: plan.integration.series_per_rev,
-            orders: spectral_orders(plan).iter().map(|o| o.1).collect(),
-        }
-    }
-
-    /// The cells, from the disk (x, y) Poincaré points [µm], the x peak-to-peak, λ (NaN when
-    /// not computed) and the series' disk x [µm].
-    pub fn cells(
-        &self,
-        ok: bool,
-        points: &[[f64; 2]],
-        p2p_x: f64,
-        lambda: f64,
-        series_x: &[f64],
-    ) -> Vec<String> {
-        let (clusters, class) =
-            classify(!ok, points, p2p_x, Some(lambda).filter(|l| l.is_finite()));
-        let mut row = vec![clusters.to_string(), class.name()];
-        if self.series_per_rev > 0 {
-            let lines = (ok && series_x.len() >= 8)
-                .then(|| order_lines(series_x, self.series_per_rev, &self.orders, LISTED_LINES));
-            for k in 0..LISTED_LINES {
-                let line = lines.as_ref().and_then(|l| l.strongest.get(k));
-                row.push(line.map_or(String::new(), |l| format_number(l.0)));
-                row.push(line.map_or(String::new(), |l| format_number(l.1)));
-            }
-            for k in 0..self.orders.len() {
-                row.push(
-                    lines
-                        .as_ref()
-                        .map_or("nan".into(), |l| format_number(l.at_orders[k])),
-                );
-            }
-        }
-        row
-    }
-}
-
 impl<'a> ResultsWriter<'a> {
     pub fn create(plan: &'a Plan, dir: &Path, precision: Precision) -> Result<Self> {
         let integ = &plan.integration;
         let csv_path = partial(dir, INSTANCES);
         let mut csv = BufWriter::new(crate::io::create(&csv_path)?);
-        writeln!(csv, "{}", csv_header(plan))
+        writeln!(csv, "{}", columns::csv_header(plan))
             .with_context(|| format!("cannot write {}", csv_path.display()))?;
         let poincare = NpyOut::create(
             &partial(dir, POINCARE),
@@ -334,15 +181,13 @@ impl<'a> ResultsWriter<'a> {
         let (initial, attractors) = if plan.has_starts() {
             let path = partial(dir, ATTRACTORS);
             let mut table = BufWriter::new(crate::io::create(&path)?);
-            let mut header = parameter_columns(plan);
-            header.extend(ATTRACTOR_COLUMNS.iter().map(|s| s.to_string()));
-            writeln!(table, "{}", header.join(","))
+            writeln!(table, "{}", columns::header(&columns::attractors(plan)))
                 .with_context(|| format!("cannot write {}", path.display()))?;
             (
                 Some(NpyOut::create(
                     &partial(dir, INITIAL),
                     Precision::F64,
-                    &[plan.count, INITIAL_COLUMNS.len() as u64],
+                    &[plan.count, initial_columns().len() as u64],
                 )?),
                 Some(table),
             )
@@ -352,7 +197,7 @@ impl<'a> ResultsWriter<'a> {
         let runup = if integ.ramp_bins > 0 {
             let path = partial(dir, RUNUP);
             let mut table = BufWriter::new(crate::io::create(&path)?);
-            writeln!(table, "{}", RUNUP_COLUMNS.join(","))
+            writeln!(table, "{}", crate::vocab::header(&RUNUP_COLUMNS))
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Some(table)
         } else {
@@ -371,7 +216,7 @@ impl<'a> ResultsWriter<'a> {
             pending: Vec::new(),
             branches: Vec::new(),
             extra_keys,
-            derived: Derived::new(plan),
+            derived: derived_columns(plan),
             next: 0,
             status_counts: [0; 3],
         })
@@ -469,8 +314,11 @@ impl<'a> ResultsWriter<'a> {
                     speed,
                 );
                 if self.plan.continuation.is_some() {
-                    self.branches
-                        .push((class.clone(), observed(p2p_x), features.clone()));
+                    self.branches.push(BranchPoint {
+                        class: class.clone(),
+                        p2p_x: observed(p2p_x),
+                        features: features.clone(),
+                    });
                 }
                 self.pending.push(Pending {
                     g,
@@ -640,84 +488,55 @@ impl<'a> ResultsWriter<'a> {
     }
 
     /// hysteresis.csv of a continuation: for each combination of the other axes, every run
-    /// of consecutive values of the continuation axis where the branches differ — where
-    /// they are not one attractor by the grouping rule (analysis::attractors: a regular
-    /// response against a chaotic one, or p2p x, y or the Poincaré statistics apart by more
-    /// than [`HYSTERESIS_P2P`] of the larger p2p for regular ones) — with the values where
-    /// they differ most. A class that changes between two periods of the same statistics (a
-    /// period doubling still settling) is not a jump.
-    fn hysteresis(&self) -> Result<Option<String>> {
-        let Some(k) = self.plan.continuation else {
-            return Ok(None);
-        };
+    /// of consecutive values of the continuation axis where the branches differ
+    /// (analysis::hysteresis), with the values where they differ most.
+    fn hysteresis(&self) -> Option<String> {
+        let k = self.plan.continuation?;
         let plan = self.plan;
-        let names: Vec<&str> = plan
-            .axes
-            .iter()
-            .enumerate()
-            .filter(|(j, a)| *j != k && a.kind != AxisKind::Branch)
-            .map(|(_, a)| a.name.as_str())
-            .collect();
-        let mut out = names.join(",");
-        if !out.is_empty() {
-            out.push(',');
-        }
-        out.push_str("from,to,up_p2p_x_um,down_p2p_x_um,up_class,down_class\n");
+        let mut out = columns::header(&columns::hysteresis(plan)) + "\n";
         if plan.axes.last().map(|a| a.values.len()) != Some(2) {
-            return Ok(Some(out)); // one branch: nothing to compare
+            return Some(out); // one branch: nothing to compare
         }
         let axis = &plan.axes[k];
-        let m = axis.values.len();
         for chain in plan
             .chains()
             .iter()
             .filter(|c| plan.branch(c[0]) == Some(Branch::Up))
         {
             let coords = plan.coords(chain[0]);
-            let at = |i: usize, branch: usize| {
-                let mut c = coords.clone();
-                c[k] = i;
-                *c.last_mut().expect("branch axis") = branch;
-                &self.branches[plan.index_of(&c) as usize]
+            let branch = |b: usize| -> Vec<&BranchPoint> {
+                (0..axis.values.len())
+                    .map(|i| {
+                        let mut c = coords.clone();
+                        c[k] = i;
+                        *c.last_mut().expect("branch axis") = b;
+                        &self.branches[plan.index_of(&c) as usize]
+                    })
+                    .collect()
             };
-            let differs = |i: usize| !at(i, 0).2.same(&at(i, 1).2);
+            let (up, down) = (branch(0), branch(1));
             let others: Vec<String> = coords
                 .iter()
                 .enumerate()
                 .filter(|(j, _)| *j != k && plan.axes[*j].kind != AxisKind::Branch)
                 .map(|(j, &i)| format_number(plan.axes[j].values[i]))
                 .collect();
-            let mut i = 0;
-            while i < m {
-                if !differs(i) {
-                    i += 1;
-                    continue;
-                }
-                let start = i;
-                while i < m && differs(i) {
-                    i += 1;
-                }
-                let worst = (start..i)
-                    .max_by(|&a, &b| {
-                        let d = |j: usize| (at(j, 0).1 - at(j, 1).1).abs();
-                        d(a).total_cmp(&d(b))
-                    })
-                    .expect("a run of one value at least");
-                let (up, down) = (at(worst, 0), at(worst, 1));
+            for jump in jumps(&up, &down) {
+                let (u, d) = (up[jump.worst], down[jump.worst]);
                 let mut row = others.clone();
                 row.extend([
-                    format_number(axis.values[start]),
-                    format_number(axis.values[i - 1]),
-                    format_number(up.1),
-                    format_number(down.1),
-                    up.0.clone(),
-                    down.0.clone(),
+                    format_number(axis.values[jump.start]),
+                    format_number(axis.values[jump.end]),
+                    format_number(u.p2p_x),
+                    format_number(d.p2p_x),
+                    u.class.clone(),
+                    d.class.clone(),
                 ]);
                 out.push_str(&row.join(","));
                 out.push('\n');
             }
         }
-        Ok(Some(out))
+        Some(out)
     }
 
     /// Flushes and fsyncs every file under its temporary name and returns them with their
@@ -727,7 +546,7 @@ impl<'a> ResultsWriter<'a> {
         assert!(self.pending.is_empty(), "every parameter point complete");
         let dir = self.dir.clone();
         let written = |name: &str| format!("cannot write {}", partial(&dir, name).display());
-        let hysteresis = self.hysteresis()?;
+        let hysteresis = self.hysteresis();
         let mut csv = self.csv;
         csv.flush().with_context(|| written(INSTANCES))?;
         drop(csv);

@@ -189,7 +189,7 @@ fn check_resources(plan: &Plan, dir: &Path, shard: Shard, precision: Precision) 
         Precision::F64 => 8,
     };
     let arrays = (4 * integ.sampled_revs as u64 + 2 * integ.series_len() as u64) * real;
-    let row = 40 * (crate::results::writer::csv_header(plan).split(',').count() as u64);
+    let row = 40 * (crate::results::columns::instances(plan).len() as u64);
     let mine = shard.len(plan.count);
     let need = 2 * mine * record
         + if shard.count == 1 {

@@ -1,7 +1,15 @@
-//! One run at one speed: integrate, sample, and summarise (the `simulate` command).
+//! One run (the `simulate` command): at one speed, integrated on the RKF45 reference or
+//! the RK4 twin of `instance` and sampled ([`simulate`]), checked before it runs
+//! ([`check`]), summarised over its steady window and written ([`summary`]); a run-up or
+//! coast-down in [`ramp`].
 
-use crate::analysis::observe::{Extremes, RubContact, rub_distance, rub_normal_force};
-use crate::analysis::{Peak, Spectrum, amplitude_spectrum};
+pub mod check;
+pub mod ramp;
+pub mod summary;
+
+pub use summary::{MAX_PEAKS, SteadySummary, write_outputs};
+
+use crate::analysis::observe::{rub_distance, rub_normal_force};
 use crate::instance::observer::{Observe, RevolutionEnd, StepView};
 use crate::instance::reference::{self, Sampling};
 use crate::instance::{InstanceSetup, twin};
@@ -328,168 +336,3 @@ pub fn sample_decimation(n: u32, samples_per_rev: u32) -> u32 {
         .unwrap_or(1)
 }
 
-/// What the summary reports about the steady window.
-#[derive(Clone, Debug, Serialize)]
-pub struct SteadySummary {
-    pub p2p_x_um: f64,
-    pub p2p_y_um: f64,
-    pub peaks_x: Vec<Peak>,
-    pub peaks_y: Vec<Peak>,
-    pub rub_contact_fraction: f64,
-    pub max_rub_force_n: f64,
-    pub r_max_um: f64,
-    pub samples_in_window: usize,
-    pub spectrum_resolution_hz: f64,
-}
-
-/// Lines reported per spectrum.
-pub const MAX_PEAKS: usize = 16;
-use crate::analysis::spectrum::PEAK_FLOOR;
-
-impl Run {
-    /// Index of the first sample inside the steady window.
-    pub fn steady_start(&self) -> usize {
-        let t0 = self.config.steady_from - 1e-9 * self.sample_dt;
-        self.series.t_s.partition_point(|&t| t < t0)
-    }
-
-    /// Amplitudes, spectra and rub statistics over the steady window.
-    pub fn steady_summary(&self) -> SteadySummary {
-        self.summary_with(&self.steady_spectra())
-    }
-
-    /// Amplitude spectra of disk x and y over the steady window.
-    pub fn steady_spectra(&self) -> [Spectrum; 2] {
-        let from = self.steady_start();
-        let s = &self.series;
-        [&s.x_um, &s.y_um].map(|v| amplitude_spectrum(&v[from.min(v.len())..], self.sample_dt))
-    }
-
-    /// [`Run::steady_summary`] with the window's spectra already computed.
-    fn summary_with(&self, [spectrum_x, spectrum_y]: &[Spectrum; 2]) -> SteadySummary {
-        let s = &self.series;
-        let from = self.steady_start();
-        let window = |v: &Vec<f64>| v[from.min(v.len())..].to_vec();
-        let (x, y, r) = (window(&s.x_um), window(&s.y_um), window(&s.r_um));
-        let rotation_hz = self.config.speed / TAU;
-        // The observables of the sweeps (analysis::observe), over the window's samples.
-        let (delta, kr) = (self.coeffs.delta, self.coeffs.kr);
-        let mut extremes = Extremes::new();
-        let mut contact = RubContact::new();
-        for k in 0..x.len() {
-            extremes.record(x[k], y[k], r[k]);
-            contact.record(r[k], delta, kr);
-        }
-        let p2p = |lo: f64, hi: f64| if x.is_empty() { 0.0 } else { hi - lo };
-        SteadySummary {
-            p2p_x_um: p2p(extremes.x_min, extremes.x_max),
-            p2p_y_um: p2p(extremes.y_min, extremes.y_max),
-            peaks_x: spectrum_x.peaks(rotation_hz, PEAK_FLOOR, MAX_PEAKS),
-            peaks_y: spectrum_y.peaks(rotation_hz, PEAK_FLOOR, MAX_PEAKS),
-            rub_contact_fraction: if x.is_empty() {
-                0.0
-            } else {
-                contact.steps as f64 / x.len() as f64
-            },
-            max_rub_force_n: contact.force_max,
-            r_max_um: extremes.r_max,
-            samples_in_window: x.len(),
-            spectrum_resolution_hz: spectrum_x.resolution_hz,
-        }
-    }
-}
-
-/// Writes a run's files into `dir` (which exists): series.csv, spectrum.csv, poincare.csv,
-/// summary.json, each atomically; returns the steady summary it wrote.
-pub fn write_outputs(
-    run: &Run,
-    p: &Params,
-    preset: &str,
-    wall_s: f64,
-    dir: &std::path::Path,
-) -> anyhow::Result<SteadySummary> {
-    use crate::io::{csv_columns, write_atomic, write_json_atomic};
-    use serde_json::json;
-    let spectra = run.steady_spectra();
-    let summary = run.summary_with(&spectra);
-    let s = &run.series;
-    write_atomic(
-        &dir.join("series.csv"),
-        csv_columns(
-            &[
-                "t_s",
-                "x_um",
-                "y_um",
-                "xc_um",
-                "yc_um",
-                "r_um",
-                "rub_force_n",
-            ],
-            &[
-                &s.t_s,
-                &s.x_um,
-                &s.y_um,
-                &s.xc_um,
-                &s.yc_um,
-                &s.r_um,
-                &s.rub_force_n,
-            ],
-        )
-        .as_bytes(),
-    )?;
-    let [sx, sy] = &spectra;
-    let speed = run.config.speed;
-    let rotation_hz = speed / TAU;
-    let freq: Vec<f64> = (0..sx.amplitude.len())
-        .map(|k| k as f64 * sx.resolution_hz)
-        .collect();
-    let order: Vec<f64> = freq.iter().map(|f| f / rotation_hz).collect();
-    write_atomic(
-        &dir.join("spectrum.csv"),
-        csv_columns(
-            &["freq_hz", "order", "amp_x_um", "amp_y_um"],
-            &[&freq, &order, &sx.amplitude, &sy.amplitude],
-        )
-        .as_bytes(),
-    )?;
-    let column = |i: usize| -> Vec<f64> { run.poincare.iter().map(|pt| pt[i]).collect() };
-    write_atomic(
-        &dir.join("poincare.csv"),
-        csv_columns(
-            &["x_um", "y_um", "vx_mm_s", "vy_mm_s"],
-            &[&column(0), &column(1), &column(2), &column(3)],
-        )
-        .as_bytes(),
-    )?;
-    let st = run.equilibrium.summary();
-    let report = json!({
-        "program_version": env!("CARGO_PKG_VERSION"),
-        "status": run.status,
-        "speed_rad_s": speed,
-        "rpm": speed * 60.0 / TAU,
-        "rotation_hz": rotation_hz,
-        "ball_pass_hz": p.ball_pass_order() * rotation_hz,
-        "ball_pass_order": p.ball_pass_order(),
-        "t_end_s": run.config.t_end,
-        "steady_from_s": run.config.steady_from,
-        "sample_dt_s": run.sample_dt,
-        "samples_in_window": summary.samples_in_window,
-        "spectrum_resolution_hz": summary.spectrum_resolution_hz,
-        "p2p_x_um": summary.p2p_x_um,
-        "p2p_y_um": summary.p2p_y_um,
-        "peaks_x": summary.peaks_x,
-        "peaks_y": summary.peaks_y,
-        "rub_contact_fraction": summary.rub_contact_fraction,
-        "max_rub_force_n": summary.max_rub_force_n,
-        "r_max_um": summary.r_max_um,
-        "poincare_points": run.poincare.len(),
-        "static_disk_y_um": st.disk_y_um,
-        "static_equilibrium": st,
-        "integrator": run.stats,
-        "wall_time_s": wall_s,
-        "preset": preset,
-        "params": p,
-    });
-    write_json_atomic(&dir.join("summary.json"), &report)?;
-    Ok(summary)
-}

@@ -68,6 +68,19 @@ pub struct Axis {
 }
 
 impl Axis {
+    /// The unit of the axis's values as written in the spec.
+    pub fn unit(&self) -> &'static str {
+        match &self.kind {
+            AxisKind::Speed { rpm: false } => "rad/s",
+            AxisKind::Speed { rpm: true } => "rev/min",
+            AxisKind::Param(key) => Params::unit(key).unwrap_or(""),
+            AxisKind::Initial(Offset::X | Offset::Y) => "µm",
+            AxisKind::Initial(Offset::Vx | Offset::Vy) => "mm/s",
+            AxisKind::Sample | AxisKind::Branch => "",
+            AxisKind::RampRate => "rad/s^2",
+        }
+    }
+
     /// The value in SI units (rad/s for speed).
     pub fn si(&self, i: usize) -> f64 {
         match self.kind {

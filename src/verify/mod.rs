@@ -22,7 +22,7 @@ use crate::instance::reference::reference_with_revolutions;
 use crate::instance::twin::integrate_instance;
 use crate::instance::{InstanceResult, InstanceSetup};
 use crate::results::Results;
-use crate::results::writer::Derived;
+use crate::results::columns::derived_columns;
 use crate::spec::AxisKind;
 use crate::vocab::Precision;
 use crate::vocab::{Integration, Status};
@@ -267,7 +267,7 @@ impl Ledger {
     ) -> Result<()> {
         for axis in results.plan.extra_param_axes() {
             if let AxisKind::Param(key) = &axis.kind {
-                let stored = &results.rows[row][results.column(&axis.name)?];
+                let stored = &results.instances.rows[row][results.column(&axis.name)?];
                 self.exact(
                     &axis.name,
                     "manifest",
@@ -412,7 +412,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let lambda_twin = lyapunov::exponent(window);
     let amplification = lyapunov::largest_amplification(&growth);
     let row = g as usize;
-    let cell = |name: &str| -> Result<&str> { Ok(&results.rows[row][results.column(name)?]) };
+    let cell = |name: &str| -> Result<&str> { Ok(&results.instances.rows[row][results.column(name)?]) };
     let number = |name: &str| -> Result<f64> { Ok(results.value(row, results.column(name)?)) };
     let status_text = cell("status")?;
     let stored_status = Status::parse(status_text).with_context(|| {
@@ -450,7 +450,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     };
     let lambda_stored = number("lyapunov_per_rev")?;
     let ok = stored_status == Status::Ok;
-    let derived = Derived::new(plan).cells(
+    let derived = derived_columns(plan).cells(
         ok,
         &completed,
         stored.p2p_x,
@@ -459,11 +459,11 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     );
     let first_derived = results.column("poincare_clusters")?;
     for (k, expected) in derived.iter().enumerate() {
-        let name = &results.header[first_derived + k];
+        let name = &results.instances.header[first_derived + k];
         ledger.exact(
             name,
             "arrays",
-            &results.rows[row][first_derived + k],
+            &results.instances.rows[row][first_derived + k],
             expected,
         );
     }
@@ -649,11 +649,11 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         let first = row - row % block;
         let column = results.column("attractor")?;
         let representative = (first..first + block)
-            .find(|&k| results.rows[k][column] == attractor)
+            .find(|&k| results.instances.rows[k][column] == attractor)
             .context("the attractor has a member")?;
         let features_of = |k: usize, points: &[[f64; 4]]| -> Result<Features> {
             let class =
-                Class::parse(&results.rows[k][results.column("class")?]).unwrap_or(Class::Diverged);
+                Class::parse(&results.instances.rows[k][results.column("class")?]).unwrap_or(Class::Diverged);
             let value = |name: &str| -> Result<f64> { Ok(results.value(k, results.column(name)?)) };
             Ok(Features::new(
                 class,

@@ -74,7 +74,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         lyapunov::d0_um(Precision::F64),
     );
     let row = g as usize;
-    let cell = |name: &str| -> Result<&str> { Ok(&results.rows[row][results.column(name)?]) };
+    let cell = |name: &str| -> Result<&str> { Ok(&results.instances.rows[row][results.column(name)?]) };
     let status_text = cell("status")?;
     let stored_status = Status::parse(status_text).with_context(|| {
         format!("instances.csv, index {g}: status {status_text:?} is not ok, nonfinite or diverged")
@@ -95,44 +95,23 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     ledger.extra_parameters(results, row, &p)?;
     // The stored bins: their speed and time exactly as the plan gives them, the summary
     // columns exactly as the stored bins give them.
-    let table = results
+    let number = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    // The stored bins, read back by column name.
+    let stored = results
         .runup_of(row)
         .context("a ramp sweep has runup.csv")?;
-    let number = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    let table = results.runup.as_ref().context("a ramp sweep has runup.csv")?;
     let expected = runup::bins(&ramp, &starts, &vec![runup::empty_bin(); starts.len() - 1]);
-    let stored: Vec<Bin> = table
-        .iter()
-        .zip(&expected)
-        .map(|(cells, e)| {
-            let v: Vec<f64> = cells[1..].iter().map(|c| number(c)).collect();
-            Bin {
-                speed: v[0],
-                t: v[1],
-                amp_1x: v[2],
-                phase_1x: v[3],
-                p2p_x: v[4],
-                p2p_y: v[5],
-                r_max: v[6],
-                rub_fraction: v[7],
-                max_rub_force: v[8],
-                from: e.from,
-                to: e.to,
-            }
-        })
-        .collect();
-    for (k, (cells, e)) in table.iter().zip(&expected).enumerate() {
-        ledger.exact(
-            &format!("runup.csv bin {k} speed_rad_s"),
-            "manifest",
-            &cells[1],
-            &format_number(e.speed),
-        );
-        ledger.exact(
-            &format!("runup.csv bin {k} t_s"),
-            "manifest",
-            &cells[2],
-            &format_number(e.t),
-        );
+    let first = row * expected.len();
+    for (k, e) in expected.iter().enumerate() {
+        for (name, v) in [("speed_rad_s", e.speed), ("t_s", e.t)] {
+            ledger.exact(
+                &format!("runup.csv bin {k} {name}"),
+                "manifest",
+                table.cell(first + k, name)?,
+                &format_number(v),
+            );
+        }
     }
     let sum = runup::summary(&stored);
     let blank = |v: f64| {

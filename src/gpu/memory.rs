@@ -1,0 +1,97 @@
+//! What a batch takes on the device: each instance's bytes buffer by buffer, and the largest
+//! batch the adapter's limits and the memory budget allow.
+
+use super::layout::{COEFF_LEN, GpuClock, OBS_REALS, OBS_U32S};
+use super::shader::WORKGROUP_SIZE;
+use crate::instance::result::BIN_VALUES;
+use crate::model::rhs::NY;
+use crate::vocab::{Integration, Precision};
+
+/// Device memory a batch may use.
+pub const GPU_MEMORY_BUDGET: u64 = 1 << 30;
+
+/// Bytes each instance needs on the device, per buffer, in the run's precision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DeviceBytes {
+    /// Bytes of one `real`.
+    pub real: u64,
+    pub coeffs: u64,
+    pub clock: u64,
+    /// The state (and the Lyapunov twin's).
+    pub state: u64,
+    pub obs_real: u64,
+    pub obs_u32: u64,
+    pub poincare: u64,
+    pub series: u64,
+    pub growth: u64,
+    pub bins: u64,
+    pub bin_starts: u64,
+}
+
+impl DeviceBytes {
+    pub fn new(precision: Precision, integ: &Integration) -> Self {
+        let real = match precision {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        };
+        let twins = if integ.lyapunov { 2 } else { 1 };
+        DeviceBytes {
+            real,
+            coeffs: COEFF_LEN as u64 * real,
+            clock: std::mem::size_of::<GpuClock>() as u64,
+            state: twins * NY as u64 * real,
+            obs_real: OBS_REALS as u64 * real,
+            obs_u32: OBS_U32S as u64 * 4,
+            poincare: 4 * integ.poincare_len() as u64 * real,
+            series: integ.series_values() as u64 * integ.series_len() as u64 * real,
+            growth: integ.growth_len() as u64 * real,
+            bins: BIN_VALUES as u64 * integ.ramp_bins as u64 * real,
+            bin_starts: if integ.ramp_bins > 0 {
+                4 * (integ.ramp_bins as u64 + 1)
+            } else {
+                0
+            },
+        }
+    }
+
+    /// Every per-instance buffer's bytes.
+    pub fn buffers(&self) -> [u64; 10] {
+        [
+            self.coeffs,
+            self.clock,
+            self.state,
+            self.obs_real,
+            self.obs_u32,
+            self.poincare,
+            self.series,
+            self.growth,
+            self.bins,
+            self.bin_starts,
+        ]
+    }
+}
+
+/// The largest batch the device limits allow: every per-instance buffer within the largest
+/// storage binding, the whole batch within `memory_budget` bytes, the dispatch within the
+/// workgroup-count limit.
+pub fn max_batch(
+    limits: &wgpu::Limits,
+    precision: Precision,
+    integ: &Integration,
+    memory_budget: u64,
+) -> usize {
+    let per = DeviceBytes::new(precision, integ).buffers();
+    let binding = limits
+        .max_storage_buffer_binding_size
+        .min(limits.max_buffer_size);
+    let by_binding = per
+        .iter()
+        .filter(|&&b| b > 0)
+        .map(|&b| binding / b)
+        .min()
+        .unwrap_or(u64::MAX);
+    let total: u64 = per.iter().sum::<u64>() * 2; // device buffers + readback
+    let by_budget = memory_budget / total.max(1);
+    let by_dispatch = limits.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64;
+    by_binding.min(by_budget).min(by_dispatch).max(1) as usize
+}

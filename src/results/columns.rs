@@ -1,0 +1,276 @@
+//! The columns of every file of a results directory, with their units, defined once: the
+//! writer writes these headers, the reader checks them, and the manifest records every
+//! column's unit ([`units`]) so that the plots and the Python package never guess a unit
+//! from a name.
+
+use crate::analysis::derived::Derived;
+use crate::analysis::runup::RUNUP_COLUMNS;
+use crate::spec::{AxisKind, Plan};
+use crate::vocab::Column;
+use std::collections::BTreeMap;
+
+/// A column of a table whose columns depend on the sweep (its axes, its outputs).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Named {
+    pub name: String,
+    pub unit: String,
+}
+
+impl Named {
+    fn new(name: impl Into<String>, unit: impl Into<String>) -> Self {
+        Named {
+            name: name.into(),
+            unit: unit.into(),
+        }
+    }
+}
+
+impl From<&Column> for Named {
+    fn from(c: &Column) -> Self {
+        Named::new(c.name, c.unit)
+    }
+}
+
+/// The names of `columns`, joined as a CSV header.
+pub fn header(columns: &[Named]) -> String {
+    columns
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Columns of the Poincaré array (last axis of poincare.npy).
+pub const POINCARE_COLUMNS: [Column; 4] = [
+    Column::new("x_um", "µm"),
+    Column::new("y_um", "µm"),
+    Column::new("vx_mm_s", "mm/s"),
+    Column::new("vy_mm_s", "mm/s"),
+];
+/// Columns of the series array (last axis of series.npy).
+pub const SERIES_COLUMNS: [Column; 2] = [Column::new("x_um", "µm"), Column::new("y_um", "µm")];
+/// Columns of casing.npy: the stator acceleration.
+pub const CASING_COLUMNS: [Column; 2] = [
+    Column::new("ax_m_s2", "m/s^2"),
+    Column::new("ay_m_s2", "m/s^2"),
+];
+
+/// The observable columns of instances.csv after the axis columns.
+pub const OBSERVABLE_COLUMNS: [Column; 10] = [
+    Column::new("status", ""),
+    Column::new("p2p_x_um", "µm"),
+    Column::new("p2p_y_um", "µm"),
+    Column::new("r_max_um", "µm"),
+    Column::new("rub_fraction", ""),
+    Column::new("max_rub_force_n", "N"),
+    Column::new("fail_rev", "rev"),
+    Column::new("lyapunov_per_rev", "1/rev"),
+    Column::new("poincare_clusters", ""),
+    Column::new("class", ""),
+];
+
+/// The observable columns of a ramp sweep's instances.csv (analysis::runup `Summary`, the
+/// largest rub distance and force over the ramp, the status).
+pub const RAMP_COLUMNS: [Column; 9] = [
+    Column::new("status", ""),
+    Column::new("peak_p2p_x_um", "µm"),
+    Column::new("peak_speed_rad_s", "rad/s"),
+    Column::new("peak_amp_1x_um", "µm"),
+    Column::new("rub_onset_speed_rad_s", "rad/s"),
+    Column::new("rub_end_speed_rad_s", "rad/s"),
+    Column::new("r_max_um", "µm"),
+    Column::new("max_rub_force_n", "N"),
+    Column::new("fail_rev", "rev"),
+];
+
+/// The start columns of instances.csv: the disk's offset from its static equilibrium when
+/// the instance started (a continuation's carried state included).
+pub const START_COLUMNS: [Column; 4] = [
+    Column::new("x0_um", "µm"),
+    Column::new("y0_um", "µm"),
+    Column::new("vx0_mm_s", "mm/s"),
+    Column::new("vy0_mm_s", "mm/s"),
+];
+
+/// The columns of attractors.csv after the parameter columns of instances.csv.
+pub const ATTRACTOR_COLUMNS: [Column; 9] = [
+    Column::new("attractor", ""),
+    Column::new("count", ""),
+    Column::new("fraction", ""),
+    Column::new("class", ""),
+    Column::new("p2p_x_um", "µm"),
+    Column::new("p2p_y_um", "µm"),
+    Column::new("lyapunov_per_rev", "1/rev"),
+    Column::new("representative", ""),
+    Column::new("kind", ""),
+];
+
+/// Orders whose amplitude instances.csv reports when the series is stored: 0.5X, 1X, 2X,
+/// 3X, then the ball-passage order BN and 2·BN (appended per sweep).
+pub const FIXED_ORDERS: [(&str, f64); 4] = [("0.5x", 0.5), ("1x", 1.0), ("2x", 2.0), ("3x", 3.0)];
+/// Strongest lines of the disk x spectrum listed per instance.
+pub const LISTED_LINES: usize = 3;
+
+/// Columns of initial.npy: the 32 scaled states at the start (u in µm, w = du/dτ in µm/rad,
+/// in the order of docs/model.md §1), then the cage and rotor angles in turns.
+pub fn initial_columns() -> Vec<Named> {
+    const BODIES: [&str; 16] = [
+        "xrp", "yrp", "xrR", "yrR", "xrL", "yrL", "xwR", "ywR", "xwL", "ywL", "xbR", "ybR",
+        "xbL", "ybL", "xc", "yc",
+    ];
+    let u = BODIES.iter().map(|b| Named::new(format!("u_{b}"), "µm"));
+    let w = BODIES.iter().map(|b| Named::new(format!("w_{b}"), "µm/rad"));
+    u.chain(w)
+        .chain([
+            Named::new("cage_turns", "turn"),
+            Named::new("rotor_turns", "turn"),
+        ])
+        .collect()
+}
+
+/// The orders of the amplitude columns: 0.5X, 1X, 2X, 3X, BN, 2BN.
+pub fn spectral_orders(plan: &Plan) -> Vec<(String, f64)> {
+    let bn = plan.base.ball_pass_order();
+    FIXED_ORDERS
+        .iter()
+        .map(|(n, o)| (n.to_string(), *o))
+        .chain([("bn".to_string(), bn), ("2bn".to_string(), 2.0 * bn)])
+        .collect()
+}
+
+/// How the derived cells of `plan`'s rows are computed (analysis::derived): the
+/// [`spectral_orders`] and the [`LISTED_LINES`] strongest lines.
+pub fn derived_columns(plan: &Plan) -> Derived {
+    Derived {
+        series_per_rev: plan.integration.series_per_rev,
+        orders: spectral_orders(plan).iter().map(|o| o.1).collect(),
+        listed_lines: LISTED_LINES,
+    }
+}
+
+/// The swept parameters beyond speed, kt and kr, as columns.
+fn extra_parameters(plan: &Plan) -> impl Iterator<Item = Named> + '_ {
+    plan.extra_param_axes()
+        .into_iter()
+        .map(|a| Named::new(a.name.clone(), a.unit()))
+}
+
+fn unit_of(key: &str) -> &'static str {
+    crate::model::Params::unit(key).unwrap_or("")
+}
+
+/// The parameter columns of instances.csv (index excluded): speed, kt, kr and the extras.
+pub fn parameters(plan: &Plan) -> Vec<Named> {
+    [
+        Named::new("speed_rad_s", "rad/s"),
+        Named::new("kt", unit_of("kt")),
+        Named::new("kr", unit_of("kr")),
+    ]
+    .into_iter()
+    .chain(extra_parameters(plan))
+    .collect()
+}
+
+/// The columns of instances.csv for `plan`.
+pub fn instances(plan: &Plan) -> Vec<Named> {
+    let mut cols = vec![Named::new("index", "")];
+    if plan.integration.ramp_bins > 0 {
+        cols.extend([
+            Named::new("ramp_from_rad_s", "rad/s"),
+            Named::new("ramp_to_rad_s", "rad/s"),
+            Named::new("ramp_rate_rad_s2", "rad/s^2"),
+            Named::new("kt", unit_of("kt")),
+            Named::new("kr", unit_of("kr")),
+        ]);
+        cols.extend(extra_parameters(plan));
+        cols.extend(RAMP_COLUMNS.iter().map(Named::from));
+        return cols;
+    }
+    cols.extend(parameters(plan));
+    if plan.has_starts() {
+        cols.extend(START_COLUMNS.iter().map(Named::from));
+    }
+    if plan.continuation.is_some() {
+        cols.push(Named::new("branch", ""));
+    }
+    cols.extend(OBSERVABLE_COLUMNS.iter().map(Named::from));
+    if plan.integration.series_per_rev > 0 {
+        for k in 1..=LISTED_LINES {
+            cols.push(Named::new(format!("line{k}_order"), ""));
+            cols.push(Named::new(format!("line{k}_amp_um"), "µm"));
+        }
+        for (name, _) in spectral_orders(plan) {
+            cols.push(Named::new(format!("amp_{name}_um"), "µm"));
+        }
+    }
+    if plan.has_starts() {
+        cols.push(Named::new("attractor", ""));
+    }
+    cols
+}
+
+/// The header of instances.csv for `plan`.
+pub fn csv_header(plan: &Plan) -> String {
+    header(&instances(plan))
+}
+
+/// The columns of attractors.csv: the parameter columns, then [`ATTRACTOR_COLUMNS`].
+pub fn attractors(plan: &Plan) -> Vec<Named> {
+    let mut cols = parameters(plan);
+    cols.extend(ATTRACTOR_COLUMNS.iter().map(Named::from));
+    cols
+}
+
+/// The columns of hysteresis.csv: the other axes of the continuation (not the branch),
+/// then the run of values where the branches differ and the two branches there.
+pub fn hysteresis(plan: &Plan) -> Vec<Named> {
+    let Some(k) = plan.continuation else {
+        return Vec::new();
+    };
+    let walked = plan.axes[k].unit();
+    let mut cols: Vec<Named> = plan
+        .axes
+        .iter()
+        .enumerate()
+        .filter(|(j, a)| *j != k && a.kind != AxisKind::Branch)
+        .map(|(_, a)| Named::new(a.name.clone(), a.unit()))
+        .collect();
+    cols.extend([
+        Named::new("from", walked),
+        Named::new("to", walked),
+        Named::new("up_p2p_x_um", "µm"),
+        Named::new("down_p2p_x_um", "µm"),
+        Named::new("up_class", ""),
+        Named::new("down_class", ""),
+    ]);
+    cols
+}
+
+/// Every column's unit, file by file, for the manifest: the tables and arrays `plan` writes.
+pub fn units(plan: &Plan) -> BTreeMap<String, BTreeMap<String, String>> {
+    let integ = &plan.integration;
+    let of = |cols: Vec<Named>| -> BTreeMap<String, String> {
+        cols.into_iter().map(|c| (c.name, c.unit)).collect()
+    };
+    let fixed = |cols: &[Column]| of(cols.iter().map(Named::from).collect());
+    let mut files = BTreeMap::new();
+    files.insert(super::INSTANCES.to_string(), of(instances(plan)));
+    files.insert(super::POINCARE.to_string(), fixed(&POINCARE_COLUMNS));
+    if integ.series_per_rev > 0 {
+        files.insert(super::SERIES.to_string(), fixed(&SERIES_COLUMNS));
+    }
+    if integ.casing {
+        files.insert(super::CASING.to_string(), fixed(&CASING_COLUMNS));
+    }
+    if plan.has_starts() {
+        files.insert(super::INITIAL.to_string(), of(initial_columns()));
+        files.insert(super::ATTRACTORS.to_string(), of(attractors(plan)));
+    }
+    if plan.continuation.is_some() {
+        files.insert(super::HYSTERESIS.to_string(), of(hysteresis(plan)));
+    }
+    if integ.ramp_bins > 0 {
+        files.insert(super::RUNUP.to_string(), fixed(&RUNUP_COLUMNS));
+    }
+    files
+}
