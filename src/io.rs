@@ -206,10 +206,10 @@ pub fn check_output_path(dir: &Path) -> Result<()> {
 }
 
 /// Formats a CSV of named f64 columns (equal lengths), `%.9e`-style with full precision.
-pub fn csv_columns(header: &[&str], columns: &[&[f64]]) -> String {
+pub fn csv_columns(header: &[crate::vocab::Column], columns: &[&[f64]]) -> String {
     let rows = columns.first().map_or(0, |c| c.len());
     let mut out = String::with_capacity(rows * columns.len() * 18 + 64);
-    out.push_str(&header.join(","));
+    out.push_str(&crate::vocab::header(header));
     out.push('\n');
     for r in 0..rows {
         for (i, c) in columns.iter().enumerate() {

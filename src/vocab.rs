@@ -114,6 +114,14 @@ pub fn header(columns: &[Column]) -> String {
     columns.iter().map(|c| c.name).collect::<Vec<_>>().join(",")
 }
 
+/// Each column's unit by its name (what manifests and summaries record).
+pub fn unit_map(columns: &[Column]) -> std::collections::BTreeMap<String, String> {
+    columns
+        .iter()
+        .map(|c| (c.name.to_string(), c.unit.to_string()))
+        .collect()
+}
+
 /// Integration settings shared by every instance of a sweep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Integration {

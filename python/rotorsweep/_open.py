@@ -24,16 +24,6 @@ __all__ = ["open", "RotorsweepError"]
 
 # Axes that vary the start within one parameter point, not the parameter point.
 START_AXES = {"x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s", "sample", "branch"}
-UNITS_BY_SUFFIX = [
-    ("_rad_s2", "rad/s^2"),
-    ("_rad_s", "rad/s"),
-    ("_mm_s", "mm/s"),
-    ("_per_rev", "1/rev"),
-    ("_um", "µm"),
-    ("_deg", "deg"),
-    ("_n", "N"),
-    ("_s", "s"),
-]
 CATEGORICAL = {"status", "class", "kind", "branch", "up_class", "down_class"}
 
 
@@ -42,31 +32,12 @@ class RotorsweepError(Exception):
     (the message is the command's own: it names the offending key or value)."""
 
 
-def _axis_units(name: str, unit: str) -> str:
-    """An axis's units: the manifest's, or for a model parameter (written "SI") the SI unit
-    its name gives (as the plots label them)."""
-    if unit and unit != "SI":
-        return unit
-    if name in ("sample", "branch"):
-        return ""
-    if name == "ramp_rate":
-        return "rad/s^2"
-    if name.startswith("k") or name == "Cb":
-        return "N/m"
-    if name.startswith("c"):
-        return "N s/m"
-    if name.startswith("m"):
-        return "kg"
-    if name in ("delta", "e", "r0", "Ri", "Ro"):
-        return "m"
-    return _units(name)
-
-
-def _units(name: str) -> str:
-    for suffix, unit in UNITS_BY_SUFFIX:
-        if name.endswith(suffix):
-            return unit
-    return ""
+def _units_of(manifest: dict, file: str):
+    """The units of `file`'s columns as the manifest records them (rotorsweep never leaves
+    them to be guessed from the names); empty for a manifest written before units were
+    recorded."""
+    units = manifest.get("units", {}).get(file, {})
+    return lambda column: units.get(column, "")
 
 
 def _sha256(path: Path) -> str:
@@ -106,8 +77,8 @@ def _column(values: list[str], name: str) -> np.ndarray:
     return np.array(values, dtype=str)
 
 
-def _var(data: np.ndarray, dims: tuple, name: str, description: str = "") -> xr.Variable:
-    attrs = {"units": _units(name)}
+def _var(data: np.ndarray, dims: tuple, unit: str, description: str = "") -> xr.Variable:
+    attrs = {"units": unit}
     if description:
         attrs["description"] = description
     if data.dtype.kind in "US":
@@ -179,10 +150,11 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
         elif name == "sample":
             coords[name] = xr.Variable((name,), values.astype(int), {"units": ""})
         else:
-            coords[name] = xr.Variable((name,), values, {"units": _axis_units(name, unit)})
+            coords[name] = xr.Variable((name,), values, {"units": "" if unit == "SI" else unit})
         dims.append(name)
     dims = tuple(dims)
 
+    unit_of = _units_of(manifest, files["instances"])
     header, rows = _read_csv(_checked(dir / files["instances"], files.get("instances_sha256")))
     if len(rows) != count or any(len(r) != len(header) for r in rows):
         raise RotorsweepError(
@@ -197,7 +169,7 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
         column = _column(list(values), name)
         if name == "index":
             column = column.astype(np.int64)
-        data[name] = _var(column.reshape(shape), dims, name)
+        data[name] = _var(column.reshape(shape), dims, unit_of(name))
 
     integ = manifest["integration"]
     rec = files["poincare"]
@@ -205,11 +177,12 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
     if list(points.shape) != list(rec["shape"]):
         raise RotorsweepError(f"{rec['file']}: shape {points.shape} is not {rec['shape']}")
     if points.shape[1] > 0:
+        unit = _units_of(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
             data[f"poincare_{col}"] = _var(
                 points[:, :, j].reshape(shape + [points.shape[1]]),
                 dims + ("rev",),
-                col,
+                unit(col),
                 "Poincaré section once per revolution (NaN past a failed instance's end)",
             )
         coords["rev"] = xr.Variable(
@@ -223,9 +196,10 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
         series = np.load(_checked(dir / rec["file"], rec.get("sha256")))
         per_rev = rec.get("samples_per_rev") or integ["series_per_rev"]
         n = series.shape[1]
+        unit = _units_of(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
             data[f"series_{col}"] = _var(
-                series[:, :, j].reshape(shape + [n]), dims + ("t",), col, "disk displacement from static"
+                series[:, :, j].reshape(shape + [n]), dims + ("t",), unit(col), "disk displacement from static"
             )
         coords["t"] = xr.Variable(
             ("t",),
@@ -243,11 +217,13 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
     if files.get("casing"):
         rec = files["casing"]
         casing = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        unit = _units_of(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
-            data[f"casing_{col}"] = xr.Variable(
-                dims + ("t",),
+            data[f"casing_{col}"] = _var(
                 casing[:, :, j].reshape(shape + [casing.shape[1]]),
-                {"units": "m/s^2", "description": "stator (casing) acceleration at the series samples"},
+                dims + ("t",),
+                unit(col),
+                "stator (casing) acceleration at the series samples",
             )
     if files.get("initial"):
         rec = files["initial"]
@@ -262,12 +238,13 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
     if "runup.csv" in tables:
         _add_runup(dir, tables["runup.csv"], manifest, dims, shape, ramp_bins, data, coords)
     if "attractors.csv" in tables:
-        _add_attractors(dir, tables["attractors.csv"], dims, coords, data)
+        _add_attractors(dir, tables["attractors.csv"], manifest, dims, coords, data)
     if "hysteresis.csv" in tables:
+        unit = _units_of(manifest, "hysteresis.csv")
         h_header, h_rows = _read_csv(_checked(dir / "hysteresis.csv", tables["hysteresis.csv"]))
         h_cols = list(zip(*h_rows)) if h_rows else [[] for _ in h_header]
         for name, values in zip(h_header, h_cols):
-            data[f"jump_{name}"] = _var(_column(list(values), name), ("jump",), name, "hysteresis.csv")
+            data[f"jump_{name}"] = _var(_column(list(values), name), ("jump",), unit(name), "hysteresis.csv")
 
     attrs = {
         "program": manifest.get("program", "rotorsweep"),
@@ -288,19 +265,20 @@ def _add_runup(dir, sha, manifest, dims, shape, bins, data, coords):
     count = manifest["instance_count"]
     if len(rows) != count * bins:
         raise RotorsweepError(f"{dir / 'runup.csv'}: expected {count * bins} rows")
+    unit = _units_of(manifest, "runup.csv")
     columns = dict(zip(header, zip(*rows)))
     for name in header:
         if name == "index":
             continue
         values = _column(list(columns[name]), name).reshape(shape + [bins])
         data["bin_" + name] = _var(
-            values, dims + ("speed_bin",), name, "runup.csv: order-tracked per speed bin"
+            values, dims + ("speed_bin",), unit(name), "runup.csv: order-tracked per speed bin"
         )
-    ramp = manifest["spec"]["ramp"]
-    span = abs(ramp["to"] - ramp["from"])
-    width = ramp.get("bin_width") or span / 100
-    step = math.copysign(width, ramp["to"] - ramp["from"])
-    edges = [ramp["from"] + step * b for b in range(bins)] + [ramp["to"]]
+    edges = manifest.get("ramp_bin_edges_rad_s")
+    if edges is None or len(edges) != bins + 1:
+        # A manifest written before the edges were recorded: the bins by number.
+        coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(bins))
+        return
     coords["speed_bin"] = xr.Variable(
         ("speed_bin",),
         np.array([(a + b) / 2 for a, b in zip(edges, edges[1:])]),
@@ -311,7 +289,7 @@ def _add_runup(dir, sha, manifest, dims, shape, bins, data, coords):
     )
 
 
-def _add_attractors(dir, sha, dims, coords, data):
+def _add_attractors(dir, sha, manifest, dims, coords, data):
     """attractors.csv as variables over the parameter axes and `attractor` (padded with NaN
     where a point has fewer attractors)."""
     header, rows = _read_csv(_checked(dir / "attractors.csv", sha))
@@ -333,37 +311,51 @@ def _add_attractors(dir, sha, dims, coords, data):
     for f in fields:
         flat = [str(v) if not (isinstance(v, float) and math.isnan(v)) else "" for v in table[f].ravel()]
         values = _column(flat, f).reshape(pshape + [most])
-        data[f"attractor_{f}"] = _var(values, tuple(params) + ("attractor_id",), f, "attractors.csv")
+        unit = _units_of(manifest, "attractors.csv")
+        data[f"attractor_{f}"] = _var(values, tuple(params) + ("attractor_id",), unit(f), "attractors.csv")
     coords["attractor_id"] = xr.Variable(("attractor_id",), np.arange(most))
 
 
 def _open_simulation(dir: Path) -> xr.Dataset:
     """A ``rotorsweep simulate`` directory: its series over ``t`` (s), its Poincaré points
-    over ``rev``, its spectrum over ``frequency``; a ramp run's bins over ``speed_bin``."""
+    over ``rev``, its spectrum over ``frequency``; a ramp run's bins over ``speed_bin``.
+    The units are those summary.json records for each file's columns."""
     summary = json.loads((dir / "summary.json").read_text())
+    recorded = summary.get("units", {})
+
+    def unit(file: str):
+        units = recorded.get(file, {})
+        return lambda column: units.get(column, "")
+
     data: dict[str, xr.Variable] = {}
     coords: dict[str, xr.Variable] = {}
     header, rows = _read_csv(dir / "series.csv")
+    u = unit("series.csv")
     cols = {h: np.array([float(r[k]) for r in rows]) for k, h in enumerate(header)}
-    coords["t"] = xr.Variable(("t",), cols.pop("t_s"), {"units": "s"})
+    coords["t"] = xr.Variable(("t",), cols.pop("t_s"), {"units": u("t_s")})
     for name, values in cols.items():
-        data[f"series_{name}" if name != "speed_rad_s" else name] = _var(values, ("t",), name)
+        data[f"series_{name}" if name != "speed_rad_s" else name] = _var(values, ("t",), u(name))
     if (dir / "poincare.csv").is_file():
         header, rows = _read_csv(dir / "poincare.csv")
+        u = unit("poincare.csv")
         coords["rev"] = xr.Variable(("rev",), np.arange(len(rows)), {"units": "rev"})
         for k, h in enumerate(header):
-            data[f"poincare_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("rev",), h)
+            data[f"poincare_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("rev",), u(h))
     if (dir / "spectrum.csv").is_file():
         header, rows = _read_csv(dir / "spectrum.csv")
-        coords["frequency"] = xr.Variable(("frequency",), np.array([float(r[0]) for r in rows]), {"units": "Hz"})
+        u = unit("spectrum.csv")
+        coords["frequency"] = xr.Variable(
+            ("frequency",), np.array([float(r[0]) for r in rows]), {"units": u(header[0])}
+        )
         for k, h in enumerate(header[1:], start=1):
-            data[f"spectrum_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("frequency",), h)
+            data[f"spectrum_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("frequency",), u(h))
     if (dir / "runup.csv").is_file():
         header, rows = _read_csv(dir / "runup.csv")
+        u = unit("runup.csv")
         coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(len(rows)))
         for k, h in enumerate(header[1:], start=1):
             values = _column([r[k] for r in rows], h)
-            data["bin_" + h] = _var(values, ("speed_bin",), h)
+            data["bin_" + h] = _var(values, ("speed_bin",), u(h))
     attrs = {
         "program": "rotorsweep simulate",
         "program_version": summary.get("program_version", ""),

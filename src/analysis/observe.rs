@@ -8,8 +8,29 @@
 //! samples of the steady window). The kernel (`shaders/rk4.wgsl`, `integrate`) mirrors
 //! [`Extremes::record`] and [`RubContact::record`] line for line.
 
-use crate::model::rhs::{dof, rub_gap};
+use crate::model::rhs::{NQ, dof, rub_gap};
 use crate::model::{Coeffs, NY, Real};
+use crate::vocab::Column;
+
+/// The columns of a Poincaré point of the disk in physical units ([`section_point`]).
+pub const POINCARE_COLUMNS: [Column; 4] = [
+    Column::new("x_um", "µm"),
+    Column::new("y_um", "µm"),
+    Column::new("vx_mm_s", "mm/s"),
+    Column::new("vy_mm_s", "mm/s"),
+];
+
+/// The disk's once-per-revolution point of a scaled state: (u_x, u_y, w_x, w_y).
+pub fn disk_section(y: &[f64; NY]) -> [f64; 4] {
+    [y[dof::XRP], y[dof::YRP], y[NQ + dof::XRP], y[NQ + dof::YRP]]
+}
+
+/// A scaled Poincaré point (u_x, u_y [µm], w_x, w_y [µm/rad]) in physical units at speed ω:
+/// x, y [µm], vx, vy [mm/s] (v = w·L·ω, docs/model.md §8.3).
+pub fn section_point(q: [f64; 4], speed: f64) -> [f64; 4] {
+    let vel = speed * 1e-3; // w [µm/rad] · ω [rad/s] → µm/s → mm/s
+    [q[0], q[1], q[2] * vel, q[3] * vel]
+}
 
 /// Smallest and largest disk x, y [µm] and largest rub distance r [µm] seen so far.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -11,9 +11,9 @@
 //! pushing the disk aside) does not enter the 1X over whole revolutions.
 
 use super::observe::Extremes;
-use crate::vocab::Column;
 use crate::model::ramp::Ramp;
 use crate::model::real::Real;
+use crate::vocab::Column;
 use std::f64::consts::TAU;
 
 /// Accumulators per speed bin of a ramp: Σ x cos φ, Σ x sin φ, steps, x min, x max, y min,

@@ -3,11 +3,10 @@
 use super::context::GpuContext;
 use super::decode::{Readback, decode};
 use super::layout::{
-    COEFF_LEN, GpuClock, GpuReal, GpuRun, ObsReals, pack_coeffs, pack_rotor,
-    pipeline_constants,
+    COEFF_LEN, GpuClock, GpuReal, GpuRun, ObsReals, pack_coeffs, pack_rotor, pipeline_constants,
 };
-use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
 use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
+use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
 use crate::analysis::lyapunov;
 use crate::instance::InstanceResult;
 use crate::model::phase::RotorTable;

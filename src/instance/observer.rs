@@ -12,11 +12,11 @@
 
 use super::result::{InstanceResult, StateRecord};
 use super::setup::InstanceSetup;
-use crate::analysis::observe::{Extremes, RubContact, disk, rub_distance};
+use crate::analysis::observe::{Extremes, RubContact, disk, disk_section, rub_distance};
 use crate::analysis::runup::BinAccumulator;
 use crate::model::phase::PhaseClock;
 use crate::model::real::Lanes;
-use crate::model::rhs::{NQ, NY, dof, stator_force};
+use crate::model::rhs::{NY, stator_force};
 use crate::model::{Coeffs, Real};
 use crate::vocab::{Integration, Status};
 
@@ -251,8 +251,7 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
                 r.casing.truncate(kept);
             }
             _ if sampled && integ.poincare_len() > 0 => {
-                let disk = [dof::XRP, dof::YRP, NQ + dof::XRP, NQ + dof::YRP];
-                lane.result.poincare.push(disk.map(|j| y[j]));
+                lane.result.poincare.push(disk_section(y));
             }
             _ => {}
         }

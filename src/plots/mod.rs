@@ -468,9 +468,7 @@ fn attractor_fractions(r: &Results) -> Result<std::collections::HashMap<usize, V
     let block = r.plan.point_block() as usize;
     let mut out: std::collections::HashMap<usize, Vec<Basin>> = Default::default();
     for row in &table.rows {
-        let g: usize = row[rep]
-            .parse()
-            .context("attractors.csv representative")?;
+        let g: usize = row[rep].parse().context("attractors.csv representative")?;
         out.entry(g - g % block).or_default().push(Basin {
             fraction: row[frac].parse().unwrap_or(f64::NAN),
             kind: row[kind].to_string(),

@@ -3,13 +3,13 @@
 //! polar (the 1X vector), and x–y orbits at chosen speeds (also for constant-speed sweeps
 //! and `simulate` directories), with the rub clearance drawn.
 
+use super::TABLE_LIMIT;
 use super::draw::{self, Cascade, Curve, Figure, Panel};
 use super::{Grid, MAX_CURVES, MAX_FIGURES, MAX_ORDER, order_markers, series_spectrum, thin};
 use crate::model::Params;
 use crate::model::ramp::Ramp;
 use crate::results::table::Table;
 use crate::spec::AxisKind;
-use super::TABLE_LIMIT;
 use anyhow::{Context, Result, bail};
 use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};

@@ -41,12 +41,7 @@ pub fn header(columns: &[Named]) -> String {
 }
 
 /// Columns of the Poincaré array (last axis of poincare.npy).
-pub const POINCARE_COLUMNS: [Column; 4] = [
-    Column::new("x_um", "µm"),
-    Column::new("y_um", "µm"),
-    Column::new("vx_mm_s", "mm/s"),
-    Column::new("vy_mm_s", "mm/s"),
-];
+pub use crate::analysis::observe::POINCARE_COLUMNS;
 /// Columns of the series array (last axis of series.npy).
 pub const SERIES_COLUMNS: [Column; 2] = [Column::new("x_um", "µm"), Column::new("y_um", "µm")];
 /// Columns of casing.npy: the stator acceleration.
@@ -115,11 +110,13 @@ pub const LISTED_LINES: usize = 3;
 /// in the order of docs/model.md §1), then the cage and rotor angles in turns.
 pub fn initial_columns() -> Vec<Named> {
     const BODIES: [&str; 16] = [
-        "xrp", "yrp", "xrR", "yrR", "xrL", "yrL", "xwR", "ywR", "xwL", "ywL", "xbR", "ybR",
-        "xbL", "ybL", "xc", "yc",
+        "xrp", "yrp", "xrR", "yrR", "xrL", "yrL", "xwR", "ywR", "xwL", "ywL", "xbR", "ybR", "xbL",
+        "ybL", "xc", "yc",
     ];
     let u = BODIES.iter().map(|b| Named::new(format!("u_{b}"), "µm"));
-    let w = BODIES.iter().map(|b| Named::new(format!("w_{b}"), "µm/rad"));
+    let w = BODIES
+        .iter()
+        .map(|b| Named::new(format!("w_{b}"), "µm/rad"));
     u.chain(w)
         .chain([
             Named::new("cage_turns", "turn"),

@@ -2,12 +2,12 @@
 
 use super::columns::{CASING_COLUMNS, POINCARE_COLUMNS, SERIES_COLUMNS, initial_columns};
 use crate::spec::{Plan, SweepSpec};
-use crate::vocab::Column;
-use std::collections::BTreeMap;
 use crate::sweep::BackendInfo;
+use crate::vocab::Column;
 use crate::vocab::Integration;
 use crate::vocab::Precision;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct AxisRecord {

@@ -2,9 +2,9 @@
 //! against its own checksum and the grid its spec gives, every file against its recorded
 //! checksum and shape, every row of instances.csv against the grid.
 
+use super::columns::{self, csv_header};
 use super::manifest::Manifest;
 use super::table::Table;
-use super::columns::{self, csv_header};
 use super::writer::file_sha256;
 use super::{ATTRACTORS, HYSTERESIS, INSTANCES, MANIFEST, RUNUP};
 use crate::analysis::runup::{self, Bin, RUNUP_COLUMNS};

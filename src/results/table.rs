@@ -18,9 +18,10 @@ impl Table {
     /// Reads `path` (at most `limit` bytes): a header and rows of its width.
     pub fn read(path: &Path, limit: u64) -> Result<Table> {
         let bytes = crate::io::read_limited(path, limit, "table")?;
-        let name = path
-            .file_name()
-            .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into_owned());
+        let name = path.file_name().map_or_else(
+            || path.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
         Table::parse(&name, &bytes).with_context(|| format!("in {}", path.display()))
     }
 
@@ -101,7 +102,10 @@ mod tests {
         assert_eq!(t.numbers("a").unwrap(), vec![1.0, 4.0]);
         assert!(t.value(1, 2).is_nan());
         let missing = t.column("d").unwrap_err().to_string();
-        assert!(missing.contains("t.csv") && missing.contains("d"), "{missing}");
+        assert!(
+            missing.contains("t.csv") && missing.contains("d"),
+            "{missing}"
+        );
         let ragged = Table::parse("r.csv", b"a,b\n1,2\n3\n").unwrap_err();
         assert!(format!("{ragged:#}").contains("row 3"), "{ragged:#}");
         assert!(Table::parse("e.csv", b"").is_err());

@@ -9,10 +9,10 @@ use crate::analysis::attractors::Features;
 use crate::analysis::classify::Class;
 use crate::analysis::derived::Derived;
 use crate::analysis::hysteresis::{BranchPoint, jumps};
+use crate::analysis::observe::{disk_section, section_point};
 use crate::analysis::runup::{self, RUNUP_COLUMNS};
 use crate::instance::InstanceResult;
 use crate::io::format_number;
-use crate::model::rhs::{NQ, dof};
 use crate::spec::Plan;
 use crate::spec::{AxisKind, Branch};
 use crate::vocab::Precision;
@@ -248,19 +248,13 @@ impl<'a> ResultsWriter<'a> {
             for key in &self.extra_keys {
                 row.push(format_number(p.get_f64(key).expect("validated key")));
             }
-            let vel = speed * 1e-3; // w [µm/rad] · ω [rad/s] → µm/s → mm/s
             if let Some(init) = &mut self.initial {
                 let rec = r
                     .start
                     .as_ref()
                     .context("a sweep with starts records them")?;
                 let s0 = &rec.start;
-                for v in [
-                    s0[dof::XRP],
-                    s0[dof::YRP],
-                    s0[NQ + dof::XRP] * vel,
-                    s0[NQ + dof::YRP] * vel,
-                ] {
+                for v in section_point(disk_section(s0), speed) {
                     row.push(format_number(v));
                 }
                 let mut values = s0.to_vec();
@@ -304,7 +298,7 @@ impl<'a> ResultsWriter<'a> {
                 let physical: Vec<[f64; 4]> = r
                     .poincare
                     .iter()
-                    .map(|q| [q[0], q[1], q[2] * vel, q[3] * vel])
+                    .map(|&q| section_point(q, speed))
                     .collect();
                 let features = Features::new(
                     Class::parse(&class).unwrap_or(Class::Diverged),
@@ -336,7 +330,7 @@ impl<'a> ResultsWriter<'a> {
                     format!("cannot write {}", partial(&self.dir, INSTANCES).display())
                 })?;
             }
-            self.write_arrays(r, vel, speed)?;
+            self.write_arrays(r, speed, speed)?;
         }
         self.next = first + results.len() as u64;
         Ok(())
@@ -396,10 +390,10 @@ impl<'a> ResultsWriter<'a> {
         Ok(())
     }
 
-    /// An instance's rows of poincare.npy and series.npy.
-    /// `vel` converts the scaled velocities (µm/rad) to mm/s at the instance's speed.
-    /// `accel_rate` is the rate ωr the instance is scaled at (its speed, a ramp's start).
-    fn write_arrays(&mut self, r: &InstanceResult, vel: f64, accel_rate: f64) -> Result<()> {
+    /// An instance's rows of poincare.npy and series.npy: the Poincaré points in physical
+    /// units at `speed` (NaN for a ramp, which has none), the casing acceleration scaled at
+    /// `accel_rate`, the rate ωr the instance is scaled at (its speed, a ramp's start).
+    fn write_arrays(&mut self, r: &InstanceResult, speed: f64, accel_rate: f64) -> Result<()> {
         let integ = self.plan.integration;
         {
             // Poincaré points in physical units; NaN rows for revolutions a failed instance
@@ -407,7 +401,7 @@ impl<'a> ResultsWriter<'a> {
             let mut pts = Vec::with_capacity(4 * integ.poincare_len());
             for k in 0..integ.poincare_len() {
                 match r.poincare.get(k) {
-                    Some(q) => pts.extend([q[0], q[1], q[2] * vel, q[3] * vel]),
+                    Some(&q) => pts.extend(section_point(q, speed)),
                     None => pts.extend([f64::NAN; 4]),
                 }
             }

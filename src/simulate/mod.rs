@@ -335,4 +335,3 @@ pub fn sample_decimation(n: u32, samples_per_rev: u32) -> u32 {
         .find(|d| n.is_multiple_of(*d))
         .unwrap_or(1)
 }
-

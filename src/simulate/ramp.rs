@@ -14,17 +14,29 @@ use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
 use crate::model::{Params, static_equilibrium};
 use crate::spec::RampSpec;
 use crate::spec::stability::{GuardSite, StabilityCase, guard, ramp_revolutions};
-use crate::vocab::{Integration, Precision};
+use crate::vocab::{Column, Integration, Precision, header, unit_map};
 use anyhow::{Result, bail};
 use std::f64::consts::TAU;
 use std::path::Path;
+
+/// The columns of a ramp run's series.csv: time and speed, the disk's deviation from static.
+pub const RAMP_SERIES_CSV: [Column; 4] = [
+    Column::new("t_s", "s"),
+    Column::new("speed_rad_s", "rad/s"),
+    Column::new("x_um", "µm"),
+    Column::new("y_um", "µm"),
+];
 
 /// The integrator of a ramp run.
 #[derive(Clone, Copy, Debug)]
 pub enum RampMethod {
     /// Adaptive RKF45 in f64 at this relative (and absolute) tolerance.
-    Rkf45 { rtol: f64 },
-    Rk4 { precision: Precision },
+    Rkf45 {
+        rtol: f64,
+    },
+    Rk4 {
+        precision: Precision,
+    },
 }
 
 /// What to run: the ramp, its settling at the start speed, the steps and samples.
@@ -165,13 +177,13 @@ pub fn run_ramp(p: &Params, prepared: PreparedRamp) -> RampRun {
 pub fn write_ramp(run: &RampRun, p: &Params, preset: &str, dir: &Path) -> Result<()> {
     let ramp = &run.prepared.ramp;
     let integ = &run.prepared.integration;
-    let mut table = crate::vocab::header(&RUNUP_COLUMNS) + "\n";
+    let mut table = header(&RUNUP_COLUMNS) + "\n";
     for b in &run.bins {
         table += &(b.csv_row(0) + "\n");
     }
     write_atomic(&dir.join("runup.csv"), table.as_bytes())?;
     let per_rev = integ.series_per_rev;
-    let mut series = String::from("t_s,speed_rad_s,x_um,y_um\n");
+    let mut series = header(&RAMP_SERIES_CSV) + "\n";
     for (j, s) in run.result.series.iter().enumerate() {
         let phi = TAU * (j + 1) as f64 / per_rev as f64;
         series += &format!(
@@ -201,6 +213,10 @@ pub fn write_ramp(run: &RampRun, p: &Params, preset: &str, dir: &Path) -> Result
         "rub_end_speed_rad_s": summary.rub_end_speed,
         "series_samples_per_rev": per_rev,
         "elapsed_s": run.elapsed_s,
+        "units": {
+            "runup.csv": unit_map(&RUNUP_COLUMNS),
+            "series.csv": unit_map(&RAMP_SERIES_CSV),
+        },
         "preset": preset,
         "params": p,
     });

@@ -3,12 +3,32 @@
 //! writes.
 
 use super::Run;
-use crate::analysis::observe::{Extremes, RubContact};
+use crate::analysis::observe::{Extremes, POINCARE_COLUMNS, RubContact};
 use crate::analysis::spectrum::PEAK_FLOOR;
 use crate::analysis::{Peak, Spectrum, amplitude_spectrum};
 use crate::model::Params;
+use crate::vocab::{Column, unit_map};
 use serde::Serialize;
 use std::f64::consts::TAU;
+
+/// The columns of series.csv: disk and stator deviations from static, the rub distance from
+/// its centre and the rub normal force, at every output sample.
+pub const SERIES_CSV: [Column; 7] = [
+    Column::new("t_s", "s"),
+    Column::new("x_um", "µm"),
+    Column::new("y_um", "µm"),
+    Column::new("xc_um", "µm"),
+    Column::new("yc_um", "µm"),
+    Column::new("r_um", "µm"),
+    Column::new("rub_force_n", "N"),
+];
+/// The columns of spectrum.csv: one-sided Hann amplitude spectra of the steady window.
+pub const SPECTRUM_CSV: [Column; 4] = [
+    Column::new("freq_hz", "Hz"),
+    Column::new("order", ""),
+    Column::new("amp_x_um", "µm"),
+    Column::new("amp_y_um", "µm"),
+];
 
 /// What the summary reports about the steady window.
 #[derive(Clone, Debug, Serialize)]
@@ -97,15 +117,7 @@ pub fn write_outputs(
     write_atomic(
         &dir.join("series.csv"),
         csv_columns(
-            &[
-                "t_s",
-                "x_um",
-                "y_um",
-                "xc_um",
-                "yc_um",
-                "r_um",
-                "rub_force_n",
-            ],
+            &SERIES_CSV,
             &[
                 &s.t_s,
                 &s.x_um,
@@ -128,7 +140,7 @@ pub fn write_outputs(
     write_atomic(
         &dir.join("spectrum.csv"),
         csv_columns(
-            &["freq_hz", "order", "amp_x_um", "amp_y_um"],
+            &SPECTRUM_CSV,
             &[&freq, &order, &sx.amplitude, &sy.amplitude],
         )
         .as_bytes(),
@@ -137,7 +149,7 @@ pub fn write_outputs(
     write_atomic(
         &dir.join("poincare.csv"),
         csv_columns(
-            &["x_um", "y_um", "vx_mm_s", "vy_mm_s"],
+            &POINCARE_COLUMNS,
             &[&column(0), &column(1), &column(2), &column(3)],
         )
         .as_bytes(),
@@ -167,6 +179,11 @@ pub fn write_outputs(
         "static_disk_y_um": st.disk_y_um,
         "static_equilibrium": st,
         "integrator": run.stats,
+        "units": {
+            "series.csv": unit_map(&SERIES_CSV),
+            "spectrum.csv": unit_map(&SPECTRUM_CSV),
+            "poincare.csv": unit_map(&POINCARE_COLUMNS),
+        },
         "wall_time_s": wall_s,
         "preset": preset,
         "params": p,

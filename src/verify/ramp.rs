@@ -74,7 +74,8 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         lyapunov::d0_um(Precision::F64),
     );
     let row = g as usize;
-    let cell = |name: &str| -> Result<&str> { Ok(&results.instances.rows[row][results.column(name)?]) };
+    let cell =
+        |name: &str| -> Result<&str> { Ok(&results.instances.rows[row][results.column(name)?]) };
     let status_text = cell("status")?;
     let stored_status = Status::parse(status_text).with_context(|| {
         format!("instances.csv, index {g}: status {status_text:?} is not ok, nonfinite or diverged")
@@ -100,7 +101,10 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     let stored = results
         .runup_of(row)
         .context("a ramp sweep has runup.csv")?;
-    let table = results.runup.as_ref().context("a ramp sweep has runup.csv")?;
+    let table = results
+        .runup
+        .as_ref()
+        .context("a ramp sweep has runup.csv")?;
     let expected = runup::bins(&ramp, &starts, &vec![runup::empty_bin(); starts.len() - 1]);
     let first = row * expected.len();
     for (k, e) in expected.iter().enumerate() {
