@@ -40,7 +40,7 @@ struct Coeffs {
     rub_offset: array<real, 2>,
     unbalance: real,
     bias: array<real, 16>,
-    // A speed ramp (model.md §10, src/model/ramp.rs RampCoeffs): ω0², 2α, 1/ωr, α, m e.
+    // A speed ramp (docs/model.md §10, src/model/ramp.rs RampCoeffs): ω0², 2α, 1/ωr, α, m e.
     ramp: array<real, 5>,
     cage_half_cos: real,
     cage_half_sin: real,
@@ -74,11 +74,11 @@ override ROTOR_HALF_SIN: real = 0.012271538285719925;
 override DIVERGE_BOUND: real = 1000.0;
 // Beyond this a deviation counts as non-finite (DIVERGE_BOUND · vocab.rs NONFINITE_FACTOR).
 override NONFINITE_BOUND: real = 1e33;
-// Largest Lyapunov exponent by Benettin's method (model.md §6.2): a twin perturbed by
+// Largest Lyapunov exponent by Benettin's method (docs/model.md §6.2): a twin perturbed by
 // LYAP_D0 [µm] in the disk x, renormalised to that distance once per revolution.
 override LYAPUNOV: bool = false;
 override LYAP_D0: real = 0.01;
-// Speed ramps (model.md §10): after the transient revolutions the drive follows the ramp;
+// Speed ramps (docs/model.md §10): after the transient revolutions the drive follows the ramp;
 // the shaft angle of half step j of the ramp is j·RAMP_HALF_ANGLE (π/N).
 override RAMP: bool = false;
 override RAMP_HALF_ANGLE: real = 0.012271846303085129;

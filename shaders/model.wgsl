@@ -1,4 +1,4 @@
-// The 32 state equations (model.md §2) in the deviation scaling: the twin of
+// The 32 state equations (docs/model.md §2) in the deviation scaling: the twin of
 // src/model/rhs.rs `forces` and `rhs`, with the same operations in the same order.
 // Each body's (x, y) pair is a vec2 so that no array is indexed at run time (software
 // adapters turn run-time-indexed private arrays into slow gathers).
@@ -55,7 +55,7 @@ fn ball_load(p: real) -> real {
     return pow_3_2_positive(p - coef.r0);
 }
 
-// Ball-bearing forces on both outer races, seed eqs. 4–10 (model.md §2.1), in the cage
+// Ball-bearing forces on both outer races, seed eqs. 4–10 (docs/model.md §2.1), in the cage
 // frame; d = inner − outer race displacement [xR, yR, xL, yL]. Returns [FxR, FyR, FxL, FyL].
 fn bearing_forces(ph: Phase, d: vec4<real>) -> vec4<real> {
     let cc = ph.cage_cos;
@@ -91,7 +91,7 @@ fn bearing_forces(ph: Phase, d: vec4<real>) -> vec4<real> {
     );
 }
 
-// Rub force on the disk, seed eqs. 2–3 with friction sign s (model.md §2.2), branch-free.
+// Rub force on the disk, seed eqs. 2–3 with friction sign s (docs/model.md §2.2), branch-free.
 fn rub_force(g: vec2<real>) -> vec2<real> {
     let r = sqrt(g.x * g.x + g.y * g.y);
     let factor = coef.kr * max(real(1.0) - coef.delta / r, real(0.0));
@@ -131,7 +131,7 @@ fn drive_at(phi: real, rc: real, rs: real) -> Drive {
         vec2<real>(coef.ramp[4] * (w2 * rc + coef.ramp[3] * rs), coef.ramp[4] * (w2 * rs - coef.ramp[3] * rc)));
 }
 
-// dy/dτ of the 32 states at constant speed (model.md §2; rhs.rs `rhs`).
+// dy/dτ of the 32 states at constant speed (docs/model.md §2; rhs.rs `rhs`).
 fn rhs(s: State, ph: Phase) -> State {
     let f = forces_with(s, ph, coef.unbalance * pair(ph.rotor_cos, ph.rotor_sin));
     return State(
@@ -143,7 +143,7 @@ fn rhs(s: State, ph: Phase) -> State {
     );
 }
 
-// dy/dφ under a speed ramp (model.md §10; rhs.rs `rhs_ramp`): the forces see k·w and
+// dy/dφ under a speed ramp (docs/model.md §10; rhs.rs `rhs_ramp`): the forces see k·w and
 // dw/dφ = F·inv_mass/k² − (α/ω²)·w.
 fn rhs_ramp(s: State, ph: Phase, d: Drive) -> State {
     var fast = s;
@@ -170,7 +170,7 @@ fn rhs_ramp(s: State, ph: Phase, d: Drive) -> State {
     );
 }
 
-// The force on the stator [N] (model.md §2; rhs.rs `stator_force`): housing–stator springs
+// The force on the stator [N] (docs/model.md §2; rhs.rs `stator_force`): housing–stator springs
 // and dampers, the foundation, the constant forces and the rub reaction, the velocities at
 // `rate` (a ramp's k).
 fn stator_force(s: State, rate: real) -> vec2<real> {
@@ -183,7 +183,7 @@ fn stator_force(s: State, rate: real) -> vec2<real> {
         - pair(coef.cc[0], coef.cc[1]) * s.v_c * rate + pair(coef.bias[14], coef.bias[15]) - p;
 }
 
-// The forces of every element (model.md §2; rhs.rs `linear_forces`, `forces_with`), with the
+// The forces of every element (docs/model.md §2; rhs.rs `linear_forces`, `forces_with`), with the
 // imbalance force on the disk given.
 fn forces_with(s: State, ph: Phase, imbalance: vec2<real>) -> Forces {
     // Shaft: k(xrp − xrR) + k(xrp − xrL) on the disk, k(xrs − xrp) on each station.

@@ -83,7 +83,7 @@ fn failure(s: State) -> u32 {
     return 0u;
 }
 
-// Euclidean distance over the 32 scaled states (µm and µm/rad: model.md §6.2's
+// Euclidean distance over the 32 scaled states (µm and µm/rad: docs/model.md §6.2's
 // ‖Δq‖/L ⊕ ‖Δv‖/(Lω)), summed in state order.
 fn distance_between(a: State, b: State) -> real {
     let d = axpy(real(-1.0), a, b);

@@ -36,7 +36,7 @@ pub enum Status {
     Ok,
     /// A coordinate became NaN or infinite.
     Nonfinite,
-    /// A deviation exceeded 1 mm (model.md §9.6).
+    /// A deviation exceeded 1 mm (docs/model.md §9.6).
     Diverged,
 }
 
@@ -70,14 +70,14 @@ impl Status {
     }
 }
 
-/// A deviation |u_i| beyond this many µm (1 mm) counts as divergence (model.md §8, §9.6).
+/// A deviation |u_i| beyond this many µm (1 mm) counts as divergence (docs/model.md §8, §9.6).
 pub const DIVERGE_UM: f64 = 1000.0;
 
 /// Beyond this multiple of the divergence bound a deviation counts as non-finite: the state
 /// has left every physical scale and its next step may overflow.
 pub const NONFINITE_FACTOR: f64 = 1e30;
 
-/// The divergence rule, defined once (model.md §9.6): `None` while every position deviation
+/// The divergence rule, defined once (docs/model.md §9.6): `None` while every position deviation
 /// (µm) is finite and within `bound`; `Nonfinite` if one is NaN or beyond
 /// [`NONFINITE_FACTOR`]·`bound`; otherwise `Diverged` if one is beyond `bound`. Every path
 /// checks it on the 16 positions at the end of each revolution: the CPU twin, the RKF45

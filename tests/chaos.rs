@@ -110,7 +110,7 @@ fn the_classifier_reads_constructed_sections() {
         Class::QuasiPeriodic
     );
     assert_eq!(classify(true, &p1, 20.0, Some(-0.5)).1, Class::Diverged);
-    // model.md §6.2: a period needs λ < −0.02 when λ is known. The same P1 and P3 sections
+    // docs/model.md §6.2: a period needs λ < −0.02 when λ is known. The same P1 and P3 sections
     // in the marginal band are not periodic; just below it they are.
     for marginal in [-0.02, -0.015, 0.0, 0.02] {
         assert_eq!(
@@ -129,7 +129,7 @@ fn the_classifier_reads_constructed_sections() {
     );
     // Without λ the cluster test alone decides.
     assert_eq!(classify(false, &p3, 20.0, None).1, Class::Periodic(3));
-    // A closed curve of ~20 clusters (like the 200 rad/s VC torus of model.md §6.2, 18
+    // A closed curve of ~20 clusters (like the 200 rad/s VC torus of docs/model.md §6.2, 18
     // clusters) is quasi-periodic, not P20: its points are not visited in turn.
     let coarse = ring(150, 1.0);
     let (n, class) = classify(false, &coarse, 20.0, Some(-1.5));

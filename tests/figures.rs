@@ -159,7 +159,7 @@ fn paper_quick_runs_end_to_end() {
             !c["paper"].as_str().unwrap().is_empty() && !c["measured"].as_str().unwrap().is_empty()
         );
     }
-    // Honest either way: the model parts ways with the paper somewhere (model.md §9).
+    // Honest either way: the model parts ways with the paper somewhere (docs/model.md §9).
     assert!(list.iter().any(|c| c["verdict"] != "agrees"));
     assert!(list.iter().any(|c| c["id"] == "fig10a-rub-multiples"));
     for c in list {
@@ -178,7 +178,7 @@ fn paper_quick_runs_end_to_end() {
             .contains("\"steps_per_rev\": 864")
     );
     let md = fs::read_to_string(out.join("claims.md")).unwrap();
-    assert!(md.contains("| id | figure |") && md.contains("model.md §9"));
+    assert!(md.contains("| id | figure |") && md.contains("docs/model.md §9"));
     // The five figure kinds.
     let mut names = Vec::new();
     for study in fs::read_dir(&out).unwrap() {

@@ -163,7 +163,7 @@ fn gravity_off_leaves_the_bearings_unloaded_at_rest() {
 #[test]
 fn deviation_form_agrees_with_the_si_form() {
     // The scaled deviation equations (µm, τ = ωt, about the static equilibrium) are the SI
-    // equations in other units: dq/dt = Lω w, d²q/dt² = Lω² dw/dτ (model.md §8.3).
+    // equations in other units: dq/dt = Lω w, d²q/dt² = Lω² dw/dτ (docs/model.md §8.3).
     for (kt, kr, speed) in [
         (2.5e6, 2.5e7, 1000.0),
         (2.5e7, 1.25e8, 1500.0),

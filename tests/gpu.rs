@@ -361,7 +361,7 @@ fn gpu_rk4_follows_the_cpu_twin() {
 
 #[test]
 fn a_diverging_instance_is_flagged_and_its_neighbours_are_untouched() {
-    // f = 0.3 with kt 2.5e7, kr 1.25e8 at 1500 rad/s grows without bound (model.md §3).
+    // f = 0.3 with kt 2.5e7, kr 1.25e8 at 1500 rad/s grows without bound (docs/model.md §3).
     let mut wild = Params::default();
     wild.set_f64("kt", 2.5e7).unwrap();
     wild.kr = 1.25e8;

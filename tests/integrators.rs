@@ -94,7 +94,7 @@ fn rk4_errors(kt: f64, kr: f64, speed: f64) -> (Vec<f64>, Vec<f64>) {
 
 #[test]
 fn rk4_is_about_second_order_on_the_contact_model() {
-    // model.md §8.2: the force law is non-smooth, so RK4 loses its fourth order. With
+    // docs/model.md §8.2: the force law is non-smooth, so RK4 loses its fourth order. With
     // intermittent rub (kt 2.5e6, kr 2.5e7, ω 1000: the transient touches the stator) the
     // rub force has a kink at r = δ: order ≈ 2.
     let (hs, errors) = rk4_errors(2.5e6, 2.5e7, 1000.0);
@@ -175,7 +175,7 @@ fn rkf45_lands_on_its_output_times_without_stalling() {
 
 #[test]
 fn float32_with_integer_phases_tracks_float64_over_150_revolutions() {
-    // model.md §8.3: with the phase from integer counters, f32 stays within ~1e-6 of p2p.
+    // docs/model.md §8.3: with the phase from integer counters, f32 stays within ~1e-6 of p2p.
     let mut rub = params_kt(2.5e7);
     rub.kr = 1.25e8;
     let mut no_rub = params_kt(2.5e6);
@@ -194,7 +194,7 @@ fn float32_with_integer_phases_tracks_float64_over_150_revolutions() {
     }
 }
 
-/// Instances with and without rub, plus one that diverges (f = 0.3, model.md §3).
+/// Instances with and without rub, plus one that diverges (f = 0.3, docs/model.md §3).
 fn mixed_setups() -> Vec<InstanceSetup> {
     let mut out = Vec::new();
     for (kt, kr, f) in [

@@ -2,7 +2,7 @@
 //! resumed to identical files, one writer per directory, damaged and edited files refused
 //! naming them, bounded resources, one rule for group keys.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{path_str, rotorsweep, run_sweep, stderr, tempdir, write_file};
 use rotorsweep::results::Results;
 use std::collections::BTreeMap;
 use std::fs;
@@ -48,9 +48,10 @@ fn run(args: &[&str], env: Option<(&str, &str)>) -> Output {
     cmd.output().unwrap()
 }
 
-fn sweep(spec: &str, out: &Path, extra: &[&str], env: Option<(&str, &str)>) -> Output {
+/// A sweep of `spec` into `out` on the CPU, in batches of 4 on one thread (many part files,
+/// so that kills land between them), with `extra` flags.
+fn sweep_in_batches(spec: &str, out: &Path, extra: &[&str], env: Option<(&str, &str)>) -> Output {
     let mut args = vec![
-        "sweep",
         spec,
         "--out",
         path_str(out),
@@ -62,7 +63,8 @@ fn sweep(spec: &str, out: &Path, extra: &[&str], env: Option<(&str, &str)>) -> O
         "1",
     ];
     args.extend_from_slice(extra);
-    run(&args, env)
+    let env: Vec<(&str, &str)> = env.into_iter().collect();
+    run_sweep(&args, &env)
 }
 
 /// Every file under `dir` (recursively), by relative path, with its bytes.
@@ -142,11 +144,11 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
     let spec = write_file(dir.path(), "spec.toml", SPEC);
     let other = write_file(dir.path(), "other.toml", OTHER);
     let single = dir.path().join("single");
-    assert!(sweep(&spec, &single, &[], None).status.success());
+    assert!(sweep_in_batches(&spec, &single, &[], None).status.success());
     // A merged sharded sweep.
     let sharded = dir.path().join("sharded");
     for i in 0..2 {
-        let o = sweep(&spec, &sharded, &["--shard", &format!("{i}/2")], None);
+        let o = sweep_in_batches(&spec, &sharded, &["--shard", &format!("{i}/2")], None);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     assert!(
@@ -157,20 +159,20 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
     let before = snapshot(&sharded);
     // A single run into it: refused (with or without --resume), nothing touched.
     assert_refused_untouched(
-        &sweep(&spec, &sharded, &[], None),
+        &sweep_in_batches(&spec, &sharded, &[], None),
         "finished sharded sweep",
         &sharded,
         &before,
     );
     assert_refused_untouched(
-        &sweep(&other, &sharded, &["--resume"], None),
+        &sweep_in_batches(&other, &sharded, &["--resume"], None),
         "finished sharded sweep",
         &sharded,
         &before,
     );
     // A sharded run of another sweep: refused.
     assert_refused_untouched(
-        &sweep(&other, &sharded, &["--shard", "0/2"], None),
+        &sweep_in_batches(&other, &sharded, &["--shard", "0/2"], None),
         "another sharded sweep",
         &sharded,
         &before,
@@ -178,24 +180,28 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
     // A sharded run into a finished single-process directory: refused.
     let before_single = snapshot(&single);
     assert_refused_untouched(
-        &sweep(&spec, &single, &["--shard", "0/2"], None),
+        &sweep_in_batches(&spec, &single, &["--shard", "0/2"], None),
         "single-process sweep",
         &single,
         &before_single,
     );
     // A single run into a finished one without --force.
     assert_refused_untouched(
-        &sweep(&spec, &single, &[], None),
+        &sweep_in_batches(&spec, &single, &[], None),
         "already holds a finished sweep",
         &single,
         &before_single,
     );
     // --force replaces the merged sharded sweep by a single run of another spec: its shard
     // files, sweep.json and series.npy (which the new sweep has not) go at the commit.
-    let o = sweep(&other, &sharded, &["--force"], None);
+    let o = sweep_in_batches(&other, &sharded, &["--force"], None);
     assert!(o.status.success(), "{}", stderr(&o));
     let reference = dir.path().join("other");
-    assert!(sweep(&other, &reference, &[], None).status.success());
+    assert!(
+        sweep_in_batches(&other, &reference, &[], None)
+            .status
+            .success()
+    );
     assert_final_files(&reference, &sharded, &["instances.csv", "poincare.npy"]);
     for gone in [
         "series.npy",
@@ -210,13 +216,13 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
     // An unfinished sharded sweep refuses a single run even with --force.
     let half = dir.path().join("half");
     assert!(
-        sweep(&spec, &half, &["--shard", "1/2"], None)
+        sweep_in_batches(&spec, &half, &["--shard", "1/2"], None)
             .status
             .success()
     );
     let before_half = snapshot(&half);
     assert_refused_untouched(
-        &sweep(&spec, &half, &["--force"], None),
+        &sweep_in_batches(&spec, &half, &["--force"], None),
         "unfinished sharded sweep",
         &half,
         &before_half,
@@ -227,7 +233,7 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
     fs::write(foreign.join("notes.txt"), "mine").unwrap();
     let before_foreign = snapshot(&foreign);
     assert_refused_untouched(
-        &sweep(&spec, &foreign, &["--force"], None),
+        &sweep_in_batches(&spec, &foreign, &["--force"], None),
         "notes.txt",
         &foreign,
         &before_foreign,
@@ -236,7 +242,7 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
 
 /// How many fault points a run passes, from a traced run.
 fn fault_points(spec: &str, out: &Path, extra: &[&str]) -> usize {
-    let o = sweep(spec, out, extra, Some(("ROTORSWEEP_FAULT", "trace")));
+    let o = sweep_in_batches(spec, out, extra, Some(("ROTORSWEEP_FAULT", "trace")));
     assert!(o.status.success(), "{}", stderr(&o));
     stderr(&o)
         .lines()
@@ -248,19 +254,19 @@ fn fault_points(spec: &str, out: &Path, extra: &[&str]) -> usize {
 /// starts it again).
 fn kill_then_resume(spec: &str, out: &Path, n: usize, extra: &[&str]) {
     let fault = format!("kill@{n}");
-    let o = sweep(spec, out, extra, Some(("ROTORSWEEP_FAULT", &fault)));
+    let o = sweep_in_batches(spec, out, extra, Some(("ROTORSWEEP_FAULT", &fault)));
     assert!(
         !o.status.success(),
         "fault point {n}: the run was not killed"
     );
-    let o = sweep(spec, out, &["--resume"], None);
+    let o = sweep_in_batches(spec, out, &["--resume"], None);
     if !o.status.success() {
         assert!(
             stderr(&o).contains("no earlier run"),
             "point {n}: {}",
             stderr(&o)
         );
-        let o = sweep(spec, out, extra, None);
+        let o = sweep_in_batches(spec, out, extra, None);
         assert!(o.status.success(), "point {n}: {}", stderr(&o));
     }
 }
@@ -287,9 +293,13 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
     let spec = write_file(dir.path(), "spec.toml", SPEC);
     let other = write_file(dir.path(), "other.toml", OTHER);
     let reference = dir.path().join("reference");
-    assert!(sweep(&other, &reference, &[], None).status.success());
+    assert!(
+        sweep_in_batches(&other, &reference, &[], None)
+            .status
+            .success()
+    );
     let old = dir.path().join("old");
-    assert!(sweep(&spec, &old, &[], None).status.success());
+    assert!(sweep_in_batches(&spec, &old, &[], None).status.success());
     let probe = dir.path().join("probe");
     copy(&old, &probe);
     let points = fault_points(&other, &probe, &["--force"]);
@@ -298,7 +308,7 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
         let out = dir.path().join(format!("replace{n}"));
         copy(&old, &out);
         let fault = format!("kill@{n}");
-        let o = sweep(
+        let o = sweep_in_batches(
             &other,
             &out,
             &["--force"],
@@ -306,7 +316,7 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
         );
         assert!(!o.status.success(), "point {n}: not killed");
         // Until the new sweep commits, the old one is intact or the directory resumable.
-        let o = sweep(&other, &out, &["--resume"], None);
+        let o = sweep_in_batches(&other, &out, &["--resume"], None);
         if !o.status.success() {
             // Killed before the new sweep.json: the old sweep is still whole.
             assert!(
@@ -315,7 +325,7 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
                 stderr(&o)
             );
             Results::open(&out).expect("the old sweep is intact");
-            let o = sweep(&other, &out, &["--force"], None);
+            let o = sweep_in_batches(&other, &out, &["--force"], None);
             assert!(o.status.success(), "point {n}: {}", stderr(&o));
         }
         assert_final_files(&reference, &out, &["instances.csv", "poincare.npy"]);
@@ -369,7 +379,7 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
     let started = std::time::Instant::now();
-    let o = sweep(&spec, &out, &["--resume"], None);
+    let o = sweep_in_batches(&spec, &out, &["--resume"], None);
     assert!(started.elapsed().as_secs() < 30, "the second run waited");
     let e = stderr(&o);
     assert!(!o.status.success() && e.contains("is in use"), "{e}");
@@ -377,12 +387,12 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
         e.contains(&format!("pid {}", first.id())),
         "the holder is named: {e}"
     );
-    let o = sweep(&spec, &out, &["--force"], None);
+    let o = sweep_in_batches(&spec, &out, &["--force"], None);
     assert!(!o.status.success() && stderr(&o).contains("is in use"));
     // SIGKILL: the kernel releases the lock; --resume takes it and finishes.
     first.kill().unwrap();
     first.wait().unwrap();
-    let o = sweep(&spec, &out, &["--resume"], None);
+    let o = sweep_in_batches(&spec, &out, &["--resume"], None);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -430,7 +440,7 @@ fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
         "{}",
         stderr(&o)
     );
-    let o = sweep(&spec, &out, &["--shard", "1/2"], None);
+    let o = sweep_in_batches(&spec, &out, &["--shard", "1/2"], None);
     assert!(
         !o.status.success() && stderr(&o).contains("already running"),
         "{}",
@@ -442,7 +452,7 @@ fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
     }
     // Resumed one after the other (or side by side), then merged.
     for i in 0..2 {
-        let o = sweep(
+        let o = sweep_in_batches(
             &spec,
             &out,
             &["--shard", &format!("{i}/2"), "--resume"],
@@ -472,7 +482,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     let sharded = dir.path().join("sharded");
     for i in 0..2 {
         assert!(
-            sweep(&spec, &sharded, &["--shard", &format!("{i}/2")], None)
+            sweep_in_batches(&spec, &sharded, &["--shard", &format!("{i}/2")], None)
                 .status
                 .success()
         );
@@ -506,7 +516,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     );
     // A flipped byte in a persisted batch: --resume refuses naming it.
     let killed = dir.path().join("killed");
-    let o = sweep(&spec, &killed, &[], Some(("ROTORSWEEP_FAULT", "kill@12")));
+    let o = sweep_in_batches(&spec, &killed, &[], Some(("ROTORSWEEP_FAULT", "kill@12")));
     assert!(!o.status.success());
     let parts = killed.join(".partial/shard-0000-of-0001");
     let part = fs::read_dir(&parts)
@@ -515,7 +525,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
         .find(|p| p.extension().is_some_and(|x| x == "bin"))
         .expect("a batch was persisted");
     flip_byte(&part, 40);
-    let o = sweep(&spec, &killed, &["--resume"], None);
+    let o = sweep_in_batches(&spec, &killed, &["--resume"], None);
     let e = stderr(&o);
     assert!(
         !o.status.success()
@@ -526,7 +536,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     // A finished directory: an edited manifest, an edited row, a grid_shape that does not
     // fit its axes: plot refuses, verify reports, nothing panics.
     let done = dir.path().join("done");
-    assert!(sweep(&spec, &done, &[], None).status.success());
+    assert!(sweep_in_batches(&spec, &done, &[], None).status.success());
     let cases: [(&str, &str, &str, &str); 3] = [
         (
             "manifest.json",
@@ -592,7 +602,7 @@ fn resources_are_bounded_and_failures_name_the_path() {
         "{}",
         stderr(&o)
     );
-    let o = sweep(&spec, &out, &["--shards", "13", "--shard", "0/13"], None);
+    let o = sweep_in_batches(&spec, &out, &["--shards", "13", "--shard", "0/13"], None);
     assert!(
         !o.status.success() && stderr(&o).contains("more shards than the 12 instances"),
         "{}",
@@ -604,7 +614,7 @@ fn resources_are_bounded_and_failures_name_the_path() {
         "huge.toml",
         "[axes]\nspeed = { start = 500.0, stop = 3000.0, num = 1000 }\nkt = { start = 2.5e6, stop = 2.5e7, num = 1000 }\n[integration]\nsteps_per_rev = 64\ntransient_revs = 0\nsampled_revs = 20000\n",
     );
-    let o = sweep(&huge, &out, &[], None);
+    let o = sweep_in_batches(&huge, &out, &[], None);
     assert!(
         !o.status.success() && stderr(&o).contains("of disk"),
         "{}",
@@ -614,7 +624,7 @@ fn resources_are_bounded_and_failures_name_the_path() {
     // No space left while the shard is assembled (injected): the message names the file
     // and how to resume; the resumed run completes to the same files.
     let reference = dir.path().join("reference");
-    let trace = sweep(&spec, &reference, &[], Some(("ROTORSWEEP_FAULT", "trace")));
+    let trace = sweep_in_batches(&spec, &reference, &[], Some(("ROTORSWEEP_FAULT", "trace")));
     let assembly = stderr(&trace)
         .lines()
         .find(|l| l.contains("create") && l.contains("shard-0000-of-0001.bin.partial"))
@@ -628,7 +638,7 @@ fn resources_are_bounded_and_failures_name_the_path() {
         .expect("a fault point creates the shard file");
     let full = dir.path().join("full");
     let fault = format!("enospc@{assembly}");
-    let o = sweep(&spec, &full, &[], Some(("ROTORSWEEP_FAULT", &fault)));
+    let o = sweep_in_batches(&spec, &full, &[], Some(("ROTORSWEEP_FAULT", &fault)));
     let e = stderr(&o);
     assert!(!o.status.success(), "{e}");
     assert!(
@@ -637,7 +647,7 @@ fn resources_are_bounded_and_failures_name_the_path() {
             && e.contains("No space left"),
         "{e}"
     );
-    let o = sweep(&spec, &full, &["--resume"], None);
+    let o = sweep_in_batches(&spec, &full, &["--resume"], None);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_final_files(&reference, &full, &FINAL);
 }

@@ -1,4 +1,4 @@
-//! The modal table of model.md §5 and the step limits of §8.1.
+//! The modal table of docs/model.md §5 and the step limits of §8.1.
 
 use crate::common::{params_kt, rel};
 use rotorsweep::model::modal::{Direction, Modal};
@@ -19,7 +19,7 @@ fn closest(m: &Modal, dir: Direction, omega: f64) -> &rotorsweep::model::modal::
 
 #[test]
 fn modal_table_matches_section_5_within_one_percent() {
-    // (kt, [(ωn x, ωn y, ζ x, disk share x)], stiffest |λ|) from model.md §5.
+    // (kt, [(ωn x, ωn y, ζ x, disk share x)], stiffest |λ|) from docs/model.md §5.
     type Row = (f64, &'static [(f64, f64, f64, f64)], f64);
     let table: [Row; 6] = [
         (

@@ -259,7 +259,7 @@ fn both_branches_agree_on_the_gpu_and_the_cpu() {
                 b[col(&h, "p2p_x_um")].parse().unwrap(),
             );
             // Regular responses of the same chain: f32 rounding apart (rounding differs
-            // between adapters, model.md §8.3), far inside the grouping tolerance.
+            // between adapters, docs/model.md §8.3), far inside the grouping tolerance.
             assert!(
                 (x - y).abs() <= 1e-3 * x,
                 "{api}, instance {}: {x} against {y}",

@@ -1,4 +1,4 @@
-//! The model verification targets of model.md §6.1 (paper Figs. 3/4, 300 rpm).
+//! The model verification targets of docs/model.md §6.1 (paper Figs. 3/4, 300 rpm).
 
 use crate::common::{params_kt, rel};
 use rotorsweep::integrate::rkf45::{Rkf45Options, SolveStatus};
@@ -60,7 +60,7 @@ fn ball_passage_vibration_at_300_rpm() {
 
 #[test]
 fn without_gravity_300_rpm_is_pure_1x() {
-    // model.md §6.1: gravity off: the rotor rolls round inside the clearance, pure 1X of
+    // docs/model.md §6.1: gravity off: the rotor rolls round inside the clearance, pure 1X of
     // 2.30 µm amplitude (4.6 µm p2p), no VC at all.
     let p = Params {
         gravity: false,

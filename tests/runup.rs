@@ -1,4 +1,4 @@
-//! Run-up and coast-down (model.md §10): the shaft angle exact at the end of a long ramp, a
+//! Run-up and coast-down (docs/model.md §10): the shaft angle exact at the end of a long ramp, a
 //! slow ramp equal to the steady amplitude curve, the classical ramp-through-resonance
 //! shifts, the GPU, the CPU and the RKF45 reference agreeing on the order-tracked 1X, the
 //! four figure kinds, and the limits a ramp is refused at.

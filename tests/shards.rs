@@ -1,6 +1,6 @@
 //! Shards, merge, missing, kill-and-resume and determinism: all byte-identical to one run.
 
-use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir, write_file};
+use crate::common::{path_str, rotorsweep, run_sweep, stderr, stdout, tempdir, write_file};
 use std::fs;
 use std::path::Path;
 use std::process::Command;
@@ -29,12 +29,6 @@ fn spec(dir: &Path) -> String {
     write_file(dir, "spec.toml", SPEC)
 }
 
-fn sweep(args: &[&str]) -> std::process::Output {
-    let mut full = vec!["sweep"];
-    full.extend_from_slice(args);
-    rotorsweep(&full)
-}
-
 fn assert_same_outputs(a: &Path, b: &Path) {
     for f in ["instances.csv", "poincare.npy", "series.npy"] {
         let (x, y) = (fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap());
@@ -52,7 +46,10 @@ fn n_shards_merge_byte_identical_to_one_run() {
     let dir = tempdir();
     let spec = spec(dir.path());
     let single = dir.path().join("single");
-    let o = sweep(&[&spec, "--out", path_str(&single), "--backend", "cpu"]);
+    let o = run_sweep(
+        &[&spec, "--out", path_str(&single), "--backend", "cpu"],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = fs::read_to_string(single.join("instances.csv")).unwrap();
     assert!(
@@ -85,15 +82,18 @@ fn n_shards_merge_byte_identical_to_one_run() {
             "missing after shard 0 of {n}"
         );
         for i in 1..n {
-            let o = sweep(&[
-                &spec,
-                "--out",
-                path_str(&out),
-                "--shard",
-                &format!("{i}/{n}"),
-                "--backend",
-                "cpu",
-            ]);
+            let o = run_sweep(
+                &[
+                    &spec,
+                    "--out",
+                    path_str(&out),
+                    "--shard",
+                    &format!("{i}/{n}"),
+                    "--backend",
+                    "cpu",
+                ],
+                &[],
+            );
             assert!(o.status.success(), "{}", stderr(&o));
         }
         assert_eq!(
@@ -113,15 +113,18 @@ fn merge_refuses_missing_and_foreign_shards() {
     let spec = spec(dir.path());
     let out = dir.path().join("out");
     for i in 0..2 {
-        let o = sweep(&[
-            &spec,
-            "--out",
-            path_str(&out),
-            "--shard",
-            &format!("{i}/2"),
-            "--backend",
-            "cpu",
-        ]);
+        let o = run_sweep(
+            &[
+                &spec,
+                "--out",
+                path_str(&out),
+                "--shard",
+                &format!("{i}/2"),
+                "--backend",
+                "cpu",
+            ],
+            &[],
+        );
         assert!(o.status.success(), "{}", stderr(&o));
     }
     let shard1 = out.join("shard-0001-of-0002.bin");
@@ -142,15 +145,18 @@ fn merge_refuses_missing_and_foreign_shards() {
     let other = dir.path().join("other.toml");
     fs::write(&other, SPEC.replace("f = 0.2", "f = 0.15")).unwrap();
     let elsewhere = dir.path().join("elsewhere");
-    let o = sweep(&[
-        other.to_str().unwrap(),
-        "--out",
-        path_str(&elsewhere),
-        "--shard",
-        "1/2",
-        "--backend",
-        "cpu",
-    ]);
+    let o = run_sweep(
+        &[
+            other.to_str().unwrap(),
+            "--out",
+            path_str(&elsewhere),
+            "--shard",
+            "1/2",
+            "--backend",
+            "cpu",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     fs::copy(elsewhere.join("shard-0001-of-0002.bin"), &shard1).unwrap();
     let o = rotorsweep(&["merge", path_str(&out)]);
@@ -160,15 +166,18 @@ fn merge_refuses_missing_and_foreign_shards() {
         stderr(&o)
     );
     // Running a shard of another spec into this directory is refused too.
-    let o = sweep(&[
-        other.to_str().unwrap(),
-        "--out",
-        path_str(&out),
-        "--shard",
-        "1/2",
-        "--backend",
-        "cpu",
-    ]);
+    let o = run_sweep(
+        &[
+            other.to_str().unwrap(),
+            "--out",
+            path_str(&out),
+            "--shard",
+            "1/2",
+            "--backend",
+            "cpu",
+        ],
+        &[],
+    );
     assert!(
         !o.status.success() && stderr(&o).contains("another sweep"),
         "{}",
@@ -201,12 +210,12 @@ fn a_complete_shard_is_skipped_unless_forced() {
         "--backend",
         "cpu",
     ];
-    assert!(sweep(&args).status.success());
+    assert!(run_sweep(&args, &[]).status.success());
     let before = fs::metadata(out.join("shard-0000-of-0002.bin"))
         .unwrap()
         .modified()
         .unwrap();
-    let o = sweep(&args);
+    let o = run_sweep(&args, &[]);
     assert!(
         o.status.success() && stderr(&o).contains("already complete"),
         "{}",
@@ -221,7 +230,7 @@ fn a_complete_shard_is_skipped_unless_forced() {
     );
     let mut forced = args.to_vec();
     forced.push("--force");
-    assert!(sweep(&forced).status.success());
+    assert!(run_sweep(&forced, &[]).status.success());
 }
 
 #[test]
@@ -237,17 +246,20 @@ fn a_killed_sweep_resumes_to_identical_output() {
     .unwrap();
     let spec = spec.to_str().unwrap().to_string();
     let whole = dir.path().join("whole");
-    let o = sweep(&[
-        &spec,
-        "--out",
-        path_str(&whole),
-        "--backend",
-        "cpu",
-        "--batch-size",
-        "2",
-        "--threads",
-        "1",
-    ]);
+    let o = run_sweep(
+        &[
+            &spec,
+            "--out",
+            path_str(&whole),
+            "--backend",
+            "cpu",
+            "--batch-size",
+            "2",
+            "--threads",
+            "1",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
@@ -291,20 +303,23 @@ fn a_killed_sweep_resumes_to_identical_output() {
     child.wait().unwrap();
     assert!(!out.join("instances.csv").exists(), "killed before the end");
     // Without --resume the directory is refused, with a hint.
-    let o = sweep(&[&spec, "--out", path_str(&out), "--backend", "cpu"]);
+    let o = run_sweep(&[&spec, "--out", path_str(&out), "--backend", "cpu"], &[]);
     assert!(
         !o.status.success() && stderr(&o).contains("--resume"),
         "{}",
         stderr(&o)
     );
-    let o = sweep(&[
-        &spec,
-        "--out",
-        path_str(&out),
-        "--backend",
-        "cpu",
-        "--resume",
-    ]);
+    let o = run_sweep(
+        &[
+            &spec,
+            "--out",
+            path_str(&out),
+            "--backend",
+            "cpu",
+            "--resume",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("resumed:"), "{}", stderr(&o));
     assert_same_outputs(&whole, &out);
@@ -335,7 +350,7 @@ fn the_same_spec_on_the_same_backend_is_byte_identical() {
         for out in [&a, &c] {
             let mut args = vec![spec.as_str(), "--out", path_str(out)];
             args.extend(b.iter().copied());
-            let o = sweep(&args);
+            let o = run_sweep(&args, &[]);
             assert!(o.status.success(), "{b:?}: {}", stderr(&o));
         }
         assert_same_outputs(&a, &c);
@@ -427,7 +442,10 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
     let spec = spec(dir.path());
     let plan = rotorsweep::spec::Plan::from_file(Path::new(&spec)).unwrap();
     let reference = dir.path().join("reference");
-    let o = sweep(&[&spec, "--out", path_str(&reference), "--backend", "cpu"]);
+    let o = run_sweep(
+        &[&spec, "--out", path_str(&reference), "--backend", "cpu"],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("out");
     fs::create_dir_all(&out).unwrap();

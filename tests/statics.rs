@@ -1,4 +1,4 @@
-//! Static equilibrium targets of model.md §4.
+//! Static equilibrium targets of docs/model.md §4.
 
 use crate::common::{params_kt, rel};
 use rotorsweep::model::static_equilibrium;
@@ -22,7 +22,7 @@ fn static_equilibrium_at_kt_2_5e6_matches_section_4() {
 
 #[test]
 fn static_sag_over_the_support_stiffness_table() {
-    // model.md §4: disk y (abs), disk − stator [µm] against kt.
+    // docs/model.md §4: disk y (abs), disk − stator [µm] against kt.
     for (kt, disk, disk_minus_stator) in [
         (2.5e5, -936.9, -936.4),
         (5e5, -504.3, -503.8),

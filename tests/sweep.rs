@@ -1,23 +1,13 @@
 //! The sweep command end to end on the GPU and CPU backends, verify, and bad specs.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{SMALL, path_str, rotorsweep, stderr, tempdir, write_file};
 use std::fs;
 use std::path::Path;
 
-const SMALL: &str = r#"
-preset = "paper_printed"
-[axes]
-speed = [500.0, 900.0, 1300.0, 1700.0]
-kt = [2.5e6, 2.5e7]
-kr = [0.0]
-[integration]
-steps_per_rev = 256
-transient_revs = 40
-sampled_revs = 30
-[outputs]
-series = true
-series_samples_per_rev = 16
-"#;
+/// The small sweep of tests/common with the series for spectra.
+fn small_with_series() -> String {
+    format!("{SMALL}[outputs]\nseries = true\nseries_samples_per_rev = 16\n")
+}
 
 fn p2p_columns(dir: &Path) -> Vec<(f64, f64)> {
     let csv = fs::read_to_string(dir.join("instances.csv")).unwrap();
@@ -53,7 +43,7 @@ fn gpu_apis() -> Vec<String> {
 #[test]
 fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
     let dir = tempdir();
-    let spec = write_file(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", small_with_series());
     let cpu = dir.path().join("cpu");
     let o = rotorsweep(&["sweep", &spec, "--out", path_str(&cpu), "--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -135,7 +125,7 @@ fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
 #[test]
 fn npy_arrays_hold_what_the_csv_says() {
     let dir = tempdir();
-    let spec = write_file(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", small_with_series());
     let out = dir.path().join("out");
     let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -157,7 +147,7 @@ fn npy_arrays_hold_what_the_csv_says() {
 #[test]
 fn explicit_gpu_without_an_adapter_is_a_clear_error() {
     let dir = tempdir();
-    let spec = write_file(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", small_with_series());
     let out = dir.path().join("out");
     // No Direct3D 12 adapter exists on Linux.
     let o = rotorsweep(&[
@@ -240,7 +230,7 @@ fn bad_specs_are_refused_before_anything_runs() {
 #[test]
 fn a_non_empty_output_directory_is_refused() {
     let dir = tempdir();
-    let spec = write_file(dir.path(), "small.toml", SMALL);
+    let spec = write_file(dir.path(), "small.toml", small_with_series());
     let out = dir.path().join("out");
     fs::create_dir(&out).unwrap();
     fs::write(out.join("keep.txt"), "x").unwrap();

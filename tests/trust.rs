@@ -1,7 +1,7 @@
 //! Every result right or refused: the RK4 stability guard at the worst end of every axis,
 //! no panic on edge inputs, `verify` that catches a wrong result, a quiet first run.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{SMALL, path_str, rotorsweep, stderr, tempdir, write_file};
 use rotorsweep::spec::{Plan, SweepSpec};
 use std::fs;
 use std::path::Path;
@@ -430,18 +430,6 @@ fn no_command_panics_on_edge_values() {
         }
     }
 }
-
-const SMALL: &str = r#"
-preset = "paper_printed"
-[axes]
-speed = [500.0, 900.0, 1300.0, 1700.0]
-kt = [2.5e6, 2.5e7]
-kr = [0.0]
-[integration]
-steps_per_rev = 256
-transient_revs = 40
-sampled_revs = 30
-"#;
 
 /// A small no-rub sweep on the CPU backend, and a fresh copy of its directory per edit.
 fn swept(dir: &Path) -> std::path::PathBuf {

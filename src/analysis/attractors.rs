@@ -1,11 +1,11 @@
 //! Grouping the responses of one parameter point, reached from different starts, into
-//! attractors (model.md §11), in the spirit of Attractors.jl's featurize-and-group: each
+//! attractors (docs/model.md §11), in the spirit of Attractors.jl's featurize-and-group: each
 //! response becomes a feature vector, and responses whose features agree within the
 //! finite-window scatter of their kind are one attractor.
 //!
 //! The features of a response over its sampled revolutions: its kind — failed, chaotic
 //! (λ > 0.02/rev), marginal (|λ| ≤ 0.02/rev, the band where the finite-window λ of a
-//! periodic orbit and of a chaotic attractor overlap: model.md §6.2, §11), regular — its disk
+//! periodic orbit and of a chaotic attractor overlap: docs/model.md §6.2, §11), regular — its disk
 //! peak-to-peak in x and y, and the mean and spread of its once-per-revolution points in x,
 //! y, vx, vy. Failed responses are one attractor; regular ones never join chaotic ones; a
 //! marginal one may join either. Two responses are the same attractor when
@@ -89,7 +89,7 @@ pub struct Features {
 }
 
 impl Features {
-    /// The features of a response: its class and λ (model.md §6.2; NaN when not
+    /// The features of a response: its class and λ (docs/model.md §6.2; NaN when not
     /// computed), p2p, and Poincaré points (x, y µm; vx, vy mm/s) of the completed sampled
     /// revolutions.
     pub fn new(class: Class, lambda: f64, p2p: [f64; 2], points: &[[f64; 4]], speed: f64) -> Self {

@@ -1,11 +1,11 @@
-//! Poincaré clusters and the classification of a response (model.md §6.2).
+//! Poincaré clusters and the classification of a response (docs/model.md §6.2).
 
 use serde::Serialize;
 
 /// λ above this (per revolution) is chaos; the finite-window noise of λ is ±0.01/rev over
-/// 150 revolutions (model.md §6.2).
+/// 150 revolutions (docs/model.md §6.2).
 pub const LAMBDA_CHAOS: f64 = 0.02;
-/// Poincaré cluster tolerance, as a fraction of the x peak-to-peak (model.md §6.2).
+/// Poincaré cluster tolerance, as a fraction of the x peak-to-peak (docs/model.md §6.2).
 pub const CLUSTER_TOLERANCE: f64 = 0.01;
 /// Cluster counting stops here.
 pub const CLUSTER_CAP: usize = 64;
@@ -95,7 +95,7 @@ pub fn positions(poincare: &[[f64; 4]]) -> Vec<[f64; 2]> {
 }
 
 /// Classifies a response from its Poincaré points (x, y in µm), its x peak-to-peak and its
-/// largest Lyapunov exponent per revolution, if computed and finite (model.md §6.2): λ decides
+/// largest Lyapunov exponent per revolution, if computed and finite (docs/model.md §6.2): λ decides
 /// chaos, because a cluster count cannot separate chaos from the ball-passage torus.
 /// λ > 0.02 is chaotic; |λ| ≤ 0.02 is the marginal band, quasi-periodic whatever the section
 /// looks like; a periodic P<n> needs λ < −0.02 (when λ was computed) and n clusters visited

@@ -1,10 +1,10 @@
-//! Benettin's method for the largest Lyapunov exponent (model.md §6.2).
+//! Benettin's method for the largest Lyapunov exponent (docs/model.md §6.2).
 
 use crate::model::Real;
 use crate::vocab::Precision;
 
 /// The twin's perturbation of the disk x [µm] in each precision: 1e-8 m in f32 (≥ 1e3 ulps
-/// at the amplitudes met), 1e-9 m in f64 (model.md §6.2, §8.3).
+/// at the amplitudes met), 1e-9 m in f64 (docs/model.md §6.2, §8.3).
 pub fn d0_um(precision: Precision) -> f64 {
     match precision {
         Precision::F32 => 1e-2,

@@ -1,6 +1,6 @@
 //! The observables of the sampled revolutions, each rule defined once: the disk extremes
 //! (whose differences are the peak-to-peak amplitudes), the largest disk − stator distance
-//! from the rub centre, the steps in rub contact and the largest rub force (model.md §2.2).
+//! from the rub centre, the steps in rub contact and the largest rub force (docs/model.md §2.2).
 //!
 //! Every path records them with these functions after each step of a sampled revolution:
 //! the CPU twin ([`crate::sweep::cpu`], the extremes across SIMD lanes), the RKF45
@@ -82,7 +82,7 @@ impl<T: Real> Default for Extremes<T> {
     }
 }
 
-/// The distance r [µm] of disk − stator from the rub centre (model.md §2.2).
+/// The distance r [µm] of disk − stator from the rub centre (docs/model.md §2.2).
 #[inline(always)]
 pub fn rub_distance<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> T {
     let (gx, gy) = rub_gap(c, y);
@@ -128,7 +128,7 @@ impl<T: Real + PartialOrd> Default for RubContact<T> {
     }
 }
 
-/// The rub normal force at distance r, kr(r − δ)⁺ [N] (model.md §2.2), for series output.
+/// The rub normal force at distance r, kr(r − δ)⁺ [N] (docs/model.md §2.2), for series output.
 pub fn rub_normal_force(r: f64, delta: f64, kr: f64) -> f64 {
     kr * (r - delta).max(0.0)
 }

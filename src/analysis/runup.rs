@@ -1,4 +1,4 @@
-//! Order tracking of a speed ramp (model.md §10): each speed bin's accumulators, as the
+//! Order tracking of a speed ramp (docs/model.md §10): each speed bin's accumulators, as the
 //! backends fill them (`instance::result::BIN_VALUES`), become one row of runup.csv, and the
 //! rows of an instance its run-up summary. Defined once, for the writer, `verify` and
 //! `simulate`.

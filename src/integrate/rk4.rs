@@ -1,4 +1,4 @@
-//! Fixed-step RK4 with the phases from integer counters (model.md §8.3): the CPU twin of
+//! Fixed-step RK4 with the phases from integer counters (docs/model.md §8.3): the CPU twin of
 //! the GPU kernel (`shaders/rk4.wgsl`).
 
 use super::tableau::{RK4, low_storage_step};
@@ -59,7 +59,7 @@ impl<T: Real> Rk4<T> {
     }
 
     /// Advances `y` by one step of a speed ramp: stage i under `drives` of its stage time
-    /// (model.md §10, `rhs_ramp`).
+    /// (docs/model.md §10, `rhs_ramp`).
     #[inline(always)]
     pub fn advance_ramp(&self, phases: &[Phase<T>; 3], drives: &[Drive<T>; 3], y: &mut [T; NY]) {
         low_storage_step(&RK4, self.h, y, |i, yi| {

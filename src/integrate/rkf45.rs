@@ -119,7 +119,7 @@ fn error_norm(err: &[f64; NY], y: &[f64; NY], y_new: &[f64; NY], o: &Rkf45Option
 }
 
 /// A speed ramp that begins at scaled time (shaft angle) `start` [rad]: from there the
-/// solve integrates in the shaft angle under the ramp's drive (model.md §10,
+/// solve integrates in the shaft angle under the ramp's drive (docs/model.md §10,
 /// [`crate::model::ramp`]); before it, at the constant start speed.
 #[derive(Clone, Copy, Debug)]
 pub struct RampFrom {

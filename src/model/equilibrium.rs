@@ -1,4 +1,4 @@
-//! Static equilibrium under gravity and the rub reference centre (model.md §4).
+//! Static equilibrium under gravity and the rub reference centre (docs/model.md §4).
 
 use super::params::Params;
 use super::real::{DUAL_DIM, Dual};
@@ -17,7 +17,7 @@ pub struct Equilibrium {
     pub iterations: usize,
 }
 
-/// How many cage phases over one ball pitch the rub reference centre averages (model.md §4).
+/// How many cage phases over one ball pitch the rub reference centre averages (docs/model.md §4).
 pub const RUB_CENTRE_PHASES: usize = 8;
 
 #[derive(Debug, thiserror::Error)]
@@ -30,7 +30,7 @@ pub struct EquilibriumError {
     pub iterations: usize,
 }
 
-/// Static equilibrium of `p` (model.md §4). With gravity off the system rests at the origin:
+/// Static equilibrium of `p` (docs/model.md §4). With gravity off the system rests at the origin:
 /// every ball has δ = −r0 < 0, so every force vanishes there.
 pub fn static_equilibrium(p: &Params) -> Result<Equilibrium, EquilibriumError> {
     if !p.gravity {
@@ -186,7 +186,7 @@ fn newton(
     })
 }
 
-/// The static equilibrium in the units of model.md §4 (µm), for reports.
+/// The static equilibrium in the units of docs/model.md §4 (µm), for reports.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct StaticSummary {
     pub disk_x_um: f64,

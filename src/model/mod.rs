@@ -1,4 +1,4 @@
-//! The physics: parameters, the right-hand side, static equilibrium and modes (model.md).
+//! The physics: parameters, the right-hand side, static equilibrium and modes (docs/model.md).
 //! Knows nothing of integrators, sweeps or GPUs.
 
 pub mod equilibrium;

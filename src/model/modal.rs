@@ -1,4 +1,4 @@
-//! Linearised modes at the static equilibrium and the RK4 step limit (model.md §5, §8.1).
+//! Linearised modes at the static equilibrium and the RK4 step limit (docs/model.md §5, §8.1).
 
 use super::equilibrium::{Equilibrium, state_jacobian};
 use super::params::Params;
@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::Serialize;
 
-/// RK4's stability boundary on the imaginary axis (model.md §8.1).
+/// RK4's stability boundary on the imaginary axis (docs/model.md §8.1).
 pub const RK4_STABILITY_RADIUS: f64 = 2.83;
 
 /// Disk share at or above which a mode counts as one "with disk participation".
@@ -75,7 +75,7 @@ pub fn state_matrix(p: &Params, eq: &Equilibrium, speed: f64, y: &[f64; NY]) -> 
     a
 }
 
-/// The step limit of fixed-step RK4 for one parameter set (model.md §8.1): the rule every
+/// The step limit of fixed-step RK4 for one parameter set (docs/model.md §8.1): the rule every
 /// fixed-step run is checked against before it runs (sweeps, `simulate --method rk4`,
 /// `modal`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -101,12 +101,12 @@ impl StepLimit {
     }
 }
 
-/// The RK4 stability limit of `p` about its static equilibrium `eq` (model.md §8.1):
+/// The RK4 stability limit of `p` about its static equilibrium `eq` (docs/model.md §8.1):
 /// 2.83/|λ|max of the state Jacobian with the Hertz tangent stiffness of the loaded balls
 /// and, when the rub is on (kr > 0), the rub engaged. The rub's tangent stiffness is kr
 /// along the contact normal and kr(1 − δ/r) < kr across it, with the friction coupling
 /// s·f·kr, so it is taken at its stiffest, deep contact: P = −kr·[[1, −sf], [sf, 1]]·d on the
-/// disk and −P on the stator (model.md §2.2). The largest step is then safe whether or not
+/// disk and −P on the stator (docs/model.md §2.2). The largest step is then safe whether or not
 /// an orbit touches.
 pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> StepLimit {
     let mut y = [0.0; NY];
@@ -143,7 +143,7 @@ pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> StepLimit {
 }
 
 /// Modes of the Jacobian at the static equilibrium, with the Hertz tangent stiffness of the
-/// loaded balls and (if in contact) the rub stiffness (model.md §5, §8.1).
+/// loaded balls and (if in contact) the rub stiffness (docs/model.md §5, §8.1).
 pub fn modal_analysis(p: &Params, eq: &Equilibrium) -> Modal {
     let mut y = [0.0; NY];
     y[..NQ].copy_from_slice(&eq.q);

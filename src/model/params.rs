@@ -1,4 +1,4 @@
-//! Model parameters (model.md §3), presets (§5b), reading, overriding and validation.
+//! Model parameters (docs/model.md §3), presets (§5b), reading, overriding and validation.
 //!
 //! Everything is SI. The keys are the paper's symbols (`mrp`, `ktRH`, `kfLV`, `Cb`, …), as
 //! `rotorsweep params` prints them; a group key (`kt`, `ct`, `kf`, `cf`, `kc`, `cc`, `mr`,
@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
 
-/// Where the rub clearance δ is measured from (model.md §4).
+/// Where the rub clearance δ is measured from (docs/model.md §4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RubReference {
@@ -18,7 +18,7 @@ pub enum RubReference {
     Geometric,
 }
 
-/// The full parameter set of the model, SI units (model.md §3).
+/// The full parameter set of the model, SI units (docs/model.md §3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Params {
@@ -29,7 +29,7 @@ pub struct Params {
     pub mr_r: f64,
     #[serde(rename = "mrL")]
     pub mr_l: f64,
-    /// Outer-race mass, right; not in the paper, chosen 2 kg (model.md §3) [kg].
+    /// Outer-race mass, right; not in the paper, chosen 2 kg (docs/model.md §3) [kg].
     #[serde(rename = "mwR")]
     pub mw_r: f64,
     #[serde(rename = "mwL")]
@@ -97,7 +97,7 @@ pub struct Params {
     pub kr: f64,
     /// Rub clearance δ [m].
     pub delta: f64,
-    /// Rub friction coefficient; not in the paper, chosen 0.1 (model.md §3).
+    /// Rub friction coefficient; not in the paper, chosen 0.1 (docs/model.md §3).
     pub f: f64,
     /// Mass eccentricity [m].
     pub e: f64,
@@ -123,13 +123,13 @@ pub struct Params {
     pub gravity: bool,
     /// Where the rub clearance is measured from.
     pub rub_reference: RubReference,
-    /// Friction sign s: +1 physical (CCW spin), −1 as printed in eq. 3 (model.md §2.2).
+    /// Friction sign s: +1 physical (CCW spin), −1 as printed in eq. 3 (docs/model.md §2.2).
     pub friction_sign: i32,
 }
 
 impl Default for Params {
     /// `paper_printed`: every value as printed, with mw = 2 kg, f = 0.1, s = +1, static rub
-    /// reference (model.md §3, §5b).
+    /// reference (docs/model.md §3, §5b).
     fn default() -> Self {
         Params {
             mrp: 32.1,
@@ -325,7 +325,7 @@ macro_rules! numeric_field {
     };
 }
 
-/// The names of the presets (model.md §5b).
+/// The names of the presets (docs/model.md §5b).
 pub const PRESETS: &[&str] = &[
     "paper_printed",
     "paper_fig5",
@@ -339,7 +339,7 @@ pub const PRESETS: &[&str] = &[
 ];
 
 impl Params {
-    /// A named preset (model.md §5b). The Table 2 conditions set kt and kr of `paper_printed`.
+    /// A named preset (docs/model.md §5b). The Table 2 conditions set kt and kr of `paper_printed`.
     pub fn preset(name: &str) -> Result<Params, ParamError> {
         let mut p = Params::default();
         let table2 = |p: &mut Params, kt: f64, kr: f64| {
@@ -574,7 +574,7 @@ impl Params {
         Ok(())
     }
 
-    /// Checks every value before anything runs (model.md §3): positive masses and
+    /// Checks every value before anything runs (docs/model.md §3): positive masses and
     /// stiffnesses, non-negative damping and clearances, finite values, 1 ≤ Nb ≤ 64.
     pub fn validate(&self) -> Result<(), ParamError> {
         for (key, rule, _) in NUMERIC_KEYS {
@@ -606,12 +606,12 @@ impl Params {
         toml::to_string(self).expect("parameters serialise")
     }
 
-    /// Cage-to-shaft speed ratio Ri/(Ro+Ri) (seed eq. for ω_cage, model.md §2.1).
+    /// Cage-to-shaft speed ratio Ri/(Ro+Ri) (seed eq. for ω_cage, docs/model.md §2.1).
     pub fn cage_ratio(&self) -> f64 {
         self.ri / (self.ro + self.ri)
     }
 
-    /// Ball-passage order BN = Nb·Ri/(Ro+Ri) (model.md §2.1).
+    /// Ball-passage order BN = Nb·Ri/(Ro+Ri) (docs/model.md §2.1).
     pub fn ball_pass_order(&self) -> f64 {
         self.nb as f64 * self.cage_ratio()
     }

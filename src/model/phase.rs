@@ -1,4 +1,4 @@
-//! Shaft and cage angles from integer counters (model.md §8.3, finding 1).
+//! Shaft and cage angles from integer counters (docs/model.md §8.3, finding 1).
 //!
 //! Absolute time is never carried in floating point. A fixed-step integrator counts
 //! revolutions and half steps within the revolution; the angles follow from integers:

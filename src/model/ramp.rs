@@ -1,4 +1,4 @@
-//! Speed ramps: run-up and coast-down (model.md §10).
+//! Speed ramps: run-up and coast-down (docs/model.md §10).
 //!
 //! ω(t) = ω0 + α t, the shaft angle φ = ω0 t + α t²/2, the cage following at its kinematic
 //! ratio, and the imbalance force m e (ω² cos φ + α sin φ, ω² sin φ − α cos φ).
@@ -139,7 +139,7 @@ pub struct Drive<T> {
 
 impl<T: Real> Drive<T> {
     /// The drive at shaft angle `phi` [rad] from the ramp's start, with the rotor at
-    /// (cos φ, sin φ): ω² = ω0² + 2αφ, k = ω/ωr (model.md §10).
+    /// (cos φ, sin φ): ω² = ω0² + 2αφ, k = ω/ωr (docs/model.md §10).
     #[inline(always)]
     pub fn at(r: &RampCoeffs<T>, phi: T, cos: T, sin: T) -> Self {
         let w2 = (r.w0_sq + r.two_alpha * phi).max(T::zero());

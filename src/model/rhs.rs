@@ -1,11 +1,11 @@
-//! The right-hand side of the 32 state equations (model.md §2), written once.
+//! The right-hand side of the 32 state equations (docs/model.md §2), written once.
 //!
 //! The state is `y = [u, w]`, 16 coordinates and their rates, in a chosen [`Scaling`]:
 //! `u = (q − q_ref)/L`, `w = du/dτ` with `τ = ωs·t`. Two scalings are used:
 //!
 //! * **SI** (`L = 1 m`, `ωs = 1 rad/s`, `q_ref = 0`): the equations exactly as printed, with
 //!   absolute coordinates in metres and time in seconds.
-//! * **Deviation** (`L = 1 µm`, `ωs = ω`, `q_ref` = static equilibrium; model.md §8.3): `u` is
+//! * **Deviation** (`L = 1 µm`, `ωs = ω`, `q_ref` = static equilibrium; docs/model.md §8.3): `u` is
 //!   the deviation from static equilibrium in µm and one revolution is `τ = 2π`. Every
 //!   quantity is O(1e-3 … 1e3), which is what makes float32 adequate. The GPU kernels and
 //!   the CPU twin use this form.
@@ -16,12 +16,12 @@
 use super::params::{Params, RubReference};
 use super::real::{Lanes, Real};
 
-/// Number of generalised coordinates (model.md §1).
+/// Number of generalised coordinates (docs/model.md §1).
 pub const NQ: usize = 16;
 /// Number of states.
 pub const NY: usize = 2 * NQ;
 
-/// Coordinate indices (model.md §1): x at even, y at odd positions.
+/// Coordinate indices (docs/model.md §1): x at even, y at odd positions.
 pub mod dof {
     pub const XRP: usize = 0;
     pub const YRP: usize = 1;
@@ -64,7 +64,7 @@ pub struct Phase<T> {
     /// Rotor angle ωt (drives the imbalance, seed eq. 1).
     pub rotor_cos: T,
     pub rotor_sin: T,
-    /// Angle θ_1 of ball 1 (seed eq. 6, model.md §2.1).
+    /// Angle θ_1 of ball 1 (seed eq. 6, docs/model.md §2.1).
     pub cage_cos: T,
     pub cage_sin: T,
 }
@@ -101,7 +101,7 @@ pub struct Scaling {
     pub rate: f64,
     /// Reference configuration q_ref [m] (the origin of u).
     pub reference: [f64; NQ],
-    /// Rub reference centre ρ0 of disk − stator [m] (model.md §4).
+    /// Rub reference centre ρ0 of disk − stator [m] (docs/model.md §4).
     pub rub_centre: [f64; 2],
 }
 
@@ -116,7 +116,7 @@ impl Scaling {
         }
     }
 
-    /// Deviation from `reference` in µm, with τ = ω t (model.md §8.3).
+    /// Deviation from `reference` in µm, with τ = ω t (docs/model.md §8.3).
     pub fn deviation(speed: f64, reference: [f64; NQ], rub_centre: [f64; 2]) -> Self {
         Scaling {
             length: 1e-6,
@@ -185,7 +185,7 @@ pub struct Coeffs<T> {
     pub kr: T,
     /// Rub clearance δ/L.
     pub delta: T,
-    /// Signed friction coefficient s·f (model.md §2.2).
+    /// Signed friction coefficient s·f (docs/model.md §2.2).
     pub friction: T,
     /// (q_ref disk − q_ref stator − ρ0)/L: where u = 0 sits relative to the rub centre.
     pub rub_offset: [T; 2],
@@ -193,12 +193,12 @@ pub struct Coeffs<T> {
     pub unbalance: T,
     /// Constant forces at u = 0 [N]: the linear springs at q_ref plus gravity.
     pub bias: [T; NQ],
-    /// A speed ramp's constants [ω0², 2α, 1/ωr, α, m e] (model.md §10, `ramp::RampCoeffs`);
+    /// A speed ramp's constants [ω0², 2α, 1/ωr, α, m e] (docs/model.md §10, `ramp::RampCoeffs`);
     /// zero at constant speed.
     pub ramp: [T; 5],
 }
 
-/// Gravity force on every coordinate [N] (−m g in each y equation, model.md §1).
+/// Gravity force on every coordinate [N] (−m g in each y equation, docs/model.md §1).
 fn gravity_forces(p: &Params) -> [f64; NQ] {
     let masses = body_masses(p);
     let g = if p.gravity { p.g } else { 0.0 };
@@ -330,7 +330,7 @@ impl Coeffs<f64> {
 }
 
 /// The deviation-form coefficients of `p` at `speed` [rad/s] about its static equilibrium
-/// `eq` (model.md §8.3): what every fixed-step path and the RKF45 reference integrate.
+/// `eq` (docs/model.md §8.3): what every fixed-step path and the RKF45 reference integrate.
 pub fn deviation_coeffs(p: &Params, eq: &super::Equilibrium, speed: f64) -> Coeffs<f64> {
     let scaling = Scaling::deviation(speed, eq.q, rub_centre_for(p, eq.rub_centre));
     Coeffs::new(p, speed, &scaling)
@@ -345,7 +345,7 @@ pub fn rub_centre_for(p: &Params, static_centre: [f64; 2]) -> [f64; 2] {
 }
 
 /// Forces of the shaft, support, stator and damper elements at u (no bias): the linear
-/// terms of every equation of model.md §2, with the element signs as printed.
+/// terms of every equation of docs/model.md §2, with the element signs as printed.
 #[inline(always)]
 pub fn linear_forces<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> [T; NQ] {
     let u = |i: usize| y[i];
@@ -420,7 +420,7 @@ impl<T: Real> Balls<T> {
     }
 }
 
-/// Ball-bearing forces on the outer races of both bearings, seed eqs. 4–10 (model.md §2.1):
+/// Ball-bearing forces on the outer races of both bearings, seed eqs. 4–10 (docs/model.md §2.1):
 /// `δ_j = Δx cos θ_j + Δy sin θ_j − r0`, `F = Cb Σ max(δ_j, 0)^{3/2} (cos θ_j, sin θ_j)`,
 /// with Δ = `d` the inner-race displacement relative to the outer race `[xR, yR, xL, yL]`.
 /// The inner races get −F.
@@ -471,7 +471,7 @@ pub fn bearing_forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, d: [T; 4]) -> [T; 4
     ]
 }
 
-/// Disk − stator displacement relative to the rub centre, in units of L (model.md §2.2).
+/// Disk − stator displacement relative to the rub centre, in units of L (docs/model.md §2.2).
 #[inline(always)]
 pub fn rub_gap<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> (T, T) {
     (
@@ -480,7 +480,7 @@ pub fn rub_gap<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> (T, T) {
     )
 }
 
-/// Rub force on the disk, seed eqs. 2–3 with friction sign s (model.md §2.2):
+/// Rub force on the disk, seed eqs. 2–3 with friction sign s (docs/model.md §2.2):
 /// `P = −kr(1 − δ/r)·(dx − s f dy, s f dx + dy)` for r > δ, else 0. Written branch-free:
 /// `max(1 − δ/r, 0)` is zero inside the clearance (and at r = 0).
 #[inline(always)]
@@ -493,14 +493,14 @@ pub fn rub_force<T: Real>(c: &Coeffs<T>, dx: T, dy: T) -> (T, T) {
     )
 }
 
-/// All generalised forces [N] of model.md §2 at state y and phase ph, at constant speed.
+/// All generalised forces [N] of docs/model.md §2 at state y and phase ph, at constant speed.
 #[inline(always)]
 pub fn forces<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY]) -> [T; NQ] {
     let imbalance = (c.unbalance * ph.rotor_cos, c.unbalance * ph.rotor_sin);
     forces_with(c, ph, y, imbalance)
 }
 
-/// [`forces`] with the imbalance force on the disk given (a speed ramp's, model.md §10).
+/// [`forces`] with the imbalance force on the disk given (a speed ramp's, docs/model.md §10).
 #[inline(always)]
 pub fn forces_with<T: Real>(
     c: &Coeffs<T>,
@@ -540,7 +540,7 @@ pub fn forces_with<T: Real>(
     f
 }
 
-/// The force on the stator (casing) [N], its equation of model.md §2: the housing–stator
+/// The force on the stator (casing) [N], its equation of docs/model.md §2: the housing–stator
 /// springs and dampers, the foundation kc·xc + cc·ẋc, the constant forces at u = 0 and the
 /// rub reaction −P. The velocities are scaled by `rate` (a ramp's k = ω/ωr, 1 at constant
 /// speed), as the forces see them; F·inv_mass[7]·L·ωr² is then the stator acceleration in
@@ -562,7 +562,7 @@ pub fn stator_force<T: Real>(c: &Coeffs<T>, y: &[T; NY], rate: T) -> (T, T) {
     (axis(0) - px, axis(1) - py)
 }
 
-/// dy/dτ = [w, M⁻¹ F / (L ωs²)]: the 32 state equations of model.md §2.
+/// dy/dτ = [w, M⁻¹ F / (L ωs²)]: the 32 state equations of docs/model.md §2.
 #[inline(always)]
 pub fn rhs<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY], dy: &mut [T; NY]) {
     let f = forces(c, ph, y);
@@ -572,7 +572,7 @@ pub fn rhs<T: Real>(c: &Coeffs<T>, ph: &Phase<T>, y: &[T; NY], dy: &mut [T; NY])
     }
 }
 
-/// dy/dφ under a speed ramp (model.md §10, `ramp`): the forces see the velocities k·w, and
+/// dy/dφ under a speed ramp (docs/model.md §10, `ramp`): the forces see the velocities k·w, and
 /// dw/dφ = F·inv_mass/k² − (α/ω²)·w.
 #[inline(always)]
 pub fn rhs_ramp<T: Real>(

@@ -5,7 +5,9 @@
 
 use super::TABLE_LIMIT;
 use super::draw::{self, Cascade, Curve, Figure, Panel};
-use super::{Grid, MAX_CURVES, MAX_FIGURES, MAX_ORDER, order_markers, series_spectrum, thin};
+use super::grid::{Grid, thin};
+use super::sweeps::{order_markers, series_spectrum};
+use super::{MAX_CURVES, MAX_FIGURES, MAX_ORDER};
 use crate::model::Params;
 use crate::model::ramp::Ramp;
 use crate::results::table::Table;

@@ -8,7 +8,7 @@ use crate::spec::Plan;
 use crate::sweep::{Backend, Batch};
 use anyhow::Result;
 
-/// A continuation (model.md §11): every chain (a combination of the other axes and a
+/// A continuation (docs/model.md §11): every chain (a combination of the other axes and a
 /// branch) walks the continuation axis value by value, each value starting from the end
 /// of the previous one (its first from the static equilibrium or its initial offset; after
 /// a failed value, from there again). The chains run side by side, as many per batch as

@@ -50,7 +50,7 @@ pub struct RunConfig {
     pub samples_per_rev: u32,
 }
 
-/// The default steps per revolution: `max(256, ceil(2π/(ω·10 µs)))` (model.md §8.2),
+/// The default steps per revolution: `max(256, ceil(2π/(ω·10 µs)))` (docs/model.md §8.2),
 /// at most [`MAX_STEPS_PER_REV`] (below ≈ 19 rad/s the step is then longer than 10 µs; the
 /// stability check still applies).
 pub fn default_steps_per_rev(speed: f64) -> u32 {

@@ -37,7 +37,7 @@ pub struct Plan {
     statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
 }
 
-/// Parameters that do not change the static equilibrium nor its modes (model.md §4: the
+/// Parameters that do not change the static equilibrium nor its modes (docs/model.md §4: the
 /// equilibrium has no imbalance and no rub; with the geometric rub reference the rub
 /// touches at rest, so kr counts then).
 pub(super) fn dynamic_only(key: &str, p: &Params) -> bool {
@@ -437,8 +437,6 @@ impl Plan {
         self.statics.lock().expect("cache").insert(key, eq.clone());
         Ok(eq)
     }
-
-    /// The slowest speed of the grid [rad/s]: of its speed axis, or of its ramp (a ramp's
 
     /// The names of the parameter axes other than kt and kr (extra columns of instances.csv).
     pub fn extra_param_axes(&self) -> Vec<&Axis> {

@@ -15,6 +15,8 @@ use rayon::prelude::*;
 use std::f64::consts::TAU;
 
 impl Plan {
+    /// The slowest speed of the grid [rad/s]: of its speed axis, or of its ramp (a ramp's
+    /// step dt = Δφ/ω is largest where it runs slowest).
     pub fn slowest_speed(&self) -> f64 {
         if let Some(r) = &self.spec.ramp {
             // A coast-down's last whole revolution ends just below `to`, the faster the
@@ -40,7 +42,7 @@ impl Plan {
             .expect("validated: a speed axis or a ramp")
     }
 
-    /// The worst case of every structure for the RK4 stability guard (model.md §8.1): with N
+    /// The worst case of every structure for the RK4 stability guard (docs/model.md §8.1): with N
     /// steps per revolution the step 2π/(ωN) is largest at the slowest speed, and |λ|max
     /// grows with the stiffnesses: the structural parameters through the static equilibrium,
     /// the rub stiffness kr (and its friction coupling f) when the disk touches. So each

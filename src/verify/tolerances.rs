@@ -12,16 +12,16 @@ pub struct Tolerances {
     pub reference_rtol: f64,
     /// Stable responses, sweep against the f64 twin (the same RK4 at the same N, differing
     /// only by rounding): difference relative to the response scale, in f32 and in f64.
-    /// f32 rounding gives ≈ 1e-6 of p2p on attracting orbits (model.md §8.3).
+    /// f32 rounding gives ≈ 1e-6 of p2p on attracting orbits (docs/model.md §8.3).
     pub rounding_f32: f64,
     pub rounding_f64: f64,
     /// Stable responses, f64 twin against the RKF45 reference: RK4's truncation error at the
     /// step h = 2π/(ωN), `truncation_at_10us · (h / 10 µs)²` relative to the response scale:
-    /// about three times the upper envelope of model.md §8.2 (order ≈ 2 in h, 2–3e-5 of
+    /// about three times the upper envelope of docs/model.md §8.2 (order ≈ 2 in h, 2–3e-5 of
     /// p2p at 10 µs). The error is set by h, not by N: the stiff modes have fixed time scales.
     pub truncation_at_10us: f64,
     /// An orbit that decays slowly (|λ| small) accumulates the errors of ≈ 1/|λ|
-    /// revolutions: both tolerances grow by max(1, `decay_lambda`/|λ|) (model.md §8.2's
+    /// revolutions: both tolerances grow by max(1, `decay_lambda`/|λ|) (docs/model.md §8.2's
     /// runs decay at ≈ 0.05/rev), at most `max_slow_decay`-fold.
     pub decay_lambda: f64,
     pub max_slow_decay: f64,
@@ -47,7 +47,7 @@ pub struct Tolerances {
     pub chaotic_force_rel: f64,
     /// Lyapunov exponents (sweep against the f64 twin) agree when on the same side of the
     /// chaos threshold 0.02/rev, or within this much of each other (±0.01–0.02/rev
-    /// finite-window scatter, model.md §11).
+    /// finite-window scatter, docs/model.md §11).
     pub lambda_abs: f64,
     /// Reporting only: Poincaré points repeating within this fraction of p2p with a period
     /// of at most `max_period` revolutions label the regime `P<n>`.

@@ -44,14 +44,39 @@ pub fn write_file(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> String 
     path_str(&path).to_string()
 }
 
+/// A small no-rub sweep, 4 speeds × 2 support stiffnesses, that every path handles in a
+/// second: what the tests sweep when the spec itself is not the subject.
+pub const SMALL: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = [500.0, 900.0, 1300.0, 1700.0]
+kt = [2.5e6, 2.5e7]
+kr = [0.0]
+[integration]
+steps_per_rev = 256
+transient_revs = 40
+sampled_revs = 30
+"#;
+
+/// Runs `rotorsweep sweep ARGS` with the environment `env` added (and no fault injection
+/// inherited from the test's own environment).
+pub fn run_sweep(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+    cmd.arg("sweep").args(args).env_remove("ROTORSWEEP_FAULT");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().expect("the binary runs")
+}
+
 /// Writes `spec` to `dir/name.toml` and sweeps it into `dir/name` with `backend` flags;
 /// the run must succeed.
 pub fn sweep(dir: &Path, name: &str, spec: &str, backend: &[&str]) -> std::path::PathBuf {
     let path = write_file(dir, &format!("{name}.toml"), spec);
     let out = dir.join(name);
-    let mut args = vec!["sweep", &path, "--out", path_str(&out)];
+    let mut args = vec![path.as_str(), "--out", path_str(&out)];
     args.extend_from_slice(backend);
-    let o = rotorsweep(&args);
+    let o = run_sweep(&args, &[]);
     assert!(o.status.success(), "{name}: {}", stderr(&o));
     out
 }

@@ -1,0 +1,273 @@
+//! The figures of a sweep over parameters: amplitude–speed curves, cascades, bifurcation
+//! diagrams (with a continuation's branches and jumps) and class / λ maps.
+
+use super::draw::{self, Cascade, Curve, Figure, Map, Panel};
+use super::grid::{Grid, axis_label, map_axis, thin};
+use super::multistability::start_axes;
+use super::{MAX_CURVES, MAX_FIGURES, MAX_ORDER, short};
+use crate::analysis::amplitude_spectrum;
+use crate::results::Results;
+use crate::spec::AxisKind;
+use anyhow::{Result, bail};
+use std::path::{Path, PathBuf};
+
+pub(super) fn amplitude(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let sp = g.speed_axis()?;
+    let speed = &g.r.plan.axes[sp];
+    let (cx, cy) = (g.column("p2p_x_um")?, g.column("p2p_y_um")?);
+    let combos = thin(&g.combinations(&[sp]), MAX_CURVES);
+    let curves = |col: usize| -> Vec<Curve> {
+        combos
+            .iter()
+            .map(|c| Curve {
+                label: g.label(c, &[sp]),
+                points: (0..speed.values.len())
+                    .map(|i| {
+                        let mut at = c.clone();
+                        at[sp] = i;
+                        (speed.values[i], g.r.value(g.index(&at), col))
+                    })
+                    .collect(),
+            })
+            .collect()
+    };
+    let unit = if speed.name == "speed_rpm" {
+        "rev/min"
+    } else {
+        "rad/s"
+    };
+    let x_label = format!("rotor speed [{unit}]");
+    let figure_panels = [
+        Panel {
+            title: "disk x, horizontal".into(),
+            x_label: x_label.clone(),
+            y_label: "peak-to-peak [µm]".into(),
+            curves: curves(cx),
+            scatter: false,
+            stacked: false,
+            markers: vec![],
+        },
+        Panel {
+            title: "disk y, vertical".into(),
+            x_label,
+            y_label: "peak-to-peak [µm]".into(),
+            curves: curves(cy),
+            scatter: false,
+            stacked: false,
+            markers: vec![],
+        },
+    ];
+    let title = "Vibration amplitude against rotor speed (steady state, deviation from static)";
+    draw::render(
+        &dir.join("amplitude"),
+        Figure::Panels(title, &figure_panels),
+    )
+}
+
+/// The disk x spectrum of a stored series, in orders.
+pub(super) fn series_spectrum(
+    series: &[[f64; 2]],
+    samples_per_rev: u32,
+    axis: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let x: Vec<f64> = series.iter().map(|s| s[axis]).collect();
+    let s = amplitude_spectrum(&x, 1.0 / samples_per_rev as f64);
+    let orders = (0..s.amplitude.len())
+        .map(|k| k as f64 * s.resolution_hz)
+        .collect();
+    (orders, s.amplitude)
+}
+
+pub(super) fn order_markers(bn: f64) -> Vec<(f64, String)> {
+    vec![
+        (0.5, "0.5X".into()),
+        (1.0, "1X".into()),
+        (2.0, "2X".into()),
+        (3.0, "3X".into()),
+        (bn, "BN".into()),
+        (2.0 * bn, "2BN".into()),
+    ]
+}
+
+pub(super) fn cascade(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let spr = g.r.plan.integration.series_per_rev;
+    if spr == 0 {
+        bail!("cascade: the sweep stored no series (set [outputs] series = true)");
+    }
+    let sp = g.speed_axis()?;
+    let speed = &g.r.plan.axes[sp];
+    let status = g.column("status")?;
+    let mut files = Vec::new();
+    for c in g.combinations(&[sp]).iter().take(MAX_FIGURES) {
+        let spectra = (0..speed.values.len())
+            .filter_map(|i| {
+                let mut at = c.clone();
+                at[sp] = i;
+                let k = g.index(&at);
+                if g.r.instances.rows[k][status] != "ok" {
+                    return None;
+                }
+                let series = g.r.series_of(k)?;
+                let (orders, amps) = series_spectrum(&series, spr, 0);
+                Some((speed.si(i), orders, amps))
+            })
+            .collect();
+        let figure = Cascade {
+            title: g.titled("Cascade of the disk x response", c, &[sp]),
+            spectra,
+            max_order: MAX_ORDER,
+            markers: order_markers(g.r.plan.base.ball_pass_order()),
+            hz: false,
+        };
+        files.extend(draw::render(
+            &dir.join(format!("cascade{}", g.slug(c, &[sp]))),
+            Figure::Cascade(&figure),
+        )?);
+    }
+    Ok(files)
+}
+
+pub(super) fn bifurcation(g: &Grid, dir: &Path, axis: usize) -> Result<Vec<PathBuf>> {
+    let a = &g.r.plan.axes[axis];
+    // With a continuation the two branches are overlaid (the branch axis is not a figure
+    // of its own) and its jumps marked.
+    let branch =
+        g.r.plan
+            .axes
+            .iter()
+            .position(|x| x.kind == AxisKind::Branch);
+    // Every start of a point (offsets, samples) lands in one cloud; branches apart.
+    let mut free = start_axes(g);
+    free.push(axis);
+    let jumps = hysteresis_rows(g.r)?;
+    let mut files = Vec::new();
+    for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let branches: Vec<(usize, String)> = match branch {
+            Some(b) => g.r.plan.axes[b]
+                .values
+                .iter()
+                .enumerate()
+                .map(|(i, v)| {
+                    (
+                        i,
+                        format!("{} branch", if *v == 0.0 { "up" } else { "down" }),
+                    )
+                })
+                .collect(),
+            None => vec![(0, String::new())],
+        };
+        let mut curves = Vec::new();
+        let block = g.r.plan.point_block() as usize;
+        let branches_n = branch.map_or(1, |b| g.shape[b]);
+        for (bi, label) in branches {
+            let mut points = Vec::new();
+            for i in 0..a.values.len() {
+                let mut at = c.clone();
+                at[axis] = i;
+                let first = g.index(&at);
+                // The starts of the point with this branch (the branch axis is the last).
+                for k in (first..first + block).filter(|k| (k - first) % branches_n == bi) {
+                    for q in g.r.poincare_of(k) {
+                        points.push((a.values[i], q[0]));
+                    }
+                }
+            }
+            curves.push(Curve { label, points });
+        }
+        let label = g.label(c, &free);
+        let markers = jumps
+            .iter()
+            .filter(|(others, _, _)| *others == label)
+            .flat_map(|(_, from, to)| [(*from, "jump".to_string()), (*to, String::new())])
+            .collect();
+        let panel = [Panel {
+            title: label,
+            x_label: axis_label(g.r, axis, false),
+            y_label: "Poincaré x of the disk [µm]".into(),
+            curves,
+            scatter: true,
+            stacked: false,
+            markers,
+        }];
+        let title = if branch.is_some() {
+            "Bifurcation diagram: once-per-revolution disk x, continuation up and down (jumps marked)"
+        } else {
+            "Bifurcation diagram: once-per-revolution disk x"
+        };
+        files.extend(draw::render(
+            &dir.join(format!("bifurcation{}", g.slug(c, &free))),
+            Figure::Panels(title, &panel),
+        )?);
+    }
+    Ok(files)
+}
+
+/// The jumps of hysteresis.csv: (the other axes' label as [`Grid::label`] writes it, from,
+/// to), empty without a continuation.
+fn hysteresis_rows(r: &Results) -> Result<Vec<(String, f64, f64)>> {
+    let Some(table) = &r.hysteresis else {
+        return Ok(Vec::new());
+    };
+    let from = table.column("from")?;
+    let to = table.column("to")?;
+    Ok((0..table.rows.len())
+        .map(|k| {
+            let label = table.header[..from]
+                .iter()
+                .enumerate()
+                .filter(|(_, name)| {
+                    r.plan
+                        .axes
+                        .iter()
+                        .any(|a| a.name == **name && a.values.len() > 1)
+                })
+                .map(|(c, name)| format!("{name}={}", short(table.value(k, c))))
+                .collect::<Vec<_>>()
+                .join(", ");
+            (label, table.value(k, from), table.value(k, to))
+        })
+        .collect())
+}
+
+pub(super) fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let free: Vec<usize> = (0..g.shape.len())
+        .filter(|&k| g.shape[k] > 1 && g.r.plan.axes[k].kind.is_parameter())
+        .take(2)
+        .collect();
+    if free.len() < 2 {
+        bail!("map: needs two swept axes with more than one value");
+    }
+    let (ax, ay) = (free[0], free[1]);
+    let (cc, cl) = (g.column("class")?, g.column("lyapunov_per_rev")?);
+    let (x, x_label) = map_axis(g.r, ax);
+    let (y, y_label) = map_axis(g.r, ay);
+    let mut files = Vec::new();
+    for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let mut classes = Vec::new();
+        let mut lambda = Vec::new();
+        for j in 0..y.len() {
+            for i in 0..x.len() {
+                let mut at = c.clone();
+                at[ax] = i;
+                at[ay] = j;
+                let k = g.index(&at);
+                classes.push(g.r.instances.rows[k][cc].clone());
+                lambda.push(g.r.value(k, cl));
+            }
+        }
+        let figure = Map {
+            title: g.titled("Chaos map", c, &free),
+            x_label: x_label.clone(),
+            y_label: y_label.clone(),
+            x: x.clone(),
+            y: y.clone(),
+            classes,
+            lambda,
+        };
+        files.extend(draw::render(
+            &dir.join(format!("map{}", g.slug(c, &free))),
+            Figure::Map(&figure),
+        )?);
+    }
+    Ok(files)
+}
