@@ -1,11 +1,8 @@
 //! `rotorsweep verify`: re-runs chosen instances of a finished sweep on the CPU reference.
 
-use crate::io::write_json_atomic;
-use crate::results::Results;
-use crate::verify::{TOLERANCES, check_instance, choose_instances};
+use crate::verify::report::{Selection, verify_directory};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use rayon::prelude::*;
 use std::path::PathBuf;
 
 #[derive(Args, Debug)]
@@ -28,70 +25,36 @@ pub struct VerifyArgs {
 }
 
 pub fn run(args: VerifyArgs) -> Result<()> {
-    if args.samples == 0 {
-        bail!("--samples 0: check at least one instance");
-    }
-    // Structural damage is refused; edits and checksum mismatches are reported with the
-    // checks of the instances (and make verify fail).
-    let (results, problems) = Results::load(&args.dir)?;
-    for p in &problems {
-        eprintln!("verify: {p}");
-    }
-    let m = &results.manifest;
-    let pool: Option<Vec<u64>> = match &args.class {
-        Some(class) => {
-            let c = results.column("class")?;
-            let pool: Vec<u64> = (0..results.instances.rows.len())
-                .filter(|&k| results.instances.rows[k][c] == *class)
-                .map(|k| k as u64)
-                .collect();
-            if pool.is_empty() {
-                bail!(
-                    "--class {class}: no instance of that class in {}",
-                    args.dir.display()
-                );
-            }
-            Some(pool)
-        }
-        None => None,
-    };
-    let chosen = match &args.instances {
-        Some(list) => list
-            .split(',')
-            .map(|v| {
-                let g: u64 = v
-                    .trim()
-                    .parse()
-                    .with_context(|| format!("--instances {v:?}: not a grid index"))?;
-                if g >= m.instance_count {
-                    bail!(
-                        "--instances {g}: the grid has {} instances (0..{})",
-                        m.instance_count,
-                        m.instance_count - 1
-                    );
-                }
-                Ok(g)
-            })
-            .collect::<Result<Vec<u64>>>()?,
-        None => choose_instances(
-            &m.grid_shape,
-            m.instance_count,
-            args.samples,
-            args.seed,
-            pool.as_deref(),
+    let selection = match &args.instances {
+        Some(list) => Selection::Instances(
+            list.split(',')
+                .map(|v| {
+                    v.trim()
+                        .parse()
+                        .with_context(|| format!("--instances {v:?}: not a grid index"))
+                })
+                .collect::<Result<Vec<u64>>>()?,
         ),
+        None => Selection::Sample {
+            samples: args.samples,
+            seed: args.seed,
+            class: args.class.clone(),
+        },
     };
-    eprintln!(
-        "verify: {} of {} instances against RKF45 f64 (rtol 1e-10) and the RK4 f64 twin (sweep ran on {}, {:?})",
-        chosen.len(),
-        m.instance_count,
-        m.backend.name,
-        m.precision
-    );
-    let checks: Vec<_> = chosen
-        .par_iter()
-        .map(|&g| check_instance(&results, g))
-        .collect::<Result<_>>()?;
+    let report = verify_directory(&args.dir, &selection, |problems, chosen, results| {
+        for p in problems {
+            eprintln!("verify: {p}");
+        }
+        let m = &results.manifest;
+        eprintln!(
+            "verify: {} of {} instances against RKF45 f64 (rtol 1e-10) and the RK4 f64 twin (sweep ran on {}, {:?})",
+            chosen.len(),
+            m.instance_count,
+            m.backend.name,
+            m.precision
+        );
+    })?;
+    let checks = &report.checks;
     println!(
         "{:>8} {:>10} {:>10} {:>10} {:>14} {:>12} {:>12} {:>12} {:>8} {:>8}  verdict",
         "index",
@@ -105,7 +68,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "λ sweep",
         "λ twin"
     );
-    for c in &checks {
+    for c in checks {
         println!(
             "{:>8} {:>10.1} {:>10.3e} {:>10.3e} {:>14} {:>12.5} {:>12.5} {:>12.5} {:>8.3} {:>8.3}  {} ({})",
             c.index,
@@ -126,41 +89,29 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             }
         );
     }
-    let passed = checks.iter().all(|c| c.agrees) && problems.is_empty();
-    let report = serde_json::json!({
-        "program_version": env!("CARGO_PKG_VERSION"),
-        "seed": args.seed,
-        "samples": args.samples,
-        "class": args.class,
-        "tolerances": TOLERANCES,
-        "passed": passed,
-        "problems": problems,
-        "checks": checks,
-    });
-    write_json_atomic(&args.dir.join("verify.json"), &report)?;
-    if !passed {
+    if !report.passed {
         let bad: Vec<String> = checks
             .iter()
             .filter(|c| !c.agrees)
             .map(|c| format!("instance {}: {}", c.index, c.reason))
             .collect();
-        let files = if problems.is_empty() {
+        let files = if report.problems.is_empty() {
             String::new()
         } else {
-            format!("{}; ", problems.join("; "))
+            format!("{}; ", report.problems.join("; "))
         };
         bail!(
             "{files}{} of {} instances disagree with the CPU reference (see {}):\n  {}",
             bad.len(),
             checks.len(),
-            args.dir.join("verify.json").display(),
+            report.file.display(),
             bad.join("\n  ")
         );
     }
     println!(
         "all {} instances agree; wrote {}",
         checks.len(),
-        args.dir.join("verify.json").display()
+        report.file.display()
     );
     Ok(())
 }

@@ -107,17 +107,7 @@ impl Results {
             );
         }
         let manifest = read_manifest(dir)?;
-        let mut problems = Vec::new();
-        match &manifest.integrity {
-            Some(sealed) if *sealed != manifest.digest() => problems.push(format!(
-                "{MANIFEST} was edited after it was written (its checksum does not match its content)"
-            )),
-            Some(_) => {}
-            None => problems.push(format!(
-                "{MANIFEST} carries no checksum (written by rotorsweep {}, before 0.2): its files cannot be checked",
-                manifest.program_version
-            )),
-        }
+        let mut problems = manifest_problems(&manifest);
         let plan = Plan::reopen(manifest.spec.clone()).with_context(|| {
             format!("the spec in {} does not validate", manifest_path.display())
         })?;
@@ -130,72 +120,10 @@ impl Results {
             ));
         }
         check_manifest(&manifest, &plan, &manifest_path)?;
-        // Every described file against its checksum.
-        for (name, sha) in manifest.described_files() {
-            let path = dir.join(name);
-            if !path.is_file() {
-                bail!("{} is missing (the manifest describes it)", path.display());
-            }
-            if let Some(sha) = sha
-                && file_sha256(&path)? != sha
-            {
-                problems.push(format!(
-                    "{name} differs from the checksum {MANIFEST} recorded (edited or damaged)"
-                ));
-            }
-        }
-        let csv_path = dir.join(INSTANCES);
-        let instances = Table::read(&csv_path, (plan.count + 1) * ROW_LIMIT)?;
-        let expected_header = csv_header(&plan);
-        if instances.header_line() != expected_header {
-            bail!(
-                "{}: its header is not the one its spec gives ({expected_header})",
-                csv_path.display()
-            );
-        }
-        if instances.rows.len() as u64 != plan.count {
-            bail!(
-                "{}: expected {} rows of {} columns (truncated or foreign file)",
-                csv_path.display(),
-                plan.count,
-                instances.header.len()
-            );
-        }
+        problems.extend(checksum_problems(dir, &manifest)?);
+        let instances = read_instances(dir, &plan)?;
         problems.extend(check_rows(&plan, &instances.header, &instances.rows));
-        let array_limit = |rec: &super::manifest::ArrayRecord| {
-            rec.shape.iter().product::<u64>().saturating_mul(8) + (1 << 16)
-        };
-        // An array the manifest describes, refused unless its shape and dtype are the ones
-        // recorded.
-        let read_array = |rec: &super::manifest::ArrayRecord| -> Result<Vec<f64>> {
-            let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
-            if shape != rec.shape || dtype != rec.dtype {
-                bail!(
-                    "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
-                    rec.file,
-                    rec.shape,
-                    rec.dtype
-                );
-            }
-            Ok(data)
-        };
-        let poincare = read_array(&manifest.files.poincare)?;
-        let series = manifest.files.series.as_ref().map(read_array).transpose()?;
-        let casing = manifest.files.casing.as_ref().map(read_array).transpose()?;
-        let initial = match &manifest.files.initial {
-            Some(rec) => {
-                let (shape, _, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
-                if shape != rec.shape {
-                    bail!(
-                        "{}: shape {shape:?} does not match the manifest ({:?})",
-                        rec.file,
-                        rec.shape
-                    );
-                }
-                Some(data)
-            }
-            None => None,
-        };
+        let arrays = Arrays::read(dir, &manifest)?;
         let runup = if plan.integration.ramp_bins > 0 {
             Some(read_runup(&dir.join(RUNUP), &plan)?)
         } else {
@@ -214,6 +142,12 @@ impl Results {
         };
         let attractors = table(ATTRACTORS, columns::header(&columns::attractors(&plan)))?;
         let hysteresis = table(HYSTERESIS, columns::header(&columns::hysteresis(&plan)))?;
+        let Arrays {
+            poincare,
+            series,
+            casing,
+            initial,
+        } = arrays;
         Ok((
             Results {
                 dir: dir.to_path_buf(),
@@ -297,6 +231,113 @@ impl Results {
                 })
                 .collect(),
         )
+    }
+}
+
+/// What a manifest says of itself: edited after it was written, or too old to carry a
+/// checksum.
+fn manifest_problems(manifest: &Manifest) -> Vec<String> {
+    match &manifest.integrity {
+        Some(sealed) if *sealed != manifest.digest() => vec![format!(
+            "{MANIFEST} was edited after it was written (its checksum does not match its content)"
+        )],
+        Some(_) => Vec::new(),
+        None => vec![format!(
+            "{MANIFEST} carries no checksum (written by rotorsweep {}, before 0.2): its files cannot be checked",
+            manifest.program_version
+        )],
+    }
+}
+
+/// Every file the manifest describes against its checksum (a missing file is refused).
+fn checksum_problems(dir: &Path, manifest: &Manifest) -> Result<Vec<String>> {
+    let mut problems = Vec::new();
+    for (name, sha) in manifest.described_files() {
+        let path = dir.join(name);
+        if !path.is_file() {
+            bail!("{} is missing (the manifest describes it)", path.display());
+        }
+        if let Some(sha) = sha
+            && file_sha256(&path)? != sha
+        {
+            problems.push(format!(
+                "{name} differs from the checksum {MANIFEST} recorded (edited or damaged)"
+            ));
+        }
+    }
+    Ok(problems)
+}
+
+/// instances.csv, refused unless its header is the one the spec gives and it has a row per
+/// instance.
+fn read_instances(dir: &Path, plan: &Plan) -> Result<Table> {
+    let csv_path = dir.join(INSTANCES);
+    let instances = Table::read(&csv_path, (plan.count + 1) * ROW_LIMIT)?;
+    let expected_header = csv_header(plan);
+    if instances.header_line() != expected_header {
+        bail!(
+            "{}: its header is not the one its spec gives ({expected_header})",
+            csv_path.display()
+        );
+    }
+    if instances.rows.len() as u64 != plan.count {
+        bail!(
+            "{}: expected {} rows of {} columns (truncated or foreign file)",
+            csv_path.display(),
+            plan.count,
+            instances.header.len()
+        );
+    }
+    Ok(instances)
+}
+
+/// The NPY arrays a manifest describes, as f64.
+struct Arrays {
+    poincare: Vec<f64>,
+    series: Option<Vec<f64>>,
+    casing: Option<Vec<f64>>,
+    initial: Option<Vec<f64>>,
+}
+
+impl Arrays {
+    /// Each array the manifest describes, refused unless its shape (and, but for the starts,
+    /// which are always f64, its dtype) are the ones recorded.
+    fn read(dir: &Path, manifest: &Manifest) -> Result<Arrays> {
+        let array_limit = |rec: &super::manifest::ArrayRecord| {
+            rec.shape.iter().product::<u64>().saturating_mul(8) + (1 << 16)
+        };
+        let read_array =
+            |rec: &super::manifest::ArrayRecord, dtype_too: bool| -> Result<Vec<f64>> {
+                let (shape, dtype, data) = read_npy(&dir.join(&rec.file), array_limit(rec))?;
+                if shape != rec.shape || (dtype_too && dtype != rec.dtype) {
+                    bail!(
+                        "{}: shape {shape:?} {dtype} does not match the manifest ({:?} {})",
+                        rec.file,
+                        rec.shape,
+                        rec.dtype
+                    );
+                }
+                Ok(data)
+            };
+        let files = &manifest.files;
+        Ok(Arrays {
+            poincare: read_array(&files.poincare, true)?,
+            series: files
+                .series
+                .as_ref()
+                .map(|r| read_array(r, true))
+                .transpose()?,
+            casing: files
+                .casing
+                .as_ref()
+                .map(|r| read_array(r, true))
+                .transpose()?,
+            initial: files
+                .initial
+                .as_ref()
+                .map(|r| read_array(r, false))
+                .transpose()?,
+        })
     }
 }
 
@@ -384,7 +425,31 @@ fn check_manifest(m: &Manifest, plan: &Plan, path: &Path) -> Result<()> {
             format!("{:?}", plan.integration),
         ));
     }
+    check_files(m, plan, &wrong)
+}
+
+/// The manifest's files against those its spec gives: the tables, the arrays' names,
+/// shapes and dtypes, the units and the ramp's bin edges it records (when it records them).
+fn check_files(
+    m: &Manifest,
+    plan: &Plan,
+    wrong: &dyn Fn(&str, String, String) -> anyhow::Error,
+) -> Result<()> {
     let fresh = Manifest::new(plan, m.backend.clone());
+    if !m.units.is_empty() && m.units != fresh.units {
+        return Err(wrong(
+            "units",
+            "other units".into(),
+            "the units of its columns".into(),
+        ));
+    }
+    if m.ramp_bin_edges_rad_s.is_some() && m.ramp_bin_edges_rad_s != fresh.ramp_bin_edges_rad_s {
+        return Err(wrong(
+            "ramp_bin_edges_rad_s",
+            "other edges".into(),
+            "the edges of its [ramp]".into(),
+        ));
+    }
     let dtype = match m.precision {
         Precision::F32 => "<f4",
         Precision::F64 => "<f8",

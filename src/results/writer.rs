@@ -70,6 +70,27 @@ impl NpyOut {
     }
 }
 
+/// A ramp instance's summary cells of instances.csv (analysis::runup `Summary`): the peak p2p,
+/// its speed and the peak 1X (`nan` when the instance failed), the rub onset and end (empty
+/// when the disk does not rub, or the instance failed). `verify` expects exactly these.
+pub fn ramp_summary_cells(sum: &runup::Summary, ok: bool) -> [String; 5] {
+    let observed = |v: f64| format_number(if ok { v } else { f64::NAN });
+    let blank = |v: f64| {
+        if v.is_nan() || !ok {
+            String::new()
+        } else {
+            format_number(v)
+        }
+    };
+    [
+        observed(sum.peak_p2p_x),
+        observed(sum.peak_speed),
+        observed(sum.peak_amp_1x),
+        blank(sum.rub_onset_speed),
+        blank(sum.rub_end_speed),
+    ]
+}
+
 /// A finished file under its temporary name, flushed to the disk, with its checksum.
 #[derive(Clone, Debug)]
 pub struct Staged {
@@ -347,13 +368,6 @@ impl<'a> ResultsWriter<'a> {
         let bins = runup::bins(&ramp, &runup::bin_starts(&ramp, edges), &r.bins);
         let ok = r.status == Status::Ok;
         let observed = |v: f64| format_number(if ok { v } else { f64::NAN });
-        let blank_nan = |v: f64| {
-            if v.is_nan() {
-                String::new()
-            } else {
-                format_number(v)
-            }
-        };
         let mut row = vec![
             g.to_string(),
             format_number(ramp.from),
@@ -367,12 +381,7 @@ impl<'a> ResultsWriter<'a> {
         }
         let sum = runup::summary(&bins);
         row.push(r.status.name().to_string());
-        row.extend([sum.peak_p2p_x, sum.peak_speed, sum.peak_amp_1x].map(observed));
-        // Empty when the disk does not rub (or the instance failed).
-        row.extend(
-            [sum.rub_onset_speed, sum.rub_end_speed]
-                .map(|v| if ok { blank_nan(v) } else { String::new() }),
-        );
+        row.extend(ramp_summary_cells(&sum, ok));
         row.extend([r.extremes.r_max, r.contact.force_max].map(observed));
         row.push(if ok {
             String::new()

@@ -1,19 +1,55 @@
 //! A continuation (docs/model.md §11) run on a backend: its chains walk the continuation
 //! axis value by value, each value starting where the previous one ended.
 
+use super::parts::PartWriter;
+use super::progress::progress_bar;
 use crate::instance::setup::carry;
 use crate::instance::{InstanceResult, InstanceSetup, StateRecord};
 use crate::model::rhs::{Balls, NQ};
 use crate::spec::Plan;
 use crate::sweep::{Backend, Batch};
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 /// A continuation (docs/model.md §11): every chain (a combination of the other axes and a
 /// branch) walks the continuation axis value by value, each value starting from the end
 /// of the previous one (its first from the static equilibrium or its initial offset; after
 /// a failed value, from there again). The chains run side by side, as many per batch as
 /// the backend takes; the values of a chain run in sequence.
-pub(super) fn run_continuation(
+/// Runs the whole continuation of `plan` (its chains' values depend on each other:
+/// computed together, then persisted in parts of `batch_size` through `writer`).
+pub(super) fn run_into_parts(
+    plan: &Plan,
+    backend: &mut dyn Backend,
+    writer: &PartWriter,
+    batch_size: u64,
+    progress: bool,
+) -> Result<()> {
+    let bar = progress_bar(plan.count * plan.integration.steps(), progress);
+    let mut done_steps = 0u64;
+    let name = backend.info().name;
+    let results = run_continuation(plan, backend, batch_size as usize, &mut |s| {
+        done_steps += s;
+        bar.set_position(done_steps);
+    })
+    .with_context(|| {
+        format!(
+            "the continuation stopped on {name}: rerun the same command with --resume to start it again"
+        )
+    })?;
+    bar.finish_and_clear();
+    let total = plan.count;
+    let mut k0 = 0;
+    while k0 < total {
+        let k1 = (k0 + batch_size).min(total);
+        let records: Vec<(u64, &InstanceResult)> =
+            (k0..k1).map(|g| (g, &results[g as usize])).collect();
+        writer.write(k0..k1, &records)?;
+        k0 = k1;
+    }
+    Ok(())
+}
+
+fn run_continuation(
     plan: &Plan,
     backend: &mut dyn Backend,
     batch_size: usize,

@@ -162,65 +162,17 @@ pub fn run_shard(
                 "a continuation runs in one process (its chains walk the axis in sequence): drop --shards"
             );
         }
-        // The chains' values depend on each other: computed together, then persisted.
-        let bar = progress_bar(plan.count * plan.integration.steps(), options.progress);
-        let mut done_steps = 0u64;
-        let results = continuation::run_continuation(plan, backend, batch_size as usize, &mut |s| {
-            done_steps += s;
-            bar.set_position(done_steps);
-        })
-        .with_context(|| format!("the continuation stopped on {}: rerun the same command with --resume to start it again", info.name))?;
-        bar.finish_and_clear();
-        let mut k0 = 0;
-        while k0 < total {
-            let k1 = (k0 + batch_size).min(total);
-            let records: Vec<(u64, &InstanceResult)> =
-                (k0..k1).map(|g| (g, &results[g as usize])).collect();
-            writer.write(k0..k1, &records)?;
-            k0 = k1;
-        }
+        continuation::run_into_parts(plan, backend, &writer, batch_size, options.progress)?;
         total
     } else {
-        let bar = progress_bar(
-            (total - resumed) * plan.integration.steps(),
-            options.progress,
-        );
-        let mut done_steps = 0u64;
-        let mut computed = 0;
-        for (from, to) in todo {
-            let mut k0 = from;
-            while k0 < to {
-                let k1 = (k0 + batch_size).min(to);
-                let indices: Vec<u64> = (k0..k1).map(|k| shard.grid(k)).collect();
-                let results = run_batch(plan, backend, &indices, &mut |s| {
-                    done_steps += s;
-                    bar.set_position(done_steps);
-                    bar.set_message(format!(
-                        "{:.2e} inst-steps/s",
-                        done_steps as f64 / start.elapsed().as_secs_f64()
-                    ));
-                })
-                .with_context(|| {
-                    keep(format!(
-                        "shard {}/{} stopped in instances {}..{} on {}",
-                        shard.index,
-                        shard.count,
-                        indices[0],
-                        indices[indices.len() - 1],
-                        info.name
-                    ))
-                })?;
-                let records: Vec<(u64, &InstanceResult)> =
-                    indices.iter().copied().zip(&results).collect();
-                writer
-                    .write(k0..k1, &records)
-                    .with_context(|| keep("a finished batch could not be stored".into()))?;
-                computed += k1 - k0;
-                k0 = k1;
-            }
-        }
-        bar.finish_and_clear();
-        computed
+        let batches = Batches {
+            plan,
+            shard,
+            size: batch_size,
+            writer: &writer,
+            keep: &keep,
+        };
+        batches.run(backend, &todo, resumed, options.progress)?
     };
     join_parts(&writer, total, &shard_path).with_context(|| {
         keep(format!(
@@ -235,6 +187,70 @@ pub fn run_shard(
         resumed,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The batches of one shard still to run, and how they are persisted.
+struct Batches<'a> {
+    plan: &'a Plan,
+    shard: Shard,
+    size: u64,
+    writer: &'a PartWriter<'a>,
+    /// The error context that says what is kept and how to continue.
+    keep: &'a dyn Fn(String) -> String,
+}
+
+impl Batches<'_> {
+    /// Runs the positions `todo` (ranges of this shard's index list) batch by batch on
+    /// `backend`, persisting each; returns the instances computed.
+    fn run(
+        &self,
+        backend: &mut dyn Backend,
+        todo: &[(u64, u64)],
+        resumed: u64,
+        progress: bool,
+    ) -> Result<u64> {
+        let (plan, shard) = (self.plan, self.shard);
+        let start = Instant::now();
+        let total = shard.len(plan.count);
+        let bar = progress_bar((total - resumed) * plan.integration.steps(), progress);
+        let info = backend.info();
+        let mut done_steps = 0u64;
+        let mut computed = 0;
+        for &(from, to) in todo {
+            let mut k0 = from;
+            while k0 < to {
+                let k1 = (k0 + self.size).min(to);
+                let indices: Vec<u64> = (k0..k1).map(|k| shard.grid(k)).collect();
+                let results = run_batch(plan, backend, &indices, &mut |s| {
+                    done_steps += s;
+                    bar.set_position(done_steps);
+                    bar.set_message(format!(
+                        "{:.2e} inst-steps/s",
+                        done_steps as f64 / start.elapsed().as_secs_f64()
+                    ));
+                })
+                .with_context(|| {
+                    (self.keep)(format!(
+                        "shard {}/{} stopped in instances {}..{} on {}",
+                        shard.index,
+                        shard.count,
+                        indices[0],
+                        indices[indices.len() - 1],
+                        info.name
+                    ))
+                })?;
+                let records: Vec<(u64, &InstanceResult)> =
+                    indices.iter().copied().zip(&results).collect();
+                self.writer
+                    .write(k0..k1, &records)
+                    .with_context(|| (self.keep)("a finished batch could not be stored".into()))?;
+                computed += k1 - k0;
+                k0 = k1;
+            }
+        }
+        bar.finish_and_clear();
+        Ok(computed)
+    }
 }
 
 /// The position ranges of `0..total` not covered by the finished parts `(first, count)`

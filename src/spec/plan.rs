@@ -3,7 +3,9 @@
 
 use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_UM, parse_axes};
 use super::stability::ramp_revolutions;
-use super::{Branch, SweepSpec};
+use super::{
+    Branch, ContinuationSpec, InitialSpec, IntegrationSpec, OutputSpec, RampSpec, SweepSpec,
+};
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
 use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
@@ -70,128 +72,24 @@ impl Plan {
         base.validate().context("in [params]")?;
         let mut axes = parse_axes(&spec.axes, &spec.params, &base, spec.ramp.is_some())?;
         if let Some(init) = &spec.initial {
-            if axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_))) {
-                bail!(
-                    "[initial] and initial-offset axes (x0_um, …) together: give a grid of offsets or random samples, not both"
-                );
-            }
-            if !(1..=1_000_000).contains(&init.samples) {
-                bail!(
-                    "initial.samples = {}: must be between 1 and 1000000",
-                    init.samples
-                );
-            }
-            if !(init.disk_um.is_finite() && (0.0..=MAX_OFFSET_UM).contains(&init.disk_um)) {
-                bail!(
-                    "initial.disk_um = {}: must be between 0 and {MAX_OFFSET_UM} µm",
-                    init.disk_um
-                );
-            }
-            if !(init.disk_mm_s.is_finite() && init.disk_mm_s >= 0.0) {
-                bail!(
-                    "initial.disk_mm_s = {}: must be a finite number ≥ 0",
-                    init.disk_mm_s
-                );
-            }
-            axes.push(Axis {
-                name: "sample".into(),
-                kind: AxisKind::Sample,
-                values: (0..init.samples).map(f64::from).collect(),
-            });
+            axes.push(sample_axis(init, &axes)?);
         }
         let continuation = match &spec.continuation {
             None => None,
             Some(c) => {
-                let Some(k) = axes.iter().position(|a| a.name == c.axis) else {
-                    bail!(
-                        "continuation.axis = {:?}: not an axis of [axes] ({})",
-                        c.axis,
-                        axes.iter()
-                            .filter(|a| a.kind.is_parameter())
-                            .map(|a| a.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    );
-                };
-                if !axes[k].kind.is_parameter() {
-                    bail!(
-                        "continuation.axis = {:?}: continue along speed or a parameter, not an initial offset",
-                        c.axis
-                    );
-                }
-                if axes[k].values.len() < 2 {
-                    bail!(
-                        "continuation.axis = {:?}: the axis needs at least two values to walk",
-                        c.axis
-                    );
-                }
-                let branches: Vec<f64> = match c.direction.as_str() {
-                    "up" => vec![0.0],
-                    "down" => vec![1.0],
-                    "both" => vec![0.0, 1.0],
-                    other => bail!(
-                        "continuation.direction = {other:?}: expected \"up\", \"down\" or \"both\""
-                    ),
-                };
-                axes.push(Axis {
-                    name: "branch".into(),
-                    kind: AxisKind::Branch,
-                    values: branches,
-                });
+                let (k, branches) = branch_axis(c, &axes)?;
+                axes.push(branches);
                 Some(k)
             }
         };
-        let count = axes
-            .iter()
-            .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
-            .filter(|&n| n <= MAX_INSTANCES);
-        let Some(count) = count else {
-            let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
-            bail!(
-                "[axes]: the grid {} has more than {MAX_INSTANCES} instances; split it into several sweeps",
-                sizes.join(" × ")
-            );
-        };
+        let count = grid_count(&axes)?;
         let i = &spec.integration;
-        if !(MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&i.steps_per_rev) {
-            bail!(
-                "integration.steps_per_rev = {}: must be between {MIN_STEPS_PER_REV} and {MAX_STEPS_PER_REV}",
-                i.steps_per_rev
-            );
-        }
-        if i.sampled_revs == 0 {
-            bail!("integration.sampled_revs = 0: at least one revolution must be sampled");
-        }
-        let total = i.transient_revs as u64 + i.sampled_revs as u64;
-        if total * i.steps_per_rev as u64 > MAX_STEPS_PER_INSTANCE {
-            bail!(
-                "integration: (transient_revs + sampled_revs) × steps_per_rev = {total} × {} is more than {MAX_STEPS_PER_INSTANCE} steps per instance (at most {} revolutions at this steps_per_rev)",
-                i.steps_per_rev,
-                MAX_STEPS_PER_INSTANCE / i.steps_per_rev as u64
-            );
-        }
+        check_integration(i)?;
         let o = &spec.outputs;
-        if o.casing_acceleration && !o.series {
-            bail!(
-                "outputs.casing_acceleration = true needs outputs.series = true (it is sampled with the series)"
-            );
-        }
-        let series_per_rev = if o.series {
-            let s = o.series_samples_per_rev;
-            if s == 0 || !i.steps_per_rev.is_multiple_of(s) {
-                bail!(
-                    "outputs.series_samples_per_rev = {s}: must divide integration.steps_per_rev = {}",
-                    i.steps_per_rev
-                );
-            }
-            s
-        } else {
-            0
-        };
+        let series_per_rev = series_per_rev(i, o)?;
         let starts = spec.initial.is_some()
             || continuation.is_some()
             || axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_)));
-        // A ramp: its rate from [ramp] or the ramp_rate axis, its bins, its longest run.
         let (ramp_edges, sampled_revs) = match &spec.ramp {
             None => (None, i.sampled_revs),
             Some(r) => {
@@ -200,34 +98,7 @@ impl Plan {
                         "[ramp] with [initial], [continuation], offset axes or outputs.lyapunov: a ramp runs from the static equilibrium, without a Lyapunov twin"
                     );
                 }
-                let edges = r.edges()?;
-                let rates: Vec<f64> =
-                    match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
-                        (Some(_), Some(_)) => {
-                            bail!("ramp.rate and a ramp_rate axis together: give one")
-                        }
-                        (None, None) => bail!("[ramp] needs rate (rad/s²) or a ramp_rate axis"),
-                        (Some(rate), None) => vec![rate],
-                        (None, Some(a)) => a.values.clone(),
-                    };
-                for &rate in &rates {
-                    r.ramp(rate)?;
-                }
-                let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
-                let longest = Ramp {
-                    from: r.from,
-                    to: r.to,
-                    rate: slowest_rate,
-                }
-                .revolutions();
-                let revs = ramp_revolutions(longest, i.transient_revs, i.steps_per_rev);
-                let Some(revs) = revs else {
-                    bail!(
-                        "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",
-                        longest.saturating_mul(i.steps_per_rev as u64),
-                        i.steps_per_rev
-                    );
-                };
+                let (edges, revs) = ramp_settings(r, &axes, i)?;
                 (Some(edges), revs)
             }
         };
@@ -445,4 +316,166 @@ impl Plan {
             .filter(|a| matches!(&a.kind, AxisKind::Param(k) if k != "kt" && k != "kr"))
             .collect()
     }
+}
+
+/// The `sample` axis of `[initial]` (refused beside offset axes, or out of its bounds).
+fn sample_axis(init: &InitialSpec, axes: &[Axis]) -> Result<Axis> {
+    if axes.iter().any(|a| matches!(a.kind, AxisKind::Initial(_))) {
+        bail!(
+            "[initial] and initial-offset axes (x0_um, …) together: give a grid of offsets or random samples, not both"
+        );
+    }
+    if !(1..=1_000_000).contains(&init.samples) {
+        bail!(
+            "initial.samples = {}: must be between 1 and 1000000",
+            init.samples
+        );
+    }
+    if !(init.disk_um.is_finite() && (0.0..=MAX_OFFSET_UM).contains(&init.disk_um)) {
+        bail!(
+            "initial.disk_um = {}: must be between 0 and {MAX_OFFSET_UM} µm",
+            init.disk_um
+        );
+    }
+    if !(init.disk_mm_s.is_finite() && init.disk_mm_s >= 0.0) {
+        bail!(
+            "initial.disk_mm_s = {}: must be a finite number ≥ 0",
+            init.disk_mm_s
+        );
+    }
+    Ok(Axis {
+        name: "sample".into(),
+        kind: AxisKind::Sample,
+        values: (0..init.samples).map(f64::from).collect(),
+    })
+}
+
+/// The index of the axis a continuation walks, and its `branch` axis.
+fn branch_axis(c: &ContinuationSpec, axes: &[Axis]) -> Result<(usize, Axis)> {
+    let Some(k) = axes.iter().position(|a| a.name == c.axis) else {
+        bail!(
+            "continuation.axis = {:?}: not an axis of [axes] ({})",
+            c.axis,
+            axes.iter()
+                .filter(|a| a.kind.is_parameter())
+                .map(|a| a.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    };
+    if !axes[k].kind.is_parameter() {
+        bail!(
+            "continuation.axis = {:?}: continue along speed or a parameter, not an initial offset",
+            c.axis
+        );
+    }
+    if axes[k].values.len() < 2 {
+        bail!(
+            "continuation.axis = {:?}: the axis needs at least two values to walk",
+            c.axis
+        );
+    }
+    let branches: Vec<f64> = match c.direction.as_str() {
+        "up" => vec![0.0],
+        "down" => vec![1.0],
+        "both" => vec![0.0, 1.0],
+        other => bail!("continuation.direction = {other:?}: expected \"up\", \"down\" or \"both\""),
+    };
+    Ok((
+        k,
+        Axis {
+            name: "branch".into(),
+            kind: AxisKind::Branch,
+            values: branches,
+        },
+    ))
+}
+
+/// The instances of the grid of `axes`, refused beyond [`MAX_INSTANCES`].
+fn grid_count(axes: &[Axis]) -> Result<u64> {
+    let count = axes
+        .iter()
+        .try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64))
+        .filter(|&n| n <= MAX_INSTANCES);
+    let Some(count) = count else {
+        let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
+        bail!(
+            "[axes]: the grid {} has more than {MAX_INSTANCES} instances; split it into several sweeps",
+            sizes.join(" × ")
+        );
+    };
+    Ok(count)
+}
+
+/// `[integration]`: the steps per revolution the clock takes, a sampled window, the steps
+/// one instance may integrate.
+fn check_integration(i: &IntegrationSpec) -> Result<()> {
+    if !(MIN_STEPS_PER_REV..=MAX_STEPS_PER_REV).contains(&i.steps_per_rev) {
+        bail!(
+            "integration.steps_per_rev = {}: must be between {MIN_STEPS_PER_REV} and {MAX_STEPS_PER_REV}",
+            i.steps_per_rev
+        );
+    }
+    if i.sampled_revs == 0 {
+        bail!("integration.sampled_revs = 0: at least one revolution must be sampled");
+    }
+    let total = i.transient_revs as u64 + i.sampled_revs as u64;
+    if total * i.steps_per_rev as u64 > MAX_STEPS_PER_INSTANCE {
+        bail!(
+            "integration: (transient_revs + sampled_revs) × steps_per_rev = {total} × {} is more than {MAX_STEPS_PER_INSTANCE} steps per instance (at most {} revolutions at this steps_per_rev)",
+            i.steps_per_rev,
+            MAX_STEPS_PER_INSTANCE / i.steps_per_rev as u64
+        );
+    }
+    Ok(())
+}
+
+/// `[outputs]`: the series samples per revolution (0 without the series).
+fn series_per_rev(i: &IntegrationSpec, o: &OutputSpec) -> Result<u32> {
+    if o.casing_acceleration && !o.series {
+        bail!(
+            "outputs.casing_acceleration = true needs outputs.series = true (it is sampled with the series)"
+        );
+    }
+    if !o.series {
+        return Ok(0);
+    }
+    let s = o.series_samples_per_rev;
+    if s == 0 || !i.steps_per_rev.is_multiple_of(s) {
+        bail!(
+            "outputs.series_samples_per_rev = {s}: must divide integration.steps_per_rev = {}",
+            i.steps_per_rev
+        );
+    }
+    Ok(s)
+}
+
+/// A ramp sweep's speed-bin edges and its longest ramp in revolutions: its rate from
+/// `[ramp]` or the `ramp_rate` axis, every rate's ramp checked, the ramp bound applied.
+fn ramp_settings(r: &RampSpec, axes: &[Axis], i: &IntegrationSpec) -> Result<(Vec<f64>, u32)> {
+    let edges = r.edges()?;
+    let rates: Vec<f64> = match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
+        (Some(_), Some(_)) => bail!("ramp.rate and a ramp_rate axis together: give one"),
+        (None, None) => bail!("[ramp] needs rate (rad/s²) or a ramp_rate axis"),
+        (Some(rate), None) => vec![rate],
+        (None, Some(a)) => a.values.clone(),
+    };
+    for &rate in &rates {
+        r.ramp(rate)?;
+    }
+    let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
+    let longest = Ramp {
+        from: r.from,
+        to: r.to,
+        rate: slowest_rate,
+    }
+    .revolutions();
+    let Some(revs) = ramp_revolutions(longest, i.transient_revs, i.steps_per_rev) else {
+        bail!(
+            "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",
+            longest.saturating_mul(i.steps_per_rev as u64),
+            i.steps_per_rev
+        );
+    };
+    Ok((edges, revs))
 }

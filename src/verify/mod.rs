@@ -20,6 +20,7 @@ mod ledger;
 mod observables;
 mod pointwise;
 mod ramp;
+pub mod report;
 pub mod tolerances;
 
 pub use observables::period;
@@ -27,9 +28,10 @@ pub use tolerances::{TOLERANCES, Tolerances};
 
 use crate::analysis::classify::positions;
 use crate::analysis::lyapunov;
-use crate::instance::InstanceSetup;
+use crate::instance::observer::RevolutionObservables;
 use crate::instance::reference::reference_with_revolutions;
 use crate::instance::twin::integrate_instance;
+use crate::instance::{InstanceResult, InstanceSetup};
 use crate::results::Results;
 use crate::results::columns::derived_columns;
 use crate::vocab::{Integration, Precision, Status};
@@ -230,49 +232,25 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     if ledger.failed_paths(stored_status, twin.status, reference.status) {
         return Ok(finish(check, ledger));
     }
-    let accumulation = t.accumulation(lambda_twin, amplification);
-    let rounding = t.rounding(results.manifest.precision) * accumulation;
-    let truncation = t.truncation(TAU / (speed * integ.steps_per_rev as f64)) * accumulation;
-    if lambda_twin < 0.0 && rounding + truncation <= t.pointwise_limit {
-        let refpts = positions(&reference.poincare);
-        check.regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
-            Some(n) => Regime::Periodic(n),
-            None => Regime::QuasiPeriodic,
-        };
-        Pointwise {
+    check.regime = compare_observables(
+        &mut ledger,
+        &Runs {
             stored: &stored,
             twin: &twin_obs,
             reference: &ref_obs,
+            reference_run: &reference,
+            per_rev: &per_rev,
+        },
+        &Scales {
+            speed,
             scale,
-            // The velocity of a 1X motion of the position scale [mm/s]: vx = w·ω.
-            velocity_scale: scale * speed * 1e-3,
-            rounding,
-            truncation,
+            lambda_twin,
+            amplification,
+            precision: results.manifest.precision,
             steps_per_rev: integ.steps_per_rev,
             kr: setup.coeffs.kr,
-        }
-        .compare(&mut ledger);
-    } else {
-        check.regime = if lambda_twin < 0.0 {
-            Regime::Sensitive
-        } else {
-            Regime::Chaotic
-        };
-        // The reference's own finite-window scatter: its two half windows.
-        let half = per_rev.len() / 2;
-        let part = |revs| {
-            let n = integ.steps_per_rev;
-            Observables::of_revolutions(&per_rev, &reference.poincare, revs, n, speed)
-        };
-        let halves = (part(0..half), part(half..per_rev.len()));
-        invariants::compare(
-            &mut ledger,
-            &t,
-            (&stored, &twin_obs, &ref_obs),
-            (&halves.0, &halves.1),
-            scale,
-        );
-    }
+        },
+    );
     if plan.has_starts() {
         attractor::same_attractor(
             &mut ledger,
@@ -287,6 +265,78 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
         attractor::same_lambda(&mut ledger, &t, lambda_stored, lambda_twin);
     }
     Ok(finish(check, ledger))
+}
+
+/// The three runs of one check, as compared.
+struct Runs<'a> {
+    stored: &'a Observables,
+    twin: &'a Observables,
+    reference: &'a Observables,
+    reference_run: &'a InstanceResult,
+    /// The reference's observables per sampled revolution.
+    per_rev: &'a [RevolutionObservables],
+}
+
+/// What sets the tolerances of one check.
+struct Scales {
+    speed: f64,
+    /// The response scale [µm].
+    scale: f64,
+    lambda_twin: f64,
+    amplification: f64,
+    precision: Precision,
+    steps_per_rev: u32,
+    kr: f64,
+}
+
+/// The observables compared as the physics allows (module docs): point by point where the
+/// reference is stable and the scaled tolerances stay below `pointwise_limit`, else by
+/// invariants; returns the regime.
+fn compare_observables(ledger: &mut Ledger, runs: &Runs, s: &Scales) -> Regime {
+    let t = TOLERANCES;
+    let (speed, scale, n) = (s.speed, s.scale, s.steps_per_rev);
+    let accumulation = t.accumulation(s.lambda_twin, s.amplification);
+    let rounding = t.rounding(s.precision) * accumulation;
+    let truncation = t.truncation(TAU / (speed * n as f64)) * accumulation;
+    if s.lambda_twin < 0.0 && rounding + truncation <= t.pointwise_limit {
+        let refpts = positions(&runs.reference_run.poincare);
+        let regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {
+            Some(n) => Regime::Periodic(n),
+            None => Regime::QuasiPeriodic,
+        };
+        Pointwise {
+            stored: runs.stored,
+            twin: runs.twin,
+            reference: runs.reference,
+            scale,
+            // The velocity of a 1X motion of the position scale [mm/s]: vx = w·ω.
+            velocity_scale: scale * speed * 1e-3,
+            rounding,
+            truncation,
+            steps_per_rev: n,
+            kr: s.kr,
+        }
+        .compare(ledger);
+        return regime;
+    }
+    // The reference's own finite-window scatter: its two half windows.
+    let per_rev = runs.per_rev;
+    let half = per_rev.len() / 2;
+    let part =
+        |revs| Observables::of_revolutions(per_rev, &runs.reference_run.poincare, revs, n, speed);
+    let halves = (part(0..half), part(half..per_rev.len()));
+    invariants::compare(
+        ledger,
+        &t,
+        (runs.stored, runs.twin, runs.reference),
+        (&halves.0, &halves.1),
+        scale,
+    );
+    if s.lambda_twin < 0.0 {
+        Regime::Sensitive
+    } else {
+        Regime::Chaotic
+    }
 }
 
 /// λ over the whole run by the same Benettin twin as the sweep's (renormalised every
@@ -310,7 +360,7 @@ fn whole_run_lyapunov(setup: &InstanceSetup, integ: &Integration) -> (f64, f64) 
 }
 
 /// The stored status of instance `row`, refused when it is none of the known ones.
-fn stored_status(results: &Results, row: usize, g: u64) -> Result<Status> {
+pub(super) fn stored_status(results: &Results, row: usize, g: u64) -> Result<Status> {
     let text = results.cell(row, "status")?;
     Status::parse(text).with_context(|| {
         format!("instances.csv, index {g}: status {text:?} is not ok, nonfinite or diverged")

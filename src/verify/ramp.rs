@@ -16,13 +16,17 @@
 //! compared by invariants (1X, p2p, r max within the chaotic bound of the response scale,
 //! the peak p2p).
 
-use super::{Check, Ledger, Regime, TOLERANCES, finish};
+use super::ledger::{Ledger, finish};
+use super::tolerances::{TOLERANCES, Tolerances};
+use super::{Check, Regime, stored_status};
 use crate::analysis::lyapunov;
 use crate::analysis::runup::{self, Bin};
 use crate::instance::reference::reference_instance;
 use crate::instance::twin::integrate_instance;
 use crate::io::format_number;
+use crate::model::ramp::Ramp;
 use crate::results::Results;
+use crate::results::writer::ramp_summary_cells;
 use crate::vocab::Precision;
 use crate::vocab::{Integration, Status};
 use anyhow::{Context, Result};
@@ -74,78 +78,14 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         lyapunov::d0_um(Precision::F64),
     );
     let row = g as usize;
-    let cell =
-        |name: &str| -> Result<&str> { Ok(&results.instances.rows[row][results.column(name)?]) };
-    let status_text = cell("status")?;
-    let stored_status = Status::parse(status_text).with_context(|| {
-        format!("instances.csv, index {g}: status {status_text:?} is not ok, nonfinite or diverged")
-    })?;
-    let ok = stored_status == Status::Ok;
+    let stored_status = stored_status(results, row, g)?;
     let mut ledger = Ledger(Vec::new());
-    // The row's parameters against the grid of the manifest, exactly.
-    ledger.exact("index", "manifest", cell("index")?, &g.to_string());
-    for (name, v) in [
-        ("ramp_from_rad_s", ramp.from),
-        ("ramp_to_rad_s", ramp.to),
-        ("ramp_rate_rad_s2", ramp.rate),
-        ("kt", p.kt_rh),
-        ("kr", p.kr),
-    ] {
-        ledger.exact(name, "manifest", cell(name)?, &format_number(v));
-    }
-    ledger.extra_parameters(results, row, &p)?;
-    // The stored bins: their speed and time exactly as the plan gives them, the summary
-    // columns exactly as the stored bins give them.
-    let number = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
-    // The stored bins, read back by column name.
-    let stored = results
-        .runup_of(row)
-        .context("a ramp sweep has runup.csv")?;
-    let table = results
-        .runup
-        .as_ref()
-        .context("a ramp sweep has runup.csv")?;
-    let expected = runup::bins(&ramp, &starts, &vec![runup::empty_bin(); starts.len() - 1]);
-    let first = row * expected.len();
-    for (k, e) in expected.iter().enumerate() {
-        for (name, v) in [("speed_rad_s", e.speed), ("t_s", e.t)] {
-            ledger.exact(
-                &format!("runup.csv bin {k} {name}"),
-                "manifest",
-                table.cell(first + k, name)?,
-                &format_number(v),
-            );
-        }
-    }
-    let sum = runup::summary(&stored);
-    let blank = |v: f64| {
-        if v.is_nan() || !ok {
-            String::new()
-        } else {
-            format_number(v)
-        }
-    };
-    let observed = |v: f64| format_number(if ok { v } else { f64::NAN });
-    for (name, v) in [
-        ("peak_p2p_x_um", observed(sum.peak_p2p_x)),
-        ("peak_speed_rad_s", observed(sum.peak_speed)),
-        ("peak_amp_1x_um", observed(sum.peak_amp_1x)),
-        ("rub_onset_speed_rad_s", blank(sum.rub_onset_speed)),
-        ("rub_end_speed_rad_s", blank(sum.rub_end_speed)),
-    ] {
-        ledger.exact(name, "runup.csv", cell(name)?, &v);
-    }
-    let fail_rev = cell("fail_rev")?;
-    ledger.exact(
-        "fail_rev",
-        "status",
-        if fail_rev.is_empty() { "" } else { "set" },
-        if ok { "" } else { "set" },
-    );
+    let stored = stored_row(&mut ledger, results, row, &ramp, &starts, stored_status)?;
     let twin_bins = runup::bins(&ramp, &starts, &twin.bins);
     let ref_bins = runup::bins(&ramp, &starts, &reference.bins);
     let ref_sum = runup::summary(&ref_bins);
     let scale = ref_sum.peak_p2p_x.max(t.abs_um);
+    let number = |name: &str| -> Result<f64> { Ok(results.value(row, results.column(name)?)) };
     let mut check = Check {
         index: g,
         speed_rad_s: ramp.from,
@@ -153,7 +93,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         kr: p.kr,
         regime: Regime::Failed,
         stored_status,
-        p2p_x_stored: number(cell("peak_p2p_x_um")?),
+        p2p_x_stored: number("peak_p2p_x_um")?,
         p2p_x_reference: ref_sum.peak_p2p_x,
         p2p_x_twin: runup::summary(&twin_bins).peak_p2p_x,
         lambda_stored: f64::NAN,
@@ -166,101 +106,42 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     if ledger.failed_paths(stored_status, twin.status, reference.status) {
         return Ok(finish(check, ledger));
     }
-    let rounding = t.rounding(results.manifest.precision);
-    let n = integ.steps_per_rev as f64;
-    let mut separated = 0;
-    let mut largest_amplification: f64 = 1.0;
-    // E_j after each ramp revolution, from the settled start (E = 1/decay_lambda there).
-    let growth = &twin.lyap_growth;
-    let mut carried = Vec::with_capacity(growth.len() + 1);
-    carried.push(1.0 / t.decay_lambda);
-    for g in growth {
-        let e = g * carried.last().copied().unwrap_or(0.0) + 1.0;
-        carried.push(if e.is_nan() { f64::INFINITY } else { e });
-    }
-    let mut worst_tol: f64 = 0.0;
-    for (k, ((s, w), r)) in stored.iter().zip(&twin_bins).zip(&ref_bins).enumerate() {
-        if both_empty(w, r) && both_empty(s, r) {
-            continue;
-        }
-        let (r0, r1) = (
-            starts[k] as usize,
-            (starts[k + 1] as usize).min(growth.len()),
-        );
-        let accumulation = carried[r0.min(r1)..=r1]
-            .iter()
-            .fold(1.0f64, |m, &e| m.max(t.decay_lambda * e));
-        largest_amplification = largest_amplification.max(accumulation);
-        let sweep_tol = rounding * accumulation;
-        let truncation = t.truncation(TAU / (r.speed * n)) * accumulation;
-        if sweep_tol + truncation > t.pointwise_limit {
-            separated += 1;
-            // By invariants: the bin's extremes and 1X relative to the response scale.
-            for (a, who) in [(s, ""), (w, " (twin)")] {
-                ledger.push(
-                    &format!("runup.csv bin {k} (1X, p2p, r max){who}, by invariants"),
-                    "reference",
-                    bin_difference(a, r) / scale,
-                    t.chaotic_p2p_rel,
-                );
-            }
-            continue;
-        }
-        worst_tol = worst_tol.max(sweep_tol + truncation);
-        let steps = ((starts[k + 1] - starts[k]) as f64 * n).max(1.0);
-        for (a, b, against, tol) in [
-            (s, w, "twin", sweep_tol),
-            (w, r, "reference", truncation),
-            (s, r, "reference", sweep_tol + truncation),
-        ] {
-            let who = if std::ptr::eq(a, s) { "" } else { " (twin)" };
-            ledger.push(
-                &format!("runup.csv bin {k} (1X, p2p, r max){who}"),
-                against,
-                bin_difference(a, b) / scale,
-                tol,
-            );
-            // A distance error ε moves the contact boundary by ≈ ε/p2p of a revolution at
-            // each crossing, plus one step of quantisation each (as at constant speed).
-            let revs = steps / n;
-            ledger.push(
-                &format!("runup.csv bin {k} rub_fraction{who}"),
-                against,
-                (a.rub_fraction - b.rub_fraction).abs(),
-                2.0 * tol + 2.0 * revs / steps,
-            );
-            ledger.push(
-                &format!("runup.csv bin {k} max_rub_force_n{who}"),
-                against,
-                (a.max_rub_force - b.max_rub_force).abs() / (setup.coeffs.kr * scale).max(1e-12),
-                tol,
-            );
-        }
-    }
-    check.amplification = largest_amplification;
+    let kr = setup.coeffs.kr;
+    let bins = BinComparison {
+        stored: &stored,
+        twin: &twin_bins,
+        reference: &ref_bins,
+        starts: &starts,
+        growth: &twin.lyap_growth,
+        rounding: t.rounding(results.manifest.precision),
+        steps_per_rev: integ.steps_per_rev,
+        scale,
+        kr,
+    };
+    let (separated, worst_tol, amplification) = bins.compare(&mut ledger, &t);
+    check.amplification = amplification;
     check.regime = if separated == 0 {
         Regime::Ramp
     } else {
         Regime::RampSeparated(separated)
     };
-    // Over the whole ramp: the largest distance and force, as instances.csv holds them.
-    let (r_max, force) = (number(cell("r_max_um")?), number(cell("max_rub_force_n")?));
-    // The largest bin tolerance covers the whole ramp's extremes.
+    // Over the whole ramp: the largest distance and force, as instances.csv holds them; the
+    // largest bin tolerance covers the whole ramp's extremes.
     let tol = if separated > 0 {
         t.chaotic_p2p_rel
     } else {
-        worst_tol.max(rounding)
+        worst_tol.max(bins.rounding)
     };
     ledger.push(
         "r_max_um",
         "reference",
-        (r_max - reference.extremes.r_max).abs() / scale,
+        (number("r_max_um")? - reference.extremes.r_max).abs() / scale,
         tol,
     );
     ledger.push(
         "max_rub_force_n",
         "reference",
-        (force - reference.contact.force_max).abs() / (setup.coeffs.kr * scale).max(1e-12),
+        (number("max_rub_force_n")? - reference.contact.force_max).abs() / (kr * scale).max(1e-12),
         tol.max(if separated > 0 {
             t.chaotic_force_rel
         } else {
@@ -268,6 +149,172 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
         }),
     );
     Ok(finish(check, ledger))
+}
+
+/// The stored row and bins of ramp instance `row` against the grid and themselves, exactly:
+/// the parameters as the manifest's grid gives them, each bin's speed and time as the plan
+/// gives them, the summary columns as the stored bins give them, `fail_rev` set exactly when
+/// the status is not ok. Returns the stored bins, read back by column name.
+fn stored_row(
+    ledger: &mut Ledger,
+    results: &Results,
+    row: usize,
+    ramp: &Ramp,
+    starts: &[u32],
+    status: Status,
+) -> Result<Vec<Bin>> {
+    let ok = status == Status::Ok;
+    let (p, _) = results.plan.instance(row as u64);
+    ledger.exact(
+        "index",
+        "manifest",
+        results.cell(row, "index")?,
+        &row.to_string(),
+    );
+    for (name, v) in [
+        ("ramp_from_rad_s", ramp.from),
+        ("ramp_to_rad_s", ramp.to),
+        ("ramp_rate_rad_s2", ramp.rate),
+        ("kt", p.kt_rh),
+        ("kr", p.kr),
+    ] {
+        ledger.exact(
+            name,
+            "manifest",
+            results.cell(row, name)?,
+            &format_number(v),
+        );
+    }
+    ledger.extra_parameters(results, row, &p)?;
+    let stored = results
+        .runup_of(row)
+        .context("a ramp sweep has runup.csv")?;
+    let table = results
+        .runup
+        .as_ref()
+        .context("a ramp sweep has runup.csv")?;
+    let expected = runup::bins(ramp, starts, &vec![runup::empty_bin(); starts.len() - 1]);
+    let first = row * expected.len();
+    for (k, e) in expected.iter().enumerate() {
+        for (name, v) in [("speed_rad_s", e.speed), ("t_s", e.t)] {
+            ledger.exact(
+                &format!("runup.csv bin {k} {name}"),
+                "manifest",
+                table.cell(first + k, name)?,
+                &format_number(v),
+            );
+        }
+    }
+    let cells = ramp_summary_cells(&runup::summary(&stored), ok);
+    for (name, expected) in [
+        "peak_p2p_x_um",
+        "peak_speed_rad_s",
+        "peak_amp_1x_um",
+        "rub_onset_speed_rad_s",
+        "rub_end_speed_rad_s",
+    ]
+    .into_iter()
+    .zip(&cells)
+    {
+        ledger.exact(name, "runup.csv", results.cell(row, name)?, expected);
+    }
+    ledger.fail_rev(results.cell(row, "fail_rev")?, ok);
+    Ok(stored)
+}
+
+/// The bins of the sweep, the f64 twin and the reference, compared bin by bin.
+struct BinComparison<'a> {
+    stored: &'a [Bin],
+    twin: &'a [Bin],
+    reference: &'a [Bin],
+    /// The ramp revolution each bin starts at (and the end).
+    starts: &'a [u32],
+    /// The twin's Benettin growth of each ramp revolution.
+    growth: &'a [f64],
+    rounding: f64,
+    steps_per_rev: u32,
+    /// The response scale [µm] and the rub stiffness [N/µm].
+    scale: f64,
+    kr: f64,
+}
+
+impl BinComparison<'_> {
+    /// Every bin into `ledger`; returns the bins compared by invariants, the largest
+    /// pointwise tolerance and the largest accumulation factor.
+    fn compare(&self, ledger: &mut Ledger, t: &Tolerances) -> (usize, f64, f64) {
+        let (starts, growth, scale) = (self.starts, self.growth, self.scale);
+        let n = self.steps_per_rev as f64;
+        let mut separated = 0;
+        let mut largest_amplification: f64 = 1.0;
+        // E_j after each ramp revolution, from the settled start (E = 1/decay_lambda there).
+        let mut carried = Vec::with_capacity(growth.len() + 1);
+        carried.push(1.0 / t.decay_lambda);
+        for g in growth {
+            let e = g * carried.last().copied().unwrap_or(0.0) + 1.0;
+            carried.push(if e.is_nan() { f64::INFINITY } else { e });
+        }
+        let mut worst_tol: f64 = 0.0;
+        let bins = self.stored.iter().zip(self.twin).zip(self.reference);
+        for (k, ((s, w), r)) in bins.enumerate() {
+            if both_empty(w, r) && both_empty(s, r) {
+                continue;
+            }
+            let (r0, r1) = (
+                starts[k] as usize,
+                (starts[k + 1] as usize).min(growth.len()),
+            );
+            let accumulation = carried[r0.min(r1)..=r1]
+                .iter()
+                .fold(1.0f64, |m, &e| m.max(t.decay_lambda * e));
+            largest_amplification = largest_amplification.max(accumulation);
+            let sweep_tol = self.rounding * accumulation;
+            let truncation = t.truncation(TAU / (r.speed * n)) * accumulation;
+            if sweep_tol + truncation > t.pointwise_limit {
+                separated += 1;
+                // By invariants: the bin's extremes and 1X relative to the response scale.
+                for (a, who) in [(s, ""), (w, " (twin)")] {
+                    ledger.push(
+                        &format!("runup.csv bin {k} (1X, p2p, r max){who}, by invariants"),
+                        "reference",
+                        bin_difference(a, r) / scale,
+                        t.chaotic_p2p_rel,
+                    );
+                }
+                continue;
+            }
+            worst_tol = worst_tol.max(sweep_tol + truncation);
+            let steps = ((starts[k + 1] - starts[k]) as f64 * n).max(1.0);
+            for (a, b, against, tol) in [
+                (s, w, "twin", sweep_tol),
+                (w, r, "reference", truncation),
+                (s, r, "reference", sweep_tol + truncation),
+            ] {
+                let who = if std::ptr::eq(a, s) { "" } else { " (twin)" };
+                ledger.push(
+                    &format!("runup.csv bin {k} (1X, p2p, r max){who}"),
+                    against,
+                    bin_difference(a, b) / scale,
+                    tol,
+                );
+                // A distance error ε moves the contact boundary by ≈ ε/p2p of a revolution
+                // at each crossing, plus one step of quantisation each (as at constant speed).
+                let revs = steps / n;
+                ledger.push(
+                    &format!("runup.csv bin {k} rub_fraction{who}"),
+                    against,
+                    (a.rub_fraction - b.rub_fraction).abs(),
+                    2.0 * tol + 2.0 * revs / steps,
+                );
+                ledger.push(
+                    &format!("runup.csv bin {k} max_rub_force_n{who}"),
+                    against,
+                    (a.max_rub_force - b.max_rub_force).abs() / (self.kr * scale).max(1e-12),
+                    tol,
+                );
+            }
+        }
+        (separated, worst_tol, largest_amplification)
+    }
 }
 
 #[cfg(test)]
