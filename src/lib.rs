@@ -1,17 +1,17 @@
 //! rotorsweep: nonlinear dynamics of a rotor / ball-bearing / support / stator system with
-//! imbalance and rub (Chen, Li & Wang 2010), swept over parameter grids.
+//! imbalance and rub (Chen, Li & Wang 2010; docs/model.md), swept over parameter grids.
 //!
-//! Data flow: [`model::Params`] → static equilibrium and modes ([`model`]) → scaled
-//! coefficients ([`model::Coeffs`]) → integration ([`integrate`]) → analysis ([`analysis`]).
-//! A sweep spec becomes a [`spec::Plan`], whose batches a [`sweep::Backend`] (the
-//! CPU twin in [`sweep::cpu`], the WGSL kernel in [`gpu`], chosen by [`backends`])
-//! integrates; [`runner`] persists them into a results directory ([`results`]), which
-//! [`verify`], [`plots`] and [`paper`] read.
+//! Data flow: a sweep spec becomes a [`spec::Plan`]; [`instance`] sets up each grid index
+//! (coefficients from [`model`], its start, its ramp) and runs it — on the CPU through its
+//! RK4 twin ([`instance::twin`]), or on a GPU through the WGSL kernel ([`gpu`]) that mirrors
+//! it, behind the [`sweep::Backend`] seam, chosen by [`backends`]; [`runner`] persists the
+//! batches into a results directory ([`results`]), which [`verify`], [`plots`] and [`paper`]
+//! read. ARCHITECTURE.md has the map.
 //!
 //! Layers, each depending only on those above it in this list: [`vocab`] · [`io`] ·
-//! [`model`] · [`integrate`] · [`analysis`] · [`simulate`] · [`sweep`] · [`gpu`] ·
-//! [`backends`] · [`results`] · [`runner`] · [`bench`] · [`verify`] · [`plots`] · [`paper`] ·
-//! [`cli`].
+//! [`model`] · [`integrate`] · [`analysis`] · [`spec`] · [`instance`] · [`simulate`] ·
+//! [`sweep`] · [`gpu`] · [`backends`] · [`results`] · [`runner`] · [`bench`] · [`verify`] ·
+//! [`plots`] · [`paper`] · [`cli`].
 
 pub mod analysis;
 pub mod backends;

@@ -3,6 +3,7 @@
 mod chaos;
 mod cli;
 mod common;
+mod docs;
 mod figures;
 mod forces;
 mod gpu;

@@ -2,17 +2,16 @@
 
 use super::context::GpuContext;
 use super::decode::{Readback, decode};
-use super::layout::{
-    COEFF_LEN, GpuClock, GpuReal, GpuRun, ObsReals, pack_coeffs, pack_rotor, pipeline_constants,
-};
+use super::layout::{COEFF_LEN, GpuClock, GpuReal, GpuRun, ObsReals, pack_coeffs, pack_rotor};
 use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
-use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY, WORKGROUP_SIZE, sweep_source};
+use super::resources::{Buffers, MAX_DISPATCHES_PER_SUBMIT, Pipelines, RUN_SLOT};
+use super::shader::{WORKGROUP_SIZE, sweep_source};
 use crate::analysis::lyapunov;
 use crate::instance::InstanceResult;
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
 use crate::sweep::{Backend, BackendInfo, Batch};
-use crate::vocab::{DIVERGE_UM, Integration, Precision};
+use crate::vocab::{Integration, Precision};
 use anyhow::{Context, Result, anyhow, bail};
 use std::time::{Duration, Instant};
 
@@ -27,36 +26,6 @@ const TARGET_SUBMIT: Duration = Duration::from_millis(200);
 pub const SOFTWARE_STEPS_PER_DISPATCH: u32 = 256;
 /// Steps per dispatch on other adapters.
 pub const HARDWARE_STEPS_PER_DISPATCH: u32 = 2048;
-/// Dispatches encoded into one submit at most (one uniform slot each).
-const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
-/// Byte stride of the uniform slots (the largest min_uniform_buffer_offset_alignment).
-const RUN_SLOT: u64 = 256;
-
-struct Pipelines {
-    key: (Balls<f64>, u32, bool),
-    layout: wgpu::BindGroupLayout,
-    integrate: wgpu::ComputePipeline,
-    probe: wgpu::ComputePipeline,
-}
-
-struct Buffers {
-    capacity: usize,
-    run: wgpu::Buffer,
-    coeffs: wgpu::Buffer,
-    clocks: wgpu::Buffer,
-    state: wgpu::Buffer,
-    obs_real: wgpu::Buffer,
-    obs_u32: wgpu::Buffer,
-    poincare: wgpu::Buffer,
-    series: wgpu::Buffer,
-    rotor: wgpu::Buffer,
-    growth: wgpu::Buffer,
-    bins: wgpu::Buffer,
-    bin_starts: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-    integration: Integration,
-}
 
 /// Runs batches with the WGSL RK4 kernel on one adapter.
 pub struct GpuBackend {
@@ -117,79 +86,22 @@ impl GpuBackend {
         }
     }
 
+    /// The pipelines of `balls`, N and the Lyapunov switch (built once per combination; new
+    /// pipelines drop the buffers, whose bind group belongs to the old layout).
     fn pipelines(&mut self, balls: &Balls<f64>, integ: &Integration) -> Result<()> {
         let key = (*balls, integ.steps_per_rev, integ.lyapunov);
         if self.pipelines.as_ref().is_some_and(|p| p.key == key) {
             return Ok(());
         }
-        let device = &self.ctx.device;
-        let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Storage { read_only },
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let mut entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: true,
-                min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<GpuRun>() as u64),
-            },
-            count: None,
-        }];
-        entries.extend((1..=3).map(|b| storage(b, true)));
-        entries.extend((4..=10).map(|b| storage(b, false)));
-        entries.push(storage(11, true));
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("rotorsweep sweep"),
-            entries: &entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("rotorsweep sweep"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let d0 = integ.lyapunov.then(|| lyapunov::d0_um(self.precision));
-        let constants = pipeline_constants(
-            balls,
-            integ.steps_per_rev,
-            DIVERGE_UM,
-            d0,
-            integ.ramp_bins > 0,
-        );
-        let make = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &self.module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    zero_initialize_workgroup_memory: false,
-                },
-                cache: None,
-            })
-        };
-        let integrate = make(INTEGRATE_ENTRY);
-        let probe = make(PROBE_ENTRY);
+        let pipelines = Pipelines::new(&self.ctx.device, &self.module, self.precision, key, integ);
         self.check_device()
             .context("the sweep kernels failed to compile")?;
-        self.pipelines = Some(Pipelines {
-            key,
-            layout,
-            integrate,
-            probe,
-        });
+        self.pipelines = Some(pipelines);
         self.buffers = None;
         Ok(())
     }
 
+    /// Buffers for `count` instances of `integ` (kept while they fit).
     fn buffers(&mut self, count: usize, integ: &Integration) {
         let fits = self
             .buffers
@@ -198,97 +110,14 @@ impl GpuBackend {
         if fits {
             return;
         }
-        let device = &self.ctx.device;
-        let per = DeviceBytes::new(self.precision, integ);
-        let real = per.real;
-        let make = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16).next_multiple_of(4),
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        use wgpu::BufferUsages as U;
-        let n = count as u64;
-        let storage_in = U::STORAGE | U::COPY_DST;
-        let storage_out = U::STORAGE | U::COPY_DST | U::COPY_SRC;
-        // The probe writes 32 reals per instance into `series`.
-        let series_size = (per.series * n).max(NY as u64 * real * n);
-        let run = make(
-            "run",
-            RUN_SLOT * MAX_DISPATCHES_PER_SUBMIT as u64,
-            U::UNIFORM | U::COPY_DST,
-        );
-        let coeffs = make("coeffs", per.coeffs * n, storage_in);
-        let clocks = make("clocks", per.clock * n, storage_in);
-        let state = make("state", per.state * n, storage_out);
-        let obs_real = make("obs_real", per.obs_real * n, storage_out);
-        let obs_u32 = make("obs_u32", per.obs_u32 * n, storage_out);
-        let poincare = make("poincare", per.poincare * n, storage_out);
-        let series = make("series", series_size, storage_out);
-        let rotor = make(
-            "rotor",
-            2 * (2 * integ.steps_per_rev as u64 + 1) * real,
-            storage_in,
-        );
-        let growth = make("growth", per.growth * n, storage_out);
-        let bins = make("bins", per.bins * n, storage_out);
-        let bin_starts = make("bin_starts", per.bin_starts * n, storage_in);
-        let readback_size =
-            (per.state + per.obs_real + per.obs_u32 + per.poincare + per.growth + per.bins) * n
-                + series_size;
-        let readback = make("readback", readback_size, U::MAP_READ | U::COPY_DST);
         let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
-        fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-            wgpu::BindGroupEntry {
-                binding,
-                resource: buffer.as_entire_binding(),
-            }
-        }
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("rotorsweep sweep"),
+        self.buffers = Some(Buffers::new(
+            &self.ctx.device,
             layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &run,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(std::mem::size_of::<GpuRun>() as u64),
-                    }),
-                },
-                entry(1, &coeffs),
-                entry(2, &clocks),
-                entry(3, &rotor),
-                entry(4, &state),
-                entry(5, &obs_real),
-                entry(6, &obs_u32),
-                entry(7, &poincare),
-                entry(8, &series),
-                entry(9, &growth),
-                entry(10, &bins),
-                entry(11, &bin_starts),
-            ],
-        });
-        self.buffers = Some(Buffers {
-            capacity: count,
-            run,
-            coeffs,
-            clocks,
-            state,
-            obs_real,
-            obs_u32,
-            poincare,
-            series,
-            rotor,
-            growth,
-            bins,
-            bin_starts,
-            readback,
-            bind_group,
-            integration: *integ,
-        });
+            self.precision,
+            count,
+            integ,
+        ));
     }
 
     /// Uploads the batch's coefficients, clocks and globals and resets its state and

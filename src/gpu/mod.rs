@@ -8,6 +8,7 @@ pub mod decode;
 pub mod kernel;
 pub mod layout;
 pub mod memory;
+mod resources;
 pub mod shader;
 
 pub use context::{AdapterSummary, GpuContext};
