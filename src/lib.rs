@@ -1,7 +1,7 @@
 //! rotorsweep: nonlinear dynamics of a rotor / ball-bearing / support / stator system with
 //! imbalance and rub (Chen, Li & Wang 2010; docs/model.md), swept over parameter grids.
 //!
-//! Data flow: a sweep spec becomes a [`spec::Plan`]; [`instance`] sets up each grid index
+//! Data flow: a sweep spec becomes a [`plan::Plan`]; [`instance`] sets up each grid index
 //! (coefficients from [`model`], its start, its ramp) and runs it — on the CPU through its
 //! RK4 twin ([`instance::twin`]), or on a GPU through the WGSL kernel ([`gpu`]) that mirrors
 //! it, behind the [`sweep::Backend`] seam, chosen by [`backends`]; [`runner`] persists the
@@ -9,7 +9,7 @@
 //! read. ARCHITECTURE.md has the map.
 //!
 //! Layers, each depending only on those above it in this list: [`vocab`] · [`io`] ·
-//! [`model`] · [`integrate`] · [`analysis`] · [`spec`] · [`instance`] · [`simulate`] ·
+//! [`model`] · [`integrate`] · [`analysis`] · [`plan`] · [`instance`] · [`simulate`] ·
 //! [`sweep`] · [`gpu`] · [`backends`] · [`results`] · [`runner`] · [`bench`] · [`verify`] ·
 //! [`plots`] · [`paper`] · [`cli`].
 
@@ -23,11 +23,12 @@ pub mod integrate;
 pub mod io;
 pub mod model;
 pub mod paper;
+pub mod plan;
 pub mod plots;
 pub mod results;
 pub mod runner;
 pub mod simulate;
-pub mod spec;
+
 pub mod sweep;
 pub mod verify;
 pub mod vocab;

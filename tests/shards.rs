@@ -440,7 +440,7 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
     use rotorsweep::vocab::Precision;
     let dir = tempdir();
     let spec = spec(dir.path());
-    let plan = rotorsweep::spec::Plan::from_file(Path::new(&spec)).unwrap();
+    let plan = rotorsweep::plan::Plan::from_file(Path::new(&spec)).unwrap();
     let reference = dir.path().join("reference");
     let o = run_sweep(
         &[&spec, "--out", path_str(&reference), "--backend", "cpu"],

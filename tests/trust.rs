@@ -2,7 +2,7 @@
 //! no panic on edge inputs, `verify` that catches a wrong result, a quiet first run.
 
 use crate::common::{SMALL, path_str, rotorsweep, stderr, tempdir, write_file};
-use rotorsweep::spec::{Plan, SweepSpec};
+use rotorsweep::plan::{Plan, SweepSpec};
 use std::fs;
 use std::path::Path;
 use std::process::Command;

@@ -3,8 +3,8 @@
 
 use super::simulate::{MethodName, SimulateArgs, positive};
 use crate::io::{create_output_dir, sig};
+use crate::plan::RampSpec;
 use crate::simulate::ramp::{RampConfig, RampMethod, run_ramp, write_ramp};
-use crate::spec::RampSpec;
 use anyhow::{Context, Result};
 
 pub fn run(args: &SimulateArgs) -> Result<()> {

@@ -2,9 +2,9 @@
 
 use super::BackendArgs;
 use crate::backends::open;
+use crate::plan::Plan;
 use crate::runner::protocol::{self, SweepOutcome, SweepRequest};
 use crate::runner::{Shard, array_list, inst_steps_per_s, merge, missing};
-use crate::spec::Plan;
 use anyhow::{Result, bail};
 use clap::Args;
 use std::io::IsTerminal;

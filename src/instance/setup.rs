@@ -7,7 +7,7 @@ use crate::model::phase::PhaseClock;
 use crate::model::ramp::{Ramp, RampCoeffs};
 use crate::model::rhs::{NQ, NY, dof};
 use crate::model::{Coeffs, Equilibrium, Params};
-use crate::spec::Plan;
+use crate::plan::Plan;
 use crate::vocab::Integration;
 use anyhow::Result;
 use rayon::prelude::*;

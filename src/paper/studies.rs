@@ -3,10 +3,10 @@
 
 use crate::integrate::rkf45::Rkf45Options;
 use crate::model::Params;
+use crate::plan::{Plan, SweepSpec};
 use crate::results::Results;
 use crate::runner::run_sweep;
 use crate::simulate::{Method, Run, RunConfig, simulate};
-use crate::spec::{Plan, SweepSpec};
 use crate::sweep::Backend;
 use anyhow::{Context, Result};
 use std::path::Path;

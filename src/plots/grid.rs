@@ -2,8 +2,8 @@
 //! the axes a figure does not draw, their labels and file names.
 
 use super::short;
+use crate::plan::AxisKind;
 use crate::results::Results;
-use crate::spec::AxisKind;
 use anyhow::{Context, Result};
 
 /// The grid of a results directory, for grouping instances.

@@ -4,8 +4,8 @@
 use super::MAX_FIGURES;
 use super::draw::{self, Curve, Figure, Panel};
 use super::grid::{Grid, axis_label, map_axis};
+use crate::plan::AxisKind;
 use crate::results::Results;
-use crate::spec::AxisKind;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 

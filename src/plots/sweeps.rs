@@ -6,8 +6,8 @@ use super::grid::{Grid, axis_label, map_axis, thin};
 use super::multistability::start_axes;
 use super::{MAX_CURVES, MAX_FIGURES, MAX_ORDER, short};
 use crate::analysis::amplitude_spectrum;
+use crate::plan::AxisKind;
 use crate::results::Results;
-use crate::spec::AxisKind;
 use anyhow::{Result, bail};
 use std::path::{Path, PathBuf};
 

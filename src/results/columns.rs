@@ -5,7 +5,7 @@
 
 use crate::analysis::derived::Derived;
 use crate::analysis::runup::RUNUP_COLUMNS;
-use crate::spec::{AxisKind, Plan};
+use crate::plan::{AxisKind, Plan};
 use crate::vocab::Column;
 use std::collections::BTreeMap;
 

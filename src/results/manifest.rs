@@ -1,7 +1,7 @@
 //! `manifest.json`: what was run, how, and where the arrays are.
 
 use super::columns::{CASING_COLUMNS, POINCARE_COLUMNS, SERIES_COLUMNS, initial_columns};
-use crate::spec::{Plan, SweepSpec};
+use crate::plan::{Plan, SweepSpec};
 use crate::sweep::BackendInfo;
 use crate::vocab::Column;
 use crate::vocab::Integration;

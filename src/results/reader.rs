@@ -9,7 +9,7 @@ use super::writer::file_sha256;
 use super::{ATTRACTORS, HYSTERESIS, INSTANCES, MANIFEST, RUNUP};
 use crate::analysis::runup::{self, Bin, RUNUP_COLUMNS};
 use crate::io::{format_number, read_limited, read_text_limited};
-use crate::spec::{AxisKind, Plan};
+use crate::plan::{AxisKind, Plan};
 use crate::vocab::{Precision, header};
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};

@@ -12,7 +12,7 @@
 use crate::analysis::observe::{Extremes, RubContact};
 use crate::instance::result::{BIN_VALUES, InstanceResult, StateRecord};
 use crate::model::rhs::NY;
-use crate::spec::SweepSpec;
+use crate::plan::SweepSpec;
 use crate::sweep::BackendInfo;
 use crate::vocab::Precision;
 use crate::vocab::{Integration, Status};

@@ -13,8 +13,8 @@ use crate::analysis::observe::{disk_section, section_point};
 use crate::analysis::runup::{self, RUNUP_COLUMNS};
 use crate::instance::InstanceResult;
 use crate::io::format_number;
-use crate::spec::Plan;
-use crate::spec::{AxisKind, Branch};
+use crate::plan::Plan;
+use crate::plan::{AxisKind, Branch};
 use crate::vocab::Precision;
 use crate::vocab::Status;
 use anyhow::{Context, Result};
@@ -195,7 +195,7 @@ impl<'a> ResultsWriter<'a> {
             .extra_param_axes()
             .iter()
             .map(|axis| match &axis.kind {
-                crate::spec::AxisKind::Param(key) => key.clone(),
+                crate::plan::AxisKind::Param(key) => key.clone(),
                 _ => unreachable!("parameter axes only"),
             })
             .collect();

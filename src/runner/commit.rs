@@ -13,10 +13,10 @@
 use super::lock::DirGuard;
 use super::{PARTIAL, SWEEP_FILE, Shard, SweepFile, absent_shards, array_list, read_sweep_file};
 use crate::io::{remove_dir_all, remove_file, rename, write_json_atomic};
+use crate::plan::Plan;
 use crate::results::manifest::{Manifest, StatusCounts};
 use crate::results::shard::ShardReader;
 use crate::results::{MANIFEST, ResultsWriter};
-use crate::spec::Plan;
 use anyhow::{Context, Result, bail};
 use std::path::Path;
 use std::time::Instant;

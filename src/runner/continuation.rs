@@ -6,7 +6,7 @@ use super::progress::progress_bar;
 use crate::instance::setup::carry;
 use crate::instance::{InstanceResult, InstanceSetup, StateRecord};
 use crate::model::rhs::{Balls, NQ};
-use crate::spec::Plan;
+use crate::plan::Plan;
 use crate::sweep::{Backend, Batch};
 use anyhow::{Context, Result};
 

@@ -26,8 +26,8 @@ pub use sweep_file::{SWEEP_FILE, SweepFile, join_sharded_sweep, read_sweep_file,
 use crate::instance::InstanceResult;
 use crate::instance::setup;
 use crate::model::rhs::Balls;
+use crate::plan::Plan;
 use crate::results::shard::{ShardReader, sweep_hash};
-use crate::spec::Plan;
 use crate::sweep::{Backend, Batch};
 use anyhow::{Context, Result, bail};
 use parts::{PartWriter, finished_parts, join_parts, partial_dir};

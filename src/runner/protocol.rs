@@ -9,9 +9,9 @@ use super::{
     start_sweep, tidy_single,
 };
 use crate::io::human_bytes;
+use crate::plan::Plan;
 use crate::results::manifest::Manifest;
 use crate::results::shard::sweep_hash;
-use crate::spec::Plan;
 use crate::sweep::Backend;
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};

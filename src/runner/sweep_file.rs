@@ -4,8 +4,8 @@
 
 use super::lock::DirGuard;
 use crate::io::{read_text_limited, write_json_atomic};
+use crate::plan::{Plan, SweepSpec};
 use crate::results::shard::sweep_hash;
-use crate::spec::{Plan, SweepSpec};
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use serde::{Deserialize, Serialize};

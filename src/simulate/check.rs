@@ -1,6 +1,6 @@
 //! What a `simulate` run must satisfy before it runs, each refusal naming the flag: its time
 //! span against the integer clock and its steady window, its samples, the integrator's
-//! settings, the RK4 stability guard (spec::stability, the sweeps' own), and the memory and
+//! settings, the RK4 stability guard (plan::stability, the sweeps' own), and the memory and
 //! disk its series takes.
 
 use super::{Method, RunConfig, footprint, recorded_samples_per_rev, revolutions};
@@ -8,7 +8,7 @@ use crate::io::human_bytes;
 use crate::model::modal::rk4_step_limit;
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::{Params, static_equilibrium};
-use crate::spec::stability::{GuardSite, StabilityCase, guard};
+use crate::plan::stability::{GuardSite, StabilityCase, guard};
 use anyhow::{Context, Result, bail};
 use std::f64::consts::TAU;
 use std::path::Path;

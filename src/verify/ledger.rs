@@ -1,8 +1,8 @@
 //! The comparisons of one check, collected as they are made, and the verdict they give.
 
 use super::{Check, Comparison};
+use crate::plan::AxisKind;
 use crate::results::Results;
-use crate::spec::AxisKind;
 use crate::vocab::Status;
 use anyhow::Result;
 

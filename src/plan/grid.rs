@@ -2,25 +2,22 @@
 //! grid index means (its parameters, speed, ramp, start, branch, static equilibrium).
 
 use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_UM, parse_axes};
-use super::stability::ramp_revolutions;
+use super::stability::{MAX_STEPS_PER_INSTANCE, dynamic_only, ramp_revolutions};
 use super::{
     Branch, ContinuationSpec, InitialSpec, IntegrationSpec, OutputSpec, RampSpec, SweepSpec,
 };
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
-use crate::model::{Equilibrium, Params, RubReference, static_equilibrium};
+use crate::model::{Equilibrium, Params, static_equilibrium};
 use crate::vocab::Integration;
 use anyhow::{Context, Result, bail};
 use std::collections::HashMap;
-use std::path::Path;
 use std::sync::Arc;
 
 /// The largest spec file read (a spec with long axis lists stays far below).
 pub const SPEC_LIMIT: u64 = 64 << 20;
 /// The fewest steps per revolution a sweep takes (fewer cannot resolve a revolution).
 pub const MIN_STEPS_PER_REV: u32 = 8;
-/// The most steps one instance integrates: the kernel counts global steps in a u32.
-pub const MAX_STEPS_PER_INSTANCE: u64 = u32::MAX as u64;
 
 /// A validated sweep: the base parameters, the axes, the integration settings.
 #[derive(Clone, Debug)]
@@ -39,30 +36,7 @@ pub struct Plan {
     statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
 }
 
-/// Parameters that do not change the static equilibrium nor its modes (docs/model.md §4: the
-/// equilibrium has no imbalance and no rub; with the geometric rub reference the rub
-/// touches at rest, so kr counts then).
-pub(super) fn dynamic_only(key: &str, p: &Params) -> bool {
-    matches!(key, "e" | "f" | "delta") || (key == "kr" && p.rub_reference == RubReference::Static)
-}
-
 impl Plan {
-    /// Reads and validates a spec file.
-    pub fn from_file(path: &Path) -> Result<Plan> {
-        let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
-        let spec: SweepSpec = toml::from_str(&text)
-            .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
-        Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
-    }
-
-    /// Validates a spec: parameters, axes, integration; refuses a step above the RK4
-    /// stability limit of the modal analysis. Nothing runs before this passes.
-    pub fn new(spec: SweepSpec) -> Result<Plan> {
-        let plan = Plan::reopen(spec)?;
-        plan.check_stability()?;
-        Ok(plan)
-    }
-
     /// The plan of a sweep that has run (its spec read back from the results): the same
     /// validation as [`Plan::new`] without the stability check, which passed before it ran
     /// and costs an eigen-analysis per structure.

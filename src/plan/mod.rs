@@ -1,14 +1,16 @@
 //! The sweep spec as written in `SPEC.toml` (the README's *The spec*), and its validation:
-//! [`axes`] parses `[axes]`, [`plan`] turns a spec into a validated [`Plan`], and
-//! [`stability`] holds the RK4 stability guard (docs/model.md §8.1) that sweeps and
-//! `simulate` share.
+//! [`axes`] parses `[axes]`, [`grid`] turns a spec into a [`Plan`] (what each grid index
+//! means), [`stability`] holds the RK4 stability guard (docs/model.md §8.1) and the ramp
+//! bound that sweeps and `simulate` share, and `worst_case.rs` checks every structure's
+//! worst case with it before a plan is accepted (`Plan::new`).
 
 pub mod axes;
-pub mod plan;
+pub mod grid;
 pub mod stability;
+mod worst_case;
 
 pub use axes::{Axis, AxisKind, MAX_OFFSET_UM, Offset};
-pub use plan::Plan;
+pub use grid::Plan;
 
 use crate::io::sig;
 use crate::model::ramp::Ramp;

@@ -1,0 +1,151 @@
+//! The worst cases of a plan for the RK4 stability guard (docs/model.md §8.1), and the
+//! validated plans that pass it: [`Plan::new`] refuses, before anything runs, a plan one of
+//! whose instances would step above its RK4 stability limit.
+
+use super::axes::{Axis, AxisKind};
+use super::grid::SPEC_LIMIT;
+use super::stability::{GuardSite, StabilityCase, dynamic_only, guard};
+use super::{Plan, SweepSpec};
+use crate::io::sig;
+use crate::model::modal::rk4_step_limit;
+use crate::model::ramp::Ramp;
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use std::path::Path;
+
+impl Plan {
+    /// Reads and validates a spec file.
+    pub fn from_file(path: &Path) -> Result<Plan> {
+        let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
+        let spec: SweepSpec = toml::from_str(&text)
+            .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
+        Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
+    }
+
+    /// Validates a spec: parameters, axes, integration; refuses a step above the RK4
+    /// stability limit of the modal analysis. Nothing runs before this passes.
+    pub fn new(spec: SweepSpec) -> Result<Plan> {
+        let plan = Plan::reopen(spec)?;
+        plan.check_stability()?;
+        Ok(plan)
+    }
+
+    /// The slowest speed of the grid [rad/s]: of its speed axis, or of its ramp (a ramp's
+    /// step dt = Δφ/ω is largest where it runs slowest).
+    pub fn slowest_speed(&self) -> f64 {
+        if let Some(r) = &self.spec.ramp {
+            // A coast-down's last whole revolution ends just below `to`, the faster the
+            // further.
+            return self.ramp_rates().iter().fold(r.from.min(r.to), |w, &rate| {
+                w.min(
+                    Ramp {
+                        rate,
+                        ..self.ramp(0).expect("a ramp")
+                    }
+                    .end_speed(),
+                )
+            });
+        }
+        self.axes
+            .iter()
+            .find(|a| matches!(a.kind, AxisKind::Speed { .. }))
+            .map(|a| {
+                (0..a.values.len())
+                    .map(|i| a.si(i))
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .expect("validated: a speed axis or a ramp")
+    }
+
+    /// The worst case of every structure for the RK4 stability guard (docs/model.md §8.1): with N
+    /// steps per revolution the step 2π/(ωN) is largest at the slowest speed, and |λ|max
+    /// grows with the stiffnesses: the structural parameters through the static equilibrium,
+    /// the rub stiffness kr (and its friction coupling f) when the disk touches. So each
+    /// distinct structure is checked at the slowest speed of the grid with the largest kr
+    /// and f of the grid; if these pass, every instance of the structure passes.
+    pub fn stability_cases(&self) -> Result<Vec<StabilityCase>> {
+        let slowest = self.slowest_speed();
+        // At every non-structural parameter axis, the index of its largest value (kr and f
+        // decide; e and δ do not enter the linearisation).
+        let worst_index = |a: &Axis| {
+            (0..a.values.len())
+                .max_by(|&i, &j| a.values[i].total_cmp(&a.values[j]))
+                .unwrap_or(0)
+        };
+        let structural: Vec<usize> = (0..self.axes.len())
+            .filter(|&k| match &self.axes[k].kind {
+                AxisKind::Param(key) => !dynamic_only(key, &self.base),
+                _ => false,
+            })
+            .collect();
+        let combos: u64 = structural
+            .iter()
+            .map(|&k| self.axes[k].values.len() as u64)
+            .product();
+        (0..combos)
+            .into_par_iter()
+            .map(|c| {
+                let mut coords: Vec<usize> = self.axes.iter().map(worst_index).collect();
+                let mut rest = c;
+                for &k in structural.iter().rev() {
+                    let n = self.axes[k].values.len() as u64;
+                    coords[k] = (rest % n) as usize;
+                    rest /= n;
+                }
+                let g = coords
+                    .iter()
+                    .zip(&self.axes)
+                    .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64);
+                let (p, _) = self.instance(g);
+                let eq = self.equilibrium(g, &p)?;
+                let structure = structural
+                    .iter()
+                    .map(|&k| {
+                        let value = self.axes[k].values[coords[k]];
+                        format!("{} = {}", self.axes[k].name, sig(value, 5))
+                    })
+                    .chain(
+                        self.axes
+                            .iter()
+                            .zip(&coords)
+                            .filter(|(a, _)| {
+                                matches!(&a.kind, AxisKind::Param(k) if k == "kr" || k == "f")
+                                    && dynamic_only(&a.name, &self.base)
+                            })
+                            .map(|(a, &i)| format!("{} = {}", a.name, sig(a.values[i], 5))),
+                    )
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                Ok(StabilityCase {
+                    speed: slowest,
+                    structure,
+                    limit: rk4_step_limit(&p, &eq),
+                })
+            })
+            .collect()
+    }
+
+    /// The smallest steps per revolution with which every instance passes the RK4 stability
+    /// guard (it may exceed [`MAX_STEPS_PER_REV`]).
+    pub fn min_stable_steps_per_rev(&self) -> Result<u64> {
+        Ok(self
+            .stability_cases()?
+            .iter()
+            .map(|c| c.limit.min_steps_per_rev(c.speed))
+            .max()
+            .unwrap_or(0))
+    }
+
+    /// Refuses the sweep if any instance's step 2π/(ωN) is above its RK4 stability limit
+    /// ([`guard`] over every structure's worst case).
+    fn check_stability(&self) -> Result<()> {
+        let site = GuardSite::Sweep {
+            ramp: self.spec.ramp.is_some(),
+        };
+        guard(
+            &self.stability_cases()?,
+            self.integration.steps_per_rev,
+            site,
+        )
+    }
+}
