@@ -25,7 +25,19 @@ use std::time::Instant;
 /// a single process writes them. Refuses missing or running shards, foreign hashes,
 /// damaged files and any grid index absent or repeated.
 pub fn merge(dir: &Path) -> Result<Manifest> {
-    let sweep = read_sweep_file(dir)?;
+    let sweep = read_sweep_file(dir).or_else(|e| {
+        // Shards that have taken their lock but not yet written sweep.json are starting.
+        let starting = DirGuard::any_running_shards(dir);
+        if starting.is_empty() {
+            Err(e)
+        } else {
+            bail!(
+                "cannot merge {}: shards are still running: {}",
+                dir.display(),
+                starting.join(", ")
+            )
+        }
+    })?;
     let running = DirGuard::running_shards(dir, sweep.shards);
     if !running.is_empty() {
         let list: Vec<String> = running

@@ -132,6 +132,31 @@ impl DirGuard {
         })
     }
 
+    /// Every shard lock in `dir` held by a running process right now, whatever the shard
+    /// count (a shard that has taken its lock but not yet written sweep.json is running).
+    pub fn any_running_shards(dir: &Path) -> Vec<String> {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return Vec::new();
+        };
+        let mut running: Vec<String> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name().is_some_and(|n| {
+                    let n = n.to_string_lossy();
+                    n.starts_with(".rotorsweep-shard-") && n.ends_with(".lock")
+                })
+            })
+            .filter(|p| {
+                File::open(p)
+                    .is_ok_and(|f| matches!(f.try_lock_shared(), Err(TryLockError::WouldBlock)))
+            })
+            .map(|p| holder(&p))
+            .collect();
+        running.sort();
+        running
+    }
+
     /// The shards among `count` whose lock is held by a running process right now.
     pub fn running_shards(dir: &Path, count: u64) -> Vec<(u64, String)> {
         (0..count)
