@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-debian.sh
-export ROTORSWEEP_REQUIRE_GPU="${ROTORSWEEP_REQUIRE_GPU:-vulkan,gl}"
+export ROTORSWEEP_REQUIRE_GPU="${ROTORSWEEP_REQUIRE_GPU:-vulkan+f64,gl}"
 # The real Slurm round trip needs root (it starts munged, slurmctld and slurmd on loopback).
 if [ "$(id -u)" -eq 0 ]; then
   export ROTORSWEEP_REQUIRE_SLURM="${ROTORSWEEP_REQUIRE_SLURM:-1}"

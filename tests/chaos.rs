@@ -4,8 +4,6 @@
 use rotorsweep::analysis::classify::{Class, classify, poincare_clusters};
 use rotorsweep::analysis::lyapunov::d0_um as lyapunov_d0_um;
 use rotorsweep::analysis::lyapunov::{exponent, renormalise};
-use rotorsweep::gpu::GpuBackend;
-use rotorsweep::gpu::context::{GpuContext, parse_backends};
 use rotorsweep::instance::twin::integrate_instance;
 use rotorsweep::instance::{InstanceResult, InstanceSetup};
 use rotorsweep::integrate::RK4;
@@ -217,24 +215,13 @@ fn documented_periodic_and_chaotic_instances_on_the_cpu() {
 
 #[test]
 fn the_kernel_computes_the_same_exponents() {
-    let required = std::env::var("ROTORSWEEP_REQUIRE_GPU").unwrap_or_default();
     let instances = vec![documented(1, 1500.0), documented(-1, 1400.0)];
     let batch = Batch {
         instances: instances.clone(),
         integration: LYAPUNOV,
         balls: Balls::new(8),
     };
-    let mut ran = 0;
-    for api in ["vulkan", "gl"] {
-        let Ok(ctx) = GpuContext::open(parse_backends(Some(api)).unwrap(), None, Precision::F32)
-        else {
-            assert!(
-                !required.contains(api),
-                "required GPU API {api} has no adapter"
-            );
-            continue;
-        };
-        let mut gpu = GpuBackend::new(ctx, Precision::F32).unwrap();
+    for mut gpu in crate::common::gpu_backends(Precision::F32) {
         let got = gpu.run_batch(&batch, &mut |_| {}).unwrap();
         for (r, setup) in got.iter().zip(&instances) {
             let twin = integrate_instance::<f32>(setup, &LYAPUNOV, lyapunov_d0_um(Precision::F32));
@@ -253,9 +240,5 @@ fn the_kernel_computes_the_same_exponents() {
             gpu.name()
         );
         assert!(lc > 0.04, "{}: chaotic λ {lc}", gpu.name());
-        ran += 1;
-    }
-    if !required.is_empty() {
-        assert_eq!(ran, 2);
     }
 }

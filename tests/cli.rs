@@ -1,6 +1,6 @@
 //! The command line end to end: outputs, and bad input to every command.
 
-use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir};
+use crate::common::{assert_refused, path_str, rotorsweep, stderr, stdout, tempdir};
 use std::fs;
 
 #[test]
@@ -82,9 +82,45 @@ fn simulate_rk4_reports_its_step() {
     assert!(o.status.success(), "{}", stderr(&o));
     let summary: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["integrator"]["method"], "rk4");
-    assert_eq!(summary["integrator"]["steps_per_rev"], 256);
-    assert_eq!(summary["integrator"]["precision"], "f32");
+    let i = &summary["integrator"];
+    assert_eq!(i["method"], "rk4");
+    assert_eq!(i["steps_per_rev"], 256);
+    assert_eq!(i["precision"], "f32");
+    // The step and the counts, by hand: h = 2π/(ω N); 0.1 s at 1000 rad/s is 15 whole
+    // revolutions (15.9), 15·256 steps of four right-hand sides each.
+    let h = std::f64::consts::TAU / (1000.0 * 256.0);
+    assert!((i["step_s"].as_f64().unwrap() - h).abs() < 1e-15);
+    assert_eq!(i["steps"], 15 * 256);
+    assert_eq!(i["rhs_evals"], 4 * 15 * 256);
+    // What the run computed: the same p2p as the RKF45 reference within RK4's truncation
+    // at h = 24.5 µs (§8.2: ≈ 4.5e-5 of p2p) and f32 rounding, and the series' samples
+    // 2π/(ω·128) apart.
+    let rkf45 = dir.path().join("rkf45");
+    let o = rotorsweep(&[
+        "simulate",
+        "--speed",
+        "1000",
+        "--t-end",
+        "0.1",
+        "--out",
+        path_str(&rkf45),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let reference: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(rkf45.join("summary.json")).unwrap()).unwrap();
+    let (a, b) = (
+        summary["p2p_x_um"].as_f64().unwrap(),
+        reference["p2p_x_um"].as_f64().unwrap(),
+    );
+    assert!(
+        b > 1.0 && (a - b).abs() < 1e-3 * b,
+        "rk4 {a} against rkf45 {b} µm"
+    );
+    let dt = summary["sample_dt_s"].as_f64().unwrap();
+    assert!(
+        (dt - std::f64::consts::TAU / (1000.0 * 128.0)).abs() < 1e-15,
+        "{dt}"
+    );
 }
 
 #[test]
@@ -129,13 +165,7 @@ fn refused<S: AsRef<str>>(args: &[S], needle: &str) {
         full.extend(["--out", path_str(&out)]);
     }
     let o = rotorsweep(&full);
-    let err = stderr(&o);
-    assert!(!o.status.success(), "{full:?} succeeded");
-    assert!(
-        err.contains(needle),
-        "{full:?}: message {err:?} does not name {needle:?}"
-    );
-    assert!(!err.contains("panicked"), "{full:?} panicked: {err}");
+    assert_refused(&o, needle, &format!("{full:?}"));
     assert!(!out.exists(), "{full:?} left {} behind", out.display());
 }
 

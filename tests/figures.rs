@@ -1,7 +1,7 @@
 //! Every plot kind renders a real image from a small results directory; `paper --quick`
 //! runs end to end.
 
-use crate::common::{path_str, rotorsweep, stderr, stdout, tempdir, write_file};
+use crate::common::{assert_refused, path_str, rotorsweep, stderr, stdout, tempdir, write_file};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -22,7 +22,7 @@ plots = false
 "#;
 
 /// The PNG decodes to the figure size and is not blank.
-fn assert_real_png(path: &Path) {
+pub fn assert_real_png(path: &Path) {
     let img = image::open(path)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .to_rgb8();
@@ -106,7 +106,7 @@ fn every_plot_kind_renders_from_a_results_directory() {
         "--instance",
         "99",
     ]);
-    assert!(!o.status.success() && stderr(&o).contains("--instance 99"));
+    assert_refused(&o, "--instance 99", "--instance 99");
 }
 
 #[test]

@@ -1,11 +1,10 @@
 //! GPU kernels: validation, layouts, and agreement with the CPU on every software adapter.
 //!
-//! Each test runs on every GPU API in `ROTORSWEEP_REQUIRE_GPU` (comma list, e.g.
-//! `vulkan,gl`, as `scripts/test.sh` sets it), and fails when one of those has no adapter;
-//! without the variable it runs on whichever of Vulkan and GL has an adapter and says so.
+//! Each test runs on every GPU API (and precision) the one policy of tests/common/gpu.rs
+//! requires, and fails when one of those cannot run; without `ROTORSWEEP_REQUIRE_GPU` it runs
+//! on whichever of Vulkan and GL has an adapter and says so.
 
-use rotorsweep::gpu::GpuBackend;
-use rotorsweep::gpu::context::{GpuContext, parse_backends};
+use crate::common::gpu_backends;
 use rotorsweep::gpu::layout::{COEFF_FIELDS, COEFF_LEN, GpuClock, GpuRun, pack_coeffs};
 use rotorsweep::gpu::shader::validate;
 use rotorsweep::instance::twin::integrate_instance;
@@ -16,53 +15,6 @@ use rotorsweep::model::{Params, static_equilibrium};
 use rotorsweep::sweep::{Backend, Batch};
 use rotorsweep::vocab::Precision;
 use rotorsweep::vocab::{Integration, Status};
-
-/// The GPU APIs the tests must cover, and those to try.
-fn apis() -> (Vec<String>, Vec<String>) {
-    let required = crate::common::required_gpus();
-    let tried = if required.is_empty() {
-        vec!["vulkan".to_string(), "gl".to_string()]
-    } else {
-        required.clone()
-    };
-    (required, tried)
-}
-
-/// One backend per GPU API (required APIs must have an adapter).
-fn gpu_backends(precision: Precision) -> Vec<GpuBackend> {
-    let (required, tried) = apis();
-    let mut out = Vec::new();
-    for api in tried {
-        let backends = parse_backends(Some(&api)).unwrap();
-        match GpuContext::open(backends, None, precision) {
-            Ok(ctx) => {
-                eprintln!(
-                    "GPU test on {} ({}, {})",
-                    ctx.adapter.name, ctx.adapter.backend, ctx.adapter.driver
-                );
-                out.push(GpuBackend::new(ctx, precision).expect("kernels compile"));
-            }
-            Err(e) if precision == Precision::F64 && format!("{e}").contains("SHADER_F64") => {
-                eprintln!("{api}: no SHADER_F64, f64 kernel not tested there");
-            }
-            Err(e) => {
-                assert!(
-                    !required.contains(&api),
-                    "required GPU API {api} has no adapter: {e:#}"
-                );
-                eprintln!("GPU test skipped on {api}: {e:#}");
-            }
-        }
-    }
-    if !required.is_empty() && precision == Precision::F32 {
-        assert_eq!(
-            out.len(),
-            required.len(),
-            "every required API has an adapter"
-        );
-    }
-    out
-}
 
 fn integration(transient: u32, sampled: u32) -> Integration {
     Integration {

@@ -1,7 +1,7 @@
 //! Malformed and hostile input to every command: each gets a clear message that names the
 //! problem, a non-zero exit, no panic and no partial output.
 
-use crate::common::{path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{assert_refused, copy_dir, path_str, rotorsweep, stderr, tempdir, write_file};
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -68,13 +68,7 @@ fn hostile_inputs_are_refused_cleanly() {
     assert!(o.status.success(), "{}", stderr(&o));
     let damaged = |name: &str, file: &str, edit: &dyn Fn(Vec<u8>) -> Vec<u8>| -> PathBuf {
         let copy = d.join(name);
-        fs::create_dir_all(&copy).unwrap();
-        for entry in fs::read_dir(&good).unwrap() {
-            let p = entry.unwrap().path();
-            if p.is_file() {
-                fs::copy(&p, copy.join(p.file_name().unwrap())).unwrap();
-            }
-        }
+        copy_dir(&good, &copy);
         let target = copy.join(file);
         let bytes = fs::read(&target).unwrap();
         fs::write(&target, edit(bytes)).unwrap();
@@ -426,15 +420,7 @@ fn hostile_inputs_are_refused_cleanly() {
     for case in cases.drain(..) {
         let list: Vec<&str> = case.args.iter().map(String::as_str).collect();
         let o = rotorsweep(&list);
-        let err = stderr(&o);
-        assert!(!o.status.success(), "{}: succeeded", case.name);
-        assert!(
-            err.contains(case.needle),
-            "{}: {err:?} does not name {:?}",
-            case.name,
-            case.needle
-        );
-        assert!(!err.contains("panicked"), "{}: panicked: {err}", case.name);
+        assert_refused(&o, case.needle, case.name);
         if let Some(p) = case.untouched {
             assert!(!p.exists(), "{}: left {}", case.name, p.display());
         }

@@ -111,8 +111,11 @@ fn rk4_is_about_second_order_on_the_contact_model() {
         (2.0..=3.5).contains(&order),
         "no rub: order {order}, errors {errors:?}"
     );
-    // Well inside the §8.2 bounds at the recommended steps (≤ 7.2e-4 at N = 64).
+    // Inside the §8.2 table's errors (7.2e-4 at N = 64, 4.5e-5 at N = 256, from another
+    // implementation), and within twice what this one measures (4.6e-5 and 6.7e-7, README
+    // "What is verified"): a regression of the step's accuracy by 2× fails here.
     assert!(errors[0] < 7.2e-4 && errors[2] < 4.5e-5, "{errors:?}");
+    assert!(errors[0] < 1.0e-4 && errors[2] < 1.4e-6, "{errors:?}");
 }
 
 #[test]

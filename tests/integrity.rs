@@ -2,7 +2,9 @@
 //! resumed to identical files, one writer per directory, damaged and edited files refused
 //! naming them, bounded resources, one rule for group keys.
 
-use crate::common::{path_str, rotorsweep, run_sweep, stderr, tempdir, write_file};
+use crate::common::{
+    assert_refused, copy_dir, path_str, rotorsweep, run_sweep, stderr, tempdir, write_file,
+};
 use rotorsweep::results::Results;
 use std::collections::BTreeMap;
 use std::fs;
@@ -92,12 +94,7 @@ fn assert_refused_untouched(
     dir: &Path,
     before: &BTreeMap<PathBuf, Vec<u8>>,
 ) {
-    assert!(!o.status.success(), "expected a refusal ({needle})");
-    assert!(
-        stderr(o).contains(needle),
-        "expected {needle:?} in: {}",
-        stderr(o)
-    );
+    assert_refused(o, needle, "a refused run");
     let after = snapshot(dir);
     for (path, bytes) in before {
         assert_eq!(
@@ -301,12 +298,12 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
     let old = dir.path().join("old");
     assert!(sweep_in_batches(&spec, &old, &[], None).status.success());
     let probe = dir.path().join("probe");
-    copy(&old, &probe);
+    copy_dir(&old, &probe);
     let points = fault_points(&other, &probe, &["--force"]);
     assert!(points >= 15, "{points} fault points");
     for n in 1..=points {
         let out = dir.path().join(format!("replace{n}"));
-        copy(&old, &out);
+        copy_dir(&old, &out);
         let fault = format!("kill@{n}");
         let o = sweep_in_batches(
             &other,
@@ -334,16 +331,6 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
             "point {n}: the old series.npy remains"
         );
         fs::remove_dir_all(&out).unwrap();
-    }
-}
-
-fn copy(from: &Path, to: &Path) {
-    fs::create_dir_all(to).unwrap();
-    for e in fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        if e.file_type().unwrap().is_file() {
-            fs::copy(e.path(), to.join(e.file_name())).unwrap();
-        }
     }
 }
 
@@ -382,13 +369,13 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
     let o = sweep_in_batches(&spec, &out, &["--resume"], None);
     assert!(started.elapsed().as_secs() < 30, "the second run waited");
     let e = stderr(&o);
-    assert!(!o.status.success() && e.contains("is in use"), "{e}");
+    assert_refused(&o, "is in use", "is in use");
     assert!(
         e.contains(&format!("pid {}", first.id())),
         "the holder is named: {e}"
     );
     let o = sweep_in_batches(&spec, &out, &["--force"], None);
-    assert!(!o.status.success() && stderr(&o).contains("is in use"));
+    assert_refused(&o, "is in use", "is in use");
     // SIGKILL: the kernel releases the lock; --resume takes it and finishes.
     first.kill().unwrap();
     first.wait().unwrap();
@@ -435,17 +422,9 @@ fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
     }
     // Both hold their shard; a merge or a single run is refused meanwhile.
     let o = run(&["merge", path_str(&out)], None);
-    assert!(
-        !o.status.success() && stderr(&o).contains("still running"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "still running", "still running");
     let o = sweep_in_batches(&spec, &out, &["--shard", "1/2"], None);
-    assert!(
-        !o.status.success() && stderr(&o).contains("already running"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "already running", "already running");
     for s in &mut shards {
         s.kill().unwrap();
         s.wait().unwrap();
@@ -489,7 +468,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     }
     for at_end in [100, 5] {
         let bad = dir.path().join(format!("bad{at_end}"));
-        copy(&sharded, &bad);
+        copy_dir(&sharded, &bad);
         flip_byte(&bad.join("shard-0001-of-0002.bin"), at_end);
         let o = run(&["merge", path_str(&bad)], None);
         let e = stderr(&o);
@@ -501,7 +480,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     }
     // An edited spec in sweep.json: its hash is recomputed, not trusted.
     let edited = dir.path().join("edited");
-    copy(&sharded, &edited);
+    copy_dir(&sharded, &edited);
     let text = fs::read_to_string(edited.join("sweep.json")).unwrap();
     fs::write(
         edited.join("sweep.json"),
@@ -509,11 +488,7 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     )
     .unwrap();
     let o = run(&["merge", path_str(&edited)], None);
-    assert!(
-        !o.status.success() && stderr(&o).contains("sweep.json was edited"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "sweep.json was edited", "sweep.json was edited");
     // A flipped byte in a persisted batch: --resume refuses naming it.
     let killed = dir.path().join("killed");
     let o = sweep_in_batches(&spec, &killed, &[], Some(("ROTORSWEEP_FAULT", "kill@12")));
@@ -559,22 +534,14 @@ fn damaged_or_edited_files_are_refused_naming_them() {
     ];
     for (k, (file, from, to, needle)) in cases.iter().enumerate() {
         let d = dir.path().join(format!("edit{k}"));
-        copy(&done, &d);
+        copy_dir(&done, &d);
         let text = fs::read_to_string(d.join(file)).unwrap();
         assert!(text.contains(from), "{file} holds {from:?}");
         fs::write(d.join(file), text.replacen(from, to, 1)).unwrap();
         let o = run(&["plot", path_str(&d)], None);
-        assert!(
-            !o.status.success() && stderr(&o).contains(needle),
-            "plot, {needle}: {}",
-            stderr(&o)
-        );
+        assert_refused(&o, needle, "needle");
         let o = run(&["verify", path_str(&d), "--samples", "2"], None);
-        assert!(
-            !o.status.success() && stderr(&o).contains(needle),
-            "verify, {needle}: {}",
-            stderr(&o)
-        );
+        assert_refused(&o, needle, "needle");
         assert_ne!(o.status.code(), Some(101));
     }
 }
@@ -597,16 +564,12 @@ fn resources_are_bounded_and_failures_name_the_path() {
         ],
         None,
     );
-    assert!(
-        !o.status.success() && stderr(&o).contains("use at most"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "use at most", "use at most");
     let o = sweep_in_batches(&spec, &out, &["--shards", "13", "--shard", "0/13"], None);
-    assert!(
-        !o.status.success() && stderr(&o).contains("more shards than the 12 instances"),
-        "{}",
-        stderr(&o)
+    assert_refused(
+        &o,
+        "more shards than the 12 instances",
+        "more shards than the 12 instances",
     );
     // 10⁶ instances of 20000 sampled revolutions: terabytes of records, refused up front.
     let huge = write_file(
@@ -615,11 +578,7 @@ fn resources_are_bounded_and_failures_name_the_path() {
         "[axes]\nspeed = { start = 500.0, stop = 3000.0, num = 1000 }\nkt = { start = 2.5e6, stop = 2.5e7, num = 1000 }\n[integration]\nsteps_per_rev = 64\ntransient_revs = 0\nsampled_revs = 20000\n",
     );
     let o = sweep_in_batches(&huge, &out, &[], None);
-    assert!(
-        !o.status.success() && stderr(&o).contains("of disk"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "of disk", "of disk");
     assert!(!out.exists(), "nothing was created");
     // No space left while the shard is assembled (injected): the message names the file
     // and how to resume; the resumed run completes to the same files.

@@ -20,3 +20,4 @@ mod slurm;
 mod statics;
 mod sweep;
 mod trust;
+mod verify;

@@ -1,34 +1,46 @@
 //! Coexisting attractors and hysteresis: initial-condition sweeps, the grouping into
 //! attractors, continuation with its carried state, on the CPU and the GPU.
+//!
+//! The physics claims here were checked to convergence before they were written
+//! (docs/model.md §11.1): the coexistence at 1015.9 rad/s and the hysteresis at 1875–1975
+//! rad/s hold with ten times the transient, from the same starts.
 
-use crate::common::{path_str, rotorsweep, stderr, sweep, tempdir, write_file};
+use crate::common::{
+    Csv, assert_refused, path_str, rotorsweep, stderr, sweep, tempdir, write_file,
+};
 use rotorsweep::instance::InstanceSetup;
-use rotorsweep::instance::setup::carry;
 use rotorsweep::instance::twin::integrate_instance;
 use rotorsweep::results::Results;
 use std::collections::HashMap;
 use std::fs;
 use std::path::Path;
 
-/// Fig. 7's neighbourhood with the printed friction sign: at 1047.6 rad/s and kr 6.77e7 a
-/// torus and a chaotic attractor coexist (README, Multistability); at 1500 rad/s one P1.
-const SAMPLES: &str = r#"
+/// The printed friction sign at 1015.9 rad/s, kt 2.5e7, kr 4.06e7: a chaotic attractor beside
+/// a torus, starts within ±60 µm / ±100 mm/s of the static equilibrium (docs/model.md §11.1:
+/// of 64 starts 47 stay chaotic through 3000 revolutions).
+fn coexisting(transient: u32) -> String {
+    format!(
+        r#"
 preset = "paper_literal_friction"
 [axes]
-speed = [1047.6, 1500.0]
-kr = [6.77e7]
+speed = [1015.9]
+kr = [4.06e7]
 kt = [2.5e7]
 [initial]
-samples = 8
+samples = 16
 seed = 1
+disk_um = 60.0
+disk_mm_s = 100.0
 [integration]
 steps_per_rev = 256
-transient_revs = 100
+transient_revs = {transient}
 sampled_revs = 150
 [outputs]
 lyapunov = true
 plots = false
-"#;
+"#
+    )
+}
 
 const CONTINUATION: &str = r#"
 preset = "fig6e"
@@ -45,126 +57,188 @@ sampled_revs = 40
 plots = false
 "#;
 
-fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let text = fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
-    (header, rows)
+/// A real hysteresis: the printed friction sign, kt 2.5e7, kr 6.8e7, 1850–1975 rad/s. The up
+/// branch stays on a ≈ 20 µm orbit; the down branch, carried down from 1975 rad/s, on one of
+/// 31–46 µm until it falls to the up branch's orbit at 1850. Both stable (λ ≈ −0.07 …
+/// −0.12/rev); the same with 600 transient revolutions.
+fn hysteresis(transient: u32) -> String {
+    format!(
+        r#"
+preset = "paper_literal_friction"
+[axes]
+speed = {{ start = 1850.0, stop = 1975.0, num = 6 }}
+kr = [6.8e7]
+kt = [2.5e7]
+[continuation]
+axis = "speed"
+direction = "both"
+[integration]
+transient_revs = {transient}
+sampled_revs = 100
+[outputs]
+lyapunov = true
+plots = false
+"#
+    )
 }
 
-fn col(header: &[String], name: &str) -> usize {
-    header
+/// The attractor rows of one run as (class, λ, fraction) and each start's attractor kind.
+fn groups(out: &Path) -> (Vec<(String, f64, f64)>, Vec<bool>) {
+    let a = Csv::read(&out.join("attractors.csv"));
+    let rows = (0..a.rows.len())
+        .map(|k| {
+            (
+                a.cell(k, "class").to_string(),
+                a.cell(k, "lyapunov_per_rev").parse().unwrap(),
+                a.cell(k, "fraction").parse().unwrap(),
+            )
+        })
+        .collect();
+    let i = Csv::read(&out.join("instances.csv"));
+    let chaotic_group: Vec<String> = (0..a.rows.len())
+        .filter(|&k| a.cell(k, "kind") == "chaotic")
+        .map(|k| a.cell(k, "attractor").to_string())
+        .collect();
+    let on_chaos = i
+        .column("attractor")
         .iter()
-        .position(|h| h == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
+        .map(|id| chaotic_group.iter().any(|c| c == id))
+        .collect();
+    (rows, on_chaos)
 }
 
 #[test]
 fn random_starts_find_the_coexisting_attractors_and_their_basins() {
     let dir = tempdir();
-    let out = sweep(dir.path(), "samples", SAMPLES, &["--backend", "cpu"]);
-    let (h, rows) = table(&out.join("instances.csv"));
-    assert_eq!(rows.len(), 16);
-    for name in ["x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s", "attractor"] {
-        col(&h, name);
+    let out = sweep(
+        dir.path(),
+        "samples",
+        &coexisting(100),
+        &["--backend", "cpu"],
+    );
+    let rows = Csv::read(&out.join("instances.csv"));
+    assert_eq!(rows.rows.len(), 16);
+    // The offsets are the seeded box of [initial]: within ±60 µm, ±100 mm/s.
+    for (x0, vx0) in rows.numbers("x0_um").iter().zip(rows.numbers("vx0_mm_s")) {
+        assert!(x0.abs() <= 60.0 && vx0.abs() <= 100.0 * 1.0001);
     }
-    // The offsets are the seeded box of [initial]: within ±100 µm, ±200 mm/s.
-    for r in &rows {
-        let x0: f64 = r[col(&h, "x0_um")].parse().unwrap();
-        let vx0: f64 = r[col(&h, "vx0_mm_s")].parse().unwrap();
-        assert!(x0.abs() <= 100.0 && vx0.abs() <= 200.0 * 1.0001);
-    }
-    let (ah, attractors) = table(&out.join("attractors.csv"));
+    let attractors = Csv::read(&out.join("attractors.csv"));
     assert_eq!(
-        ah[ah.len() - 9..].join(","),
+        attractors.header[attractors.header.len() - 9..].join(","),
         "attractor,count,fraction,class,p2p_x_um,p2p_y_um,lyapunov_per_rev,representative,kind"
     );
-    // Fractions sum to 1 at every point; counts match the instances' attractor column;
-    // every representative is an instance of its point on its attractor.
-    let mut sums: HashMap<String, f64> = HashMap::new();
-    for a in &attractors {
-        *sums.entry(a[0].clone()).or_default() += a[col(&ah, "fraction")].parse::<f64>().unwrap();
-        let rep: usize = a[col(&ah, "representative")].parse().unwrap();
-        assert_eq!(rows[rep][col(&h, "speed_rad_s")], a[0]);
-        assert_eq!(rows[rep][col(&h, "attractor")], a[col(&ah, "attractor")]);
-        let count = rows
-            .iter()
-            .filter(|r| {
-                r[col(&h, "speed_rad_s")] == a[0]
-                    && r[col(&h, "attractor")] == a[col(&ah, "attractor")]
-            })
-            .count();
-        assert_eq!(count.to_string(), a[col(&ah, "count")]);
+    // Counts match the instances' attractor column; every representative is an instance of
+    // its point on its attractor; fractions are the counts over 16 and sum to 1.
+    let ids = rows.column("attractor");
+    let mut sum = 0.0;
+    for k in 0..attractors.rows.len() {
+        let id = attractors.cell(k, "attractor");
+        let count = ids.iter().filter(|a| **a == id).count();
+        assert_eq!(attractors.cell(k, "count"), count.to_string());
+        let fraction: f64 = attractors.cell(k, "fraction").parse().unwrap();
+        assert_eq!(fraction, count as f64 / 16.0);
+        sum += fraction;
+        let rep: usize = attractors.cell(k, "representative").parse().unwrap();
+        assert_eq!(ids[rep], id);
     }
-    for (point, sum) in &sums {
-        assert!(
-            (sum - 1.0).abs() < 1e-12,
-            "fractions at {point} sum to {sum}"
-        );
-    }
-    let at = |speed: &str| {
-        attractors
-            .iter()
-            .filter(|a| a[0] == speed)
-            .collect::<Vec<_>>()
-    };
-    // Two attractors at 1047.6 rad/s: one regular, one chaotic; one P1 at 1500.
-    let low = at("1047.6");
-    assert_eq!(low.len(), 2, "{low:?}");
-    let classes: Vec<&str> = low.iter().map(|a| a[col(&ah, "class")].as_str()).collect();
+    assert!((sum - 1.0).abs() < 1e-12, "fractions sum to {sum}");
+    // Two attractors: a chaotic one (λ > 0.02/rev) and a regular one (λ < −0.02/rev), each
+    // reached from a share of the starts.
+    let (found, on_chaos) = groups(&out);
+    assert_eq!(found.len(), 2, "{found:?}");
+    let chaos = found
+        .iter()
+        .find(|g| g.1 > 0.02)
+        .expect("a chaotic attractor");
+    let torus = found
+        .iter()
+        .find(|g| g.1 < -0.02)
+        .expect("a regular attractor");
+    assert_eq!(chaos.0, "chaotic");
     assert!(
-        classes.contains(&"chaotic") && classes.iter().any(|c| *c != "chaotic"),
-        "{classes:?}"
+        torus.0 != "chaotic" && torus.0 != "non-periodic",
+        "{torus:?}"
     );
-    assert_eq!(at("1500").len(), 1);
-    assert_eq!(at("1500")[0][col(&ah, "class")], "P1");
+    assert!(chaos.2 >= 2.0 / 16.0 && torus.2 >= 2.0 / 16.0, "{found:?}");
+    // Checked to convergence (docs/model.md §11.1): with ten times the transient every start
+    // stays on its side — no member of the chaotic group escapes to the torus, none joins.
+    let long = sweep(dir.path(), "long", &coexisting(1000), &["--backend", "cpu"]);
+    let (_, still) = groups(&long);
+    assert_eq!(
+        on_chaos, still,
+        "a start changed sides with 10× the transient"
+    );
     // The figures of starts.
-    for kind in ["basins", "fractions", "bifurcation"] {
-        let o = rotorsweep(&["plot", path_str(&out), "--kind", kind]);
-        assert!(o.status.success(), "{kind}: {}", stderr(&o));
-    }
+    let o = rotorsweep(&["plot", path_str(&out), "--kind", "basins"]);
+    assert!(o.status.success(), "basins: {}", stderr(&o));
+    // One parameter point: no axis to draw a bifurcation over (was a panic).
+    let o = rotorsweep(&["plot", path_str(&out), "--kind", "bifurcation"]);
+    assert_refused(
+        &o,
+        "needs a swept parameter axis",
+        "bifurcation of one point",
+    );
     let plots: Vec<String> = fs::read_dir(out.join("plots"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    for stem in [
-        "basins_speed=1047p6.png",
-        "fractions.png",
-        "bifurcation.png",
-    ] {
+    for stem in ["basins.png"] {
         assert!(plots.iter().any(|p| p == stem), "{stem} not in {plots:?}");
     }
     // Every start is recorded: the sweep re-run from it on the CPU twin gives the row.
     let results = Results::open(&out).unwrap();
+    let p2p = rows.numbers("p2p_x_um");
     for g in [0usize, 5, 12] {
         let (state, cage) = results.start_of(g).unwrap();
         let plan = &results.plan;
         let fresh = InstanceSetup::of_plan(plan, g as u64).unwrap();
         assert_eq!(fresh.clock.cage0, cage);
-        let again = InstanceSetup { ..fresh }.with_start(state, cage);
+        let again = fresh.with_start(state, cage);
         let r = integrate_instance::<f32>(&again, &plan.integration, 1e-2);
-        let p2p: f64 = rows[g][col(&h, "p2p_x_um")].parse().unwrap();
-        assert_eq!(r.p2p().0, p2p, "instance {g}");
+        assert_eq!(r.p2p().0, p2p[g], "instance {g}");
     }
 }
 
 #[test]
-fn verify_confirms_the_attractors_from_the_recorded_starts() {
+fn verify_confirms_both_coexisting_attractors_from_the_recorded_starts() {
     let dir = tempdir();
     let out = sweep(
         dir.path(),
         "samples",
-        &SAMPLES.replace("speed = [1047.6, 1500.0]", "speed = [1500.0]"),
+        &coexisting(100),
         &["--backend", "cpu"],
     );
-    let o = rotorsweep(&["verify", path_str(&out), "--samples", "8"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (_, on_chaos) = groups(&out);
+    // A member of each attractor: the chaotic one is compared by invariants, the torus
+    // point by point; both land on their attractor on the f64 reference.
+    let chaotic = on_chaos.iter().position(|&c| c).unwrap();
+    let regular = on_chaos.iter().position(|&c| !c).unwrap();
+    let list = format!("{chaotic},{regular}");
+    let o = rotorsweep(&["verify", path_str(&out), "--instances", &list]);
+    assert!(
+        o.status.success(),
+        "{}{}",
+        crate::common::stdout(&o),
+        stderr(&o)
+    );
     let report: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("verify.json")).unwrap()).unwrap();
-    for check in report["checks"].as_array().unwrap() {
+    let checks = report["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 2);
+    let regime = |k: usize| checks[k]["regime"].as_str().unwrap().to_string();
+    let lambda = |k: usize| checks[k]["lambda_twin"].as_f64().unwrap();
+    assert_eq!(checks[0]["index"], chaotic as u64);
+    assert_eq!(regime(0), "chaotic");
+    assert!(lambda(0) > 0.02, "{}", lambda(0));
+    // The torus is reached through a chaotic transient that separates trajectories: stable
+    // (λ < 0), compared by invariants (sensitive) or point by point.
+    assert!(lambda(1) < -0.02, "{}", lambda(1));
+    assert!(
+        !["chaotic", "failed"].contains(&regime(1).as_str()),
+        "{}",
+        regime(1)
+    );
+    for check in checks {
         let attractor = check["comparisons"]
             .as_array()
             .unwrap()
@@ -175,105 +249,212 @@ fn verify_confirms_the_attractors_from_the_recorded_starts() {
     }
 }
 
+/// The physical state (absolute positions [m] and velocities [m/s]) of a scaled state of
+/// instance `g` of `plan`: q = q_static + u·L, v = w·L·ω (docs/model.md §8.3), computed here
+/// from the definitions, not by the code under test.
+fn physical(plan: &rotorsweep::plan::Plan, g: u64, state: &[f64]) -> Vec<f64> {
+    let (p, speed) = plan.instance(g);
+    let q = plan.equilibrium(g, &p).unwrap().q;
+    (0..32)
+        .map(|j| {
+            if j < 16 {
+                q[j] + state[j] * 1e-6
+            } else {
+                state[j] * 1e-6 * speed
+            }
+        })
+        .collect()
+}
+
+/// A continuation along the support stiffness: every value has its own static equilibrium,
+/// so the carried state is re-expressed about another reference.
+const KT_CONTINUATION: &str = r#"
+preset = "fig6e"
+[axes]
+speed = [1400.0]
+kt = [2.0e7, 2.5e7, 3.0e7]
+[continuation]
+axis = "kt"
+direction = "up"
+[integration]
+steps_per_rev = 256
+transient_revs = 30
+sampled_revs = 20
+[outputs]
+plots = false
+"#;
+
 #[test]
 fn a_continuation_carries_its_state_from_value_to_value() {
     let dir = tempdir();
-    let out = sweep(dir.path(), "cont", CONTINUATION, &["--backend", "cpu"]);
-    let results = Results::open(&out).unwrap();
+    for (name, spec) in [("speed", CONTINUATION), ("kt", KT_CONTINUATION)] {
+        carries(&sweep(dir.path(), name, spec, &["--backend", "cpu"]));
+    }
+}
+
+/// Every value of every chain of the continuation in `out` starts where the previous one
+/// ended.
+fn carries(out: &Path) {
+    let results = Results::open(out).unwrap();
     let plan = &results.plan;
-    let (h, rows) = table(&out.join("instances.csv"));
-    assert!(rows.iter().any(|r| r[col(&h, "branch")] == "up"));
-    assert!(rows.iter().any(|r| r[col(&h, "branch")] == "down"));
-    let (hh, _) = table(&out.join("hysteresis.csv"));
-    assert_eq!(
-        hh.join(","),
-        "from,to,up_p2p_x_um,down_p2p_x_um,up_class,down_class"
-    );
+    let rows = Csv::read(&out.join("instances.csv"));
+    assert!(rows.column("branch").contains(&"up"));
+    let p2p = rows.numbers("p2p_x_um");
     for chain in plan.chains() {
         // The first value starts from the static equilibrium.
         let (first, _) = results.start_of(chain[0] as usize).unwrap();
         assert!(first.iter().all(|&v| v == 0.0));
         for pair in chain.windows(2) {
             let (prev, next) = (pair[0] as usize, pair[1] as usize);
-            // The previous value re-run from its recorded start ends where the next one
-            // starts (all 32 states and the cage phase), in the next one's deviation form…
+            // The previous value re-run from its recorded start ends, physically, where the
+            // next one starts: the same absolute positions and velocities of all 16 bodies'
+            // coordinates (to the f32 rounding of the scaled state, ≈ 1e-7 of its size), and
+            // the same cage phase.
             let (state, cage) = results.start_of(prev).unwrap();
             let s = InstanceSetup::of_plan(plan, prev as u64)
                 .unwrap()
                 .with_start(state, cage);
             let r = integrate_instance::<f32>(&s, &plan.integration, 1e-2);
             let end = r.start.as_deref().unwrap();
-            let (p_prev, speed_prev) = plan.instance(prev as u64);
-            let (p_next, speed_next) = plan.instance(next as u64);
-            let q_prev = plan.equilibrium(prev as u64, &p_prev).unwrap().q;
-            let q_next = plan.equilibrium(next as u64, &p_next).unwrap().q;
-            let (carried, carried_cage) = carry(end, (&q_prev, speed_prev), (&q_next, speed_next));
             let (recorded, recorded_cage) = results.start_of(next).unwrap();
-            assert_eq!(recorded_cage, carried_cage);
-            for j in 0..carried.len() {
-                assert_eq!(
-                    recorded[j], carried[j] as f32 as f64,
-                    "state {j} of instance {next}"
+            assert_eq!(recorded_cage, end.end_cage, "cage phase of instance {next}");
+            let a = physical(plan, prev as u64, &end.end);
+            let b = physical(plan, next as u64, &recorded);
+            for j in 0..32 {
+                let scale = if j < 16 { 1e-6 } else { 1e-6 * 1600.0 };
+                let tol = scale * (1e-6 * end.end[j].abs().max(1.0));
+                assert!(
+                    (a[j] - b[j]).abs() <= tol,
+                    "state {j} of instance {next}: {} against {}",
+                    a[j],
+                    b[j]
                 );
             }
-            // …and a fresh run from that carried state is the continuation's value.
+            // …and a fresh run from the recorded start is the continuation's value.
             let fresh = InstanceSetup::of_plan(plan, next as u64)
                 .unwrap()
-                .with_start(carried, carried_cage);
+                .with_start(recorded, recorded_cage);
             let again = integrate_instance::<f32>(&fresh, &plan.integration, 1e-2);
-            let p2p: f64 = rows[next][col(&h, "p2p_x_um")].parse().unwrap();
-            assert_eq!(again.p2p().0, p2p, "instance {next}");
+            assert_eq!(again.p2p().0, p2p[next], "instance {next}");
         }
     }
+}
+
+/// The runs of consecutive speeds where the branches' p2p differ by more than 2 % of the
+/// larger (the grouping's regular tolerance), found from instances.csv alone.
+fn jumps_by_hand(out: &Path) -> Vec<(String, String)> {
+    let rows = Csv::read(&out.join("instances.csv"));
+    let mut up: Vec<(String, f64)> = Vec::new();
+    let mut down: HashMap<String, f64> = HashMap::new();
+    for k in 0..rows.rows.len() {
+        let (speed, p2p) = (rows.cell(k, "speed_rad_s"), rows.cell(k, "p2p_x_um"));
+        match rows.cell(k, "branch") {
+            "up" => up.push((speed.to_string(), p2p.parse().unwrap())),
+            _ => {
+                down.insert(speed.to_string(), p2p.parse().unwrap());
+            }
+        }
+    }
+    let differs: Vec<bool> = up
+        .iter()
+        .map(|(s, u)| (u - down[s]).abs() > 0.02 * u.max(down[s]))
+        .collect();
+    let mut runs = Vec::new();
+    let mut k = 0;
+    while k < up.len() {
+        if !differs[k] {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < up.len() && differs[k] {
+            k += 1;
+        }
+        runs.push((up[start].0.clone(), up[k - 1].0.clone()));
+    }
+    runs
+}
+
+/// hysteresis.csv's runs as (from, to).
+fn jumps_written(out: &Path) -> Vec<(String, String)> {
+    let h = Csv::read(&out.join("hysteresis.csv"));
+    (0..h.rows.len())
+        .map(|k| (h.cell(k, "from").to_string(), h.cell(k, "to").to_string()))
+        .collect()
+}
+
+#[test]
+fn a_real_jump_is_found_where_the_branches_part() {
+    let dir = tempdir();
+    let out = sweep(dir.path(), "hyst", &hysteresis(60), &["--backend", "cpu"]);
+    let h = Csv::read(&out.join("hysteresis.csv"));
+    assert_eq!(
+        h.header.join(","),
+        "kr,kt,from,to,up_p2p_x_um,down_p2p_x_um,up_class,down_class"
+    );
+    // The run the branches part over, as measured with 600 transient revolutions.
+    assert_eq!(jumps_written(&out), [("1875".into(), "1975".into())]);
+    // The same run from the p2p columns alone, and the row's values are the branches' at
+    // the value where they differ most.
+    assert_eq!(jumps_by_hand(&out), jumps_written(&out));
+    let rows = Csv::read(&out.join("instances.csv"));
+    let (up, down) = (h.numbers("up_p2p_x_um")[0], h.numbers("down_p2p_x_um")[0]);
+    let p2p = rows.numbers("p2p_x_um");
+    let speeds = rows.numbers("speed_rad_s");
+    let branch = rows.column("branch");
+    let at = |speed: f64, b: &str| {
+        (0..p2p.len())
+            .find(|&k| speeds[k] == speed && branch[k] == b)
+            .map(|k| p2p[k])
+            .unwrap()
+    };
+    let worst = [1875.0, 1900.0, 1925.0, 1950.0, 1975.0]
+        .into_iter()
+        .max_by(|a, b| {
+            let d = |s: f64| (at(s, "up") - at(s, "down")).abs();
+            d(*a).total_cmp(&d(*b))
+        })
+        .unwrap();
+    assert_eq!((up, down), (at(worst, "up"), at(worst, "down")));
+    assert!(
+        down > 1.5 * up,
+        "the down branch is the large orbit: {up} {down}"
+    );
+    // Every response on both branches is stable: it is hysteresis, not chaos.
+    assert!(rows.numbers("lyapunov_per_rev").iter().all(|l| *l < -0.02));
 }
 
 #[test]
 fn both_branches_agree_on_the_gpu_and_the_cpu() {
     let dir = tempdir();
-    let cpu = sweep(dir.path(), "cpu", CONTINUATION, &["--backend", "cpu"]);
-    let (h, cpu_rows) = table(&cpu.join("instances.csv"));
-    let apis: Vec<String> = std::env::var("ROTORSWEEP_REQUIRE_GPU")
-        .map(|v| {
-            v.split(',')
-                .filter(|s| !s.is_empty())
-                .map(String::from)
-                .collect()
-        })
-        .unwrap_or_default();
-    assert!(
-        !apis.is_empty() || std::env::var("ROTORSWEEP_REQUIRE_GPU").is_err(),
-        "GPU APIs required"
-    );
-    for api in apis {
+    let spec = hysteresis(60);
+    let cpu = sweep(dir.path(), "cpu", &spec, &["--backend", "cpu"]);
+    let cpu_rows = Csv::read(&cpu.join("instances.csv"));
+    assert!(!jumps_written(&cpu).is_empty(), "a jump to compare");
+    for api in crate::common::gpu_cli_apis() {
         let gpu = sweep(
             dir.path(),
             &format!("gpu-{api}"),
-            CONTINUATION,
+            &spec,
             &["--backend", "gpu", "--gpu-backend", &api],
         );
-        let (_, gpu_rows) = table(&gpu.join("instances.csv"));
-        for (a, b) in cpu_rows.iter().zip(&gpu_rows) {
-            assert_eq!(a[col(&h, "branch")], b[col(&h, "branch")]);
-            let (x, y): (f64, f64) = (
-                a[col(&h, "p2p_x_um")].parse().unwrap(),
-                b[col(&h, "p2p_x_um")].parse().unwrap(),
-            );
-            // Regular responses of the same chain: f32 rounding apart (rounding differs
+        let gpu_rows = Csv::read(&gpu.join("instances.csv"));
+        assert_eq!(cpu_rows.column("branch"), gpu_rows.column("branch"));
+        for (k, (x, y)) in cpu_rows
+            .numbers("p2p_x_um")
+            .iter()
+            .zip(gpu_rows.numbers("p2p_x_um"))
+            .enumerate()
+        {
+            // Stable responses of the same chain: f32 rounding apart (rounding differs
             // between adapters, docs/model.md §8.3), far inside the grouping tolerance.
             assert!(
                 (x - y).abs() <= 1e-3 * x,
-                "{api}, instance {}: {x} against {y}",
-                a[0]
+                "{api}, instance {k}: {x} against {y}"
             );
         }
-        // The same jumps: intervals and classes (the p2p values differ by rounding).
-        let jumps = |d: &Path| {
-            let (_, rows) = table(&d.join("hysteresis.csv"));
-            rows.iter()
-                .map(|r| [r[0].clone(), r[1].clone(), r[4].clone(), r[5].clone()])
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(jumps(&cpu), jumps(&gpu), "{api}");
+        // The same jumps.
+        assert_eq!(jumps_written(&cpu), jumps_written(&gpu), "{api}");
     }
 }
 
@@ -286,11 +467,10 @@ fn initial_offsets_are_axes_and_bad_ones_are_refused() {
         "[axes]\nspeed = [1000.0]\nkr = [0.0]\nx0_um = [-20.0, 0.0, 20.0]\nvy0_mm_s = [0.0, 50.0]\n[integration]\ntransient_revs = 30\nsampled_revs = 20\n[outputs]\nplots = false\n",
         &["--backend", "cpu"],
     );
-    let (h, rows) = table(&out.join("instances.csv"));
-    let x0: Vec<&str> = rows.iter().map(|r| r[col(&h, "x0_um")].as_str()).collect();
-    assert_eq!(x0, ["-20", "-20", "0", "0", "20", "20"]);
+    let rows = Csv::read(&out.join("instances.csv"));
+    assert_eq!(rows.column("x0_um"), ["-20", "-20", "0", "0", "20", "20"]);
     // No rub: one attractor whatever the start.
-    assert!(rows.iter().all(|r| r[col(&h, "attractor")] == "0"));
+    assert!(rows.column("attractor").iter().all(|a| *a == "0"));
     let bad = [
         (
             "[axes]\nx0_um = [1.0]\nspeed = [1000.0]\n",
@@ -326,11 +506,7 @@ fn initial_offsets_are_axes_and_bad_ones_are_refused() {
             "--out",
             path_str(&dir.path().join(format!("b{k}"))),
         ]);
-        assert!(
-            !o.status.success() && stderr(&o).contains(needle),
-            "{spec}: {}",
-            stderr(&o)
-        );
+        assert_refused(&o, needle, spec);
     }
     let path = write_file(dir.path(), "cont.toml", CONTINUATION);
     let o = rotorsweep(&[
@@ -343,9 +519,38 @@ fn initial_offsets_are_axes_and_bad_ones_are_refused() {
         "--shard",
         "0/2",
     ]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("drop --shards"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "drop --shards", "a sharded continuation");
+}
+
+#[test]
+fn the_multistability_figure_counts_the_attractors_over_two_axes() {
+    let dir = tempdir();
+    let spec = coexisting(100)
+        .replace("speed = [1015.9]", "speed = [1015.9, 1500.0]")
+        .replace("kr = [4.06e7]", "kr = [0.0, 4.06e7]")
+        .replace("samples = 16", "samples = 6");
+    let out = sweep(dir.path(), "map", &spec, &["--backend", "cpu"]);
+    for (kind, stem) in [
+        ("multistability", "multistability.png"),
+        ("fractions", "fractions_kr=4p06e7.png"),
+        ("bifurcation", "bifurcation_kr=4p06e7.png"),
+    ] {
+        let o = rotorsweep(&["plot", path_str(&out), "--kind", kind]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let png = out.join("plots").join(stem);
+        let drawn: Vec<String> = fs::read_dir(out.join("plots"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(png.is_file(), "{stem} not in {drawn:?}");
+        crate::figures::assert_real_png(&png);
+    }
+    // Without rub one attractor at both speeds (the counts the figure shows).
+    let a = Csv::read(&out.join("attractors.csv"));
+    for speed in ["1015.9", "1500"] {
+        let n = (0..a.rows.len())
+            .filter(|&k| a.cell(k, "speed_rad_s") == speed && a.cell(k, "kr") == "0")
+            .count();
+        assert_eq!(n, 1, "kr 0 at {speed}");
+    }
 }

@@ -6,7 +6,7 @@
 //! The rotor is the Fig. 6b structure (kt 2.5e7 N/m) without rub unless a test says: its
 //! steady 1X peaks at ≈ 1160 rad/s (a constant-speed sweep here finds it).
 
-use crate::common::{path_str, required_gpus, rotorsweep, stderr, sweep, tempdir, write_file};
+use crate::common::{assert_refused, path_str, rotorsweep, stderr, sweep, tempdir, write_file};
 use rotorsweep::model::phase::RotorTable;
 use rotorsweep::model::ramp::{Drive, Ramp, RampCoeffs};
 use std::collections::HashMap;
@@ -15,18 +15,7 @@ use std::path::Path;
 
 /// A CSV file as rows of named cells.
 fn table(path: &Path) -> Vec<HashMap<String, String>> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    lines
-        .map(|l| {
-            header
-                .iter()
-                .cloned()
-                .zip(l.split(',').map(String::from))
-                .collect()
-        })
-        .collect()
+    crate::common::Csv::read(path).records()
 }
 
 fn num(row: &HashMap<String, String>, key: &str) -> f64 {
@@ -255,11 +244,7 @@ fn three_rates_run_on_the_gpu_and_the_cpu_verify_and_draw_the_four_kinds() {
         "cpu".to_string(),
         sweep(dir.path(), "cpu", &spec, &["--backend", "cpu"]),
     )];
-    let gpus = required_gpus();
-    if gpus.is_empty() {
-        eprintln!("ROTORSWEEP_REQUIRE_GPU unset: the ramp runs on the CPU backend only here");
-    }
-    for api in &gpus {
+    for api in &crate::common::gpu_cli_apis() {
         let out = sweep(
             dir.path(),
             api,
@@ -480,19 +465,19 @@ fn simulate_runs_a_ramp_on_the_reference_and_the_twin_alike() {
     assert!(outs[0].join("plots/bode.png").is_file() && outs[0].join("plots/polar.png").is_file());
     // The kinds of a constant-speed run do not apply to a ramp, and say which do.
     let o = rotorsweep(&["plot", path_str(&outs[0]), "--kind", "orbit"]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("only --kind bode and --kind polar apply"),
-        "{}",
-        stderr(&o)
+    assert_refused(
+        &o,
+        "only --kind bode and --kind polar apply",
+        "only --kind bode and --kind polar apply",
     );
 }
 
-/// The 1X amplitude of samples `v` taken at times `t` [s] at speed `w` [rad/s].
-fn one_x_amplitude(v: &[f64], t: &[f64], w: f64) -> f64 {
+/// The 1X phasor (cos and sin parts) of samples `v` taken at times `t` [s] at speed `w`.
+fn one_x_vector(v: &[f64], t: &[f64], w: f64) -> (f64, f64) {
     let (c, s) = v.iter().zip(t).fold((0.0, 0.0), |(c, s), (&x, &tk)| {
         (c + x * (w * tk).cos(), s + x * (w * tk).sin())
     });
-    2.0 / v.len() as f64 * c.hypot(s)
+    (2.0 / v.len() as f64 * c, 2.0 / v.len() as f64 * s)
 }
 
 #[test]
@@ -509,7 +494,6 @@ fn the_casing_acceleration_is_the_stator_motion_differentiated_twice() {
     let casing = r.casing.as_ref().expect("casing.npy");
     let w = 1200.0;
     let n = 32 * 64;
-    let ax: Vec<f64> = (0..n).map(|k| casing[2 * k]).collect();
     let t_a: Vec<f64> = (0..n)
         .map(|k| (200.0 + (k + 1) as f64 / 64.0) * TAU / w)
         .collect();
@@ -537,15 +521,25 @@ fn the_casing_acceleration_is_the_stator_motion_differentiated_twice() {
     assert!(o.status.success(), "{}", stderr(&o));
     let rows = table(&sim.join("series.csv"));
     let last = &rows[rows.len() - n..];
-    let xc: Vec<f64> = last.iter().map(|r| num(r, "xc_um") * 1e-6).collect();
     let t_c: Vec<f64> = last.iter().map(|r| num(r, "t_s")).collect();
-    let (a1, x1) = (one_x_amplitude(&ax, &t_a, w), one_x_amplitude(&xc, &t_c, w));
-    assert!(a1 > 0.05, "casing 1X {a1} m/s²");
-    assert!(
-        (a1 - w * w * x1).abs() < 5e-3 * a1,
-        "casing 1X {a1} m/s², ω²·xc {} m/s²",
-        w * w * x1
-    );
+    // For x and y: the acceleration's 1X phasor is −ω² times the displacement's (a
+    // harmonic motion differentiated twice), magnitude and sign alike.
+    for (column, offset) in [("xc_um", 0), ("yc_um", 1)] {
+        let a: Vec<f64> = (0..n).map(|k| casing[2 * k + offset]).collect();
+        let xc: Vec<f64> = last.iter().map(|r| num(r, column) * 1e-6).collect();
+        let (ac, as_) = one_x_vector(&a, &t_a, w);
+        let (xc1, xs1) = one_x_vector(&xc, &t_c, w);
+        let size = ac.hypot(as_);
+        assert!(size > 0.05, "{column}: casing 1X {size} m/s²");
+        let miss = (ac + w * w * xc1).hypot(as_ + w * w * xs1);
+        assert!(
+            miss < 5e-3 * size,
+            "{column}: casing 1X ({ac}, {as_}) m/s², −ω²·xc ({}, {})",
+            -w * w * xc1,
+            -w * w * xs1
+        );
+    }
+
     // A spec asking for it without the series is refused, naming both keys.
     let bad = write_file(dir.path(), "bad.toml", spec.replace("series = true\n", ""));
     let o = rotorsweep(&[
@@ -556,9 +550,10 @@ fn the_casing_acceleration_is_the_stator_motion_differentiated_twice() {
         "--backend",
         "cpu",
     ]);
-    assert!(
-        !o.status.success()
-            && stderr(&o).contains("casing_acceleration = true needs outputs.series = true")
+    assert_refused(
+        &o,
+        "casing_acceleration = true needs outputs.series = true",
+        "casing_acceleration = true needs outputs.series = true",
     );
 }
 

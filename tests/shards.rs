@@ -1,6 +1,8 @@
 //! Shards, merge, missing, kill-and-resume and determinism: all byte-identical to one run.
 
-use crate::common::{path_str, rotorsweep, run_sweep, stderr, stdout, tempdir, write_file};
+use crate::common::{
+    assert_refused, path_str, rotorsweep, run_sweep, stderr, stdout, tempdir, write_file,
+};
 use std::fs;
 use std::path::Path;
 use std::process::Command;
@@ -131,11 +133,7 @@ fn merge_refuses_missing_and_foreign_shards() {
     let saved = fs::read(&shard1).unwrap();
     fs::remove_file(&shard1).unwrap();
     let o = rotorsweep(&["merge", path_str(&out)]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("shards 1 of 2 are missing"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "shards 1 of 2 are missing", "shards 1 of 2 are missing");
     assert!(!out.join("instances.csv").exists(), "nothing half-written");
     assert_eq!(
         stdout(&rotorsweep(&["missing", path_str(&out)])).trim(),
@@ -160,11 +158,7 @@ fn merge_refuses_missing_and_foreign_shards() {
     assert!(o.status.success(), "{}", stderr(&o));
     fs::copy(elsewhere.join("shard-0001-of-0002.bin"), &shard1).unwrap();
     let o = rotorsweep(&["merge", path_str(&out)]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("does not match"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "does not match", "does not match");
     // Running a shard of another spec into this directory is refused too.
     let o = run_sweep(
         &[
@@ -178,19 +172,11 @@ fn merge_refuses_missing_and_foreign_shards() {
         ],
         &[],
     );
-    assert!(
-        !o.status.success() && stderr(&o).contains("another sweep"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "another sweep", "another sweep");
     // A truncated shard file.
     fs::write(&shard1, &saved[..saved.len() - 100]).unwrap();
     let o = rotorsweep(&["merge", path_str(&out)]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("truncated"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "truncated", "truncated");
     fs::write(&shard1, &saved).unwrap();
     let o = rotorsweep(&["merge", path_str(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -304,11 +290,7 @@ fn a_killed_sweep_resumes_to_identical_output() {
     assert!(!out.join("instances.csv").exists(), "killed before the end");
     // Without --resume the directory is refused, with a hint.
     let o = run_sweep(&[&spec, "--out", path_str(&out), "--backend", "cpu"], &[]);
-    assert!(
-        !o.status.success() && stderr(&o).contains("--resume"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "--resume", "--resume");
     let o = run_sweep(
         &[
             &spec,
@@ -334,13 +316,9 @@ fn the_same_spec_on_the_same_backend_is_byte_identical() {
     let dir = tempdir();
     let spec = spec(dir.path());
     let mut backends = vec![vec!["--backend", "cpu"]];
-    for api in ["vulkan", "gl"] {
-        if std::env::var("ROTORSWEEP_REQUIRE_GPU")
-            .unwrap_or_default()
-            .contains(api)
-        {
-            backends.push(vec!["--backend", "gpu", "--gpu-backend", api]);
-        }
+    let apis = crate::common::gpu_cli_apis();
+    for api in &apis {
+        backends.push(vec!["--backend", "gpu", "--gpu-backend", api]);
     }
     for (k, b) in backends.iter().enumerate() {
         let (a, c) = (
@@ -398,11 +376,7 @@ fn shard_indices_are_checked() {
         .env("SLURM_ARRAY_TASK_ID", "4")
         .output()
         .unwrap();
-    assert!(
-        !o.status.success() && stderr(&o).contains("1-based"),
-        "{}",
-        stderr(&o)
-    );
+    assert_refused(&o, "1-based", "1-based");
 }
 
 /// A backend that fails after `good` batches, as a lost device would.

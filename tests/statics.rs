@@ -16,8 +16,32 @@ fn static_equilibrium_at_kt_2_5e6_matches_section_4() {
         "{}",
         s.rub_centre_y_um
     );
-    assert!((s.rub_centre_y_um - s.disk_minus_stator_y_um).abs() < 0.1);
     assert!(s.disk_x_um.abs() < 1e-9);
+    // The average computed here: the disk − stator offset of the static equilibria at 8
+    // cage phases spread over one ball pitch 2π/Nb, each solved on its own. It is not the
+    // phase-0 value, which lies ≈ 0.05 µm away (docs/model.md §4).
+    let p = params_kt(2.5e6);
+    let pitch = std::f64::consts::TAU / p.nb as f64;
+    let mut sum = 0.0;
+    for k in 0..8 {
+        let mut at = p.clone();
+        at.cage_phase0 = pitch * k as f64 / 8.0;
+        sum += static_equilibrium(&at)
+            .unwrap()
+            .summary()
+            .disk_minus_stator_y_um;
+    }
+    let average = sum / 8.0;
+    assert!(
+        (s.rub_centre_y_um - average).abs() < 1e-6,
+        "rub centre {} against the 8-phase average {average}",
+        s.rub_centre_y_um
+    );
+    let phase0 = s.disk_minus_stator_y_um;
+    assert!(
+        (average - phase0).abs() > 0.02,
+        "the average {average} must differ from the phase-0 value {phase0}"
+    );
 }
 
 #[test]

@@ -10,34 +10,11 @@ fn small_with_series() -> String {
 }
 
 fn p2p_columns(dir: &Path) -> Vec<(f64, f64)> {
-    let csv = fs::read_to_string(dir.join("instances.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let (ix, iy) = (
-        header.iter().position(|h| *h == "p2p_x_um").unwrap(),
-        header.iter().position(|h| *h == "p2p_y_um").unwrap(),
-    );
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f[ix].parse().unwrap(), f[iy].parse().unwrap())
-        })
+    let t = crate::common::Csv::read(&dir.join("instances.csv"));
+    t.numbers("p2p_x_um")
+        .into_iter()
+        .zip(t.numbers("p2p_y_um"))
         .collect()
-}
-
-/// GPU APIs to cover (as tests/gpu.rs): the required ones, else whatever has an adapter.
-fn gpu_apis() -> Vec<String> {
-    let required = std::env::var("ROTORSWEEP_REQUIRE_GPU").unwrap_or_default();
-    let apis: Vec<String> = required
-        .split(',')
-        .filter(|s| !s.is_empty())
-        .map(String::from)
-        .collect();
-    if apis.is_empty() {
-        vec!["vulkan".into(), "gl".into()]
-    } else {
-        apis
-    }
 }
 
 #[test]
@@ -54,8 +31,7 @@ fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
     assert!(header.starts_with(
         "index,speed_rad_s,kt,kr,status,p2p_x_um,p2p_y_um,r_max_um,rub_fraction,max_rub_force_n"
     ));
-    let mut ran_gpu = 0;
-    for api in gpu_apis() {
+    for api in crate::common::gpu_cli_apis() {
         let gpu = dir.path().join(format!("gpu-{api}"));
         let o = rotorsweep(&[
             "sweep",
@@ -67,17 +43,12 @@ fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
             "--gpu-backend",
             &api,
         ]);
-        if !o.status.success() && std::env::var("ROTORSWEEP_REQUIRE_GPU").is_err() {
-            eprintln!("no {api} adapter: {}", stderr(&o));
-            continue;
-        }
         assert!(o.status.success(), "{api}: {}", stderr(&o));
         assert!(
             stderr(&o).contains(&format!("backend gpu-{api}")),
             "{}",
             stderr(&o)
         );
-        ran_gpu += 1;
         for ((gx, gy), (cx, cy)) in p2p_columns(&gpu).iter().zip(&cpu_p2p) {
             assert!(
                 (gx - cx).abs() <= 0.01 * cx,
@@ -117,13 +88,10 @@ fn gpu_and_cpu_sweeps_agree_and_verify_passes() {
         assert_eq!(report["passed"], true);
         assert_eq!(report["checks"].as_array().unwrap().len(), 5);
     }
-    if std::env::var("ROTORSWEEP_REQUIRE_GPU").is_ok() {
-        assert!(ran_gpu > 0);
-    }
 }
 
 #[test]
-fn npy_arrays_hold_what_the_csv_says() {
+fn npy_arrays_hold_what_the_run_computed() {
     let dir = tempdir();
     let spec = write_file(dir.path(), "small.toml", small_with_series());
     let out = dir.path().join("out");
@@ -134,13 +102,40 @@ fn npy_arrays_hold_what_the_csv_says() {
     let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
     assert_eq!(npy.shape(), &[8, 30, 4]);
     let values: Vec<f32> = npy.into_vec().unwrap();
-    // The x of the Poincaré points lies within the p2p band of each instance.
-    let p2p = p2p_columns(&out);
-    for (g, (px, _)) in p2p.iter().enumerate() {
+    assert!(
+        values.iter().all(|v| v.is_finite()),
+        "a NaN or infinite point"
+    );
+    // Each instance's points are those of the RK4 f32 twin run here in the test (the CPU
+    // backend is that twin), converted to physical units as the README states: x, y [µm]
+    // and v = w·L·ω [mm/s].
+    let results = rotorsweep::results::Results::open(&out).unwrap();
+    let plan = &results.plan;
+    for g in [0usize, 3, 7] {
+        let setup = rotorsweep::instance::InstanceSetup::of_plan(plan, g as u64).unwrap();
+        let r =
+            rotorsweep::instance::twin::integrate_instance::<f32>(&setup, &plan.integration, 1e-2);
+        let (_, speed) = plan.instance(g as u64);
+        for (k, q) in r.poincare.iter().enumerate() {
+            let at = |j: usize| values[(g * 30 + k) * 4 + j];
+            assert_eq!(at(0), q[0] as f32, "instance {g} revolution {k} x");
+            assert_eq!(at(1), q[1] as f32, "instance {g} revolution {k} y");
+            let vx = q[2] * 1e-6 * speed * 1e3;
+            assert!(
+                (at(2) as f64 - vx).abs() <= 1e-6 * vx.abs().max(1.0),
+                "instance {g} revolution {k}: vx {} against {vx}",
+                at(2)
+            );
+        }
+        // …and the x of the points lies within the instance's p2p band.
         let xs: Vec<f32> = (0..30).map(|k| values[(g * 30 + k) * 4]).collect();
         let spread = xs.iter().cloned().fold(f32::MIN, f32::max)
             - xs.iter().cloned().fold(f32::MAX, f32::min);
-        assert!(spread as f64 <= px + 1e-6, "instance {g}");
+        assert!(
+            spread as f64 <= p2p_columns(&out)[g].0 + 1e-6,
+            "instance {g}"
+        );
+        assert!(xs.iter().any(|&x| x != 0.0), "instance {g}: all zero");
     }
 }
 

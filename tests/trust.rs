@@ -1,7 +1,7 @@
 //! Every result right or refused: the RK4 stability guard at the worst end of every axis,
-//! no panic on edge inputs, `verify` that catches a wrong result, a quiet first run.
+//! no panic on edge inputs, a quiet first run (`verify` catching wrong results: verify.rs).
 
-use crate::common::{SMALL, path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{SMALL, assert_refused, path_str, rotorsweep, stderr, tempdir, write_file};
 use rotorsweep::plan::{Plan, SweepSpec};
 use std::fs;
 use std::path::Path;
@@ -219,6 +219,7 @@ fn no_command_panics_on_edge_values() {
             "stability",
         ),
         (
+            // 1e9 rad/s: 256 steps a revolution are 25 ps, far inside the stability limit.
             vec![
                 "simulate", "--speed", "1e9", "--method", "rk4", "--t-end", "1e-6",
             ]
@@ -226,7 +227,7 @@ fn no_command_panics_on_edge_values() {
             .map(String::from)
             .chain(["--out".into(), out("c")])
             .collect(),
-            "stability",
+            "",
         ),
         (
             vec![
@@ -373,8 +374,9 @@ fn no_command_panics_on_edge_values() {
             "steps_per_rev",
         ),
         (
+            // Valid: a tiny step at a huge speed.
             vec!["sweep".to_string(), s_fast, "--out".into(), out("o")],
-            "steps_per_rev",
+            "",
         ),
         (
             vec!["sweep".to_string(), s_many, "--out".into(), out("p")],
@@ -393,14 +395,14 @@ fn no_command_panics_on_edge_values() {
                 .into_iter()
                 .map(String::from)
                 .collect(),
-            "",
+            "static equilibrium did not converge",
         ),
         (
             vec!["modal", "--kt", "1e300"]
                 .into_iter()
                 .map(String::from)
                 .collect(),
-            "",
+            "static equilibrium did not converge",
         ),
         (
             vec!["bench", "--instances", "0", "--backend", "cpu"]
@@ -417,116 +419,20 @@ fn no_command_panics_on_edge_values() {
             "--instances",
         ),
     ];
+    // An empty needle: the edge value is valid and the command must run; otherwise it must
+    // be refused, cleanly, naming the needle.
     for (args, needle) in &cases {
         let argv: Vec<&str> = args.iter().map(String::as_str).collect();
         let o = run_bounded(&argv);
         let e = stderr(&o);
-        assert_ne!(o.status.code(), Some(101), "{argv:?} panicked: {e}");
         assert!(o.status.code().is_some(), "{argv:?} was killed: {e}");
         assert!(!e.contains("panicked"), "{argv:?}: {e}");
-        if !o.status.success() {
-            assert!(e.starts_with("error: "), "{argv:?}: {e}");
-            assert!(e.contains(needle), "{argv:?}: expected {needle:?} in {e}");
+        if needle.is_empty() {
+            assert!(o.status.success(), "{argv:?} must run: {e}");
+        } else {
+            assert_refused(&o, needle, &format!("{argv:?}"));
         }
     }
-}
-
-/// A small no-rub sweep on the CPU backend, and a fresh copy of its directory per edit.
-fn swept(dir: &Path) -> std::path::PathBuf {
-    let spec = write_file(dir, "small.toml", SMALL);
-    let out = dir.join("sweep");
-    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    out
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    fs::create_dir_all(to).unwrap();
-    for e in fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        if e.file_type().unwrap().is_file() {
-            fs::copy(e.path(), to.join(e.file_name())).unwrap();
-        }
-    }
-}
-
-/// Replaces cell `column` of instance `row` in instances.csv by `edit(old)`.
-fn edit_cell(dir: &Path, row: usize, column: &str, edit: impl Fn(&str) -> String) {
-    let path = dir.join("instances.csv");
-    let text = fs::read_to_string(&path).unwrap();
-    let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let c = lines[0].split(',').position(|h| h == column).unwrap();
-    let mut cells: Vec<String> = lines[row + 1].split(',').map(String::from).collect();
-    cells[c] = edit(&cells[c]);
-    lines[row + 1] = cells.join(",");
-    fs::write(&path, lines.join("\n") + "\n").unwrap();
-}
-
-/// Scales one f32 value of poincare.npy: instance `g`, revolution `k`, column `j`.
-fn edit_poincare(dir: &Path, sampled: usize, g: usize, k: usize, j: usize, by: f32) {
-    let path = dir.join("poincare.npy");
-    let mut bytes = fs::read(&path).unwrap();
-    let header = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let at = 10 + header + 4 * ((g * sampled + k) * 4 + j);
-    let v = f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) + by;
-    bytes[at..at + 4].copy_from_slice(&v.to_le_bytes());
-    fs::write(&path, bytes).unwrap();
-}
-
-fn verify_fails_naming(dir: &Path, instance: usize, what: &str) {
-    let o = rotorsweep(&["verify", path_str(dir), "--samples", "8"]);
-    let e = stderr(&o);
-    assert!(
-        !o.status.success(),
-        "verify passed an edited directory ({what})"
-    );
-    assert!(
-        e.contains(&format!("instance {instance}:")) && e.contains(what),
-        "expected instance {instance} and {what:?} in: {e}"
-    );
-}
-
-#[test]
-fn verify_catches_a_wrong_result() {
-    let dir = tempdir();
-    let out = swept(dir.path());
-    let o = rotorsweep(&["verify", path_str(&out), "--samples", "8"]);
-    assert!(
-        o.status.success(),
-        "the honest sweep verifies: {}",
-        stderr(&o)
-    );
-    // The ball-passage torus with λ < 0 is compared point by point: 5 % of one p2p fails.
-    let p2p = dir.path().join("p2p");
-    copy_dir(&out, &p2p);
-    edit_cell(&p2p, 5, "p2p_x_um", |v| {
-        (v.parse::<f64>().unwrap() * 1.05).to_string()
-    });
-    verify_fails_naming(&p2p, 5, "p2p_x_um");
-    // One Poincaré point moved by 5 % of p2p (≈ 1 µm).
-    let point = dir.path().join("point");
-    copy_dir(&out, &point);
-    edit_poincare(&point, 30, 3, 17, 0, 0.5);
-    verify_fails_naming(&point, 3, "poincare.npy x, y");
-    // A parameter of the row relabelled (5 % faster).
-    let speed = dir.path().join("speed");
-    copy_dir(&out, &speed);
-    edit_cell(&speed, 2, "speed_rad_s", |v| {
-        (v.parse::<f64>().unwrap() * 1.05).to_string()
-    });
-    verify_fails_naming(&speed, 2, "speed_rad_s");
-    // A derived column that its arrays do not give.
-    let class = dir.path().join("class");
-    copy_dir(&out, &class);
-    edit_cell(&class, 6, "class", |_| "chaotic".into());
-    verify_fails_naming(&class, 6, "class");
-    // r max and the rub force are compared too.
-    let r_max = dir.path().join("r_max");
-    copy_dir(&out, &r_max);
-    edit_cell(&r_max, 1, "r_max_um", |v| {
-        (v.parse::<f64>().unwrap() * 1.05).to_string()
-    });
-    verify_fails_naming(&r_max, 1, "r_max_um");
 }
 
 #[test]

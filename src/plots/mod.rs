@@ -130,10 +130,15 @@ pub fn plot_results(
             Kind::Amplitude => sweeps::amplitude(&g, &dir)?,
             Kind::Cascade => sweeps::cascade(&g, &dir)?,
             Kind::Bifurcation => {
+                let axes = &r.plan.axes;
                 let axis = match r.plan.continuation {
                     Some(k) => k,
                     None if g.speed_axis().is_ok_and(|s| g.shape[s] > 1) => g.speed_axis()?,
-                    None => (0..g.shape.len()).find(|&k| g.shape[k] > 1).unwrap_or(0),
+                    None => (0..g.shape.len())
+                        .find(|&k| g.shape[k] > 1 && axes[k].kind.is_parameter())
+                        .context(
+                            "bifurcation: needs a swept parameter axis (speed or a parameter with more than one value); the starts of one point are drawn by --kind basins",
+                        )?,
                 };
                 sweeps::bifurcation(&g, &dir, axis)?
             }

@@ -1,4 +1,8 @@
-//! Helpers shared by the integration tests.
+//! Helpers shared by the integration tests: running the binary and its sweeps, reading
+//! tables by column name, copying directories, asserting refusals, and the GPU policy
+//! ([`gpu`]).
+
+pub mod gpu;
 
 use rotorsweep::model::Params;
 use std::path::Path;
@@ -96,12 +100,124 @@ pub fn log_log_slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
-/// The GPU APIs the tests must cover (`ROTORSWEEP_REQUIRE_GPU`, as scripts/test.sh sets it).
-pub fn required_gpus() -> Vec<String> {
-    std::env::var("ROTORSWEEP_REQUIRE_GPU")
-        .unwrap_or_default()
-        .split(',')
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .collect()
+pub use gpu::{gpu_backends, gpu_cli_apis};
+
+/// A CSV file of a results directory read by column name, with the `csv` crate (not the
+/// product's own reader, which is what the tests check).
+pub struct Csv {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Csv {
+    pub fn read(path: &Path) -> Csv {
+        let mut reader = csv::Reader::from_path(path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let header = reader.headers().unwrap().iter().map(String::from).collect();
+        let rows = reader
+            .records()
+            .map(|r| r.unwrap().iter().map(String::from).collect())
+            .collect();
+        Csv { header, rows }
+    }
+
+    /// The index of column `name` (panics naming it when absent).
+    pub fn col(&self, name: &str) -> usize {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header))
+    }
+
+    /// The cells of column `name`.
+    pub fn column(&self, name: &str) -> Vec<&str> {
+        let c = self.col(name);
+        self.rows.iter().map(|r| r[c].as_str()).collect()
+    }
+
+    /// The numbers of column `name` (NaN for an empty cell).
+    pub fn numbers(&self, name: &str) -> Vec<f64> {
+        self.column(name)
+            .into_iter()
+            .map(|v| {
+                if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.parse().unwrap()
+                }
+            })
+            .collect()
+    }
+
+    /// The cell of row `k` in column `name`.
+    pub fn cell(&self, k: usize, name: &str) -> &str {
+        &self.rows[k][self.col(name)]
+    }
+
+    /// Every row as named cells.
+    pub fn records(&self) -> Vec<std::collections::HashMap<String, String>> {
+        self.rows
+            .iter()
+            .map(|r| self.header.iter().cloned().zip(r.iter().cloned()).collect())
+            .collect()
+    }
+}
+
+/// Replaces cell `column` of data row `row` of the CSV file `path` by `edit(old)` (a
+/// tampered results file).
+pub fn edit_cell(path: &Path, row: usize, column: &str, edit: impl Fn(&str) -> String) {
+    let mut table = Csv::read(path);
+    let c = table.col(column);
+    table.rows[row][c] = edit(&table.rows[row][c]);
+    let mut text = table.header.join(",") + "\n";
+    for r in &table.rows {
+        text += &(r.join(",") + "\n");
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+/// Replaces the `index`-th f32 value of the NPY file `path` by `edit(old)`.
+pub fn edit_npy_f32(path: &Path, index: usize, edit: impl Fn(f32) -> f32) {
+    let mut bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..6], b"\x93NUMPY");
+    let header = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let at = 10 + header + 4 * index;
+    let v = f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    bytes[at..at + 4].copy_from_slice(&edit(v).to_le_bytes());
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Copies the files (not the subdirectories) of `from` into `to` (created).
+pub fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_file() {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// A refusal: a clean non-zero exit (1, or 2 for a flag the parser refuses; no panic, no
+/// signal), an `error: ` message that names `needle`.
+pub fn assert_refused(o: &Output, needle: &str, what: &str) {
+    let err = stderr(o);
+    assert!(
+        !o.status.success(),
+        "{what}: succeeded, expected a refusal naming {needle:?}"
+    );
+    assert!(
+        matches!(o.status.code(), Some(1 | 2)),
+        "{what}: exit {:?}: {err}",
+        o.status.code()
+    );
+    assert!(!err.contains("panicked"), "{what} panicked: {err}");
+    assert!(
+        err.lines().any(|l| l.starts_with("error: ")),
+        "{what}: no error line in {err}"
+    );
+    assert!(
+        err.contains(needle),
+        "{what}: message {err:?} does not name {needle:?}"
+    );
 }
