@@ -182,9 +182,10 @@ fn random_starts_find_the_coexisting_attractors_and_their_basins() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    for stem in ["basins.png"] {
-        assert!(plots.iter().any(|p| p == stem), "{stem} not in {plots:?}");
-    }
+    assert!(
+        plots.iter().any(|p| p == "basins.png"),
+        "basins.png not in {plots:?}"
+    );
     // Every start is recorded: the sweep re-run from it on the CPU twin gives the row.
     let results = Results::open(&out).unwrap();
     let p2p = rows.numbers("p2p_x_um");
