@@ -5,7 +5,6 @@ mod cli;
 mod common;
 mod docs;
 mod figures;
-mod forces;
 mod gpu;
 mod hostile;
 mod integrators;

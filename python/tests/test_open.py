@@ -99,21 +99,33 @@ def test_initial_condition_samples_and_their_attractors(tmp_path):
 
 
 def test_a_continuation_has_a_branch_dimension_and_its_jumps(tmp_path):
-    spec = dict(
-        BASE,
-        axes={"speed": {"start": 1200.0, "stop": 1600.0, "num": 3}},
-        continuation={"axis": "speed", "direction": "both"},
-        outputs={"plots": False},
-    )
-    spec["preset"] = "fig6e"
+    # A real hysteresis (tests/multistability.rs, checked there with 10x the transient):
+    # the printed friction sign, kt 2.5e7, kr 6.8e7; the branches part over 1875-1975 rad/s.
+    spec = {
+        "preset": "paper_literal_friction",
+        "axes": {"speed": {"start": 1850.0, "stop": 1975.0, "num": 6}, "kr": [6.8e7], "kt": [2.5e7]},
+        "continuation": {"axis": "speed", "direction": "both"},
+        "integration": {"transient_revs": 60, "sampled_revs": 100},
+        "outputs": {"plots": False},
+    }
     ds = rotorsweep.sweep(spec, out=tmp_path / "c", backend="cpu", progress=False)
-    assert list(ds.p2p_x_um.dims) == ["speed", "branch"]
+    assert list(ds.p2p_x_um.dims) == ["speed", "kr", "kt", "branch"]
     assert list(ds.branch.values) == ["up", "down"]
     table = rows(tmp_path / "c" / "instances.csv")
     for r in table:
-        cell = ds.sel(speed=float(r["speed_rad_s"]), branch=r["branch"])
+        cell = ds.sel(speed=float(r["speed_rad_s"]), branch=r["branch"]).isel(kr=0, kt=0)
         assert float(cell.p2p_x_um) == float(r["p2p_x_um"])
-    assert "jump" in ds.dims or (tmp_path / "c" / "hysteresis.csv").stat().st_size > 0
+    # The one jump, as hysteresis.csv holds it, with its units.
+    assert ds.sizes["jump"] == 1
+    jumps = rows(tmp_path / "c" / "hysteresis.csv")
+    assert [(j["from"], j["to"]) for j in jumps] == [("1875", "1975")]
+    assert float(ds.jump_from) == 1875.0 and float(ds.jump_to) == 1975.0
+    assert ds.jump_from.attrs["units"] == "rad/s"
+    assert float(ds.jump_up_p2p_x_um) == float(jumps[0]["up_p2p_x_um"])
+    assert float(ds.jump_down_p2p_x_um) == float(jumps[0]["down_p2p_x_um"])
+    assert ds.jump_up_p2p_x_um.attrs["units"] == "µm"
+    # The row's branches really differ there: the up orbit is the small one.
+    assert float(ds.jump_up_p2p_x_um) < 0.5 * float(ds.jump_down_p2p_x_um)
 
 
 def test_a_run_up_has_its_speed_bins(tmp_path):

@@ -302,4 +302,135 @@ mod tests {
         assert!(at(10.0).same(&at(10.19)));
         assert!(!at(10.0).same(&at(10.25)));
     }
+
+    fn plain(kind: Kind, p2p: [f64; 2], speed: f64) -> Features {
+        Features {
+            kind,
+            p2p,
+            mean: [1.0, -2.0, 3.0, -4.0],
+            spread: [0.5, 0.6, 0.7, 0.8],
+            speed,
+        }
+    }
+
+    #[test]
+    fn every_feature_is_compared_at_its_own_tolerance_and_scale() {
+        // p2p 10 µm at 2000 rad/s: the position scale is 10 µm, the velocity scale
+        // 10 µm · 2000 rad/s = 20 mm/s. Regular: 2 % of each (0.2 µm, 0.4 mm/s).
+        // Chaotic: p2p within 10 % (1 µm), statistics within 5 % (0.5 µm, 1 mm/s).
+        for (kind, p2p_tol, pos_tol, vel_tol) in [
+            (Kind::Regular, 0.2, 0.2, 0.4),
+            (Kind::Chaotic, 1.0, 0.5, 1.0),
+        ] {
+            let a = plain(kind, [10.0, 4.0], 2000.0);
+            assert!(a.same(&a.clone()));
+            type Edit = Box<dyn Fn(&mut Features, f64)>;
+            let mut edits: Vec<(&str, Edit, f64)> = vec![
+                ("p2p y", Box::new(|f, d| f.p2p[1] += d), p2p_tol),
+                ("p2p x down", Box::new(|f, d| f.p2p[0] -= d), p2p_tol),
+            ];
+            for k in 0..4 {
+                let tol = if k < 2 { pos_tol } else { vel_tol };
+                edits.push(("mean", Box::new(move |f, d| f.mean[k] += d), tol));
+                edits.push(("spread", Box::new(move |f, d| f.spread[k] -= d), tol));
+            }
+            for (what, edit, tol) in &edits {
+                let mut inside = a.clone();
+                edit(&mut inside, 0.9 * tol);
+                assert!(a.same(&inside), "{kind:?} {what} within {tol}");
+                assert!(inside.same(&a), "{kind:?} {what}: symmetric");
+                let mut outside = a.clone();
+                edit(&mut outside, 1.1 * tol);
+                assert!(!a.same(&outside), "{kind:?} {what} beyond {tol}");
+                assert!(!outside.same(&a), "{kind:?} {what}: symmetric");
+            }
+        }
+        // The velocity scale is at the larger speed of the two.
+        let small = plain(Kind::Regular, [5.0, 10.0], 1000.0);
+        let mut big = plain(Kind::Regular, [5.0, 10.0], 2000.0);
+        big.mean[3] += 0.35;
+        assert!(small.same(&big), "0.35 mm/s within 2 % of 20 mm/s");
+        assert!(big.same(&small));
+    }
+
+    #[test]
+    fn kinds_join_only_as_the_rule_says() {
+        use Kind::*;
+        let f = |k: Kind| plain(k, [10.0, 10.0], 1000.0);
+        let joins = [
+            (Failed, Failed, true),
+            (Unsettled, Unsettled, true),
+            (Failed, Regular, false),
+            (Chaotic, Failed, false),
+            (Unsettled, Regular, false),
+            (Marginal, Unsettled, false),
+            (Regular, Chaotic, false),
+            (Chaotic, Regular, false),
+            (Regular, Marginal, true),
+            (Marginal, Regular, true),
+            (Marginal, Chaotic, true),
+            (Chaotic, Chaotic, true),
+        ];
+        for (a, b, same) in joins {
+            assert_eq!(f(a).same(&f(b)), same, "{a:?} with {b:?}");
+        }
+        // Regular with marginal uses the regular tolerance; chaotic with marginal the
+        // chaotic one: a 0.5 µm p2p difference (5 %) parts the first pair only.
+        let mut m = f(Marginal);
+        m.p2p[0] += 0.5;
+        assert!(!f(Regular).same(&m));
+        assert!(f(Chaotic).same(&m));
+        // Failed and unsettled ignore the values: NaN features still join their kind.
+        let mut nan = f(Failed);
+        nan.p2p = [f64::NAN; 2];
+        assert!(nan.same(&f(Failed)));
+        let names: Vec<&str> = [Failed, Chaotic, Marginal, Regular, Unsettled]
+            .map(Kind::name)
+            .to_vec();
+        assert_eq!(
+            names,
+            ["failed", "chaotic", "marginal", "regular", "unsettled"]
+        );
+    }
+
+    #[test]
+    fn moments_are_the_mean_and_the_rms_spread() {
+        let (mean, spread) = moments(&[[1.0, 2.0, 0.0, 5.0], [3.0, 2.0, 4.0, -5.0]]);
+        assert_eq!(mean, [2.0, 2.0, 2.0, 0.0]);
+        assert_eq!(spread, [1.0, 0.0, 2.0, 5.0]);
+        assert_eq!(moments(&[]), ([0.0; 4], [0.0; 4]));
+    }
+
+    #[test]
+    fn the_kind_follows_class_and_lambda() {
+        let pts = [[1.0, 1.0, 0.0, 0.0]; 10];
+        let kind = |c: Class, l: f64| Features::new(c, l, [1.0, 1.0], &pts, 1000.0).kind;
+        assert_eq!(kind(Class::Diverged, f64::NAN), Kind::Failed);
+        assert_eq!(kind(Class::Chaotic, 0.1), Kind::Chaotic);
+        assert_eq!(kind(Class::NonPeriodic, f64::NAN), Kind::Chaotic);
+        assert_eq!(kind(Class::QuasiPeriodic, 0.02), Kind::Marginal);
+        assert_eq!(kind(Class::QuasiPeriodic, -0.02), Kind::Marginal);
+        assert_eq!(kind(Class::QuasiPeriodic, -0.021), Kind::Regular);
+        assert_eq!(kind(Class::Periodic(2), -0.5), Kind::Regular);
+        // A drift in y, or in a velocity, also makes it unsettled (the velocity at ω's scale).
+        let drift = |k: usize, by: f64| -> Vec<[f64; 4]> {
+            (0..20)
+                .map(|n| {
+                    let mut q = [1.0, 1.0, 0.0, 0.0];
+                    if n >= 10 {
+                        q[k] += by;
+                    }
+                    q
+                })
+                .collect()
+        };
+        let f = |pts: &[[f64; 4]]| Features::new(Class::Periodic(1), -0.3, [1.0, 1.0], pts, 1000.0);
+        // Scale 1 µm; velocity scale 1 mm/s: 2 % is 0.02 in either.
+        assert_eq!(f(&drift(1, 0.03)).kind, Kind::Unsettled);
+        assert_eq!(f(&drift(1, 0.01)).kind, Kind::Regular);
+        assert_eq!(f(&drift(3, 0.03)).kind, Kind::Unsettled);
+        assert_eq!(f(&drift(2, 0.01)).kind, Kind::Regular);
+        // Fewer than 8 points: not tested for drift.
+        assert_eq!(f(&drift(1, 0.5)[6..13]).kind, Kind::Regular);
+    }
 }

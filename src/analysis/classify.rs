@@ -122,3 +122,140 @@ pub fn classify(
     };
     (clusters, class)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A period-`n` sequence: n points on a circle of radius 10, visited in turn.
+    fn cycle(n: usize, revs: usize) -> Vec<[f64; 2]> {
+        (0..revs)
+            .map(|k| {
+                let a = std::f64::consts::TAU * (k % n) as f64 / n as f64;
+                [10.0 * a.cos(), 10.0 * a.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn clusters_join_within_the_tolerance_in_both_coordinates() {
+        let p = [
+            [0.0, 0.0],
+            [0.1, -0.1],
+            [0.3, 0.0],
+            [0.0, 0.3],
+            [0.29, 0.29],
+        ];
+        // 0.2: the second joins the first; the third and fourth seed their own; the last
+        // is within 0.2 of neither the first (0.29 away) nor the others in both.
+        assert_eq!(poincare_clusters(&p, 0.2, 64), 4);
+        assert_eq!(poincare_clusters(&p, 0.1, 64), 4);
+        assert_eq!(poincare_clusters(&p, 0.3, 64), 1);
+        assert_eq!(poincare_clusters(&p, 0.09, 64), 5);
+        // The cap stops the count.
+        assert_eq!(poincare_clusters(&p, 0.09, 3), 3);
+        assert_eq!(poincare_clusters(&[], 0.1, 64), 0);
+    }
+
+    #[test]
+    fn a_period_repeats_at_its_length_only() {
+        let p = cycle(3, 30);
+        assert!(repeats_with_period(&p, 3, 1e-9));
+        assert!(repeats_with_period(&p, 6, 1e-9));
+        assert!(!repeats_with_period(&p, 2, 1e-9));
+        assert!(!repeats_with_period(&p, 1, 1e-9));
+        assert!(!repeats_with_period(&p, 0, 1e-9));
+        // Not enough points to see one period repeat.
+        assert!(!repeats_with_period(&p[..3], 3, 1e-9));
+        assert!(repeats_with_period(&p[..4], 3, 1e-9));
+        // One coordinate off by more than the tolerance breaks it, in x and in y.
+        let mut q = p.clone();
+        q[20][0] += 0.5;
+        assert!(!repeats_with_period(&q, 3, 0.4));
+        assert!(repeats_with_period(&q, 3, 0.6));
+        let mut q = p;
+        q[20][1] -= 0.5;
+        assert!(!repeats_with_period(&q, 3, 0.4));
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for c in [
+            Class::Periodic(1),
+            Class::Periodic(12),
+            Class::QuasiPeriodic,
+            Class::Chaotic,
+            Class::NonPeriodic,
+            Class::Diverged,
+        ] {
+            assert_eq!(Class::parse(&c.name()), Some(c));
+        }
+        assert_eq!(Class::Periodic(3).name(), "P3");
+        assert_eq!(Class::QuasiPeriodic.name(), "quasi-periodic");
+        assert_eq!(Class::parse("Px"), None);
+        assert_eq!(Class::parse("torus"), None);
+    }
+
+    #[test]
+    fn the_tolerance_is_a_hundredth_of_p2p_with_a_floor() {
+        assert!((cluster_tolerance(50.0) - 0.5).abs() < 1e-15);
+        assert!((cluster_tolerance(0.0) - 1e-11).abs() < 1e-24);
+        // Points 0.4 apart: one cluster at p2p 50 (tolerance 0.5), two at p2p 30 (0.3).
+        let p = [[0.0, 0.0], [0.4, 0.0]];
+        assert_eq!(cluster_count(&p, 50.0), 1);
+        assert_eq!(cluster_count(&p, 30.0), 2);
+        assert_eq!(
+            positions(&[[1.0, 2.0, 3.0, 4.0], [5.0, 6.0, 7.0, 8.0]]),
+            vec![[1.0, 2.0], [5.0, 6.0]]
+        );
+    }
+
+    #[test]
+    fn lambda_decides_chaos_and_the_section_the_period() {
+        let p2 = cycle(2, 40);
+        let p2p = 20.0;
+        assert_eq!(
+            classify(false, &p2, p2p, Some(-0.1)),
+            (2, Class::Periodic(2))
+        );
+        assert_eq!(classify(false, &p2, p2p, None), (2, Class::Periodic(2)));
+        // λ above the threshold is chaos, whatever the section; the marginal band is a
+        // torus; both ends of the band.
+        assert_eq!(classify(false, &p2, p2p, Some(0.03)).1, Class::Chaotic);
+        assert_eq!(
+            classify(false, &p2, p2p, Some(0.02)).1,
+            Class::QuasiPeriodic
+        );
+        assert_eq!(
+            classify(false, &p2, p2p, Some(-0.02)).1,
+            Class::QuasiPeriodic
+        );
+        assert_eq!(
+            classify(false, &p2, p2p, Some(-0.021)).1,
+            Class::Periodic(2)
+        );
+        // A section that never repeats: a torus with λ, non-periodic without.
+        // (The golden angle: no n ≤ 40 brings a point back within the tolerance.)
+        let spread: Vec<[f64; 2]> = (0..40)
+            .map(|k| {
+                let a = k as f64 * 2.399963;
+                [10.0 * a.cos(), 10.0 * a.sin()]
+            })
+            .collect();
+        let (n, c) = classify(false, &spread, p2p, Some(-0.1));
+        assert_eq!(c, Class::QuasiPeriodic);
+        assert!(n > MAX_PERIOD, "{n}");
+        assert_eq!(classify(false, &spread, p2p, None).1, Class::NonPeriodic);
+        // More clusters than the longest reported period, though periodic: not P<n>.
+        let long = cycle(MAX_PERIOD + 1, 4 * (MAX_PERIOD + 1));
+        assert_eq!(classify(false, &long, p2p, None).1, Class::NonPeriodic);
+        let longest = cycle(MAX_PERIOD, 4 * MAX_PERIOD);
+        assert_eq!(
+            classify(false, &longest, p2p, None).1,
+            Class::Periodic(MAX_PERIOD)
+        );
+        // Failed, or nothing sampled.
+        assert_eq!(classify(true, &p2, p2p, Some(-0.1)), (0, Class::Diverged));
+        assert_eq!(classify(false, &[], p2p, Some(-0.1)), (0, Class::Diverged));
+    }
+}

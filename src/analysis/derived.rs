@@ -58,3 +58,83 @@ impl Derived {
         row
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn period2(revs: usize) -> Vec<[f64; 2]> {
+        (0..revs)
+            .map(|k| {
+                if k % 2 == 0 {
+                    [10.0, 0.0]
+                } else {
+                    [-10.0, 0.0]
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn without_a_series_the_cells_are_clusters_and_class() {
+        let d = Derived {
+            series_per_rev: 0,
+            orders: vec![1.0],
+            listed_lines: 2,
+        };
+        assert_eq!(d.cells(true, &period2(20), 20.0, -0.1, &[]), ["2", "P2"]);
+        assert_eq!(
+            d.cells(true, &period2(20), 20.0, 0.5, &[]),
+            ["2", "chaotic"]
+        );
+        // λ not computed (NaN) leaves the class to the section.
+        assert_eq!(
+            d.cells(true, &period2(20), 20.0, f64::NAN, &[]),
+            ["2", "P2"]
+        );
+        assert_eq!(
+            d.cells(false, &period2(20), 20.0, -0.1, &[]),
+            ["0", "diverged"]
+        );
+    }
+
+    #[test]
+    fn with_a_series_the_lines_and_orders_follow() {
+        let per_rev = 32u32;
+        let series: Vec<f64> = (0..16 * per_rev)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / per_rev as f64;
+                20.0 * a.cos() + 5.0 * (2.0 * a).sin()
+            })
+            .collect();
+        let d = Derived {
+            series_per_rev: per_rev,
+            orders: vec![1.0, 2.0, 3.0],
+            listed_lines: 3,
+        };
+        let cells = d.cells(true, &period2(20), 20.0, -0.1, &series);
+        assert_eq!(cells.len(), 2 + 2 * 3 + 3, "{cells:?}");
+        let num = |k: usize| cells[k].parse::<f64>().unwrap();
+        assert!(
+            (num(2) - 1.0).abs() < 1e-9 && (num(3) - 20.0).abs() < 1e-6,
+            "{cells:?}"
+        );
+        assert!(
+            (num(4) - 2.0).abs() < 1e-9 && (num(5) - 5.0).abs() < 1e-6,
+            "{cells:?}"
+        );
+        // Only two lines: the third listed is empty.
+        assert_eq!((cells[6].as_str(), cells[7].as_str()), ("", ""));
+        assert!((num(8) - 20.0).abs() < 1e-6 && (num(9) - 5.0).abs() < 1e-6);
+        assert!(num(10) < 1e-6);
+        // A failed instance, or a series too short: empty lines, nan amplitudes.
+        for (ok, s) in [(false, &series[..]), (true, &series[..7])] {
+            let cells = d.cells(ok, &period2(20), 20.0, -0.1, s);
+            assert!(cells[2..8].iter().all(|c| c.is_empty()), "{cells:?}");
+            assert!(cells[8..].iter().all(|c| c == "nan"), "{cells:?}");
+        }
+        // Eight samples are enough to analyse.
+        let cells = d.cells(true, &period2(20), 20.0, -0.1, &series[..8]);
+        assert!(cells[8..].iter().all(|c| c != "nan"), "{cells:?}");
+    }
+}

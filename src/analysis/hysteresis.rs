@@ -51,3 +51,66 @@ pub fn jumps(up: &[&BranchPoint], down: &[&BranchPoint]) -> Vec<Jump> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::attractors::Kind;
+
+    fn point(p2p: f64) -> BranchPoint {
+        BranchPoint {
+            class: "P1".into(),
+            p2p_x: p2p,
+            features: Features {
+                kind: Kind::Regular,
+                p2p: [p2p, p2p],
+                mean: [0.0; 4],
+                spread: [0.0; 4],
+                speed: 1000.0,
+            },
+        }
+    }
+
+    fn jumps_of(up: &[f64], down: &[f64]) -> Vec<Jump> {
+        let (u, d): (Vec<BranchPoint>, Vec<BranchPoint>) = (
+            up.iter().map(|&p| point(p)).collect(),
+            down.iter().map(|&p| point(p)).collect(),
+        );
+        jumps(&u.iter().collect::<Vec<_>>(), &d.iter().collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn each_run_of_differing_values_is_one_jump_at_its_widest() {
+        let up = [10.0, 10.0, 20.0, 20.0, 20.0, 10.0, 10.0, 30.0];
+        let down = [10.0, 10.0, 40.0, 50.0, 45.0, 10.0, 10.0, 10.0];
+        let j = jumps_of(&up, &down);
+        assert_eq!(
+            j,
+            [
+                Jump {
+                    start: 2,
+                    end: 4,
+                    worst: 3
+                },
+                Jump {
+                    start: 7,
+                    end: 7,
+                    worst: 7
+                }
+            ]
+        );
+        // Within the regular tolerance (2 % of the larger p2p) is no jump.
+        assert!(jumps_of(&[10.0, 10.0], &[10.1, 9.9]).is_empty());
+        assert_eq!(jumps_of(&[10.0, 10.0], &[10.3, 10.0]).len(), 1);
+        // A jump from the first value on; branches of unequal length compare their overlap.
+        assert_eq!(
+            jumps_of(&[30.0, 10.0, 10.0], &[10.0, 10.0]),
+            [Jump {
+                start: 0,
+                end: 0,
+                worst: 0
+            }]
+        );
+        assert!(jumps_of(&[], &[]).is_empty());
+    }
+}

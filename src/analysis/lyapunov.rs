@@ -55,6 +55,37 @@ pub fn largest_amplification(growth: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    #[test]
+    fn the_perturbation_is_ten_nm_in_f32_and_one_nm_in_f64() {
+        assert_eq!(d0_um(Precision::F32), 1e-2);
+        assert_eq!(d0_um(Precision::F64), 1e-3);
+    }
+
+    #[test]
+    fn renormalising_returns_the_growth_and_keeps_the_direction() {
+        // z − y = (3, 4, 0) · 1e-3: d = 5e-3, d0 = 1e-3, growth 5, direction kept.
+        let y = [1.0, -2.0, 0.5];
+        let mut z = [1.003, -1.996, 0.5];
+        let g = renormalise(&y, &mut z, 1e-3);
+        assert!((g - 5.0).abs() < 1e-9, "{g}");
+        let d: Vec<f64> = z.iter().zip(&y).map(|(a, b)| a - b).collect();
+        assert!((d[0] - 0.6e-3).abs() < 1e-12, "{d:?}");
+        assert!((d[1] - 0.8e-3).abs() < 1e-12, "{d:?}");
+        assert!(d[2].abs() < 1e-15);
+        // A shrinking twin is pushed back out: growth below 1.
+        let mut z = [1.0 + 1e-4, -2.0, 0.5];
+        assert!((renormalise(&y, &mut z, 1e-3) - 0.1).abs() < 1e-9);
+        assert!((z[0] - y[0] - 1e-3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_exponent_is_the_mean_log_growth() {
+        assert!((exponent(&[2.0, 8.0]) - (16f64.ln() / 2.0)).abs() < 1e-12);
+        assert!((exponent(&[0.5, 0.5, 0.5]) - 0.5f64.ln()).abs() < 1e-12);
+        assert!(exponent(&[]).is_nan());
+    }
     #[test]
     fn the_largest_amplification_is_the_best_stretch() {
         use super::largest_amplification as a;

@@ -28,3 +28,17 @@ pub fn peak_to_peak(signal: &[f64]) -> f64 {
         });
     hi - lo
 }
+
+#[cfg(test)]
+mod tests {
+    use super::peak_to_peak;
+
+    #[test]
+    fn peak_to_peak_is_the_largest_minus_the_smallest() {
+        assert_eq!(peak_to_peak(&[3.0, -1.5, 2.0, 0.5]), 4.5);
+        assert_eq!(peak_to_peak(&[-4.0, -2.0]), 2.0);
+        assert_eq!(peak_to_peak(&[7.0]), 0.0);
+        assert_eq!(peak_to_peak(&[]), 0.0);
+        assert!(peak_to_peak(&[1.0, f64::NAN, 3.0]).is_nan());
+    }
+}

@@ -132,3 +132,74 @@ impl<T: Real + PartialOrd> Default for RubContact<T> {
 pub fn rub_normal_force(r: f64, delta: f64, kr: f64) -> f64 {
     kr * (r - delta).max(0.0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Params, Scaling};
+
+    #[test]
+    fn the_section_is_the_disk_in_physical_units() {
+        let mut y = [0.0; NY];
+        y[dof::XRP] = 1.5;
+        y[dof::YRP] = -2.0;
+        y[NQ + dof::XRP] = 0.25;
+        y[NQ + dof::YRP] = -4.0;
+        y[dof::XC] = 99.0; // not the disk
+        let q = disk_section(&y);
+        assert_eq!(q, [1.5, -2.0, 0.25, -4.0]);
+        assert_eq!(disk(&y), (1.5, -2.0));
+        // w [µm/rad] at 2000 rad/s: 0.25 µm/rad · 2000 rad/s = 500 µm/s = 0.5 mm/s.
+        assert_eq!(section_point(q, 2000.0), [1.5, -2.0, 0.5, -8.0]);
+    }
+
+    #[test]
+    fn the_extremes_take_every_sample() {
+        let mut e = Extremes::<f64>::new();
+        for (x, y, r) in [(1.0, -1.0, 2.0), (-3.0, 5.0, 1.0), (2.0, 0.0, 4.0)] {
+            e.record(x, y, r);
+        }
+        let expected = Extremes {
+            x_min: -3.0,
+            x_max: 2.0,
+            y_min: -1.0,
+            y_max: 5.0,
+            r_max: 4.0,
+        };
+        assert_eq!(e, expected);
+        assert_eq!(e.map(|v| v * 2.0).x_min, -6.0);
+        assert_eq!(Extremes::<f64>::default(), Extremes::new());
+    }
+
+    #[test]
+    fn the_rub_distance_is_the_length_of_the_gap() {
+        let p = Params {
+            kr: 1e7,
+            ..Params::default()
+        };
+        let c = Coeffs::new(&p, 0.0, &Scaling::si([1e-6, 0.0]));
+        let mut y = [0.0; NY];
+        y[dof::XRP] = 4e-6;
+        y[dof::YRP] = 4e-6;
+        // gap (4 − 1, 4) µm: r = 5 µm.
+        assert!((rub_distance(&c, &y) - 5e-6).abs() < 1e-18);
+    }
+
+    #[test]
+    fn contact_counts_samples_past_the_clearance_with_the_rub_on() {
+        let mut c = RubContact::<f64>::new();
+        assert_eq!(c, RubContact::default());
+        // δ = 2, kr = 10: r = 1 and r = 2 are not contact, r = 3 and 2.5 are.
+        for r in [1.0, 3.0, 2.0, 2.5] {
+            c.record(r, 2.0, 10.0);
+        }
+        assert_eq!(c.steps, 2);
+        assert_eq!(c.force_max, 10.0);
+        let mut off = RubContact::<f64>::new();
+        off.record(5.0, 2.0, 0.0);
+        assert_eq!((off.steps, off.force_max), (0, 0.0));
+        assert_eq!(rub_normal_force(3.0, 2.0, 10.0), 10.0);
+        assert_eq!(rub_normal_force(1.0, 2.0, 10.0), 0.0);
+        assert_eq!(rub_normal_force(2.5, 2.0, 4.0), 2.0);
+    }
+}

@@ -333,4 +333,111 @@ mod tests {
         assert_eq!(s.peak_speed, b[1].speed);
         assert!(b[1].from >= 200.0 && b[1].to >= 300.0 && b[1].to < 310.0);
     }
+
+    #[test]
+    fn the_accumulator_fills_each_revolution_into_its_bin() {
+        // Bins over ramp revolutions 1..3 and 3..4; revolution 0 and 4 lie in none.
+        let mut acc = BinAccumulator::<f64>::new(&[1, 3, 4]);
+        assert_eq!(acc.values(), vec![empty_bin(); 2]);
+        // (rev, x, y, r, cos, sin) per step; δ = 2, kr = 10.
+        let steps: [(u32, f64, f64, f64, f64, f64); 7] = [
+            (0, 100.0, 100.0, 100.0, 1.0, 0.0), // before the first bin: ignored
+            (1, 1.0, -2.0, 1.0, 1.0, 0.0),
+            (1, -3.0, 4.0, 3.0, 0.0, 1.0),
+            (2, 2.0, 1.0, 2.5, 0.5, 0.5),
+            (3, 5.0, -1.0, 1.5, -1.0, 0.0),
+            (3, 4.0, 6.0, 6.0, 0.0, -1.0),
+            (4, 9.0, 9.0, 9.0, 1.0, 1.0), // past the last bin: ignored
+        ];
+        let mut rev = u32::MAX;
+        for (r, x, y, d, c, s) in steps {
+            if r != rev {
+                acc.enter(r);
+                rev = r;
+            }
+            acc.record(x, y, d, c, s, 2.0, 10.0);
+        }
+        let v = acc.values();
+        // Bin 0: Σ x cos = 1 + 0 + 1 = 2, Σ x sin = 0 − 3 + 1 = −2, 3 steps, x −3…2,
+        // y −2…4, r max 3, contact at r = 3 and 2.5 (force 10·1 = 10 the largest).
+        assert_eq!(v[0], [2.0, -2.0, 3.0, -3.0, 2.0, -2.0, 4.0, 3.0, 2.0, 10.0]);
+        // Bin 1: Σ x cos = −5, Σ x sin = −4, 2 steps, contact at r = 6 (force 40).
+        assert_eq!(v[1], [-5.0, -4.0, 2.0, 4.0, 5.0, -1.0, 6.0, 6.0, 1.0, 40.0]);
+        // No rub stiffness: no contact counted, whatever r.
+        let mut off = BinAccumulator::<f64>::new(&[0, 1]);
+        off.enter(0);
+        off.record(1.0, 1.0, 5.0, 1.0, 0.0, 2.0, 0.0);
+        assert_eq!(off.values()[0][8..], [0.0, 0.0]);
+        // r exactly at the clearance is not contact.
+        let mut edge = BinAccumulator::<f64>::new(&[0, 1]);
+        edge.enter(0);
+        edge.record(1.0, 1.0, 2.0, 1.0, 0.0, 2.0, 10.0);
+        assert_eq!(edge.values()[0][8..], [0.0, 0.0]);
+    }
+
+    #[test]
+    fn an_empty_bin_is_the_identity_of_the_extremes() {
+        let e = empty_bin();
+        assert_eq!(e[..3], [0.0; 3]);
+        assert_eq!(
+            e[3..7],
+            [
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY
+            ]
+        );
+        assert_eq!(e[7..], [0.0; 3]);
+    }
+
+    #[test]
+    fn every_field_of_a_bin_comes_from_its_accumulator() {
+        let ramp = Ramp {
+            from: 100.0,
+            to: 300.0,
+            rate: 40.0,
+        };
+        // 4 revolutions, Σ x cos = 0, Σ x sin = 20 (phase 90°), 40 steps: 1X = 2·20/40 = 1.
+        let v = [[0.0, 20.0, 40.0, -3.0, 5.0, -1.0, 7.0, 9.0, 10.0, 33.0]];
+        let b = bins(&ramp, &[2, 6], &v)[0];
+        assert!((b.amp_1x - 1.0).abs() < 1e-12);
+        assert!((b.phase_1x - 90.0).abs() < 1e-12);
+        assert_eq!((b.p2p_x, b.p2p_y, b.r_max), (8.0, 8.0, 9.0));
+        assert_eq!((b.rub_fraction, b.max_rub_force), (0.25, 33.0));
+        // Speeds and time from the ramp's closed form at revolutions 2, 4 (middle) and 6.
+        let at = |revs: f64| (100f64.powi(2) + 2.0 * 40.0 * revs * TAU).sqrt();
+        assert!((b.from - at(2.0)).abs() < 1e-9 && (b.to - at(6.0)).abs() < 1e-9);
+        assert!((b.speed - at(4.0)).abs() < 1e-9);
+        assert!((b.t - (at(4.0) - 100.0) / 40.0).abs() < 1e-12);
+        // Its cells and csv row, in RUNUP_COLUMNS order after the index.
+        let c = b.cells();
+        assert_eq!(c.len() + 1, RUNUP_COLUMNS.len());
+        assert_eq!(c[2..], [1.0, 90.0, 8.0, 8.0, 9.0, 0.25, 33.0]);
+        assert_eq!((c[0], c[1]), (b.speed, b.t));
+        assert_eq!(Bin::from_cells(c, b.from, b.to), b);
+        let row = b.csv_row(17);
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), RUNUP_COLUMNS.len());
+        assert_eq!((cells[0], cells[3], cells[9]), ("17", "1", "33"));
+    }
+
+    #[test]
+    fn the_summary_takes_the_largest_p2p_and_1x() {
+        let ramp = Ramp {
+            from: 100.0,
+            to: 400.0,
+            rate: 50.0,
+        };
+        let starts = bin_starts(&ramp, &[100.0, 200.0, 300.0, 400.0]);
+        let mut v = [[1.0, 0.0, 10.0, -1.0, 1.0, -1.0, 1.0, 1.0, 0.0, 0.0]; 3];
+        v[0][4] = 6.0; // p2p x 7 in the first bin, the largest
+        v[2][0] = 50.0; // 1X 10 in the last
+        let b = bins(&ramp, &starts, &v);
+        let s = summary(&b);
+        assert_eq!(s.peak_p2p_x, 7.0);
+        assert!((s.peak_amp_1x - 10.0).abs() < 1e-12);
+        assert_eq!(s.peak_speed, b[2].speed);
+        assert!(s.rub_onset_speed.is_nan() && s.rub_end_speed.is_nan());
+    }
 }

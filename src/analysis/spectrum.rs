@@ -143,3 +143,136 @@ pub fn order_lines(
 
 /// Lines below this fraction of the strongest are not listed.
 pub const PEAK_FLOOR: f64 = 1e-3;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// `n` samples at `dt` of a + Σ A sin(2π f t + p).
+    fn signal(n: usize, dt: f64, mean: f64, lines: &[(f64, f64, f64)]) -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * dt;
+                mean + lines
+                    .iter()
+                    .map(|(a, f, p)| a * (TAU * f * t + p).sin())
+                    .sum::<f64>()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_sine_at_a_bin_centre_reads_its_amplitude_and_hann_leaks_half_beside_it() {
+        // 256 samples at 1 ms: 3.90625 Hz bins; 50 Hz is not a bin centre, 62.5 Hz is bin 16.
+        let (n, dt) = (256, 1e-3);
+        let s = amplitude_spectrum(&signal(n, dt, 4.0, &[(3.0, 62.5, 0.7)]), dt);
+        assert!((s.resolution_hz - 3.90625).abs() < 1e-12);
+        assert_eq!(s.amplitude.len(), n / 2 + 1);
+        assert!((s.amplitude[16] - 3.0).abs() < 1e-9, "{}", s.amplitude[16]);
+        assert!((s.amplitude[15] - 1.5).abs() < 1e-9);
+        assert!((s.amplitude[17] - 1.5).abs() < 1e-9);
+        // The mean is removed: nothing at DC, nothing far from the line.
+        assert!(s.amplitude[0] < 1e-9, "{}", s.amplitude[0]);
+        assert!(s.amplitude[40] < 1e-9);
+    }
+
+    #[test]
+    fn the_nyquist_and_dc_bins_are_not_doubled() {
+        // cos at Nyquist (±1 alternating) of amplitude 2: the Hann gain halves nothing there
+        // but the one-sided doubling must not apply.
+        let n = 64;
+        let x: Vec<f64> = (0..n)
+            .map(|i| if i % 2 == 0 { 2.0 } else { -2.0 })
+            .collect();
+        let s = amplitude_spectrum(&x, 1.0);
+        assert!(
+            (s.amplitude[n / 2] - 2.0).abs() < 1e-9,
+            "{}",
+            s.amplitude[n / 2]
+        );
+        // An odd length has no Nyquist bin: the last bin is doubled like the others.
+        let (m, dt) = (65, 1.0 / 65.0);
+        let s = amplitude_spectrum(&signal(m, dt, 0.0, &[(1.0, 10.0, 0.0)]), dt);
+        assert_eq!(s.amplitude.len(), m / 2 + 1);
+        assert!((s.amplitude[10] - 1.0).abs() < 1e-9);
+        assert!((s.resolution_hz - 1.0).abs() < 1e-12);
+        // Too short to analyse.
+        assert!(
+            amplitude_spectrum(&[1.0, 2.0, 3.0], 1.0)
+                .amplitude
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn peaks_are_strongest_first_refined_between_bins_and_floored() {
+        let (n, dt) = (512, 1e-3);
+        // 1.953125 Hz bins; a strong line off a bin centre and two weak ones.
+        let x = signal(
+            n,
+            dt,
+            0.0,
+            &[(5.0, 100.3, 0.0), (1.0, 250.0, 1.0), (0.004, 400.0, 0.0)],
+        );
+        let s = amplitude_spectrum(&x, dt);
+        let p = s.peaks(50.0, 1e-2, 8);
+        assert_eq!(p.len(), 2, "{p:?}");
+        assert!(
+            (p[0].freq_hz - 100.3).abs() < 0.2 * s.resolution_hz,
+            "{p:?}"
+        );
+        assert!((p[0].order - p[0].freq_hz / 50.0).abs() < 1e-12);
+        assert!(
+            (p[1].freq_hz - 250.0).abs() < 0.2 * s.resolution_hz,
+            "{p:?}"
+        );
+        assert!(p[0].amp_um > p[1].amp_um);
+        assert!((p[1].amp_um - 1.0).abs() < 0.05);
+        // A lower floor lets the weak line in; the cap keeps the strongest.
+        assert_eq!(s.peaks(50.0, 1e-4, 8).len(), 3);
+        assert_eq!(s.peaks(50.0, 1e-4, 1), vec![p[0].clone()]);
+        // A flat spectrum has no peaks.
+        let flat = Spectrum {
+            resolution_hz: 1.0,
+            amplitude: vec![0.0; 10],
+        };
+        assert!(flat.peaks(1.0, 0.0, 4).is_empty());
+    }
+
+    #[test]
+    fn amplitude_near_takes_the_largest_bin_in_the_band() {
+        let s = Spectrum {
+            resolution_hz: 2.0,
+            amplitude: vec![9.0, 1.0, 4.0, 2.0, 3.0, 8.0],
+        };
+        // 6 ± 2 Hz: bins 2..=4.
+        assert_eq!(s.amplitude_near(6.0, 2.0), 4.0);
+        // 7 ± 1 Hz: bins 3..=4.
+        assert_eq!(s.amplitude_near(7.0, 1.0), 3.0);
+        // The band is widened to whole bins: 2 ± 0.5 Hz reaches bins 0..=2, 2 ± 0 bin 1.
+        assert_eq!(s.amplitude_near(2.0, 0.5), 9.0);
+        assert_eq!(s.amplitude_near(2.0, 0.0), 1.0);
+        assert_eq!(s.amplitude_near(100.0, 1.0), 0.0);
+        let empty = Spectrum {
+            resolution_hz: 0.0,
+            amplitude: Vec::new(),
+        };
+        assert_eq!(empty.amplitude_near(1.0, 1.0), 0.0);
+    }
+
+    #[test]
+    fn order_lines_come_out_in_orders() {
+        // 64 samples a revolution over 16 revolutions: 1X of 20 µm and 0.5X of 6 µm.
+        let per_rev = 64;
+        let dt = 1.0 / per_rev as f64;
+        let x = signal(16 * per_rev, dt, 3.0, &[(20.0, 1.0, 0.2), (6.0, 0.5, 0.0)]);
+        let o = order_lines(&x, per_rev as u32, &[1.0, 0.5, 2.0], 3);
+        assert_eq!(o.strongest.len(), 2, "{o:?}");
+        assert!((o.strongest[0].0 - 1.0).abs() < 1e-9 && (o.strongest[0].1 - 20.0).abs() < 1e-9);
+        assert!((o.strongest[1].0 - 0.5).abs() < 1e-9 && (o.strongest[1].1 - 6.0).abs() < 1e-9);
+        assert!((o.at_orders[0] - 20.0).abs() < 1e-9);
+        assert!((o.at_orders[1] - 6.0).abs() < 1e-9);
+        assert!(o.at_orders[2] < 1e-9);
+    }
+}

@@ -592,3 +592,6 @@ pub fn rhs_ramp<T: Real>(
         dy[NQ + i] = f[i] * c.inv_mass[i / 2] * drive.inv_k2 - drive.drag * y[NQ + i];
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -83,3 +83,29 @@ pub(super) fn same_lambda(ledger: &mut Ledger, t: &Tolerances, stored: f64, twin
         t.lambda_abs,
     );
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::verify::TOLERANCES;
+
+    #[test]
+    fn exponents_agree_on_the_same_side_of_the_threshold_or_close() {
+        let ok = |stored: f64, twin: f64| {
+            let mut l = Ledger(Vec::new());
+            same_lambda(&mut l, &TOLERANCES, stored, twin);
+            l.0[0].ok
+        };
+        assert!(ok(0.3, 0.05), "both chaotic, far apart");
+        assert!(ok(-0.5, 0.01), "both below the threshold");
+        assert!(ok(0.03, 0.01), "across it, within 0.03");
+        assert!(!ok(0.06, 0.01), "across it, 0.05 apart");
+        assert!(!ok(-0.02, 0.03), "0.05 apart across it");
+        assert!(!ok(0.01, 0.045));
+        assert!(ok(0.021, 0.02), "0.02 is not chaotic; 0.001 apart");
+        assert!(
+            !ok(0.02, 0.06),
+            "0.02 is not chaotic: across it, 0.04 apart"
+        );
+    }
+}

@@ -104,3 +104,89 @@ pub(super) fn finish(mut check: Check, ledger: Ledger) -> Check {
     check.comparisons = ledger.0;
     check
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::verify::Regime;
+
+    fn check() -> Check {
+        Check {
+            index: 3,
+            speed_rad_s: 1000.0,
+            kt: 1.0,
+            kr: 2.0,
+            regime: Regime::QuasiPeriodic,
+            stored_status: Status::Ok,
+            p2p_x_stored: 1.0,
+            p2p_x_reference: 1.0,
+            p2p_x_twin: 1.0,
+            lambda_stored: f64::NAN,
+            lambda_twin: -0.1,
+            amplification: 1.0,
+            comparisons: Vec::new(),
+            agrees: false,
+            reason: String::new(),
+        }
+    }
+
+    #[test]
+    fn a_difference_passes_up_to_its_bound_and_nan_never() {
+        let mut l = Ledger(Vec::new());
+        l.push("a", "twin", 1.0, 1.0);
+        l.push("b", "twin", 1.0 + 1e-12, 1.0);
+        l.push("c", "twin", f64::NAN, 1.0);
+        l.exact("d", "manifest", "1.5", "1.5");
+        l.exact("e", "manifest", "1.5", "1.50");
+        let ok: Vec<bool> = l.0.iter().map(|c| c.ok).collect();
+        assert_eq!(ok, [true, false, false, true, false]);
+        assert_eq!(l.0[4].what, "e (\"1.5\", expected \"1.50\")");
+        assert_eq!((l.0[4].difference, l.0[3].difference), (1.0, 0.0));
+        let done = finish(check(), l);
+        assert!(!done.agrees);
+        assert_eq!(done.comparisons.len(), 5);
+        assert_eq!(
+            done.reason,
+            "b against the twin: 1.000e0 > 1.000e0; c against the twin: NaN > 1.000e0; \
+             e (\"1.5\", expected \"1.50\") against the manifest: 1.000e0 > 0.000e0"
+        );
+        let mut l = Ledger(Vec::new());
+        l.push("a", "twin", 0.5, 1.0);
+        let done = finish(check(), l);
+        assert!(done.agrees && done.reason.is_empty());
+    }
+
+    #[test]
+    fn failed_instances_agree_when_every_path_failed() {
+        use Status::*;
+        let mut l = Ledger(Vec::new());
+        assert!(!l.failed_paths(Ok, Ok, Ok));
+        assert!(l.0.is_empty(), "nothing to compare when all three ran");
+        assert!(l.failed_paths(Diverged, Diverged, Nonfinite));
+        assert!(l.0[0].ok);
+        assert_eq!(
+            l.0[0].what,
+            "status (sweep diverged, twin diverged, reference nonfinite)"
+        );
+        for (s, t, r) in [(Ok, Ok, Diverged), (Diverged, Ok, Ok), (Ok, Nonfinite, Ok)] {
+            let mut l = Ledger(Vec::new());
+            assert!(l.failed_paths(s, t, r));
+            assert!(!l.0[0].ok, "{s:?} {t:?} {r:?}");
+        }
+    }
+
+    #[test]
+    fn fail_rev_is_set_exactly_when_the_status_is_not_ok() {
+        let cases = [
+            ("", true, true),
+            ("12", false, true),
+            ("", false, false),
+            ("3", true, false),
+        ];
+        for (cell, ok, agrees) in cases {
+            let mut l = Ledger(Vec::new());
+            l.fail_rev(cell, ok);
+            assert_eq!(l.0[0].ok, agrees, "fail_rev {cell:?} with status ok {ok}");
+        }
+    }
+}

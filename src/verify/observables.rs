@@ -86,13 +86,21 @@ pub(super) fn pointwise(a: &[[f64; 4]], b: &[[f64; 4]], first: usize, scale: f64
     if a.len() != b.len() {
         return f64::INFINITY;
     }
-    a.iter().zip(b).fold(0.0, |m: f64, (p, q)| {
-        let d = (p[first] - q[first])
-            .abs()
-            .max((p[first + 1] - q[first + 1]).abs())
-            / scale;
-        if d.is_nan() { f64::INFINITY } else { m.max(d) }
-    })
+    let differences = a
+        .iter()
+        .zip(b)
+        .flat_map(|(p, q)| [first, first + 1].map(|k| (p[k] - q[k]).abs() / scale));
+    largest(differences)
+}
+
+/// The largest of `values`, infinite when any is NaN (`f64::max` would skip it).
+fn largest(values: impl IntoIterator<Item = f64>) -> f64 {
+    values.into_iter().fold(
+        0.0,
+        |m: f64, d| {
+            if d.is_nan() { f64::INFINITY } else { m.max(d) }
+        },
+    )
 }
 
 /// The largest difference [µm] of the mean and spread of the Poincaré x and y.
@@ -100,11 +108,104 @@ pub(super) fn statistics(a: &[[f64; 4]], b: &[[f64; 4]]) -> f64 {
     let stat = |pts: &[[f64; 4]], axis: usize| {
         mean_spread(&pts.iter().map(|q| q[axis]).collect::<Vec<_>>())
     };
-    let mut dev = 0.0f64;
-    for axis in 0..2 {
-        let (ma, sa) = stat(a, axis);
-        let (mb, sb) = stat(b, axis);
-        dev = dev.max((ma - mb).abs()).max((sa - sb).abs());
+    largest((0..2).flat_map(|axis| {
+        let ((ma, sa), (mb, sb)) = (stat(a, axis), stat(b, axis));
+        [(ma - mb).abs(), (sa - sb).abs()]
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rev(x: (f64, f64), y: (f64, f64), r: f64, steps: u64, force: f64) -> RevolutionObservables {
+        let mut e = Extremes::new();
+        e.record(x.0, y.0, r);
+        e.record(x.1, y.1, r);
+        (
+            e,
+            RubContact {
+                steps,
+                force_max: force,
+            },
+        )
     }
-    if dev.is_nan() { f64::INFINITY } else { dev }
+
+    #[test]
+    fn part_of_a_window_has_its_own_observables() {
+        let per_rev = [
+            rev((-1.0, 1.0), (-2.0, 2.0), 3.0, 10, 5.0),
+            rev((-4.0, 0.0), (-1.0, 3.0), 6.0, 0, 0.0),
+            rev((0.0, 2.0), (-5.0, 0.0), 2.0, 30, 9.0),
+        ];
+        let points = [
+            [1.0, 2.0, 0.5, -0.5],
+            [3.0, 4.0, 1.0, 1.0],
+            [5.0, 6.0, 2.0, 0.0],
+        ];
+        // Revolutions 1..3 at 2000 rad/s, N = 20.
+        let o = Observables::of_revolutions(&per_rev, &points, 1..3, 20, 2000.0);
+        assert_eq!((o.p2p_x, o.p2p_y, o.r_max), (6.0, 8.0, 6.0));
+        assert_eq!((o.rub_fraction, o.force_max), (0.75, 9.0));
+        // w [µm/rad] · 2000 rad/s = mm/s · 2.
+        assert_eq!(o.points, vec![[3.0, 4.0, 2.0, 2.0], [5.0, 6.0, 4.0, 0.0]]);
+        let all = Observables::of_revolutions(&per_rev, &points, 0..3, 20, 2000.0);
+        assert_eq!((all.p2p_x, all.p2p_y, all.r_max), (6.0, 8.0, 6.0));
+        assert!((all.rub_fraction - 40.0 / 60.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn the_period_is_the_shortest_repeat_of_the_last_half() {
+        // A transient, then period 3 over the last half.
+        let mut p: Vec<[f64; 2]> = (0..10).map(|k| [k as f64 * 7.0, 0.0]).collect();
+        p.extend((0..10).map(|k| [(k % 3) as f64, 1.0]));
+        assert_eq!(period(&p, 1e-9, 16), Some(3));
+        assert_eq!(period(&p, 1e-9, 2), None);
+        // Within the tolerance, a period 3 with a wobble is period 3.
+        p[15][0] += 0.05;
+        assert_eq!(period(&p, 0.1, 16), Some(3));
+        assert_eq!(period(&p, 0.01, 5), None);
+        let fixed = [[2.0, 2.0]; 8];
+        assert_eq!(period(&fixed, 0.0, 16), Some(1));
+    }
+
+    #[test]
+    fn pointwise_is_the_largest_difference_over_the_scale() {
+        let a = [[0.0, 0.0, 1.0, 1.0], [1.0, 1.0, 2.0, 2.0]];
+        let mut b = a;
+        b[1][1] = 1.4;
+        b[0][3] = 1.6;
+        assert!((pointwise(&a, &b, 0, 2.0) - 0.2).abs() < 1e-12);
+        assert!((pointwise(&a, &b, 2, 2.0) - 0.3).abs() < 1e-12);
+        b[0][0] = -0.5;
+        assert!((pointwise(&a, &b, 0, 2.0) - 0.25).abs() < 1e-12);
+        assert_eq!(pointwise(&a, &b[..1], 0, 2.0), f64::INFINITY);
+        // A NaN in one coordinate of one point is never passed over.
+        b[1][0] = f64::NAN;
+        assert_eq!(pointwise(&a, &b, 0, 2.0), f64::INFINITY);
+        assert!((pointwise(&a, &b, 2, 2.0) - 0.3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn statistics_compare_the_mean_and_the_spread() {
+        let pts = |m: f64, s: f64, axis: usize| -> Vec<[f64; 4]> {
+            (0..10)
+                .map(|k| {
+                    let mut q = [0.0; 4];
+                    q[axis] = m + if k % 2 == 0 { s } else { -s };
+                    q
+                })
+                .collect()
+        };
+        assert!((statistics(&pts(1.0, 2.0, 0), &pts(1.5, 2.0, 0)) - 0.5).abs() < 1e-12);
+        assert!((statistics(&pts(1.0, 2.0, 1), &pts(1.0, 2.7, 1)) - 0.7).abs() < 1e-12);
+        // The velocities are not among them.
+        assert_eq!(statistics(&pts(1.0, 2.0, 2), &pts(9.0, 5.0, 2)), 0.0);
+        // A NaN in one coordinate is never passed over.
+        let mut nan = pts(1.0, 2.0, 0);
+        nan[3][0] = f64::NAN;
+        assert_eq!(statistics(&nan, &pts(1.0, 2.0, 0)), f64::INFINITY);
+        assert_eq!(statistics(&pts(1.0, 2.0, 1), &nan), f64::INFINITY);
+        assert_eq!(mean_spread(&[1.0, 3.0]), (2.0, 1.0));
+    }
 }

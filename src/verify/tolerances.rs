@@ -95,3 +95,32 @@ impl Tolerances {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truncation_grows_with_the_square_of_the_step() {
+        let t = TOLERANCES;
+        assert!((t.truncation(10e-6) - 1e-4).abs() < 1e-18);
+        assert!((t.truncation(20e-6) - 4e-4).abs() < 1e-18);
+        assert!((t.truncation(5e-6) - 2.5e-5).abs() < 1e-18);
+    }
+
+    #[test]
+    fn errors_accumulate_over_slow_decay_and_transient_amplification() {
+        let t = TOLERANCES;
+        // Decaying faster than 0.05/rev: no growth; slower: 0.05/|λ|, at most 20-fold.
+        assert_eq!(t.accumulation(-0.1, 1.0), 1.0);
+        assert!((t.accumulation(-0.01, 1.0) - 5.0).abs() < 1e-12);
+        assert!((t.accumulation(0.01, 1.0) - 5.0).abs() < 1e-12);
+        assert_eq!(t.accumulation(-1e-4, 1.0), 20.0);
+        assert_eq!(t.accumulation(0.0, 1.0), 20.0);
+        // Times the amplification, never less than 1.
+        assert!((t.accumulation(-0.01, 3.0) - 15.0).abs() < 1e-12);
+        assert_eq!(t.accumulation(-0.1, 0.5), 1.0);
+        assert_eq!(t.rounding(Precision::F32), 1e-4);
+        assert_eq!(t.rounding(Precision::F64), 1e-9);
+    }
+}

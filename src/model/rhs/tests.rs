@@ -1,9 +1,14 @@
 //! The force laws against hand-computed cases, and the two scalings against each other.
+//! Unit tests (not in tests/) so that `cargo mutants --lib` runs them on every mutant.
 
-use crate::common::rel;
-use rotorsweep::model::rhs::{Balls, bearing_forces, dof, forces, rhs, rub_force};
-use rotorsweep::model::{Coeffs, NQ, NY, Params, Phase, Scaling, static_equilibrium};
+use super::{Balls, bearing_forces, dof, forces, rhs, rub_force, rub_gap, stator_force};
+use crate::model::{Coeffs, NQ, NY, Params, Phase, Scaling, static_equilibrium};
 use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Relative difference |a − b| / |b|.
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
 
 fn si_coeffs(p: &Params) -> Coeffs<f64> {
     Coeffs::new(p, 0.0, &Scaling::si([0.0, 0.0]))
@@ -169,7 +174,8 @@ fn deviation_form_agrees_with_the_si_form() {
         (2.5e7, 1.25e8, 1500.0),
         (2.5e8, 0.0, 300.0),
     ] {
-        let mut p = crate::common::params_kt(kt);
+        let mut p = Params::default();
+        p.set_f64("kt", kt).unwrap();
         p.kr = kr;
         let eq = static_equilibrium(&p).unwrap();
         let si = Coeffs::new(&p, speed, &Scaling::si(eq.rub_centre));
@@ -202,4 +208,110 @@ fn deviation_form_agrees_with_the_si_form() {
             }
         }
     }
+}
+
+#[test]
+fn the_rub_gap_is_disk_minus_stator_from_the_rub_centre() {
+    // In SI about zero, the rub centre ρ0 = (3, −1) µm: gap = disk − stator − ρ0.
+    let c = Coeffs::new(&rub_params(1), 0.0, &Scaling::si([3e-6, -1e-6]));
+    let mut y = [0.0; NY];
+    y[dof::XRP] = 5e-6;
+    y[dof::YRP] = -7e-6;
+    y[dof::XC] = 2e-6;
+    y[dof::YC] = 4e-6;
+    let (gx, gy) = rub_gap(&c, &y);
+    assert!((gx - 0.0).abs() < 1e-18, "{gx}");
+    assert!((gy - -10e-6).abs() < 1e-18, "{gy}");
+}
+
+/// Params with every support and casing spring and damper distinct, gravity and rub off.
+fn casing_params() -> Params {
+    Params {
+        gravity: false,
+        kr: 0.0,
+        kf_rh: 1e7,
+        kf_rv: 2e7,
+        kf_lh: 3e7,
+        kf_lv: 4e7,
+        cf_rh: 100.0,
+        cf_rv: 200.0,
+        cf_lh: 300.0,
+        cf_lv: 400.0,
+        kc_h: 5e6,
+        kc_v: 6e6,
+        cc_h: 50.0,
+        cc_v: 60.0,
+        ..Params::default()
+    }
+}
+
+#[test]
+fn the_stator_force_is_its_springs_dampers_and_rub_by_hand() {
+    let p = casing_params();
+    let c = Coeffs::new(&p, 0.0, &Scaling::si([0.0, 0.0]));
+    let mut y = [0.0; NY];
+    // Right support (3, −2) µm, left support (1, 4) µm, stator (1, −1) µm; velocities
+    // (mm/s) right support (2, 0), left (0, −3), stator (1, 5).
+    let set = |y: &mut [f64; NY], i: usize, u: [f64; 2], w: [f64; 2]| {
+        y[i] = u[0] * 1e-6;
+        y[i + 1] = u[1] * 1e-6;
+        y[NQ + i] = w[0] * 1e-3;
+        y[NQ + i + 1] = w[1] * 1e-3;
+    };
+    set(&mut y, dof::XBR, [3.0, -2.0], [2.0, 0.0]);
+    set(&mut y, dof::XBL, [1.0, 4.0], [0.0, -3.0]);
+    set(&mut y, dof::XC, [1.0, -1.0], [1.0, 5.0]);
+    for rate in [1.0, 2.5] {
+        let (fx, fy) = stator_force(&c, &y, rate);
+        // x: kf_rh (3 − 1) + cf_rh (2 − 1) k + kf_lh (1 − 1) + cf_lh (0 − 1) k − kc_h 1 − cc_h 1 k
+        let ex = 1e7 * 2e-6 + 100.0 * 1e-3 * rate + 0.0
+            - 300.0 * 1e-3 * rate
+            - 5e6 * 1e-6
+            - 50.0 * 1e-3 * rate;
+        // y: kf_rv (−2 + 1) + cf_rv (0 − 5) k + kf_lv (4 + 1) + cf_lv (−3 − 5) k + kc_v + cc_v (−5) k
+        let ey = -2e7 * 1e-6 - 200.0 * 5e-3 * rate + 4e7 * 5e-6 - 400.0 * 8e-3 * rate + 6e6 * 1e-6
+            - 60.0 * 5e-3 * rate;
+        assert!(rel(fx, ex) < 1e-12, "rate {rate}: {fx} vs {ex}");
+        assert!(rel(fy, ey) < 1e-12, "rate {rate}: {fy} vs {ey}");
+    }
+}
+
+#[test]
+fn the_stator_force_is_the_stator_equation_of_the_full_forces() {
+    // A second path: the stator rows of `forces` (linear_forces assembles them), with the rub
+    // on and gravity in, at rate 1 and, with the velocities scaled by k, at rate k.
+    let p = Params {
+        gravity: true,
+        ..rub_params(-1)
+    };
+    let eq = static_equilibrium(&p).unwrap();
+    let c = Coeffs::new(&p, 900.0, &Scaling::si(eq.rub_centre));
+    let mut y = [0.0; NY];
+    for i in 0..NQ {
+        y[i] = eq.q[i] + 2e-5 * ((i * 5) as f64 * 0.61).sin();
+        y[NQ + i] = 3e-2 * ((i * 3) as f64 * 0.7).cos();
+    }
+    let ph = cage_at(0.8);
+    for k in [1.0, 0.6] {
+        let mut fast = y;
+        for v in &mut fast[NQ..] {
+            *v *= k;
+        }
+        let all = forces(&c, &ph, &fast);
+        let (fx, fy) = stator_force(&c, &y, k);
+        let scale = all[dof::XC].abs().max(all[dof::YC].abs());
+        assert!(
+            (fx - all[dof::XC]).abs() < 1e-12 * scale,
+            "{fx} vs {}",
+            all[dof::XC]
+        );
+        assert!(
+            (fy - all[dof::YC]).abs() < 1e-12 * scale,
+            "{fy} vs {}",
+            all[dof::YC]
+        );
+    }
+    // The rub is in it: the gap exceeds the clearance here.
+    let (gx, gy) = rub_gap(&c, &y);
+    assert!(gx.hypot(gy) > p.delta, "the case rubs");
 }
