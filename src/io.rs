@@ -12,12 +12,16 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// A fault injected at the N-th file operation of a process (`ROTORSWEEP_FAULT`), for the
 /// tests that kill a run at every step of its writes and resume it:
 /// `kill@N` aborts the process (no cleanup, as SIGKILL), `enospc@N` fails that operation
-/// with "No space left on device", `trace` prints every operation with its number.
+/// with "No space left on device", `trace` prints every operation with its number,
+/// `free=BYTES` and `memory=BYTES` report at most that much free disk and available memory
+/// (the refusals of a run that would not fit).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Fault {
     Kill(u64),
     NoSpace(u64),
     Trace,
+    Free(u64),
+    Memory(u64),
 }
 
 fn fault() -> Option<Fault> {
@@ -29,6 +33,10 @@ fn fault() -> Option<Fault> {
             Some(Fault::Trace)
         } else if let Some(n) = at("kill@") {
             Some(Fault::Kill(n))
+        } else if let Some(n) = at("free=") {
+            Some(Fault::Free(n))
+        } else if let Some(n) = at("memory=") {
+            Some(Fault::Memory(n))
         } else {
             at("enospc@").map(Fault::NoSpace)
         }
@@ -129,6 +137,41 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
     fs::read(path).with_context(|| format!("cannot read {what} {}", path.display()))
 }
 
+/// Parses TOML `text`. A syntax error is reported as "line L, column C: message" with at
+/// most 80 characters of its line (the parser's own report quotes the whole line, however
+/// long: a 64 MiB one-line file would fill the terminal).
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
+    toml::from_str(text).map_err(|e| {
+        let message = e.message().trim().to_string();
+        let Some(span) = e.span() else {
+            return anyhow::anyhow!(message);
+        };
+        let mut at = span.start.min(text.len());
+        while !text.is_char_boundary(at) {
+            at -= 1;
+        }
+        let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+        let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+        let line = text[..at].matches('\n').count() + 1;
+        let column = text[start..at].chars().count() + 1;
+        let chars: Vec<char> = text[start..end].chars().collect();
+        let from = (column - 1).saturating_sub(40);
+        let to = (column - 1 + 40).min(chars.len());
+        let mut snippet: String = chars[from..to]
+            .iter()
+            .collect::<String>()
+            .escape_debug()
+            .to_string();
+        if from > 0 {
+            snippet.insert(0, '…');
+        }
+        if to < chars.len() {
+            snippet.push('…');
+        }
+        anyhow::anyhow!("line {line}, column {column}: {message}: `{snippet}`")
+    })
+}
+
 /// [`read_limited`] as UTF-8 text.
 pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String> {
     String::from_utf8(read_limited(path, limit, what)?)
@@ -137,7 +180,11 @@ pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String> 
 
 /// The disk space left to a new file in `dir` [bytes], when known.
 pub fn available_disk(dir: &Path) -> Option<u64> {
-    fs4::available_space(dir).ok()
+    let free = fs4::available_space(dir).ok();
+    match fault() {
+        Some(Fault::Free(injected)) => Some(free.map_or(injected, |f| f.min(injected))),
+        _ => free,
+    }
 }
 
 /// Writes `value` as pretty-printed JSON to `path` atomically ([`write_atomic`]).
@@ -243,7 +290,10 @@ pub fn available_memory() -> Option<u64> {
     let text = fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
+    match fault() {
+        Some(Fault::Memory(injected)) => Some(injected.min(kib * 1024)),
+        _ => Some(kib * 1024),
+    }
 }
 
 /// A byte count for messages: `1.5 GiB`, `320 MiB`, `12 KiB`.

@@ -286,3 +286,65 @@ fn a_file_as_output_directory_is_refused_and_kept() {
     assert!(stderr(&o).contains("not a directory"), "{}", stderr(&o));
     assert_eq!(fs::read_to_string(&file).unwrap(), "keep me");
 }
+
+/// The size `human_bytes` wrote ("12 MiB", "340 KiB", "1.5 GiB") in bytes: the upper end of
+/// its rounding.
+fn bytes_of(text: &str) -> f64 {
+    let (n, unit) = text.split_once(' ').unwrap();
+    let n: f64 = n.parse().unwrap();
+    let unit = match unit {
+        "KiB" => 1024.0,
+        "MiB" => 1024.0 * 1024.0,
+        "GiB" => 1024.0 * 1024.0 * 1024.0,
+        u => panic!("unit {u}"),
+    };
+    (n + 0.5) * unit
+}
+
+#[test]
+fn simulate_refuses_a_disk_it_would_fill_and_its_estimate_covers_what_it_writes() {
+    let dir = tempdir();
+    let out = dir.path().join("sim");
+    let args = [
+        "simulate",
+        "--speed",
+        "1000",
+        "--t-end",
+        "2",
+        "--out",
+        path_str(&out),
+    ];
+    // 100 KiB free: refused before it runs, naming the estimate, the free space and the flags.
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+        .args(args)
+        .env("ROTORSWEEP_FAULT", "free=102400")
+        .output()
+        .unwrap();
+    assert_refused(&o, "100 KiB is free", "a disk too small");
+    let e = stderr(&o);
+    assert!(
+        e.contains("--t-end") && e.contains("--samples-per-rev"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing written");
+    let estimate = e
+        .split("writes about ")
+        .nth(1)
+        .and_then(|r| r.split(" into").next())
+        .unwrap_or_else(|| panic!("no estimate in {e}"));
+    // The run itself: what it writes is within the estimate (the guard's worst case).
+    let o = rotorsweep(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let written: u64 = fs::read_dir(&out)
+        .unwrap()
+        .map(|f| f.unwrap().metadata().unwrap().len())
+        .sum();
+    assert!(
+        written as f64 <= bytes_of(estimate),
+        "wrote {written} bytes, estimated {estimate}"
+    );
+    assert!(
+        written > 102400,
+        "the case fills the 100 KiB it was refused for: {written}"
+    );
+}

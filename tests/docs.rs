@@ -158,3 +158,58 @@ fn the_architecture_and_the_layout_name_real_files() {
         "modules of src/ ARCHITECTURE.md does not describe: {unmapped:?}"
     );
 }
+
+/// The rows of the README table whose header line starts with `header`.
+fn table_rows<'a>(readme: &'a str, header: &str) -> Vec<&'a str> {
+    let start = readme
+        .find(header)
+        .unwrap_or_else(|| panic!("no table {header:?}"));
+    readme[start..]
+        .lines()
+        .skip(2)
+        .take_while(|l| l.starts_with('|'))
+        .collect()
+}
+
+#[test]
+fn every_claim_of_the_verified_and_guarantee_tables_names_a_test_that_exists() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = fs::read_to_string(root.join("README.md")).unwrap();
+    let mut named = 0;
+    for header in [
+        "| check | target (docs/model.md) | measured | test |",
+        "| fault | what remains | tested in |",
+    ] {
+        let rows = table_rows(&readme, header);
+        assert!(rows.len() >= 10, "{header}: {} rows", rows.len());
+        for row in rows {
+            let last = row.trim_end_matches('|').rsplit('|').next().unwrap();
+            // `path::name`, in backticks, one or more per row.
+            let tests: Vec<&str> = last
+                .split('`')
+                .skip(1)
+                .step_by(2)
+                .filter(|t| t.contains("::"))
+                .collect();
+            assert!(!tests.is_empty(), "a row without its test: {row}");
+            for t in tests {
+                let (path, name) = t.split_once("::").unwrap();
+                let text = fs::read_to_string(root.join(path))
+                    .unwrap_or_else(|e| panic!("{t}: {path}: {e}"));
+                let defined = [format!("fn {name}("), format!("def {name}(")]
+                    .iter()
+                    .any(|d| text.contains(d.as_str()));
+                assert!(defined, "{t}: no test {name} in {path}");
+                // A Rust test is a test, not a helper.
+                if path.ends_with(".rs") {
+                    let at = text.find(&format!("fn {name}(")).unwrap();
+                    let before = &text[..at];
+                    let attr = before.trim_end().rsplit('\n').next().unwrap_or("");
+                    assert!(attr.trim() == "#[test]", "{t} is not a #[test]");
+                }
+                named += 1;
+            }
+        }
+    }
+    assert!(named >= 50, "{named} tests named");
+}

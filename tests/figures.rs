@@ -42,6 +42,171 @@ pub fn assert_real_png(path: &Path) {
     );
 }
 
+/// The value of attribute `name` in the text of one SVG element.
+fn attr<'a>(element: &'a str, name: &str) -> &'a str {
+    let key = format!(" {name}=\"");
+    let from = element
+        .find(&key)
+        .unwrap_or_else(|| panic!("no {name} in {element}"))
+        + key.len();
+    &element[from..from + element[from..].find('"').unwrap()]
+}
+
+/// The data curves of a figure's SVG (plotters draws them 2 px wide): their points.
+fn svg_curves(svg: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|e| e.contains("stroke-width=\"2\""))
+        .map(|e| {
+            attr(e, "points")
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The centres of the SVG's circles (the points of a scatter).
+fn svg_points(svg: &str) -> Vec<(f64, f64)> {
+    svg.split("<circle")
+        .skip(1)
+        .map(|e| {
+            (
+                attr(e, "cx").parse().unwrap(),
+                attr(e, "cy").parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// The largest residual [px] of the least-squares line through (value, pixel): an image
+/// coordinate drawn from the data is affine in it, to the pixel's rounding.
+fn affine_residual(pairs: &[(f64, f64)]) -> f64 {
+    let n = pairs.len() as f64;
+    let (mx, my) = (
+        pairs.iter().map(|p| p.0).sum::<f64>() / n,
+        pairs.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pairs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pairs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let b = sxy / sxx;
+    pairs
+        .iter()
+        .map(|p| (p.1 - my - b * (p.0 - mx)).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_figures_draw_the_data() {
+    let dir = tempdir();
+    let out = cpu_sweep(dir.path(), SPEC);
+    let o = rotorsweep(&["plot", path_str(&out), "--kind", "amplitude"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = crate::common::Csv::read(&out.join("instances.csv"));
+    let (speed, kr) = (rows.numbers("speed_rad_s"), rows.numbers("kr"));
+    let svg = fs::read_to_string(out.join("plots/amplitude.svg")).unwrap();
+    // Two panels (x, y) of one curve per kr, in the legend's order, three speeds each.
+    let curves = svg_curves(&svg);
+    assert_eq!(curves.len(), 6, "{curves:?}");
+    let legend: Vec<usize> = ["kr=5e6", "kr=2.5e7", "kr=1.25e8"]
+        .iter()
+        .map(|l| {
+            svg.find(&format!("\n{l}\n"))
+                .unwrap_or_else(|| panic!("no legend {l}"))
+        })
+        .collect();
+    assert!(legend.windows(2).all(|w| w[0] < w[1]), "legend order");
+    let kr_values = [5e6, 2.5e7, 1.25e8];
+    for (panel, column) in [(0, "p2p_x_um"), (1, "p2p_y_um")] {
+        let p2p = rows.numbers(column);
+        let mut heights = Vec::new();
+        let mut across = Vec::new();
+        for (k, &value) in kr_values.iter().enumerate() {
+            let curve = &curves[3 * panel + k];
+            let members: Vec<usize> = (0..rows.rows.len())
+                .filter(|&g| (kr[g] / value - 1.0).abs() < 1e-9)
+                .collect();
+            assert_eq!(curve.len(), members.len(), "{column} kr {value}");
+            for (point, &g) in curve.iter().zip(&members) {
+                heights.push((p2p[g], point.1));
+                across.push((speed[g], point.0));
+            }
+        }
+        // Higher on the page is larger; each pixel where the data puts it.
+        assert!(affine_residual(&heights) <= 1.0, "{column}: {heights:?}");
+        assert!(affine_residual(&across) <= 1.0, "{column}: {across:?}");
+        let (lo, hi) = heights
+            .iter()
+            .copied()
+            .fold((heights[0], heights[0]), |(a, b), p| {
+                (if p.0 < a.0 { p } else { a }, if p.0 > b.0 { p } else { b })
+            });
+        assert!(hi.1 < lo.1, "{column}: the larger p2p is drawn higher");
+    }
+    // The bifurcation diagram of kr = 5e6: every finite Poincaré x of its instances, at its
+    // instance's speed.
+    let o = rotorsweep(&["plot", path_str(&out), "--kind", "bifurcation"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = fs::read_to_string(out.join("plots/bifurcation_kr=5e6.svg")).unwrap();
+    let points = svg_points(&svg);
+    let results = rotorsweep::results::Results::open(&out).unwrap();
+    let mut xs = Vec::new();
+    let mut speeds = Vec::new();
+    for g in (0..rows.rows.len()).filter(|&g| kr[g] == kr[0]) {
+        for q in results
+            .poincare_of(g)
+            .into_iter()
+            .filter(|q| q[0].is_finite())
+        {
+            xs.push(q[0]);
+            speeds.push(speed[g]);
+        }
+    }
+    assert_eq!(points.len(), xs.len(), "one dot per Poincaré point");
+    let mut sorted_px: Vec<(f64, f64)> = points.clone();
+    let mut sorted_data: Vec<(f64, f64)> = speeds.iter().copied().zip(xs.iter().copied()).collect();
+    sorted_px.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    sorted_data.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let pairs: Vec<(f64, f64)> = sorted_data
+        .iter()
+        .zip(&sorted_px)
+        .map(|(d, p)| (d.1, p.1))
+        .collect();
+    assert!(
+        affine_residual(&pairs) <= 1.0,
+        "Poincaré x to pixels: {pairs:?}"
+    );
+    // The orbit at --speeds 1100: instance 3 (1100 rad/s, kr 5e6), its last 4 revolutions
+    // of series (16 samples each), point by point.
+    let o = rotorsweep(&[
+        "plot",
+        path_str(&out),
+        "--kind",
+        "orbit",
+        "--speeds",
+        "1100",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = fs::read_to_string(out.join("plots/orbit_kr=5e6.svg")).unwrap();
+    assert!(svg.contains("\n1100 rad/s\n") && !svg.contains("\n700 rad/s\n"));
+    let orbit = &svg_curves(&svg)[0];
+    let g = (0..rows.rows.len())
+        .find(|&g| speed[g] == 1100.0 && kr[g] == kr[0])
+        .unwrap();
+    let series = results.series_of(g).unwrap();
+    let last = &series[series.len() - 64..];
+    assert_eq!(orbit.len(), 64);
+    let xs: Vec<(f64, f64)> = last.iter().zip(orbit).map(|(s, p)| (s[0], p.0)).collect();
+    let ys: Vec<(f64, f64)> = last.iter().zip(orbit).map(|(s, p)| (s[1], p.1)).collect();
+    assert!(
+        affine_residual(&xs) <= 1.0 && affine_residual(&ys) <= 1.0,
+        "{xs:?} {ys:?}"
+    );
+}
+
 /// Sweeps `spec` on the CPU backend into `dir/out`.
 fn cpu_sweep(dir: &Path, spec: &str) -> PathBuf {
     let spec = write_file(dir, "spec.toml", spec);
@@ -159,8 +324,36 @@ fn paper_quick_runs_end_to_end() {
             !c["paper"].as_str().unwrap().is_empty() && !c["measured"].as_str().unwrap().is_empty()
         );
     }
-    // Honest either way: the model parts ways with the paper somewhere (docs/model.md §9).
-    assert!(list.iter().any(|c| c["verdict"] != "agrees"));
+    // The verdicts the README and docs/model.md §9 explain from the physics, which the quick
+    // grids resolve as the full ones do: the 300 rpm VC line and its harmonics, gravity's
+    // 1X; "periodic" only partly (λ < 0 but a ball-passage torus); the flexible supports'
+    // two peaks and ωcr2; fewer rub harmonics with flexible supports, chaos with larger kr;
+    // weak rub harmonics below and above the critical (§9.5), Fig. 10a's multiples at a
+    // few speeds only, and Fig. 7's chaos not at exactly 1500 rad/s.
+    let verdict = |id: &str| -> String {
+        list.iter()
+            .find(|c| c["id"] == id)
+            .unwrap_or_else(|| panic!("no claim {id}"))["verdict"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    for (id, expected) in [
+        ("fig3-vc", "agrees"),
+        ("fig3-harmonics", "agrees"),
+        ("fig3-gravity", "agrees"),
+        ("fig3-periodic", "partly"),
+        ("fig5-flexible-two-peaks-0", "agrees"),
+        ("fig5-cr2-0", "agrees"),
+        ("fig6-flexible-fewer-harmonics", "agrees"),
+        ("fig6-kr-chaos", "agrees"),
+        ("fig6-below-critical", "partly"),
+        ("fig6-above-critical", "partly"),
+        ("fig10a-rub-multiples", "partly"),
+        ("fig7-chaos-1500", "partly"),
+    ] {
+        assert_eq!(verdict(id), expected, "claim {id}");
+    }
     assert!(list.iter().any(|c| c["id"] == "fig10a-rub-multiples"));
     for c in list {
         assert!(

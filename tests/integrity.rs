@@ -274,13 +274,86 @@ fn a_kill_at_every_file_operation_resumes_to_identical_files() {
     let spec = write_file(dir.path(), "spec.toml", SPEC);
     let reference = dir.path().join("reference");
     let points = fault_points(&spec, &reference, &[]);
-    // sweep.json, three batches, the shard, the final files, the manifest, the bookkeeping.
-    assert!(points >= 25, "{points} fault points");
+    // sweep.json, three batches, the shard, the final files, the manifest, the bookkeeping:
+    // as many as the README says a run has.
+    assert_eq!(points, readme_file_operations(), "fault points of a run");
     for n in 1..=points {
         let out = dir.path().join(format!("kill{n}"));
         kill_then_resume(&spec, &out, n, &[]);
         assert_final_files(&reference, &out, &FINAL);
         fs::remove_dir_all(&out).unwrap();
+    }
+}
+
+/// The number of file operations of a run the README states ("at any of the N file
+/// operations of a run").
+fn readme_file_operations() -> usize {
+    let readme = fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let at = readme
+        .find(" file operations of a run")
+        .expect("the README states the count");
+    readme[..at]
+        .rsplit(' ')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .expect("a number before 'file operations of a run'")
+}
+
+#[test]
+fn a_full_disk_at_every_file_operation_is_named_and_resumes_to_identical_files() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let reference = dir.path().join("reference");
+    let trace = sweep_in_batches(&spec, &reference, &[], Some(("ROTORSWEEP_FAULT", "trace")));
+    let ops: Vec<String> = stderr(&trace)
+        .lines()
+        .filter_map(|l| l.strip_prefix("fault point "))
+        .map(|l| l.split_once(": ").unwrap().1.to_string())
+        .collect();
+    for (k, op) in ops.iter().enumerate() {
+        let n = k + 1;
+        let out = dir.path().join(format!("full{n}"));
+        let fault = format!("enospc@{n}");
+        let o = sweep_in_batches(&spec, &out, &[], Some(("ROTORSWEEP_FAULT", &fault)));
+        let e = stderr(&o);
+        // The failing operation is named with its file, and the disk's state.
+        // (Its file name without the temporary suffix, which holds the process id.)
+        let name = op.rsplit('/').next().unwrap();
+        let file = name.split(".tmp-").next().unwrap();
+        assert_refused(&o, "No space left", &format!("ENOSPC at {n} ({op})"));
+        assert!(e.contains(file), "point {n} ({op}): {e}");
+        // From sweep.json on, the batches, the shard, the final files, the manifest: the
+        // error says to resume, and the resumed run completes to identical files.
+        let o = sweep_in_batches(&spec, &out, &["--resume"], None);
+        if o.status.success() {
+            assert!(
+                e.contains("--resume"),
+                "point {n} ({op}) resumable but not said: {e}"
+            );
+        } else {
+            assert!(
+                stderr(&o).contains("no earlier run"),
+                "point {n}: {}",
+                stderr(&o)
+            );
+            let o = sweep_in_batches(&spec, &out, &[], None);
+            assert!(o.status.success(), "point {n}: {}", stderr(&o));
+        }
+        assert_final_files(&reference, &out, &FINAL);
+        fs::remove_dir_all(&out).unwrap();
+    }
+    // Batches (part files), the shard, the final files and the manifest among them.
+    for what in [
+        "part-",
+        "shard-0000-of-0001.bin",
+        "instances.csv",
+        "poincare.npy",
+        "manifest.json",
+    ] {
+        assert!(
+            ops.iter().any(|op| op.contains(what)),
+            "{what} among {ops:?}"
+        );
     }
 }
 
@@ -301,6 +374,11 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
     copy_dir(&old, &probe);
     let points = fault_points(&other, &probe, &["--force"]);
     assert!(points >= 15, "{points} fault points");
+    let old_files = snapshot(&old);
+    let is_old = |out: &Path| {
+        fs::read(out.join("manifest.json")).ok()
+            == old_files.get(Path::new("manifest.json")).cloned()
+    };
     for n in 1..=points {
         let out = dir.path().join(format!("replace{n}"));
         copy_dir(&old, &out);
@@ -312,7 +390,23 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
             Some(("ROTORSWEEP_FAULT", &fault)),
         );
         assert!(!o.status.success(), "point {n}: not killed");
-        // Until the new sweep commits, the old one is intact or the directory resumable.
+        // Until the new sweep commits (the old manifest.json still there), every file of the
+        // old sweep is still there byte for byte, and it opens.
+        if is_old(&out) {
+            let now = snapshot(&out);
+            for (path, bytes) in old_files
+                .iter()
+                .filter(|(p, _)| p.extension() != Some("lock".as_ref()))
+            {
+                assert_eq!(
+                    now.get(path),
+                    Some(bytes),
+                    "point {n}: {} of the replaced sweep",
+                    path.display()
+                );
+            }
+            Results::open(&out).expect("the replaced sweep opens");
+        }
         let o = sweep_in_batches(&other, &out, &["--resume"], None);
         if !o.status.success() {
             // Killed before the new sweep.json: the old sweep is still whole.
@@ -652,4 +746,83 @@ fn a_group_key_and_its_member_are_refused_wherever_they_meet() {
         assert!(!o.status.success(), "{args:?} was accepted");
         assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
     }
+}
+
+/// A file of `len` bytes (sparse: nothing is written but its length).
+fn sized_file(path: &Path, len: u64) {
+    fs::File::create(path).unwrap().set_len(len).unwrap();
+}
+
+#[test]
+fn input_sizes_and_memory_are_bounded_at_the_stated_limits() {
+    let dir = tempdir();
+    let out = dir.path().join("out");
+    // A spec of 64 MiB is read (and refused as TOML); one byte more is refused by its size.
+    let spec = dir.path().join("big.toml");
+    sized_file(&spec, 64 << 20);
+    let o = run_sweep(&[path_str(&spec), "--out", path_str(&out)], &[]);
+    assert_refused(&o, "big.toml", "a 64 MiB spec");
+    // Named where it breaks, in a line of the terminal's width, not 64 MiB of it.
+    assert!(
+        stderr(&o).contains("line 1, column 67108865"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).len() < 1000,
+        "{} bytes of error",
+        stderr(&o).len()
+    );
+    sized_file(&spec, (64 << 20) + 1);
+    let o = run_sweep(&[path_str(&spec), "--out", path_str(&out)], &[]);
+    assert_refused(&o, "larger than the 64 MiB", "a spec over 64 MiB");
+    // A parameter file: 1 MiB.
+    let params = dir.path().join("p.toml");
+    sized_file(&params, (1 << 20) + 1);
+    let o = rotorsweep(&["modal", "--params", path_str(&params)]);
+    assert_refused(&o, "larger than the 1 MiB", "a parameter file over 1 MiB");
+    // A manifest (256 MiB) and instances.csv (4 KiB a row) of a results directory.
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let results = dir.path().join("results");
+    assert!(
+        sweep_in_batches(&spec, &results, &[], None)
+            .status
+            .success()
+    );
+    let copy = dir.path().join("manifest");
+    copy_dir(&results, &copy);
+    sized_file(&copy.join("manifest.json"), (256 << 20) + 1);
+    let o = rotorsweep(&["plot", path_str(&copy)]);
+    assert_refused(&o, "larger than the 256 MiB", "a manifest over 256 MiB");
+    let copy = dir.path().join("rows");
+    copy_dir(&results, &copy);
+    let csv = copy.join("instances.csv");
+    let rows = fs::read_to_string(&csv).unwrap().lines().count() as u64; // header + 12
+    sized_file(&csv, rows * 4096 + 1);
+    let o = rotorsweep(&["plot", path_str(&copy)]);
+    assert_refused(&o, "larger than the", "instances.csv over 4 KiB a row");
+    // One instance's results within a quarter of the available memory: 1000 sampled
+    // revolutions of 128 series samples hold ≈ 2.1 MB; refused with 4 MiB available,
+    // run with 16 MiB.
+    let heavy = write_file(
+        dir.path(),
+        "heavy.toml",
+        "[axes]\nspeed = [1000.0]\n[integration]\nsteps_per_rev = 128\ntransient_revs = 0\nsampled_revs = 1000\n[outputs]\nseries = true\nseries_samples_per_rev = 128\nplots = false\n",
+    );
+    let small = dir.path().join("small-memory");
+    let o = run_sweep(
+        &[&heavy, "--out", path_str(&small), "--backend", "cpu"],
+        &[("ROTORSWEEP_FAULT", "memory=4194304")],
+    );
+    assert_refused(
+        &o,
+        "4 MiB is available",
+        "one instance over a quarter of memory",
+    );
+    assert!(stderr(&o).contains("in memory"), "{}", stderr(&o));
+    let o = run_sweep(
+        &[&heavy, "--out", path_str(&small), "--backend", "cpu"],
+        &[("ROTORSWEEP_FAULT", "memory=16777216")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
 }

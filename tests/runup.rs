@@ -7,10 +7,11 @@
 //! steady 1X peaks at ≈ 1160 rad/s (a constant-speed sweep here finds it).
 
 use crate::common::{assert_refused, path_str, rotorsweep, stderr, sweep, tempdir, write_file};
+use rotorsweep::instance::twin::{ramp_drive, ramp_half_steps};
 use rotorsweep::model::phase::RotorTable;
-use rotorsweep::model::ramp::{Drive, Ramp, RampCoeffs};
+use rotorsweep::model::ramp::{Ramp, RampCoeffs};
 use std::collections::HashMap;
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 use std::path::Path;
 
 /// A CSV file as rows of named cells.
@@ -77,12 +78,16 @@ fn the_angle_at_the_end_of_a_long_ramp_is_the_closed_form() {
     };
     let n = 256u32;
     let revs = ramp.revolutions() as u32;
-    // The backends' arithmetic at the ramp's last step end: the rotor from the integer
-    // clock's table, the speed from the half-step count (f32, not accumulated).
-    let half = revs * n * 2;
+    // The twin's drive (the kernel's line for line) at the last stage of the ramp's last
+    // step, in f32: the half-step count of the twin's clock, the rotor from its table.
+    let half = ramp_half_steps(revs - 1, n, n - 1) + 2;
+    assert_eq!(
+        half,
+        revs * n * 2,
+        "the last stage ends the last revolution"
+    );
     let table = RotorTable::new(n).cast::<f32>();
     let (cos, sin) = (table.cos[2 * n as usize], table.sin[2 * n as usize]);
-    let phi = half as f32 * (PI / n as f64) as f32;
     let coeffs = RampCoeffs::new(&ramp, 1.0);
     let c32 = RampCoeffs {
         w0_sq: coeffs.w0_sq as f32,
@@ -91,12 +96,10 @@ fn the_angle_at_the_end_of_a_long_ramp_is_the_closed_form() {
         alpha: coeffs.alpha as f32,
         me: 1.0f32,
     };
-    let drive = Drive::at(&c32, phi, cos, sin);
+    let drive = ramp_drive(&c32, half, n, cos, sin);
     // The closed form: the time at which ω0 t + α t²/2 reaches the ramp's whole revolutions.
     let angle = revs as f64 * TAU;
     let t = (-ramp.from + (ramp.from.powi(2) + 2.0 * ramp.alpha() * angle).sqrt()) / ramp.alpha();
-    let closed = ramp.from * t + 0.5 * ramp.alpha() * t * t;
-    assert!((closed - angle).abs() < 1e-6 * angle, "{closed} vs {angle}");
     let omega = ramp.from + ramp.alpha() * t;
     let speed = drive.k as f64 * ramp.from;
     assert!(
@@ -105,8 +108,8 @@ fn the_angle_at_the_end_of_a_long_ramp_is_the_closed_form() {
     );
     // The imbalance force: m e (ω² cos φ + α sin φ, ω² sin φ − α cos φ) at φ(t).
     let (fx, fy) = (
-        omega * omega * closed.cos() + ramp.alpha() * closed.sin(),
-        omega * omega * closed.sin() - ramp.alpha() * closed.cos(),
+        omega * omega * angle.cos() + ramp.alpha() * angle.sin(),
+        omega * omega * angle.sin() - ramp.alpha() * angle.cos(),
     );
     let f = fx.hypot(fy);
     assert!(

@@ -1,7 +1,7 @@
 //! Shards, merge, missing, kill-and-resume and determinism: all byte-identical to one run.
 
 use crate::common::{
-    assert_refused, path_str, rotorsweep, run_sweep, stderr, stdout, tempdir, write_file,
+    assert_refused, copy_dir, path_str, rotorsweep, run_sweep, stderr, stdout, tempdir, write_file,
 };
 use std::fs;
 use std::path::Path;
@@ -443,6 +443,9 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
         .unwrap()
         .count();
     assert_eq!(parts, 2, "the two finished batches are kept");
+    // The same failure again, to be resumed on each GPU below.
+    let again = dir.path().join("again");
+    copy_dir(&out, &again);
     // Resume on another backend instance.
     let mut good = CpuBackend::new(Precision::F32, None).unwrap();
     let resumed = RunOptions {
@@ -451,5 +454,44 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
     };
     run_shard(&guard, &plan, &mut good, &out, Shard::SINGLE, resumed).unwrap();
     finish_single_run(&guard, &out, &plan, None).unwrap();
+    drop(guard);
     assert_same_outputs(&reference, &out);
+    // Resumed on a GPU: the CPU's ten finished rows as the CPU computed them, the rest as
+    // that GPU computes them (a whole run on it gives them byte for byte).
+    for api in crate::common::gpu_cli_apis() {
+        let resumed = dir.path().join(format!("resumed-{api}"));
+        copy_dir(&again, &resumed);
+        let gpu = ["--backend", "gpu", "--gpu-backend", &api];
+        let o = run_sweep(
+            &[
+                &[spec.as_str(), "--out", path_str(&resumed), "--resume"],
+                &gpu[..],
+            ]
+            .concat(),
+            &[],
+        );
+        assert!(o.status.success(), "{api}: {}", stderr(&o));
+        let whole = dir.path().join(format!("whole-{api}"));
+        let o = run_sweep(
+            &[&[spec.as_str(), "--out", path_str(&whole)], &gpu[..]].concat(),
+            &[],
+        );
+        assert!(o.status.success(), "{api}: {}", stderr(&o));
+        let rows = |d: &Path| -> Vec<String> {
+            fs::read_to_string(d.join("instances.csv"))
+                .unwrap()
+                .lines()
+                .skip(1)
+                .map(String::from)
+                .collect()
+        };
+        let (r, cpu, gpu_rows) = (rows(&resumed), rows(&reference), rows(&whole));
+        assert_eq!(r.len(), 24);
+        assert_eq!(
+            r[..10],
+            cpu[..10],
+            "{api}: the finished batches are the CPU's"
+        );
+        assert_eq!(r[10..], gpu_rows[10..], "{api}: the rest is the GPU's");
+    }
 }

@@ -304,3 +304,45 @@ fn verify_checks_the_instances_it_is_asked_to() {
     refused(&["--instances", "x"], "--instances \"x\"");
     refused(&["--samples", "0"], "--samples 0");
 }
+
+#[test]
+fn an_f64_sweep_writes_float64_and_is_held_to_f64_rounding() {
+    let dir = tempdir();
+    let out = sweep(
+        dir.path(),
+        "f64",
+        STABLE,
+        &["--backend", "cpu", "--precision", "f64"],
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["precision"], "f64");
+    // The arrays in float64 (numpy's '<f8'), as the manifest says.
+    for name in ["poincare.npy", "series.npy"] {
+        let bytes = fs::read(out.join(name)).unwrap();
+        let header = String::from_utf8_lossy(&bytes[..128.min(bytes.len())]).into_owned();
+        assert!(header.contains("'descr': '<f8'"), "{name}: {header}");
+    }
+    // verify's rounding bound is f64's, 1e-9 × the accumulation.
+    let r = verifies(&out, &["--samples", "2"]);
+    for check in r["checks"].as_array().unwrap() {
+        let lambda = check["lambda_twin"].as_f64().unwrap();
+        let accumulation = (0.05 / lambda.abs()).clamp(1.0, 20.0)
+            * check["amplification"].as_f64().unwrap().max(1.0);
+        let bound = check["comparisons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["what"] == "p2p_x_um" && c["against"] == "twin")
+            .unwrap()["bound"]
+            .as_f64()
+            .unwrap();
+        assert!((bound - 1e-9 * accumulation).abs() <= 1e-21, "{bound}");
+    }
+    // A p2p off by 1e-7 of itself passes an f32 sweep's bound (1e-4) but not f64's.
+    let copy = copy_of(&out, "nudged");
+    edit_cell(&copy.join("instances.csv"), 1, "p2p_x_um", |v| {
+        format!("{}", v.parse::<f64>().unwrap() * (1.0 + 1e-7))
+    });
+    fails_naming(&copy, 1, "p2p_x_um");
+}

@@ -71,7 +71,6 @@ pub fn run<L: Lanes, O: Observe<L>>(
     let totals: Vec<u32> = setups.iter().map(|s| s.total_revs(integration)).collect();
     let ramp = integration.ramp_bins > 0;
     let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
-    let half_angle = L::from_f64(std::f64::consts::PI / n as f64);
     let one = L::from_f64(1.0);
     for rev in 0..totals.iter().copied().max().unwrap_or(0) {
         let sampling = rev >= integration.transient_revs;
@@ -84,8 +83,8 @@ pub fn run<L: Lanes, O: Observe<L>>(
             let drives: Option<[Drive<L>; 3]> = driven.then(|| {
                 let half = ramp_half_steps(rev - integration.transient_revs, n, step);
                 std::array::from_fn(|s| {
-                    let phi = L::from_f64((half + s as u32) as f64) * half_angle;
-                    Drive::at(&ramp_coeffs, phi, phases[s].rotor_cos, phases[s].rotor_sin)
+                    let (cos, sin) = (phases[s].rotor_cos, phases[s].rotor_sin);
+                    ramp_drive(&ramp_coeffs, half + s as u32, n, cos, sin)
                 })
             });
             if let Some(drives) = &drives {
@@ -155,6 +154,21 @@ pub fn run<L: Lanes, O: Observe<L>>(
 #[inline(always)]
 pub fn ramp_half_steps(ramp_rev: u32, steps_per_rev: u32, step: u32) -> u32 {
     (ramp_rev * steps_per_rev + step) * 2
+}
+
+/// The drive of a ramp at half step `half` since it began, with the rotor at (cos, sin): the
+/// shaft angle φ = half · π/N from the integer count in the run's precision, never an
+/// accumulated time (rk4.wgsl `drive_at(real(half) * RAMP_HALF_ANGLE, …)`, docs/model.md §10).
+#[inline(always)]
+pub fn ramp_drive<T: Real>(
+    coeffs: &RampCoeffs<T>,
+    half: u32,
+    steps_per_rev: u32,
+    cos: T,
+    sin: T,
+) -> Drive<T> {
+    let half_angle = T::from_f64(std::f64::consts::PI / steps_per_rev as f64);
+    Drive::at(coeffs, T::from_f64(half as f64) * half_angle, cos, sin)
 }
 
 /// The phase clocks of a pack of lanes: each lane's stage phases exactly as [`Rk4::step`]

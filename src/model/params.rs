@@ -566,7 +566,7 @@ impl Params {
             serde_json::from_str(&text)
                 .with_context(|| format!("{} is not a JSON object of parameters", path.display()))?
         } else {
-            toml::from_str(&text)
+            crate::io::parse_toml(&text)
                 .with_context(|| format!("{} is not valid TOML", path.display()))?
         };
         self.apply_table(&table)

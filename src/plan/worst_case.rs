@@ -17,7 +17,7 @@ impl Plan {
     /// Reads and validates a spec file.
     pub fn from_file(path: &Path) -> Result<Plan> {
         let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
-        let spec: SweepSpec = toml::from_str(&text)
+        let spec: SweepSpec = crate::io::parse_toml(&text)
             .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
         Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
     }

@@ -180,7 +180,14 @@ pub fn run_shard(
             shard.index, shard.count
         ))
     })?;
-    crate::io::remove_dir_all(&parts)?;
+    crate::io::remove_dir_all(&parts).with_context(|| {
+        format!(
+            "shard {}/{} is complete in {}: rerun the same command with --resume to finish",
+            shard.index,
+            shard.count,
+            shard_path.display()
+        )
+    })?;
     let _ = fs::remove_dir(dir.join(PARTIAL)); // only when no other shard is running
     Ok(ShardOutcome::Done {
         computed,

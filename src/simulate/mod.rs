@@ -207,14 +207,18 @@ pub fn recorded_samples_per_rev(config: &RunConfig) -> u32 {
     }
 }
 
-/// The memory [bytes] a run holds (its series: 7 columns of f64 per sample) and the disk it
-/// writes (series.csv at about 20 characters a number), estimated before it runs.
+/// The memory [bytes] a run holds (its series: 7 columns of f64 per sample) and, at most,
+/// the disk it writes, estimated before it runs: series.csv (7 columns a sample),
+/// spectrum.csv (4 columns a line, at most one line per two samples) and poincare.csv
+/// (4 columns a revolution), at most 25 characters a number (`-1.2345678901234567e-100,`).
 pub fn footprint(config: &RunConfig) -> (u64, u64) {
-    let samples = (config.t_end * config.speed / TAU).max(0.0)
-        * recorded_samples_per_rev(config) as f64
-        + 1.0;
-    let samples = samples.min(u64::MAX as f64 / 200.0) as u64;
-    (samples * 7 * 8, samples * 7 * 20)
+    const CHARS: u64 = 25;
+    let revs = (config.t_end * config.speed / TAU).max(0.0);
+    let samples = revs * recorded_samples_per_rev(config) as f64 + 1.0;
+    let samples = samples.min(u64::MAX as f64 / 400.0) as u64;
+    let revs = revs.min(u64::MAX as f64 / 400.0) as u64 + 1;
+    let disk = (samples * 7 + samples.div_ceil(2) * 4 + revs * 4) * CHARS + 64 * 1024;
+    (samples * 7 * 8, disk)
 }
 
 /// Integrates one run from the static equilibrium (docs/model.md §4) and samples it, on the

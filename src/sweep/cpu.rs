@@ -93,3 +93,43 @@ impl Backend for CpuBackend {
         Ok(results.into_iter().flatten().collect())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn integration(sampled_revs: u32, series_per_rev: u32) -> Integration {
+        Integration {
+            steps_per_rev: 256,
+            transient_revs: 10,
+            sampled_revs,
+            series_per_rev,
+            lyapunov: true,
+            states: false,
+            ramp_bins: 0,
+            casing: false,
+        }
+    }
+
+    #[test]
+    fn a_batch_holds_at_most_a_gibibyte_of_results() {
+        let cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
+        // Small records: the instance cap.
+        assert_eq!(cpu.max_batch(&integration(100, 0)), CPU_BATCH);
+        // 10⁴ revolutions of 256 series samples: ≈ 41 MB each, so 25 fit in 1 GiB, 26 not.
+        let heavy = integration(10_000, 256);
+        let (n, one) = (cpu.max_batch(&heavy) as u64, result_bytes(&heavy));
+        assert!(one > 40_960_000 && one < 42_000_000, "{one}");
+        assert!(n * one <= 1 << 30 && (n + 1) * one > 1 << 30, "{n} × {one}");
+        // An instance beyond the budget alone still runs, one at a time.
+        assert_eq!(cpu.max_batch(&integration(1_000_000, 256)), 1);
+        // The bytes: 4 Poincaré reals a revolution, 2 series reals a sample (4 with the
+        // casing), λ's growth a revolution, in f64.
+        let base = result_bytes(&integration(0, 0));
+        assert_eq!(result_bytes(&integration(10, 0)) - base, 8 * (4 * 10 + 10));
+        let mut casing = integration(10, 4);
+        assert_eq!(result_bytes(&casing) - base, 8 * (4 * 10 + 2 * 40 + 10));
+        casing.casing = true;
+        assert_eq!(result_bytes(&casing) - base, 8 * (4 * 10 + 4 * 40 + 10));
+    }
+}

@@ -187,12 +187,15 @@ pub fn edit_npy_f32(path: &Path, index: usize, edit: impl Fn(f32) -> f32) {
     std::fs::write(path, bytes).unwrap();
 }
 
-/// Copies the files (not the subdirectories) of `from` into `to` (created).
+/// Copies `from` into `to` (created), subdirectories (`.partial`, `plots`) included.
 pub fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for e in std::fs::read_dir(from).unwrap() {
         let e = e.unwrap();
-        if e.file_type().unwrap().is_file() {
+        let kind = e.file_type().unwrap();
+        if kind.is_dir() {
+            copy_dir(&e.path(), &to.join(e.file_name()));
+        } else if kind.is_file() {
             std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
         }
     }

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Mutation testing (cargo-mutants) of the modules whose answers users rely on: the analysis
+# (observables, classes, spectra, attractors, hysteresis, run-up bins), verify, the force
+# laws of the model, the RK4 stability guard. Each mutant is built with the incremental
+# `mutants` profile and judged by the library's unit tests (.cargo/mutants.toml): seconds a
+# mutant on a 2-core machine. docs/testing.md records the summary and explains every
+# survivor.
+#
+#   scripts/mutants.sh                    every module, the summary table at the end
+#   scripts/mutants.sh analysis guard     some of them
+#   scripts/mutants.sh --in-diff REV      only the lines changed since REV (what CI runs)
+#
+# Outcomes land in target/mutants/MODULE/mutants.out; the exit status is non-zero when a
+# mutant was missed or timed out.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+diff_base=""
+if [ "${1:-}" = "--in-diff" ]; then
+  diff_base="${2:?--in-diff needs a revision}"
+  shift 2
+fi
+
+# The cargo-mutants filters of each module (the globs are cargo-mutants' own).
+order=(analysis verify force-laws guard)
+filters() {
+  case "$1" in
+    analysis) args=(--file 'src/analysis/*.rs') ;;
+    verify) args=(--file 'src/verify/*.rs') ;;
+    force-laws) args=(--file src/model/rhs.rs --re ' in (rub_force|rub_gap|bearing_forces|stator_force)$') ;;
+    guard) args=(--file src/plan/stability.rs) ;;
+    *) echo "error: no module '$1' (one of: ${order[*]})" >&2; exit 2 ;;
+  esac
+}
+modules=("$@")
+[ ${#modules[@]} -gt 0 ] || modules=("${order[@]}")
+for m in "${modules[@]}"; do filters "$m"; done
+
+if ! command -v cargo-mutants >/dev/null; then
+  cargo install --locked cargo-mutants@27.1.0
+fi
+
+diff_file=""
+if [ -n "$diff_base" ]; then
+  diff_file="$(mktemp)"
+  git diff "$diff_base" -- src > "$diff_file"
+fi
+
+status=0
+summary=()
+for m in "${modules[@]}"; do
+  out="target/mutants/$m"
+  mkdir -p "$out"
+  filters "$m"
+  [ -z "$diff_file" ] || args+=(--in-diff "$diff_file")
+  set +e
+  cargo mutants --no-shuffle --output "$out" "${args[@]}"
+  rc=$?
+  set -e
+  # 0: every mutant caught; 2: some missed; 3: some timed out (cargo-mutants' exit codes).
+  case $rc in 0) ;; 2|3) status=1 ;; *) echo "error: cargo mutants failed ($rc) on $m" >&2; exit $rc ;; esac
+  count() { [ -f "$out/mutants.out/$1.txt" ] && grep -c . "$out/mutants.out/$1.txt" || echo 0; }
+  summary+=("$(printf '| %-10s | %6s | %6s | %8s | %7s |' "$m" "$(count caught)" "$(count missed)" "$(count unviable)" "$(count timeout)")")
+done
+
+echo
+echo "| module     | caught | missed | unviable | timeout |"
+echo "|------------|--------|--------|----------|---------|"
+printf '%s\n' "${summary[@]}"
+exit $status
