@@ -315,7 +315,7 @@ fn simulate_refuses_a_disk_it_would_fill_and_its_estimate_covers_what_it_writes(
         path_str(&out),
     ];
     // 100 KiB free: refused before it runs, naming the estimate, the free space and the flags.
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+    let o = crate::common::command()
         .args(args)
         .env("ROTORSWEEP_FAULT", "free=102400")
         .output()

@@ -3,13 +3,13 @@
 //! naming them, bounded resources, one rule for group keys.
 
 use crate::common::{
-    assert_refused, copy_dir, path_str, rotorsweep, run_sweep, stderr, tempdir, write_file,
+    assert_refused, command, copy_dir, path_str, rotorsweep, run_sweep, stderr, tempdir, write_file,
 };
 use rotorsweep::results::Results;
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// 12 instances in 3 batches of 4 (with --batch-size 4), with rub, series and λ.
 const SPEC: &str = r#"
@@ -42,8 +42,8 @@ plots = false
 "#;
 
 fn run(args: &[&str], env: Option<(&str, &str)>) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
-    cmd.args(args).env_remove("ROTORSWEEP_FAULT");
+    let mut cmd = command();
+    cmd.args(args);
     if let Some((k, v)) = env {
         cmd.env(k, v);
     }
@@ -434,7 +434,7 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
     let long = SPEC.replace("transient_revs = 10", "transient_revs = 6000");
     let spec = write_file(dir.path(), "long.toml", &long);
     let out = dir.path().join("out");
-    let mut first = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+    let mut first = crate::common::command()
         .args([
             "sweep",
             &spec,
@@ -485,7 +485,7 @@ fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
     let out = dir.path().join("out");
     let mut shards: Vec<_> = (0..2)
         .map(|i| {
-            Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+            crate::common::command()
                 .args([
                     "sweep",
                     &spec,

@@ -5,7 +5,6 @@ use crate::common::{
 };
 use std::fs;
 use std::path::Path;
-use std::process::Command;
 
 /// 24 instances with rub (some diverge at high kr and speed), series and λ: every field of a
 /// record is exercised.
@@ -61,7 +60,7 @@ fn n_shards_merge_byte_identical_to_one_run() {
     for n in [1u64, 3, 5] {
         let out = dir.path().join(format!("n{n}"));
         // Shard 0 from the environment, as a Slurm array task; the others explicitly.
-        let o = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+        let o = crate::common::command()
             .args([
                 "sweep",
                 &spec,
@@ -248,7 +247,7 @@ fn a_killed_sweep_resumes_to_identical_output() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = dir.path().join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+    let mut child = crate::common::command()
         .args([
             "sweep",
             &spec,
@@ -350,7 +349,7 @@ fn shard_indices_are_checked() {
     ] {
         let mut full = vec![spec.as_str(), "--out", path_str(&out), "--backend", "cpu"];
         full.extend(args.iter().copied());
-        let o = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+        let o = crate::common::command()
             .arg("sweep")
             .args(&full)
             .env_remove("SLURM_ARRAY_TASK_ID")
@@ -362,7 +361,7 @@ fn shard_indices_are_checked() {
         assert!(!out.exists(), "{args:?} left output");
     }
     // 1-based indices from a scheduler are caught.
-    let o = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+    let o = crate::common::command()
         .args([
             "sweep",
             &spec,

@@ -133,7 +133,7 @@ fn simulate_rk4_at_low_speed_runs_and_matches_the_reference() {
 
 /// Runs the binary with a deadline: a hang fails the test instead of blocking it.
 fn run_bounded(args: &[&str]) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
+    let mut child = crate::common::command()
         .args(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
@@ -441,7 +441,7 @@ fn a_first_run_without_a_runtime_dir_prints_no_error_line() {
     let spec = write_file(dir.path(), "small.toml", SMALL);
     for runtime in [None, Some("relative/dir"), Some("/nonexistent/runtime")] {
         let run = |args: &[&str]| {
-            let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+            let mut cmd = crate::common::command();
             cmd.args(args);
             match runtime {
                 None => cmd.env_remove("XDG_RUNTIME_DIR"),

@@ -20,12 +20,16 @@ pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
+/// The `rotorsweep` binary as a command, with no fault injected from the environment.
+pub fn command() -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
+    cmd.env_remove("ROTORSWEEP_FAULT");
+    cmd
+}
+
 /// Runs the `rotorsweep` binary.
 pub fn rotorsweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rotorsweep"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    command().args(args).output().expect("the binary runs")
 }
 
 pub fn stderr(o: &Output) -> String {
@@ -65,8 +69,8 @@ sampled_revs = 30
 /// Runs `rotorsweep sweep ARGS` with the environment `env` added (and no fault injection
 /// inherited from the test's own environment).
 pub fn run_sweep(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rotorsweep"));
-    cmd.arg("sweep").args(args).env_remove("ROTORSWEEP_FAULT");
+    let mut cmd = command();
+    cmd.arg("sweep").args(args);
     for (k, v) in env {
         cmd.env(k, v);
     }
