@@ -119,13 +119,14 @@ def test_a_continuation_has_a_branch_dimension_and_its_jumps(tmp_path):
     assert ds.sizes["jump"] == 1
     jumps = rows(tmp_path / "c" / "hysteresis.csv")
     assert [(j["from"], j["to"]) for j in jumps] == [("1875", "1975")]
-    assert float(ds.jump_from) == 1875.0 and float(ds.jump_to) == 1975.0
+    jump = ds.isel(jump=0)
+    assert float(jump.jump_from) == 1875.0 and float(jump.jump_to) == 1975.0
     assert ds.jump_from.attrs["units"] == "rad/s"
-    assert float(ds.jump_up_p2p_x_um) == float(jumps[0]["up_p2p_x_um"])
-    assert float(ds.jump_down_p2p_x_um) == float(jumps[0]["down_p2p_x_um"])
+    assert float(jump.jump_up_p2p_x_um) == float(jumps[0]["up_p2p_x_um"])
+    assert float(jump.jump_down_p2p_x_um) == float(jumps[0]["down_p2p_x_um"])
     assert ds.jump_up_p2p_x_um.attrs["units"] == "µm"
     # The row's branches really differ there: the up orbit is the small one.
-    assert float(ds.jump_up_p2p_x_um) < 0.5 * float(ds.jump_down_p2p_x_um)
+    assert float(jump.jump_up_p2p_x_um) < 0.5 * float(jump.jump_down_p2p_x_um)
 
 
 def test_a_run_up_has_its_speed_bins(tmp_path):

@@ -162,19 +162,60 @@ pub fn choose_instances(
 
 /// Checks instance `g` of `results` against the CPU reference and twin, column by column.
 pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
-    let plan = &results.plan;
-    if plan.integration.ramp_bins > 0 {
+    if results.plan.integration.ramp_bins > 0 {
         return ramp::check_ramp_instance(results, g);
     }
+    compare_instance(results, g, &Reruns::of(results, g)?)
+}
+
+/// The CPU's runs of one instance, from exactly where the sweep started it (its recorded
+/// start, all 32 states and the cage phase, or the static equilibrium): the RKF45 reference
+/// with its revolutions, the f64 twin, and the twin's λ and amplification over the run.
+struct Reruns {
+    setup: InstanceSetup,
+    reference: InstanceResult,
+    per_rev: Vec<RevolutionObservables>,
+    twin: InstanceResult,
+    lambda_twin: f64,
+    amplification: f64,
+}
+
+impl Reruns {
+    fn of(results: &Results, g: u64) -> Result<Reruns> {
+        let plan = &results.plan;
+        let integ = plan.integration;
+        let (p, _) = plan.instance(g);
+        let setup = InstanceSetup::recorded(plan, g, results.start_of(g as usize))?;
+        let (reference, per_rev) =
+            reference_with_revolutions(&setup, &p, &integ, TOLERANCES.reference_rtol);
+        let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
+        let (lambda_twin, amplification) = whole_run_lyapunov(&setup, &integ);
+        Ok(Reruns {
+            setup,
+            reference,
+            per_rev,
+            twin,
+            lambda_twin,
+            amplification,
+        })
+    }
+}
+
+/// The stored row of instance `g` against its re-runs, column by column.
+fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
+    let plan = &results.plan;
     let integ = plan.integration;
     let (p, speed) = plan.instance(g);
-    // From exactly where the sweep started it: its recorded start (all 32 states and the
-    // cage phase), or the static equilibrium.
-    let setup = InstanceSetup::recorded(plan, g, results.start_of(g as usize))?;
     let t = TOLERANCES;
-    let (reference, per_rev) = reference_with_revolutions(&setup, &p, &integ, t.reference_rtol);
-    let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
-    let (lambda_twin, amplification) = whole_run_lyapunov(&setup, &integ);
+    let Reruns {
+        setup,
+        reference,
+        per_rev,
+        twin,
+        lambda_twin,
+        amplification,
+    } = runs;
+    let (lambda_twin, amplification) = (*lambda_twin, *amplification);
     let row = g as usize;
     let stored_status = stored_status(results, row, g)?;
     let ok = stored_status == Status::Ok;
@@ -209,8 +250,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
     let lambda_stored = number("lyapunov_per_rev")?;
     derived_cells(&mut ledger, results, row, ok, &stored, lambda_stored)?;
     ledger.fail_rev(results.cell(row, "fail_rev")?, ok);
-    let twin_obs = Observables::of(&twin, &integ, speed);
-    let ref_obs = Observables::of(&reference, &integ, speed);
+    let twin_obs = Observables::of(twin, &integ, speed);
+    let ref_obs = Observables::of(reference, &integ, speed);
     let scale = ref_obs.p2p_x.max(ref_obs.p2p_y).max(t.abs_um);
     let mut check = Check {
         index: g,
@@ -238,8 +279,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
             stored: &stored,
             twin: &twin_obs,
             reference: &ref_obs,
-            reference_run: &reference,
-            per_rev: &per_rev,
+            reference_run: reference,
+            per_rev,
         },
         &Scales {
             speed,
@@ -256,7 +297,7 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
             &mut ledger,
             results,
             row,
-            (&reference, &ref_obs),
+            (reference, &ref_obs),
             lambda_twin,
             speed,
         )?;
@@ -406,3 +447,6 @@ fn derived_cells(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,307 @@
+//! `verify` on a small real sweep, run in the test: an honest row passes, and every column
+//! of it tampered with in memory is caught and named (the re-runs are made once per
+//! instance, so each tampering costs only the comparison); the choice of instances and the
+//! whole-directory report. Unit tests, so that `cargo mutants --lib` runs them.
+
+use super::report::{Selection, select, verify_directory};
+use super::*;
+use crate::plan::Plan;
+use crate::sweep::cpu::CpuBackend;
+
+/// Two stable responses with every column a row has: no contact at 900 rad/s, contact at
+/// 1300 rad/s; λ and the series.
+const SPEC: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = [900.0, 1300.0]
+kt = [2.5e7]
+kr = [2.5e7]
+[integration]
+steps_per_rev = 128
+transient_revs = 40
+sampled_revs = 24
+[outputs]
+lyapunov = true
+series = true
+series_samples_per_rev = 16
+plots = false
+"#;
+
+fn fixture() -> (tempfile::TempDir, Results) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let plan = Plan::new(toml::from_str(SPEC).unwrap()).unwrap();
+    let mut cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
+    crate::runner::run_sweep(&plan, &mut cpu, &out, false).unwrap();
+    let results = Results::open(&out).unwrap();
+    (dir, results)
+}
+
+/// Another value for a cell, far beyond every tolerance: text replaced, a number moved by
+/// 10 % (or set to 1 where it is zero or empty).
+fn tampered(column: &str, cell: &str) -> String {
+    match column {
+        "status" => "diverged".into(),
+        "class" => "P7".into(),
+        _ => match cell.parse::<f64>() {
+            Ok(v) if v != 0.0 => crate::io::format_number(v * 0.9),
+            _ => "1".into(),
+        },
+    }
+}
+
+#[test]
+fn an_honest_row_passes_and_every_tampered_column_is_named() {
+    let (_dir, mut results) = fixture();
+    let header = results.instances.header.clone();
+    for g in 0..2u64 {
+        let runs = Reruns::of(&results, g).unwrap();
+        let honest = compare_instance(&results, g, &runs).unwrap();
+        assert!(honest.agrees, "instance {g}: {}", honest.reason);
+        assert!(
+            matches!(honest.regime, Regime::Periodic(_) | Regime::QuasiPeriodic),
+            "a stable row is compared point by point: {:?}",
+            honest.regime
+        );
+        let row = g as usize;
+        for (c, column) in header.iter().enumerate() {
+            // λ is held to its side of the chaos threshold only (`same_lambda`): 10 % of a
+            // stable λ stays on it.
+            if column == "lyapunov_per_rev" {
+                continue;
+            }
+            let original = results.instances.rows[row][c].clone();
+            results.instances.rows[row][c] = tampered(column, &original);
+            let check = compare_instance(&results, g, &runs).unwrap();
+            results.instances.rows[row][c] = original;
+            assert!(!check.agrees, "instance {g}: a tampered {column} passed");
+            assert!(
+                check.reason.contains(column.as_str()),
+                "instance {g}, {column}: {}",
+                check.reason
+            );
+        }
+        // A Poincaré point moved by 1 % of the response, in x and in vx.
+        let per = 4 * results.plan.integration.sampled_revs as usize;
+        let scale = honest.p2p_x_reference;
+        for (k, what) in [(0, "poincare.npy x, y"), (2, "poincare.npy vx, vy")] {
+            let at = row * per + 4 * 5 + k;
+            let original = results.poincare[at];
+            results.poincare[at] += 0.01 * scale * if k == 2 { g as f64 + 1.0 } else { 1.0 };
+            let check = compare_instance(&results, g, &runs).unwrap();
+            results.poincare[at] = original;
+            assert!(
+                !check.agrees && check.reason.contains(what),
+                "{what}: {}",
+                check.reason
+            );
+        }
+        // The status of a failed instance: the three paths must all have failed.
+        let status = results.column("status").unwrap();
+        results.instances.rows[row][status] = "nonfinite".into();
+        let check = compare_instance(&results, g, &runs).unwrap();
+        results.instances.rows[row][status] = "ok".into();
+        assert_eq!(check.regime, Regime::Failed);
+        assert!(!check.agrees && check.reason.contains("status (sweep nonfinite, twin ok"));
+        // The check reports what it compared.
+        assert_eq!(honest.index, g);
+        assert_eq!(honest.speed_rad_s, [900.0, 1300.0][row]);
+        assert_eq!((honest.kt, honest.kr), (2.5e7, 2.5e7));
+        assert!(honest.lambda_twin < -0.02 && honest.amplification >= 1.0);
+        let stored: f64 = results.cell(row, "p2p_x_um").unwrap().parse().unwrap();
+        assert_eq!(honest.p2p_x_stored, stored);
+        assert!((honest.p2p_x_twin - stored).abs() < 1e-4 * stored);
+        assert!((honest.p2p_x_reference - stored).abs() < 1e-3 * stored);
+    }
+}
+
+#[test]
+fn the_directory_report_checks_what_it_is_asked_and_writes_verify_json() {
+    let (_dir, results) = fixture();
+    let dir = results.dir.clone();
+    let sample = |samples, class: Option<&str>| Selection::Sample {
+        samples,
+        seed: 7,
+        class: class.map(String::from),
+    };
+    assert_eq!(select(&results, &sample(2, None)).unwrap(), [0, 1]);
+    assert_eq!(select(&results, &sample(1, None)).unwrap(), [0]);
+    assert_eq!(
+        select(&results, &Selection::Instances(vec![1])).unwrap(),
+        [1]
+    );
+    let class = results.cell(1, "class").unwrap().to_string();
+    let of_class = select(&results, &sample(5, Some(&class))).unwrap();
+    assert!(of_class.contains(&1) && !of_class.is_empty());
+    for (selection, refusal) in [
+        (
+            Selection::Instances(vec![0, 2]),
+            "--instances 2: the grid has 2 instances (0..1)",
+        ),
+        (sample(0, None), "--samples 0"),
+        (
+            sample(1, Some("P9")),
+            "--class P9: no instance of that class",
+        ),
+    ] {
+        let e = select(&results, &selection).unwrap_err().to_string();
+        assert!(e.contains(refusal), "{e}");
+    }
+    let mut announced = Vec::new();
+    let report = verify_directory(
+        &dir,
+        &Selection::Instances(vec![1]),
+        |problems, chosen, _| {
+            assert!(problems.is_empty());
+            announced = chosen.to_vec();
+        },
+    )
+    .unwrap();
+    assert_eq!(announced, [1]);
+    assert!(report.passed && report.problems.is_empty());
+    assert_eq!((report.checks.len(), report.instance_count), (1, 2));
+    assert_eq!(report.backend, "cpu");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report.file).unwrap()).unwrap();
+    assert_eq!(json["passed"], true);
+    assert_eq!(json["checks"][0]["index"], 1);
+    assert_eq!(json["tolerances"]["rounding_f32"], TOLERANCES.rounding_f32);
+    assert!(json["seed"].is_null());
+    // An edited file is a problem of the directory: the verify fails, though every check
+    // agrees.
+    let csv = dir.join("instances.csv");
+    let mut edited = std::fs::read_to_string(&csv).unwrap();
+    edited.push('\n');
+    std::fs::write(&csv, edited).unwrap();
+    let report = verify_directory(&dir, &sample(1, None), |_, _, _| {}).unwrap();
+    assert!(!report.passed && !report.problems.is_empty());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report.file).unwrap()).unwrap();
+    assert_eq!(
+        (json["passed"].as_bool(), json["seed"].as_u64()),
+        (Some(false), Some(7))
+    );
+}
+
+#[test]
+fn the_corners_come_first_then_seeded_random_instances() {
+    // A 3 × 4 grid: corners 0, 3, 8, 11 (first axis slowest).
+    let chosen = choose_instances(&[3, 4], 12, 6, 1, None);
+    let mut corners = chosen[..4].to_vec();
+    corners.sort();
+    assert_eq!(corners, [0, 3, 8, 11]);
+    assert_eq!(chosen.len(), 6);
+    let mut unique = chosen.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), 6, "{chosen:?}");
+    assert!(chosen.iter().all(|&g| g < 12));
+    // Seeded: the same seed the same choice, another seed (almost surely) another.
+    assert_eq!(choose_instances(&[3, 4], 12, 6, 1, None), chosen);
+    assert_ne!(
+        choose_instances(&[30, 40], 1200, 12, 2, None),
+        choose_instances(&[30, 40], 1200, 12, 3, None)
+    );
+    // Fewer samples than corners; more than instances.
+    assert_eq!(choose_instances(&[3, 4], 12, 2, 1, None), [0, 8]);
+    assert_eq!(choose_instances(&[3, 4], 12, 40, 1, None).len(), 12);
+    // A one-value axis has one corner.
+    assert_eq!(choose_instances(&[1, 5], 5, 2, 1, None), [0, 4]);
+    // Among a pool: that many of its members, in index order.
+    let pool = [2, 5, 7, 9, 10];
+    let some = choose_instances(&[3, 4], 12, 3, 4, Some(&pool));
+    assert_eq!(some.len(), 3);
+    assert!(some.windows(2).all(|w| w[0] < w[1]) && some.iter().all(|g| pool.contains(g)));
+    assert_eq!(choose_instances(&[3, 4], 12, 9, 4, Some(&pool)), pool);
+}
+
+#[test]
+fn regimes_have_their_names() {
+    let names: Vec<String> = [
+        Regime::Periodic(3),
+        Regime::QuasiPeriodic,
+        Regime::Sensitive,
+        Regime::Chaotic,
+        Regime::Ramp,
+        Regime::RampSeparated(2),
+        Regime::Failed,
+    ]
+    .map(Regime::name)
+    .to_vec();
+    assert_eq!(
+        names,
+        [
+            "P3",
+            "quasi-periodic",
+            "sensitive",
+            "chaotic",
+            "ramp",
+            "ramp (2 bins sensitive)",
+            "failed"
+        ]
+    );
+}
+
+/// A short run-up through contact: 1200 → 1300 rad/s at 2000 rad/s² (≈ 5 revolutions),
+/// 20 rad/s bins.
+const RAMP: &str = r#"
+preset = "paper_printed"
+[ramp]
+from = 1200.0
+to = 1300.0
+bin_width = 20.0
+[axes]
+ramp_rate = [2000.0]
+kt = [2.5e7]
+kr = [2.5e7]
+[integration]
+steps_per_rev = 128
+transient_revs = 30
+[outputs]
+plots = false
+"#;
+
+#[test]
+fn a_ramp_row_and_its_bins_are_checked_bin_by_bin() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let plan = Plan::new(toml::from_str(RAMP).unwrap()).unwrap();
+    let mut cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
+    crate::runner::run_sweep(&plan, &mut cpu, &out, false).unwrap();
+    let mut results = Results::open(&out).unwrap();
+    let honest = check_instance(&results, 0).unwrap();
+    assert!(honest.agrees, "{}", honest.reason);
+    assert_eq!(honest.regime, Regime::Ramp);
+    // A bin's 1X and p2p, the summary's peak, the status: each caught and named.
+    let table = results.runup.as_ref().unwrap();
+    let (amp, p2p) = (
+        table.column("amp_1x_um").unwrap(),
+        table.column("p2p_x_um").unwrap(),
+    );
+    for (c, what) in [(amp, "amp_1x_um"), (p2p, "p2p_x_um")] {
+        let runup = results.runup.as_mut().unwrap();
+        let original = runup.rows[2][c].clone();
+        runup.rows[2][c] = tampered(what, &original);
+        let check = check_instance(&results, 0).unwrap();
+        results.runup.as_mut().unwrap().rows[2][c] = original;
+        assert!(
+            !check.agrees && check.reason.contains("runup.csv bin 2"),
+            "{what}: {}",
+            check.reason
+        );
+    }
+    for what in ["peak_p2p_x_um", "peak_amp_1x_um", "status"] {
+        let c = results.column(what).unwrap();
+        let original = results.instances.rows[0][c].clone();
+        results.instances.rows[0][c] = tampered(what, &original);
+        let check = check_instance(&results, 0).unwrap();
+        results.instances.rows[0][c] = original;
+        assert!(
+            !check.agrees && check.reason.contains(what),
+            "{what}: {}",
+            check.reason
+        );
+    }
+}
