@@ -42,8 +42,16 @@ fi
 
 diff_file=""
 if [ -n "$diff_base" ]; then
+  if ! git rev-parse --verify -q "$diff_base^{commit}" >/dev/null; then
+    echo "mutants: $diff_base is not in this checkout (a shallow clone?): no change to test"
+    exit 0
+  fi
   diff_file="$(mktemp)"
   git diff "$diff_base" -- src > "$diff_file"
+  if [ ! -s "$diff_file" ]; then
+    echo "mutants: no change to src/ since $diff_base"
+    exit 0
+  fi
 fi
 
 status=0

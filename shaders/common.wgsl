@@ -14,7 +14,7 @@ struct Run {
     count: u32,           // instances in this batch
     bins: u32,            // ramp speed bins per instance (0: no ramp)
     casing: u32,          // 1: series samples carry the stator's scaled acceleration too
-    _pad1: u32,
+    active_count: u32,    // instances dispatched: `active_list` holds them (finished ones are out)
     _pad2: u32,
 }
 
@@ -109,6 +109,10 @@ override RAMP_HALF_ANGLE: real = 0.012271846303085129;
 // bin starts at (bins + 1 per instance).
 @group(0) @binding(10) var<storage, read_write> bins: array<real>;
 @group(0) @binding(11) var<storage, read> bin_starts: array<u32>;
+// With SETTLE: each instance's settle test (settle.wgsl's slots, one element when off).
+@group(0) @binding(12) var<storage, read_write> settle_real: array<real>;
+// The instances a dispatch runs (run.active_count of them): those not yet finished or failed.
+@group(0) @binding(13) var<storage, read> active_list: array<u32>;
 
 
 // This invocation's instance: its coefficients and its clock, loaded once per dispatch.

@@ -153,14 +153,20 @@ const OBS_FAIL_REV: u32 = 2u;
 const OBS_FAIL_STEP: u32 = 3u;
 const OBS_DONE: u32 = 4u;
 const OBS_BIN: u32 = 5u;
-const OBS_U32S: u32 = 6u;
+// The revolution the sampled window begins at (transient_revs until the instance settles),
+// and settle.wgsl's counters: returns recorded, the window's count, a previous window.
+const OBS_SETTLED: u32 = 6u;
+const OBS_SETTLE_RETURNS: u32 = 7u;
+const OBS_SETTLE_COUNT: u32 = 8u;
+const OBS_SETTLE_PREVIOUS: u32 = 9u;
+const OBS_U32S: u32 = 10u;
 
 @compute @workgroup_size(64)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= run.count) {
+    if (gid.x >= run.active_count) {
         return;
     }
+    let i = active_list[gid.x];
     let ru = OBS_REALS * i;
     let cu = OBS_U32S * i;
     if (obs_u32[cu + OBS_STATUS] != 0u) {
@@ -182,6 +188,15 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var contact = obs_u32[cu + OBS_CONTACT];
     var done = obs_u32[cu + OBS_DONE];
     var bin = obs_u32[cu + OBS_BIN];
+    var settled = obs_u32[cu + OBS_SETTLED];
+    // settle.rs `Settle::step`: the disk extremes of the current transient revolution.
+    var rev_extremes = vec4<real>(real(0.0));
+    if (SETTLE) {
+        rev_extremes = vec4<real>(settle_real[SETTLE_REALS * i + SETTLE_EXTREMES],
+            settle_real[SETTLE_REALS * i + SETTLE_EXTREMES + 1u],
+            settle_real[SETTLE_REALS * i + SETTLE_EXTREMES + 2u],
+            settle_real[SETTLE_REALS * i + SETTLE_EXTREMES + 3u]);
+    }
     var status = 0u;
     var fail_rev = 0u;
     var fail_step = 0u;
@@ -191,12 +206,17 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     // revolution's end, so it does not depend on where chunks end.
     var rev = run.step0 / n;
     var step = run.step0 % n;
-    // An instance stops after its own revolutions (ramps differ in length).
-    var left = min(run.steps, (clock.total_revs * n) - min(run.step0, clock.total_revs * n));
+    // An instance stops after its own revolutions (ramps differ in length; a settled one
+    // samples from its settle on).
+    var total = clock.total_revs;
+    if (SETTLE) {
+        total = settled + run.sampled_revs;
+    }
+    var left = min(run.steps, (total * n) - min(run.step0, total * n));
     while (left > 0u) {
         let span = min(n - step, left);
-        let sampling = rev >= run.transient_revs;
-        let sampled = rev - run.transient_revs;
+        let sampling = rev >= settled;
+        let sampled = rev - settled;
         for (var s = 0u; s < span; s++) {
             let st = step + s;
             // twin.rs: the step, the Lyapunov twin alongside.
@@ -205,6 +225,10 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 z = rk4_step(z, rev, st);
             }
             if (!sampling) {
+                if (SETTLE) {
+                    rev_extremes = vec4<real>(min(rev_extremes.x, y.rp.x), max(rev_extremes.y, y.rp.x),
+                        min(rev_extremes.z, y.rp.y), max(rev_extremes.w, y.rp.y));
+                }
                 continue;
             }
             // observer.rs `SweepObserver::step`: rub_distance, Extremes::record,
@@ -285,13 +309,26 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 poincare[p + 2u] = y.v_rp.x;
                 poincare[p + 3u] = y.v_rp.y;
             }
+            var g = real(1.0);
             if (LYAPUNOV) {
                 // lyapunov.rs `renormalise`; observer.rs `growth`.
                 let d = distance_between(y, z);
+                g = d / LYAP_D0;
                 if (sampling) {
-                    growth[i * run.sampled_revs + sampled] = d / LYAP_D0;
+                    growth[i * run.sampled_revs + sampled] = g;
                 }
                 z = axpy(LYAP_D0 / d, axpy(real(-1.0), y, z), y);
+            }
+            // twin.rs: the settle test after the divergence rule and the renormalisation.
+            if (SETTLE && !sampling) {
+                let q = vec4<real>(y.rp.x, y.rp.y, y.v_rp.x, y.v_rp.y);
+                if (settle_end_revolution(i, cu, rev, q, g, rev_extremes) && rev + 1u < settled) {
+                    settled = rev + 1u;
+                    // The instance now ends sooner: at most its sampled window is left.
+                    left = min(left, run.sampled_revs * n);
+                }
+                // The next revolution's extremes start at its first point (settle.rs).
+                rev_extremes = vec4<real>(y.rp.x, y.rp.x, y.rp.y, y.rp.y);
             }
             step = 0u;
             rev += 1u;
@@ -313,6 +350,14 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     obs_u32[cu + OBS_FAIL_STEP] = fail_step;
     obs_u32[cu + OBS_DONE] = done;
     obs_u32[cu + OBS_BIN] = bin;
+    obs_u32[cu + OBS_SETTLED] = settled;
+    if (SETTLE) {
+        let e = SETTLE_REALS * i + SETTLE_EXTREMES;
+        settle_real[e] = rev_extremes.x;
+        settle_real[e + 1u] = rev_extremes.y;
+        settle_real[e + 2u] = rev_extremes.z;
+        settle_real[e + 3u] = rev_extremes.w;
+    }
 }
 
 // The right-hand side once per instance at (rev, half) = (run.step0, run.steps), from

@@ -46,6 +46,8 @@ pub struct BackendOptions {
     pub gpu_backend: Option<String>,
     /// CPU worker threads: `--threads`, else `SLURM_CPUS_PER_TASK`, else every core.
     pub threads: Option<usize>,
+    /// `--compaction on|off`: GPU dispatches skip finished instances (results unchanged).
+    pub compaction: bool,
 }
 
 /// An opened backend.
@@ -93,7 +95,8 @@ fn open_gpu(opts: &BackendOptions) -> Result<Opened> {
     let backends = parse_backends(opts.gpu_backend.as_deref())?;
     let ctx = GpuContext::open(backends, opts.adapter.as_deref(), opts.precision)?;
     let a = ctx.adapter.clone();
-    let backend = GpuBackend::new(ctx, opts.precision)?;
+    let mut backend = GpuBackend::new(ctx, opts.precision)?;
+    backend.set_compaction(opts.compaction);
     Ok(Opened {
         note: format!(
             "backend {} on adapter [{}] {:?} ({}, driver {} {}), {:?}",

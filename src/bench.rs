@@ -60,6 +60,7 @@ pub fn integration(transient: u32, sampled: u32) -> Integration {
         states: false,
         ramp_bins: 0,
         casing: false,
+        settle: false,
     }
 }
 

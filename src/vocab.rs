@@ -148,6 +148,10 @@ pub struct Integration {
     /// With the series: the stator (casing) acceleration at each series sample too.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub casing: bool,
+    /// Settled instances start their sampled window early (analysis/settle.rs):
+    /// `transient_revs` is then the longest transient.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub settle: bool,
 }
 
 /// Settings added after 0.2's first results are left out when off, so the manifests (and

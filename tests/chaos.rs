@@ -167,6 +167,7 @@ const LYAPUNOV: Integration = Integration {
     states: false,
     ramp_bins: 0,
     casing: false,
+    settle: false,
 };
 
 fn class_of(r: &InstanceResult) -> Class {

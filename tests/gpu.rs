@@ -26,6 +26,7 @@ fn integration(transient: u32, sampled: u32) -> Integration {
         states: false,
         ramp_bins: 0,
         casing: false,
+        settle: false,
     }
 }
 
@@ -379,6 +380,7 @@ fn hardware_chunking_gives_the_software_results_bit_for_bit() {
         states: false,
         ramp_bins: 0,
         casing: false,
+        settle: false,
     };
     let b = batch(setups(300), integ);
     for precision in [Precision::F32, Precision::F64] {

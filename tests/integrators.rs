@@ -228,6 +228,7 @@ fn simd_lanes_compute_bit_for_bit_what_one_instance_computes_alone() {
         states: false,
         ramp_bins: 0,
         casing: false,
+        settle: false,
     };
     let setups = mixed_setups();
     // Debug text: exact for every f64 (NaN included), so equal text is equal bits.

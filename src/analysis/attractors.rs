@@ -33,6 +33,7 @@
 //! visited in grid order); attractors are then numbered by basin size, the largest 0.
 
 use super::classify::{Class, LAMBDA_CHAOS};
+use super::settle::moments_agree;
 
 /// Regular responses: every feature within this fraction of the response scale.
 pub const REGULAR_TOLERANCE: f64 = 0.02;
@@ -104,12 +105,7 @@ impl Features {
         let vscale = scale * speed * 1e-3;
         let drifting = kind == Kind::Regular && points.len() >= 8 && {
             let (a, b) = points.split_at(points.len() / 2);
-            let ((ma, sa), (mb, sb)) = (moments(a), moments(b));
-            (0..4).any(|k| {
-                let s = if k < 2 { scale } else { vscale };
-                (ma[k] - mb[k]).abs() > REGULAR_TOLERANCE * s
-                    || (sa[k] - sb[k]).abs() > REGULAR_TOLERANCE * s
-            })
+            !moments_agree(&moments(a), &moments(b), scale, vscale, REGULAR_TOLERANCE)
         };
         Features {
             kind: if drifting { Kind::Unsettled } else { kind },

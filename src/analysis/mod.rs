@@ -9,6 +9,7 @@ pub mod hysteresis;
 pub mod lyapunov;
 pub mod observe;
 pub mod runup;
+pub mod settle;
 pub mod spectrum;
 
 pub use spectrum::{Peak, Spectrum, amplitude_spectrum};

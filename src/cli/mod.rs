@@ -44,6 +44,10 @@ pub struct DeviceArgs {
     /// CPU backend threads (default: SLURM_CPUS_PER_TASK, else every core).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// GPU: dispatch only the instances still running (on), or every instance of a batch
+    /// to its end (off). Results are the same byte for byte either way.
+    #[arg(long, value_name = "on|off", default_value = "on", value_parser = ["on", "off"])]
+    pub compaction: String,
 }
 
 impl DeviceArgs {
@@ -55,6 +59,7 @@ impl DeviceArgs {
             adapter: self.adapter.clone(),
             gpu_backend: self.gpu_backend.clone(),
             threads: self.threads,
+            compaction: self.compaction == "on",
         }
     }
 }

@@ -140,6 +140,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         ),
         SweepOutcome::ShardDone {
             computed,
+            steps,
             resumed,
             seconds,
         } => {
@@ -148,13 +149,14 @@ pub fn run(args: SweepArgs) -> Result<()> {
                 "shard {}/{} done in {seconds:.2} s ({:.3e} instance-steps/s); `rotorsweep missing {dir}` lists the shards still to run, `rotorsweep merge {dir}` joins them",
                 this.index,
                 this.count,
-                inst_steps_per_s(&plan, computed, seconds),
+                inst_steps_per_s(steps, seconds),
                 dir = args.out.display()
             );
         }
         SweepOutcome::Finished {
             manifest,
             computed,
+            steps,
             resumed,
             seconds,
         } => {
@@ -165,7 +167,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             let c = &manifest.status_counts;
             eprintln!(
                 "done in {seconds:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",
-                inst_steps_per_s(&plan, computed, seconds),
+                inst_steps_per_s(steps, seconds),
                 c.ok,
                 c.diverged,
                 c.nonfinite,

@@ -52,7 +52,13 @@ pub fn decode(
         let reals = ObsReals::read(&back.obs_real[OBS_REALS * i..OBS_REALS * (i + 1)]);
         let codes = ObsCodes::read(&back.obs_u32[OBS_U32S * i..OBS_U32S * (i + 1)]);
         let status = Status::from_code(codes.status);
-        let own_revs = setup.total_revs(&integ);
+        // Where its sampled window began: transient_revs, or earlier where it settled.
+        let window_start = codes.settled;
+        let own_revs = if integ.settle {
+            window_start + integ.sampled_revs
+        } else {
+            setup.total_revs(&integ)
+        };
         let expected = if status == Status::Ok {
             own_revs as u64 * n as u64
         } else {
@@ -66,11 +72,11 @@ pub fn decode(
             });
         }
         // A failed instance stopped at `fail_rev`: it keeps the revolutions it completed.
-        let own = (own_revs - integ.transient_revs) as usize;
+        let own = (own_revs - window_start) as usize;
         let completed = if status == Status::Ok {
             own
         } else {
-            (codes.fail_rev.saturating_sub(integ.transient_revs) as usize).min(own)
+            (codes.fail_rev.saturating_sub(window_start) as usize).min(own)
         };
         let done_series = completed * integ.series_per_rev as usize;
         let pc = &back.poincare[4 * points * i..];
@@ -79,7 +85,7 @@ pub fn decode(
         // failure included).
         let start = integ.states.then(|| {
             let revs = if status == Status::Ok {
-                integ.total_revs()
+                own_revs
             } else {
                 codes.fail_rev + 1
             };
@@ -94,6 +100,7 @@ pub fn decode(
             status,
             fail_rev: codes.fail_rev,
             fail_step: codes.fail_step,
+            settled_rev: window_start,
             extremes: reals.extremes,
             contact: RubContact {
                 steps: codes.contact as u64,

@@ -2,7 +2,10 @@
 
 use super::context::GpuContext;
 use super::decode::{Readback, decode};
-use super::layout::{COEFF_LEN, GpuClock, GpuReal, GpuRun, ObsReals, pack_coeffs, pack_rotor};
+use super::layout::{
+    COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_SETTLED, OBS_U32S, ObsCodes, ObsReals, SETTLE_EXTREMES,
+    SETTLE_REALS, pack_coeffs, pack_rotor,
+};
 use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
 use super::resources::{Buffers, MAX_DISPATCHES_PER_SUBMIT, Pipelines, RUN_SLOT};
 use super::shader::{WORKGROUP_SIZE, sweep_source};
@@ -39,6 +42,8 @@ pub struct GpuBackend {
     /// Steps per dispatch, when set instead of the adapter's policy (tests run the hardware
     /// chunking on software adapters with it).
     steps_per_dispatch: Option<u32>,
+    /// Whether dispatches run only the instances still running (`--compaction`).
+    compaction: bool,
 }
 
 impl GpuBackend {
@@ -71,6 +76,7 @@ impl GpuBackend {
             buffers: None,
             dispatches_per_submit: 1,
             steps_per_dispatch: None,
+            compaction: true,
         })
     }
 
@@ -89,7 +95,7 @@ impl GpuBackend {
     /// The pipelines of `balls`, N and the Lyapunov switch (built once per combination; new
     /// pipelines drop the buffers, whose bind group belongs to the old layout).
     fn pipelines(&mut self, balls: &Balls<f64>, integ: &Integration) -> Result<()> {
-        let key = (*balls, integ.steps_per_rev, integ.lyapunov);
+        let key = (*balls, integ.steps_per_rev, integ.lyapunov, integ.settle);
         if self.pipelines.as_ref().is_some_and(|p| p.key == key) {
             return Ok(());
         }
@@ -143,8 +149,23 @@ impl GpuBackend {
         queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
         queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
         queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
+        // The codes zero but the window start: transient_revs until an instance settles.
+        let mut codes = vec![0u32; count * OBS_U32S];
+        for c in codes.chunks_mut(OBS_U32S) {
+            c[OBS_SETTLED] = integ.transient_revs;
+        }
+        queue.write_buffer(&b.obs_u32, 0, bytemuck::cast_slice(&codes));
+        if integ.settle {
+            // settle.rs `Settle::new`: no returns yet, the first revolution's extremes ±∞.
+            let mut settle = vec![T::from_f64(0.0); count * SETTLE_REALS];
+            for s in settle.chunks_mut(SETTLE_REALS) {
+                let e = &mut s[SETTLE_EXTREMES..SETTLE_EXTREMES + 4];
+                e.copy_from_slice(&[f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY].map(T::from_f64));
+            }
+            queue.write_buffer(&b.settle, 0, bytemuck::cast_slice(&settle));
+        }
         let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
-        for buffer in [&b.obs_u32, &b.poincare, &b.series, &b.growth] {
+        for buffer in [&b.poincare, &b.series, &b.growth] {
             encoder.clear_buffer(buffer, 0, None);
         }
         queue.submit([encoder.finish()]);
@@ -217,6 +238,13 @@ impl GpuBackend {
         self.check_device()
     }
 
+    /// Whether later batches dispatch only the instances still running (on, the default) or
+    /// every instance to the batch's end (off, `--compaction off`); results do not depend
+    /// on it: a finished instance's invocation returns at once.
+    pub fn set_compaction(&mut self, on: bool) {
+        self.compaction = on;
+    }
+
     /// Runs every later batch with `steps` steps per dispatch instead of the adapter's
     /// policy ([`steps_per_dispatch`]); results do not depend on it (chunks may end
     /// mid-revolution), which is what the tests check with it.
@@ -285,7 +313,12 @@ impl GpuBackend {
             return Ok(Vec::new());
         }
         self.upload::<T>(batch)?;
-        self.integrate(&batch.integration, batch.instances.len(), progress)?;
+        let totals: Vec<u32> = batch
+            .instances
+            .iter()
+            .map(|s| s.total_revs(&batch.integration))
+            .collect();
+        self.integrate(&batch.integration, &totals, progress)?;
         let back = self.read_back::<T>(&batch.integration, batch.instances.len())?;
         decode(batch, &back, |v| T::from_f64(v).into()).map_err(|s| {
             anyhow!(
@@ -298,15 +331,19 @@ impl GpuBackend {
         })
     }
 
-    /// Runs every step of the uploaded batch of `count` instances, in dispatches of
+    /// Runs every step of the uploaded batch, in dispatches of
     /// [`GpuBackend::steps_per_dispatch`] steps, as many per submit as take about
-    /// [`TARGET_SUBMIT`] (results do not depend on either).
+    /// [`TARGET_SUBMIT`] (results do not depend on either). Between submits the instances
+    /// that have finished — their sampled window done (a settled one's early), failed — are
+    /// compacted out: each dispatch runs only the `active` list, and the batch ends when it
+    /// is empty. `totals` is each instance's revolutions without settling.
     fn integrate(
         &mut self,
         integ: &Integration,
-        count: usize,
+        totals: &[u32],
         progress: &mut dyn FnMut(u64),
     ) -> Result<()> {
+        let count = totals.len();
         let n = integ.steps_per_rev;
         let total = integ.steps();
         let total_u32 = u32::try_from(total).context("more than 2^32 steps per instance")?;
@@ -322,16 +359,23 @@ impl GpuBackend {
             count: count as u32,
             bins: integ.ramp_bins,
             casing: integ.casing as u32,
-            _pad: [0; 2],
+            active: 0,
+            _pad: 0,
         };
+        let mut active: Vec<u32> = (0..count as u32).collect();
         let mut step = 0u32;
-        while step < total_u32 {
+        while step < total_u32 && !active.is_empty() {
+            let b = self.buffers.as_ref().expect("buffers");
+            self.ctx
+                .queue
+                .write_buffer(&b.active, 0, bytemuck::cast_slice(&active));
             let runs: Vec<GpuRun> = (0..self.dispatches_per_submit)
                 .map(|k| step.saturating_add(k.saturating_mul(chunk)))
                 .take_while(|&s0| s0 < total_u32)
                 .map(|s0| GpuRun {
                     step0: s0,
                     steps: chunk.min(total_u32 - s0),
+                    active: active.len() as u32,
                     ..template
                 })
                 .collect();
@@ -350,9 +394,33 @@ impl GpuBackend {
             self.dispatches_per_submit =
                 ((runs.len() as f64 * scale).round() as u32).clamp(1, MAX_DISPATCHES_PER_SUBMIT);
             step += steps;
-            progress(steps as u64 * count as u64);
+            progress(steps as u64 * active.len() as u64);
+            if step < total_u32 && self.compaction {
+                active = self.still_running(integ, totals, &active)?;
+            }
         }
         Ok(())
+    }
+
+    /// The instances of `active` that have neither failed nor ended their last revolution.
+    fn still_running(&self, integ: &Integration, totals: &[u32], active: &[u32]) -> Result<Vec<u32>> {
+        let b = self.buffers.as_ref().expect("buffers");
+        let bytes = (OBS_U32S * totals.len() * 4) as u64;
+        let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read(&[(&b.obs_u32, bytes)])?[0]);
+        let n = integ.steps_per_rev as u64;
+        Ok(active
+            .iter()
+            .copied()
+            .filter(|&i| {
+                let c = ObsCodes::read(&codes[OBS_U32S * i as usize..]);
+                let revs = if integ.settle {
+                    c.settled + integ.sampled_revs
+                } else {
+                    totals[i as usize]
+                };
+                c.status == 0 && (c.steps_done as u64) < revs as u64 * n
+            })
+            .collect())
     }
 
     /// The observables, arrays and (with starts) end states of `count` instances.

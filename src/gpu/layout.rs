@@ -118,7 +118,9 @@ pub struct GpuRun {
     pub bins: u32,
     /// 1: each series sample carries the stator's scaled acceleration too (4 reals).
     pub casing: u32,
-    pub _pad: [u32; 2],
+    /// Instances this dispatch runs: the first `active` of the `active` list.
+    pub active: u32,
+    pub _pad: u32,
 }
 
 /// WGSL `rotor: array<vec2<real>>`: (cos, sin) of the rotor angle at every half step.
@@ -139,7 +141,10 @@ pub fn pipeline_constants(
     diverge: f64,
     lyapunov_d0: Option<f64>,
     ramp: bool,
-) -> [(&'static str, f64); 13] {
+    settle: bool,
+) -> [(&'static str, f64); 25] {
+    use crate::analysis::classify::LAMBDA_CHAOS;
+    use crate::analysis::settle::*;
     let half = std::f64::consts::PI / steps_per_rev as f64;
     [
         ("BALL_DIRECTIONS", balls.count as f64),
@@ -155,8 +160,29 @@ pub fn pipeline_constants(
         ("LYAP_D0", lyapunov_d0.unwrap_or(1.0)),
         ("RAMP", if ramp { 1.0 } else { 0.0 }),
         ("RAMP_HALF_ANGLE", half),
+        ("SETTLE", if settle { 1.0 } else { 0.0 }),
+        ("SETTLE_MIN_REVS", SETTLE_MIN_REVS as f64),
+        ("SETTLE_WINDOW", SETTLE_WINDOW as f64),
+        ("SETTLE_MAX_PERIOD", SETTLE_MAX_PERIOD as f64),
+        ("SETTLE_REPEATS", SETTLE_REPEATS as f64),
+        ("SETTLE_RETURN_TOL", SETTLE_RETURN_TOL),
+        ("SETTLE_STATS_TOL", SETTLE_STATS_TOL),
+        ("SETTLE_SCALE_FLOOR", SETTLE_SCALE_FLOOR_UM),
+        ("SETTLE_RESIDUAL_TOL", SETTLE_RESIDUAL_TOL),
+        ("SETTLE_ROUNDING", SETTLE_ROUNDING),
+        ("SETTLE_NEAR_PERIODIC", SETTLE_NEAR_PERIODIC),
+        (
+            "SETTLE_REGULAR_GROWTH",
+            (-LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp(),
+        ),
     ]
 }
+
+/// Reals per instance of the settle test on the device (`shaders/settle.wgsl`: the ring of
+/// returns, the revolution's extremes, the window's sums, the previous window).
+pub const SETTLE_REALS: usize = 217;
+/// Where the revolution's extremes sit among them.
+pub const SETTLE_EXTREMES: usize = 192;
 
 /// The real observables of one instance, slot by slot as the kernel keeps them in
 /// `obs_real` (rk4.wgsl `OBS_X_MIN` …): the disk extremes, r max, the largest rub force.
@@ -206,10 +232,14 @@ pub struct ObsCodes {
     pub steps_done: u32,
     /// Ramps: the speed bin the instance is in.
     pub bin: u32,
+    /// The revolution its sampled window began at (`transient_revs` unless it settled).
+    pub settled: u32,
 }
 
-/// u32s per instance in `obs_u32`.
-pub const OBS_U32S: usize = 6;
+/// u32s per instance in `obs_u32`: the six codes, the window start, the settle counters.
+pub const OBS_U32S: usize = 10;
+/// Where the window start sits in `obs_u32`.
+pub const OBS_SETTLED: usize = 6;
 
 impl ObsCodes {
     /// One instance's slots.
@@ -221,6 +251,7 @@ impl ObsCodes {
             fail_step: slots[3],
             steps_done: slots[4],
             bin: slots[5],
+            settled: slots[6],
         }
     }
 }

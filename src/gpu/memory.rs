@@ -1,7 +1,7 @@
 //! What a batch takes on the device: each instance's bytes buffer by buffer, and the largest
 //! batch the adapter's limits and the memory budget allow.
 
-use super::layout::{COEFF_LEN, GpuClock, OBS_REALS, OBS_U32S};
+use super::layout::{COEFF_LEN, GpuClock, OBS_REALS, OBS_U32S, SETTLE_REALS};
 use super::shader::WORKGROUP_SIZE;
 use crate::instance::result::BIN_VALUES;
 use crate::model::rhs::NY;
@@ -26,6 +26,10 @@ pub struct DeviceBytes {
     pub growth: u64,
     pub bins: u64,
     pub bin_starts: u64,
+    /// With `settle`: the settle test (`shaders/settle.wgsl`).
+    pub settle: u64,
+    /// The index list of active instances.
+    pub active: u64,
 }
 
 impl DeviceBytes {
@@ -51,11 +55,17 @@ impl DeviceBytes {
             } else {
                 0
             },
+            settle: if integ.settle {
+                SETTLE_REALS as u64 * real
+            } else {
+                0
+            },
+            active: 4,
         }
     }
 
     /// Every per-instance buffer's bytes.
-    pub fn buffers(&self) -> [u64; 10] {
+    pub fn buffers(&self) -> [u64; 12] {
         [
             self.coeffs,
             self.clock,
@@ -67,6 +77,8 @@ impl DeviceBytes {
             self.growth,
             self.bins,
             self.bin_starts,
+            self.settle,
+            self.active,
         ]
     }
 }

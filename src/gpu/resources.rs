@@ -15,7 +15,7 @@ pub(super) const RUN_SLOT: u64 = 256;
 pub(super) const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 
 pub(super) struct Pipelines {
-    pub key: (Balls<f64>, u32, bool),
+    pub key: (Balls<f64>, u32, bool, bool),
     pub layout: wgpu::BindGroupLayout,
     pub integrate: wgpu::ComputePipeline,
     pub probe: wgpu::ComputePipeline,
@@ -35,6 +35,8 @@ pub(super) struct Buffers {
     pub growth: wgpu::Buffer,
     pub bins: wgpu::Buffer,
     pub bin_starts: wgpu::Buffer,
+    pub settle: wgpu::Buffer,
+    pub active: wgpu::Buffer,
     pub readback: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
     pub integration: Integration,
@@ -46,7 +48,7 @@ impl Pipelines {
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
         precision: Precision,
-        key: (Balls<f64>, u32, bool),
+        key: (Balls<f64>, u32, bool, bool),
         integ: &Integration,
     ) -> Self {
         let balls = &key.0;
@@ -73,6 +75,8 @@ impl Pipelines {
         entries.extend((1..=3).map(|b| storage(b, true)));
         entries.extend((4..=10).map(|b| storage(b, false)));
         entries.push(storage(11, true));
+        entries.push(storage(12, false));
+        entries.push(storage(13, true));
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("rotorsweep sweep"),
             entries: &entries,
@@ -89,6 +93,7 @@ impl Pipelines {
             DIVERGE_UM,
             d0,
             integ.ramp_bins > 0,
+            integ.settle,
         );
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -157,6 +162,8 @@ impl Buffers {
         let growth = make("growth", per.growth * n, storage_out);
         let bins = make("bins", per.bins * n, storage_out);
         let bin_starts = make("bin_starts", per.bin_starts * n, storage_in);
+        let settle = make("settle", per.settle * n, storage_in);
+        let active = make("active", per.active * n, storage_in);
         let readback_size =
             (per.state + per.obs_real + per.obs_u32 + per.poincare + per.growth + per.bins) * n
                 + series_size;
@@ -190,6 +197,8 @@ impl Buffers {
                 entry(9, &growth),
                 entry(10, &bins),
                 entry(11, &bin_starts),
+                entry(12, &settle),
+                entry(13, &active),
             ],
         });
         Buffers {
@@ -206,6 +215,8 @@ impl Buffers {
             growth,
             bins,
             bin_starts,
+            settle,
+            active,
             readback,
             bind_group,
             integration: *integ,

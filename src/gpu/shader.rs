@@ -6,6 +6,7 @@ const COMMON: &str = include_str!("../../shaders/common.wgsl");
 const PHASE: &str = include_str!("../../shaders/phase.wgsl");
 const MODEL: &str = include_str!("../../shaders/model.wgsl");
 const RK4: &str = include_str!("../../shaders/rk4.wgsl");
+const SETTLE: &str = include_str!("../../shaders/settle.wgsl");
 
 /// Entry points of the sweep module.
 pub const INTEGRATE_ENTRY: &str = "integrate";
@@ -20,7 +21,7 @@ pub fn sweep_source(precision: Precision) -> String {
         Precision::F32 => "f32",
         Precision::F64 => "f64",
     };
-    format!("alias real = {real};\n{COMMON}\n{PHASE}\n{MODEL}\n{RK4}")
+    format!("alias real = {real};\n{COMMON}\n{PHASE}\n{MODEL}\n{SETTLE}\n{RK4}")
 }
 
 /// The naga capabilities the module needs in `precision` (and nothing else, so that a stray

@@ -62,6 +62,9 @@ pub trait Observe<L: Lanes> {
     fn end_revolution(&mut self, lane: usize, rev: u32, y: &[f64; NY], end: RevolutionEnd);
     /// The Lyapunov twin's growth d/d0 over revolution `rev`, for one running lane.
     fn growth(&mut self, _lane: usize, _rev: u32, _growth: f64) {}
+    /// Lane `lane` settled in its transient: its sampled window begins at revolution `rev`
+    /// (analysis/settle.rs).
+    fn settled(&mut self, _lane: usize, _rev: u32) {}
 }
 
 /// The observables of one revolution alone (the reference's finite-window scatter).
@@ -72,6 +75,8 @@ pub type RevolutionObservables = (Extremes<f64>, RubContact<f64>);
 /// lane's own precision.
 pub struct SweepObserver<L: Lanes> {
     integration: Integration,
+    /// Each lane's first sampled revolution: `transient_revs` until it settles.
+    window_start: Vec<u32>,
     extremes: Extremes<L>,
     lanes: Vec<LaneObserver<L::Scalar>>,
     /// With [`SweepObserver::with_revolutions`]: lane 0's observables per sampled revolution.
@@ -113,6 +118,7 @@ impl<L: Lanes> SweepObserver<L> {
             .collect();
         SweepObserver {
             integration: *integration,
+            window_start: vec![integration.transient_revs; setups.len()],
             extremes: Extremes::new(),
             lanes,
             revolutions: None,
@@ -140,9 +146,10 @@ impl<L: Lanes> SweepObserver<L> {
             .map(|(i, lane)| {
                 let mut result = lane.result;
                 if integration.states {
+                    let total = self.window_start[i] + integration.sampled_revs;
                     let (end, revs) = lane
                         .end
-                        .unwrap_or_else(|| (y.map(|v| v.lane(i).into()), integration.total_revs()));
+                        .unwrap_or_else(|| (y.map(|v| v.lane(i).into()), total));
                     result.start = Some(Box::new(StateRecord {
                         start: lane.start,
                         start_cage: lane.clock.cage0,
@@ -188,7 +195,22 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
     fn step(&mut self, v: &StepView<L>, running: &[bool]) {
         let (x, yd) = disk(v.y);
         let r = rub_distance(v.coeffs, v.y);
-        self.extremes.record(x, yd, r);
+        if running.iter().all(|&r| r) {
+            self.extremes.record(x, yd, r);
+        } else {
+            // Lanes still in their transient (or stopped) keep their extremes.
+            let mut e = self.extremes;
+            e.record(x, yd, r);
+            let keep = |a: L, b: L| L::choose(a, b, |i| running.get(i).copied().unwrap_or(false));
+            let old = self.extremes;
+            self.extremes = Extremes {
+                x_min: keep(e.x_min, old.x_min),
+                x_max: keep(e.x_max, old.x_max),
+                y_min: keep(e.y_min, old.y_min),
+                y_max: keep(e.y_max, old.y_max),
+                r_max: keep(e.r_max, old.r_max),
+            };
+        }
         let every = self.integration.series_every();
         let series_sample = every != 0 && (v.step + 1).is_multiple_of(every);
         // The stator's scaled acceleration at a series sample (stator_force; the forces see
@@ -217,7 +239,7 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
                 lane.bins.record(xi, yi, ri, c, s, lane.delta, lane.kr);
             }
         }
-        if let Some(revolutions) = &mut self.revolutions {
+        if let Some(revolutions) = self.revolutions.as_mut().filter(|_| running[0]) {
             let lane = &self.lanes[0];
             if v.step == 0 {
                 revolutions.push((Extremes::new(), RubContact::new()));
@@ -231,7 +253,8 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
 
     fn end_revolution(&mut self, i: usize, rev: u32, y: &[f64; NY], end: RevolutionEnd) {
         let integ = self.integration;
-        let sampled = rev >= integ.transient_revs;
+        let start = self.window_start[i];
+        let sampled = rev >= start;
         if end != RevolutionEnd::Continues {
             self.lanes[i].frozen = Some(self.lane_extremes(i));
             self.lanes[i].end = Some((*y, rev + 1));
@@ -245,7 +268,7 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
                 r.status = status;
                 r.fail_rev = rev;
                 r.fail_step = integ.steps_per_rev;
-                let completed = rev.saturating_sub(integ.transient_revs) as usize;
+                let completed = rev.saturating_sub(start) as usize;
                 let kept = completed * integ.series_per_rev as usize;
                 r.series.truncate(kept);
                 r.casing.truncate(kept);
@@ -257,8 +280,13 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
         }
     }
 
+    fn settled(&mut self, lane: usize, rev: u32) {
+        self.window_start[lane] = rev;
+        self.lanes[lane].result.settled_rev = rev;
+    }
+
     fn growth(&mut self, lane: usize, rev: u32, growth: f64) {
-        if rev >= self.integration.transient_revs {
+        if rev >= self.window_start[lane] {
             self.lanes[lane].result.lyap_growth.push(growth);
         }
     }

@@ -14,6 +14,9 @@ pub struct InstanceResult {
     /// Revolution and step (1..=N) of the failure; 0 when ok.
     pub fail_rev: u32,
     pub fail_step: u32,
+    /// The revolution at which the sampled window began: `transient_revs`, or earlier where
+    /// the instance settled (analysis/settle.rs).
+    pub settled_rev: u32,
     /// Disk x, y extremes and the largest rub distance [µm] (analysis::observe).
     pub extremes: Extremes<f64>,
     /// Steps (of the sampled revolutions) in rub contact and the largest rub force [N].
@@ -52,6 +55,7 @@ impl InstanceResult {
             status: Status::Ok,
             fail_rev: 0,
             fail_step: 0,
+            settled_rev: integration.transient_revs,
             extremes: Extremes::new(),
             contact: RubContact::new(),
             poincare: Vec::with_capacity(integration.poincare_len()),

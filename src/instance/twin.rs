@@ -8,6 +8,7 @@ use super::observer::{Observe, RevolutionEnd, StepView, SweepObserver};
 use super::result::InstanceResult;
 use super::setup::InstanceSetup;
 use crate::analysis::lyapunov::renormalise;
+use crate::analysis::settle::Settle;
 use crate::integrate::Rk4;
 use crate::model::phase::{
     HalfSteps, RAD_PER_FIXED, Rotation, RotorTable, sincos_small, split_fixed, stage_phases_from,
@@ -68,14 +69,28 @@ pub fn run<L: Lanes, O: Observe<L>>(
     z[dof::XRP] += L::from_f64(d0);
     let d0 = L::from_f64(d0);
     let mut running = vec![true; lanes];
-    let totals: Vec<u32> = setups.iter().map(|s| s.total_revs(integration)).collect();
+    let mut totals: Vec<u32> = setups.iter().map(|s| s.total_revs(integration)).collect();
+    // Each lane's first sampled revolution, and its settle test while in the transient
+    // (analysis/settle.rs; the kernel's `settle_*`).
+    let mut window_start = vec![integration.transient_revs; lanes];
+    let mut settles: Vec<Settle<L::Scalar>> = (0..lanes)
+        .map(|_| Settle::new(integration.lyapunov))
+        .collect();
     let ramp = integration.ramp_bins > 0;
     let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
     let one = L::from_f64(1.0);
-    for rev in 0..totals.iter().copied().max().unwrap_or(0) {
-        let sampling = rev >= integration.transient_revs;
-        let driven = ramp && sampling;
-        observer.begin_revolution(rev, &running);
+    let mut rev = 0;
+    while rev < totals.iter().copied().max().unwrap_or(0) {
+        let sampling: Vec<bool> = (0..lanes)
+            .map(|i| running[i] && rev >= window_start[i])
+            .collect();
+        let settling: Vec<usize> = (0..lanes)
+            .filter(|&i| integration.settle && running[i] && rev < window_start[i])
+            .collect();
+        let any_sampling = sampling.contains(&true);
+        // Ramps never settle: every lane samples from the one transient_revs on.
+        let driven = ramp && rev >= integration.transient_revs;
+        observer.begin_revolution(rev, &sampling);
         for step in 0..n {
             let phases = clocks.stage_phases(rev, step);
             // The drive of each stage: the half steps since the ramp began (rk4.wgsl
@@ -99,7 +114,10 @@ pub fn run<L: Lanes, O: Observe<L>>(
                     rk4.advance(&phases, &mut z);
                 }
             }
-            if sampling {
+            for &i in &settling {
+                settles[i].step(y[dof::XRP].lane(i), y[dof::YRP].lane(i));
+            }
+            if any_sampling {
                 let view = StepView {
                     rev,
                     step,
@@ -111,7 +129,7 @@ pub fn run<L: Lanes, O: Observe<L>>(
                     rate: drives.as_ref().map_or(one, |d| d[2].k),
                     driven,
                 };
-                observer.step(&view, &running);
+                observer.step(&view, &sampling);
             }
         }
         // The divergence rule once per revolution, as the kernel checks it.
@@ -133,10 +151,21 @@ pub fn run<L: Lanes, O: Observe<L>>(
                 RevolutionEnd::Continues => {}
             }
         }
-        if integration.lyapunov {
-            let growth = renormalise(&y, &mut z, d0);
+        let growth = integration.lyapunov.then(|| renormalise(&y, &mut z, d0));
+        if let Some(growth) = growth {
             for i in (0..lanes).filter(|&i| running[i]) {
                 observer.growth(i, rev, growth.lane(i).into());
+            }
+        }
+        // The settle test at the end of a transient revolution, after the divergence rule
+        // and the renormalisation (the kernel's order).
+        for &i in settling.iter().filter(|&&i| running[i]) {
+            let q = [dof::XRP, dof::YRP, NQ + dof::XRP, NQ + dof::YRP].map(|j| y[j].lane(i));
+            let g = growth.map_or(L::Scalar::from_f64(1.0), |g| g.lane(i));
+            if settles[i].end_revolution(rev, q, g) && rev + 1 < window_start[i] {
+                window_start[i] = rev + 1;
+                totals[i] = rev + 1 + integration.sampled_revs;
+                observer.settled(i, rev + 1);
             }
         }
         for (r, l) in running.iter_mut().zip(last) {
@@ -145,6 +174,7 @@ pub fn run<L: Lanes, O: Observe<L>>(
         if !running.contains(&true) {
             break;
         }
+        rev += 1;
     }
     y
 }

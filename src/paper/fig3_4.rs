@@ -29,6 +29,7 @@ fn fig3_class(p: &Params, speed: f64, d: &Density) -> Result<(Class, f64, String
         states: false,
         ramp_bins: 0,
         casing: false,
+        settle: false,
     };
     let setup = InstanceSetup::new(p, &eq, speed, n);
     let r = integrate_instance::<f64>(&setup, &integration, lyapunov::d0_um(Precision::F64));

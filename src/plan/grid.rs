@@ -4,7 +4,8 @@
 use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_UM, parse_axes};
 use super::stability::{MAX_STEPS_PER_INSTANCE, dynamic_only, ramp_revolutions};
 use super::{
-    Branch, ContinuationSpec, InitialSpec, IntegrationSpec, OutputSpec, RampSpec, SweepSpec,
+    Branch, ContinuationSpec, InitialSpec, IntegrationSpec, OutputSpec, RampSpec, SettleSpec,
+    SweepSpec,
 };
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
@@ -85,6 +86,8 @@ impl Plan {
             states: starts,
             ramp_bins: ramp_edges.as_ref().map_or(0, |e| e.len() as u32 - 1),
             casing: o.casing_acceleration,
+            // A ramp's transient settles it at the start speed for a fixed time: not early.
+            settle: i.settle == SettleSpec::Auto && ramp_edges.is_none(),
         };
         Ok(Plan {
             spec,

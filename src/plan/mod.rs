@@ -185,8 +185,23 @@ fn default_preset() -> String {
 #[serde(deny_unknown_fields, default)]
 pub struct IntegrationSpec {
     pub steps_per_rev: u32,
+    /// The longest transient: with `settle = "auto"` a regular response starts its sampled
+    /// window as soon as it has settled (docs/model.md §6.3).
     pub transient_revs: u32,
     pub sampled_revs: u32,
+    pub settle: SettleSpec,
+}
+
+/// `[integration] settle`: whether settled instances leave the transient early.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SettleSpec {
+    /// A regular response that has settled starts its sampled window at once
+    /// (analysis/settle.rs).
+    #[default]
+    Auto,
+    /// Every instance runs its whole transient.
+    Off,
 }
 
 impl Default for IntegrationSpec {
@@ -195,6 +210,7 @@ impl Default for IntegrationSpec {
             steps_per_rev: 256,
             transient_revs: 100,
             sampled_revs: 150,
+            settle: SettleSpec::Auto,
         }
     }
 }

@@ -51,7 +51,7 @@ pub const CASING_COLUMNS: [Column; 2] = [
 ];
 
 /// The observable columns of instances.csv after the axis columns.
-pub const OBSERVABLE_COLUMNS: [Column; 10] = [
+pub const OBSERVABLE_COLUMNS: [Column; 11] = [
     Column::new("status", ""),
     Column::new("p2p_x_um", "µm"),
     Column::new("p2p_y_um", "µm"),
@@ -59,6 +59,7 @@ pub const OBSERVABLE_COLUMNS: [Column; 10] = [
     Column::new("rub_fraction", ""),
     Column::new("max_rub_force_n", "N"),
     Column::new("fail_rev", "rev"),
+    Column::new("settled_rev", "rev"),
     Column::new("lyapunov_per_rev", "1/rev"),
     Column::new("poincare_clusters", ""),
     Column::new("class", ""),

@@ -84,7 +84,8 @@ impl RecordLayout {
     /// g (u64), 6 u32 (status, fail rev, fail step, Poincaré/series/growth counts),
     /// contact steps (u64), 6 observables, then the arrays, in f64; with states the two
     /// cage phases (u32) and the start and end states (2 × 32 f64), then the ramp's bins,
-    /// then the casing acceleration samples (2 f64 each).
+    /// then the casing acceleration samples (2 f64 each), then the revolution the sampled
+    /// window began at (u64).
     pub fn bytes(&self) -> usize {
         let states = if self.states { 8 + 8 * 2 * NY } else { 0 };
         8 + 24
@@ -93,6 +94,7 @@ impl RecordLayout {
             + states
             + 8 * BIN_VALUES * self.bins
             + 8 * 2 * self.casing
+            + 8
     }
 
     pub fn encode(&self, g: u64, r: &InstanceResult, out: &mut Vec<u8>) {
@@ -158,6 +160,7 @@ impl RecordLayout {
                 out.extend_from_slice(&x.to_le_bytes());
             }
         }
+        out.extend_from_slice(&(r.settled_rev as u64).to_le_bytes());
         debug_assert_eq!(out.len() - start, self.bytes());
     }
 
@@ -192,6 +195,8 @@ impl RecordLayout {
                 status: Status::from_code(code),
                 fail_rev: u32_at(12),
                 fail_step: u32_at(16),
+                settled_rev: u32::try_from(u64_at(b.len() - 8))
+                    .with_context(|| format!("record of instance {g}: bad settled_rev"))?,
                 extremes: Extremes {
                     x_min: obs[0],
                     x_max: obs[1],
@@ -210,8 +215,8 @@ impl RecordLayout {
                     .map(|k| std::array::from_fn(|j| f64_at(s0 + 2 * k + j)))
                     .collect(),
                 casing: {
-                    // The last 2 × casing f64 of the record, for the samples the series has.
-                    let at = b.len() - 16 * self.casing;
+                    // The 2 × casing f64 before settled_rev, for the samples the series has.
+                    let at = b.len() - 8 - 16 * self.casing;
                     let f = |k: usize| {
                         f64::from_le_bytes(
                             b[at + 8 * k..at + 8 * k + 8].try_into().expect("8 bytes"),

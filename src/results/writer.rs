@@ -303,6 +303,7 @@ impl<'a> ResultsWriter<'a> {
             } else {
                 r.fail_rev.to_string()
             });
+            row.push(r.settled_rev.to_string());
             let lambda = r.lyapunov_per_rev();
             row.push(if integ.lyapunov {
                 format_number(lambda)

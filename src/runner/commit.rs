@@ -55,19 +55,18 @@ pub fn merge(dir: &Path) -> Result<Manifest> {
 }
 
 /// Commits a single-process run (its one shard complete), with its integration timing
-/// (instances computed, seconds) in the manifest, and removes the shard bookkeeping.
+/// (instance-steps integrated, seconds) in the manifest, and removes the shard bookkeeping.
 pub fn finish_single_run(
     guard: &DirGuard,
     dir: &Path,
-    plan: &Plan,
     timing: Option<(u64, f64)>,
 ) -> Result<Manifest> {
     let sweep = read_sweep_file(dir)?;
     let manifest = commit(guard, dir, &sweep, |m| {
-        if let Some((computed, seconds)) = timing {
+        if let Some((steps, seconds)) = timing {
             m.timings.integrate_s = seconds;
             m.timings.total_s = seconds + m.timings.write_s;
-            m.timings.inst_steps_per_s = super::inst_steps_per_s(plan, computed, seconds);
+            m.timings.inst_steps_per_s = super::inst_steps_per_s(steps, seconds);
         }
     })?;
     tidy_single(guard, dir)?;

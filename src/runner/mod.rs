@@ -29,6 +29,7 @@ use crate::model::rhs::Balls;
 use crate::plan::Plan;
 use crate::results::shard::{ShardReader, sweep_hash};
 use crate::sweep::{Backend, Batch};
+use crate::vocab::Status;
 use anyhow::{Context, Result, bail};
 use parts::{PartWriter, finished_parts, join_parts, partial_dir};
 use progress::progress_bar;
@@ -87,6 +88,8 @@ pub enum ShardOutcome {
     /// Computed (`resumed` instances came from earlier batches).
     Done {
         computed: u64,
+        /// Instance-steps integrated (a settled instance's fewer).
+        steps: u64,
         resumed: u64,
         seconds: f64,
     },
@@ -156,14 +159,14 @@ pub fn run_shard(
             dir.display()
         )
     };
-    let computed = if plan.continuation.is_some() && !todo.is_empty() {
+    let (computed, steps) = if plan.continuation.is_some() && !todo.is_empty() {
         if shard.count > 1 {
             bail!(
                 "a continuation runs in one process (its chains walk the axis in sequence): drop --shards"
             );
         }
         continuation::run_into_parts(plan, backend, &writer, batch_size, options.progress)?;
-        total
+        (total, total * plan.integration.steps())
     } else {
         let batches = Batches {
             plan,
@@ -191,6 +194,7 @@ pub fn run_shard(
     let _ = fs::remove_dir(dir.join(PARTIAL)); // only when no other shard is running
     Ok(ShardOutcome::Done {
         computed,
+        steps,
         resumed,
         seconds: start.elapsed().as_secs_f64(),
     })
@@ -208,21 +212,21 @@ struct Batches<'a> {
 
 impl Batches<'_> {
     /// Runs the positions `todo` (ranges of this shard's index list) batch by batch on
-    /// `backend`, persisting each; returns the instances computed.
+    /// `backend`, persisting each; returns the instances computed and the instance-steps integrated.
     fn run(
         &self,
         backend: &mut dyn Backend,
         todo: &[(u64, u64)],
         resumed: u64,
         progress: bool,
-    ) -> Result<u64> {
+    ) -> Result<(u64, u64)> {
         let (plan, shard) = (self.plan, self.shard);
         let start = Instant::now();
         let total = shard.len(plan.count);
         let bar = progress_bar((total - resumed) * plan.integration.steps(), progress);
         let info = backend.info();
         let mut done_steps = 0u64;
-        let mut computed = 0;
+        let (mut computed, mut steps) = (0, 0);
         for &(from, to) in todo {
             let mut k0 = from;
             while k0 < to {
@@ -252,11 +256,12 @@ impl Batches<'_> {
                     .write(k0..k1, &records)
                     .with_context(|| (self.keep)("a finished batch could not be stored".into()))?;
                 computed += k1 - k0;
+                steps += executed_steps(plan, &results);
                 k0 = k1;
             }
         }
         bar.finish_and_clear();
-        Ok(computed)
+        Ok((computed, steps))
     }
 }
 
@@ -337,15 +342,28 @@ pub fn run_sweep(
         },
     )?;
     let timing = match outcome {
-        ShardOutcome::Done {
-            seconds, computed, ..
-        } => Some((computed, seconds)),
+        ShardOutcome::Done { seconds, steps, .. } => Some((steps, seconds)),
         _ => None,
     };
-    finish_single_run(&guard, dir, plan, timing)
+    finish_single_run(&guard, dir, timing)
 }
 
-/// Instance-steps per second of `computed` instances of `plan` integrated in `seconds`.
-pub fn inst_steps_per_s(plan: &Plan, computed: u64, seconds: f64) -> f64 {
-    (computed * plan.integration.steps()) as f64 / seconds.max(1e-9)
+/// Instance-steps per second: `steps` integrated in `seconds`.
+pub fn inst_steps_per_s(steps: u64, seconds: f64) -> f64 {
+    steps as f64 / seconds.max(1e-9)
+}
+
+/// The instance-steps `results` of `plan` integrated: a failed instance's up to its
+/// failure, a settled one's to the end of its early window, every other's all of them.
+pub fn executed_steps(plan: &Plan, results: &[InstanceResult]) -> u64 {
+    let i = &plan.integration;
+    let n = i.steps_per_rev as u64;
+    results
+        .iter()
+        .map(|r| match r.status {
+            Status::Ok if i.settle => (r.settled_rev + i.sampled_revs) as u64 * n,
+            Status::Ok => i.steps(),
+            _ => (r.fail_rev as u64 + 1) * n,
+        })
+        .sum()
 }

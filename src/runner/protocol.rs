@@ -40,6 +40,7 @@ pub enum SweepOutcome {
     /// This shard ran (`resumed` instances came from an interrupted run's batches).
     ShardDone {
         computed: u64,
+        steps: u64,
         resumed: u64,
         seconds: f64,
     },
@@ -47,6 +48,7 @@ pub enum SweepOutcome {
     Finished {
         manifest: Box<Manifest>,
         computed: u64,
+        steps: u64,
         resumed: u64,
         seconds: f64,
     },
@@ -108,27 +110,29 @@ pub fn sweep(
             progress: req.progress,
         },
     )?;
-    let (computed, resumed, seconds) = match outcome {
+    let (computed, steps, resumed, seconds) = match outcome {
         ShardOutcome::AlreadyComplete if req.shard.is_some() => {
             return Ok(SweepOutcome::ShardAlreadyComplete);
         }
         // A single run killed after its shard was assembled: commit it now.
-        ShardOutcome::AlreadyComplete => (0, 0, 0.0),
+        ShardOutcome::AlreadyComplete => (0, 0, 0, 0.0),
         ShardOutcome::Done {
             computed,
+            steps,
             resumed,
             seconds,
-        } => (computed, resumed, seconds),
+        } => (computed, steps, resumed, seconds),
     };
     if req.shard.is_some() {
         return Ok(SweepOutcome::ShardDone {
             computed,
+            steps,
             resumed,
             seconds,
         });
     }
-    let timing = (computed > 0).then_some((computed, seconds));
-    let manifest = finish_single_run(&guard, req.dir, plan, timing).with_context(|| {
+    let timing = (computed > 0).then_some((steps, seconds));
+    let manifest = finish_single_run(&guard, req.dir, timing).with_context(|| {
         format!(
             "the results are computed and kept in {}: free what is wrong and rerun the same command with --resume to write them",
             req.dir.display()
@@ -137,6 +141,7 @@ pub fn sweep(
     Ok(SweepOutcome::Finished {
         manifest: Box::new(manifest),
         computed,
+        steps,
         resumed,
         seconds,
     })

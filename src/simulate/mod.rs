@@ -280,6 +280,7 @@ pub fn simulate(p: &Params, config: &RunConfig) -> anyhow::Result<Run> {
                 states: false,
                 ramp_bins: 0,
                 casing: false,
+                settle: false,
             };
             // The last state is not needed: the recorder has what the run reports.
             match precision {

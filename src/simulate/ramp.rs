@@ -126,6 +126,7 @@ impl RampConfig {
             states: false,
             ramp_bins: edges.len() as u32 - 1,
             casing: false,
+            settle: false,
         };
         let setup = InstanceSetup::new(p, &eq, ramp.from, n).with_ramp(ramp, p.mrp * p.e, &edges);
         Ok(PreparedRamp {

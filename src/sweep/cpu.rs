@@ -108,6 +108,7 @@ mod tests {
             states: false,
             ramp_bins: 0,
             casing: false,
+            settle: false,
         }
     }
 

@@ -3,6 +3,7 @@
 use super::{Check, Comparison};
 use crate::plan::AxisKind;
 use crate::results::Results;
+use crate::analysis::settle::SETTLE_MIN_REVS;
 use crate::vocab::Status;
 use anyhow::Result;
 
@@ -59,6 +60,24 @@ impl Ledger {
             "status",
             if cell.is_empty() { "" } else { "set" },
             if ok { "" } else { "set" },
+        );
+    }
+
+    /// The stored sampled window's start is one the settle rule can give — `transient_revs`,
+    /// or with `settle` from [`SETTLE_MIN_REVS`] on (analysis/settle.rs) — and the one the
+    /// re-runs sampled from (`rerun_start`).
+    pub fn settled_rev(&mut self, start: u32, rerun_start: u32, integ: &crate::vocab::Integration) {
+        let transient = integ.transient_revs;
+        let valid = start == rerun_start
+            && (start == transient || (integ.settle && (SETTLE_MIN_REVS..transient).contains(&start)));
+        self.push(
+            &format!(
+                "settled_rev ({start}; {} to {transient})",
+                if integ.settle { SETTLE_MIN_REVS } else { transient }
+            ),
+            "manifest",
+            if valid { 0.0 } else { 1.0 },
+            0.0,
         );
     }
 
@@ -187,6 +206,37 @@ mod tests {
             let mut l = Ledger(Vec::new());
             l.fail_rev(cell, ok);
             assert_eq!(l.0[0].ok, agrees, "fail_rev {cell:?} with status ok {ok}");
+        }
+    }
+
+    #[test]
+    fn settled_rev_is_a_start_the_rule_can_give_and_the_reruns_used() {
+        let integ = |settle| crate::vocab::Integration {
+            steps_per_rev: 256,
+            transient_revs: 300,
+            sampled_revs: 100,
+            series_per_rev: 0,
+            lyapunov: true,
+            states: false,
+            ramp_bins: 0,
+            casing: false,
+            settle,
+        };
+        let min = SETTLE_MIN_REVS;
+        let cases = [
+            (300, 300, false, true),
+            (299, 299, false, false),
+            (300, 300, true, true),
+            (min, min, true, true),
+            (min - 1, min - 1, true, false),
+            (299, 299, true, true),
+            (301, 301, true, false),
+            (120, 121, true, false),
+        ];
+        for (start, rerun, settle, agrees) in cases {
+            let mut l = Ledger(Vec::new());
+            l.settled_rev(start, rerun, &integ(settle));
+            assert_eq!(l.0[0].ok, agrees, "settled_rev {start} (re-runs {rerun}), settle {settle}");
         }
     }
 }

@@ -172,6 +172,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
 /// start, all 32 states and the cage phase, or the static equilibrium): the RKF45 reference
 /// with its revolutions, the f64 twin, and the twin's λ and amplification over the run.
 struct Reruns {
+    /// The revolution the stored sampled window began at (its `settled_rev`).
+    window_start: u32,
     setup: InstanceSetup,
     reference: InstanceResult,
     per_rev: Vec<RevolutionObservables>,
@@ -183,7 +185,14 @@ struct Reruns {
 impl Reruns {
     fn of(results: &Results, g: u64) -> Result<Reruns> {
         let plan = &results.plan;
-        let integ = plan.integration;
+        let window_start = stored_window_start(results, g as usize)?;
+        // The stored window, as the sweep sampled it: the settle rule is the sweep's, in its
+        // precision; the re-runs sample from where it decided.
+        let integ = Integration {
+            transient_revs: window_start,
+            settle: false,
+            ..plan.integration
+        };
         let (p, _) = plan.instance(g);
         let setup = InstanceSetup::recorded(plan, g, results.start_of(g as usize))?;
         let (reference, per_rev) =
@@ -191,6 +200,7 @@ impl Reruns {
         let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
         let (lambda_twin, amplification) = whole_run_lyapunov(&setup, &integ);
         Ok(Reruns {
+            window_start,
             setup,
             reference,
             per_rev,
@@ -201,15 +211,31 @@ impl Reruns {
     }
 }
 
+/// The revolution instance `row`'s sampled window began at: its `settled_rev` (results
+/// written before settling had none: `transient_revs`).
+fn stored_window_start(results: &Results, row: usize) -> Result<u32> {
+    let transient = results.plan.integration.transient_revs;
+    if results.column("settled_rev").is_err() {
+        return Ok(transient);
+    }
+    let cell = results.cell(row, "settled_rev")?;
+    cell.parse().with_context(|| format!("instances.csv, index {row}: settled_rev {cell:?} is not a revolution count"))
+}
+
 /// The stored row of instance `g` against its re-runs, column by column.
 fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let plan = &results.plan;
-    let integ = plan.integration;
+    let integ = Integration {
+        transient_revs: runs.window_start,
+        settle: false,
+        ..plan.integration
+    };
     let (p, speed) = plan.instance(g);
     let t = TOLERANCES;
     let Reruns {
         setup,
         reference,
+        window_start: _,
         per_rev,
         twin,
         lambda_twin,
@@ -250,6 +276,7 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let lambda_stored = number("lyapunov_per_rev")?;
     derived_cells(&mut ledger, results, row, ok, &stored, lambda_stored)?;
     ledger.fail_rev(results.cell(row, "fail_rev")?, ok);
+    ledger.settled_rev(stored_window_start(results, row)?, runs.window_start, &plan.integration);
     let twin_obs = Observables::of(twin, &integ, speed);
     let ref_obs = Observables::of(reference, &integ, speed);
     let scale = ref_obs.p2p_x.max(ref_obs.p2p_y).max(t.abs_um);
