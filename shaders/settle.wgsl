@@ -10,8 +10,7 @@ override SETTLE_RETURN_TOL: real = 0.001;
 override SETTLE_STATS_TOL: real = 0.005;
 override SETTLE_SCALE_FLOOR: real = 0.001;
 override SETTLE_RESIDUAL_TOL: real = 5e-5;
-override SETTLE_ROUNDING: real = 4e-6;
-override SETTLE_NEAR_PERIODIC: real = 0.01;
+override SETTLE_ROUNDING: real = 1e-6;
 // e^(−LAMBDA_CHAOS · SETTLE_WINDOW): a window's growth product below it is regular.
 override SETTLE_REGULAR_GROWTH: real = 0.6065306597126334;
 
@@ -53,6 +52,21 @@ fn settle_misses(b: u32, returns: u32, n: u32, tol: real) -> vec3<real> {
     return miss;
 }
 
+// settle.rs `tail_within`: δ_k·a^(k+1) ≤ r·(b − a)·b^k for the misses m of the last three
+// periods.
+fn settle_tail_within(m: vec3<real>, a: real, b: real, r: real) -> bool {
+    var ak = a;
+    var bk = real(1.0);
+    for (var k = 0u; k < 3u; k++) {
+        if (!(m[k] * ak <= r * (b - a) * bk)) {
+            return false;
+        }
+        ak = ak * a;
+        bk = bk * b;
+    }
+    return true;
+}
+
 // settle.rs `Settle::periodic`.
 fn settle_periodic(b: u32, returns: u32, scale: real) -> bool {
     let tol = SETTLE_RETURN_TOL * scale;
@@ -71,21 +85,10 @@ fn settle_periodic(b: u32, returns: u32, scale: real) -> bool {
             for (var j = 0u; j < n; j++) {
                 rho = rho * settle_back(b, returns, j).z;
             }
-            if (rho * (m.x + r) <= r) {
+            if (settle_tail_within(m, rho, real(1.0), r)) {
                 return true;
             }
-        } else if (m.x * (m.x + r) <= r * m.y && m.y * (m.x + r) <= r * m.z) {
-            return true;
-        }
-    }
-    return false;
-}
-
-// settle.rs `Settle::near_periodic`.
-fn settle_near_periodic(b: u32, returns: u32, scale: real) -> bool {
-    let tol = SETTLE_NEAR_PERIODIC * scale;
-    for (var n = 1u; n <= SETTLE_MAX_PERIOD; n++) {
-        if (settle_misses(b, returns, n, tol).x >= real(0.0)) {
+        } else if (settle_tail_within(m, m.x, m.y, r) && settle_tail_within(m, m.y, m.z, r)) {
             return true;
         }
     }
@@ -131,6 +134,8 @@ fn settle_end_revolution(i: u32, cu: u32, rev: u32, q: vec4<real>, g: real, e: v
         // Window::moments, then moments_agree against the previous window.
         let n = real(count);
         var agree = true;
+        // settle.rs `Settle::drift_settled`: Δ, the largest change of a window mean or spread.
+        var delta = real(0.0);
         let regular = settle_real[b + SETTLE_GROWTH] < SETTLE_REGULAR_GROWTH;
         let tol = SETTLE_STATS_TOL;
         for (var c = 0u; c < 4u; c++) {
@@ -142,13 +147,14 @@ fn settle_end_revolution(i: u32, cu: u32, rev: u32, q: vec4<real>, g: real, e: v
             if (!(abs(pm - m) <= tol * scale && abs(ps - spread) <= tol * scale)) {
                 agree = false;
             }
+            delta = max(max(delta, abs(m - pm)), abs(spread - ps));
             settle_real[b + SETTLE_PREV_MEAN + c] = m;
             settle_real[b + SETTLE_PREV_SPREAD + c] = spread;
         }
         // OBS_SETTLE_PREVIOUS: 0 no previous window, 1 one with λ not regular, 2 regular.
         let was_regular = obs_u32[cu + OBS_SETTLE_PREVIOUS] == 2u;
         if (was_regular && LYAPUNOV && regular && rev + 1u >= SETTLE_MIN_REVS && agree
-            && !settle_near_periodic(b, now_returns, scale)) {
+            && delta * settle_real[b + SETTLE_GROWTH] <= SETTLE_RESIDUAL_TOL * scale * (real(1.0) - settle_real[b + SETTLE_GROWTH])) {
             settled = true;
         }
         obs_u32[cu + OBS_SETTLE_PREVIOUS] = select(1u, 2u, regular);

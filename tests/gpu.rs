@@ -399,3 +399,123 @@ fn hardware_chunking_gives_the_software_results_bit_for_bit() {
         }
     }
 }
+
+/// Literal friction, kt 2.5e7, from the static equilibrium: a P1 (1111 rad/s, kr 1.08e7,
+/// λ ≈ −0.22/rev), a chaotic response (1000 rad/s, kr 5.84e7, λ ≈ +0.15/rev), a rub-free
+/// P1 at 600 rad/s.
+fn settle_setups() -> Vec<InstanceSetup> {
+    let mut p = Params::preset("paper_literal_friction").unwrap();
+    p.set_f64("kt", 2.5e7).unwrap();
+    [(1111.111, 1.076e7), (1000.0, 5.8085e7), (600.0, 0.0)]
+        .map(|(speed, kr)| {
+            p.kr = kr;
+            let eq = static_equilibrium(&p).unwrap();
+            InstanceSetup::new(&p, &eq, speed, 256)
+        })
+        .into()
+}
+
+#[test]
+fn settled_instances_leave_the_transient_alike_on_the_gpu_and_the_cpu() {
+    let settle = Integration {
+        lyapunov: true,
+        series_per_rev: 0,
+        settle: true,
+        ..integration(150, 40)
+    };
+    let full = Integration {
+        settle: false,
+        ..settle
+    };
+    let b = batch(settle_setups(), settle);
+    let d0 = rotorsweep::analysis::lyapunov::d0_um(Precision::F32);
+    let cpu_settle: Vec<InstanceResult> = b
+        .instances
+        .iter()
+        .map(|s| integrate_instance::<f32>(s, &settle, d0))
+        .collect();
+    let cpu_full: Vec<InstanceResult> = b
+        .instances
+        .iter()
+        .map(|s| integrate_instance::<f32>(s, &full, d0))
+        .collect();
+    // The regular ones settle early (past the 50-revolution minimum), the chaotic one runs
+    // its whole transient.
+    let starts: Vec<u32> = cpu_settle.iter().map(|r| r.settled_rev).collect();
+    assert!(
+        (50..150).contains(&starts[0]) && (50..150).contains(&starts[2]),
+        "{starts:?}"
+    );
+    assert_eq!(starts[1], 150, "chaos never settles early");
+    assert!(
+        cpu_settle[1].lyapunov_per_rev() > 0.05,
+        "{}",
+        cpu_settle[1].lyapunov_per_rev()
+    );
+    // What settling changes: the window is another stretch of the same attractor. These
+    // regular responses are tori, a thin one at 1111 rad/s (the cage's ball passage
+    // modulates the 1X orbit by 2e-4 of it: classed P1) and the ball-passage torus at
+    // 600 rad/s (3 % of it), so
+    // the settled window's p2p and Poincaré points agree with the full transient's within
+    // the torus's own thickness — how far the full window's returns spread — plus 1e-4 of
+    // the response; the full transient's row says it never settled.
+    for k in [0, 2] {
+        let (a, f) = (cpu_settle[k].p2p(), cpu_full[k].p2p());
+        let scale = f.0.max(f.1);
+        let spread = |c: usize| {
+            let v = cpu_full[k].poincare.iter().map(|p| p[c]);
+            v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+        };
+        let thickness = spread(0).max(spread(1));
+        let tol = 1e-4 * scale + thickness;
+        assert!(
+            (a.0 - f.0).abs() <= tol && (a.1 - f.1).abs() <= tol,
+            "{k}: {a:?} {f:?}"
+        );
+        let mean = |r: &InstanceResult, c: usize| {
+            r.poincare.iter().map(|p| p[c]).sum::<f64>() / r.poincare.len() as f64
+        };
+        for c in 0..2 {
+            let d = (mean(&cpu_settle[k], c) - mean(&cpu_full[k], c)).abs();
+            assert!(
+                d <= tol,
+                "{k}: Poincaré mean {c} moved by {d} (thickness {thickness})"
+            );
+        }
+        assert_eq!(cpu_full[k].settled_rev, 150);
+    }
+    for mut gpu in gpu_backends(Precision::F32) {
+        let on = gpu.run_batch(&b, &mut |_| {}).unwrap();
+        let gpu_starts: Vec<u32> = on.iter().map(|r| r.settled_rev).collect();
+        assert_eq!(
+            gpu_starts,
+            starts,
+            "{}: the kernel decides as the twin",
+            gpu.name()
+        );
+        // The regular ones agree point by point (the chaotic one's trajectories separate by
+        // rounding; it only has to stay unsettled).
+        for k in [0, 2] {
+            let dev = max_rel(&on[k], &cpu_settle[k]);
+            assert!(dev < 1e-4, "{}: {dev}", gpu.name());
+        }
+        // Compaction off dispatches every instance to the batch's end: not a bit changes.
+        gpu.set_compaction(false);
+        let off = gpu.run_batch(&b, &mut |_| {}).unwrap();
+        assert_eq!(off, on, "{}: compaction changes no result", gpu.name());
+        gpu.set_compaction(true);
+        // Settle off: every instance runs its whole transient, as before settling existed.
+        let unsettled = gpu
+            .run_batch(&batch(settle_setups(), full), &mut |_| {})
+            .unwrap();
+        assert!(
+            unsettled.iter().all(|r| r.settled_rev == 150),
+            "{}",
+            gpu.name()
+        );
+        for k in [0, 2] {
+            let dev = max_rel(&unsettled[k], &cpu_full[k]);
+            assert!(dev < 1e-4, "{}: {dev}", gpu.name());
+        }
+    }
+}

@@ -452,7 +452,7 @@ fn a_device_failure_keeps_the_finished_batches_and_says_how_to_resume() {
         ..RunOptions::default()
     };
     run_shard(&guard, &plan, &mut good, &out, Shard::SINGLE, resumed).unwrap();
-    finish_single_run(&guard, &out, &plan, None).unwrap();
+    finish_single_run(&guard, &out, None).unwrap();
     drop(guard);
     assert_same_outputs(&reference, &out);
     // Resumed on a GPU: the CPU's ten finished rows as the CPU computed them, the rest as

@@ -147,6 +147,8 @@ fn every_column_of_a_row_is_checked() {
         ("rub_fraction".into(), Box::new(|_| "0.9".into())),
         ("max_rub_force_n".into(), Box::new(scaled(1.01))),
         ("fail_rev".into(), Box::new(|_| "7".into())),
+        // Before the settle rule's minimum: no start the rule can give.
+        ("settled_rev".into(), Box::new(|_| "1".into())),
         ("lyapunov_per_rev".into(), Box::new(|_| "0.05".into())),
         ("poincare_clusters".into(), Box::new(|_| "2".into())),
         ("class".into(), Box::new(|_| "P2".into())),

@@ -21,14 +21,16 @@
 //!   scale — or δ₀ is at the rounding floor ([`SETTLE_ROUNDING`]). A slowly attracting orbit (|λ| small) thus runs longer: its
 //!   sampled window starts within the residual of the fully converged one, well inside
 //!   `verify`'s pointwise tolerance (1e-4 of the scale).
-//! * **torus** (with λ computed), for a response the periodic rule does not decide (its
-//!   returns miss every period n ≤ 16 by more than [`SETTLE_NEAR_PERIODIC`] of the scale):
-//!   at the end of each window of [`SETTLE_WINDOW`] revolutions, the window's λ and the
-//!   previous window's are below −[`LAMBDA_CHAOS`] (regular, outside the marginal band: an
-//!   intermittent response is regular for a window now and then) and the mean and spread of its
-//!   returns (x, y, ẋ, ẏ) agree with the previous window's within [`SETTLE_STATS_TOL`] of
-//!   the scale — attractors.rs's `unsettled` rule ([`moments_agree`]), at a quarter of its
-//!   tolerance.
+//! * **torus** (with λ computed): at the end of each window of [`SETTLE_WINDOW`]
+//!   revolutions, the window's λ and the previous window's are below −[`LAMBDA_CHAOS`]
+//!   (regular, outside the marginal band: an intermittent response is regular for a window
+//!   now and then); the mean and spread of its returns (x, y, w_x, w_y) agree with the
+//!   previous window's within [`SETTLE_STATS_TOL`] of the scale — attractors.rs's
+//!   `unsettled` rule ([`moments_agree`]), at its tolerance; and the drift still to come is
+//!   small: the change Δ of the window means and spreads, continued by the window's contraction G (its
+//!   growths' product, e^(λW)), Δ·G/(1 − G) within [`SETTLE_RESIDUAL_TOL`] of the scale. A
+//!   strongly attracting torus settles at once; a weakly attracting one only when its
+//!   window means stop moving (a large torus, whose 25 returns sample it coarsely, rarely).
 
 use super::classify::LAMBDA_CHAOS;
 use crate::model::Real;
@@ -46,9 +48,7 @@ pub const SETTLE_RETURN_TOL: f64 = 1e-3;
 /// The distance still to go (a geometric tail) below this fraction of the scale.
 pub const SETTLE_RESIDUAL_TOL: f64 = 5e-5;
 /// A miss below this fraction of the scale is rounding: settled whatever its ratio.
-pub const SETTLE_ROUNDING: f64 = 4e-6;
-/// Returns that repeat within this fraction of the scale are left to the periodic rule.
-pub const SETTLE_NEAR_PERIODIC: f64 = 1e-2;
+pub const SETTLE_ROUNDING: f64 = 1e-6;
 /// Window statistics agree within this fraction of the scale: attractors.rs's regular
 /// tolerance, so that a response settled by it groups as a fully settled one would.
 pub const SETTLE_STATS_TOL: f64 = super::attractors::REGULAR_TOLERANCE;
@@ -72,6 +72,9 @@ pub fn moments_agree<T: Real + PartialOrd>(
         (a.0[k] - b.0[k]).abs() <= tol * s && (a.1[k] - b.1[k]).abs() <= tol * s
     })
 }
+
+/// The mean and spread of each of x, y, w_x, w_y over a window.
+type Moments<T> = ([T; 4], [T; 4]);
 
 /// One window's returns, as shifted sums (about the window's first return, so that f32
 /// keeps the spread of a response far from the origin).
@@ -100,8 +103,8 @@ impl<T: Real> Window<T> {
         if self.count == 0 {
             self.shift = q;
         }
-        for k in 0..4 {
-            let d = q[k] - self.shift[k];
+        for (k, &qk) in q.iter().enumerate() {
+            let d = qk - self.shift[k];
             self.sum[k] += d;
             self.sum_sq[k] += d * d;
         }
@@ -113,8 +116,11 @@ impl<T: Real> Window<T> {
     fn moments(&self) -> ([T; 4], [T; 4]) {
         let n = T::from_f64(self.count.max(1) as f64);
         let mean: [T; 4] = std::array::from_fn(|k| self.sum[k] / n);
-        let spread =
-            std::array::from_fn(|k| (self.sum_sq[k] / n - mean[k] * mean[k]).max(T::zero()).sqrt());
+        let spread = std::array::from_fn(|k| {
+            (self.sum_sq[k] / n - mean[k] * mean[k])
+                .max(T::zero())
+                .sqrt()
+        });
         (std::array::from_fn(|k| self.shift[k] + mean[k]), spread)
     }
 }
@@ -130,7 +136,7 @@ pub struct Settle<T> {
     extremes: [T; 4],
     window: Window<T>,
     /// The previous window's moments, and whether its λ was regular.
-    previous: Option<(([T; 4], [T; 4]), bool)>,
+    previous: Option<(Moments<T>, bool)>,
     /// Whether λ is computed (the torus rule needs it).
     lyapunov: bool,
 }
@@ -162,6 +168,18 @@ impl<T: Real + PartialOrd> Settle<T> {
         e[3] = e[3].max(y);
     }
 
+    /// Folds in the extremes (x min, x max, y min, y max) of some steps of the current
+    /// revolution, taken elsewhere (the twin keeps them a SIMD pack at a time): the same as
+    /// [`Settle::step`] on each (min and max are exact).
+    #[inline(always)]
+    pub fn merge_extremes(&mut self, x: [T; 4]) {
+        let e = &mut self.extremes;
+        e[0] = e[0].min(x[0]);
+        e[1] = e[1].max(x[1]);
+        e[2] = e[2].min(x[2]);
+        e[3] = e[3].max(x[3]);
+    }
+
     /// The return of the j-th last revolution (0: the last) and its growth.
     fn back(&self, j: usize) -> [T; 3] {
         self.ring[(self.returns - 1 - j) % SETTLE_RING]
@@ -190,15 +208,16 @@ impl<T: Real + PartialOrd> Settle<T> {
             // λ below −LAMBDA_CHAOS over the window: the growths' product below
             // e^(−LAMBDA_CHAOS·W) (a product, not a sum of logarithms: the kernel's
             // multiplication rounds as the twin's does; it underflows only towards "regular").
-            let regular = self.window.growth < T::from_f64((-LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp());
+            let regular =
+                self.window.growth < T::from_f64((-LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp());
             let tol = T::from_f64(SETTLE_STATS_TOL);
             if let Some((before, was_regular)) = &self.previous
                 && self.lyapunov
                 && regular
                 && *was_regular
                 && rev + 1 >= SETTLE_MIN_REVS
-                && !self.near_periodic(scale)
                 && moments_agree(before, &now, scale, scale, tol)
+                && self.drift_settled(before, &now, scale)
             {
                 settled = true;
             }
@@ -219,7 +238,7 @@ impl<T: Real + PartialOrd> Settle<T> {
             let (a, b) = (self.back(j), self.back(j + n));
             let d = (a[0] - b[0]).abs().max((a[1] - b[1]).abs());
             // Written so that NaN fails (a non-finite instance never settles).
-            if !(d <= tol) {
+            if d.partial_cmp(&tol).is_none_or(|o| o.is_gt()) {
                 return None;
             }
             miss[j / n] = miss[j / n].max(d);
@@ -238,25 +257,48 @@ impl<T: Real + PartialOrd> Settle<T> {
                 if m[0] <= rounding {
                     return true;
                 }
-                // δ₀·ρ/(1 − ρ) ≤ R ⟺ ρ·(δ₀ + R) ≤ R: written without a division (a zero
-                // miss before would divide by zero; the kernel's floats give no ∞ to compare).
-                let r = residual;
+                let one = T::from_f64(1.0);
                 if self.lyapunov {
-                    let rho = (0..n).fold(T::from_f64(1.0), |p, j| p * self.back(j)[2]);
-                    rho * (m[0] + r) <= r
+                    let rho = (0..n).fold(one, |p, j| p * self.back(j)[2]);
+                    tail_within(&m, rho, one, residual)
                 } else {
-                    // ρ = max(δ₀/δ₁, δ₁/δ₂), each ratio bounded in turn.
-                    m[0] * (m[0] + r) <= r * m[1] && m[1] * (m[0] + r) <= r * m[2]
+                    // ρ = max(δ₀/δ₁, δ₁/δ₂): the tail is increasing in ρ, so each ratio is
+                    // bounded in turn.
+                    tail_within(&m, m[0], m[1], residual) && tail_within(&m, m[1], m[2], residual)
                 }
             })
         })
     }
 
-    /// Whether the returns repeat with some period n ≤ 16 within `SETTLE_NEAR_PERIODIC`.
-    fn near_periodic(&self, scale: T) -> bool {
-        let tol = T::from_f64(SETTLE_NEAR_PERIODIC) * scale;
-        (1..=SETTLE_MAX_PERIOD).any(|n| self.misses(n, tol).is_some())
+    /// The drift still to come after the window: the change Δ of the window's statistics
+    /// (the largest of a mean's or a spread's) continued by the window's contraction G (its
+    /// growths' product), the tail Δ·G/(1 − G), within the residual tolerance. (The spreads
+    /// see a spiralling approach, whose window means barely move.)
+    fn drift_settled(&self, before: &([T; 4], [T; 4]), now: &([T; 4], [T; 4]), scale: T) -> bool {
+        let delta = (0..4).fold(T::zero(), |d, k| {
+            d.max((now.0[k] - before.0[k]).abs())
+                .max((now.1[k] - before.1[k]).abs())
+        });
+        let (g, r) = (self.window.growth, T::from_f64(SETTLE_RESIDUAL_TOL) * scale);
+        delta * g <= r * (T::from_f64(1.0) - g)
     }
+}
+
+/// Whether the geometric tail after each of the last periods' misses δ_k (the last first),
+/// continued to now at the contraction ρ = a/b a period, is within `r`:
+/// δ_k·ρ^(k+1)/(1 − ρ) ≤ r for every k. One small miss of a response that does not converge
+/// (a tiny torus whose returns happen to meet) fails on the earlier periods' misses; a
+/// geometric approach passes all three at once (δ_k = δ₀/ρ^k). Written as
+/// δ_k·a^(k+1) ≤ r·(b − a)·b^k: no division (the kernel's may round otherwise), and false
+/// unless a < b.
+fn tail_within<T: Real + PartialOrd>(m: &[T; SETTLE_REPEATS], a: T, b: T, r: T) -> bool {
+    let (mut ak, mut bk) = (a, T::from_f64(1.0));
+    m.iter().all(|&d| {
+        let within = d * ak <= r * (b - a) * bk;
+        ak = ak * a;
+        bk = bk * b;
+        within
+    })
 }
 
 #[cfg(test)]
@@ -302,10 +344,22 @@ mod tests {
         // Fast convergence (A = 10): within the residual by n = 47, but never before the
         // minimum of 50 revolutions.
         let fast = |n: u32| [3.0 + 10.0 * (-0.2 * n as f64).exp(), -1.0, 0.0, 0.0];
-        assert_eq!(settles(false, 300, 10.0, 1.0, fast), Some(SETTLE_MIN_REVS - 1));
+        assert_eq!(
+            settles(false, 300, 10.0, 1.0, fast),
+            Some(SETTLE_MIN_REVS - 1)
+        );
         // A P3 orbit, converged: settles at the minimum.
-        let p3 = |n: u32| [[1.0, 2.0, 0.0, 0.0], [-4.0, 1.0, 0.0, 0.0], [2.0, -3.0, 0.0, 0.0]][(n % 3) as usize];
-        assert_eq!(settles(false, 300, 10.0, 1.0, p3), Some(SETTLE_MIN_REVS - 1));
+        let p3 = |n: u32| {
+            [
+                [1.0, 2.0, 0.0, 0.0],
+                [-4.0, 1.0, 0.0, 0.0],
+                [2.0, -3.0, 0.0, 0.0],
+            ][(n % 3) as usize]
+        };
+        assert_eq!(
+            settles(false, 300, 10.0, 1.0, p3),
+            Some(SETTLE_MIN_REVS - 1)
+        );
         // A period of 17 is beyond the rule (without λ nothing else settles it).
         let p17 = |n: u32| [(n % 17) as f64, 0.0, 0.0, 0.0];
         assert_eq!(settles(false, 400, 10.0, 1.0, p17), None);
@@ -339,7 +393,10 @@ mod tests {
         // Returns alternating by 0.03 µm about a fixed point of a 20 µm orbit (tolerance
         // 0.02 µm): not P1 — but P2, which repeats exactly.
         let wobble = |n: u32| [3.0 + 0.03 * (n % 2) as f64, 0.0, 0.0, 0.0];
-        assert_eq!(settles(false, 100, 10.0, 1.0, wobble), Some(SETTLE_MIN_REVS - 1));
+        assert_eq!(
+            settles(false, 100, 10.0, 1.0, wobble),
+            Some(SETTLE_MIN_REVS - 1)
+        );
         // In y, not periodic at all (a drift of 0.03 µm a revolution).
         let drift = |n: u32| [3.0, 0.03 * n as f64, 0.0, 0.0];
         assert_eq!(settles(false, 200, 10.0, 1.0, drift), None);
@@ -360,39 +417,54 @@ mod tests {
     #[test]
     fn a_torus_settles_by_its_window_statistics_only_with_a_negative_lambda() {
         // A torus section of radius 2 µm on a 20 µm orbit: windows of 25 returns have the
-        // same mean and spread within 2 % of 20 µm (0.4 µm). With λ = −0.05/rev in both
-        // windows it settles at the end of the second (revolution 49, the minimum).
-        let stable = (-0.05f64).exp();
-        assert_eq!(settles(true, 300, 10.0, stable, torus(2.0, 3.0)), Some(49));
+        // same mean and spread within 2 % of 20 µm (0.4 µm). With λ = −0.3/rev in both
+        // windows (G = e^(−7.5) = 5.5e-4 a window, so a change of the means up to 1.8 µm
+        // leaves a tail within 1e-3 µm) it settles at the end of the second window
+        // (revolution 49, the minimum).
+        let strong = (-0.3f64).exp();
+        assert_eq!(settles(true, 300, 10.0, strong, torus(2.0, 3.0)), Some(49));
         // The same with λ in the marginal band (−0.01/rev), or chaotic, or not computed:
         // never.
-        for (lyapunov, g) in [(true, (-0.01f64).exp()), (true, 1.1), (false, stable)] {
-            assert_eq!(settles(lyapunov, 300, 10.0, g, torus(2.0, 3.0)), None, "{g}");
+        for (lyapunov, g) in [(true, (-0.01f64).exp()), (true, 1.1), (false, strong)] {
+            assert_eq!(
+                settles(lyapunov, 300, 10.0, g, torus(2.0, 3.0)),
+                None,
+                "{g}"
+            );
         }
         // A torus whose centre still drifts (the transient), by 8·e^(−0.04n) µm: consecutive
         // windows' means differ by m·(1 − e^(−1)), m the earlier window's mean drift,
         // 8·e^(−0.04·62) ≈ 0.67 µm for revolutions 50–74 (a difference of 0.42 µm, beyond
         // 0.4), 0.25 µm for 75–99 (0.16 µm): settled at the end of the window 100–124.
         let drifting = |n: u32| torus(2.0, 3.0 + 8.0 * (-0.04 * n as f64).exp())(n);
-        assert_eq!(settles(true, 400, 10.0, stable, drifting), Some(124));
+        assert_eq!(settles(true, 400, 10.0, strong, drifting), Some(124));
     }
 
     #[test]
-    fn a_response_that_nearly_repeats_is_left_to_the_periodic_rule() {
-        // A torus section of 0.05 µm on a 20 µm orbit: its returns repeat within 0.1 µm (1e-2
-        // of the scale: what the classifier calls periodic), never within the periodic
-        // rule's 0.02 µm. The window statistics would agree; the torus rule must not take
-        // it (its answer would be a P-n compared point by point, off by the section).
-        let stable = (-0.05f64).exp();
-        assert_eq!(settles(true, 300, 10.0, stable, torus(0.05, 3.0)), None);
+    fn a_weakly_attracting_torus_settles_only_when_its_means_stop_moving() {
+        // λ = −0.05/rev: G = e^(−1.25) = 0.29 a window, so the means may move by at most
+        // 1e-3·(1 − G)/G = 2.5e-3 µm between windows. 25 returns of a 2 µm torus (and of a
+        // 0.05 µm one) sample it coarsely: their means move by more, window after window —
+        // never settled, though the statistics agree within 2 %.
+        let weak = (-0.05f64).exp();
+        assert_eq!(settles(true, 300, 10.0, weak, torus(2.0, 3.0)), None);
+        assert_eq!(settles(true, 300, 10.0, weak, torus(0.05, 3.0)), None);
+        // A fixed point approached at that rate, returns 3 + 0.5·e^(−0.05n): the periodic
+        // rule's tail δ·ρ/(1 − ρ) is the distance 0.5·e^(−0.05n), within 1e-3 µm from
+        // n ≥ 124.3 (the rounding floor, δ ≤ 2e-5 µm, would wait until n ≥ 143). The window
+        // rule does not take it first at revolution 124: the window means there still move
+        // by 0.5·(e^(−0.05·87) − e^(−0.05·112))·~1 ≈ 4e-3 µm, beyond the 2.5e-3 µm allowed.
+        let fixed = |n: u32| [3.0 + 0.5 * (-0.05 * n as f64).exp(), 0.0, 0.0, 0.0];
+        assert_eq!(settles(true, 300, 10.0, weak, fixed), Some(125));
         // After an irregular window, the next regular one does not settle alone: a window
         // later it does.
         let mut s = Settle::<f64>::new(true);
         let q = torus(2.0, 3.0);
+        let strong = (-0.3f64).exp();
         let at = (0..200).find(|&rev| {
             s.step(q(rev)[0] - 10.0, q(rev)[1] - 10.0);
             s.step(q(rev)[0] + 10.0, q(rev)[1] + 10.0);
-            let g = if (25..50).contains(&rev) { 1.2 } else { stable };
+            let g = if (25..50).contains(&rev) { 1.2 } else { strong };
             s.end_revolution(rev, q(rev), g)
         });
         assert_eq!(at, Some(99));
@@ -405,10 +477,18 @@ mod tests {
             for (d, agree) in [(0.09, true), (0.11, false)] {
                 let mut b = a;
                 b.0[k] += d * if k < 2 { 1.0 } else { 2.0 };
-                assert_eq!(moments_agree(&a, &b, 10.0, 20.0, 0.01), agree, "mean {k} {d}");
+                assert_eq!(
+                    moments_agree(&a, &b, 10.0, 20.0, 0.01),
+                    agree,
+                    "mean {k} {d}"
+                );
                 let mut b = a;
                 b.1[k] -= d * if k < 2 { 1.0 } else { 2.0 };
-                assert_eq!(moments_agree(&a, &b, 10.0, 20.0, 0.01), agree, "spread {k} {d}");
+                assert_eq!(
+                    moments_agree(&a, &b, 10.0, 20.0, 0.01),
+                    agree,
+                    "spread {k} {d}"
+                );
             }
         }
     }

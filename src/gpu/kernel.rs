@@ -3,8 +3,8 @@
 use super::context::GpuContext;
 use super::decode::{Readback, decode};
 use super::layout::{
-    COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_SETTLED, OBS_U32S, ObsCodes, ObsReals, SETTLE_EXTREMES,
-    SETTLE_REALS, pack_coeffs, pack_rotor,
+    COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_SETTLED, OBS_U32S, ObsCodes, ObsReals,
+    SETTLE_EXTREMES, SETTLE_REALS, pack_coeffs, pack_rotor,
 };
 use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
 use super::resources::{Buffers, MAX_DISPATCHES_PER_SUBMIT, Pipelines, RUN_SLOT};
@@ -160,7 +160,15 @@ impl GpuBackend {
             let mut settle = vec![T::from_f64(0.0); count * SETTLE_REALS];
             for s in settle.chunks_mut(SETTLE_REALS) {
                 let e = &mut s[SETTLE_EXTREMES..SETTLE_EXTREMES + 4];
-                e.copy_from_slice(&[f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY].map(T::from_f64));
+                e.copy_from_slice(
+                    &[
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                    ]
+                    .map(T::from_f64),
+                );
             }
             queue.write_buffer(&b.settle, 0, bytemuck::cast_slice(&settle));
         }
@@ -403,7 +411,12 @@ impl GpuBackend {
     }
 
     /// The instances of `active` that have neither failed nor ended their last revolution.
-    fn still_running(&self, integ: &Integration, totals: &[u32], active: &[u32]) -> Result<Vec<u32>> {
+    fn still_running(
+        &self,
+        integ: &Integration,
+        totals: &[u32],
+        active: &[u32],
+    ) -> Result<Vec<u32>> {
         let b = self.buffers.as_ref().expect("buffers");
         let bytes = (OBS_U32S * totals.len() * 4) as u64;
         let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read(&[(&b.obs_u32, bytes)])?[0]);

@@ -142,7 +142,7 @@ pub fn pipeline_constants(
     lyapunov_d0: Option<f64>,
     ramp: bool,
     settle: bool,
-) -> [(&'static str, f64); 25] {
+) -> [(&'static str, f64); 24] {
     use crate::analysis::classify::LAMBDA_CHAOS;
     use crate::analysis::settle::*;
     let half = std::f64::consts::PI / steps_per_rev as f64;
@@ -170,7 +170,6 @@ pub fn pipeline_constants(
         ("SETTLE_SCALE_FLOOR", SETTLE_SCALE_FLOOR_UM),
         ("SETTLE_RESIDUAL_TOL", SETTLE_RESIDUAL_TOL),
         ("SETTLE_ROUNDING", SETTLE_ROUNDING),
-        ("SETTLE_NEAR_PERIODIC", SETTLE_NEAR_PERIODIC),
         (
             "SETTLE_REGULAR_GROWTH",
             (-LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp(),

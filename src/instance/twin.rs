@@ -79,6 +79,10 @@ pub fn run<L: Lanes, O: Observe<L>>(
     let ramp = integration.ramp_bins > 0;
     let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
     let one = L::from_f64(1.0);
+    // The disk extremes of the current transient revolution, the whole pack at once
+    // (folded into each settling lane's test at the revolution's end).
+    let (inf, ninf) = (L::from_f64(f64::INFINITY), L::from_f64(f64::NEG_INFINITY));
+    let mut rev_extremes = [inf, ninf, inf, ninf];
     let mut rev = 0;
     while rev < totals.iter().copied().max().unwrap_or(0) {
         let sampling: Vec<bool> = (0..lanes)
@@ -114,8 +118,13 @@ pub fn run<L: Lanes, O: Observe<L>>(
                     rk4.advance(&phases, &mut z);
                 }
             }
-            for &i in &settling {
-                settles[i].step(y[dof::XRP].lane(i), y[dof::YRP].lane(i));
+            if !settling.is_empty() {
+                let (x, yy) = (y[dof::XRP], y[dof::YRP]);
+                let e = &mut rev_extremes;
+                e[0] = e[0].min(x);
+                e[1] = e[1].max(x);
+                e[2] = e[2].min(yy);
+                e[3] = e[3].max(yy);
             }
             if any_sampling {
                 let view = StepView {
@@ -160,6 +169,7 @@ pub fn run<L: Lanes, O: Observe<L>>(
         // The settle test at the end of a transient revolution, after the divergence rule
         // and the renormalisation (the kernel's order).
         for &i in settling.iter().filter(|&&i| running[i]) {
+            settles[i].merge_extremes(rev_extremes.map(|e| e.lane(i)));
             let q = [dof::XRP, dof::YRP, NQ + dof::XRP, NQ + dof::YRP].map(|j| y[j].lane(i));
             let g = growth.map_or(L::Scalar::from_f64(1.0), |g| g.lane(i));
             if settles[i].end_revolution(rev, q, g) && rev + 1 < window_start[i] {
@@ -168,6 +178,7 @@ pub fn run<L: Lanes, O: Observe<L>>(
                 observer.settled(i, rev + 1);
             }
         }
+        rev_extremes = [inf, ninf, inf, ninf];
         for (r, l) in running.iter_mut().zip(last) {
             *r &= !l;
         }

@@ -1,9 +1,9 @@
 //! The comparisons of one check, collected as they are made, and the verdict they give.
 
 use super::{Check, Comparison};
+use crate::analysis::settle::SETTLE_MIN_REVS;
 use crate::plan::AxisKind;
 use crate::results::Results;
-use crate::analysis::settle::SETTLE_MIN_REVS;
 use crate::vocab::Status;
 use anyhow::Result;
 
@@ -69,11 +69,16 @@ impl Ledger {
     pub fn settled_rev(&mut self, start: u32, rerun_start: u32, integ: &crate::vocab::Integration) {
         let transient = integ.transient_revs;
         let valid = start == rerun_start
-            && (start == transient || (integ.settle && (SETTLE_MIN_REVS..transient).contains(&start)));
+            && (start == transient
+                || (integ.settle && (SETTLE_MIN_REVS..transient).contains(&start)));
         self.push(
             &format!(
                 "settled_rev ({start}; {} to {transient})",
-                if integ.settle { SETTLE_MIN_REVS } else { transient }
+                if integ.settle {
+                    SETTLE_MIN_REVS
+                } else {
+                    transient
+                }
             ),
             "manifest",
             if valid { 0.0 } else { 1.0 },
@@ -236,7 +241,10 @@ mod tests {
         for (start, rerun, settle, agrees) in cases {
             let mut l = Ledger(Vec::new());
             l.settled_rev(start, rerun, &integ(settle));
-            assert_eq!(l.0[0].ok, agrees, "settled_rev {start} (re-runs {rerun}), settle {settle}");
+            assert_eq!(
+                l.0[0].ok, agrees,
+                "settled_rev {start} (re-runs {rerun}), settle {settle}"
+            );
         }
     }
 }

@@ -219,7 +219,9 @@ fn stored_window_start(results: &Results, row: usize) -> Result<u32> {
         return Ok(transient);
     }
     let cell = results.cell(row, "settled_rev")?;
-    cell.parse().with_context(|| format!("instances.csv, index {row}: settled_rev {cell:?} is not a revolution count"))
+    cell.parse().with_context(|| {
+        format!("instances.csv, index {row}: settled_rev {cell:?} is not a revolution count")
+    })
 }
 
 /// The stored row of instance `g` against its re-runs, column by column.
@@ -276,7 +278,11 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let lambda_stored = number("lyapunov_per_rev")?;
     derived_cells(&mut ledger, results, row, ok, &stored, lambda_stored)?;
     ledger.fail_rev(results.cell(row, "fail_rev")?, ok);
-    ledger.settled_rev(stored_window_start(results, row)?, runs.window_start, &plan.integration);
+    ledger.settled_rev(
+        stored_window_start(results, row)?,
+        runs.window_start,
+        &plan.integration,
+    );
     let twin_obs = Observables::of(twin, &integ, speed);
     let ref_obs = Observables::of(reference, &integ, speed);
     let scale = ref_obs.p2p_x.max(ref_obs.p2p_y).max(t.abs_um);
