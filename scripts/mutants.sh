@@ -11,7 +11,7 @@
 #   scripts/mutants.sh --in-diff REV      only the lines changed since REV (what CI runs)
 #
 # Outcomes land in target/mutants/MODULE/mutants.out; the exit status is non-zero when a
-# mutant was missed or timed out.
+# mutant was missed (a timed-out one counts as noticed).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -65,8 +65,10 @@ for m in "${modules[@]}"; do
   cargo mutants --no-shuffle --output "$out" "${args[@]}"
   rc=$?
   set -e
-  # 0: every mutant caught; 2: some missed; 3: some timed out (cargo-mutants' exit codes).
-  case $rc in 0) ;; 2|3) status=1 ;; *) echo "error: cargo mutants failed ($rc) on $m" >&2; exit $rc ;; esac
+  # 0: every mutant caught; 2: some missed; 3: some timed out, none missed (cargo-mutants'
+  # exit codes). A timeout is a mutant the tests noticed (it made them hang: `i += 1` turned
+  # into `i *= 1`), so only a missed one fails.
+  case $rc in 0|3) ;; 2) status=1 ;; *) echo "error: cargo mutants failed ($rc) on $m" >&2; exit $rc ;; esac
   count() { [ -f "$out/mutants.out/$1.txt" ] && grep -c . "$out/mutants.out/$1.txt" || echo 0; }
   summary+=("$(printf '| %-10s | %6s | %6s | %8s | %7s |' "$m" "$(count caught)" "$(count missed)" "$(count unviable)" "$(count timeout)")")
 done

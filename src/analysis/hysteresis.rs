@@ -99,6 +99,16 @@ mod tests {
                 }
             ]
         );
+        // The widest is the largest difference, not the largest response: 20 and 25 µm
+        // apart, the first with the larger p2p.
+        assert_eq!(
+            jumps_of(&[20.0, 5.0], &[40.0, 30.0]),
+            [Jump {
+                start: 0,
+                end: 1,
+                worst: 1
+            }]
+        );
         // Within the regular tolerance (2 % of the larger p2p) is no jump.
         assert!(jumps_of(&[10.0, 10.0], &[10.1, 9.9]).is_empty());
         assert_eq!(jumps_of(&[10.0, 10.0], &[10.3, 10.0]).len(), 1);
