@@ -9,6 +9,8 @@
 #   scripts/mutants.sh                    every module, the summary table at the end
 #   scripts/mutants.sh analysis guard     some of them
 #   scripts/mutants.sh --in-diff REV      only the lines changed since REV (what CI runs)
+#   scripts/mutants.sh --shard K/N guard  every N-th mutant from the K-th (a sample; with
+#                                         --no-shuffle the same one each time)
 #
 # Outcomes land in target/mutants/MODULE/mutants.out; the exit status is non-zero when a
 # mutant was missed (a timed-out one counts as noticed).
@@ -16,10 +18,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 diff_base=""
-if [ "${1:-}" = "--in-diff" ]; then
-  diff_base="${2:?--in-diff needs a revision}"
-  shift 2
-fi
+shard=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --in-diff) diff_base="${2:?--in-diff needs a revision}"; shift 2 ;;
+    --shard) shard="${2:?--shard needs K/N}"; shift 2 ;;
+    *) break ;;
+  esac
+done
 
 # The cargo-mutants filters of each module (the globs are cargo-mutants' own).
 order=(analysis verify force-laws guard)
@@ -61,6 +67,7 @@ for m in "${modules[@]}"; do
   mkdir -p "$out"
   filters "$m"
   [ -z "$diff_file" ] || args+=(--in-diff "$diff_file")
+  [ -z "$shard" ] || args+=(--shard "$shard")
   set +e
   cargo mutants --no-shuffle --output "$out" "${args[@]}"
   rc=$?

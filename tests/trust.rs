@@ -483,3 +483,65 @@ fn the_gpu_bench_script_runs_in_its_quick_mode() {
     }
     assert_eq!(report["bench"]["sweep"]["instances"], 256);
 }
+
+#[test]
+fn bench_compares_a_spec_with_settling_off_and_on() {
+    // Three regular responses with λ (literal friction, kt 2.5e7, kr 1.08e7: P1 at 1111
+    // and 1000 rad/s, the ball-passage torus at 600), 150 + 40 revolutions at 256 steps.
+    let dir = tempdir();
+    let spec = write_file(
+        dir.path(),
+        "settle.toml",
+        r#"
+preset = "paper_literal_friction"
+[params]
+kt = 2.5e7
+[axes]
+speed = [1111.111, 1000.0, 600.0]
+kr = [1.076e7]
+[integration]
+steps_per_rev = 256
+transient_revs = 150
+sampled_revs = 40
+[outputs]
+lyapunov = true
+plots = false
+"#,
+    );
+    let json = dir.path().join("bench.json");
+    let o = rotorsweep(&[
+        "bench",
+        "--instances",
+        "8",
+        "--precisions",
+        "f32",
+        "--backend",
+        "cpu",
+        "--map",
+        &spec,
+        "--settle-compare",
+        "--json",
+        path_str(&json),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&json).unwrap()).unwrap();
+    let s = &r["sweep"];
+    // Off: every instance all its steps, 3 × 190 × 256 (the rate times the time: to
+    // rounding).
+    let off = s["off"]["inst_steps"].as_f64().unwrap();
+    assert!((off - 3.0 * 190.0 * 256.0).abs() < 1.0, "{off}");
+    // On: these settle, so fewer — but never before the 50-revolution minimum.
+    let auto = s["auto"]["inst_steps"].as_f64().unwrap();
+    assert!(
+        auto < off - 256.0 && auto >= 3.0 * 90.0 * 256.0 - 1.0,
+        "{auto} of {off}"
+    );
+    // The classes are compared (which of them flip at the classifier's edges is measured in
+    // the README's Settling table, not asserted here).
+    assert_eq!(s["instances"], 3);
+    assert!(s["classes_same"].is_u64(), "{s}");
+    // Without --map the comparison has nothing to run: refused by the parser.
+    let o = rotorsweep(&["bench", "--settle-compare", "--backend", "cpu"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--map"), "{}", stderr(&o));
+}

@@ -31,6 +31,11 @@ pub struct BenchArgs {
     /// record its time.
     #[arg(long, value_name = "SPEC")]
     pub map: Option<PathBuf>,
+    /// With --map: run it with `settle = "off"` and `"auto"` one after the other on the
+    /// same backend, and compare time, instance-steps, classes and (with starts)
+    /// attractor counts (README, Settling).
+    #[arg(long, requires = "map")]
+    pub settle_compare: bool,
     /// Write the results as one JSON file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
@@ -96,7 +101,10 @@ pub fn run(args: BenchArgs) -> Result<()> {
             );
             measurements.push(m);
         }
-        if let (Some(spec), 0) = (&args.map, k) {
+        if let (Some(spec), 0, true) = (&args.map, k, args.settle_compare) {
+            let plan = Plan::from_file(spec)?;
+            map = settle_compare(&plan, opened.backend.as_mut(), spec)?;
+        } else if let (Some(spec), 0) = (&args.map, k) {
             let plan = Plan::from_file(spec)?;
             let scratch =
                 std::env::temp_dir().join(format!("rotorsweep-bench-{}", std::process::id()));
@@ -140,4 +148,108 @@ pub fn run(args: BenchArgs) -> Result<()> {
         eprintln!("bench: wrote {}", path.display());
     }
     Ok(())
+}
+
+/// One run of `plan` into a scratch directory: (seconds integrating, instance-steps, the
+/// classes of instances.csv, the attractor rows of each parameter point, where any).
+type SettleRun = (
+    f64,
+    f64,
+    Vec<String>,
+    std::collections::BTreeMap<Vec<String>, Vec<String>>,
+);
+
+fn run_scratch(
+    plan: &Plan,
+    backend: &mut dyn crate::sweep::Backend,
+    tag: &str,
+) -> Result<SettleRun> {
+    use crate::results::table::Table;
+    let scratch =
+        std::env::temp_dir().join(format!("rotorsweep-bench-{}-{tag}", std::process::id()));
+    crate::io::create_output_dir(&scratch)?;
+    let result = (|| -> Result<SettleRun> {
+        let manifest = run_sweep(plan, backend, &scratch, false)?;
+        let t = &manifest.timings;
+        let limit = 1 << 34;
+        let instances = Table::read(&scratch.join("instances.csv"), limit)?;
+        let class = instances.column("class")?;
+        let classes = instances.rows.iter().map(|r| r[class].clone()).collect();
+        let mut points = std::collections::BTreeMap::new();
+        let path = scratch.join("attractors.csv");
+        if path.exists() {
+            let table = Table::read(&path, limit)?;
+            let (at, class) = (table.column("attractor")?, table.column("class")?);
+            for row in &table.rows {
+                let point: Vec<String> = row[..at].to_vec();
+                points
+                    .entry(point)
+                    .or_insert_with(Vec::new)
+                    .push(row[class].clone());
+            }
+            for classes in points.values_mut() {
+                classes.sort();
+            }
+        }
+        Ok((
+            t.integrate_s,
+            t.inst_steps_per_s * t.integrate_s,
+            classes,
+            points,
+        ))
+    })();
+    let _ = std::fs::remove_dir_all(&scratch);
+    result
+}
+
+/// `bench --map SPEC --settle-compare`: the spec with settling off, then on, on one backend.
+fn settle_compare(
+    plan: &Plan,
+    backend: &mut dyn crate::sweep::Backend,
+    spec: &std::path::Path,
+) -> Result<serde_json::Value> {
+    use crate::plan::SettleSpec;
+    let with = |settle: SettleSpec| -> Plan {
+        let mut p = plan.clone();
+        p.spec.integration.settle = settle;
+        p.integration.settle = settle == SettleSpec::Auto && p.ramp_edges.is_none();
+        p
+    };
+    let off = run_scratch(&with(SettleSpec::Off), backend, "off")?;
+    let auto = run_scratch(&with(SettleSpec::Auto), backend, "auto")?;
+    let same = off.2.iter().zip(&auto.2).filter(|(a, b)| a == b).count();
+    let points_same = off
+        .3
+        .iter()
+        .filter(|(k, v)| auto.3.get(*k) == Some(v))
+        .count();
+    let n = off.2.len().max(1);
+    println!(
+        "settle {}: off {:.2} s, {:.3e} instance-steps; auto {:.2} s, {:.3e} instance-steps; time auto/off {:.3}, steps auto/off {:.3}; classes the same {same} of {n} ({:.1} %){}",
+        spec.display(),
+        off.0,
+        off.1,
+        auto.0,
+        auto.1,
+        auto.0 / off.0.max(1e-9),
+        auto.1 / off.1.max(1.0),
+        100.0 * same as f64 / n as f64,
+        if off.3.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; points with the same attractor classes {points_same} of {}",
+                off.3.len()
+            )
+        }
+    );
+    Ok(serde_json::json!({
+        "spec": spec.display().to_string(),
+        "off": {"integrate_s": off.0, "inst_steps": off.1},
+        "auto": {"integrate_s": auto.0, "inst_steps": auto.1},
+        "classes_same": same,
+        "instances": n,
+        "points_same": points_same,
+        "points": off.3.len(),
+    }))
 }
