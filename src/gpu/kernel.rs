@@ -410,7 +410,11 @@ impl GpuBackend {
         Ok(())
     }
 
-    /// The instances of `active` that have neither failed nor ended their last revolution.
+    /// The instances of `active` that have neither failed nor ended their last revolution:
+    /// those still in their transient first, then those sampling, so that the invocations
+    /// of a workgroup (a SIMD vector on lavapipe, a warp on a GPU) mostly run the same
+    /// branch of the step loop once some have settled. (Which invocation runs an instance
+    /// changes no result.)
     fn still_running(
         &self,
         integ: &Integration,
@@ -421,19 +425,26 @@ impl GpuBackend {
         let bytes = (OBS_U32S * totals.len() * 4) as u64;
         let codes: Vec<u32> = bytemuck::pod_collect_to_vec(&self.read(&[(&b.obs_u32, bytes)])?[0]);
         let n = integ.steps_per_rev as u64;
-        Ok(active
-            .iter()
-            .copied()
-            .filter(|&i| {
-                let c = ObsCodes::read(&codes[OBS_U32S * i as usize..]);
-                let revs = if integ.settle {
-                    c.settled + integ.sampled_revs
-                } else {
-                    totals[i as usize]
-                };
-                c.status == 0 && (c.steps_done as u64) < revs as u64 * n
-            })
-            .collect())
+        let (mut transient, mut sampling) = (Vec::new(), Vec::new());
+        for &i in active {
+            let c = ObsCodes::read(&codes[OBS_U32S * i as usize..]);
+            let revs = if integ.settle {
+                c.settled + integ.sampled_revs
+            } else {
+                totals[i as usize]
+            };
+            let done = c.steps_done as u64;
+            if c.status != 0 || done >= revs as u64 * n {
+                continue;
+            }
+            if done < c.settled as u64 * n {
+                transient.push(i);
+            } else {
+                sampling.push(i);
+            }
+        }
+        transient.append(&mut sampling);
+        Ok(transient)
     }
 
     /// The observables, arrays and (with starts) end states of `count` instances.
