@@ -42,10 +42,6 @@ modules=("$@")
 [ ${#modules[@]} -gt 0 ] || modules=("${order[@]}")
 for m in "${modules[@]}"; do filters "$m"; done
 
-if ! command -v cargo-mutants >/dev/null; then
-  cargo install --locked cargo-mutants@27.1.0
-fi
-
 diff_file=""
 if [ -n "$diff_base" ]; then
   if ! git rev-parse --verify -q "$diff_base^{commit}" >/dev/null; then
@@ -58,6 +54,10 @@ if [ -n "$diff_base" ]; then
     echo "mutants: no change to src/ since $diff_base"
     exit 0
   fi
+fi
+
+if ! command -v cargo-mutants >/dev/null; then
+  cargo install --locked cargo-mutants@27.1.0
 fi
 
 status=0
