@@ -172,8 +172,6 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
 /// start, all 32 states and the cage phase, or the static equilibrium): the RKF45 reference
 /// with its revolutions, the f64 twin, and the twin's λ and amplification over the run.
 struct Reruns {
-    /// The revolution the stored sampled window began at (its `settled_rev`).
-    window_start: u32,
     setup: InstanceSetup,
     reference: InstanceResult,
     per_rev: Vec<RevolutionObservables>,
@@ -200,7 +198,6 @@ impl Reruns {
         let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
         let (lambda_twin, amplification) = whole_run_lyapunov(&setup, &integ);
         Ok(Reruns {
-            window_start,
             setup,
             reference,
             per_rev,
@@ -227,17 +224,13 @@ fn stored_window_start(results: &Results, row: usize) -> Result<u32> {
 /// The stored row of instance `g` against its re-runs, column by column.
 fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let plan = &results.plan;
-    let integ = Integration {
-        transient_revs: runs.window_start,
-        settle: false,
-        ..plan.integration
-    };
+    // The observables depend on the sampled window's length only, not on where it began.
+    let integ = plan.integration;
     let (p, speed) = plan.instance(g);
     let t = TOLERANCES;
     let Reruns {
         setup,
         reference,
-        window_start: _,
         per_rev,
         twin,
         lambda_twin,
@@ -278,9 +271,10 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let lambda_stored = number("lyapunov_per_rev")?;
     derived_cells(&mut ledger, results, row, ok, &stored, lambda_stored)?;
     ledger.fail_rev(results.cell(row, "fail_rev")?, ok);
+    // The twin's own record of where it sampled from: the stored window, re-run.
     ledger.settled_rev(
         stored_window_start(results, row)?,
-        runs.window_start,
+        twin.settled_rev,
         &plan.integration,
     );
     let twin_obs = Observables::of(twin, &integ, speed);

@@ -18,7 +18,7 @@ kt = [2.5e7]
 kr = [2.5e7]
 [integration]
 steps_per_rev = 128
-transient_revs = 40
+transient_revs = 80
 sampled_revs = 24
 [outputs]
 lyapunov = true
@@ -44,6 +44,8 @@ fn tampered(column: &str, cell: &str) -> String {
     match column {
         "status" => "diverged".into(),
         "class" => "P7".into(),
+        // Another revolution the rule could give (a count, three earlier).
+        "settled_rev" => (cell.parse::<u32>().unwrap() - 3).to_string(),
         _ => match cell.parse::<f64>() {
             Ok(v) if v != 0.0 => crate::io::format_number(v * 0.9),
             _ => "1".into(),
@@ -63,6 +65,23 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
             matches!(honest.regime, Regime::Periodic(_) | Regime::QuasiPeriodic),
             "a stable row is compared point by point: {:?}",
             honest.regime
+        );
+        // The bounds are the stated ones: the twin against the reference at RK4's
+        // truncation, 1e-4·(h/10 µs)² at h = 2π/(ωN), grown by max(1, 0.05/|λ|) (at most
+        // 20-fold) and by the transient's amplification.
+        let speed = [900.0, 1300.0][g as usize];
+        let h = std::f64::consts::TAU / (speed * 128.0);
+        let slow = (0.05 / honest.lambda_twin.abs()).clamp(1.0, 20.0);
+        let expected = 1e-4 * (h / 1e-5).powi(2) * slow * honest.amplification.max(1.0);
+        let bound = honest
+            .comparisons
+            .iter()
+            .find(|c| c.what == "p2p_x_um (twin)" && c.against == "reference")
+            .expect("the twin's p2p against the reference")
+            .bound;
+        assert!(
+            (bound / expected - 1.0).abs() < 1e-9,
+            "{bound} against {expected}"
         );
         let row = g as usize;
         for (c, column) in header.iter().enumerate() {
@@ -304,4 +323,27 @@ fn a_ramp_row_and_its_bins_are_checked_bin_by_bin() {
             check.reason
         );
     }
+}
+
+#[test]
+fn the_reruns_sample_from_the_stored_window_start() {
+    let (_dir, mut results) = fixture();
+    // Instance 0 settles before the transient's end. Stored as if it had not (80, which the
+    // rule also allows), the re-runs must sample from 80 — not settle again on their own.
+    let c = results.instances.column("settled_rev").unwrap();
+    let stored: u32 = results.instances.rows[0][c].parse().unwrap();
+    assert!(
+        stored < 80,
+        "the fixture's instance 0 settles early ({stored})"
+    );
+    results.instances.rows[0][c] = "80".into();
+    let runs = Reruns::of(&results, 0).unwrap();
+    assert_eq!(runs.twin.settled_rev, 80);
+    let check = compare_instance(&results, 0, &runs).unwrap();
+    let row = check
+        .comparisons
+        .iter()
+        .find(|c| c.what.starts_with("settled_rev"))
+        .expect("a settled_rev row");
+    assert!(row.ok, "{}", check.reason);
 }
