@@ -28,14 +28,7 @@ plots = false
 "#;
 
 fn fixture() -> (tempfile::TempDir, Results) {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    std::fs::create_dir(&out).unwrap();
-    let plan = Plan::new(toml::from_str(SPEC).unwrap()).unwrap();
-    let mut cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
-    crate::runner::run_sweep(&plan, &mut cpu, &out, false).unwrap();
-    let results = Results::open(&out).unwrap();
-    (dir, results)
+    fixture_of(SPEC)
 }
 
 /// Another value for a cell, far beyond every tolerance: text replaced, a number moved by
@@ -66,6 +59,13 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
             "a stable row is compared point by point: {:?}",
             honest.regime
         );
+        // Named by the reference's section at 1 % of the scale: 1300 rad/s is P1, the thin
+        // torus at 900 rad/s repeats only with a long period, or not at all.
+        if g == 1 {
+            assert_eq!(honest.regime, Regime::Periodic(1));
+        } else {
+            assert_ne!(honest.regime, Regime::Periodic(1));
+        }
         // The bounds are the stated ones: the twin against the reference at RK4's
         // truncation, 1e-4·(h/10 µs)² at h = 2π/(ωN), grown by max(1, 0.05/|λ|) (at most
         // 20-fold) and by the transient's amplification.
@@ -346,4 +346,123 @@ fn the_reruns_sample_from_the_stored_window_start() {
         .find(|c| c.what.starts_with("settled_rev"))
         .expect("a settled_rev row");
     assert!(row.ok, "{}", check.reason);
+}
+
+/// A chaotic response (literal friction, kt 2.5e7, kr 1.25e8, 1400 rad/s: λ ≈ +0.08/rev).
+const CHAOTIC: &str = r#"
+preset = "paper_literal_friction"
+[params]
+kt = 2.5e7
+kr = 1.25e8
+[axes]
+speed = [1400.0]
+[integration]
+steps_per_rev = 256
+transient_revs = 60
+sampled_revs = 100
+[outputs]
+lyapunov = true
+plots = false
+"#;
+
+fn fixture_of(spec: &str) -> (tempfile::TempDir, Results) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let plan = Plan::new(toml::from_str(spec).unwrap()).unwrap();
+    let mut cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
+    crate::runner::run_sweep(&plan, &mut cpu, &out, false).unwrap();
+    (dir, Results::open(&out).unwrap())
+}
+
+#[test]
+fn a_chaotic_row_is_compared_by_invariants_within_their_bounds() {
+    let (_dir, mut results) = fixture_of(CHAOTIC);
+    let runs = Reruns::of(&results, 0).unwrap();
+    let honest = compare_instance(&results, 0, &runs).unwrap();
+    assert!(honest.agrees, "{}", honest.reason);
+    assert_eq!(honest.regime, Regime::Chaotic);
+    assert!(honest.lambda_twin > 0.02, "{}", honest.lambda_twin);
+    // The stated floors: 10 % of p2p and r max, 0.05 of the rub fraction, 25 % of the
+    // force, 5 % of the scale for the section's statistics (wider only where the
+    // reference's own two half windows differ more).
+    let bound = |what: &str| {
+        honest
+            .comparisons
+            .iter()
+            .find(|c| c.what == what && c.against == "reference")
+            .unwrap_or_else(|| panic!("no {what}"))
+            .bound
+    };
+    for (what, floor) in [
+        ("p2p_x_um", 0.10),
+        ("p2p_y_um", 0.10),
+        ("r_max_um", 0.10),
+        ("rub_fraction", 0.05),
+        ("max_rub_force_n", 0.25),
+        ("poincare.npy (mean, spread)", 0.05),
+    ] {
+        let b = bound(what);
+        assert!(b >= floor && b.is_finite(), "{what}: {b}");
+    }
+    // Each invariant moved beyond its bound is caught and named.
+    let row = 0;
+    for (column, by) in [
+        ("p2p_x_um", 1.5),
+        ("p2p_y_um", 1.5),
+        ("r_max_um", 1.5),
+        ("max_rub_force_n", 3.0),
+    ] {
+        let c = results.instances.column(column).unwrap();
+        let original = results.instances.rows[row][c].clone();
+        let v: f64 = original.parse().unwrap();
+        results.instances.rows[row][c] = crate::io::format_number(v * by);
+        let check = compare_instance(&results, 0, &runs).unwrap();
+        results.instances.rows[row][c] = original;
+        assert!(!check.agrees && check.reason.contains(column), "{column}: {}", check.reason);
+    }
+}
+
+/// Random starts at 1015.9 rad/s, kr 4.06e7: the second passes through transient chaos to a
+/// torus (λ ≈ −0.07/rev), which amplifies the run's rounding beyond the pointwise limit.
+const TRANSIENT_CHAOS: &str = r#"
+preset = "paper_literal_friction"
+[params]
+kt = 2.5e7
+[axes]
+speed = [1015.9]
+kr = [4.06e7]
+[initial]
+samples = 2
+seed = 1
+disk_um = 60.0
+disk_mm_s = 100.0
+[integration]
+steps_per_rev = 256
+transient_revs = 100
+sampled_revs = 60
+[outputs]
+lyapunov = true
+plots = false
+"#;
+
+#[test]
+fn a_regular_row_after_transient_chaos_is_compared_by_invariants() {
+    let (_dir, mut results) = fixture_of(TRANSIENT_CHAOS);
+    let runs = Reruns::of(&results, 1).unwrap();
+    let honest = compare_instance(&results, 1, &runs).unwrap();
+    assert!(honest.agrees, "{}", honest.reason);
+    // λ < 0, but the amplification A pushes the scaled pointwise tolerances past 0.01.
+    assert_eq!(honest.regime, Regime::Sensitive);
+    assert!(honest.lambda_twin < -0.02, "{}", honest.lambda_twin);
+    let t = TOLERANCES;
+    let speed = 1015.9;
+    let h = std::f64::consts::TAU / (speed * 256.0);
+    let accumulation = t.accumulation(honest.lambda_twin, honest.amplification);
+    assert!((t.rounding_f32 + t.truncation(h)) * accumulation > t.pointwise_limit);
+    let c = results.instances.column("p2p_x_um").unwrap();
+    let v: f64 = results.instances.rows[1][c].parse().unwrap();
+    results.instances.rows[1][c] = crate::io::format_number(v * 1.5);
+    let check = compare_instance(&results, 1, &runs).unwrap();
+    assert!(!check.agrees && check.reason.contains("p2p_x_um"), "{}", check.reason);
 }
