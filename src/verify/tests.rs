@@ -83,6 +83,18 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
             (bound / expected - 1.0).abs() < 1e-9,
             "{bound} against {expected}"
         );
+        // And the sweep against the twin at f32 rounding, 1e-4 grown alike.
+        let rounding = honest
+            .comparisons
+            .iter()
+            .find(|c| c.what == "p2p_x_um" && c.against == "twin")
+            .expect("the sweep's p2p against the twin")
+            .bound;
+        let expected = 1e-4 * slow * honest.amplification.max(1.0);
+        assert!(
+            (rounding / expected - 1.0).abs() < 1e-9,
+            "{rounding} against {expected}"
+        );
         let row = g as usize;
         for (c, column) in header.iter().enumerate() {
             // λ is held to its side of the chaos threshold only (`same_lambda`): 10 % of a
@@ -419,7 +431,11 @@ fn a_chaotic_row_is_compared_by_invariants_within_their_bounds() {
         results.instances.rows[row][c] = crate::io::format_number(v * by);
         let check = compare_instance(&results, 0, &runs).unwrap();
         results.instances.rows[row][c] = original;
-        assert!(!check.agrees && check.reason.contains(column), "{column}: {}", check.reason);
+        assert!(
+            !check.agrees && check.reason.contains(column),
+            "{column}: {}",
+            check.reason
+        );
     }
 }
 
@@ -464,5 +480,9 @@ fn a_regular_row_after_transient_chaos_is_compared_by_invariants() {
     let v: f64 = results.instances.rows[1][c].parse().unwrap();
     results.instances.rows[1][c] = crate::io::format_number(v * 1.5);
     let check = compare_instance(&results, 1, &runs).unwrap();
-    assert!(!check.agrees && check.reason.contains("p2p_x_um"), "{}", check.reason);
+    assert!(
+        !check.agrees && check.reason.contains("p2p_x_um"),
+        "{}",
+        check.reason
+    );
 }
