@@ -486,3 +486,40 @@ fn a_regular_row_after_transient_chaos_is_compared_by_invariants() {
         check.reason
     );
 }
+
+/// The fixture's 900 rad/s response over a second swept parameter (the friction f), without λ.
+const EXTRA_AXIS_NO_LAMBDA: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = [900.0]
+kt = [2.5e7]
+kr = [2.5e7]
+f = [0.1, 0.2]
+[integration]
+steps_per_rev = 128
+transient_revs = 40
+sampled_revs = 24
+[outputs]
+lyapunov = false
+plots = false
+"#;
+
+#[test]
+fn a_swept_parameter_is_checked_and_the_twin_has_lambda_without_the_sweep() {
+    let (_dir, mut results) = fixture_of(EXTRA_AXIS_NO_LAMBDA);
+    let runs = Reruns::of(&results, 1).unwrap();
+    let honest = compare_instance(&results, 1, &runs).unwrap();
+    assert!(honest.agrees, "{}", honest.reason);
+    // The sweep ran without λ; the twin's whole-run λ still decides the regime.
+    assert!(honest.lambda_twin < -0.02, "{}", honest.lambda_twin);
+    assert!(honest.lambda_stored.is_nan());
+    // The f of the row against the grid's.
+    let c = results.instances.column("f").unwrap();
+    results.instances.rows[1][c] = "0.25".into();
+    let check = compare_instance(&results, 1, &runs).unwrap();
+    assert!(
+        !check.agrees && check.reason.contains('f'),
+        "{}",
+        check.reason
+    );
+}
