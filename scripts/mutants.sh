@@ -72,11 +72,16 @@ for m in "${modules[@]}"; do
   cargo mutants --no-shuffle --output "$out" "${args[@]}"
   rc=$?
   set -e
-  # 0: every mutant caught; 2: some missed; 3: some timed out, none missed (cargo-mutants'
-  # exit codes). A timeout is a mutant the tests noticed (it made them hang: `i += 1` turned
-  # into `i *= 1`), so only a missed one fails.
-  case $rc in 0|3) ;; 2) status=1 ;; *) echo "error: cargo mutants failed ($rc) on $m" >&2; exit $rc ;; esac
-  count() { [ -f "$out/mutants.out/$1.txt" ] && grep -c . "$out/mutants.out/$1.txt" || echo 0; }
+  # cargo-mutants exits 0 (all caught), 2 (some missed) or 3 (some timed out — then also
+  # when some were missed: it said 3 with 7 missed). A timeout is a mutant the tests noticed
+  # (it made them hang: `i += 1` turned into `i *= 1`); a missed one fails, counted from
+  # missed.txt rather than read from the exit code.
+  case $rc in 0|2|3) ;; *) echo "error: cargo mutants failed ($rc) on $m" >&2; exit $rc ;; esac
+  count() {
+    local f="$out/mutants.out/$1.txt"
+    if [ -f "$f" ]; then grep -c . "$f" || true; else echo 0; fi
+  }
+  [ "$(count missed)" -eq 0 ] || status=1
   summary+=("$(printf '| %-10s | %6s | %6s | %8s | %7s |' "$m" "$(count caught)" "$(count missed)" "$(count unviable)" "$(count timeout)")")
 done
 
