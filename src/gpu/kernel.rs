@@ -232,7 +232,9 @@ impl GpuBackend {
             pass.set_pipeline(if probe { &p.probe } else { &p.integrate });
             for (k, run) in runs.iter().enumerate() {
                 pass.set_bind_group(0, &b.bind_group, &[(k as u64 * RUN_SLOT) as u32]);
-                pass.dispatch_workgroups(run.count.div_ceil(WORKGROUP_SIZE), 1, 1);
+                // The integration runs the active list only; the probe every instance.
+                let invocations = if probe { run.count } else { run.active };
+                pass.dispatch_workgroups(invocations.div_ceil(WORKGROUP_SIZE), 1, 1);
             }
         }
         let index = self.ctx.queue.submit([encoder.finish()]);
