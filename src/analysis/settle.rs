@@ -158,19 +158,9 @@ impl<T: Real + PartialOrd> Settle<T> {
         [inf, ninf, inf, ninf]
     }
 
-    /// After a step of the transient: the disk (x, y) [µm].
-    #[inline(always)]
-    pub fn step(&mut self, x: T, y: T) {
-        let e = &mut self.extremes;
-        e[0] = e[0].min(x);
-        e[1] = e[1].max(x);
-        e[2] = e[2].min(y);
-        e[3] = e[3].max(y);
-    }
-
-    /// Folds in the extremes (x min, x max, y min, y max) of some steps of the current
-    /// revolution, taken elsewhere (the twin keeps them a SIMD pack at a time): the same as
-    /// [`Settle::step`] on each (min and max are exact).
+    /// Folds in the disk extremes (x min, x max, y min, y max) [µm] of some steps of the
+    /// current transient revolution (the twin keeps them a SIMD pack at a time; min and max
+    /// are exact, so in any grouping).
     #[inline(always)]
     pub fn merge_extremes(&mut self, x: [T; 4]) {
         let e = &mut self.extremes;
@@ -318,8 +308,12 @@ mod tests {
         let mut s = Settle::<f64>::new(lyapunov);
         (0..revs).find(|&rev| {
             let q = point(rev);
-            s.step(q[0] - amplitude, q[1] - amplitude);
-            s.step(q[0] + amplitude, q[1] + amplitude);
+            s.merge_extremes([
+                q[0] - amplitude,
+                q[0] + amplitude,
+                q[1] - amplitude,
+                q[1] + amplitude,
+            ]);
             s.end_revolution(rev, q, g)
         })
     }
@@ -462,8 +456,8 @@ mod tests {
         let q = torus(2.0, 3.0);
         let strong = (-0.3f64).exp();
         let at = (0..200).find(|&rev| {
-            s.step(q(rev)[0] - 10.0, q(rev)[1] - 10.0);
-            s.step(q(rev)[0] + 10.0, q(rev)[1] + 10.0);
+            let (x, y) = (q(rev)[0], q(rev)[1]);
+            s.merge_extremes([x - 10.0, x + 10.0, y - 10.0, y + 10.0]);
             let g = if (25..50).contains(&rev) { 1.2 } else { strong };
             s.end_revolution(rev, q(rev), g)
         });

@@ -106,12 +106,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             map = settle_compare(&plan, opened.backend.as_mut(), spec)?;
         } else if let (Some(spec), 0) = (&args.map, k) {
             let plan = Plan::from_file(spec)?;
-            let scratch =
-                std::env::temp_dir().join(format!("rotorsweep-bench-{}", std::process::id()));
-            crate::io::create_output_dir(&scratch)?;
-            let result = run_sweep(&plan, opened.backend.as_mut(), &scratch, false);
-            let _ = std::fs::remove_dir_all(&scratch);
-            let manifest = result?;
+            let manifest = in_scratch(&plan, opened.backend.as_mut(), "map", |m, _| Ok(m))?;
             let t = &manifest.timings;
             println!(
                 "sweep {}: {} instances in {:.2} s ({:.3e} instance-steps/s) on {}",
@@ -150,56 +145,62 @@ pub fn run(args: BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// One run of `plan` into a scratch directory: (seconds integrating, instance-steps, the
-/// classes of instances.csv, the attractor rows of each parameter point, where any).
-type SettleRun = (
-    f64,
-    f64,
-    Vec<String>,
-    std::collections::BTreeMap<Vec<String>, Vec<String>>,
-);
-
-fn run_scratch(
+/// Runs `plan` into a scratch directory (removed after, whatever happens) and reads what
+/// `read` wants of it: the manifest and the directory.
+fn in_scratch<R>(
     plan: &Plan,
     backend: &mut dyn crate::sweep::Backend,
     tag: &str,
-) -> Result<SettleRun> {
-    use crate::results::table::Table;
+    read: impl FnOnce(crate::results::manifest::Manifest, &std::path::Path) -> Result<R>,
+) -> Result<R> {
     let scratch =
         std::env::temp_dir().join(format!("rotorsweep-bench-{}-{tag}", std::process::id()));
     crate::io::create_output_dir(&scratch)?;
-    let result = (|| -> Result<SettleRun> {
-        let manifest = run_sweep(plan, backend, &scratch, false)?;
-        let t = &manifest.timings;
-        let limit = 1 << 34;
-        let instances = Table::read(&scratch.join("instances.csv"), limit)?;
-        let class = instances.column("class")?;
-        let classes = instances.rows.iter().map(|r| r[class].clone()).collect();
-        let mut points = std::collections::BTreeMap::new();
-        let path = scratch.join("attractors.csv");
-        if path.exists() {
-            let table = Table::read(&path, limit)?;
-            let (at, class) = (table.column("attractor")?, table.column("class")?);
-            for row in &table.rows {
-                let point: Vec<String> = row[..at].to_vec();
-                points
-                    .entry(point)
-                    .or_insert_with(Vec::new)
-                    .push(row[class].clone());
-            }
-            for classes in points.values_mut() {
-                classes.sort();
-            }
-        }
-        Ok((
-            t.integrate_s,
-            t.inst_steps_per_s * t.integrate_s,
-            classes,
-            points,
-        ))
-    })();
+    let result = run_sweep(plan, backend, &scratch, false).and_then(|m| read(m, &scratch));
     let _ = std::fs::remove_dir_all(&scratch);
     result
+}
+
+/// What one run of `--settle-compare` gave.
+struct SettleRun {
+    integrate_s: f64,
+    inst_steps: f64,
+    /// instances.csv's classes, in grid order.
+    classes: Vec<String>,
+    /// With starts: each parameter point's attractor classes (sorted), by its axis values.
+    points: std::collections::BTreeMap<Vec<String>, Vec<String>>,
+}
+
+fn settle_run(
+    dir: &std::path::Path,
+    manifest: &crate::results::manifest::Manifest,
+) -> Result<SettleRun> {
+    use crate::results::table::Table;
+    let t = &manifest.timings;
+    let limit = 1 << 34;
+    let instances = Table::read(&dir.join("instances.csv"), limit)?;
+    let class = instances.column("class")?;
+    let mut points = std::collections::BTreeMap::new();
+    let path = dir.join("attractors.csv");
+    if path.exists() {
+        let table = Table::read(&path, limit)?;
+        let (at, class) = (table.column("attractor")?, table.column("class")?);
+        for row in &table.rows {
+            points
+                .entry(row[..at].to_vec())
+                .or_insert_with(Vec::new)
+                .push(row[class].clone());
+        }
+        for classes in points.values_mut() {
+            classes.sort();
+        }
+    }
+    Ok(SettleRun {
+        integrate_s: t.integrate_s,
+        inst_steps: t.inst_steps_per_s * t.integrate_s,
+        classes: instances.rows.iter().map(|r| r[class].clone()).collect(),
+        points,
+    })
 }
 
 /// `bench --map SPEC --settle-compare`: the spec with settling off, then on, on one backend.
@@ -209,47 +210,51 @@ fn settle_compare(
     spec: &std::path::Path,
 ) -> Result<serde_json::Value> {
     use crate::plan::SettleSpec;
-    let with = |settle: SettleSpec| -> Plan {
-        let mut p = plan.clone();
-        p.spec.integration.settle = settle;
-        p.integration.settle = settle == SettleSpec::Auto && p.ramp_edges.is_none();
-        p
+    let mut run = |settle: SettleSpec, tag: &str| {
+        in_scratch(&plan.with_settle(settle), backend, tag, |m, dir| {
+            settle_run(dir, &m)
+        })
     };
-    let off = run_scratch(&with(SettleSpec::Off), backend, "off")?;
-    let auto = run_scratch(&with(SettleSpec::Auto), backend, "auto")?;
-    let same = off.2.iter().zip(&auto.2).filter(|(a, b)| a == b).count();
-    let points_same = off
-        .3
+    let off = run(SettleSpec::Off, "off")?;
+    let auto = run(SettleSpec::Auto, "auto")?;
+    let same = off
+        .classes
         .iter()
-        .filter(|(k, v)| auto.3.get(*k) == Some(v))
+        .zip(&auto.classes)
+        .filter(|(a, b)| a == b)
         .count();
-    let n = off.2.len().max(1);
+    let points_same = off
+        .points
+        .iter()
+        .filter(|(k, v)| auto.points.get(*k) == Some(v))
+        .count();
+    let n = off.classes.len().max(1);
     println!(
         "settle {}: off {:.2} s, {:.3e} instance-steps; auto {:.2} s, {:.3e} instance-steps; time auto/off {:.3}, steps auto/off {:.3}; classes the same {same} of {n} ({:.1} %){}",
         spec.display(),
-        off.0,
-        off.1,
-        auto.0,
-        auto.1,
-        auto.0 / off.0.max(1e-9),
-        auto.1 / off.1.max(1.0),
+        off.integrate_s,
+        off.inst_steps,
+        auto.integrate_s,
+        auto.inst_steps,
+        auto.integrate_s / off.integrate_s.max(1e-9),
+        auto.inst_steps / off.inst_steps.max(1.0),
         100.0 * same as f64 / n as f64,
-        if off.3.is_empty() {
+        if off.points.is_empty() {
             String::new()
         } else {
             format!(
                 "; points with the same attractor classes {points_same} of {}",
-                off.3.len()
+                off.points.len()
             )
         }
     );
     Ok(serde_json::json!({
         "spec": spec.display().to_string(),
-        "off": {"integrate_s": off.0, "inst_steps": off.1},
-        "auto": {"integrate_s": auto.0, "inst_steps": auto.1},
+        "off": {"integrate_s": off.integrate_s, "inst_steps": off.inst_steps},
+        "auto": {"integrate_s": auto.integrate_s, "inst_steps": auto.inst_steps},
         "classes_same": same,
         "instances": n,
         "points_same": points_same,
-        "points": off.3.len(),
+        "points": off.points.len(),
     }))
 }

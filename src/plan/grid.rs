@@ -37,7 +37,21 @@ pub struct Plan {
     statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
 }
 
+/// Whether instances may settle early (`[integration] settle`): with `auto`, and never on a
+/// ramp, whose transient settles it at the start speed for a fixed time.
+fn settles(settle: SettleSpec, ramp_edges: &Option<Vec<f64>>) -> bool {
+    settle == SettleSpec::Auto && ramp_edges.is_none()
+}
+
 impl Plan {
+    /// The same plan with `[integration] settle` set to `settle` (`bench --settle-compare`).
+    pub fn with_settle(&self, settle: SettleSpec) -> Plan {
+        let mut plan = self.clone();
+        plan.spec.integration.settle = settle;
+        plan.integration.settle = settles(settle, &plan.ramp_edges);
+        plan
+    }
+
     /// The plan of a sweep that has run (its spec read back from the results): the same
     /// validation as [`Plan::new`] without the stability check, which passed before it ran
     /// and costs an eigen-analysis per structure.
@@ -86,8 +100,7 @@ impl Plan {
             states: starts,
             ramp_bins: ramp_edges.as_ref().map_or(0, |e| e.len() as u32 - 1),
             casing: o.casing_acceleration,
-            // A ramp's transient settles it at the start speed for a fixed time: not early.
-            settle: i.settle == SettleSpec::Auto && ramp_edges.is_none(),
+            settle: settles(i.settle, &ramp_edges),
         };
         Ok(Plan {
             spec,

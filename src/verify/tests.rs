@@ -31,6 +31,46 @@ fn fixture() -> (tempfile::TempDir, Results) {
     fixture_of(SPEC)
 }
 
+/// The re-runs of instance `g` and its check, which must agree.
+fn honest_check(results: &Results, g: u64) -> (Reruns, Check) {
+    let runs = Reruns::of(results, g).unwrap();
+    let honest = compare_instance(results, g, &runs).unwrap();
+    assert!(honest.agrees, "instance {g}: {}", honest.reason);
+    (runs, honest)
+}
+
+/// The bound of the comparison of `what` against `against` in `check`.
+fn bound_of(check: &Check, what: &str, against: &str) -> f64 {
+    check
+        .comparisons
+        .iter()
+        .find(|c| c.what == what && c.against == against)
+        .unwrap_or_else(|| panic!("no {what} against {against}"))
+        .bound
+}
+
+/// Instance `g`'s check with the `column` cell of its row set to `value` (restored after):
+/// it must disagree, naming `named`.
+fn caught_with(
+    results: &mut Results,
+    g: u64,
+    runs: &Reruns,
+    column: &str,
+    value: String,
+    named: &str,
+) {
+    let c = results.instances.column(column).unwrap();
+    let row = g as usize;
+    let original = std::mem::replace(&mut results.instances.rows[row][c], value);
+    let check = compare_instance(results, g, runs).unwrap();
+    results.instances.rows[row][c] = original;
+    assert!(
+        !check.agrees && check.reason.contains(named),
+        "instance {g}, {column}: {}",
+        check.reason
+    );
+}
+
 /// Another value for a cell, far beyond every tolerance: text replaced, a number moved by
 /// 10 % (or set to 1 where it is zero or empty).
 fn tampered(column: &str, cell: &str) -> String {
@@ -51,9 +91,7 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
     let (_dir, mut results) = fixture();
     let header = results.instances.header.clone();
     for g in 0..2u64 {
-        let runs = Reruns::of(&results, g).unwrap();
-        let honest = compare_instance(&results, g, &runs).unwrap();
-        assert!(honest.agrees, "instance {g}: {}", honest.reason);
+        let (runs, honest) = honest_check(&results, g);
         assert!(
             matches!(honest.regime, Regime::Periodic(_) | Regime::QuasiPeriodic),
             "a stable row is compared point by point: {:?}",
@@ -73,23 +111,13 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
         let h = std::f64::consts::TAU / (speed * 128.0);
         let slow = (0.05 / honest.lambda_twin.abs()).clamp(1.0, 20.0);
         let expected = 1e-4 * (h / 1e-5).powi(2) * slow * honest.amplification.max(1.0);
-        let bound = honest
-            .comparisons
-            .iter()
-            .find(|c| c.what == "p2p_x_um (twin)" && c.against == "reference")
-            .expect("the twin's p2p against the reference")
-            .bound;
+        let bound = bound_of(&honest, "p2p_x_um (twin)", "reference");
         assert!(
             (bound / expected - 1.0).abs() < 1e-9,
             "{bound} against {expected}"
         );
         // And the sweep against the twin at f32 rounding, 1e-4 grown alike.
-        let rounding = honest
-            .comparisons
-            .iter()
-            .find(|c| c.what == "p2p_x_um" && c.against == "twin")
-            .expect("the sweep's p2p against the twin")
-            .bound;
+        let rounding = bound_of(&honest, "p2p_x_um", "twin");
         let expected = 1e-4 * slow * honest.amplification.max(1.0);
         assert!(
             (rounding / expected - 1.0).abs() < 1e-9,
@@ -102,16 +130,8 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
             if column == "lyapunov_per_rev" {
                 continue;
             }
-            let original = results.instances.rows[row][c].clone();
-            results.instances.rows[row][c] = tampered(column, &original);
-            let check = compare_instance(&results, g, &runs).unwrap();
-            results.instances.rows[row][c] = original;
-            assert!(!check.agrees, "instance {g}: a tampered {column} passed");
-            assert!(
-                check.reason.contains(column.as_str()),
-                "instance {g}, {column}: {}",
-                check.reason
-            );
+            let value = tampered(column, &results.instances.rows[row][c]);
+            caught_with(&mut results, g, &runs, column, value, column);
         }
         // A Poincaré point moved by 1 % of the response, in x and in vx.
         let per = 4 * results.plan.integration.sampled_revs as usize;
@@ -390,22 +410,12 @@ fn fixture_of(spec: &str) -> (tempfile::TempDir, Results) {
 #[test]
 fn a_chaotic_row_is_compared_by_invariants_within_their_bounds() {
     let (_dir, mut results) = fixture_of(CHAOTIC);
-    let runs = Reruns::of(&results, 0).unwrap();
-    let honest = compare_instance(&results, 0, &runs).unwrap();
-    assert!(honest.agrees, "{}", honest.reason);
+    let (runs, honest) = honest_check(&results, 0);
     assert_eq!(honest.regime, Regime::Chaotic);
     assert!(honest.lambda_twin > 0.02, "{}", honest.lambda_twin);
     // The stated floors: 10 % of p2p and r max, 0.05 of the rub fraction, 25 % of the
     // force, 5 % of the scale for the section's statistics (wider only where the
     // reference's own two half windows differ more).
-    let bound = |what: &str| {
-        honest
-            .comparisons
-            .iter()
-            .find(|c| c.what == what && c.against == "reference")
-            .unwrap_or_else(|| panic!("no {what}"))
-            .bound
-    };
     for (what, floor) in [
         ("p2p_x_um", 0.10),
         ("p2p_y_um", 0.10),
@@ -414,28 +424,19 @@ fn a_chaotic_row_is_compared_by_invariants_within_their_bounds() {
         ("max_rub_force_n", 0.25),
         ("poincare.npy (mean, spread)", 0.05),
     ] {
-        let b = bound(what);
+        let b = bound_of(&honest, what, "reference");
         assert!(b >= floor && b.is_finite(), "{what}: {b}");
     }
     // Each invariant moved beyond its bound is caught and named.
-    let row = 0;
     for (column, by) in [
         ("p2p_x_um", 1.5),
         ("p2p_y_um", 1.5),
         ("r_max_um", 1.5),
         ("max_rub_force_n", 3.0),
     ] {
-        let c = results.instances.column(column).unwrap();
-        let original = results.instances.rows[row][c].clone();
-        let v: f64 = original.parse().unwrap();
-        results.instances.rows[row][c] = crate::io::format_number(v * by);
-        let check = compare_instance(&results, 0, &runs).unwrap();
-        results.instances.rows[row][c] = original;
-        assert!(
-            !check.agrees && check.reason.contains(column),
-            "{column}: {}",
-            check.reason
-        );
+        let v: f64 = results.cell(0, column).unwrap().parse().unwrap();
+        let value = crate::io::format_number(v * by);
+        caught_with(&mut results, 0, &runs, column, value, column);
     }
 }
 
@@ -465,9 +466,7 @@ plots = false
 #[test]
 fn a_regular_row_after_transient_chaos_is_compared_by_invariants() {
     let (_dir, mut results) = fixture_of(TRANSIENT_CHAOS);
-    let runs = Reruns::of(&results, 1).unwrap();
-    let honest = compare_instance(&results, 1, &runs).unwrap();
-    assert!(honest.agrees, "{}", honest.reason);
+    let (runs, honest) = honest_check(&results, 1);
     // λ < 0, but the amplification A pushes the scaled pointwise tolerances past 0.01.
     assert_eq!(honest.regime, Regime::Sensitive);
     assert!(honest.lambda_twin < -0.02, "{}", honest.lambda_twin);
@@ -476,15 +475,9 @@ fn a_regular_row_after_transient_chaos_is_compared_by_invariants() {
     let h = std::f64::consts::TAU / (speed * 256.0);
     let accumulation = t.accumulation(honest.lambda_twin, honest.amplification);
     assert!((t.rounding_f32 + t.truncation(h)) * accumulation > t.pointwise_limit);
-    let c = results.instances.column("p2p_x_um").unwrap();
-    let v: f64 = results.instances.rows[1][c].parse().unwrap();
-    results.instances.rows[1][c] = crate::io::format_number(v * 1.5);
-    let check = compare_instance(&results, 1, &runs).unwrap();
-    assert!(
-        !check.agrees && check.reason.contains("p2p_x_um"),
-        "{}",
-        check.reason
-    );
+    let v: f64 = results.cell(1, "p2p_x_um").unwrap().parse().unwrap();
+    let value = crate::io::format_number(v * 1.5);
+    caught_with(&mut results, 1, &runs, "p2p_x_um", value, "p2p_x_um");
 }
 
 /// The fixture's 900 rad/s response over a second swept parameter (the friction f), without λ.
@@ -507,19 +500,10 @@ plots = false
 #[test]
 fn a_swept_parameter_is_checked_and_the_twin_has_lambda_without_the_sweep() {
     let (_dir, mut results) = fixture_of(EXTRA_AXIS_NO_LAMBDA);
-    let runs = Reruns::of(&results, 1).unwrap();
-    let honest = compare_instance(&results, 1, &runs).unwrap();
-    assert!(honest.agrees, "{}", honest.reason);
+    let (runs, honest) = honest_check(&results, 1);
     // The sweep ran without λ; the twin's whole-run λ still decides the regime.
     assert!(honest.lambda_twin < -0.02, "{}", honest.lambda_twin);
     assert!(honest.lambda_stored.is_nan());
     // The f of the row against the grid's.
-    let c = results.instances.column("f").unwrap();
-    results.instances.rows[1][c] = "0.25".into();
-    let check = compare_instance(&results, 1, &runs).unwrap();
-    assert!(
-        !check.agrees && check.reason.contains('f'),
-        "{}",
-        check.reason
-    );
+    caught_with(&mut results, 1, &runs, "f", "0.25".into(), "f");
 }
