@@ -434,6 +434,16 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
     let long = SPEC.replace("transient_revs = 10", "transient_revs = 6000");
     let spec = write_file(dir.path(), "long.toml", &long);
     let out = dir.path().join("out");
+    // The window a holder passes through: locked, sweep.json not yet written. A second run
+    // is "in use" there, not told the directory holds no run.
+    fs::create_dir_all(&out).unwrap();
+    let held = fs::File::create(out.join(".rotorsweep.lock")).unwrap();
+    held.try_lock().unwrap();
+    for flags in [&["--resume"][..], &[]] {
+        let o = sweep_in_batches(&spec, &out, flags, None);
+        assert_refused(&o, "is in use", "is in use");
+    }
+    drop(held);
     let mut first = crate::common::command()
         .args([
             "sweep",

@@ -97,6 +97,31 @@ impl DirGuard {
         })
     }
 
+    /// Refuses at once when another process holds `dir`'s lock in a way this run could not
+    /// share (`shard`: a shard shares it with other shards). Taken before the directory is
+    /// judged: a holder that has locked but not yet written its sweep.json is "in use",
+    /// not "empty". Creates nothing; the probe's lock is released on return.
+    pub fn refuse_if_held(dir: &Path, shard: bool) -> Result<()> {
+        let path = dir.join(DIR_LOCK);
+        let Ok(file) = File::open(&path) else {
+            return Ok(());
+        };
+        let probe = if shard {
+            file.try_lock_shared()
+        } else {
+            file.try_lock()
+        };
+        match probe {
+            Err(TryLockError::WouldBlock) if shard => {
+                Err(refused(&path, "a single-process run or a merge holds it"))
+            }
+            Err(TryLockError::WouldBlock) => {
+                Err(refused(&path, "a run or the shards of a sweep hold it"))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// One shard of a sharded sweep: the directory shared, the shard's own lock exclusive.
     pub fn shard(dir: &Path, index: u64, count: u64) -> Result<DirGuard> {
         let path = dir.join(DIR_LOCK);
@@ -169,5 +194,39 @@ impl DirGuard {
                 }
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn in_use(r: Result<()>) -> bool {
+        r.is_err_and(|e| e.to_string().contains("is in use"))
+    }
+
+    #[test]
+    fn a_held_lock_is_refused_before_the_directory_is_judged() {
+        let dir = std::env::temp_dir().join(format!("rotorsweep-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // No lock file yet: nothing to refuse, and the probe creates none.
+        assert!(DirGuard::refuse_if_held(&dir, false).is_ok());
+        assert!(!dir.join(DIR_LOCK).exists());
+        {
+            let _single = DirGuard::exclusive(&dir).unwrap();
+            assert!(in_use(DirGuard::refuse_if_held(&dir, false)));
+            assert!(in_use(DirGuard::refuse_if_held(&dir, true)));
+        }
+        // Released (the holder gone): free for either kind again.
+        assert!(DirGuard::refuse_if_held(&dir, false).is_ok());
+        {
+            let _shard = DirGuard::shard(&dir, 0, 2).unwrap();
+            assert!(
+                DirGuard::refuse_if_held(&dir, true).is_ok(),
+                "shards share it"
+            );
+            assert!(in_use(DirGuard::refuse_if_held(&dir, false)));
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

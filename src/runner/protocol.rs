@@ -71,6 +71,7 @@ pub fn sweep(
         hash: &hash,
     };
     // Every check before anything is created, opened or removed: the directory as it is…
+    DirGuard::refuse_if_held(req.dir, req.shard.is_some())?;
     let action = decide(req.dir, &inspect(req.dir)?, &request)?;
     if matches!(action, Action::Start { .. } | Action::RunShard) {
         check_resources(plan, req.dir, this, req.precision)?;
