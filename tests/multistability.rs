@@ -509,6 +509,7 @@ fn initial_offsets_are_axes_and_bad_ones_are_refused() {
         ]);
         assert_refused(&o, needle, spec);
     }
+    // A continuation's shards own whole chains: no more shards than chains (2 here).
     let path = write_file(dir.path(), "cont.toml", CONTINUATION);
     let o = rotorsweep(&[
         "sweep",
@@ -516,11 +517,112 @@ fn initial_offsets_are_axes_and_bad_ones_are_refused() {
         "--out",
         path_str(&dir.path().join("s")),
         "--shards",
-        "2",
+        "3",
         "--shard",
-        "0/2",
+        "0/3",
     ]);
-    assert_refused(&o, "drop --shards", "a sharded continuation");
+    assert_refused(&o, "--shards 3", "more shards than chains");
+    assert!(o.status.code() == Some(1) && stderr(&o).contains("2 chains"));
+}
+
+/// The parts a run of `out`'s shard I of N persisted so far.
+fn parts_of(out: &Path, shard: &str) -> usize {
+    fs::read_dir(out.join(".partial").join(shard))
+        .map(|d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == "bin")
+            })
+            .count()
+        })
+        .unwrap_or(0)
+}
+
+#[test]
+fn a_continuation_sharded_three_ways_killed_and_resumed_merges_to_the_single_run() {
+    let dir = tempdir();
+    // 3 kr × 2 branches = 6 chains of 5 speeds; shard 1 of 3 owns chains 1 and 4.
+    let spec = CONTINUATION.replace(
+        "[continuation]",
+        "kr = [2.0e7, 3.0e7, 4.0e7]\n[continuation]",
+    );
+    let path = write_file(dir.path(), "cont.toml", &spec);
+    let single = sweep(dir.path(), "single", &spec, &["--backend", "cpu"]);
+    let out = dir.path().join("sharded");
+    let shard = |i: u64, extra: &[&str], env: &[(&str, &str)]| {
+        let mut args = vec![
+            path.as_str(),
+            "--out",
+            path_str(&out),
+            "--backend",
+            "cpu",
+            "--threads",
+            "1",
+        ];
+        let s = format!("{i}/3");
+        args.extend_from_slice(&["--shards", "3", "--shard", &s]);
+        args.extend_from_slice(extra);
+        crate::common::run_sweep(&args, env)
+    };
+    for i in [0, 2] {
+        let o = shard(i, &[], &[]);
+        assert!(o.status.success(), "shard {i}: {}", stderr(&o));
+    }
+    // Shard 1, one value of one chain per batch, killed at the file operation that would
+    // store its 4th value: chain 1 has 3 of its 5 values, chain 4 none.
+    let trace = shard(1, &["--batch-size", "1"], &[("ROTORSWEEP_FAULT", "trace")]);
+    let fourth = stderr(&trace)
+        .lines()
+        .filter(|l| l.contains("part-"))
+        .filter(|l| l.contains("rename"))
+        .nth(3)
+        .map(|l| {
+            l.split(':')
+                .next()
+                .unwrap()
+                .trim_start_matches("fault point ")
+                .to_string()
+        })
+        .expect("a traced rename of the 4th part");
+    fs::remove_dir_all(&out).unwrap();
+    for i in [0, 2] {
+        assert!(shard(i, &[], &[]).status.success());
+    }
+    let kill = format!("kill@{fourth}");
+    let o = shard(1, &["--batch-size", "1"], &[("ROTORSWEEP_FAULT", &kill)]);
+    assert!(!o.status.success(), "killed");
+    assert_eq!(
+        parts_of(&out, "shard-0001-of-0003"),
+        3,
+        "three values stored"
+    );
+    let missing = rotorsweep(&["missing", path_str(&out)]);
+    assert_eq!(crate::common::stdout(&missing).trim(), "1");
+    assert_refused(&rotorsweep(&["merge", path_str(&out)]), "missing", "merge");
+    // Resumed with another batch size: each chain at its first value not stored.
+    let o = shard(1, &["--resume", "--batch-size", "4"], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("resumed: 3"), "{}", stderr(&o));
+    let o = rotorsweep(&["merge", path_str(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Every result file (the manifest records run ids and timings).
+    let mut compared = Vec::new();
+    for e in fs::read_dir(&single).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        if name == "manifest.json" || name.starts_with('.') {
+            continue;
+        }
+        assert!(
+            fs::read(single.join(&name)).unwrap() == fs::read(out.join(&name)).unwrap(),
+            "{name} differs from the single run"
+        );
+        compared.push(name);
+    }
+    assert!(compared.len() >= 3, "{compared:?}");
+    carries(&out);
 }
 
 #[test]

@@ -275,6 +275,31 @@ impl Plan {
         chains
     }
 
+    /// The number of chains of a continuation (every combination of the other axes).
+    pub fn chain_count(&self) -> u64 {
+        self.continuation
+            .map_or(0, |k| self.count / self.axes[k].values.len() as u64)
+    }
+
+    /// Where grid index `g` lies in a continuation: its chain's ordinal in [`Plan::chains`]
+    /// (the other axes' indices, mixed radix in axis order) and its step along the walk.
+    pub fn chain_of(&self, g: u64) -> Option<(u64, u64)> {
+        let k = self.continuation?;
+        let coords = self.coords(g);
+        let ordinal = coords
+            .iter()
+            .zip(&self.axes)
+            .enumerate()
+            .filter(|(j, _)| *j != k)
+            .fold(0u64, |o, (_, (&i, a))| o * a.values.len() as u64 + i as u64);
+        let last = self.axes[k].values.len() - 1;
+        let step = match self.branch(g).expect("a continuation has a branch axis") {
+            Branch::Up => coords[k],
+            Branch::Down => last - coords[k],
+        };
+        Some((ordinal, step as u64))
+    }
+
     /// The values of the axes the static equilibrium depends on, as a cache key.
     fn static_key(&self, g: u64) -> Vec<u64> {
         self.axes

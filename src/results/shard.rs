@@ -39,15 +39,19 @@ pub fn sweep_hash(spec: &SweepSpec, precision: Precision) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
+/// The grid index stored at each position of a shard (the runner's partition of the grid):
+/// every record read is checked against it.
+pub type GridAt = std::sync::Arc<dyn Fn(u64) -> u64 + Send + Sync>;
+
 /// The header of a shard or part file.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ShardHeader {
     pub hash: String,
     pub program_version: String,
-    /// Shard I of N: the file holds grid indices g ≡ I (mod N)…
+    /// Shard I of N: the file holds grid indices of that shard…
     pub shard: u64,
     pub shards: u64,
-    /// …at positions `first..first + count` of that list (g = shard + k·shards).
+    /// …at positions `first..first + count` of its list (the runner's partition).
     pub first: u64,
     pub count: u64,
     pub integration: Integration,
@@ -333,11 +337,15 @@ pub struct ShardReader {
     layout: RecordLayout,
     reader: BufReader<std::fs::File>,
     left: u64,
+    /// The byte offset of the first record.
+    start: u64,
+    grid_at: GridAt,
     path: std::path::PathBuf,
 }
 
 impl ShardReader {
-    pub fn open(path: &Path) -> Result<Self> {
+    /// Opens `path`, whose records must hold the grid indices `grid_at` says.
+    pub fn open(path: &Path, grid_at: GridAt) -> Result<Self> {
         let damaged = |what: &str| {
             anyhow::anyhow!(
                 "{} is damaged or was edited after it was written: {what}",
@@ -415,8 +423,35 @@ impl ShardReader {
             header,
             layout,
             reader,
+            start,
+            grid_at,
             path: path.to_path_buf(),
         })
+    }
+
+    /// The position the next record read holds.
+    pub fn position(&self) -> u64 {
+        self.header.first + (self.header.count - self.left)
+    }
+
+    /// Moves to position `p` (a position of this file) for the next read.
+    pub fn seek_position(&mut self, p: u64) -> Result<()> {
+        let (first, count) = (self.header.first, self.header.count);
+        if !(first..first + count).contains(&p) {
+            bail!(
+                "{}: position {p} is not in this file ({first}..{})",
+                self.path.display(),
+                first + count
+            );
+        }
+        if p != self.position() {
+            let offset = self.start + (p - first) * self.layout.bytes() as u64;
+            self.reader
+                .seek(std::io::SeekFrom::Start(offset))
+                .with_context(|| format!("cannot read {}", self.path.display()))?;
+            self.left = count - (p - first);
+        }
+        Ok(())
     }
 
     /// The raw bytes of the next record, checked to hold the grid index expected at its
@@ -429,10 +464,10 @@ impl ShardReader {
         self.reader
             .read_exact(&mut buf)
             .with_context(|| format!("cannot read {}", self.path.display()))?;
-        let position = self.header.first + (self.header.count - self.left);
+        let position = self.position();
         self.left -= 1;
         let g = u64::from_le_bytes(buf[..8].try_into().expect("8 bytes"));
-        let expected = self.header.shard + position * self.header.shards;
+        let expected = (self.grid_at)(position);
         if g != expected {
             bail!(
                 "{}: record {position} holds instance {g}, expected {expected}",

@@ -2,8 +2,8 @@
 //! any step leaves resumable (model: every step either leaves the earlier state or moves to
 //! one `--resume` recognises).
 //!
-//! 1. the shards are opened (checksums, hashes, grid coverage) and streamed, in grid
-//!    order, into the final files under temporary names, each fsynced;
+//! 1. the shards are opened (checksums, hashes, grid coverage) and read, in grid order
+//!    (each instance where its shard's [`Partition`] stored it), into the final files under temporary names, each fsynced;
 //! 2. an earlier manifest.json is removed (from here the directory is unfinished);
 //! 3. the temporary files are renamed into place;
 //! 4. manifest.json is written (atomically), recording the run id and every file's checksum;
@@ -11,6 +11,7 @@
 //! 6. (single run) the bookkeeping goes: `.partial`, the shard file, sweep.json last.
 
 use super::lock::DirGuard;
+use super::partition::{Partition, locate};
 use super::{PARTIAL, SWEEP_FILE, Shard, SweepFile, absent_shards, array_list, read_sweep_file};
 use crate::io::{remove_dir_all, remove_file, rename, write_json_atomic};
 use crate::plan::Plan;
@@ -142,7 +143,8 @@ fn commit(
             count: sweep.shards,
         };
         let path = dir.join(shard.file_name());
-        let r = ShardReader::open(&path)?;
+        let partition = Partition::of(&plan, shard);
+        let r = ShardReader::open(&path, partition.grid_at())?;
         if r.header.hash != sweep.hash {
             bail!(
                 "{}: hash {}… does not match sweep.json ({}…): it belongs to another sweep or program version",
@@ -153,7 +155,7 @@ fn commit(
         }
         if r.header.shard != i
             || r.header.shards != sweep.shards
-            || r.header.count != shard.len(plan.count)
+            || r.header.count != partition.owned()
         {
             bail!(
                 "{}: header does not match its name or the grid",
@@ -171,7 +173,9 @@ fn commit(
         let end = (g + CHUNK).min(plan.count);
         let mut chunk = Vec::with_capacity((end - g) as usize);
         for expected in g..end {
-            let reader = &mut readers[(expected % sweep.shards) as usize];
+            let (shard, position) = locate(&plan, sweep.shards, expected);
+            let reader = &mut readers[shard as usize];
+            reader.seek_position(position)?;
             let (found, result) = reader
                 .next_record()?
                 .with_context(|| format!("instance {expected} is missing from its shard"))?;

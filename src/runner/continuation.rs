@@ -1,5 +1,6 @@
-//! A continuation (docs/model.md §11) run on a backend: its chains walk the continuation
-//! axis value by value, each value starting where the previous one ended.
+//! A continuation (docs/model.md §11) run on a backend: the chains a shard owns walk the
+//! continuation axis value by value, each value starting where the previous one ended,
+//! every value persisted as it finishes (so a killed run resumes at the last finished one).
 
 use super::parts::PartWriter;
 use super::progress::progress_bar;
@@ -7,95 +8,172 @@ use crate::instance::setup::carry;
 use crate::instance::{InstanceResult, InstanceSetup, StateRecord};
 use crate::model::rhs::{Balls, NQ};
 use crate::plan::Plan;
+use crate::results::shard::ShardReader;
 use crate::sweep::{Backend, Batch};
+use crate::vocab::Status;
 use anyhow::{Context, Result};
+use std::path::PathBuf;
 
-/// A continuation (docs/model.md §11): every chain (a combination of the other axes and a
-/// branch) walks the continuation axis value by value, each value starting from the end
-/// of the previous one (its first from the static equilibrium or its initial offset; after
-/// a failed value, from there again). The chains run side by side, as many per batch as
-/// the backend takes; the values of a chain run in sequence.
-/// Runs the whole continuation of `plan` (its chains' values depend on each other:
-/// computed together, then persisted in parts of `batch_size` through `writer`).
-pub(super) fn run_into_parts(
-    plan: &Plan,
-    backend: &mut dyn Backend,
-    writer: &PartWriter,
-    batch_size: u64,
-    progress: bool,
-) -> Result<()> {
-    let bar = progress_bar(plan.count * plan.integration.steps(), progress);
-    let mut done_steps = 0u64;
-    let name = backend.info().name;
-    let results = run_continuation(plan, backend, batch_size as usize, &mut |s| {
-        done_steps += s;
-        bar.set_position(done_steps);
-    })
-    .with_context(|| {
-        format!(
-            "the continuation stopped on {name}: rerun the same command with --resume to start it again"
-        )
-    })?;
-    bar.finish_and_clear();
-    let total = plan.count;
-    let mut k0 = 0;
-    while k0 < total {
-        let k1 = (k0 + batch_size).min(total);
-        let records: Vec<(u64, &InstanceResult)> =
-            (k0..k1).map(|g| (g, &results[g as usize])).collect();
-        writer.write(k0..k1, &records)?;
-        k0 = k1;
-    }
-    Ok(())
+/// Where a chain's next value starts: the end of its previous value, that value's static
+/// reference and speed; `None` from its static equilibrium or initial offset (the first
+/// value, or after a failed one).
+type Carried = Option<(StateRecord, [f64; NQ], f64)>;
+
+/// One shard's continuation: its chains ([`super::Partition`]), run side by side, as many
+/// per batch as the backend takes, the values of a chain in sequence.
+pub(super) struct Continuation<'a> {
+    pub plan: &'a Plan,
+    pub writer: &'a PartWriter<'a>,
+    /// The position ranges `(first, count)` already persisted.
+    pub covered: &'a [(u64, u64)],
+    pub batch_size: usize,
+    /// The error context that says what is kept and how to continue.
+    pub keep: &'a dyn Fn(String) -> String,
 }
 
-fn run_continuation(
-    plan: &Plan,
-    backend: &mut dyn Backend,
-    batch_size: usize,
-    progress: &mut dyn FnMut(u64),
-) -> Result<Vec<InstanceResult>> {
-    let chains = plan.chains();
-    let mut results: Vec<Option<InstanceResult>> = vec![None; plan.count as usize];
-    for group in chains.chunks(batch_size.max(1)) {
-        // The end of each chain's previous value, its static reference and speed.
-        let mut carried: Vec<Option<(StateRecord, [f64; NQ], f64)>> = vec![None; group.len()];
-        for k in 0..group[0].len() {
-            let mut instances = Vec::with_capacity(group.len());
-            let mut references = Vec::with_capacity(group.len());
-            for (c, chain) in group.iter().enumerate() {
-                let g = chain[k];
-                let (p, speed) = plan.instance(g);
-                let eq = plan.equilibrium(g, &p)?;
-                let fresh = InstanceSetup::new(&p, &eq, speed, plan.integration.steps_per_rev);
-                instances.push(match &carried[c] {
-                    Some((end, reference, prev_speed)) => {
-                        let (state, cage) = carry(end, (reference, *prev_speed), (&eq.q, speed));
-                        fresh.with_start(state, cage)
-                    }
-                    None => fresh.with_offset(plan.start_offset(g)),
-                });
-                references.push((eq.q, speed));
+impl Continuation<'_> {
+    /// Runs every value of the shard's chains not yet persisted; `done` are the persisted
+    /// parts (first, count, path), read for the states the chains resume from. Returns the
+    /// instances computed and the instance-steps integrated.
+    pub fn run(
+        &self,
+        backend: &mut dyn Backend,
+        done: &[(u64, u64, PathBuf)],
+        progress: bool,
+    ) -> Result<(u64, u64)> {
+        let partition = self.writer.partition;
+        let chains = partition.chains().expect("a continuation's partition");
+        let values = chains.first().map_or(0, Vec::len);
+        let is_covered = |p: u64| {
+            self.covered
+                .iter()
+                .any(|&(first, count)| (first..first + count).contains(&p))
+        };
+        // Each chain resumes at its first value not persisted (they are stored in order).
+        let next: Vec<usize> = (0..chains.len())
+            .map(|c| {
+                (0..values)
+                    .find(|&k| !is_covered(partition.chain_position(c, k)))
+                    .unwrap_or(values)
+            })
+            .collect();
+        let mut carried = self.resumed_states(&next, done)?;
+        let left: u64 = next.iter().map(|&k| (values - k) as u64).sum();
+        let bar = progress_bar(left * self.plan.integration.steps(), progress);
+        let mut done_steps = 0u64;
+        let (mut computed, mut steps) = (0, 0);
+        // Runs of consecutive chains at the same value, at most a batch each: one value of
+        // a run is one contiguous range of positions, persisted as one part.
+        let mut c0 = 0;
+        while c0 < chains.len() {
+            let mut c1 = c0 + 1;
+            while c1 < chains.len() && next[c1] == next[c0] && c1 - c0 < self.batch_size.max(1) {
+                c1 += 1;
             }
-            let batch = Batch {
-                instances,
-                integration: plan.integration,
-                balls: Balls::new(plan.base.nb),
-            };
-            let out = backend.run_batch(&batch, progress)?;
-            for (c, r) in out.into_iter().enumerate() {
-                carried[c] = match (&r.start, r.status) {
-                    (Some(rec), crate::vocab::Status::Ok) => {
-                        Some(((**rec).clone(), references[c].0, references[c].1))
-                    }
-                    _ => None,
-                };
-                results[group[c][k] as usize] = Some(r);
+            for k in next[c0]..values {
+                let indices: Vec<u64> = chains[c0..c1].iter().map(|chain| chain[k]).collect();
+                let results = self
+                    .value(backend, &indices, &carried[c0..c1], &mut |s| {
+                        done_steps += s;
+                        bar.set_position(done_steps);
+                    })
+                    .with_context(|| {
+                        (self.keep)(format!(
+                            "the continuation stopped at instances {}..{} on {}",
+                            indices[0],
+                            indices[indices.len() - 1],
+                            backend.info().name
+                        ))
+                    })?;
+                let records: Vec<(u64, &InstanceResult)> =
+                    indices.iter().copied().zip(&results).collect();
+                let first = partition.chain_position(c0, k);
+                self.writer
+                    .write(first..first + (c1 - c0) as u64, &records)
+                    .with_context(|| (self.keep)("a finished value could not be stored".into()))?;
+                computed += (c1 - c0) as u64;
+                steps += super::executed_steps(self.plan, &results);
+                for (c, (r, &g)) in (c0..c1).zip(results.iter().zip(&indices)) {
+                    carried[c] = self.ended(g, r)?;
+                }
             }
+            c0 = c1;
         }
+        bar.finish_and_clear();
+        Ok((computed, steps))
     }
-    Ok(results
-        .into_iter()
-        .map(|r| r.expect("every instance lies on one chain"))
-        .collect())
+
+    /// One value of the chains whose grid indices are `indices`, each from its carried state.
+    fn value(
+        &self,
+        backend: &mut dyn Backend,
+        indices: &[u64],
+        carried: &[Carried],
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<Vec<InstanceResult>> {
+        let plan = self.plan;
+        let mut instances = Vec::with_capacity(indices.len());
+        for (&g, from) in indices.iter().zip(carried) {
+            let (p, speed) = plan.instance(g);
+            let eq = plan.equilibrium(g, &p)?;
+            let fresh = InstanceSetup::new(&p, &eq, speed, plan.integration.steps_per_rev);
+            instances.push(match from {
+                Some((end, reference, prev_speed)) => {
+                    let (state, cage) = carry(end, (reference, *prev_speed), (&eq.q, speed));
+                    fresh.with_start(state, cage)
+                }
+                None => fresh.with_offset(plan.start_offset(g)),
+            });
+        }
+        let batch = Batch {
+            instances,
+            integration: plan.integration,
+            balls: Balls::new(plan.base.nb),
+        };
+        backend.run_batch(&batch, progress)
+    }
+
+    /// What the value after grid index `g` (with result `r`) starts from.
+    fn ended(&self, g: u64, r: &InstanceResult) -> Result<Carried> {
+        Ok(match (&r.start, r.status) {
+            (Some(rec), Status::Ok) => {
+                let (p, speed) = self.plan.instance(g);
+                let eq = self.plan.equilibrium(g, &p)?;
+                Some(((**rec).clone(), eq.q, speed))
+            }
+            _ => None,
+        })
+    }
+
+    /// The states the chains resume from: the persisted value before each one's `next`.
+    fn resumed_states(&self, next: &[usize], done: &[(u64, u64, PathBuf)]) -> Result<Vec<Carried>> {
+        let partition = self.writer.partition;
+        let chains = partition.chains().expect("a continuation's partition");
+        let mut carried = vec![None; next.len()];
+        // Consecutive chains mostly resume from one part: each is opened (checked) once.
+        let mut readers: std::collections::HashMap<&PathBuf, ShardReader> = Default::default();
+        for (c, &k) in next.iter().enumerate() {
+            if k == 0 {
+                continue;
+            }
+            let p = partition.chain_position(c, k - 1);
+            let (_, _, path) = done
+                .iter()
+                .find(|(first, count, _)| (*first..first + count).contains(&p))
+                .expect("a covered position lies in a persisted part");
+            let reader = match readers.entry(path) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(ShardReader::open(path, partition.grid_at())?)
+                }
+            };
+            reader.seek_position(p)?;
+            let (g, r) = reader
+                .next_record()?
+                .with_context(|| format!("{}: position {p} is missing", path.display()))?;
+            debug_assert_eq!(g, chains[c][k - 1]);
+            carried[c] = self.ended(g, &r)?;
+        }
+        Ok(carried)
+    }
 }

@@ -13,6 +13,7 @@
 pub mod commit;
 mod continuation;
 pub mod lock;
+mod partition;
 mod parts;
 mod progress;
 pub mod protocol;
@@ -21,6 +22,7 @@ pub mod sweep_file;
 
 pub use commit::{finish_single_run, merge, tidy_single};
 pub use lock::DirGuard;
+pub use partition::{Partition, locate};
 pub use sweep_file::{SWEEP_FILE, SweepFile, join_sharded_sweep, read_sweep_file, start_sweep};
 
 use crate::instance::InstanceResult;
@@ -38,7 +40,7 @@ use std::fs;
 use std::path::Path;
 use std::time::Instant;
 
-/// Shard I of N: the grid indices g with g mod N = I.
+/// Shard I of N: which grid indices it owns, and in which order, is its [`Partition`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
     pub index: u64,
@@ -48,7 +50,7 @@ pub struct Shard {
 impl Shard {
     pub const SINGLE: Shard = Shard { index: 0, count: 1 };
 
-    /// How many grid indices of `total` this shard owns.
+    /// How many of `total` items this shard owns when they are dealt out in turn.
     pub fn len(&self, total: u64) -> u64 {
         if self.index >= total {
             0
@@ -57,7 +59,7 @@ impl Shard {
         }
     }
 
-    /// The grid index at position k of this shard.
+    /// The item at position k of this shard when they are dealt out in turn.
     pub fn grid(&self, k: u64) -> u64 {
         self.index + k * self.count
     }
@@ -114,16 +116,19 @@ pub fn run_shard(
     let hash = sweep_hash(&plan.spec, info.precision);
     let shard_path = dir.join(shard.file_name());
     let parts = partial_dir(dir, shard);
+    let partition = Partition::of(plan, shard);
+    let grid_at = partition.grid_at();
     if options.force {
         crate::io::remove_dir_all(&parts)?;
     } else if shard_path.exists() {
-        let reader = ShardReader::open(&shard_path)?; // complete and readable, or an error
+        // Complete and readable, or an error.
+        let reader = ShardReader::open(&shard_path, grid_at.clone())?;
         if reader.header.hash != hash {
             bail!("{} belongs to another sweep", shard_path.display());
         }
         return Ok(ShardOutcome::AlreadyComplete);
     }
-    let done = finished_parts(&parts, &hash)?;
+    let done = finished_parts(&parts, &hash, &grid_at)?;
     if !done.is_empty() && !options.resume {
         bail!(
             "{} has results of an interrupted run of shard {}/{} ({} batches): rerun with --resume to continue it, or --force to start over",
@@ -134,7 +139,7 @@ pub fn run_shard(
         );
     }
     fs::create_dir_all(&parts).with_context(|| format!("cannot create {}", parts.display()))?;
-    let total = shard.len(plan.count);
+    let total = partition.owned();
     let covered: Vec<(u64, u64)> = done
         .iter()
         .map(|(first, count, _)| (*first, *count))
@@ -150,6 +155,7 @@ pub fn run_shard(
         parts: &parts,
         hash: &hash,
         shard,
+        partition: &partition,
         integration: plan.integration,
         info: &info,
     };
@@ -159,18 +165,20 @@ pub fn run_shard(
             dir.display()
         )
     };
-    let (computed, steps) = if plan.continuation.is_some() && !todo.is_empty() {
-        if shard.count > 1 {
-            bail!(
-                "a continuation runs in one process (its chains walk the axis in sequence): drop --shards"
-            );
-        }
-        continuation::run_into_parts(plan, backend, &writer, batch_size, options.progress)?;
-        (total, total * plan.integration.steps())
+    let (computed, steps) = if plan.continuation.is_some() {
+        let run = continuation::Continuation {
+            plan,
+            writer: &writer,
+            covered: &covered,
+            batch_size: batch_size as usize,
+            keep: &keep,
+        };
+        run.run(backend, &done, options.progress)?
     } else {
         let batches = Batches {
             plan,
             shard,
+            partition: &partition,
             size: batch_size,
             writer: &writer,
             keep: &keep,
@@ -204,6 +212,7 @@ pub fn run_shard(
 struct Batches<'a> {
     plan: &'a Plan,
     shard: Shard,
+    partition: &'a Partition,
     size: u64,
     writer: &'a PartWriter<'a>,
     /// The error context that says what is kept and how to continue.
@@ -222,7 +231,7 @@ impl Batches<'_> {
     ) -> Result<(u64, u64)> {
         let (plan, shard) = (self.plan, self.shard);
         let start = Instant::now();
-        let total = shard.len(plan.count);
+        let total = self.partition.owned();
         let bar = progress_bar((total - resumed) * plan.integration.steps(), progress);
         let info = backend.info();
         let mut done_steps = 0u64;
@@ -231,7 +240,7 @@ impl Batches<'_> {
             let mut k0 = from;
             while k0 < to {
                 let k1 = (k0 + self.size).min(to);
-                let indices: Vec<u64> = (k0..k1).map(|k| shard.grid(k)).collect();
+                let indices: Vec<u64> = (k0..k1).map(|k| self.partition.grid(k)).collect();
                 let results = run_batch(plan, backend, &indices, &mut |s| {
                     done_steps += s;
                     bar.set_position(done_steps);

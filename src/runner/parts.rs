@@ -1,10 +1,11 @@
 //! The persisted batches of a shard (`.partial/shard-I-of-N/part-K.bin`): found and checked
 //! on resume, written as each batch finishes, joined in order into the shard file.
 
+use super::partition::Partition;
 use super::{PARTIAL, Shard};
 use crate::instance::InstanceResult;
 use crate::io::write_atomic;
-use crate::results::shard::{ShardHeader, ShardReader, ShardWriter, encode_file};
+use crate::results::shard::{GridAt, ShardHeader, ShardReader, ShardWriter, encode_file};
 use crate::sweep::BackendInfo;
 use crate::vocab::Integration;
 use anyhow::{Context, Result, bail};
@@ -18,7 +19,11 @@ pub(super) fn partial_dir(dir: &Path, shard: Shard) -> PathBuf {
 
 /// The position ranges [first, first + count) of the parts already in `parts`, each
 /// checked (checksum, sweep hash) as it is found.
-pub(super) fn finished_parts(parts: &Path, hash: &str) -> Result<Vec<(u64, u64, PathBuf)>> {
+pub(super) fn finished_parts(
+    parts: &Path,
+    hash: &str,
+    grid_at: &GridAt,
+) -> Result<Vec<(u64, u64, PathBuf)>> {
     let mut found = Vec::new();
     let Ok(entries) = fs::read_dir(parts) else {
         return Ok(found);
@@ -34,7 +39,7 @@ pub(super) fn finished_parts(parts: &Path, hash: &str) -> Result<Vec<(u64, u64, 
         if !(name.starts_with("part-") && name.ends_with(".bin")) {
             continue; // temporary files of a write that was cut short
         }
-        let reader = ShardReader::open(&path).with_context(|| {
+        let reader = ShardReader::open(&path, grid_at.clone()).with_context(|| {
             format!(
                 "a persisted batch is unreadable: remove {} to recompute its instances",
                 path.display()
@@ -54,6 +59,7 @@ pub(super) struct PartWriter<'a> {
     pub parts: &'a Path,
     pub hash: &'a str,
     pub shard: Shard,
+    pub partition: &'a Partition,
     pub integration: Integration,
     pub info: &'a BackendInfo,
 }
@@ -92,7 +98,8 @@ impl PartWriter<'_> {
 /// rename), checking that they tile its `total` positions.
 pub(super) fn join_parts(w: &PartWriter, total: u64, shard_path: &Path) -> Result<()> {
     let shard = w.shard;
-    let found = finished_parts(w.parts, w.hash)?;
+    let grid_at = w.partition.grid_at();
+    let found = finished_parts(w.parts, w.hash, &grid_at)?;
     let mut at = 0;
     for (first, count, path) in &found {
         if *first != at {
@@ -114,7 +121,7 @@ pub(super) fn join_parts(w: &PartWriter, total: u64, shard_path: &Path) -> Resul
     let tmp = shard_path.with_extension("bin.partial");
     let mut out = ShardWriter::create(&tmp, &w.header(0..total))?;
     for (_, _, path) in &found {
-        out.copy_records(&mut ShardReader::open(path)?)?;
+        out.copy_records(&mut ShardReader::open(path, grid_at.clone())?)?;
     }
     out.finish()?;
     crate::io::rename(&tmp, shard_path)

@@ -148,26 +148,24 @@ pub fn sweep(
     })
 }
 
-/// The request against its plan: shards, batch size, a continuation's single process.
+/// The request against its plan: shards, batch size.
 fn check_request(req: &SweepRequest) -> Result<()> {
     let plan = req.plan;
-    if let Some(s) = req.shard
-        && s.count > plan.count
-    {
-        bail!(
-            "--shards {}: more shards than the {} instances of the grid (use at most {})",
-            s.count,
-            plan.count,
-            plan.count
-        );
+    if let Some(s) = req.shard {
+        // A continuation's shards own whole chains.
+        let (units, what) = match plan.continuation {
+            Some(_) => (plan.chain_count(), "chains of the continuation"),
+            None => (plan.count, "instances of the grid"),
+        };
+        if s.count > units {
+            bail!(
+                "--shards {}: more shards than the {units} {what} (use at most {units})",
+                s.count
+            );
+        }
     }
     if req.batch_size == Some(0) {
         bail!("--batch-size 0: at least one instance per batch");
-    }
-    if req.shard.is_some_and(|s| s.count > 1) && plan.continuation.is_some() {
-        bail!(
-            "--shards with [continuation]: a continuation runs in one process (each chain walks its axis in sequence); drop --shards"
-        );
     }
     Ok(())
 }
@@ -196,7 +194,7 @@ fn check_resources(plan: &Plan, dir: &Path, shard: Shard, precision: Precision) 
     };
     let arrays = (4 * integ.sampled_revs as u64 + 2 * integ.series_len() as u64) * real;
     let row = 40 * (crate::results::columns::instances(plan).len() as u64);
-    let mine = shard.len(plan.count);
+    let mine = super::Partition::of(plan, shard).owned();
     let need = 2 * mine * record
         + if shard.count == 1 {
             plan.count * (arrays + row)
