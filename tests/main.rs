@@ -13,6 +13,7 @@ mod layering;
 mod modal;
 mod multistability;
 mod physics;
+mod refine;
 mod runup;
 mod shards;
 mod slurm;

@@ -3,9 +3,16 @@
 //! lines of the disk x spectrum and the amplitudes at chosen orders. Defined once, for the
 //! writer and for `verify`, which checks a stored row against its stored arrays.
 
-use super::classify::classify;
+use super::classify::{Class, classify};
 use super::spectrum::order_lines;
 use crate::io::format_number;
+
+/// The Poincaré cluster count and `class` of a response (docs/model.md §6.2) from its disk
+/// (x, y) Poincaré points [µm], x peak-to-peak and λ (NaN when not computed): a row's cells,
+/// and what a refined map compares.
+pub fn response_class(ok: bool, points: &[[f64; 2]], p2p_x: f64, lambda: f64) -> (usize, Class) {
+    classify(!ok, points, p2p_x, Some(lambda).filter(|l| l.is_finite()))
+}
 
 /// How the derived cells of a sweep's rows are computed.
 pub struct Derived {
@@ -30,8 +37,7 @@ impl Derived {
         lambda: f64,
         series_x: &[f64],
     ) -> Vec<String> {
-        let (clusters, class) =
-            classify(!ok, points, p2p_x, Some(lambda).filter(|l| l.is_finite()));
+        let (clusters, class) = response_class(ok, points, p2p_x, lambda);
         let mut row = vec![clusters.to_string(), class.name()];
         if self.series_per_rev > 0 {
             let lines = (ok && series_x.len() >= 8).then(|| {

@@ -97,6 +97,7 @@ pub fn decode(
             })
         });
         results.push(InstanceResult {
+            filled_from: None,
             status,
             fail_rev: codes.fail_rev,
             fail_step: codes.fail_step,

@@ -36,6 +36,9 @@ pub struct InstanceResult {
     /// (scaled, f64 of the backend's precision), and the cage phase (fixed-point turns) at
     /// both ends. A failed instance's end is where it stopped.
     pub start: Option<Box<StateRecord>>,
+    /// A refined map's point that was not computed: the grid index whose result this copies
+    /// (the corner of the coarse cell that contains it, `[refine]`); `None` when computed.
+    pub filled_from: Option<u64>,
 }
 
 /// The start and end of one instance (continuations carry the end to the next value).
@@ -68,6 +71,7 @@ impl InstanceResult {
             lyap_growth: Vec::with_capacity(integration.growth_len()),
             bins: vec![empty_bin(); integration.ramp_bins as usize],
             start: None,
+            filled_from: None,
         }
     }
 

@@ -33,6 +33,8 @@ pub struct Plan {
     pub continuation: Option<usize>,
     /// A ramp sweep: its speed-bin edges [rad/s], from the start speed to the end one.
     pub ramp_edges: Option<Vec<f64>>,
+    /// A refined map (`[refine]`).
+    pub refine: Option<super::Refine>,
     /// Static equilibria by the values of the axes they depend on.
     statics: Arc<std::sync::Mutex<HashMap<Vec<u64>, Arc<Equilibrium>>>>,
 }
@@ -91,6 +93,17 @@ impl Plan {
                 (Some(edges), revs)
             }
         };
+        let refine = match &spec.refine {
+            None => None,
+            Some(r) => {
+                if continuation.is_some() || ramp_edges.is_some() {
+                    bail!(
+                        "[refine] with [continuation] or [ramp]: a refined map's points are independent steady responses"
+                    );
+                }
+                Some(r.validate(&axes, o.lyapunov, starts)?)
+            }
+        };
         let integration = Integration {
             steps_per_rev: i.steps_per_rev,
             transient_revs: i.transient_revs,
@@ -110,6 +123,7 @@ impl Plan {
             count,
             continuation,
             ramp_edges,
+            refine,
             statics: Default::default(),
         })
     }

@@ -6,11 +6,13 @@
 
 pub mod axes;
 pub mod grid;
+pub mod refine;
 pub mod stability;
 mod worst_case;
 
 pub use axes::{Axis, AxisKind, MAX_OFFSET_UM, Offset};
 pub use grid::Plan;
+pub use refine::{Refine, RefineOn, RefineSpec};
 
 use crate::io::sig;
 use crate::model::ramp::Ramp;
@@ -42,6 +44,9 @@ pub struct SweepSpec {
     /// A speed ramp (run-up or coast-down) instead of a speed axis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ramp: Option<RampSpec>,
+    /// Adaptive refinement of a map over two axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<RefineSpec>,
 }
 
 /// `[ramp]`: ω from `from` to `to` at |dω/dt| = `rate` (a `ramp_rate` axis may vary it),

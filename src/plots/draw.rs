@@ -304,6 +304,9 @@ pub fn cascade<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Cascade) -
 }
 
 /// A map over two axes: a categorical panel (class) and a continuous one (λ).
+/// The opacity of a refined map's filled cells (computed ones are opaque).
+const FILLED_ALPHA: f64 = 0.45;
+
 pub struct Map {
     pub title: String,
     pub x_label: String,
@@ -314,6 +317,8 @@ pub struct Map {
     pub classes: Vec<String>,
     /// Per cell: λ per revolution (NaN when not computed or failed).
     pub lambda: Vec<f64>,
+    /// Per cell: filled from a computed one by `[refine]`, not computed (drawn paler).
+    pub filled: Vec<bool>,
 }
 
 /// The legend group of a class name: longer periods share one colour.
@@ -407,7 +412,12 @@ pub fn map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &Map) -> Result
                 } else {
                     class_color(&m.classes[k])
                 };
-                Rectangle::new([(ex[i], ey[j]), (ex[i + 1], ey[j + 1])], color.filled())
+                // A filled cell is the same colour, paler (on the white background).
+                let alpha = if m.filled[k] { FILLED_ALPHA } else { 1.0 };
+                Rectangle::new(
+                    [(ex[i], ey[j]), (ex[i + 1], ey[j + 1])],
+                    color.mix(alpha).filled(),
+                )
             }))
             .map_err(err)?;
     }
@@ -415,6 +425,21 @@ pub fn map<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &Map) -> Result
     let mut groups: Vec<&str> = m.classes.iter().map(|c| class_group(c)).collect();
     groups.sort();
     groups.dedup();
+    if m.filled.contains(&true) {
+        let y = 70 + 26 * groups.len() as i32 + 10;
+        let x = legend_x;
+        root.draw(&Rectangle::new(
+            [(x, y), (x + 16, y + 16)],
+            BLACK.mix(FILLED_ALPHA).filled(),
+        ))
+        .map_err(err)?;
+        root.draw(&Text::new(
+            "paler: filled",
+            (x + 22, y + 1),
+            title_style(15),
+        ))
+        .map_err(err)?;
+    }
     for (k, group) in groups.iter().enumerate() {
         let y = 70 + 26 * k as i32;
         let x = legend_x;

@@ -243,8 +243,10 @@ pub(super) fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     let (y, y_label) = map_axis(g.r, ay);
     let mut files = Vec::new();
     for c in g.combinations(&free).iter().take(MAX_FIGURES) {
+        let refined = g.column("refined").ok();
         let mut classes = Vec::new();
         let mut lambda = Vec::new();
+        let mut filled = Vec::new();
         for j in 0..y.len() {
             for i in 0..x.len() {
                 let mut at = c.clone();
@@ -253,6 +255,7 @@ pub(super) fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 let k = g.index(&at);
                 classes.push(g.r.instances.rows[k][cc].clone());
                 lambda.push(g.r.value(k, cl));
+                filled.push(refined.is_some_and(|r| g.r.instances.rows[k][r] == "filled"));
             }
         }
         let figure = Map {
@@ -263,6 +266,7 @@ pub(super) fn map(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
             y: y.clone(),
             classes,
             lambda,
+            filled,
         };
         files.extend(draw::render(
             &dir.join(format!("map{}", g.slug(c, &free))),

@@ -65,6 +65,11 @@ pub const OBSERVABLE_COLUMNS: [Column; 11] = [
     Column::new("class", ""),
 ];
 
+/// The columns of a refined map's instances.csv before the observables: whether the row
+/// was `computed` or `filled`, and the grid index a filled row copies (empty when computed).
+pub const REFINE_COLUMNS: [Column; 2] =
+    [Column::new("refined", ""), Column::new("filled_from", "")];
+
 /// The observable columns of a ramp sweep's instances.csv (analysis::runup `Summary`, the
 /// largest rub distance and force over the ramp, the status).
 pub const RAMP_COLUMNS: [Column; 9] = [
@@ -190,6 +195,9 @@ pub fn instances(plan: &Plan) -> Vec<Named> {
     }
     if plan.continuation.is_some() {
         cols.push(Named::new("branch", ""));
+    }
+    if plan.refine.is_some() {
+        cols.extend(REFINE_COLUMNS.iter().map(Named::from));
     }
     cols.extend(OBSERVABLE_COLUMNS.iter().map(Named::from));
     if plan.integration.series_per_rev > 0 {

@@ -258,6 +258,9 @@ impl<'a> ResultsWriter<'a> {
                 continue;
             }
             let (p, speed) = self.plan.instance(g);
+            // The speed the result's scaled velocities are converted at: a refined map's
+            // filled row copies another instance's result, scaled at that one's speed.
+            let scaled_at = r.filled_from.map_or(speed, |s| self.plan.instance(s).1);
             let ok = r.status == Status::Ok;
             let observed = |v: f64| if ok { v } else { f64::NAN };
             let mut row = vec![
@@ -275,7 +278,7 @@ impl<'a> ResultsWriter<'a> {
                     .as_ref()
                     .context("a sweep with starts records them")?;
                 let s0 = &rec.start;
-                for v in section_point(disk_section(s0), speed) {
+                for v in section_point(disk_section(s0), scaled_at) {
                     row.push(format_number(v));
                 }
                 let mut values = s0.to_vec();
@@ -286,6 +289,13 @@ impl<'a> ResultsWriter<'a> {
             }
             if let Some(b) = self.plan.branch(g) {
                 row.push(b.name().into());
+            }
+            if self.plan.refine.is_some() {
+                let (what, from) = match r.filled_from {
+                    None => ("computed", String::new()),
+                    Some(from) => ("filled", from.to_string()),
+                };
+                row.extend([what.to_string(), from]);
             }
             row.push(r.status.name().to_string());
             let (p2p_x, p2p_y) = r.p2p();
@@ -317,18 +327,8 @@ impl<'a> ResultsWriter<'a> {
             row.extend(cells);
             self.status_counts[r.status.code() as usize] += 1;
             if self.attractors.is_some() {
-                let physical: Vec<[f64; 4]> = r
-                    .poincare
-                    .iter()
-                    .map(|&q| section_point(q, speed))
-                    .collect();
-                let features = Features::new(
-                    Class::parse(&class).unwrap_or(Class::Diverged),
-                    lambda,
-                    [observed(p2p_x), observed(p2p_y)],
-                    &physical,
-                    speed,
-                );
+                let class_of = Class::parse(&class).unwrap_or(Class::Diverged);
+                let features = attractor_features(r, class_of, scaled_at);
                 if self.plan.continuation.is_some() {
                     self.branches.push(BranchPoint {
                         class: class.clone(),
@@ -352,7 +352,7 @@ impl<'a> ResultsWriter<'a> {
                     format!("cannot write {}", partial(&self.dir, INSTANCES).display())
                 })?;
             }
-            self.write_arrays(r, speed, speed)?;
+            self.write_arrays(r, scaled_at, scaled_at)?;
         }
         self.next = first + results.len() as u64;
         Ok(())
@@ -596,4 +596,24 @@ impl<'a> ResultsWriter<'a> {
         }
         Ok((staged, self.status_counts))
     }
+}
+
+/// The features an instance is grouped into attractors by (analysis::attractors): its class,
+/// λ, p2p and physical Poincaré points; a failed instance's observables are NaN.
+pub fn attractor_features(r: &InstanceResult, class: Class, speed: f64) -> Features {
+    let ok = r.status == Status::Ok;
+    let observed = |v: f64| if ok { v } else { f64::NAN };
+    let (p2p_x, p2p_y) = r.p2p();
+    let physical: Vec<[f64; 4]> = r
+        .poincare
+        .iter()
+        .map(|&q| section_point(q, speed))
+        .collect();
+    Features::new(
+        class,
+        r.lyapunov_per_rev(),
+        [observed(p2p_x), observed(p2p_y)],
+        &physical,
+        speed,
+    )
 }

@@ -17,6 +17,7 @@ mod partition;
 mod parts;
 mod progress;
 pub mod protocol;
+mod refine;
 pub mod state;
 pub mod sweep_file;
 
@@ -174,6 +175,15 @@ pub fn run_shard(
             keep: &keep,
         };
         run.run(backend, &done, options.progress)?
+    } else if plan.refine.is_some() {
+        let run = refine::Refinement {
+            plan,
+            writer: &writer,
+            todo: &todo,
+            batch_size: batch_size as usize,
+            keep: &keep,
+        };
+        run.run(backend, options.progress)?
     } else {
         let batches = Batches {
             plan,

@@ -80,6 +80,17 @@ impl PartWriter<'_> {
         }
     }
 
+    /// Persists `records` as the file `name` of the shard's parts directory (a stage of a
+    /// refined map: its own list of grid indices, positions 0..len), atomically.
+    pub fn write_stage(&self, name: &str, records: &[(u64, &InstanceResult)]) -> Result<PathBuf> {
+        let path = self.parts.join(name);
+        write_atomic(
+            &path,
+            &encode_file(&self.header(0..records.len() as u64), records)?,
+        )?;
+        Ok(path)
+    }
+
     /// Persists the results of `positions` (their grid indices beside them) as one part.
     pub fn write(
         &self,

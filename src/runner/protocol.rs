@@ -164,6 +164,11 @@ fn check_request(req: &SweepRequest) -> Result<()> {
             );
         }
     }
+    if req.shard.is_some_and(|s| s.count > 1) && plan.refine.is_some() {
+        bail!(
+            "--shards with [refine]: a refined map runs in one process (each level depends on the one before); drop --shards, or shard a uniform grid"
+        );
+    }
     if req.batch_size == Some(0) {
         bail!("--batch-size 0: at least one instance per batch");
     }

@@ -49,6 +49,11 @@ pub fn select(results: &Results, selection: &Selection) -> Result<Vec<u64>> {
                     m.instance_count - 1
                 );
             }
+            if let Some((g, from)) = list.iter().find_map(|&g| filled_from(results, g)) {
+                bail!(
+                    "--instances {g}: a refined map filled it from instance {from}, not computed: verify {from}"
+                );
+            }
             Ok(list.clone())
         }
         Selection::Sample {
@@ -59,22 +64,36 @@ pub fn select(results: &Results, selection: &Selection) -> Result<Vec<u64>> {
             if *samples == 0 {
                 bail!("--samples 0: check at least one instance");
             }
+            // A refined map: only its computed rows (a filled row is a copy).
+            let refined = results.plan.refine.is_some();
+            let computed = |k: usize| !refined || filled_from(results, k as u64).is_none();
             let pool = match class {
                 Some(class) => {
                     let c = results.column("class")?;
                     let rows = &results.instances.rows;
                     let pool: Vec<u64> = (0..rows.len())
-                        .filter(|&k| rows[k][c] == *class)
+                        .filter(|&k| rows[k][c] == *class && computed(k))
                         .map(|k| k as u64)
                         .collect();
                     if pool.is_empty() {
                         bail!(
-                            "--class {class}: no instance of that class in {}",
-                            results.dir.display()
+                            "--class {class}: no instance of that class in {}{}",
+                            results.dir.display(),
+                            if refined {
+                                " (computed: a refined map's filled rows are copies)"
+                            } else {
+                                ""
+                            }
                         );
                     }
                     Some(pool)
                 }
+                None if refined => Some(
+                    (0..results.instances.rows.len())
+                        .filter(|&k| computed(k))
+                        .map(|k| k as u64)
+                        .collect(),
+                ),
                 None => None,
             };
             Ok(choose_instances(
@@ -134,4 +153,11 @@ pub fn verify_directory(
         backend: m.backend.name.clone(),
         precision: format!("{:?}", m.precision),
     })
+}
+
+/// The instance a refined map's row `g` was filled from (`None`: computed, or no refinement).
+fn filled_from(results: &Results, g: u64) -> Option<(u64, u64)> {
+    let c = results.column("filled_from").ok()?;
+    let cell = &results.instances.rows.get(g as usize)?[c];
+    cell.parse().ok().map(|from| (g, from))
 }
