@@ -13,8 +13,8 @@ struct Run {
     series_per_rev: u32,  // series samples per revolution
     count: u32,           // instances in this batch
     bins: u32,            // ramp speed bins per instance (0: no ramp)
-    casing: u32,          // 1: series samples carry the stator's scaled acceleration too
     active_count: u32,    // instances dispatched: `active_list` holds them (finished ones are out)
+    _pad1: u32,
     _pad2: u32,
 }
 
@@ -82,6 +82,9 @@ override LYAP_D0: real = 0.01;
 // the shaft angle of half step j of the ramp is j·RAMP_HALF_ANGLE (π/N).
 override RAMP: bool = false;
 override RAMP_HALF_ANGLE: real = 0.012271846303085129;
+// With the series: each sample carries the stator's scaled acceleration too (a plain sweep's
+// kernel is built without it).
+override CASING: bool = false;
 
 @group(0) @binding(0) var<uniform> run: Run;
 @group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;

@@ -248,10 +248,10 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
             if (run.series_every != 0u && (st + 1u) % run.series_every == 0u) {
                 let k = (i * run.sampled_revs + sampled) * run.series_per_rev
                     + (st + 1u) / run.series_every - 1u;
-                let width = 2u + 2u * run.casing;
+                let width = select(2u, 4u, CASING);
                 series[width * k] = y.rp.x;
                 series[width * k + 1u] = y.rp.y;
-                if (run.casing != 0u) {
+                if (CASING) {
                     // The stator's scaled acceleration, the velocities at the step end's
                     // rate k under a ramp (1 at constant speed).
                     var rate = real(1.0);

@@ -223,3 +223,27 @@ def test_a_sweep_shows_its_progress(tmp_path, capfd):
     assert "rotorsweep sweep: 8 instances" in err
     assert "% of the instance-steps" in err
     assert "done in" in err
+
+
+def test_a_refined_map_opens_as_the_regular_fine_grid(tmp_path):
+    spec = dict(
+        BASE,
+        axes={"speed": {"start": 1000.0, "stop": 2000.0, "num": 9}, "kr": {"start": 5e6, "stop": 1.25e8, "num": 9, "scale": "log"}, "kt": [2.5e7]},
+        refine={"axes": ["speed", "kr"], "levels": 2, "on": "class"},
+        outputs={"lyapunov": True, "plots": False},
+    )
+    spec["preset"] = "paper_literal_friction"
+    ds = rotorsweep.sweep(spec, out=tmp_path / "r", backend="cpu", progress=False)
+    assert dict(ds.sizes)["speed"] == 9 and dict(ds.sizes)["kr"] == 9
+    table = rows(tmp_path / "r" / "instances.csv")
+    for r in table:
+        i, j = divmod(int(r["index"]), 9)
+        cell = ds.isel(speed=i, kr=j, kt=0)
+        assert str(cell.refined.values) == r["refined"]
+        assert str(cell["class"].values) == r["class"]
+        if r["refined"] == "filled":
+            assert int(cell.filled_from) == int(r["filled_from"])
+        else:
+            assert np.isnan(float(cell.filled_from))
+    # The coarse grid (every 4th value and the last) is always computed.
+    assert all(r["refined"] == "computed" for r in table if int(r["index"]) in (0, 4, 8, 36, 40, 44, 72, 76, 80))

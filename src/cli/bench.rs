@@ -36,6 +36,11 @@ pub struct BenchArgs {
     /// attractor counts (README, Settling).
     #[arg(long, requires = "map")]
     pub settle_compare: bool,
+    /// With --map (a spec with [refine]): run it uniform (without [refine]) and refined one
+    /// after the other on the same backend, and compare time, instance-steps, the share of
+    /// instances computed and the classes of the filled grid (README, Refined maps).
+    #[arg(long, requires = "map", conflicts_with = "settle_compare")]
+    pub refine_compare: bool,
     /// Write the results as one JSON file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
@@ -102,8 +107,20 @@ pub fn run(args: BenchArgs) -> Result<()> {
             measurements.push(m);
         }
         if let (Some(spec), 0, true) = (&args.map, k, args.settle_compare) {
+            use crate::plan::SettleSpec;
             let plan = Plan::from_file(spec)?;
-            map = settle_compare(&plan, opened.backend.as_mut(), spec)?;
+            let runs = [
+                ("off", plan.with_settle(SettleSpec::Off)),
+                ("auto", plan.with_settle(SettleSpec::Auto)),
+            ];
+            map = two_ways(opened.backend.as_mut(), spec, "settle", runs)?;
+        } else if let (Some(spec), 0, true) = (&args.map, k, args.refine_compare) {
+            let plan = Plan::from_file(spec)?;
+            if plan.refine.is_none() {
+                bail!("--refine-compare: {} has no [refine]", spec.display());
+            }
+            let runs = [("uniform", plan.without_refine()), ("refined", plan)];
+            map = two_ways(opened.backend.as_mut(), spec, "refine", runs)?;
         } else if let (Some(spec), 0) = (&args.map, k) {
             let plan = Plan::from_file(spec)?;
             let manifest = in_scratch(&plan, opened.backend.as_mut(), "map", |m, _| Ok(m))?;
@@ -161,20 +178,19 @@ fn in_scratch<R>(
     result
 }
 
-/// What one run of `--settle-compare` gave.
-struct SettleRun {
+/// What one run of `--settle-compare` or `--refine-compare` gave.
+struct Run {
     integrate_s: f64,
     inst_steps: f64,
     /// instances.csv's classes, in grid order.
     classes: Vec<String>,
     /// With starts: each parameter point's attractor classes (sorted), by its axis values.
     points: std::collections::BTreeMap<Vec<String>, Vec<String>>,
+    /// The rows computed (a refined map's filled ones not).
+    computed: usize,
 }
 
-fn settle_run(
-    dir: &std::path::Path,
-    manifest: &crate::results::manifest::Manifest,
-) -> Result<SettleRun> {
+fn read_run(dir: &std::path::Path, manifest: &crate::results::manifest::Manifest) -> Result<Run> {
     use crate::results::table::Table;
     let t = &manifest.timings;
     let limit = 1 << 34;
@@ -195,66 +211,73 @@ fn settle_run(
             classes.sort();
         }
     }
-    Ok(SettleRun {
+    let computed = match instances.column("refined") {
+        Ok(c) => instances.rows.iter().filter(|r| r[c] == "computed").count(),
+        Err(_) => instances.rows.len(),
+    };
+    Ok(Run {
         integrate_s: t.integrate_s,
         inst_steps: t.inst_steps_per_s * t.integrate_s,
         classes: instances.rows.iter().map(|r| r[class].clone()).collect(),
         points,
+        computed,
     })
 }
 
-/// `bench --map SPEC --settle-compare`: the spec with settling off, then on, on one backend.
-fn settle_compare(
-    plan: &Plan,
+/// `bench --map SPEC --settle-compare` or `--refine-compare`: the spec two ways (`runs`, the
+/// baseline first), one after the other on one backend; `what` names the comparison.
+fn two_ways(
     backend: &mut dyn crate::sweep::Backend,
     spec: &std::path::Path,
+    what: &str,
+    runs: [(&str, Plan); 2],
 ) -> Result<serde_json::Value> {
-    use crate::plan::SettleSpec;
-    let mut run = |settle: SettleSpec, tag: &str| {
-        in_scratch(&plan.with_settle(settle), backend, tag, |m, dir| {
-            settle_run(dir, &m)
-        })
-    };
-    let off = run(SettleSpec::Off, "off")?;
-    let auto = run(SettleSpec::Auto, "auto")?;
-    let same = off
+    let [(a_name, a_plan), (b_name, b_plan)] = runs;
+    let a = in_scratch(&a_plan, backend, a_name, |m, dir| read_run(dir, &m))?;
+    let b = in_scratch(&b_plan, backend, b_name, |m, dir| read_run(dir, &m))?;
+    let same = a
         .classes
         .iter()
-        .zip(&auto.classes)
-        .filter(|(a, b)| a == b)
+        .zip(&b.classes)
+        .filter(|(x, y)| x == y)
         .count();
-    let points_same = off
+    let points_same = a
         .points
         .iter()
-        .filter(|(k, v)| auto.points.get(*k) == Some(v))
+        .filter(|(k, v)| b.points.get(*k) == Some(v))
         .count();
-    let n = off.classes.len().max(1);
+    let n = a.classes.len().max(1);
     println!(
-        "settle {}: off {:.2} s, {:.3e} instance-steps; auto {:.2} s, {:.3e} instance-steps; time auto/off {:.3}, steps auto/off {:.3}; classes the same {same} of {n} ({:.1} %){}",
+        "{what} {}: {a_name} {:.2} s, {:.3e} instance-steps; {b_name} {:.2} s, {:.3e} instance-steps; time {b_name}/{a_name} {:.3}, steps {b_name}/{a_name} {:.3}; classes the same {same} of {n} ({:.1} %){}{}",
         spec.display(),
-        off.integrate_s,
-        off.inst_steps,
-        auto.integrate_s,
-        auto.inst_steps,
-        auto.integrate_s / off.integrate_s.max(1e-9),
-        auto.inst_steps / off.inst_steps.max(1.0),
+        a.integrate_s,
+        a.inst_steps,
+        b.integrate_s,
+        b.inst_steps,
+        b.integrate_s / a.integrate_s.max(1e-9),
+        b.inst_steps / a.inst_steps.max(1.0),
         100.0 * same as f64 / n as f64,
-        if off.points.is_empty() {
+        if a.points.is_empty() {
             String::new()
         } else {
             format!(
                 "; points with the same attractor classes {points_same} of {}",
-                off.points.len()
+                a.points.len()
             )
+        },
+        if b.computed < n {
+            format!("; {b_name} computed {} of {n} instances", b.computed)
+        } else {
+            String::new()
         }
     );
     Ok(serde_json::json!({
         "spec": spec.display().to_string(),
-        "off": {"integrate_s": off.integrate_s, "inst_steps": off.inst_steps},
-        "auto": {"integrate_s": auto.integrate_s, "inst_steps": auto.inst_steps},
+        a_name: {"integrate_s": a.integrate_s, "inst_steps": a.inst_steps, "computed": a.computed},
+        b_name: {"integrate_s": b.integrate_s, "inst_steps": b.inst_steps, "computed": b.computed},
         "classes_same": same,
         "instances": n,
         "points_same": points_same,
-        "points": off.points.len(),
+        "points": a.points.len(),
     }))
 }

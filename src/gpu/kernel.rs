@@ -92,10 +92,10 @@ impl GpuBackend {
         }
     }
 
-    /// The pipelines of `balls`, N and the Lyapunov switch (built once per combination; new
+    /// The pipelines of `balls`, N and the features (built once per combination; new
     /// pipelines drop the buffers, whose bind group belongs to the old layout).
     fn pipelines(&mut self, balls: &Balls<f64>, integ: &Integration) -> Result<()> {
-        let key = (*balls, integ.steps_per_rev, integ.lyapunov, integ.settle);
+        let key = super::layout::KernelKey::of(balls, integ);
         if self.pipelines.as_ref().is_some_and(|p| p.key == key) {
             return Ok(());
         }
@@ -368,9 +368,8 @@ impl GpuBackend {
             series_per_rev: integ.series_per_rev,
             count: count as u32,
             bins: integ.ramp_bins,
-            casing: integ.casing as u32,
             active: 0,
-            _pad: 0,
+            _pad: [0; 2],
         };
         let mut active: Vec<u32> = (0..count as u32).collect();
         let mut step = 0u32;

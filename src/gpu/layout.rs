@@ -116,11 +116,9 @@ pub struct GpuRun {
     pub series_per_rev: u32,
     pub count: u32,
     pub bins: u32,
-    /// 1: each series sample carries the stator's scaled acceleration too (4 reals).
-    pub casing: u32,
     /// Instances this dispatch runs: the first `active` of the `active` list.
     pub active: u32,
-    pub _pad: u32,
+    pub _pad: [u32; 2],
 }
 
 /// WGSL `rotor: array<vec2<real>>`: (cos, sin) of the rotor angle at every half step.
@@ -133,16 +131,41 @@ pub fn pack_rotor<T: GpuReal>(table: &RotorTable<f64>) -> Vec<T> {
         .collect()
 }
 
+/// What a sweep's kernel is built with: each feature a pipeline constant, so that a plain
+/// sweep's kernel carries no Lyapunov twin, ramp, casing or settle code (the adapter's
+/// compiler removes the branches of a false constant).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KernelKey {
+    pub balls: Balls<f64>,
+    pub steps_per_rev: u32,
+    pub lyapunov: bool,
+    pub ramp: bool,
+    pub casing: bool,
+    pub settle: bool,
+}
+
+impl KernelKey {
+    pub fn of(balls: &Balls<f64>, integ: &crate::vocab::Integration) -> KernelKey {
+        KernelKey {
+            balls: *balls,
+            steps_per_rev: integ.steps_per_rev,
+            lyapunov: integ.lyapunov,
+            ramp: integ.ramp_bins > 0,
+            casing: integ.casing,
+            settle: integ.settle,
+        }
+    }
+}
+
 /// The pipeline constants of the kernels (names as in `shaders/common.wgsl`): the ball set,
-/// the step 2π/N, the rotor half-step rotation and the divergence bound.
+/// the step 2π/N, the rotor half-step rotation, the divergence bound and the features.
 pub fn pipeline_constants(
-    balls: &Balls<f64>,
-    steps_per_rev: u32,
+    key: &KernelKey,
     diverge: f64,
     lyapunov_d0: Option<f64>,
-    ramp: bool,
-    settle: bool,
-) -> [(&'static str, f64); 24] {
+) -> [(&'static str, f64); 25] {
+    let (balls, steps_per_rev, ramp, settle) =
+        (&key.balls, key.steps_per_rev, key.ramp, key.settle);
     use crate::analysis::classify::LAMBDA_CHAOS;
     use crate::analysis::settle::*;
     let half = std::f64::consts::PI / steps_per_rev as f64;
@@ -160,6 +183,7 @@ pub fn pipeline_constants(
         ("LYAP_D0", lyapunov_d0.unwrap_or(1.0)),
         ("RAMP", if ramp { 1.0 } else { 0.0 }),
         ("RAMP_HALF_ANGLE", half),
+        ("CASING", if key.casing { 1.0 } else { 0.0 }),
         ("SETTLE", if settle { 1.0 } else { 0.0 }),
         ("SETTLE_MIN_REVS", SETTLE_MIN_REVS as f64),
         ("SETTLE_WINDOW", SETTLE_WINDOW as f64),

@@ -2,11 +2,11 @@
 //! N and Lyapunov switch) and the buffers of a batch (sized by [`DeviceBytes`]), in the
 //! binding order of `shaders/common.wgsl`.
 
-use super::layout::{GpuRun, pipeline_constants};
+use super::layout::{GpuRun, KernelKey, pipeline_constants};
 use super::memory::DeviceBytes;
 use super::shader::{INTEGRATE_ENTRY, PROBE_ENTRY};
 use crate::analysis::lyapunov;
-use crate::model::rhs::{Balls, NY};
+use crate::model::rhs::NY;
 use crate::vocab::{DIVERGE_UM, Integration, Precision};
 
 /// Byte stride of the uniform slots (the largest min_uniform_buffer_offset_alignment).
@@ -15,7 +15,7 @@ pub(super) const RUN_SLOT: u64 = 256;
 pub(super) const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 
 pub(super) struct Pipelines {
-    pub key: (Balls<f64>, u32, bool, bool),
+    pub key: KernelKey,
     pub layout: wgpu::BindGroupLayout,
     pub integrate: wgpu::ComputePipeline,
     pub probe: wgpu::ComputePipeline,
@@ -43,15 +43,14 @@ pub(super) struct Buffers {
 }
 
 impl Pipelines {
-    /// The layout and both entry points for `key` = (balls, N, Lyapunov).
+    /// The layout and both entry points for `key` (balls, N, the features).
     pub fn new(
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
         precision: Precision,
-        key: (Balls<f64>, u32, bool, bool),
+        key: KernelKey,
         integ: &Integration,
     ) -> Self {
-        let balls = &key.0;
         let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -87,14 +86,7 @@ impl Pipelines {
             immediate_size: 0,
         });
         let d0 = integ.lyapunov.then(|| lyapunov::d0_um(precision));
-        let constants = pipeline_constants(
-            balls,
-            integ.steps_per_rev,
-            DIVERGE_UM,
-            d0,
-            integ.ramp_bins > 0,
-            integ.settle,
-        );
+        let constants = pipeline_constants(&key, DIVERGE_UM, d0);
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),

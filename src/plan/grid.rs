@@ -54,6 +54,14 @@ impl Plan {
         plan
     }
 
+    /// The same plan without its `[refine]`: the uniform map (`bench --refine-compare`).
+    pub fn without_refine(&self) -> Plan {
+        let mut plan = self.clone();
+        plan.spec.refine = None;
+        plan.refine = None;
+        plan
+    }
+
     /// The plan of a sweep that has run (its spec read back from the results): the same
     /// validation as [`Plan::new`] without the stability check, which passed before it ran
     /// and costs an eigen-analysis per structure.
