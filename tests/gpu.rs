@@ -519,3 +519,73 @@ fn settled_instances_leave_the_transient_alike_on_the_gpu_and_the_cpu() {
         }
     }
 }
+
+/// One backend, one kernel per feature set: a ramp, or a sweep with the casing acceleration,
+/// run after a plain sweep of the same balls and N gives what a fresh backend gives (the
+/// plain kernel is built without their code).
+#[test]
+fn each_feature_set_gets_its_own_kernel_on_one_backend() {
+    use rotorsweep::plan::Plan;
+    let ramp: Plan = Plan::new(
+        toml::from_str(
+            "preset = \"paper_printed\"\n[ramp]\nfrom = 1200.0\nto = 1300.0\nbin_width = 20.0\n\
+             [axes]\nramp_rate = [4000.0]\nkt = [2.5e7]\nkr = [0.0, 2.5e7]\n\
+             [integration]\nsteps_per_rev = 256\ntransient_revs = 4\n[outputs]\nplots = false\n",
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let ramps = Batch {
+        instances: rotorsweep::instance::setup::of_plan(&ramp, &[0, 1]).unwrap(),
+        integration: ramp.integration,
+        balls: Balls::new(ramp.base.nb),
+    };
+    let plain = Batch {
+        balls: Balls::new(ramp.base.nb),
+        ..batch(setups(256), integration(2, 2))
+    };
+    let casing = Batch {
+        integration: Integration {
+            casing: true,
+            ..integration(2, 2)
+        },
+        ..batch(setups(256), integration(2, 2))
+    };
+    let casing = Batch {
+        balls: Balls::new(ramp.base.nb),
+        ..casing
+    };
+    for precision in [Precision::F32, Precision::F64] {
+        let fresh: Vec<_> = gpu_backends(precision)
+            .into_iter()
+            .map(|mut gpu| {
+                let r = gpu.run_batch(&ramps, &mut |_| {}).unwrap();
+                let c = gpu_backends(precision)
+                    .into_iter()
+                    .find(|g| g.name() == gpu.name())
+                    .map(|mut g| g.run_batch(&casing, &mut |_| {}).unwrap())
+                    .unwrap();
+                (gpu.name(), r, c)
+            })
+            .collect();
+        for (mut gpu, (name, r, c)) in gpu_backends(precision).into_iter().zip(fresh) {
+            gpu.run_batch(&plain, &mut |_| {}).unwrap();
+            assert_eq!(
+                gpu.run_batch(&ramps, &mut |_| {}).unwrap(),
+                r,
+                "{name}: ramp"
+            );
+            assert!(r.iter().all(|x| !x.bins.is_empty()), "{name}: binned");
+            gpu.run_batch(&plain, &mut |_| {}).unwrap();
+            assert_eq!(
+                gpu.run_batch(&casing, &mut |_| {}).unwrap(),
+                c,
+                "{name}: casing"
+            );
+            assert!(
+                c.iter().all(|x| !x.casing.is_empty()),
+                "{name}: casing sampled"
+            );
+        }
+    }
+}
