@@ -217,19 +217,24 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         let span = min(n - step, left);
         let sampling = rev >= settled;
         let sampled = rev - settled;
-        for (var s = 0u; s < span; s++) {
-            let st = step + s;
+        // A transient span in a loop of its own: the same steps as the sampled loop's, without
+        // the observation (one branch per span, not per step: software adapters do not hoist it).
+        for (var s = 0u; s < span && !sampling; s++) {
             // twin.rs: the step, the Lyapunov twin alongside.
+            y = rk4_step(y, rev, step + s);
+            if (LYAPUNOV) {
+                z = rk4_step(z, rev, step + s);
+            }
+            if (SETTLE) {
+                rev_extremes = vec4<real>(min(rev_extremes.x, y.rp.x), max(rev_extremes.y, y.rp.x),
+                    min(rev_extremes.z, y.rp.y), max(rev_extremes.w, y.rp.y));
+            }
+        }
+        for (var s = 0u; s < span && sampling; s++) {
+            let st = step + s;
             y = rk4_step(y, rev, st);
             if (LYAPUNOV) {
                 z = rk4_step(z, rev, st);
-            }
-            if (!sampling) {
-                if (SETTLE) {
-                    rev_extremes = vec4<real>(min(rev_extremes.x, y.rp.x), max(rev_extremes.y, y.rp.x),
-                        min(rev_extremes.z, y.rp.y), max(rev_extremes.w, y.rp.y));
-                }
-                continue;
             }
             // observer.rs `SweepObserver::step`: rub_distance, Extremes::record,
             // RubContact::record, the series (and casing) sample, the ramp's speed bin.

@@ -268,3 +268,54 @@ fn bad_refinements_are_refused_naming_the_key() {
     ]);
     assert_refused(&o, "--shards with [refine]", "a sharded refinement");
 }
+
+#[test]
+fn an_edited_filled_row_is_reported_by_verify() {
+    let dir = tempdir();
+    let out = sweep(dir.path(), "r", &refined("class", 2), &["--backend", "cpu"]);
+    let path = out.join("instances.csv");
+    let text = fs::read_to_string(&path).unwrap();
+    let r = Csv::read(&path);
+    let filled = (0..r.rows.len())
+        .find(|&g| r.rows[g][r.col("refined")] == "filled")
+        .expect("a filled row");
+    let computed = (1..r.rows.len())
+        .find(|&g| r.rows[g][r.col("refined")] == "computed")
+        .expect("a computed row");
+    let edit = |g: usize, f: &dyn Fn(&mut Vec<String>)| {
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let mut cells: Vec<String> = lines[g + 1].split(',').map(String::from).collect();
+        f(&mut cells);
+        lines[g + 1] = cells.join(",");
+        fs::write(&path, lines.join("\n") + "\n").unwrap();
+    };
+    let (p2p, what, from) = (r.col("p2p_x_um"), r.col("refined"), r.col("filled_from"));
+    let cases: [(usize, &dyn Fn(&mut Vec<String>), &str); 3] = [
+        (
+            filled,
+            &|c| c[p2p] = "1.5".into(),
+            "cells from status on differ",
+        ),
+        (
+            computed,
+            &|c| (c[what], c[from]) = ("filled".into(), "999999".into()),
+            "is not an instance",
+        ),
+        (
+            filled,
+            &|c| c[from] = filled.to_string(),
+            "not a computed row",
+        ),
+    ];
+    for (g, change, needle) in cases {
+        edit(g, change);
+        let o = rotorsweep(&["verify", path_str(&out), "--samples", "1"]);
+        let all = format!("{}{}", crate::common::stdout(&o), stderr(&o));
+        assert!(!o.status.success(), "{needle}: verify passed");
+        assert!(
+            all.contains(&format!("row of instance {g}")) && all.contains(needle),
+            "{needle}: {all}"
+        );
+    }
+    fs::write(&path, &text).unwrap();
+}

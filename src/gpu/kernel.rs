@@ -404,7 +404,9 @@ impl GpuBackend {
                 ((runs.len() as f64 * scale).round() as u32).clamp(1, MAX_DISPATCHES_PER_SUBMIT);
             step += steps;
             progress(steps as u64 * active.len() as u64);
-            if step < total_u32 && self.compaction {
+            // Only where instances can finish early (settling, ramps of other lengths): a
+            // plain sweep's instances all end together (a failed one returns at once).
+            if step < total_u32 && self.compaction && (integ.settle || !all_equal(totals)) {
                 active = self.still_running(integ, totals, &active)?;
             }
         }
@@ -576,4 +578,8 @@ impl Backend for GpuBackend {
             Precision::F64 => self.run_typed::<f64>(batch, progress),
         }
     }
+}
+
+fn all_equal(values: &[u32]) -> bool {
+    values.windows(2).all(|w| w[0] == w[1])
 }

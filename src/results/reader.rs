@@ -576,10 +576,54 @@ fn check_rows(plan: &Plan, header: &[String], rows: &[Vec<String>]) -> Vec<Strin
                 ));
             }
         }
+        if let Some(problem) = refined_row_problem(plan, header, rows, g) {
+            bad.push(problem);
+        }
         if bad.len() >= 5 {
             bad.push("instances.csv: further rows not listed".into());
             break;
         }
     }
     bad
+}
+
+/// A refined map's row `g` (`[refine]`): `computed` with no source, or `filled` from a
+/// computed row of the same point but for the map's two axes, every cell from `status` on
+/// equal to that row's.
+fn refined_row_problem(
+    plan: &Plan,
+    header: &[String],
+    rows: &[Vec<String>],
+    g: usize,
+) -> Option<String> {
+    let refine = plan.refine?;
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (what, from, status) = (col("refined")?, col("filled_from")?, col("status")?);
+    let row = &rows[g];
+    let at = format!("instances.csv, row of instance {g}");
+    match (row[what].as_str(), row[from].as_str()) {
+        ("computed", "") => None,
+        ("filled", cell) => {
+            let Some(s) = cell.parse::<usize>().ok().filter(|&s| s < rows.len()) else {
+                return Some(format!(
+                    "{at}: filled_from {cell:?} is not an instance of the grid"
+                ));
+            };
+            let (mut a, mut b) = (plan.coords(g as u64), plan.coords(s as u64));
+            for k in refine.axes {
+                (a[k], b[k]) = (0, 0);
+            }
+            if a != b || rows[s][what] != "computed" {
+                return Some(format!(
+                    "{at}: filled from {s}, which is not a computed row of the same point of the other axes"
+                ));
+            }
+            (row[status..] != rows[s][status..]).then(|| {
+                format!(
+                    "{at}: filled from {s}, but its cells from status on differ from that row's"
+                )
+            })
+        }
+        (w, f) => Some(format!("{at}: refined {w:?} with filled_from {f:?}")),
+    }
 }
