@@ -290,7 +290,8 @@ fn an_edited_filled_row_is_reported_by_verify() {
         fs::write(&path, lines.join("\n") + "\n").unwrap();
     };
     let (p2p, what, from) = (r.col("p2p_x_um"), r.col("refined"), r.col("filled_from"));
-    let cases: [(usize, &dyn Fn(&mut Vec<String>), &str); 3] = [
+    type Edit<'a> = &'a dyn Fn(&mut Vec<String>);
+    let cases: [(usize, Edit, &str); 3] = [
         (
             filled,
             &|c| c[p2p] = "1.5".into(),
