@@ -525,22 +525,6 @@ fn initial_offsets_are_axes_and_bad_ones_are_refused() {
     assert!(o.status.code() == Some(1) && stderr(&o).contains("2 chains"));
 }
 
-/// The parts a run of `out`'s shard I of N persisted so far.
-fn parts_of(out: &Path, shard: &str) -> usize {
-    fs::read_dir(out.join(".partial").join(shard))
-        .map(|d| {
-            d.filter(|e| {
-                e.as_ref()
-                    .unwrap()
-                    .path()
-                    .extension()
-                    .is_some_and(|x| x == "bin")
-            })
-            .count()
-        })
-        .unwrap_or(0)
-}
-
 #[test]
 fn a_continuation_sharded_three_ways_killed_and_resumed_merges_to_the_single_run() {
     let dir = tempdir();
@@ -595,7 +579,7 @@ fn a_continuation_sharded_three_ways_killed_and_resumed_merges_to_the_single_run
     let o = shard(1, &["--batch-size", "1"], &[("ROTORSWEEP_FAULT", &kill)]);
     assert!(!o.status.success(), "killed");
     assert_eq!(
-        parts_of(&out, "shard-0001-of-0003"),
+        crate::common::persisted_parts(&out.join(".partial/shard-0001-of-0003")),
         3,
         "three values stored"
     );

@@ -266,18 +266,7 @@ fn a_killed_sweep_resumes_to_identical_output() {
     let parts = out.join(".partial/shard-0000-of-0001");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     loop {
-        let n = fs::read_dir(&parts)
-            .map(|d| {
-                d.filter(|e| {
-                    e.as_ref()
-                        .unwrap()
-                        .path()
-                        .extension()
-                        .is_some_and(|x| x == "bin")
-                })
-                .count()
-            })
-            .unwrap_or(0);
+        let n = crate::common::persisted_parts(&parts);
         if n >= 3 {
             break;
         }

@@ -228,3 +228,20 @@ pub fn assert_refused(o: &Output, needle: &str, what: &str) {
         "{what}: message {err:?} does not name {needle:?}"
     );
 }
+
+/// The batches (`.bin` part files) persisted so far in the parts directory `parts`
+/// (`DIR/.partial/shard-IIII-of-NNNN`); 0 while it does not exist.
+pub fn persisted_parts(parts: &Path) -> usize {
+    std::fs::read_dir(parts)
+        .map(|d| {
+            d.filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .path()
+                    .extension()
+                    .is_some_and(|x| x == "bin")
+            })
+            .count()
+        })
+        .unwrap_or(0)
+}
