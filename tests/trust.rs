@@ -1,7 +1,9 @@
 //! Every result right or refused: the RK4 stability guard at the worst end of every axis,
 //! no panic on edge inputs, a quiet first run (`verify` catching wrong results: verify.rs).
 
-use crate::common::{SMALL, assert_refused, path_str, rotorsweep, stderr, tempdir, write_file};
+use crate::common::{
+    SMALL, assert_refused, path_str, rotorsweep, stderr, stdout, tempdir, write_file,
+};
 use rotorsweep::plan::{Plan, SweepSpec};
 use std::fs;
 use std::path::Path;
@@ -544,4 +546,75 @@ plots = false
     let o = rotorsweep(&["bench", "--settle-compare", "--backend", "cpu"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--map"), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_compares_a_refined_map_with_the_uniform_one() {
+    // A 9 × 9 map refined on class from its 3 × 3 coarse grid, settle off so that every
+    // computed instance takes exactly its 30 + 20 revolutions of 128 steps.
+    let dir = tempdir();
+    let body = r#"
+preset = "paper_literal_friction"
+[axes]
+speed = { start = 1000.0, stop = 2000.0, num = 9 }
+kr = { start = 5e6, stop = 1.25e8, num = 9, scale = "log" }
+kt = [2.5e7]
+[integration]
+steps_per_rev = 128
+transient_revs = 30
+sampled_revs = 20
+settle = "off"
+[outputs]
+plots = false
+"#;
+    let spec = write_file(
+        dir.path(),
+        "refined.toml",
+        format!("{body}[refine]\naxes = [\"speed\", \"kr\"]\nlevels = 2\n"),
+    );
+    let json = dir.path().join("bench.json");
+    let args = |spec: &str| {
+        rotorsweep(&[
+            "bench",
+            "--instances",
+            "8",
+            "--precisions",
+            "f32",
+            "--backend",
+            "cpu",
+            "--map",
+            spec,
+            "--refine-compare",
+            "--json",
+            path_str(&json),
+        ])
+    };
+    let o = args(&spec);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&json).unwrap()).unwrap();
+    let s = &r["sweep"];
+    let per = 50.0 * 128.0;
+    assert_eq!(s["uniform"]["computed"], 81);
+    assert!(
+        (s["uniform"]["inst_steps"].as_f64().unwrap() - 81.0 * per).abs() < 1.0,
+        "{s}"
+    );
+    // The refined run integrates its computed instances only: at least the coarse 3 × 3.
+    let computed = s["refined"]["computed"].as_u64().unwrap();
+    assert!((9..81).contains(&computed), "{s}");
+    let steps = s["refined"]["inst_steps"].as_f64().unwrap();
+    assert!(
+        (steps - computed as f64 * per).abs() < 1.0,
+        "{steps} for {computed}"
+    );
+    assert!(stdout(&o).contains(&format!(
+        "computed: uniform 81 and refined {computed} of 81"
+    )));
+    // A spec without [refine] has nothing to compare.
+    let plain = write_file(dir.path(), "plain.toml", body);
+    assert_refused(
+        &args(&plain),
+        "has no [refine]",
+        "--refine-compare without [refine]",
+    );
 }

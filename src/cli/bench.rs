@@ -265,8 +265,11 @@ fn two_ways(
                 a.points.len()
             )
         },
-        if b.computed < n {
-            format!("; {b_name} computed {} of {n} instances", b.computed)
+        if a.computed.min(b.computed) < n {
+            format!(
+                "; computed: {a_name} {} and {b_name} {} of {n} instances",
+                a.computed, b.computed
+            )
         } else {
             String::new()
         }

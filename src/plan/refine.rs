@@ -253,6 +253,11 @@ impl Quadtree {
                 }
             }
         }
+        // A point computed on a subdivided cell's edge may lie in a neighbour's half-open
+        // cell that was not subdivided: it is its own source all the same.
+        for &p in &new {
+            self.source[p] = p;
+        }
         new.sort_unstable();
         new
     }
@@ -290,6 +295,11 @@ mod tests {
             }
         }
         let computed = (0..n * n).filter(|&p| t.is_computed(p)).count();
+        for p in 0..n * n {
+            // A computed point is its own source; a filled one's source is computed.
+            assert_eq!(t.is_computed(p), t.source(p) == p, "point {p}");
+            assert!(t.is_computed(t.source(p)), "point {p}'s source");
+        }
         (t, computed)
     }
 
