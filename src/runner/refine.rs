@@ -137,7 +137,7 @@ impl Refinement<'_> {
             let name = format!("level-{stage:02}.bin");
             let path = self.writer.parts.join(&name);
             let results = if path.exists() {
-                let results = read_all(&path, grid_at.clone())?;
+                let results = read_all(&path, grid_at.clone(), self.writer.hash)?;
                 if results.len() != list.len() {
                     anyhow::bail!(
                         "{}: {} instances, level {stage} of this map has {}: remove it to recompute the level",
@@ -256,9 +256,12 @@ impl Refinement<'_> {
     }
 }
 
-/// Every record of a stage file, checked against its list.
-fn read_all(path: &std::path::Path, grid_at: GridAt) -> Result<Vec<InstanceResult>> {
+/// Every record of a stage file of the sweep `hash`, checked against its list.
+fn read_all(path: &std::path::Path, grid_at: GridAt, hash: &str) -> Result<Vec<InstanceResult>> {
     let mut reader = ShardReader::open(path, grid_at)?;
+    if reader.header.hash != hash {
+        anyhow::bail!("{} belongs to another sweep", path.display());
+    }
     let mut out = Vec::with_capacity(reader.header.count as usize);
     while let Some((_, r)) = reader.next_record()? {
         out.push(r);
