@@ -507,3 +507,91 @@ fn a_swept_parameter_is_checked_and_the_twin_has_lambda_without_the_sweep() {
     // The f of the row against the grid's.
     caught_with(&mut results, 1, &runs, "f", "0.25".into(), "f");
 }
+
+/// A 5 × 5 refined map of nearly one condition (no rub, 880–920 rad/s): one level from the
+/// 3 × 3 coarse grid, every corner of one class, so the 16 others are filled.
+const REFINED: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = { start = 880.0, stop = 920.0, num = 5 }
+kr = { start = 2.50e7, stop = 2.52e7, num = 5 }
+kt = [2.5e7]
+[integration]
+steps_per_rev = 128
+transient_revs = 40
+sampled_revs = 24
+[refine]
+axes = ["speed", "kr"]
+levels = 1
+[outputs]
+plots = false
+"#;
+
+#[test]
+fn verify_chooses_only_the_computed_rows_of_a_refined_map() {
+    let (_dir, results) = fixture_of(REFINED);
+    let filled: Vec<u64> = (0..25)
+        .filter(|&g| results.cell(g as usize, "refined").unwrap() == "filled")
+        .collect();
+    assert_eq!(
+        filled.len(),
+        16,
+        "the map is uniform: only its coarse grid is computed"
+    );
+    let sample = |samples, class: Option<String>| Selection::Sample {
+        samples,
+        seed: 3,
+        class,
+    };
+    // Every sample, of any size, with or without a class, is drawn from the computed rows.
+    let class = results.cell(0, "class").unwrap().to_string();
+    for selection in [
+        sample(9, None),
+        sample(25, None),
+        sample(25, Some(class.clone())),
+    ] {
+        let chosen = select(&results, &selection).unwrap();
+        assert_eq!(chosen.len(), 9, "{chosen:?}");
+        assert!(chosen.iter().all(|g| !filled.contains(g)), "{chosen:?}");
+    }
+    // A filled one asked for by name is refused, naming the row it copies.
+    let g = filled[0];
+    let from = results.cell(g as usize, "filled_from").unwrap().to_string();
+    let e = select(&results, &Selection::Instances(vec![0, g]))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!("--instances {g}")) && e.contains(&format!("verify {from}")),
+        "{e}"
+    );
+    assert_eq!(
+        select(&results, &Selection::Instances(vec![0, 4])).unwrap(),
+        [0, 4]
+    );
+    // A class that only filled rows have: none computed.
+    let mut edited = results;
+    let c = edited.column("class").unwrap();
+    edited.instances.rows[g as usize][c] = "P7".into();
+    let e = select(&edited, &sample(1, Some("P7".into())))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no instance of that class") && e.contains("computed"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_uniform_map_is_sampled_from_its_corners_first() {
+    // The same map without [refine]: the sample starts at the grid's corners.
+    let uniform = REFINED.replace("[refine]\naxes = [\"speed\", \"kr\"]\nlevels = 1\n", "");
+    let (_dir, results) = fixture_of(&uniform);
+    let sample = Selection::Sample {
+        samples: 4,
+        seed: 3,
+        class: None,
+    };
+    let mut chosen = select(&results, &sample).unwrap();
+    chosen.sort();
+    assert_eq!(chosen, [0, 4, 20, 24]);
+}
