@@ -486,6 +486,25 @@ fn the_gpu_bench_script_runs_in_its_quick_mode() {
     assert_eq!(report["bench"]["sweep"]["instances"], 256);
 }
 
+/// `rotorsweep bench` on the CPU, f32, with the map `spec` compared two ways (`comparison`),
+/// its JSON written to `json`.
+fn bench_compare(spec: &str, comparison: &str, json: &Path) -> std::process::Output {
+    rotorsweep(&[
+        "bench",
+        "--instances",
+        "8",
+        "--precisions",
+        "f32",
+        "--backend",
+        "cpu",
+        "--map",
+        spec,
+        comparison,
+        "--json",
+        path_str(json),
+    ])
+}
+
 #[test]
 fn bench_compares_a_spec_with_settling_off_and_on() {
     // Three regular responses with λ (literal friction, kt 2.5e7, kr 1.08e7: P1 at 1111
@@ -511,20 +530,7 @@ plots = false
 "#,
     );
     let json = dir.path().join("bench.json");
-    let o = rotorsweep(&[
-        "bench",
-        "--instances",
-        "8",
-        "--precisions",
-        "f32",
-        "--backend",
-        "cpu",
-        "--map",
-        &spec,
-        "--settle-compare",
-        "--json",
-        path_str(&json),
-    ]);
+    let o = bench_compare(&spec, "--settle-compare", &json);
     assert!(o.status.success(), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&json).unwrap()).unwrap();
     let s = &r["sweep"];
@@ -573,22 +579,7 @@ plots = false
         format!("{body}[refine]\naxes = [\"speed\", \"kr\"]\nlevels = 2\n"),
     );
     let json = dir.path().join("bench.json");
-    let args = |spec: &str| {
-        rotorsweep(&[
-            "bench",
-            "--instances",
-            "8",
-            "--precisions",
-            "f32",
-            "--backend",
-            "cpu",
-            "--map",
-            spec,
-            "--refine-compare",
-            "--json",
-            path_str(&json),
-        ])
-    };
+    let args = |spec: &str| bench_compare(spec, "--refine-compare", &json);
     let o = args(&spec);
     assert!(o.status.success(), "{}", stderr(&o));
     let r: serde_json::Value = serde_json::from_str(&fs::read_to_string(&json).unwrap()).unwrap();

@@ -137,13 +137,12 @@ fn commit(
         );
     }
     let mut readers = Vec::new();
-    for i in 0..sweep.shards {
+    for (i, partition) in (0..sweep.shards).zip(Partition::all(&plan, sweep.shards)) {
         let shard = Shard {
             index: i,
             count: sweep.shards,
         };
         let path = dir.join(shard.file_name());
-        let partition = Partition::of(&plan, shard);
         let r = ShardReader::open(&path, partition.grid_at())?;
         if r.header.hash != sweep.hash {
             bail!(

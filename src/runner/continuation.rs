@@ -44,11 +44,8 @@ impl Continuation<'_> {
         let partition = self.writer.partition;
         let chains = partition.chains().expect("a continuation's partition");
         let values = chains.first().map_or(0, Vec::len);
-        let is_covered = |p: u64| {
-            self.covered
-                .iter()
-                .any(|&(first, count)| (first..first + count).contains(&p))
-        };
+        let is_covered =
+            |p: u64| part_holding(self.covered, p, |&(first, count)| (first, count)).is_some();
         // Each chain resumes at its first value not persisted (they are stored in order).
         let next: Vec<usize> = (0..chains.len())
             .map(|c| {
@@ -157,9 +154,7 @@ impl Continuation<'_> {
                 continue;
             }
             let p = partition.chain_position(c, k - 1);
-            let (_, _, path) = done
-                .iter()
-                .find(|(first, count, _)| (*first..first + count).contains(&p))
+            let (_, _, path) = part_holding(done, p, |(first, count, _)| (*first, *count))
                 .expect("a covered position lies in a persisted part");
             let reader = match readers.entry(path) {
                 std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
@@ -175,5 +170,33 @@ impl Continuation<'_> {
             carried[c] = self.ended(g, &r)?;
         }
         Ok(carried)
+    }
+}
+
+/// The part of `parts` (sorted by first position, not overlapping) that holds position `p`,
+/// by binary search; `range` gives a part's (first, count).
+fn part_holding<T>(parts: &[T], p: u64, range: impl Fn(&T) -> (u64, u64)) -> Option<&T> {
+    let after = parts.partition_point(|t| range(t).0 <= p);
+    let part = parts[..after].last()?;
+    let (first, count) = range(part);
+    (p < first + count).then_some(part)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::part_holding;
+
+    #[test]
+    fn the_part_holding_a_position_is_found_and_gaps_hold_none() {
+        let parts = [(0u64, 4u64), (4, 2), (10, 3)];
+        let at = |p| part_holding(&parts, p, |&r| r).copied();
+        assert_eq!(at(0), Some((0, 4)));
+        assert_eq!(at(3), Some((0, 4)));
+        assert_eq!(at(4), Some((4, 2)));
+        assert_eq!(at(6), None);
+        assert_eq!(at(9), None);
+        assert_eq!(at(12), Some((10, 3)));
+        assert_eq!(at(13), None);
+        assert_eq!(part_holding(&[] as &[(u64, u64)], 0, |&r| r), None);
     }
 }

@@ -24,21 +24,34 @@ pub struct Partition {
 
 impl Partition {
     pub fn of(plan: &Plan, shard: Shard) -> Partition {
-        let chains = plan.continuation.map(|_| {
-            let all = plan.chains();
-            let owned = all
-                .into_iter()
-                .enumerate()
-                .filter(|(o, _)| *o as u64 % shard.count == shard.index)
-                .map(|(_, c)| c)
-                .collect();
-            Arc::new(owned)
-        });
-        Partition {
-            shard,
-            count: plan.count,
-            chains,
+        let mut all = Partition::all(plan, shard.count);
+        all.swap_remove(shard.index as usize)
+    }
+
+    /// The partitions of every shard of `shards` (a continuation's chains listed once).
+    pub fn all(plan: &Plan, shards: u64) -> Vec<Partition> {
+        let mut owned: Vec<Option<Vec<Vec<u64>>>> = (0..shards)
+            .map(|_| plan.continuation.map(|_| Vec::new()))
+            .collect();
+        if plan.continuation.is_some() {
+            for (o, chain) in plan.chains().into_iter().enumerate() {
+                if let Some(chains) = &mut owned[o % shards as usize] {
+                    chains.push(chain);
+                }
+            }
         }
+        owned
+            .into_iter()
+            .enumerate()
+            .map(|(index, chains)| Partition {
+                shard: Shard {
+                    index: index as u64,
+                    count: shards,
+                },
+                count: plan.count,
+                chains: chains.map(Arc::new),
+            })
+            .collect()
     }
 
     /// How many grid indices this shard owns.
