@@ -64,6 +64,8 @@ status=0
 summary=()
 for m in "${modules[@]}"; do
   out="target/mutants/$m"
+  # An earlier run's outcome files would be counted when this one finds no mutant to test.
+  rm -rf "$out/mutants.out" "$out/mutants.out.old"
   mkdir -p "$out"
   filters "$m"
   [ -z "$diff_file" ] || args+=(--in-diff "$diff_file")
