@@ -4,7 +4,7 @@
 
 use anyhow::{Context, Result, bail};
 use std::fs::{self, File};
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -121,20 +121,24 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Reads a file the program is given (a spec, a parameter file, a results file), refusing
-/// one larger than `limit` bytes before reading it.
+/// one larger than `limit` bytes. The limit is kept by reading at most `limit + 1` bytes,
+/// not by asking the length: a device (`/dev/zero`), a pipe or a file still growing has no
+/// length to ask.
 pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
-    let len = fs::metadata(path)
-        .with_context(|| format!("cannot read {what} {}", path.display()))?
-        .len();
-    if len > limit {
+    let cannot = || format!("cannot read {what} {}", path.display());
+    let file = File::open(path).with_context(cannot)?;
+    let mut bytes = Vec::new();
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .with_context(cannot)?;
+    if bytes.len() as u64 > limit {
         bail!(
-            "{what} {} is {}: larger than the {} such a file may be",
+            "{what} {} is larger than the {} such a file may be",
             path.display(),
-            human_bytes(len),
             human_bytes(limit)
         );
     }
-    fs::read(path).with_context(|| format!("cannot read {what} {}", path.display()))
+    Ok(bytes)
 }
 
 /// Parses TOML `text`. A syntax error is reported as "line L, column C: message" with at

@@ -250,6 +250,44 @@ fn verify_confirms_both_coexisting_attractors_from_the_recorded_starts() {
     }
 }
 
+/// Without λ the kinds come from the Poincaré points alone: the chaotic attractor and the
+/// torus of the same starts (classified with λ in a second run) are both `unresolved` — never
+/// `chaotic`, which λ alone can show — and `verify`, comparing only what was computed, passes
+/// the untouched run (before, every such response was `chaotic`, and the torus's member
+/// failed verify's grouping against the twin's λ).
+#[test]
+fn without_lambda_no_response_is_called_chaotic_and_verify_passes() {
+    let dir = tempdir();
+    let with = sweep(dir.path(), "with", &coexisting(100), &["--backend", "cpu"]);
+    let (_, on_chaos) = groups(&with);
+    let without_spec = coexisting(100).replace("lyapunov = true", "lyapunov = false");
+    let without = sweep(dir.path(), "without", &without_spec, &["--backend", "cpu"]);
+    let a = Csv::read(&without.join("attractors.csv"));
+    let kinds: Vec<&str> = (0..a.rows.len()).map(|k| a.cell(k, "kind")).collect();
+    assert!(!kinds.contains(&"chaotic"), "{kinds:?}");
+    // The same starts give both a chaotic response and a torus with λ: without it, each is
+    // what its points show (the torus has no short period: unresolved, as chaos is).
+    assert!(on_chaos.contains(&true) && on_chaos.contains(&false));
+    let i = Csv::read(&without.join("instances.csv"));
+    let kind_of = |k: usize| {
+        let id = i.cell(k, "attractor");
+        let row = (0..a.rows.len()).find(|&r| a.cell(r, "attractor") == id).unwrap();
+        a.cell(row, "kind").to_string()
+    };
+    let chaotic = on_chaos.iter().position(|&c| c).unwrap();
+    let torus = on_chaos.iter().position(|&c| !c).unwrap();
+    assert_eq!(kind_of(chaotic), "unresolved");
+    assert!(["unresolved", "regular"].contains(&kind_of(torus).as_str()));
+    let list = format!("{chaotic},{torus}");
+    let o = rotorsweep(&["verify", path_str(&without), "--instances", &list]);
+    assert!(
+        o.status.success(),
+        "{}{}",
+        crate::common::stdout(&o),
+        stderr(&o)
+    );
+}
+
 /// The physical state (absolute positions [m] and velocities [m/s]) of a scaled state of
 /// instance `g` of `plan`: q = q_static + u·L, v = w·L·ω (docs/model.md §8.3), computed here
 /// from the definitions, not by the code under test.

@@ -5,10 +5,12 @@
 //!
 //! The features of a response over its sampled revolutions: its kind — failed, chaotic
 //! (λ > 0.02/rev), marginal (|λ| ≤ 0.02/rev, the band where the finite-window λ of a
-//! periodic orbit and of a chaotic attractor overlap: docs/model.md §6.2, §11), regular — its disk
+//! periodic orbit and of a chaotic attractor overlap: docs/model.md §6.2, §11), regular,
+//! or unresolved (no short period and no λ computed: a torus or chaos, which the Poincaré
+//! points alone do not tell apart — never called chaotic without the evidence) — its disk
 //! peak-to-peak in x and y, and the mean and spread of its once-per-revolution points in x,
 //! y, vx, vy. Failed responses are one attractor; regular ones never join chaotic ones; a
-//! marginal one may join either. Two responses are the same attractor when
+//! marginal one may join either; an unresolved one joins only unresolved ones. Two responses are the same attractor when
 //!
 //! * both regular, or one regular and one marginal: every feature within [`REGULAR_TOLERANCE`] of the
 //!   response scale (the larger p2p; the velocity scale is that times ω). A stable orbit or
@@ -18,7 +20,7 @@
 //!   revolutions, so one torus is not split; two distinct orbits (contact against no
 //!   contact, forward against backward whirl, P1 against P2) differ in amplitude, mean or
 //!   velocity statistics by far more than 2 %.
-//! * otherwise (chaotic, marginal, or non-periodic without λ): p2p within [`CHAOTIC_P2P`] and the statistics
+//! * otherwise (chaotic, marginal, or both unresolved): p2p within [`CHAOTIC_P2P`] and the statistics
 //!   within [`CHAOTIC_STATS`] of the scale — the invariant tolerances of `verify`, because
 //!   a chaotic attractor's window statistics scatter.
 //!
@@ -53,6 +55,8 @@ pub enum Kind {
     Regular,
     /// Still drifting at the end of the window (module docs): no attractor yet.
     Unsettled,
+    /// No short period and no λ computed: quasi-periodic or chaotic, unknown which.
+    Unresolved,
 }
 
 impl Kind {
@@ -63,6 +67,7 @@ impl Kind {
             Kind::Marginal => "marginal",
             Kind::Regular => "regular",
             Kind::Unsettled => "unsettled",
+            Kind::Unresolved => "unresolved",
         }
     }
 }
@@ -96,7 +101,8 @@ impl Features {
     pub fn new(class: Class, lambda: f64, p2p: [f64; 2], points: &[[f64; 4]], speed: f64) -> Self {
         let kind = match class {
             Class::Diverged => Kind::Failed,
-            Class::Chaotic | Class::NonPeriodic => Kind::Chaotic,
+            Class::Chaotic => Kind::Chaotic,
+            Class::NonPeriodic => Kind::Unresolved,
             _ if lambda.abs() <= LAMBDA_CHAOS => Kind::Marginal,
             Class::Periodic(_) | Class::QuasiPeriodic => Kind::Regular,
         };
@@ -122,6 +128,8 @@ impl Features {
         let regular = match (self.kind, other.kind) {
             (Failed, Failed) | (Unsettled, Unsettled) => return true,
             (Failed, _) | (_, Failed) | (Unsettled, _) | (_, Unsettled) => return false,
+            (Unresolved, Unresolved) => false,
+            (Unresolved, _) | (_, Unresolved) => return false,
             (Regular, Chaotic) | (Chaotic, Regular) => return false,
             (Regular, Regular) | (Regular, Marginal) | (Marginal, Regular) => true,
             _ => false,
@@ -380,12 +388,22 @@ mod tests {
         let mut nan = f(Failed);
         nan.p2p = [f64::NAN; 2];
         assert!(nan.same(&f(Failed)));
-        let names: Vec<&str> = [Failed, Chaotic, Marginal, Regular, Unsettled]
+        // Unresolved joins unresolved only, within the chaotic tolerances (10 % p2p).
+        let mut u = f(Unresolved);
+        assert!(u.same(&f(Unresolved)));
+        for other in [Failed, Chaotic, Marginal, Regular, Unsettled] {
+            assert!(!u.same(&f(other)) && !f(other).same(&u), "{other:?}");
+        }
+        u.p2p[0] += 0.9;
+        assert!(u.same(&f(Unresolved)));
+        u.p2p[0] += 0.3;
+        assert!(!u.same(&f(Unresolved)));
+        let names: Vec<&str> = [Failed, Chaotic, Marginal, Regular, Unsettled, Unresolved]
             .map(Kind::name)
             .to_vec();
         assert_eq!(
             names,
-            ["failed", "chaotic", "marginal", "regular", "unsettled"]
+            ["failed", "chaotic", "marginal", "regular", "unsettled", "unresolved"]
         );
     }
 
@@ -403,7 +421,10 @@ mod tests {
         let kind = |c: Class, l: f64| Features::new(c, l, [1.0, 1.0], &pts, 1000.0).kind;
         assert_eq!(kind(Class::Diverged, f64::NAN), Kind::Failed);
         assert_eq!(kind(Class::Chaotic, 0.1), Kind::Chaotic);
-        assert_eq!(kind(Class::NonPeriodic, f64::NAN), Kind::Chaotic);
+        // Without λ, no short period is no evidence of chaos: unresolved, never chaotic —
+        // nor regular.
+        assert_eq!(kind(Class::NonPeriodic, f64::NAN), Kind::Unresolved);
+        assert_eq!(kind(Class::Periodic(3), f64::NAN), Kind::Regular);
         assert_eq!(kind(Class::QuasiPeriodic, 0.02), Kind::Marginal);
         assert_eq!(kind(Class::QuasiPeriodic, -0.02), Kind::Marginal);
         assert_eq!(kind(Class::QuasiPeriodic, -0.021), Kind::Regular);

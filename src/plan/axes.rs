@@ -29,6 +29,9 @@ impl Offset {
 
 /// The largest initial displacement accepted [µm]: below the divergence bound.
 pub const MAX_OFFSET_UM: f64 = 500.0;
+/// The largest initial velocity offset accepted [mm/s] (1 km/s: far beyond any response, and
+/// small enough that every quantity derived from it stays finite).
+pub const MAX_OFFSET_MM_S: f64 = 1e6;
 
 /// What an axis varies.
 #[derive(Clone, Debug, PartialEq)]
@@ -253,7 +256,7 @@ pub(super) fn parse_axes(
             AxisKind::Initial(o) => {
                 let limit = match o {
                     Offset::X | Offset::Y => MAX_OFFSET_UM,
-                    Offset::Vx | Offset::Vy => 1e6,
+                    Offset::Vx | Offset::Vy => MAX_OFFSET_MM_S,
                 };
                 if let Some(bad) = values.iter().find(|v| v.abs() > limit) {
                     bail!("axes.{name} = {bad}: an initial offset must be within ±{limit}");

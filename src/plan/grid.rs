@@ -1,7 +1,7 @@
 //! A validated sweep: the spec's parameters, axes and integration settings, and what each
 //! grid index means (its parameters, speed, ramp, start, branch, static equilibrium).
 
-use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_UM, parse_axes};
+use super::axes::{Axis, AxisKind, MAX_INSTANCES, MAX_OFFSET_MM_S, MAX_OFFSET_UM, parse_axes};
 use super::stability::{MAX_STEPS_PER_INSTANCE, dynamic_only, ramp_revolutions};
 use super::{
     Branch, ContinuationSpec, InitialSpec, IntegrationSpec, OutputSpec, RampSpec, SettleSpec,
@@ -228,18 +228,19 @@ impl Plan {
                     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
                         init.seed ^ point.wrapping_mul(0x9E37_79B9_7F4A_7C15),
                     );
-                    for _ in 0..=i {
-                        for (k, half) in
-                            [init.disk_um, init.disk_um, init.disk_mm_s, init.disk_mm_s]
-                                .into_iter()
-                                .enumerate()
-                        {
-                            offset[k] = if half > 0.0 {
-                                rng.random_range(-half..=half)
-                            } else {
-                                0.0
-                            };
-                        }
+                    let halves = [init.disk_um, init.disk_um, init.disk_mm_s, init.disk_mm_s];
+                    // Sample i is the point's stream from draw i·d on (d draws a sample, one
+                    // per non-zero half-width, each one u64 = two words: rand's inclusive
+                    // float range draws exactly one): seeking there makes each start O(1),
+                    // with the numbers of drawing every sample before it.
+                    let draws = halves.iter().filter(|&&h| h > 0.0).count() as u128;
+                    rng.set_word_pos(2 * draws * i as u128);
+                    for (k, half) in halves.into_iter().enumerate() {
+                        offset[k] = if half > 0.0 {
+                            rng.random_range(-half..=half)
+                        } else {
+                            0.0
+                        };
                     }
                 }
                 _ => {}
@@ -371,13 +372,13 @@ fn sample_axis(init: &InitialSpec, axes: &[Axis]) -> Result<Axis> {
     if !(init.disk_um.is_finite() && (0.0..=MAX_OFFSET_UM).contains(&init.disk_um)) {
         bail!(
             "initial.disk_um = {}: must be between 0 and {MAX_OFFSET_UM} µm",
-            init.disk_um
+            crate::io::format_number(init.disk_um)
         );
     }
-    if !(init.disk_mm_s.is_finite() && init.disk_mm_s >= 0.0) {
+    if !(init.disk_mm_s.is_finite() && (0.0..=MAX_OFFSET_MM_S).contains(&init.disk_mm_s)) {
         bail!(
-            "initial.disk_mm_s = {}: must be a finite number ≥ 0",
-            init.disk_mm_s
+            "initial.disk_mm_s = {}: must be between 0 and {MAX_OFFSET_MM_S} mm/s",
+            crate::io::format_number(init.disk_mm_s)
         );
     }
     Ok(Axis {
@@ -515,4 +516,66 @@ fn ramp_settings(r: &RampSpec, axes: &[Axis], i: &IntegrationSpec) -> Result<(Ve
         );
     };
     Ok((edges, revs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plan(initial: &str) -> Plan {
+        let text = format!("[axes]\nspeed = [1100.0, 1200.0]\n[initial]\n{initial}\n");
+        Plan::new(toml::from_str(&text).expect("spec")).expect("plan")
+    }
+
+    /// The starts drawn one after the other from each point's stream, as a reader of the
+    /// generator's documentation would draw them (the rule's definition, not its seek).
+    fn drawn_in_turn(plan: &Plan) -> Vec<[f64; 4]> {
+        use rand::{RngExt, SeedableRng};
+        let init = plan.spec.initial.unwrap();
+        let halves = [init.disk_um, init.disk_um, init.disk_mm_s, init.disk_mm_s];
+        let mut starts = Vec::new();
+        for point in 0..plan.count / init.samples as u64 {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(
+                init.seed ^ point.wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            );
+            for _ in 0..init.samples {
+                starts.push(halves.map(|h| if h > 0.0 { rng.random_range(-h..=h) } else { 0.0 }));
+            }
+        }
+        starts
+    }
+
+    #[test]
+    fn each_start_is_the_one_drawing_every_start_before_it_gives() {
+        for initial in [
+            "samples = 37\nseed = 5",
+            "samples = 37\ndisk_um = 0.0\nseed = 9",
+            "samples = 3\ndisk_mm_s = 0.0",
+        ] {
+            let plan = plan(initial);
+            let expected = drawn_in_turn(&plan);
+            assert_eq!(expected.len() as u64, plan.count);
+            for g in (0..plan.count).rev() {
+                assert_eq!(plan.start_offset(g), expected[g as usize], "{initial}, g = {g}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_start_spread_beyond_the_limits_is_refused_naming_its_key() {
+        for (initial, key) in [
+            ("samples = 2\ndisk_mm_s = 1e308", "initial.disk_mm_s = 1e308"),
+            ("samples = 2\ndisk_mm_s = 1e300", "initial.disk_mm_s = 1e300"),
+            ("samples = 2\ndisk_mm_s = 1000001.0", "initial.disk_mm_s = 1000001"),
+            ("samples = 2\ndisk_um = 501.0", "initial.disk_um = 501"),
+            ("samples = 2\ndisk_mm_s = nan", "initial.disk_mm_s = nan"),
+        ] {
+            let text = format!("[axes]\nspeed = [1100.0]\n[initial]\n{initial}\n");
+            let err = Plan::new(toml::from_str(&text).expect("spec")).unwrap_err();
+            assert!(format!("{err:#}").contains(key), "{initial}: {err:#}");
+        }
+        // The limits themselves are accepted, and their starts finite.
+        let p = plan("samples = 4\ndisk_um = 500.0\ndisk_mm_s = 1e6");
+        assert!((0..p.count).all(|g| p.start_offset(g).iter().all(|v| v.is_finite())));
+    }
 }

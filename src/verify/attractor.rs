@@ -46,15 +46,23 @@ pub(super) fn same_attractor(
         .take_while(|q| !q[0].is_nan())
         .collect();
     let theirs = features_of(representative, &stored_points)?;
+    // Only what the sweep computed: without λ its kinds come from the Poincaré points alone,
+    // and so do the reference's (the twin's λ would make a torus regular that the sweep
+    // could only call unresolved).
+    let lambda = if results.plan.integration.lyapunov {
+        lambda_twin
+    } else {
+        f64::NAN
+    };
     let (_, ref_class) = classify(
         run.status != Status::Ok,
         &positions(&run.poincare),
         observed.p2p_x,
-        Some(lambda_twin).filter(|l| l.is_finite()),
+        Some(lambda).filter(|l| l.is_finite()),
     );
     let ours = Features::new(
         ref_class,
-        lambda_twin,
+        lambda,
         [observed.p2p_x, observed.p2p_y],
         &observed.points,
         speed,
