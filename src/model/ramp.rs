@@ -64,9 +64,11 @@ impl Ramp {
         w2.max(0.0).sqrt()
     }
 
-    /// ω [rad/s] at shaft angle φ [rad] from the ramp's start (held at `to` beyond it).
+    /// ω [rad/s] at shaft angle φ [rad] from the ramp's start: the drive's own speed
+    /// ([`Drive::at`]), which runs on past `to` in the part of the last whole revolution
+    /// beyond it (labels that stopped at `to` there named a speed the run did not have).
     pub fn speed_at(&self, phi: f64) -> f64 {
-        let w2 = self.from * self.from + 2.0 * self.alpha() * phi.min(self.angle());
+        let w2 = self.from * self.from + 2.0 * self.alpha() * phi;
         w2.max(0.0).sqrt()
     }
 

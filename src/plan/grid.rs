@@ -492,15 +492,19 @@ fn series_per_rev(i: &IntegrationSpec, o: &OutputSpec) -> Result<u32> {
 /// `[ramp]` or the `ramp_rate` axis, every rate's ramp checked, the ramp bound applied.
 fn ramp_settings(r: &RampSpec, axes: &[Axis], i: &IntegrationSpec) -> Result<(Vec<f64>, u32)> {
     let edges = r.edges()?;
-    let rates: Vec<f64> = match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
-        (Some(_), Some(_)) => bail!("ramp.rate and a ramp_rate axis together: give one"),
-        (None, None) => bail!("[ramp] needs rate (rad/s²) or a ramp_rate axis"),
-        (Some(rate), None) => vec![rate],
-        (None, Some(a)) => a.values.clone(),
-    };
-    for &rate in &rates {
-        r.ramp(rate)?;
+    let rates: Vec<(f64, String)> =
+        match (r.rate, axes.iter().find(|a| a.kind == AxisKind::RampRate)) {
+            (Some(_), Some(_)) => bail!("ramp.rate and a ramp_rate axis together: give one"),
+            (None, None) => bail!("[ramp] needs rate (rad/s²) or a ramp_rate axis"),
+            (Some(rate), None) => vec![(rate, "ramp.rate".into())],
+            (None, Some(a)) => (a.values.iter().enumerate())
+                .map(|(k, &v)| (v, format!("axes.{}[{k}]", a.name)))
+                .collect(),
+        };
+    for (rate, key) in &rates {
+        r.ramp(*rate, key)?;
     }
+    let rates: Vec<f64> = rates.into_iter().map(|(rate, _)| rate).collect();
     let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
     let longest = Ramp {
         from: r.from,

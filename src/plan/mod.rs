@@ -103,20 +103,35 @@ impl RampSpec {
             .collect())
     }
 
-    /// The ramp at `rate` [rad/s²]: refuses a rate that is not a positive number and a
-    /// coast-down whose last whole revolution would end below half of `to`.
-    pub fn ramp(&self, rate: f64) -> Result<Ramp> {
+    /// The ramp at `rate` [rad/s²], given as `key` (`ramp.rate`, `axes.ramp_rate[i]`,
+    /// `--ramp-rate`): refuses a rate that is not a positive number, a ramp of fewer than
+    /// [`MIN_RAMP_REVS`] revolutions (its last whole revolution, which runs past `to`, would
+    /// be a large part of it; the fastest rate that works is named), and a coast-down whose
+    /// last whole revolution would end below half of `to`.
+    pub fn ramp(&self, rate: f64, key: &str) -> Result<Ramp> {
         if !(rate.is_finite() && rate > 0.0) {
-            bail!("ramp rate {rate}: must be a finite number > 0 rad/s²");
+            bail!("{key} = {rate}: must be a finite number > 0 rad/s²");
         }
         let ramp = Ramp {
             from: self.from,
             to: self.to,
             rate,
         };
+        let revs = ramp.angle() / std::f64::consts::TAU;
+        if revs < MIN_RAMP_REVS {
+            let fastest = (self.to * self.to - self.from * self.from).abs()
+                / (2.0 * std::f64::consts::TAU * MIN_RAMP_REVS);
+            bail!(
+                "{key} = {rate}: the ramp {} → {} rad/s takes {} revolutions at this rate, fewer than the {MIN_RAMP_REVS} a ramp needs; the fastest rate that works is {} rad/s²",
+                self.from,
+                self.to,
+                sig(revs, 3),
+                sig(fastest, 4)
+            );
+        }
         if ramp.end_speed() < 0.5 * self.to {
             bail!(
-                "ramp.to = {}: at {rate} rad/s² the last whole revolution of the coast-down ends at {} rad/s, below half of `to`: raise ramp.to or lower the rate",
+                "ramp.to = {}: at {rate} rad/s² ({key}) the last whole revolution of the coast-down ends at {} rad/s, below half of `to`: raise ramp.to or lower the rate",
                 self.to,
                 sig(ramp.end_speed(), 4)
             );
@@ -124,6 +139,10 @@ impl RampSpec {
         Ok(ramp)
     }
 }
+
+/// The fewest revolutions a ramp may take: the integration runs whole revolutions, so the
+/// last one runs past `to` by up to a revolution's change of speed (labelled as it runs).
+pub const MIN_RAMP_REVS: f64 = 4.0;
 
 /// `[initial]`: random initial offsets of the disk from the static equilibrium, `samples`
 /// per parameter point, uniform in a box, from a seeded generator.

@@ -5,6 +5,7 @@
 //! figures ([`runup`]), one instance's view ([`instance`]), all drawn by [`draw`] over the
 //! [`grid`] of the results.
 
+mod applies;
 pub mod draw;
 mod grid;
 mod instance;
@@ -12,6 +13,7 @@ mod multistability;
 mod runup;
 mod sweeps;
 
+pub use applies::{Holding, kind_name};
 pub use instance::{InstanceData, instance_figure, plot_simulation};
 
 use crate::results::Results;
@@ -70,48 +72,10 @@ pub(crate) fn short(x: f64) -> String {
     }
 }
 
-/// The kinds that fit a sweep's axes and outputs.
+/// The kinds `plot` draws by default: those that fit the sweep's axes and outputs
+/// ([`applies`]'s table).
 pub fn fitting_kinds(r: &Results) -> Vec<Kind> {
-    let g = Grid::new(r);
-    let has_series = r.plan.integration.series_per_rev > 0;
-    let Ok(speed_axis) = g.speed_axis() else {
-        let mut kinds = vec![Kind::Bode, Kind::Polar];
-        if has_series {
-            kinds.extend([Kind::Runup, Kind::Orbit]);
-        }
-        return kinds;
-    };
-    let speed_n = g.shape[speed_axis];
-    let swept = (0..g.shape.len())
-        .filter(|&k| g.shape[k] > 1 && r.plan.axes[k].kind.is_parameter())
-        .count();
-    let mut kinds = Vec::new();
-    if speed_n > 1 {
-        kinds.push(Kind::Amplitude);
-        kinds.push(Kind::Bifurcation);
-        if has_series {
-            kinds.push(Kind::Cascade);
-        }
-    }
-    if swept >= 2 {
-        kinds.push(Kind::Map);
-    }
-    if has_series {
-        kinds.push(Kind::Instance);
-    }
-    if r.plan.has_starts() && r.plan.continuation.is_none() {
-        kinds.push(Kind::Basins);
-        let swept: Vec<usize> = (0..g.shape.len())
-            .filter(|&k| r.plan.axes[k].kind.is_parameter() && g.shape[k] > 1)
-            .collect();
-        if !swept.is_empty() {
-            kinds.push(Kind::Fractions);
-        }
-        if swept.len() >= 2 {
-            kinds.push(Kind::Multistability);
-        }
-    }
-    kinds
+    applies::defaults(r)
 }
 
 /// Draws `kinds` (default: those that fit) into `DIR/plots/`; returns the files written.
@@ -121,10 +85,34 @@ pub fn plot_results(
     instance_index: Option<usize>,
     speeds: &[f64],
 ) -> Result<Vec<PathBuf>> {
+    applies::check(r, kinds, instance_index, speeds)?;
     let dir = r.dir.join("plots");
+    let created = !dir.exists();
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let g = Grid::new(r);
     let mut files = Vec::new();
+    let drawn = draw_kinds(r, &dir, kinds, instance_index, speeds, &mut files);
+    if drawn.is_err() {
+        // Nothing half-drawn stays: this call's figures, and the folder if it made it.
+        for f in &files {
+            let _ = std::fs::remove_file(f);
+        }
+        if created {
+            let _ = std::fs::remove_dir(&dir);
+        }
+    }
+    drawn.map(|()| files)
+}
+
+fn draw_kinds(
+    r: &Results,
+    dir: &std::path::Path,
+    kinds: &[Kind],
+    instance_index: Option<usize>,
+    speeds: &[f64],
+    files: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let dir = dir.to_path_buf();
+    let g = Grid::new(r);
     for kind in kinds {
         files.extend(match kind {
             Kind::Amplitude => sweeps::amplitude(&g, &dir)?,
@@ -156,5 +144,5 @@ pub fn plot_results(
             Kind::Orbit => runup::orbits(&g, &dir, instance_index, speeds)?,
         });
     }
-    Ok(files)
+    Ok(())
 }

@@ -78,7 +78,7 @@ impl RampConfig {
     /// bound, the samples and the memory the series takes.
     pub fn prepare(&self, p: &Params) -> Result<PreparedRamp> {
         let edges = self.spec.edges()?;
-        let ramp = self.spec.ramp(self.rate)?;
+        let ramp = self.spec.ramp(self.rate, "--ramp-rate")?;
         let eq = static_equilibrium(p)?;
         let fastest = ramp.from.max(ramp.to);
         let slowest = ramp.from.min(ramp.to).min(ramp.end_speed());
