@@ -35,7 +35,9 @@ fn bench_starts() {
         let spec: SweepSpec = toml::from_str(text).expect("a valid spec");
         let start = Instant::now();
         let plan = Plan::new(spec).expect("the grid passes the guard");
-        sum = (0..plan.count).map(|g| plan.start_offset(g)[0]).sum::<f64>();
+        sum = (0..plan.count)
+            .map(|g| plan.start_offset(g)[0])
+            .sum::<f64>();
         best = best.min(start.elapsed().as_secs_f64());
         count = plan.count;
     }

@@ -429,3 +429,113 @@ fn hostile_inputs_are_refused_cleanly() {
     assert_eq!(fs::read_to_string(&a_file).unwrap(), "keep");
     assert_eq!(fs::read_dir(&foreign).unwrap().count(), 1);
 }
+
+/// `plot` checks its kinds and options against the directory before it draws or creates
+/// anything (src/plots/applies.rs): a kind that does not apply is refused with the ones that
+/// do, `--instance` against the instance count (it wrapped round before), `--speeds` as
+/// finite speeds inside the run (NaN was drawn as "NaN rad/s"), an option no asked kind uses
+/// is refused; no `plots/` is left behind.
+#[test]
+fn plot_refuses_kinds_and_options_that_do_not_apply_and_leaves_nothing() {
+    let dir = tempdir();
+    let d = dir.path();
+    let run = |name: &str, spec: &str| -> PathBuf {
+        let path = write_file(d, &format!("{name}.toml"), spec.as_bytes());
+        let out = d.join(name);
+        let o = rotorsweep(&["sweep", &path, "--out", path_str(&out), "--backend", "cpu"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let steady = run("steady", GOOD);
+    let ramp = run(
+        "ramp",
+        "[ramp]\nfrom = 1000.0\nto = 1100.0\nbin_width = 20.0\n[axes]\nramp_rate = [2000.0]\n\
+         [integration]\nsteps_per_rev = 128\ntransient_revs = 4\n\
+         [outputs]\nseries = true\nseries_samples_per_rev = 8\nplots = false\n",
+    );
+    let refused = |out: &Path, extra: &[&str], needle: &str| {
+        let mut a = vec!["plot", path_str(out)];
+        a.extend_from_slice(extra);
+        let o = rotorsweep(&a);
+        assert_refused(&o, needle, &format!("plot {extra:?}"));
+        assert!(!out.join("plots").exists(), "plot {extra:?} left plots/");
+    };
+    refused(
+        &steady,
+        &["--kind", "orbit", "--instance", "999"],
+        "--instance 999: the sweep has 4 instances (0..3)",
+    );
+    refused(
+        &steady,
+        &["--kind", "amplitude", "--instance", "1"],
+        "--instance applies to --kind instance, runup and orbit",
+    );
+    refused(
+        &steady,
+        &["--kind", "orbit", "--speeds", "NaN"],
+        "--speeds NaN",
+    );
+    refused(&steady, &["--kind", "orbit", "--speeds=-5"], "--speeds -5");
+    refused(
+        &steady,
+        &["--kind", "orbit", "--speeds", "5000"],
+        "--speeds 5000: outside the sweep's speeds, 900 to 1300 rad/s",
+    );
+    refused(
+        &steady,
+        &["--kind", "map", "--speeds", "1000"],
+        "--speeds applies to --kind orbit",
+    );
+    refused(
+        &steady,
+        &["--kind", "runup"],
+        "--kind runup: a constant-speed sweep: it needs a ramp sweep ([ramp]); the kinds for",
+    );
+    for kind in ["bifurcation", "instance", "amplitude", "map", "cascade"] {
+        refused(
+            &ramp,
+            &["--kind", kind],
+            "a ramp sweep: a ramp's speed changes within each instance",
+        );
+    }
+    refused(
+        &ramp,
+        &["--kind", "orbit", "--speeds", "NaN"],
+        "--speeds NaN",
+    );
+    refused(
+        &ramp,
+        &["--kind", "orbit", "--speeds", "1500"],
+        "outside the ramp",
+    );
+    // What applies draws: orbits inside the run, by default and at a chosen speed.
+    for (out, extra) in [(&steady, "1000"), (&ramp, "1050")] {
+        let o = rotorsweep(&["plot", path_str(out), "--kind", "orbit", "--speeds", extra]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // A simulate directory holds one run: nothing to choose by --instance or --speeds.
+    let one = d.join("one");
+    let o = rotorsweep(&[
+        "simulate",
+        "--speed",
+        "1000",
+        "--t-end",
+        "0.05",
+        "--method",
+        "rk4",
+        "--out",
+        path_str(&one),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    refused(
+        &one,
+        &["--kind", "orbit", "--speeds", "1000"],
+        "--speeds 1000: ",
+    );
+    refused(&one, &["--instance", "0"], "--instance 0: ");
+    let o = rotorsweep(&["plot", path_str(&ramp)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["bode.png", "polar.png", "runup_0.png", "orbit_0.png"] {
+        assert!(ramp.join("plots").join(f).is_file(), "{f}");
+    }
+}

@@ -796,7 +796,11 @@ fn input_sizes_and_memory_are_bounded_at_the_stated_limits() {
     let o = run_sweep(&["/dev/zero", "--out", path_str(&out)], &[]);
     assert_refused(&o, "larger than the 64 MiB", "/dev/zero as the spec");
     let o = rotorsweep(&["modal", "--params", "/dev/zero"]);
-    assert_refused(&o, "larger than the 1 MiB", "/dev/zero as the parameter file");
+    assert_refused(
+        &o,
+        "larger than the 1 MiB",
+        "/dev/zero as the parameter file",
+    );
     // A manifest (256 MiB) and instances.csv (4 KiB a row) of a results directory.
     let spec = write_file(dir.path(), "spec.toml", SPEC);
     let results = dir.path().join("results");

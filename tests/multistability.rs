@@ -271,7 +271,9 @@ fn without_lambda_no_response_is_called_chaotic_and_verify_passes() {
     let i = Csv::read(&without.join("instances.csv"));
     let kind_of = |k: usize| {
         let id = i.cell(k, "attractor");
-        let row = (0..a.rows.len()).find(|&r| a.cell(r, "attractor") == id).unwrap();
+        let row = (0..a.rows.len())
+            .find(|&r| a.cell(r, "attractor") == id)
+            .unwrap();
         a.cell(row, "kind").to_string()
     };
     let chaotic = on_chaos.iter().position(|&c| c).unwrap();

@@ -395,20 +395,32 @@ fn ramps_past_the_limits_are_refused_naming_them() {
     );
     // A ramp too fast to be more than a few revolutions: refused naming the rate's key and
     // the fastest rate that works, (1200² − 800²)/(4π · 4) = 15 915.5 rad/s² (by hand).
-    let e = run("too_fast", &ramp_spec(800.0, 1200.0, "[2000.0, 1e6]", 0.0, ""));
+    let e = run(
+        "too_fast",
+        &ramp_spec(800.0, 1200.0, "[2000.0, 1e6]", 0.0, ""),
+    );
     assert!(
         e.contains("axes.ramp_rate[1] = 1000000")
             && e.contains("fewer than the 4 a ramp needs")
             && e.contains("15915 rad/s²"),
         "{e}"
     );
-    let e = run("zero_rate", &ramp_spec(800.0, 1200.0, "[2000.0, 0.0]", 0.0, ""));
+    let e = run(
+        "zero_rate",
+        &ramp_spec(800.0, 1200.0, "[2000.0, 0.0]", 0.0, ""),
+    );
     assert!(e.contains("axes.ramp_rate[1] = 0: must be"), "{e}");
     // The fastest rate that works runs (just under it, to stay off the rounding).
     let path = write_file(
         dir.path(),
         "just_under.toml",
-        ramp_spec(800.0, 1200.0, "[15900.0]", 0.0, "[outputs]\nplots = false\n"),
+        ramp_spec(
+            800.0,
+            1200.0,
+            "[15900.0]",
+            0.0,
+            "[outputs]\nplots = false\n",
+        ),
     );
     let o = rotorsweep(&[
         "sweep",
@@ -481,10 +493,18 @@ fn simulate_runs_a_ramp_on_the_reference_and_the_twin_alike() {
     // 1302.3 rad/s, by hand (the labels stopped at 1300 and 0.15 s there before).
     let series = table(&outs[1].join("series.csv"));
     let num = |row: &HashMap<String, String>, k: &str| -> f64 { row[k].parse().unwrap() };
-    assert!(series.windows(2).all(|w| num(&w[1], "t_s") > num(&w[0], "t_s")));
+    assert!(
+        series
+            .windows(2)
+            .all(|w| num(&w[1], "t_s") > num(&w[0], "t_s"))
+    );
     let end = (1000f64.powi(2) + 2.0 * 2000.0 * 28.0 * TAU).sqrt();
     let last = series.last().unwrap();
-    assert!((num(last, "speed_rad_s") - end).abs() < 1e-6 * end, "{}", num(last, "speed_rad_s"));
+    assert!(
+        (num(last, "speed_rad_s") - end).abs() < 1e-6 * end,
+        "{}",
+        num(last, "speed_rad_s")
+    );
     assert!((num(last, "t_s") - (end - 1000.0) / 2000.0).abs() < 1e-9);
     let (a, b) = (one_x(&outs[0], 0), one_x(&outs[1], 0));
     let scale = peak(&a).1;

@@ -403,7 +403,14 @@ mod tests {
             .to_vec();
         assert_eq!(
             names,
-            ["failed", "chaotic", "marginal", "regular", "unsettled", "unresolved"]
+            [
+                "failed",
+                "chaotic",
+                "marginal",
+                "regular",
+                "unsettled",
+                "unresolved"
+            ]
         );
     }
 

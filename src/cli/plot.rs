@@ -45,6 +45,25 @@ pub fn run(args: PlotArgs) -> Result<()> {
                 names.join(" and ")
             );
         }
+        // One run: no instance to choose, and its orbit is at its one speed (a ramp's
+        // figures are bode and polar).
+        if let Some(i) = args.instance {
+            bail!(
+                "--instance {i}: {} holds one run; --instance chooses among a sweep's instances",
+                args.dir.display()
+            );
+        }
+        if let Some(w) = args.speeds.first() {
+            bail!(
+                "--speeds {w}: {} holds one {}; --speeds chooses the orbits of a sweep or a ramp sweep",
+                args.dir.display(),
+                if ramp {
+                    "ramp"
+                } else {
+                    "run at one speed (its orbit is drawn there)"
+                }
+            );
+        }
         let kinds = args.kind.map_or(fitting, |k| vec![k]);
         for f in plot_simulation(&args.dir, &kinds)? {
             println!("wrote {}", f.display());
@@ -57,7 +76,9 @@ pub fn run(args: PlotArgs) -> Result<()> {
         None => fitting_kinds(&results),
     };
     if kinds.is_empty() {
-        bail!("no figure fits this sweep (one speed, one value per axis, no series)");
+        bail!(
+            "no figure fits this sweep (one speed, one value per axis, no series): store the series ([outputs] series = true) for its instance view and orbits"
+        );
     }
     for f in plot_results(&results, &kinds, args.instance, &args.speeds)? {
         println!("wrote {}", f.display());

@@ -543,7 +543,13 @@ mod tests {
                 init.seed ^ point.wrapping_mul(0x9E37_79B9_7F4A_7C15),
             );
             for _ in 0..init.samples {
-                starts.push(halves.map(|h| if h > 0.0 { rng.random_range(-h..=h) } else { 0.0 }));
+                starts.push(halves.map(|h| {
+                    if h > 0.0 {
+                        rng.random_range(-h..=h)
+                    } else {
+                        0.0
+                    }
+                }));
             }
         }
         starts
@@ -560,7 +566,11 @@ mod tests {
             let expected = drawn_in_turn(&plan);
             assert_eq!(expected.len() as u64, plan.count);
             for g in (0..plan.count).rev() {
-                assert_eq!(plan.start_offset(g), expected[g as usize], "{initial}, g = {g}");
+                assert_eq!(
+                    plan.start_offset(g),
+                    expected[g as usize],
+                    "{initial}, g = {g}"
+                );
             }
         }
     }
@@ -568,9 +578,18 @@ mod tests {
     #[test]
     fn a_start_spread_beyond_the_limits_is_refused_naming_its_key() {
         for (initial, key) in [
-            ("samples = 2\ndisk_mm_s = 1e308", "initial.disk_mm_s = 1e308"),
-            ("samples = 2\ndisk_mm_s = 1e300", "initial.disk_mm_s = 1e300"),
-            ("samples = 2\ndisk_mm_s = 1000001.0", "initial.disk_mm_s = 1000001"),
+            (
+                "samples = 2\ndisk_mm_s = 1e308",
+                "initial.disk_mm_s = 1e308",
+            ),
+            (
+                "samples = 2\ndisk_mm_s = 1e300",
+                "initial.disk_mm_s = 1e300",
+            ),
+            (
+                "samples = 2\ndisk_mm_s = 1000001.0",
+                "initial.disk_mm_s = 1000001",
+            ),
             ("samples = 2\ndisk_um = 501.0", "initial.disk_um = 501"),
             ("samples = 2\ndisk_mm_s = nan", "initial.disk_mm_s = nan"),
         ] {

@@ -66,7 +66,9 @@ pub fn refusal(kind: Kind, r: &Results) -> Option<String> {
         Kind::Amplitude | Kind::Cascade | Kind::Bifurcation | Kind::Map | Kind::Instance
             if ramp =>
         {
-            Some("a ramp's speed changes within each instance: draw it with runup, bode, polar or orbit")
+            Some(
+                "a ramp's speed changes within each instance: draw it with runup, bode, polar or orbit",
+            )
         }
         Kind::Amplitude if !speed_swept => Some("it needs a speed axis with more than one value"),
         Kind::Cascade if !speed_swept => Some("it needs a speed axis with more than one value"),
@@ -76,16 +78,18 @@ pub fn refusal(kind: Kind, r: &Results) -> Option<String> {
         ),
         Kind::Map if parameter_axes < 2 => Some("it needs two swept parameter axes"),
         Kind::Instance if !series => Some(no_series),
-        Kind::Basins | Kind::Fractions | Kind::Multistability
-            if holding != Holding::Starts =>
-        {
-            Some("it needs a sweep of starts ([initial] or initial-offset axes), not a continuation")
+        Kind::Basins | Kind::Fractions | Kind::Multistability if holding != Holding::Starts => {
+            Some(
+                "it needs a sweep of starts ([initial] or initial-offset axes), not a continuation",
+            )
         }
         Kind::Fractions if parameter_axes == 0 => Some("it needs a swept parameter axis"),
         Kind::Multistability if parameter_axes < 2 => Some("it needs two swept parameter axes"),
         Kind::Runup | Kind::Bode | Kind::Polar if !ramp => Some("it needs a ramp sweep ([ramp])"),
         Kind::Runup | Kind::Orbit if !series => Some(no_series),
-        Kind::Orbit if !ramp && !axes.iter().any(is_speed) => Some("it needs a speed axis or a ramp"),
+        Kind::Orbit if !ramp && !axes.iter().any(is_speed) => {
+            Some("it needs a speed axis or a ramp")
+        }
         _ => None,
     };
     why.map(|w| format!("{}: {w}", holding.name()))
@@ -100,7 +104,11 @@ fn is_speed(a: &crate::plan::Axis) -> bool {
 /// other than speed or a continuation's.
 pub fn defaults(r: &Results) -> Vec<Kind> {
     let holding = Holding::of(r);
-    let speed_swept = r.plan.axes.iter().any(|a| is_speed(a) && a.values.len() > 1);
+    let speed_swept = r
+        .plan
+        .axes
+        .iter()
+        .any(|a| is_speed(a) && a.values.len() > 1);
     applying(r)
         .into_iter()
         .filter(|&k| match k {
@@ -167,8 +175,14 @@ pub fn check(r: &Results, kinds: &[Kind], instance: Option<usize>, speeds: &[f64
         let si: Vec<f64> = (0..axis.values.len()).map(|i| axis.si(i)).collect();
         let (lo, hi) = si
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        let step = if si.len() > 1 { (hi - lo) / (si.len() - 1) as f64 } else { 0.0 };
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        let step = if si.len() > 1 {
+            (hi - lo) / (si.len() - 1) as f64
+        } else {
+            0.0
+        };
         if let Some(w) = speeds
             .iter()
             .find(|&&w| w < lo - 0.5 * step || w > hi + 0.5 * step)

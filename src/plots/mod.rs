@@ -17,7 +17,7 @@ pub use applies::{Holding, kind_name};
 pub use instance::{InstanceData, instance_figure, plot_simulation};
 
 use crate::results::Results;
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use grid::Grid;
 use std::path::PathBuf;
 
@@ -132,9 +132,6 @@ fn draw_kinds(
             }
             Kind::Map => sweeps::map(&g, &dir)?,
             Kind::Instance => instance::instance(&g, &dir, instance_index.unwrap_or(0))?,
-            Kind::Basins | Kind::Fractions | Kind::Multistability if !r.plan.has_starts() => {
-                bail!("{kind:?}: needs a sweep of starts ([initial] or initial-offset axes)")
-            }
             Kind::Basins => multistability::basins(&g, &dir)?,
             Kind::Fractions => multistability::fractions(&g, &dir)?,
             Kind::Multistability => multistability::multistability(&g, &dir)?,
