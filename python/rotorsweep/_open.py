@@ -58,6 +58,80 @@ def _checked(path: Path, sha: str | None) -> Path:
     return path
 
 
+def _json_number(x) -> str:
+    """A JSON number as rotorsweep's serialiser (serde_json, ryu) writes it: the shortest
+    digits that round-trip (Python's repr has the same), placed by ryu's rule — plain from
+    1e-5 up to 16 digits before the point, else d.ddde±x without a '+' or leading zeros."""
+    if isinstance(x, bool) or not isinstance(x, float):
+        return json.dumps(x)
+    if not math.isfinite(x):
+        return "null"
+    r = repr(x)
+    sign = "-" if r.startswith("-") else ""
+    mantissa, _, exp = r.lstrip("-").partition("e")
+    whole, _, frac = mantissa.partition(".")
+    all_digits = whole + frac
+    digits = all_digits.lstrip("0").rstrip("0")
+    if not digits:
+        return sign + "0.0"
+    # The decimal point sits after `kk` of the significant digits.
+    kk = len(whole) + (int(exp) if exp else 0) - (len(all_digits) - len(all_digits.lstrip("0")))
+    n = len(digits)
+    if n <= kk <= 16:
+        return sign + digits + "0" * (kk - n) + ".0"
+    if 0 < kk <= 16:
+        return sign + digits[:kk] + "." + digits[kk:]
+    if -5 < kk <= 0:
+        return sign + "0." + "0" * (-kk) + digits
+    return f"{sign}{digits[0]}{'.' + digits[1:] if n > 1 else ''}e{kk - 1}"
+
+
+def _compact_json(v) -> str:
+    """`v` serialised as rotorsweep serialises its manifest to seal it: compact, keys in
+    their order, strings unescaped beyond JSON's own."""
+    if isinstance(v, dict):
+        return "{" + ",".join(
+            json.dumps(k, ensure_ascii=False) + ":" + _compact_json(x) for k, x in v.items()
+        ) + "}"
+    if isinstance(v, list):
+        return "[" + ",".join(_compact_json(x) for x in v) + "]"
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    return _json_number(v)
+
+
+def _check_manifest(path: Path, manifest: dict) -> None:
+    """The manifest against its own checksum (`integrity`, the SHA-256 of the manifest
+    without it), as `rotorsweep plot` and `verify` check it: an edited manifest — axis
+    values, shapes, checksums — and one too old to carry a checksum are refused."""
+    sealed = manifest.get("integrity")
+    if sealed is None:
+        raise RotorsweepError(
+            f"{path} carries no checksum (written by rotorsweep "
+            f"{manifest.get('program_version', '?')}, before 0.2): its files cannot be checked"
+        )
+    unsealed = {k: v for k, v in manifest.items() if k != "integrity"}
+    if hashlib.sha256(_compact_json(unsealed).encode()).hexdigest() != sealed:
+        raise RotorsweepError(
+            f"{path} was edited after it was written (its checksum does not match its content)"
+        )
+
+
+def _load_npy(dir: Path, rec: dict, what: str) -> np.ndarray:
+    """An array the manifest records, checked against its checksum and its shape."""
+    path = _checked(dir / rec["file"], rec.get("sha256"))
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as e:
+        raise RotorsweepError(f"{path}: not a readable NPY array ({e})") from None
+    if "shape" in rec and list(array.shape) != list(rec["shape"]):
+        raise RotorsweepError(
+            f"{rec['file']}: shape {list(array.shape)} is not the {list(rec['shape'])} "
+            f"manifest.json records for the {what}"
+        )
+    return array
+
+
 def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
     with path.open(newline="") as f:
         rows = list(csv.reader(f))
@@ -121,15 +195,32 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
     ``speed_bin`` for run-up bins. Every column of ``instances.csv`` is a data variable.
     """
     dir = Path(dir)
-    if (dir / "summary.json").is_file() and not (dir / "manifest.json").exists():
-        return _open_simulation(dir)
+    try:
+        if (dir / "summary.json").is_file() and not (dir / "manifest.json").exists():
+            return _open_simulation(dir)
+        return _open_results(dir)
+    except RotorsweepError:
+        raise
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError, OSError) as e:
+        # Whatever else a foreign, incomplete or unreadable directory breaks: the package's
+        # own error, naming the directory and what was wrong.
+        what = f"missing {e}" if isinstance(e, KeyError) else str(e)
+        raise RotorsweepError(
+            f"{dir}: not a complete rotorsweep results directory ({type(e).__name__}: {what})"
+        ) from e
+
+
+def _open_results(dir: Path) -> xr.Dataset:
     manifest_path = dir / "manifest.json"
     if not manifest_path.is_file():
         _unmerged(dir)
     try:
         manifest = json.loads(manifest_path.read_text())
-    except json.JSONDecodeError as e:
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise RotorsweepError(f"{manifest_path} is not a rotorsweep manifest: {e}") from None
+    if not isinstance(manifest, dict) or "files" not in manifest or "axes" not in manifest:
+        raise RotorsweepError(f"{manifest_path} is not a rotorsweep manifest")
+    _check_manifest(manifest_path, manifest)
     files = manifest["files"]
     axes = manifest["axes"]
     shape = [len(a["values"]) for a in axes]
@@ -146,7 +237,11 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
             coords["speed_rpm"] = xr.Variable(("speed",), values, {"units": "rev/min"})
             name, values, unit = "speed", values * 2 * math.pi / 60, "rad/s"
         if name == "branch":
-            coords[name] = xr.Variable((name,), np.array(["up", "down"][: len(values)]))
+            # The labels from the values (0 up, 1 down): a down-only continuation is "down".
+            labels = {0.0: "up", 1.0: "down"}
+            if any(v not in labels for v in values):
+                raise RotorsweepError(f"{manifest_path}: branch values {values.tolist()} are not 0 (up) and 1 (down)")
+            coords[name] = xr.Variable((name,), np.array([labels[v] for v in values]))
         elif name == "sample":
             coords[name] = xr.Variable((name,), values.astype(int), {"units": ""})
         else:
@@ -173,9 +268,7 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
 
     integ = manifest["integration"]
     rec = files["poincare"]
-    points = np.load(_checked(dir / rec["file"], rec.get("sha256")))
-    if list(points.shape) != list(rec["shape"]):
-        raise RotorsweepError(f"{rec['file']}: shape {points.shape} is not {rec['shape']}")
+    points = _load_npy(dir, rec, "Poincaré points")
     if points.shape[1] > 0:
         unit = _units_of(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
@@ -193,7 +286,7 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
     ramp_bins = integ.get("ramp_bins", 0)
     if files.get("series"):
         rec = files["series"]
-        series = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        series = _load_npy(dir, rec, "series")
         per_rev = rec.get("samples_per_rev") or integ["series_per_rev"]
         n = series.shape[1]
         unit = _units_of(manifest, rec["file"])
@@ -216,7 +309,7 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
             data["series_t_s"] = xr.Variable(("speed", "t"), t_s, {"units": "s"})
     if files.get("casing"):
         rec = files["casing"]
-        casing = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        casing = _load_npy(dir, rec, "casing acceleration")
         unit = _units_of(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
             data[f"casing_{col}"] = _var(
@@ -227,7 +320,7 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
             )
     if files.get("initial"):
         rec = files["initial"]
-        initial = np.load(_checked(dir / rec["file"], rec.get("sha256")))
+        initial = _load_npy(dir, rec, "starts")
         data["initial_state"] = xr.Variable(
             dims + ("state",),
             initial.reshape(shape + [initial.shape[1]]),

@@ -100,23 +100,46 @@ def sweep(
     Progress (the command's own lines: the grid, then the share of instance-steps done about
     once a second, then the summary) is printed as it runs, in a notebook too.
     """
-    exe = binary or find_binary()
-    workdir = Path(tempfile.mkdtemp(prefix="rotorsweep-"))
-    if isinstance(spec, dict):
-        spec_path = workdir / "spec.toml"
-        spec_path.write_text(to_toml(spec))
-    else:
-        spec_path = Path(spec)
-        if not spec_path.is_file():
-            raise RotorsweepError(f"spec {spec_path}: no such file")
-    out = Path(out) if out is not None else workdir / "results"
+    if binary is not None and not (
+        isinstance(binary, (str, os.PathLike)) and Path(binary).is_file() and os.access(binary, os.X_OK)
+    ):
+        raise RotorsweepError(f"binary={binary!r}: not an executable rotorsweep program")
+    exe = str(binary) if binary is not None else find_binary()
+    if not isinstance(spec, (dict, str, os.PathLike)):
+        raise RotorsweepError(f"spec: a path to a spec TOML file or a dict, not {type(spec).__name__}")
+    if not isinstance(spec, dict) and not Path(spec).is_file():
+        raise RotorsweepError(f"spec {spec}: no such file")
+    # A temporary folder only where one is needed: the spec written from a dict (removed
+    # after the run), the results when no `out` is given (kept: they are the answer).
+    workdir = Path(tempfile.mkdtemp(prefix="rotorsweep-")) if isinstance(spec, dict) or out is None else None
+    spec_path = Path(spec) if not isinstance(spec, dict) else workdir / "spec.toml"
+    try:
+        if isinstance(spec, dict):
+            spec_path.write_text(to_toml(spec))
+        results = _run(exe, spec_path, Path(out) if out is not None else workdir / "results",
+                       backend, precision, force, progress, extra_args)
+    except BaseException:
+        if workdir is not None:
+            shutil.rmtree(workdir, ignore_errors=True)
+        raise
+    if workdir is not None and out is not None:
+        shutil.rmtree(workdir, ignore_errors=True)
+    elif workdir is not None:
+        (workdir / "spec.toml").unlink(missing_ok=True)
+    return results
+
+
+def _run(exe, spec_path, out, backend, precision, force, progress, extra_args):
     args = [exe, "sweep", str(spec_path), "--out", str(out), "--backend", backend, "--precision", precision]
     if force:
         args.append("--force")
     args.extend(extra_args)
     # The command's progress as plain lines (about one a second) through the pipe.
     env = dict(os.environ, ROTORSWEEP_PROGRESS="lines") if progress else None
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    except OSError as e:
+        raise RotorsweepError(f"cannot run {exe}: {e.strerror or e}") from None
     captured: list[str] = []
 
     def relay(stream, sink):

@@ -247,3 +247,125 @@ def test_a_refined_map_opens_as_the_regular_fine_grid(tmp_path):
             assert np.isnan(float(cell.filled_from))
     # The coarse grid (every 4th value and the last) is always computed.
     assert all(r["refined"] == "computed" for r in table if int(r["index"]) in (0, 4, 8, 36, 40, 44, 72, 76, 80))
+
+
+def _resealed(manifest_path, edit):
+    """The manifest edited by `edit`, then sealed again as rotorsweep seals it, so that the
+    check behind the seal (a shape, a missing checksum) is the one that must fire."""
+    import hashlib
+    import json
+
+    from rotorsweep._open import _compact_json
+
+    m = json.loads(manifest_path.read_text())
+    edit(m)
+    m.pop("integrity", None)
+    m["integrity"] = hashlib.sha256(_compact_json(m).encode()).hexdigest()
+    manifest_path.write_text(json.dumps(m, indent=2, ensure_ascii=False))
+
+
+def test_the_manifest_is_checked_against_its_own_checksum_and_shapes(speed_sweep, tmp_path):
+    out, _ = speed_sweep
+    # Re-sealing an untouched manifest gives the checksum rotorsweep wrote (the same
+    # serialisation, numbers included): it opens.
+    same = tmp_path / "same"
+    shutil.copytree(out, same)
+    sealed = __import__("json").loads((same / "manifest.json").read_text())["integrity"]
+    _resealed(same / "manifest.json", lambda m: None)
+    assert __import__("json").loads((same / "manifest.json").read_text())["integrity"] == sealed
+    rotorsweep.open(same)
+    # An edited axis value: the coordinates would lie; refused as `plot` refuses it.
+    edited = tmp_path / "edited"
+    shutil.copytree(out, edited)
+    text = (edited / "manifest.json").read_text().replace("600.0", "650.0", 1)
+    (edited / "manifest.json").write_text(text)
+    with pytest.raises(rotorsweep.RotorsweepError, match="was edited after it was written"):
+        rotorsweep.open(edited)
+    message = subprocess.run([rotorsweep.find_binary(), "plot", str(edited)], capture_output=True, text=True)
+    assert message.returncode != 0 and "manifest.json" in message.stderr
+    # No checksum at all (a 0.1 manifest): refused, as plot refuses it.
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    m = __import__("json").loads((old / "manifest.json").read_text())
+    del m["integrity"]
+    (old / "manifest.json").write_text(__import__("json").dumps(m))
+    with pytest.raises(rotorsweep.RotorsweepError, match="carries no checksum"):
+        rotorsweep.open(old)
+    # A wrong series shape behind a valid seal: the shape check fires.
+    shape = tmp_path / "shape"
+    shutil.copytree(out, shape)
+    _resealed(shape / "manifest.json", lambda m: m["files"]["series"]["shape"].__setitem__(1, 999))
+    with pytest.raises(rotorsweep.RotorsweepError, match=r"series.npy: shape .* is not the \[20, 999, 2\]"):
+        rotorsweep.open(shape)
+
+
+def test_every_bad_directory_raises_the_packages_own_error(speed_sweep, tmp_path):
+    out, _ = speed_sweep
+    cases = {}
+    # A foreign manifest, an incomplete one, a JSON that is not an object.
+    for name, text in {"foreign": '{"hello": 1}', "list": "[1, 2]", "binary": "\udcff"}.items():
+        d = tmp_path / name
+        d.mkdir()
+        (d / "manifest.json").write_bytes(text.encode("utf-8", "surrogateescape"))
+        cases[name] = d
+    incomplete = tmp_path / "incomplete"
+    shutil.copytree(out, incomplete)
+    _resealed(incomplete / "manifest.json", lambda m: m.pop("grid_shape"))
+    cases["incomplete"] = incomplete
+    # A truncated array whose checksum the manifest does not carry.
+    truncated = tmp_path / "truncated"
+    shutil.copytree(out, truncated)
+    _resealed(truncated / "manifest.json", lambda m: m["files"]["poincare"].pop("sha256"))
+    data = (truncated / "poincare.npy").read_bytes()
+    (truncated / "poincare.npy").write_bytes(data[: len(data) // 2])
+    cases["truncated"] = truncated
+    unreadable = tmp_path / "unreadable"
+    shutil.copytree(out, unreadable)
+    (unreadable / "manifest.json").unlink()
+    (unreadable / "manifest.json").mkdir()  # unreadable as a file, even to root
+    cases["unreadable"] = unreadable
+    cases["missing"] = tmp_path / "no-such-dir"
+    summary = tmp_path / "bad-simulate"
+    summary.mkdir()
+    (summary / "summary.json").write_text('{"speed_rad_s": 1000}')
+    cases["bad-simulate"] = summary
+    for name, d in cases.items():
+        with pytest.raises(rotorsweep.RotorsweepError):
+            rotorsweep.open(d)
+    # sweep(): a bad binary and a bad spec are the package's errors too.
+    for binary in [str(tmp_path / "nothing"), str(tmp_path), 42]:
+        with pytest.raises(rotorsweep.RotorsweepError, match="binary="):
+            rotorsweep.sweep({"axes": {"speed": [1000.0]}}, out=tmp_path / "x", binary=binary)
+    with pytest.raises(rotorsweep.RotorsweepError, match="a path to a spec TOML file or a dict"):
+        rotorsweep.sweep(42, out=tmp_path / "x")
+
+
+def test_a_down_only_continuation_is_labelled_down(tmp_path):
+    spec = dict(
+        BASE,
+        preset="fig6e",
+        axes={"speed": {"start": 1200.0, "stop": 1400.0, "num": 3}},
+        continuation={"axis": "speed", "direction": "down"},
+        outputs={"plots": False},
+    )
+    spec["integration"] = {"steps_per_rev": 128, "transient_revs": 10, "sampled_revs": 10}
+    ds = rotorsweep.sweep(spec, out=tmp_path / "down", backend="cpu", progress=False)
+    assert list(ds.branch.values) == ["down"]
+    table = rows(tmp_path / "down" / "instances.csv")
+    assert {r["branch"] for r in table} == {"down"}
+    for r in table:
+        cell = ds.sel(speed=float(r["speed_rad_s"]), branch="down")
+        assert float(cell.p2p_x_um) == float(r["p2p_x_um"])
+
+
+def test_sweep_leaves_no_temporary_folder_when_given_out(tmp_path):
+    import tempfile
+
+    before = {p.name for p in Path(tempfile.gettempdir()).glob("rotorsweep-*")}
+    spec = dict(BASE, axes={"speed": [1000.0]}, outputs={"plots": False})
+    spec["integration"] = {"steps_per_rev": 64, "transient_revs": 2, "sampled_revs": 2}
+    rotorsweep.sweep(spec, out=tmp_path / "a", backend="cpu", progress=False)
+    with pytest.raises(rotorsweep.RotorsweepError):
+        rotorsweep.sweep(dict(spec, colour="red"), out=tmp_path / "b", backend="cpu", progress=False)
+    after = {p.name for p in Path(tempfile.gettempdir()).glob("rotorsweep-*")}
+    assert after == before
