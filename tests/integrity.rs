@@ -3,7 +3,8 @@
 //! naming them, bounded resources, one rule for group keys.
 
 use crate::common::{
-    assert_refused, command, copy_dir, path_str, rotorsweep, run_sweep, stderr, tempdir, write_file,
+    assert_refused, command, copy_dir, path_str, rotorsweep, run_sweep, stderr, stdout, tempdir,
+    write_file,
 };
 use rotorsweep::results::Results;
 use std::collections::BTreeMap;
@@ -845,4 +846,92 @@ fn input_sizes_and_memory_are_bounded_at_the_stated_limits() {
         &[("ROTORSWEEP_FAULT", "memory=16777216")],
     );
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// An unfinished run sends every command to the fix that works: an interrupted
+/// single-process run to `--resume` (merge sent it to `sbatch --array=0` and missing printed
+/// `0` before), a running one to its holder, another sweep's directory names what differs
+/// (the precision, the spec's keys); Ctrl-C says how to continue and exits 130.
+#[test]
+fn an_unfinished_run_is_sent_to_the_right_fix() {
+    let dir = tempdir();
+    let spec = write_file(dir.path(), "spec.toml", SPEC);
+    let out = dir.path().join("out");
+    let o = sweep_in_batches(&spec, &out, &[], Some(("ROTORSWEEP_FAULT", "kill@6")));
+    assert!(!o.status.success(), "the fault did not fire");
+    let resume = "rerun its `rotorsweep sweep` command with --resume";
+    for args in [vec!["merge"], vec!["missing"], vec!["plot"], vec!["verify"]] {
+        let mut a = args.clone();
+        a.push(path_str(&out));
+        let o = rotorsweep(&a);
+        assert_refused(&o, resume, &format!("{args:?}"));
+        assert!(
+            stdout(&o).trim().is_empty(),
+            "{args:?} printed {}",
+            stdout(&o)
+        );
+    }
+    // Another precision or another spec: the difference named.
+    let o = sweep_in_batches(&spec, &out, &["--resume", "--precision", "f64"], None);
+    assert_refused(
+        &o,
+        "it was run in f32, this run asks for f64",
+        "another precision",
+    );
+    let other = write_file(
+        dir.path(),
+        "other.toml",
+        &SPEC.replace("sampled_revs = 10", "sampled_revs = 12"),
+    );
+    let o = sweep_in_batches(&other, &out, &["--resume"], None);
+    assert_refused(
+        &o,
+        "its spec differs in integration.sampled_revs",
+        "another spec",
+    );
+    // The run itself resumes, and then a finished directory names the difference too.
+    let o = sweep_in_batches(&spec, &out, &["--resume"], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = sweep_in_batches(&other, &out, &["--resume"], None);
+    assert_refused(
+        &o,
+        "its spec differs in integration.sampled_revs",
+        "a finished other",
+    );
+    // Ctrl-C (SIGINT) on a long run: the hint, exit 130, and --resume finishes it.
+    let long = write_file(
+        dir.path(),
+        "long.toml",
+        &SPEC.replace("transient_revs = 10", "transient_revs = 3000"),
+    );
+    let slow = dir.path().join("slow");
+    let child = crate::common::command()
+        .args(["sweep", &long, "--out", path_str(&slow), "--backend", "cpu"])
+        .args(["--threads", "1", "--batch-size", "2"])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !slow.join(".partial").is_dir() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run never started"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("rerun the same command with --resume to continue"),
+        "{}",
+        stderr(&o)
+    );
+    let o = rotorsweep(&["plot", path_str(&slow)]);
+    assert_refused(&o, resume, "plot after Ctrl-C");
 }

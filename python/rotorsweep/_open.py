@@ -171,6 +171,16 @@ def _unmerged(dir: Path) -> None:
         raise RotorsweepError(
             f"{dir} has no manifest.json: not a finished rotorsweep results directory"
         )
+    if not shards and "sweep.json" in names:
+        try:
+            declared = json.loads((dir / "sweep.json").read_text()).get("shards", 1)
+        except (OSError, ValueError, AttributeError):
+            declared = 1
+        if declared == 1:
+            raise RotorsweepError(
+                f"{dir} holds an unfinished run (interrupted, or still running): rerun its "
+                "`rotorsweep sweep` command with --resume to finish it"
+            )
     count = int(shards[0].group(2)) if shards else None
     done = sorted(int(m.group(1)) for m in shards)
     if count is not None:

@@ -87,6 +87,15 @@ fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
 pub fn run(args: SweepArgs) -> Result<()> {
     let plan = Plan::from_file(&args.spec)?;
     let shard = shard_of(&args)?;
+    // Ctrl-C: what finished is on disk batch by batch (a kill loses only the batch in
+    // flight); say how to continue, and exit as the shell's own SIGINT would (130).
+    let out = args.out.display().to_string();
+    let _ = ctrlc::set_handler(move || {
+        eprintln!(
+            "\ninterrupted: the batches finished so far are kept in {out}; rerun the same command with --resume to continue"
+        );
+        std::process::exit(130);
+    });
     let request = SweepRequest {
         plan: &plan,
         dir: &args.out,
@@ -205,6 +214,12 @@ pub struct MissingArgs {
 /// `rotorsweep missing DIR`: the absent shard indices as a comma list (nothing when complete).
 pub fn missing_command(args: MissingArgs) -> Result<()> {
     let absent = missing(&args.dir)?;
+    if !absent.is_empty() && crate::runner::sweep_file::read_sweep_file(&args.dir)?.shards == 1 {
+        bail!(
+            "{} holds an unfinished single-process run, not shards: rerun its `rotorsweep sweep` command with --resume to finish it",
+            args.dir.display()
+        );
+    }
     if !absent.is_empty() {
         println!("{}", array_list(&absent));
     }

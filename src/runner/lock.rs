@@ -70,7 +70,7 @@ fn sign(file: &mut File) {
 
 fn refused(path: &Path, what: &str) -> anyhow::Error {
     anyhow::anyhow!(
-        "{} is in use: {what} ({}); wait for it to finish, or use another --out",
+        "{} is in use: running ({}; {what}); wait for it to finish, or use another --out",
         path.parent().unwrap_or(path).display(),
         holder(path)
     )

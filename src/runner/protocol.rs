@@ -69,6 +69,8 @@ pub fn sweep(
         resume: req.resume,
         force: req.force,
         hash: &hash,
+        spec: &plan.spec,
+        precision: req.precision,
     };
     // Every check before anything is created, opened or removed: the directory as it is…
     DirGuard::refuse_if_held(req.dir, req.shard.is_some())?;

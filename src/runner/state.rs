@@ -107,8 +107,78 @@ pub struct Request<'a> {
     pub shard: Option<Shard>,
     pub resume: bool,
     pub force: bool,
-    /// The hash of the sweep asked for.
+    /// The hash of the sweep asked for, its spec and precision (to name what differs from
+    /// the one in the directory).
     pub hash: &'a str,
+    pub spec: &'a crate::plan::SweepSpec,
+    pub precision: crate::vocab::Precision,
+}
+
+/// What makes the sweep in a directory (its spec, precision and program version) another
+/// than the one asked for, in words: the precision, the program version, or the spec's
+/// keys that differ (at most three named).
+pub fn difference(
+    spec: &crate::plan::SweepSpec,
+    precision: crate::vocab::Precision,
+    version: &str,
+    req: &Request,
+) -> String {
+    if precision != req.precision {
+        return format!(
+            "it was run in {}, this run asks for {}",
+            precision.name(),
+            req.precision.name()
+        );
+    }
+    let there = serde_json::to_value(spec).unwrap_or_default();
+    let asked = serde_json::to_value(req.spec).unwrap_or_default();
+    let mut keys = Vec::new();
+    differing_keys(&there, &asked, String::new(), &mut keys);
+    if keys.is_empty() {
+        if version != env!("CARGO_PKG_VERSION") {
+            return format!(
+                "it was written by rotorsweep {version}, this is {}",
+                env!("CARGO_PKG_VERSION")
+            );
+        }
+        return "its spec differs".into();
+    }
+    let more = keys.len().saturating_sub(3);
+    keys.truncate(3);
+    format!(
+        "its spec differs in {}{}",
+        keys.join(", "),
+        if more > 0 {
+            format!(" and {more} more")
+        } else {
+            String::new()
+        }
+    )
+}
+
+/// The dotted keys at which two JSON values differ (a table's keys in turn, else the value).
+fn differing_keys(a: &serde_json::Value, b: &serde_json::Value, at: String, out: &mut Vec<String>) {
+    use serde_json::Value::Object;
+    match (a, b) {
+        (Object(x), Object(y)) => {
+            let mut names: Vec<&String> = x.keys().chain(y.keys()).collect();
+            names.sort();
+            names.dedup();
+            for k in names {
+                let path = if at.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{at}.{k}")
+                };
+                match (x.get(k), y.get(k)) {
+                    (Some(p), Some(q)) => differing_keys(p, q, path, out),
+                    _ => out.push(path),
+                }
+            }
+        }
+        _ if a != b => out.push(if at.is_empty() { "the spec".into() } else { at }),
+        _ => {}
+    }
 }
 
 /// What the command does, decided before anything is changed.
@@ -185,6 +255,17 @@ pub fn decide(dir: &Path, state: &DirState, req: &Request) -> Result<Action> {
             if req.resume && !sharded && manifest.sweep_hash == req.hash {
                 return Ok(Action::Complete);
             }
+            if req.resume && manifest.sweep_hash != req.hash {
+                bail!(
+                    "--resume: {d} holds a finished sweep that is not this one ({}): nothing of this sweep to continue; choose another --out (or --force to replace it)",
+                    difference(
+                        &manifest.spec,
+                        manifest.precision,
+                        &manifest.program_version,
+                        req
+                    )
+                );
+            }
             if sharded {
                 bail!(
                     "{d} holds a finished sharded sweep ({} shards, merged): choose another --out, or --force to replace it",
@@ -215,7 +296,8 @@ pub fn decide(dir: &Path, state: &DirState, req: &Request) -> Result<Action> {
             }
             if s.hash != req.hash {
                 bail!(
-                    "{d} holds an interrupted run of another sweep (hash {}…, this one {}…): --force to start over, or choose another --out",
+                    "{d} holds an interrupted run of another sweep ({}; hash {}…, this one {}…): --force to start over, or choose another --out",
+                    difference(&s.spec, s.precision, &s.program_version, req),
                     short(&s.hash),
                     short(req.hash)
                 );
