@@ -935,3 +935,97 @@ fn an_unfinished_run_is_sent_to_the_right_fix() {
     let o = rotorsweep(&["plot", path_str(&slow)]);
     assert_refused(&o, resume, "plot after Ctrl-C");
 }
+
+/// Starts, a continuation and ramps killed at every file operation resume to the files of
+/// an uninterrupted run, byte for byte, with another batch size and thread count (a
+/// continuation resumed with another batch size failed before: "the batches of shard 0 do
+/// not tile it").
+#[test]
+fn starts_continuations_and_ramps_killed_anywhere_resume_with_any_batch_size() {
+    let base = "[integration]\nsteps_per_rev = 64\ntransient_revs = 8\nsampled_revs = 8\n";
+    let kinds = [
+        (
+            "starts",
+            format!(
+                "[axes]\nspeed = [1000.0, 1200.0]\nkr = [2.5e7]\n[initial]\nsamples = 3\n{base}[outputs]\nlyapunov = true\nplots = false\n"
+            ),
+        ),
+        (
+            "continuation",
+            format!(
+                "[axes]\nspeed = {{ start = 1200.0, stop = 1500.0, num = 4 }}\nkr = [0.0, 2.5e7]\n[continuation]\naxis = \"speed\"\n{base}[outputs]\nplots = false\n"
+            ),
+        ),
+        (
+            "ramp",
+            "[ramp]\nfrom = 1000.0\nto = 1100.0\nbin_width = 20.0\n[axes]\nramp_rate = [2000.0, 4000.0]\n[integration]\nsteps_per_rev = 64\ntransient_revs = 4\n[outputs]\nseries = true\nseries_samples_per_rev = 8\nplots = false\n".to_string(),
+        ),
+    ];
+    let dir = tempdir();
+    for (kind, text) in kinds {
+        let spec = write_file(dir.path(), &format!("{kind}.toml"), &text);
+        let reference = dir.path().join(format!("{kind}-reference"));
+        let points = fault_points(&spec, &reference, &[]);
+        assert!(points > 5, "{kind}: {points} fault points");
+        let files = result_files(&reference);
+        for n in 1..=points {
+            let out = dir.path().join(format!("{kind}-kill{n}"));
+            let fault = format!("kill@{n}");
+            let o = sweep_in_batches(&spec, &out, &[], Some(("ROTORSWEEP_FAULT", &fault)));
+            assert!(!o.status.success(), "{kind}, point {n}: not killed");
+            // Another batch size and thread count than the killed run's (4, 1), in turn.
+            let (batch, threads) = if n % 2 == 0 { ("3", "2") } else { ("1", "1") };
+            let o = rotorsweep(&[
+                "sweep",
+                &spec,
+                "--out",
+                path_str(&out),
+                "--backend",
+                "cpu",
+                "--resume",
+                "--batch-size",
+                batch,
+                "--threads",
+                threads,
+            ]);
+            if !o.status.success() {
+                // Killed before it wrote anything: nothing to resume; a fresh run.
+                assert!(
+                    stderr(&o).contains("no earlier run"),
+                    "{kind}, point {n}: {}",
+                    stderr(&o)
+                );
+                let o = rotorsweep(&[
+                    "sweep",
+                    &spec,
+                    "--out",
+                    path_str(&out),
+                    "--backend",
+                    "cpu",
+                    "--batch-size",
+                    batch,
+                ]);
+                assert!(o.status.success(), "{kind}, point {n}: {}", stderr(&o));
+            }
+            assert_final_files(
+                &reference,
+                &out,
+                &files.iter().map(String::as_str).collect::<Vec<_>>(),
+            );
+            fs::remove_dir_all(&out).unwrap();
+        }
+    }
+}
+
+/// The result files of a finished directory: everything but the manifest (its timings
+/// differ from run to run) and the lock files.
+fn result_files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "manifest.json" && !n.ends_with(".lock"))
+        .collect();
+    names.sort();
+    assert!(names.contains(&"instances.csv".to_string()), "{names:?}");
+    names
+}
