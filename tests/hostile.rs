@@ -126,6 +126,37 @@ fn hostile_inputs_are_refused_cleanly() {
             "[axes]\nspeed = [1000.0]\n[integration]\nsampled_revs = 1.5",
             "sampled_revs",
         ),
+        // The newer features' values (issue 20): each refused where it enters, naming it.
+        spec_case(
+            d,
+            "start-spread-overflows",
+            "[axes]\nspeed = [1000.0]\n[initial]\nsamples = 2\ndisk_mm_s = 1e308",
+            "initial.disk_mm_s = 1e308",
+        ),
+        spec_case(
+            d,
+            "ramp-without-axes",
+            "[ramp]\nfrom = 1000.0\nto = 1100.0\nrate = 2000.0",
+            "a ramp sweep needs at least one axis",
+        ),
+        spec_case(
+            d,
+            "no-axes",
+            "[integration]\nsteps_per_rev = 64",
+            "[axes] is empty",
+        ),
+        spec_case(
+            d,
+            "ramp-rate-zero",
+            "[ramp]\nfrom = 1000.0\nto = 1100.0\n[axes]\nramp_rate = [2000.0, 0.0]",
+            "axes.ramp_rate[1] = 0",
+        ),
+        spec_case(
+            d,
+            "ramp-too-fast",
+            "[ramp]\nfrom = 800.0\nto = 1200.0\nrate = 1e6\n[axes]\nkr = [0.0]",
+            "the fastest rate that works",
+        ),
         spec_case(
             d,
             "nan-axis",
@@ -279,6 +310,24 @@ fn hostile_inputs_are_refused_cleanly() {
             args: args(&["info", "--gpu-backend", "glide"]),
             needle: "glide",
             untouched: None,
+        },
+        Case {
+            name: "simulate-bin-width-zero",
+            args: args(&[
+                "simulate",
+                "--ramp-from",
+                "1000",
+                "--ramp-to",
+                "1100",
+                "--ramp-rate",
+                "2000",
+                "--bin-width",
+                "0",
+                "--out",
+                path_str(&d.join("o6")),
+            ]),
+            needle: "--bin-width = 0",
+            untouched: Some(d.join("o6")),
         },
         Case {
             name: "simulate-nan-time",

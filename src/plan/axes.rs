@@ -183,6 +183,11 @@ pub(super) fn parse_axes(
     if table.is_empty() && !ramp {
         bail!("[axes] is empty: give at least a speed axis (speed = [..] or speed_rpm = [..])");
     }
+    if table.is_empty() {
+        bail!(
+            "[axes] is empty: a ramp sweep needs at least one axis (its rates, ramp_rate = [..], or a parameter such as kr = [..])"
+        );
+    }
     let mut axes: Vec<Axis> = Vec::new();
     for (name, value) in table {
         let kind = match name.as_str() {

@@ -29,7 +29,9 @@ pub struct SweepSpec {
     /// Parameter overrides, keys as `rotorsweep params` prints them.
     #[serde(default)]
     pub params: toml::Table,
-    /// The grid axes, in order (the first varies slowest).
+    /// The grid axes, in order (the first varies slowest). Left out, the sweep is told what
+    /// axis it needs (rather than "missing field").
+    #[serde(default)]
     pub axes: toml::Table,
     #[serde(default)]
     pub integration: IntegrationSpec,
@@ -70,25 +72,32 @@ impl RampSpec {
     /// The speed-bin edges [rad/s] from `from` to `to`, `bin_width` apart (the last bin
     /// ends at `to`); refuses speeds and widths that give no ramp or too many bins.
     pub fn edges(&self) -> Result<Vec<f64>> {
-        for (name, v) in [("ramp.from", self.from), ("ramp.to", self.to)] {
+        self.edges_named(["ramp.from", "ramp.to", "ramp.bin_width"])
+    }
+
+    /// [`RampSpec::edges`], naming the three values as the user gave them (`names`: from,
+    /// to, bin width; `simulate` takes them as flags).
+    pub fn edges_named(&self, names: [&str; 3]) -> Result<Vec<f64>> {
+        let [from_key, to_key, width_key] = names;
+        for (name, v) in [(from_key, self.from), (to_key, self.to)] {
             if !(v.is_finite() && v > 0.0) {
                 bail!("{name} = {v}: a speed must be a finite number > 0 rad/s");
             }
         }
         if self.from == self.to {
             bail!(
-                "ramp.from = ramp.to = {}: a ramp needs two speeds",
+                "{from_key} = {to_key} = {}: a ramp needs two speeds",
                 self.from
             );
         }
         let span = (self.to - self.from).abs();
         let width = self.bin_width.unwrap_or(span / 100.0);
         if !(width.is_finite() && width > 0.0) {
-            bail!("ramp.bin_width = {width}: must be a finite number > 0 rad/s");
+            bail!("{width_key} = {width}: must be a finite number > 0 rad/s");
         }
         let bins = (span / width).ceil();
         if bins > MAX_RAMP_BINS as f64 {
-            bail!("ramp.bin_width = {width}: {bins} bins over the ramp, at most {MAX_RAMP_BINS}");
+            bail!("{width_key} = {width}: {bins} bins over the ramp, at most {MAX_RAMP_BINS}");
         }
         let bins = bins as usize;
         let dir = (self.to - self.from).signum();

@@ -77,7 +77,9 @@ impl RampConfig {
     /// steps (accuracy at the fastest speed, the stability guard at the slowest), the ramp
     /// bound, the samples and the memory the series takes.
     pub fn prepare(&self, p: &Params) -> Result<PreparedRamp> {
-        let edges = self.spec.edges()?;
+        let edges = self
+            .spec
+            .edges_named(["--ramp-from", "--ramp-to", "--bin-width"])?;
         let ramp = self.spec.ramp(self.rate, "--ramp-rate")?;
         let eq = static_equilibrium(p)?;
         let fastest = ramp.from.max(ramp.to);
