@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod docs;
 mod figures;
+mod fuzz;
 mod gpu;
 mod hostile;
 mod integrators;

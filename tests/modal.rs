@@ -6,7 +6,7 @@ use rotorsweep::model::{modal_analysis, static_equilibrium};
 
 fn modal(kt: f64) -> Modal {
     let p = params_kt(kt);
-    modal_analysis(&p, &static_equilibrium(&p).unwrap())
+    modal_analysis(&p, &static_equilibrium(&p).unwrap()).unwrap()
 }
 
 /// The disk-participating mode in `dir` closest to `omega`.

@@ -21,8 +21,8 @@ pub struct ModalArgs {
 pub fn run(args: ModalArgs) -> anyhow::Result<()> {
     let p: Params = args.model.build(args.kt, None)?;
     let eq = static_equilibrium(&p)?;
-    let modal = modal_analysis(&p, &eq);
-    let guard = rk4_step_limit(&p, &eq);
+    let modal = modal_analysis(&p, &eq)?;
+    let guard = rk4_step_limit(&p, &eq)?;
     let st = eq.summary();
     if args.json {
         let report = json!({

@@ -3,6 +3,7 @@
 use super::equilibrium::{Equilibrium, state_jacobian};
 use super::params::Params;
 use super::rhs::{BODY_NAMES, Coeffs, NQ, NY, Scaling, body_masses, rub_centre_for};
+use anyhow::{Context, Result, bail};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 use serde::Serialize;
@@ -101,6 +102,26 @@ impl StepLimit {
     }
 }
 
+/// The QR iterations the eigen-analysis may take before it is called non-convergent (a
+/// well-posed 64 × 64 state matrix takes a few hundred; nalgebra's default is unbounded, and
+/// a matrix of parameters at the edge of f64, e.g. f = 1e308, never converged).
+const MAX_SCHUR_ITERATIONS: usize = 100_000;
+
+/// The eigenvalues of a state matrix, refused when it is not finite or its QR iteration does
+/// not converge, naming what to check.
+fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+    if a.iter().any(|v| !v.is_finite()) {
+        bail!(
+            "the parameters give a non-finite stiffness, damping or mass ratio: a value is beyond any physical range"
+        );
+    }
+    let schur = nalgebra::linalg::Schur::try_new(a.clone(), f64::EPSILON, MAX_SCHUR_ITERATIONS)
+        .context(
+            "the modal analysis did not converge: the parameters are beyond any physical range",
+        )?;
+    Ok(schur.complex_eigenvalues().iter().copied().collect())
+}
+
 /// The RK4 stability limit of `p` about its static equilibrium `eq` (docs/model.md §8.1):
 /// 2.83/|λ|max of the state Jacobian with the Hertz tangent stiffness of the loaded balls
 /// and, when the rub is on (kr > 0), the rub engaged. The rub's tangent stiffness is kr
@@ -108,7 +129,7 @@ impl StepLimit {
 /// s·f·kr, so it is taken at its stiffest, deep contact: P = −kr·[[1, −sf], [sf, 1]]·d on the
 /// disk and −P on the stator (docs/model.md §2.2). The largest step is then safe whether or not
 /// an orbit touches.
-pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> StepLimit {
+pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> Result<StepLimit> {
     let mut y = [0.0; NY];
     y[..NQ].copy_from_slice(&eq.q);
     let mut a = state_matrix(p, eq, 0.0, &y);
@@ -128,27 +149,24 @@ pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> StepLimit {
             }
         }
     }
-    let lambda_max = a
-        .complex_eigenvalues()
-        .iter()
-        .fold(0.0f64, |m, l| m.max(l.norm()));
-    StepLimit {
+    let lambda_max = eigenvalues(&a)?.iter().fold(0.0f64, |m, l| m.max(l.norm()));
+    Ok(StepLimit {
         lambda_max,
         max_step: if lambda_max > 0.0 {
             RK4_STABILITY_RADIUS / lambda_max
         } else {
             f64::INFINITY
         },
-    }
+    })
 }
 
 /// Modes of the Jacobian at the static equilibrium, with the Hertz tangent stiffness of the
 /// loaded balls and (if in contact) the rub stiffness (docs/model.md §5, §8.1).
-pub fn modal_analysis(p: &Params, eq: &Equilibrium) -> Modal {
+pub fn modal_analysis(p: &Params, eq: &Equilibrium) -> Result<Modal> {
     let mut y = [0.0; NY];
     y[..NQ].copy_from_slice(&eq.q);
     let a = state_matrix(p, eq, 0.0, &y);
-    let eigenvalues = a.clone().complex_eigenvalues();
+    let eigenvalues = eigenvalues(&a)?;
     let lambda_max = eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.norm()));
     let mut modes: Vec<Mode> = eigenvalues
         .iter()
@@ -156,7 +174,7 @@ pub fn modal_analysis(p: &Params, eq: &Equilibrium) -> Modal {
         .map(|&l| describe_mode(&a, l))
         .collect();
     modes.sort_by(|a, b| a.omega_n.total_cmp(&b.omega_n));
-    Modal {
+    Ok(Modal {
         modes,
         lambda_max,
         rk4_max_step: if lambda_max > 0.0 {
@@ -164,7 +182,7 @@ pub fn modal_analysis(p: &Params, eq: &Equilibrium) -> Modal {
         } else {
             f64::INFINITY
         },
-    }
+    })
 }
 
 /// The eigenvector of λ by inverse iteration, and what it says about the mode.

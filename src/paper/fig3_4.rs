@@ -18,7 +18,7 @@ use std::path::Path;
 /// twin with its Benettin twin from static equilibrium, N chosen by the stability guard.
 fn fig3_class(p: &Params, speed: f64, d: &Density) -> Result<(Class, f64, String)> {
     let eq = crate::model::static_equilibrium(p)?;
-    let limit = crate::model::modal::rk4_step_limit(p, &eq);
+    let limit = crate::model::modal::rk4_step_limit(p, &eq)?;
     let n = limit.min_steps_per_rev(speed).max(256).next_power_of_two() as u32;
     let integration = Integration {
         steps_per_rev: n,

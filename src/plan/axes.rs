@@ -95,6 +95,9 @@ impl Axis {
 
 /// Largest grid accepted (one instance costs ~100 bytes of results even without arrays).
 pub const MAX_INSTANCES: u64 = 1 << 32;
+/// The most values of one range axis: far beyond any map (16.7 million, 128 MiB of values),
+/// and checked before the values are made (2^32 of them were 32 GiB, and aborted).
+pub const MAX_AXIS_VALUES: u64 = 1 << 24;
 
 /// One axis value list from `[axes]`: a list, `{start, stop, num, scale}`, or a number.
 fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
@@ -138,8 +141,10 @@ fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
             if num < 1 {
                 bail!("axes.{name}.num = {num}: an axis needs at least one value");
             }
-            if num as u64 > MAX_INSTANCES {
-                bail!("axes.{name}.num = {num}: more than {MAX_INSTANCES} values");
+            if num as u64 > MAX_AXIS_VALUES {
+                bail!(
+                    "axes.{name}.num = {num}: more than the {MAX_AXIS_VALUES} values an axis may have"
+                );
             }
             let scale = match t.get("scale") {
                 None => "linear",

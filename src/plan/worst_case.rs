@@ -97,7 +97,6 @@ impl Plan {
                     .zip(&self.axes)
                     .fold(0u64, |g, (&i, a)| g * a.values.len() as u64 + i as u64);
                 let (p, _) = self.instance(g);
-                let eq = self.equilibrium(g, &p)?;
                 let structure = structural
                     .iter()
                     .map(|&k| {
@@ -116,13 +115,32 @@ impl Plan {
                     )
                     .collect::<Vec<_>>()
                     .join(", ");
+                let eq = (self.equilibrium(g, &p)).with_context(|| self.set_values(&structure))?;
+                let limit = rk4_step_limit(&p, &eq).with_context(|| self.set_values(&structure))?;
                 Ok(StabilityCase {
                     speed: slowest,
                     structure,
-                    limit: rk4_step_limit(&p, &eq),
+                    limit,
                 })
             })
             .collect()
+    }
+
+    /// What a refusal of the model at one structure names: the spec's [params] and the
+    /// structure's axis values ("with f = 1e308, kt = 2.5e7").
+    fn set_values(&self, structure: &str) -> String {
+        let set: Vec<String> = (self.spec.params.iter())
+            .map(|(k, v)| match v {
+                toml::Value::Float(x) => format!("{k} = {}", crate::io::format_number(*x)),
+                other => format!("{k} = {other}"),
+            })
+            .chain((!structure.is_empty()).then(|| structure.to_string()))
+            .collect();
+        if set.is_empty() {
+            "with the preset's values".into()
+        } else {
+            format!("with {}", set.join(", "))
+        }
     }
 
     /// The smallest steps per revolution with which every instance passes the RK4 stability

@@ -53,7 +53,7 @@ impl RunConfig {
                         "--steps-per-rev {n}: must be between 1 and {MAX_STEPS_PER_REV} (the integer phase clock)"
                     );
                 }
-                let limit = rk4_step_limit(p, &static_equilibrium(p)?);
+                let limit = rk4_step_limit(p, &static_equilibrium(p)?)?;
                 guard(
                     &[StabilityCase::single(speed, limit)],
                     n,

@@ -92,7 +92,7 @@ impl RampConfig {
             None => default_steps_per_rev(fastest),
         };
         if let RampMethod::Rk4 { .. } = self.method {
-            let case = StabilityCase::single(slowest, rk4_step_limit(p, &eq));
+            let case = StabilityCase::single(slowest, rk4_step_limit(p, &eq)?);
             guard(&[case], n, GuardSite::SimulateRamp)?;
         }
         let revs = ramp.revolutions();
