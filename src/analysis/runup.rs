@@ -58,6 +58,19 @@ pub fn bin_starts(ramp: &Ramp, edges: &[f64]) -> Vec<u32> {
         .collect()
 }
 
+/// The bins of `edges` that own no revolution at `ramp` (all NaN in runup.csv: the ramp
+/// crosses them within one revolution), and the narrowest bin width [rad/s] at which none
+/// would be empty at this rate: a bin at speed ω spans (ω_b² − ω_a²)/(2α) of shaft angle,
+/// least at the slow end, so a width w ≥ √(ω² + 4π|α|) − ω there gives each bin a turn (and
+/// so a revolution of its own; narrower bins may still own one).
+pub fn empty_bins(ramp: &Ramp, edges: &[f64]) -> (usize, f64) {
+    let starts = bin_starts(ramp, edges);
+    let empty = starts.windows(2).filter(|w| w[0] == w[1]).count();
+    let slow = ramp.from.min(ramp.to);
+    let width = (slow * slow + 4.0 * std::f64::consts::PI * ramp.rate).sqrt() - slow;
+    (empty, width)
+}
+
 /// One speed bin of a ramp, in physical units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bin {
@@ -252,6 +265,36 @@ impl<T: Real + PartialOrd + Into<f64>> BinAccumulator<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bins_narrower_than_a_turn_are_counted_and_the_width_that_fills_them_named() {
+        // 800 → 1600 rad/s at 10⁴ rad/s²: the first bin takes a turn at √(800² + 4π·10⁴) −
+        // 800 = √765 663.7 − 800 = 75.02 rad/s (by hand).
+        let ramp = Ramp {
+            from: 800.0,
+            to: 1600.0,
+            rate: 1e4,
+        };
+        let edges = |w: f64| -> Vec<f64> {
+            let n = (800.0 / w).ceil() as usize;
+            (0..=n)
+                .map(|b| (800.0 + w * b as f64).min(1600.0))
+                .collect()
+        };
+        let (empty, width) = empty_bins(&ramp, &edges(8.0));
+        assert!((width - 75.02).abs() < 0.01, "{width}");
+        assert!(empty > 50, "{empty} of 100 empty");
+        assert_eq!(empty_bins(&ramp, &edges(width * 1.001)).0, 0);
+        // Sufficient, not necessary: at half the width, half a turn a bin, some are empty.
+        assert!(empty_bins(&ramp, &edges(width * 0.5)).0 > 0);
+        // A coast-down's slow end is its end.
+        let down = Ramp {
+            from: 1600.0,
+            to: 800.0,
+            rate: 1e4,
+        };
+        assert!((empty_bins(&down, &edges(8.0)).1 - 75.02).abs() < 0.01);
+    }
 
     #[test]
     fn a_pure_1x_motion_is_recovered_with_its_lag() {

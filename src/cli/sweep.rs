@@ -84,9 +84,34 @@ fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
     Ok(Some(Shard { index, count }))
 }
 
+/// A ramp fast enough that some of its speed bins own no revolution gets those bins as NaN
+/// rows: said before it runs, with the bin width that would fill them.
+fn warn_of_empty_bins(plan: &Plan) {
+    let Some(spec) = plan.spec.ramp.as_ref() else {
+        return;
+    };
+    let Ok(edges) = spec.edges() else {
+        return;
+    };
+    for rate in plan.ramp_rates() {
+        let Ok(ramp) = spec.ramp(rate, "ramp rate") else {
+            continue;
+        };
+        let (empty, width) = crate::analysis::runup::empty_bins(&ramp, &edges);
+        if empty > 0 {
+            eprintln!(
+                "warning: at {rate} rad/s² {empty} of the {} speed bins own no revolution and stay empty (NaN) in runup.csv; ramp.bin_width ≥ {} rad/s gives every bin one",
+                edges.len() - 1,
+                crate::io::sig(width, 3)
+            );
+        }
+    }
+}
+
 pub fn run(args: SweepArgs) -> Result<()> {
     let plan = Plan::from_file(&args.spec)?;
     let shard = shard_of(&args)?;
+    warn_of_empty_bins(&plan);
     // Ctrl-C: what finished is on disk batch by batch (a kill loses only the batch in
     // flight); say how to continue, and exit as the shell's own SIGINT would (130).
     let out = args.out.display().to_string();
