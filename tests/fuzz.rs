@@ -283,10 +283,18 @@ fn spec() -> impl Strategy<Value = String> {
 fn names_something(message: &str, spec: &str) -> bool {
     let words: Vec<&str> = spec
         .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '.' || c == '-'))
-        .filter(|w| w.len() > 1)
+        .filter(|w| !w.is_empty())
         .collect();
+    // A long word anywhere; a short key (g, f, e) only as "key = value".
+    let named = |w: &&str| {
+        if w.len() > 2 {
+            message.contains(*w)
+        } else {
+            message.contains(&format!("{w} = "))
+        }
+    };
     message.contains("line ")
-        || words.iter().any(|w| message.contains(w))
+        || words.iter().any(named)
         || [
             "[axes]",
             "[ramp]",
@@ -378,6 +386,7 @@ fn generated_specs_are_refused_naming_a_key_or_run_to_a_complete_directory() {
     let mut runner = TestRunner::new(Config {
         cases,
         failure_persistence: None,
+        max_shrink_iters: 2000,
         ..Config::default()
     });
     let reached = std::sync::Mutex::new(std::collections::HashMap::<Reached, u32>::new());

@@ -157,6 +157,27 @@ fn hostile_inputs_are_refused_cleanly() {
             "[ramp]\nfrom = 800.0\nto = 1200.0\nrate = 1e6\n[axes]\nkr = [0.0]",
             "the fastest rate that works",
         ),
+        // Found by tests/fuzz.rs: a parameter at f64's edge looped the eigen-analysis forever
+        // (f) or panicked in the linearised statics (kfLH); a 2^32-value range aborted
+        // allocating 32 GiB.
+        spec_case(
+            d,
+            "eigen-at-the-edge",
+            "[params]\nf = 1e308\n[axes]\nspeed = [1000.0]",
+            "with f = 1e308",
+        ),
+        spec_case(
+            d,
+            "singular-statics",
+            "[params]\nkfLH = 1e300\n[axes]\nspeed = [1500.0]",
+            "with kfLH = 1e300",
+        ),
+        spec_case(
+            d,
+            "axis-of-2-32-values",
+            "[axes]\nspeed = [1000.0]\nkt = { start = 1e6, stop = 6.8e7, num = 4294967296 }",
+            "axes.kt.num = 4294967296",
+        ),
         spec_case(
             d,
             "nan-axis",

@@ -47,7 +47,12 @@ pub fn static_equilibrium(p: &Params) -> Result<Equilibrium, EquilibriumError> {
     };
     let coeffs = Coeffs::new(&statics, 0.0, &Scaling::si([0.0, 0.0]));
     let pitch = std::f64::consts::TAU / p.nb as f64;
-    let mut guess = linear_guess(&coeffs, p);
+    // No starting point (a singular or non-finite structure): no equilibrium, said as such.
+    let mut guess = linear_guess(&coeffs, p).ok_or(EquilibriumError {
+        cage_angle: p.cage_phase0,
+        residual: f64::INFINITY,
+        iterations: 0,
+    })?;
     let mut first = None;
     let mut centre = [0.0; 2];
     for k in 0..RUB_CENTRE_PHASES {
@@ -109,7 +114,7 @@ pub fn state_jacobian(
 
 /// A starting point for Newton: the bearings replaced by linear springs of the secant
 /// stiffness of a typical load, with their clearance closed at the bottom.
-fn linear_guess(coeffs: &Coeffs<f64>, p: &Params) -> [f64; NQ] {
+fn linear_guess(coeffs: &Coeffs<f64>, p: &Params) -> Option<[f64; NQ]> {
     const BEARING_SECANT: f64 = 4e7; // ≈ 200 N over ≈ 5 µm Hertz deformation
     let linear = Coeffs {
         hertz: 0.0,
@@ -131,11 +136,12 @@ fn linear_guess(coeffs: &Coeffs<f64>, p: &Params) -> [f64; NQ] {
         load[inner + 1] += BEARING_SECANT * p.r0;
         load[outer + 1] -= BEARING_SECANT * p.r0;
     }
-    let q = stiffness
-        .lu()
-        .solve(&-load)
-        .expect("the linearised structure is non-singular");
-    std::array::from_fn(|i| q[i])
+    // Parameters at the edge of f64 (a stiffness of 1e300) leave it singular or non-finite.
+    let q = (stiffness.iter().chain(load.iter()).all(|v| v.is_finite()))
+        .then(|| stiffness.lu().solve(&-load))
+        .flatten()
+        .filter(|q| q.iter().all(|v| v.is_finite()))?;
+    Some(std::array::from_fn(|i| q[i]))
 }
 
 /// Damped Newton on F(q) = 0 at one cage angle.
