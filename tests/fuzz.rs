@@ -107,8 +107,11 @@ fn axis(plausible: &[&'static str]) -> BoxedStrategy<String> {
     .boxed()
 }
 
+/// A table's keys, each with its value generator.
+type Keyed = Vec<(&'static str, BoxedStrategy<String>)>;
+
 /// The tables of a spec, each key with its own value generator (and a key nobody knows).
-fn tables() -> Vec<(&'static str, Vec<(&'static str, BoxedStrategy<String>)>)> {
+fn tables() -> Vec<(&'static str, Keyed)> {
     let revs = || numbers(&["0", "1", "2", "3", "8", "50", "300", "100000"]);
     let speeds = [
         "600.0", "1000.0", "1200.0", "1500.0", "2000.0", "0.0", "-1.0",

@@ -881,7 +881,7 @@ fn an_unfinished_run_is_sent_to_the_right_fix() {
     let other = write_file(
         dir.path(),
         "other.toml",
-        &SPEC.replace("sampled_revs = 10", "sampled_revs = 12"),
+        SPEC.replace("sampled_revs = 10", "sampled_revs = 12"),
     );
     let o = sweep_in_batches(&other, &out, &["--resume"], None);
     assert_refused(
@@ -902,7 +902,7 @@ fn an_unfinished_run_is_sent_to_the_right_fix() {
     let long = write_file(
         dir.path(),
         "long.toml",
-        &SPEC.replace("transient_revs = 10", "transient_revs = 3000"),
+        SPEC.replace("transient_revs = 10", "transient_revs = 3000"),
     );
     let slow = dir.path().join("slow");
     let child = crate::common::command()
