@@ -399,8 +399,11 @@ fn generated_specs_are_refused_naming_a_key_or_run_to_a_complete_directory() {
         String::new(),
     )));
     let watched = current.clone();
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let finished = done.clone();
     std::thread::spawn(move || {
-        loop {
+        // Until the test ends (after it, the other tests of the binary run on).
+        while !finished.load(std::sync::atomic::Ordering::Relaxed) {
             std::thread::sleep(std::time::Duration::from_secs(1));
             let (since, text) = watched.lock().unwrap().clone();
             if since.elapsed() > std::time::Duration::from_secs(60) {
@@ -424,6 +427,7 @@ fn generated_specs_are_refused_naming_a_key_or_run_to_a_complete_directory() {
             ))),
         }
     });
+    done.store(true, std::sync::atomic::Ordering::Relaxed);
     if let Err(e) = result {
         panic!("{e}");
     }

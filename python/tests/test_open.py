@@ -369,3 +369,21 @@ def test_sweep_leaves_no_temporary_folder_when_given_out(tmp_path):
         rotorsweep.sweep(dict(spec, colour="red"), out=tmp_path / "b", backend="cpu", progress=False)
     after = {p.name for p in Path(tempfile.gettempdir()).glob("rotorsweep-*")}
     assert after == before
+
+
+def test_an_interrupted_run_is_sent_to_resume(tmp_path):
+    import os
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(rotorsweep.to_toml(dict(BASE, axes={"speed": [800.0, 1000.0, 1200.0, 1400.0]},
+                                            outputs={"plots": False})))
+    out = tmp_path / "killed"
+    killed = subprocess.run(
+        [rotorsweep.find_binary(), "sweep", str(spec), "--out", str(out), "--backend", "cpu", "--batch-size", "1"],
+        capture_output=True, text=True, env=dict(os.environ, ROTORSWEEP_FAULT="kill@8"),
+    )
+    assert killed.returncode != 0
+    with pytest.raises(rotorsweep.RotorsweepError, match="--resume"):
+        rotorsweep.open(out)
+    run("sweep", str(spec), "--out", str(out), "--backend", "cpu", "--resume")
+    assert rotorsweep.open(out).sizes["speed"] == 4

@@ -70,6 +70,9 @@ pub fn run(args: PlotArgs) -> Result<()> {
         }
         return Ok(());
     }
+    if let Some(unfinished) = crate::runner::state::unfinished(&args.dir) {
+        return Err(unfinished);
+    }
     let results = Results::open(&args.dir)?;
     let kinds = match args.kind {
         Some(k) => vec![k],

@@ -25,6 +25,9 @@ pub struct VerifyArgs {
 }
 
 pub fn run(args: VerifyArgs) -> Result<()> {
+    if let Some(unfinished) = crate::runner::state::unfinished(&args.dir) {
+        return Err(unfinished);
+    }
     let selection = match &args.instances {
         Some(list) => Selection::Instances(
             list.split(',')

@@ -101,7 +101,10 @@ impl Results {
         }
         let manifest_path = dir.join(MANIFEST);
         if !manifest_path.is_file() {
-            return Err(unfinished(dir));
+            bail!(
+                "{} has no {MANIFEST}: not a finished rotorsweep sweep",
+                dir.display()
+            );
         }
         let manifest = read_manifest(dir)?;
         let mut problems = manifest_problems(&manifest);
@@ -228,26 +231,6 @@ impl Results {
                 })
                 .collect(),
         )
-    }
-}
-
-/// Why a directory without a manifest is not a results directory yet: a run still going
-/// (naming it), an unfinished single-process run (→ `--resume`), unmerged shards
-/// (→ `missing`, `merge`), or no sweep at all.
-fn unfinished(dir: &Path) -> anyhow::Error {
-    let d = dir.display();
-    if let Err(running) = crate::runner::DirGuard::refuse_if_held(dir, false) {
-        return running;
-    }
-    match crate::runner::sweep_file::read_sweep_file(dir) {
-        Ok(s) if s.shards == 1 => anyhow::anyhow!(
-            "{d} holds an unfinished run (interrupted): rerun its `rotorsweep sweep` command with --resume to finish it"
-        ),
-        Ok(s) => anyhow::anyhow!(
-            "{d} holds the shards of a sweep ({} shards), not yet merged: `rotorsweep missing {d}` lists those to run, then `rotorsweep merge {d}`",
-            s.shards
-        ),
-        Err(_) => anyhow::anyhow!("{d} has no {MANIFEST}: not a finished rotorsweep sweep"),
     }
 }
 

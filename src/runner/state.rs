@@ -255,21 +255,21 @@ pub fn decide(dir: &Path, state: &DirState, req: &Request) -> Result<Action> {
             if req.resume && !sharded && manifest.sweep_hash == req.hash {
                 return Ok(Action::Complete);
             }
+            if sharded {
+                bail!(
+                    "{d} holds a finished sharded sweep ({} shards, merged): choose another --out, or --force to replace it",
+                    sweep.as_ref().map_or(0, |s| s.shards)
+                );
+            }
             if req.resume && manifest.sweep_hash != req.hash {
                 bail!(
-                    "--resume: {d} holds a finished sweep that is not this one ({}): nothing of this sweep to continue; choose another --out (or --force to replace it)",
+                    "--resume: {d} already holds a finished sweep, another one ({}): nothing of this sweep to continue; choose another --out (or --force to replace it)",
                     difference(
                         &manifest.spec,
                         manifest.precision,
                         &manifest.program_version,
                         req
                     )
-                );
-            }
-            if sharded {
-                bail!(
-                    "{d} holds a finished sharded sweep ({} shards, merged): choose another --out, or --force to replace it",
-                    sweep.as_ref().map_or(0, |s| s.shards)
                 );
             }
             bail!(
@@ -342,4 +342,28 @@ pub fn decide(dir: &Path, state: &DirState, req: &Request) -> Result<Action> {
         // Sharded runs share a directory with files of their own (logs of a job array).
         (Some(_), DirState::Empty | DirState::Foreign(_)) => Ok(Action::RunShard),
     }
+}
+
+/// Why a directory without a manifest is not a results directory yet (None: it is one, or
+/// holds no sweep at all — the reader says so): a run still going
+/// (naming it), an unfinished single-process run (→ `--resume`), unmerged shards
+/// (→ `missing`, `merge`), or no sweep at all.
+pub fn unfinished(dir: &Path) -> Option<anyhow::Error> {
+    if dir.join(MANIFEST).is_file() || !dir.is_dir() {
+        return None;
+    }
+    let d = dir.display();
+    if let Err(running) = DirGuard::refuse_if_held(dir, false) {
+        return Some(running);
+    }
+    Some(match read_sweep_file(dir) {
+        Ok(s) if s.shards == 1 => anyhow::anyhow!(
+            "{d} holds an unfinished run (interrupted): rerun its `rotorsweep sweep` command with --resume to finish it"
+        ),
+        Ok(s) => anyhow::anyhow!(
+            "{d} holds the shards of a sweep ({} shards), not yet merged: `rotorsweep missing {d}` lists those to run, then `rotorsweep merge {d}`",
+            s.shards
+        ),
+        Err(_) => return None,
+    })
 }
