@@ -341,6 +341,13 @@ fn verify_catches_a_wrong_bin() {
         "[outputs]\nplots = false\n",
     );
     let out = sweep(dir.path(), "ramp", &spec, &["--backend", "cpu"]);
+    // A ramp's instances have no class: --class is refused saying why.
+    let o = rotorsweep(&["verify", path_str(&out), "--class", "chaotic"]);
+    assert_refused(
+        &o,
+        "holds a ramp sweep, whose instances have no class",
+        "--class",
+    );
     let path = out.join("runup.csv");
     let text = std::fs::read_to_string(&path).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();

@@ -69,7 +69,21 @@ pub fn select(results: &Results, selection: &Selection) -> Result<Vec<u64>> {
             let computed = |k: usize| !refined || filled_from(results, k as u64).is_none();
             let pool = match class {
                 Some(class) => {
-                    let c = results.column("class")?;
+                    let valid = crate::analysis::classify::Class::parse(class).is_some_and(|c| {
+                        !matches!(c, crate::analysis::classify::Class::Periodic(n) if n == 0 || n > crate::analysis::classify::MAX_PERIOD)
+                    });
+                    if !valid {
+                        bail!(
+                            "--class {class}: not a class (P1 … P{}, quasi-periodic, chaotic, non-periodic, diverged)",
+                            crate::analysis::classify::MAX_PERIOD
+                        );
+                    }
+                    let Ok(c) = results.column("class") else {
+                        bail!(
+                            "--class {class}: {} holds a ramp sweep, whose instances have no class (its bins are compared one by one): verify it without --class",
+                            results.dir.display()
+                        );
+                    };
                     let rows = &results.instances.rows;
                     let pool: Vec<u64> = (0..rows.len())
                         .filter(|&k| rows[k][c] == *class && computed(k))

@@ -195,6 +195,17 @@ fn the_directory_report_checks_what_it_is_asked_and_writes_verify_json() {
             sample(1, Some("P9")),
             "--class P9: no instance of that class",
         ),
+        // Not a class at all: said so, with the classes there are.
+        (
+            sample(1, Some("nonsense")),
+            "--class nonsense: not a class (P1 … P32,",
+        ),
+        (sample(1, Some("P0")), "--class P0: not a class"),
+        (sample(1, Some("P33")), "--class P33: not a class"),
+        (
+            sample(1, Some("P32")),
+            "--class P32: no instance of that class",
+        ),
     ] {
         let e = select(&results, &selection).unwrap_err().to_string();
         assert!(e.contains(refusal), "{e}");
