@@ -68,13 +68,20 @@ impl Class {
         }
     }
 
+    /// The class a name gives (its `name()`), or None for any other text.
     pub fn parse(name: &str) -> Option<Class> {
         Some(match name {
             "quasi-periodic" => Class::QuasiPeriodic,
             "chaotic" => Class::Chaotic,
             "non-periodic" => Class::NonPeriodic,
             "diverged" => Class::Diverged,
-            p => Class::Periodic(p.strip_prefix('P')?.parse().ok()?),
+            // Only the periods the classifier reports: P1 … P[`MAX_PERIOD`].
+            p => Class::Periodic(
+                p.strip_prefix('P')?
+                    .parse()
+                    .ok()
+                    .filter(|n| (1..=MAX_PERIOD).contains(n))?,
+            ),
         })
     }
 }
@@ -193,6 +200,9 @@ mod tests {
         assert_eq!(Class::Periodic(3).name(), "P3");
         assert_eq!(Class::QuasiPeriodic.name(), "quasi-periodic");
         assert_eq!(Class::parse("Px"), None);
+        assert_eq!(Class::parse("P32"), Some(Class::Periodic(32)));
+        assert_eq!(Class::parse("P0"), None);
+        assert_eq!(Class::parse("P33"), None);
         assert_eq!(Class::parse("torus"), None);
     }
 

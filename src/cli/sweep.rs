@@ -87,17 +87,16 @@ fn shard_of(args: &SweepArgs) -> Result<Option<Shard>> {
 /// A ramp fast enough that some of its speed bins own no revolution gets those bins as NaN
 /// rows: said before it runs, with the bin width that would fill them.
 fn warn_of_empty_bins(plan: &Plan) {
-    let Some(spec) = plan.spec.ramp.as_ref() else {
-        return;
-    };
-    let Ok(edges) = spec.edges() else {
+    let (Some(spec), Some(edges)) = (plan.spec.ramp.as_ref(), plan.ramp_edges.as_ref()) else {
         return;
     };
     for rate in plan.ramp_rates() {
-        let Ok(ramp) = spec.ramp(rate, "ramp rate") else {
-            continue;
+        let ramp = crate::model::ramp::Ramp {
+            from: spec.from,
+            to: spec.to,
+            rate,
         };
-        let (empty, width) = crate::analysis::runup::empty_bins(&ramp, &edges);
+        let (empty, width) = crate::analysis::runup::empty_bins(&ramp, edges);
         if empty > 0 {
             eprintln!(
                 "warning: at {rate} rad/s² {empty} of the {} speed bins own no revolution and stay empty (NaN) in runup.csv; ramp.bin_width ≥ {} rad/s gives every bin one",
@@ -239,12 +238,6 @@ pub struct MissingArgs {
 /// `rotorsweep missing DIR`: the absent shard indices as a comma list (nothing when complete).
 pub fn missing_command(args: MissingArgs) -> Result<()> {
     let absent = missing(&args.dir)?;
-    if !absent.is_empty() && crate::runner::sweep_file::read_sweep_file(&args.dir)?.shards == 1 {
-        bail!(
-            "{} holds an unfinished single-process run, not shards: rerun its `rotorsweep sweep` command with --resume to finish it",
-            args.dir.display()
-        );
-    }
     if !absent.is_empty() {
         println!("{}", array_list(&absent));
     }

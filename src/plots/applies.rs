@@ -57,10 +57,11 @@ pub fn refusal(kind: Kind, r: &Results) -> Option<String> {
     let ramp = holding == Holding::Ramp;
     let series = r.plan.integration.series_per_rev > 0;
     let axes = &r.plan.axes;
-    let swept = |k: usize| axes[k].values.len() > 1 && axes[k].kind.is_parameter();
-    let speed_swept = (0..axes.len())
-        .any(|k| swept(k) && matches!(axes[k].kind, crate::plan::AxisKind::Speed { .. }));
-    let parameter_axes = (0..axes.len()).filter(|&k| swept(k)).count();
+    let speed_swept = speed_swept(r);
+    let parameter_axes = axes
+        .iter()
+        .filter(|a| a.values.len() > 1 && a.kind.is_parameter())
+        .count();
     let no_series = "it needs the series ([outputs] series = true)";
     let why: Option<&str> = match kind {
         Kind::Amplitude | Kind::Cascade | Kind::Bifurcation | Kind::Map | Kind::Instance
@@ -70,8 +71,9 @@ pub fn refusal(kind: Kind, r: &Results) -> Option<String> {
                 "a ramp's speed changes within each instance: draw it with runup, bode, polar or orbit",
             )
         }
-        Kind::Amplitude if !speed_swept => Some("it needs a speed axis with more than one value"),
-        Kind::Cascade if !speed_swept => Some("it needs a speed axis with more than one value"),
+        Kind::Amplitude | Kind::Cascade if !speed_swept => {
+            Some("it needs a speed axis with more than one value")
+        }
         Kind::Cascade if !series => Some(no_series),
         Kind::Bifurcation if r.plan.continuation.is_none() && parameter_axes == 0 => Some(
             "it needs a swept parameter axis (speed or a parameter with more than one value); the starts of one point are drawn by basins",
@@ -99,16 +101,20 @@ fn is_speed(a: &crate::plan::Axis) -> bool {
     matches!(a.kind, crate::plan::AxisKind::Speed { .. })
 }
 
+/// Whether the sweep has a speed axis of more than one value.
+fn speed_swept(r: &Results) -> bool {
+    r.plan
+        .axes
+        .iter()
+        .any(|a| is_speed(a) && a.values.len() > 1)
+}
+
 /// The kinds `plot` draws when none is named: every one that applies, but the orbits of a
 /// constant-speed sweep (asked for by `--speeds`) and a bifurcation diagram along an axis
 /// other than speed or a continuation's.
 pub fn defaults(r: &Results) -> Vec<Kind> {
     let holding = Holding::of(r);
-    let speed_swept = r
-        .plan
-        .axes
-        .iter()
-        .any(|a| is_speed(a) && a.values.len() > 1);
+    let speed_swept = speed_swept(r);
     applying(r)
         .into_iter()
         .filter(|&k| match k {

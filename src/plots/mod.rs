@@ -111,12 +111,11 @@ fn draw_kinds(
     speeds: &[f64],
     files: &mut Vec<PathBuf>,
 ) -> Result<()> {
-    let dir = dir.to_path_buf();
     let g = Grid::new(r);
     for kind in kinds {
         files.extend(match kind {
-            Kind::Amplitude => sweeps::amplitude(&g, &dir)?,
-            Kind::Cascade => sweeps::cascade(&g, &dir)?,
+            Kind::Amplitude => sweeps::amplitude(&g, dir)?,
+            Kind::Cascade => sweeps::cascade(&g, dir)?,
             Kind::Bifurcation => {
                 let axes = &r.plan.axes;
                 let axis = match r.plan.continuation {
@@ -128,17 +127,17 @@ fn draw_kinds(
                             "bifurcation: needs a swept parameter axis (speed or a parameter with more than one value); the starts of one point are drawn by --kind basins",
                         )?,
                 };
-                sweeps::bifurcation(&g, &dir, axis)?
+                sweeps::bifurcation(&g, dir, axis)?
             }
-            Kind::Map => sweeps::map(&g, &dir)?,
-            Kind::Instance => instance::instance(&g, &dir, instance_index.unwrap_or(0))?,
-            Kind::Basins => multistability::basins(&g, &dir)?,
-            Kind::Fractions => multistability::fractions(&g, &dir)?,
-            Kind::Multistability => multistability::multistability(&g, &dir)?,
-            Kind::Runup => runup::waterfall(&g, &dir, instance_index)?,
-            Kind::Bode => runup::bode_or_polar(&g, &dir, false)?,
-            Kind::Polar => runup::bode_or_polar(&g, &dir, true)?,
-            Kind::Orbit => runup::orbits(&g, &dir, instance_index, speeds)?,
+            Kind::Map => sweeps::map(&g, dir)?,
+            Kind::Instance => instance::instance(&g, dir, instance_index.unwrap_or(0))?,
+            Kind::Basins => multistability::basins(&g, dir)?,
+            Kind::Fractions => multistability::fractions(&g, dir)?,
+            Kind::Multistability => multistability::multistability(&g, dir)?,
+            Kind::Runup => runup::waterfall(&g, dir, instance_index)?,
+            Kind::Bode => runup::bode_or_polar(&g, dir, false)?,
+            Kind::Polar => runup::bode_or_polar(&g, dir, true)?,
+            Kind::Orbit => runup::orbits(&g, dir, instance_index, speeds)?,
         });
     }
     Ok(())

@@ -129,10 +129,8 @@ fn commit(
         Plan::reopen(sweep.spec.clone()).context("the spec in sweep.json does not validate")?;
     let absent = absent_shards(dir, sweep.shards);
     if !absent.is_empty() && sweep.shards == 1 {
-        bail!(
-            "cannot merge {}: it holds an unfinished single-process run, not shards: rerun its `rotorsweep sweep` command with --resume to finish it",
-            dir.display()
-        );
+        return Err(super::state::unfinished_single_run(dir)
+            .context(format!("cannot merge {}", dir.display())));
     }
     if !absent.is_empty() {
         let list = array_list(&absent);

@@ -316,9 +316,15 @@ pub fn run_batch(
     backend.run_batch(&batch, progress)
 }
 
-/// The shard indices whose shard file is absent (the files are the truth).
+/// The shard indices whose shard file is absent (the files are the truth); an unfinished
+/// single-process run has no shards to list, and is sent to `--resume`.
 pub fn missing(dir: &Path) -> Result<Vec<u64>> {
-    Ok(absent_shards(dir, read_sweep_file(dir)?.shards))
+    let shards = read_sweep_file(dir)?.shards;
+    let absent = absent_shards(dir, shards);
+    if shards == 1 && !absent.is_empty() {
+        return Err(state::unfinished_single_run(dir));
+    }
+    Ok(absent)
 }
 
 /// Shard indices as a comma list, the form `sbatch --array=` takes.

@@ -357,13 +357,20 @@ pub fn unfinished(dir: &Path) -> Option<anyhow::Error> {
         return Some(running);
     }
     Some(match read_sweep_file(dir) {
-        Ok(s) if s.shards == 1 => anyhow::anyhow!(
-            "{d} holds an unfinished run (interrupted): rerun its `rotorsweep sweep` command with --resume to finish it"
-        ),
+        Ok(s) if s.shards == 1 => unfinished_single_run(dir),
         Ok(s) => anyhow::anyhow!(
             "{d} holds the shards of a sweep ({} shards), not yet merged: `rotorsweep missing {d}` lists those to run, then `rotorsweep merge {d}`",
             s.shards
         ),
         Err(_) => return None,
     })
+}
+
+/// An interrupted single-process run, sent to its fix (one message for `merge`, `missing`,
+/// `plot` and `verify`).
+pub fn unfinished_single_run(dir: &Path) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{} holds an unfinished single-process run (interrupted), not shards: rerun its `rotorsweep sweep` command with --resume to finish it",
+        dir.display()
+    )
 }

@@ -2,6 +2,7 @@
 //! random ones, or one class, or a list), their checks on all cores, and `verify.json`.
 
 use super::{Check, TOLERANCES, check_instance, choose_instances};
+use crate::analysis::classify::{Class, MAX_PERIOD};
 use crate::io::write_json_atomic;
 use crate::results::Results;
 use anyhow::{Result, bail};
@@ -69,13 +70,9 @@ pub fn select(results: &Results, selection: &Selection) -> Result<Vec<u64>> {
             let computed = |k: usize| !refined || filled_from(results, k as u64).is_none();
             let pool = match class {
                 Some(class) => {
-                    let valid = crate::analysis::classify::Class::parse(class).is_some_and(|c| {
-                        !matches!(c, crate::analysis::classify::Class::Periodic(n) if n == 0 || n > crate::analysis::classify::MAX_PERIOD)
-                    });
-                    if !valid {
+                    if Class::parse(class).is_none() {
                         bail!(
-                            "--class {class}: not a class (P1 … P{}, quasi-periodic, chaotic, non-periodic, diverged)",
-                            crate::analysis::classify::MAX_PERIOD
+                            "--class {class}: not a class (P1 … P{MAX_PERIOD}, quasi-periodic, chaotic, non-periodic, diverged)"
                         );
                     }
                     let Ok(c) = results.column("class") else {
