@@ -146,7 +146,9 @@ const OBS_Y_MIN: u32 = 2u;
 const OBS_Y_MAX: u32 = 3u;
 const OBS_R_MAX: u32 = 4u;
 const OBS_FORCE_MAX: u32 = 5u;
-const OBS_REALS: u32 = 6u;
+// The product of the current chaos window's growths (escape.rs `ChaosWindows`).
+const OBS_CHAOS_GROWTH: u32 = 6u;
+const OBS_REALS: u32 = 7u;
 const OBS_STATUS: u32 = 0u;
 const OBS_CONTACT: u32 = 1u;
 const OBS_FAIL_REV: u32 = 2u;
@@ -159,7 +161,14 @@ const OBS_SETTLED: u32 = 6u;
 const OBS_SETTLE_RETURNS: u32 = 7u;
 const OBS_SETTLE_COUNT: u32 = 8u;
 const OBS_SETTLE_PREVIOUS: u32 = 9u;
-const OBS_U32S: u32 = 10u;
+// The end of the last chaotic window, 0 when none (escape.rs `ChaosWindows`).
+const OBS_CHAOTIC_UNTIL: u32 = 10u;
+const OBS_U32S: u32 = 11u;
+
+// escape.rs: the chaos windows of CHAOS_WINDOW revolutions, counted from the run's start;
+// a window is chaotic when its growths' product exceeds CHAOS_WINDOW_GROWTH.
+override CHAOS_WINDOW: u32 = 25u;
+override CHAOS_WINDOW_GROWTH: real = 1.6487212707001282;
 
 @compute @workgroup_size(64)
 fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -189,6 +198,8 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var done = obs_u32[cu + OBS_DONE];
     var bin = obs_u32[cu + OBS_BIN];
     var settled = obs_u32[cu + OBS_SETTLED];
+    var chaos_growth = obs_real[ru + OBS_CHAOS_GROWTH];
+    var chaotic_until = obs_u32[cu + OBS_CHAOTIC_UNTIL];
     // settle.rs `Settle::step`: the disk extremes of the current transient revolution.
     var rev_extremes = vec4<real>(real(0.0));
     if (SETTLE) {
@@ -323,6 +334,14 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                     growth[i * run.sampled_revs + sampled] = g;
                 }
                 z = axpy(LYAP_D0 / d, axpy(real(-1.0), y, z), y);
+                // twin.rs: escape.rs `ChaosWindows::end_revolution`.
+                chaos_growth = chaos_growth * g;
+                if ((rev + 1u) % CHAOS_WINDOW == 0u) {
+                    if (chaos_growth > CHAOS_WINDOW_GROWTH) {
+                        chaotic_until = rev + 1u;
+                    }
+                    chaos_growth = real(1.0);
+                }
             }
             // twin.rs: the settle test after the divergence rule and the renormalisation.
             if (SETTLE && !sampling) {
@@ -349,6 +368,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     obs_real[ru + OBS_Y_MAX] = y_max;
     obs_real[ru + OBS_R_MAX] = r_max;
     obs_real[ru + OBS_FORCE_MAX] = force_max;
+    obs_real[ru + OBS_CHAOS_GROWTH] = chaos_growth;
     obs_u32[cu + OBS_STATUS] = status;
     obs_u32[cu + OBS_CONTACT] = contact;
     obs_u32[cu + OBS_FAIL_REV] = fail_rev;
@@ -356,6 +376,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     obs_u32[cu + OBS_DONE] = done;
     obs_u32[cu + OBS_BIN] = bin;
     obs_u32[cu + OBS_SETTLED] = settled;
+    obs_u32[cu + OBS_CHAOTIC_UNTIL] = chaotic_until;
     if (SETTLE) {
         let e = SETTLE_REALS * i + SETTLE_EXTREMES;
         settle_real[e] = rev_extremes.x;

@@ -42,6 +42,180 @@ plots = false
     )
 }
 
+/// `samples` random starts (±60 µm, ±100 mm/s, seed 1) at one point of the printed friction
+/// sign, kt 2.5e7, with λ: 1047.6 rad/s, kr 6.8e7 holds transient chaos (docs/model.md §11.1:
+/// most starts chaotic after 100 revolutions, every one on a torus after 1000); 1015.9 rad/s,
+/// kr 4.06e7 a chaotic attractor beside a torus.
+fn starts_at(speed: f64, kr: f64, samples: u32, transient: u32) -> String {
+    coexisting(transient)
+        .replace("speed = [1015.9]", &format!("speed = [{speed}]"))
+        .replace("kr = [4.06e7]", &format!("kr = [{kr:e}]"))
+        .replace("samples = 16", &format!("samples = {samples}"))
+}
+
+/// The rows of attractors.csv whose λ is chaotic, as (kind, escape rate, lo, hi, lifetime).
+fn chaotic_rows(out: &Path) -> Vec<(String, [f64; 4])> {
+    let a = Csv::read(&out.join("attractors.csv"));
+    let number = |k: usize, c: &str| a.cell(k, c).parse::<f64>().unwrap_or(f64::INFINITY);
+    (0..a.rows.len())
+        .filter(|&k| number(k, "lyapunov_per_rev") > 0.02)
+        .map(|k| {
+            let rates = ["escape_rate_per_rev", "escape_rate_lo", "escape_rate_hi"]
+                .map(|c| a.cell(k, c).parse::<f64>().unwrap());
+            (
+                a.cell(k, "kind").to_string(),
+                [rates[0], rates[1], rates[2], number(k, "lifetime_revs")],
+            )
+        })
+        .collect()
+}
+
+/// κ by hand from instances.csv: the starts on a chaotic group run to the end (450
+/// revolutions), the others escaped at their `chaotic_until_rev` if it is past
+/// ESCAPE_FROM_REV (100); returns (escapes, exposure).
+fn escapes_by_hand(out: &Path) -> (usize, f64) {
+    let a = Csv::read(&out.join("attractors.csv"));
+    let chaotic: Vec<&str> = (0..a.rows.len())
+        .filter(|&k| ["chaotic", "transient"].contains(&a.cell(k, "kind")))
+        .map(|k| a.cell(k, "attractor"))
+        .collect();
+    let marginal: Vec<&str> = (0..a.rows.len())
+        .filter(|&k| a.cell(k, "kind") == "marginal")
+        .map(|k| a.cell(k, "attractor"))
+        .collect();
+    let i = Csv::read(&out.join("instances.csv"));
+    let (mut escapes, mut exposure) = (0, 0.0);
+    for r in i.records() {
+        let until: f64 = r["chaotic_until_rev"].parse().unwrap();
+        if chaotic.contains(&r["attractor"].as_str()) {
+            exposure += 450.0 - 100.0;
+        } else if until > 100.0 && !marginal.contains(&r["attractor"].as_str()) {
+            escapes += 1;
+            exposure += until - 100.0;
+        }
+    }
+    (escapes, exposure)
+}
+
+/// docs/model.md §11.1: the chaos at 1047.6 rad/s is a chaotic saddle its starts leave —
+/// `transient`, with an escape rate — and the chaos at 1015.9 rad/s keeps every start it
+/// holds — `chaotic`, the rate only bounded; told apart alike on the CPU and each GPU. The
+/// verdicts are checked to convergence: with 10× the transient no start is chaotic at 1047.6
+/// rad/s, and at 1015.9 the chaotic starts are still the same ones.
+#[test]
+fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu() {
+    let dir = tempdir();
+    let mut backends: Vec<Vec<String>> = vec![vec!["--backend".into(), "cpu".into()]];
+    for api in crate::common::gpu_cli_apis() {
+        backends.push(
+            ["--backend", "gpu", "--gpu-backend", &api]
+                .map(String::from)
+                .to_vec(),
+        );
+    }
+    for backend in &backends {
+        let args: Vec<&str> = backend.iter().map(String::as_str).collect();
+        let name = args.last().unwrap();
+        let saddle = sweep(
+            dir.path(),
+            &format!("saddle-{name}"),
+            &starts_at(1047.6, 6.8e7, 24, 300),
+            &args,
+        );
+        let rows = chaotic_rows(&saddle);
+        assert!(!rows.is_empty(), "{name}: chaos left at 300 revolutions");
+        let (escapes, exposure) = escapes_by_hand(&saddle);
+        assert!(escapes >= 3, "{name}: {escapes} escapes");
+        for (kind, [rate, lo, hi, lifetime]) in &rows {
+            assert_eq!(kind, "transient", "{name}");
+            assert!(
+                (rate - escapes as f64 / exposure).abs() <= 1e-12 * rate,
+                "{name}: κ {rate}"
+            );
+            assert!(
+                0.0 < *lo && lo < rate && rate < hi,
+                "{name}: {lo} {rate} {hi}"
+            );
+            assert!((lifetime * rate - 1.0).abs() < 1e-9, "{name}");
+            // A lifetime of a few hundred revolutions: most starts gone by 1000 (§11.1).
+            assert!(
+                (100.0..1000.0).contains(lifetime),
+                "{name}: lifetime {lifetime}"
+            );
+        }
+        let attractor = sweep(
+            dir.path(),
+            &format!("attractor-{name}"),
+            &starts_at(1015.9, 4.06e7, 24, 300),
+            &args,
+        );
+        let rows = chaotic_rows(&attractor);
+        assert_eq!(rows.len(), 1, "{name}: {rows:?}");
+        let (kind, [rate, lo, hi, lifetime]) = &rows[0];
+        let (escapes, exposure) = escapes_by_hand(&attractor);
+        assert_eq!((kind.as_str(), escapes), ("chaotic", 0), "{name}");
+        assert_eq!((*rate, *lo), (0.0, 0.0), "{name}");
+        assert!(
+            lifetime.is_infinite(),
+            "{name}: no lifetime without an escape"
+        );
+        // The upper end with no escape: χ²₀.₉₅(2)/2S = −ln(0.05)/S.
+        assert!((hi * exposure + 0.05f64.ln()).abs() < 1e-9, "{name}: {hi}");
+    }
+    // To convergence, on the CPU, from the same starts: 10× the transient.
+    let cpu = ["--backend", "cpu"];
+    let long = sweep(
+        dir.path(),
+        "saddle-long",
+        &starts_at(1047.6, 6.8e7, 24, 3000),
+        &cpu,
+    );
+    assert!(
+        chaotic_rows(&long).is_empty(),
+        "a start still chaotic after 3000 revolutions"
+    );
+    let short = dir.path().join("attractor-cpu");
+    let long = sweep(
+        dir.path(),
+        "attractor-long",
+        &starts_at(1015.9, 4.06e7, 24, 3000),
+        &cpu,
+    );
+    assert_eq!(
+        groups(&short).1,
+        groups(&long).1,
+        "a start changed sides with 10× the transient"
+    );
+}
+
+/// What a 100-revolution window shows at 1047.6 rad/s is transient chaos: a chaotic group
+/// after 100 transient revolutions, none after 1000 (docs/model.md §11.1).
+#[test]
+fn the_chaos_of_a_short_transient_at_1047_6_rad_s_is_gone_by_1000_revolutions() {
+    let dir = tempdir();
+    let cpu = ["--backend", "cpu"];
+    let short = sweep(
+        dir.path(),
+        "short",
+        &starts_at(1047.6, 6.8e7, 24, 100),
+        &cpu,
+    );
+    let (found, on_chaos) = groups(&short);
+    let chaotic = chaotic_rows(&short);
+    assert!(!chaotic.is_empty(), "{found:?}");
+    assert!(on_chaos.iter().filter(|&&c| c).count() >= 6, "{found:?}");
+    let long = sweep(
+        dir.path(),
+        "long",
+        &starts_at(1047.6, 6.8e7, 24, 1000),
+        &cpu,
+    );
+    assert!(
+        chaotic_rows(&long).is_empty(),
+        "chaos left after 1000 revolutions"
+    );
+}
+
 const CONTINUATION: &str = r#"
 preset = "fig6e"
 [axes]
@@ -82,7 +256,8 @@ plots = false
     )
 }
 
-/// The attractor rows of one run as (class, λ, fraction) and each start's attractor kind.
+/// The attractor rows of one run as (class, λ, fraction) and whether each start is on a
+/// chaotic set (kind `chaotic` or `transient`).
 fn groups(out: &Path) -> (Vec<(String, f64, f64)>, Vec<bool>) {
     let a = Csv::read(&out.join("attractors.csv"));
     let rows = (0..a.rows.len())
@@ -96,7 +271,7 @@ fn groups(out: &Path) -> (Vec<(String, f64, f64)>, Vec<bool>) {
         .collect();
     let i = Csv::read(&out.join("instances.csv"));
     let chaotic_group: Vec<String> = (0..a.rows.len())
-        .filter(|&k| a.cell(k, "kind") == "chaotic")
+        .filter(|&k| ["chaotic", "transient"].contains(&a.cell(k, "kind")))
         .map(|k| a.cell(k, "attractor").to_string())
         .collect();
     let on_chaos = i
@@ -124,8 +299,9 @@ fn random_starts_find_the_coexisting_attractors_and_their_basins() {
     }
     let attractors = Csv::read(&out.join("attractors.csv"));
     assert_eq!(
-        attractors.header[attractors.header.len() - 9..].join(","),
-        "attractor,count,fraction,class,p2p_x_um,p2p_y_um,lyapunov_per_rev,representative,kind"
+        attractors.header[attractors.header.len() - 13..].join(","),
+        "attractor,count,fraction,class,p2p_x_um,p2p_y_um,lyapunov_per_rev,representative,kind,\
+         escape_rate_per_rev,escape_rate_lo,escape_rate_hi,lifetime_revs"
     );
     // Counts match the instances' attractor column; every representative is an instance of
     // its point on its attractor; fractions are the counts over 16 and sum to 1.

@@ -5,6 +5,7 @@
 pub mod attractors;
 pub mod classify;
 pub mod derived;
+pub mod escape;
 pub mod hysteresis;
 pub mod lyapunov;
 pub mod observe;

@@ -102,6 +102,7 @@ pub fn decode(
             fail_rev: codes.fail_rev,
             fail_step: codes.fail_step,
             settled_rev: window_start,
+            chaotic_until_rev: codes.chaotic_until,
             extremes: reals.extremes,
             contact: RubContact {
                 steps: codes.contact as u64,

@@ -163,7 +163,7 @@ pub fn pipeline_constants(
     key: &KernelKey,
     diverge: f64,
     lyapunov_d0: Option<f64>,
-) -> [(&'static str, f64); 25] {
+) -> [(&'static str, f64); 27] {
     let (balls, steps_per_rev, ramp, settle) =
         (&key.balls, key.steps_per_rev, key.ramp, key.settle);
     use crate::analysis::classify::LAMBDA_CHAOS;
@@ -198,6 +198,11 @@ pub fn pipeline_constants(
             "SETTLE_REGULAR_GROWTH",
             (-LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp(),
         ),
+        ("CHAOS_WINDOW", crate::analysis::escape::CHAOS_WINDOW as f64),
+        (
+            "CHAOS_WINDOW_GROWTH",
+            crate::analysis::escape::chaotic_window_growth(),
+        ),
     ]
 }
 
@@ -208,7 +213,8 @@ pub const SETTLE_REALS: usize = 217;
 pub const SETTLE_EXTREMES: usize = 192;
 
 /// The real observables of one instance, slot by slot as the kernel keeps them in
-/// `obs_real` (rk4.wgsl `OBS_X_MIN` …): the disk extremes, r max, the largest rub force.
+/// `obs_real` (rk4.wgsl `OBS_X_MIN` …): the disk extremes, r max, the largest rub force,
+/// and the product of the current chaos window's growths (analysis/escape.rs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObsReals {
     pub extremes: Extremes<f64>,
@@ -216,13 +222,13 @@ pub struct ObsReals {
 }
 
 /// Reals per instance in `obs_real`.
-pub const OBS_REALS: usize = 6;
+pub const OBS_REALS: usize = 7;
 
 impl ObsReals {
     /// Before any sample (analysis::observe's accumulators empty).
     pub fn start() -> [f64; OBS_REALS] {
         let e = Extremes::<f64>::new();
-        [e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0]
+        [e.x_min, e.x_max, e.y_min, e.y_max, e.r_max, 0.0, 1.0]
     }
 
     /// One instance's slots.
@@ -257,10 +263,13 @@ pub struct ObsCodes {
     pub bin: u32,
     /// The revolution its sampled window began at (`transient_revs` unless it settled).
     pub settled: u32,
+    /// With λ: the end of its last chaotic window, 0 when none (analysis/escape.rs).
+    pub chaotic_until: u32,
 }
 
-/// u32s per instance in `obs_u32`: the six codes, the window start, the settle counters.
-pub const OBS_U32S: usize = 10;
+/// u32s per instance in `obs_u32`: the six codes, the window start, the settle counters,
+/// the last chaotic window.
+pub const OBS_U32S: usize = 11;
 /// Where the window start sits in `obs_u32`.
 pub const OBS_SETTLED: usize = 6;
 
@@ -275,6 +284,7 @@ impl ObsCodes {
             steps_done: slots[4],
             bin: slots[5],
             settled: slots[6],
+            chaotic_until: slots[10],
         }
     }
 }

@@ -65,6 +65,9 @@ pub trait Observe<L: Lanes> {
     /// Lane `lane` settled in its transient: its sampled window begins at revolution `rev`
     /// (analysis/settle.rs).
     fn settled(&mut self, _lane: usize, _rev: u32) {}
+    /// Lane `lane`'s chaos window ending at revolution `rev` was chaotic
+    /// (analysis/escape.rs).
+    fn chaotic_window(&mut self, _lane: usize, _rev: u32) {}
 }
 
 /// The observables of one revolution alone (the reference's finite-window scatter).
@@ -283,6 +286,10 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
     fn settled(&mut self, lane: usize, rev: u32) {
         self.window_start[lane] = rev;
         self.lanes[lane].result.settled_rev = rev;
+    }
+
+    fn chaotic_window(&mut self, lane: usize, rev: u32) {
+        self.lanes[lane].result.chaotic_until_rev = rev;
     }
 
     fn growth(&mut self, lane: usize, rev: u32, growth: f64) {

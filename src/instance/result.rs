@@ -17,6 +17,9 @@ pub struct InstanceResult {
     /// The revolution at which the sampled window began: `transient_revs`, or earlier where
     /// the instance settled (analysis/settle.rs).
     pub settled_rev: u32,
+    /// With λ: the end of the last chaos window whose λ was chaotic, 0 when none
+    /// (analysis/escape.rs).
+    pub chaotic_until_rev: u32,
     /// Disk x, y extremes and the largest rub distance [µm] (analysis::observe).
     pub extremes: Extremes<f64>,
     /// Steps (of the sampled revolutions) in rub contact and the largest rub force [N].
@@ -59,6 +62,7 @@ impl InstanceResult {
             fail_rev: 0,
             fail_step: 0,
             settled_rev: integration.transient_revs,
+            chaotic_until_rev: 0,
             extremes: Extremes::new(),
             contact: RubContact::new(),
             poincare: Vec::with_capacity(integration.poincare_len()),

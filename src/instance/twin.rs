@@ -7,6 +7,7 @@
 use super::observer::{Observe, RevolutionEnd, StepView, SweepObserver};
 use super::result::InstanceResult;
 use super::setup::InstanceSetup;
+use crate::analysis::escape::ChaosWindows;
 use crate::analysis::lyapunov::renormalise;
 use crate::analysis::settle::Settle;
 use crate::integrate::Rk4;
@@ -76,6 +77,9 @@ pub fn run<L: Lanes, O: Observe<L>>(
     let mut settles: Vec<Settle<L::Scalar>> = (0..lanes)
         .map(|_| Settle::new(integration.lyapunov))
         .collect();
+    // Each lane's chaos windows over the whole run, with λ (analysis/escape.rs; the
+    // kernel's `chaos_window_end`).
+    let mut chaos = vec![ChaosWindows::<L::Scalar>::default(); lanes];
     let ramp = integration.ramp_bins > 0;
     let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
     let one = L::from_f64(1.0);
@@ -164,6 +168,11 @@ pub fn run<L: Lanes, O: Observe<L>>(
         if let Some(growth) = growth {
             for i in (0..lanes).filter(|&i| running[i]) {
                 observer.growth(i, rev, growth.lane(i).into());
+                let before = chaos[i].chaotic_until;
+                chaos[i].end_revolution(rev, growth.lane(i));
+                if chaos[i].chaotic_until != before {
+                    observer.chaotic_window(i, chaos[i].chaotic_until);
+                }
             }
         }
         // The settle test at the end of a transient revolution, after the divergence rule

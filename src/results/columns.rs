@@ -51,7 +51,7 @@ pub const CASING_COLUMNS: [Column; 2] = [
 ];
 
 /// The observable columns of instances.csv after the axis columns.
-pub const OBSERVABLE_COLUMNS: [Column; 11] = [
+pub const OBSERVABLE_COLUMNS: [Column; 12] = [
     Column::new("status", ""),
     Column::new("p2p_x_um", "µm"),
     Column::new("p2p_y_um", "µm"),
@@ -60,6 +60,7 @@ pub const OBSERVABLE_COLUMNS: [Column; 11] = [
     Column::new("max_rub_force_n", "N"),
     Column::new("fail_rev", "rev"),
     Column::new("settled_rev", "rev"),
+    Column::new("chaotic_until_rev", "rev"),
     Column::new("lyapunov_per_rev", "1/rev"),
     Column::new("poincare_clusters", ""),
     Column::new("class", ""),
@@ -94,7 +95,7 @@ pub const START_COLUMNS: [Column; 4] = [
 ];
 
 /// The columns of attractors.csv after the parameter columns of instances.csv.
-pub const ATTRACTOR_COLUMNS: [Column; 9] = [
+pub const ATTRACTOR_COLUMNS: [Column; 13] = [
     Column::new("attractor", ""),
     Column::new("count", ""),
     Column::new("fraction", ""),
@@ -104,6 +105,10 @@ pub const ATTRACTOR_COLUMNS: [Column; 9] = [
     Column::new("lyapunov_per_rev", "1/rev"),
     Column::new("representative", ""),
     Column::new("kind", ""),
+    Column::new("escape_rate_per_rev", "1/rev"),
+    Column::new("escape_rate_lo", "1/rev"),
+    Column::new("escape_rate_hi", "1/rev"),
+    Column::new("lifetime_revs", "rev"),
 ];
 
 /// Orders whose amplitude instances.csv reports when the series is stored: 0.5X, 1X, 2X,

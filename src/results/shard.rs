@@ -2,7 +2,7 @@
 //! one shard of a sweep (and, while it runs, by each finished batch so that a killed run
 //! resumes).
 //!
-//! Layout: a first line `ROTORSWEEP-SHARD 3`, a JSON header line ([`ShardHeader`]: the
+//! Layout: a first line `ROTORSWEEP-SHARD 4`, a JSON header line ([`ShardHeader`]: the
 //! sweep hash it belongs to, its place in the grid), fixed-size little-endian records in
 //! increasing grid index (see [`RecordLayout`]), and last the SHA-256 of everything before
 //! it (32 bytes), checked whenever the file is opened: a flipped byte anywhere is refused
@@ -22,7 +22,7 @@ use sha2::{Digest, Sha256};
 use std::io::{BufRead, BufReader, Read, Seek, Write};
 use std::path::Path;
 
-const MAGIC: &str = "ROTORSWEEP-SHARD 3";
+const MAGIC: &str = "ROTORSWEEP-SHARD 4";
 /// The trailing SHA-256 of a shard or part file.
 const CHECKSUM_BYTES: u64 = 32;
 
@@ -88,8 +88,8 @@ impl RecordLayout {
     /// g (u64), 6 u32 (status, fail rev, fail step, Poincaré/series/growth counts),
     /// contact steps (u64), 6 observables, then the arrays, in f64; with states the two
     /// cage phases (u32) and the start and end states (2 × 32 f64), then the ramp's bins,
-    /// then the casing acceleration samples (2 f64 each), then the revolution the sampled
-    /// window began at (u64), then the grid index a refined map's filled point copies
+    /// then the casing acceleration samples (2 f64 each), then the end of the last chaotic
+    /// window (u64), the revolution the sampled window began at (u64), then the grid index a refined map's filled point copies
     /// (u64, `u64::MAX` when computed).
     pub fn bytes(&self) -> usize {
         let states = if self.states { 8 + 8 * 2 * NY } else { 0 };
@@ -99,7 +99,7 @@ impl RecordLayout {
             + states
             + 8 * BIN_VALUES * self.bins
             + 8 * 2 * self.casing
-            + 16
+            + 24
     }
 
     pub fn encode(&self, g: u64, r: &InstanceResult, out: &mut Vec<u8>) {
@@ -165,6 +165,7 @@ impl RecordLayout {
                 out.extend_from_slice(&x.to_le_bytes());
             }
         }
+        out.extend_from_slice(&(r.chaotic_until_rev as u64).to_le_bytes());
         out.extend_from_slice(&(r.settled_rev as u64).to_le_bytes());
         out.extend_from_slice(&r.filled_from.unwrap_or(u64::MAX).to_le_bytes());
         debug_assert_eq!(out.len() - start, self.bytes());
@@ -204,6 +205,8 @@ impl RecordLayout {
                 filled_from: Some(u64_at(b.len() - 8)).filter(|&f| f != u64::MAX),
                 settled_rev: u32::try_from(u64_at(b.len() - 16))
                     .with_context(|| format!("record of instance {g}: bad settled_rev"))?,
+                chaotic_until_rev: u32::try_from(u64_at(b.len() - 24))
+                    .with_context(|| format!("record of instance {g}: bad chaotic_until_rev"))?,
                 extremes: Extremes {
                     x_min: obs[0],
                     x_max: obs[1],
@@ -222,8 +225,9 @@ impl RecordLayout {
                     .map(|k| std::array::from_fn(|j| f64_at(s0 + 2 * k + j)))
                     .collect(),
                 casing: {
-                    // The 2 × casing f64 before settled_rev, for the samples the series has.
-                    let at = b.len() - 16 - 16 * self.casing;
+                    // The 2 × casing f64 before chaotic_until_rev, for the samples the
+                    // series has.
+                    let at = b.len() - 24 - 16 * self.casing;
                     let f = |k: usize| {
                         f64::from_le_bytes(
                             b[at + 8 * k..at + 8 * k + 8].try_into().expect("8 bytes"),

@@ -5,9 +5,10 @@
 
 use super::columns::{self, derived_columns, initial_columns};
 use super::{ATTRACTORS, CASING, HYSTERESIS, INITIAL, INSTANCES, POINCARE, RUNUP, SERIES};
-use crate::analysis::attractors::Features;
+use crate::analysis::attractors::{Features, Kind};
 use crate::analysis::classify::Class;
 use crate::analysis::derived::Derived;
+use crate::analysis::escape::{self, StartRecord};
 use crate::analysis::hysteresis::{BranchPoint, jumps};
 use crate::analysis::observe::{disk_section, section_point};
 use crate::analysis::runup::{self, RUNUP_COLUMNS};
@@ -155,6 +156,10 @@ struct Pending {
     class: String,
     p2p: (f64, f64),
     lambda: f64,
+    /// For the escape count (analysis::escape): the end of its last chaotic window and the
+    /// revolutions it ran.
+    chaotic_until: u32,
+    revs: u32,
 }
 
 fn partial(dir: &Path, name: &str) -> PathBuf {
@@ -314,6 +319,11 @@ impl<'a> ResultsWriter<'a> {
                 r.fail_rev.to_string()
             });
             row.push(r.settled_rev.to_string());
+            row.push(if integ.lyapunov {
+                r.chaotic_until_rev.to_string()
+            } else {
+                String::new()
+            });
             let lambda = r.lyapunov_per_rev();
             row.push(if integ.lyapunov {
                 format_number(lambda)
@@ -343,6 +353,12 @@ impl<'a> ResultsWriter<'a> {
                     class,
                     p2p: (observed(p2p_x), observed(p2p_y)),
                     lambda,
+                    chaotic_until: r.chaotic_until_rev,
+                    revs: if ok {
+                        r.settled_rev + integ.sampled_revs
+                    } else {
+                        r.fail_rev + 1
+                    },
                 });
                 if self.pending.len() as u64 == self.plan.point_block() {
                     self.flush_point()?;
@@ -465,11 +481,54 @@ impl<'a> ResultsWriter<'a> {
             .expect("grouping writes attractors.csv");
         let point = &pending[0].row[1..1 + 3 + self.extra_keys.len()];
         let total = pending.len() as f64;
+        // Transient chaos (analysis::escape): with λ, the escapes from the point's chaotic
+        // groups.
+        let kinds: Vec<Kind> = groups.iter().map(|m| pending[m[0]].features.kind).collect();
+        let escape = self
+            .plan
+            .integration
+            .lyapunov
+            .then(|| {
+                let starts: Vec<StartRecord> = pending
+                    .iter()
+                    .zip(&ids)
+                    .map(|(p, &id)| StartRecord {
+                        chaotic_at_end: kinds[id] == Kind::Chaotic,
+                        // A marginal response neither escaped nor stayed: left out.
+                        chaotic_until: if kinds[id] == Kind::Marginal {
+                            0
+                        } else {
+                            p.chaotic_until
+                        },
+                        revs: p.revs,
+                    })
+                    .collect();
+                escape::escape(&starts)
+            })
+            .flatten();
         for (id, members) in groups.iter().enumerate() {
             let rep = &pending[members[0]];
+            let chaotic = kinds[id] == Kind::Chaotic;
+            let (kind, rates) = match escape.filter(|_| chaotic) {
+                Some(e) => (
+                    if e.transient() {
+                        "transient"
+                    } else {
+                        kinds[id].name()
+                    },
+                    [e.rate, e.lo, e.hi, e.lifetime()].map(|v| {
+                        if v.is_finite() {
+                            format_number(v)
+                        } else {
+                            String::new()
+                        }
+                    }),
+                ),
+                None => (kinds[id].name(), std::array::from_fn(|_| String::new())),
+            };
             writeln!(
                 table,
-                "{},{id},{},{},{},{},{},{},{},{}",
+                "{},{id},{},{},{},{},{},{},{},{kind},{}",
                 point.join(","),
                 members.len(),
                 format_number(members.len() as f64 / total),
@@ -482,7 +541,7 @@ impl<'a> ResultsWriter<'a> {
                     String::new()
                 },
                 rep.g,
-                rep.features.kind.name()
+                rates.join(","),
             )
             .with_context(|| {
                 format!("cannot write {}", partial(&self.dir, ATTRACTORS).display())

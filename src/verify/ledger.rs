@@ -86,6 +86,24 @@ impl Ledger {
         );
     }
 
+    /// The stored end of the last chaotic window is one the escape rule can give
+    /// (analysis/escape.rs): with λ, 0 or the end of a window within the `revs` the
+    /// instance ran; without, empty. (Where a chaotic transient ends is sensitive to
+    /// rounding, so it is not compared with the re-runs.)
+    pub fn chaotic_until_rev(&mut self, cell: &str, revs: u32, lyapunov: bool) {
+        use crate::analysis::escape::CHAOS_WINDOW;
+        let valid = match cell.parse::<u32>() {
+            Ok(until) => lyapunov && until.is_multiple_of(CHAOS_WINDOW) && until <= revs,
+            Err(_) => !lyapunov && cell.is_empty(),
+        };
+        self.push(
+            &format!("chaotic_until_rev ({cell:?}; a multiple of {CHAOS_WINDOW} up to {revs})"),
+            "manifest",
+            if valid { 0.0 } else { 1.0 },
+            0.0,
+        );
+    }
+
     /// `difference` within `bound` (a NaN difference never passes).
     pub fn push(&mut self, what: &str, against: &'static str, difference: f64, bound: f64) {
         let ok = difference <= bound;
@@ -246,5 +264,23 @@ mod tests {
                 "settled_rev {start} (re-runs {rerun}), settle {settle}"
             );
         }
+    }
+
+    #[test]
+    fn chaotic_until_rev_is_a_window_end_within_the_run() {
+        let ok = |cell: &str, revs: u32, lyapunov: bool| {
+            let mut l = Ledger(Vec::new());
+            l.chaotic_until_rev(cell, revs, lyapunov);
+            l.0[0].ok
+        };
+        assert!(ok("0", 450, true), "never chaotic");
+        assert!(ok("450", 450, true), "the last window");
+        assert!(ok("25", 450, true), "the first window");
+        assert!(!ok("475", 450, true), "a window past the run");
+        assert!(!ok("440", 450, true), "no window ends at 440");
+        assert!(!ok("", 450, true), "empty with λ");
+        assert!(!ok("25", 450, false), "a window without λ");
+        assert!(ok("", 450, false), "empty without λ");
+        assert!(!ok("-25", 450, true) && !ok("2.5e1", 450, true));
     }
 }

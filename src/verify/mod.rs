@@ -272,11 +272,24 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     derived_cells(&mut ledger, results, row, ok, &stored, lambda_stored)?;
     ledger.fail_rev(results.cell(row, "fail_rev")?, ok);
     // The twin's own record of where it sampled from: the stored window, re-run.
-    ledger.settled_rev(
-        stored_window_start(results, row)?,
-        twin.settled_rev,
-        &plan.integration,
-    );
+    let window_start = stored_window_start(results, row)?;
+    ledger.settled_rev(window_start, twin.settled_rev, &plan.integration);
+    if results.column("chaotic_until_rev").is_ok() {
+        let revs = if ok {
+            window_start + integ.sampled_revs
+        } else {
+            // A failed row's own fail_rev (checked above), up to which it ran.
+            results
+                .cell(row, "fail_rev")?
+                .parse::<u32>()
+                .map_or(u32::MAX, |r| r.saturating_add(1))
+        };
+        ledger.chaotic_until_rev(
+            results.cell(row, "chaotic_until_rev")?,
+            revs,
+            integ.lyapunov,
+        );
+    }
     let twin_obs = Observables::of(twin, &integ, speed);
     let ref_obs = Observables::of(reference, &integ, speed);
     let scale = ref_obs.p2p_x.max(ref_obs.p2p_y).max(t.abs_um);
