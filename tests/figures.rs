@@ -329,7 +329,8 @@ fn paper_quick_runs_end_to_end() {
     // 1X; "periodic" only partly (λ < 0 but a ball-passage torus); the flexible supports'
     // two peaks and ωcr2; fewer rub harmonics with flexible supports, chaos with larger kr;
     // weak rub harmonics below and above the critical (§9.5), Fig. 10a's multiples at a
-    // few speeds only, and Fig. 7's chaos not at exactly 1500 rad/s.
+    // few speeds only, and Fig. 7's chaos not at exactly 1500 rad/s, nor from many starts
+    // there but as a transient.
     let verdict = |id: &str| -> String {
         list.iter()
             .find(|c| c["id"] == id)
@@ -351,6 +352,8 @@ fn paper_quick_runs_end_to_end() {
         ("fig6-above-critical", "partly"),
         ("fig10a-rub-multiples", "partly"),
         ("fig7-chaos-1500", "partly"),
+        // 64 starts, 1000 revolutions: chaos only as a transient every start leaves.
+        ("fig7-starts-1500", "partly"),
     ] {
         assert_eq!(verdict(id), expected, "claim {id}");
     }

@@ -149,6 +149,8 @@ fn every_column_of_a_row_is_checked() {
         ("fail_rev".into(), Box::new(|_| "7".into())),
         // Before the settle rule's minimum: no start the rule can give.
         ("settled_rev".into(), Box::new(|_| "1".into())),
+        // No chaos window ends there (windows of 25 revolutions).
+        ("chaotic_until_rev".into(), Box::new(|_| "30".into())),
         ("lyapunov_per_rev".into(), Box::new(|_| "0.05".into())),
         ("poincare_clusters".into(), Box::new(|_| "2".into())),
         ("class".into(), Box::new(|_| "P2".into())),

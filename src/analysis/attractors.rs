@@ -60,6 +60,16 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// The kind of an attractors.csv row: its name, where a chaotic group its starts
+    /// escaped from (`transient`, analysis::escape) is chaotic.
+    pub fn parse(name: &str) -> Option<Kind> {
+        use Kind::*;
+        [Failed, Chaotic, Marginal, Regular, Unsettled, Unresolved]
+            .into_iter()
+            .find(|k| k.name() == name)
+            .or((name == "transient").then_some(Chaotic))
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Kind::Failed => "failed",

@@ -28,6 +28,7 @@
 //! with a chaotic attractor, begins with a few chaotic-looking windows while it leaves the
 //! random start; the settle rule waits as long (`SETTLE_MIN_REVS`) for the same reason.
 
+use super::attractors::Kind;
 use super::classify::LAMBDA_CHAOS;
 use super::settle::{SETTLE_MIN_REVS, SETTLE_WINDOW};
 use crate::model::Real;
@@ -87,6 +88,23 @@ pub struct StartRecord {
     pub chaotic_until: u32,
     /// The revolutions it ran (its transient and window, or up to its failure).
     pub revs: u32,
+}
+
+impl StartRecord {
+    /// A start that ended in a group of `kind` (a chaotic group, `transient` or not, is
+    /// [`Kind::Chaotic`]), its last chaotic window ending at `chaotic_until`, after `revs`
+    /// revolutions. A marginal one neither escaped nor stayed: left out.
+    pub fn new(kind: Kind, chaotic_until: u32, revs: u32) -> Self {
+        StartRecord {
+            chaotic_at_end: kind == Kind::Chaotic,
+            chaotic_until: if kind == Kind::Marginal {
+                0
+            } else {
+                chaotic_until
+            },
+            revs,
+        }
+    }
 }
 
 /// The escape rate of one parameter point's chaotic starts.

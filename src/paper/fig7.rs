@@ -2,11 +2,14 @@
 
 use super::claims::Claim;
 use super::studies::{col, simulate_into, sweep};
+use super::verdicts::ChaosSeen;
 use super::{Density, verdicts};
+use crate::analysis::attractors::Kind as AttractorKind;
+use crate::analysis::escape::{ESCAPE_FROM_REV, Escape, StartRecord, escape};
 use crate::model::Params;
 use crate::plots::{Kind, plot_results, plot_simulation};
 use crate::sweep::Backend;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use std::path::Path;
 
 /// Fig. 7: 1500 rad/s, kt 2.5e7, kr 1.25e8, both friction signs, and λ along speed.
@@ -113,6 +116,162 @@ plots = false
             "s_plus": {"lambda_1500": plus.1, "class_1500": plus.2, "chaotic_speeds": plus.3},
             "s_minus": {"lambda_1500": minus.1, "class_1500": minus.2, "chaotic_speeds": minus.3},
         }),
+    });
+    Ok(())
+}
+
+/// What the starts of Fig. 7's point found for one friction sign.
+struct Starts {
+    sign: i32,
+    /// The attractors (kind, class, p2p x µm, λ, basin fraction), largest basin first.
+    attractors: Vec<(String, String, f64, f64, f64)>,
+    /// The escape count of the point (analysis::escape), when any start was chaotic after
+    /// `ESCAPE_FROM_REV`.
+    escape: Option<Escape>,
+    /// The end of the last chaotic window of any start (0: none).
+    last_chaotic: u32,
+}
+
+/// Fig. 7's point from many random starts: at 1500 rad/s, kt 2.5e7, kr 1.25e8, both friction
+/// signs, `d.fig7_starts` starts run for 1000 transient revolutions (docs/model.md §11.1–11.2)
+/// — which attractors coexist, with which basins, and whether chaos is among them as an
+/// attractor, as transient chaos, or not at all.
+pub(super) fn fig_7_starts(
+    out: &Path,
+    d: &Density,
+    backend: &mut dyn Backend,
+    claims: &mut Vec<Claim>,
+) -> Result<()> {
+    let mut found = Vec::new();
+    let mut integration = String::new();
+    for (sign, name) in [(1, "s+1"), (-1, "s-1")] {
+        let spec = format!(
+            r#"
+preset = "fig6e"
+[params]
+friction_sign = {sign}
+[axes]
+speed = [1500.0]
+kt = [2.5e7]
+kr = [1.25e8]
+[initial]
+samples = {}
+seed = 1
+[integration]
+steps_per_rev = 256
+transient_revs = 1000
+sampled_revs = 150
+[outputs]
+lyapunov = true
+plots = false
+"#,
+            d.fig7_starts
+        );
+        let (r, label) = sweep(&spec, &out.join(format!("fig7_starts_{name}")), backend)?;
+        integration = label;
+        plot_results(&r, &[Kind::Basins], None, &[])?;
+        let table = r.attractors.as_ref().context("a sweep with starts")?;
+        let number = |k: usize, c: &str| -> Result<f64> {
+            Ok(table.cell(k, c)?.parse::<f64>().unwrap_or(f64::NAN))
+        };
+        let mut attractors = Vec::new();
+        let mut kinds = std::collections::HashMap::new();
+        for k in 0..table.rows.len() {
+            let kind = table.cell(k, "kind")?.to_string();
+            kinds.insert(
+                table.cell(k, "attractor")?.to_string(),
+                AttractorKind::parse(&kind).context("an attractor kind")?,
+            );
+            attractors.push((
+                kind,
+                table.cell(k, "class")?.to_string(),
+                number(k, "p2p_x_um")?,
+                number(k, "lyapunov_per_rev")?,
+                number(k, "fraction")?,
+            ));
+        }
+        let sampled = r.plan.integration.sampled_revs;
+        let mut starts = Vec::new();
+        let mut last_chaotic = 0;
+        for row in 0..r.instances.rows.len() {
+            let until: u32 = r.cell(row, "chaotic_until_rev")?.parse()?;
+            let settled: u32 = r.cell(row, "settled_rev")?.parse()?;
+            let kind = kinds[r.cell(row, "attractor")?];
+            last_chaotic = last_chaotic.max(until);
+            starts.push(StartRecord::new(kind, until, settled + sampled));
+        }
+        found.push(Starts {
+            sign,
+            attractors,
+            escape: escape(&starts),
+            last_chaotic,
+        });
+    }
+    let describe = |s: &Starts| {
+        let list = s
+            .attractors
+            .iter()
+            .map(|(kind, class, p2p, l, f)| {
+                format!(
+                    "{kind} {class} (p2p {p2p:.1} µm, λ {l:+.3}/rev, {:.0} % of the starts)",
+                    f * 100.0
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+        let chaos = match &s.escape {
+            Some(e) if e.transient() && s.attractors.iter().all(|a| a.0 != "transient") => format!(
+                "transient chaos: {} starts chaotic past revolution {ESCAPE_FROM_REV} (the last of them until revolution {}), every one left it",
+                e.escapes, s.last_chaotic
+            ),
+            Some(e) if e.transient() => format!(
+                "transient chaos still present: κ = {:.2e}/rev ({:.2e}–{:.2e}), lifetime {:.0} revolutions",
+                e.rate,
+                e.lo,
+                e.hi,
+                e.lifetime()
+            ),
+            Some(e) => format!(
+                "a chaotic attractor over the run: no escape among {} starts (κ < {:.1e}/rev)",
+                e.population, e.hi
+            ),
+            None => "no chaos past the first 100 revolutions".to_string(),
+        };
+        format!("s = {:+}: {list}; {chaos}", s.sign)
+    };
+    let chaos_kind = |s: &Starts| match &s.escape {
+        None => ChaosSeen::Absent,
+        Some(e) if e.transient() => ChaosSeen::Transient,
+        Some(_) => ChaosSeen::Attractor,
+    };
+    let seen: Vec<ChaosSeen> = found.iter().map(chaos_kind).collect();
+    let values: Vec<serde_json::Value> = found
+        .iter()
+        .map(|s| {
+            serde_json::json!({
+                "friction_sign": s.sign,
+                "attractors": s.attractors.iter().map(|(kind, class, p2p, l, f)| serde_json::json!({
+                    "kind": kind, "class": class, "p2p_x_um": p2p, "lyapunov_per_rev": l, "fraction": f,
+                })).collect::<Vec<_>>(),
+                "escapes": s.escape.map(|e| e.escapes),
+                "escape_rate_per_rev": s.escape.map(|e| e.rate),
+                "last_chaotic_rev": s.last_chaotic,
+            })
+        })
+        .collect();
+    claims.push(Claim {
+        id: "fig7-starts-1500".into(),
+        figure: "Fig. 7".into(),
+        paper: "At 1500 rad/s (kt 2.5e7, kr 1.25e8) the motion is chaotic (one start).".into(),
+        measured: format!(
+            "{} random starts each, 1000 + 150 revolutions: {}; {}",
+            d.fig7_starts,
+            describe(&found[0]),
+            describe(&found[1])
+        ),
+        verdict: verdicts::chaos_from_starts(&seen),
+        integration,
+        values: serde_json::Value::Array(values),
     });
     Ok(())
 }

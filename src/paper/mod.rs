@@ -27,6 +27,8 @@ pub(crate) struct Density {
     pub fig5_speeds: usize,
     pub fig6_speeds: usize,
     pub fig7_speeds: usize,
+    /// Random starts at Fig. 7's point, per friction sign.
+    pub fig7_starts: usize,
     pub transient: u32,
     pub sampled: u32,
     pub simulate_s: f64,
@@ -36,6 +38,7 @@ const QUICK: Density = Density {
     fig5_speeds: 48,
     fig6_speeds: 36,
     fig7_speeds: 17,
+    fig7_starts: 64,
     transient: 80,
     sampled: 80,
     simulate_s: 0.6,
@@ -44,6 +47,7 @@ pub(crate) const FULL: Density = Density {
     fig5_speeds: 145,
     fig6_speeds: 113,
     fig7_speeds: 81,
+    fig7_starts: 256,
     transient: 100,
     sampled: 150,
     simulate_s: 1.2,
@@ -70,6 +74,7 @@ pub fn run(out: &Path, quick: bool, backend: &mut dyn Backend) -> Result<Vec<Cla
     fig5::fig_5(out, d, backend, &mut claims)?;
     fig6::fig_6(out, d, backend, &mut claims)?;
     fig7::fig_7(out, d, backend, &mut claims)?;
+    fig7::fig_7_starts(out, d, backend, &mut claims)?;
     let seconds = start.elapsed().as_secs_f64();
     let info = backend.info();
     let json = serde_json::json!({

@@ -154,12 +154,45 @@ pub fn chaos_at(at_point: bool, nearby: bool) -> Verdict {
     }
 }
 
+/// What many starts found of a claimed chaos (analysis::escape).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChaosSeen {
+    /// A chaotic group no start left over the run.
+    Attractor,
+    /// Starts chaotic past the first revolutions that left for another attractor.
+    Transient,
+    /// No start chaotic past the first revolutions.
+    Absent,
+}
+
+/// Chaos as an attractor for some friction sign agrees; chaos only as a transient the
+/// starts leave partly; no chaos disagrees.
+pub fn chaos_from_starts(signs: &[ChaosSeen]) -> Verdict {
+    if signs.contains(&ChaosSeen::Attractor) {
+        Agrees
+    } else if signs.contains(&ChaosSeen::Transient) {
+        Partly
+    } else {
+        Disagrees
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn every_verdict_takes_each_value() {
+        use ChaosSeen::{Absent, Attractor, Transient};
+        assert_eq!(
+            [
+                chaos_from_starts(&[Transient, Attractor]),
+                chaos_from_starts(&[Absent, Transient]),
+                chaos_from_starts(&[Absent, Absent]),
+                chaos_from_starts(&[]),
+            ],
+            [Agrees, Partly, Disagrees, Disagrees]
+        );
         assert_eq!(
             [
                 vc_dominates(Some(0)),

@@ -176,7 +176,8 @@ const MOST_COUNTED: usize = 5;
 
 /// `--kind multistability`: how many attractors coexist at each point of the first two
 /// swept parameter axes; a point where some start had not settled (analysis::attractors)
-/// is marked as such, not counted.
+/// is marked as such, not counted, and so is one whose chaos its starts left during the run
+/// (kind `transient`, analysis::escape): transient chaos, not a coexisting attractor.
 pub(super) fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     let params: Vec<usize> = (0..g.shape.len())
         .filter(|&k| g.r.plan.axes[k].kind.is_parameter() && g.shape[k] > 1)
@@ -201,6 +202,8 @@ pub(super) fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                 let basins = by_point.get(&g.index(&at)).map_or(&[][..], Vec::as_slice);
                 category.push(if basins.iter().any(|b| b.kind == "unsettled") {
                     MOST_COUNTED
+                } else if basins.iter().any(|b| b.kind == "transient") {
+                    MOST_COUNTED + 1
                 } else {
                     basins.len().clamp(1, MOST_COUNTED) - 1
                 });
@@ -219,7 +222,10 @@ pub(super) fn multistability(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
                     MOST_COUNTED => format!("≥ {n} attractors"),
                     n => format!("{n} attractors"),
                 })
-                .chain(["not settled (raise transient_revs)".to_string()])
+                .chain([
+                    "not settled (raise transient_revs)".to_string(),
+                    "transient chaos (starts escaped)".to_string(),
+                ])
                 .collect(),
         };
         files.extend(draw::render(

@@ -492,16 +492,7 @@ impl<'a> ResultsWriter<'a> {
                 let starts: Vec<StartRecord> = pending
                     .iter()
                     .zip(&ids)
-                    .map(|(p, &id)| StartRecord {
-                        chaotic_at_end: kinds[id] == Kind::Chaotic,
-                        // A marginal response neither escaped nor stayed: left out.
-                        chaotic_until: if kinds[id] == Kind::Marginal {
-                            0
-                        } else {
-                            p.chaotic_until
-                        },
-                        revs: p.revs,
-                    })
+                    .map(|(p, &id)| StartRecord::new(kinds[id], p.chaotic_until, p.revs))
                     .collect();
                 escape::escape(&starts)
             })
