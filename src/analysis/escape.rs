@@ -11,9 +11,11 @@
 //!
 //! At a parameter point with starts, a start **escaped** when it ended on a non-chaotic
 //! attractor (a regular, unsettled or failed response) although one of its windows ending
-//! after [`ESCAPE_FROM_REV`] was chaotic (a marginal one, |λ| ≤ 0.02/rev, is left out:
-//! neither escaped nor stayed); its escape time is that window's end (a
-//! resolution of one window). The chaotic starts that never left are still in the chaotic
+//! after [`ESCAPE_FROM_REV`] was chaotic, and no later window before its sampled window
+//! began; its escape time is that window's end (a resolution of one window). Left out,
+//! neither escaped nor stayed: a marginal response (|λ| ≤ 0.02/rev), and a non-chaotic one
+//! with a chaotic window inside its sampled window (intermittent: its kind is the window's
+//! average, not a settled state). The chaotic starts that never left are still in the chaotic
 //! set when their run ends: censored there. With k escapes and a total exposure S (Σ over
 //! the population of the revolutions spent in the chaotic set after `ESCAPE_FROM_REV`), the
 //! escape rate of an exponential survival P(n) = e^(−κ n) is the maximum-likelihood
@@ -86,24 +88,35 @@ pub struct StartRecord {
     pub chaotic_at_end: bool,
     /// The end of its last chaotic window (0: none).
     pub chaotic_until: u32,
+    /// The revolution its sampled window began at (`settled_rev`).
+    pub window_start: u32,
     /// The revolutions it ran (its transient and window, or up to its failure).
     pub revs: u32,
 }
 
 impl StartRecord {
     /// A start that ended in a group of `kind` (a chaotic group, `transient` or not, is
-    /// [`Kind::Chaotic`]), its last chaotic window ending at `chaotic_until`, after `revs`
-    /// revolutions. A marginal one neither escaped nor stayed: left out.
-    pub fn new(kind: Kind, chaotic_until: u32, revs: u32) -> Self {
+    /// [`Kind::Chaotic`]), its last chaotic window ending at `chaotic_until`, its sampled
+    /// window from `window_start`, after `revs` revolutions.
+    pub fn new(kind: Kind, chaotic_until: u32, window_start: u32, revs: u32) -> Self {
         StartRecord {
             chaotic_at_end: kind == Kind::Chaotic,
+            // A marginal response neither escaped nor stayed.
             chaotic_until: if kind == Kind::Marginal {
                 0
             } else {
                 chaotic_until
             },
+            window_start,
             revs,
         }
+    }
+
+    /// Whether it left the chaotic set (module docs).
+    fn escaped(&self) -> bool {
+        !self.chaotic_at_end
+            && self.chaotic_until > ESCAPE_FROM_REV
+            && self.chaotic_until <= self.window_start
     }
 }
 
@@ -143,7 +156,7 @@ pub fn escape(starts: &[StartRecord]) -> Option<Escape> {
     for s in starts {
         let end = if s.chaotic_at_end {
             s.revs
-        } else if s.chaotic_until > ESCAPE_FROM_REV {
+        } else if s.escaped() {
             escapes += 1;
             s.chaotic_until
         } else {
@@ -184,19 +197,12 @@ mod tests {
     use super::*;
 
     fn chaotic(revs: u32) -> StartRecord {
-        StartRecord {
-            chaotic_at_end: true,
-            chaotic_until: revs,
-            revs,
-        }
+        StartRecord::new(Kind::Chaotic, revs, revs - 150, revs)
     }
 
+    /// Left the chaos at `at`, then regular through a window from 850 to 1000.
     fn escaped(at: u32) -> StartRecord {
-        StartRecord {
-            chaotic_at_end: false,
-            chaotic_until: at,
-            revs: 1000,
-        }
+        StartRecord::new(Kind::Regular, at, 850, 1000)
     }
 
     #[test]
@@ -246,6 +252,15 @@ mod tests {
             escaped(0),
         ];
         let e = escape(&starts).unwrap();
+        // Left out: a regular response with a chaotic window inside its sampled window
+        // (intermittent), and a marginal one.
+        let mut more = starts.to_vec();
+        more.push(StartRecord::new(Kind::Regular, 875, 850, 1000));
+        more.push(StartRecord::new(Kind::Marginal, 600, 850, 1000));
+        assert_eq!(escape(&more), Some(e));
+        // A window ending exactly where the sampled window begins still counts.
+        more.push(StartRecord::new(Kind::Unsettled, 850, 850, 1000));
+        assert_eq!(escape(&more).unwrap().escapes, 5);
         let exposure = (200.0 - f) + (300.0 - f) + (400.0 - f) + (600.0 - f) + 2.0 * (1000.0 - f);
         assert_eq!((e.escapes, e.population), (4, 6));
         assert_eq!(e.exposure, exposure);
@@ -268,11 +283,7 @@ mod tests {
         assert!(e.lifetime().is_infinite());
         assert_eq!(escape(&[escaped(ESCAPE_FROM_REV), escaped(0)]), None);
         // A chaotic start whose run ended before ESCAPE_FROM_REV (it failed) adds nothing.
-        let failed = StartRecord {
-            chaotic_at_end: true,
-            chaotic_until: 25,
-            revs: 30,
-        };
+        let failed = StartRecord::new(Kind::Chaotic, 25, 300, 30);
         assert_eq!(escape(&[failed]), None);
     }
 }

@@ -198,7 +198,7 @@ plots = false
             let settled: u32 = r.cell(row, "settled_rev")?.parse()?;
             let kind = kinds[r.cell(row, "attractor")?];
             last_chaotic = last_chaotic.max(until);
-            starts.push(StartRecord::new(kind, until, settled + sampled));
+            starts.push(StartRecord::new(kind, until, settled, settled + sampled));
         }
         found.push(Starts {
             sign,

@@ -156,9 +156,10 @@ struct Pending {
     class: String,
     p2p: (f64, f64),
     lambda: f64,
-    /// For the escape count (analysis::escape): the end of its last chaotic window and the
-    /// revolutions it ran.
+    /// For the escape count (analysis::escape): the end of its last chaotic window, where
+    /// its sampled window began and the revolutions it ran.
     chaotic_until: u32,
+    window_start: u32,
     revs: u32,
 }
 
@@ -354,6 +355,7 @@ impl<'a> ResultsWriter<'a> {
                     p2p: (observed(p2p_x), observed(p2p_y)),
                     lambda,
                     chaotic_until: r.chaotic_until_rev,
+                    window_start: r.settled_rev,
                     revs: if ok {
                         r.settled_rev + integ.sampled_revs
                     } else {
@@ -492,7 +494,9 @@ impl<'a> ResultsWriter<'a> {
                 let starts: Vec<StartRecord> = pending
                     .iter()
                     .zip(&ids)
-                    .map(|(p, &id)| StartRecord::new(kinds[id], p.chaotic_until, p.revs))
+                    .map(|(p, &id)| {
+                        StartRecord::new(kinds[id], p.chaotic_until, p.window_start, p.revs)
+                    })
                     .collect();
                 escape::escape(&starts)
             })
