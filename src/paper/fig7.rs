@@ -197,8 +197,13 @@ plots = false
             let until: u32 = r.cell(row, "chaotic_until_rev")?.parse()?;
             let settled: u32 = r.cell(row, "settled_rev")?.parse()?;
             let kind = kinds[r.cell(row, "attractor")?];
+            // The revolutions it ran: its window's end, or the failure's revolution.
+            let revs = match r.cell(row, "fail_rev")?.parse::<u32>() {
+                Ok(fail) => fail + 1,
+                Err(_) => settled + sampled,
+            };
             last_chaotic = last_chaotic.max(until);
-            starts.push(StartRecord::new(kind, until, settled, settled + sampled));
+            starts.push(StartRecord::new(kind, until, settled, revs));
         }
         found.push(Starts {
             sign,
