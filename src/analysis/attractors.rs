@@ -191,6 +191,17 @@ pub fn group(features: &[Features]) -> (Vec<usize>, Vec<Vec<usize>>) {
 mod tests {
     use super::*;
 
+    #[test]
+    fn a_kind_is_parsed_from_its_name_and_a_transient_group_is_chaotic() {
+        use Kind::*;
+        for kind in [Failed, Chaotic, Marginal, Regular, Unsettled, Unresolved] {
+            assert_eq!(Kind::parse(kind.name()), Some(kind));
+        }
+        assert_eq!(Kind::parse("transient"), Some(Chaotic));
+        assert_eq!(Kind::parse("torus"), None);
+        assert_eq!(Kind::parse(""), None);
+    }
+
     fn ring(n: usize, r: f64, phase: f64) -> Vec<[f64; 4]> {
         // Points on an irrationally rotating circle: a torus section.
         (0..n)

@@ -273,6 +273,22 @@ mod tests {
     }
 
     #[test]
+    fn an_escape_needs_a_chaotic_window_past_revolution_100() {
+        // docs/model.md §11.2: windows ending at 25, 50, 75 or 100 revolutions are the
+        // start's own transient; from 125 on they count.
+        for (at, counts) in [
+            (25, false),
+            (75, false),
+            (100, false),
+            (125, true),
+            (850, true),
+        ] {
+            let e = escape(&[escaped(at), chaotic(1000)]).unwrap();
+            assert_eq!(e.escapes == 1, counts, "last chaotic window at {at}");
+        }
+    }
+
+    #[test]
     fn without_an_escape_the_rate_is_bounded_not_zero_and_nothing_chaotic_measures_nothing() {
         let e = escape(&[chaotic(1000), chaotic(1000), escaped(ESCAPE_FROM_REV)]).unwrap();
         let exposure = 2.0 * (1000 - ESCAPE_FROM_REV) as f64;
