@@ -234,6 +234,12 @@ mod tests {
             w.end_revolution(rev, per_rev(0.0199));
         }
         assert_eq!(w.chaotic_until, 100);
+        // Exactly at the threshold is not chaotic (λ > 0.02/rev, as classify.rs's rule).
+        w.end_revolution(125, chaotic_window_growth());
+        for rev in 126..150 {
+            w.end_revolution(rev, 1.0);
+        }
+        assert_eq!(w.chaotic_until, 100);
     }
 
     #[test]
