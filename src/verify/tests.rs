@@ -133,6 +133,14 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
             let value = tampered(column, &results.instances.rows[row][c]);
             caught_with(&mut results, g, &runs, column, value, column);
         }
+        // The end of a chaos window just past the run's last revolution.
+        {
+            let settled: u32 = results.cell(row, "settled_rev").unwrap().parse().unwrap();
+            let end = settled + results.plan.integration.sampled_revs;
+            let past = (end / 25 + 1) * 25;
+            let column = "chaotic_until_rev";
+            caught_with(&mut results, g, &runs, column, past.to_string(), column);
+        }
         // A Poincaré point moved by 1 % of the response, in x and in vx.
         let per = 4 * results.plan.integration.sampled_revs as usize;
         let scale = honest.p2p_x_reference;
