@@ -72,8 +72,8 @@ fn chaotic_rows(out: &Path) -> Vec<(String, [f64; 4])> {
 
 /// κ by hand from instances.csv: the starts on a chaotic group run to the end (450
 /// revolutions), the others escaped at their `chaotic_until_rev` if it is past
-/// ESCAPE_FROM_REV (100) and not inside their sampled window (from `settled_rev`); returns
-/// (escapes, exposure).
+/// ESCAPE_FROM_REV (100) and not in the second half of their 150-revolution sampled window
+/// (from `settled_rev` + 75); returns (escapes, exposure).
 fn escapes_by_hand(out: &Path) -> (usize, f64) {
     let a = Csv::read(&out.join("attractors.csv"));
     let chaotic: Vec<&str> = (0..a.rows.len())
@@ -91,7 +91,7 @@ fn escapes_by_hand(out: &Path) -> (usize, f64) {
         if chaotic.contains(&r["attractor"].as_str()) {
             exposure += 450.0 - 100.0;
         } else if until > 100.0
-            && until <= r["settled_rev"].parse::<f64>().unwrap()
+            && until <= r["settled_rev"].parse::<f64>().unwrap() + 75.0
             && !marginal.contains(&r["attractor"].as_str())
         {
             escapes += 1;

@@ -11,11 +11,11 @@
 //!
 //! At a parameter point with starts, a start **escaped** when it ended on a non-chaotic
 //! attractor (a regular, unsettled or failed response) although one of its windows ending
-//! after [`ESCAPE_FROM_REV`] was chaotic, and no later window before its sampled window
-//! began; its escape time is that window's end (a resolution of one window). Left out,
-//! neither escaped nor stayed: a marginal response (|λ| ≤ 0.02/rev), and a non-chaotic one
-//! with a chaotic window inside its sampled window (intermittent: its kind is the window's
-//! average, not a settled state). The chaotic starts that never left are still in the chaotic
+//! after [`ESCAPE_FROM_REV`] was chaotic, and none in the second half of its sampled window
+//! (it stayed regular for at least half its window); its escape time is that window's end (a
+//! resolution of one window). Left out, neither escaped nor stayed: a marginal response
+//! (|λ| ≤ 0.02/rev), and a non-chaotic one with a chaotic window in the second half of its
+//! sampled window (intermittent: its kind is the window's average, not a settled state). The chaotic starts that never left are still in the chaotic
 //! set when their run ends: censored there. With k escapes and a total exposure S (Σ over
 //! the population of the revolutions spent in the chaotic set after `ESCAPE_FROM_REV`), the
 //! escape rate of an exponential survival P(n) = e^(−κ n) is the maximum-likelihood
@@ -112,11 +112,11 @@ impl StartRecord {
         }
     }
 
-    /// Whether it left the chaotic set (module docs).
+    /// Whether it left the chaotic set (module docs): regular from the end of its last
+    /// chaotic window through at least the second half of its sampled window.
     fn escaped(&self) -> bool {
-        !self.chaotic_at_end
-            && self.chaotic_until > ESCAPE_FROM_REV
-            && self.chaotic_until <= self.window_start
+        let half = self.window_start + self.revs.saturating_sub(self.window_start) / 2;
+        !self.chaotic_at_end && self.chaotic_until > ESCAPE_FROM_REV && self.chaotic_until <= half
     }
 }
 
@@ -258,14 +258,17 @@ mod tests {
             escaped(0),
         ];
         let e = escape(&starts).unwrap();
-        // Left out: a regular response with a chaotic window inside its sampled window
-        // (intermittent), and a marginal one.
+        // Left out: a regular response with a chaotic window in the second half of its
+        // sampled window (850–1000: after 925; intermittent), and a marginal one.
         let mut more = starts.to_vec();
-        more.push(StartRecord::new(Kind::Regular, 875, 850, 1000));
+        more.push(StartRecord::new(Kind::Regular, 950, 850, 1000));
         more.push(StartRecord::new(Kind::Marginal, 600, 850, 1000));
         assert_eq!(escape(&more), Some(e));
-        // A window ending exactly where the sampled window begins still counts.
-        more.push(StartRecord::new(Kind::Unsettled, 850, 850, 1000));
+        // A window ending in the first half of the sampled window still counts, up to its
+        // middle.
+        more.push(StartRecord::new(Kind::Unsettled, 925, 850, 1000));
+        assert_eq!(escape(&more).unwrap().escapes, 5);
+        more.push(StartRecord::new(Kind::Unsettled, 926, 850, 1000));
         assert_eq!(escape(&more).unwrap().escapes, 5);
         let exposure = (200.0 - f) + (300.0 - f) + (400.0 - f) + (600.0 - f) + 2.0 * (1000.0 - f);
         assert_eq!((e.escapes, e.population), (4, 6));
