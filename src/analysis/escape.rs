@@ -120,6 +120,15 @@ impl StartRecord {
     }
 }
 
+/// The revolutions an instance ran: its sampled window's end (it began at `window_start`),
+/// or through the revolution it failed in.
+pub fn revs_run(window_start: u32, sampled_revs: u32, fail_rev: Option<u32>) -> u32 {
+    match fail_rev {
+        Some(fail) => fail.saturating_add(1),
+        None => window_start + sampled_revs,
+    }
+}
+
 /// The escape rate of one parameter point's chaotic starts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Escape {
@@ -279,6 +288,13 @@ mod tests {
         assert!((e.hi * 2.0 * exposure - 18.307).abs() < 1e-3, "{}", e.hi);
         assert!(e.transient());
         assert!((e.lifetime() - exposure / 4.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_instance_ran_to_its_window_end_or_through_its_failure() {
+        assert_eq!(revs_run(80, 24, None), 104);
+        assert_eq!(revs_run(300, 150, Some(7)), 8);
+        assert_eq!(revs_run(300, 150, Some(u32::MAX)), u32::MAX);
     }
 
     #[test]

@@ -5,12 +5,15 @@ use super::studies::{col, simulate_into, sweep};
 use super::verdicts::ChaosSeen;
 use super::{Density, verdicts};
 use crate::analysis::attractors::Kind as AttractorKind;
-use crate::analysis::escape::{ESCAPE_FROM_REV, Escape, StartRecord, escape};
+use crate::analysis::escape::{ESCAPE_FROM_REV, Escape, StartRecord, escape, revs_run};
 use crate::model::Params;
 use crate::plots::{Kind, plot_results, plot_simulation};
 use crate::sweep::Backend;
 use anyhow::{Context, Result};
 use std::path::Path;
+
+/// The friction signs both Fig. 7 studies run, with their directory suffixes.
+const FRICTION_SIGNS: [(i32, &str); 2] = [(1, "s+1"), (-1, "s-1")];
 
 /// Fig. 7: 1500 rad/s, kt 2.5e7, kr 1.25e8, both friction signs, and λ along speed.
 pub(super) fn fig_7(
@@ -21,7 +24,7 @@ pub(super) fn fig_7(
 ) -> Result<()> {
     let mut at_1500 = Vec::new();
     let mut integration = String::new();
-    for (sign, name) in [(1, "s+1"), (-1, "s-1")] {
+    for (sign, name) in FRICTION_SIGNS {
         let mut p = Params::preset("fig6e")?;
         p.friction_sign = sign;
         let dir = out.join(format!("fig7_{name}"));
@@ -144,7 +147,7 @@ pub(super) fn fig_7_starts(
 ) -> Result<()> {
     let mut found = Vec::new();
     let mut integration = String::new();
-    for (sign, name) in [(1, "s+1"), (-1, "s-1")] {
+    for (sign, name) in FRICTION_SIGNS {
         let spec = format!(
             r#"
 preset = "fig6e"
@@ -197,11 +200,8 @@ plots = false
             let until: u32 = r.cell(row, "chaotic_until_rev")?.parse()?;
             let settled: u32 = r.cell(row, "settled_rev")?.parse()?;
             let kind = kinds[r.cell(row, "attractor")?];
-            // The revolutions it ran: its window's end, or the failure's revolution.
-            let revs = match r.cell(row, "fail_rev")?.parse::<u32>() {
-                Ok(fail) => fail + 1,
-                Err(_) => settled + sampled,
-            };
+            // A failed start's fail_rev is set; an ok one's empty.
+            let revs = revs_run(settled, sampled, r.cell(row, "fail_rev")?.parse().ok());
             last_chaotic = last_chaotic.max(until);
             starts.push(StartRecord::new(kind, until, settled, revs));
         }

@@ -356,11 +356,11 @@ impl<'a> ResultsWriter<'a> {
                     lambda,
                     chaotic_until: r.chaotic_until_rev,
                     window_start: r.settled_rev,
-                    revs: if ok {
-                        r.settled_rev + integ.sampled_revs
-                    } else {
-                        r.fail_rev + 1
-                    },
+                    revs: escape::revs_run(
+                        r.settled_rev,
+                        integ.sampled_revs,
+                        (!ok).then_some(r.fail_rev),
+                    ),
                 });
                 if self.pending.len() as u64 == self.plan.point_block() {
                     self.flush_point()?;

@@ -27,6 +27,7 @@ pub use observables::period;
 pub use tolerances::{TOLERANCES, Tolerances};
 
 use crate::analysis::classify::positions;
+use crate::analysis::escape::revs_run;
 use crate::analysis::lyapunov;
 use crate::instance::observer::RevolutionObservables;
 use crate::instance::reference::reference_with_revolutions;
@@ -275,15 +276,12 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let window_start = stored_window_start(results, row)?;
     ledger.settled_rev(window_start, twin.settled_rev, &plan.integration);
     if results.column("chaotic_until_rev").is_ok() {
-        let revs = if ok {
-            window_start + integ.sampled_revs
-        } else {
-            // A failed row's own fail_rev (checked above), up to which it ran.
-            results
-                .cell(row, "fail_rev")?
-                .parse::<u32>()
-                .map_or(u32::MAX, |r| r.saturating_add(1))
+        // A failed row ran up to its own fail_rev (checked above).
+        let fail_rev = match ok {
+            true => None,
+            false => Some(results.cell(row, "fail_rev")?.parse().unwrap_or(u32::MAX)),
         };
+        let revs = revs_run(window_start, integ.sampled_revs, fail_rev);
         ledger.chaotic_until_rev(
             results.cell(row, "chaotic_until_rev")?,
             revs,
