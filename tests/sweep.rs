@@ -300,6 +300,33 @@ fn the_full_spectrum_columns_are_the_orbits_forward_and_backward_1x() {
     assert!(out.join("plots/fullspectrum_3.png").is_file());
 }
 
+/// The r.m.s. casing velocity [mm/s] of `casing` [m/s², x and y] sampled every `dt`, the
+/// larger direction's, by hand: a DFT of the mean-free samples, each line in 10–1000 Hz
+/// divided by 2πf.
+fn casing_rms_by_hand(casing: &[[f64; 2]], dt: f64) -> f64 {
+    let n = casing.len();
+    let rms = |c: usize| {
+        let mean = casing.iter().map(|a| a[c]).sum::<f64>() / n as f64;
+        let mut square = 0.0;
+        for line in 1..n / 2 {
+            let f = line as f64 / (n as f64 * dt);
+            if !(10.0..=1000.0).contains(&f) {
+                continue;
+            }
+            let (mut re, mut im) = (0.0, 0.0);
+            for (j, a) in casing.iter().enumerate() {
+                let th = std::f64::consts::TAU * (line * j) as f64 / n as f64;
+                re += (a[c] - mean) * th.cos();
+                im -= (a[c] - mean) * th.sin();
+            }
+            let v = 2.0 * re.hypot(im) / n as f64 / (std::f64::consts::TAU * f);
+            square += v * v / 2.0;
+        }
+        1e3 * square.sqrt()
+    };
+    rms(0).max(rms(1))
+}
+
 /// The zones by hand: the shaft's from the larger p2p against 4800/√n, 9000/√n, 13200/√n µm;
 /// the casing's from a DFT of casing.npy written here — each line in 10–1000 Hz divided by
 /// 2πf, r.m.s. — against ISO 10816-3's group 2 rigid table (1.4, 2.8, 4.5 mm/s); per
@@ -331,28 +358,8 @@ fn the_zones_are_the_standards_boundaries_applied_by_hand() {
         assert_eq!(rows.cell(k, "zone_shaft"), shaft(speed, p2p), "row {k}");
         seen.insert(rows.cell(k, "zone_shaft").to_string());
         let casing = results.casing_of(k).unwrap();
-        let n = casing.len();
         let dt = std::f64::consts::TAU / (speed * 32.0);
-        let rms = |c: usize| {
-            let mean = casing.iter().map(|a| a[c]).sum::<f64>() / n as f64;
-            let mut square = 0.0;
-            for line in 1..n / 2 {
-                let f = line as f64 / (n as f64 * dt);
-                if !(10.0..=1000.0).contains(&f) {
-                    continue;
-                }
-                let (mut re, mut im) = (0.0, 0.0);
-                for (j, a) in casing.iter().enumerate() {
-                    let th = std::f64::consts::TAU * (line * j) as f64 / n as f64;
-                    re += (a[c] - mean) * th.cos();
-                    im -= (a[c] - mean) * th.sin();
-                }
-                let v = 2.0 * re.hypot(im) / n as f64 / (std::f64::consts::TAU * f);
-                square += v * v / 2.0;
-            }
-            1e3 * square.sqrt()
-        };
-        let v = rms(0).max(rms(1));
+        let v = casing_rms_by_hand(&casing, dt);
         assert_eq!(
             rows.cell(k, "zone_casing"),
             zone(v, [1.4, 2.8, 4.5]),
@@ -374,14 +381,25 @@ fn the_zones_are_the_standards_boundaries_applied_by_hand() {
         "{}",
         crate::common::stdout(&o)
     );
-    // A ramp's bins.
+    // A ramp's bins: the casing of bin k is its revolutions, from the first to start at or
+    // after the ramp passed the bin's lower edge: (ω_k² − ω_0²)/(2α) of shaft angle.
     let ramp = "preset = \"paper_printed\"\n[ramp]\nfrom = 600.0\nto = 2200.0\nbin_width = 40.0\n\
                 [axes]\nramp_rate = [200.0]\nkt = [2.5e7]\nkr = [1.25e8]\n[integration]\n\
                 steps_per_rev = 128\ntransient_revs = 50\n[outputs]\nplots = false\n\
-                [assessment]\noperating_range = [1400.0, 1800.0]\n";
+                series = true\nseries_samples_per_rev = 32\ncasing_acceleration = true\n\
+                [assessment]\noperating_range = [1400.0, 1800.0]\nmachine_group = 2\n\
+                support = \"rigid\"\n";
     let out = sweep(dir.path(), "ramp", ramp, &["--backend", "cpu"]);
     let bins = Csv::read(&out.join("runup.csv"));
+    let results = rotorsweep::results::Results::open(&out).unwrap();
+    let casing = results.casing_of(0).unwrap();
+    let start = |k: usize| {
+        let w = 600.0 + 40.0 * k as f64;
+        let turns = (w * w - 600.0 * 600.0) / (2.0 * 200.0) / std::f64::consts::TAU;
+        ((turns - 1e-9).ceil() as usize * 32).min(casing.len())
+    };
     let mut zones = std::collections::BTreeSet::new();
+    let mut casing_zones = std::collections::BTreeSet::new();
     for k in 0..bins.rows.len() {
         let p2p = bins.numbers("p2p_x_um")[k].max(bins.numbers("p2p_y_um")[k]);
         if p2p.is_nan() {
@@ -389,12 +407,24 @@ fn the_zones_are_the_standards_boundaries_applied_by_hand() {
         }
         let speed = bins.numbers("speed_rad_s")[k];
         assert_eq!(bins.cell(k, "zone_shaft"), shaft(speed, p2p), "bin {k}");
+        let dt = std::f64::consts::TAU / (speed * 32.0);
+        let v = casing_rms_by_hand(&casing[start(k)..start(k + 1)], dt);
         assert_eq!(
             bins.cell(k, "zone_casing"),
-            "",
-            "no machine group: not judged"
+            zone(v, [1.4, 2.8, 4.5]),
+            "bin {k}: {v} mm/s"
         );
         zones.insert(bins.cell(k, "zone_shaft").to_string());
+        casing_zones.insert(bins.cell(k, "zone_casing").to_string());
     }
+    assert!(casing_zones.len() >= 2, "{casing_zones:?}");
+    // verify checks each bin's zones: an edited one is named.
+    edit_cell(&out.join("runup.csv"), 20, "zone_casing", |z| {
+        if z == "D" { "A" } else { "D" }.into()
+    });
+    let o = rotorsweep(&["verify", path_str(&out)]);
+    assert!(!o.status.success());
+    let text = crate::common::stdout(&o);
+    assert!(text.contains("runup.csv bin 20 zone_casing"), "{text}");
     assert!(zones.len() >= 3, "{zones:?}");
 }

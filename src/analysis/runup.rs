@@ -66,6 +66,21 @@ pub fn bin_starts(ramp: &Ramp, edges: &[f64]) -> Vec<u32> {
         .collect()
 }
 
+/// Bin `k`'s samples of a series sampled `samples_per_rev` times a revolution over the whole
+/// ramp (sample j at ramp revolution (j + 1)/samples_per_rev, so bin k holds samples
+/// `starts[k]·spr .. starts[k + 1]·spr`); shorter where the series is (a failed instance's).
+pub fn bin_samples<'a, T>(
+    series: &'a [T],
+    starts: &[u32],
+    k: usize,
+    samples_per_rev: u32,
+) -> &'a [T] {
+    let spr = samples_per_rev as usize;
+    let end = (starts[k + 1] as usize * spr).min(series.len());
+    let begin = (starts[k] as usize * spr).min(end);
+    &series[begin..end]
+}
+
 /// The bins of `edges` that own no revolution at `ramp` (all NaN in runup.csv: the ramp
 /// crosses them within one revolution), and the narrowest bin width [rad/s] at which none
 /// would be empty at this rate: a bin at speed ω spans (ω_b² − ω_a²)/(2α) of shaft angle,
@@ -285,6 +300,22 @@ impl<T: Real + PartialOrd + Into<f64>> BinAccumulator<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bins_samples_are_its_revolutions_of_the_series() {
+        // Three samples a revolution; bins of revolutions 0..2, 2..2 (empty), 2..5.
+        let series: Vec<u32> = (0..15).collect();
+        let starts = [0, 2, 2, 5];
+        assert_eq!(bin_samples(&series, &starts, 0, 3), &[0, 1, 2, 3, 4, 5]);
+        assert!(bin_samples(&series, &starts, 1, 3).is_empty());
+        assert_eq!(
+            bin_samples(&series, &starts, 2, 3),
+            &[6, 7, 8, 9, 10, 11, 12, 13, 14]
+        );
+        // A series that stopped early (a failed instance) gives what it has.
+        assert_eq!(bin_samples(&series[..8], &starts, 2, 3), &[6, 7]);
+        assert!(bin_samples(&series[..4], &starts, 2, 3).is_empty());
+    }
 
     #[test]
     fn bins_narrower_than_a_turn_are_counted_and_the_width_that_fills_them_named() {

@@ -134,8 +134,10 @@ pub fn velocity_rms_mm_s(accel: &[f64], dt: f64, band: (f64, f64)) -> f64 {
 /// A response's zone cells (`zone_shaft`, `zone_casing`; empty where not judged): the shaft
 /// from its disk peak-to-peak `p2p` (x, y) [µm] at `speed` [rad/s]; the casing from its
 /// acceleration `casing` (x, y) [m/s²], sampled `samples_per_rev` times a revolution, with
-/// the group and support `classes` (`None`: not judged).
+/// the group and support `classes` (`None`: not judged). A response that did not run to its
+/// end (`ok` false: diverged, non-finite) is not judged at all.
 pub fn zone_cells(
+    ok: bool,
     speed: f64,
     p2p: (f64, f64),
     casing: &[[f64; 2]],
@@ -143,6 +145,9 @@ pub fn zone_cells(
     classes: Option<(Group, bool)>,
 ) -> [String; 2] {
     let name = |z: Option<Zone>| z.map_or(String::new(), |z| z.name().to_string());
+    if !ok {
+        return [String::new(), String::new()];
+    }
     let shaft = zone(p2p.0.max(p2p.1), shaft_boundaries(speed));
     let housing = classes
         .filter(|_| !casing.is_empty() && samples_per_rev > 0)
@@ -255,7 +260,10 @@ mod tests {
         // 3600 r/min: shaft boundaries 80, 150, 220 µm; y the larger p2p.
         let speed = 120.0 * std::f64::consts::PI;
         let none: [[f64; 2]; 0] = [];
-        assert_eq!(zone_cells(speed, (10.0, 100.0), &none, 32, None), ["B", ""]);
+        assert_eq!(
+            zone_cells(true, speed, (10.0, 100.0), &none, 32, None),
+            ["B", ""]
+        );
         // The casing at 1X (60 Hz): x at 4 mm/s r.m.s. (group 1 rigid: zone B), y at 1.
         let spr = 32usize;
         let w = std::f64::consts::TAU * 60.0;
@@ -267,6 +275,7 @@ mod tests {
             })
             .collect();
         let cells = zone_cells(
+            true,
             speed,
             (10.0, 10.0),
             &accel,
@@ -277,6 +286,7 @@ mod tests {
         // Group 2 rigid: 4 mm/s is zone C; flexible, B.
         let g2 = |rigid| {
             zone_cells(
+                true,
                 speed,
                 (0.0, 0.0),
                 &accel,
@@ -286,5 +296,15 @@ mod tests {
         };
         assert_eq!(g2(true)[1], "C");
         assert_eq!(g2(false)[1], "B");
+        // A response that did not finish is not judged, though its values would be.
+        let failed = zone_cells(
+            false,
+            speed,
+            (100.0, 100.0),
+            &accel,
+            spr as u32,
+            Some((Group::One, true)),
+        );
+        assert_eq!(failed, ["", ""]);
     }
 }

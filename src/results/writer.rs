@@ -353,18 +353,14 @@ impl<'a> ResultsWriter<'a> {
             if self.plan.assessment.is_some() {
                 let casing = casing_m_s2(&r.casing, scaled_at);
                 let classes = self.plan.assessment.and_then(|a| a.casing);
-                let zones = if ok {
-                    zone_cells(
-                        scaled_at,
-                        (p2p_x, p2p_y),
-                        &casing,
-                        integ.series_per_rev,
-                        classes,
-                    )
-                } else {
-                    [String::new(), String::new()]
-                };
-                row.extend(zones);
+                row.extend(zone_cells(
+                    ok,
+                    scaled_at,
+                    (p2p_x, p2p_y),
+                    &casing,
+                    integ.series_per_rev,
+                    classes,
+                ));
             }
             self.status_counts[r.status.code() as usize] += 1;
             if self.attractors.is_some() {
@@ -450,19 +446,9 @@ impl<'a> ResultsWriter<'a> {
         for (k, b) in bins.iter().enumerate() {
             let mut line = b.csv_row(g);
             if let Some(a) = plan.assessment {
-                // The bin's revolutions: series sample j is at ramp revolution (j + 1)/spr;
-                // a ramp is scaled at its start speed.
-                let (s0, s1) = (
-                    starts[k] as usize * spr as usize,
-                    starts[k + 1] as usize * spr as usize,
-                );
-                let bin = r.casing.get(s0..s1.min(r.casing.len())).unwrap_or_default();
-                let casing = casing_m_s2(bin, ramp.from);
-                let zones = if ok {
-                    zone_cells(b.speed, (b.p2p_x, b.p2p_y), &casing, spr, a.casing)
-                } else {
-                    [String::new(), String::new()]
-                };
+                // A ramp is scaled at its start speed.
+                let casing = casing_m_s2(runup::bin_samples(&r.casing, &starts, k, spr), ramp.from);
+                let zones = zone_cells(ok, b.speed, (b.p2p_x, b.p2p_y), &casing, spr, a.casing);
                 line = format!("{line},{}", zones.join(","));
             }
             writeln!(table, "{line}")

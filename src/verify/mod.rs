@@ -487,17 +487,14 @@ fn derived_cells(
             .take_while(|c| c[0].is_finite())
             .collect();
         let speed = results.plan.instance(row as u64).1;
-        let zones = if ok {
-            zone_cells(
-                speed,
-                (stored.p2p_x, stored.p2p_y),
-                &casing,
-                results.plan.integration.series_per_rev,
-                a.casing,
-            )
-        } else {
-            [String::new(), String::new()]
-        };
+        let zones = zone_cells(
+            ok,
+            speed,
+            (stored.p2p_x, stored.p2p_y),
+            &casing,
+            results.plan.integration.series_per_rev,
+            a.casing,
+        );
         for (name, expected) in ["zone_shaft", "zone_casing"].iter().zip(&zones) {
             ledger.exact(name, "arrays", results.cell(row, name)?, expected);
         }

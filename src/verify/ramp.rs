@@ -21,6 +21,7 @@ use super::tolerances::{TOLERANCES, Tolerances};
 use super::{Check, Regime, stored_status};
 use crate::analysis::lyapunov;
 use crate::analysis::runup::{self, Bin};
+use crate::analysis::zones::zone_cells;
 use crate::instance::reference::reference_instance;
 use crate::instance::twin::integrate_instance;
 use crate::io::format_number;
@@ -205,6 +206,23 @@ fn stored_row(
                 table.cell(first + k, name)?,
                 &format_number(v),
             );
+        }
+    }
+    // Each bin's zones (analysis::zones), from its stored p2p and casing acceleration.
+    if let Some(a) = results.plan.assessment {
+        let casing = results.casing_of(row).unwrap_or_default();
+        let spr = results.plan.integration.series_per_rev;
+        for (k, b) in stored.iter().enumerate() {
+            let bin = runup::bin_samples(&casing, starts, k, spr);
+            let zones = zone_cells(ok, b.speed, (b.p2p_x, b.p2p_y), bin, spr, a.casing);
+            for (name, expected) in ["zone_shaft", "zone_casing"].iter().zip(&zones) {
+                ledger.exact(
+                    &format!("runup.csv bin {k} {name}"),
+                    "arrays",
+                    table.cell(first + k, name)?,
+                    expected,
+                );
+            }
         }
     }
     let cells = ramp_summary_cells(&runup::summary(&stored), ok);
