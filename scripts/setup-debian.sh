@@ -10,6 +10,8 @@ packages=(
   slurm-wlm munge
   # The Python package's tests, in a fresh virtual environment (scripts/test-python.sh).
   python3 python3-venv python3-pip
+  # The report page rendered in a real browser (tests/report.rs), headless.
+  chromium
 )
 
 missing=()

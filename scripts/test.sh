@@ -5,6 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-debian.sh
 export ROTORSWEEP_REQUIRE_GPU="${ROTORSWEEP_REQUIRE_GPU:-vulkan+f64,gl}"
+# The report is rendered in headless Chromium (installed by the set-up) and must not be blank.
+export ROTORSWEEP_REQUIRE_CHROMIUM="${ROTORSWEEP_REQUIRE_CHROMIUM:-1}"
 # The real Slurm round trip needs root (it starts munged, slurmctld and slurmd on loopback).
 if [ "$(id -u)" -eq 0 ]; then
   export ROTORSWEEP_REQUIRE_SLURM="${ROTORSWEEP_REQUIRE_SLURM:-1}"

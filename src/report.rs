@@ -309,7 +309,7 @@ fn table(body: &mut String, caption: &str, header: &[&str], rows: &[Vec<String>]
     for row in rows.iter().take(MAX_ROWS) {
         body.push_str("<tr>");
         for cell in row {
-            let _ = write!(body, "<td>{}</td>", escape(cell));
+            let _ = write!(body, "<td>{}</td>", escape(&shown(cell)));
         }
         body.push_str("</tr>\n");
     }
@@ -354,7 +354,8 @@ fn page(title: &str, body: &str) -> String {
 }
 
 const STYLE: &str = "body { font-family: sans-serif; margin: 2em; max-width: 1600px; }
-table { border-collapse: collapse; margin: 1em 0; font-size: 90%; }
+table { border-collapse: collapse; margin: 1em 0; font-size: 90%; display: block;
+  overflow-x: auto; max-width: 100%; }
 caption { text-align: left; font-weight: bold; padding: 0.3em 0; }
 th, td { border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: right; }
 th { background: #f0f0f0; }
@@ -363,6 +364,26 @@ figure { margin: 1em 0; }
 figure svg { width: 100%; height: auto; }
 figcaption { color: #555; font-size: 90%; }
 ";
+
+/// A cell as the page shows it: a number with a fraction or an exponent to 6 significant
+/// digits (the CSV file keeps every digit), anything else (integers, names, hashes) as is.
+fn shown(cell: &str) -> String {
+    let is_real = cell.contains(['.', 'e', 'E']);
+    match cell.parse::<f64>() {
+        Ok(v) if is_real && v.is_finite() && v != 0.0 => {
+            let magnitude = v.abs().log10().floor();
+            if (-3.0..6.0).contains(&magnitude) {
+                let decimals = (5.0 - magnitude) as usize;
+                let fixed = format!("{v:.decimals$}");
+                let trimmed = fixed.trim_end_matches('0').trim_end_matches('.');
+                trimmed.to_string()
+            } else {
+                format!("{v:.5e}")
+            }
+        }
+        _ => cell.to_string(),
+    }
+}
 
 /// `text` with HTML's special characters escaped.
 pub fn escape(text: &str) -> String {
@@ -395,5 +416,20 @@ mod tests {
         table(&mut body, "t", &["k"], &rows);
         assert_eq!(body.matches("<tr>").count(), MAX_ROWS + 1);
         assert!(body.contains(&format!("{MAX_ROWS} of {} rows shown", MAX_ROWS + 5)));
+    }
+
+    #[test]
+    fn numbers_are_shown_to_six_significant_digits_and_the_rest_as_is() {
+        assert_eq!(shown("605.2133386725541"), "605.213");
+        assert_eq!(shown("1165.0989947273833"), "1165.1");
+        assert_eq!(shown("0.0012345678"), "0.00123457");
+        assert_eq!(shown("-43.555780"), "-43.5558");
+        assert_eq!(shown("25000000"), "25000000", "an integer as stored");
+        assert_eq!(shown("2.5e7"), "2.50000e7");
+        assert_eq!(shown("1.234567e-5"), "1.23457e-5");
+        assert_eq!(shown("0.0"), "0.0");
+        assert_eq!(shown("NaN"), "NaN");
+        assert_eq!(shown("904f55e2"), "904f55e2", "a hash");
+        assert_eq!(shown("pass"), "pass");
     }
 }

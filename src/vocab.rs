@@ -239,3 +239,154 @@ mod tests {
         assert_eq!(Precision::parse("f16"), None);
     }
 }
+
+/// The long name (CF `long_name`) of a results column, by its name in any file: what the
+/// manifest and the summaries record beside the units, so that the Python face labels every
+/// variable without guessing. `None` for a name this does not know (a swept model
+/// parameter: its caller names it). The orders and listed lines are read off the name.
+pub fn long_name(column: &str) -> Option<String> {
+    let fixed = match column {
+        "index" => "grid index of the instance",
+        "speed_rad_s" => "rotor speed",
+        "kt" => "support stiffness",
+        "kr" => "rub stiffness",
+        "ramp_from_rad_s" => "ramp start speed",
+        "ramp_to_rad_s" => "ramp end speed",
+        "ramp_rate_rad_s2" => "ramp rate (angular acceleration)",
+        "status" => "status of the run",
+        "p2p_x_um" => "peak-to-peak disk displacement, x",
+        "p2p_y_um" => "peak-to-peak disk displacement, y",
+        "r_max_um" => "largest radial disk-to-stator distance",
+        "rub_fraction" => "fraction of the samples in rub contact",
+        "max_rub_force_n" => "largest normal rub force",
+        "fail_rev" => "revolution at which the run failed",
+        "settled_rev" => "revolution at which the sampled window began",
+        "chaotic_until_rev" => "last revolution the response was chaotic",
+        "lyapunov_per_rev" => "largest Lyapunov exponent",
+        "poincare_clusters" => "number of Poincaré point clusters",
+        "class" => "response class",
+        "refined" => "whether the cell was computed or filled",
+        "filled_from" => "grid index a filled cell copies",
+        "peak_p2p_x_um" => "largest peak-to-peak disk displacement x over the ramp",
+        "peak_speed_rad_s" => "speed of the largest 1X amplitude",
+        "peak_amp_1x_um" => "largest 1X amplitude over the ramp",
+        "rub_onset_speed_rad_s" => "speed at which rub begins",
+        "rub_end_speed_rad_s" => "speed at which rub ends",
+        "x0_um" => "initial disk offset, x",
+        "y0_um" => "initial disk offset, y",
+        "vx0_mm_s" => "initial disk velocity offset, x",
+        "vy0_mm_s" => "initial disk velocity offset, y",
+        "branch" => "continuation branch",
+        "attractor" => "attractor the start reached",
+        "count" => "number of starts that reached the attractor",
+        "fraction" => "basin fraction",
+        "representative" => "grid index of a member",
+        "kind" => "attractor or long transient",
+        "escape_rate_per_rev" => "escape rate from the chaotic group",
+        "escape_rate_lo" => "escape rate, lower 95 % bound",
+        "escape_rate_hi" => "escape rate, upper 95 % bound",
+        "lifetime_revs" => "mean lifetime of the chaotic transient",
+        "fwd_1x_um" => "forward-whirl 1X amplitude (full spectrum)",
+        "bwd_1x_um" => "backward-whirl 1X amplitude (full spectrum)",
+        "whirl" => "whirl direction of the strongest lines",
+        "zone_shaft" => "shaft vibration zone (ISO 7919-3 / 20816)",
+        "zone_casing" => "casing vibration zone (ISO 10816-3 / 20816-3)",
+        "from" => "first value where the branches differ",
+        "to" => "last value where the branches differ",
+        "up_p2p_x_um" => "peak-to-peak disk x on the up branch",
+        "down_p2p_x_um" => "peak-to-peak disk x on the down branch",
+        "up_class" => "response class on the up branch",
+        "down_class" => "response class on the down branch",
+        "peak" => "resonance peak number",
+        "amp_um" => "peak amplitude",
+        "phase_deg" => "phase lag at the peak",
+        "n1_rad_s" => "lower half-power speed N1",
+        "n2_rad_s" => "upper half-power speed N2",
+        "af" => "amplification factor",
+        "sm_required_pct" => "required separation margin (API 684)",
+        "sm_actual_pct" => "actual separation margin",
+        "passes" => "separation margin verdict",
+        "band" => "half-power band status",
+        "amplitude" => "what the peak amplitude is",
+        "t_s" => "time",
+        "amp_1x_um" => "1X amplitude of the disk x",
+        "phase_1x_deg" => "1X phase lag behind the imbalance",
+        "x_um" => "disk displacement from static, x",
+        "y_um" => "disk displacement from static, y",
+        "vx_mm_s" => "disk velocity, x",
+        "vy_mm_s" => "disk velocity, y",
+        "xc_um" => "stator displacement from static, x",
+        "yc_um" => "stator displacement from static, y",
+        "r_um" => "radial disk-to-stator distance",
+        "rub_force_n" => "normal rub force",
+        "ax_m_s2" => "casing acceleration, x",
+        "ay_m_s2" => "casing acceleration, y",
+        "freq_hz" => "frequency",
+        "order" => "order (frequency over rotor speed)",
+        "amp_x_um" => "spectral amplitude of the disk x",
+        "amp_y_um" => "spectral amplitude of the disk y",
+        "cage_turns" => "cage angle",
+        "rotor_turns" => "rotor angle",
+        _ => "",
+    };
+    if !fixed.is_empty() {
+        return Some(fixed.to_string());
+    }
+    if let Some(k) = column
+        .strip_prefix("line")
+        .and_then(|r| r.strip_suffix("_order"))
+    {
+        return Some(format!(
+            "order of the {} strongest line of the disk x",
+            ordinal(k)?
+        ));
+    }
+    if let Some(k) = column
+        .strip_prefix("line")
+        .and_then(|r| r.strip_suffix("_amp_um"))
+    {
+        return Some(format!(
+            "amplitude of the {} strongest line of the disk x",
+            ordinal(k)?
+        ));
+    }
+    if let Some(o) = column
+        .strip_prefix("amp_")
+        .and_then(|r| r.strip_suffix("_um"))
+    {
+        return Some(format!("{} amplitude of the disk x", o.to_uppercase()));
+    }
+    if let Some((kind, body)) = column.split_once('_')
+        && matches!(kind, "u" | "w")
+        && body.len() >= 2
+    {
+        let what = if kind == "u" {
+            "displacement"
+        } else {
+            "velocity"
+        };
+        return Some(format!("scaled {what} {body} at the start"));
+    }
+    None
+}
+
+/// "1" → "first", up to the third (the listed lines).
+fn ordinal(k: &str) -> Option<&'static str> {
+    match k {
+        "1" => Some("first"),
+        "2" => Some("second"),
+        "3" => Some("third"),
+        _ => None,
+    }
+}
+
+/// Each column's long name by its name, [`long_name`]'s or the column's own name.
+pub fn long_name_map(columns: &[Column]) -> std::collections::BTreeMap<String, String> {
+    columns
+        .iter()
+        .map(|c| {
+            let name = long_name(c.name).unwrap_or_else(|| c.name.to_string());
+            (c.name.to_string(), name)
+        })
+        .collect()
+}

@@ -65,6 +65,72 @@ pub fn report_of(dir: &Path) -> (Vec<String>, usize) {
     (captions, figures)
 }
 
+/// The headless browser the page is rendered in: `ROTORSWEEP_CHROMIUM`, else `chromium` on
+/// PATH. CI installs it (scripts/setup-debian.sh) and sets ROTORSWEEP_REQUIRE_CHROMIUM=1:
+/// then a missing browser fails the test; elsewhere the rendering is skipped, saying so.
+fn chromium() -> Option<String> {
+    let name = std::env::var("ROTORSWEEP_CHROMIUM").unwrap_or_else(|_| "chromium".into());
+    let found = std::process::Command::new(&name)
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let required = std::env::var("ROTORSWEEP_REQUIRE_CHROMIUM").is_ok_and(|v| v == "1");
+    assert!(
+        found || !required,
+        "ROTORSWEEP_REQUIRE_CHROMIUM=1 but no {name}"
+    );
+    if !found {
+        eprintln!("report rendering skipped: no headless {name}");
+    }
+    found.then_some(name)
+}
+
+/// A screenshot of `page` [1200 × 2000 px], with no network and no GPU.
+fn screenshot(browser: &str, page: &Path) -> image::RgbImage {
+    let shot = page.with_extension("png");
+    let o = std::process::Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--hide-scrollbars",
+            "--window-size=1200,2000",
+            &format!("--screenshot={}", shot.display()),
+            &format!("file://{}", page.display()),
+        ])
+        .output()
+        .expect("the browser runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    image::open(&shot).expect("a PNG screenshot").to_rgb8()
+}
+
+/// Whether a screenshot shows a page: at least 3 % of the pixels not white, and at least 20
+/// distinct colours (text alone is black and its grey anti-aliasing; figures bring colour).
+fn shows_a_page(shot: &image::RgbImage) -> (bool, f64, usize) {
+    let inked = shot.pixels().filter(|p| p.0 != [255, 255, 255]).count();
+    let fraction = inked as f64 / shot.pixels().len() as f64;
+    let colours: std::collections::BTreeSet<[u8; 3]> = shot.pixels().map(|p| p.0).collect();
+    (
+        fraction >= 0.03 && colours.len() >= 20,
+        fraction,
+        colours.len(),
+    )
+}
+
+/// The page in a real browser: its screenshot is not blank, where an empty page's is.
+fn renders_in_a_browser(page: &Path) {
+    let Some(browser) = chromium() else { return };
+    let (shows, fraction, colours) = shows_a_page(&screenshot(&browser, page));
+    assert!(shows, "blank: {fraction:.4} inked, {colours} colours");
+    let empty = page.with_file_name("empty.html");
+    fs::write(&empty, "<!DOCTYPE html><html><body></body></html>").unwrap();
+    let (shows, fraction, colours) = shows_a_page(&screenshot(&browser, &empty));
+    assert!(
+        !shows,
+        "an empty page passes: {fraction:.4} inked, {colours} colours"
+    );
+}
+
 fn has(captions: &[String], wanted: &[&str]) {
     for w in wanted {
         assert!(
@@ -101,6 +167,7 @@ fn a_sweep_a_ramp_sweep_and_a_multistability_sweep_get_their_pages() {
     let (captions, figures) = report_of(&out);
     has(&captions, &["provenance", "status", "criticals"]);
     let page = fs::read_to_string(out.join("report.html")).unwrap();
+    renders_in_a_browser(&out.join("report.html"));
     assert!(page.contains("Operating range 1400.0–1800.0 rad/s"));
     assert!(page.contains("bode_kr=0.svg"), "the Bode figure");
     assert!(figures >= 4, "{figures} figures");

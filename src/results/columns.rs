@@ -378,3 +378,87 @@ pub fn units(plan: &Plan) -> BTreeMap<String, BTreeMap<String, String>> {
     }
     files
 }
+
+/// Every column's long name (CF `long_name`), file by file, for the manifest: the columns
+/// of [`units`], named by [`crate::vocab::long_name`]; a swept model parameter is named
+/// as one.
+pub fn long_names(plan: &Plan) -> BTreeMap<String, BTreeMap<String, String>> {
+    units(plan)
+        .into_iter()
+        .map(|(file, columns)| {
+            let named = columns
+                .into_keys()
+                .map(|c| {
+                    let name = crate::vocab::long_name(&c).unwrap_or_else(|| {
+                        if crate::model::Params::is_numeric_key(&c) {
+                            format!("model parameter {c}")
+                        } else {
+                            c.clone()
+                        }
+                    });
+                    (c, name)
+                })
+                .collect();
+            (file, named)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every column of every file a sweep of each kind writes has a long name of its own
+    /// (not its column name): constant speed with series, casing and the assessment;
+    /// starts and a swept parameter; a continuation; a ramp; a refined map.
+    #[test]
+    fn every_column_a_sweep_writes_has_a_long_name() {
+        let specs = [
+            "[axes]\nspeed = [800.0, 900.0, 1000.0]\nkt = [2.5e7]\nkr = [0.0]\n\
+             [outputs]\nseries = true\ncasing_acceleration = true\n\
+             [assessment]\nmachine_group = 1\n",
+            "[axes]\nspeed = [800.0]\nkt = [2.5e7]\nkr = [0.0]\nf = [0.1, 0.2]\n\
+             [initial]\nsamples = 2\n",
+            "[axes]\nspeed = [800.0, 900.0]\nkt = [2.5e7]\nkr = [0.0]\n\
+             [continuation]\naxis = \"speed\"\n",
+            "[ramp]\nfrom = 600.0\nto = 900.0\nbin_width = 50.0\n[axes]\nramp_rate = [100.0]\n\
+             kt = [2.5e7]\nkr = [0.0]\n[outputs]\nseries = true\n[assessment]\n",
+            "[axes]\nspeed = [800.0, 900.0, 1000.0, 1100.0, 1200.0]\nkt = [2.5e7]\n\
+             kr = [0.0, 1e8, 2e8, 3e8, 4e8]\n[refine]\naxes = [\"speed\", \"kr\"]\nlevels = 1\n",
+        ];
+        let mut seen = 0;
+        for spec in specs {
+            let plan = Plan::new(toml::from_str(spec).expect("spec")).expect("plan");
+            for (file, columns) in long_names(&plan) {
+                for (column, name) in columns {
+                    assert_ne!(name, column, "{file} {column}: no long name");
+                    assert!(!name.is_empty(), "{file} {column}");
+                    seen += 1;
+                }
+            }
+        }
+        assert!(seen > 150, "{seen} columns");
+        assert_eq!(long_names_of_one("f"), "model parameter f");
+        assert_eq!(
+            crate::vocab::long_name("amp_0.5x_um").as_deref(),
+            Some("0.5X amplitude of the disk x")
+        );
+        assert_eq!(
+            crate::vocab::long_name("line2_order").as_deref(),
+            Some("order of the second strongest line of the disk x")
+        );
+        assert_eq!(crate::vocab::long_name("line4_order"), None);
+        assert_eq!(
+            crate::vocab::long_name("w_xc").as_deref(),
+            Some("scaled velocity xc at the start")
+        );
+        assert_eq!(crate::vocab::long_name("unheard_of"), None);
+    }
+
+    fn long_names_of_one(parameter: &str) -> String {
+        let spec =
+            format!("[axes]\nspeed = [800.0]\nkt = [2.5e7]\nkr = [0.0]\n{parameter} = [0.1]\n");
+        let plan = Plan::new(toml::from_str(&spec).expect("spec")).expect("plan");
+        long_names(&plan)[super::super::INSTANCES][parameter].clone()
+    }
+}

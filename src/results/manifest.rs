@@ -106,6 +106,10 @@ pub struct Manifest {
     /// before units were recorded.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub units: BTreeMap<String, BTreeMap<String, String>>,
+    /// Every column's long name, file by file (results::columns `long_names`, the CF
+    /// `long_name` of the Python face); empty in manifests written before 0.3.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub long_names: BTreeMap<String, BTreeMap<String, String>>,
     /// Ramps: the edges of the speed bins [rad/s], from the start speed to the end one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ramp_bin_edges_rad_s: Option<Vec<f64>>,
@@ -200,6 +204,7 @@ impl Manifest {
                 instances_sha256: None,
             },
             units: super::columns::units(plan),
+            long_names: super::columns::long_names(plan),
             ramp_bin_edges_rad_s: plan.ramp_edges.clone(),
             status_counts: StatusCounts::default(),
             timings: Timings::default(),

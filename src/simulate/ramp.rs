@@ -14,7 +14,7 @@ use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
 use crate::model::{Params, static_equilibrium};
 use crate::plan::RampSpec;
 use crate::plan::stability::{GuardSite, StabilityCase, guard, ramp_revolutions};
-use crate::vocab::{Column, Integration, Precision, header, unit_map};
+use crate::vocab::{Column, Integration, Precision, header, long_name_map, unit_map};
 use anyhow::{Result, bail};
 use std::f64::consts::TAU;
 use std::path::Path;
@@ -219,6 +219,10 @@ pub fn write_ramp(run: &RampRun, p: &Params, preset: &str, dir: &Path) -> Result
         "units": {
             "runup.csv": unit_map(&RUNUP_COLUMNS),
             "series.csv": unit_map(&RAMP_SERIES_CSV),
+        },
+        "long_names": {
+            "runup.csv": long_name_map(&RUNUP_COLUMNS),
+            "series.csv": long_name_map(&RAMP_SERIES_CSV),
         },
         "preset": preset,
         "params": p,

@@ -7,7 +7,7 @@ use crate::analysis::observe::{Extremes, POINCARE_COLUMNS, RubContact};
 use crate::analysis::spectrum::PEAK_FLOOR;
 use crate::analysis::{Peak, Spectrum, amplitude_spectrum};
 use crate::model::Params;
-use crate::vocab::{Column, unit_map};
+use crate::vocab::{Column, long_name_map, unit_map};
 use serde::Serialize;
 use std::f64::consts::TAU;
 
@@ -183,6 +183,11 @@ pub fn write_outputs(
             "series.csv": unit_map(&SERIES_CSV),
             "spectrum.csv": unit_map(&SPECTRUM_CSV),
             "poincare.csv": unit_map(&POINCARE_COLUMNS),
+        },
+        "long_names": {
+            "series.csv": long_name_map(&SERIES_CSV),
+            "spectrum.csv": long_name_map(&SPECTRUM_CSV),
+            "poincare.csv": long_name_map(&POINCARE_COLUMNS),
         },
         "wall_time_s": wall_s,
         "preset": preset,

@@ -330,6 +330,7 @@ steps_per_rev = 128
 transient_revs = 30
 [outputs]
 plots = false
+[assessment]
 "#;
 
 #[test]
@@ -350,10 +351,16 @@ fn a_ramp_row_and_its_bins_are_checked_bin_by_bin() {
         table.column("amp_1x_um").unwrap(),
         table.column("p2p_x_um").unwrap(),
     );
-    for (c, what) in [(amp, "amp_1x_um"), (p2p, "p2p_x_um")] {
+    let zone = table.column("zone_shaft").unwrap();
+    assert!(!table.rows[2][zone].is_empty(), "bin 2 is judged");
+    for (c, what) in [(amp, "amp_1x_um"), (p2p, "p2p_x_um"), (zone, "zone_shaft")] {
         let runup = results.runup.as_mut().unwrap();
         let original = runup.rows[2][c].clone();
-        runup.rows[2][c] = tampered(what, &original);
+        runup.rows[2][c] = if what == "zone_shaft" {
+            if original == "D" { "A" } else { "D" }.to_string()
+        } else {
+            tampered(what, &original)
+        };
         let check = check_instance(&results, 0).unwrap();
         results.runup.as_mut().unwrap().rows[2][c] = original;
         assert!(
