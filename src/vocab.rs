@@ -205,41 +205,6 @@ impl Integration {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_divergence_rule_separates_its_three_outcomes() {
-        assert_eq!(failure([0.0, -999.0, 1000.0], DIVERGE_UM), None);
-        assert_eq!(failure([0.0, 1000.5], DIVERGE_UM), Some(Status::Diverged));
-        assert_eq!(failure([-2e3, 0.0], DIVERGE_UM), Some(Status::Diverged));
-        assert_eq!(
-            failure([0.0, f64::NAN], DIVERGE_UM),
-            Some(Status::Nonfinite)
-        );
-        assert_eq!(
-            failure([2e3, f64::NEG_INFINITY], DIVERGE_UM),
-            Some(Status::Nonfinite)
-        );
-        assert_eq!(failure([1e34, 0.0], DIVERGE_UM), Some(Status::Nonfinite));
-        // Non-finite wins wherever it stands.
-        assert_eq!(failure([1e34, 2e3], DIVERGE_UM), Some(Status::Nonfinite));
-    }
-
-    #[test]
-    fn names_round_trip() {
-        for s in Status::ALL {
-            assert_eq!(Status::parse(s.name()), Some(s));
-            assert_eq!(Status::from_code(s.code()), s);
-        }
-        for p in [Precision::F32, Precision::F64] {
-            assert_eq!(Precision::parse(p.name()), Some(p));
-        }
-        assert_eq!(Precision::parse("f16"), None);
-    }
-}
-
 /// The long name (CF `long_name`) of a results column, by its name in any file: what the
 /// manifest and the summaries record beside the units, so that the Python face labels every
 /// variable without guessing. `None` for a name this does not know (a swept model
@@ -389,4 +354,39 @@ pub fn long_name_map(columns: &[Column]) -> std::collections::BTreeMap<String, S
             (c.name.to_string(), name)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_divergence_rule_separates_its_three_outcomes() {
+        assert_eq!(failure([0.0, -999.0, 1000.0], DIVERGE_UM), None);
+        assert_eq!(failure([0.0, 1000.5], DIVERGE_UM), Some(Status::Diverged));
+        assert_eq!(failure([-2e3, 0.0], DIVERGE_UM), Some(Status::Diverged));
+        assert_eq!(
+            failure([0.0, f64::NAN], DIVERGE_UM),
+            Some(Status::Nonfinite)
+        );
+        assert_eq!(
+            failure([2e3, f64::NEG_INFINITY], DIVERGE_UM),
+            Some(Status::Nonfinite)
+        );
+        assert_eq!(failure([1e34, 0.0], DIVERGE_UM), Some(Status::Nonfinite));
+        // Non-finite wins wherever it stands.
+        assert_eq!(failure([1e34, 2e3], DIVERGE_UM), Some(Status::Nonfinite));
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for s in Status::ALL {
+            assert_eq!(Status::parse(s.name()), Some(s));
+            assert_eq!(Status::from_code(s.code()), s);
+        }
+        for p in [Precision::F32, Precision::F64] {
+            assert_eq!(Precision::parse(p.name()), Some(p));
+        }
+        assert_eq!(Precision::parse("f16"), None);
+    }
 }

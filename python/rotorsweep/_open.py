@@ -20,7 +20,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-__all__ = ["open", "RotorsweepError"]
+from ._lazy import NpyFile, lazy
+
+__all__ = ["open_dataset", "open_datatree", "open", "RotorsweepError"]
 
 # Axes that vary the start within one parameter point, not the parameter point.
 START_AXES = {"x0_um", "y0_um", "vx0_mm_s", "vy0_mm_s", "sample", "branch"}
@@ -33,14 +35,6 @@ CATEGORICAL = {
 class RotorsweepError(Exception):
     """A results directory that cannot be opened, or a sweep the rotorsweep command refused
     (the message is the command's own: it names the offending key or value)."""
-
-
-def _units_of(manifest: dict, file: str):
-    """The units of `file`'s columns as the manifest records them (rotorsweep never leaves
-    them to be guessed from the names); empty for a manifest written before units were
-    recorded."""
-    units = manifest.get("units", {}).get(file, {})
-    return lambda column: units.get(column, "")
 
 
 def _sha256(path: Path) -> str:
@@ -120,19 +114,16 @@ def _check_manifest(path: Path, manifest: dict) -> None:
         )
 
 
-def _load_npy(dir: Path, rec: dict, what: str) -> np.ndarray:
-    """An array the manifest records, checked against its checksum and its shape."""
-    path = _checked(dir / rec["file"], rec.get("sha256"))
-    try:
-        array = np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as e:
-        raise RotorsweepError(f"{path}: not a readable NPY array ({e})") from None
-    if "shape" in rec and list(array.shape) != list(rec["shape"]):
+def _npy(dir: Path, rec: dict, what: str) -> NpyFile:
+    """An array the manifest records, its shape checked now (from its header) and its
+    checksum when a value of it is first read (rotorsweep._lazy)."""
+    file = NpyFile(dir / rec["file"], rec.get("sha256"), _checked, RotorsweepError)
+    if "shape" in rec and list(file.shape) != list(rec["shape"]):
         raise RotorsweepError(
-            f"{rec['file']}: shape {list(array.shape)} is not the {list(rec['shape'])} "
+            f"{rec['file']}: shape {list(file.shape)} is not the {list(rec['shape'])} "
             f"manifest.json records for the {what}"
         )
-    return array
+    return file
 
 
 def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
@@ -154,14 +145,34 @@ def _column(values: list[str], name: str) -> np.ndarray:
     return np.array(values, dtype=str)
 
 
-def _var(data: np.ndarray, dims: tuple, unit: str, description: str = "") -> xr.Variable:
-    attrs = {"units": unit}
-    if description:
-        attrs["description"] = description
-    if data.dtype.kind in "US":
-        attrs = {"categories": ",".join(sorted(set(data.ravel().tolist())))}
+def _cf_units(unit: str) -> str:
+    """A manifest unit as CF writes it: a dimensionless number's is "1"."""
+    return unit if unit not in ("", "SI") else "1"
+
+
+class _Names:
+    """The long names (CF ``long_name``) the manifest records for each file's columns;
+    the column's own name where a manifest written before 0.3 has none."""
+
+    def __init__(self, manifest: dict, file: str):
+        self.units = manifest.get("units", {}).get(file, {})
+        self.long = manifest.get("long_names", {}).get(file, {})
+
+    def attrs(self, column: str, description: str = "") -> dict:
+        attrs = {"long_name": self.long.get(column) or column.replace("_", " ")}
+        attrs["units"] = _cf_units(self.units.get(column, ""))
         if description:
             attrs["description"] = description
+        return attrs
+
+
+def _var(data, dims: tuple, attrs: dict) -> xr.Variable:
+    """A variable with its CF attributes; a categorical (string) one lists its categories
+    instead of units."""
+    attrs = dict(attrs)
+    if getattr(data, "dtype", np.dtype(float)).kind in "US":
+        attrs.pop("units", None)
+        attrs["categories"] = ",".join(sorted(set(np.asarray(data).ravel().tolist())))
     return xr.Variable(dims, data, attrs)
 
 
@@ -198,20 +209,62 @@ def _unmerged(dir: Path) -> None:
     )
 
 
-def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users expect)
-    """Opens a rotorsweep results directory (``sweep``, merged shards, ``paper`` studies)
-    or a ``simulate`` directory as an :class:`xarray.Dataset`.
+# The groups of a directory: the DataTree's children, and the prefixes their variables
+# carry in the flat Dataset (a variable that already has its own name keeps it).
+PREFIXES = {
+    "poincare": "poincare_",
+    "series": "series_",
+    "casing": "casing_",
+    "initial": "",
+    "runup": "bin_",
+    "attractors": "attractor_",
+    "jumps": "jump_",
+    "criticals": "critical_",
+    "spectrum": "spectrum_",
+}
 
-    Dimensions are the sweep's axes in grid order (``speed`` in rad/s, ``kt``, ``kr``, any
-    other swept parameter, the initial-offset axes or ``sample``, ``branch``; a ramp sweep's
-    ``ramp_rate``), plus ``rev`` for Poincaré points, ``t`` for series samples and
-    ``speed_bin`` for run-up bins. Every column of ``instances.csv`` is a data variable.
-    """
+
+class _Read:
+    """A directory as read: coordinates, the variables of each group ("" the root: one value
+    per instance), the flat Dataset's attributes and the DataTree root's structured ones."""
+
+    def __init__(self):
+        self.coords: dict[str, xr.Variable] = {}
+        self.groups: dict[str, dict[str, xr.Variable]] = {"": {}}
+        self.attrs: dict = {}
+        self.tree_attrs: dict = {}
+
+    def put(self, group: str, name: str, var: xr.Variable) -> None:
+        self.groups.setdefault(group, {})[name] = var
+
+    def dataset(self) -> xr.Dataset:
+        data = {k: v for g in self.groups.values() for k, v in g.items()}
+        return xr.Dataset(data, coords=self.coords, attrs=self.attrs)
+
+    def datatree(self):
+        root_dims = {d for v in self.groups[""].values() for d in v.dims}
+        root_dims |= {d for c in self.coords.values() for d in c.dims if d in root_dims}
+        root_coords = {k: c for k, c in self.coords.items() if set(c.dims) <= root_dims}
+        nodes = {"/": xr.Dataset(self.groups[""], coords=root_coords, attrs=self.tree_attrs)}
+        for group, variables in self.groups.items():
+            if not group or not variables:
+                continue
+            prefix = PREFIXES[group]
+            own = {(k[len(prefix):] if prefix and k.startswith(prefix) else k): v
+                   for k, v in variables.items()}
+            dims = {d for v in own.values() for d in v.dims}
+            coords = {k: c for k, c in self.coords.items()
+                      if k not in root_coords and set(c.dims) <= dims}
+            nodes[group] = xr.Dataset(own, coords=coords)
+        return xr.DataTree.from_dict(nodes)
+
+
+def _read(dir) -> _Read:
     dir = Path(dir)
     try:
         if (dir / "summary.json").is_file() and not (dir / "manifest.json").exists():
-            return _open_simulation(dir)
-        return _open_results(dir)
+            return _read_simulation(dir)
+        return _read_results(dir)
     except RotorsweepError:
         raise
     except (KeyError, TypeError, ValueError, IndexError, AttributeError, OSError) as e:
@@ -223,7 +276,55 @@ def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (the name users ex
         ) from e
 
 
-def _open_results(dir: Path) -> xr.Dataset:
+def open_dataset(dir: str | os.PathLike) -> xr.Dataset:
+    """Opens a rotorsweep results directory (``sweep``, merged shards, ``paper`` studies)
+    or a ``simulate`` directory as an :class:`xarray.Dataset`; the same as
+    ``xr.open_dataset(dir, engine="rotorsweep")``.
+
+    Dimensions are the sweep's axes in grid order (``speed`` in rad/s, ``kt``, ``kr``, any
+    other swept parameter, the initial-offset axes or ``sample``, ``branch``; a ramp sweep's
+    ``ramp_rate``), plus ``rev`` for Poincaré points, ``t`` for series samples,
+    ``speed_bin`` for run-up bins, ``attractor_id``, ``jump`` and ``critical`` for the
+    tables. Every column of ``instances.csv`` is a data variable; the other files' columns
+    carry their file's prefix (``poincare_``, ``series_``, ``casing_``, ``bin_``,
+    ``attractor_``, ``jump_``, ``critical_``). The NPY arrays are read lazily.
+    """
+    return _read(dir).dataset()
+
+
+def open_datatree(dir: str | os.PathLike):
+    """Opens a results directory as an :class:`xarray.DataTree`: the root holds one value
+    per instance (instances.csv) over the grid's dimensions, with the spec and the
+    integration settings as attributes; each child is a table of another shape, its
+    variables under their own names: ``poincare``, ``series``, ``casing``, ``initial``,
+    ``runup``, ``attractors``, ``jumps``, ``criticals`` (those the directory has)."""
+    return _read(dir).datatree()
+
+
+def open(dir: str | os.PathLike) -> xr.Dataset:  # noqa: A001 (kept for earlier scripts)
+    """:func:`open_dataset` under its earlier name."""
+    return open_dataset(dir)
+
+
+def _flat_attrs(prefix: str, value, out: dict) -> None:
+    """`value` (the manifest's spec or integration) as netCDF-storable attributes, one per
+    leaf, named by its path: ``integration.steps_per_rev``, ``spec.axes.kt``."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flat_attrs(f"{prefix}.{k}", v, out)
+    elif isinstance(value, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in value):
+        out[prefix] = np.array(value, dtype=float) if value else np.array([], dtype=float)
+    elif isinstance(value, list):
+        out[prefix] = json.dumps(value)
+    elif isinstance(value, bool):
+        out[prefix] = int(value)
+    elif value is None:
+        out[prefix] = ""
+    else:
+        out[prefix] = value
+
+
+def _read_results(dir: Path) -> _Read:
     manifest_path = dir / "manifest.json"
     if not manifest_path.is_file():
         _unmerged(dir)
@@ -240,35 +341,41 @@ def _open_results(dir: Path) -> xr.Dataset:
     if shape != list(manifest["grid_shape"]) or math.prod(shape) != manifest["instance_count"]:
         raise RotorsweepError(f"{manifest_path}: grid_shape does not match its axes")
     count = manifest["instance_count"]
+    out = _Read()
+    coords = out.coords
+    names = _Names(manifest, files["instances"])
 
     dims = []
-    coords: dict[str, xr.Variable] = {}
     for a in axes:
         name, values = a["name"], np.array(a["values"], dtype=float)
         unit = a.get("unit", "")
+        column = "speed_rad_s" if name in ("speed", "speed_rpm") else name
+        attrs = names.attrs(column)
         if name == "speed_rpm":
-            coords["speed_rpm"] = xr.Variable(("speed",), values, {"units": "rev/min"})
+            coords["speed_rpm"] = xr.Variable(
+                ("speed",), values, {"long_name": "rotor speed", "units": "rev/min"}
+            )
             name, values, unit = "speed", values * 2 * math.pi / 60, "rad/s"
         if name == "branch":
             # The labels from the values (0 up, 1 down): a down-only continuation is "down".
             labels = {0.0: "up", 1.0: "down"}
             if any(v not in labels for v in values):
                 raise RotorsweepError(f"{manifest_path}: branch values {values.tolist()} are not 0 (up) and 1 (down)")
-            coords[name] = xr.Variable((name,), np.array([labels[v] for v in values]))
+            coords[name] = xr.Variable((name,), np.array([labels[v] for v in values]),
+                                       {"long_name": attrs["long_name"]})
         elif name == "sample":
-            coords[name] = xr.Variable((name,), values.astype(int), {"units": ""})
+            coords[name] = xr.Variable((name,), values.astype(int), {"long_name": attrs["long_name"], "units": "1"})
         else:
-            coords[name] = xr.Variable((name,), values, {"units": "" if unit == "SI" else unit})
+            attrs["units"] = _cf_units(unit)
+            coords[name] = xr.Variable((name,), values, attrs)
         dims.append(name)
     dims = tuple(dims)
 
-    unit_of = _units_of(manifest, files["instances"])
     header, rows = _read_csv(_checked(dir / files["instances"], files.get("instances_sha256")))
     if len(rows) != count or any(len(r) != len(header) for r in rows):
         raise RotorsweepError(
             f"{dir / files['instances']}: expected {count} rows of {len(header)} columns"
         )
-    data: dict[str, xr.Variable] = {}
     columns = list(zip(*rows)) if rows else [[] for _ in header]
     skip = set(dims) | {"speed_rad_s" if "speed" in dims else ""}
     for name, values in zip(header, columns):
@@ -277,93 +384,93 @@ def _open_results(dir: Path) -> xr.Dataset:
         column = _column(list(values), name)
         if name == "index":
             column = column.astype(np.int64)
-        data[name] = _var(column.reshape(shape), dims, unit_of(name))
+        out.put("", name, _var(column.reshape(shape), dims, names.attrs(name)))
 
     integ = manifest["integration"]
+    grid = list(shape)
     rec = files["poincare"]
-    points = _load_npy(dir, rec, "Poincaré points")
+    points = _npy(dir, rec, "Poincaré points")
     if points.shape[1] > 0:
-        unit = _units_of(manifest, rec["file"])
+        names = _Names(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
-            data[f"poincare_{col}"] = _var(
-                points[:, :, j].reshape(shape + [points.shape[1]]),
-                dims + ("rev",),
-                unit(col),
-                "Poincaré section once per revolution (NaN past a failed instance's end)",
-            )
+            out.put("poincare", f"poincare_{col}", _var(
+                lazy(points, grid, j), dims + ("rev",),
+                names.attrs(col, "Poincaré section once per revolution (NaN past a failed instance's end)"),
+            ))
         coords["rev"] = xr.Variable(
             ("rev",),
             np.arange(points.shape[1]) + integ["transient_revs"] + 1,
-            {"units": "rev", "description": "revolution (from the start) at the section"},
+            {"long_name": "revolution at the section, from the start", "units": "1"},
         )
     ramp_bins = integ.get("ramp_bins", 0)
     if files.get("series"):
         rec = files["series"]
-        series = _load_npy(dir, rec, "series")
+        series = _npy(dir, rec, "series")
         per_rev = rec.get("samples_per_rev") or integ["series_per_rev"]
         n = series.shape[1]
-        unit = _units_of(manifest, rec["file"])
+        names = _Names(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
-            data[f"series_{col}"] = _var(
-                series[:, :, j].reshape(shape + [n]), dims + ("t",), unit(col), "disk displacement from static"
-            )
+            out.put("series", f"series_{col}", _var(
+                lazy(series, grid, j), dims + ("t",), names.attrs(col, "disk displacement from static"),
+            ))
         coords["t"] = xr.Variable(
             ("t",),
             (np.arange(n) + 1) / per_rev,
             {
-                "units": "rev",
-                "description": "shaft revolutions since the sampled window (a ramp: the ramp) began; "
-                "series_t_s gives seconds",
+                "long_name": "shaft revolutions since the sampled window began",
+                "units": "1",
+                "description": "a ramp's: since the ramp began; series_t_s gives seconds",
             },
         )
         if ramp_bins == 0 and "speed" in dims:
             speed = coords["speed"].values[:, None]
             t_s = (integ["transient_revs"] + coords["t"].values[None, :]) * 2 * math.pi / speed
-            data["series_t_s"] = xr.Variable(("speed", "t"), t_s, {"units": "s"})
+            out.put("series", "series_t_s", xr.Variable(
+                ("speed", "t"), t_s, {"long_name": "time of the series sample", "units": "s"}
+            ))
     if files.get("casing"):
         rec = files["casing"]
-        casing = _load_npy(dir, rec, "casing acceleration")
-        unit = _units_of(manifest, rec["file"])
+        casing = _npy(dir, rec, "casing acceleration")
+        names = _Names(manifest, rec["file"])
         for j, col in enumerate(rec["columns"]):
-            data[f"casing_{col}"] = _var(
-                casing[:, :, j].reshape(shape + [casing.shape[1]]),
-                dims + ("t",),
-                unit(col),
-                "stator (casing) acceleration at the series samples",
-            )
+            out.put("casing", f"casing_{col}", _var(
+                lazy(casing, grid, j), dims + ("t",),
+                names.attrs(col, "stator (casing) acceleration at the series samples"),
+            ))
     if files.get("initial"):
         rec = files["initial"]
-        initial = _load_npy(dir, rec, "starts")
-        data["initial_state"] = xr.Variable(
+        initial = _npy(dir, rec, "starts")
+        out.put("initial", "initial_state", xr.Variable(
             dims + ("state",),
-            initial.reshape(shape + [initial.shape[1]]),
-            {"description": "each instance's start: the 32 scaled states (µm, µm/rad), cage and rotor turns"},
-        )
-        coords["state"] = xr.Variable(("state",), np.array(rec["columns"], dtype=str))
+            lazy(initial, grid),
+            {
+                "long_name": "start of the instance",
+                "units": "1",
+                "description": "the 32 scaled states (µm, µm/rad), cage and rotor turns",
+            },
+        ))
+        coords["state"] = xr.Variable(("state",), np.array(rec["columns"], dtype=str),
+                                      {"long_name": "state variable"})
     tables = {t["file"]: t.get("sha256") for t in files.get("tables", [])}
     if "runup.csv" in tables:
-        _add_runup(dir, tables["runup.csv"], manifest, dims, shape, ramp_bins, data, coords)
+        _add_runup(dir, tables["runup.csv"], manifest, dims, shape, ramp_bins, out)
     if "attractors.csv" in tables:
-        _add_attractors(dir, tables["attractors.csv"], manifest, dims, coords, data)
-    if "hysteresis.csv" in tables:
-        unit = _units_of(manifest, "hysteresis.csv")
-        h_header, h_rows = _read_csv(_checked(dir / "hysteresis.csv", tables["hysteresis.csv"]))
-        h_cols = list(zip(*h_rows)) if h_rows else [[] for _ in h_header]
-        for name, values in zip(h_header, h_cols):
-            data[f"jump_{name}"] = _var(_column(list(values), name), ("jump",), unit(name), "hysteresis.csv")
-    if "criticals.csv" in tables:
-        unit = _units_of(manifest, "criticals.csv")
-        c_header, c_rows = _read_csv(_checked(dir / "criticals.csv", tables["criticals.csv"]))
-        c_cols = list(zip(*c_rows)) if c_rows else [[] for _ in c_header]
-        for name, values in zip(c_header, c_cols):
-            data[f"critical_{name}"] = _var(
-                _column(list(values), name),
-                ("critical",),
-                unit(name),
-                "criticals.csv: critical speeds and separation margins (API 684)",
-            )
+        _add_attractors(dir, tables["attractors.csv"], manifest, dims, out)
+    for file, group, dim, prefix, what in [
+        ("hysteresis.csv", "jumps", "jump", "jump_", "hysteresis.csv: a jump between the branches"),
+        ("criticals.csv", "criticals", "critical", "critical_",
+         "criticals.csv: critical speeds and separation margins (API 684)"),
+    ]:
+        if file not in tables:
+            continue
+        names = _Names(manifest, file)
+        t_header, t_rows = _read_csv(_checked(dir / file, tables[file]))
+        t_cols = list(zip(*t_rows)) if t_rows else [[] for _ in t_header]
+        for name, values in zip(t_header, t_cols):
+            out.put(group, f"{prefix}{name}", _var(_column(list(values), name), (dim,), names.attrs(name, what)))
+        coords[dim] = xr.Variable((dim,), np.arange(len(t_rows)), {"long_name": f"row of {file}", "units": "1"})
 
-    attrs = {
+    out.attrs = {
         "program": manifest.get("program", "rotorsweep"),
         "program_version": manifest["program_version"],
         "backend": manifest["backend"]["name"],
@@ -374,41 +481,51 @@ def _open_results(dir: Path) -> xr.Dataset:
         "sweep_hash": manifest["sweep_hash"],
         "source": str(dir),
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    out.tree_attrs = dict(out.attrs)
+    _flat_attrs("spec", manifest["spec"], out.tree_attrs)
+    _flat_attrs("integration", integ, out.tree_attrs)
+    return out
 
 
-def _add_runup(dir, sha, manifest, dims, shape, bins, data, coords):
+def _add_runup(dir, sha, manifest, dims, shape, bins, out):
     header, rows = _read_csv(_checked(dir / "runup.csv", sha))
     count = manifest["instance_count"]
     if len(rows) != count * bins:
         raise RotorsweepError(f"{dir / 'runup.csv'}: expected {count * bins} rows")
-    unit = _units_of(manifest, "runup.csv")
+    names = _Names(manifest, "runup.csv")
     columns = dict(zip(header, zip(*rows)))
     for name in header:
         if name == "index":
             continue
         values = _column(list(columns[name]), name).reshape(shape + [bins])
-        data["bin_" + name] = _var(
-            values, dims + ("speed_bin",), unit(name), "runup.csv: order-tracked per speed bin"
-        )
+        out.put("runup", "bin_" + name, _var(
+            values, dims + ("speed_bin",), names.attrs(name, "runup.csv: order-tracked per speed bin")
+        ))
     edges = manifest.get("ramp_bin_edges_rad_s")
     if edges is None or len(edges) != bins + 1:
         # A manifest written before the edges were recorded: the bins by number.
-        coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(bins))
+        out.coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(bins),
+                                              {"long_name": "speed bin", "units": "1"})
         return
-    coords["speed_bin"] = xr.Variable(
+    out.coords["speed_bin"] = xr.Variable(
         ("speed_bin",),
         np.array([(a + b) / 2 for a, b in zip(edges, edges[1:])]),
-        {"units": "rad/s", "description": "nominal centre of the speed bin; bin_speed_rad_s is each instance's own (the middle of its revolutions)"},
+        {
+            "long_name": "nominal centre of the speed bin",
+            "units": "rad/s",
+            "description": "bin_speed_rad_s is each instance's own (the middle of its revolutions)",
+        },
     )
-    coords["speed_bin_edges"] = xr.Variable(
-        ("speed_bin", "edge"), np.array(list(zip(edges, edges[1:]))), {"units": "rad/s"}
+    out.coords["speed_bin_edges"] = xr.Variable(
+        ("speed_bin", "edge"), np.array(list(zip(edges, edges[1:]))),
+        {"long_name": "edges of the speed bin", "units": "rad/s"},
     )
 
 
-def _add_attractors(dir, sha, manifest, dims, coords, data):
-    """attractors.csv as variables over the parameter axes and `attractor` (padded with NaN
-    where a point has fewer attractors)."""
+def _add_attractors(dir, sha, manifest, dims, out):
+    """attractors.csv as variables over the parameter axes and `attractor_id` (padded with
+    NaN where a point has fewer attractors)."""
+    coords = out.coords
     header, rows = _read_csv(_checked(dir / "attractors.csv", sha))
     params = [d for d in dims if d not in START_AXES]
     key = {d: ("speed_rad_s" if d == "speed" else d) for d in params}
@@ -425,55 +542,54 @@ def _add_attractors(dir, sha, manifest, dims, coords, data):
         a = int(r[col["attractor"]])
         for f in fields:
             table[f][tuple(at) + (a,)] = r[col[f]]
+    names = _Names(manifest, "attractors.csv")
     for f in fields:
         flat = [str(v) if not (isinstance(v, float) and math.isnan(v)) else "" for v in table[f].ravel()]
         values = _column(flat, f).reshape(pshape + [most])
-        unit = _units_of(manifest, "attractors.csv")
-        data[f"attractor_{f}"] = _var(values, tuple(params) + ("attractor_id",), unit(f), "attractors.csv")
-    coords["attractor_id"] = xr.Variable(("attractor_id",), np.arange(most))
+        out.put("attractors", f"attractor_{f}", _var(
+            values, tuple(params) + ("attractor_id",), names.attrs(f, "attractors.csv")
+        ))
+    coords["attractor_id"] = xr.Variable(("attractor_id",), np.arange(most),
+                                         {"long_name": "attractor of the parameter point", "units": "1"})
 
 
-def _open_simulation(dir: Path) -> xr.Dataset:
+def _read_simulation(dir: Path) -> _Read:
     """A ``rotorsweep simulate`` directory: its series over ``t`` (s), its Poincaré points
     over ``rev``, its spectrum over ``frequency``; a ramp run's bins over ``speed_bin``.
     The units are those summary.json records for each file's columns."""
     summary = json.loads((dir / "summary.json").read_text())
-    recorded = summary.get("units", {})
-
-    def unit(file: str):
-        units = recorded.get(file, {})
-        return lambda column: units.get(column, "")
-
-    data: dict[str, xr.Variable] = {}
-    coords: dict[str, xr.Variable] = {}
+    out = _Read()
+    coords = out.coords
+    names = lambda file: _Names(summary, file)  # noqa: E731 (summary.json records units as a manifest does)
     header, rows = _read_csv(dir / "series.csv")
-    u = unit("series.csv")
+    u = names("series.csv")
     cols = {h: np.array([float(r[k]) for r in rows]) for k, h in enumerate(header)}
-    coords["t"] = xr.Variable(("t",), cols.pop("t_s"), {"units": u("t_s")})
+    coords["t"] = xr.Variable(("t",), cols.pop("t_s"), u.attrs("t_s") | {"long_name": "time"})
     for name, values in cols.items():
-        data[f"series_{name}" if name != "speed_rad_s" else name] = _var(values, ("t",), u(name))
+        out.put("series", f"series_{name}" if name != "speed_rad_s" else name, _var(values, ("t",), u.attrs(name)))
     if (dir / "poincare.csv").is_file():
         header, rows = _read_csv(dir / "poincare.csv")
-        u = unit("poincare.csv")
-        coords["rev"] = xr.Variable(("rev",), np.arange(len(rows)), {"units": "rev"})
+        u = names("poincare.csv")
+        coords["rev"] = xr.Variable(("rev",), np.arange(len(rows)),
+                                    {"long_name": "revolution of the sampled window", "units": "1"})
         for k, h in enumerate(header):
-            data[f"poincare_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("rev",), u(h))
+            out.put("poincare", f"poincare_{h}", _var(np.array([float(r[k]) for r in rows]), ("rev",), u.attrs(h)))
     if (dir / "spectrum.csv").is_file():
         header, rows = _read_csv(dir / "spectrum.csv")
-        u = unit("spectrum.csv")
+        u = names("spectrum.csv")
         coords["frequency"] = xr.Variable(
-            ("frequency",), np.array([float(r[0]) for r in rows]), {"units": u(header[0])}
+            ("frequency",), np.array([float(r[0]) for r in rows]), u.attrs(header[0])
         )
         for k, h in enumerate(header[1:], start=1):
-            data[f"spectrum_{h}"] = _var(np.array([float(r[k]) for r in rows]), ("frequency",), u(h))
+            out.put("spectrum", f"spectrum_{h}", _var(np.array([float(r[k]) for r in rows]), ("frequency",), u.attrs(h)))
     if (dir / "runup.csv").is_file():
         header, rows = _read_csv(dir / "runup.csv")
-        u = unit("runup.csv")
-        coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(len(rows)))
+        u = names("runup.csv")
+        coords["speed_bin"] = xr.Variable(("speed_bin",), np.arange(len(rows)),
+                                          {"long_name": "speed bin", "units": "1"})
         for k, h in enumerate(header[1:], start=1):
-            values = _column([r[k] for r in rows], h)
-            data["bin_" + h] = _var(values, ("speed_bin",), u(h))
-    attrs = {
+            out.put("runup", "bin_" + h, _var(_column([r[k] for r in rows], h), ("speed_bin",), u.attrs(h)))
+    out.attrs = {
         "program": "rotorsweep simulate",
         "program_version": summary.get("program_version", ""),
         "summary": json.dumps({k: v for k, v in summary.items() if k != "params"}),
@@ -482,5 +598,7 @@ def _open_simulation(dir: Path) -> xr.Dataset:
     }
     for k in ("speed_rad_s", "status", "p2p_x_um", "p2p_y_um", "peak_speed_rad_s", "peak_amp_1x_um"):
         if k in summary and isinstance(summary[k], (int, float, str)):
-            attrs[k] = summary[k]
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+            out.attrs[k] = summary[k]
+    out.tree_attrs = dict(out.attrs)
+    _flat_attrs("params", summary.get("params", {}), out.tree_attrs)
+    return out

@@ -8,32 +8,13 @@ import json
 import math
 import os
 import shutil
-import subprocess
-import sys
 import tempfile
-import threading
 from pathlib import Path
 
-from ._open import RotorsweepError, open as open_results
+from ._commands import _executable, run_command
+from ._open import RotorsweepError, open_dataset
 
-__all__ = ["sweep", "find_binary", "to_toml"]
-
-
-def find_binary() -> str:
-    """The ``rotorsweep`` command: ``$ROTORSWEEP_BIN``, else on ``PATH``, else the release
-    build of the checkout this package sits in (``target/release/rotorsweep``)."""
-    env = os.environ.get("ROTORSWEEP_BIN")
-    if env:
-        return env
-    found = shutil.which("rotorsweep")
-    if found:
-        return found
-    checkout = Path(__file__).resolve().parents[2] / "target" / "release" / "rotorsweep"
-    if checkout.is_file():
-        return str(checkout)
-    raise RotorsweepError(
-        "no rotorsweep command: build it (cargo build --release) and put it on PATH, or set ROTORSWEEP_BIN"
-    )
+__all__ = ["sweep", "to_toml"]
 
 
 def _value(v) -> str:
@@ -97,14 +78,11 @@ def sweep(
     the results directory (default: a new temporary one). ``backend`` is ``auto``, ``gpu``
     or ``cpu``; ``precision`` ``f32`` or ``f64``. A spec the command refuses raises
     :class:`RotorsweepError` with the command's message (it names the key or value).
-    Progress (the command's own lines: the grid, then the share of instance-steps done about
-    once a second, then the summary) is printed as it runs, in a notebook too.
+    Progress is shown as it runs, in a notebook too: a tqdm bar of the share of the
+    instance-steps done where tqdm is installed, else the command's own lines (the grid, that
+    share about once a second, the summary).
     """
-    if binary is not None and not (
-        isinstance(binary, (str, os.PathLike)) and Path(binary).is_file() and os.access(binary, os.X_OK)
-    ):
-        raise RotorsweepError(f"binary={binary!r}: not an executable rotorsweep program")
-    exe = str(binary) if binary is not None else find_binary()
+    exe = _executable(binary)
     if not isinstance(spec, (dict, str, os.PathLike)):
         raise RotorsweepError(f"spec: a path to a spec TOML file or a dict, not {type(spec).__name__}")
     if not isinstance(spec, dict) and not Path(spec).is_file():
@@ -130,35 +108,9 @@ def sweep(
 
 
 def _run(exe, spec_path, out, backend, precision, force, progress, extra_args):
-    args = [exe, "sweep", str(spec_path), "--out", str(out), "--backend", backend, "--precision", precision]
+    args = ["sweep", str(spec_path), "--out", str(out), "--backend", backend, "--precision", precision]
     if force:
         args.append("--force")
     args.extend(extra_args)
-    # The command's progress as plain lines (about one a second) through the pipe.
-    env = dict(os.environ, ROTORSWEEP_PROGRESS="lines") if progress else None
-    try:
-        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    except OSError as e:
-        raise RotorsweepError(f"cannot run {exe}: {e.strerror or e}") from None
-    captured: list[str] = []
-
-    def relay(stream, sink):
-        for line in stream:
-            captured.append(line)
-            if progress and not line.startswith("error"):
-                print(line.rstrip(), file=sink, flush=True)
-
-    readers = [
-        threading.Thread(target=relay, args=(proc.stdout, sys.stdout), daemon=True),
-        threading.Thread(target=relay, args=(proc.stderr, sys.stderr), daemon=True),
-    ]
-    for r in readers:
-        r.start()
-    proc.wait()
-    for r in readers:
-        r.join()
-    if proc.returncode != 0:
-        errors = [l.strip() for l in captured if l.strip()]
-        message = "\n".join(l for l in errors if not l.startswith("rotorsweep sweep:")) or "failed"
-        raise RotorsweepError(message.removeprefix("error: "))
-    return open_results(out)
+    run_command(args, progress=progress, binary=exe)
+    return open_dataset(out)
