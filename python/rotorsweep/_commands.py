@@ -66,14 +66,18 @@ class _Progress:
     """The command's progress lines as a tqdm bar (percent of the instance-steps) where
     tqdm is installed; printed as they come otherwise."""
 
-    def __init__(self, show: bool):
-        self.show = show
+    def __init__(self, show):
+        if show not in (True, False, "bar", "lines"):
+            raise RotorsweepError(f"progress={show!r}: one of True, False, 'bar', 'lines'")
+        self.show = bool(show)
         self.bar = None
-        if show:
+        if show in (True, "bar"):
             try:
                 from tqdm.auto import tqdm
             except ImportError:
                 tqdm = None
+            if tqdm is None and show == "bar":
+                raise RotorsweepError("progress='bar' needs tqdm (pip install tqdm)")
             if tqdm is not None:
                 self.bar = tqdm(total=100, unit="%", desc="rotorsweep", leave=True)
 
@@ -95,18 +99,21 @@ class _Progress:
             self.bar.close()
 
 
-def run_command(args: list[str], *, progress: bool = True, binary=None) -> str:
+def run_command(args: list[str], *, progress=True, binary=None) -> str:
     """Runs ``rotorsweep ARGS``; returns its standard output. A refusal raises
-    :class:`RotorsweepError` with the command's own message."""
+    :class:`RotorsweepError` with the command's own message. ``progress``: ``True`` a tqdm
+    bar where tqdm is installed, else the command's lines; ``"bar"``, ``"lines"``, or
+    ``False`` (nothing shown)."""
     exe = _executable(binary)
+    shown = _Progress(progress)
     # The command's progress as plain lines (about one a second) through the pipe.
     env = dict(os.environ, ROTORSWEEP_PROGRESS="lines") if progress else None
     try:
         proc = subprocess.Popen([exe, *map(str, args)], stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, env=env)
     except OSError as e:
+        shown.close(False)
         raise RotorsweepError(f"cannot run {exe}: {e.strerror or e}") from None
-    shown = _Progress(progress)
     out: list[str] = []
     err: list[str] = []
 
@@ -126,9 +133,14 @@ def run_command(args: list[str], *, progress: bool = True, binary=None) -> str:
         r.join()
     shown.close(proc.returncode == 0)
     if proc.returncode != 0:
-        lines = [l.strip() for l in out + err if l.strip()]
-        errors = [l for l in lines if l.startswith(("error", "  caused by"))]
-        message = "\n".join(errors or [l for l in lines if not _PERCENT.match(l)]) or "failed"
+        # The command's message: its stderr from the first `error` line on (the causes and
+        # hints below it), else whatever it said that was not progress.
+        lines = [l.strip() for l in err if l.strip()]
+        first = next((k for k, l in enumerate(lines) if l.startswith("error")), None)
+        said = lines[first:] if first is not None else [
+            l for l in lines + [l.strip() for l in out if l.strip()] if not _PERCENT.match(l)
+        ]
+        message = "\n".join(said) or f"failed with exit status {proc.returncode}"
         raise RotorsweepError(message.removeprefix("error: "))
     return "".join(out)
 
@@ -137,7 +149,7 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
-def simulate(out, *, speed=None, rpm=None, ramp=None, progress: bool = True, binary=None, **options):
+def simulate(out, *, speed=None, rpm=None, ramp=None, progress=True, binary=None, **options):
     """Runs ``rotorsweep simulate`` (one run at one speed, or a ramp) into the directory
     ``out`` and opens it as a Dataset (series over ``t``, the Poincaré points over ``rev``,
     the spectrum over ``frequency``, a ramp's bins over ``speed_bin``).

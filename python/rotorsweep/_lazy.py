@@ -38,6 +38,7 @@ class NpyFile:
                     else np.lib.format.read_array_header_2_0
                 )
                 shape, fortran, dtype = read(f)
+                offset = f.tell()
         except FileNotFoundError:
             raise error(f"{path} is missing (the manifest describes it)") from None
         except (ValueError, OSError, EOFError) as e:
@@ -46,6 +47,15 @@ class NpyFile:
             raise error(f"{path}: a Fortran-ordered array (rotorsweep writes C order)")
         self.shape = tuple(shape)
         self.dtype = dtype
+        # A truncated (or overlong) file is refused on open, though its checksum is checked
+        # only when it is first read.
+        size = path.stat().st_size
+        expected = offset + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+        if size != expected:
+            raise error(
+                f"{path}: {size} bytes, not the {expected} its header's shape "
+                f"{list(shape)} of {dtype} needs (truncated or damaged)"
+            )
 
     def array(self) -> np.ndarray:
         """The whole array, memory-mapped read-only, after its checksum was checked."""

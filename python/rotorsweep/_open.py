@@ -134,6 +134,40 @@ def _read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
     return rows[0], rows[1:]
 
 
+def _read_table(path: Path):
+    """A large CSV table (instances.csv) through pandas' C parser, numbers parsed exactly as
+    Python's float() parses them (round-trip), categorical columns as strings: without a
+    Python object per cell, so that a 10^6-row table costs its arrays' memory and little
+    more."""
+    import pandas as pd
+
+    with path.open(newline="") as f:
+        header = next(csv.reader([f.readline()]), None)
+    if not header:
+        raise RotorsweepError(f"{path} is empty")
+    numeric = [c for c in header if c not in CATEGORICAL]
+    # pandas 3 parses round-trip by default (and deprecates asking for it).
+    exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+    try:
+        return pd.read_csv(
+            path,
+            dtype={c: str for c in header if c in CATEGORICAL},
+            keep_default_na=False,
+            na_values={c: ["", "nan", "NaN"] for c in numeric},
+            engine="c",
+            **exact,
+        )
+    except (ValueError, pd.errors.ParserError) as e:
+        raise RotorsweepError(f"{path}: not a rotorsweep table ({e})") from None
+
+
+def _as_array(series, name: str) -> np.ndarray:
+    """A column read by :func:`_read_table`: float where it is numeric, else strings."""
+    if series.dtype.kind in "fiu" and name not in CATEGORICAL:
+        return series.to_numpy(dtype=float)
+    return _column([str(v) for v in series.tolist()], name)
+
+
 def _column(values: list[str], name: str) -> np.ndarray:
     """A CSV column as float (empty or 'nan' cells NaN), or as strings when it is not
     numeric (status, class, …)."""
@@ -351,6 +385,8 @@ def _read_results(dir: Path) -> _Read:
         unit = a.get("unit", "")
         column = "speed_rad_s" if name in ("speed", "speed_rpm") else name
         attrs = names.attrs(column)
+        if a.get("long_name"):
+            attrs["long_name"] = a["long_name"]
         if name == "speed_rpm":
             coords["speed_rpm"] = xr.Variable(
                 ("speed",), values, {"long_name": "rotor speed", "units": "rev/min"}
@@ -371,17 +407,16 @@ def _read_results(dir: Path) -> _Read:
         dims.append(name)
     dims = tuple(dims)
 
-    header, rows = _read_csv(_checked(dir / files["instances"], files.get("instances_sha256")))
-    if len(rows) != count or any(len(r) != len(header) for r in rows):
+    table = _read_table(_checked(dir / files["instances"], files.get("instances_sha256")))
+    if len(table) != count:
         raise RotorsweepError(
-            f"{dir / files['instances']}: expected {count} rows of {len(header)} columns"
+            f"{dir / files['instances']}: expected {count} rows, not {len(table)}"
         )
-    columns = list(zip(*rows)) if rows else [[] for _ in header]
     skip = set(dims) | {"speed_rad_s" if "speed" in dims else ""}
-    for name, values in zip(header, columns):
+    for name in table.columns:
         if name in skip:
             continue
-        column = _column(list(values), name)
+        column = _as_array(table[name], name)
         if name == "index":
             column = column.astype(np.int64)
         out.put("", name, _var(column.reshape(shape), dims, names.attrs(name)))

@@ -67,7 +67,7 @@ def sweep(
     precision: str = "f32",
     *,
     force: bool = False,
-    progress: bool = True,
+    progress=True,
     binary: str | None = None,
     extra_args=(),
 ):
@@ -80,7 +80,8 @@ def sweep(
     :class:`RotorsweepError` with the command's message (it names the key or value).
     Progress is shown as it runs, in a notebook too: a tqdm bar of the share of the
     instance-steps done where tqdm is installed, else the command's own lines (the grid, that
-    share about once a second, the summary).
+    share about once a second, the summary); ``progress="lines"`` or ``"bar"`` chooses,
+    ``False`` shows nothing.
     """
     exe = _executable(binary)
     if not isinstance(spec, (dict, str, os.PathLike)):

@@ -250,7 +250,7 @@ def test_the_dataset_saves_to_netcdf_and_reads_back(speed_sweep, tmp_path):
 
 def test_a_sweep_shows_its_progress(tmp_path, capfd):
     spec = dict(BASE, axes={"speed": {"start": 800.0, "stop": 1400.0, "num": 8}}, outputs={"plots": False})
-    rotorsweep.sweep(spec, out=tmp_path / "p", backend="cpu", extra_args=["--batch-size", "2"])
+    rotorsweep.sweep(spec, out=tmp_path / "p", backend="cpu", progress="lines", extra_args=["--batch-size", "2"])
     err = capfd.readouterr().err
     assert "rotorsweep sweep: 8 instances" in err
     assert "% of the instance-steps" in err

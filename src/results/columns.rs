@@ -388,20 +388,35 @@ pub fn long_names(plan: &Plan) -> BTreeMap<String, BTreeMap<String, String>> {
         .map(|(file, columns)| {
             let named = columns
                 .into_keys()
-                .map(|c| {
-                    let name = crate::vocab::long_name(&c).unwrap_or_else(|| {
-                        if crate::model::Params::is_numeric_key(&c) {
-                            format!("model parameter {c}")
-                        } else {
-                            c.clone()
-                        }
-                    });
-                    (c, name)
-                })
+                .map(|c| (c.clone(), column_long_name(&c)))
                 .collect();
             (file, named)
         })
         .collect()
+}
+
+/// A column's long name: [`crate::vocab::long_name`]'s; a swept model parameter's is
+/// "model parameter KEY"; else the column's own name.
+fn column_long_name(column: &str) -> String {
+    crate::vocab::long_name(column).unwrap_or_else(|| {
+        if crate::model::Params::is_numeric_key(column) {
+            format!("model parameter {column}")
+        } else {
+            column.to_string()
+        }
+    })
+}
+
+/// An axis's long name (the manifest's axis records): that of the column holding its
+/// values (`speed` and `speed_rpm`: speed_rad_s; `ramp_rate`: ramp_rate_rad_s2), or what a
+/// `sample` axis is.
+pub fn axis_long_name(axis: &str) -> String {
+    match axis {
+        "speed" | "speed_rpm" => column_long_name("speed_rad_s"),
+        "ramp_rate" => column_long_name("ramp_rate_rad_s2"),
+        "sample" => "initial-condition sample".to_string(),
+        other => column_long_name(other),
+    }
 }
 
 #[cfg(test)]
@@ -429,6 +444,11 @@ mod tests {
         let mut seen = 0;
         for spec in specs {
             let plan = Plan::new(toml::from_str(spec).expect("spec")).expect("plan");
+            for axis in &plan.axes {
+                let name = axis_long_name(&axis.name);
+                assert_ne!(name, axis.name, "axis {}: no long name", axis.name);
+                seen += 1;
+            }
             for (file, columns) in long_names(&plan) {
                 for (column, name) in columns {
                     assert_ne!(name, column, "{file} {column}: no long name");

@@ -14,6 +14,10 @@ pub struct AxisRecord {
     pub name: String,
     pub unit: String,
     pub values: Vec<f64>,
+    /// What the axis is (results::columns `axis_long_name`); empty in manifests written
+    /// before 0.3.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub long_name: String,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -149,6 +153,7 @@ impl Manifest {
                     name: a.name.clone(),
                     unit: a.unit().into(),
                     values: a.values.clone(),
+                    long_name: super::columns::axis_long_name(&a.name),
                 })
                 .collect(),
             integration: integ,
