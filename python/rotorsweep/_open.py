@@ -502,7 +502,10 @@ def _read_results(dir: Path) -> _Read:
         t_header, t_rows = _read_csv(_checked(dir / file, tables[file]))
         t_cols = list(zip(*t_rows)) if t_rows else [[] for _ in t_header]
         for name, values in zip(t_header, t_cols):
-            out.put(group, f"{prefix}{name}", _var(_column(list(values), name), (dim,), names.attrs(name, what)))
+            column = _column(list(values), name)
+            if name == "index":
+                column = column.astype(np.int64)
+            out.put(group, f"{prefix}{name}", _var(column, (dim,), names.attrs(name, what)))
         coords[dim] = xr.Variable((dim,), np.arange(len(t_rows)), {"long_name": f"row of {file}", "units": "1"})
 
     out.attrs = {
