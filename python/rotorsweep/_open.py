@@ -286,9 +286,11 @@ class _Read:
             prefix = PREFIXES[group]
             own = {(k[len(prefix):] if prefix and k.startswith(prefix) else k): v
                    for k, v in variables.items()}
-            dims = {d for v in own.values() for d in v.dims}
+            # The group's own coordinates: those along a dimension only it has beyond the
+            # root's (`rev`, `t`, `speed_bin` and its edges, `state`, `jump`, …).
+            dims = {d for v in own.values() for d in v.dims} - root_dims
             coords = {k: c for k, c in self.coords.items()
-                      if k not in root_coords and set(c.dims) <= dims}
+                      if k not in root_coords and set(c.dims) & dims}
             nodes[group] = xr.Dataset(own, coords=coords)
         return xr.DataTree.from_dict(nodes)
 

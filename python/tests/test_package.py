@@ -84,6 +84,10 @@ def test_the_datatree_has_the_instances_at_its_root_and_each_table_as_a_child(di
     np.testing.assert_array_equal(tree["casing"]["ax_m_s2"].values, flat.casing_ax_m_s2.values)
     np.testing.assert_array_equal(tree["criticals"]["af"].values, flat.critical_af.values)
     assert tree["criticals"].sizes["critical"] == flat.sizes["critical"] > 0
+    # Every coordinate of the flat Dataset is in the tree, at the root or in its group.
+    in_tree = {c for node in tree.subtree for c in node.ds.coords}
+    assert set(flat.coords) <= in_tree, set(flat.coords) - in_tree
+    np.testing.assert_array_equal(tree["runup"]["speed_bin_edges"].values, flat.speed_bin_edges.values)
     # The children see the root's grid coordinates.
     assert list(tree["runup"]["amp_1x_um"].dims) == ["ramp_rate", "kt", "kr", "speed_bin"]
     np.testing.assert_array_equal(tree["runup"]["kr"].values, [0.0, 1.25e8])

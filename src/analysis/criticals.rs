@@ -130,16 +130,12 @@ pub fn required_margin(af: f64, below: bool) -> f64 {
 }
 
 /// The actual separation [%] of a critical at `nc` from the operating range `(lo, hi)`:
-/// relative to the minimum operating speed below it, to the maximum above it, negative
-/// (the distance to the nearer end) inside it.
+/// relative to the minimum operating speed below it, (lo − nc)/lo; to the maximum above it,
+/// (nc − hi)/hi; negative inside it, the distance to the nearer end. One expression gives
+/// all three: below the range (nc − lo)/lo is the negative one of the two, above it
+/// (hi − nc)/hi, inside both are positive.
 pub fn separation(nc: f64, (lo, hi): (f64, f64)) -> f64 {
-    if nc < lo {
-        100.0 * (lo - nc) / lo
-    } else if nc > hi {
-        100.0 * (nc - hi) / hi
-    } else {
-        -100.0 * ((nc - lo) / lo).min((hi - nc) / hi)
-    }
+    -100.0 * ((nc - lo) / lo).min((hi - nc) / hi)
 }
 
 /// The resonance peaks of the curve `amp(speed)` (any order of speeds; points with a NaN
@@ -291,10 +287,56 @@ mod tests {
         let inside = c(1200.0).margin(range);
         assert_eq!(inside.passes, Some(false));
         assert_eq!(inside.required, Some(f64::INFINITY));
+        // Inside the range a critically damped mode (AF < 2.5) passes: AF 2.0 (band ±250)
+        // needs nothing; at exactly AF 2.5 (band ±200) the mode is no longer critically
+        // damped and fails.
+        let damped = |half_band: f64| Critical {
+            n1: 1000.0 - half_band,
+            n2: 1000.0 + half_band,
+            ..c(1000.0)
+        };
+        let af2 = damped(250.0).margin((900.0, 1100.0));
+        assert_eq!((af2.required, af2.passes), (Some(0.0), Some(true)));
+        let af25 = damped(200.0).margin((900.0, 1100.0));
+        assert_eq!(damped(200.0).amplification(), Some(2.5));
+        assert_eq!(
+            (af25.required, af25.passes),
+            (Some(f64::INFINITY), Some(false))
+        );
         // Without a band there is no verdict.
         let mut open = c(900.0);
         open.band = Band::PastLowEnd;
         assert_eq!(open.margin(range).passes, None);
+    }
+
+    #[test]
+    fn a_bump_below_a_tenth_of_the_largest_peak_and_points_without_values_are_not_peaks() {
+        let speeds: Vec<f64> = (1..=9).map(|k| 100.0 * k as f64).collect();
+        let curve = |bump: f64| vec![0.1, bump, 0.1, 1.0, 5.0, 10.0, 5.0, 1.0, 0.1];
+        // A bump of 5 % of the largest peak, with a band of its own, is left out …
+        let small = criticals(&speeds, &curve(0.5), &[]);
+        assert_eq!(small.len(), 1);
+        assert_eq!(small[0].speed, 600.0);
+        // … one of exactly 10 % is kept.
+        let tenth = criticals(&speeds, &curve(1.0), &[]);
+        let at: Vec<f64> = tenth.iter().map(|c| c.speed).collect();
+        assert_eq!(at, [200.0, 600.0]);
+        assert_eq!(tenth[0].band, Band::Complete);
+        // A failed point (NaN amplitude, or NaN speed) is not part of the curve: the peak
+        // and its band are those of the curve without it.
+        let mut with_gaps = speeds.clone();
+        let mut amps = curve(0.1);
+        with_gaps.extend([650.0, f64::NAN]);
+        amps.extend([f64::NAN, 3.0]);
+        let key = |c: &Critical| (c.speed, c.amp, c.n1, c.n2, c.band);
+        let gapped = criticals(&with_gaps, &amps, &[]);
+        let whole = criticals(&speeds, &curve(0.1), &[]);
+        assert_eq!(
+            gapped.iter().map(key).collect::<Vec<_>>(),
+            whole.iter().map(key).collect::<Vec<_>>()
+        );
+        assert_eq!(gapped.len(), 1);
+        assert!(gapped[0].n2.is_finite());
     }
 
     #[test]
@@ -347,5 +389,18 @@ mod tests {
         assert!((tri[0].n1 - HALF_POWER).abs() < 1e-12);
         assert!((tri[0].n2 - (2.0 - HALF_POWER)).abs() < 1e-12);
         assert_eq!(tri[0].phase, 6.0);
+        // Slopes other than ±1: 0 → 2 over 0..1, 2 → 0 over 1..3: the half-power level √2 is
+        // crossed at √2/2 on the way up and at 3 − √2 on the way down.
+        let lop = criticals(&[0.0, 1.0, 3.0], &[0.0, 2.0, 0.0], &[]);
+        assert!(
+            (lop[0].n1 - 2f64.sqrt() / 2.0).abs() < 1e-12,
+            "{}",
+            lop[0].n1
+        );
+        assert!(
+            (lop[0].n2 - (3.0 - 2f64.sqrt())).abs() < 1e-12,
+            "{}",
+            lop[0].n2
+        );
     }
 }
