@@ -339,11 +339,44 @@ mod tests {
         // The dominance threshold, both ways, and nothing to judge.
         assert_eq!(whirl(1.26, 1.0), Some(Whirl::Forward));
         assert_eq!(whirl(1.24, 1.0), Some(Whirl::Mixed));
+        // Exactly 1.25 times the other is not yet dominant, either way.
+        assert_eq!(whirl(1.25, 1.0), Some(Whirl::Mixed));
+        assert_eq!(whirl(1.0, 1.25), Some(Whirl::Mixed));
         assert_eq!(whirl(1.0, 1.26), Some(Whirl::Backward));
         assert_eq!(whirl(0.0, 0.0), None);
         let names = [Whirl::Forward, Whirl::Backward, Whirl::Mixed].map(Whirl::name);
         assert_eq!(names, ["forward", "backward", "mixed"]);
         assert_eq!(whirl(f64::NAN, 1.0), None);
+    }
+
+    #[test]
+    fn the_full_spectrum_is_hann_windowed_and_needs_four_samples() {
+        // A forward circle of 1 µm at 10.5 bins of a 256-sample record, between two bins:
+        // Hann reads 8/(3π) of it in the nearest bins (its scalloping loss) and keeps the
+        // leakage below 1e-4 of it 20 bins away, and below 1e-3 in the backward half away
+        // from DC (the removed mean, 0.03 of a non-integer number of turns, sits in bins
+        // 0 and ±1; an unwindowed or inverted-window record leaks 1e-2 there).
+        let n = 256;
+        let (x, y): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|i| {
+                let phi = TAU * 10.5 * i as f64 / n as f64;
+                (phi.cos(), phi.sin())
+            })
+            .unzip();
+        let s = full_spectrum(&x, &y, 1.0 / n as f64);
+        let scalloped = 8.0 / (3.0 * std::f64::consts::PI);
+        assert!(
+            (s.forward[10] - scalloped).abs() < 1e-3,
+            "{}",
+            s.forward[10]
+        );
+        assert!(s.forward[30..].iter().all(|&a| a < 1e-4));
+        let leak = s.backward[3..].iter().fold(0.0f64, |m, &a| m.max(a));
+        assert!(leak < 1e-3, "{leak}");
+        // Three samples are too few to judge; four give bins 0, 1 and 2.
+        assert!(full_spectrum(&x[..3], &y[..3], 1.0).forward.is_empty());
+        assert!(full_spectrum(&x[..2], &y[..2], 1.0).forward.is_empty());
+        assert_eq!(full_spectrum(&x[..4], &y[..4], 1.0).forward.len(), 3);
     }
 
     #[test]
