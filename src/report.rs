@@ -50,19 +50,15 @@ fn sweep_page(dir: &Path) -> Result<String> {
         )
     });
     let spec = toml::to_string_pretty(&m.spec).unwrap_or_default();
-    section(&mut body, "Provenance");
-    table(
+    provenance(
         &mut body,
-        "provenance",
-        &["item", "value"],
-        &[
-            vec![
-                "program".into(),
-                format!("{} {}", m.program, m.program_version),
-            ],
-            vec!["backend".into(), m.backend.name.clone()],
-            vec!["adapter".into(), adapter],
-            vec!["precision".into(), m.precision.name().to_string()],
+        [
+            format!("{} {}", m.program, m.program_version),
+            m.backend.name.clone(),
+            adapter,
+            m.precision.name().to_string(),
+        ],
+        vec![
             vec!["instances".into(), m.instance_count.to_string()],
             vec!["sweep hash".into(), m.sweep_hash.clone()],
             vec!["run id".into(), m.run_id.clone()],
@@ -170,24 +166,20 @@ fn paper_page(dir: &Path) -> Result<String> {
         other => other.to_string(),
     };
     let mut body = String::new();
-    section(&mut body, "Provenance");
     let backend = &json["backend"];
     let adapter = backend["adapter"]["name"]
         .as_str()
         .unwrap_or("—")
         .to_string();
-    table(
+    provenance(
         &mut body,
-        "provenance",
-        &["item", "value"],
-        &[
-            vec![
-                "program".into(),
-                format!("rotorsweep {}", text(&json["program_version"])),
-            ],
-            vec!["backend".into(), text(&backend["name"])],
-            vec!["adapter".into(), adapter],
-            vec!["precision".into(), text(&backend["precision"])],
+        [
+            format!("rotorsweep {}", text(&json["program_version"])),
+            text(&backend["name"]),
+            adapter,
+            text(&backend["precision"]),
+        ],
+        vec![
             vec![
                 "grids".into(),
                 if json["quick"] == true {
@@ -292,6 +284,19 @@ fn figures_html(body: &mut String, files: &[PathBuf]) -> Result<()> {
 
 fn section(body: &mut String, title: &str) {
     let _ = writeln!(body, "<h2>{}</h2>", escape(title));
+}
+
+/// The provenance section every page opens with: the program, backend, adapter and
+/// precision (`common`, in that order), then the page's own rows.
+fn provenance(body: &mut String, common: [String; 4], own: Vec<Vec<String>>) {
+    section(body, "Provenance");
+    let mut rows: Vec<Vec<String>> = ["program", "backend", "adapter", "precision"]
+        .into_iter()
+        .zip(common)
+        .map(|(item, value)| vec![item.to_string(), value])
+        .collect();
+    rows.extend(own);
+    table(body, "provenance", &["item", "value"], &rows);
 }
 
 /// A table with a caption (what the parser test looks for), a header and `rows`, at most

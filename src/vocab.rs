@@ -297,23 +297,16 @@ pub fn long_name(column: &str) -> Option<String> {
     if !fixed.is_empty() {
         return Some(fixed.to_string());
     }
-    if let Some(k) = column
-        .strip_prefix("line")
-        .and_then(|r| r.strip_suffix("_order"))
-    {
-        return Some(format!(
-            "order of the {} strongest line of the disk x",
-            ordinal(k)?
-        ));
-    }
-    if let Some(k) = column
-        .strip_prefix("line")
-        .and_then(|r| r.strip_suffix("_amp_um"))
-    {
-        return Some(format!(
-            "amplitude of the {} strongest line of the disk x",
-            ordinal(k)?
-        ));
+    for (suffix, what) in [("_order", "order"), ("_amp_um", "amplitude")] {
+        if let Some(k) = column
+            .strip_prefix("line")
+            .and_then(|r| r.strip_suffix(suffix))
+        {
+            return Some(format!(
+                "{what} of the {} strongest line of the disk x",
+                ordinal(k)?
+            ));
+        }
     }
     if let Some(o) = column
         .strip_prefix("amp_")

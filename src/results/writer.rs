@@ -410,7 +410,8 @@ impl<'a> ResultsWriter<'a> {
             .ramp(g)
             .context("a ramp sweep's instances have ramps")?;
         let edges = plan.ramp_edges.as_ref().context("a ramp sweep has bins")?;
-        let bins = runup::bins(&ramp, &runup::bin_starts(&ramp, edges), &r.bins);
+        let starts = runup::bin_starts(&ramp, edges);
+        let bins = runup::bins(&ramp, &starts, &r.bins);
         let ok = r.status == Status::Ok;
         let observed = |v: f64| format_number(if ok { v } else { f64::NAN });
         let mut row = vec![
@@ -442,7 +443,6 @@ impl<'a> ResultsWriter<'a> {
         }
         let table = self.runup.as_mut().expect("a ramp sweep writes runup.csv");
         let spr = plan.integration.series_per_rev;
-        let starts = runup::bin_starts(&ramp, edges);
         for (k, b) in bins.iter().enumerate() {
             let mut line = b.csv_row(g);
             if let Some(a) = plan.assessment {
