@@ -528,16 +528,16 @@ def _read_results(dir: Path) -> _Read:
 
 
 def _add_runup(dir, sha, manifest, dims, shape, bins, out):
-    header, rows = _read_csv(_checked(dir / "runup.csv", sha))
+    # A row per instance and bin: the largest table after instances.csv, read the same way.
+    table = _read_table(_checked(dir / "runup.csv", sha))
     count = manifest["instance_count"]
-    if len(rows) != count * bins:
+    if len(table) != count * bins:
         raise RotorsweepError(f"{dir / 'runup.csv'}: expected {count * bins} rows")
     names = _Names(manifest, "runup.csv")
-    columns = dict(zip(header, zip(*rows)))
-    for name in header:
+    for name in table.columns:
         if name == "index":
             continue
-        values = _column(list(columns[name]), name).reshape(shape + [bins])
+        values = _as_array(table[name], name).reshape(shape + [bins])
         out.put("runup", "bin_" + name, _var(
             values, dims + ("speed_bin",), names.attrs(name, "runup.csv: order-tracked per speed bin")
         ))
