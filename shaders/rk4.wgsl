@@ -161,13 +161,18 @@ const OBS_SETTLED: u32 = 6u;
 const OBS_SETTLE_RETURNS: u32 = 7u;
 const OBS_SETTLE_COUNT: u32 = 8u;
 const OBS_SETTLE_PREVIOUS: u32 = 9u;
-// The end of the last chaotic window, 0 when none (escape.rs `ChaosWindows`).
+// The end of the last chaos spell, 0 when none, and of the last chaotic window (escape.rs
+// `ChaosWindows`).
 const OBS_CHAOTIC_UNTIL: u32 = 10u;
-const OBS_U32S: u32 = 11u;
+const OBS_LAST_CHAOTIC_WINDOW: u32 = 11u;
+const OBS_U32S: u32 = 12u;
 
 // escape.rs: the chaos windows of CHAOS_WINDOW revolutions, counted from the run's start;
-// a window is chaotic when its growths' product exceeds CHAOS_WINDOW_GROWTH.
+// a window is chaotic when its growths' product exceeds CHAOS_WINDOW_GROWTH, regular when
+// it is below REGULAR_WINDOW_GROWTH.
 override CHAOS_WINDOW: u32 = 25u;
+override SPELL_GAP: u32 = 2u;
+override REGULAR_WINDOW_GROWTH: real = 0.6065306597126334;
 override CHAOS_WINDOW_GROWTH: real = 1.6487212707001282;
 
 @compute @workgroup_size(64)
@@ -200,6 +205,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var settled = obs_u32[cu + OBS_SETTLED];
     var chaos_growth = obs_real[ru + OBS_CHAOS_GROWTH];
     var chaotic_until = obs_u32[cu + OBS_CHAOTIC_UNTIL];
+    var last_chaotic_window = obs_u32[cu + OBS_LAST_CHAOTIC_WINDOW];
     // settle.rs `Settle::step`: the disk extremes of the current transient revolution.
     var rev_extremes = vec4<real>(real(0.0));
     if (SETTLE) {
@@ -339,8 +345,19 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 // twin.rs: escape.rs `ChaosWindows::end_revolution`.
                 chaos_growth = chaos_growth * g;
                 if ((rev + 1u) % CHAOS_WINDOW == 0u) {
-                    if (chaos_growth > CHAOS_WINDOW_GROWTH) {
-                        chaotic_until = rev + 1u;
+                    let end = rev + 1u;
+                    let chaotic = chaos_growth > CHAOS_WINDOW_GROWTH;
+                    let regular = chaos_growth < REGULAR_WINDOW_GROWTH;
+                    let gap = SPELL_GAP * CHAOS_WINDOW;
+                    // A spell begins with two chaotic windows at most a gap apart, and goes
+                    // on through every window that is not regular, within the gap of its
+                    // last one.
+                    if ((chaotic && last_chaotic_window > 0u && end - last_chaotic_window <= gap)
+                        || (!regular && chaotic_until > 0u && end - chaotic_until <= gap)) {
+                        chaotic_until = end;
+                    }
+                    if (chaotic) {
+                        last_chaotic_window = end;
                     }
                     chaos_growth = real(1.0);
                 }
@@ -379,6 +396,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     obs_u32[cu + OBS_BIN] = bin;
     obs_u32[cu + OBS_SETTLED] = settled;
     obs_u32[cu + OBS_CHAOTIC_UNTIL] = chaotic_until;
+    obs_u32[cu + OBS_LAST_CHAOTIC_WINDOW] = last_chaotic_window;
     if (SETTLE) {
         let e = SETTLE_REALS * i + SETTLE_EXTREMES;
         settle_real[e] = rev_extremes.x;

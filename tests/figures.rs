@@ -314,6 +314,52 @@ fn plots_refuse_what_does_not_fit() {
     assert!(stderr(&o).contains("manifest.json"), "{}", stderr(&o));
 }
 
+/// An instance's figure is labelled from its own window: one that settled at revolution 64
+/// and one that ran its whole 150-revolution transient (docs/model.md §6.3).
+#[test]
+fn an_instance_figure_starts_at_its_own_window() {
+    let dir = tempdir();
+    let spec = r#"
+preset = "paper_literal_friction"
+[axes]
+speed = [600.0, 1000.0, 1111.111]
+kt = [2.5e7]
+kr = [1.076e7, 5.8085e7]
+[integration]
+steps_per_rev = 256
+transient_revs = 150
+sampled_revs = 40
+[outputs]
+lyapunov = true
+series = true
+series_samples_per_rev = 16
+plots = false
+"#;
+    let out = cpu_sweep(dir.path(), spec);
+    let table = crate::common::Csv::read(&out.join("instances.csv"));
+    let starts: Vec<&str> = (0..6).map(|k| table.cell(k, "settled_rev")).collect();
+    assert!(
+        starts.contains(&"150") && starts.iter().any(|s| *s != "150"),
+        "{starts:?}"
+    );
+    for (k, start) in starts.iter().enumerate() {
+        let o = rotorsweep(&[
+            "plot",
+            path_str(&out),
+            "--kind",
+            "instance",
+            "--instance",
+            &k.to_string(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let svg = fs::read_to_string(out.join(format!("plots/instance_{k}.svg"))).unwrap();
+        assert!(
+            svg.contains(&format!("window from revolution {start}")),
+            "instance {k}: its window began at {start}"
+        );
+    }
+}
+
 #[test]
 fn a_simulate_directory_plots_its_instance() {
     let dir = tempdir();

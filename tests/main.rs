@@ -20,6 +20,7 @@ mod runup;
 mod shards;
 mod slurm;
 mod statics;
+mod survival;
 mod sweep;
 mod trust;
 mod verify;

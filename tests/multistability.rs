@@ -53,12 +53,14 @@ fn starts_at(speed: f64, kr: f64, samples: u32, transient: u32) -> String {
         .replace("samples = 16", &format!("samples = {samples}"))
 }
 
-/// The rows of attractors.csv whose λ is chaotic, as (kind, escape rate, lo, hi, lifetime).
+/// The chaotic groups of attractors.csv (kind `chaotic` or `transient`), as (kind, escape
+/// rate, lo, hi, lifetime); every such group's λ is chaotic.
 fn chaotic_rows(out: &Path) -> Vec<(String, [f64; 4])> {
     let a = Csv::read(&out.join("attractors.csv"));
     let number = |k: usize, c: &str| a.cell(k, c).parse::<f64>().unwrap_or(f64::INFINITY);
     (0..a.rows.len())
-        .filter(|&k| number(k, "lyapunov_per_rev") > 0.02)
+        .filter(|&k| ["chaotic", "transient"].contains(&a.cell(k, "kind")))
+        .inspect(|&k| assert!(number(k, "lyapunov_per_rev") > 0.02, "row {k}"))
         .map(|k| {
             let rates = ["escape_rate_per_rev", "escape_rate_lo", "escape_rate_hi"]
                 .map(|c| a.cell(k, c).parse::<f64>().unwrap());
@@ -70,42 +72,60 @@ fn chaotic_rows(out: &Path) -> Vec<(String, [f64; 4])> {
         .collect()
 }
 
-/// κ by hand from instances.csv: the starts on a chaotic group run to the end (450
-/// revolutions), the others escaped at their `chaotic_until_rev` if it is past
-/// ESCAPE_FROM_REV (100) and not in the second half of their 150-revolution sampled window
-/// (from `settled_rev` + 75); returns (escapes, exposure).
-fn escapes_by_hand(out: &Path) -> (usize, f64) {
-    let a = Csv::read(&out.join("attractors.csv"));
-    let chaotic: Vec<&str> = (0..a.rows.len())
-        .filter(|&k| ["chaotic", "transient"].contains(&a.cell(k, "kind")))
-        .map(|k| a.cell(k, "attractor"))
-        .collect();
-    let marginal: Vec<&str> = (0..a.rows.len())
-        .filter(|&k| a.cell(k, "kind") == "marginal")
-        .map(|k| a.cell(k, "attractor"))
-        .collect();
+/// The escapes of a one-point run of `transient` + 150 revolutions, by hand from
+/// instances.csv (docs/model.md §11.2): every start whose chaos spell ended after
+/// revolution 100 is at risk; it escaped when its spell ended by the decision point (the
+/// run's end less 75 revolutions, or its own where it settled: 75 before its window's
+/// end), else it is censored there; each contributes its windows from 100 to its escape or
+/// censoring. Returns (at risk, escapes, windows, κ = −ln(1 − k/n)/25).
+fn escapes_by_hand(out: &Path, transient: u32) -> (usize, usize, u64, f64) {
     let i = Csv::read(&out.join("instances.csv"));
-    let (mut escapes, mut exposure) = (0, 0.0);
+    let (mut at_risk, mut escapes, mut windows) = (0, 0, 0u64);
     for r in i.records() {
-        let until: f64 = r["chaotic_until_rev"].parse().unwrap();
-        if chaotic.contains(&r["attractor"].as_str()) {
-            exposure += 450.0 - 100.0;
-        } else if until > 100.0
-            && until <= r["settled_rev"].parse::<f64>().unwrap() + 75.0
-            && !marginal.contains(&r["attractor"].as_str())
-        {
-            escapes += 1;
-            exposure += until - 100.0;
+        let until: u32 = r["chaotic_until_rev"].parse().unwrap();
+        let start: u32 = r["settled_rev"].parse().unwrap();
+        let decided = ((transient + 75).min(start + 75)) / 25 * 25;
+        if until <= 100 || decided <= 100 {
+            continue;
         }
+        at_risk += 1;
+        let end = if until <= decided {
+            escapes += 1;
+            until
+        } else {
+            decided
+        };
+        windows += (end - 100).div_ceil(25) as u64;
     }
-    (escapes, exposure)
+    let kappa = -(1.0 - escapes as f64 / windows as f64).ln() / 25.0;
+    (at_risk, escapes, windows, kappa)
+}
+
+/// The point's row of escapes.csv as numbers (empty cells NaN).
+fn escape_row(out: &Path) -> HashMap<String, f64> {
+    let e = Csv::read(&out.join("escapes.csv"));
+    assert_eq!(e.rows.len(), 1, "one point");
+    e.header
+        .iter()
+        .map(|h| (h.clone(), e.cell(0, h).parse().unwrap_or(f64::NAN)))
+        .collect()
+}
+
+/// The kinds of attractors.csv's rows.
+fn kinds(out: &Path) -> Vec<String> {
+    let a = Csv::read(&out.join("attractors.csv"));
+    (0..a.rows.len())
+        .map(|k| a.cell(k, "kind").to_string())
+        .collect()
 }
 
 /// docs/model.md §11.1: the chaos at 1047.6 rad/s is a chaotic saddle its starts leave —
 /// `transient`, with an escape rate — and the chaos at 1015.9 rad/s keeps every start it
 /// holds — `chaotic`, the rate only bounded; told apart alike on the CPU and each GPU. The
-/// verdicts are checked to convergence: with 10× the transient no start is chaotic at 1047.6
-/// rad/s, and at 1015.9 the chaotic starts are still the same ones.
+/// starts that left chaos late are counted in the torus's basin (or as unsettled), never as
+/// attractors of their own: one regular attractor on every backend. The verdicts are
+/// checked to convergence: with 10× the transient no start is chaotic at 1047.6 rad/s,
+/// and at 1015.9 the chaotic starts are still the same ones.
 #[test]
 fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu() {
     let dir = tempdir();
@@ -126,16 +146,36 @@ fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu
             &starts_at(1047.6, 6.8e7, 24, 300),
             &args,
         );
+        let found = kinds(&saddle);
+        assert_eq!(
+            found.iter().filter(|k| *k == "regular").count(),
+            1,
+            "{name}: one regular attractor, {found:?}"
+        );
         let rows = chaotic_rows(&saddle);
         assert!(!rows.is_empty(), "{name}: chaos left at 300 revolutions");
-        let (escapes, exposure) = escapes_by_hand(&saddle);
+        let (at_risk, escapes, windows, kappa) = escapes_by_hand(&saddle, 300);
         assert!(escapes >= 3, "{name}: {escapes} escapes");
+        let e = escape_row(&saddle);
+        assert_eq!(
+            (
+                e["from_rev"],
+                e["until_rev"],
+                e["at_risk"],
+                e["escapes"],
+                e["windows_at_risk"]
+            ),
+            (100.0, 375.0, at_risk as f64, escapes as f64, windows as f64),
+            "{name}"
+        );
+        assert_eq!(e["censored"], (at_risk - escapes) as f64);
         for (kind, [rate, lo, hi, lifetime]) in &rows {
             assert_eq!(kind, "transient", "{name}");
             assert!(
-                (rate - escapes as f64 / exposure).abs() <= 1e-12 * rate,
-                "{name}: κ {rate}"
+                (rate - kappa).abs() <= 1e-12 * kappa,
+                "{name}: κ {rate} by hand {kappa}"
             );
+            assert_eq!(*rate, e["escape_rate_per_rev"]);
             assert!(
                 0.0 < *lo && lo < rate && rate < hi,
                 "{name}: {lo} {rate} {hi}"
@@ -147,6 +187,26 @@ fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu
                 "{name}: lifetime {lifetime}"
             );
         }
+        // Each late escape is in the torus's basin or unsettled: none is an attractor.
+        let i = Csv::read(&saddle.join("instances.csv"));
+        let a = Csv::read(&saddle.join("attractors.csv"));
+        let kind_of = |id: &str| {
+            (0..a.rows.len())
+                .find(|&k| a.cell(k, "attractor") == id)
+                .map(|k| a.cell(k, "kind").to_string())
+                .unwrap()
+        };
+        let late: Vec<String> = i
+            .records()
+            .iter()
+            .filter(|r| r["late_escape"] == "true")
+            .map(|r| kind_of(&r["attractor"]))
+            .collect();
+        assert!(!late.is_empty(), "{name}: some start left chaos late");
+        assert!(
+            late.iter().all(|k| k == "regular" || k == "unsettled"),
+            "{name}: {late:?}"
+        );
         let attractor = sweep(
             dir.path(),
             &format!("attractor-{name}"),
@@ -156,15 +216,18 @@ fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu
         let rows = chaotic_rows(&attractor);
         assert_eq!(rows.len(), 1, "{name}: {rows:?}");
         let (kind, [rate, lo, hi, lifetime]) = &rows[0];
-        let (escapes, exposure) = escapes_by_hand(&attractor);
+        let (_, escapes, windows, _) = escapes_by_hand(&attractor, 300);
         assert_eq!((kind.as_str(), escapes), ("chaotic", 0), "{name}");
         assert_eq!((*rate, *lo), (0.0, 0.0), "{name}");
         assert!(
             lifetime.is_infinite(),
             "{name}: no lifetime without an escape"
         );
-        // The upper end with no escape: χ²₀.₉₅(2)/2S = −ln(0.05)/S.
-        assert!((hi * exposure + 0.05f64.ln()).abs() < 1e-9, "{name}: {hi}");
+        // The upper end with no escape: 1 − h = 0.05^(1/n) over n windows, κ = −ln 0.05/25n.
+        assert!(
+            (hi * 25.0 * windows as f64 + 0.05f64.ln()).abs() < 1e-9,
+            "{name}: {hi}"
+        );
     }
     // To convergence, on the CPU, from the same starts: 10× the transient.
     let cpu = ["--backend", "cpu"];
@@ -178,6 +241,7 @@ fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu
         chaotic_rows(&long).is_empty(),
         "a start still chaotic after 3000 revolutions"
     );
+    assert_eq!(kinds(&long), ["regular"]);
     let short = dir.path().join("attractor-cpu");
     let long = sweep(
         dir.path(),
@@ -192,32 +256,83 @@ fn transient_chaos_is_told_apart_from_a_chaotic_attractor_on_the_gpu_and_the_cpu
     );
 }
 
-/// What a 100-revolution window shows at 1047.6 rad/s is transient chaos: a chaotic group
-/// after 100 transient revolutions, none after 1000 (docs/model.md §11.1).
+/// The spec of the issue's table: 1047.6 rad/s, kt 2.5e7, kr 6.8e7, the printed friction
+/// sign, 128 random starts (seed 9, the default box), 150 sampled revolutions, λ.
+fn issue_point(transient: u32) -> String {
+    format!(
+        r#"
+preset = "paper_literal_friction"
+[axes]
+speed = [1047.6]
+kr = [6.8e7]
+kt = [2.5e7]
+[initial]
+samples = 128
+seed = 9
+[integration]
+transient_revs = {transient}
+sampled_revs = 150
+[outputs]
+lyapunov = true
+plots = false
+"#
+    )
+}
+
+/// What a 100-revolution window shows at 1047.6 rad/s is transient chaos (docs/model.md
+/// §11.1); and the counts do not depend on how long the run was: one regular attractor (and
+/// the transient chaos) at 100, 300 and 600 transient revolutions as at 1000, where every
+/// start is on the torus — the starts that left chaos late are in its basin — and the
+/// escape rate the same at every run length: each 90 % interval holds the rate of the
+/// longest run (whose interval is narrowest), the revolutions it observes being those of
+/// the others.
 #[test]
-fn the_chaos_of_a_short_transient_at_1047_6_rad_s_is_gone_by_1000_revolutions() {
+fn the_counts_and_the_escape_rate_do_not_depend_on_the_run_length() {
     let dir = tempdir();
     let cpu = ["--backend", "cpu"];
-    let short = sweep(
-        dir.path(),
-        "short",
-        &starts_at(1047.6, 6.8e7, 24, 100),
-        &cpu,
-    );
-    let (found, on_chaos) = groups(&short);
-    let chaotic = chaotic_rows(&short);
-    assert!(!chaotic.is_empty(), "{found:?}");
-    assert!(on_chaos.iter().filter(|&&c| c).count() >= 6, "{found:?}");
-    let long = sweep(
-        dir.path(),
-        "long",
-        &starts_at(1047.6, 6.8e7, 24, 1000),
-        &cpu,
-    );
-    assert!(
-        chaotic_rows(&long).is_empty(),
-        "chaos left after 1000 revolutions"
-    );
+    let mut rates = Vec::new();
+    for transient in [100, 300, 600, 1000] {
+        let out = sweep(
+            dir.path(),
+            &format!("t{transient}"),
+            &issue_point(transient),
+            &cpu,
+        );
+        let found = kinds(&out);
+        assert_eq!(
+            found.iter().filter(|k| *k == "regular").count(),
+            1,
+            "transient {transient}: {found:?}"
+        );
+        assert!(
+            found
+                .iter()
+                .all(|k| ["regular", "transient", "unsettled"].contains(&k.as_str())),
+            "transient {transient}: {found:?}"
+        );
+        let chaotic = chaotic_rows(&out);
+        if transient < 1000 {
+            assert_eq!(chaotic.len(), 1, "transient {transient}: {chaotic:?}");
+            assert_eq!(chaotic[0].0, "transient");
+        } else {
+            assert!(chaotic.is_empty(), "chaos left after 1000 revolutions");
+            assert_eq!(found, ["regular"]);
+        }
+        let e = escape_row(&out);
+        rates.push((
+            transient,
+            e["escape_rate_per_rev"],
+            e["escape_rate_lo"],
+            e["escape_rate_hi"],
+        ));
+    }
+    let (_, longest, _, _) = rates[rates.len() - 1];
+    for (transient, rate, lo, hi) in &rates {
+        assert!(
+            (lo..=hi).contains(&&longest),
+            "transient {transient}: κ {rate:.5} ({lo:.5}–{hi:.5}) against {longest:.5}"
+        );
+    }
 }
 
 const CONTINUATION: &str = r#"

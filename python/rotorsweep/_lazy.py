@@ -100,3 +100,36 @@ class NpyColumn(BackendArray):
 def lazy(file: NpyFile, grid: list[int], column: int | None = None):
     """`file`'s column as xarray's lazily indexed array (what a Variable holds)."""
     return indexing.LazilyIndexedArray(NpyColumn(file, grid, column))
+
+
+class WindowClock(BackendArray):
+    """Each instance's clock over its own sampled window, computed when read: at sample k
+    (from 0) of an instance whose window began at revolution `start` (its `settled_rev`),
+    ``(start + (k + 1) * step) * scale`` — revolutions from the run's start with `step` 1
+    and `scale` 1, or seconds with `step` 1/samples_per_rev and `scale` 2π/ω. `start` and
+    `scale` are arrays over the grid's dimensions; the result adds the window's axis of
+    `n` samples."""
+
+    def __init__(self, start: np.ndarray, scale: np.ndarray, n: int, step: float):
+        self.start = np.asarray(start, dtype=float)
+        self.scale = np.broadcast_to(np.asarray(scale, dtype=float), self.start.shape)
+        self.step = step
+        self.shape = self.start.shape + (n,)
+        self.dtype = np.dtype(float)
+
+    def __getitem__(self, key):
+        return indexing.explicit_indexing_adapter(
+            key, self.shape, indexing.IndexingSupport.BASIC, self._raw
+        )
+
+    def _raw(self, key: tuple):
+        grid, along = key[:-1], key[-1]
+        start, scale = self.start[grid], self.scale[grid]
+        k = np.arange(self.shape[-1])[along]
+        values = (np.asarray(start)[..., None] + (np.atleast_1d(k) + 1) * self.step) * np.asarray(scale)[..., None]
+        return values[..., 0] if np.ndim(k) == 0 else values
+
+
+def window_clock(start, scale, n: int, step: float):
+    """:class:`WindowClock` as xarray's lazily indexed array."""
+    return indexing.LazilyIndexedArray(WindowClock(start, scale, n, step))

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ._lazy import NpyFile, lazy
+from ._lazy import NpyFile, lazy, window_clock
 
 __all__ = ["open_dataset", "open_datatree", "open", "RotorsweepError"]
 
@@ -30,6 +30,8 @@ CATEGORICAL = {
     "status", "class", "kind", "branch", "up_class", "down_class", "refined",
     "whirl", "passes", "band", "amplitude", "zone_shaft", "zone_casing",
 }
+# Columns of "true"/"false", read as booleans.
+BOOLEAN = {"late_escape"}
 
 
 class RotorsweepError(Exception):
@@ -145,13 +147,13 @@ def _read_table(path: Path):
         header = next(csv.reader([f.readline()]), None)
     if not header:
         raise RotorsweepError(f"{path} is empty")
-    numeric = [c for c in header if c not in CATEGORICAL]
+    numeric = [c for c in header if c not in CATEGORICAL | BOOLEAN]
     # pandas 3 parses round-trip by default (and deprecates asking for it).
     exact = {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
     try:
         return pd.read_csv(
             path,
-            dtype={c: str for c in header if c in CATEGORICAL},
+            dtype={c: str for c in header if c in CATEGORICAL | BOOLEAN},
             keep_default_na=False,
             na_values={c: ["", "nan", "NaN"] for c in numeric},
             engine="c",
@@ -163,14 +165,18 @@ def _read_table(path: Path):
 
 def _as_array(series, name: str) -> np.ndarray:
     """A column read by :func:`_read_table`: float where it is numeric, else strings."""
-    if series.dtype.kind in "fiu" and name not in CATEGORICAL:
+    if series.dtype.kind in "fiu" and name not in CATEGORICAL | BOOLEAN:
         return series.to_numpy(dtype=float)
     return _column([str(v) for v in series.tolist()], name)
 
 
 def _column(values: list[str], name: str) -> np.ndarray:
     """A CSV column as float (empty or 'nan' cells NaN), or as strings when it is not
-    numeric (status, class, …)."""
+    numeric (status, class, …), as booleans for a "true"/"false" column (late_escape)."""
+    if name in BOOLEAN:
+        if any(v not in ("true", "false") for v in values):
+            raise RotorsweepError(f"{name}: a cell is neither true nor false")
+        return np.array([v == "true" for v in values])
     if name not in CATEGORICAL:
         try:
             return np.array([float(v) if v != "" else math.nan for v in values])
@@ -255,6 +261,8 @@ PREFIXES = {
     "jumps": "jump_",
     "criticals": "critical_",
     "spectrum": "spectrum_",
+    "escapes": "escape_",
+    "survival": "survival_",
 }
 
 
@@ -267,9 +275,14 @@ class _Read:
         self.groups: dict[str, dict[str, xr.Variable]] = {"": {}}
         self.attrs: dict = {}
         self.tree_attrs: dict = {}
+        self.own_names: dict[tuple[str, str], str] = {}
 
-    def put(self, group: str, name: str, var: xr.Variable) -> None:
+    def put(self, group: str, name: str, var: xr.Variable, own: str | None = None) -> None:
+        """`var` as `name` in the flat Dataset and, in the DataTree's child `group`, as
+        `own` (by default `name` without the group's prefix)."""
         self.groups.setdefault(group, {})[name] = var
+        if own is not None:
+            self.own_names[(group, name)] = own
 
     def dataset(self) -> xr.Dataset:
         data = {k: v for g in self.groups.values() for k, v in g.items()}
@@ -284,7 +297,8 @@ class _Read:
             if not group or not variables:
                 continue
             prefix = PREFIXES[group]
-            own = {(k[len(prefix):] if prefix and k.startswith(prefix) else k): v
+            own = {self.own_names.get((group, k),
+                                      k[len(prefix):] if prefix and k.startswith(prefix) else k): v
                    for k, v in variables.items()}
             # The group's own coordinates: those along a dimension only it has beyond the
             # root's (`rev`, `t`, `speed_bin` and its edges, `state`, `jump`, …).
@@ -425,6 +439,11 @@ def _read_results(dir: Path) -> _Read:
 
     integ = manifest["integration"]
     grid = list(shape)
+    # Where each instance's sampled window began (a ramp's at its transient's end).
+    if "settled_rev" in table.columns:
+        window_start = _as_array(table["settled_rev"], "settled_rev").reshape(grid)
+    else:
+        window_start = np.full(grid, float(integ["transient_revs"]))
     rec = files["poincare"]
     points = _npy(dir, rec, "Poincaré points")
     if points.shape[1] > 0:
@@ -434,10 +453,17 @@ def _read_results(dir: Path) -> _Read:
                 lazy(points, grid, j), dims + ("rev",),
                 names.attrs(col, "Poincaré section once per revolution (NaN past a failed instance's end)"),
             ))
+        n = points.shape[1]
         coords["rev"] = xr.Variable(
-            ("rev",),
-            np.arange(points.shape[1]) + integ["transient_revs"] + 1,
-            {"long_name": "revolution at the section, from the start", "units": "1"},
+            ("rev",), np.arange(n) + 1,
+            {"long_name": "revolution of the sampled window", "units": "1"},
+        )
+        # Each instance's own window: it began at its settled_rev (transient_revs unless it
+        # settled earlier).
+        coords["section_rev"] = xr.Variable(
+            dims + ("rev",), window_clock(window_start, 1.0, n, 1.0),
+            {"long_name": "revolution at the section, from the start", "units": "1",
+             "description": "settled_rev + rev: counted from the instance's own window"},
         )
     ramp_bins = integ.get("ramp_bins", 0)
     if files.get("series"):
@@ -460,10 +486,14 @@ def _read_results(dir: Path) -> _Read:
             },
         )
         if ramp_bins == 0 and "speed" in dims:
-            speed = coords["speed"].values[:, None]
-            t_s = (integ["transient_revs"] + coords["t"].values[None, :]) * 2 * math.pi / speed
+            # Seconds from the run's start, each instance from its own window's start.
+            speed = np.broadcast_to(
+                coords["speed"].values.reshape([-1 if d == "speed" else 1 for d in dims]), grid
+            )
             out.put("series", "series_t_s", xr.Variable(
-                ("speed", "t"), t_s, {"long_name": "time of the series sample", "units": "s"}
+                dims + ("t",), window_clock(window_start, 2 * math.pi / speed, n, 1.0 / per_rev),
+                {"long_name": "time of the series sample", "units": "s",
+                 "description": "from the run's start; each instance's window began at its settled_rev"},
             ))
     if files.get("casing"):
         rec = files["casing"]
@@ -493,6 +523,8 @@ def _read_results(dir: Path) -> _Read:
         _add_runup(dir, tables["runup.csv"], manifest, dims, shape, ramp_bins, out)
     if "attractors.csv" in tables:
         _add_attractors(dir, tables["attractors.csv"], manifest, dims, out)
+    if "escapes.csv" in tables:
+        _add_escapes(dir, tables, manifest, dims, out)
     for file, group, dim, prefix, what in [
         ("hysteresis.csv", "jumps", "jump", "jump_", "hysteresis.csv: a jump between the branches"),
         ("criticals.csv", "criticals", "critical", "critical_",
@@ -591,6 +623,56 @@ def _add_attractors(dir, sha, manifest, dims, out):
         ))
     coords["attractor_id"] = xr.Variable(("attractor_id",), np.arange(most),
                                          {"long_name": "attractor of the parameter point", "units": "1"})
+
+
+def _point_index(coords, params, key, row, col) -> tuple:
+    """The parameter point of a table row: the index of its value along each axis."""
+    return tuple(int(np.argmin(np.abs(coords[d].values - float(row[col[key[d]]])))) for d in params)
+
+
+def _add_escapes(dir, tables, manifest, dims, out):
+    """escapes.csv (a row per parameter point) over the parameter axes, and survival.csv
+    (a row per point and window end, for the points with starts at risk) over them and
+    `survival_rev`, NaN where a point has no curve."""
+    coords = out.coords
+    params = [d for d in dims if d not in START_AXES]
+    key = {d: ("speed_rad_s" if d == "speed" else d) for d in params}
+    pshape = [len(coords[d]) for d in params]
+    header, rows = _read_csv(_checked(dir / "escapes.csv", tables["escapes.csv"]))
+    col = {name: k for k, name in enumerate(header)}
+    names = _Names(manifest, "escapes.csv")
+    fields = [h for h in header if h not in key.values()]
+    cells = {f: np.full(pshape, "", dtype=object) for f in fields}
+    for r in rows:
+        at = _point_index(coords, params, key, r, col)
+        for f in fields:
+            cells[f][at] = r[col[f]]
+    for f in fields:
+        values = _column([str(v) for v in cells[f].ravel()], f).reshape(pshape)
+        flat = f if f.startswith("escape_") else f"escape_{f}"
+        out.put("escapes", flat, _var(values, tuple(params), names.attrs(f, "escapes.csv")), own=f)
+    if "survival.csv" not in tables:
+        return
+    header, rows = _read_csv(_checked(dir / "survival.csv", tables["survival.csv"]))
+    col = {name: k for k, name in enumerate(header)}
+    names = _Names(manifest, "survival.csv")
+    revs = sorted({int(r[col["rev"]]) for r in rows})
+    at_rev = {v: k for k, v in enumerate(revs)}
+    fields = [h for h in header if h not in key.values() and h != "rev"]
+    table = {f: np.full(pshape + [len(revs)], math.nan) for f in fields}
+    for r in rows:
+        at = _point_index(coords, params, key, r, col) + (at_rev[int(r[col["rev"]])],)
+        for f in fields:
+            table[f][at] = float(r[col[f]])
+    for f in fields:
+        flat = f if f.startswith("survival") else f"survival_{f}"
+        out.put("survival", flat, _var(
+            table[f], tuple(params) + ("survival_rev",), names.attrs(f, "survival.csv")
+        ), own=f)
+    coords["survival_rev"] = xr.Variable(
+        ("survival_rev",), np.array(revs, dtype=float),
+        {"long_name": "revolution (a chaos window's end)", "units": "1"},
+    )
 
 
 def _read_simulation(dir: Path) -> _Read:

@@ -98,6 +98,56 @@ def test_initial_condition_samples_and_their_attractors(tmp_path):
     assert set(np.unique(ds.attractor.values)) <= set(range(len(table)))
 
 
+def test_each_instance_is_labelled_from_its_own_window(tmp_path):
+    # Instances that settle at different revolutions (75, 64) and ones that do not (150).
+    spec = {
+        "preset": "paper_literal_friction",
+        "axes": {"speed": [600.0, 1000.0, 1111.111], "kt": [2.5e7], "kr": [1.076e7, 5.8085e7]},
+        "integration": {"steps_per_rev": 256, "transient_revs": 150, "sampled_revs": 40},
+        "outputs": {"lyapunov": True, "series": True, "series_samples_per_rev": 16, "plots": False},
+    }
+    ds = rotorsweep.sweep(spec, out=tmp_path / "s", backend="cpu", progress=False)
+    table = rows(tmp_path / "s" / "instances.csv")
+    starts = {int(r["settled_rev"]) for r in table}
+    assert len(starts) >= 2 and 150 in starts, starts
+    for r in table:
+        cell = ds.sel(speed=float(r["speed_rad_s"]), kr=float(r["kr"])).isel(kt=0)
+        start = int(r["settled_rev"])
+        # The k-th section (from 1) at revolution start + k of the run.
+        np.testing.assert_array_equal(cell.section_rev.values, start + np.arange(1, 41))
+        # The j-th series sample (from 1) at (start + j/16) revolutions of 2π/ω seconds.
+        expected = (start + np.arange(1, 641) / 16) * 2 * np.pi / float(r["speed_rad_s"])
+        np.testing.assert_allclose(cell.series_t_s.values, expected, rtol=1e-15)
+    assert ds.rev.values.tolist() == list(range(1, 41))
+
+
+def test_escapes_and_the_survival_curve_per_point(tmp_path):
+    spec = dict(
+        BASE,
+        axes={"speed": [1047.6], "kr": [6.8e7], "kt": [2.5e7]},
+        initial={"samples": 24, "seed": 1, "disk_um": 60.0, "disk_mm_s": 100.0},
+        integration={"steps_per_rev": 256, "transient_revs": 100, "sampled_revs": 150},
+        outputs={"lyapunov": True, "plots": False},
+    )
+    spec["preset"] = "paper_literal_friction"
+    ds = rotorsweep.sweep(spec, out=tmp_path / "s", backend="cpu", progress=False)
+    (e,) = rows(tmp_path / "s" / "escapes.csv")
+    cell = ds.isel(speed=0, kr=0, kt=0)
+    assert int(cell.escape_at_risk) == int(e["at_risk"]) > 0
+    assert float(cell.escape_rate_per_rev) == float(e["escape_rate_per_rev"])
+    assert ds.escape_rate_per_rev.attrs["units"] == "1/rev"
+    curve = rows(tmp_path / "s" / "survival.csv")
+    assert ds.survival_rev.values.tolist() == [float(r["rev"]) for r in curve]
+    np.testing.assert_array_equal(cell.survival.values, [float(r["survival"]) for r in curve])
+    np.testing.assert_array_equal(cell.survival_chaotic.values, [float(r["chaotic"]) for r in curve])
+    # late_escape as booleans, one per start.
+    late = [r["late_escape"] == "true" for r in rows(tmp_path / "s" / "instances.csv")]
+    assert cell.late_escape.dtype == bool and cell.late_escape.values.tolist() == late
+    tree = rotorsweep.open_datatree(tmp_path / "s")
+    assert "at_risk" in tree["escapes"] and "survival" in tree["survival"]
+    assert "rate_per_rev" not in tree["escapes"] and "escape_rate_per_rev" in tree["escapes"]
+
+
 def test_a_continuation_has_a_branch_dimension_and_its_jumps(tmp_path):
     # A real hysteresis (tests/multistability.rs, checked there with 10x the transient):
     # the printed friction sign, kt 2.5e7, kr 6.8e7; the branches part over 1875-1975 rad/s.

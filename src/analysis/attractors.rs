@@ -31,10 +31,19 @@
 //! unsettled responses, and is not counted as an attractor: the transient was too short.
 //! (A marginal response is not tested: its halves may scatter as a chaotic one's do.)
 //!
-//! Each response joins the first attractor whose first member it matches (the members are
-//! visited in grid order); attractors are then numbered by basin size, the largest 0.
+//! Attractors are founded only by **steady** responses, whose window holds one regime (with
+//! λ: no chaos spell ending inside it, analysis::escape's [`WindowRegime`]); each joins the
+//! first attractor whose founder it matches (visited in grid order).
+//! A **late escape** — a start that left chaos inside its window — is no attractor of its
+//! own: it joins the first regular attractor whose founder's section statistics the part of
+//! its window after the escape has (its p2p is the whole window's, approach included), or
+//! else the unsettled responses; so does a regular response with chaos after its decision
+//! point (intermittent: it joins a regular attractor its window matches, founds none).
+//! Attractors are then numbered by basin size, the largest 0.
 
 use super::classify::{Class, LAMBDA_CHAOS};
+use super::escape::WindowRegime;
+use super::lyapunov::exponent;
 use super::settle::moments_agree;
 
 /// Regular responses: every feature within this fraction of the response scale.
@@ -166,30 +175,192 @@ impl Features {
     }
 }
 
-/// The attractor of each response (0 for the largest basin; ties by first appearance) and
-/// the members of each attractor in that numbering.
-pub fn group(features: &[Features]) -> (Vec<usize>, Vec<Vec<usize>>) {
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for (i, f) in features.iter().enumerate() {
-        match groups.iter_mut().find(|g| features[g[0]].same(f)) {
-            Some(g) => g.push(i),
-            None => groups.push(vec![i]),
+impl Features {
+    /// Whether the section statistics of `self` (the part of a window after an escape)
+    /// agree with those of `founder`, a steady regular response, within
+    /// [`REGULAR_TOLERANCE`] of the founder's scale. The p2p is not compared: a late
+    /// escape's p2p is its whole window's, approach included.
+    fn same_section(&self, founder: &Features) -> bool {
+        let scale = founder.p2p[0].max(founder.p2p[1]).max(SCALE_FLOOR_UM);
+        let vscale = scale * self.speed.max(founder.speed) * 1e-3;
+        moments_agree(
+            &(self.mean, self.spread),
+            &(founder.mean, founder.spread),
+            scale,
+            vscale,
+            REGULAR_TOLERANCE,
+        )
+    }
+}
+
+/// How a response takes part in the grouping (analysis::escape's [`WindowRegime`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Role {
+    /// Its window is one regime (or, without λ, not known to be otherwise): it may found an
+    /// attractor.
+    Steady,
+    /// It left chaos inside its window: the features of the part of its window after its
+    /// decision point decide its basin.
+    LateEscape(Features),
+    /// A regular response with chaos after its decision point: it may join a regular
+    /// attractor its window matches, but founds none.
+    Intermittent,
+}
+
+/// A response as the grouping sees it: its features over its sampled window, and its role.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Response {
+    pub features: Features,
+    pub role: Role,
+}
+
+impl Response {
+    /// A response whose window is one regime (or whose regime is not known: without λ).
+    pub fn steady(features: Features) -> Self {
+        Response {
+            features,
+            role: Role::Steady,
+        }
+    }
+
+    /// The response of a start whose window stands as `regime` says, with its physical
+    /// section points and its twin's growths over the sampled window.
+    pub fn new(
+        features: Features,
+        regime: WindowRegime,
+        points: &[[f64; 4]],
+        growth: &[f64],
+    ) -> Self {
+        let role = match regime {
+            WindowRegime::Steady => Role::Steady,
+            WindowRegime::ChaosLate if features.kind == Kind::Regular => Role::Intermittent,
+            WindowRegime::ChaosLate => Role::Steady,
+            WindowRegime::LateEscape { decided_from } => {
+                let k = decided_from as usize;
+                let part = points.get(k..).unwrap_or(&[]);
+                let lambda = exponent(growth.get(k..).unwrap_or(&[]));
+                let (mean, spread) = moments(part);
+                let kind = if lambda < -LAMBDA_CHAOS {
+                    Kind::Regular
+                } else if lambda > LAMBDA_CHAOS {
+                    Kind::Chaotic
+                } else {
+                    Kind::Marginal
+                };
+                Role::LateEscape(Features {
+                    kind,
+                    p2p: features.p2p,
+                    mean,
+                    spread,
+                    speed: features.speed,
+                })
+            }
+        };
+        Response { features, role }
+    }
+
+    /// Whether it escaped inside its window.
+    pub fn late_escape(&self) -> bool {
+        matches!(self.role, Role::LateEscape(_))
+    }
+
+    /// Whether it belongs to the attractor founded by `founder` (a steady response): by the
+    /// module's rule; a late escape when its part after the escape is regular and has a
+    /// regular founder's section statistics; an intermittent one when the founder is
+    /// regular and its window matches.
+    pub fn joins(&self, founder: &Features) -> bool {
+        match &self.role {
+            Role::Steady => founder.same(&self.features),
+            Role::LateEscape(part) => {
+                founder.kind == Kind::Regular
+                    && part.kind == Kind::Regular
+                    && part.same_section(founder)
+            }
+            Role::Intermittent => founder.kind == Kind::Regular && founder.same(&self.features),
+        }
+    }
+
+    /// The first of `founders` (in founding order) it joins.
+    pub fn first_joined<'a>(
+        &self,
+        founders: impl IntoIterator<Item = &'a Features>,
+    ) -> Option<usize> {
+        founders.into_iter().position(|f| self.joins(f))
+    }
+}
+
+/// The attractors of one parameter point's responses.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grouping {
+    /// Each response's attractor (0 for the largest basin; ties by first appearance).
+    pub id: Vec<usize>,
+    /// The members of each attractor in that numbering, its founder first.
+    pub members: Vec<Vec<usize>>,
+    /// Each attractor's kind: its founder's, or `Unsettled` for the late escapes and
+    /// intermittent responses that joined no regular attractor.
+    pub kinds: Vec<Kind>,
+}
+
+/// Groups `responses` into attractors. Attractors are founded only by steady responses
+/// (no change of regime inside their window), visited in grid order, each joining the
+/// first attractor whose founder it matches; then each late escape (and intermittent
+/// response) joins the first regular attractor it matches, or else the unsettled
+/// responses — never an attractor of its own (which would bias the basin fractions low).
+pub fn group(responses: &[Response]) -> Grouping {
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    let mut kinds: Vec<Kind> = Vec::new();
+    let (steady, joining): (Vec<usize>, Vec<usize>) =
+        (0..responses.len()).partition(|&i| responses[i].role == Role::Steady);
+    for i in steady {
+        let founders = members.iter().map(|g| &responses[g[0]].features);
+        match responses[i].first_joined(founders) {
+            Some(k) => members[k].push(i),
+            None => {
+                members.push(vec![i]);
+                kinds.push(responses[i].features.kind);
+            }
+        }
+    }
+    for i in joining {
+        let founders = members.iter().map(|g| &responses[g[0]].features);
+        let k = responses[i]
+            .first_joined(founders)
+            .or_else(|| kinds.iter().position(|&k| k == Kind::Unsettled));
+        match k {
+            Some(k) => members[k].push(i),
+            None => {
+                members.push(vec![i]);
+                kinds.push(Kind::Unsettled);
+            }
         }
     }
     // By basin size, largest first; ties keep the order of first appearance.
-    groups.sort_by(|a, b| b.len().cmp(&a.len()).then(a[0].cmp(&b[0])));
-    let mut id = vec![0; features.len()];
-    for (k, g) in groups.iter().enumerate() {
+    let mut order: Vec<usize> = (0..members.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ga, gb) = (&members[a], &members[b]);
+        gb.len().cmp(&ga.len()).then(ga[0].cmp(&gb[0]))
+    });
+    let members: Vec<Vec<usize>> = order.iter().map(|&k| members[k].clone()).collect();
+    let kinds: Vec<Kind> = order.iter().map(|&k| kinds[k]).collect();
+    let mut id = vec![0; responses.len()];
+    for (k, g) in members.iter().enumerate() {
         for &i in g {
             id[i] = k;
         }
     }
-    (id, groups)
+    Grouping { id, members, kinds }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The grouping of responses that are all steady.
+    fn grouped(features: &[Features]) -> (Vec<usize>, Vec<Vec<usize>>) {
+        let responses: Vec<Response> = features.iter().cloned().map(Response::steady).collect();
+        let g = group(&responses);
+        (g.id, g.members)
+    }
 
     #[test]
     fn a_kind_is_parsed_from_its_name_and_a_transient_group_is_chaotic() {
@@ -223,7 +394,7 @@ mod tests {
                 Features::new(Class::QuasiPeriodic, -0.5, [10.0, 10.0], &pts, speed)
             })
             .collect();
-        let (id, groups) = group(&torus);
+        let (id, groups) = grouped(&torus);
         assert_eq!(groups.len(), 1, "{id:?}");
         // Two P1 orbits: the no-contact one (8 µm) and a contact one (25 µm); and the same
         // amplitude whirling backwards (velocities mirrored).
@@ -243,7 +414,7 @@ mod tests {
             p1(3.0, -1.0, -2.0, -5.0, 8.0),
             p1(3.0, -1.0, 2.0, 5.0, 8.0),
         ];
-        let (id, groups) = group(&responses);
+        let (id, groups) = grouped(&responses);
         assert_eq!(groups.len(), 3);
         assert_eq!(id, vec![0, 0, 1, 2, 0], "the largest basin is attractor 0");
         // Kinds never mix: a chaotic response and a failed one are their own attractors.
@@ -255,7 +426,7 @@ mod tests {
             speed,
         );
         let failed = Features::new(Class::Diverged, f64::NAN, [f64::NAN, f64::NAN], &[], speed);
-        let (_, groups) = group(&[
+        let (_, groups) = grouped(&[
             responses[0].clone(),
             chaotic.clone(),
             failed.clone(),
@@ -303,7 +474,7 @@ mod tests {
             Kind::Regular,
             "drift 0.1·(1 − e^−1.5) µm < 2 % of 8 µm"
         );
-        let (id, groups) = group(&[slow.clone(), settled.clone(), f(&creeping(12.0))]);
+        let (id, groups) = grouped(&[slow.clone(), settled.clone(), f(&creeping(12.0))]);
         assert_eq!(groups.len(), 2);
         assert_eq!(id[0], id[2], "unsettled responses are kept together, apart");
         assert!(!slow.same(&settled));
@@ -477,5 +648,150 @@ mod tests {
         assert_eq!(f(&drift(2, 0.01)).kind, Kind::Regular);
         // Fewer than 8 points: not tested for drift.
         assert_eq!(f(&drift(1, 0.5)[6..13]).kind, Kind::Regular);
+    }
+    /// A torus (ring of radius 5 µm, p2p 10 µm) at 1000 rad/s, entered at `phase`.
+    fn torus_features(points: &[[f64; 4]], lambda: f64, p2p: f64) -> Features {
+        Features::new(Class::QuasiPeriodic, lambda, [p2p, p2p], points, 1000.0)
+    }
+
+    /// 150 points: `approach` of them far off the torus (an approach from chaos), then the
+    /// torus.
+    fn approaching(approach: usize) -> Vec<[f64; 4]> {
+        let mut pts = ring(150, 5.0, 0.3);
+        for q in pts.iter_mut().take(approach) {
+            q[0] += 3.0;
+            q[2] -= 4.0;
+        }
+        pts
+    }
+
+    #[test]
+    fn a_late_escape_joins_the_attractor_its_part_after_the_escape_matches() {
+        let steady = Response::steady(torus_features(&ring(150, 5.0, 0.0), -0.07, 10.0));
+        // Its window: 75 revolutions of approach (larger p2p, weaker λ over the window),
+        // then the torus; its twin's growths e^(+0.09) then e^(−0.07).
+        let pts = approaching(75);
+        let growth: Vec<f64> = (0..150)
+            .map(|k| {
+                if k < 75 {
+                    0.09f64.exp()
+                } else {
+                    (-0.07f64).exp()
+                }
+            })
+            .collect();
+        let whole = torus_features(&pts, exponent(&growth), 13.0);
+        assert!(
+            !steady.features.same(&whole),
+            "its whole window is not the torus"
+        );
+        let late = Response::new(
+            whole.clone(),
+            WindowRegime::LateEscape { decided_from: 75 },
+            &pts,
+            &growth,
+        );
+        assert!(late.late_escape());
+        assert!(late.joins(&steady.features));
+        // Listed first, it still does not found an attractor: the steady one does.
+        let g = group(&[late.clone(), steady.clone()]);
+        assert_eq!(g.members, vec![vec![1, 0]]);
+        assert_eq!(g.kinds, vec![Kind::Regular]);
+        // Its part judged from where the approach still shows (from 50): no match, so it
+        // is unsettled — neither an attractor of its own nor the torus.
+        let early = Response::new(
+            whole.clone(),
+            WindowRegime::LateEscape { decided_from: 50 },
+            &pts,
+            &growth,
+        );
+        assert!(!early.joins(&steady.features));
+        let g = group(&[steady.clone(), early.clone(), early.clone()]);
+        assert_eq!(g.members, vec![vec![1, 2], vec![0]]);
+        assert_eq!(g.kinds, vec![Kind::Unsettled, Kind::Regular]);
+        assert_eq!(g.id, vec![1, 0, 0]);
+        // A part that is not regular (still chaotic after the decision point by its λ)
+        // joins no regular attractor.
+        let chaotic_part: Vec<f64> = vec![0.09f64.exp(); 150];
+        let still = Response::new(
+            whole.clone(),
+            WindowRegime::LateEscape { decided_from: 75 },
+            &pts,
+            &chaotic_part,
+        );
+        assert!(!still.joins(&steady.features));
+        // Nor does it join a chaotic attractor of the same statistics.
+        let chaos = Features {
+            kind: Kind::Chaotic,
+            ..steady.features.clone()
+        };
+        assert!(!late.joins(&chaos));
+        // Alone, a late escape is unsettled.
+        let g = group(&[late]);
+        assert_eq!(
+            (g.members.clone(), g.kinds),
+            (vec![vec![0]], vec![Kind::Unsettled])
+        );
+    }
+
+    #[test]
+    fn an_intermittent_response_joins_a_regular_attractor_and_founds_none() {
+        let torus = ring(150, 5.0, 0.0);
+        let steady = Response::steady(torus_features(&torus, -0.07, 10.0));
+        let intermittent = Response::new(
+            torus_features(&ring(150, 5.0, 1.0), -0.06, 10.05),
+            WindowRegime::ChaosLate,
+            &torus,
+            &[],
+        );
+        assert_eq!(intermittent.role, Role::Intermittent);
+        assert!(!intermittent.late_escape());
+        assert!(intermittent.joins(&steady.features));
+        let g = group(&[intermittent.clone(), steady.clone()]);
+        assert_eq!(
+            (g.members, g.kinds),
+            (vec![vec![1, 0]], vec![Kind::Regular])
+        );
+        let g = group(std::slice::from_ref(&intermittent));
+        assert_eq!(g.kinds, vec![Kind::Unsettled]);
+        // A chaotic or marginal response with chaos late in its window is still in the
+        // chaotic set: steady.
+        let chaotic = Features::new(Class::Chaotic, 0.08, [10.0; 2], &torus, 1000.0);
+        let r = Response::new(chaotic, WindowRegime::ChaosLate, &torus, &[]);
+        assert_eq!(r.role, Role::Steady);
+        // Nor does an intermittent response join a chaotic attractor it resembles.
+        let chaos = Features {
+            kind: Kind::Chaotic,
+            ..steady.features.clone()
+        };
+        assert!(!intermittent.joins(&chaos));
+    }
+
+    #[test]
+    fn attractors_are_numbered_by_basin_and_unsettled_ones_kept_together() {
+        let a = Response::steady(torus_features(&ring(150, 5.0, 0.0), -0.07, 10.0));
+        let b = Response::steady(Features::new(
+            Class::Periodic(1),
+            -0.3,
+            [25.0, 25.0],
+            &[[12.0, 4.0, -9.0, 20.0]; 150],
+            1000.0,
+        ));
+        let drifting = Response::steady(Features {
+            kind: Kind::Unsettled,
+            ..b.features.clone()
+        });
+        let lost = Response::new(
+            a.features.clone(),
+            WindowRegime::LateEscape { decided_from: 140 },
+            &approaching(145),
+            &[0.05f64.exp(); 150],
+        );
+        // The unsettled steady response founds the unsettled group; the late escape that
+        // matches nothing joins it.
+        let g = group(&[b.clone(), drifting, lost, a.clone(), b.clone()]);
+        assert_eq!(g.members, vec![vec![0, 4], vec![1, 2], vec![3]]);
+        assert_eq!(g.kinds, vec![Kind::Regular, Kind::Unsettled, Kind::Regular]);
+        assert_eq!(g.id, vec![0, 1, 1, 2, 0]);
     }
 }

@@ -3,6 +3,7 @@
 use super::BackendArgs;
 use crate::backends::open;
 use crate::plan::Plan;
+use crate::results::manifest::StatusCounts;
 use crate::runner::protocol::{self, SweepOutcome, SweepRequest};
 use crate::runner::{Shard, array_list, inst_steps_per_s, merge, missing};
 use anyhow::{Result, bail};
@@ -199,16 +200,33 @@ pub fn run(args: SweepArgs) -> Result<()> {
             }
             let c = &manifest.status_counts;
             eprintln!(
-                "done in {seconds:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite; wrote {}",
+                "done in {seconds:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite{}; wrote {}",
                 inst_steps_per_s(steps, seconds),
                 c.ok,
                 c.diverged,
                 c.nonfinite,
+                settled_note(&plan.integration, c),
                 args.out.display()
             );
         }
     }
     Ok(())
+}
+
+/// How many instances settled early (`settle = "auto"`, docs/model.md §6.3), and without λ
+/// why a torus never does: only an exactly periodic response can settle without the
+/// contraction λ gives.
+pub fn settled_note(integ: &crate::vocab::Integration, c: &StatusCounts) -> String {
+    if !integ.settle || integ.ramp_bins > 0 {
+        return String::new();
+    }
+    let total = c.ok + c.diverged + c.nonfinite;
+    let why = if integ.lyapunov {
+        ""
+    } else {
+        " (settling needs lyapunov = true for tori)"
+    };
+    format!(", {} of {total} settled early{why}", c.settled)
 }
 
 /// Draws the plots that fit; a failure here loses nothing computed.

@@ -167,7 +167,7 @@ pub fn pipeline_constants(
     key: &KernelKey,
     diverge: f64,
     lyapunov_d0: Option<f64>,
-) -> [(&'static str, f64); 27] {
+) -> [(&'static str, f64); 29] {
     let (balls, steps_per_rev, ramp, settle) =
         (&key.balls, key.steps_per_rev, key.ramp, key.settle);
     use crate::analysis::classify::LAMBDA_CHAOS;
@@ -203,6 +203,11 @@ pub fn pipeline_constants(
             (-LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp(),
         ),
         ("CHAOS_WINDOW", crate::analysis::escape::CHAOS_WINDOW as f64),
+        ("SPELL_GAP", crate::analysis::escape::SPELL_GAP as f64),
+        (
+            "REGULAR_WINDOW_GROWTH",
+            crate::analysis::escape::regular_window_growth(),
+        ),
         (
             "CHAOS_WINDOW_GROWTH",
             crate::analysis::escape::chaotic_window_growth(),
@@ -267,13 +272,14 @@ pub struct ObsCodes {
     pub bin: u32,
     /// The revolution its sampled window began at (`transient_revs` unless it settled).
     pub settled: u32,
-    /// With λ: the end of its last chaotic window, 0 when none (analysis/escape.rs).
+    /// With λ: the end of its last chaos spell (two chaotic windows in a row), 0 when none
+    /// (analysis/escape.rs).
     pub chaotic_until: u32,
 }
 
 /// u32s per instance in `obs_u32`: the six codes, the window start, the settle counters,
-/// the last chaotic window.
-pub const OBS_U32S: usize = 11;
+/// the end of the last chaos spell and of the last chaotic window.
+pub const OBS_U32S: usize = 12;
 /// Where the window start sits in `obs_u32`.
 pub const OBS_SETTLED: usize = 6;
 

@@ -4,8 +4,7 @@ use super::claims::Claim;
 use super::studies::{col, simulate_into, sweep};
 use super::verdicts::ChaosSeen;
 use super::{Density, verdicts};
-use crate::analysis::attractors::Kind as AttractorKind;
-use crate::analysis::escape::{ESCAPE_FROM_REV, Escape, StartRecord, escape, revs_run};
+use crate::analysis::escape::ESCAPE_FROM_REV;
 use crate::model::Params;
 use crate::plots::{Kind, plot_results, plot_simulation};
 use crate::sweep::Backend;
@@ -123,14 +122,55 @@ plots = false
     Ok(())
 }
 
+/// A point's row of escapes.csv (analysis::escape).
+#[derive(Clone, Copy, Debug)]
+struct Escapes {
+    at_risk: usize,
+    escapes: usize,
+    rate: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Escapes {
+    fn transient(&self) -> bool {
+        self.escapes > 0
+    }
+
+    /// The point's row of a single-point sweep's escapes.csv; `None` with no start at risk.
+    fn read(r: &crate::results::Results) -> Result<Option<Escapes>> {
+        let table = r.escapes.as_ref().context("a sweep with starts and λ")?;
+        let count = |c: &str| -> Result<usize> {
+            table
+                .cell(0, c)?
+                .parse()
+                .with_context(|| format!("escapes.csv {c}"))
+        };
+        let rate = |c: &str| -> Result<f64> {
+            Ok(table.cell(0, c)?.parse::<f64>().unwrap_or(f64::INFINITY))
+        };
+        let at_risk = count("at_risk")?;
+        if at_risk == 0 {
+            return Ok(None);
+        }
+        Ok(Some(Escapes {
+            at_risk,
+            escapes: count("escapes")?,
+            rate: rate("escape_rate_per_rev")?,
+            lo: rate("escape_rate_lo")?,
+            hi: rate("escape_rate_hi")?,
+        }))
+    }
+}
+
 /// What the starts of Fig. 7's point found for one friction sign.
 struct Starts {
     sign: i32,
     /// The attractors (kind, class, p2p x µm, λ, basin fraction), largest basin first.
     attractors: Vec<(String, String, f64, f64, f64)>,
-    /// The escape count of the point (analysis::escape), when any start was chaotic after
+    /// The escapes of the point (escapes.csv), when any start was chaotic after
     /// `ESCAPE_FROM_REV`.
-    escape: Option<Escape>,
+    escape: Option<Escapes>,
     /// The end of the last chaotic window of any start (0: none).
     last_chaotic: u32,
 }
@@ -178,13 +218,8 @@ plots = false
             Ok(table.cell(k, c)?.parse::<f64>().unwrap_or(f64::NAN))
         };
         let mut attractors = Vec::new();
-        let mut kinds = std::collections::HashMap::new();
         for k in 0..table.rows.len() {
             let kind = table.cell(k, "kind")?.to_string();
-            kinds.insert(
-                table.cell(k, "attractor")?.to_string(),
-                AttractorKind::parse(&kind).context("an attractor kind")?,
-            );
             attractors.push((
                 kind,
                 table.cell(k, "class")?.to_string(),
@@ -193,22 +228,15 @@ plots = false
                 number(k, "fraction")?,
             ));
         }
-        let sampled = r.plan.integration.sampled_revs;
-        let mut starts = Vec::new();
         let mut last_chaotic = 0;
         for row in 0..r.instances.rows.len() {
             let until: u32 = r.cell(row, "chaotic_until_rev")?.parse()?;
-            let settled: u32 = r.cell(row, "settled_rev")?.parse()?;
-            let kind = kinds[r.cell(row, "attractor")?];
-            // A failed start's fail_rev is set; an ok one's empty.
-            let revs = revs_run(settled, sampled, r.cell(row, "fail_rev")?.parse().ok());
             last_chaotic = last_chaotic.max(until);
-            starts.push(StartRecord::new(kind, until, settled, revs));
         }
         found.push(Starts {
             sign,
             attractors,
-            escape: escape(&starts),
+            escape: Escapes::read(&r)?,
             last_chaotic,
         });
     }
@@ -234,11 +262,11 @@ plots = false
                 e.rate,
                 e.lo,
                 e.hi,
-                e.lifetime()
+                1.0 / e.rate
             ),
             Some(e) => format!(
                 "a chaotic attractor over the run: no escape among {} starts (κ < {:.1e}/rev)",
-                e.population, e.hi
+                e.at_risk, e.hi
             ),
             None => "no chaos past the first 100 revolutions".to_string(),
         };

@@ -7,6 +7,7 @@ use super::{
     Branch, ContinuationSpec, InitialSpec, IntegrationSpec, OutputSpec, RampSpec, SettleSpec,
     SweepSpec,
 };
+use crate::analysis::escape::Observation;
 use crate::model::phase::MAX_STEPS_PER_REV;
 use crate::model::ramp::{MAX_RAMP_STEPS, Ramp};
 use crate::model::{Equilibrium, Params, static_equilibrium};
@@ -208,6 +209,14 @@ impl Plan {
             }
         }
         (p, speed)
+    }
+
+    /// With starts and λ at constant speed: the observation of each parameter point's starts
+    /// for escapes from chaos (analysis::escape), the same for every start of the sweep.
+    pub fn escapes(&self) -> Option<Observation> {
+        let i = &self.integration;
+        (self.has_starts() && i.lyapunov && i.ramp_bins == 0)
+            .then(|| Observation::of(i.transient_revs, i.sampled_revs))
     }
 
     /// Whether the instances record their start and end states (initial offsets, samples,

@@ -92,6 +92,12 @@ pub fn refusal(kind: Kind, r: &Results) -> Option<String> {
         }
         Kind::Fractions if parameter_axes == 0 => Some("it needs a swept parameter axis"),
         Kind::Multistability if parameter_axes < 2 => Some("it needs two swept parameter axes"),
+        Kind::Survival if r.survival.is_none() => {
+            Some("it needs starts with λ ([initial] and [outputs] lyapunov = true)")
+        }
+        Kind::Survival if r.survival.as_ref().is_some_and(|t| t.rows.is_empty()) => {
+            Some("no start was chaotic after revolution 100: no survival curve to draw")
+        }
         Kind::Runup | Kind::Bode | Kind::Polar | Kind::Campbell if !ramp => {
             Some("it needs a ramp sweep ([ramp])")
         }

@@ -250,10 +250,18 @@ fn instance_data(g: &Grid, index: usize) -> Result<InstanceData> {
     let (p, speed) = r.plan.instance(index as u64);
     let rev_s = TAU / speed;
     let dt = rev_s / integ.series_per_rev as f64;
-    let t0 = integ.transient_revs as f64 * rev_s;
+    // The instance's own window: it began at its settled_rev (transient_revs unless it
+    // settled earlier).
+    let window_start: f64 = match r.cell(index, "settled_rev") {
+        Ok(cell) => cell.parse().with_context(|| {
+            format!("instances.csv, index {index}: settled_rev {cell:?} is not a revolution")
+        })?,
+        Err(_) => integ.transient_revs as f64,
+    };
+    let t0 = window_start * rev_s;
     let data = InstanceData {
         title: format!(
-            "Instance {index}: speed {:.1} rad/s, kt {:e}, kr {:e} N/m — {}",
+            "Instance {index}: speed {:.1} rad/s, kt {:e}, kr {:e} N/m — {}, window from revolution {window_start}",
             speed,
             p.kt_rh,
             p.kr,

@@ -40,6 +40,9 @@ pub enum Kind {
     Fractions,
     /// The number of coexisting attractors over two parameter axes.
     Multistability,
+    /// The survival of each transient point's chaotic starts against revolution (log
+    /// scale), with the fitted exponential; needs starts and λ.
+    Survival,
     /// A ramp's waterfall of the disk x against speed, in orders and in Hz; needs the series.
     Runup,
     /// A ramp's 1X amplitude and phase against speed, one curve per ramp rate.
@@ -168,6 +171,7 @@ fn draw_kinds(
             Kind::Basins => multistability::basins(&g, dir)?,
             Kind::Fractions => multistability::fractions(&g, dir)?,
             Kind::Multistability => multistability::multistability(&g, dir)?,
+            Kind::Survival => multistability::survival(&g, dir)?,
             Kind::Runup => runup::waterfall(&g, dir, instance_index, full)?,
             Kind::Bode => runup::bode_or_polar(&g, dir, false)?,
             Kind::Polar => runup::bode_or_polar(&g, dir, true)?,

@@ -81,6 +81,93 @@ pub(super) fn basins(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// `--kind survival`: the Kaplan–Meier survival of each point's starts still chaotic after
+/// revolution 100 (survival.csv), against revolution on a log scale, and the exponential
+/// of the fitted escape rate (escapes.csv); the points with escapes first, at most
+/// `MAX_CURVES / 2` of them spread over the others.
+pub(super) fn survival(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
+    let r = g.r;
+    let (Some(escapes), Some(curve)) = (&r.escapes, &r.survival) else {
+        bail!("survival: the sweep has no escapes.csv and survival.csv (starts with λ)");
+    };
+    let params = crate::results::columns::parameters(&r.plan);
+    let n = params.len();
+    let (at_risk, escaped, rate) = (
+        escapes.column("at_risk")?,
+        escapes.column("escapes")?,
+        escapes.column("escape_rate_per_rev")?,
+    );
+    let count = |row: &[String], k: usize| row[k].parse::<usize>().unwrap_or(0);
+    // Transient points first, then those whose chaos no start left.
+    let mut points: Vec<&Vec<String>> = escapes
+        .rows
+        .iter()
+        .filter(|r| count(r, escaped) > 0)
+        .collect();
+    points.extend(
+        escapes
+            .rows
+            .iter()
+            .filter(|r| count(r, at_risk) > 0 && count(r, escaped) == 0),
+    );
+    let total = points.len();
+    let points = super::grid::thin(&points, super::MAX_CURVES / 2);
+    if points.len() < total {
+        eprintln!("note: survival: {} of {total} points drawn", points.len());
+    }
+    let (rev, surv, fitted) = (
+        curve.column("rev")?,
+        curve.column("survival")?,
+        curve.column("survival_fitted")?,
+    );
+    let mut curves = Vec::new();
+    for point in points {
+        let name = params
+            .iter()
+            .zip(point.iter())
+            .map(|(c, v)| format!("{} {v}", c.name))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let rows: Vec<&Vec<String>> = curve.rows.iter().filter(|c| c[..n] == point[..n]).collect();
+        let log = |k: usize| -> Vec<(f64, f64)> {
+            rows.iter()
+                .filter_map(|c| {
+                    let (x, y) = (c[rev].parse::<f64>().ok()?, c[k].parse::<f64>().ok()?);
+                    (y > 0.0).then(|| (x, y.log10()))
+                })
+                .collect()
+        };
+        curves.push(Curve {
+            label: format!(
+                "{name}: {} of {} at risk escaped",
+                point[escaped], point[at_risk]
+            ),
+            points: log(surv),
+        });
+        let kappa = point[rate]
+            .parse::<f64>()
+            .map_or("-".to_string(), |k| format!("{k:.2e}"));
+        curves.push(Curve {
+            label: format!("  exponential, κ = {kappa}/rev"),
+            points: log(fitted),
+        });
+    }
+    let panel = [Panel {
+        title: "Starts still chaotic (Kaplan–Meier) and the fitted exponential".into(),
+        x_label: "revolution".into(),
+        y_label: "log₁₀ of the fraction still chaotic".into(),
+        curves,
+        scatter: false,
+        stacked: false,
+        shaded: vec![],
+        markers: vec![],
+    }];
+    draw::render(
+        &dir.join("survival"),
+        Figure::Panels("Escape from chaos: survival of the chaotic starts", &panel),
+    )
+}
+
 /// One row of attractors.csv: its basin fraction and kind.
 #[derive(Clone)]
 struct Basin {

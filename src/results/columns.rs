@@ -111,6 +111,32 @@ pub const ATTRACTOR_COLUMNS: [Column; 13] = [
     Column::new("lifetime_revs", "rev"),
 ];
 
+/// The columns of escapes.csv after the parameter columns (analysis::escape): each parameter
+/// point's observation, its at-risk set, escapes and censored starts, the windows at risk,
+/// and the escape rate with its interval.
+pub const ESCAPE_COLUMNS: [Column; 10] = [
+    Column::new("from_rev", "rev"),
+    Column::new("until_rev", "rev"),
+    Column::new("at_risk", ""),
+    Column::new("escapes", ""),
+    Column::new("censored", ""),
+    Column::new("windows_at_risk", ""),
+    Column::new("escape_rate_per_rev", "1/rev"),
+    Column::new("escape_rate_lo", "1/rev"),
+    Column::new("escape_rate_hi", "1/rev"),
+    Column::new("lifetime_revs", "rev"),
+];
+
+/// The columns of survival.csv after the parameter columns: the Kaplan–Meier survival of a
+/// point's at-risk set at each window end, and the fitted exponential's.
+pub const SURVIVAL_COLUMNS: [Column; 5] = [
+    Column::new("rev", "rev"),
+    Column::new("chaotic", ""),
+    Column::new("escaped", ""),
+    Column::new("survival", ""),
+    Column::new("survival_fitted", ""),
+];
+
 /// The full spectrum's columns (analysis::spectrum `full_spectrum`, `whirl`): the forward
 /// and backward 1X of the disk orbit and the whirl of its strongest lines.
 pub const WHIRL_COLUMNS: [Column; 3] = [
@@ -236,6 +262,9 @@ pub fn instances(plan: &Plan) -> Vec<Named> {
     if plan.has_starts() {
         cols.push(Named::new("attractor", ""));
     }
+    if plan.escapes().is_some() {
+        cols.push(Named::new("late_escape", ""));
+    }
     cols
 }
 
@@ -248,6 +277,20 @@ pub fn csv_header(plan: &Plan) -> String {
 pub fn attractors(plan: &Plan) -> Vec<Named> {
     let mut cols = parameters(plan);
     cols.extend(ATTRACTOR_COLUMNS.iter().map(Named::from));
+    cols
+}
+
+/// The columns of escapes.csv: the parameter columns, then [`ESCAPE_COLUMNS`].
+pub fn escapes(plan: &Plan) -> Vec<Named> {
+    let mut cols = parameters(plan);
+    cols.extend(ESCAPE_COLUMNS.iter().map(Named::from));
+    cols
+}
+
+/// The columns of survival.csv: the parameter columns, then [`SURVIVAL_COLUMNS`].
+pub fn survival(plan: &Plan) -> Vec<Named> {
+    let mut cols = parameters(plan);
+    cols.extend(SURVIVAL_COLUMNS.iter().map(Named::from));
     cols
 }
 
@@ -366,6 +409,10 @@ pub fn units(plan: &Plan) -> BTreeMap<String, BTreeMap<String, String>> {
     if plan.has_starts() {
         files.insert(super::INITIAL.to_string(), of(initial_columns()));
         files.insert(super::ATTRACTORS.to_string(), of(attractors(plan)));
+    }
+    if plan.escapes().is_some() {
+        files.insert(super::ESCAPES.to_string(), of(escapes(plan)));
+        files.insert(super::SURVIVAL.to_string(), of(survival(plan)));
     }
     if plan.continuation.is_some() {
         files.insert(super::HYSTERESIS.to_string(), of(hysteresis(plan)));

@@ -69,6 +69,9 @@ pub struct StatusCounts {
     pub ok: u64,
     pub nonfinite: u64,
     pub diverged: u64,
+    /// Instances whose sampled window began before `transient_revs` (analysis::settle).
+    #[serde(default)]
+    pub settled: u64,
 }
 
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
@@ -195,6 +198,8 @@ impl Manifest {
                 }),
                 tables: [
                     plan.has_starts().then_some(super::ATTRACTORS),
+                    plan.escapes().map(|_| super::ESCAPES),
+                    plan.escapes().map(|_| super::SURVIVAL),
                     plan.continuation.map(|_| super::HYSTERESIS),
                     (plan.integration.ramp_bins > 0).then_some(super::RUNUP),
                     super::columns::writes_criticals(plan).then_some(super::CRITICALS),

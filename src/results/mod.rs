@@ -24,6 +24,10 @@ pub const CASING: &str = "casing.npy";
 /// Starts recorded (initial offsets, samples, continuations).
 pub const INITIAL: &str = "initial.npy";
 pub const ATTRACTORS: &str = "attractors.csv";
+/// With starts and λ: each parameter point's escapes from chaos and their rate
+/// (analysis::escape), and the survival curve of its at-risk starts.
+pub const ESCAPES: &str = "escapes.csv";
+pub const SURVIVAL: &str = "survival.csv";
 pub const HYSTERESIS: &str = "hysteresis.csv";
 /// Ramps: one row per instance and speed bin (analysis::runup).
 pub const RUNUP: &str = "runup.csv";

@@ -6,7 +6,8 @@ use super::columns::{self, csv_header};
 use super::manifest::Manifest;
 use super::table::Table;
 use super::writer::file_sha256;
-use super::{ATTRACTORS, CRITICALS, HYSTERESIS, INSTANCES, MANIFEST, RUNUP};
+use super::{ATTRACTORS, CRITICALS, ESCAPES, HYSTERESIS, INSTANCES, MANIFEST, RUNUP, SURVIVAL};
+use crate::analysis::escape::CHAOS_WINDOW;
 use crate::analysis::runup::{self, Bin, RUNUP_COLUMNS};
 use crate::io::{format_number, read_limited, read_text_limited};
 use crate::plan::{AxisKind, Plan};
@@ -39,6 +40,9 @@ pub struct Results {
     pub runup: Option<Table>,
     /// attractors.csv (sweeps with starts).
     pub attractors: Option<Table>,
+    /// escapes.csv and survival.csv (sweeps with starts and λ).
+    pub escapes: Option<Table>,
+    pub survival: Option<Table>,
     /// hysteresis.csv (continuations).
     pub hysteresis: Option<Table>,
     /// criticals.csv (analysis::criticals), where the sweep writes it.
@@ -131,18 +135,23 @@ impl Results {
         } else {
             None
         };
+        // Rows per instance at most: survival.csv has one per window end of each point.
+        let windows = plan.integration.total_revs() as u64 / CHAOS_WINDOW as u64 + 2;
         let table = |name: &str, expected: String| -> Result<Option<Table>> {
             if !manifest.files.tables.iter().any(|t| t.file == name) {
                 return Ok(None);
             }
             let path = dir.join(name);
-            let t = Table::read(&path, (plan.count + 1) * ROW_LIMIT)?;
+            let rows = if name == SURVIVAL { windows } else { 1 };
+            let t = Table::read(&path, (plan.count + 1) * rows * ROW_LIMIT)?;
             if t.header_line() != expected {
                 bail!("{}: its header is not {expected}", path.display());
             }
             Ok(Some(t))
         };
         let attractors = table(ATTRACTORS, columns::header(&columns::attractors(&plan)))?;
+        let escapes = table(ESCAPES, columns::header(&columns::escapes(&plan)))?;
+        let survival = table(SURVIVAL, columns::header(&columns::survival(&plan)))?;
         let hysteresis = table(HYSTERESIS, columns::header(&columns::hysteresis(&plan)))?;
         let criticals = table(CRITICALS, columns::header(&columns::criticals(&plan)))?;
         let Arrays {
@@ -163,6 +172,8 @@ impl Results {
                 initial,
                 runup,
                 attractors,
+                escapes,
+                survival,
                 hysteresis,
                 criticals,
             },

@@ -2,7 +2,7 @@
 //! one shard of a sweep (and, while it runs, by each finished batch so that a killed run
 //! resumes).
 //!
-//! Layout: a first line `ROTORSWEEP-SHARD 5`, a JSON header line ([`ShardHeader`]: the
+//! Layout: a first line `ROTORSWEEP-SHARD 6`, a JSON header line ([`ShardHeader`]: the
 //! sweep hash it belongs to, its place in the grid), fixed-size little-endian records in
 //! increasing grid index (see [`RecordLayout`]), and last the SHA-256 of everything before
 //! it (32 bytes), checked whenever the file is opened: a flipped byte anywhere is refused
@@ -22,7 +22,7 @@ use sha2::{Digest, Sha256};
 use std::io::{BufRead, BufReader, Read, Seek, Write};
 use std::path::Path;
 
-const MAGIC: &str = "ROTORSWEEP-SHARD 5";
+const MAGIC: &str = "ROTORSWEEP-SHARD 6";
 /// The trailing SHA-256 of a shard or part file.
 const CHECKSUM_BYTES: u64 = 32;
 

@@ -5,10 +5,12 @@
 
 use super::columns::{self, derived_columns, initial_columns};
 use super::curves;
+use super::manifest::StatusCounts;
 use super::{
-    ATTRACTORS, CASING, CRITICALS, HYSTERESIS, INITIAL, INSTANCES, POINCARE, RUNUP, SERIES,
+    ATTRACTORS, CASING, CRITICALS, ESCAPES, HYSTERESIS, INITIAL, INSTANCES, POINCARE, RUNUP,
+    SERIES, SURVIVAL,
 };
-use crate::analysis::attractors::{Features, Kind};
+use crate::analysis::attractors::{Features, Kind, Response, group};
 use crate::analysis::classify::Class;
 use crate::analysis::derived::Derived;
 use crate::analysis::escape::{self, StartRecord};
@@ -138,6 +140,8 @@ pub struct ResultsWriter<'a> {
     initial: Option<NpyOut>,
     /// attractors.csv (with starts).
     attractors: Option<BufWriter<File>>,
+    /// escapes.csv and survival.csv (with starts and λ).
+    escapes: Option<(BufWriter<File>, BufWriter<File>)>,
     /// runup.csv (ramps).
     runup: Option<BufWriter<File>>,
     /// The rows of the parameter point being written, waiting for its attractors.
@@ -154,21 +158,20 @@ pub struct ResultsWriter<'a> {
     derived: Derived,
     next: u64,
     pub status_counts: [u64; 3],
+    /// Instances whose window began before the transient's end.
+    settled: u64,
 }
 
 /// A row of instances.csv before its attractor is known.
 struct Pending {
     g: u64,
     row: Vec<String>,
-    features: crate::analysis::attractors::Features,
+    response: Response,
     class: String,
     p2p: (f64, f64),
     lambda: f64,
-    /// For the escape count (analysis::escape): the end of its last chaotic window, where
-    /// its sampled window began and the revolutions it ran.
-    chaotic_until: u32,
-    window_start: u32,
-    revs: u32,
+    /// For the escape count (analysis::escape).
+    record: StartRecord,
 }
 
 fn partial(dir: &Path, name: &str) -> PathBuf {
@@ -229,6 +232,22 @@ impl<'a> ResultsWriter<'a> {
         } else {
             (None, None)
         };
+        let escapes = match plan.escapes() {
+            Some(_) => {
+                let open = |name: &str, cols: Vec<columns::Named>| -> Result<BufWriter<File>> {
+                    let path = partial(dir, name);
+                    let mut table = BufWriter::new(crate::io::create(&path)?);
+                    writeln!(table, "{}", columns::header(&cols))
+                        .with_context(|| format!("cannot write {}", path.display()))?;
+                    Ok(table)
+                };
+                Some((
+                    open(ESCAPES, columns::escapes(plan))?,
+                    open(SURVIVAL, columns::survival(plan))?,
+                ))
+            }
+            None => None,
+        };
         let runup = if integ.ramp_bins > 0 {
             let path = partial(dir, RUNUP);
             let mut table = BufWriter::new(crate::io::create(&path)?);
@@ -247,6 +266,7 @@ impl<'a> ResultsWriter<'a> {
             casing,
             initial,
             attractors,
+            escapes,
             runup,
             pending: Vec::new(),
             branches: Vec::new(),
@@ -257,6 +277,7 @@ impl<'a> ResultsWriter<'a> {
             derived: derived_columns(plan),
             next: 0,
             status_counts: [0; 3],
+            settled: 0,
         })
     }
 
@@ -363,30 +384,25 @@ impl<'a> ResultsWriter<'a> {
                 ));
             }
             self.status_counts[r.status.code() as usize] += 1;
+            self.settled += u64::from(r.settled_rev < integ.transient_revs);
             if self.attractors.is_some() {
                 let class_of = Class::parse(&class).unwrap_or(Class::Diverged);
-                let features = attractor_features(r, class_of, scaled_at);
+                let response = attractor_response(r, class_of, scaled_at, self.plan);
                 if self.plan.continuation.is_some() {
                     self.branches.push(BranchPoint {
                         class: class.clone(),
                         p2p_x: observed(p2p_x),
-                        features: features.clone(),
+                        features: response.features.clone(),
                     });
                 }
                 self.pending.push(Pending {
                     g,
                     row,
-                    features,
+                    response,
                     class,
                     p2p: (observed(p2p_x), observed(p2p_y)),
                     lambda,
-                    chaotic_until: r.chaotic_until_rev,
-                    window_start: r.settled_rev,
-                    revs: escape::revs_run(
-                        r.settled_rev,
-                        integ.sampled_revs,
-                        (!ok).then_some(r.fail_rev),
-                    ),
+                    record: start_record(r, integ.sampled_revs),
                 });
                 if self.pending.len() as u64 == self.plan.point_block() {
                     self.flush_point()?;
@@ -502,63 +518,64 @@ impl<'a> ResultsWriter<'a> {
     }
 
     /// The rows of one parameter point, with their attractors (analysis::attractors), and
-    /// the point's rows of attractors.csv.
+    /// the point's rows of attractors.csv, escapes.csv and survival.csv.
     fn flush_point(&mut self) -> Result<()> {
         let pending = std::mem::take(&mut self.pending);
-        let features: Vec<Features> = pending.iter().map(|p| p.features.clone()).collect();
-        let (ids, groups) = crate::analysis::attractors::group(&features);
-        for (p, id) in pending.iter().zip(&ids) {
-            writeln!(self.csv, "{},{id}", p.row.join(",")).with_context(|| {
+        let responses: Vec<Response> = pending.iter().map(|p| p.response.clone()).collect();
+        let grouping = group(&responses);
+        let observation = self.plan.escapes();
+        for (p, id) in pending.iter().zip(&grouping.id) {
+            let late = match observation {
+                Some(_) => format!(",{}", p.response.late_escape()),
+                None => String::new(),
+            };
+            writeln!(self.csv, "{},{id}{late}", p.row.join(",")).with_context(|| {
                 format!("cannot write {}", partial(&self.dir, INSTANCES).display())
             })?;
+        }
+        let point = &pending[0].row[1..1 + 3 + self.extra_keys.len()];
+        // Transient chaos (analysis::escape): with λ, the escapes of the point's starts.
+        let escape = observation.and_then(|o| {
+            let records: Vec<StartRecord> = pending.iter().map(|p| p.record).collect();
+            escape::escape(&records, &o)
+        });
+        if let (Some(o), Some((table, curve))) = (observation, self.escapes.as_mut()) {
+            let written =
+                |name: &str| format!("cannot write {}", partial(&self.dir, name).display());
+            writeln!(
+                table,
+                "{},{}",
+                point.join(","),
+                escape_cells(&o, escape.as_ref()).join(",")
+            )
+            .with_context(|| written(ESCAPES))?;
+            for cells in escape.iter().flat_map(survival_cells) {
+                writeln!(curve, "{},{}", point.join(","), cells.join(","))
+                    .with_context(|| written(SURVIVAL))?;
+            }
         }
         let table = self
             .attractors
             .as_mut()
             .expect("grouping writes attractors.csv");
-        let point = &pending[0].row[1..1 + 3 + self.extra_keys.len()];
         let total = pending.len() as f64;
-        // Transient chaos (analysis::escape): with λ, the escapes from the point's chaotic
-        // groups.
-        let kinds: Vec<Kind> = groups.iter().map(|m| pending[m[0]].features.kind).collect();
-        let escape = self
-            .plan
-            .integration
-            .lyapunov
-            .then(|| {
-                let starts: Vec<StartRecord> = pending
-                    .iter()
-                    .zip(&ids)
-                    .map(|(p, &id)| {
-                        StartRecord::new(kinds[id], p.chaotic_until, p.window_start, p.revs)
-                    })
-                    .collect();
-                escape::escape(&starts)
-            })
-            .flatten();
-        for (id, members) in groups.iter().enumerate() {
+        for (id, members) in grouping.members.iter().enumerate() {
             let rep = &pending[members[0]];
-            let chaotic = kinds[id] == Kind::Chaotic;
-            let (kind, rates) = match escape.filter(|_| chaotic) {
+            let kind = grouping.kinds[id];
+            let (name, rates) = match escape.as_ref().filter(|_| kind == Kind::Chaotic) {
                 Some(e) => (
                     if e.transient() {
                         "transient"
                     } else {
-                        kinds[id].name()
+                        kind.name()
                     },
-                    [e.rate, e.lo, e.hi, e.lifetime()].map(|v| {
-                        if v.is_finite() {
-                            format_number(v)
-                        } else {
-                            String::new()
-                        }
-                    }),
+                    rate_cells(e),
                 ),
-                None => (kinds[id].name(), std::array::from_fn(|_| String::new())),
+                None => (kind.name(), std::array::from_fn(|_| String::new())),
             };
             writeln!(
                 table,
-                "{},{id},{},{},{},{},{},{},{},{kind},{}",
+                "{},{id},{},{},{},{},{},{},{},{name},{}",
                 point.join(","),
                 members.len(),
                 format_number(members.len() as f64 / total),
@@ -581,8 +598,8 @@ impl<'a> ResultsWriter<'a> {
     }
 
     /// Flushes and fsyncs every file under its temporary name and returns them with their
-    /// checksums and the status counts (ok, nonfinite, diverged), ready to be committed.
-    pub fn stage(mut self) -> Result<(Vec<Staged>, [u64; 3])> {
+    /// checksums and the status counts, ready to be committed.
+    pub fn stage(mut self) -> Result<(Vec<Staged>, StatusCounts)> {
         assert_eq!(self.next, self.plan.count, "every instance written");
         assert!(self.pending.is_empty(), "every parameter point complete");
         let dir = self.dir.clone();
@@ -613,6 +630,11 @@ impl<'a> ResultsWriter<'a> {
             t.flush().with_context(|| written(ATTRACTORS))?;
             names.push(ATTRACTORS);
         }
+        if let Some((mut e, mut c)) = self.escapes {
+            e.flush().with_context(|| written(ESCAPES))?;
+            c.flush().with_context(|| written(SURVIVAL))?;
+            names.extend([ESCAPES, SURVIVAL]);
+        }
         if let Some(mut t) = self.runup {
             t.flush().with_context(|| written(RUNUP))?;
             names.push(RUNUP);
@@ -637,7 +659,14 @@ impl<'a> ResultsWriter<'a> {
                 name,
             });
         }
-        Ok((staged, self.status_counts))
+        let [ok, nonfinite, diverged] = self.status_counts;
+        let counts = StatusCounts {
+            ok,
+            nonfinite,
+            diverged,
+            settled: self.settled,
+        };
+        Ok((staged, counts))
     }
 }
 
@@ -648,22 +677,98 @@ fn casing_m_s2(scaled: &[[f64; 2]], rate: f64) -> Vec<[f64; 2]> {
     scaled.iter().map(|c| c.map(|x| x * to_si)).collect()
 }
 
+/// κ, its interval and the lifetime 1/κ as cells (empty where infinite).
+fn rate_cells(e: &escape::Escape) -> [String; 4] {
+    [e.rate, e.lo, e.hi, e.lifetime()].map(|v| {
+        if v.is_finite() {
+            format_number(v)
+        } else {
+            String::new()
+        }
+    })
+}
+
+/// A point's cells of escapes.csv after its parameters: its observation, and with starts
+/// at risk their escapes and rate (empty cells without).
+pub fn escape_cells(o: &escape::Observation, e: Option<&escape::Escape>) -> Vec<String> {
+    let mut cells = vec![o.from.to_string(), o.until.to_string()];
+    match e {
+        Some(e) => {
+            cells.extend([e.at_risk, e.escapes, e.at_risk - e.escapes].map(|n| n.to_string()));
+            cells.push(e.windows.to_string());
+            cells.extend(rate_cells(e));
+        }
+        None => {
+            cells.extend(["0", "0", "0", "0"].map(String::from));
+            cells.extend(std::iter::repeat_n(String::new(), 4));
+        }
+    }
+    cells
+}
+
+/// A point's rows of survival.csv after its parameters: the survival curve window by
+/// window, and the fitted exponential's e^(−κ(n − from)).
+pub fn survival_cells(e: &escape::Escape) -> Vec<Vec<String>> {
+    e.curve
+        .iter()
+        .map(|step| {
+            let n = f64::from(step.rev - e.observation.from);
+            let fitted = if n == 0.0 { 1.0 } else { (-e.rate * n).exp() };
+            vec![
+                step.rev.to_string(),
+                step.chaotic.to_string(),
+                step.escaped.to_string(),
+                format_number(step.survival),
+                format_number(fitted),
+            ]
+        })
+        .collect()
+}
+
+/// What instance `r`'s run says for the escape count (analysis::escape).
+pub fn start_record(r: &InstanceResult, sampled_revs: u32) -> StartRecord {
+    let failed = r.status != Status::Ok;
+    StartRecord::new(
+        r.chaotic_until_rev,
+        r.settled_rev,
+        escape::revs_run(r.settled_rev, sampled_revs, failed.then_some(r.fail_rev)),
+        failed,
+    )
+}
+
+/// The response an instance is grouped into attractors as (analysis::attractors): its
+/// features, and with λ and starts its window's regime against its escape.
+pub fn attractor_response(r: &InstanceResult, class: Class, speed: f64, plan: &Plan) -> Response {
+    let physical = physical_points(r, speed);
+    let features = features_of(r, class, speed, &physical);
+    match plan.escapes() {
+        None => Response::steady(features),
+        Some(o) => {
+            let regime = start_record(r, plan.integration.sampled_revs).regime(&o);
+            Response::new(features, regime, &physical, &r.lyap_growth)
+        }
+    }
+}
+
+/// The Poincaré points of `r` in physical units at `speed`.
+fn physical_points(r: &InstanceResult, speed: f64) -> Vec<[f64; 4]> {
+    r.poincare
+        .iter()
+        .map(|&q| section_point(q, speed))
+        .collect()
+}
+
 /// The features an instance is grouped into attractors by (analysis::attractors): its class,
 /// λ, p2p and physical Poincaré points; a failed instance's observables are NaN.
-pub fn attractor_features(r: &InstanceResult, class: Class, speed: f64) -> Features {
+fn features_of(r: &InstanceResult, class: Class, speed: f64, physical: &[[f64; 4]]) -> Features {
     let ok = r.status == Status::Ok;
     let observed = |v: f64| if ok { v } else { f64::NAN };
     let (p2p_x, p2p_y) = r.p2p();
-    let physical: Vec<[f64; 4]> = r
-        .poincare
-        .iter()
-        .map(|&q| section_point(q, speed))
-        .collect();
     Features::new(
         class,
         r.lyapunov_per_rev(),
         [observed(p2p_x), observed(p2p_y)],
-        &physical,
+        physical,
         speed,
     )
 }

@@ -15,7 +15,7 @@ use super::partition::{Partition, locate};
 use super::{PARTIAL, SWEEP_FILE, Shard, SweepFile, absent_shards, array_list, read_sweep_file};
 use crate::io::{remove_dir_all, remove_file, rename, write_json_atomic};
 use crate::plan::Plan;
-use crate::results::manifest::{Manifest, StatusCounts};
+use crate::results::manifest::Manifest;
 use crate::results::shard::ShardReader;
 use crate::results::{MANIFEST, ResultsWriter};
 use anyhow::{Context, Result, bail};
@@ -201,11 +201,7 @@ fn commit(
     }
     // 4. The manifest that makes it a finished sweep.
     manifest.run_id = sweep.run_id.clone();
-    manifest.status_counts = StatusCounts {
-        ok: counts[0],
-        nonfinite: counts[1],
-        diverged: counts[2],
-    };
+    manifest.status_counts = counts;
     manifest.timings.write_s = start.elapsed().as_secs_f64();
     edit(&mut manifest);
     manifest.seal();

@@ -12,7 +12,7 @@ use crate::instance::InstanceResult;
 use crate::plan::refine::Quadtree;
 use crate::plan::{Plan, Refine, RefineOn};
 use crate::results::shard::{GridAt, ShardReader};
-use crate::results::writer::attractor_features;
+use crate::results::writer::attractor_response;
 use crate::sweep::Backend;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
@@ -69,16 +69,18 @@ fn label(plan: &Plan, refine: &Refine, members: &[u64], results: &[&InstanceResu
                 .map(|(gs, rs)| {
                     let speed = plan.instance(gs[0]).1;
                     let classes: Vec<_> = rs.iter().map(|r| class(r)).collect();
-                    let features: Vec<_> = rs
+                    let responses: Vec<_> = rs
                         .iter()
                         .zip(&classes)
-                        .map(|(r, &c)| attractor_features(r, c, speed))
+                        .map(|(r, &c)| attractor_response(r, c, speed, plan))
                         .collect();
-                    // Each attractor by its representative's class and kind.
-                    let (_, groups) = group(&features);
-                    let mut classes: Vec<String> = groups
+                    // Each attractor by its representative's class and its kind.
+                    let grouping = group(&responses);
+                    let mut classes: Vec<String> = grouping
+                        .members
                         .iter()
-                        .map(|g| format!("{} {}", classes[g[0]].name(), features[g[0]].kind.name()))
+                        .zip(&grouping.kinds)
+                        .map(|(g, kind)| format!("{} {}", classes[g[0]].name(), kind.name()))
                         .collect();
                     classes.sort();
                     classes

@@ -1,55 +1,81 @@
 //! With starts: the reference lands on the attractor the sweep put the instance on (the
-//! attractor's first member stands for it, as in the grouping itself); with λ: the sweep's
-//! and the twin's exponents on the same side of the chaos threshold.
+//! attractor's representative, its founder, stands for it, as in the grouping itself:
+//! analysis::attractors, with the same window regime for a late escape); with λ: the
+//! sweep's and the twin's exponents on the same side of the chaos threshold.
 
 use super::ledger::Ledger;
 use super::observables::Observables;
 use super::tolerances::Tolerances;
-use crate::analysis::attractors::Features;
+use crate::analysis::attractors::{Features, Kind, Response, Role};
 use crate::analysis::classify::{Class, LAMBDA_CHAOS, classify, positions};
 use crate::instance::InstanceResult;
 use crate::results::Results;
+use crate::results::writer::start_record;
 use crate::vocab::Status;
 use anyhow::{Context, Result};
 
-/// The reference's attractor against the stored one of instance `row`.
+/// The reference's attractor against the stored one of instance `row`: the reference run
+/// and its observables, and the f64 twin's run (its λ and chaos windows).
 pub(super) fn same_attractor(
     ledger: &mut Ledger,
     results: &Results,
     row: usize,
     reference: (&InstanceResult, &Observables),
-    lambda_twin: f64,
+    twin: (&InstanceResult, f64),
     speed: f64,
 ) -> Result<()> {
     let (run, observed) = reference;
+    let (twin_run, lambda_twin) = twin;
     let attractor = results.cell(row, "attractor")?;
+    let table = results
+        .attractors
+        .as_ref()
+        .context("a sweep with starts has attractors.csv")?;
     let block = results.plan.point_block() as usize;
-    let first = row - row % block;
-    let column = results.column("attractor")?;
-    let representative = (first..first + block)
-        .find(|&k| results.instances.rows[k][column] == attractor)
-        .context("the attractor has a member")?;
-    let features_of = |k: usize, points: &[[f64; 4]]| -> Result<Features> {
+    // The point's attractors: (id, representative, kind), in founding order.
+    let mut founders = Vec::new();
+    for k in 0..table.rows.len() {
+        let rep: usize = table
+            .cell(k, "representative")?
+            .parse()
+            .context("attractors.csv: a representative is a grid index")?;
+        if rep / block == row / block {
+            let kind = Kind::parse(table.cell(k, "kind")?).context("attractors.csv: a kind")?;
+            founders.push((table.cell(k, "attractor")?.to_string(), rep, kind));
+        }
+    }
+    founders.sort_by_key(|f| f.1);
+    let features_of = |k: usize, kind: Kind| -> Result<Features> {
         let class = Class::parse(results.cell(k, "class")?).unwrap_or(Class::Diverged);
         let value = |name: &str| -> Result<f64> { Ok(results.value(k, results.column(name)?)) };
-        Ok(Features::new(
+        let points: Vec<[f64; 4]> = results
+            .poincare_of(k)
+            .into_iter()
+            .take_while(|q| !q[0].is_nan())
+            .collect();
+        let mut f = Features::new(
             class,
             value("lyapunov_per_rev")?,
             [value("p2p_x_um")?, value("p2p_y_um")?],
-            points,
+            &points,
             speed,
-        ))
+        );
+        if kind == Kind::Unsettled {
+            f.kind = Kind::Unsettled;
+        }
+        Ok(f)
     };
-    let stored_points: Vec<[f64; 4]> = results
-        .poincare_of(representative)
-        .into_iter()
-        .take_while(|q| !q[0].is_nan())
-        .collect();
-    let theirs = features_of(representative, &stored_points)?;
+    let (_, representative, kind) = founders
+        .iter()
+        .find(|f| f.0 == attractor)
+        .with_context(|| format!("attractors.csv has no attractor {attractor} at this point"))?
+        .clone();
+    let theirs = features_of(representative, kind)?;
     // Only what the sweep computed: without λ its kinds come from the Poincaré points alone,
     // and so do the reference's (the twin's λ would make a torus regular that the sweep
     // could only call unresolved).
-    let lambda = if results.plan.integration.lyapunov {
+    let plan = &results.plan;
+    let lambda = if plan.integration.lyapunov {
         lambda_twin
     } else {
         f64::NAN
@@ -60,17 +86,49 @@ pub(super) fn same_attractor(
         observed.p2p_x,
         Some(lambda).filter(|l| l.is_finite()),
     );
-    let ours = Features::new(
+    let features = Features::new(
         ref_class,
         lambda,
         [observed.p2p_x, observed.p2p_y],
         &observed.points,
         speed,
     );
+    // The reference's window regime from the twin's chaos windows, over the same window.
+    let ours = match plan.escapes() {
+        None => Response::steady(features),
+        Some(o) => {
+            let regime = start_record(twin_run, plan.integration.sampled_revs).regime(&o);
+            Response::new(features, regime, &observed.points, &twin_run.lyap_growth)
+        }
+    };
+    let same = if kind == Kind::Unsettled {
+        // Unsettled: so would the reference be — unsettled itself, or joining none of the
+        // point's regular attractors.
+        match ours.role {
+            Role::Steady => ours.features.kind == Kind::Unsettled,
+            _ => {
+                let regular: Vec<Features> = founders
+                    .iter()
+                    .filter(|f| f.2 == Kind::Regular)
+                    .map(|f| features_of(f.1, f.2))
+                    .collect::<Result<_>>()?;
+                ours.first_joined(&regular).is_none()
+            }
+        }
+    } else {
+        ours.joins(&theirs)
+    };
     ledger.push(
-        &format!("attractor {attractor} (its first member, instance {representative})"),
+        &format!(
+            "attractor {attractor} (its representative, instance {representative}{})",
+            if ours.late_escape() {
+                "; a late escape, by its window's part after the escape"
+            } else {
+                ""
+            }
+        ),
         "reference",
-        if ours.same(&theirs) { 0.0 } else { 1.0 },
+        if same { 0.0 } else { 1.0 },
         0.0,
     );
     Ok(())

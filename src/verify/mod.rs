@@ -27,7 +27,7 @@ pub use observables::period;
 pub use tolerances::{TOLERANCES, Tolerances};
 
 use crate::analysis::classify::positions;
-use crate::analysis::escape::revs_run;
+use crate::analysis::escape::{Observation, StartRecord, WindowRegime, escape, revs_run};
 use crate::analysis::lyapunov;
 use crate::analysis::zones::zone_cells;
 use crate::instance::observer::RevolutionObservables;
@@ -36,6 +36,7 @@ use crate::instance::twin::integrate_instance;
 use crate::instance::{InstanceResult, InstanceSetup};
 use crate::results::Results;
 use crate::results::columns::derived_columns;
+use crate::results::{columns, writer};
 use crate::vocab::{Integration, Precision, Status};
 use anyhow::{Context, Result};
 use ledger::{Ledger, finish};
@@ -337,7 +338,7 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
             results,
             row,
             (reference, &ref_obs),
-            lambda_twin,
+            (twin, lambda_twin),
             speed,
         )?;
     }
@@ -478,6 +479,9 @@ fn derived_cells(
             expected,
         );
     }
+    if let Some(o) = results.plan.escapes() {
+        escape_cells(ledger, results, row, &o)?;
+    }
     // The zones (analysis::zones), from the stored p2p and casing acceleration.
     if let Some(a) = results.plan.assessment {
         let casing: Vec<[f64; 2]> = results
@@ -499,6 +503,88 @@ fn derived_cells(
             ledger.exact(name, "arrays", results.cell(row, name)?, expected);
         }
     }
+    Ok(())
+}
+
+/// With starts and λ: instance `row`'s `late_escape`, and its point's rows of escapes.csv
+/// and survival.csv, against what the point's stored chaos windows, windows and failures
+/// give (analysis::escape).
+fn escape_cells(ledger: &mut Ledger, results: &Results, row: usize, o: &Observation) -> Result<()> {
+    let plan = &results.plan;
+    let block = plan.point_block() as usize;
+    let first = row - row % block;
+    let mut records = Vec::with_capacity(block);
+    for k in first..first + block {
+        let cell = |name: &str| -> Result<&str> { results.cell(k, name) };
+        let number = |name: &str| -> Result<u32> {
+            let text = cell(name)?;
+            text.parse().with_context(|| {
+                format!("instances.csv, index {k}: {name} {text:?} is not a revolution")
+            })
+        };
+        let failed = stored_status(results, k, k as u64)? != Status::Ok;
+        let window_start = number("settled_rev")?;
+        let fail_rev = if failed {
+            Some(number("fail_rev")?)
+        } else {
+            None
+        };
+        records.push(StartRecord::new(
+            number("chaotic_until_rev")?,
+            window_start,
+            revs_run(window_start, plan.integration.sampled_revs, fail_rev),
+            failed,
+        ));
+    }
+    let late = matches!(
+        records[row - first].regime(o),
+        WindowRegime::LateEscape { .. }
+    );
+    ledger.exact(
+        "late_escape",
+        "instances.csv",
+        results.cell(row, "late_escape")?,
+        &late.to_string(),
+    );
+    let escape = escape(&records, o);
+    let parameters = columns::parameters(plan).len();
+    let (Some(escapes), Some(survival)) = (&results.escapes, &results.survival) else {
+        anyhow::bail!("a sweep with starts and λ has escapes.csv and survival.csv");
+    };
+    let point = first / block;
+    let stored = escapes
+        .rows
+        .get(point)
+        .with_context(|| format!("escapes.csv has no row for point {point}"))?;
+    ledger.exact(
+        "escapes.csv",
+        "instances.csv",
+        &stored[parameters..].join(","),
+        &writer::escape_cells(o, escape.as_ref()).join(","),
+    );
+    let here = &results.instances.rows[row][1..1 + parameters];
+    let stored: Vec<String> = survival
+        .rows
+        .iter()
+        .filter(|r| r[..parameters] == *here)
+        .map(|r| r[parameters..].join(","))
+        .collect();
+    let expected: Vec<String> = escape
+        .iter()
+        .flat_map(writer::survival_cells)
+        .map(|cells| cells.join(","))
+        .collect();
+    let what =
+        match (0..stored.len().max(expected.len())).find(|&k| stored.get(k) != expected.get(k)) {
+            None => format!("survival.csv ({} rows of the point)", expected.len()),
+            Some(k) => format!(
+                "survival.csv, the point's row {k} ({:?}, expected {:?})",
+                stored.get(k).map_or("none", String::as_str),
+                expected.get(k).map_or("none", String::as_str)
+            ),
+        };
+    let ok = stored == expected;
+    ledger.push(&what, "instances.csv", if ok { 0.0 } else { 1.0 }, 0.0);
     Ok(())
 }
 
