@@ -54,7 +54,7 @@ fn bench_lanes<T: Real>(name: &str, lanes: u64) {
         }
         1000
     });
-    println!(
+    rotorsweep::show!(
         "cpu_bench what=rhs precision={name} per_s={:.4e}",
         rhs_rate * lanes as f64
     );
@@ -69,7 +69,7 @@ fn bench_lanes<T: Real>(name: &str, lanes: u64) {
         black_box(&state);
         512
     });
-    println!(
+    rotorsweep::show!(
         "cpu_bench what=rk4_step precision={name} per_s={:.4e}",
         step_rate * lanes as f64
     );
@@ -92,7 +92,7 @@ fn main() {
     let start = Instant::now();
     let run = simulate(&p, &config).expect("run");
     let seconds = start.elapsed().as_secs_f64();
-    println!(
+    rotorsweep::show!(
         "cpu_bench what=rkf45_300rpm precision=f64 seconds={seconds:.3} status={:?}",
         run.status
     );

@@ -21,7 +21,9 @@ fn bench(name: &str, axes: &str, structures: usize) {
         best = best.min(start.elapsed().as_secs_f64());
         count = plan.count;
     }
-    println!("plan_bench grid={name} instances={count} structures={structures} seconds={best:.3}");
+    rotorsweep::show!(
+        "plan_bench grid={name} instances={count} structures={structures} seconds={best:.3}"
+    );
 }
 
 /// Planning 10⁶ random starts at one parameter point and drawing every one of them (each
@@ -41,7 +43,7 @@ fn bench_starts() {
         best = best.min(start.elapsed().as_secs_f64());
         count = plan.count;
     }
-    println!(
+    rotorsweep::show!(
         "plan_bench grid=random_starts instances={count} structures=1 seconds={best:.3} (mean x0 {:.3} µm)",
         sum / count as f64
     );

@@ -24,9 +24,13 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
 }
 
 fn print(m: &Measurement) {
-    println!(
+    rotorsweep::show!(
         "throughput backend={} precision={} instances={} steps={} inst_steps_per_s={:.4e}",
-        m.backend, m.precision, m.instances, m.steps_per_instance, m.inst_steps_per_s
+        m.backend,
+        m.precision,
+        m.instances,
+        m.steps_per_instance,
+        m.inst_steps_per_s
     );
 }
 
@@ -42,9 +46,11 @@ fn main() {
             let Ok(ctx) = GpuContext::open(backends, None, precision) else {
                 continue;
             };
-            eprintln!(
+            rotorsweep::say!(
                 "# {api}: {} ({}, {})",
-                ctx.adapter.name, ctx.adapter.device_type, ctx.adapter.driver_info
+                ctx.adapter.name,
+                ctx.adapter.device_type,
+                ctx.adapter.driver_info
             );
             let mut gpu = GpuBackend::new(ctx, precision).expect("kernels");
             print(&measure(&mut gpu, count, integ).expect("bench"));
@@ -52,7 +58,7 @@ fn main() {
     }
     for precision in [Precision::F32, Precision::F64] {
         let mut cpu = CpuBackend::new(precision, None).expect("thread pool");
-        eprintln!("# cpu: {} threads", cpu.info().threads.unwrap_or(0));
+        rotorsweep::say!("# cpu: {} threads", cpu.info().threads.unwrap_or(0));
         print(&measure(&mut cpu, count, integ).expect("bench"));
     }
 }

@@ -1,13 +1,73 @@
 //! Output files that are complete or absent: write to a temporary name, fsync, rename.
 //! Every file operation of the results paths goes through the functions here, so each
 //! names its path on failure and each is a fault point for the kill-and-resume tests.
+//! And the lines a command writes to the terminal ([`say!`], [`show!`]), which a closed
+//! pipe silences but never stops.
 
 use anyhow::{Context, Result, bail};
 use std::fs::{self, File};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Where a line goes: standard output (what a caller may pipe into another program) or
+/// standard error (messages and progress).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    Out = 0,
+    Err = 1,
+}
+
+/// Whether each stream's reader went away.
+static CLOSED: [AtomicBool; 2] = [AtomicBool::new(false), AtomicBool::new(false)];
+
+/// Writes `text` (and a newline) to `stream`, never panicking: once a write fails — a closed
+/// pipe, the reader gone (`| head`) — the stream stays silent for the rest of the process and
+/// the work goes on. Every line a command prints goes through here ([`say!`], [`show!`]:
+/// `println!` would panic, killing a running sweep, at its next progress line).
+pub fn write_to(stream: Stream, text: std::fmt::Arguments, newline: bool) {
+    let closed = &CLOSED[stream as usize];
+    if closed.load(Ordering::Relaxed) {
+        return;
+    }
+    fn write(w: &mut impl Write, text: std::fmt::Arguments, newline: bool) -> std::io::Result<()> {
+        w.write_fmt(text)?;
+        if newline {
+            w.write_all(b"\n")?;
+        }
+        w.flush()
+    }
+    let written = match stream {
+        Stream::Out => write(&mut std::io::stdout().lock(), text, newline),
+        Stream::Err => write(&mut std::io::stderr().lock(), text, newline),
+    };
+    if written.is_err() {
+        closed.store(true, Ordering::Relaxed);
+    }
+}
+
+/// A line to standard error ([`write_to`]): a message, a warning, progress.
+#[macro_export]
+macro_rules! say {
+    () => {
+        $crate::io::write_to($crate::io::Stream::Err, format_args!(""), true)
+    };
+    ($($arg:tt)*) => {
+        $crate::io::write_to($crate::io::Stream::Err, format_args!($($arg)*), true)
+    };
+}
+
+/// A line to standard output ([`write_to`]): what a command reports as its result.
+#[macro_export]
+macro_rules! show {
+    () => {
+        $crate::io::write_to($crate::io::Stream::Out, format_args!(""), true)
+    };
+    ($($arg:tt)*) => {
+        $crate::io::write_to($crate::io::Stream::Out, format_args!($($arg)*), true)
+    };
+}
 
 /// A fault injected at the N-th file operation of a process (`ROTORSWEEP_FAULT`), for the
 /// tests that kill a run at every step of its writes and resume it:
@@ -51,7 +111,7 @@ fn fault_point(what: &str, path: &Path) -> std::io::Result<()> {
     };
     let n = COUNT.fetch_add(1, Ordering::SeqCst) + 1;
     match f {
-        Fault::Trace => eprintln!("fault point {n}: {what} {}", path.display()),
+        Fault::Trace => crate::say!("fault point {n}: {what} {}", path.display()),
         Fault::Kill(k) if k == n => std::process::abort(),
         Fault::NoSpace(k) if k == n => {
             // ENOSPC, as the kernel reports a full disk (Linux: 28).
@@ -125,12 +185,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// not by asking the length: a device (`/dev/zero`), a pipe or a file still growing has no
 /// length to ask.
 pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
-    let cannot = || format!("cannot read {what} {}", path.display());
-    let file = File::open(path).with_context(cannot)?;
+    let file =
+        File::open(path).with_context(|| format!("cannot read {what} {}", path.display()))?;
+    read_to_limit(file, limit, path, what)
+}
+
+/// What is left of `file` (opened from `path`), refused past `limit` bytes.
+fn read_to_limit(file: File, limit: u64, path: &Path, what: &str) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     file.take(limit.saturating_add(1))
         .read_to_end(&mut bytes)
-        .with_context(cannot)?;
+        .with_context(|| format!("cannot read {what} {}", path.display()))?;
     if bytes.len() as u64 > limit {
         bail!(
             "{what} {} is larger than the {} such a file may be",
@@ -139,6 +204,27 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
         );
     }
     Ok(bytes)
+}
+
+/// The content of `path`, a regular file of a results or paper directory, refused when it is
+/// anything else (a FIFO, a device, a directory: opened without blocking, then checked on
+/// the open handle, so that a file swapped for a FIFO in between cannot block) or larger
+/// than `limit` bytes.
+pub fn read_regular(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
+    let cannot = || format!("cannot read {what} {}", path.display());
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path).with_context(cannot)?;
+    let kind = file.metadata().with_context(cannot)?.file_type();
+    if !kind.is_file() {
+        bail!("{what} {} is not a regular file", path.display());
+    }
+    read_to_limit(file, limit, path, what)
 }
 
 /// Parses TOML `text`. A syntax error is reported as "line L, column C: message" with at

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     if let Some(missing) = missing_cpu_features() {
-        eprintln!(
+        rotorsweep::say!(
             "error: this build of rotorsweep needs the CPU feature {missing} (it is built for \
              x86-64-v3 by .cargo/config.toml); rebuild for this CPU with \
              RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build --release"
@@ -15,9 +15,9 @@ fn main() -> ExitCode {
     match rotorsweep::cli::run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err}");
+            rotorsweep::say!("error: {err}");
             for cause in err.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                rotorsweep::say!("  caused by: {cause}");
             }
             ExitCode::FAILURE
         }

@@ -621,3 +621,54 @@ fn plot_refuses_kinds_and_options_that_do_not_apply_and_leaves_nothing() {
         assert!(ramp.join("plots").join(f).is_file(), "{f}");
     }
 }
+
+/// A closed pipe silences a command but does not kill it (issue: `sweep … 2>&1 | head -c 20`
+/// exited 101, "failed printing to stderr", at its next progress line): the sweep finishes
+/// and its directory is complete; a command whose stdout is closed ends as it would have.
+#[test]
+fn a_closed_pipe_stops_the_printing_not_the_work() {
+    let dir = tempdir();
+    let bin = env!("CARGO_BIN_EXE_rotorsweep");
+    // Long enough (about 2 s) for progress lines after the reader has gone.
+    let spec = write_file(
+        dir.path(),
+        "spec.toml",
+        "[axes]\nspeed = { start = 600.0, stop = 1400.0, num = 64 }\nkt = [2.5e7]\nkr = [0.0, 2.5e7]\n\
+         [integration]\ntransient_revs = 200\nsampled_revs = 100\n[outputs]\nplots = false\n",
+    );
+    let out = dir.path().join("out");
+    let piped = |pipeline: &str| -> String {
+        let o = std::process::Command::new("bash")
+            .args([
+                "-c",
+                &format!("{pipeline}; echo \"status ${{PIPESTATUS[0]}}\""),
+            ])
+            .env("ROTORSWEEP_PROGRESS", "lines")
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let said = piped(&format!(
+        "{bin} sweep {spec} --out {} --backend cpu 2>&1 | head -c 20 >/dev/null; sleep 0",
+        out.display()
+    ));
+    assert!(said.contains("status 0"), "{said}");
+    assert!(out.join("manifest.json").is_file(), "the sweep finished");
+    let check = rotorsweep(&["plot", path_str(&out), "--kind", "amplitude"]);
+    assert!(check.status.success(), "{}", stderr(&check));
+    // stdout closed: the verify table cut short, verify.json written, the verdict kept.
+    let said = piped(&format!(
+        "{bin} verify {} --samples 3 | head -c 10 >/dev/null",
+        out.display()
+    ));
+    assert!(said.contains("status 0"), "{said}");
+    assert!(out.join("verify.json").is_file());
+    let said = piped(&format!("{bin} params | head -c 5 >/dev/null"));
+    assert!(said.contains("status 0"), "{said}");
+    // A failure still fails when its message cannot be printed.
+    let said = piped(&format!(
+        "{bin} plot {} 2>&1 | head -c 0",
+        dir.path().display()
+    ));
+    assert!(said.contains("status 1"), "{said}");
+}

@@ -1,4 +1,6 @@
 //! All integration tests, compiled as one binary.
+// The harness captures a test's output: a closed pipe is not a concern here.
+#![allow(clippy::disallowed_macros)]
 
 mod chaos;
 mod cli;

@@ -189,11 +189,176 @@ fn a_sweep_a_ramp_sweep_and_a_multistability_sweep_get_their_pages() {
         ],
     );
     assert!(figures >= 1, "{figures} figures");
+    // Its escapes: none measurable over 50 + 30 revolutions, and the page says so.
+    let page = fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        page.contains("Escapes from chaos")
+            && page.contains("No start was chaotic after revolution 100")
+    );
     // Not a results directory: refused, naming it.
     let o = rotorsweep(&["report", path_str(dir.path())]);
     assert!(!o.status.success());
     assert!(
         stderr(&o).contains("neither a sweep's results directory"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// The issue's hostile paper directory: a claims.json and a `fig/evil.svg` holding a script,
+/// an `onload` handler, a `foreignObject` with an outside iframe and an outside image. The
+/// page holds none of them (its one good figure inline), says which figure it left out and
+/// why, and declares a policy that forbids scripts and outside loads.
+#[test]
+fn a_paper_directorys_hostile_figures_are_not_inlined() {
+    let dir = tempdir();
+    let paper = dir.path().join("paper");
+    fs::create_dir_all(paper.join("fig")).unwrap();
+    fs::write(
+        paper.join("claims.json"),
+        r#"{"program_version": "0.2.0", "backend": {"name": "cpu"}, "quick": true, "seconds": 1.0,
+            "claims": [{"id": "c1", "figure": "Fig. 1", "paper": "p", "measured": "m", "integration": "i", "verdict": "agrees"}]}"#,
+    )
+    .unwrap();
+    let evil = r#"<svg xmlns="http://www.w3.org/2000/svg" onload="alert(1)">
+<script>alert(2)</script>
+<foreignObject width="10" height="10"><iframe xmlns="http://www.w3.org/1999/xhtml" src="https://evil.example/frame"></iframe></foreignObject>
+<image href="https://evil.example/pixel.png" width="1" height="1"/>
+</svg>"#;
+    fs::write(paper.join("fig/evil.svg"), evil).unwrap();
+    let good = r##"<svg xmlns="http://www.w3.org/2000/svg" width="20" height="20"><rect x="0" y="0" width="20" height="20" fill="#1f77b4"/></svg>"##;
+    fs::write(paper.join("fig/good.svg"), good).unwrap();
+    // Each hostile part alone, in a figure otherwise plain: each is refused by itself.
+    let parts = [
+        (
+            "onload",
+            r#"<svg xmlns="http://www.w3.org/2000/svg" onload="alert(1)"/>"#,
+        ),
+        (
+            "script",
+            r#"<svg xmlns="http://www.w3.org/2000/svg"><script>alert(2)</script></svg>"#,
+        ),
+        (
+            "iframe",
+            r#"<svg xmlns="http://www.w3.org/2000/svg"><foreignObject><iframe xmlns="http://www.w3.org/1999/xhtml" src="https://evil.example/f"/></foreignObject></svg>"#,
+        ),
+        (
+            "image",
+            r#"<svg xmlns="http://www.w3.org/2000/svg"><image href="https://evil.example/p.png"/></svg>"#,
+        ),
+        (
+            "style-url",
+            r#"<svg xmlns="http://www.w3.org/2000/svg"><rect style="fill: url(https://evil.example/p#g)"/></svg>"#,
+        ),
+        (
+            "xlink",
+            r#"<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink"><use xlink:href="https://evil.example/s.svg#x"/></svg>"#,
+        ),
+    ];
+    for (name, svg) in parts {
+        fs::write(paper.join(format!("fig/{name}.svg")), svg).unwrap();
+    }
+    let o = rotorsweep(&["report", path_str(&paper)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = fs::read_to_string(paper.join("report.html")).unwrap();
+    for needle in [
+        "<script",
+        "alert(",
+        "onload=",
+        "<foreignObject",
+        "<iframe",
+        "<image",
+        "evil.example",
+    ] {
+        assert!(!text.contains(needle), "the page holds {needle:?}");
+    }
+    assert!(
+        text.contains(r##"fill="#1f77b4""##),
+        "the good figure is inline"
+    );
+    assert!(text.contains("Content-Security-Policy") && text.contains("default-src 'none'"));
+    for name in [
+        "evil",
+        "onload",
+        "script",
+        "iframe",
+        "image",
+        "style-url",
+        "xlink",
+    ] {
+        assert!(
+            text.contains(&format!("{name}.svg is not shown")),
+            "{name}.svg's refusal is on the page"
+        );
+        assert!(
+            stderr(&o).contains(&format!("{name}.svg is not shown")),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let page = Html::parse_document(&text);
+    let sel = |s: &str| Selector::parse(s).unwrap();
+    assert_eq!(page.select(&sel("figure > svg")).count(), 1);
+    for e in page.select(&sel("*")) {
+        for (attr, value) in e.value().attrs() {
+            assert!(!attr.starts_with("on"), "{attr}={value}");
+        }
+    }
+}
+
+/// A paper directory's files are read as regular files within limits: a FIFO named like a
+/// figure is skipped (it would block the reader forever), a link is not followed, and a
+/// claims.json of 3 GB is refused at once, naming it.
+#[test]
+fn a_paper_directory_is_read_as_regular_files_within_limits() {
+    let dir = tempdir();
+    let paper = dir.path().join("paper");
+    fs::create_dir_all(paper.join("fig")).unwrap();
+    fs::write(
+        paper.join("claims.json"),
+        r#"{"claims": [{"id": "c1", "verdict": "agrees"}]}"#,
+    )
+    .unwrap();
+    let fifo = paper.join("fig/blocks.svg");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    std::os::unix::fs::symlink("/etc/hostname", paper.join("fig/link.svg")).unwrap();
+    std::os::unix::fs::symlink(&paper, paper.join("fig/loop")).unwrap();
+    let started = std::time::Instant::now();
+    let o = rotorsweep(&["report", path_str(&paper)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(started.elapsed().as_secs() < 20, "the report blocked");
+    let text = fs::read_to_string(paper.join("report.html")).unwrap();
+    assert!(
+        text.contains("No figure applies"),
+        "neither the FIFO nor the link is a figure"
+    );
+    // 3 GB of claims (sparse: nothing is written), refused without reading it.
+    let claims = fs::File::create(paper.join("claims.json")).unwrap();
+    claims.set_len(3 << 30).unwrap();
+    let started = std::time::Instant::now();
+    let o = rotorsweep(&["report", path_str(&paper)]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("claims.json is larger than"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(started.elapsed().as_secs() < 5, "{:?}", started.elapsed());
+    // A FIFO as claims.json: refused, not waited on.
+    fs::remove_file(paper.join("claims.json")).unwrap();
+    let made = std::process::Command::new("mkfifo")
+        .arg(paper.join("claims.json"))
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let o = rotorsweep(&["report", path_str(&paper)]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("is not a regular file"),
         "{}",
         stderr(&o)
     );

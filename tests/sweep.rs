@@ -428,3 +428,43 @@ fn the_zones_are_the_standards_boundaries_applied_by_hand() {
     assert!(text.contains("runup.csv bin 20 zone_casing"), "{text}");
     assert!(zones.len() >= 3, "{zones:?}");
 }
+
+/// The run's summary line counts the instances that settled early (docs/model.md §6.3) and,
+/// with λ off, says why tori never do: a fig6e speed sweep settles none of its six without
+/// λ, one with it (at 800 rad/s, after 75 revolutions).
+#[test]
+fn the_summary_says_how_many_settled_and_that_tori_need_lambda() {
+    let dir = tempdir();
+    let spec = |extra: &str| {
+        format!(
+            "preset = \"fig6e\"\n[axes]\nspeed = {{ start = 800.0, stop = 1800.0, num = 6 }}\n\
+             [outputs]\nplots = false\n{extra}"
+        )
+    };
+    let run = |name: &str, extra: &str| -> (String, Vec<String>) {
+        let spec = write_file(dir.path(), &format!("{name}.toml"), spec(extra));
+        let out = dir.path().join(name);
+        let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let settled = crate::common::Csv::read(&out.join("instances.csv"))
+            .column("settled_rev")
+            .into_iter()
+            .map(String::from)
+            .collect();
+        (stderr(&o), settled)
+    };
+    let (off, settled) = run("no-lambda", "");
+    assert!(
+        off.contains(", 0 of 6 settled early (settling needs lyapunov = true for tori);"),
+        "{off}"
+    );
+    assert!(settled.iter().all(|s| s == "100"), "{settled:?}");
+    let (on, settled) = run("lambda", "lyapunov = true\n");
+    let early = settled.iter().filter(|s| *s != "100").count();
+    assert_eq!(early, 1, "{settled:?}");
+    assert!(on.contains(", 1 of 6 settled early;"), "{on}");
+    assert!(!on.contains("needs lyapunov"), "{on}");
+    // With settling off nothing is said of it.
+    let (none, _) = run("off", "[integration]\nsettle = \"off\"\n");
+    assert!(!none.contains("settled early"), "{none}");
+}

@@ -35,10 +35,11 @@
 //! λ: no chaos spell ending inside it, analysis::escape's [`WindowRegime`]); each joins the
 //! first attractor whose founder it matches (visited in grid order).
 //! A **late escape** — a start that left chaos inside its window — is no attractor of its
-//! own: it joins the first regular attractor whose founder's section statistics the part of
-//! its window after the escape has (its p2p is the whole window's, approach included), or
-//! else the unsettled responses; so does a regular response with chaos after its decision
-//! point (intermittent: it joins a regular attractor its window matches, founds none).
+//! own: it joins the first regular (or marginal) attractor whose founder's section
+//! statistics the part of its window after the escape has, that part not chaotic (its p2p
+//! is the whole window's, approach included), or else the unsettled responses; so does a
+//! regular response with chaos after its decision point (intermittent: it joins a regular
+//! or marginal attractor its window matches, founds none).
 //! Attractors are then numbered by basin size, the largest 0.
 
 use super::classify::{Class, LAMBDA_CHAOS};
@@ -176,6 +177,13 @@ impl Features {
 }
 
 impl Features {
+    /// Whether it is a regular or marginal response: one a start that left chaos may have
+    /// reached (a marginal one's finite-window λ lies in the band where a weakly attracting
+    /// torus's does).
+    fn not_chaotic(&self) -> bool {
+        matches!(self.kind, Kind::Regular | Kind::Marginal)
+    }
+
     /// Whether the section statistics of `self` (the part of a window after an escape)
     /// agree with those of `founder`, a steady regular response, within
     /// [`REGULAR_TOLERANCE`] of the founder's scale. The p2p is not compared: a late
@@ -265,18 +273,16 @@ impl Response {
     }
 
     /// Whether it belongs to the attractor founded by `founder` (a steady response): by the
-    /// module's rule; a late escape when its part after the escape is regular and has a
-    /// regular founder's section statistics; an intermittent one when the founder is
-    /// regular and its window matches.
+    /// module's rule; a late escape when its part after the escape is not chaotic and has
+    /// the section statistics of a regular or marginal founder; an intermittent one when
+    /// the founder is regular or marginal and its window matches.
     pub fn joins(&self, founder: &Features) -> bool {
         match &self.role {
             Role::Steady => founder.same(&self.features),
             Role::LateEscape(part) => {
-                founder.kind == Kind::Regular
-                    && part.kind == Kind::Regular
-                    && part.same_section(founder)
+                founder.not_chaotic() && part.kind != Kind::Chaotic && part.same_section(founder)
             }
-            Role::Intermittent => founder.kind == Kind::Regular && founder.same(&self.features),
+            Role::Intermittent => founder.not_chaotic() && founder.same(&self.features),
         }
     }
 
@@ -304,7 +310,7 @@ pub struct Grouping {
 /// Groups `responses` into attractors. Attractors are founded only by steady responses
 /// (no change of regime inside their window), visited in grid order, each joining the
 /// first attractor whose founder it matches; then each late escape (and intermittent
-/// response) joins the first regular attractor it matches, or else the unsettled
+/// response) joins the first regular or marginal attractor it matches, or else the unsettled
 /// responses — never an attractor of its own (which would bias the basin fractions low).
 pub fn group(responses: &[Response]) -> Grouping {
     let mut members: Vec<Vec<usize>> = Vec::new();
@@ -720,12 +726,35 @@ mod tests {
             &chaotic_part,
         );
         assert!(!still.joins(&steady.features));
-        // Nor does it join a chaotic attractor of the same statistics.
+        // Nor does it join a chaotic attractor of the same statistics; a marginal one (a
+        // weakly attracting torus's finite-window λ) it does.
         let chaos = Features {
             kind: Kind::Chaotic,
             ..steady.features.clone()
         };
         assert!(!late.joins(&chaos));
+        let marginal = Features {
+            kind: Kind::Marginal,
+            ..steady.features.clone()
+        };
+        assert!(late.joins(&marginal));
+        // A part in the marginal band (λ −0.01/rev after the escape) joins too.
+        let weak: Vec<f64> = (0..150)
+            .map(|k| {
+                if k < 75 {
+                    0.09f64.exp()
+                } else {
+                    (-0.01f64).exp()
+                }
+            })
+            .collect();
+        let weakly = Response::new(
+            whole.clone(),
+            WindowRegime::LateEscape { decided_from: 75 },
+            &pts,
+            &weak,
+        );
+        assert!(weakly.joins(&steady.features) && weakly.joins(&marginal));
         // Alone, a late escape is unsettled.
         let g = group(&[late]);
         assert_eq!(
@@ -759,12 +788,18 @@ mod tests {
         let chaotic = Features::new(Class::Chaotic, 0.08, [10.0; 2], &torus, 1000.0);
         let r = Response::new(chaotic, WindowRegime::ChaosLate, &torus, &[]);
         assert_eq!(r.role, Role::Steady);
-        // Nor does an intermittent response join a chaotic attractor it resembles.
+        // Nor does an intermittent response join a chaotic attractor it resembles; a
+        // marginal one it does.
         let chaos = Features {
             kind: Kind::Chaotic,
             ..steady.features.clone()
         };
         assert!(!intermittent.joins(&chaos));
+        let marginal = Features {
+            kind: Kind::Marginal,
+            ..steady.features.clone()
+        };
+        assert!(intermittent.joins(&marginal));
     }
 
     #[test]
@@ -793,5 +828,45 @@ mod tests {
         assert_eq!(g.members, vec![vec![0, 4], vec![1, 2], vec![3]]);
         assert_eq!(g.kinds, vec![Kind::Regular, Kind::Unsettled, Kind::Regular]);
         assert_eq!(g.id, vec![0, 1, 1, 2, 0]);
+    }
+
+    #[test]
+    fn a_part_after_the_escape_is_compared_at_the_founders_scales() {
+        // Founder: p2p 10 µm at 2000 rad/s, so 2 % is 0.2 µm for positions and
+        // 0.2 µm × 2000 rad/s = 0.4 mm/s for velocities; the part's own p2p (30 µm, its
+        // approach) neither widens nor narrows them.
+        let founder = plain(Kind::Regular, [10.0, 4.0], 2000.0);
+        for k in 0..4 {
+            let tol = if k < 2 { 0.2 } else { 0.4 };
+            for (edit, name) in [(0usize, "mean"), (1, "spread")] {
+                let mut part = plain(Kind::Regular, [30.0, 30.0], 1000.0);
+                let field = |f: &mut Features, d: f64| {
+                    if edit == 0 {
+                        f.mean[k] += d
+                    } else {
+                        f.spread[k] -= d
+                    }
+                };
+                field(&mut part, 0.9 * tol);
+                assert!(part.same_section(&founder), "{name} {k} within {tol}");
+                field(&mut part, 0.2 * tol);
+                assert!(!part.same_section(&founder), "{name} {k} beyond {tol}");
+            }
+        }
+        // The velocity scale is at the larger speed of the two: founder at 1000 rad/s
+        // (0.2 mm/s), part at 2000 (0.4 mm/s).
+        let slow = plain(Kind::Regular, [10.0, 4.0], 1000.0);
+        let mut fast = plain(Kind::Regular, [30.0, 30.0], 2000.0);
+        fast.mean[2] += 0.3;
+        assert!(fast.same_section(&slow), "0.3 mm/s within 2 % of 20 mm/s");
+        fast.mean[2] += 0.15;
+        assert!(!fast.same_section(&slow));
+        // A founder below the scale floor is compared at 1e-3 µm.
+        let tiny = plain(Kind::Regular, [0.0, 0.0], 1000.0);
+        let mut near = tiny.clone();
+        near.mean[0] += 1.5e-5;
+        assert!(near.same_section(&tiny));
+        near.mean[0] += 1e-5;
+        assert!(!near.same_section(&tiny));
     }
 }

@@ -86,15 +86,15 @@ pub fn run(args: BenchArgs) -> Result<()> {
             Ok(o) => o,
             Err(e) if precision == Precision::F64 && format!("{e:#}").contains("SHADER_F64") => {
                 notes.push(format!("f64 not measured: {e:#}"));
-                eprintln!("bench: f64 skipped ({e:#})");
+                crate::say!("bench: f64 skipped ({e:#})");
                 continue;
             }
             Err(e) => return Err(e),
         };
-        eprintln!("bench: {}", opened.note);
+        crate::say!("bench: {}", opened.note);
         for &count in &counts {
             let m = measure(opened.backend.as_mut(), count, integ)?;
-            println!(
+            crate::show!(
                 "throughput backend={} precision={} instances={} steps={} batches={} seconds={:.3} inst_steps_per_s={:.4e}",
                 m.backend,
                 m.precision,
@@ -125,7 +125,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             let plan = Plan::from_file(spec)?;
             let manifest = in_scratch(&plan, opened.backend.as_mut(), "map", |m, _| Ok(m))?;
             let t = &manifest.timings;
-            println!(
+            crate::show!(
                 "sweep {}: {} instances in {:.2} s ({:.3e} instance-steps/s) on {}",
                 spec.display(),
                 manifest.instance_count,
@@ -157,7 +157,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
             "notes": notes,
         });
         write_json_atomic(path, &report)?;
-        eprintln!("bench: wrote {}", path.display());
+        crate::say!("bench: wrote {}", path.display());
     }
     Ok(())
 }
@@ -247,7 +247,7 @@ fn two_ways(
         .filter(|(k, v)| b.points.get(*k) == Some(v))
         .count();
     let n = a.classes.len().max(1);
-    println!(
+    crate::show!(
         "{what} {}: {a_name} {:.2} s, {:.3e} instance-steps; {b_name} {:.2} s, {:.3e} instance-steps; time {b_name}/{a_name} {:.3}, steps {b_name}/{a_name} {:.3}; classes the same {same} of {n} ({:.1} %){}{}",
         spec.display(),
         a.integrate_s,

@@ -26,22 +26,24 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 None => serde_json::json!({"backend": "cpu", "threads": threads}),
             },
         });
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::show!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
     if adapters.is_empty() {
-        println!("no GPU adapter found (APIs {backends:?})");
+        crate::show!("no GPU adapter found (APIs {backends:?})");
     }
     for a in &adapters {
-        println!("[{}] {} ({})", a.index, a.name, a.backend);
-        println!(
+        crate::show!("[{}] {} ({})", a.index, a.name, a.backend);
+        crate::show!(
             "    device type {}, driver {} {}",
-            a.device_type, a.driver, a.driver_info
+            a.device_type,
+            a.driver,
+            a.driver_info
         );
         if !a.pci_bus_id.is_empty() {
-            println!("    PCI bus id {}", a.pci_bus_id);
+            crate::show!("    PCI bus id {}", a.pci_bus_id);
         }
-        println!(
+        crate::show!(
             "    SHADER_F64 {}, max storage binding {} MiB, max buffer {} MiB, {} storage buffers per stage, {} workgroups per dimension",
             if a.shader_f64 { "yes" } else { "no" },
             a.max_storage_buffer_binding_size >> 20,
@@ -51,11 +53,12 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         );
     }
     match choice {
-        Some(i) => println!(
+        Some(i) => crate::show!(
             "--backend auto chooses [{i}] {} ({})",
-            adapters[i].name, adapters[i].backend
+            adapters[i].name,
+            adapters[i].backend
         ),
-        None => println!("--backend auto chooses the CPU backend ({threads} threads)"),
+        None => crate::show!("--backend auto chooses the CPU backend ({threads} threads)"),
     }
     Ok(())
 }

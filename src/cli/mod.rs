@@ -156,7 +156,7 @@ pub fn run() -> anyhow::Result<()> {
                 return Err(unfinished);
             }
             let path = crate::report::write_report(&args.dir)?;
-            println!("wrote {}", path.display());
+            crate::show!("wrote {}", path.display());
             Ok(())
         }
     }

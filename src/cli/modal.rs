@@ -36,17 +36,17 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
             "rk4_guard": guard,
             "params": p,
         });
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::show!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    println!(
+    crate::show!(
         "kt = {:e} N/m, kf = {:e} N/m, preset {}, gravity {}",
         p.kt_rh,
         p.kf_rh,
         args.model.preset,
         if p.gravity { "on" } else { "off" }
     );
-    println!(
+    crate::show!(
         "static equilibrium [µm]: disk y {:.3}, stator y {:.3}, disk − stator {:.3}, inner − outer race {:.3} (R) {:.3} (L), rub centre y {:.3}",
         st.disk_y_um,
         st.stator_y_um,
@@ -55,15 +55,15 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
         st.race_offset_left_y_um,
         st.rub_centre_y_um
     );
-    println!();
-    println!("  #   ωn [rad/s]    f [Hz]      ζ   dir  disk share  dominant body");
+    crate::show!();
+    crate::show!("  #   ωn [rad/s]    f [Hz]      ζ   dir  disk share  dominant body");
     for (i, m) in modal.modes.iter().enumerate() {
         let marker = if m.disk_share >= DISK_MODE_THRESHOLD {
             "*"
         } else {
             " "
         };
-        println!(
+        crate::show!(
             "{:>3}{marker} {:>11.1} {:>9.2} {:>7.3}   {:?}  {:>10.3}  {}",
             i + 1,
             m.omega_n,
@@ -74,15 +74,15 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
             m.dominant_body
         );
     }
-    println!("  (* disk share ≥ {DISK_MODE_THRESHOLD}: modes with disk participation)");
-    println!();
-    println!(
+    crate::show!("  (* disk share ≥ {DISK_MODE_THRESHOLD}: modes with disk participation)");
+    crate::show!();
+    crate::show!(
         "largest |λ| = {:.0} rad/s → RK4 stability step 2.83/|λ| = {:.1} µs",
         modal.lambda_max,
         modal.rk4_max_step * 1e6
     );
     if p.kr > 0.0 {
-        println!(
+        crate::show!(
             "with the rub engaged (kr = {:e} N/m, the guard of sweeps and simulate): |λ| = {:.0} rad/s → {:.1} µs",
             p.kr,
             guard.lambda_max,
@@ -90,7 +90,7 @@ pub fn run(args: ModalArgs) -> anyhow::Result<()> {
         );
     }
     for speed in [300.0, 1000.0, 3000.0] {
-        println!(
+        crate::show!(
             "  at {speed:>6.0} rad/s: at least {} steps per revolution",
             guard.min_steps_per_rev(speed)
         );

@@ -24,7 +24,7 @@ pub fn run(args: PaperArgs) -> Result<()> {
     crate::io::check_output_path(&args.out)?;
     if args.out.is_dir() && std::fs::read_dir(&args.out)?.next().is_some() {
         if args.out.join("claims.json").is_file() {
-            eprintln!(
+            crate::say!(
                 "replacing the earlier paper output in {}",
                 args.out.display()
             );
@@ -37,7 +37,7 @@ pub fn run(args: PaperArgs) -> Result<()> {
         }
     }
     let mut opened = open(&args.backend.options())?;
-    eprintln!(
+    crate::say!(
         "rotorsweep paper{}: {}",
         if args.quick { " --quick" } else { "" },
         opened.note
@@ -45,7 +45,7 @@ pub fn run(args: PaperArgs) -> Result<()> {
     crate::io::create_output_dir(&args.out)?;
     let claims = run_paper(&args.out, args.quick, opened.backend.as_mut())?;
     let count = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
-    println!(
+    crate::show!(
         "{} claims: {} agree, {} partly, {} disagree; {} figure files; wrote {}",
         claims.len(),
         count(Verdict::Agrees),

@@ -11,11 +11,15 @@ pub struct ParamsArgs {
 
 pub fn run(args: ParamsArgs) -> anyhow::Result<()> {
     let p = args.model.build(None, None)?;
-    print!(
-        "# rotorsweep {} parameter set (preset {}), SI units\n{}",
-        env!("CARGO_PKG_VERSION"),
-        args.model.preset,
-        p.to_toml()
+    crate::io::write_to(
+        crate::io::Stream::Out,
+        format_args!(
+            "# rotorsweep {} parameter set (preset {}), SI units\n{}",
+            env!("CARGO_PKG_VERSION"),
+            args.model.preset,
+            p.to_toml()
+        ),
+        false,
     );
     Ok(())
 }

@@ -75,7 +75,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
         }
         let kinds = args.kind.map_or(fitting, |k| vec![k]);
         for f in plot_simulation(&args.dir, &kinds)? {
-            println!("wrote {}", f.display());
+            crate::show!("wrote {}", f.display());
         }
         return Ok(());
     }
@@ -102,7 +102,7 @@ pub fn run(args: PlotArgs) -> Result<()> {
         );
     }
     for f in plot_results_as(&results, &kinds, args.instance, &args.speeds, args.full)? {
-        println!("wrote {}", f.display());
+        crate::show!("wrote {}", f.display());
     }
     Ok(())
 }

@@ -129,7 +129,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
     let elapsed = start.elapsed().as_secs_f64();
     create_output_dir(&args.out)?;
     let summary = write_outputs(&run, &p, &args.model.preset, elapsed, &args.out)?;
-    println!(
+    crate::show!(
         "{} at {speed:.3} rad/s ({:.1} rpm), {t_end} s in {elapsed:.2} s: status {:?}",
         match config.method {
             Method::Rkf45(_) => "rkf45",
@@ -138,7 +138,7 @@ pub fn run(args: SimulateArgs) -> Result<()> {
         speed * 60.0 / TAU,
         run.status
     );
-    println!(
+    crate::show!(
         "steady window from {steady_from} s: p2p x {:.4} µm, y {:.4} µm; rub contact {:.1} %, max rub force {:.3} N",
         summary.p2p_x_um,
         summary.p2p_y_um,
@@ -156,11 +156,11 @@ pub fn run(args: SimulateArgs) -> Result<()> {
                 )
             })
             .collect();
-        println!("  strongest {axis} lines: {}", lines.join(", "));
+        crate::show!("  strongest {axis} lines: {}", lines.join(", "));
     }
-    println!("wrote {}", args.out.display());
+    crate::show!("wrote {}", args.out.display());
     if run.status != SolveStatus::Ok {
-        eprintln!(
+        crate::say!(
             "warning: the run stopped early (status {:?}); the files hold what was computed",
             run.status
         );

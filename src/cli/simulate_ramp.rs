@@ -49,7 +49,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             sig(summary.rub_end_speed, 5)
         )
     };
-    println!(
+    crate::show!(
         "{}: ramp {} → {} rad/s at {rate} rad/s² ({} revolutions) in {:.2} s: status {}; 1X peak {} µm at {} rad/s; {rub}",
         run.method,
         ramp.from,
@@ -60,6 +60,6 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         sig(summary.peak_amp_1x, 5),
         sig(summary.peak_speed, 5)
     );
-    println!("wrote {}", args.out.display());
+    crate::show!("wrote {}", args.out.display());
     Ok(())
 }

@@ -99,7 +99,7 @@ fn warn_of_empty_bins(plan: &Plan) {
         };
         let (empty, width) = crate::analysis::runup::empty_bins(&ramp, edges);
         if empty > 0 {
-            eprintln!(
+            crate::say!(
                 "warning: at {rate} rad/s² {empty} of the {} speed bins own no revolution and stay empty (NaN) in runup.csv; ramp.bin_width ≥ {} rad/s gives every bin one",
                 edges.len() - 1,
                 crate::io::sig(width, 3)
@@ -116,7 +116,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     // flight); say how to continue, and exit as the shell's own SIGINT would (130).
     let out = args.out.display().to_string();
     let _ = ctrlc::set_handler(move || {
-        eprintln!(
+        crate::say!(
             "\ninterrupted: the batches finished so far are kept in {out}; rerun the same command with --resume to continue"
         );
         std::process::exit(130);
@@ -133,7 +133,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     let outcome = protocol::sweep(&request, || {
         let opened = open(&args.backend.options())?;
-        eprintln!(
+        crate::say!(
             "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
             plan.count,
             plan.axes
@@ -158,15 +158,17 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let this = shard.unwrap_or(Shard::SINGLE);
     let resumed_note = |resumed: u64, computed: u64| {
         if resumed > 0 {
-            eprintln!("resumed: {resumed} instances from the earlier run, {computed} computed now");
+            crate::say!(
+                "resumed: {resumed} instances from the earlier run, {computed} computed now"
+            );
         }
     };
     match outcome {
-        SweepOutcome::AlreadyFinished => eprintln!(
+        SweepOutcome::AlreadyFinished => crate::say!(
             "{} already holds this sweep, finished: nothing to resume",
             args.out.display()
         ),
-        SweepOutcome::ShardAlreadyComplete => eprintln!(
+        SweepOutcome::ShardAlreadyComplete => crate::say!(
             "shard {}/{} is already complete in {} (skipped; --force recomputes it)",
             this.index,
             this.count,
@@ -179,7 +181,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
             seconds,
         } => {
             resumed_note(resumed, computed);
-            eprintln!(
+            crate::say!(
                 "shard {}/{} done in {seconds:.2} s ({:.3e} instance-steps/s); `rotorsweep missing {dir}` lists the shards still to run, `rotorsweep merge {dir}` joins them",
                 this.index,
                 this.count,
@@ -199,7 +201,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
                 draw_plots(&args.out);
             }
             let c = &manifest.status_counts;
-            eprintln!(
+            crate::say!(
                 "done in {seconds:.2} s ({:.3e} instance-steps/s): {} ok, {} diverged, {} non-finite{}; wrote {}",
                 inst_steps_per_s(steps, seconds),
                 c.ok,
@@ -236,12 +238,12 @@ pub fn draw_plots(dir: &std::path::Path) {
         crate::plots::plot_results(&r, &kinds, None, &[])
     });
     match drawn {
-        Ok(files) => eprintln!(
+        Ok(files) => crate::say!(
             "plots: {} files in {}",
             files.len(),
             dir.join("plots").display()
         ),
-        Err(e) => eprintln!(
+        Err(e) => crate::say!(
             "warning: plots not drawn ({e:#}); the results are complete, try `rotorsweep plot`"
         ),
     }
@@ -257,7 +259,7 @@ pub struct MissingArgs {
 pub fn missing_command(args: MissingArgs) -> Result<()> {
     let absent = missing(&args.dir)?;
     if !absent.is_empty() {
-        println!("{}", array_list(&absent));
+        crate::show!("{}", array_list(&absent));
     }
     Ok(())
 }
@@ -275,7 +277,7 @@ pub struct MergeArgs {
 pub fn merge_command(args: MergeArgs) -> Result<()> {
     let manifest = merge(&args.dir)?;
     let c = &manifest.status_counts;
-    eprintln!(
+    crate::say!(
         "merged {} instances: {} ok, {} diverged, {} non-finite; wrote {}",
         manifest.instance_count,
         c.ok,

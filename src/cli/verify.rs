@@ -46,10 +46,10 @@ pub fn run(args: VerifyArgs) -> Result<()> {
     };
     let report = verify_directory(&args.dir, &selection, |problems, chosen, results| {
         for p in problems {
-            eprintln!("verify: {p}");
+            crate::say!("verify: {p}");
         }
         let m = &results.manifest;
-        eprintln!(
+        crate::say!(
             "verify: {} of {} instances against RKF45 f64 (rtol 1e-10) and the RK4 f64 twin (sweep ran on {}, {:?})",
             chosen.len(),
             m.instance_count,
@@ -58,7 +58,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         );
     })?;
     let checks = &report.checks;
-    println!(
+    crate::show!(
         "{:>8} {:>10} {:>10} {:>10} {:>14} {:>12} {:>12} {:>12} {:>8} {:>8}  verdict",
         "index",
         "speed",
@@ -72,7 +72,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "λ twin"
     );
     for c in checks {
-        println!(
+        crate::show!(
             "{:>8} {:>10.1} {:>10.3e} {:>10.3e} {:>14} {:>12.5} {:>12.5} {:>12.5} {:>8.3} {:>8.3}  {} ({})",
             c.index,
             c.speed_rad_s,
@@ -111,7 +111,7 @@ pub fn run(args: VerifyArgs) -> Result<()> {
             bad.join("\n  ")
         );
     }
-    println!(
+    crate::show!(
         "all {} instances agree; wrote {}",
         checks.len(),
         report.file.display()

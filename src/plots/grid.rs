@@ -111,7 +111,7 @@ impl Grid<'_> {
         let chosen = thin(&all, max);
         if chosen.len() < all.len() {
             let labels: Vec<String> = chosen.iter().map(|c| self.label(c, free)).collect();
-            eprintln!(
+            crate::say!(
                 "note: {what}: {} of {} drawn, spread over the other axes: {}",
                 chosen.len(),
                 all.len(),

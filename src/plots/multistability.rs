@@ -113,7 +113,7 @@ pub(super) fn survival(g: &Grid, dir: &Path) -> Result<Vec<PathBuf>> {
     let total = points.len();
     let points = super::grid::thin(&points, super::MAX_CURVES / 2);
     if points.len() < total {
-        eprintln!("note: survival: {} of {total} points drawn", points.len());
+        crate::say!("note: survival: {} of {total} points drawn", points.len());
     }
     let (rev, surv, fitted) = (
         curve.column("rev")?,

@@ -43,7 +43,7 @@ impl indicatif::TermLike for ProgressLines {
         let mut last = self.last.lock().expect("progress line");
         let text = line.trim();
         if !text.is_empty() && text != last.as_str() {
-            eprintln!("{text}");
+            crate::say!("{text}");
             *last = text.to_string();
         }
         line.clear();

@@ -6,6 +6,13 @@
 //! (criticals.csv), the attractors and the jumps where the sweep has them, and the figures
 //! `plot` draws for it by default (the Bode figure with its margins for a ramp sweep). A
 //! `paper` directory's page holds its claims table and every figure the studies drew.
+//!
+//! Every figure, the page's own and a paper directory's, is inlined only through [`svg`]'s
+//! allow-list, and the page carries a Content-Security-Policy that forbids scripts and
+//! every outside load, so that a directory someone else filled cannot make the page run or
+//! fetch anything. Its files are read as regular files only, each within a size limit.
+
+mod svg;
 
 use crate::plots::{fitting_kinds, plot_results};
 use crate::results::Results;
@@ -19,13 +26,22 @@ use std::path::{Path, PathBuf};
 pub const REPORT: &str = "report.html";
 /// Rows of a table shown at most (the rest is counted, and lies in the CSV).
 pub const MAX_ROWS: usize = 200;
+/// The largest claims.json read.
+const CLAIMS_LIMIT: u64 = 16 << 20;
+/// The largest figure inlined, and the most bytes of figures a page holds.
+const FIGURE_LIMIT: u64 = 32 << 20;
+const FIGURES_LIMIT: u64 = 256 << 20;
+/// Directory levels a paper directory's figures are looked for in.
+const MAX_DEPTH: usize = 8;
+/// The policy the page declares: nothing runs, nothing loads; its own style only.
+const CSP: &str = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; form-action 'none'";
 
 /// Writes `dir/report.html` for a sweep's results directory or a `paper` directory;
 /// returns its path.
 pub fn write_report(dir: &Path) -> Result<PathBuf> {
     let page = if dir.join(crate::results::MANIFEST).is_file() {
         sweep_page(dir)?
-    } else if dir.join("claims.json").is_file() {
+    } else if dir.join("claims.json").symlink_metadata().is_ok() {
         paper_page(dir)?
     } else {
         bail!(
@@ -136,6 +152,23 @@ fn sweep_page(dir: &Path) -> Result<String> {
         }
         csv_table(&mut body, "attractors", t);
     }
+    if let Some(t) = &r.escapes {
+        section(&mut body, "Escapes from chaos (survival analysis)");
+        body.push_str("<p>Per parameter point with starts still chaotic after revolution 100: the escapes decided by until_rev and the exponential rate with its 90 % interval (docs/model.md §11.2); the survival curves are in survival.csv and the survival figure.</p>\n");
+        let at_risk = t.column("at_risk")?;
+        let rows: Vec<Vec<String>> = t
+            .rows
+            .iter()
+            .filter(|row| row[at_risk] != "0")
+            .cloned()
+            .collect();
+        let header: Vec<&str> = t.header.iter().map(String::as_str).collect();
+        if rows.is_empty() {
+            body.push_str("<p>No start was chaotic after revolution 100.</p>\n");
+        } else {
+            table(&mut body, "escapes", &header, &rows);
+        }
+    }
     if let Some(t) = &r.hysteresis {
         section(&mut body, "Hysteresis: where the branches part");
         csv_table(&mut body, "jumps", t);
@@ -155,11 +188,9 @@ fn sweep_page(dir: &Path) -> Result<String> {
 /// A `paper` directory's page: its claims and every figure its studies drew.
 fn paper_page(dir: &Path) -> Result<String> {
     let path = dir.join("claims.json");
-    let json: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&path)
-            .with_context(|| format!("cannot read {}", path.display()))?,
-    )
-    .with_context(|| format!("{} is not a claims file", path.display()))?;
+    let bytes = crate::io::read_regular(&path, CLAIMS_LIMIT, "the claims file")?;
+    let json: serde_json::Value = serde_json::from_slice(&bytes)
+        .with_context(|| format!("{} is not a claims file", path.display()))?;
     let text = |v: &serde_json::Value| match v {
         serde_json::Value::String(s) => s.clone(),
         serde_json::Value::Null => String::new(),
@@ -229,7 +260,7 @@ fn paper_page(dir: &Path) -> Result<String> {
         &rows,
     );
     let mut figures = Vec::new();
-    svgs_under(dir, &mut figures)?;
+    svgs_under(dir, 0, &mut figures)?;
     figures.sort();
     section(&mut body, "Figures");
     figures_html(&mut body, &figures)?;
@@ -239,13 +270,20 @@ fn paper_page(dir: &Path) -> Result<String> {
     ))
 }
 
-/// Every .svg file under `dir`, recursively.
-fn svgs_under(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+/// Every .svg file under `dir` (`depth` levels down already), recursively: directories and
+/// regular files only, no link followed (a link out of the directory, or a loop), at most
+/// [`MAX_DEPTH`] levels.
+fn svgs_under(dir: &Path, depth: usize, out: &mut Vec<PathBuf>) -> Result<()> {
+    if depth > MAX_DEPTH {
+        return Ok(());
+    }
     for e in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let p = e?.path();
-        if p.is_dir() {
-            svgs_under(&p, out)?;
-        } else if p.extension().is_some_and(|x| x == "svg") {
+        let e = e?;
+        let kind = e.file_type()?;
+        let p = e.path();
+        if kind.is_dir() {
+            svgs_under(&p, depth + 1, out)?;
+        } else if kind.is_file() && p.extension().is_some_and(|x| x == "svg") {
             out.push(p);
         }
     }
@@ -262,22 +300,35 @@ fn figures_html(body: &mut String, files: &[PathBuf]) -> Result<()> {
     if svgs.is_empty() {
         body.push_str("<p>No figure applies to this directory.</p>\n");
     }
+    let mut budget = FIGURES_LIMIT;
     for f in svgs {
-        let svg =
-            std::fs::read_to_string(f).with_context(|| format!("cannot read {}", f.display()))?;
-        // The XML declaration has no place inside HTML.
-        let svg = match svg.find("<svg") {
-            Some(at) => &svg[at..],
-            None => bail!("{} is not an SVG figure", f.display()),
-        };
         let name = f
             .file_name()
             .map_or(String::new(), |n| n.to_string_lossy().into_owned());
-        let _ = write!(
-            body,
-            "<figure>\n{svg}\n<figcaption>{}</figcaption>\n</figure>\n",
-            escape(&name)
-        );
+        let inlined = crate::io::read_regular(f, FIGURE_LIMIT.min(budget), "the figure")
+            .map_err(|e| format!("{e:#}"))
+            .and_then(|bytes| {
+                budget -= bytes.len() as u64;
+                String::from_utf8(bytes).map_err(|_| "it is not UTF-8 text".to_string())
+            })
+            .and_then(|text| svg::sanitize(&text));
+        match inlined {
+            Ok(svg) => {
+                let _ = write!(
+                    body,
+                    "<figure>\n{svg}\n<figcaption>{}</figcaption>\n</figure>\n",
+                    escape(&name)
+                );
+            }
+            Err(why) => {
+                let note = format!(
+                    "{} is not shown: {why} (a report page inlines only figures that can neither run nor load anything)",
+                    f.display()
+                );
+                crate::say!("warning: {note}");
+                let _ = writeln!(body, "<p class=\"refused\">{}</p>", escape(&note));
+            }
+        }
     }
     Ok(())
 }
@@ -353,7 +404,7 @@ fn csv_table(body: &mut String, caption: &str, t: &Table) {
 /// The page around `body`.
 fn page(title: &str, body: &str) -> String {
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{t}</title>\n<style>\n{STYLE}</style>\n</head>\n<body>\n<h1>{t}</h1>\n{body}</body>\n</html>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<meta http-equiv=\"Content-Security-Policy\" content=\"{CSP}\">\n<title>{t}</title>\n<style>\n{STYLE}</style>\n</head>\n<body>\n<h1>{t}</h1>\n{body}</body>\n</html>\n",
         t = escape(title)
     )
 }
