@@ -264,8 +264,25 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
 
 /// [`read_limited`] as UTF-8 text.
 pub fn read_text_limited(path: &Path, limit: u64, what: &str) -> Result<String> {
-    String::from_utf8(read_limited(path, limit, what)?)
-        .with_context(|| format!("{what} {} is not UTF-8 text", path.display()))
+    let bytes = if path == Path::new("-") {
+        // `-`: standard input, as every Unix tool reads it.
+        let mut bytes = Vec::new();
+        std::io::stdin()
+            .lock()
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut bytes)
+            .with_context(|| format!("cannot read {what} from standard input"))?;
+        if bytes.len() as u64 > limit {
+            bail!(
+                "{what} on standard input is larger than the {} such a file may be",
+                human_bytes(limit)
+            );
+        }
+        bytes
+    } else {
+        read_limited(path, limit, what)?
+    };
+    String::from_utf8(bytes).with_context(|| format!("{what} {} is not UTF-8 text", path.display()))
 }
 
 /// The disk space left to a new file in `dir` [bytes], when known.

@@ -348,3 +348,67 @@ fn simulate_refuses_a_disk_it_would_fill_and_its_estimate_covers_what_it_writes(
         "the case fills the 100 KiB it was refused for: {written}"
     );
 }
+
+/// A spec from standard input (`-`) and as JSON (`.json`, what the Python package writes)
+/// runs the sweep its TOML runs: the same instances.csv, byte for byte.
+#[test]
+fn a_spec_is_read_from_toml_json_or_standard_input_alike() {
+    use std::io::Write;
+    let dir = crate::common::tempdir();
+    let toml_text = "[axes]\nspeed = [800.0, 1200.0]\nkr = [0.0, 2.5e7]\nkt = [2.5e7]\n\
+                     [integration]\nsteps_per_rev = 64\ntransient_revs = 5\nsampled_revs = 5\n\
+                     [outputs]\nplots = false\n";
+    let json_text = r#"{"axes": {"speed": [800.0, 1200.0], "kr": [0.0, 2.5e7], "kt": [2.5e7]},
+        "integration": {"steps_per_rev": 64, "transient_revs": 5, "sampled_revs": 5},
+        "outputs": {"plots": false}}"#;
+    let toml = crate::common::write_file(dir.path(), "spec.toml", toml_text);
+    let json = crate::common::write_file(dir.path(), "spec.json", json_text);
+    let run = |spec: &str, name: &str, stdin: Option<&str>| -> Vec<u8> {
+        let out = dir.path().join(name);
+        let mut child = crate::common::command()
+            .args([
+                "sweep",
+                spec,
+                "--out",
+                crate::common::path_str(&out),
+                "--backend",
+                "cpu",
+            ])
+            .stdin(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        if let Some(text) = stdin {
+            child
+                .stdin
+                .take()
+                .unwrap()
+                .write_all(text.as_bytes())
+                .unwrap();
+        }
+        drop(child.stdin.take());
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        std::fs::read(out.join("instances.csv")).unwrap()
+    };
+    let from_toml = run(&toml, "toml", None);
+    assert_eq!(run(&json, "json", None), from_toml);
+    assert_eq!(run("-", "stdin", Some(toml_text)), from_toml);
+    // A JSON spec's unknown key is named as a TOML one is.
+    let bad = crate::common::write_file(
+        dir.path(),
+        "bad.json",
+        r#"{"axes": {"speed": [800.0]}, "outptus": {}}"#,
+    );
+    let o = crate::common::rotorsweep(&[
+        "sweep",
+        &bad,
+        "--out",
+        crate::common::path_str(&dir.path().join("bad")),
+    ]);
+    crate::common::assert_refused(&o, "outptus", "an unknown key in JSON");
+}

@@ -363,6 +363,7 @@ fn one(text: &str, dir: &std::path::Path) -> Result<Reached, String> {
         resume: false,
         force: false,
         batch_size: None,
+        checkpoint_secs: None,
         precision: Precision::F32,
         progress: false,
     };

@@ -1034,3 +1034,96 @@ fn result_files(dir: &Path) -> Vec<String> {
     assert!(names.contains(&"instances.csv".to_string()), "{names:?}");
     names
 }
+
+/// An interrupt — SIGINT, or SIGTERM as a Slurm time limit sends before SIGKILL — stops a CPU
+/// sweep and keeps what finished: with the default batch size (2,048 instances here would be
+/// one batch of the old sizing) batches hold about `--checkpoint-secs` of work; the message
+/// says how many instances were kept; `--resume` gives the files of an uninterrupted run.
+#[test]
+fn an_interrupt_keeps_the_instances_finished_and_says_how_many() {
+    let dir = tempdir();
+    let spec = write_file(
+        dir.path(),
+        "spec.toml",
+        "[axes]\nspeed = { start = 600.0, stop = 1400.0, num = 1024 }\nkt = [2.5e7]\nkr = [0.0, 2.5e7]\n\
+         [integration]\ntransient_revs = 100\nsampled_revs = 100\n[outputs]\nplots = false\n",
+    );
+    let whole = dir.path().join("whole");
+    let o = run(
+        &[
+            "sweep",
+            &spec,
+            "--out",
+            path_str(&whole),
+            "--backend",
+            "cpu",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (signal, name) in [(libc::SIGINT, "int"), (libc::SIGTERM, "term")] {
+        let out = dir.path().join(name);
+        let child = command()
+            .args(["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"])
+            .args(["--checkpoint-secs", "0.2"])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let parts = out.join(".partial/shard-0000-of-0001");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        while std::time::Instant::now() < deadline
+            && fs::read_dir(&parts).map_or(0, |d| d.count()) < 2
+        {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        // SAFETY: signalling a child this test spawned and has not reaped.
+        unsafe { libc::kill(child.id() as i32, signal) };
+        let o = child.wait_with_output().unwrap();
+        let said = stderr(&o);
+        assert_eq!(o.status.code(), Some(130), "{name}: {said}");
+        let kept: u64 = said
+            .split("interrupted: ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("{name}: {said}"));
+        assert!(
+            said.contains(&format!("{kept} of 2048 instances are kept")),
+            "{said}"
+        );
+        assert!((1..2048).contains(&kept), "{name}: {kept} kept");
+        assert!(!out.join("manifest.json").exists());
+        let o = run(
+            &[
+                "sweep",
+                &spec,
+                "--out",
+                path_str(&out),
+                "--backend",
+                "cpu",
+                "--resume",
+            ],
+            None,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("{kept}")), "{}", stderr(&o));
+        assert_eq!(
+            fs::read(out.join("instances.csv")).unwrap(),
+            fs::read(whole.join("instances.csv")).unwrap(),
+            "{name}: resumed to the uninterrupted files"
+        );
+    }
+    // A checkpoint of no time at all is refused, naming the flag.
+    let o = run(
+        &[
+            "sweep",
+            &spec,
+            "--out",
+            path_str(&dir.path().join("x")),
+            "--checkpoint-secs",
+            "0",
+        ],
+        None,
+    );
+    assert_refused(&o, "--checkpoint-secs 0", "a zero checkpoint");
+}

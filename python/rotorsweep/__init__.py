@@ -11,7 +11,7 @@ package installed (``pip install`` builds it) and read what it wrote.
 
 from ._commands import find_binary, plot, run_command, simulate, verify
 from ._open import RotorsweepError, open, open_dataset, open_datatree
-from ._sweep import sweep, to_toml
+from ._sweep import sweep, to_json, to_toml
 
 try:
     from importlib.metadata import version as _version
@@ -22,5 +22,5 @@ except Exception:  # a checkout on sys.path, not installed
 
 __all__ = [
     "open_dataset", "open_datatree", "open", "sweep", "simulate", "verify", "plot",
-    "run_command", "RotorsweepError", "find_binary", "to_toml", "__version__",
+    "run_command", "RotorsweepError", "find_binary", "to_toml", "to_json", "__version__",
 ]

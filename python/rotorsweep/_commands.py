@@ -9,6 +9,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import sysconfig
@@ -128,7 +129,17 @@ def run_command(args: list[str], *, progress=True, binary=None) -> str:
     ]
     for r in readers:
         r.start()
-    proc.wait()
+    try:
+        proc.wait()
+    except KeyboardInterrupt:
+        # Interrupted (a notebook's "interrupt kernel" signals this process alone): the
+        # command is told too, as a terminal's Ctrl-C would, and waited for — it keeps what
+        # it finished and releases its directory — then the interrupt goes on.
+        _interrupt(proc)
+        for r in readers:
+            r.join(timeout=10)
+        shown.close(False)
+        raise
     for r in readers:
         r.join()
     shown.close(proc.returncode == 0)
@@ -143,6 +154,20 @@ def run_command(args: list[str], *, progress=True, binary=None) -> str:
         message = "\n".join(said) or f"failed with exit status {proc.returncode}"
         raise RotorsweepError(message.removeprefix("error: "))
     return "".join(out)
+
+
+def _interrupt(proc: subprocess.Popen) -> None:
+    """Sends the command an interrupt and waits for it to stop; a second interrupt while
+    waiting kills it."""
+    if proc.poll() is not None:
+        return
+    try:
+        proc.send_signal(signal.SIGINT if os.name != "nt" else signal.CTRL_BREAK_EVENT)
+        proc.wait()
+    except KeyboardInterrupt:
+        proc.kill()
+        proc.wait()
+        raise
 
 
 def _flag(name: str) -> str:

@@ -4,12 +4,15 @@ value is asked for.
 Opening a directory reads each NPY file's header (its shape and dtype, checked against the
 manifest) and nothing else. The first read of any value of an array checks the whole file
 against the checksum the manifest records, once (a streamed SHA-256 that does not hold the
-file in memory: about 1.3 s a GB, README "Python"), then memory-maps it, so that reading one
-cell of a 10^6-instance Poincaré array touches a few pages of it.
+file in memory: about 1.3 s a GB, README "Python"), through a handle that every later read
+goes through, reading only the rows asked for: one cell of a 10^6-instance Poincaré array
+reads one instance's row of it.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 import threading
 from pathlib import Path
 
@@ -19,15 +22,21 @@ from xarray.core import indexing
 
 
 class NpyFile:
-    """One NPY file the manifest records: its header read on open, its checksum checked and
-    its content memory-mapped on first read."""
+    """One NPY file the manifest records: its header read on open; on first read its
+    checksum checked through an open handle, which every later read goes through.
 
-    def __init__(self, path: Path, sha256: str | None, checked, error):
+    No memory map: a file truncated under a map kills the interpreter with SIGBUS when a
+    lost page is touched, and one overwritten in place would return its new bytes as data.
+    Through the handle a truncation is a short read, and a file changed since its checksum
+    was checked (its size or modification time) is refused — both as the package's error.
+    A file replaced by another (renamed over) is still read as it was checked."""
+
+    def __init__(self, path: Path, sha256: str | None, error):
         self.path = path
         self._sha256 = sha256
-        self._checked = checked
         self._error = error
-        self._array = None
+        self._file = None
+        self._stamp = None
         self._lock = threading.Lock()
         try:
             with path.open("rb") as f:
@@ -47,28 +56,76 @@ class NpyFile:
             raise error(f"{path}: a Fortran-ordered array (rotorsweep writes C order)")
         self.shape = tuple(shape)
         self.dtype = dtype
+        self._offset = offset
         # A truncated (or overlong) file is refused on open, though its checksum is checked
         # only when it is first read.
+        self._size = offset + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
         size = path.stat().st_size
-        expected = offset + int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
-        if size != expected:
+        if size != self._size:
             raise error(
-                f"{path}: {size} bytes, not the {expected} its header's shape "
+                f"{path}: {size} bytes, not the {self._size} its header's shape "
                 f"{list(shape)} of {dtype} needs (truncated or damaged)"
             )
 
-    def array(self) -> np.ndarray:
-        """The whole array, memory-mapped read-only, after its checksum was checked."""
+    def _open(self):
+        """The handle, opened and its content checked against the manifest's checksum on
+        first use (a streamed SHA-256 through the same handle)."""
+        if self._file is None:
+            try:
+                f = self.path.open("rb", buffering=0)
+            except OSError as e:
+                raise self._error(f"{self.path}: cannot be read ({e})") from None
+            stat = os.fstat(f.fileno())
+            if stat.st_size != self._size:
+                f.close()
+                raise self._error(f"{self.path}: {stat.st_size} bytes, not {self._size} (truncated or damaged)")
+            if self._sha256 is not None:
+                h = hashlib.sha256()
+                for block in iter(lambda: f.read(1 << 20), b""):
+                    h.update(block)
+                if h.hexdigest() != self._sha256:
+                    f.close()
+                    raise self._error(
+                        f"{self.path.name} differs from the checksum manifest.json recorded (edited or damaged)"
+                    )
+            self._stamp = (stat.st_size, stat.st_mtime_ns)
+            self._file = f
+        return self._file
+
+    def rows(self, ids: np.ndarray) -> np.ndarray:
+        """Rows `ids` (indices along the first axis) of the array, read through the handle."""
+        row_shape = self.shape[1:]
+        row_bytes = int(np.prod(row_shape, dtype=np.int64)) * self.dtype.itemsize
+        out = np.empty((len(ids),) + row_shape, dtype=self.dtype)
+        if len(ids) == 0:
+            return out
         with self._lock:
-            if self._array is None:
-                self._checked(self.path, self._sha256)
-                self._array = np.load(self.path, mmap_mode="r", allow_pickle=False)
-            return self._array
+            f = self._open()
+            stat = os.fstat(f.fileno())
+            if (stat.st_size, stat.st_mtime_ns) != self._stamp:
+                raise self._error(
+                    f"{self.path}: changed since its checksum was checked (it is being rewritten, "
+                    "or was edited): open the directory again"
+                )
+            # Runs of consecutive rows, one read each.
+            breaks = np.flatnonzero(np.diff(ids) != 1) + 1
+            for run in np.split(np.arange(len(ids)), breaks):
+                first, count = int(ids[run[0]]), len(run)
+                f.seek(self._offset + first * row_bytes)
+                want = count * row_bytes
+                data = bytearray()
+                while len(data) < want:
+                    chunk = f.read(want - len(data))
+                    if not chunk:
+                        raise self._error(f"{self.path}: truncated after its checksum was checked")
+                    data += chunk
+                out[run[0]:run[0] + count] = np.frombuffer(bytes(data), dtype=self.dtype).reshape((count,) + row_shape)
+        return out
 
     @property
     def loaded(self) -> bool:
-        """Whether a value was read (so the checksum was checked and the file mapped)."""
-        return self._array is not None
+        """Whether a value was read (so the checksum was checked and the handle opened)."""
+        return self._file is not None
 
 
 class NpyColumn(BackendArray):
@@ -79,7 +136,8 @@ class NpyColumn(BackendArray):
     def __init__(self, file: NpyFile, grid: list[int], column: int | None):
         self.file = file
         self.column = column
-        self.shape = tuple(grid) + (file.shape[1],)
+        self.grid = tuple(grid)
+        self.shape = self.grid + (file.shape[1],)
         self.dtype = file.dtype
 
     def __getitem__(self, key):
@@ -88,13 +146,14 @@ class NpyColumn(BackendArray):
         )
 
     def _raw(self, key: tuple):
-        array = self.file.array()
-        if self.column is None:
-            view = array.reshape(self.shape)
-        else:
-            view = array.reshape(self.shape + (array.shape[2],))[..., self.column]
-        # A copy of only the selected values (a memory map must not leak out of the file).
-        return np.array(view[key])
+        # The instances the key selects (in the order and shape it selects them), read.
+        count = int(np.prod(self.grid, dtype=np.int64))
+        ids = np.arange(count, dtype=np.int64).reshape(self.grid)[key[:-1]]
+        rows = self.file.rows(np.atleast_1d(ids).ravel())
+        if self.column is not None:
+            rows = rows[..., self.column]
+        rows = rows[:, key[-1]]
+        return rows.reshape(np.shape(ids) + rows.shape[1:])
 
 
 def lazy(file: NpyFile, grid: list[int], column: int | None = None):

@@ -119,7 +119,7 @@ def _check_manifest(path: Path, manifest: dict) -> None:
 def _npy(dir: Path, rec: dict, what: str) -> NpyFile:
     """An array the manifest records, its shape checked now (from its header) and its
     checksum when a value of it is first read (rotorsweep._lazy)."""
-    file = NpyFile(dir / rec["file"], rec.get("sha256"), _checked, RotorsweepError)
+    file = NpyFile(dir / rec["file"], rec.get("sha256"), RotorsweepError)
     if "shape" in rec and list(file.shape) != list(rec["shape"]):
         raise RotorsweepError(
             f"{rec['file']}: shape {list(file.shape)} is not the {list(rec['shape'])} "

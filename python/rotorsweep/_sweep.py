@@ -14,49 +14,59 @@ from pathlib import Path
 from ._commands import _executable, run_command
 from ._open import RotorsweepError, open_dataset
 
-__all__ = ["sweep", "to_toml"]
+__all__ = ["sweep", "to_toml", "to_json"]
 
 
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)  # a TOML basic string
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    if hasattr(v, "tolist"):  # numpy arrays and scalars
-        return _value(v.tolist())
+def _plain(v, where: str):
+    """`v` with numpy's scalars and arrays as Python's numbers and lists, tuples as lists.
+    Anything else that a spec cannot hold is refused, naming its key."""
     if isinstance(v, dict):
-        return "{ " + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + " }"
-    raise RotorsweepError(f"spec value {v!r}: not a TOML value (number, string, bool, list, table)")
+        return {str(k): _plain(x, f"{where}.{k}" if where else str(k)) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x, where) for x in v]
+    if hasattr(v, "tolist") and not isinstance(v, (str, bytes)):
+        return _plain(v.tolist(), where)
+    if isinstance(v, bool):
+        return v
+    if isinstance(v, float) and not math.isfinite(v):
+        raise RotorsweepError(f"spec key {where}: {v!r} is not a finite number")
+    if isinstance(v, (int, float, str)):
+        # numpy's float64 is a float: as Python's own.
+        return float(v) if isinstance(v, float) else int(v) if isinstance(v, int) else str(v)
+    raise RotorsweepError(f"spec key {where}: {v!r} is not a spec value (number, string, bool, list, table)")
 
 
-def _key(k) -> str:
-    k = str(k)
-    return k if k.replace("_", "").replace("-", "").isalnum() else json.dumps(k)
+def to_json(spec: dict) -> str:
+    """A spec dict as the JSON the command reads (`rotorsweep sweep SPEC.json`): its keys in
+    their order (the axes' order is the grid's), any Unicode, numbers exactly."""
+    if not isinstance(spec, dict):
+        raise RotorsweepError(f"spec: a dict, not {type(spec).__name__}")
+    return json.dumps(_plain(spec, ""), ensure_ascii=False, allow_nan=False)
 
 
 def to_toml(spec: dict) -> str:
-    """A spec dict as TOML: top-level values first, then one [table] per nested dict (its
-    own nested dicts inline, e.g. an axis range ``{start, stop, num}``)."""
-    lines = []
-    tables = []
-    for k, v in spec.items():
+    """A spec dict as TOML, its keys in their order: top-level values first, then one
+    [table] per nested dict, its own nested dicts inline (an axis range). Every key and
+    scalar is written by tomli_w, so any Unicode and numpy's numbers come out valid."""
+    import tomli_w
+
+    def key(k: str) -> str:
+        return tomli_w.dumps({k: 0}).rsplit(" = ", 1)[0]
+
+    def value(v) -> str:
         if isinstance(v, dict):
-            tables.append((k, v))
-        else:
-            lines.append(f"{_key(k)} = {_value(v)}")
-    for name, table in tables:
-        lines.append(f"\n[{_key(name)}]")
-        lines.extend(f"{_key(k)} = {_value(v)}" for k, v in table.items())
+            return "{ " + ", ".join(f"{key(k)} = {value(x)}" for k, x in v.items()) + " }"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return tomli_w.dumps({"v": v})[len("v = "):].rstrip("\n")
+
+    if not isinstance(spec, dict):
+        raise RotorsweepError(f"spec: a dict, not {type(spec).__name__}")
+    plain = _plain(spec, "")
+    lines = [f"{key(k)} = {value(v)}" for k, v in plain.items() if not isinstance(v, dict)]
+    for name, table in ((k, v) for k, v in plain.items() if isinstance(v, dict)):
+        lines.append(f"\n[{key(name)}]")
+        lines.extend(f"{key(k)} = {value(v)}" for k, v in table.items())
     return "\n".join(lines) + "\n"
 
 
@@ -67,6 +77,7 @@ def sweep(
     precision: str = "f32",
     *,
     force: bool = False,
+    resume: bool = False,
     progress=True,
     binary: str | None = None,
     extra_args=(),
@@ -81,7 +92,9 @@ def sweep(
     Progress is shown as it runs, in a notebook too: a tqdm bar of the share of the
     instance-steps done where tqdm is installed, else the command's own lines (the grid, that
     share about once a second, the summary); ``progress="lines"`` or ``"bar"`` chooses,
-    ``False`` shows nothing.
+    ``False`` shows nothing. ``resume=True`` continues an interrupted run in ``out`` from
+    what it kept (an interrupt, a notebook's included, stops the command and keeps its
+    finished instances); ``force=True`` starts over.
     """
     exe = _executable(binary)
     if not isinstance(spec, (dict, str, os.PathLike)):
@@ -91,12 +104,18 @@ def sweep(
     # A temporary folder only where one is needed: the spec written from a dict (removed
     # after the run), the results when no `out` is given (kept: they are the answer).
     workdir = Path(tempfile.mkdtemp(prefix="rotorsweep-")) if isinstance(spec, dict) or out is None else None
-    spec_path = Path(spec) if not isinstance(spec, dict) else workdir / "spec.toml"
+    spec_path = Path(spec) if not isinstance(spec, dict) else workdir / "spec.json"
     try:
         if isinstance(spec, dict):
-            spec_path.write_text(to_toml(spec))
-        results = _run(exe, spec_path, Path(out) if out is not None else workdir / "results",
-                       backend, precision, force, progress, extra_args)
+            spec_path.write_text(to_json(spec), encoding="utf-8")
+        try:
+            results = _run(exe, spec_path, Path(out) if out is not None else workdir / "results",
+                           backend, precision, force, resume, progress, extra_args)
+        except RotorsweepError as e:
+            if not isinstance(spec, dict):
+                raise
+            # The spec written from the dict is deleted below: the message names the dict.
+            raise RotorsweepError(str(e).replace(str(spec_path), "the spec (from a dict)")) from None
     except BaseException:
         if workdir is not None:
             shutil.rmtree(workdir, ignore_errors=True)
@@ -104,14 +123,16 @@ def sweep(
     if workdir is not None and out is not None:
         shutil.rmtree(workdir, ignore_errors=True)
     elif workdir is not None:
-        (workdir / "spec.toml").unlink(missing_ok=True)
+        (workdir / "spec.json").unlink(missing_ok=True)
     return results
 
 
-def _run(exe, spec_path, out, backend, precision, force, progress, extra_args):
+def _run(exe, spec_path, out, backend, precision, force, resume, progress, extra_args):
     args = ["sweep", str(spec_path), "--out", str(out), "--backend", backend, "--precision", precision]
     if force:
         args.append("--force")
+    if resume:
+        args.append("--resume")
     args.extend(extra_args)
     run_command(args, progress=progress, binary=exe)
     return open_dataset(out)

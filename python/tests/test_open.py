@@ -469,3 +469,100 @@ def test_an_interrupted_run_is_sent_to_resume(tmp_path):
         rotorsweep.open(out)
     run("sweep", str(spec), "--out", str(out), "--backend", "cpu", "--resume")
     assert rotorsweep.open(out).sizes["speed"] == 4
+
+
+LAZY_AFTER_CHANGE = r"""
+import sys, rotorsweep
+ds = rotorsweep.open_dataset(sys.argv[1])
+first = float(ds.poincare_x_um.isel(speed=0, kt=0, kr=0, rev=0))
+path = sys.argv[1] + "/poincare.npy"
+if sys.argv[2] == "truncate":
+    with open(path, "r+b") as f:
+        f.truncate(200)
+else:
+    data = bytearray(open(path, "rb").read())
+    data[-8:] = bytes(8)
+    open(path, "r+b").write(bytes(data))
+try:
+    float(ds.poincare_x_um.isel(speed=4, kt=1, kr=1, rev=19))
+    print("read")
+except rotorsweep.RotorsweepError as e:
+    print("refused:", e)
+"""
+
+
+def test_a_lazy_array_changed_after_its_first_read_is_refused_not_a_crash(speed_sweep, tmp_path):
+    import subprocess, sys
+    out, _ = speed_sweep
+    for change in ("truncate", "overwrite"):
+        d = tmp_path / change
+        shutil.copytree(out, d)
+        run = subprocess.run([sys.executable, "-c", LAZY_AFTER_CHANGE, str(d), change],
+                             capture_output=True, text=True)
+        # A SIGBUS would end it with -7 and print nothing.
+        assert run.returncode == 0, (change, run.returncode, run.stderr)
+        assert run.stdout.startswith("refused:"), (change, run.stdout)
+        assert "poincare.npy" in run.stdout
+
+
+def test_specs_from_python_are_written_as_toml_numbers_and_any_unicode(tmp_path):
+    spec = {
+        "preset": "paper_printed",
+        "axes": {"speed": list(np.linspace(900.0, 1300.0, 2)), "kt": np.array([2.5e7]), "kr": [np.float64(0.0)]},
+        "integration": {"steps_per_rev": np.int64(128), "transient_revs": 5, "sampled_revs": 5},
+        "outputs": {"plots": False},
+    }
+    text = rotorsweep.to_toml(spec)
+    assert "np.float64" not in text and "900.0" in text, text
+    import tomllib
+    # The TOML reads back as the spec, key order and all (the axes' order is the grid's).
+    back = tomllib.loads(rotorsweep.to_toml({"axes": {"kr": [1.0], "speed": {"start": 1.0, "stop": 2.0, "num": 2}}, "名前": "🦀 \"q\""}))
+    assert list(back["axes"]) == ["kr", "speed"] and back["名前"] == "🦀 \"q\"", back
+    ds = rotorsweep.sweep(spec, out=tmp_path / "np", backend="cpu", progress=False)
+    assert ds.speed.values.tolist() == [900.0, 1300.0]
+    # A key the engine does not know, in any script: its own message names it, and no
+    # deleted temporary file.
+    for key in ("spëed", "速度", "🦀"):
+        bad = dict(spec, axes={key: [1000.0]})
+        with pytest.raises(rotorsweep.RotorsweepError) as e:
+            rotorsweep.sweep(bad, out=tmp_path / "bad", backend="cpu", progress=False)
+        assert key in str(e.value), str(e.value)
+        assert "spec.json" not in str(e.value) and "rotorsweep-" not in str(e.value), str(e.value)
+    with pytest.raises(rotorsweep.RotorsweepError, match="spec key axes.speed"):
+        rotorsweep.to_toml({"axes": {"speed": [object()]}})
+
+
+INTERRUPTED = r"""
+import sys, rotorsweep
+spec = {"axes": {"speed": {"start": 600.0, "stop": 1400.0, "num": 256}, "kt": [2.5e7], "kr": [0.0, 2.5e7]},
+        "integration": {"transient_revs": 300, "sampled_revs": 150},
+        "outputs": {"plots": False}}
+print("started", flush=True)
+rotorsweep.sweep(spec, out=sys.argv[1], backend="cpu", progress=False, extra_args=["--batch-size", "16"])
+"""
+
+
+def test_an_interrupt_stops_the_command_and_leaves_the_directory_resumable(tmp_path):
+    import signal, subprocess, sys, time
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "started"
+    # Until some batches are stored, then SIGINT to the Python process alone.
+    deadline = time.time() + 60
+    while time.time() < deadline and not any(out.glob(".partial/*/part-*.bin")):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    sent = time.time()
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err, err
+    # The command stopped with it, at once (the whole run takes several seconds): not
+    # finished, not in use, and the run resumes from what it kept.
+    assert time.time() - sent < 3, time.time() - sent
+    assert not (out / "manifest.json").exists(), "the command ran on to the end"
+    ds = rotorsweep.sweep(
+        {"axes": {"speed": {"start": 600.0, "stop": 1400.0, "num": 256}, "kt": [2.5e7], "kr": [0.0, 2.5e7]},
+         "integration": {"transient_revs": 300, "sampled_revs": 150}, "outputs": {"plots": False}},
+        out=out, backend="cpu", progress=False, resume=True,
+    )
+    assert ds.sizes["speed"] == 256

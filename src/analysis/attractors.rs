@@ -776,6 +776,14 @@ mod tests {
         assert_eq!(intermittent.role, Role::Intermittent);
         assert!(!intermittent.late_escape());
         assert!(intermittent.joins(&steady.features));
+        // One of another size does not join the torus for being regular.
+        let far = Response::new(
+            torus_features(&ring(150, 9.0, 1.0), -0.06, 18.0),
+            WindowRegime::ChaosLate,
+            &torus,
+            &[],
+        );
+        assert!(!far.joins(&steady.features));
         let g = group(&[intermittent.clone(), steady.clone()]);
         assert_eq!(
             (g.members, g.kinds),

@@ -35,6 +35,10 @@ pub struct SweepArgs {
     /// At most this many instances per batch (default: what the backend's memory allows).
     #[arg(long, value_name = "N")]
     pub batch_size: Option<usize>,
+    /// Store finished instances at least about every S seconds of work (default 30): a
+    /// batch is sized to that much at the rate measured so far, whatever --batch-size.
+    #[arg(long, value_name = "S")]
+    pub checkpoint_secs: Option<f64>,
     #[command(flatten)]
     pub backend: BackendArgs,
 }
@@ -112,13 +116,14 @@ pub fn run(args: SweepArgs) -> Result<()> {
     let plan = Plan::from_file(&args.spec)?;
     let shard = shard_of(&args)?;
     warn_of_empty_bins(&plan);
-    // Ctrl-C: what finished is on disk batch by batch (a kill loses only the batch in
-    // flight); say how to continue, and exit as the shell's own SIGINT would (130).
+    // Ctrl-C, SIGTERM (a Slurm time limit sends it before SIGKILL) and SIGHUP: what
+    // finished is on disk batch by batch, each batch about CHECKPOINT_SECS of work (a kill
+    // loses only the batch in flight); say what was kept and how to continue, and exit as
+    // the shell's own SIGINT would (130).
     let out = args.out.display().to_string();
     let _ = ctrlc::set_handler(move || {
-        crate::say!(
-            "\ninterrupted: the batches finished so far are kept in {out}; rerun the same command with --resume to continue"
-        );
+        let (kept, owned) = crate::runner::kept();
+        crate::say!("\n{}", interrupted_note(kept, owned, &out));
         std::process::exit(130);
     });
     let request = SweepRequest {
@@ -128,6 +133,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
         resume: args.resume,
         force: args.force,
         batch_size: args.batch_size,
+        checkpoint_secs: args.checkpoint_secs,
         precision: args.backend.precision,
         progress: std::io::stderr().is_terminal(),
     };
@@ -213,6 +219,20 @@ pub fn run(args: SweepArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// What an interrupted run says it kept: the instances stored in `out` of those it owns.
+fn interrupted_note(kept: u64, owned: u64, out: &str) -> String {
+    if kept == 0 {
+        format!(
+            "interrupted: no instance had finished yet (finished ones are stored about every {:.0} s of work), so {out} keeps only the run's description; rerun the same command with --resume to continue (from the start)",
+            crate::runner::CHECKPOINT_SECS
+        )
+    } else {
+        format!(
+            "interrupted: {kept} of {owned} instances are kept in {out}; rerun the same command with --resume to continue from them"
+        )
+    }
 }
 
 /// How many instances settled early (`settle = "auto"`, docs/model.md §6.3), and without λ

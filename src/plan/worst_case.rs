@@ -15,10 +15,17 @@ use std::path::Path;
 
 impl Plan {
     /// Reads and validates a spec file.
+    /// A spec file is TOML, or JSON when its name ends in `.json` (what the Python package
+    /// writes: any key, any Unicode, every number exactly); `-` reads standard input.
     pub fn from_file(path: &Path) -> Result<Plan> {
         let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
-        let spec: SweepSpec = crate::io::parse_toml(&text)
-            .with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
+        let parsed = if path.extension().is_some_and(|e| e == "json") {
+            serde_json::from_str::<SweepSpec>(&text).map_err(anyhow::Error::from)
+        } else {
+            crate::io::parse_toml(&text)
+        };
+        let spec =
+            parsed.with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
         Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
     }
 

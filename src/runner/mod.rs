@@ -24,6 +24,7 @@ pub mod sweep_file;
 pub use commit::{finish_single_run, merge, tidy_single};
 pub use lock::DirGuard;
 pub use partition::{Partition, locate};
+pub use parts::kept;
 pub use sweep_file::{SWEEP_FILE, SweepFile, join_sharded_sweep, read_sweep_file, start_sweep};
 
 use crate::instance::InstanceResult;
@@ -82,6 +83,9 @@ pub struct RunOptions {
     pub force: bool,
     /// Cap on the instances per batch (default: what the backend takes).
     pub batch_size: Option<usize>,
+    /// Finished instances stored at least about this often [s of work] (default
+    /// [`CHECKPOINT_SECS`]).
+    pub checkpoint_secs: Option<f64>,
     pub progress: bool,
 }
 
@@ -147,6 +151,7 @@ pub fn run_shard(
         .collect();
     let todo = uncovered(&covered, total);
     let resumed = total - todo.iter().map(|(a, b)| b - a).sum::<u64>();
+    parts::begin_keeping(total, resumed);
     let batch_size = options
         .batch_size
         .unwrap_or(usize::MAX)
@@ -190,6 +195,7 @@ pub fn run_shard(
             shard,
             partition: &partition,
             size: batch_size,
+            checkpoint: options.checkpoint_secs.unwrap_or(CHECKPOINT_SECS),
             writer: &writer,
             keep: &keep,
         };
@@ -224,6 +230,8 @@ struct Batches<'a> {
     shard: Shard,
     partition: &'a Partition,
     size: u64,
+    /// The work a batch is sized to [s].
+    checkpoint: f64,
     writer: &'a PartWriter<'a>,
     /// The error context that says what is kept and how to continue.
     keep: &'a dyn Fn(String) -> String,
@@ -246,10 +254,16 @@ impl Batches<'_> {
         let info = backend.info();
         let mut done_steps = 0u64;
         let (mut computed, mut steps) = (0, 0);
+        // Batches of about `checkpoint` seconds of work at the rate measured so far (the first a
+        // few SIMD packs), never above the backend's or the user's size: finished instances
+        // are stored that often, whatever the batch size (an interrupt, a kill or a time
+        // limit then loses at most that much work).
+        let mut size = self.size.min(FIRST_BATCH);
         for &(from, to) in todo {
             let mut k0 = from;
             while k0 < to {
-                let k1 = (k0 + self.size).min(to);
+                let k1 = (k0 + size).min(to);
+                let batch_start = Instant::now();
                 let indices: Vec<u64> = (k0..k1).map(|k| self.partition.grid(k)).collect();
                 let results = run_batch(plan, backend, &indices, &mut |s| {
                     done_steps += s;
@@ -276,12 +290,33 @@ impl Batches<'_> {
                     .with_context(|| (self.keep)("a finished batch could not be stored".into()))?;
                 computed += k1 - k0;
                 steps += executed_steps(plan, &results);
+                size = next_batch(
+                    k1 - k0,
+                    batch_start.elapsed().as_secs_f64(),
+                    self.checkpoint,
+                    self.size,
+                );
                 k0 = k1;
             }
         }
         bar.finish_and_clear();
         Ok((computed, steps))
     }
+}
+
+/// The work a batch is sized to [s]: finished instances are stored at least about this
+/// often.
+pub const CHECKPOINT_SECS: f64 = 30.0;
+/// The first batch of a run, which measures the rate: a few SIMD packs per thread.
+const FIRST_BATCH: u64 = 64;
+
+/// The size of the next batch after one of `count` instances took `seconds`: about
+/// `checkpoint` seconds of work at that rate, at least 1 and at most `cap`, and at most 8
+/// times the last (one fast batch of instances that settled early does not size the next).
+fn next_batch(count: u64, seconds: f64, checkpoint: f64, cap: u64) -> u64 {
+    let rate = count as f64 / seconds.max(1e-6);
+    let wanted = (rate * checkpoint).min(count.saturating_mul(8) as f64);
+    (wanted as u64).clamp(1, cap.max(1))
 }
 
 /// The position ranges of `0..total` not covered by the finished parts `(first, count)`
@@ -391,4 +426,24 @@ pub fn executed_steps(plan: &Plan, results: &[InstanceResult]) -> u64 {
             _ => (r.fail_rev as u64 + 1) * n,
         })
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_batch_is_sized_to_the_checkpoint_at_the_rate_measured() {
+        // 64 instances in 0.5 s: 128 a second, 30 s of work is 3840 — but at most 8 times
+        // the last (512), and at most the cap.
+        assert_eq!(next_batch(64, 0.5, 30.0, 4096), 512);
+        assert_eq!(next_batch(512, 4.0, 30.0, 4096), 3840);
+        assert_eq!(next_batch(512, 4.0, 30.0, 2000), 2000);
+        // Slower than the checkpoint: smaller, never below one.
+        assert_eq!(next_batch(100, 60.0, 30.0, 4096), 50);
+        assert_eq!(next_batch(1, 1e6, 30.0, 4096), 1);
+        // A batch that took no measurable time.
+        assert_eq!(next_batch(64, 0.0, 30.0, 4096), 512);
+        assert_eq!(next_batch(64, 0.0, 30.0, 0), 1);
+    }
 }

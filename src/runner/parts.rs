@@ -11,6 +11,7 @@ use crate::vocab::Integration;
 use anyhow::{Context, Result, bail};
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 pub(super) fn partial_dir(dir: &Path, shard: Shard) -> PathBuf {
     dir.join(PARTIAL)
@@ -91,18 +92,38 @@ impl PartWriter<'_> {
         Ok(path)
     }
 
-    /// Persists the results of `positions` (their grid indices beside them) as one part.
+    /// Persists the results of `positions` (their grid indices beside them) as one part,
+    /// and counts them as kept ([`kept`]).
     pub fn write(
         &self,
         positions: std::ops::Range<u64>,
         records: &[(u64, &InstanceResult)],
     ) -> Result<()> {
         let first = positions.start;
+        let count = positions.end - positions.start;
         write_atomic(
             &self.parts.join(format!("part-{first:012}.bin")),
             &encode_file(&self.header(positions), records)?,
-        )
+        )?;
+        KEPT.fetch_add(count, Ordering::Relaxed);
+        Ok(())
     }
+}
+
+/// Instances of this process's shard stored so far (persisted parts, resumed ones
+/// included), and how many it owns: what an interrupt says was kept.
+static KEPT: AtomicU64 = AtomicU64::new(0);
+static OWNED: AtomicU64 = AtomicU64::new(0);
+
+/// A shard run begins: `owned` instances, `resumed` of them already stored.
+pub(super) fn begin_keeping(owned: u64, resumed: u64) {
+    OWNED.store(owned, Ordering::Relaxed);
+    KEPT.store(resumed, Ordering::Relaxed);
+}
+
+/// (stored, owned) instances of the shard this process runs.
+pub fn kept() -> (u64, u64) {
+    (KEPT.load(Ordering::Relaxed), OWNED.load(Ordering::Relaxed))
 }
 
 /// Joins the parts of a shard, in order, into its shard file (temporary name, fsync,

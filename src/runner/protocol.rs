@@ -26,6 +26,8 @@ pub struct SweepRequest<'a> {
     pub resume: bool,
     pub force: bool,
     pub batch_size: Option<usize>,
+    /// Finished instances stored at least about this often [s of work].
+    pub checkpoint_secs: Option<f64>,
     pub precision: Precision,
     /// Draw a progress bar.
     pub progress: bool,
@@ -110,6 +112,7 @@ pub fn sweep(
             resume: req.resume || action == Action::Continue,
             force: req.force && action != Action::Continue,
             batch_size: req.batch_size,
+            checkpoint_secs: req.checkpoint_secs,
             progress: req.progress,
         },
     )?;
@@ -173,6 +176,9 @@ fn check_request(req: &SweepRequest) -> Result<()> {
     }
     if req.batch_size == Some(0) {
         bail!("--batch-size 0: at least one instance per batch");
+    }
+    if let Some(s) = req.checkpoint_secs.filter(|s| !(s.is_finite() && *s > 0.0)) {
+        bail!("--checkpoint-secs {s}: a finite number of seconds above 0");
     }
     Ok(())
 }
