@@ -88,7 +88,8 @@ fn open_cpu(opts: &BackendOptions, why: &str) -> Result<Opened> {
     Ok(Opened {
         backend: Box::new(backend),
         note: format!(
-            "backend cpu ({threads} threads, {}){why}",
+            "backend cpu ({threads} thread{}, {}){why}",
+            if threads == 1 { "" } else { "s" },
             opts.precision.name()
         ),
     })

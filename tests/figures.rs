@@ -524,3 +524,31 @@ fn figures_are_spread_over_an_axis_with_more_values_and_named() {
     // The first and the last kr (1e7, 1e8) are among them.
     assert!(note.contains("kr=1e7") && note.contains("kr=1e8"), "{note}");
 }
+
+/// An instance that diverged in its transient (f = 0.3 at Fig. 7's point grows without
+/// bound, docs/model.md §9.6): instances.csv names no window for it (its settled_rev
+/// empty, not the transient it never finished), verify agrees, its instance figure draws
+/// what it ran, and its full spectrum is refused, saying where it diverged — not drawn
+/// empty with a forward 1X of 0 µm beside instances.csv's nan.
+#[test]
+fn a_diverged_instance_names_no_window_and_has_no_full_spectrum() {
+    let dir = tempdir();
+    let spec = "preset = \"fig6e\"\n[params]\nf = 0.3\n[axes]\nspeed = [1500.0]\nkr = [1.25e8]\n\
+                [integration]\ntransient_revs = 50\nsampled_revs = 50\n[outputs]\nseries = true\n\
+                plots = false\n";
+    let out = cpu_sweep(dir.path(), spec);
+    let table = crate::common::Csv::read(&out.join("instances.csv"));
+    assert_eq!(table.cell(0, "status"), "diverged");
+    let fail: u32 = table.cell(0, "fail_rev").parse().unwrap();
+    assert!(fail < 50, "it failed in its transient ({fail})");
+    assert_eq!(table.cell(0, "settled_rev"), "", "no window to name");
+    let o = rotorsweep(&["verify", path_str(&out)]);
+    assert!(o.status.success(), "{}{}", crate::common::stdout(&o), stderr(&o));
+    let o = rotorsweep(&["plot", path_str(&out), "--kind", "fullspectrum", "--instance", "0"]);
+    assert_refused(
+        &o,
+        &format!("the instance diverged at revolution {fail}"),
+        "a diverged instance's full spectrum",
+    );
+    assert!(!out.join("plots/fullspectrum_0.svg").exists());
+}

@@ -195,6 +195,13 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
         &single,
         &before_single,
     );
+    // What was derived from it — the report page, verify's ledger, the figures — describes
+    // it: it goes with it.
+    let o = run(&["report", path_str(&sharded)], None);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["verify", path_str(&sharded), "--samples", "1"], None);
+    assert!(sharded.join("verify.json").is_file(), "{}", stderr(&o));
+    assert!(sharded.join("report.html").is_file() && sharded.join("plots").is_dir());
     // --force replaces the merged sharded sweep by a single run of another spec: its shard
     // files, sweep.json and series.npy (which the new sweep has not) go at the commit.
     let o = sweep_in_batches(&other, &sharded, &["--force"], None);
@@ -210,6 +217,9 @@ fn refusals_change_nothing_and_force_replaces_only_at_commit() {
         "series.npy",
         "shard-0000-of-0002.bin",
         "shard-0001-of-0002.bin",
+        "report.html",
+        "verify.json",
+        "plots",
     ] {
         assert!(
             !sharded.join(gone).exists(),
@@ -437,7 +447,8 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
 #[test]
 fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
     let dir = tempdir();
-    let long = SPEC.replace("transient_revs = 10", "transient_revs = 6000");
+    // Long (some 30 s on one thread): no instance settles early.
+    let long = SPEC.replace("transient_revs = 10", "transient_revs = 30000\nsettle = \"off\"");
     let spec = write_file(dir.path(), "long.toml", &long);
     let out = dir.path().join("out");
     // The window a holder passes through: locked, sweep.json not yet written. A second run
@@ -468,7 +479,10 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
         .unwrap();
     let lock = out.join(".rotorsweep.lock");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while !fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid")) {
+    // Locked and its sweep.json written: a run that a kill leaves resumable.
+    while !(fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid"))
+        && out.join("sweep.json").is_file())
+    {
         assert!(
             std::time::Instant::now() < deadline,
             "the first run never locked"
@@ -484,6 +498,17 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
         e.contains(&format!("pid {}", first.id())),
         "the holder is named: {e}"
     );
+    // Since when, as a date (not seconds since 1970), and, to a sweep, where else to go.
+    let year = 1970 + std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs()
+        / 31_556_952;
+    assert!(e.contains(&format!("since {year}-")) && !e.contains("unix time"), "{e}");
+    assert!(e.contains("wait for it to finish, or use another --out"), "{e}");
+    // A command without --out is not told to use one.
+    let o = run(&["merge", path_str(&out)], None);
+    assert!(!stderr(&o).contains("use another --out"), "{}", stderr(&o));
     let o = sweep_in_batches(&spec, &out, &["--force"], None);
     assert_refused(&o, "is in use", "is in use");
     // SIGKILL: the kernel releases the lock; --resume takes it and finishes.
@@ -522,7 +547,10 @@ fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
     for i in 0..2 {
         let lock = out.join(format!(".rotorsweep-shard-{i:04}-of-0002.lock"));
-        while !fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid")) {
+        // Locked and its sweep.json written: a run that a kill leaves resumable.
+    while !(fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid"))
+        && out.join("sweep.json").is_file())
+    {
             assert!(
                 std::time::Instant::now() < deadline,
                 "shard {i} never started"

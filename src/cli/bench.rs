@@ -78,6 +78,27 @@ pub fn run(args: BenchArgs) -> Result<()> {
         bail!("--sampled-revs 0: at least one revolution must be sampled");
     }
     let integ = integration(args.transient_revs, args.sampled_revs);
+    // The map, read and checked before anything runs: what cannot be compared is refused
+    // now, not after the throughput measurements and both runs.
+    let map_plan = args.map.as_deref().map(Plan::from_file).transpose()?;
+    if let (Some(plan), Some(spec)) = (&map_plan, &args.map) {
+        let compare = if args.settle_compare {
+            Some("--settle-compare")
+        } else if args.refine_compare {
+            Some("--refine-compare")
+        } else {
+            None
+        };
+        if let Some(flag) = compare.filter(|_| plan.integration.ramp_bins > 0) {
+            bail!(
+                "{flag}: {} is a ramp sweep, whose instances have no class to compare (and never settle); give a constant-speed spec",
+                spec.display()
+            );
+        }
+        if args.refine_compare && plan.refine.is_none() {
+            bail!("--refine-compare: {} has no [refine]", spec.display());
+        }
+    }
     let mut measurements: Vec<Measurement> = Vec::new();
     let mut notes: Vec<String> = Vec::new();
     let mut map = serde_json::Value::Null;
@@ -106,24 +127,19 @@ pub fn run(args: BenchArgs) -> Result<()> {
             );
             measurements.push(m);
         }
-        if let (Some(spec), 0, true) = (&args.map, k, args.settle_compare) {
+        if let (Some(spec), Some(plan), 0, true) = (&args.map, &map_plan, k, args.settle_compare) {
             use crate::plan::SettleSpec;
-            let plan = Plan::from_file(spec)?;
             let runs = [
                 ("off", plan.with_settle(SettleSpec::Off)),
                 ("auto", plan.with_settle(SettleSpec::Auto)),
             ];
             map = two_ways(opened.backend.as_mut(), spec, "settle", runs)?;
-        } else if let (Some(spec), 0, true) = (&args.map, k, args.refine_compare) {
-            let plan = Plan::from_file(spec)?;
-            if plan.refine.is_none() {
-                bail!("--refine-compare: {} has no [refine]", spec.display());
-            }
-            let runs = [("uniform", plan.without_refine()), ("refined", plan)];
+        } else if let (Some(spec), Some(plan), 0, true) = (&args.map, &map_plan, k, args.refine_compare)
+        {
+            let runs = [("uniform", plan.without_refine()), ("refined", plan.clone())];
             map = two_ways(opened.backend.as_mut(), spec, "refine", runs)?;
-        } else if let (Some(spec), 0) = (&args.map, k) {
-            let plan = Plan::from_file(spec)?;
-            let manifest = in_scratch(&plan, opened.backend.as_mut(), "map", |m, _| Ok(m))?;
+        } else if let (Some(spec), Some(plan), 0) = (&args.map, &map_plan, k) {
+            let manifest = in_scratch(plan, opened.backend.as_mut(), "map", |m, _| Ok(m))?;
             let t = &manifest.timings;
             crate::show!(
                 "sweep {}: {} instances in {:.2} s ({:.3e} instance-steps/s) on {}",

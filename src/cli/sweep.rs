@@ -261,7 +261,7 @@ pub fn draw_plots(dir: &std::path::Path) {
         Ok(files) => crate::say!(
             "plots: {} files in {}",
             files.len(),
-            dir.join("plots").display()
+            dir.join(crate::results::PLOTS).display()
         ),
         Err(e) => crate::say!(
             "warning: plots not drawn ({e:#}); the results are complete, try `rotorsweep plot`"

@@ -10,12 +10,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct AssessmentSpec {
-    /// The operating range [rad/s]: minimum operating and maximum continuous speed.
+    /// The operating range [rad/s]: minimum operating and maximum continuous speed (a list
+    /// as written, so that a third value is refused rather than dropped).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub operating_range: Option<[f64; 2]>,
+    pub operating_range: Option<Vec<f64>>,
     /// The same in r/min (one of the two).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub operating_range_rpm: Option<[f64; 2]>,
+    pub operating_range_rpm: Option<Vec<f64>>,
     /// ISO 10816-3 / 20816-3 machine group of the casing zones: 1 (above 300 kW) or 2
     /// (15–300 kW).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -42,7 +43,7 @@ impl AssessmentSpec {
     /// Refuses a range that is not two finite speeds > 0 in increasing order, or given
     /// both in rad/s and in r/min, naming the key.
     pub fn validate(&self) -> Result<Assessment> {
-        let range = match (self.operating_range, self.operating_range_rpm) {
+        let range = match (&self.operating_range, &self.operating_range_rpm) {
             (Some(_), Some(_)) => {
                 bail!("[assessment] operating_range and operating_range_rpm: give the range once")
             }
@@ -52,7 +53,12 @@ impl AssessmentSpec {
         };
         let operating_range = match range {
             None => None,
-            Some((key, [lo, hi], scale)) => {
+            Some((key, values, _)) if values.len() != 2 => bail!(
+                "{key} holds {} speeds: give two, the minimum operating and the maximum continuous speed",
+                values.len()
+            ),
+            Some((key, values, scale)) => {
+                let (lo, hi) = (values[0], values[1]);
                 if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
                     bail!(
                         "{key} = [{lo}, {hi}]: the minimum operating and the maximum continuous speed, finite, > 0 and in increasing order"
@@ -93,7 +99,7 @@ mod tests {
     #[test]
     fn the_range_is_read_in_rad_s_or_rpm_and_bad_ones_are_refused_by_name() {
         let a = AssessmentSpec {
-            operating_range_rpm: Some([6000.0, 12000.0]),
+            operating_range_rpm: Some(vec![6000.0, 12000.0]),
             ..Default::default()
         };
         // 6000 r/min is 100 revolutions a second: 200π rad/s.
@@ -103,25 +109,39 @@ mod tests {
         for (spec, key) in [
             (
                 AssessmentSpec {
-                    operating_range: Some([2000.0, 1000.0]),
+                    operating_range: Some(vec![2000.0, 1000.0]),
                     ..Default::default()
                 },
                 "assessment.operating_range =",
             ),
             (
                 AssessmentSpec {
-                    operating_range_rpm: Some([0.0, 1000.0]),
+                    operating_range_rpm: Some(vec![0.0, 1000.0]),
                     ..Default::default()
                 },
                 "assessment.operating_range_rpm",
             ),
             (
                 AssessmentSpec {
-                    operating_range: Some([1.0, 2.0]),
-                    operating_range_rpm: Some([1.0, 2.0]),
+                    operating_range: Some(vec![1.0, 2.0]),
+                    operating_range_rpm: Some(vec![1.0, 2.0]),
                     ..Default::default()
                 },
                 "give the range once",
+            ),
+            (
+                AssessmentSpec {
+                    operating_range: Some(vec![1400.0, 1500.0, 1600.0]),
+                    ..Default::default()
+                },
+                "assessment.operating_range holds 3 speeds: give two",
+            ),
+            (
+                AssessmentSpec {
+                    operating_range_rpm: Some(vec![1400.0]),
+                    ..Default::default()
+                },
+                "assessment.operating_range_rpm holds 1 speeds: give two",
             ),
             (
                 AssessmentSpec {

@@ -163,7 +163,7 @@ pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
             .with_context(|| format!("{}/summary.json lacks {k}", dir.display()))
     };
     if summary.get("ramp").is_some() {
-        let plots = dir.join("plots");
+        let plots = dir.join(crate::results::PLOTS);
         std::fs::create_dir_all(&plots)?;
         return runup::simulation_ramp(dir, &plots, kinds);
     }
@@ -178,7 +178,7 @@ pub fn plot_simulation(dir: &Path, kinds: &[Kind]) -> Result<Vec<PathBuf>> {
     let section = Table::read(&dir.join("poincare.csv"), TABLE_LIMIT)?;
     let (px, py) = (section.numbers("x_um")?, section.numbers("y_um")?);
     let poincare = (0..px.len()).map(|k| [px[k], py[k]]).collect();
-    let plots = dir.join("plots");
+    let plots = dir.join(crate::results::PLOTS);
     std::fs::create_dir_all(&plots)?;
     let params = &summary["params"];
     let data = InstanceData {
@@ -227,8 +227,19 @@ pub(super) fn instance(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf
     instance_figure(&data, &dir.join(format!("instance_{index}")))
 }
 
-/// One instance's full spectrum figure (`--kind fullspectrum`).
+/// One instance's full spectrum figure (`--kind fullspectrum`); refused for an instance
+/// that failed, whose series stops where it diverged (its 1X would read 0 µm where
+/// instances.csv says nan).
 pub(super) fn full(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
+    if let Ok(status) = g.r.cell(index, "status")
+        && status != crate::vocab::Status::Ok.name()
+    {
+        let at = g.r.cell(index, "fail_rev").unwrap_or("");
+        bail!(
+            "--kind fullspectrum --instance {index}: the instance {} at revolution {at} (instances.csv status {status}); it has no steady window to take a full spectrum of",
+            if status == "diverged" { "diverged" } else { "went non-finite" }
+        );
+    }
     let data = instance_data(g, index)?;
     full_spectrum_figure(&data, &dir.join(format!("fullspectrum_{index}")))
 }
@@ -253,10 +264,10 @@ fn instance_data(g: &Grid, index: usize) -> Result<InstanceData> {
     // The instance's own window: it began at its settled_rev (transient_revs unless it
     // settled earlier).
     let window_start: f64 = match r.cell(index, "settled_rev") {
+        Ok("") | Err(_) => integ.transient_revs as f64,
         Ok(cell) => cell.parse().with_context(|| {
             format!("instances.csv, index {index}: settled_rev {cell:?} is not a revolution")
         })?,
-        Err(_) => integ.transient_revs as f64,
     };
     let t0 = window_start * rev_s;
     let data = InstanceData {

@@ -97,7 +97,7 @@ pub fn amplitude_panels(r: &Results, panel_axis: &str, stem: &str) -> Result<Vec
         .iter()
         .position(|a| a.name == panel_axis)
         .with_context(|| format!("no axis {panel_axis} to draw panels of"))?;
-    let dir = r.dir.join("plots");
+    let dir = r.dir.join(crate::results::PLOTS);
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     sweeps::amplitude_panels(&g, &dir, panel, stem)
 }
@@ -122,7 +122,7 @@ pub fn plot_results_as(
     full: bool,
 ) -> Result<Vec<PathBuf>> {
     applies::check(r, kinds, instance_index, speeds)?;
-    let dir = r.dir.join("plots");
+    let dir = r.dir.join(crate::results::PLOTS);
     let created = !dir.exists();
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut files = Vec::new();

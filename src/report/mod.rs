@@ -23,7 +23,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The page's file name inside the directory.
-pub const REPORT: &str = "report.html";
+pub const REPORT: &str = crate::results::REPORT_HTML;
 /// Rows of a table shown at most (the rest is counted, and lies in the CSV).
 pub const MAX_ROWS: usize = 200;
 /// The largest claims.json read.

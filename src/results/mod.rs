@@ -31,6 +31,12 @@ pub const SURVIVAL: &str = "survival.csv";
 pub const HYSTERESIS: &str = "hysteresis.csv";
 /// Ramps: one row per instance and speed bin (analysis::runup).
 pub const RUNUP: &str = "runup.csv";
+/// What is derived from a results directory and replaced or removed with it: the figures
+/// (`plot`), the ledger of `verify`, the page of `report`.
+pub const PLOTS: &str = "plots";
+pub const VERIFY_JSON: &str = "verify.json";
+pub const REPORT_HTML: &str = "report.html";
+pub const DERIVED: [&str; 3] = [PLOTS, VERIFY_JSON, REPORT_HTML];
 /// Critical speeds and separation margins (analysis::criticals), of ramps and of
 /// constant-speed amplitude–speed curves.
 pub const CRITICALS: &str = "criticals.csv";

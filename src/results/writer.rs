@@ -351,7 +351,12 @@ impl<'a> ResultsWriter<'a> {
             } else {
                 r.fail_rev.to_string()
             });
-            row.push(r.settled_rev.to_string());
+            // A failed instance that never reached its window has no window to name.
+            row.push(if !ok && r.fail_rev < r.settled_rev {
+                String::new()
+            } else {
+                r.settled_rev.to_string()
+            });
             row.push(if integ.lyapunov {
                 r.chaotic_until_rev.to_string()
             } else {

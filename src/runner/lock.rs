@@ -53,14 +53,12 @@ fn holder(path: &Path) -> String {
 fn sign(file: &mut File) {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
     let command: Vec<String> = std::env::args().collect();
-    let started = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
+    let started = humantime::format_rfc3339_seconds(std::time::SystemTime::now());
     let _ = file.set_len(0);
     let _ = file.rewind();
     let _ = write!(
         file,
-        "pid {} on {} since unix time {started}: {}",
+        "pid {} on {} since {started}: {}",
         std::process::id(),
         host.trim(),
         command.join(" ")
@@ -70,7 +68,7 @@ fn sign(file: &mut File) {
 
 fn refused(path: &Path, what: &str) -> anyhow::Error {
     anyhow::anyhow!(
-        "{} is in use: running ({}; {what}); wait for it to finish, or use another --out",
+        "{} is in use: running ({}; {what}); wait for it to finish",
         path.parent().unwrap_or(path).display(),
         holder(path)
     )

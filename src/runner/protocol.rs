@@ -17,6 +17,11 @@ use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use std::path::Path;
 
+/// A directory in use, refused to a sweep: which can also go elsewhere.
+fn another_out(e: anyhow::Error) -> anyhow::Error {
+    anyhow::anyhow!("{e:#}, or use another --out")
+}
+
 /// One `rotorsweep sweep`.
 pub struct SweepRequest<'a> {
     pub plan: &'a Plan,
@@ -75,7 +80,7 @@ pub fn sweep(
         precision: req.precision,
     };
     // Every check before anything is created, opened or removed: the directory as it is…
-    DirGuard::refuse_if_held(req.dir, req.shard.is_some())?;
+    DirGuard::refuse_if_held(req.dir, req.shard.is_some()).map_err(another_out)?;
     let action = decide(req.dir, &inspect(req.dir)?, &request)?;
     if matches!(action, Action::Start { .. } | Action::RunShard) {
         check_resources(plan, req.dir, this, req.precision)?;
@@ -84,9 +89,10 @@ pub fn sweep(
     // …then under the directory's lock, judged again (another run may have come first).
     crate::io::create_output_dir(req.dir)?;
     let guard = match req.shard {
-        None => DirGuard::exclusive(req.dir)?,
-        Some(s) => DirGuard::shard(req.dir, s.index, s.count)?,
-    };
+        None => DirGuard::exclusive(req.dir),
+        Some(s) => DirGuard::shard(req.dir, s.index, s.count),
+    }
+    .map_err(another_out)?;
     let action = decide(req.dir, &inspect(req.dir)?, &request)?;
     match &action {
         Action::Start { replaces } => {

@@ -42,10 +42,9 @@ fn is_sweep_file(name: &str) -> bool {
         POINCARE,
         SERIES,
         SWEEP_FILE,
-        "verify.json",
-        "plots",
     ]
     .contains(&name)
+        || crate::results::DERIVED.contains(&name)
         || (name.starts_with("shard-") && name.ends_with(".bin"))
         || name.ends_with(".bin.partial")
 }
@@ -203,7 +202,7 @@ fn files_of(manifest: &Manifest, sweep: Option<&SweepFile>) -> Vec<String> {
         .iter()
         .map(|(n, _)| n.to_string())
         .collect();
-    names.extend(["plots".to_string(), "verify.json".to_string()]);
+    names.extend(crate::results::DERIVED.map(String::from));
     if let Some(s) = sweep {
         names.extend((0..s.shards).map(|index| {
             Shard {

@@ -219,6 +219,11 @@ fn stored_window_start(results: &Results, row: usize) -> Result<u32> {
         return Ok(transient);
     }
     let cell = results.cell(row, "settled_rev")?;
+    if cell.is_empty() {
+        // An instance that failed in its transient: it was to sample from its end (the
+        // ledger checks that it did fail there).
+        return Ok(transient);
+    }
     cell.parse().with_context(|| {
         format!("instances.csv, index {row}: settled_rev {cell:?} is not a revolution count")
     })
@@ -277,6 +282,17 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     // The twin's own record of where it sampled from: the stored window, re-run.
     let window_start = stored_window_start(results, row)?;
     ledger.settled_rev(window_start, twin.settled_rev, &plan.integration);
+    if results.column("settled_rev").is_ok() {
+        // Empty exactly for an instance that failed before its window began.
+        let stored_fail: Option<u32> = results.cell(row, "fail_rev")?.parse().ok();
+        let before = !ok && stored_fail.is_some_and(|f| f < window_start);
+        let expected = if before {
+            String::new()
+        } else {
+            window_start.to_string()
+        };
+        ledger.exact("settled_rev", "instances.csv", results.cell(row, "settled_rev")?, &expected);
+    }
     if results.column("chaotic_until_rev").is_ok() {
         // A failed row ran up to its own fail_rev (checked above).
         let fail_rev = match ok {
@@ -523,7 +539,7 @@ fn escape_cells(ledger: &mut Ledger, results: &Results, row: usize, o: &Observat
             })
         };
         let failed = stored_status(results, k, k as u64)? != Status::Ok;
-        let window_start = number("settled_rev")?;
+        let window_start = stored_window_start(results, k)?;
         let fail_rev = if failed {
             Some(number("fail_rev")?)
         } else {

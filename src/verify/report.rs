@@ -152,7 +152,7 @@ pub fn verify_directory(
         "problems": problems,
         "checks": checks,
     });
-    let file = dir.join("verify.json");
+    let file = dir.join(crate::results::VERIFY_JSON);
     write_json_atomic(&file, &report)?;
     let m = &results.manifest;
     Ok(Report {
