@@ -227,12 +227,64 @@ pub fn read_regular(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>> {
     read_to_limit(file, limit, path, what)
 }
 
+/// A deserializer's message in a spec author's words: the Rust types it names (`u32`,
+/// `i128`, `f64`, a `map`) as the values a spec holds ("a whole number from 0 to
+/// 4294967295", "a table"). Any other message is kept as it is.
+pub fn plain_words(message: &str) -> String {
+    let expected = |t: &str| -> String {
+        let range = |lo: &str, hi: &str| format!("a whole number from {lo} to {hi}");
+        match t.trim() {
+            "u8" => range("0", "255"),
+            "u16" => range("0", "65535"),
+            "u32" => range("0", "4294967295"),
+            "u64" | "usize" => range("0", "18446744073709551615"),
+            "i32" => range("-2147483648", "2147483647"),
+            "i64" | "isize" => range("-9223372036854775808", "9223372036854775807"),
+            "f32" | "f64" => "a number".into(),
+            "a string" | "string" => "text in quotes".into(),
+            "a boolean" => "true or false".into(),
+            "a sequence" | "sequence" => "a list [ … ]".into(),
+            other if other.starts_with("struct ") || other.starts_with("a map") => "a table".into(),
+            other => other.to_string(),
+        }
+    };
+    let found = |what: &str| -> String {
+        let what = what.trim();
+        if let (Some(a), Some(b)) = (what.find('`'), what.rfind('`'))
+            && b > a
+        {
+            return what[a + 1..b].to_string();
+        }
+        match what {
+            "map" => "a table".into(),
+            "sequence" => "a list".into(),
+            other => other.to_string(),
+        }
+    };
+    for (prefix, verb) in [("invalid type: ", "where"), ("invalid value: ", "is not")] {
+        if let Some((what, wanted)) = message
+            .strip_prefix(prefix)
+            .and_then(|rest| rest.rsplit_once(", expected "))
+        {
+            return if verb == "where" {
+                format!("{} where {} was expected", found(what), expected(wanted))
+            } else {
+                format!("{} is not {}", found(what), expected(wanted))
+            };
+        }
+    }
+    if message == "wanted string or table" {
+        return "text in quotes or a table was expected".into();
+    }
+    message.to_string()
+}
+
 /// Parses TOML `text`. A syntax error is reported as "line L, column C: message" with at
 /// most 80 characters of its line (the parser's own report quotes the whole line, however
 /// long: a 64 MiB one-line file would fill the terminal).
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T> {
     toml::from_str(text).map_err(|e| {
-        let message = e.message().trim().to_string();
+        let message = plain_words(e.message().trim());
         let Some(span) = e.span() else {
             return anyhow::anyhow!(message);
         };

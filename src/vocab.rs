@@ -4,6 +4,41 @@
 
 use serde::{Deserialize, Serialize};
 
+/// A spec's unit enum written by its name only (`settle = "auto"`): deserialized from a
+/// string — never from a table such as `{ auto = {} }`, which serde's externally tagged
+/// form would take for the variant — and serialized as that name; a name it does not know
+/// is refused listing those it does.
+#[macro_export]
+macro_rules! named_enum {
+    ($ty:ident { $($variant:ident = $name:literal),+ $(,)? }) => {
+        impl $ty {
+            /// The spec's name of the value.
+            pub fn spec_name(self) -> &'static str {
+                match self {
+                    $($ty::$variant => $name),+
+                }
+            }
+        }
+        impl serde::Serialize for $ty {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.spec_name())
+            }
+        }
+        impl<'de> serde::Deserialize<'de> for $ty {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let text = <String as serde::Deserialize>::deserialize(d)?;
+                match text.as_str() {
+                    $($name => Ok($ty::$variant),)+
+                    other => Err(<D::Error as serde::de::Error>::custom(format!(
+                        "{other:?} is not one of: {}",
+                        [$($name),+].join(", ")
+                    ))),
+                }
+            }
+        }
+    };
+}
+
 /// Floating-point precision of a fixed-step run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -268,8 +303,6 @@ pub fn long_name(column: &str) -> Option<String> {
         "whirl" => "whirl direction of the strongest lines",
         "zone_shaft" => "shaft vibration zone (ISO 7919-3 / 20816)",
         "zone_casing" => "casing vibration zone (ISO 10816-3 / 20816-3)",
-        "from" => "first value where the branches differ",
-        "to" => "last value where the branches differ",
         "up_p2p_x_um" => "peak-to-peak disk x on the up branch",
         "down_p2p_x_um" => "peak-to-peak disk x on the down branch",
         "up_class" => "response class on the up branch",
@@ -318,6 +351,13 @@ pub fn long_name(column: &str) -> Option<String> {
                 "{what} of the {} strongest line of the disk x",
                 ordinal(k)?
             ));
+        }
+    }
+    // hysteresis.csv: the run of the walked axis where the branches differ.
+    for (prefix, end) in [("from_", "first"), ("to_", "last")] {
+        if let Some(axis) = column.strip_prefix(prefix) {
+            let name = long_name(axis).unwrap_or_else(|| axis.replace('_', " "));
+            return Some(format!("{name}: {end} value where the branches differ"));
         }
     }
     if let Some(o) = column

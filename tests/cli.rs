@@ -420,13 +420,35 @@ fn a_spec_is_read_from_toml_json_or_standard_input_alike() {
 fn bench_refuses_a_comparison_it_cannot_make_before_running_anything() {
     for flag in ["--settle-compare", "--refine-compare"] {
         let started = std::time::Instant::now();
-        let o = rotorsweep(&["bench", "--backend", "cpu", "--map", "examples/runup_up.toml", flag]);
+        let o = rotorsweep(&[
+            "bench",
+            "--backend",
+            "cpu",
+            "--map",
+            "examples/runup_up.toml",
+            flag,
+        ]);
         assert!(!o.status.success(), "{flag}");
-        assert!(stderr(&o).contains(&format!("{flag}: examples/runup_up.toml is a ramp sweep")), "{}", stderr(&o));
-        assert!(!stdout(&o).contains("throughput"), "{flag}: it measured first: {}", stdout(&o));
+        assert!(
+            stderr(&o).contains(&format!("{flag}: examples/runup_up.toml is a ramp sweep")),
+            "{}",
+            stderr(&o)
+        );
+        assert!(
+            !stdout(&o).contains("throughput"),
+            "{flag}: it measured first: {}",
+            stdout(&o)
+        );
         assert!(started.elapsed().as_secs() < 10, "{:?}", started.elapsed());
     }
-    let o = rotorsweep(&["bench", "--backend", "cpu", "--map", "examples/small.toml", "--refine-compare"]);
+    let o = rotorsweep(&[
+        "bench",
+        "--backend",
+        "cpu",
+        "--map",
+        "examples/small.toml",
+        "--refine-compare",
+    ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("has no [refine]"), "{}", stderr(&o));
     assert!(!stdout(&o).contains("throughput"));

@@ -543,8 +543,20 @@ fn a_diverged_instance_names_no_window_and_has_no_full_spectrum() {
     assert!(fail < 50, "it failed in its transient ({fail})");
     assert_eq!(table.cell(0, "settled_rev"), "", "no window to name");
     let o = rotorsweep(&["verify", path_str(&out)]);
-    assert!(o.status.success(), "{}{}", crate::common::stdout(&o), stderr(&o));
-    let o = rotorsweep(&["plot", path_str(&out), "--kind", "fullspectrum", "--instance", "0"]);
+    assert!(
+        o.status.success(),
+        "{}{}",
+        crate::common::stdout(&o),
+        stderr(&o)
+    );
+    let o = rotorsweep(&[
+        "plot",
+        path_str(&out),
+        "--kind",
+        "fullspectrum",
+        "--instance",
+        "0",
+    ]);
     assert_refused(
         &o,
         &format!("the instance diverged at revolution {fail}"),

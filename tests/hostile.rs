@@ -498,11 +498,65 @@ fn hostile_inputs_are_refused_cleanly() {
             untouched: Some(d.join("o6")),
         },
     ];
+    // Numbers and names of the wrong kind, told in a spec's words, not the deserializer's.
+    for (name, body, needle) in [
+        (
+            "negative-steps",
+            "[axes]\nspeed = [800.0]\n[integration]\nsteps_per_rev = -5\n",
+            "-5 is not a whole number from 0 to 4294967295",
+        ),
+        (
+            "huge-steps",
+            "[axes]\nspeed = [800.0]\n[integration]\nsteps_per_rev = 99999999999999999999\n",
+            "99999999999999999999 where a whole number",
+        ),
+        (
+            "fraction-revs",
+            "[axes]\nspeed = [800.0]\n[integration]\ntransient_revs = 1.5\n",
+            "1.5 where a whole number",
+        ),
+        (
+            "settle-number",
+            "[axes]\nspeed = [800.0]\n[integration]\nsettle = 3\n",
+            "3 where text in quotes was expected",
+        ),
+        (
+            "settle-table",
+            "[axes]\nspeed = [800.0]\n[integration]\nsettle = { auto = {} }\n",
+            "a table where text in quotes was expected",
+        ),
+        (
+            "settle-word",
+            "[axes]\nspeed = [800.0]\n[integration]\nsettle = \"sometimes\"\n",
+            "\"sometimes\" is not one of: auto, off",
+        ),
+        (
+            "refine-on",
+            "[axes]\nspeed = [800.0, 900.0, 1000.0]\nkr = [0.0, 1e8, 2e8]\n[refine]\naxes = [\"speed\", \"kr\"]\nlevels = 1\non = { class = {} }\n",
+            "a table where text in quotes was expected",
+        ),
+    ] {
+        cases.push(spec_case(d, name, body, needle));
+    }
     assert!(cases.len() >= 25, "{} cases", cases.len());
     for case in cases.drain(..) {
         let list: Vec<&str> = case.args.iter().map(String::as_str).collect();
         let o = rotorsweep(&list);
         assert_refused(&o, case.needle, case.name);
+        let said = stderr(&o);
+        for jargon in [
+            "expected u32",
+            "as i128",
+            "expected f64",
+            "wanted string or table",
+            "invalid type:",
+        ] {
+            assert!(
+                !said.contains(jargon),
+                "{}: {jargon:?} in {said}",
+                case.name
+            );
+        }
         if let Some(p) = case.untouched {
             assert!(!p.exists(), "{}: left {}", case.name, p.display());
         }

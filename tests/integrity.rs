@@ -448,7 +448,10 @@ fn a_kill_at_every_step_of_a_forced_replacement_resumes_to_the_new_sweep() {
 fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
     let dir = tempdir();
     // Long (some 30 s on one thread): no instance settles early.
-    let long = SPEC.replace("transient_revs = 10", "transient_revs = 30000\nsettle = \"off\"");
+    let long = SPEC.replace(
+        "transient_revs = 10",
+        "transient_revs = 30000\nsettle = \"off\"",
+    );
     let spec = write_file(dir.path(), "long.toml", &long);
     let out = dir.path().join("out");
     // The window a holder passes through: locked, sweep.json not yet written. A second run
@@ -499,13 +502,20 @@ fn one_writer_per_directory_and_a_killed_holder_blocks_nothing() {
         "the holder is named: {e}"
     );
     // Since when, as a date (not seconds since 1970), and, to a sweep, where else to go.
-    let year = 1970 + std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .as_secs()
-        / 31_556_952;
-    assert!(e.contains(&format!("since {year}-")) && !e.contains("unix time"), "{e}");
-    assert!(e.contains("wait for it to finish, or use another --out"), "{e}");
+    let year = 1970
+        + std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs()
+            / 31_556_952;
+    assert!(
+        e.contains(&format!("since {year}-")) && !e.contains("unix time"),
+        "{e}"
+    );
+    assert!(
+        e.contains("wait for it to finish, or use another --out"),
+        "{e}"
+    );
     // A command without --out is not told to use one.
     let o = run(&["merge", path_str(&out)], None);
     assert!(!stderr(&o).contains("use another --out"), "{}", stderr(&o));
@@ -548,9 +558,9 @@ fn shards_of_a_job_array_run_side_by_side_and_merge_refuses_running_ones() {
     for i in 0..2 {
         let lock = out.join(format!(".rotorsweep-shard-{i:04}-of-0002.lock"));
         // Locked and its sweep.json written: a run that a kill leaves resumable.
-    while !(fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid"))
-        && out.join("sweep.json").is_file())
-    {
+        while !(fs::read_to_string(&lock).is_ok_and(|t| t.contains("pid"))
+            && out.join("sweep.json").is_file())
+        {
             assert!(
                 std::time::Instant::now() < deadline,
                 "shard {i} never started"

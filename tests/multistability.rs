@@ -715,7 +715,12 @@ fn jumps_by_hand(out: &Path) -> Vec<(String, String)> {
 fn jumps_written(out: &Path) -> Vec<(String, String)> {
     let h = Csv::read(&out.join("hysteresis.csv"));
     (0..h.rows.len())
-        .map(|k| (h.cell(k, "from").to_string(), h.cell(k, "to").to_string()))
+        .map(|k| {
+            (
+                h.cell(k, "from_speed_rad_s").to_string(),
+                h.cell(k, "to_speed_rad_s").to_string(),
+            )
+        })
         .collect()
 }
 
@@ -726,7 +731,7 @@ fn a_real_jump_is_found_where_the_branches_part() {
     let h = Csv::read(&out.join("hysteresis.csv"));
     assert_eq!(
         h.header.join(","),
-        "kr,kt,from,to,up_p2p_x_um,down_p2p_x_um,up_class,down_class"
+        "kr,kt,from_speed_rad_s,to_speed_rad_s,up_p2p_x_um,down_p2p_x_um,up_class,down_class"
     );
     // The run the branches part over, as measured with 600 transient revolutions.
     assert_eq!(jumps_written(&out), [("1875".into(), "1975".into())]);

@@ -363,3 +363,36 @@ fn a_paper_directory_is_read_as_regular_files_within_limits() {
         stderr(&o)
     );
 }
+
+/// `report DIR --out FILE` writes the page elsewhere and leaves DIR as it was — no
+/// report.html, no plots/ — so that results one may only read can be reported; its figures
+/// are the same as the default page's.
+#[test]
+fn a_report_can_be_written_outside_the_directory_it_reports() {
+    let dir = tempdir();
+    let spec = "[axes]\nspeed = { start = 600.0, stop = 1400.0, num = 5 }\nkt = [2.5e7]\nkr = [0.0]\n\
+                [integration]\nsteps_per_rev = 64\ntransient_revs = 10\nsampled_revs = 10\n\
+                [outputs]\nplots = false\n";
+    let out = sweep(dir.path(), "run", spec, &["--backend", "cpu"]);
+    let listing = |d: &Path| -> Vec<String> {
+        let mut names: Vec<String> = fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    };
+    let before = listing(&out);
+    let page = dir.path().join("elsewhere").join("page.html");
+    fs::create_dir_all(page.parent().unwrap()).unwrap();
+    let o = rotorsweep(&["report", path_str(&out), "--out", path_str(&page)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(listing(&out), before, "the reported directory is untouched");
+    assert_eq!(
+        listing(page.parent().unwrap()),
+        ["page.html"],
+        "no scratch left"
+    );
+    let text = fs::read_to_string(&page).unwrap();
+    assert!(text.contains("<figure>") && text.contains("Content-Security-Policy"));
+}

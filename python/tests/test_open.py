@@ -168,10 +168,10 @@ def test_a_continuation_has_a_branch_dimension_and_its_jumps(tmp_path):
     # The one jump, as hysteresis.csv holds it, with its units.
     assert ds.sizes["jump"] == 1
     jumps = rows(tmp_path / "c" / "hysteresis.csv")
-    assert [(j["from"], j["to"]) for j in jumps] == [("1875", "1975")]
+    assert [(j["from_speed_rad_s"], j["to_speed_rad_s"]) for j in jumps] == [("1875", "1975")]
     jump = ds.isel(jump=0)
-    assert float(jump.jump_from) == 1875.0 and float(jump.jump_to) == 1975.0
-    assert ds.jump_from.attrs["units"] == "rad/s"
+    assert float(jump.jump_from_speed_rad_s) == 1875.0 and float(jump.jump_to_speed_rad_s) == 1975.0
+    assert ds.jump_from_speed_rad_s.attrs["units"] == "rad/s"
     assert float(jump.jump_up_p2p_x_um) == float(jumps[0]["up_p2p_x_um"])
     assert float(jump.jump_down_p2p_x_um) == float(jumps[0]["down_p2p_x_um"])
     assert ds.jump_up_p2p_x_um.attrs["units"] == "µm"

@@ -108,7 +108,7 @@ def test_the_datatree_has_the_instances_at_its_root_and_each_table_as_a_child(di
 
     jumps = rotorsweep.open_datatree(dirs["continuation"])["jumps"]
     assert "jump" in jumps.coords and list(jumps.coords["jump"].values) == [0]
-    assert float(jumps["from"][0]) == 1875.0
+    assert float(jumps["from_speed_rad_s"][0]) == 1875.0
 
 
 def test_the_dataset_and_the_datatree_save_to_netcdf_and_read_back(dirs, tmp_path):

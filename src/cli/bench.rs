@@ -134,9 +134,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 ("auto", plan.with_settle(SettleSpec::Auto)),
             ];
             map = two_ways(opened.backend.as_mut(), spec, "settle", runs)?;
-        } else if let (Some(spec), Some(plan), 0, true) = (&args.map, &map_plan, k, args.refine_compare)
+        } else if let (Some(spec), Some(plan), 0, true) =
+            (&args.map, &map_plan, k, args.refine_compare)
         {
-            let runs = [("uniform", plan.without_refine()), ("refined", plan.clone())];
+            let runs = [
+                ("uniform", plan.without_refine()),
+                ("refined", plan.clone()),
+            ];
             map = two_ways(opened.backend.as_mut(), spec, "refine", runs)?;
         } else if let (Some(spec), Some(plan), 0) = (&args.map, &map_plan, k) {
             let manifest = in_scratch(plan, opened.backend.as_mut(), "map", |m, _| Ok(m))?;

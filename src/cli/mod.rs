@@ -132,6 +132,10 @@ pub enum Command {
 pub struct ReportArgs {
     /// A results directory of `rotorsweep sweep`, or a `rotorsweep paper` directory.
     pub dir: std::path::PathBuf,
+    /// Write the page here instead of DIR/report.html (the figures are then drawn beside it
+    /// and removed): a directory that cannot be written to can be reported.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<std::path::PathBuf>,
 }
 
 /// Parses the command line and runs the command.
@@ -155,7 +159,7 @@ pub fn run() -> anyhow::Result<()> {
             if let Some(unfinished) = crate::runner::state::unfinished(&args.dir) {
                 return Err(unfinished);
             }
-            let path = crate::report::write_report(&args.dir)?;
+            let path = crate::report::write_report(&args.dir, args.out.as_deref())?;
             crate::show!("wrote {}", path.display());
             Ok(())
         }

@@ -231,8 +231,7 @@ pub struct IntegrationSpec {
 }
 
 /// `[integration] settle`: whether settled instances leave the transient early.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum SettleSpec {
     /// A regular response that has settled starts its sampled window at once
     /// (analysis/settle.rs).
@@ -241,6 +240,8 @@ pub enum SettleSpec {
     /// Every instance runs its whole transient.
     Off,
 }
+
+crate::named_enum!(SettleSpec { Auto = "auto", Off = "off" });
 
 impl Default for IntegrationSpec {
     fn default() -> Self {

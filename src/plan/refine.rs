@@ -33,8 +33,7 @@ fn default_on() -> RefineOn {
 }
 
 /// The label refinement compares.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RefineOn {
     /// The class of every instance of the point (docs/model.md §6.2).
     Class,
@@ -43,6 +42,12 @@ pub enum RefineOn {
     /// λ of every instance, within `tolerance` (outputs.lyapunov needed).
     Lyapunov,
 }
+
+crate::named_enum!(RefineOn {
+    Class = "class",
+    Attractors = "attractors",
+    Lyapunov = "lyapunov"
+});
 
 /// The most halvings (a coarse grid of every 1024th value).
 pub const MAX_LEVELS: u32 = 10;

@@ -20,7 +20,8 @@ impl Plan {
     pub fn from_file(path: &Path) -> Result<Plan> {
         let text = crate::io::read_text_limited(path, SPEC_LIMIT, "sweep spec")?;
         let parsed = if path.extension().is_some_and(|e| e == "json") {
-            serde_json::from_str::<SweepSpec>(&text).map_err(anyhow::Error::from)
+            serde_json::from_str::<SweepSpec>(&text)
+                .map_err(|e| anyhow::anyhow!(crate::io::plain_words(&e.to_string())))
         } else {
             crate::io::parse_toml(&text)
         };

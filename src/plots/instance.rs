@@ -237,7 +237,11 @@ pub(super) fn full(g: &Grid, dir: &Path, index: usize) -> Result<Vec<PathBuf>> {
         let at = g.r.cell(index, "fail_rev").unwrap_or("");
         bail!(
             "--kind fullspectrum --instance {index}: the instance {} at revolution {at} (instances.csv status {status}); it has no steady window to take a full spectrum of",
-            if status == "diverged" { "diverged" } else { "went non-finite" }
+            if status == "diverged" {
+                "diverged"
+            } else {
+                "went non-finite"
+            }
         );
     }
     let data = instance_data(g, index)?;

@@ -121,8 +121,28 @@ pub fn plot_results_as(
     speeds: &[f64],
     full: bool,
 ) -> Result<Vec<PathBuf>> {
+    plot_results_into(
+        r,
+        &r.dir.join(crate::results::PLOTS),
+        kinds,
+        instance_index,
+        speeds,
+        full,
+    )
+}
+
+/// [`plot_results_as`] into `dir` instead of `DIR/plots/` (a report of a directory it may
+/// not write to).
+pub fn plot_results_into(
+    r: &Results,
+    dir: &std::path::Path,
+    kinds: &[Kind],
+    instance_index: Option<usize>,
+    speeds: &[f64],
+    full: bool,
+) -> Result<Vec<PathBuf>> {
     applies::check(r, kinds, instance_index, speeds)?;
-    let dir = r.dir.join(crate::results::PLOTS);
+    let dir = dir.to_path_buf();
     let created = !dir.exists();
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut files = Vec::new();

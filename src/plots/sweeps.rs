@@ -8,7 +8,7 @@ use super::{MAX_CURVES, MAX_FIGURES, MAX_ORDER, short};
 use crate::analysis::amplitude_spectrum;
 use crate::plan::AxisKind;
 use crate::results::Results;
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 
 /// The shaft zone boundaries of ISO 7919-3 (analysis::zones) as curves over `speeds`
@@ -353,20 +353,29 @@ fn hysteresis_rows(r: &Results) -> Result<Vec<(String, f64, f64)>> {
     let Some(table) = &r.hysteresis else {
         return Ok(Vec::new());
     };
-    let from = table.column("from")?;
-    let to = table.column("to")?;
+    let walked = crate::results::columns::axis_column(
+        &r.plan.axes[r
+            .plan
+            .continuation
+            .context("hysteresis.csv without a continuation")?]
+        .name,
+    );
+    let from = table.column(&format!("from_{walked}"))?;
+    let to = table.column(&format!("to_{walked}"))?;
     Ok((0..table.rows.len())
         .map(|k| {
+            // The other axes, labelled by their names as Grid::label writes them.
             let label = table.header[..from]
                 .iter()
                 .enumerate()
-                .filter(|(_, name)| {
+                .filter_map(|(c, column)| {
                     r.plan
                         .axes
                         .iter()
-                        .any(|a| a.name == **name && a.values.len() > 1)
+                        .find(|a| crate::results::columns::axis_column(&a.name) == *column)
+                        .filter(|a| a.values.len() > 1)
+                        .map(|a| format!("{}={}", a.name, short(table.value(k, c))))
                 })
-                .map(|(c, name)| format!("{name}={}", short(table.value(k, c))))
                 .collect::<Vec<_>>()
                 .join(", ");
             (label, table.value(k, from), table.value(k, to))

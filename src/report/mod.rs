@@ -14,7 +14,7 @@
 
 mod svg;
 
-use crate::plots::{fitting_kinds, plot_results};
+use crate::plots::{fitting_kinds, plot_results_into};
 use crate::results::Results;
 use crate::results::table::Table;
 use anyhow::{Context, Result, bail};
@@ -36,11 +36,27 @@ const MAX_DEPTH: usize = 8;
 /// The policy the page declares: nothing runs, nothing loads; its own style only.
 const CSP: &str = "default-src 'none'; style-src 'unsafe-inline'; img-src data:; base-uri 'none'; form-action 'none'";
 
-/// Writes `dir/report.html` for a sweep's results directory or a `paper` directory;
-/// returns its path.
-pub fn write_report(dir: &Path) -> Result<PathBuf> {
+/// Writes the page of a sweep's results directory or a `paper` directory `dir` to `out`
+/// (default `dir/report.html`); returns its path. With `out` elsewhere the sweep's figures
+/// are drawn into a scratch folder beside it, removed after, so that a directory the user
+/// may not write to can be reported.
+pub fn write_report(dir: &Path, out: Option<&Path>) -> Result<PathBuf> {
+    let path = out.map_or_else(|| dir.join(REPORT), Path::to_path_buf);
+    let figures = match out {
+        None => dir.join(crate::results::PLOTS),
+        Some(file) => {
+            let beside = file.parent().filter(|p| !p.as_os_str().is_empty());
+            beside
+                .unwrap_or(Path::new("."))
+                .join(format!(".rotorsweep-report-figures-{}", std::process::id()))
+        }
+    };
     let page = if dir.join(crate::results::MANIFEST).is_file() {
-        sweep_page(dir)?
+        let page = sweep_page(dir, &figures);
+        if out.is_some() {
+            let _ = std::fs::remove_dir_all(&figures);
+        }
+        page?
     } else if dir.join("claims.json").symlink_metadata().is_ok() {
         paper_page(dir)?
     } else {
@@ -49,13 +65,12 @@ pub fn write_report(dir: &Path) -> Result<PathBuf> {
             dir.display()
         );
     };
-    let path = dir.join(REPORT);
     crate::io::write_atomic(&path, page.as_bytes())?;
     Ok(path)
 }
 
-/// A sweep's page.
-fn sweep_page(dir: &Path) -> Result<String> {
+/// A sweep's page, its figures drawn into `figures`.
+fn sweep_page(dir: &Path, figures: &Path) -> Result<String> {
     let r = Results::open(dir)?;
     let m = &r.manifest;
     let mut body = String::new();
@@ -177,7 +192,7 @@ fn sweep_page(dir: &Path) -> Result<String> {
     let figures = if kinds.is_empty() {
         Vec::new()
     } else {
-        plot_results(&r, &kinds, None, &[])?
+        plot_results_into(&r, figures, &kinds, None, &[], false)?
     };
     section(&mut body, "Figures");
     figures_html(&mut body, &figures)?;

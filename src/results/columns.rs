@@ -294,23 +294,36 @@ pub fn survival(plan: &Plan) -> Vec<Named> {
     cols
 }
 
-/// The columns of hysteresis.csv: the other axes of the continuation (not the branch),
-/// then the run of values where the branches differ and the two branches there.
+/// The column an axis's values are named by in a table: `speed` as instances.csv names it
+/// (`speed_rad_s`), every other axis by its own name (its unit recorded beside it).
+pub fn axis_column(axis: &str) -> String {
+    if axis == "speed" {
+        "speed_rad_s".to_string()
+    } else {
+        axis.to_string()
+    }
+}
+
+/// The columns of hysteresis.csv: the other axes of the continuation (not the branch), as
+/// [`axis_column`] names them, then the run of values of the walked axis where the branches
+/// differ (`from_<axis>`, `to_<axis>`) and the two branches there.
 pub fn hysteresis(plan: &Plan) -> Vec<Named> {
     let Some(k) = plan.continuation else {
         return Vec::new();
     };
-    let walked = plan.axes[k].unit();
+    let walked_axis = &plan.axes[k];
+    let walked = walked_axis.unit();
+    let name = axis_column(&walked_axis.name);
     let mut cols: Vec<Named> = plan
         .axes
         .iter()
         .enumerate()
         .filter(|(j, a)| *j != k && a.kind != AxisKind::Branch)
-        .map(|(_, a)| Named::new(a.name.clone(), a.unit()))
+        .map(|(_, a)| Named::new(axis_column(&a.name), a.unit()))
         .collect();
     cols.extend([
-        Named::new("from", walked),
-        Named::new("to", walked),
+        Named::new(format!("from_{name}"), walked),
+        Named::new(format!("to_{name}"), walked),
         Named::new("up_p2p_x_um", "µm"),
         Named::new("down_p2p_x_um", "µm"),
         Named::new("up_class", ""),
@@ -520,6 +533,30 @@ mod tests {
             Some("scaled velocity xc at the start")
         );
         assert_eq!(crate::vocab::long_name("unheard_of"), None);
+    }
+
+    #[test]
+    fn hysteresis_names_its_axes_as_instances_csv_does_and_the_walked_one_in_from_and_to() {
+        let spec = "[axes]\nspeed = [800.0, 900.0]\nkt = [2.5e6, 2.5e7]\nkr = [0.0]\n\
+                    [continuation]\naxis = \"kt\"\ndirection = \"both\"\n";
+        let plan = Plan::new(toml::from_str(spec).expect("spec")).expect("plan");
+        let cols = hysteresis(&plan);
+        assert_eq!(
+            header(&cols),
+            "speed_rad_s,kr,from_kt,to_kt,up_p2p_x_um,down_p2p_x_um,up_class,down_class"
+        );
+        assert_eq!(
+            (cols[0].unit.as_str(), cols[2].unit.as_str()),
+            ("rad/s", "N/m")
+        );
+        assert_eq!(
+            crate::vocab::long_name("from_kt").as_deref(),
+            Some("support stiffness: first value where the branches differ")
+        );
+        assert_eq!(
+            crate::vocab::long_name("to_speed_rad_s").as_deref(),
+            Some("rotor speed: last value where the branches differ")
+        );
     }
 
     fn long_names_of_one(parameter: &str) -> String {

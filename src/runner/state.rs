@@ -36,14 +36,7 @@ fn is_bookkeeping(name: &str) -> bool {
 
 /// Files a sweep writes or leaves (results, bookkeeping, derived).
 fn is_sweep_file(name: &str) -> bool {
-    [
-        MANIFEST,
-        INSTANCES,
-        POINCARE,
-        SERIES,
-        SWEEP_FILE,
-    ]
-    .contains(&name)
+    [MANIFEST, INSTANCES, POINCARE, SERIES, SWEEP_FILE].contains(&name)
         || crate::results::DERIVED.contains(&name)
         || (name.starts_with("shard-") && name.ends_with(".bin"))
         || name.ends_with(".bin.partial")

@@ -291,7 +291,12 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
         } else {
             window_start.to_string()
         };
-        ledger.exact("settled_rev", "instances.csv", results.cell(row, "settled_rev")?, &expected);
+        ledger.exact(
+            "settled_rev",
+            "instances.csv",
+            results.cell(row, "settled_rev")?,
+            &expected,
+        );
     }
     if results.column("chaotic_until_rev").is_ok() {
         // A failed row ran up to its own fail_rev (checked above).
