@@ -243,7 +243,10 @@ fn bad_refinements_are_refused_naming_the_key() {
                 .replace("on = \"lyapunov\"", "on = \"lyapunov\"\ntolerance = -1.0"),
             "refine.tolerance = -1",
         ),
-        (refined("sideways", 2), "unknown variant `sideways`"),
+        (
+            refined("sideways", 2),
+            "\"sideways\" is not one of: class, attractors, lyapunov",
+        ),
     ];
     for (k, (spec, needle)) in cases.iter().enumerate() {
         let path = write_file(dir.path(), &format!("bad{k}.toml"), spec);

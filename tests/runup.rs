@@ -833,4 +833,13 @@ fn criticals_and_their_margins_are_what_runup_csv_gives_by_hand() {
         "{peaks:?}"
     );
     assert!(peaks[0].1 < peaks[1].1);
+    // Without the series a peak's amplitude is half the disk x peak-to-peak of its
+    // instance, as instances.csv holds it.
+    let instances = table(&out.join("instances.csv"));
+    for r in &rows {
+        assert_eq!(r["amplitude"], "half_p2p");
+        let at: usize = r["index"].parse().unwrap();
+        let p2p = num(&instances[at], "p2p_x_um");
+        assert_eq!(num(r, "amp_um"), p2p / 2.0, "peak {}", r["peak"]);
+    }
 }

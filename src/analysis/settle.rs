@@ -383,6 +383,28 @@ mod tests {
     }
 
     #[test]
+    fn without_lambda_both_ratios_of_the_misses_bound_the_tail() {
+        // A slow approach onto a P1 fixed point of a 20 µm orbit (residual R = 1e-3 µm,
+        // return tolerance 0.02 µm, rounding floor 2e-5 µm), x_n = 3 + 2.71·0.99^n: misses
+        // of about 0.015 µm shrinking by 0.99 a revolution, a tail of 99 times the last
+        // miss — never settled. At revolution 60 the return happens to land 1e-4 µm from
+        // the one before: δ₀ = 1e-4, δ₁ = 0.0150, δ₂ = 0.0152. The first ratio δ₀/δ₁ =
+        // 0.0067 alone would bound the tail by 6.7e-7 µm and settle it there; the second,
+        // δ₁/δ₂ = 0.99, bounds it by δ₀·0.99/0.01 = 0.0099 µm > R: not settled until the
+        // next return repeats exactly (the rounding floor), at revolution 61.
+        let x = |n: u32| 3.0 + 2.71 * 0.99f64.powi(n as i32);
+        let landing = move |n: u32| {
+            let v = if n < 60 { x(n) } else { x(59) + 1e-4 };
+            [v, -1.0, 0.5, 0.2]
+        };
+        assert_eq!(settles(false, 100, 10.0, 1.0, landing), Some(61));
+        // The misses there, by hand: the numbers the comment uses.
+        let miss = |n: u32| (landing(n)[0] - landing(n - 1)[0]).abs();
+        assert!((miss(60) - 1e-4).abs() < 1e-12);
+        assert!((miss(59) - 0.0150).abs() < 2e-4 && (miss(58) - 0.0152).abs() < 2e-4);
+    }
+
+    #[test]
     fn a_return_that_misses_by_more_than_the_tolerance_does_not_settle() {
         // Returns alternating by 0.03 µm about a fixed point of a 20 µm orbit (tolerance
         // 0.02 µm): not P1 — but P2, which repeats exactly.
