@@ -92,9 +92,9 @@ fn simulate_rk4_reports_its_step() {
     assert!((i["step_s"].as_f64().unwrap() - h).abs() < 1e-15);
     assert_eq!(i["steps"], 15 * 256);
     assert_eq!(i["rhs_evals"], 4 * 15 * 256);
-    // What the run computed: the same p2p as the RKF45 reference within RK4's truncation
-    // at h = 24.5 µs (§8.2: ≈ 4.5e-5 of p2p) and f32 rounding, and the series' samples
-    // 2π/(ω·128) apart.
+    // What the run computed: the same p2p as the RKF45 reference within the README's 1e-4 —
+    // RK4's truncation at h = 24.5 µs (§8.2: ≈ 4.5e-5 of p2p) and f32 rounding; measured
+    // 5.5e-6 — and the series' samples 2π/(ω·128) apart.
     let rkf45 = dir.path().join("rkf45");
     let o = rotorsweep(&[
         "simulate",
@@ -113,7 +113,7 @@ fn simulate_rk4_reports_its_step() {
         reference["p2p_x_um"].as_f64().unwrap(),
     );
     assert!(
-        b > 1.0 && (a - b).abs() < 1e-3 * b,
+        b > 1.0 && (a - b).abs() < 1e-4 * b,
         "rk4 {a} against rkf45 {b} µm"
     );
     let dt = summary["sample_dt_s"].as_f64().unwrap();

@@ -213,3 +213,17 @@ fn every_claim_of_the_verified_and_guarantee_tables_names_a_test_that_exists() {
     }
     assert!(named >= 50, "{named} tests named");
 }
+
+/// The counts the README states are the counts the tests run.
+#[test]
+fn the_readme_states_the_counts_the_tests_run() {
+    let readme = fs::read_to_string("README.md").unwrap();
+    let hostile = format!(
+        "`tests/hostile.rs` feeds {} malformed inputs",
+        crate::hostile::HOSTILE_INPUTS
+    );
+    assert!(
+        readme.contains(&hostile),
+        "the README does not say {hostile:?}"
+    );
+}

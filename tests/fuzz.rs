@@ -445,3 +445,139 @@ fn generated_specs_are_refused_naming_a_key_or_run_to_a_complete_directory() {
         );
     }
 }
+
+/// A valid small spec with `table` in it (its own valid keys), each key on its own line.
+fn base_with(table: &'static str) -> Vec<(&'static str, Vec<(&'static str, &'static str)>)> {
+    let mut t: Vec<(&'static str, Vec<(&'static str, &'static str)>)> = vec![
+        ("", vec![("preset", "\"paper_printed\"")]),
+        ("params", vec![("kt", "2.5e7")]),
+        (
+            "axes",
+            if table == "ramp" {
+                vec![("kr", "[0.0]")]
+            } else if table == "refine" {
+                vec![("speed", "[1000.0, 1200.0, 1400.0]"), ("kr", "[0.0, 1e7, 2e7]")]
+            } else {
+                vec![("speed", "[1000.0, 1400.0]"), ("kr", "[0.0]")]
+            },
+        ),
+        (
+            "integration",
+            vec![
+                ("steps_per_rev", "64"),
+                ("transient_revs", "1"),
+                ("sampled_revs", "1"),
+            ],
+        ),
+        ("outputs", vec![("plots", "false")]),
+    ];
+    let extra: Vec<(&'static str, &'static str)> = match table {
+        "initial" => vec![("samples", "2"), ("seed", "1")],
+        "continuation" => vec![("axis", "\"speed\""), ("direction", "\"up\"")],
+        "ramp" => vec![("from", "1000.0"), ("to", "1200.0"), ("rate", "2000.0")],
+        "refine" => vec![
+            ("axes", "[\"speed\", \"kr\"]"),
+            ("levels", "1"),
+            ("on", "\"class\""),
+        ],
+        _ => vec![],
+    };
+    if !extra.is_empty() {
+        t.push((table, extra));
+    }
+    t
+}
+
+/// A spec made by changing one key of a valid one, refused, names that key: by its name
+/// (or its dotted path), or by the line it is on.
+#[test]
+fn a_refusal_of_one_changed_key_names_that_key() {
+    let cases = std::env::var("ROTORSWEEP_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .map_or(3000, |n| (n / 3).max(1));
+    let keyed: Vec<(&'static str, &'static str, BoxedStrategy<String>)> = tables()
+        .into_iter()
+        .flat_map(|(t, keys)| keys.into_iter().map(move |(k, s)| (t, k, s)))
+        .collect();
+    // Each base is valid as it stands: a refusal is the changed key's doing.
+    for (table, _, _) in &keyed {
+        let mut text = String::new();
+        for (name, keys) in base_with(table) {
+            if !name.is_empty() {
+                text.push_str(&format!("[{name}]\n"));
+            }
+            for (k, v) in keys {
+                text.push_str(&format!("{k} = {v}\n"));
+            }
+        }
+        let planned = rotorsweep::io::parse_toml::<SweepSpec>(&text).and_then(Plan::new);
+        assert!(planned.is_ok(), "the base for [{table}]: {planned:?}\n{text}");
+    }
+    let picks: Vec<usize> = (0..keyed.len()).collect();
+    let strategies: Vec<BoxedStrategy<String>> = keyed.iter().map(|(_, _, s)| s.clone()).collect();
+    let case = prop::sample::select(picks).prop_flat_map(move |k| (Just(k), strategies[k].clone()));
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let refused = std::sync::atomic::AtomicU32::new(0);
+    let result = runner.run(&case, |(k, value)| {
+        let (table, key, _) = keyed[k];
+        let mut text = String::new();
+        let mut line_of_key = 0;
+        let mut line = 0;
+        let mut placed = false;
+        for (name, mut keys) in base_with(table) {
+            if !name.is_empty() {
+                text.push_str(&format!("[{name}]\n"));
+                line += 1;
+            }
+            if name == table {
+                keys.retain(|(have, _)| *have != key);
+            }
+            for (have, v) in keys {
+                text.push_str(&format!("{have} = {v}\n"));
+                line += 1;
+            }
+            if name == table {
+                text.push_str(&format!("{key} = {value}\n"));
+                line += 1;
+                line_of_key = line;
+                placed = true;
+            }
+        }
+        if !placed {
+            text.push_str(&format!("[{table}]\n{key} = {value}\n"));
+            line_of_key = line + 2;
+        }
+        let outcome =
+            catch_unwind(|| rotorsweep::io::parse_toml::<SweepSpec>(&text).and_then(Plan::new));
+        let message = match outcome {
+            Err(_) => return Err(TestCaseError::fail(format!("panicked\n{text}"))),
+            Ok(Ok(_)) => return Ok(()),
+            Ok(Err(e)) => format!("{e:#}"),
+        };
+        refused.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dotted = format!("{table}.{key}");
+        let names_it = message.contains(&dotted)
+            || message.contains(&format!("[{table}].{key}"))
+            || message.contains(&format!("line {line_of_key},"))
+            || message.contains(&format!("{key} = "))
+            || message.contains(&format!("`{key}`"))
+            || message.contains(&format!("'{key}'"))
+            || (key.len() > 2 && message.contains(key));
+        prop_assert!(
+            names_it,
+            "changing {dotted} to {value}: {message}\n--- spec ---\n{text}"
+        );
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    let refused = refused.into_inner();
+    eprintln!("one changed key: {cases} cases, {refused} refused");
+    assert!(refused > cases / 10, "only {refused} of {cases} refused");
+}

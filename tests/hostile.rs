@@ -5,6 +5,9 @@ use crate::common::{assert_refused, copy_dir, path_str, rotorsweep, stderr, temp
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// The malformed inputs `hostile_inputs_are_refused_cleanly` feeds, as the README counts them.
+pub const HOSTILE_INPUTS: usize = 63;
+
 const GOOD: &str = r#"
 [axes]
 speed = [900.0, 1300.0]
@@ -538,7 +541,8 @@ fn hostile_inputs_are_refused_cleanly() {
     ] {
         cases.push(spec_case(d, name, body, needle));
     }
-    assert!(cases.len() >= 25, "{} cases", cases.len());
+    // The count the README states (tests/docs.rs holds it to the README's sentence).
+    assert_eq!(cases.len(), HOSTILE_INPUTS, "cases");
     for case in cases.drain(..) {
         let list: Vec<&str> = case.args.iter().map(String::as_str).collect();
         let o = rotorsweep(&list);

@@ -138,6 +138,60 @@ fn the_angle_at_the_end_of_a_long_ramp_is_the_closed_form() {
 }
 
 #[test]
+fn a_steep_ramp_mid_revolution_drives_as_the_closed_form() {
+    // 100 → 3000 rad/s at 1e5 rad/s² (about 7 revolutions): at the start α = 10 ω². The
+    // second stage (half step 2j + 1) of step j = 85 of the ramp's revolution 1, at N = 256:
+    // the shaft 1 + 171/512 revolutions from the ramp's start, nowhere near a whole one,
+    // where α is still 6 % of ω² (at a revolution's end of a slow ramp it is 1e-7).
+    let ramp = Ramp {
+        from: 100.0,
+        to: 3000.0,
+        rate: 1e5,
+    };
+    let (n, rev, step) = (256u32, 1u32, 85u32);
+    assert!(ramp.revolutions() > rev as u64 + 1, "the ramp is still on");
+    let half = ramp_half_steps(rev, n, step) + 1;
+    assert_eq!(half, 2 * (256 + 85) + 1, "the twin's clock, by hand");
+    let table = RotorTable::new(n);
+    let j = (half % (2 * n)) as usize;
+    let coeffs = RampCoeffs::new(&ramp, 1.0);
+    let drive = ramp_drive(&coeffs, half, n, table.cos[j], table.sin[j]);
+    // The closed form: φ = half·π/N, t from φ = ω0 t + α t²/2, ω = ω0 + α t.
+    let phi = half as f64 * std::f64::consts::PI / n as f64;
+    let alpha = ramp.alpha();
+    let t = (-ramp.from + (ramp.from.powi(2) + 2.0 * alpha * phi).sqrt()) / alpha;
+    let omega = ramp.from + alpha * t;
+    assert!(
+        alpha > 0.05 * omega * omega,
+        "the α terms matter: α {alpha}, ω² {}",
+        omega * omega
+    );
+    let close = |a: f64, b: f64, scale: f64, what: &str| {
+        assert!(
+            (a - b).abs() < 1e-12 * scale,
+            "{what}: {a} vs the closed form {b}"
+        )
+    };
+    close(drive.k * ramp.from, omega, omega, "ω");
+    close(
+        drive.drag,
+        alpha / (omega * omega),
+        alpha / (omega * omega),
+        "α/ω²",
+    );
+    let (fx, fy) = (
+        omega * omega * phi.cos() + alpha * phi.sin(),
+        omega * omega * phi.sin() - alpha * phi.cos(),
+    );
+    let f = fx.hypot(fy);
+    close(drive.imbalance.0, fx, f, "imbalance x");
+    close(drive.imbalance.1, fy, f, "imbalance y");
+    // Without the α terms the force would be off by α: 6 % of it here.
+    let without = (omega * omega * phi.cos() - fx).hypot(omega * omega * phi.sin() - fy);
+    assert!(without > 0.05 * f, "{without} of {f}");
+}
+
+#[test]
 fn a_slow_ramp_follows_the_steady_amplitude_curve_and_peaks_at_the_critical() {
     let dir = tempdir();
     let steady = steady_curve(dir.path());
@@ -416,7 +470,7 @@ fn ramps_past_the_limits_are_refused_naming_them() {
             .replace("steps_per_rev = 128", "steps_per_rev = 32"),
     );
     assert!(
-        e.contains("the slowest speed of the grid") && e.contains("stability limit"),
+        e.contains("the slowest speed of the ramp (ramp.from, ramp.to)") && e.contains("stability limit"),
         "{e}"
     );
     // A coast-down whose last whole revolution would run past standstill.

@@ -544,10 +544,50 @@ plots = false
         auto < off - 256.0 && auto >= 3.0 * 90.0 * 256.0 - 1.0,
         "{auto} of {off}"
     );
-    // The classes are compared (which of them flip at the classifier's edges is measured in
-    // the README's Settling table, not asserted here).
+    // The shares it reports, by a second path: the spec swept with settle off and on, the
+    // classes of instances.csv compared cell by cell, and the steps on counted from each
+    // instance's window (settled_rev + 40 revolutions of 256 steps).
+    let off_dir = crate::common::sweep(
+        dir.path(),
+        "off",
+        &fs::read_to_string(&spec)
+            .unwrap()
+            .replace("[integration]", "[integration]\nsettle = \"off\""),
+        &["--backend", "cpu"],
+    );
+    let auto_dir = crate::common::sweep(
+        dir.path(),
+        "auto",
+        &fs::read_to_string(&spec).unwrap(),
+        &["--backend", "cpu"],
+    );
+    let rows = |d: &Path| crate::common::Csv::read(&d.join("instances.csv")).records();
+    let (off_rows, auto_rows) = (rows(&off_dir), rows(&auto_dir));
+    let same = off_rows
+        .iter()
+        .zip(&auto_rows)
+        .filter(|(a, b)| a["class"] == b["class"])
+        .count();
     assert_eq!(s["instances"], 3);
-    assert!(s["classes_same"].is_u64(), "{s}");
+    assert_eq!(s["classes_same"], same as u64, "{s}");
+    let steps: f64 = auto_rows
+        .iter()
+        .map(|r| (r["settled_rev"].parse::<f64>().unwrap() + 40.0) * 256.0)
+        .sum();
+    assert!(steps < 3.0 * 190.0 * 256.0, "none settled: {steps}");
+    assert!(
+        (auto - steps).abs() < 1e-6 * steps,
+        "{auto} against {steps}"
+    );
+    let said = stdout(&o);
+    assert!(
+        said.contains(&format!(
+            "steps auto/off {:.3}; classes the same {same} of 3 ({:.1} %)",
+            steps / (3.0 * 190.0 * 256.0),
+            100.0 * same as f64 / 3.0
+        )),
+        "{said}"
+    );
     // Without --map the comparison has nothing to run: refused by the parser.
     let o = rotorsweep(&["bench", "--settle-compare", "--backend", "cpu"]);
     assert!(!o.status.success());
@@ -601,6 +641,35 @@ plots = false
     assert!(stdout(&o).contains(&format!(
         "computed: uniform 81 and refined {computed} of 81"
     )));
+    // The shares, by a second path: both maps swept, their classes compared cell by cell,
+    // the refined map's computed instances those not filled from another.
+    let uniform = crate::common::sweep(dir.path(), "uniform", body, &["--backend", "cpu"]);
+    let refined = crate::common::sweep(
+        dir.path(),
+        "refined",
+        &fs::read_to_string(&spec).unwrap(),
+        &["--backend", "cpu"],
+    );
+    let rows = |d: &Path| crate::common::Csv::read(&d.join("instances.csv")).records();
+    let (u, r) = (rows(&uniform), rows(&refined));
+    let same = u
+        .iter()
+        .zip(&r)
+        .filter(|(a, b)| a["class"] == b["class"])
+        .count();
+    assert_eq!(s["classes_same"], same as u64, "{s}");
+    assert_eq!(
+        r.iter().filter(|row| row["filled_from"].is_empty()).count() as u64,
+        computed
+    );
+    assert!(
+        stdout(&o).contains(&format!(
+            "classes the same {same} of 81 ({:.1} %)",
+            100.0 * same as f64 / 81.0
+        )),
+        "{}",
+        stdout(&o)
+    );
     // A spec without [refine] has nothing to compare.
     let plain = write_file(dir.path(), "plain.toml", body);
     assert_refused(

@@ -198,6 +198,30 @@ pub enum ParamError {
     Conflict { first: String, second: String },
 }
 
+impl ParamError {
+    /// The error with a group member's key named as it was given: `kt = 0` is refused as
+    /// "`kt` = 0: must be > 0 (it sets ktRH, …)", not by a key the user never wrote.
+    pub fn as_given<'a>(self, given: impl IntoIterator<Item = &'a String>) -> ParamError {
+        let given: Vec<&str> = given.into_iter().map(String::as_str).collect();
+        match self {
+            ParamError::BadValue { key, value, reason } if !given.contains(&key.as_str()) => {
+                match GROUP_KEYS
+                    .iter()
+                    .find(|(g, members)| members.contains(&key.as_str()) && given.contains(g))
+                {
+                    Some((g, members)) => ParamError::BadValue {
+                        key: g.to_string(),
+                        value,
+                        reason: format!("{reason} (it sets {})", members.join(", ")),
+                    },
+                    None => ParamError::BadValue { key, value, reason },
+                }
+            }
+            other => other,
+        }
+    }
+}
+
 fn bad(key: &str, value: impl fmt::Display, reason: impl Into<String>) -> ParamError {
     ParamError::BadValue {
         key: key.to_string(),
@@ -640,6 +664,24 @@ fn parse_rub_reference(s: &str) -> Result<RubReference, ParamError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bad_group_value_is_named_by_the_group_key_as_given() {
+        let mut p = Params::preset("paper_printed").unwrap();
+        let table: toml::Table = toml::from_str("kt = 0.0").unwrap();
+        p.apply_table(&table).unwrap();
+        let e = p.validate().unwrap_err().as_given(table.keys()).to_string();
+        assert_eq!(
+            e,
+            "parameter `kt` = 0: must be > 0 (it sets ktRH, ktRV, ktLH, ktLV)"
+        );
+        // A member given by its own name keeps it.
+        let mut p = Params::preset("paper_printed").unwrap();
+        let table: toml::Table = toml::from_str("ktLV = 0.0").unwrap();
+        p.apply_table(&table).unwrap();
+        let e = p.validate().unwrap_err().as_given(table.keys()).to_string();
+        assert_eq!(e, "parameter `ktLV` = 0: must be > 0");
+    }
 
     #[test]
     fn every_serialised_number_is_a_settable_key() {

@@ -71,7 +71,9 @@ impl Plan {
     pub fn reopen(spec: SweepSpec) -> Result<Plan> {
         let mut base = Params::preset(&spec.preset)?;
         base.apply_table(&spec.params).context("in [params]")?;
-        base.validate().context("in [params]")?;
+        base.validate()
+            .map_err(|e| e.as_given(spec.params.keys()))
+            .context("in [params]")?;
         let mut axes = parse_axes(&spec.axes, &spec.params, &base, spec.ramp.is_some())?;
         if let Some(init) = &spec.initial {
             axes.push(sample_axis(init, &axes)?);
@@ -521,8 +523,11 @@ fn ramp_settings(r: &RampSpec, axes: &[Axis], i: &IntegrationSpec) -> Result<(Ve
     for (rate, key) in &rates {
         r.ramp(*rate, key)?;
     }
-    let rates: Vec<f64> = rates.into_iter().map(|(rate, _)| rate).collect();
-    let slowest_rate = rates.iter().copied().fold(f64::INFINITY, f64::min);
+    let (slowest_rate, slowest_key) = rates
+        .iter()
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .cloned()
+        .expect("a rate or a ramp_rate axis");
     let longest = Ramp {
         from: r.from,
         to: r.to,
@@ -531,7 +536,10 @@ fn ramp_settings(r: &RampSpec, axes: &[Axis], i: &IntegrationSpec) -> Result<(Ve
     .revolutions();
     let Some(revs) = ramp_revolutions(longest, i.transient_revs, i.steps_per_rev) else {
         bail!(
-            "[ramp]: at {slowest_rate} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",
+            "[ramp]: from = {} to = {} at {slowest_key} = {} rad/s² the ramp takes {longest} revolutions, {} steps at steps_per_rev = {}, more than the {MAX_RAMP_STEPS} a ramp may take: ramp faster or take fewer steps per revolution",
+            crate::io::format_number(r.from),
+            crate::io::format_number(r.to),
+            crate::io::format_number(slowest_rate),
             longest.saturating_mul(i.steps_per_rev as u64),
             i.steps_per_rev
         );

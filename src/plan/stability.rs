@@ -80,7 +80,11 @@ pub fn guard(cases: &[StabilityCase], n: u32, site: GuardSite) -> Result<()> {
         GuardSite::Sweep { ramp } => (
             format!("integration.steps_per_rev = {n}"),
             "steps_per_rev",
-            "the grid",
+            if ramp {
+                "the ramp (ramp.from, ramp.to)"
+            } else {
+                "the grid"
+            },
             format!(
                 "raise the slowest speed of {} to ≥ {slowest_passing} rad/s",
                 if ramp { "[ramp]" } else { "[axes]" }

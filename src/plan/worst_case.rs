@@ -125,9 +125,10 @@ impl Plan {
                     .join(", ");
                 let eq = (self.equilibrium(g, &p)).with_context(|| self.set_values(&structure))?;
                 let limit = rk4_step_limit(&p, &eq).with_context(|| self.set_values(&structure))?;
+                // A refusal names the spec's [params] too: they may be what made it stiff.
                 Ok(StabilityCase {
                     speed: slowest,
-                    structure,
+                    structure: self.set_list(&structure).join(", "),
                     limit,
                 })
             })
@@ -137,18 +138,23 @@ impl Plan {
     /// What a refusal of the model at one structure names: the spec's [params] and the
     /// structure's axis values ("with f = 1e308, kt = 2.5e7").
     fn set_values(&self, structure: &str) -> String {
-        let set: Vec<String> = (self.spec.params.iter())
-            .map(|(k, v)| match v {
-                toml::Value::Float(x) => format!("{k} = {}", crate::io::format_number(*x)),
-                other => format!("{k} = {other}"),
-            })
-            .chain((!structure.is_empty()).then(|| structure.to_string()))
-            .collect();
+        let set = self.set_list(structure);
         if set.is_empty() {
             "with the preset's values".into()
         } else {
             format!("with {}", set.join(", "))
         }
+    }
+
+    /// The spec's [params] and then the structure's axis values, each as "key = value".
+    fn set_list(&self, structure: &str) -> Vec<String> {
+        (self.spec.params.iter())
+            .map(|(k, v)| match v {
+                toml::Value::Float(x) => format!("{k} = {}", crate::io::format_number(*x)),
+                other => format!("{k} = {other}"),
+            })
+            .chain((!structure.is_empty()).then(|| structure.to_string()))
+            .collect()
     }
 
     /// The smallest steps per revolution with which every instance passes the RK4 stability
