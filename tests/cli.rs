@@ -143,12 +143,78 @@ fn modal_prints_the_section_5_row() {
     let o = rotorsweep(&["modal", "--kt", "2.5e6"]);
     assert!(o.status.success());
     let text = stdout(&o);
-    for needle in ["271.4", "275.2", "2357.5", "2418.9", "373.6 µs", "-158.231"] {
-        assert!(
-            text.contains(needle),
-            "modal output lacks {needle}:\n{text}"
-        );
+    // The printed modes: (ωn, ζ, direction, disk share).
+    let printed: Vec<(f64, f64, String, f64)> = text
+        .lines()
+        .filter_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            let numbered = w.first()?.trim_end_matches('*').parse::<u32>().is_ok();
+            (numbered && w.len() >= 7).then(|| {
+                let n = |k: usize| w[k].parse::<f64>().unwrap();
+                (n(1), n(3), w[4].to_string(), n(5))
+            })
+        })
+        .collect();
+    assert_eq!(printed.len(), 16, "{text}");
+    // docs/model.md §5's row for kt 2.5e6, read from the document: "wx/wy (ζ; share)" per
+    // mode, each number to the digits it is written with (half a unit of the last one);
+    // one ζ or share written for both directions stands for the pair (a unit of it).
+    let doc = fs::read_to_string("docs/model.md").unwrap();
+    let row = doc
+        .lines()
+        .find(|l| l.starts_with("| 2.5e6 |") && l.contains('·'))
+        .expect("§5's kt 2.5e6 row");
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    let decimals = |v: &str| v.split('.').nth(1).map_or(0, str::len) as i32;
+    let near = |got: f64, written: &str, pair: bool| {
+        let unit = 10f64.powi(-decimals(written));
+        (got - written.parse::<f64>().unwrap()).abs() <= if pair { unit } else { 0.5 * unit } + 1e-9
+    };
+    let mut checked = 0;
+    for mode in cells[2].split('·') {
+        let mode = mode.replace("**", "");
+        let (omegas, rest) = mode.trim().split_once(" (").unwrap();
+        let (zetas, shares) = rest.trim_end_matches(')').split_once("; ").unwrap();
+        let split = |v: &str| v.split('/').map(str::to_string).collect::<Vec<_>>();
+        let (omegas, zetas, shares) = (split(omegas), split(zetas), split(shares));
+        for (k, dir) in ["X", "Y"].iter().enumerate() {
+            let omega = &omegas[k.min(omegas.len() - 1)];
+            let m = printed
+                .iter()
+                .filter(|m| m.2 == *dir)
+                .min_by(|a, b| {
+                    let w = omega.parse::<f64>().unwrap();
+                    (a.0 - w).abs().total_cmp(&(b.0 - w).abs())
+                })
+                .unwrap();
+            assert!(
+                near(m.0, omega, false),
+                "{dir} ωn {} against §5's {omega}",
+                m.0
+            );
+            let zeta = &zetas[k.min(zetas.len() - 1)];
+            assert!(
+                near(m.1, zeta, zetas.len() == 1),
+                "{dir} ζ {} against §5's {zeta}",
+                m.1
+            );
+            let share = &shares[k.min(shares.len() - 1)];
+            assert!(
+                near(m.3, share, false),
+                "{dir} share {} against §5's {share}",
+                m.3
+            );
+            checked += 1;
+        }
     }
+    assert_eq!(checked, 6);
+    let stiffest = cells[3];
+    assert!(
+        text.contains(&format!("largest |λ| = {stiffest} rad/s")),
+        "§5's |λ| {stiffest}:\n{text}"
+    );
+    // §4: the static disk y −158.23 µm.
+    assert!(text.contains("disk y -158.23"), "{text}");
     let json = rotorsweep(&["modal", "--kt", "2.5e6", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
     assert!((v["lambda_max_rad_s"].as_f64().unwrap() - 7574.0).abs() < 76.0);

@@ -456,7 +456,10 @@ fn base_with(table: &'static str) -> Vec<(&'static str, Vec<(&'static str, &'sta
             if table == "ramp" {
                 vec![("kr", "[0.0]")]
             } else if table == "refine" {
-                vec![("speed", "[1000.0, 1200.0, 1400.0]"), ("kr", "[0.0, 1e7, 2e7]")]
+                vec![
+                    ("speed", "[1000.0, 1200.0, 1400.0]"),
+                    ("kr", "[0.0, 1e7, 2e7]"),
+                ]
             } else {
                 vec![("speed", "[1000.0, 1400.0]"), ("kr", "[0.0]")]
             },
@@ -512,7 +515,10 @@ fn a_refusal_of_one_changed_key_names_that_key() {
             }
         }
         let planned = rotorsweep::io::parse_toml::<SweepSpec>(&text).and_then(Plan::new);
-        assert!(planned.is_ok(), "the base for [{table}]: {planned:?}\n{text}");
+        assert!(
+            planned.is_ok(),
+            "the base for [{table}]: {planned:?}\n{text}"
+        );
     }
     let picks: Vec<usize> = (0..keyed.len()).collect();
     let strategies: Vec<BoxedStrategy<String>> = keyed.iter().map(|(_, _, s)| s.clone()).collect();

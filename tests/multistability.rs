@@ -454,7 +454,12 @@ fn random_starts_find_the_coexisting_attractors_and_their_basins() {
         torus.0 != "chaotic" && torus.0 != "non-periodic",
         "{torus:?}"
     );
-    assert!(chaos.2 >= 2.0 / 16.0 && torus.2 >= 2.0 / 16.0, "{found:?}");
+    // What the README's table states: chaos λ ≈ +0.057/rev (a chaotic λ over a 150-revolution
+    // window, its invariant to ±0.01), the torus λ ≈ −0.104/rev (a stable one: to 5 %), 8
+    // starts each (this seed's starts, the same on every backend).
+    assert!((chaos.1 - 0.057).abs() < 0.01, "chaos λ {found:?}");
+    assert!((torus.1 + 0.104).abs() < 0.0052, "torus λ {found:?}");
+    assert!(chaos.2 == 0.5 && torus.2 == 0.5, "8 starts each: {found:?}");
     // Checked to convergence (docs/model.md §11.1): with ten times the transient every start
     // stays on its side — no member of the chaotic group escapes to the torus, none joins.
     let long = sweep(dir.path(), "long", &coexisting(1000), &["--backend", "cpu"]);
@@ -1016,4 +1021,74 @@ fn the_multistability_figure_counts_the_attractors_over_two_axes() {
             .count();
         assert_eq!(n, 1, "kr 0 at {speed}");
     }
+    // The figure's cells, read from its SVG: each cell's colour is the legend entry of its
+    // point's attractors as attractors.csv lists them (the legend: 1, 2, 3, 4, ≥ 5
+    // attractors, then "not settled" where a group is unsettled, then "transient chaos"
+    // where one is transient).
+    let svg = fs::read_to_string(out.join("plots/multistability.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let rects: Vec<(f64, f64, f64, String)> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .map(|n| {
+            let v = |a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+            (
+                v("x"),
+                v("y"),
+                v("width"),
+                n.attribute("fill").unwrap().to_string(),
+            )
+        })
+        .collect();
+    let legend: Vec<&String> = rects.iter().filter(|r| r.2 == 16.0).map(|r| &r.3).collect();
+    assert_eq!(legend.len(), 7, "{rects:?}");
+    let cells: Vec<&(f64, f64, f64, String)> = rects
+        .iter()
+        .filter(|r| r.2 > 16.0 && r.3 != "#FFFFFF")
+        .collect();
+    assert_eq!(cells.len(), 4, "2 speeds × 2 kr: {rects:?}");
+    let (speeds, krs) = (["1015.9", "1500"], ["0", "40600000"]);
+    for cell in cells {
+        // x grows with speed; y (down the page) falls as kr grows.
+        let i = cells_rank(&rects, cell, |r| r.0);
+        let j = 1 - cells_rank(&rects, cell, |r| r.1);
+        let kinds: Vec<&str> = (0..a.rows.len())
+            .filter(|&k| a.cell(k, "speed_rad_s") == speeds[i] && a.cell(k, "kr") == krs[j])
+            .map(|k| a.cell(k, "kind"))
+            .collect();
+        assert!(
+            !kinds.is_empty(),
+            "no attractors at {} {}",
+            speeds[i],
+            krs[j]
+        );
+        let entry = if kinds.contains(&"unsettled") {
+            5
+        } else if kinds.contains(&"transient") {
+            6
+        } else {
+            kinds.len().min(5) - 1
+        };
+        assert_eq!(
+            &cell.3, legend[entry],
+            "speed {} kr {}: {kinds:?}",
+            speeds[i], krs[j]
+        );
+    }
+}
+
+/// The rank of `cell` among the figure's distinct cell positions along `at` (0 first).
+fn cells_rank(
+    rects: &[(f64, f64, f64, String)],
+    cell: &(f64, f64, f64, String),
+    at: impl Fn(&(f64, f64, f64, String)) -> f64,
+) -> usize {
+    let mut places: Vec<f64> = rects
+        .iter()
+        .filter(|r| r.2 > 16.0 && r.3 != "#FFFFFF")
+        .map(&at)
+        .collect();
+    places.sort_by(f64::total_cmp);
+    places.dedup();
+    places.iter().position(|&p| p == at(cell)).unwrap()
 }

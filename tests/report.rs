@@ -85,7 +85,8 @@ fn chromium() -> Option<String> {
     found.then_some(name)
 }
 
-/// A screenshot of `page` [1200 × 2000 px], with no network and no GPU.
+/// A screenshot of `page` [1200 × 6000 px: the tables and the first figures], with no
+/// network and no GPU.
 fn screenshot(browser: &str, page: &Path) -> image::RgbImage {
     let shot = page.with_extension("png");
     let o = std::process::Command::new(browser)
@@ -94,7 +95,7 @@ fn screenshot(browser: &str, page: &Path) -> image::RgbImage {
             "--no-sandbox",
             "--disable-gpu",
             "--hide-scrollbars",
-            "--window-size=1200,2000",
+            "--window-size=1200,6000",
             &format!("--screenshot={}", shot.display()),
             &format!("file://{}", page.display()),
         ])
@@ -117,10 +118,22 @@ fn shows_a_page(shot: &image::RgbImage) -> (bool, f64, usize) {
     )
 }
 
-/// The page in a real browser: its screenshot is not blank, where an empty page's is.
+/// The share of a screenshot's pixels in colour (channels 48 or more apart): the figures'
+/// lines and marks; text, tables and their borders are black and greys.
+fn in_colour(shot: &image::RgbImage) -> f64 {
+    let coloured = shot
+        .pixels()
+        .filter(|p| p.0.iter().max().unwrap() - p.0.iter().min().unwrap() >= 48)
+        .count();
+    coloured as f64 / shot.pixels().len() as f64
+}
+
+/// The page in a real browser: its screenshot is not blank, where an empty page's is, and
+/// shows its figures, where the same page with every SVG emptied shows none.
 fn renders_in_a_browser(page: &Path) {
     let Some(browser) = chromium() else { return };
-    let (shows, fraction, colours) = shows_a_page(&screenshot(&browser, page));
+    let shot = screenshot(&browser, page);
+    let (shows, fraction, colours) = shows_a_page(&shot);
     assert!(shows, "blank: {fraction:.4} inked, {colours} colours");
     let empty = page.with_file_name("empty.html");
     fs::write(&empty, "<!DOCTYPE html><html><body></body></html>").unwrap();
@@ -129,6 +142,147 @@ fn renders_in_a_browser(page: &Path) {
         !shows,
         "an empty page passes: {fraction:.4} inked, {colours} colours"
     );
+    // The same page, its tables and text kept, every <svg>…</svg> emptied.
+    let text = fs::read_to_string(page).unwrap();
+    let mut emptied = String::new();
+    let mut rest = text.as_str();
+    while let Some(start) = rest.find("<svg") {
+        emptied.push_str(&rest[..start]);
+        let end = rest[start..].find("</svg>").expect("a closed svg") + start + "</svg>".len();
+        emptied.push_str("<svg></svg>");
+        rest = &rest[end..];
+    }
+    emptied.push_str(rest);
+    assert!(
+        emptied.len() < text.len() / 2,
+        "the figures are most of the page"
+    );
+    let bare = page.with_file_name("no_figures.html");
+    fs::write(&bare, emptied).unwrap();
+    let (with, without) = (in_colour(&shot), in_colour(&screenshot(&browser, &bare)));
+    assert!(
+        with > 0.002 && without < 0.0002,
+        "in colour: {with:.5} with the figures, {without:.5} without"
+    );
+}
+
+/// A page's tables by caption: the header and the rows, as cell texts.
+type PageTable = (Vec<String>, Vec<Vec<String>>);
+
+fn tables_of(dir: &Path) -> std::collections::BTreeMap<String, PageTable> {
+    let page = Html::parse_document(&fs::read_to_string(dir.join("report.html")).unwrap());
+    let sel = |s: &str| Selector::parse(s).unwrap();
+    let text = |e: scraper::ElementRef| e.text().collect::<String>();
+    page.select(&sel("table"))
+        .map(|t| {
+            let caption = text(t.select(&sel("caption")).next().unwrap());
+            let header = t.select(&sel("thead th")).map(text).collect();
+            let rows = t
+                .select(&sel("tbody tr"))
+                .map(|r| r.select(&sel("td")).map(text).collect())
+                .collect();
+            (caption, (header, rows))
+        })
+        .collect()
+}
+
+/// Whether a page cell shows a file's cell: the same text, or the same number to the six
+/// significant digits the page keeps (half a unit of the sixth digit is ≤ 5e-6 of it).
+fn shows(page: &str, file: &str) -> bool {
+    page == file
+        || matches!((page.parse::<f64>(), file.parse::<f64>()),
+            (Ok(a), Ok(b)) if (a - b).abs() <= 5e-6 * b.abs() * (1.0 + 1e-9))
+}
+
+/// The counts of the rows of `csv` per value of `column`, as the page's (value, count) rows.
+fn counted(csv: &crate::common::Csv, column: &str) -> Vec<Vec<String>> {
+    let k = csv.header.iter().position(|h| h == column).unwrap();
+    let mut counts = std::collections::BTreeMap::<&str, usize>::new();
+    for row in &csv.rows {
+        *counts.entry(row[k].as_str()).or_default() += 1;
+    }
+    counts
+        .into_iter()
+        .map(|(v, n)| vec![v.to_string(), n.to_string()])
+        .collect()
+}
+
+/// Every table of a sweep's page holds what its files hold: the provenance and status the
+/// manifest's, the counts those of instances.csv and attractors.csv counted here, and
+/// every cell of a CSV table the file's cell (the first 200 rows).
+fn cells_are_the_files(dir: &Path) -> usize {
+    let tables = tables_of(dir);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    let csv = |name: &str| crate::common::Csv::read(&dir.join(name));
+    let mut checked = 0;
+    for (caption, (header, rows)) in &tables {
+        let expected: Vec<Vec<String>> = match caption.as_str() {
+            "provenance" => {
+                let item = |name: &str| {
+                    rows.iter()
+                        .find(|r| r[0] == name)
+                        .unwrap_or_else(|| panic!("no {name} in the provenance"))[1]
+                        .clone()
+                };
+                assert_eq!(item("instances"), manifest["instance_count"].to_string());
+                assert_eq!(item("sweep hash"), manifest["sweep_hash"].as_str().unwrap());
+                assert_eq!(item("run id"), manifest["run_id"].as_str().unwrap());
+                assert_eq!(
+                    item("backend"),
+                    manifest["backend"]["name"].as_str().unwrap()
+                );
+                checked += 4;
+                continue;
+            }
+            "status" => ["ok", "nonfinite", "diverged"]
+                .iter()
+                .map(|s| vec![s.to_string(), manifest["status_counts"][s].to_string()])
+                .collect(),
+            "classes" => counted(&csv("instances.csv"), "class"),
+            "attractor kinds" => counted(&csv("attractors.csv"), "kind"),
+            "zones" => {
+                let inst = csv("instances.csv");
+                let col = |c: &str| inst.header.iter().position(|h| h == c).unwrap();
+                let (ks, kc) = (col("zone_shaft"), col("zone_casing"));
+                ["A", "B", "C", "D", ""]
+                    .iter()
+                    .map(|z| {
+                        let n = |k: usize| inst.rows.iter().filter(|r| r[k] == *z).count();
+                        let name = if z.is_empty() { "not judged" } else { z };
+                        vec![name.to_string(), n(ks).to_string(), n(kc).to_string()]
+                    })
+                    .collect()
+            }
+            "criticals" | "attractors" | "jumps" | "escapes" => {
+                let file = match caption.as_str() {
+                    "jumps" => "hysteresis.csv".to_string(),
+                    c => format!("{c}.csv"),
+                };
+                let t = csv(&file);
+                assert_eq!(header, &t.header, "{caption}: the header of {file}");
+                let at_risk = t.header.iter().position(|h| h == "at_risk");
+                t.rows
+                    .into_iter()
+                    .filter(|r| caption != "escapes" || r[at_risk.unwrap()] != "0")
+                    .take(200)
+                    .collect()
+            }
+            other => panic!("a table the test does not know: {other}"),
+        };
+        assert_eq!(rows.len(), expected.len(), "{caption}: rows");
+        for (r, (got, want)) in rows.iter().zip(&expected).enumerate() {
+            assert_eq!(got.len(), want.len(), "{caption} row {r}");
+            for (g, w) in got.iter().zip(want) {
+                assert!(
+                    shows(g, w),
+                    "{caption} row {r}: the page shows {g}, the file holds {w}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    checked
 }
 
 fn has(captions: &[String], wanted: &[&str]) {
@@ -150,6 +304,7 @@ fn a_sweep_a_ramp_sweep_and_a_multistability_sweep_get_their_pages() {
                  [assessment]\noperating_range = [1000.0, 1300.0]\n";
     let out = sweep(dir.path(), "plain", plain, &["--backend", "cpu"]);
     let (captions, figures) = report_of(&out);
+    assert!(cells_are_the_files(&out) > 20);
     has(
         &captions,
         &["provenance", "status", "classes", "zones", "criticals"],
@@ -165,6 +320,7 @@ fn a_sweep_a_ramp_sweep_and_a_multistability_sweep_get_their_pages() {
     .replace("[assessment]", "[outputs]\nplots = false\n[assessment]");
     let out = sweep(dir.path(), "ramp", &ramp, &["--backend", "cpu"]);
     let (captions, figures) = report_of(&out);
+    assert!(cells_are_the_files(&out) > 20);
     has(&captions, &["provenance", "status", "criticals"]);
     let page = fs::read_to_string(out.join("report.html")).unwrap();
     renders_in_a_browser(&out.join("report.html"));
@@ -178,6 +334,7 @@ fn a_sweep_a_ramp_sweep_and_a_multistability_sweep_get_their_pages() {
                   plots = false\n";
     let out = sweep(dir.path(), "starts", starts, &["--backend", "cpu"]);
     let (captions, figures) = report_of(&out);
+    assert!(cells_are_the_files(&out) > 20);
     has(
         &captions,
         &[

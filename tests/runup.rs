@@ -470,7 +470,8 @@ fn ramps_past_the_limits_are_refused_naming_them() {
             .replace("steps_per_rev = 128", "steps_per_rev = 32"),
     );
     assert!(
-        e.contains("the slowest speed of the ramp (ramp.from, ramp.to)") && e.contains("stability limit"),
+        e.contains("the slowest speed of the ramp (ramp.from, ramp.to)")
+            && e.contains("stability limit"),
         "{e}"
     );
     // A coast-down whose last whole revolution would run past standstill.
