@@ -193,25 +193,58 @@ fn every_claim_of_the_verified_and_guarantee_tables_names_a_test_that_exists() {
                 .collect();
             assert!(!tests.is_empty(), "a row without its test: {row}");
             for t in tests {
-                let (path, name) = t.split_once("::").unwrap();
-                let text = fs::read_to_string(root.join(path))
-                    .unwrap_or_else(|e| panic!("{t}: {path}: {e}"));
-                let defined = [format!("fn {name}("), format!("def {name}(")]
-                    .iter()
-                    .any(|d| text.contains(d.as_str()));
-                assert!(defined, "{t}: no test {name} in {path}");
-                // A Rust test is a test, not a helper.
-                if path.ends_with(".rs") {
-                    let at = text.find(&format!("fn {name}(")).unwrap();
-                    let before = &text[..at];
-                    let attr = before.trim_end().rsplit('\n').next().unwrap_or("");
-                    assert!(attr.trim() == "#[test]", "{t} is not a #[test]");
-                }
+                assert_is_a_test(root, t);
                 named += 1;
             }
         }
     }
     assert!(named >= 50, "{named} tests named");
+}
+
+/// `t` (`path::name`) names a test that exists: a `#[test]` fn of a Rust file (not a
+/// helper), or a Python test function.
+fn assert_is_a_test(root: &Path, t: &str) {
+    let (path, name) = t.split_once("::").unwrap();
+    let text = fs::read_to_string(root.join(path)).unwrap_or_else(|e| panic!("{t}: {path}: {e}"));
+    let defined = [format!("fn {name}("), format!("def {name}(")]
+        .iter()
+        .any(|d| text.contains(d.as_str()));
+    assert!(defined, "{t}: no test {name} in {path}");
+    if path.ends_with(".rs") {
+        let at = text.find(&format!("fn {name}(")).unwrap();
+        let attr = text[..at].trim_end().rsplit('\n').next().unwrap_or("");
+        assert!(attr.trim() == "#[test]", "{t} is not a #[test]");
+    }
+}
+
+/// Every test the documents name anywhere — `tests/….rs::name`, `src/….rs::name`,
+/// `python/….py::name` in backticks, in prose as in tables — exists and is a test.
+#[test]
+fn every_test_the_documents_name_exists() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut named = 0;
+    for doc in [
+        "README.md",
+        "docs/model.md",
+        "docs/testing.md",
+        "ARCHITECTURE.md",
+    ] {
+        let text = fs::read_to_string(root.join(doc)).unwrap();
+        for quoted in text.split('`').skip(1).step_by(2) {
+            let Some((path, name)) = quoted.split_once("::") else {
+                continue;
+            };
+            let source = (path.starts_with("tests/")
+                || path.starts_with("src/")
+                || path.starts_with("python/"))
+                && (path.ends_with(".rs") || path.ends_with(".py"));
+            if source && name.chars().all(|c| c.is_alphanumeric() || c == '_') {
+                assert_is_a_test(root, quoted);
+                named += 1;
+            }
+        }
+    }
+    assert!(named >= 100, "{named} tests named");
 }
 
 /// The counts the README states are the counts the tests run.
