@@ -383,6 +383,20 @@ mod tests {
     }
 
     #[test]
+    fn a_period_of_the_longest_length_is_checked_over_all_its_repeats() {
+        // A P16 orbit (16 returns 0.5 µm apart) exactly periodic from revolution 60, each
+        // return before it 0.3·n µm off. The rule compares the last 3 periods with the ones
+        // before them: returns r − 63 … r, so the first clean 64 end at r = 60 + 63 = 123.
+        // A ring shorter than 4 periods (48 or 32 returns) would wrap onto the newest
+        // returns and settle at 107 or 91.
+        let landing = |n: u32| {
+            let x = 3.0 + 0.5 * (n % 16) as f64 + if n < 60 { 0.3 * n as f64 } else { 0.0 };
+            [x, -1.0, 0.5, 0.2]
+        };
+        assert_eq!(settles(false, 200, 10.0, 1.0, landing), Some(123));
+    }
+
+    #[test]
     fn without_lambda_both_ratios_of_the_misses_bound_the_tail() {
         // A slow approach onto a P1 fixed point of a 20 µm orbit (residual R = 1e-3 µm,
         // return tolerance 0.02 µm, rounding floor 2e-5 µm), x_n = 3 + 2.71·0.99^n: misses
