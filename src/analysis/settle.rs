@@ -383,6 +383,25 @@ mod tests {
     }
 
     #[test]
+    fn a_windows_moments_are_the_mean_and_standard_deviation_by_hand() {
+        // Returns 1001, 1002, 1003, 1004 µm in x (far from the origin, as a response under
+        // gravity is), −5 … −2 in y, a constant 7 and 0 in the rates: means 1002.5, −3.5,
+        // 7, 0; population standard deviations √1.25, √1.25, 0, 0.
+        let mut w = Window::<f64>::new();
+        for k in 1..=4 {
+            let k = k as f64;
+            w.add([1000.0 + k, -6.0 + k, 7.0, 0.0], 1.0);
+        }
+        let (mean, spread) = w.moments();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(mean[0], 1002.5) && close(mean[1], -3.5), "{mean:?}");
+        assert!(close(mean[2], 7.0) && close(mean[3], 0.0), "{mean:?}");
+        assert!(close(spread[0], 1.25f64.sqrt()), "{spread:?}");
+        assert!(close(spread[1], 1.25f64.sqrt()), "{spread:?}");
+        assert!(close(spread[2], 0.0) && close(spread[3], 0.0), "{spread:?}");
+    }
+
+    #[test]
     fn a_period_of_the_longest_length_is_checked_over_all_its_repeats() {
         // A P16 orbit (16 returns 0.5 µm apart) exactly periodic from revolution 60, each
         // return before it 0.3·n µm off. The rule compares the last 3 periods with the ones
