@@ -383,6 +383,21 @@ mod tests {
     }
 
     #[test]
+    fn the_scale_is_the_larger_extent_of_x_and_y() {
+        // The approach of the test above in y, on an orbit 20 µm tall and 0.1 µm wide about
+        // a static sag of −150 µm: the scale is the height, 20 µm, so the residual is 1e-3
+        // µm and it settles at revolution 70 as above (a scale from the width would wait
+        // for a residual of 5e-6 µm: n ≥ ln(1000/5e-6)/0.2 = 95.6).
+        let mut s = Settle::<f64>::new(false);
+        let settled = (0..300).find(|&n| {
+            let y = -150.0 + 1000.0 * (-0.2 * n as f64).exp();
+            s.merge_extremes([2.95, 3.05, y - 10.0, y + 10.0]);
+            s.end_revolution(n, [3.0, y, 0.5, 0.2], 1.0)
+        });
+        assert_eq!(settled, Some(70));
+    }
+
+    #[test]
     fn a_windows_moments_are_the_mean_and_standard_deviation_by_hand() {
         // Returns 1001, 1002, 1003, 1004 µm in x (far from the origin, as a response under
         // gravity is), −5 … −2 in y, a constant 7 and 0 in the rates: means 1002.5, −3.5,
