@@ -395,6 +395,14 @@ mod tests {
             s.end_revolution(n, [3.0, y, 0.5, 0.2], 1.0)
         });
         assert_eq!(settled, Some(70));
+        // The same orbit turned a quarter: 20 µm wide and 0.1 µm tall, about x = −150.
+        let mut s = Settle::<f64>::new(false);
+        let settled = (0..300).find(|&n| {
+            let x = -150.0 + 1000.0 * (-0.2 * n as f64).exp();
+            s.merge_extremes([x - 10.0, x + 10.0, 2.95, 3.05]);
+            s.end_revolution(n, [x, 3.0, 0.5, 0.2], 1.0)
+        });
+        assert_eq!(settled, Some(70));
     }
 
     #[test]
