@@ -487,6 +487,39 @@ mod tests {
     }
 
     #[test]
+    fn a_torus_settles_only_with_lambda_below_the_chaos_threshold_at_both_ends() {
+        // A section repeating every 25 returns (a torus that is never periodic within 16):
+        // every window's moments identical, so λ alone decides. Below −0.02/rev (λ = −0.03:
+        // G = e^(−0.75) a window) it settles at the end of the second window, revolution
+        // 49; in the marginal band (λ = −0.015, G = e^(−0.375) > e^(−0.5)) never; and with a
+        // window's growth exactly e^(−0.5) — λ at the threshold, not below it — never.
+        let section = |n: u32| {
+            let a = std::f64::consts::TAU * (n % 25) as f64 / 25.0;
+            [
+                3.0 + 2.0 * a.cos(),
+                2.0 * a.sin(),
+                -2.0 * a.sin(),
+                2.0 * a.cos(),
+            ]
+        };
+        let run = |growth: &dyn Fn(u32) -> f64| {
+            let mut s = Settle::<f64>::new(true);
+            (0..300).find(|&n| {
+                let q = section(n);
+                s.merge_extremes([q[0] - 10.0, q[0] + 10.0, q[1] - 10.0, q[1] + 10.0]);
+                s.end_revolution(n, q, growth(n))
+            })
+        };
+        assert_eq!(run(&|_| (-0.03f64).exp()), Some(49));
+        assert_eq!(run(&|_| (-0.015f64).exp()), None);
+        let threshold = (-crate::analysis::classify::LAMBDA_CHAOS * SETTLE_WINDOW as f64).exp();
+        assert_eq!(run(&|n| if n % 25 == 0 { threshold } else { 1.0 }), None);
+        // Just below it, the same window settles.
+        let below = threshold * (1.0 - 1e-12);
+        assert_eq!(run(&|n| if n % 25 == 0 { below } else { 1.0 }), Some(49));
+    }
+
+    #[test]
     fn a_torus_settles_by_its_window_statistics_only_with_a_negative_lambda() {
         // A torus section of radius 2 µm on a 20 µm orbit: windows of 25 returns have the
         // same mean and spread within 2 % of 20 µm (0.4 µm). With λ = −0.3/rev in both
