@@ -383,6 +383,37 @@ mod tests {
     }
 
     #[test]
+    fn every_miss_of_the_last_periods_is_within_the_return_tolerance() {
+        // A 20 µm orbit (return tolerance 0.02 µm, rounding floor 2e-5 µm) whose returns
+        // wander 0.5 µm until revolution 48 and then fall onto x = 3 by a factor 100 a
+        // revolution: x_n = 3 + 5·0.01^(n−49). Misses δ₅₀ = 4.95, δ₅₁ = 0.0495,
+        // δ₅₂ = 4.95e-4, δ₅₃ = 4.95e-6, δ₅₄ = 4.95e-8 µm. At 52 and 53 the tail bound alone
+        // would settle it (ratio 0.01), but the oldest of the three misses is above the
+        // tolerance; at 54 all three are within it and the last is below the floor.
+        let landing = |n: u32| {
+            let x = if n < 49 {
+                8.0 + 0.5 * (2.4 * n as f64).sin()
+            } else {
+                3.0 + 5.0 * 0.01f64.powi(n as i32 - 49)
+            };
+            [x, -1.0, 0.5, 0.2]
+        };
+        assert_eq!(settles(false, 100, 10.0, 1.0, landing), Some(54));
+    }
+
+    #[test]
+    fn a_miss_below_the_rounding_floor_settles_whatever_its_ratio() {
+        // Returns drifting by 1e-5 µm a revolution on a 20 µm orbit: misses of a constant
+        // 1e-5 µm, ratio 1, so the tail bound never holds; but 1e-5 is below the rounding
+        // floor 1e-6 · 20 = 2e-5 µm: settled at the minimum, revolution 49.
+        let drift = |n: u32| [3.0 + 1e-5 * n as f64, -1.0, 0.5, 0.2];
+        assert_eq!(settles(false, 100, 10.0, 1.0, drift), Some(49));
+        // Drifting by 1e-4 µm, above the floor: never.
+        let faster = |n: u32| [3.0 + 1e-4 * n as f64, -1.0, 0.5, 0.2];
+        assert_eq!(settles(false, 100, 10.0, 1.0, faster), None);
+    }
+
+    #[test]
     fn the_scale_is_the_larger_extent_of_x_and_y() {
         // The approach of the test above in y, on an orbit 20 µm tall and 0.1 µm wide about
         // a static sag of −150 µm: the scale is the height, 20 µm, so the residual is 1e-3
