@@ -402,6 +402,27 @@ mod tests {
     }
 
     #[test]
+    fn an_earlier_periods_miss_can_refuse_the_tail() {
+        // A 20 µm orbit (residual R = 1e-3 µm, tolerance 0.02 µm): returns that wander until
+        // revolution 56, then 3, 3.019, 3.029, 3.0291 at 57–60 and 3.0291 again at 61. At
+        // 60 the misses (last first) are δ = 1e-4, 0.01, 0.019, all within the tolerance.
+        // With a = δ₁, b = δ₂ the bound of the second miss, δ₁a² ≤ R(b − a)b — 1e-6 against
+        // 1.7e-7 — fails (the first holds: δ₀a = 1e-6 ≤ R(b − a) = 9e-6): not settled at 60.
+        // At 61 the last miss is 0: settled.
+        let landing = |n: u32| {
+            let x = match n {
+                0..=56 => 8.0 + 0.5 * (2.4 * n as f64).sin(),
+                57 => 3.0,
+                58 => 3.019,
+                59 => 3.029,
+                _ => 3.0291,
+            };
+            [x, -1.0, 0.5, 0.2]
+        };
+        assert_eq!(settles(false, 100, 10.0, 1.0, landing), Some(61));
+    }
+
+    #[test]
     fn a_miss_below_the_rounding_floor_settles_whatever_its_ratio() {
         // Returns drifting by 1e-5 µm a revolution on a 20 µm orbit: misses of a constant
         // 1e-5 µm, ratio 1, so the tail bound never holds; but 1e-5 is below the rounding
