@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Mutation testing (cargo-mutants) of the modules whose answers users rely on: the analysis
 # (observables, classes, spectra, attractors, hysteresis, run-up bins), verify, the force
-# laws of the model, the RK4 stability guard. Each mutant is built with the incremental
+# laws of the model, the RK4 stability guard, the refined map's selection, the instances
+# (setup, twin, reference, observer), the results (columns, writer, reader, shards) and the
+# partition of a run into batches. Each mutant is built with the incremental
 # `mutants` profile and judged by the library's unit tests (.cargo/mutants.toml): seconds a
 # mutant on a 2-core machine. docs/testing.md records the summary and explains every
 # survivor.
@@ -28,13 +30,17 @@ while [ $# -gt 0 ]; do
 done
 
 # The cargo-mutants filters of each module (the globs are cargo-mutants' own).
-order=(analysis verify force-laws guard)
+order=(analysis verify force-laws guard refine instance results partition)
 filters() {
   case "$1" in
     analysis) args=(--file 'src/analysis/*.rs') ;;
     verify) args=(--file 'src/verify/*.rs') ;;
     force-laws) args=(--file src/model/rhs.rs --re ' in (rub_force|rub_gap|bearing_forces|stator_force)$') ;;
     guard) args=(--file src/plan/stability.rs) ;;
+    refine) args=(--file src/plan/refine.rs) ;;
+    instance) args=(--file 'src/instance/*.rs') ;;
+    results) args=(--file 'src/results/*.rs') ;;
+    partition) args=(--file src/runner/partition.rs) ;;
     *) echo "error: no module '$1' (one of: ${order[*]})" >&2; exit 2 ;;
   esac
 }
