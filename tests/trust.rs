@@ -505,6 +505,22 @@ fn bench_compare(spec: &str, comparison: &str, json: &Path) -> std::process::Out
     ])
 }
 
+/// The rows of a results directory's instances.csv, by column name.
+fn instance_rows(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    crate::common::Csv::read(&dir.join("instances.csv")).records()
+}
+
+/// How many instances of two runs of one grid have the same class.
+fn classes_same(
+    a: &[std::collections::HashMap<String, String>],
+    b: &[std::collections::HashMap<String, String>],
+) -> usize {
+    a.iter()
+        .zip(b)
+        .filter(|(x, y)| x["class"] == y["class"])
+        .count()
+}
+
 #[test]
 fn bench_compares_a_spec_with_settling_off_and_on() {
     // Three regular responses with λ (literal friction, kt 2.5e7, kr 1.08e7: P1 at 1111
@@ -561,13 +577,8 @@ plots = false
         &fs::read_to_string(&spec).unwrap(),
         &["--backend", "cpu"],
     );
-    let rows = |d: &Path| crate::common::Csv::read(&d.join("instances.csv")).records();
-    let (off_rows, auto_rows) = (rows(&off_dir), rows(&auto_dir));
-    let same = off_rows
-        .iter()
-        .zip(&auto_rows)
-        .filter(|(a, b)| a["class"] == b["class"])
-        .count();
+    let (off_rows, auto_rows) = (instance_rows(&off_dir), instance_rows(&auto_dir));
+    let same = classes_same(&off_rows, &auto_rows);
     assert_eq!(s["instances"], 3);
     assert_eq!(s["classes_same"], same as u64, "{s}");
     let steps: f64 = auto_rows
@@ -650,13 +661,8 @@ plots = false
         &fs::read_to_string(&spec).unwrap(),
         &["--backend", "cpu"],
     );
-    let rows = |d: &Path| crate::common::Csv::read(&d.join("instances.csv")).records();
-    let (u, r) = (rows(&uniform), rows(&refined));
-    let same = u
-        .iter()
-        .zip(&r)
-        .filter(|(a, b)| a["class"] == b["class"])
-        .count();
+    let (u, r) = (instance_rows(&uniform), instance_rows(&refined));
+    let same = classes_same(&u, &r);
     assert_eq!(s["classes_same"], same as u64, "{s}");
     assert_eq!(
         r.iter().filter(|row| row["filled_from"].is_empty()).count() as u64,
