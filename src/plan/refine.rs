@@ -347,4 +347,91 @@ mod tests {
         assert_eq!(computed, 25, "the coarse grid only");
         assert_eq!(t.source(3), 0);
     }
+
+    fn axis(name: &str, n: usize) -> Axis {
+        Axis {
+            name: name.into(),
+            kind: if name == "speed" {
+                AxisKind::Speed { rpm: false }
+            } else {
+                AxisKind::Param(name.into())
+            },
+            values: (0..n).map(|k| k as f64).collect(),
+        }
+    }
+
+    fn spec(on: RefineOn, tolerance: Option<f64>) -> RefineSpec {
+        RefineSpec {
+            axes: vec!["speed".into(), "kr".into()],
+            levels: 1,
+            on,
+            tolerance,
+        }
+    }
+
+    #[test]
+    fn a_map_axis_needs_three_values_and_each_label_what_it_compares() {
+        let axes = [axis("speed", 3), axis("kr", 3)];
+        let class = spec(RefineOn::Class, None);
+        let ok = class.validate(&axes, false, false).unwrap();
+        assert_eq!((ok.axes, ok.tolerance), ([0, 1], 0.0));
+        let two = [axis("speed", 3), axis("kr", 2)];
+        let e = class.validate(&two, false, false).unwrap_err().to_string();
+        assert!(e.contains("\"kr\" has 2 values"), "{e}");
+        // Attractors need starts, λ needs outputs.lyapunov; each is accepted with them.
+        let attractors = spec(RefineOn::Attractors, None);
+        let e = attractors.validate(&axes, true, false).unwrap_err();
+        assert!(e.to_string().contains("attractors need starts"), "{e}");
+        assert!(attractors.validate(&axes, false, true).is_ok());
+        let lyapunov = spec(RefineOn::Lyapunov, None);
+        let e = lyapunov.validate(&axes, false, true).unwrap_err();
+        assert!(e.to_string().contains("outputs.lyapunov = true"), "{e}");
+        let ok = lyapunov.validate(&axes, true, false).unwrap();
+        assert_eq!(ok.tolerance, DEFAULT_LAMBDA_TOLERANCE);
+    }
+
+    #[test]
+    fn a_lambda_tolerance_is_finite_and_positive_and_only_for_lambda() {
+        let axes = [axis("speed", 5), axis("kr", 4)];
+        let ok = spec(RefineOn::Lyapunov, Some(0.25))
+            .validate(&axes, true, false)
+            .unwrap();
+        assert_eq!(ok.tolerance, 0.25);
+        for t in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+            let e = spec(RefineOn::Lyapunov, Some(t))
+                .validate(&axes, true, false)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(&format!("refine.tolerance = {t}:")), "{e}");
+        }
+        let e = spec(RefineOn::Class, Some(0.25))
+            .validate(&axes, true, true)
+            .unwrap_err();
+        assert!(e.to_string().contains("only with on = \"lyapunov\""), "{e}");
+    }
+
+    #[test]
+    fn a_cell_is_subdivided_when_its_corners_or_an_edge_neighbours_differ() {
+        // 9 × 9 values, one level: the coarse lattice 0, 2, 4, 6, 8 (4 × 4 cells). Only the
+        // coarse point (4, 4) differs: the four cells it is a corner of differ, their edge
+        // neighbours are flagged with them, the four corner cells are not. Every point of a
+        // flagged closed cell is computed; left are the points of the corner cells alone,
+        // i, j ∈ {0, 1} or {7, 8}, less the four coarse corners: 16 − 4 = 12.
+        let n = 9;
+        let mut t = Quadtree::new([n, n], 1);
+        assert_eq!(t.coarse().len(), 25);
+        let label = |p: usize| u8::from(p == 4 * n + 4);
+        let new = t.refine(1, |p, q| label(p) != label(q));
+        let corner_block = |i: usize| i < 2 || i > 6;
+        let left: Vec<usize> = (0..n * n).filter(|&p| !t.is_computed(p)).collect();
+        let expected: Vec<usize> = (0..n * n)
+            .filter(|&p| corner_block(p / n) && corner_block(p % n))
+            .filter(|&p| ![0, 8, 72, 80].contains(&p))
+            .collect();
+        assert_eq!(left, expected);
+        assert_eq!(new.len(), n * n - 25 - 12);
+        // A point left uncomputed is filled from its corner cell's lower-left corner.
+        assert_eq!(t.source(n + 1), 0);
+        assert_eq!(t.source(7 * n + 8), 6 * n + 8);
+    }
 }
