@@ -434,4 +434,32 @@ mod tests {
         assert_eq!(t.source(n + 1), 0);
         assert_eq!(t.source(7 * n + 8), 6 * n + 8);
     }
+
+    #[test]
+    fn the_last_row_and_column_of_a_subdivided_cell_are_filled_from_the_finer_lattice() {
+        // 9 × 9 values, two levels: the coarse lattice 0, 4, 8 (2 × 2 cells), the next one
+        // 0, 2, 4, 6, 8. Only the last coarse corner (8, 8) differs: its cell and that
+        // cell's two edge neighbours are subdivided, the cell at the origin is not.
+        let n = 9;
+        let mut t = Quadtree::new([n, n], 2);
+        assert_eq!(t.levels(), 2);
+        let label = |p: usize| u8::from(p == 8 * n + 8);
+        let new = t.refine(2, |p, q| label(p) != label(q));
+        // Computed now: every step-2 point but the coarse ones and the three that lie in
+        // the origin's cell alone, (2, 2), (2, 0) and (0, 2).
+        let step2 = |i: usize| i % 2 == 0;
+        let expected: Vec<usize> = (0..n * n)
+            .filter(|&p| step2(p / n) && step2(p % n))
+            .filter(|&p| !(p / n % 4 == 0 && p % n % 4 == 0))
+            .filter(|&p| ![2 * n + 2, 2 * n, 2].contains(&p))
+            .collect();
+        assert_eq!(new, expected);
+        // The last column and row of the last cell are filled from the step-2 lattice.
+        assert_eq!(t.source(7 * n + 8), 6 * n + 8);
+        assert_eq!(t.source(8 * n + 7), 8 * n + 6);
+        assert_eq!(t.source(7 * n + 7), 6 * n + 6);
+        // The origin's cell keeps its coarse corner as every point's source.
+        assert_eq!(t.source(3 * n + 3), 0);
+        assert_eq!(t.source(2 * n + 2), 0);
+    }
 }
