@@ -9,7 +9,7 @@
 //! read. ARCHITECTURE.md has the map.
 //!
 //! Layers, each depending only on those above it in this list: [`vocab`] · [`io`] ·
-//! [`model`] · [`integrate`] · [`analysis`] · [`plan`] · [`instance`] · [`simulate`] ·
+//! [`rotor`] · [`model`] · [`integrate`] · [`analysis`] · [`plan`] · [`instance`] · [`simulate`] ·
 //! [`sweep`] · [`gpu`] · [`backends`] · [`results`] · [`runner`] · [`bench`] · [`verify`] ·
 //! [`plots`] · [`paper`] · [`report`] · [`cli`].
 
@@ -27,6 +27,7 @@ pub mod plan;
 pub mod plots;
 pub mod report;
 pub mod results;
+pub mod rotor;
 pub mod runner;
 pub mod simulate;
 

@@ -18,6 +18,7 @@ mod multistability;
 mod physics;
 mod refine;
 mod report;
+mod rotor_file;
 mod runup;
 mod shards;
 mod slurm;

@@ -1,0 +1,176 @@
+//! The paper's rotor as a model file (models/chen2010.toml, docs/model-file.md): its presets
+//! set what `Params::preset` sets, and its assembled linear part is the hand-written
+//! model's (src/model/rhs.rs) — the state Jacobian where no nonlinear element acts, and the
+//! gravity forces — to rounding.
+
+use nalgebra::DMatrix;
+use rotorsweep::model::equilibrium::forces_and_stiffness;
+use rotorsweep::model::modal::state_matrix;
+use rotorsweep::model::params::PRESETS;
+use rotorsweep::model::{Coeffs, NQ, NY, Params, Phase, Scaling, static_equilibrium};
+use rotorsweep::rotor::{Rotor, file, linear};
+use std::path::Path;
+
+fn chen(preset: &str) -> Rotor {
+    let mut r = file::load(Path::new("models/chen2010.toml")).unwrap();
+    r.apply_preset(preset).unwrap();
+    r
+}
+
+/// The largest |a − b| over the largest |b|.
+fn relative_gap(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+    (a - b).abs().max() / b.abs().max()
+}
+
+#[test]
+fn the_model_file_has_the_presets_of_the_paper_and_each_sets_the_paper_values() {
+    let r = file::load(Path::new("models/chen2010.toml")).unwrap();
+    let mut names: Vec<&str> = r.presets.keys().map(|s| s.as_str()).collect();
+    let mut paper = PRESETS.to_vec();
+    names.sort_unstable();
+    paper.sort_unstable();
+    assert_eq!(names, paper);
+    for preset in PRESETS {
+        let (rotor, p) = (chen(preset), Params::preset(preset).unwrap());
+        // Every alias of the file is a key of the paper's parameters, with its value.
+        for alias in rotor.aliases.keys() {
+            let want = if alias == "friction_sign" {
+                p.friction_sign as f64
+            } else {
+                p.get_f64(alias).unwrap()
+            };
+            assert_eq!(rotor.get(alias).unwrap(), want, "{preset}: {alias}");
+        }
+        assert_eq!(rotor.g, p.g);
+        assert_eq!(rotor.gravity, p.gravity);
+        for b in ["bearing_right", "bearing_left"] {
+            assert_eq!(rotor.element(b).unwrap().value("balls"), p.nb as f64);
+        }
+    }
+}
+
+#[test]
+fn the_assembled_linear_part_is_the_hand_written_models_state_jacobian() {
+    for preset in ["paper_printed", "fig6c", "fig6d", "paper_fig5"] {
+        let mut p = Params::preset(preset).unwrap();
+        p.gravity = false;
+        let mut rotor = chen(preset);
+        rotor.gravity = false;
+        // Unequal masses too, so that a body's mass on the wrong coordinate shows.
+        for (key, v) in [("mrR", 4.5), ("mwL", 1.5), ("mbR", 21.0), ("ktLV", 3.1e6)] {
+            p.set_f64(key, v).unwrap();
+            rotor.set(key, v).unwrap();
+        }
+        let eq = static_equilibrium(&p).unwrap();
+        // A state well inside both clearances (|Δ| < r0, r < δ): no nonlinear force acts.
+        let y: [f64; NY] = std::array::from_fn(|i| {
+            let s = ((i * 7 % 11) as f64 - 5.0) / 5.0;
+            if i < NQ { 2e-7 * s } else { 1e-4 * s }
+        });
+        let hand = state_matrix(&p, &eq, 300.0, &y);
+        let assembled = linear::assemble(&rotor).state_matrix();
+        // Each block against its own scale: the damping block is 1e5 times smaller.
+        for (what, at) in [
+            ("identity", (0, NQ)),
+            ("−M⁻¹K", (NQ, 0)),
+            ("−M⁻¹C", (NQ, NQ)),
+        ] {
+            let block = |m: &DMatrix<f64>| m.view(at, (NQ, NQ)).clone_owned();
+            let gap = relative_gap(&block(&assembled), &block(&hand));
+            assert!(gap < 1e-12, "{preset}: {what} {gap:e}");
+        }
+        assert!(
+            hand.view((0, 0), (NQ, NQ)).abs().max() == 0.0,
+            "positions' rates: velocities only"
+        );
+    }
+}
+
+#[test]
+fn the_gravity_forces_are_the_hand_written_models() {
+    let mut p = Params::preset("paper_printed").unwrap();
+    p.kr = 0.0;
+    let rotor = chen("paper_printed");
+    let coeffs = Coeffs::new(&p, 0.0, &Scaling::si([0.0, 0.0]));
+    let (f, _) = forces_and_stiffness(&coeffs, &Phase::from_angles(0.0, 0.0), &[0.0; NQ]);
+    let assembled = linear::assemble(&rotor).gravity;
+    for i in 0..NQ {
+        assert!(
+            (assembled[i] - f[i]).abs() <= 1e-12 * f[i].abs(),
+            "{i}: {} vs {}",
+            assembled[i],
+            f[i]
+        );
+    }
+    assert!((f[1] + 32.1 * 9.81).abs() < 1e-9, "the disk's weight");
+}
+
+/// The rows of the field table under `### WORD` in docs/model-file.md: (field, unit,
+/// default, rule, meaning).
+fn documented_fields(doc: &str, word: &str) -> Vec<[String; 5]> {
+    let section = doc
+        .split(&format!("\n### {word}\n"))
+        .nth(1)
+        .unwrap_or_else(|| panic!("docs/model-file.md has no section for {word}"));
+    let section = section.split("\n#").next().unwrap();
+    section
+        .lines()
+        .filter(|l| l.starts_with("| `"))
+        .map(|l| {
+            let cells: Vec<String> = l
+                .trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().trim_matches('`').to_string())
+                .collect();
+            cells.try_into().expect("five cells")
+        })
+        .collect()
+}
+
+#[test]
+fn the_documented_field_tables_are_the_element_kinds() {
+    use rotorsweep::rotor::element::{Kind, Rule};
+    let doc = std::fs::read_to_string("docs/model-file.md").unwrap();
+    for kind in Kind::ALL {
+        let want: Vec<[String; 5]> = kind
+            .fields()
+            .iter()
+            .map(|f| {
+                let rule = match f.rule {
+                    Rule::Positive => "> 0".to_string(),
+                    Rule::NonNegative => "≥ 0".into(),
+                    Rule::Finite => "finite".into(),
+                    Rule::Sign => "±1".into(),
+                    Rule::Count(max) => format!("whole, 1 … {max}"),
+                };
+                let default = f.default.map_or("—".to_string(), |d| d.to_string());
+                [f.name.into(), f.unit.into(), default, rule, f.doc.into()]
+            })
+            .collect();
+        assert_eq!(
+            documented_fields(&doc, kind.word()),
+            want,
+            "{}",
+            kind.word()
+        );
+    }
+}
+
+#[test]
+fn the_documented_example_reads_and_its_preset_applies() {
+    let doc = std::fs::read_to_string("docs/model-file.md").unwrap();
+    let example = doc
+        .split("```toml\n")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
+    let mut r = file::parse(example).unwrap();
+    assert_eq!(r.get("kr").unwrap(), 5e6);
+    r.apply_preset("no_rub").unwrap();
+    assert_eq!(r.get("rub.kr").unwrap(), 0.0);
+    let l = linear::assemble(&r);
+    assert_eq!(l.stiffness.as_slice(), [1e6, 0.0, 0.0, 1e6]);
+    assert_eq!(l.damping.as_slice(), [200.0, 0.0, 0.0, 200.0]);
+}
