@@ -422,7 +422,7 @@ mod tests {
         assert_eq!(t.coarse().len(), 25);
         let label = |p: usize| u8::from(p == 4 * n + 4);
         let new = t.refine(1, |p, q| label(p) != label(q));
-        let corner_block = |i: usize| i < 2 || i > 6;
+        let corner_block = |i: usize| !(2..=6).contains(&i);
         let left: Vec<usize> = (0..n * n).filter(|&p| !t.is_computed(p)).collect();
         let expected: Vec<usize> = (0..n * n)
             .filter(|&p| corner_block(p / n) && corner_block(p % n))
@@ -447,10 +447,10 @@ mod tests {
         let new = t.refine(2, |p, q| label(p) != label(q));
         // Computed now: every step-2 point but the coarse ones and the three that lie in
         // the origin's cell alone, (2, 2), (2, 0) and (0, 2).
-        let step2 = |i: usize| i % 2 == 0;
+        let step2 = |i: usize| i.is_multiple_of(2);
         let expected: Vec<usize> = (0..n * n)
             .filter(|&p| step2(p / n) && step2(p % n))
-            .filter(|&p| !(p / n % 4 == 0 && p % n % 4 == 0))
+            .filter(|&p| !((p / n).is_multiple_of(4) && (p % n).is_multiple_of(4)))
             .filter(|&p| ![2 * n + 2, 2 * n, 2].contains(&p))
             .collect();
         assert_eq!(new, expected);
