@@ -420,6 +420,21 @@ mod tests {
         let empty = empty_bin();
         let b = bins(&ramp, &starts, &[empty; 3]);
         assert!(b[1].amp_1x.is_nan() && b[1].speed.is_finite());
+        // Every value of an empty bin is NaN, not what its accumulators' identities give
+        // (p2p −∞, r max 0, rub fraction 0/0, force 0).
+        let e = &b[1];
+        for (what, v) in [
+            ("phase_1x", e.phase_1x),
+            ("p2p_x", e.p2p_x),
+            ("p2p_y", e.p2p_y),
+            ("r_max", e.r_max),
+            ("rub_fraction", e.rub_fraction),
+            ("max_rub_force", e.max_rub_force),
+            ("fwd_1x", e.fwd_1x),
+            ("bwd_1x", e.bwd_1x),
+        ] {
+            assert!(v.is_nan(), "{what} = {v}");
+        }
         let s = summary(&b);
         assert!(s.peak_speed.is_nan() && s.rub_onset_speed.is_nan());
     }
