@@ -9,7 +9,7 @@
 //! read. ARCHITECTURE.md has the map.
 //!
 //! Layers, each depending only on those above it in this list: [`vocab`] · [`io`] ·
-//! [`rotor`] · [`model`] · [`integrate`] · [`analysis`] · [`plan`] · [`instance`] · [`simulate`] ·
+//! [`model`] · [`rotor`] · [`integrate`] · [`analysis`] · [`plan`] · [`instance`] · [`simulate`] ·
 //! [`sweep`] · [`gpu`] · [`backends`] · [`results`] · [`runner`] · [`bench`] · [`verify`] ·
 //! [`plots`] · [`paper`] · [`report`] · [`cli`].
 

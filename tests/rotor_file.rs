@@ -174,3 +174,73 @@ fn the_documented_example_reads_and_its_preset_applies() {
     assert_eq!(l.stiffness.as_slice(), [1e6, 0.0, 0.0, 1e6]);
     assert_eq!(l.damping.as_slice(), [200.0, 0.0, 0.0, 200.0]);
 }
+
+#[test]
+fn the_generic_forces_and_their_jacobian_are_the_hand_written_models() {
+    use rotorsweep::model::real::Dual;
+    use rotorsweep::model::rhs::dof;
+    use rotorsweep::rotor::forces::{Drive, cage_ratio, forces};
+    for (preset, speed, angle) in [
+        ("paper_printed", 300.0, 0.7),
+        ("fig6e", 1500.0, 4.1),
+        ("paper_literal_friction", 800.0, 2.2),
+    ] {
+        let mut p = Params::preset(preset).unwrap();
+        p.set_f64("cage_phase0", 0.3).unwrap();
+        let mut rotor = chen(preset);
+        rotor
+            .set("bearing_right.cage_phase_deg", 0.3f64.to_degrees())
+            .unwrap();
+        rotor
+            .set("bearing_left.cage_phase_deg", 0.3f64.to_degrees())
+            .unwrap();
+        let eq = static_equilibrium(&p).unwrap();
+        // Off the equilibrium: the disk 15 µm into the 10 µm rub clearance, every bearing
+        // loaded, every velocity nonzero.
+        let y: [f64; NY] = std::array::from_fn(|i| {
+            let s = ((i * 7 % 11) as f64 - 5.0) / 5.0;
+            if i < NQ { eq.q[i] + 2e-6 * s } else { 1e-3 * s }
+        });
+        let mut y = y;
+        y[dof::XRP] += 15e-6;
+        let coeffs = Coeffs::new(&p, speed, &Scaling::si(eq.rub_centre));
+        let cage = 0.3 + cage_ratio(rotor.element("bearing_right").unwrap()) * angle;
+        let phase = Phase::from_angles(angle, cage);
+        let (hand, hand_jac) = rotorsweep::model::equilibrium::state_jacobian(&coeffs, &phase, &y);
+        let drive = Drive { angle, speed };
+        let centres = [eq.rub_centre];
+        let generic = forces(&rotor, &centres, drive, &y[..NQ], &y[NQ..]);
+        let scale = hand.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+        for i in 0..NQ {
+            assert!(
+                (generic[i] - hand[i]).abs() <= 1e-12 * scale,
+                "{preset}: F[{i}] {} vs {}",
+                generic[i],
+                hand[i]
+            );
+        }
+        // The rub and the bearings act: their forces are a large part of the total.
+        let rub = p.kr
+            * (((y[dof::XRP] - y[dof::XC] - eq.rub_centre[0])
+                .hypot(y[dof::YRP] - y[dof::YC] - eq.rub_centre[1]))
+                - p.delta);
+        assert!(
+            p.kr == 0.0 || rub > 10.0,
+            "{preset}: the rub is in contact ({rub} N)"
+        );
+        let yd: Vec<Dual> = (0..NY).map(|i| Dual::variable(y[i], i)).collect();
+        let jac = forces(&rotor, &centres, drive, &yd[..NQ], &yd[NQ..]);
+        let jscale = hand_jac.abs().max();
+        for i in 0..NQ {
+            for j in 0..NY {
+                let gap = (jac[i].grad[j] - hand_jac[(i, j)]).abs();
+                assert!(
+                    gap <= 1e-12 * jscale,
+                    "{preset}: ∂F[{i}]/∂y[{j}] {} vs {}",
+                    jac[i].grad[j],
+                    hand_jac[(i, j)]
+                );
+            }
+        }
+    }
+}

@@ -176,17 +176,10 @@ const BALL_BEARING: &[Field] = &[
     ),
     field(
         "hertz",
-        "N/m^exponent",
+        "N/m^1.5",
         None,
         Rule::Positive,
         "Hertz constant Cb",
-    ),
-    field(
-        "exponent",
-        "",
-        Some(1.5),
-        Rule::Positive,
-        "load-deflection exponent",
     ),
     field(
         "cage_phase_deg",

@@ -606,7 +606,7 @@ f = 0.1
             )
         };
         let r = parse(&bearing("8")).unwrap();
-        assert_eq!(r.element("b").unwrap().value("exponent"), 1.5);
+        assert_eq!(r.element("b").unwrap().value("cage_phase_deg"), 0.0);
         let e = parse(&bearing("8.5")).unwrap_err();
         assert_eq!(
             e,

@@ -11,6 +11,7 @@
 
 pub mod element;
 pub mod file;
+pub mod forces;
 pub mod linear;
 
 use element::Kind;
