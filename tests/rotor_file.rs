@@ -244,3 +244,67 @@ fn the_generic_forces_and_their_jacobian_are_the_hand_written_models() {
         }
     }
 }
+
+#[test]
+fn the_statics_of_the_model_file_are_the_hand_written_models_and_docs_tables() {
+    use rotorsweep::model::rhs::dof;
+    use rotorsweep::rotor::statics::statics;
+    for kt in [2.5e5, 2.5e6, 2.5e8] {
+        let mut p = Params::preset("paper_printed").unwrap();
+        p.set_f64("kt", kt).unwrap();
+        let mut rotor = chen("paper_printed");
+        rotor.set("kt", kt).unwrap();
+        let (hand, generic) = (static_equilibrium(&p).unwrap(), statics(&rotor).unwrap());
+        for i in 0..NQ {
+            assert!(
+                (generic.q[i] - hand.q[i]).abs() < 1e-12,
+                "kt {kt}: q[{i}] {} vs {}",
+                generic.q[i],
+                hand.q[i]
+            );
+        }
+        for a in 0..2 {
+            let gap = (generic.rub_centres[0][a] - hand.rub_centre[a]).abs();
+            assert!(gap < 1e-12, "kt {kt}: ρ0[{a}] {gap:e}");
+        }
+        if kt == 2.5e6 {
+            // docs/model.md §4, measured: disk y −158.231 µm, inner − outer race −9.881 µm,
+            // ρ0 −157.654 µm.
+            let um = |m: f64| m * 1e6;
+            assert!((um(generic.q[dof::YRP]) + 158.231).abs() < 5e-4);
+            assert!((um(generic.q[dof::YRR] - generic.q[dof::YWR]) + 9.881).abs() < 5e-4);
+            assert!((um(generic.rub_centres[0][1]) + 157.654).abs() < 5e-4);
+        }
+    }
+    // Gravity off: the rotor floats in its clearances, at the origin.
+    let mut rotor = chen("paper_printed");
+    rotor.gravity = false;
+    let s = statics(&rotor).unwrap();
+    assert!(s.q.iter().all(|&q| q == 0.0) && s.rub_centres == [[0.0, 0.0]]);
+}
+
+#[test]
+fn the_modes_of_the_model_file_are_the_reference_tables() {
+    use rotorsweep::rotor::statics::{state_matrix, statics};
+    // docs/model.md §5, the independent implementation's row for kt = 2.5e6: the disk
+    // modes' ωn [rad/s] and the stiffest |λ|.
+    let rotor = chen("paper_printed");
+    let s = statics(&rotor).unwrap();
+    let a = state_matrix(&rotor, &s.rub_centres, 0.0, &s.q);
+    let moduli: Vec<f64> = a.complex_eigenvalues().iter().map(|l| l.norm()).collect();
+    for want in [271.0, 275.0, 714.0, 719.0, 2357.0, 2419.0] {
+        let nearest = moduli.iter().fold(f64::INFINITY, |m, &w| {
+            if (w - want).abs() < (m - want).abs() {
+                w
+            } else {
+                m
+            }
+        });
+        assert!(
+            (nearest / want - 1.0).abs() < 0.01,
+            "ωn {want}: nearest {nearest}"
+        );
+    }
+    let stiffest = moduli.iter().fold(0.0f64, |m, &w| m.max(w));
+    assert!((stiffest / 7574.0 - 1.0).abs() < 0.01, "|λ|max {stiffest}");
+}

@@ -1,0 +1,310 @@
+//! The static equilibrium of any model and its linearisation there (docs/model-file.md
+//! §Statics), the rule of docs/model.md §4 for a model file: damped Newton with the exact
+//! Jacobian (duals) on the forces with no imbalance and no rub, at the shaft angle 0, then at
+//! `RUB_CENTRE_PHASES` cage positions over one ball pitch for each rub's reference offset.
+
+use super::element::Kind;
+use super::forces::{Drive, cage_ratio, forces};
+use super::{Rotor, linear};
+use crate::model::equilibrium::RUB_CENTRE_PHASES;
+use crate::model::real::{DUAL_DIM, Dual};
+use nalgebra::{DMatrix, DVector};
+
+/// A model's static state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Statics {
+    /// Coordinates [m] at shaft angle 0.
+    pub q: Vec<f64>,
+    /// Each rub element's reference offset ρ0 [m] (rotor − stator at rest, averaged over a
+    /// ball pitch; zero for `reference = "geometric"` or without gravity).
+    pub rub_centres: Vec<[f64; 2]>,
+    pub iterations: usize,
+}
+
+/// The forces with no motion, no imbalance and no rub, and ∂F/∂q.
+fn static_forces(rotor: &Rotor, angle: f64, q: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+    let n = q.len();
+    let qd: Vec<Dual> = (0..n).map(|i| Dual::variable(q[i], i)).collect();
+    let vd = vec![Dual::constant(0.0); n];
+    let centres = vec![[0.0; 2]; rotor.of_kind(Kind::Rub).count()];
+    let drive = Drive { angle, speed: 0.0 };
+    let f = forces(rotor, &centres, drive, &qd, &vd);
+    let jac = DMatrix::from_fn(n, n, |i, j| f[i].grad[j]);
+    (f.iter().map(|d| d.value).collect(), jac)
+}
+
+/// The model with its rubs open (kr = 0), as the statics see it.
+fn without_rub(rotor: &Rotor) -> Rotor {
+    let mut r = rotor.clone();
+    for e in r.elements.iter_mut().filter(|e| e.kind == Kind::Rub) {
+        e.values[Kind::Rub.field_index("kr").expect("kr")] = 0.0;
+    }
+    r
+}
+
+/// The static equilibrium of `rotor`. Without gravity nothing loads it and it rests at the
+/// origin (every ball bearing open by its clearance: the paper's rotor floats in it).
+pub fn statics(rotor: &Rotor) -> Result<Statics, String> {
+    let n = rotor.n_coords();
+    if 2 * n > DUAL_DIM {
+        return Err(format!(
+            "model \"{}\" has {n} coordinates; the exact Jacobian is sized for {} so far",
+            rotor.name,
+            DUAL_DIM / 2
+        ));
+    }
+    let rubs = rotor.of_kind(Kind::Rub).count();
+    if !rotor.gravity {
+        return Ok(Statics {
+            q: vec![0.0; n],
+            rub_centres: vec![[0.0; 2]; rubs],
+            iterations: 0,
+        });
+    }
+    let r = without_rub(rotor);
+    let mut q = linear_guess(&r)?;
+    // One ball pitch of the first bearing, in shaft angle (its cage turns at the ratio).
+    let pitch = r.of_kind(Kind::BallBearing).next().map_or(0.0, |b| {
+        std::f64::consts::TAU / b.value("balls") / cage_ratio(b)
+    });
+    // Only a rub measured from the static offset needs the other phases.
+    let phases = if r
+        .of_kind(Kind::Rub)
+        .any(|e| e.choice("reference") == "static")
+    {
+        RUB_CENTRE_PHASES
+    } else {
+        1
+    };
+    let mut first = None;
+    let mut centres = vec![[0.0; 2]; rubs];
+    for k in 0..phases {
+        let angle = pitch * k as f64 / phases as f64;
+        let (solved, iterations) = newton(&r, angle, q)?;
+        for (c, e) in centres.iter_mut().zip(r.of_kind(Kind::Rub)) {
+            let a = r.coord(e.nodes[0].expect("a rotor node"));
+            let (sx, sy) = match e.nodes[1] {
+                Some(b) => (solved[r.coord(b)], solved[r.coord(b) + 1]),
+                None => (0.0, 0.0),
+            };
+            c[0] += (solved[a] - sx) / phases as f64;
+            c[1] += (solved[a + 1] - sy) / phases as f64;
+        }
+        first.get_or_insert((solved.clone(), iterations));
+        q = solved;
+    }
+    for (c, e) in centres.iter_mut().zip(r.of_kind(Kind::Rub)) {
+        if e.choice("reference") == "geometric" {
+            *c = [0.0; 2];
+        }
+    }
+    let (q, iterations) = first.expect("at least one phase");
+    Ok(Statics {
+        q,
+        rub_centres: centres,
+        iterations,
+    })
+}
+
+/// A starting point: each ball bearing replaced by a linear spring of its secant stiffness
+/// under a load that closes its clearance, Cb·√r0·Nb/4 (its own constants: the paper's
+/// 200 N bearing load over a few µm), slack until the inner race has dropped by r0.
+fn linear_guess(r: &Rotor) -> Result<Vec<f64>, String> {
+    let l = linear::assemble(r);
+    let mut k = l.stiffness.clone();
+    let mut load = l.gravity.clone();
+    for b in r.of_kind(Kind::BallBearing) {
+        let r0 = b.value("clearance");
+        let secant = b.value("hertz") * r0.max(1e-6).sqrt() * b.value("balls") / 4.0;
+        let i = r.coord(b.nodes[0].expect("an inner node"));
+        let o = b.nodes[1].map(|o| r.coord(o));
+        for axis in 0..2 {
+            k[(i + axis, i + axis)] += secant;
+            if let Some(o) = o {
+                k[(o + axis, o + axis)] += secant;
+                k[(i + axis, o + axis)] -= secant;
+                k[(o + axis, i + axis)] -= secant;
+            }
+        }
+        load[i + 1] -= secant * r0;
+        if let Some(o) = o {
+            load[o + 1] += secant * r0;
+        }
+    }
+    k.lu()
+        .solve(&load)
+        .filter(|q| q.iter().all(|v| v.is_finite()))
+        .map(|q| q.iter().copied().collect())
+        .ok_or_else(|| {
+            format!(
+                "model \"{}\": no static equilibrium under gravity: the stiffness is singular \
+                 (a node, or a direction of one, that no spring or bearing holds)",
+                r.name
+            )
+        })
+}
+
+/// Damped Newton on F(q) = 0 at one shaft angle.
+fn newton(r: &Rotor, angle: f64, mut q: Vec<f64>) -> Result<(Vec<f64>, usize), String> {
+    const MAX_ITER: usize = 100;
+    let norm = |f: &[f64]| f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    // Converged when the residual is at rounding level of the weights.
+    let scale = r.nodes.iter().fold(1.0f64, |m, n| m.max(n.mass * r.g));
+    let (mut f, mut k) = static_forces(r, angle, &q);
+    for iteration in 0..MAX_ITER {
+        if norm(&f) <= 1e-11 * scale {
+            return Ok((q, iteration));
+        }
+        let rhs = DVector::from_iterator(q.len(), f.iter().map(|x| -x));
+        let Some(step) = k.clone().lu().solve(&rhs) else {
+            break;
+        };
+        let mut accepted = false;
+        let mut alpha = 1.0;
+        for _ in 0..40 {
+            let trial: Vec<f64> = q
+                .iter()
+                .zip(step.iter())
+                .map(|(a, s)| a + alpha * s)
+                .collect();
+            let (ft, kt) = static_forces(r, angle, &trial);
+            if norm(&ft) < norm(&f) {
+                (q, f, k) = (trial, ft, kt);
+                accepted = true;
+                break;
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    if norm(&f) <= 1e-11 * scale {
+        return Ok((q, MAX_ITER));
+    }
+    Err(format!(
+        "model \"{}\": the static equilibrium under gravity did not converge at shaft angle \
+         {angle:.4} rad (residual {:.3e} N)",
+        r.name,
+        norm(&f)
+    ))
+}
+
+/// The first-order state matrix [[0, I], [M⁻¹·∂F/∂q, M⁻¹·∂F/∂v]] at `q` (zero velocity),
+/// shaft angle 0 and speed `speed`, with the rub measured from `rub_centres` (exact, duals).
+pub fn state_matrix(
+    rotor: &Rotor,
+    rub_centres: &[[f64; 2]],
+    speed: f64,
+    q: &[f64],
+) -> DMatrix<f64> {
+    let n = q.len();
+    assert!(2 * n <= DUAL_DIM, "statics refuses larger models first");
+    let qd: Vec<Dual> = (0..n).map(|i| Dual::variable(q[i], i)).collect();
+    let vd: Vec<Dual> = (0..n).map(|i| Dual::variable(0.0, n + i)).collect();
+    let f = forces(rotor, rub_centres, Drive { angle: 0.0, speed }, &qd, &vd);
+    let masses = rotor.coord_masses();
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+        for j in 0..2 * n {
+            a[(n + i, j)] = f[i].grad[j] / masses[i];
+        }
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rotor::file::parse;
+
+    #[test]
+    fn a_mass_on_a_spring_sags_by_its_weight_over_the_stiffness() {
+        // 2 kg on k = 1e4 N/m, g = 10: y = −mg/k = −2 mm, in one Newton step (linear).
+        let r = parse(
+            r#"
+            name = "m"
+            gravity = true
+            g = 10.0
+            [[node]]
+            name = "m"
+            mass = 2.0
+            [[element]]
+            kind = "spring"
+            name = "s"
+            between = ["m", "ground"]
+            k = 1.0e4
+            "#,
+        )
+        .unwrap();
+        let s = statics(&r).unwrap();
+        assert!((s.q[1] + 2e-3).abs() < 1e-15 && s.q[0] == 0.0, "{:?}", s.q);
+        // Its state matrix: ẍ = −(k/m)·x.
+        let a = state_matrix(&r, &[], 0.0, &s.q);
+        assert_eq!(a[(2, 0)], -5e3);
+        assert_eq!(a[(3, 1)], -5e3);
+    }
+
+    #[test]
+    fn a_node_nothing_holds_has_no_static_equilibrium_and_is_refused() {
+        let r = parse(
+            r#"
+            name = "loose"
+            gravity = true
+            [[node]]
+            name = "m"
+            mass = 2.0
+            [[element]]
+            kind = "damper"
+            name = "d"
+            between = ["m", "ground"]
+            c = 1.0
+            "#,
+        )
+        .unwrap();
+        let e = statics(&r).unwrap_err();
+        assert!(e.contains("the stiffness is singular"), "{e}");
+        // Without gravity nothing loads it: it rests where it is.
+        let mut r = r;
+        r.gravity = false;
+        assert_eq!(statics(&r).unwrap().q, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn a_mass_hanging_on_a_ball_bearing_closes_its_clearance_by_the_hertz_law() {
+        // 10 kg on a four-ball bearing at the cage phase 45° (balls at 45°, 135°, 225°,
+        // 315°), g = 10: the two lower balls carry 100 N, each Cb·δ^1.5 at 45° from the
+        // vertical, so √2·Cb·δ^1.5 = 100 N; a drop y closes each by y/√2 − r0, so the inner
+        // race sits √2·(r0 + δ) below the outer one (the ground), centred in x.
+        let r = parse(
+            r#"
+            name = "b"
+            gravity = true
+            g = 10.0
+            [[node]]
+            name = "m"
+            mass = 10.0
+            [[element]]
+            kind = "ball_bearing"
+            name = "b"
+            between = ["m", "ground"]
+            balls = 4
+            outer_race_radius = 0.06
+            inner_race_radius = 0.04
+            clearance = 5.0e-6
+            hertz = 1.0e9
+            cage_phase_deg = 45.0
+            "#,
+        )
+        .unwrap();
+        let s = statics(&r).unwrap();
+        let delta = (100.0 / (2f64.sqrt() * 1e9)).powf(2.0 / 3.0);
+        assert!(
+            (s.q[1] + 2f64.sqrt() * (5e-6 + delta)).abs() < 1e-12,
+            "{:?}",
+            s.q
+        );
+        assert!(s.q[0].abs() < 1e-12);
+    }
+}
