@@ -308,3 +308,101 @@ fn the_modes_of_the_model_file_are_the_reference_tables() {
     let stiffest = moduli.iter().fold(0.0f64, |m, &w| m.max(w));
     assert!((stiffest / 7574.0 - 1.0).abs() < 0.01, "|λ|max {stiffest}");
 }
+
+/// A model file made by changing one key of one element or node of models/chen2010.toml is
+/// either read with that value or refused with a message that names the element (or node)
+/// and the key.
+#[test]
+fn a_refusal_of_one_changed_key_of_a_model_file_names_the_element_and_the_key() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    use toml::{Table, Value};
+    let text = std::fs::read_to_string("models/chen2010.toml").unwrap();
+    let base: Table = text.parse().unwrap();
+    let items = |what: &str| base[what].as_array().unwrap().len();
+    let (nodes, elements) = (items("node"), items("element"));
+    let value = prop_oneof![
+        any::<f64>().prop_map(Value::Float),
+        (-3i64..3).prop_map(Value::Integer),
+        prop_oneof![Just(0.0), Just(-1.0), Just(1.0), Just(8.5), Just(1e300)]
+            .prop_map(Value::Float),
+        "[a-z]{0,4}".prop_map(Value::String),
+        any::<bool>().prop_map(Value::Boolean),
+        Just(Value::Array(vec![Value::Float(1.0)])),
+    ];
+    // (node or element, which, key: one of its own or a new one, value).
+    let case = (
+        any::<bool>(),
+        0..elements.max(nodes),
+        any::<prop::sample::Index>(),
+        "[a-z]{1,3}",
+        value,
+    );
+    let cases = std::env::var("ROTORSWEEP_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or(3000);
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    use std::sync::atomic::{AtomicU32, Ordering::Relaxed};
+    let (read, refused) = (AtomicU32::new(0), AtomicU32::new(0));
+    runner
+        .run(&case, |(is_node, which, pick, fresh, value)| {
+            let mut t = base.clone();
+            let what = if is_node { "node" } else { "element" };
+            let list = t.get_mut(what).unwrap().as_array_mut().unwrap();
+            let at = which % list.len();
+            let item = list[at].as_table_mut().unwrap();
+            let name = item["name"].as_str().unwrap().to_string();
+            // Its numeric keys (not kind, name, between, node: their refusals are the
+            // cases of `a_bad_model_file_is_refused_naming_the_element_and_the_key`), or a new one.
+            let mut keys: Vec<String> = item
+                .iter()
+                .filter(|(k, v)| v.is_float() || v.is_integer() || *k == "reference")
+                .map(|(k, _)| k.clone())
+                .collect();
+            keys.push(format!("new_{fresh}"));
+            let key = keys[pick.index(keys.len())].clone();
+            item.insert(key.clone(), value.clone());
+            let changed = toml::to_string(&t).unwrap();
+            match file::parse(&changed) {
+                Ok(r) => {
+                    read.fetch_add(1, Relaxed);
+                    let number = value.as_float().or(value.as_integer().map(|i| i as f64));
+                    if let (Some(x), false) = (number, key == "reference") {
+                        let got = match r.element(&name) {
+                            None => r.nodes.iter().find(|n| n.name == name).unwrap().mass,
+                            // A field, or a shorthand: the first field it sets.
+                            Some(e) => match e.kind.field_index(&key) {
+                                Some(i) => e.values[i],
+                                None => e.value(if key == "k" { "kxx" } else { "cxx" }),
+                            },
+                        };
+                        prop_assert!(got == x, "{name}.{key} = {x} read as {got}");
+                    }
+                }
+                Err(e) => {
+                    refused.fetch_add(1, Relaxed);
+                    prop_assert!(
+                        e.contains(&format!("{what} \"{name}\"")),
+                        "{name}.{key} = {value}: {e}"
+                    );
+                    prop_assert!(
+                        e.contains(&format!("`{key}`")),
+                        "{name}.{key} = {value}: {e}"
+                    );
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    // Both outcomes are exercised.
+    let (read, refused) = (read.into_inner(), refused.into_inner());
+    assert!(
+        read > cases / 20 && refused > cases / 20,
+        "read {read}, refused {refused}"
+    );
+}

@@ -3,6 +3,7 @@
 
 use super::element::{Attach, Kind};
 use super::{Element, GROUND, Node, Rotor};
+use crate::io::format_number;
 use std::collections::BTreeMap;
 use std::path::Path;
 use toml::{Table, Value};
@@ -70,7 +71,8 @@ pub fn from_table(t: &Table) -> Result<Rotor, String> {
         let mass = number(mass, &format!("{what}: `mass`"))?;
         if !(mass.is_finite() && mass > 0.0) {
             return Err(format!(
-                "{what}: `mass` = {mass}: must be finite and > 0 (every coordinate needs a mass)"
+                "{what}: `mass` = {}: must be finite and > 0 (every coordinate needs a mass)",
+                format_number(mass)
             ));
         }
         nodes.push(Node { name, mass });
@@ -94,7 +96,7 @@ pub fn from_table(t: &Table) -> Result<Rotor, String> {
         presets: BTreeMap::new(),
     };
     if let Some(why) = super::element::Rule::NonNegative.refuses(rotor.g) {
-        return Err(format!("`g` = {}: {why}", rotor.g));
+        return Err(format!("`g` = {}: {why}", format_number(rotor.g)));
     }
     if let Some(n) = (0..rotor.nodes.len()).find(|&n| !rotor.touches(n)) {
         return Err(format!(
@@ -129,9 +131,12 @@ fn element(e: &Table, i: usize, nodes: &[Node]) -> Result<Element, String> {
     unknown_keys(e, &kind.keys(), &what)?;
     let nodes = attachments(e, kind, nodes, &what)?;
     let mut values: Vec<Option<f64>> = vec![None; kind.fields().len()];
+    // The key each value was given by: its field, or a shorthand that sets it.
+    let mut given: Vec<Option<&str>> = vec![None; values.len()];
     for (k, v) in e {
         if let Some(i) = kind.field_index(k) {
             values[i] = Some(number(v, &format!("{what}: `{k}`"))?);
+            given[i] = Some(kind.fields()[i].name);
         }
     }
     for s in kind.shorthands() {
@@ -148,6 +153,7 @@ fn element(e: &Table, i: usize, nodes: &[Node]) -> Result<Element, String> {
                 ));
             }
             values[i] = Some(v);
+            given[i] = Some(s.name);
         }
     }
     if !kind.shorthands().is_empty() && values.iter().all(Option::is_none) {
@@ -160,7 +166,7 @@ fn element(e: &Table, i: usize, nodes: &[Node]) -> Result<Element, String> {
         ));
     }
     let mut out = Vec::with_capacity(values.len());
-    for (f, v) in kind.fields().iter().zip(values) {
+    for ((f, v), by) in kind.fields().iter().zip(values).zip(given) {
         let v = match (v, f.default) {
             (Some(v), _) => v,
             (None, Some(d)) => d,
@@ -177,7 +183,17 @@ fn element(e: &Table, i: usize, nodes: &[Node]) -> Result<Element, String> {
             }
         };
         if let Some(why) = f.rule.refuses(v) {
-            return Err(format!("{what}: `{}` = {v}: {why}", f.name));
+            let v = format_number(v);
+            return Err(
+                match kind.shorthands().iter().find(|s| Some(s.name) == by) {
+                    Some(s) => format!(
+                        "{what}: `{}` = {v}: {why} (it sets {})",
+                        s.name,
+                        s.sets.join(" and ")
+                    ),
+                    None => format!("{what}: `{}` = {v}: {why}", f.name),
+                },
+            );
         }
         out.push(v);
     }
@@ -493,7 +509,7 @@ f = 0.1
             ),
             (
                 edited("k = 1.0e6", "k = -1.0"),
-                "element \"shaft\" (spring): `kxx` = -1: must be finite and ≥ 0",
+                "element \"shaft\" (spring): `k` = -1: must be finite and ≥ 0 (it sets kxx and kyy)",
             ),
             (
                 edited("k = 1.0e6", "k = \"stiff\""),

@@ -212,7 +212,11 @@ impl Rotor {
     pub fn set(&mut self, key: &str, value: f64) -> Result<(), String> {
         for t in self.resolve(key)? {
             if let Some(why) = self.rule_of(t).refuses(value) {
-                return Err(format!("`{key}` = {value}: {why}{}", self.naming(key, t)));
+                return Err(format!(
+                    "`{key}` = {}: {why}{}",
+                    crate::io::format_number(value),
+                    self.naming(key, t)
+                ));
             }
         }
         for t in self.resolve(key)? {
