@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Mutation testing (cargo-mutants) of the modules whose answers users rely on: the analysis
-# (observables, classes, spectra, attractors, hysteresis, run-up bins), verify, the force
-# laws of the model, the RK4 stability guard, the refined map's selection, the instances
-# (setup, twin, reference, observer), the results (columns, writer, reader, shards) and the
-# partition of a run into batches. Each mutant is built with the incremental
-# `mutants` profile and judged by the library's unit tests (.cargo/mutants.toml): seconds a
-# mutant on a 2-core machine. docs/testing.md records the summary and explains every
-# survivor.
+# (observables, classes, spectra, attractors, hysteresis, run-up bins), verify, a model
+# file's element laws, statics and reading (rotor), the force laws of the model, the RK4
+# stability guard, the refined map's selection, the instances (setup, twin, reference,
+# observer), the results (columns, writer, reader, shards) and the partition of a run into
+# batches. Each mutant is built with the incremental `mutants` profile and judged by the
+# library's unit tests (.cargo/mutants.toml): about 7 s a mutant on a 2-core machine with
+# nothing else running. docs/testing.md records the summary and explains every survivor.
 #
 #   scripts/mutants.sh                    every module, the summary table at the end
 #   scripts/mutants.sh analysis guard     some of them
@@ -30,11 +30,12 @@ while [ $# -gt 0 ]; do
 done
 
 # The cargo-mutants filters of each module (the globs are cargo-mutants' own).
-order=(analysis verify force-laws guard refine instance results partition)
+order=(analysis verify rotor force-laws guard refine instance results partition)
 filters() {
   case "$1" in
     analysis) args=(--file 'src/analysis/*.rs') ;;
     verify) args=(--file 'src/verify/*.rs') ;;
+    rotor) args=(--file 'src/rotor/*.rs') ;;
     force-laws) args=(--file src/model/rhs.rs --re ' in (rub_force|rub_gap|bearing_forces|stator_force)$') ;;
     guard) args=(--file src/plan/stability.rs) ;;
     refine) args=(--file src/plan/refine.rs) ;;

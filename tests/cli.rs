@@ -519,3 +519,67 @@ fn bench_refuses_a_comparison_it_cannot_make_before_running_anything() {
     assert!(stderr(&o).contains("has no [refine]"), "{}", stderr(&o));
     assert!(!stdout(&o).contains("throughput"));
 }
+
+/// `rotorsweep model` on the Jeffcott file of docs/model-file.md: one mode per direction at
+/// ωn = √(k/m) = √(1e6/10) = 316.228 rad/s with ζ = c/(2√(k m)) = 200/(2·√1e7) = 0.0316228;
+/// `--set` changes it as the closed form says, and a bad file or key is refused by name.
+#[test]
+fn model_checks_a_model_file_and_prints_its_closed_form_modes() {
+    let doc = fs::read_to_string("docs/model-file.md").unwrap();
+    let example = doc
+        .split("```toml\n")
+        .nth(1)
+        .unwrap()
+        .split("```")
+        .next()
+        .unwrap();
+    let dir = tempdir();
+    let file = dir.path().join("jeffcott.toml");
+    fs::write(&file, example).unwrap();
+    let modes = |extra: &[&str]| {
+        let mut args = vec!["model", path_str(&file), "--json"];
+        args.extend(extra);
+        let o = rotorsweep(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        v["modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| (m["wn_rad_s"].as_f64().unwrap(), m["zeta"].as_f64().unwrap()))
+            .collect::<Vec<_>>()
+    };
+    for (extra, k, c) in [
+        (&[][..], 1e6, 200.0),
+        (
+            &["--set", "shaft.k=4e6", "--set", "shaft_damping.c=0"][..],
+            4e6,
+            0.0,
+        ),
+    ] {
+        let m = modes(extra);
+        assert_eq!(m.len(), 2, "{m:?}");
+        let (wn, zeta) = ((k / 10.0f64).sqrt(), c / (2.0 * (k * 10.0f64).sqrt()));
+        for (w, z) in m {
+            assert!(
+                (w / wn - 1.0).abs() < 1e-9 && (z - zeta).abs() < 1e-9,
+                "{w} {z} vs {wn} {zeta}"
+            );
+        }
+    }
+    let text = fs::read_to_string(&file).unwrap();
+    fs::write(&file, text.replace("c = 200.0", "c = -200.0")).unwrap();
+    refused(
+        &["model", path_str(&file)],
+        "element \"shaft_damping\" (damper): `c` = -200: must be finite and ≥ 0",
+    );
+    fs::write(&file, &text).unwrap();
+    refused(
+        &["model", path_str(&file), "--set", "rub.kq=1"],
+        "`rub.kq`: a rub has no parameter `kq`",
+    );
+    refused(
+        &["model", path_str(&file), "--preset", "dry"],
+        "preset \"dry\" is not in model",
+    );
+}

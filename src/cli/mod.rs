@@ -4,6 +4,7 @@ mod bench;
 mod info;
 mod modal;
 mod model_args;
+mod model_file;
 mod paper;
 mod params;
 mod plot;
@@ -106,6 +107,8 @@ pub enum Command {
     Modal(modal::ModalArgs),
     /// Print the full parameter set as TOML (what --params reads back).
     Params(params::ParamsArgs),
+    /// Read and check a model file: its nodes, static equilibrium and linearised modes.
+    Model(model_file::ModelFileArgs),
     /// Integrate every instance of a grid (speed × kt × kr × …) on a GPU or the CPU.
     Sweep(sweep::SweepArgs),
     /// List the GPU adapters and what --backend auto would choose.
@@ -147,6 +150,7 @@ pub fn run() -> anyhow::Result<()> {
         Command::Simulate(args) => simulate::run(args),
         Command::Modal(args) => modal::run(args),
         Command::Params(args) => params::run(args),
+        Command::Model(args) => model_file::run(args),
         Command::Sweep(args) => sweep::run(args),
         Command::Info(args) => info::run(args),
         Command::Verify(args) => verify::run(args),

@@ -214,6 +214,35 @@ pub fn state_matrix(
     a
 }
 
+/// One mode of the linearised model: an eigenvalue pair λ, λ̄ of the state matrix (or one
+/// real λ of an overdamped motion).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Mode {
+    /// Natural frequency |λ| [rad/s].
+    pub wn_rad_s: f64,
+    /// Damping ratio −Re λ / |λ|.
+    pub zeta: f64,
+}
+
+/// The modes of `a` (a state matrix), by increasing ωn: each complex pair once (Im λ > 0),
+/// each real eigenvalue on its own (ζ ≥ 1, or a rigid motion at ωn = 0).
+pub fn modes(a: &DMatrix<f64>) -> Vec<Mode> {
+    let mut out: Vec<Mode> = a
+        .complex_eigenvalues()
+        .iter()
+        .filter(|l| l.im >= 0.0)
+        .map(|l| {
+            let wn = l.norm();
+            Mode {
+                wn_rad_s: wn,
+                zeta: if wn > 0.0 { -l.re / wn } else { 1.0 },
+            }
+        })
+        .collect();
+    out.sort_by(|x, y| x.wn_rad_s.total_cmp(&y.wn_rad_s));
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,10 +269,15 @@ mod tests {
         .unwrap();
         let s = statics(&r).unwrap();
         assert!((s.q[1] + 2e-3).abs() < 1e-15 && s.q[0] == 0.0, "{:?}", s.q);
-        // Its state matrix: ẍ = −(k/m)·x.
+        // Its state matrix: ẍ = −(k/m)·x, one undamped mode at √(k/m) in x and in y.
         let a = state_matrix(&r, &[], 0.0, &s.q);
         assert_eq!(a[(2, 0)], -5e3);
         assert_eq!(a[(3, 1)], -5e3);
+        let m = modes(&a);
+        assert_eq!(m.len(), 2);
+        for mode in m {
+            assert!((mode.wn_rad_s - 5e3f64.sqrt()).abs() < 1e-9 && mode.zeta.abs() < 1e-12);
+        }
     }
 
     #[test]
