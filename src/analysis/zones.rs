@@ -306,5 +306,15 @@ mod tests {
             Some((Group::One, true)),
         );
         assert_eq!(failed, ["", ""]);
+        // No casing record, or no sampling rate to read it at: the housing is not judged.
+        let one = Some((Group::One, true));
+        assert_eq!(
+            zone_cells(true, speed, (10.0, 10.0), &none, 32, one),
+            ["A", ""]
+        );
+        assert_eq!(
+            zone_cells(true, speed, (10.0, 10.0), &accel, 0, one),
+            ["A", ""]
+        );
     }
 }
