@@ -195,9 +195,9 @@ mod tests {
 
     #[test]
     fn a_rub_is_measured_from_its_centre_with_its_friction_sign_and_loads_the_stator() {
-        // Rotor at (0, 3e-4), stator at (0, 1e-4), centre (0, 1e-4): gap (0, 1e-4) against
-        // δ = 5e-5, factor 1e6·(1 − 0.5) = 5e5; s·f = −0.2: Px = −5e5·(0 + 0.2·1e-4) = −10,
-        // Py = −5e5·(−0.2·0 + 1e-4) = −50. The stator carries the opposite.
+        // Rotor at (2e-4, 3e-4), stator at (0, 1e-4), centre (2e-4, 1e-4): gap (0, 1e-4)
+        // against δ = 5e-5, factor 1e6·(1 − 0.5) = 5e5; s·f = −0.2: Px = −5e5·(0 + 0.2·1e-4)
+        // = −10, Py = −5e5·(−0.2·0 + 1e-4) = −50. The stator carries the opposite.
         let text = r#"
             name = "r"
             [[node]]
@@ -222,9 +222,9 @@ mod tests {
         };
         let f = forces(
             &r,
-            &[[0.0, 1e-4]],
+            &[[2e-4, 1e-4]],
             drive,
-            &[0.0, 3e-4, 0.0, 1e-4],
+            &[2e-4, 3e-4, 0.0, 1e-4],
             &[0.0; 4],
         );
         close(&f, &[-10.0, -50.0, 10.0, 50.0]);
@@ -265,17 +265,17 @@ mod tests {
             speed: 0.0,
         };
         // q_a − q_b = (1, 2) − (0.5, −1) = (0.5, 3): spring (1·0.5 + 3·3, 4·0.5 + 2·3) =
-        // (9.5, 8); v_a − v_b = (0.1, 0) − (0, 0.2) = (0.1, −0.2): damper (10·0.1 − 30·0.2,
-        // 40·0.1 − 20·0.2) = (−5, 0). a gets −(4.5, 8) and −m g = −20 on y; b the opposite
+        // (9.5, 8); v_a − v_b = (0.1, 0) − (0, 0.1) = (0.1, −0.1): damper (10·0.1 − 30·0.1,
+        // 40·0.1 − 20·0.1) = (−2, 2). a gets −(7.5, 10) and −m g = −20 on y; b the opposite
         // and −30.
         let f = forces(
             &r,
             &[],
             drive,
             &[1.0, 2.0, 0.5, -1.0],
-            &[0.1, 0.0, 0.0, 0.2],
+            &[0.1, 0.0, 0.0, 0.1],
         );
-        close(&f, &[-4.5, -8.0 - 20.0, 4.5, 8.0 - 30.0]);
+        close(&f, &[-7.5, -10.0 - 20.0, 7.5, 10.0 - 30.0]);
     }
 
     #[test]
@@ -325,6 +325,16 @@ mod tests {
         r.set("b.cage_phase_deg", 45.0).unwrap();
         let g = forces(&r, &[], drive, &q, &[0.0; 4]);
         assert_eq!(g, [0.0; 4]);
+        // A cage phase of +10° turns ball 1 to π/20 + 10°: it closes by 6e-6·cos 10° − r0
+        // and pushes the outer race along its own angle, not along π/20 − 10°.
+        r.set("b.cage_phase_deg", 10.0).unwrap();
+        let g = forces(&r, &[], drive, &q, &[0.0; 4]);
+        let ball = at + 10f64.to_radians();
+        let load = 1e10 * (d * 10f64.to_radians().cos() - 5e-6).powf(1.5);
+        let (fx, fy) = (load * ball.cos(), load * ball.sin());
+        for (got, want) in g.iter().zip([-fx, -fy, fx, fy]) {
+            assert!((got - want).abs() < 1e-9, "{g:?}");
+        }
     }
 
     #[test]
