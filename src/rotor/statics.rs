@@ -341,4 +341,33 @@ mod tests {
         );
         assert!(s.q[0].abs() < 1e-12);
     }
+
+    /// `nodes` masses in a row on springs to the ground.
+    fn chain(nodes: usize) -> Rotor {
+        let mut text = String::from("name = \"chain\"\ngravity = true\n");
+        for i in 0..nodes {
+            text += &format!("[[node]]\nname = \"n{i}\"\nmass = 1.0\n");
+            text += &format!(
+                "[[element]]\nkind = \"spring\"\nname = \"s{i}\"\nbetween = [\"n{i}\", \"ground\"]\nk = 1e4\n"
+            );
+        }
+        parse(&text).unwrap()
+    }
+
+    #[test]
+    fn models_of_up_to_sixteen_coordinates_are_solved_and_larger_ones_refused() {
+        // Eight nodes are the 32 states the duals carry; each sags by g·m/k = 9.81e-4 m.
+        let s = statics(&chain(8)).unwrap();
+        assert!(
+            s.q.iter()
+                .skip(1)
+                .step_by(2)
+                .all(|y| (y + 9.81e-4).abs() < 1e-15)
+        );
+        let e = statics(&chain(9)).unwrap_err();
+        assert_eq!(
+            e,
+            "model \"chain\" has 18 coordinates; the exact Jacobian is sized for 16 so far"
+        );
+    }
 }
