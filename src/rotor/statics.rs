@@ -370,4 +370,93 @@ mod tests {
             "model \"chain\" has 18 coordinates; the exact Jacobian is sized for 16 so far"
         );
     }
+
+    const HUNG: &str = r#"
+        name = "hung"
+        gravity = true
+        [[node]]
+        name = "disk"
+        mass = 10.0
+        [[node]]
+        name = "shaft"
+        mass = 4.0
+        [[node]]
+        name = "race"
+        mass = 2.0
+        [[node]]
+        name = "casing"
+        mass = 50.0
+        [[element]]
+        kind = "spring"
+        name = "foundation"
+        between = ["casing", "ground"]
+        k = 1.0e7
+        [[element]]
+        kind = "spring"
+        name = "shaft_spring"
+        between = ["disk", "shaft"]
+        k = 2.5e7
+        [[element]]
+        kind = "ball_bearing"
+        name = "bearing"
+        between = ["shaft", "race"]
+        balls = 8
+        outer_race_radius = 63.9e-3
+        inner_race_radius = 40.1e-3
+        clearance = 5.0e-6
+        hertz = 13.34e9
+        [[element]]
+        kind = "spring"
+        name = "support"
+        between = ["race", "ground"]
+        k = 2.5e6
+        kxy = 5.0e5
+        [[element]]
+        kind = "rub"
+        name = "rub"
+        between = ["disk", "casing"]
+        clearance = 1.0e-5
+        kr = 1.0e7
+    "#;
+
+    #[test]
+    fn a_static_rub_centre_is_the_mean_offset_over_one_ball_pitch() {
+        // The second path: the same model with its cage turned to k/8 of a pitch (360°/8
+        // /8 = 5.625° each) and the rub measured from the axis (one phase only) rests at
+        // that phase's offset; the static reference's ρ0 is their mean.
+        let r = parse(HUNG).unwrap();
+        let s = statics(&r).unwrap();
+        let mut mean = [0.0; 2];
+        let mut offsets = Vec::new();
+        for k in 0..RUB_CENTRE_PHASES {
+            let text = HUNG
+                .replace(
+                    "hertz = 13.34e9",
+                    &format!("hertz = 13.34e9\ncage_phase_deg = {}", 5.625 * k as f64),
+                )
+                .replace("kr = 1.0e7", "kr = 1.0e7\nreference = \"geometric\"");
+            let phase = statics(&parse(&text).unwrap()).unwrap();
+            assert_eq!(phase.rub_centres, [[0.0, 0.0]], "the axis reference");
+            // disk − casing (node 3: coordinates 6, 7)
+            let offset = [phase.q[0] - phase.q[6], phase.q[1] - phase.q[7]];
+            offsets.push(offset);
+            for a in 0..2 {
+                mean[a] += offset[a] / RUB_CENTRE_PHASES as f64;
+            }
+        }
+        for a in 0..2 {
+            assert!(
+                (s.rub_centres[0][a] - mean[a]).abs() < 1e-13,
+                "{:?} vs {mean:?}",
+                s.rub_centres
+            );
+        }
+        // The phases differ (the mean is not the first one's), and the state reported is
+        // the first phase's.
+        assert!((offsets[2][0] - offsets[0][0]).abs() > 1e-9, "{offsets:?}");
+        assert_eq!([s.q[0] - s.q[6], s.q[1] - s.q[7]], offsets[0]);
+        assert!(s.q[7] < -4e-5, "the casing sags too: {}", s.q[7]);
+        // The support's cross-coupling moves the disk sideways under its weight.
+        assert!(mean[0].abs() > 1e-6, "{mean:?}");
+    }
 }
