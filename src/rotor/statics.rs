@@ -340,6 +340,18 @@ mod tests {
             s.q
         );
         assert!(s.q[0].abs() < 1e-12);
+        // A thousand times heavier: converged to the rounding of its 1e5 N weight, not to
+        // an absolute residual it cannot reach.
+        let mut heavy = r.clone();
+        heavy.set("m.mass", 1e4).unwrap();
+        let s = statics(&heavy).unwrap();
+        assert!(s.iterations < 30, "converged in the loop: {}", s.iterations);
+        let delta = (1e5 / (2f64.sqrt() * 1e9)).powf(2.0 / 3.0);
+        assert!(
+            (s.q[1] + 2f64.sqrt() * (5e-6 + delta)).abs() < 1e-12,
+            "{:?}",
+            s.q
+        );
     }
 
     /// `nodes` masses in a row on springs to the ground.
@@ -391,6 +403,7 @@ mod tests {
         name = "foundation"
         between = ["casing", "ground"]
         k = 1.0e7
+        kxy = 2.0e6
         [[element]]
         kind = "spring"
         name = "shaft_spring"
@@ -458,5 +471,47 @@ mod tests {
         assert!(s.q[7] < -4e-5, "the casing sags too: {}", s.q[7]);
         // The support's cross-coupling moves the disk sideways under its weight.
         assert!(mean[0].abs() > 1e-6, "{mean:?}");
+        assert!(s.q[6].abs() > 1e-6, "and the casing: {}", s.q[6]);
+    }
+
+    #[test]
+    fn the_starting_point_replaces_each_bearing_by_its_secant_spring_slack_by_its_clearance() {
+        // a (1 kg) on a bearing to b (2 kg) on k = 1e5 to the ground, g = 10: the spring
+        // carries both, y_b = −30/1e5; the bearing's secant Cb·√r0·Nb/4 = 1e9·√4e-6·8/4 =
+        // 4e6 N/m carries a after closing r0: y_a − y_b = −10/4e6 − 4e-6.
+        let r = parse(
+            r#"
+            name = "guess"
+            gravity = true
+            g = 10.0
+            [[node]]
+            name = "a"
+            mass = 1.0
+            [[node]]
+            name = "b"
+            mass = 2.0
+            [[element]]
+            kind = "ball_bearing"
+            name = "bearing"
+            between = ["a", "b"]
+            balls = 8
+            outer_race_radius = 0.06
+            inner_race_radius = 0.04
+            clearance = 4.0e-6
+            hertz = 1.0e9
+            [[element]]
+            kind = "spring"
+            name = "s"
+            between = ["b", "ground"]
+            k = 1.0e5
+            "#,
+        )
+        .unwrap();
+        let q = linear_guess(&r).unwrap();
+        let yb = -30.0 / 1e5;
+        let ya = yb - 10.0 / 4e6 - 4e-6;
+        for (got, want) in q.iter().zip([0.0, ya, 0.0, yb]) {
+            assert!((got - want).abs() < 1e-15, "{q:?}");
+        }
     }
 }
