@@ -514,4 +514,52 @@ mod tests {
             assert!((got - want).abs() < 1e-15, "{q:?}");
         }
     }
+
+    #[test]
+    fn the_state_matrix_has_the_damping_and_the_modes_their_closed_form() {
+        // 2 kg on k = 200 N/m and c = 8 N s/m to the ground: ẍ = −100·x − 4·ẋ, so ωn = 10,
+        // ζ = c/(2√(k m)) = 8/40 = 0.2 in x and y; with c = 100 it is overdamped,
+        // λ² + 50·λ + 100 = 0: two real roots −25 ± √525 per direction, each a mode, ζ = 1.
+        let text = r#"
+            name = "d"
+            [[node]]
+            name = "m"
+            mass = 2.0
+            [[element]]
+            kind = "spring"
+            name = "s"
+            between = ["m", "ground"]
+            k = 200.0
+            [[element]]
+            kind = "damper"
+            name = "c"
+            between = ["m", "ground"]
+            c = 8.0
+        "#;
+        let mut r = parse(text).unwrap();
+        let a = state_matrix(&r, &[], 0.0, &[0.0, 0.0]);
+        assert_eq!(
+            (a[(2, 0)], a[(2, 2)], a[(3, 3)], a[(2, 3)]),
+            (-100.0, -4.0, -4.0, 0.0)
+        );
+        assert_eq!((a[(0, 2)], a[(1, 3)], a[(0, 0)]), (1.0, 1.0, 0.0));
+        let m = modes(&a);
+        assert_eq!(m.len(), 2, "{m:?}");
+        for mode in &m {
+            assert!(
+                (mode.wn_rad_s - 10.0).abs() < 1e-12 && (mode.zeta - 0.2).abs() < 1e-12,
+                "{m:?}"
+            );
+        }
+        r.set("c.c", 100.0).unwrap();
+        let m = modes(&state_matrix(&r, &[], 0.0, &[0.0, 0.0]));
+        let roots = [25.0 - 525f64.sqrt(), 25.0 + 525f64.sqrt()];
+        assert_eq!(m.len(), 4, "{m:?}");
+        for (k, mode) in m.iter().enumerate() {
+            assert!(
+                (mode.wn_rad_s - roots[k / 2]).abs() < 1e-9 && (mode.zeta - 1.0).abs() < 1e-12,
+                "{m:?}"
+            );
+        }
+    }
 }
