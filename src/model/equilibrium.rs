@@ -148,29 +148,58 @@ fn linear_guess(coeffs: &Coeffs<f64>, p: &Params) -> Option<[f64; NQ]> {
 fn newton(
     coeffs: &Coeffs<f64>,
     cage_angle: f64,
-    mut q: [f64; NQ],
+    q: [f64; NQ],
 ) -> Result<([f64; NQ], usize), EquilibriumError> {
-    const MAX_ITER: usize = 100;
     let phase = Phase::from_angles(0.0, cage_angle);
-    let norm = |f: &[f64; NQ]| f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let (mut f, mut k) = forces_and_stiffness(coeffs, &phase, &q);
     // Converged when the force residual is at rounding level of the weights.
     let scale = coeffs.bias.iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    for iteration in 0..MAX_ITER {
-        if norm(&f) <= 1e-11 * scale {
+    let eval = |q: &[f64]| {
+        let q: [f64; NQ] = q.try_into().expect("NQ coordinates");
+        let (f, k) = forces_and_stiffness(coeffs, &phase, &q);
+        (f.to_vec(), k)
+    };
+    match damped_newton(q.to_vec(), 1e-11 * scale, eval) {
+        Ok((q, iterations)) => Ok((q.try_into().expect("NQ coordinates"), iterations)),
+        Err(residual) => Err(EquilibriumError {
+            cage_angle,
+            residual,
+            iterations: NEWTON_MAX_ITER,
+        }),
+    }
+}
+
+/// The most Newton iterations of [`damped_newton`].
+pub const NEWTON_MAX_ITER: usize = 100;
+
+/// Damped Newton on F(q) = 0 from `q`, `eval` giving F and ∂F/∂q: the full step, halved
+/// (at most 40 times) until the largest |F| falls; stopped when no step lowers it, when
+/// ∂F/∂q is singular, or after [`NEWTON_MAX_ITER`] iterations. Converged when the largest
+/// |F| ≤ `tolerance`: the root and its iterations; else the residual it stopped at.
+pub fn damped_newton(
+    mut q: Vec<f64>,
+    tolerance: f64,
+    eval: impl Fn(&[f64]) -> (Vec<f64>, DMatrix<f64>),
+) -> Result<(Vec<f64>, usize), f64> {
+    let norm = |f: &[f64]| f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (mut f, mut k) = eval(&q);
+    for iteration in 0..NEWTON_MAX_ITER {
+        if norm(&f) <= tolerance {
             return Ok((q, iteration));
         }
-        let rhs = DVector::from_iterator(NQ, f.iter().map(|x| -x));
-        let step = match k.clone().lu().solve(&rhs) {
-            Some(s) => s,
-            None => break,
+        let rhs = DVector::from_iterator(q.len(), f.iter().map(|x| -x));
+        let Some(step) = k.clone().lu().solve(&rhs) else {
+            break;
         };
         // Backtrack until the residual decreases.
         let mut alpha = 1.0;
         let mut accepted = false;
         for _ in 0..40 {
-            let trial: [f64; NQ] = std::array::from_fn(|i| q[i] + alpha * step[i]);
-            let (ft, kt) = forces_and_stiffness(coeffs, &phase, &trial);
+            let trial: Vec<f64> = q
+                .iter()
+                .zip(step.iter())
+                .map(|(a, s)| a + alpha * s)
+                .collect();
+            let (ft, kt) = eval(&trial);
             if norm(&ft) < norm(&f) {
                 (q, f, k) = (trial, ft, kt);
                 accepted = true;
@@ -182,14 +211,10 @@ fn newton(
             break;
         }
     }
-    if norm(&f) <= 1e-11 * scale {
-        return Ok((q, MAX_ITER));
+    if norm(&f) <= tolerance {
+        return Ok((q, NEWTON_MAX_ITER));
     }
-    Err(EquilibriumError {
-        cage_angle,
-        residual: norm(&f),
-        iterations: MAX_ITER,
-    })
+    Err(norm(&f))
 }
 
 /// The static equilibrium in the units of docs/model.md §4 (µm), for reports.

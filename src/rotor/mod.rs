@@ -210,7 +210,8 @@ impl Rotor {
 
     /// Sets every parameter `key` names to `value`, checked against each one's rule.
     pub fn set(&mut self, key: &str, value: f64) -> Result<(), String> {
-        for t in self.resolve(key)? {
+        let targets = self.resolve(key)?;
+        for &t in &targets {
             if let Some(why) = self.rule_of(t).refuses(value) {
                 return Err(format!(
                     "`{key}` = {}: {why}{}",
@@ -219,7 +220,7 @@ impl Rotor {
                 ));
             }
         }
-        for t in self.resolve(key)? {
+        for t in targets {
             match t {
                 Target::NodeMass(n) => self.nodes[n].mass = value,
                 Target::Field(e, i) => self.elements[e].values[i] = value,

@@ -6,9 +6,9 @@
 use super::element::Kind;
 use super::forces::{Drive, cage_ratio, forces};
 use super::{Rotor, linear};
-use crate::model::equilibrium::RUB_CENTRE_PHASES;
+use crate::model::equilibrium::{RUB_CENTRE_PHASES, damped_newton};
 use crate::model::real::{DUAL_DIM, Dual};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 
 /// A model's static state.
 #[derive(Clone, Debug, PartialEq)]
@@ -145,49 +145,16 @@ fn linear_guess(r: &Rotor) -> Result<Vec<f64>, String> {
 }
 
 /// Damped Newton on F(q) = 0 at one shaft angle.
-fn newton(r: &Rotor, angle: f64, mut q: Vec<f64>) -> Result<(Vec<f64>, usize), String> {
-    const MAX_ITER: usize = 100;
-    let norm = |f: &[f64]| f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+fn newton(r: &Rotor, angle: f64, q: Vec<f64>) -> Result<(Vec<f64>, usize), String> {
     // Converged when the residual is at rounding level of the weights.
     let scale = r.nodes.iter().fold(1.0f64, |m, n| m.max(n.mass * r.g));
-    let (mut f, mut k) = static_forces(r, angle, &q);
-    for iteration in 0..MAX_ITER {
-        if norm(&f) <= 1e-11 * scale {
-            return Ok((q, iteration));
-        }
-        let rhs = DVector::from_iterator(q.len(), f.iter().map(|x| -x));
-        let Some(step) = k.clone().lu().solve(&rhs) else {
-            break;
-        };
-        let mut accepted = false;
-        let mut alpha = 1.0;
-        for _ in 0..40 {
-            let trial: Vec<f64> = q
-                .iter()
-                .zip(step.iter())
-                .map(|(a, s)| a + alpha * s)
-                .collect();
-            let (ft, kt) = static_forces(r, angle, &trial);
-            if norm(&ft) < norm(&f) {
-                (q, f, k) = (trial, ft, kt);
-                accepted = true;
-                break;
-            }
-            alpha *= 0.5;
-        }
-        if !accepted {
-            break;
-        }
-    }
-    if norm(&f) <= 1e-11 * scale {
-        return Ok((q, MAX_ITER));
-    }
-    Err(format!(
-        "model \"{}\": the static equilibrium under gravity did not converge at shaft angle \
-         {angle:.4} rad (residual {:.3e} N)",
-        r.name,
-        norm(&f)
-    ))
+    damped_newton(q, 1e-11 * scale, |q| static_forces(r, angle, q)).map_err(|residual| {
+        format!(
+            "model \"{}\": the static equilibrium under gravity did not converge at shaft \
+             angle {angle:.4} rad (residual {residual:.3e} N)",
+            r.name
+        )
+    })
 }
 
 /// The first-order state matrix [[0, I], [M⁻¹·∂F/∂q, M⁻¹·∂F/∂v]] at `q` (zero velocity),
