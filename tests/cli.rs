@@ -525,14 +525,7 @@ fn bench_refuses_a_comparison_it_cannot_make_before_running_anything() {
 /// `--set` changes it as the closed form says, and a bad file or key is refused by name.
 #[test]
 fn model_checks_a_model_file_and_prints_its_closed_form_modes() {
-    let doc = fs::read_to_string("docs/model-file.md").unwrap();
-    let example = doc
-        .split("```toml\n")
-        .nth(1)
-        .unwrap()
-        .split("```")
-        .next()
-        .unwrap();
+    let example = crate::common::model_file_example();
     let dir = tempdir();
     let file = dir.path().join("jeffcott.toml");
     fs::write(&file, example).unwrap();

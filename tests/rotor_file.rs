@@ -158,15 +158,8 @@ fn the_documented_field_tables_are_the_element_kinds() {
 
 #[test]
 fn the_documented_example_reads_and_its_preset_applies() {
-    let doc = std::fs::read_to_string("docs/model-file.md").unwrap();
-    let example = doc
-        .split("```toml\n")
-        .nth(1)
-        .unwrap()
-        .split("```")
-        .next()
-        .unwrap();
-    let mut r = file::parse(example).unwrap();
+    let example = crate::common::model_file_example();
+    let mut r = file::parse(&example).unwrap();
     assert_eq!(r.get("kr").unwrap(), 5e6);
     r.apply_preset("no_rub").unwrap();
     assert_eq!(r.get("rub.kr").unwrap(), 0.0);

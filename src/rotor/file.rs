@@ -430,10 +430,11 @@ fn quoted(words: &[&str]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    const JEFFCOTT: &str = r#"
+    /// The Jeffcott rotor with rub of docs/model-file.md.
+    pub(crate) const JEFFCOTT: &str = r#"
 name = "Jeffcott rotor with rub"
 gravity = false
 

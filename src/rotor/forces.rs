@@ -134,35 +134,7 @@ pub fn forces<T: Real>(
 mod tests {
     use super::*;
     use crate::rotor::file::parse;
-
-    const JEFFCOTT: &str = r#"
-        name = "j"
-        [[node]]
-        name = "disk"
-        mass = 10.0
-        [[element]]
-        kind = "spring"
-        name = "shaft"
-        between = ["disk", "ground"]
-        k = 1.0e6
-        [[element]]
-        kind = "damper"
-        name = "shaft_damping"
-        between = ["disk", "ground"]
-        c = 200.0
-        [[element]]
-        kind = "imbalance"
-        name = "unbalance"
-        node = "disk"
-        me = 1.0e-4
-        [[element]]
-        kind = "rub"
-        name = "rub"
-        between = ["disk", "ground"]
-        clearance = 1.0e-4
-        kr = 5.0e6
-        f = 0.1
-    "#;
+    use crate::rotor::file::tests::JEFFCOTT;
 
     fn close(a: &[f64], b: &[f64]) {
         assert_eq!(a.len(), b.len());
@@ -340,7 +312,10 @@ mod tests {
     #[test]
     fn an_imbalance_of_the_nodes_own_mass_at_its_phase() {
         // e = 1e-5 m on the 10 kg disk at 90°: m·e·ω² = 1e-4·200² = 4 N along y at φ = 0.
-        let text = JEFFCOTT.replace("me = 1.0e-4", "e = 1.0e-5\nphase_deg = 90.0");
+        let text = JEFFCOTT.replace(
+            "me = 1.0e-4\nphase_deg = 0.0",
+            "e = 1.0e-5\nphase_deg = 90.0",
+        );
         let r = parse(&text).unwrap();
         let drive = Drive {
             angle: 0.0,

@@ -245,3 +245,10 @@ pub fn persisted_parts(parts: &Path) -> usize {
         })
         .unwrap_or(0)
 }
+
+/// The first TOML example of docs/model-file.md (the Jeffcott model).
+pub fn model_file_example() -> String {
+    let doc = std::fs::read_to_string("docs/model-file.md").unwrap();
+    let after = doc.split("```toml\n").nth(1).expect("a ```toml block");
+    after.split("```").next().unwrap().to_string()
+}
