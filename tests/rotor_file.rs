@@ -399,3 +399,73 @@ fn a_refusal_of_one_changed_key_of_a_model_file_names_the_element_and_the_key() 
         "read {read}, refused {refused}"
     );
 }
+
+#[test]
+fn the_scaled_form_of_the_model_file_is_the_hand_written_models_right_hand_side() {
+    // The deviation form (L = 1 µm, τ = ω·t about the statics) of models/chen2010.toml
+    // against `model::rhs` with `deviation_coeffs`, off the equilibrium with the rub in
+    // contact and the bearings loaded: to rounding in f64, and in f32 to f32's.
+    use rotorsweep::model::rhs::{deviation_coeffs, dof, rhs};
+    use rotorsweep::rotor::scaled::{self, Angles, Scaled, Scaling as ModelScaling};
+    use rotorsweep::rotor::statics::statics;
+    for (preset, speed, tau) in [
+        ("paper_printed", 300.0, 0.7),
+        ("fig6e", 1500.0, 4.1),
+        ("paper_literal_friction", 800.0, 2.2),
+    ] {
+        let p = Params::preset(preset).unwrap();
+        let rotor = chen(preset);
+        let eq = static_equilibrium(&p).unwrap();
+        let hand_c = deviation_coeffs(&p, &eq, speed);
+        let st = statics(&rotor).unwrap();
+        let generic = Scaled::new(&rotor, speed, &ModelScaling::deviation(speed, 1e-6, &st));
+        let mut y: [f64; NY] = std::array::from_fn(|i| ((i * 7 % 11) as f64 - 5.0) / 2.5);
+        y[dof::XRP] += 15.0; // 15 µm past the static offset into the 10 µm clearance
+        let phase = rotorsweep::model::phase::phase_at_tau(&p, tau);
+        let cages: Vec<[f64; 2]> = scaled::cage_angles(&rotor, tau)
+            .iter()
+            .map(|a| [a.cos(), a.sin()])
+            .collect();
+        let angles = Angles {
+            rotor: [tau.cos(), tau.sin()],
+            cages: &cages,
+        };
+        let mut hand = [0.0; NY];
+        rhs(&hand_c, &phase, &y, &mut hand);
+        let (mut dy, mut f) = (vec![0.0; NY], vec![0.0; NQ]);
+        scaled::rhs(&generic, &angles, &y, &mut dy, &mut f);
+        let scale = hand.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in 0..NY {
+            assert!(
+                (dy[i] - hand[i]).abs() <= 1e-10 * scale,
+                "{preset}: dy[{i}] {} vs {}",
+                dy[i],
+                hand[i]
+            );
+        }
+        // f32: each coefficient rounded once, the terms summed in another order.
+        let y32 = y.map(|v| v as f32);
+        let mut hand32 = [0f32; NY];
+        rhs(
+            &hand_c.cast::<f32>(),
+            &phase.cast(|v| v as f32),
+            &y32,
+            &mut hand32,
+        );
+        let g32: Scaled<f32> = generic.cast();
+        let c32: Vec<[f32; 2]> = cages.iter().map(|c| c.map(|v| v as f32)).collect();
+        let a32 = Angles {
+            rotor: angles.rotor.map(|v| v as f32),
+            cages: &c32,
+        };
+        let (mut dy32, mut f32s) = (vec![0f32; NY], vec![0f32; NQ]);
+        scaled::rhs(&g32, &a32, &y32, &mut dy32, &mut f32s);
+        for i in 0..NY {
+            let gap = (f64::from(dy32[i]) - f64::from(hand32[i])).abs();
+            assert!(
+                gap <= 1e-5 * scale,
+                "{preset}: f32 dy[{i}] gap {gap:e} of {scale:e}"
+            );
+        }
+    }
+}

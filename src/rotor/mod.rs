@@ -13,6 +13,7 @@ pub mod element;
 pub mod file;
 pub mod forces;
 pub mod linear;
+pub mod scaled;
 pub mod statics;
 
 use element::Kind;

@@ -528,5 +528,12 @@ mod tests {
                 "{m:?}"
             );
         }
+        // Without the spring the node drifts: λ = 0 (a rigid motion, ζ = 1 by the rule, not
+        // the 0/0 of −Re λ/|λ|) and λ = −c/m = −50, per direction.
+        r.set("s.k", 0.0).unwrap();
+        let m = modes(&state_matrix(&r, &[], 0.0, &[0.0, 0.0]));
+        let wn: Vec<f64> = m.iter().map(|mode| mode.wn_rad_s).collect();
+        assert_eq!(wn, [0.0, 0.0, 50.0, 50.0], "{m:?}");
+        assert!(m.iter().all(|mode| mode.zeta == 1.0), "{m:?}");
     }
 }

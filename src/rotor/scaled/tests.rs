@@ -1,0 +1,302 @@
+use super::*;
+use crate::rotor::file::parse;
+use crate::rotor::file::tests::JEFFCOTT;
+use crate::rotor::forces::{Drive, forces as si_forces};
+use crate::rotor::statics::Statics;
+
+/// Two nodes and a stator on the ground with every kind: a cross-coupled spring and damper,
+/// a 7-ball bearing (unpaired) and an 8-ball one (paired), a rub with friction against the
+/// stator, an imbalance off phase, gravity.
+const EVERY_KIND: &str = r#"
+name = "every kind"
+gravity = true
+g = 9.81
+[[node]]
+name = "shaft"
+mass = 3.0
+[[node]]
+name = "race"
+mass = 1.5
+[[node]]
+name = "stator"
+mass = 20.0
+[[element]]
+kind = "spring"
+name = "s"
+between = ["shaft", "race"]
+kxx = 2.0e6
+kyy = 3.0e6
+kxy = 4.0e5
+kyx = -1.0e5
+[[element]]
+kind = "damper"
+name = "d"
+between = ["shaft", "ground"]
+cxx = 300.0
+cyy = 500.0
+cxy = 40.0
+cyx = -70.0
+[[element]]
+kind = "ball_bearing"
+name = "b7"
+between = ["shaft", "race"]
+balls = 7
+outer_race_radius = 0.06
+inner_race_radius = 0.04
+clearance = 2.0e-6
+hertz = 1.0e10
+cage_phase_deg = 11.0
+[[element]]
+kind = "ball_bearing"
+name = "b8"
+between = ["race", "stator"]
+balls = 8
+outer_race_radius = 0.05
+inner_race_radius = 0.03
+clearance = 1.0e-6
+hertz = 5.0e9
+[[element]]
+kind = "spring"
+name = "mount"
+between = ["stator", "ground"]
+k = 1.0e8
+[[element]]
+kind = "rub"
+name = "rub"
+between = ["shaft", "stator"]
+clearance = 5.0e-6
+kr = 1.0e7
+f = 0.15
+friction_sign = -1
+[[element]]
+kind = "imbalance"
+name = "u"
+node = "shaft"
+me = 2.0e-4
+phase_deg = 30.0
+"#;
+
+/// A state with every bearing loaded, the rub in contact and every velocity nonzero [m, m/s].
+fn state() -> (Vec<f64>, Vec<f64>) {
+    let q = vec![9e-6, -8e-6, 1e-6, -2e-6, 2e-7, -3e-7];
+    let v = vec![1e-3, -2e-3, 5e-4, 7e-4, -1e-4, 2e-4];
+    (q, v)
+}
+
+fn statics_at(q: Vec<f64>, rub_centres: Vec<[f64; 2]>) -> Statics {
+    Statics {
+        q,
+        rub_centres,
+        iterations: 0,
+    }
+}
+
+/// (cos, sin) of each bearing's ball-1 angle at rotor angle `phi`.
+fn cages(r: &Rotor, phi: f64) -> Vec<[f64; 2]> {
+    cage_angles(r, phi)
+        .iter()
+        .map(|a| [a.cos(), a.sin()])
+        .collect()
+}
+
+fn close(a: &[f64], b: &[f64], tol: f64) {
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= tol * scale,
+            "[{i}] {x} vs {y}: {a:?} vs {b:?}"
+        );
+    }
+}
+
+#[test]
+fn in_si_units_the_terms_are_the_element_laws_of_the_model() {
+    // Second path: `rotor::forces` sums each ball's law at θ1 + 2πj/Nb directly, with the
+    // reference offsets applied to the raw state.
+    let r = parse(EVERY_KIND).unwrap();
+    let (q, v) = state();
+    let centres = vec![[1e-6, -2e-6]];
+    let (phi, speed) = (2.3, 400.0);
+    let s = Scaled::new(&r, speed, &Scaling::si(6, centres.clone()));
+    let cs = cages(&r, phi);
+    let angles = Angles {
+        rotor: [phi.cos(), phi.sin()],
+        cages: &cs,
+    };
+    let y = [q.clone(), v.clone()].concat();
+    let mut f = vec![0.0; 6];
+    forces(&s, &angles, &y, &mut f);
+    let want = si_forces(&r, &centres, Drive { angle: phi, speed }, &q, &v);
+    close(&f, &want, 1e-13);
+    // Every law acts: the bearings loaded, the rub in contact.
+    let b = |name: &str| r.element(name).unwrap().value("clearance");
+    assert!((8e-6f64).hypot(-6e-6) > b("b7") && (8e-7f64).hypot(-1.7e-6) > b("b8"));
+    assert!((9e-6f64 - 2e-7 - 1e-6).hypot(-8e-6 + 3e-7 + 2e-6) > b("rub"));
+    // And the state equations are the forces over the masses.
+    let mut dy = vec![0.0; 12];
+    rhs(&s, &angles, &y, &mut dy, &mut f);
+    assert_eq!(dy[..6], v[..]);
+    let masses = [3.0, 3.0, 1.5, 1.5, 20.0, 20.0];
+    let acc: Vec<f64> = want.iter().zip(masses).map(|(f, m)| f / m).collect();
+    close(&dy[6..], &acc, 1e-13);
+}
+
+#[test]
+fn the_deviation_form_is_the_si_form_about_the_reference_in_its_units() {
+    // q = q_ref + L·u, q̇ = L·ω·w, and dw/dτ = F/(m·L·ω²): the deviation form at (u, w)
+    // is the SI form at (q, q̇) rescaled, with the springs at q_ref moved into the bias.
+    let r = parse(EVERY_KIND).unwrap();
+    let (q, v) = state();
+    let reference = vec![3e-6, -4e-6, 1e-6, -1e-6, 1e-7, -1e-7];
+    let centres = vec![[1e-6, -2e-6]];
+    let (speed, length, tau) = (700.0, 1e-6, 5.1);
+    let st = statics_at(reference.clone(), centres.clone());
+    let dev = Scaled::new(&r, speed, &Scaling::deviation(speed, length, &st));
+    let si = Scaled::new(&r, speed, &Scaling::si(6, centres));
+    let u: Vec<f64> = q
+        .iter()
+        .zip(&reference)
+        .map(|(q, r)| (q - r) / length)
+        .collect();
+    let w: Vec<f64> = v.iter().map(|v| v / (length * speed)).collect();
+    let cs = cages(&r, tau);
+    let angles = Angles {
+        rotor: [tau.cos(), tau.sin()],
+        cages: &cs,
+    };
+    let (mut dev_dy, mut si_dy, mut f) = (vec![0.0; 12], vec![0.0; 12], vec![0.0; 6]);
+    rhs(&dev, &angles, &[u, w.clone()].concat(), &mut dev_dy, &mut f);
+    rhs(&si, &angles, &[q, v].concat(), &mut si_dy, &mut f);
+    assert_eq!(dev_dy[..6], w[..]);
+    let want: Vec<f64> = si_dy[6..]
+        .iter()
+        .map(|a| a / (length * speed * speed))
+        .collect();
+    close(&dev_dy[6..], &want, 1e-9);
+}
+
+#[test]
+fn a_jeffcott_disk_in_the_deviation_form_by_hand() {
+    // 10 kg, k = 1e6, c = 200, kr = 5e6 beyond δ = 100 µm, f = 0.1, me = 1e-4 at ω = 100,
+    // L = 1 µm: u = (200, 0) µm, w = (0, 1) (q̇y = L·ω·w = 1e-4 m/s), φ = 0.
+    // F = −1e6·2e-4 − 200·(0, 1e-4) − 2.5e6·(2e-4, 0.1·2e-4) + (1, 0)
+    //   = (−200 − 500 + 1, −0.02 − 50) N; dw/dτ = F/(m L ω²) = F/0.1.
+    let r = parse(JEFFCOTT).unwrap();
+    let st = statics_at(vec![0.0; 2], vec![[0.0; 2]]);
+    let s = Scaled::new(&r, 100.0, &Scaling::deviation(100.0, 1e-6, &st));
+    let angles = Angles {
+        rotor: [1.0, 0.0],
+        cages: &[],
+    };
+    let (mut dy, mut f) = (vec![0.0; 4], vec![0.0; 2]);
+    rhs(&s, &angles, &[200.0, 0.0, 0.0, 1.0], &mut dy, &mut f);
+    close(&dy, &[0.0, 1.0, -699.0 / 0.1, -50.02 / 0.1], 1e-12);
+    // The heavy spot at 90° and φ = 90°: the imbalance points along −x.
+    let mut r = r;
+    r.set("unbalance.phase_deg", 90.0).unwrap();
+    let s = Scaled::new(&r, 100.0, &Scaling::deviation(100.0, 1e-6, &st));
+    let quarter = Angles {
+        rotor: [0.0, 1.0],
+        cages: &[],
+    };
+    forces(&s, &quarter, &[0.0; 4], &mut f);
+    close(&f, &[-1.0, 0.0], 1e-15);
+}
+
+#[test]
+fn the_bias_is_the_springs_at_the_reference_and_gravity() {
+    // The shaft–race spring at q_ref = (3, −4, 1, −1, …) µm: Δ = (2, −3) µm,
+    // kΔ = (2e6·2e-6 + 4e5·(−3e-6), −1e5·2e-6 + 3e6·(−3e-6)) = (2.8, −9.2) N pulls the shaft
+    // back and the race on; the mount (1e8) at the stator's (1, −1)·1e-7: (−10, 10) N;
+    // gravity −m·g on each y. The bearings and the rub are not in the bias.
+    let r = parse(EVERY_KIND).unwrap();
+    let reference = vec![3e-6, -4e-6, 1e-6, -1e-6, 1e-7, -1e-7];
+    let st = statics_at(reference, vec![[0.0; 2]]);
+    let s = Scaled::new(&r, 100.0, &Scaling::deviation(100.0, 1e-6, &st));
+    let g = 9.81;
+    let want = [
+        -2.8,
+        9.2 - 3.0 * g,
+        2.8,
+        -9.2 - 1.5 * g,
+        -10.0,
+        10.0 - 20.0 * g,
+    ];
+    close(&s.bias, &want, 1e-12);
+    let mut off = r.clone();
+    off.gravity = false;
+    let s = Scaled::new(&off, 100.0, &Scaling::deviation(100.0, 1e-6, &st));
+    close(&s.bias, &[-2.8, 9.2, 2.8, -9.2, -10.0, 10.0], 1e-12);
+}
+
+#[test]
+fn the_offsets_place_u_zero_at_the_reference_and_each_coefficient_is_rounded_once() {
+    let r = parse(EVERY_KIND).unwrap();
+    let reference = vec![3e-6, -4e-6, 1e-6, -1e-6, 1e-7, -1e-7];
+    let st = statics_at(reference, vec![[1e-6, -2e-6]]);
+    let s = Scaled::new(&r, 700.0, &Scaling::deviation(700.0, 1e-6, &st));
+    let close1 = |a: f64, b: f64| assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    match &s.terms[2] {
+        Term::BallBearing {
+            hertz,
+            clearance,
+            offset,
+            balls,
+            ..
+        } => {
+            close1(*hertz, 1e10 * 1e-9);
+            close1(*clearance, 2.0);
+            close1(offset[0], 2.0);
+            close1(offset[1], -3.0);
+            assert_eq!((balls.count, balls.paired), (7, false));
+        }
+        t => panic!("{t:?}"),
+    }
+    match &s.terms[5] {
+        Term::Rub {
+            kr,
+            clearance,
+            friction,
+            offset,
+            ..
+        } => {
+            // shaft − stator at rest (2.9, −3.9) µm, less ρ0 (1, −2) µm.
+            close1(*kr, 10.0);
+            close1(*clearance, 5.0);
+            assert_eq!(*friction, -0.15);
+            close1(offset[0], 1.9);
+            close1(offset[1], -1.9);
+        }
+        t => panic!("{t:?}"),
+    }
+    let c = 1e-6 * 700.0;
+    assert_eq!(
+        s.terms[1],
+        Term::Damper {
+            joins: Joins { a: 0, b: None },
+            c: [300.0 * c, 500.0 * c, 40.0 * c, -70.0 * c],
+        }
+    );
+    assert_eq!(s.inv_mass[4], 1.0 / (20.0 * 1e-6 * 700.0 * 700.0));
+    let f32s: Scaled<f32> = s.cast();
+    assert_eq!(f32s.inv_mass[4], s.inv_mass[4] as f32);
+    assert_eq!(
+        f32s.bias,
+        s.bias.iter().map(|&b| b as f32).collect::<Vec<_>>()
+    );
+    match (&f32s.terms[6], &s.terms[6]) {
+        (
+            Term::Imbalance { force, heavy, .. },
+            Term::Imbalance {
+                force: f64_force,
+                heavy: f64_heavy,
+                ..
+            },
+        ) => {
+            assert_eq!(*force, *f64_force as f32);
+            assert_eq!(*heavy, f64_heavy.map(|h| h as f32));
+            assert_eq!(*f64_force, 2e-4 * 700.0 * 700.0);
+        }
+        t => panic!("{t:?}"),
+    }
+}
