@@ -14,6 +14,7 @@ mod integrators;
 mod integrity;
 mod layering;
 mod modal;
+mod model_runs;
 mod multistability;
 mod physics;
 mod refine;

@@ -399,11 +399,19 @@ mod tests {
         assert_eq!(s.amplitude.len(), m / 2 + 1);
         assert!((s.amplitude[10] - 1.0).abs() < 1e-9);
         assert!((s.resolution_hz - 1.0).abs() < 1e-12);
-        // Too short to analyse.
+        // Too short to analyse; four samples are the shortest record (DC, one bin,
+        // Nyquist): ±1 alternating reads 1 at Nyquist, as the long record reads 2 for ±2.
         assert!(
             amplitude_spectrum(&[1.0, 2.0, 3.0], 1.0)
                 .amplitude
                 .is_empty()
+        );
+        let four = amplitude_spectrum(&[1.0, -1.0, 1.0, -1.0], 1.0);
+        assert_eq!(four.amplitude.len(), 3);
+        assert!(
+            (four.amplitude[2] - 1.0).abs() < 1e-12,
+            "{:?}",
+            four.amplitude
         );
     }
 
@@ -440,6 +448,20 @@ mod tests {
             amplitude: vec![0.0; 10],
         };
         assert!(flat.peaks(1.0, 0.0, 4).is_empty());
+        // Three bins are the fewest with a peak (DC, the line, Nyquist): at bin 1, parabola
+        // through (0.5, 2, 1): shift 0.5·(0.5 − 1)/(0.5 − 4 + 1) = 0.1 bin. Fewer have none.
+        let three = |amplitude: Vec<f64>| Spectrum {
+            resolution_hz: 10.0,
+            amplitude,
+        };
+        let p = three(vec![0.5, 2.0, 1.0]).peaks(10.0, 0.0, 4);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(
+            (p[0].freq_hz - 11.0).abs() < 1e-12 && p[0].amp_um == 2.0,
+            "{p:?}"
+        );
+        assert!(three(vec![0.5, 2.0]).peaks(10.0, 0.0, 4).is_empty());
+        assert!(three(Vec::new()).peaks(10.0, 0.0, 4).is_empty());
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! `verify` all run instances here: the divergence check at each revolution's end, what is
 //! observed at each step and what a failed run keeps are written once.
 
+pub mod model_file;
 pub mod observer;
 pub mod reference;
 pub mod result;

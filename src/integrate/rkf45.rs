@@ -108,14 +108,15 @@ impl Controller {
 }
 
 /// RMS of the error scaled by `atol + rtol·max(|y|, |y_new|)`.
-fn error_norm(err: &[f64; NY], y: &[f64; NY], y_new: &[f64; NY], o: &Rkf45Options) -> f64 {
-    let sum: f64 = (0..NY)
+fn error_norm(err: &[f64], y: &[f64], y_new: &[f64], o: &Rkf45Options) -> f64 {
+    let n = y.len();
+    let sum: f64 = (0..n)
         .map(|i| {
             let scale = o.atol + o.rtol * y[i].abs().max(y_new[i].abs());
             (err[i] / scale).powi(2)
         })
         .sum();
-    (sum / NY as f64).sqrt()
+    (sum / n as f64).sqrt()
 }
 
 /// A speed ramp that begins at scaled time (shaft angle) `start` [rad]: from there the
@@ -127,10 +128,11 @@ pub struct RampFrom {
     pub start: f64,
 }
 
-/// Integrates the scaled equations from `y` at τ = `outputs[0]` through every τ in
-/// `outputs` (increasing), calling `emit(index, τ, y)` exactly at each; `emit` stops the
-/// solve by breaking with a status (the caller's divergence rule, [`crate::vocab::failure`]).
-/// With `ramp`, τ is the shaft angle and the speed follows the ramp past its start.
+/// Integrates the scaled equations of the hand-written model from `y` at τ = `outputs[0]`
+/// through every τ in `outputs` (increasing), calling `emit(index, τ, y)` exactly at each;
+/// `emit` stops the solve by breaking with a status (the caller's divergence rule,
+/// [`crate::vocab::failure`]). With `ramp`, τ is the shaft angle and the speed follows the
+/// ramp past its start.
 pub fn solve(
     p: &Params,
     coeffs: &Coeffs<f64>,
@@ -139,6 +141,31 @@ pub fn solve(
     outputs: &[f64],
     options: &Rkf45Options,
     mut emit: impl FnMut(usize, f64, &[f64; NY]) -> ControlFlow<SolveStatus>,
+) -> (SolveStatus, SolveStats) {
+    let state = |y: &[f64]| -> [f64; NY] { y.try_into().expect("the model's 32 states") };
+    let f = |at: f64, yi: &[f64], dy: &mut [f64]| {
+        let phase = phase_at_tau(p, at);
+        let dy: &mut [f64; NY] = dy.try_into().expect("the model's 32 rates");
+        match ramp {
+            Some(r) if at >= r.start => {
+                let drive = Drive::at(&r.coeffs, at - r.start, phase.rotor_cos, phase.rotor_sin);
+                rhs_ramp(coeffs, &phase, &drive, &state(yi), dy);
+            }
+            _ => rhs(coeffs, &phase, &state(yi), dy),
+        }
+    };
+    solve_system(f, y, outputs, options, |i, tau, y| emit(i, tau, &state(y)))
+}
+
+/// Integrates dy/dτ = `f(τ, y, dy)` (any system, any length) from `y` at τ = `outputs[0]`
+/// through every τ in `outputs` (increasing), calling `emit(index, τ, y)` exactly at each;
+/// `emit` stops the solve by breaking with a status.
+pub fn solve_system(
+    mut f: impl FnMut(f64, &[f64], &mut [f64]),
+    y: &mut [f64],
+    outputs: &[f64],
+    options: &Rkf45Options,
+    mut emit: impl FnMut(usize, f64, &[f64]) -> ControlFlow<SolveStatus>,
 ) -> (SolveStatus, SolveStats) {
     let controller = Controller::for_tableau(&RKF45);
     let mut stats = SolveStats {
@@ -153,7 +180,10 @@ pub fn solve(
         return (status, stats);
     }
     let mut h = (options.max_step * 0.01).max(1e-6);
-    let mut k = [[0.0; NY]; 6];
+    let n = y.len();
+    let mut k: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; n]);
+    let (mut yi, mut y_new, mut y_low, mut diff) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for (index, &target) in outputs.iter().enumerate().skip(1) {
         while tau < target {
             if stats.accepted + stats.rejected >= options.max_steps {
@@ -178,26 +208,19 @@ pub fn solve(
             if h_try <= tau.abs().max(1.0) * 1e-14 {
                 return (SolveStatus::StepFailure, stats);
             }
-            stages(&RKF45, h_try, y, &mut k, |i, yi, dy| {
-                let at = tau + RKF45.c[i] * h_try;
-                let phase = phase_at_tau(p, at);
-                match ramp {
-                    Some(r) if at >= r.start => {
-                        let drive =
-                            Drive::at(&r.coeffs, at - r.start, phase.rotor_cos, phase.rotor_sin);
-                        rhs_ramp(coeffs, &phase, &drive, yi, dy);
-                    }
-                    _ => rhs(coeffs, &phase, yi, dy),
-                }
+            stages(&RKF45, h_try, y, &mut k, &mut yi, |i, yi, dy| {
+                f(tau + RKF45.c[i] * h_try, yi, dy)
             });
             stats.rhs_evals += 6;
-            let y_new = combine(&RKF45.b, h_try, y, &k);
-            let y_low = combine(&RKF45.b_embedded, h_try, y, &k);
-            let diff: [f64; NY] = std::array::from_fn(|i| y_new[i] - y_low[i]);
+            combine(&RKF45.b, h_try, y, &k, &mut y_new);
+            combine(&RKF45.b_embedded, h_try, y, &k, &mut y_low);
+            for ((d, hi), lo) in diff.iter_mut().zip(&y_new).zip(&y_low) {
+                *d = hi - lo;
+            }
             let err = error_norm(&diff, y, &y_new, options);
             if !err.is_finite() {
                 if y_new.iter().any(|v| !v.is_finite()) && h_try < 1e-9 {
-                    *y = y_new;
+                    y.copy_from_slice(&y_new);
                     return (SolveStatus::Nonfinite, stats);
                 }
                 stats.rejected += 1;
@@ -210,7 +233,7 @@ pub fn solve(
                 stats.min_step = stats.min_step.min(h_try);
                 stats.max_step = stats.max_step.max(h_try);
                 tau = if landing { target } else { tau + h_try };
-                *y = y_new;
+                y.copy_from_slice(&y_new);
                 // After a shortened landing step keep the step the controller had.
                 h = if landing { h.max(proposal) } else { proposal };
             } else {

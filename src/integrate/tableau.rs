@@ -140,21 +140,23 @@ pub fn low_storage_step<T: Real, const S: usize, const N: usize>(
     *y = acc;
 }
 
-/// Evaluates the `S` stage derivatives of one step of size `h` from `y`.
+/// Evaluates the `S` stage derivatives of one step of size `h` from `y` into `k` (one
+/// slice of y's length per stage), each stage's state built in `yi`.
 ///
 /// `f(stage, y_stage, dy)` evaluates the derivative at stage time `t + c[stage]·h`; the caller
 /// maps the stage to its time (an integer clock or a continuous one). Zero coefficients are
 /// skipped; with a constant tableau the compiler removes the tests.
 #[inline(always)]
-pub fn stages<T: Real, const S: usize, const N: usize>(
+pub fn stages<T: Real, const S: usize>(
     tab: &Tableau<S>,
     h: T,
-    y: &[T; N],
-    k: &mut [[T; N]; S],
-    mut f: impl FnMut(usize, &[T; N], &mut [T; N]),
+    y: &[T],
+    k: &mut [Vec<T>; S],
+    yi: &mut [T],
+    mut f: impl FnMut(usize, &[T], &mut [T]),
 ) {
     for i in 0..S {
-        let mut yi = *y;
+        yi.copy_from_slice(y);
         for (j, kj) in k.iter().enumerate().take(i) {
             let a = tab.a[i][j];
             if a != 0.0 {
@@ -164,19 +166,20 @@ pub fn stages<T: Real, const S: usize, const N: usize>(
                 }
             }
         }
-        f(i, &yi, &mut k[i]);
+        f(i, yi, &mut k[i]);
     }
 }
 
-/// `y + h Σ w_i k_i`.
+/// `out = y + h Σ w_i k_i`.
 #[inline(always)]
-pub fn combine<T: Real, const S: usize, const N: usize>(
+pub fn combine<T: Real, const S: usize>(
     weights: &[f64; S],
     h: T,
-    y: &[T; N],
-    k: &[[T; N]; S],
-) -> [T; N] {
-    let mut out = *y;
+    y: &[T],
+    k: &[Vec<T>; S],
+    out: &mut [T],
+) {
+    out.copy_from_slice(y);
     for (w, ki) in weights.iter().zip(k) {
         if *w != 0.0 {
             let hw = h * T::from_f64(*w);
@@ -185,5 +188,4 @@ pub fn combine<T: Real, const S: usize, const N: usize>(
             }
         }
     }
-    out
 }
