@@ -2,7 +2,7 @@
 //! rotor's imbalance response against its closed form.
 
 use num_complex::Complex64;
-use rotorsweep::instance::model_file::reference;
+use rotorsweep::instance::model_file::{reference, twin};
 use rotorsweep::integrate::rkf45::{Rkf45Options, SolveStatus};
 use rotorsweep::rotor::file::parse;
 use std::f64::consts::TAU;
@@ -100,6 +100,120 @@ fn a_linear_two_node_rotors_imbalance_response_is_its_closed_form() {
                     "ω {omega}, node {node}, sample {k}"
                 );
             }
+        }
+    }
+}
+
+/// The response scale of a run: the largest peak-to-peak of any coordinate [m].
+fn p2p(q: &[Vec<f64>]) -> f64 {
+    (0..q[0].len())
+        .map(|i| {
+            let (lo, hi) = q
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+                    (lo.min(s[i]), hi.max(s[i]))
+                });
+            hi - lo
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The largest difference between two runs' samples [m].
+fn largest_gap(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| x.iter().zip(y).map(|(u, v)| (u - v).abs()))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_twin_of_the_papers_model_file_is_the_hand_written_twin() {
+    // The same RK4 on the same integer clock: the model file's deviation form and the
+    // hand-written one differ only in the order of their sums, so the runs agree to verify's
+    // rounding tolerance, in f64 and in f32, from rest at the statics through 40 revolutions
+    // at 500 rad/s (a stable response), every revolution (measured: 6e-15 and 1.4e-6 of the
+    // 17.7 µm p2p).
+    use rotorsweep::integrate::Rk4;
+    use rotorsweep::model::rhs::deviation_coeffs;
+    use rotorsweep::model::{NQ, NY, Params, PhaseClock, static_equilibrium};
+    use rotorsweep::verify::tolerances::TOLERANCES;
+    let (speed, revs, n) = (500.0, 40, 512);
+    let p = Params::preset("paper_printed").unwrap();
+    let mut rotor =
+        rotorsweep::rotor::file::load(std::path::Path::new("models/chen2010.toml")).unwrap();
+    rotor.apply_preset("paper_printed").unwrap();
+    let eq = static_equilibrium(&p).unwrap();
+    let coeffs = deviation_coeffs(&p, &eq, speed);
+    fn hand<T: rotorsweep::model::Real + Into<f64>>(
+        rk4: &Rk4<T>,
+        q_ref: &[f64; NQ],
+        revs: u32,
+        n: u32,
+    ) -> Vec<Vec<f64>> {
+        let mut y = [T::zero(); NY];
+        let mut out = vec![q_ref.to_vec()];
+        for rev in 0..revs {
+            for step in 0..n {
+                rk4.step(rev, step, &mut y);
+            }
+            out.push((0..NQ).map(|i| q_ref[i] + 1e-6 * y[i].into()).collect());
+        }
+        out
+    }
+    let clock = PhaseClock::new(&p, n);
+    let hand64 = hand(&Rk4::new(coeffs, clock), &eq.q, revs, n);
+    let hand32 = hand(&Rk4::new(coeffs.cast::<f32>(), clock), &eq.q, revs, n);
+    let run64 = twin::<f64>(&rotor, speed, revs, n, 1).unwrap();
+    let run32 = twin::<f32>(&rotor, speed, revs, n, 1).unwrap();
+    assert_eq!(
+        (run64.status, run32.status),
+        (SolveStatus::Ok, SolveStatus::Ok)
+    );
+    let scale = p2p(&hand64);
+    assert!(
+        scale > 1e-6,
+        "the start's transient moves it: p2p {scale:e} m"
+    );
+    let gap64 = largest_gap(&run64.q, &hand64) / scale;
+    let gap32 = largest_gap(&run32.q, &hand32) / scale;
+    assert!(gap64 <= TOLERANCES.rounding_f64, "f64: {gap64:e} of p2p");
+    assert!(gap32 <= TOLERANCES.rounding_f32, "f32: {gap32:e} of p2p");
+}
+
+#[test]
+fn the_twin_of_a_jeffcott_model_with_rub_is_the_reference_within_rk4s_truncation() {
+    // The documented Jeffcott rotor (ωn = 316 rad/s) from rest: at 150 rad/s clear of the
+    // stator, at 316 rad/s in contact (the linear response would be 158 µm against a
+    // 100 µm clearance). Point by point over the whole run within verify's truncation
+    // tolerance at the step h = 2π/(ωN) (measured: 2.4e-7 and 1.1e-4 of p2p against 2.7e-2
+    // and 6.0e-3; that tolerance is scaled to the paper rotor's stiff modes).
+    use rotorsweep::verify::tolerances::TOLERANCES;
+    let rotor = parse(&crate::common::model_file_example()).unwrap();
+    let (revs, n, per_rev) = (60, 256, 16);
+    for (speed, contact) in [(150.0, false), (316.0, true)] {
+        let rk4 = twin::<f64>(&rotor, speed, revs, n, per_rev).unwrap();
+        let rkf = reference(&rotor, speed, revs, per_rev, &Rkf45Options::default()).unwrap();
+        assert_eq!((rk4.status, rkf.status), (SolveStatus::Ok, SolveStatus::Ok));
+        let largest_r = rkf.q.iter().map(|q| q[0].hypot(q[1])).fold(0.0, f64::max);
+        assert_eq!(
+            largest_r > 1e-4,
+            contact,
+            "ω {speed}: r max {largest_r:e} m"
+        );
+        let h = TAU / (speed * n as f64);
+        let gap = largest_gap(&rk4.q, &rkf.q) / p2p(&rkf.q);
+        assert!(
+            gap <= TOLERANCES.truncation(h),
+            "ω {speed}: {gap:e} of p2p against {:e}",
+            TOLERANCES.truncation(h)
+        );
+        if !contact {
+            // Linear and smooth: RK4's phase error (hωn)⁵/120 a step, over ωn·T radians of
+            // the run at most, bounds it much tighter.
+            let wn = 1e5f64.sqrt();
+            let bound = (h * wn).powi(4) / 120.0 * wn * (TAU * revs as f64 / speed);
+            assert!(gap <= bound, "ω {speed}: {gap:e} of p2p against {bound:e}");
         }
     }
 }

@@ -140,6 +140,37 @@ pub fn low_storage_step<T: Real, const S: usize, const N: usize>(
     *y = acc;
 }
 
+/// [`low_storage_step`] over a state of any length: the same operations in the same order,
+/// the stage state, its derivative and the accumulator in the scratch `work` (three slices
+/// of y's length).
+#[inline(always)]
+pub fn low_storage_step_slice<T: Real, const S: usize>(
+    tab: &Tableau<S>,
+    h: T,
+    y: &mut [T],
+    work: [&mut [T]; 3],
+    mut f: impl FnMut(usize, &[T], &mut [T]),
+) {
+    debug_assert!(tab.is_subdiagonal());
+    let [yi, k, acc] = work;
+    acc.copy_from_slice(y);
+    for i in 0..S {
+        yi.copy_from_slice(y);
+        if i > 0 {
+            let ha = h * T::from_f64(tab.a[i][i - 1]);
+            for (v, kv) in yi.iter_mut().zip(k.iter()) {
+                *v += ha * *kv;
+            }
+        }
+        f(i, yi, k);
+        let hb = h * T::from_f64(tab.b[i]);
+        for (a, kv) in acc.iter_mut().zip(k.iter()) {
+            *a += hb * *kv;
+        }
+    }
+    y.copy_from_slice(acc);
+}
+
 /// Evaluates the `S` stage derivatives of one step of size `h` from `y` into `k` (one
 /// slice of y's length per stage), each stage's state built in `yi`.
 ///

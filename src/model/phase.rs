@@ -141,14 +141,18 @@ impl PhaseClock {
     /// The clock of `p` at `steps_per_rev` (1 ..= [`MAX_STEPS_PER_REV`]: every caller
     /// validates it first and refuses other values with a message).
     pub fn new(p: &Params, steps_per_rev: u32) -> Self {
+        Self::of_cage(p.cage_ratio(), p.cage_phase0, steps_per_rev)
+    }
+
+    /// The clock of a cage turning at `ratio` times the shaft from `phase0` [rad].
+    pub fn of_cage(ratio: f64, phase0: f64, steps_per_rev: u32) -> Self {
         assert!(
             (1..=MAX_STEPS_PER_REV).contains(&steps_per_rev),
             "steps per revolution must be in 1..={MAX_STEPS_PER_REV} (validated by the caller)"
         );
-        let ratio = p.cage_ratio();
         PhaseClock {
             steps_per_rev,
-            cage0: turns_to_fixed(p.cage_phase0 / std::f64::consts::TAU),
+            cage0: turns_to_fixed(phase0 / std::f64::consts::TAU),
             cage_per_rev: FixedIncrement::new(ratio),
             cage_per_half: FixedIncrement::new(ratio / (2.0 * steps_per_rev as f64)),
         }
