@@ -72,7 +72,8 @@ impl Spectrum {
         }
         let top = a[1..].iter().fold(0.0f64, |m, &x| m.max(x));
         let mut peaks: Vec<Peak> = (1..a.len() - 1)
-            .filter(|&k| a[k] > a[k - 1] && a[k] >= a[k + 1] && a[k] > floor * top && a[k] > 0.0)
+            // Amplitudes are ≥ 0, so a bin above its left neighbour is above zero.
+            .filter(|&k| a[k] > a[k - 1] && a[k] >= a[k + 1] && a[k] > floor * top)
             .map(|k| {
                 // Parabolic interpolation of the peak position on the amplitude.
                 let (l, c, r) = (a[k - 1], a[k], a[k + 1]);
@@ -462,6 +463,18 @@ mod tests {
         );
         assert!(three(vec![0.5, 2.0]).peaks(10.0, 0.0, 4).is_empty());
         assert!(three(Vec::new()).peaks(10.0, 0.0, 4).is_empty());
+        // A plateau is one peak, at its first bin; a line exactly at the floor is out.
+        let plateau = three(vec![1.0, 2.0, 2.0, 1.0]).peaks(10.0, 0.0, 4);
+        assert_eq!(plateau.len(), 1, "{plateau:?}");
+        assert_eq!(plateau[0].amp_um, 2.0);
+        let at_floor = three(vec![0.0, 2.0, 0.0, 1.0, 0.0]).peaks(10.0, 0.5, 4);
+        assert_eq!(at_floor.len(), 1, "{at_floor:?}");
+        assert_eq!(
+            three(vec![0.0, 2.0, 0.0, 1.0, 0.0])
+                .peaks(10.0, 0.499, 4)
+                .len(),
+            2
+        );
     }
 
     #[test]
