@@ -36,7 +36,7 @@ filters() {
     analysis) args=(--file 'src/analysis/*.rs') ;;
     verify) args=(--file 'src/verify/*.rs') ;;
     rotor) args=(--file 'src/rotor/*.rs') ;;
-    force-laws) args=(--file src/model/rhs.rs --re ' in (rub_force|rub_gap|bearing_forces|stator_force)$') ;;
+    force-laws) args=(--file src/model/rhs.rs --re ' in (rub_force|rub_law|rub_gap|bearing_forces|stator_force)$') ;;
     guard) args=(--file src/plan/stability.rs) ;;
     refine) args=(--file src/plan/refine.rs) ;;
     instance) args=(--file 'src/instance/*.rs') ;;

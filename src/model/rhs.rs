@@ -485,12 +485,21 @@ pub fn rub_gap<T: Real>(c: &Coeffs<T>, y: &[T; NY]) -> (T, T) {
 /// `max(1 − δ/r, 0)` is zero inside the clearance (and at r = 0).
 #[inline(always)]
 pub fn rub_force<T: Real>(c: &Coeffs<T>, dx: T, dy: T) -> (T, T) {
+    let [px, py] = rub_law(c.kr, c.delta, c.friction, dx, dy);
+    (px, py)
+}
+
+/// The law of [`rub_force`] for any rub: stiffness `kr`, clearance `delta`, signed friction
+/// coefficient `friction` = s·f, at (dx, dy) from the rub centre (the model files' rubs use
+/// it too, `rotor::scaled`).
+#[inline(always)]
+pub fn rub_law<T: Real>(kr: T, delta: T, friction: T, dx: T, dy: T) -> [T; 2] {
     let r = (dx * dx + dy * dy).sqrt();
-    let factor = c.kr * (T::from_f64(1.0) - c.delta / r).max(T::zero());
-    (
-        -factor * (dx - c.friction * dy),
-        -factor * (c.friction * dx + dy),
-    )
+    let factor = kr * (T::from_f64(1.0) - delta / r).max(T::zero());
+    [
+        -factor * (dx - friction * dy),
+        -factor * (friction * dx + dy),
+    ]
 }
 
 /// All generalised forces [N] of docs/model.md §2 at state y and phase ph, at constant speed.

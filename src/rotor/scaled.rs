@@ -16,7 +16,7 @@ use super::element::Kind;
 use super::forces::cage_ratio;
 use super::{Element, Rotor};
 use crate::model::Real;
-use crate::model::rhs::Balls;
+use crate::model::rhs::{Balls, rub_law};
 
 /// Where u = 0 sits and what one unit of u and of τ is.
 #[derive(Clone, Debug, PartialEq)]
@@ -323,19 +323,6 @@ pub fn ball_bearing<T: Real>(hertz: T, r0: T, balls: &Balls<T>, cage: [T; 2], d:
     ]
 }
 
-/// The rub's force on its rotor node at (dx, dy) from the rub centre, docs/model.md §2.2:
-/// `P = −kr(1 − δ/r)·(dx − s f dy, s f dx + dy)` for r > δ, else 0 (branch-free: `max(1 − δ/r,
-/// 0)` is zero inside the clearance and at r = 0).
-#[inline(always)]
-pub fn rub<T: Real>(kr: T, delta: T, friction: T, dx: T, dy: T) -> [T; 2] {
-    let r = (dx * dx + dy * dy).sqrt();
-    let factor = kr * (T::from_f64(1.0) - delta / r).max(T::zero());
-    [
-        -factor * (dx - friction * dy),
-        -factor * (friction * dx + dy),
-    ]
-}
-
 /// Adds `f` to the element's first node and its opposite to the second.
 #[inline(always)]
 fn apply<T: Real>(out: &mut [T], at: Joins, f: [T; 2]) {
@@ -394,7 +381,8 @@ pub fn forces<T: Real>(s: &Scaled<T>, angles: &Angles<T>, y: &[T], f: &mut [T]) 
                 offset,
             } => {
                 let [dx, dy] = across(u, *joins);
-                let p = rub(*kr, *clearance, *friction, dx + offset[0], dy + offset[1]);
+                // docs/model.md §2.2, the hand-written model's law.
+                let p = rub_law(*kr, *clearance, *friction, dx + offset[0], dy + offset[1]);
                 apply(f, *joins, p);
             }
             Term::Imbalance { node, force, heavy } => {
