@@ -8,6 +8,7 @@
 use super::element::Kind;
 use super::{Element, Rotor};
 use crate::model::Real;
+use crate::model::rhs::rub_law;
 use std::f64::consts::TAU;
 
 /// The drive at one instant: the rotor angle φ = ω·t [rad] and the speed ω [rad/s].
@@ -101,16 +102,10 @@ pub fn forces<T: Real>(
                 let centre = rubs.next().expect("a centre per rub element");
                 let (gx, gy) = relative(e, q);
                 let (dx, dy) = (gx - c(centre[0]), gy - c(centre[1]));
-                let r = (dx * dx + dy * dy).sqrt();
                 let (kr, delta) = (c(e.value("kr")), c(e.value("clearance")));
                 let sf = c(e.value("friction_sign") * e.value("f"));
-                let factor = kr * (c(1.0) - delta / r).max(T::zero());
-                apply(
-                    &mut f,
-                    e,
-                    -factor * (dx - sf * dy),
-                    -factor * (sf * dx + dy),
-                );
+                let [px, py] = rub_law(kr, delta, sf, dx, dy);
+                apply(&mut f, e, px, py);
             }
             Kind::Imbalance => {
                 // eq. 1: m·e·ω² along the heavy spot at φ + its phase.
