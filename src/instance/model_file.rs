@@ -4,8 +4,9 @@
 //! fixed-step RK4 in f64 or f32 with the shaft and cage angles from the integer clock, as the
 //! twin of the hand-written model computes them (docs/model.md §8.3).
 //!
-//! The deviation scale and the divergence bound are the paper rotor's (L = 1 µm, 1 mm of
-//! deviation, `vocab::DIVERGE_UM`) until they are derived per model.
+//! Each model runs in its own deviation scale L (`rotor::scaled::deviation_length`, 1 µm for
+//! the paper's rotor), so the divergence bound `vocab::DIVERGE_UM` (1000 units of u) is
+//! 1000·L, and the reference's absolute tolerance is in units of L.
 
 use crate::integrate::rk4::RK4_STAGE_HALF_STEPS;
 use crate::integrate::rkf45::{Rkf45Options, SolveStats, SolveStatus, solve_system};
@@ -15,14 +16,11 @@ use crate::model::phase::{MAX_STEPS_PER_REV, PhaseClock, RotorTable};
 use crate::rotor::Rotor;
 use crate::rotor::element::Kind;
 use crate::rotor::forces::cage_ratio;
-use crate::rotor::scaled::{Angles, Scaled, Scaling, rhs};
+use crate::rotor::scaled::{Angles, Scaled, Scaling, deviation_length, rhs};
 use crate::rotor::statics::statics;
 use crate::vocab::{DIVERGE_UM, failure};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
-
-/// L [m per unit u] of the deviation form.
-pub const LENGTH: f64 = 1e-6;
 
 /// What a run records.
 #[derive(Clone, Debug)]
@@ -48,7 +46,8 @@ pub fn reference(
         return Err("no samples a revolution".into());
     }
     let st = statics(rotor)?;
-    let scaled = Scaled::new(rotor, speed, &Scaling::deviation(speed, LENGTH, &st));
+    let length = deviation_length(rotor);
+    let scaled = Scaled::new(rotor, speed, &Scaling::deviation(speed, length, &st));
     let n = rotor.n_coords();
     // θ1 = ratio·φ + phase of each ball bearing; in the deviation form φ = τ.
     let cages: Vec<[f64; 2]> = rotor
@@ -74,7 +73,7 @@ pub fn reference(
     let mut y = vec![0.0; 2 * n];
     let mut q = Vec::with_capacity(outputs.len());
     let (status, stats) = solve_system(system, &mut y, &outputs, options, |k, _, y| {
-        q.push((0..n).map(|i| st.q[i] + LENGTH * y[i]).collect());
+        q.push((0..n).map(|i| st.q[i] + length * y[i]).collect());
         match (k % per_rev as usize, diverged(&y[..n])) {
             (0, Some(status)) => ControlFlow::Break(status),
             _ => ControlFlow::Continue(()),
@@ -113,8 +112,9 @@ pub fn twin<T: Real + Into<f64>>(
         ));
     }
     let st = statics(rotor)?;
+    let length = deviation_length(rotor);
     let scaled: Scaled<T> =
-        Scaled::new(rotor, speed, &Scaling::deviation(speed, LENGTH, &st)).cast();
+        Scaled::new(rotor, speed, &Scaling::deviation(speed, length, &st)).cast();
     let n = rotor.n_coords();
     // The shaft angle from its table and each cage from its own integer clock (a clock
     // that does not turn gives the shaft angles when there is no bearing).
@@ -135,7 +135,7 @@ pub fn twin<T: Real + Into<f64>>(
     let mut stage_cages = [(); 3].map(|_| vec![[T::zero(); 2]; cages.len()]);
     let record = |y: &[T]| -> Vec<f64> {
         (0..n)
-            .map(|i| st.q[i] + LENGTH * Into::<f64>::into(y[i]))
+            .map(|i| st.q[i] + length * Into::<f64>::into(y[i]))
             .collect()
     };
     let mut q = vec![record(&y)];
@@ -211,8 +211,8 @@ mod tests {
     fn a_run_that_leaves_the_divergence_bound_stops_at_that_revolutions_end() {
         // A cross-coupled shaft stiffness (kxy = −kyx = 1e5 N/m) against c = 200 N s/m on
         // 10 kg at ωn = 316 rad/s whirls unstably at ≈ kxy/(2·m·ωn) − c/(2m) ≈ 5.8/s: from
-        // the imbalance's µm it leaves 1 mm of deviation after some twenty revolutions at
-        // 100 rad/s.
+        // the imbalance's µm it leaves the bound, 1000·L = 10 mm (L = 10 µm from the rub's
+        // 100 µm clearance), after some twenty-five revolutions at 100 rad/s.
         let mut r = parse(JEFFCOTT).unwrap();
         r.set("shaft.kxy", 1e5).unwrap();
         r.set("shaft.kyx", -1e5).unwrap();
@@ -223,7 +223,9 @@ mod tests {
         assert!((1..50).contains(&stopped), "{stopped} revolutions");
         let largest = |q: &[f64]| q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let (last, before) = (largest(&run.q[stopped]), largest(&run.q[stopped - 1]));
-        assert!(last > 1e-3 && before <= 1e-3, "{before} then {last} m");
+        let bound = DIVERGE_UM * deviation_length(&r);
+        assert_eq!(bound, 1e-2);
+        assert!(last > bound && before <= bound, "{before} then {last} m");
         let o = Rkf45Options::default();
         let rkf = reference(&r, 100.0, 50, 1, &o).unwrap();
         assert_eq!(rkf.status, SolveStatus::Diverged);

@@ -54,6 +54,45 @@ impl Scaling {
     }
 }
 
+/// The deviation scale L [m] of a model (docs/model-file.md §Scaled form): the largest power
+/// of ten at most a fifth of its length scale ℓ — the smallest positive clearance of its ball
+/// bearings and rubs, else the largest imbalance eccentricity m·e/m of a node, else 5 µm.
+/// The paper's rotor (r0 = 5 µm) gets its 1 µm. Everything measured in units of L follows:
+/// the divergence bound (1000·L), the Lyapunov twin's d0, the reference's absolute
+/// tolerance.
+pub fn deviation_length(rotor: &Rotor) -> f64 {
+    let clearance = rotor
+        .elements
+        .iter()
+        .filter(|e| matches!(e.kind, Kind::BallBearing | Kind::Rub))
+        .map(|e| e.value("clearance"))
+        .filter(|&c| c > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let eccentricity = rotor
+        .of_kind(Kind::Imbalance)
+        .map(|e| {
+            let node = e.nodes[0].expect("a node");
+            let m = rotor.nodes[node].mass;
+            (e.value("me") + m * e.value("e")) / m
+        })
+        .fold(0.0, f64::max);
+    let scale = if clearance.is_finite() {
+        clearance
+    } else if eccentricity > 0.0 {
+        eccentricity
+    } else {
+        5e-6
+    };
+    // A power of ten, so that lengths in µm are u times an exact factor; the nudge keeps
+    // 5 µm / 5 on 1 µm against log10's rounding.
+    let exponent = ((scale / 5.0).log10() + 1e-9).floor() as i32;
+    if exponent < 0 {
+        1.0 / 10f64.powi(-exponent)
+    } else {
+        10f64.powi(exponent)
+    }
+}
+
 /// The coordinates an element joins: the x coordinate of its first node and of its second
 /// (`None`: the ground, or a one-node element). The y coordinates follow each.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

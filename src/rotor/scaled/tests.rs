@@ -300,3 +300,30 @@ fn the_offsets_place_u_zero_at_the_reference_and_each_coefficient_is_rounded_onc
         t => panic!("{t:?}"),
     }
 }
+
+#[test]
+fn the_deviation_length_is_a_power_of_ten_at_most_a_fifth_of_the_smallest_clearance() {
+    // The paper's rotor: r0 = 5 µm (δ = 10 µm) → 1 µm, exactly the literal.
+    let chen = crate::rotor::file::parse(include_str!("../../../models/chen2010.toml")).unwrap();
+    assert_eq!(deviation_length(&chen), 1e-6);
+    // The Jeffcott example: δ = 100 µm → 20 µm → 10 µm.
+    let mut j = parse(JEFFCOTT).unwrap();
+    assert_eq!(deviation_length(&j), 1e-5);
+    // A clearance of exactly 5 L is L; just below it, L/10.
+    j.set("rub.clearance", 5e-5).unwrap();
+    assert_eq!(deviation_length(&j), 1e-5);
+    j.set("rub.clearance", 4.9e-5).unwrap();
+    assert_eq!(deviation_length(&j), 1e-6);
+    // No clearance (an unloaded rub, clearance 0, counts as none): the imbalance's
+    // eccentricity m·e/m = 1e-4/10 = 10 µm → 2 µm → 1 µm; then of the node's own e too.
+    j.set("rub.clearance", 0.0).unwrap();
+    assert_eq!(deviation_length(&j), 1e-6);
+    j.set("unbalance.e", 4e-5).unwrap();
+    assert_eq!(deviation_length(&j), 1e-5, "(1e-4 + 10·4e-5)/10 = 50 µm");
+    // Neither: 5 µm, so 1 µm. Metres-scale clearances give whole powers too.
+    j.set("unbalance.me", 0.0).unwrap();
+    j.set("unbalance.e", 0.0).unwrap();
+    assert_eq!(deviation_length(&j), 1e-6);
+    j.set("rub.clearance", 50.0).unwrap();
+    assert_eq!(deviation_length(&j), 10.0);
+}
