@@ -2,7 +2,10 @@
 //! core, f32 and f64, and the 4-second 300 rpm RKF45 reference run.
 //!
 //! `cargo bench --bench cpu`. Prints one line per measurement:
-//! `cpu_bench what=<rhs|rk4_step|rkf45_300rpm> precision=<f32|f64> per_s=<x>`.
+//! `cpu_bench what=<rhs|rk4_step|rkf45_300rpm> precision=<f32|f64> per_s=<x>`, and the RK4
+//! steps of a model file's run (`instance::model_file::twin`, one instance) beside the
+//! hand-written model's: `cpu_bench what=model_file_rk4_step model=<chen2010|jeffcott>
+//! precision=<f32|f64> per_s=<x>`.
 
 use rotorsweep::integrate::Rk4;
 use rotorsweep::integrate::rkf45::Rkf45Options;
@@ -75,7 +78,33 @@ fn bench_lanes<T: Real>(name: &str, lanes: u64) {
     );
 }
 
+/// RK4 instance-steps per second of a model file's run from its statics at 1000 rad/s.
+fn bench_model_file<T: Real + Into<f64>>(model: &str, text: &str, name: &str) {
+    let rotor = rotorsweep::rotor::file::parse(text).expect("the model file");
+    let (revs, steps) = (50, 512);
+    let per_s = rate(Duration::from_secs(2), || {
+        let run = rotorsweep::instance::model_file::twin::<T>(&rotor, 1000.0, revs, steps, 1)
+            .expect("a run");
+        black_box(&run.q);
+        u64::from(revs * steps)
+    });
+    rotorsweep::show!(
+        "cpu_bench what=model_file_rk4_step model={model} precision={name} per_s={per_s:.4e}"
+    );
+}
+
 fn main() {
+    let chen = std::fs::read_to_string("models/chen2010.toml").expect("models/chen2010.toml");
+    let doc = std::fs::read_to_string("docs/model-file.md").expect("docs/model-file.md");
+    let jeffcott = doc
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next());
+    let jeffcott = jeffcott.expect("the documented example");
+    bench_model_file::<f64>("chen2010", &chen, "f64");
+    bench_model_file::<f32>("chen2010", &chen, "f32");
+    bench_model_file::<f64>("jeffcott", jeffcott, "f64");
+    bench_model_file::<f32>("jeffcott", jeffcott, "f32");
     bench_precision::<f64>("f64");
     bench_precision::<f32>("f32");
     // One instance per SIMD lane (instance-steps per second).
