@@ -78,15 +78,17 @@ fn bench_lanes<T: Real>(name: &str, lanes: u64) {
     );
 }
 
-/// RK4 instance-steps per second of a model file's run from its statics at 1000 rad/s.
-fn bench_model_file<T: Real + Into<f64>>(model: &str, text: &str, name: &str) {
+/// RK4 instance-steps per second of a model file's run from its statics at 1000 rad/s, one
+/// instance per lane.
+fn bench_model_file<L: rotorsweep::model::real::Lanes>(model: &str, text: &str, name: &str) {
     let rotor = rotorsweep::rotor::file::parse(text).expect("the model file");
+    let pack = vec![(&rotor, 1000.0); L::LANES];
     let (revs, steps) = (50, 512);
     let per_s = rate(Duration::from_secs(2), || {
-        let run = rotorsweep::instance::model_file::twin::<T>(&rotor, 1000.0, revs, steps, 1)
+        let runs = rotorsweep::instance::model_file::twin_lanes::<L>(&pack, revs, steps, 1)
             .expect("a run");
-        black_box(&run.q);
-        u64::from(revs * steps)
+        black_box(&runs);
+        u64::from(revs * steps) * L::LANES as u64
     });
     rotorsweep::show!(
         "cpu_bench what=model_file_rk4_step model={model} precision={name} per_s={per_s:.4e}"
@@ -101,10 +103,12 @@ fn main() {
         .nth(1)
         .and_then(|b| b.split("```").next());
     let jeffcott = jeffcott.expect("the documented example");
-    bench_model_file::<f64>("chen2010", &chen, "f64");
-    bench_model_file::<f32>("chen2010", &chen, "f32");
-    bench_model_file::<f64>("jeffcott", jeffcott, "f64");
-    bench_model_file::<f32>("jeffcott", jeffcott, "f32");
+    for (model, text) in [("chen2010", chen.as_str()), ("jeffcott", jeffcott)] {
+        bench_model_file::<f64>(model, text, "f64");
+        bench_model_file::<f32>(model, text, "f32");
+        bench_model_file::<wide::f64x4>(model, text, "f64x4");
+        bench_model_file::<wide::f32x8>(model, text, "f32x8");
+    }
     bench_precision::<f64>("f64");
     bench_precision::<f32>("f32");
     // One instance per SIMD lane (instance-steps per second).

@@ -8,11 +8,12 @@
 //! the paper's rotor), so the divergence bound `vocab::DIVERGE_UM` (1000 units of u) is
 //! 1000·L, and the reference's absolute tolerance is in units of L.
 
+use crate::instance::twin::LaneClocks;
 use crate::integrate::rk4::RK4_STAGE_HALF_STEPS;
 use crate::integrate::rkf45::{Rkf45Options, SolveStats, SolveStatus, solve_system};
 use crate::integrate::tableau::{RK4, low_storage_step_slice};
-use crate::model::Real;
-use crate::model::phase::{MAX_STEPS_PER_REV, PhaseClock, RotorTable};
+use crate::model::phase::{MAX_STEPS_PER_REV, PhaseClock};
+use crate::model::real::Lanes;
 use crate::rotor::Rotor;
 use crate::rotor::element::Kind;
 use crate::rotor::forces::cage_ratio;
@@ -94,13 +95,33 @@ fn diverged<T: Into<f64> + Copy>(u: &[T]) -> Option<SolveStatus> {
 /// Integrates `rotor` at `speed` [rad/s] for `revs` revolutions by RK4 in `T` at
 /// `steps_per_rev` steps, from its statics at rest, recording q `per_rev` times a revolution
 /// (a divisor of the steps); the divergence rule at each revolution's end.
-pub fn twin<T: Real + Into<f64>>(
+pub fn twin<T: Lanes<Scalar = T>>(
     rotor: &Rotor,
     speed: f64,
     revs: u32,
     steps_per_rev: u32,
     per_rev: u32,
 ) -> Result<ModelRun, String> {
+    Ok(twin_lanes::<T>(&[(rotor, speed)], revs, steps_per_rev, per_rev)?.remove(0))
+}
+
+/// [`twin`] for up to `L::LANES` instances at once, one per SIMD lane — each a model of one
+/// structure (the same elements between the same nodes) at its own values and speed: each
+/// lane computes bit for bit what [`twin`] computes for it alone. A lane that fails stops
+/// recording; its arithmetic runs on with the others.
+pub fn twin_lanes<L: Lanes>(
+    instances: &[(&Rotor, f64)],
+    revs: u32,
+    steps_per_rev: u32,
+    per_rev: u32,
+) -> Result<Vec<ModelRun>, String> {
+    if !(1..=L::LANES).contains(&instances.len()) {
+        return Err(format!(
+            "{} instances for {} lanes",
+            instances.len(),
+            L::LANES
+        ));
+    }
     if !(1..=MAX_STEPS_PER_REV).contains(&steps_per_rev) {
         return Err(format!(
             "steps per revolution {steps_per_rev} outside 1..={MAX_STEPS_PER_REV}"
@@ -111,41 +132,73 @@ pub fn twin<T: Real + Into<f64>>(
             "{per_rev} samples a revolution do not divide {steps_per_rev} steps"
         ));
     }
-    let st = statics(rotor)?;
-    let length = deviation_length(rotor);
-    let scaled: Scaled<T> =
-        Scaled::new(rotor, speed, &Scaling::deviation(speed, length, &st)).cast();
+    let lanes = instances.len();
+    let rotor = instances[0].0;
     let n = rotor.n_coords();
-    // The shaft angle from its table and each cage from its own integer clock (a clock
-    // that does not turn gives the shaft angles when there is no bearing).
-    let shaft = PhaseClock::of_cage(0.0, 0.0, steps_per_rev);
-    let cages: Vec<PhaseClock> = rotor
-        .of_kind(Kind::BallBearing)
-        .map(|b| {
-            let phase = b.value("cage_phase_deg").to_radians();
-            PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
+    let mut references = Vec::with_capacity(lanes);
+    let mut lengths = Vec::with_capacity(lanes);
+    let mut sets = Vec::with_capacity(lanes);
+    for &(r, speed) in instances {
+        let st = statics(r)?;
+        let length = deviation_length(r);
+        sets.push(Scaled::new(
+            r,
+            speed,
+            &Scaling::deviation(speed, length, &st),
+        ));
+        references.push(st.q);
+        lengths.push(length);
+    }
+    if let Some(i) = (1..lanes).find(|&i| !sets[i].same_structure(&sets[0])) {
+        return Err(format!(
+            "instance {i} (model \"{}\") does not have the elements of instance 0 (model \"{}\") \
+             between the same nodes: one pack of lanes runs one structure",
+            instances[i].0.name, rotor.name
+        ));
+    }
+    let scaled: Scaled<L> = Scaled::pack(&sets.iter().collect::<Vec<_>>());
+    // The shaft angle from its table and each cage from its own integer clock, lane by lane
+    // (a clock that does not turn gives the shaft angles when there is no bearing).
+    let shaft = LaneClocks::<L>::of_clocks(&[PhaseClock::of_cage(0.0, 0.0, steps_per_rev)]);
+    let cages: Vec<LaneClocks<L>> = (0..rotor.of_kind(Kind::BallBearing).count())
+        .map(|j| {
+            let clocks: Vec<PhaseClock> = instances
+                .iter()
+                .map(|(r, _)| {
+                    let b = r.of_kind(Kind::BallBearing).nth(j).expect("one structure");
+                    let phase = b.value("cage_phase_deg").to_radians();
+                    PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
+                })
+                .collect();
+            LaneClocks::of_clocks(&clocks)
         })
         .collect();
-    let table = RotorTable::new(steps_per_rev).cast::<T>();
-    let shaft_half = shaft.half_steps::<T>();
-    let cage_half: Vec<_> = cages.iter().map(|c| c.half_steps::<T>()).collect();
-    let h = T::from_f64(TAU / steps_per_rev as f64);
-    let mut y = vec![T::zero(); 2 * n];
-    let (mut yi, mut k, mut acc, mut f) = (y.clone(), y.clone(), y.clone(), vec![T::zero(); n]);
-    let mut stage_cages = [(); 3].map(|_| vec![[T::zero(); 2]; cages.len()]);
-    let record = |y: &[T]| -> Vec<f64> {
+    let h = L::from_f64(TAU / steps_per_rev as f64);
+    let mut y = vec![L::zero(); 2 * n];
+    let (mut yi, mut k, mut acc, mut f) = (y.clone(), y.clone(), y.clone(), vec![L::zero(); n]);
+    let mut stage_cages = [(); 3].map(|_| vec![[L::zero(); 2]; cages.len()]);
+    let record = |lane: usize, y: &[L]| -> Vec<f64> {
         (0..n)
-            .map(|i| st.q[i] + length * Into::<f64>::into(y[i]))
+            .map(|i| references[lane][i] + lengths[lane] * Into::<f64>::into(y[i].lane(lane)))
             .collect()
     };
-    let mut q = vec![record(&y)];
+    let mut runs: Vec<ModelRun> = (0..lanes)
+        .map(|lane| ModelRun {
+            status: SolveStatus::Ok,
+            stats: None,
+            q: vec![record(lane, &y)],
+        })
+        .collect();
+    let mut running = vec![true; lanes];
     let every = steps_per_rev / per_rev;
     for rev in 0..revs {
+        if !running.contains(&true) {
+            break;
+        }
         for step in 0..steps_per_rev {
-            let rotor_at = shaft.stage_phases(&table, &shaft_half, rev, step);
-            for (j, (clock, half)) in cages.iter().zip(&cage_half).enumerate() {
-                let phases = clock.stage_phases(&table, half, rev, step);
-                for (s, ph) in phases.iter().enumerate() {
+            let rotor_at = shaft.stage_phases(rev, step);
+            for (j, clock) in cages.iter().enumerate() {
+                for (s, ph) in clock.stage_phases(rev, step).iter().enumerate() {
                     stage_cages[s][j] = [ph.cage_cos, ph.cage_sin];
                 }
             }
@@ -158,22 +211,20 @@ pub fn twin<T: Real + Into<f64>>(
                 rhs(&scaled, &angles, yi, dy, &mut f);
             });
             if (step + 1).is_multiple_of(every) {
-                q.push(record(&y));
+                for (lane, run) in runs.iter_mut().enumerate().filter(|(l, _)| running[*l]) {
+                    run.q.push(record(lane, &y));
+                }
             }
         }
-        if let Some(status) = diverged(&y[..n]) {
-            return Ok(ModelRun {
-                status,
-                stats: None,
-                q,
-            });
+        for (lane, run) in runs.iter_mut().enumerate() {
+            let u: Vec<f64> = y[..n].iter().map(|v| v.lane(lane).into()).collect();
+            if let (true, Some(status)) = (running[lane], diverged(&u)) {
+                run.status = status;
+                running[lane] = false;
+            }
         }
     }
-    Ok(ModelRun {
-        status: SolveStatus::Ok,
-        stats: None,
-        q,
-    })
+    Ok(runs)
 }
 
 #[cfg(test)]
@@ -205,6 +256,66 @@ mod tests {
                 .contains("no samples")
         );
         assert_eq!(reference(&r, 100.0, 2, 3, &o).unwrap().q.len(), 7);
+    }
+
+    #[test]
+    fn lanes_compute_bit_for_bit_what_each_instance_computes_alone() {
+        // Four Jeffcott rotors of one structure at their own stiffness, rub and speed
+        // (two in contact, one clear, one unstable and stopped by the divergence rule), in
+        // f64x4 and f32x8 lanes, against each alone in f64 and f32.
+        let mut variants = Vec::new();
+        for (k, kr, kxy) in [
+            (1e6, 5e6, 0.0),
+            (2e6, 5e6, 0.0),
+            (1e6, 0.0, 0.0),
+            (1e6, 0.0, 1e5),
+        ] {
+            let mut r = parse(JEFFCOTT).unwrap();
+            r.set("shaft.k", k).unwrap();
+            r.set("rub.kr", kr).unwrap();
+            r.set("shaft.kxy", kxy).unwrap();
+            r.set("shaft.kyx", -kxy).unwrap();
+            variants.push(r);
+        }
+        let speeds = [316.0, 447.0, 150.0, 100.0];
+        let pack: Vec<(&Rotor, f64)> = variants.iter().zip(speeds).collect();
+        let (revs, steps, per_rev) = (40, 128, 4);
+        let wide64 = twin_lanes::<wide::f64x4>(&pack, revs, steps, per_rev).unwrap();
+        let wide32 = twin_lanes::<wide::f32x8>(&pack, revs, steps, per_rev).unwrap();
+        for (i, &(r, speed)) in pack.iter().enumerate() {
+            let alone64 = twin::<f64>(r, speed, revs, steps, per_rev).unwrap();
+            let alone32 = twin::<f32>(r, speed, revs, steps, per_rev).unwrap();
+            assert_eq!(wide64[i].q, alone64.q, "f64 lane {i}");
+            assert_eq!(wide32[i].q, alone32.q, "f32 lane {i}");
+            assert_eq!(
+                (wide64[i].status, wide32[i].status),
+                (alone64.status, alone32.status)
+            );
+        }
+        assert_eq!(wide64[3].status, SolveStatus::Diverged);
+        assert!(wide64[3].q.len() < wide64[2].q.len());
+        // Lanes past the instances repeat the last one and are not returned.
+        assert_eq!(wide32.len(), 4);
+        // One structure per pack; at most one instance per lane.
+        let mut other = parse(JEFFCOTT).unwrap();
+        other.name = "without its rub".into();
+        other.elements.retain(|e| e.name != "rub");
+        let err = twin_lanes::<wide::f64x4>(&[pack[0], (&other, 300.0)], 1, 16, 1).unwrap_err();
+        assert!(
+            err.contains("instance 1 (model \"without its rub\")"),
+            "{err}"
+        );
+        let five = [pack[0]; 5];
+        assert!(
+            twin_lanes::<wide::f64x4>(&five, 1, 16, 1)
+                .unwrap_err()
+                .contains("5 instances for 4 lanes")
+        );
+        assert!(
+            twin_lanes::<f64>(&[], 1, 16, 1)
+                .unwrap_err()
+                .contains("0 instances for 1 lanes")
+        );
     }
 
     #[test]

@@ -223,7 +223,7 @@ pub fn ramp_drive<T: Real>(
 
 /// The phase clocks of a pack of lanes: each lane's stage phases exactly as [`Rk4::step`]
 /// computes them for that instance alone, with the polynomials evaluated across lanes.
-struct LaneClocks<L: Lanes> {
+pub struct LaneClocks<L: Lanes> {
     clocks: Vec<PhaseClock>,
     rotor: RotorTable<L>,
     half: HalfSteps<L>,
@@ -231,8 +231,15 @@ struct LaneClocks<L: Lanes> {
 
 impl<L: Lanes> LaneClocks<L> {
     fn new(setups: &[&InstanceSetup]) -> Self {
+        let clocks: Vec<PhaseClock> = setups.iter().map(|s| s.clock).collect();
+        Self::of_clocks(&clocks)
+    }
+
+    /// The clocks of `clocks[i]` in lane i (the last repeated when there are fewer clocks
+    /// than lanes), at one number of steps per revolution.
+    pub fn of_clocks(clocks: &[PhaseClock]) -> Self {
         let clocks: Vec<PhaseClock> = (0..L::LANES)
-            .map(|i| setups[i.min(setups.len() - 1)].clock)
+            .map(|i| clocks[i.min(clocks.len() - 1)])
             .collect();
         let halves: Vec<HalfSteps<L::Scalar>> = clocks.iter().map(|c| c.half_steps()).collect();
         let lanes =
@@ -253,7 +260,7 @@ impl<L: Lanes> LaneClocks<L> {
 
     /// PhaseClock::stage_phases, lane by lane.
     #[inline(always)]
-    fn stage_phases(&self, rev: u32, step: u32) -> [Phase<L>; 3] {
+    pub fn stage_phases(&self, rev: u32, step: u32) -> [Phase<L>; 3] {
         let mut split = [(0u32, 0i32); MAX_LANES];
         for (s, clock) in split.iter_mut().zip(&self.clocks) {
             *s = split_fixed(clock.cage_fixed(rev, 2 * step));

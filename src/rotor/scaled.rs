@@ -16,6 +16,7 @@ use super::element::Kind;
 use super::forces::cage_ratio;
 use super::{Element, Rotor};
 use crate::model::Real;
+use crate::model::real::Lanes;
 use crate::model::rhs::{Balls, rub_law};
 
 /// Where u = 0 sits and what one unit of u and of τ is.
@@ -264,6 +265,41 @@ impl Scaled<f64> {
         self.map(&|x| T::from_f64(x))
     }
 
+    /// Whether `other` has the terms of `self` between the same coordinates with the same
+    /// ball counts (only values differ), so that the two can share a pack of lanes.
+    pub fn same_structure(&self, other: &Scaled<f64>) -> bool {
+        self.map(&|_| 0.0) == other.map(&|_| 0.0)
+    }
+
+    /// One instance per lane: lane i from `sets[i]` (the last set repeated when there are
+    /// fewer sets than lanes), each value rounded as [`Scaled::cast`] rounds it. The sets
+    /// must share their structure (the same terms between the same coordinates, the same
+    /// ball counts): only values may differ from lane to lane.
+    pub fn pack<L: Lanes>(sets: &[&Scaled<f64>]) -> Scaled<L> {
+        assert!(
+            sets.iter().all(|s| s.same_structure(sets[0])),
+            "the lanes of one pack share the model's structure"
+        );
+        // Every set's values in the order `map` visits them, then lane by lane.
+        let values: Vec<Vec<f64>> = sets
+            .iter()
+            .map(|s| {
+                let out = std::cell::RefCell::new(Vec::new());
+                s.map(&|x| {
+                    out.borrow_mut().push(x);
+                    x
+                });
+                out.into_inner()
+            })
+            .collect();
+        let next = std::cell::Cell::new(0);
+        sets[0].map(&|_| {
+            let k = next.replace(next.get() + 1);
+            L::from_scalars(|i| L::Scalar::from_f64(values[i.min(sets.len() - 1)][k]))
+        })
+    }
+
+    /// The same structure with each value `f(value)`, visited in one fixed order.
     fn map<T: Real>(&self, f: &impl Fn(f64) -> T) -> Scaled<T> {
         let m4 = |a: &[f64; 4]| a.map(f);
         let m2 = |a: &[f64; 2]| a.map(f);
