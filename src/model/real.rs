@@ -98,95 +98,100 @@ impl Real for f32 {
 /// Number of independent variables a [`Dual`] carries derivatives for (the 32 states).
 pub const DUAL_DIM: usize = 32;
 
-/// A forward-mode dual number: a value and its gradient with respect to the 32 states.
+/// A forward-mode dual number: a value and its gradient with respect to `N` variables.
+/// [`Dual`] carries the 32 states; `DualN<1>` one directional derivative (a model file's
+/// Jacobian column by column, any size).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Dual {
+pub struct DualN<const N: usize> {
     pub value: f64,
-    pub grad: [f64; DUAL_DIM],
+    pub grad: [f64; N],
 }
 
-impl Dual {
+/// The dual of the 32 states.
+pub type Dual = DualN<DUAL_DIM>;
+
+impl<const N: usize> DualN<N> {
     pub fn constant(value: f64) -> Self {
-        Dual {
+        DualN {
             value,
-            grad: [0.0; DUAL_DIM],
+            grad: [0.0; N],
         }
     }
     /// The independent variable number `index` with the given value.
     pub fn variable(value: f64, index: usize) -> Self {
-        let mut d = Dual::constant(value);
+        let mut d = Self::constant(value);
         d.grad[index] = 1.0;
         d
     }
-    fn map_grad(self, scale: f64) -> [f64; DUAL_DIM] {
+    fn map_grad(self, scale: f64) -> [f64; N] {
         let mut g = self.grad;
         g.iter_mut().for_each(|x| *x *= scale);
         g
     }
 }
 
-impl Add for Dual {
-    type Output = Dual;
-    fn add(mut self, o: Dual) -> Dual {
+impl<const N: usize> Add for DualN<N> {
+    type Output = Self;
+    fn add(mut self, o: Self) -> Self {
         self.value += o.value;
         self.grad.iter_mut().zip(o.grad).for_each(|(a, b)| *a += b);
         self
     }
 }
-impl Sub for Dual {
-    type Output = Dual;
-    fn sub(mut self, o: Dual) -> Dual {
+impl<const N: usize> Sub for DualN<N> {
+    type Output = Self;
+    fn sub(mut self, o: Self) -> Self {
         self.value -= o.value;
         self.grad.iter_mut().zip(o.grad).for_each(|(a, b)| *a -= b);
         self
     }
 }
-impl Mul for Dual {
-    type Output = Dual;
-    fn mul(self, o: Dual) -> Dual {
-        let mut grad = [0.0; DUAL_DIM];
+impl<const N: usize> Mul for DualN<N> {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        let mut grad = [0.0; N];
         for (i, g) in grad.iter_mut().enumerate() {
             *g = self.grad[i] * o.value + self.value * o.grad[i];
         }
-        Dual {
+        DualN {
             value: self.value * o.value,
             grad,
         }
     }
 }
-impl Div for Dual {
-    type Output = Dual;
-    fn div(self, o: Dual) -> Dual {
+impl<const N: usize> Div for DualN<N> {
+    type Output = Self;
+    fn div(self, o: Self) -> Self {
         let inv = 1.0 / o.value;
         let value = self.value * inv;
-        let mut grad = [0.0; DUAL_DIM];
+        let mut grad = [0.0; N];
         for (i, g) in grad.iter_mut().enumerate() {
             *g = (self.grad[i] - value * o.grad[i]) * inv;
         }
-        Dual { value, grad }
+        DualN { value, grad }
     }
 }
-impl Neg for Dual {
-    type Output = Dual;
-    fn neg(self) -> Dual {
-        Dual {
+impl<const N: usize> Neg for DualN<N> {
+    type Output = Self;
+    fn neg(self) -> Self {
+        DualN {
             value: -self.value,
             grad: self.map_grad(-1.0),
         }
     }
 }
-impl AddAssign for Dual {
-    fn add_assign(&mut self, o: Dual) {
+impl<const N: usize> AddAssign for DualN<N> {
+    fn add_assign(&mut self, o: Self) {
         *self = *self + o;
     }
 }
-impl SubAssign for Dual {
-    fn sub_assign(&mut self, o: Dual) {
+impl<const N: usize> SubAssign for DualN<N> {
+    fn sub_assign(&mut self, o: Self) {
         *self = *self - o;
     }
 }
 
-impl Real for Dual {
+impl<const N: usize> Real for DualN<N> {
     fn min(self, other: Self) -> Self {
         if self.value < other.value {
             self
@@ -205,13 +210,13 @@ impl Real for Dual {
         }
     }
     fn from_f64(x: f64) -> Self {
-        Dual::constant(x)
+        Self::constant(x)
     }
     fn sqrt(self) -> Self {
         let value = self.value.sqrt();
         // d sqrt(x) = dx / (2 sqrt x); at x = 0 only reached with a zero gradient (max(δ,0)).
         let scale = if value > 0.0 { 0.5 / value } else { 0.0 };
-        Dual {
+        DualN {
             value,
             grad: self.map_grad(scale),
         }

@@ -7,7 +7,7 @@ use super::element::Kind;
 use super::forces::{Drive, cage_ratio, forces};
 use super::{Rotor, linear};
 use crate::model::equilibrium::{RUB_CENTRE_PHASES, damped_newton};
-use crate::model::real::{DUAL_DIM, Dual};
+use crate::model::real::DualN;
 use nalgebra::DMatrix;
 
 /// A model's static state.
@@ -21,16 +21,43 @@ pub struct Statics {
     pub iterations: usize,
 }
 
+/// The forces at positions `q` and velocities `v` [f64] and their exact Jacobian with
+/// respect to (q, v) — its first `columns` columns (n: ∂F/∂q, 2n: with ∂F/∂v) — one column
+/// per evaluation with one directional derivative each, so any model size is exact.
+fn forces_and_jacobian(
+    rotor: &Rotor,
+    rub_centres: &[[f64; 2]],
+    drive: Drive,
+    q: &[f64],
+    v: &[f64],
+    columns: usize,
+) -> (Vec<f64>, DMatrix<f64>) {
+    let n = q.len();
+    let mut jac = DMatrix::zeros(n, columns);
+    for j in 0..columns {
+        let seed = |i: usize, x: f64| {
+            if i == j {
+                DualN::<1>::variable(x, 0)
+            } else {
+                DualN::<1>::constant(x)
+            }
+        };
+        let qd: Vec<_> = (0..n).map(|i| seed(i, q[i])).collect();
+        let vd: Vec<_> = (0..n).map(|i| seed(n + i, v[i])).collect();
+        let f = forces(rotor, rub_centres, drive, &qd, &vd);
+        for (i, fi) in f.iter().enumerate() {
+            jac[(i, j)] = fi.grad[0];
+        }
+    }
+    (forces(rotor, rub_centres, drive, q, v), jac)
+}
+
 /// The forces with no motion, no imbalance and no rub, and ∂F/∂q.
 fn static_forces(rotor: &Rotor, angle: f64, q: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
     let n = q.len();
-    let qd: Vec<Dual> = (0..n).map(|i| Dual::variable(q[i], i)).collect();
-    let vd = vec![Dual::constant(0.0); n];
     let centres = vec![[0.0; 2]; rotor.of_kind(Kind::Rub).count()];
     let drive = Drive { angle, speed: 0.0 };
-    let f = forces(rotor, &centres, drive, &qd, &vd);
-    let jac = DMatrix::from_fn(n, n, |i, j| f[i].grad[j]);
-    (f.iter().map(|d| d.value).collect(), jac)
+    forces_and_jacobian(rotor, &centres, drive, q, &vec![0.0; n], n)
 }
 
 /// The model with its rubs open (kr = 0), as the statics see it.
@@ -46,13 +73,6 @@ fn without_rub(rotor: &Rotor) -> Rotor {
 /// origin (every ball bearing open by its clearance: the paper's rotor floats in it).
 pub fn statics(rotor: &Rotor) -> Result<Statics, String> {
     let n = rotor.n_coords();
-    if 2 * n > DUAL_DIM {
-        return Err(format!(
-            "model \"{}\" has {n} coordinates; the exact Jacobian is sized for {} so far",
-            rotor.name,
-            DUAL_DIM / 2
-        ));
-    }
     let rubs = rotor.of_kind(Kind::Rub).count();
     if !rotor.gravity {
         return Ok(Statics {
@@ -166,16 +186,14 @@ pub fn state_matrix(
     q: &[f64],
 ) -> DMatrix<f64> {
     let n = q.len();
-    assert!(2 * n <= DUAL_DIM, "statics refuses larger models first");
-    let qd: Vec<Dual> = (0..n).map(|i| Dual::variable(q[i], i)).collect();
-    let vd: Vec<Dual> = (0..n).map(|i| Dual::variable(0.0, n + i)).collect();
-    let f = forces(rotor, rub_centres, Drive { angle: 0.0, speed }, &qd, &vd);
+    let drive = Drive { angle: 0.0, speed };
+    let (_, jac) = forces_and_jacobian(rotor, rub_centres, drive, q, &vec![0.0; n], 2 * n);
     let masses = rotor.coord_masses();
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     for i in 0..n {
         a[(i, n + i)] = 1.0;
         for j in 0..2 * n {
-            a[(n + i, j)] = f[i].grad[j] / masses[i];
+            a[(n + i, j)] = jac[(i, j)] / masses[i];
         }
     }
     a
@@ -322,32 +340,40 @@ mod tests {
     }
 
     /// `nodes` masses in a row on springs to the ground.
-    fn chain(nodes: usize) -> Rotor {
+    #[test]
+    fn a_long_hanging_chain_sags_by_the_weight_each_spring_carries() {
+        // 40 nodes of 1 kg hung in series from the ground by springs of 1e4 N/m (80
+        // coordinates): spring k carries the 40 − k nodes below it, so node i sits at
+        // y_i = −Σ_{k ≤ i} (40 − k)·m·g/k_s; x stays 0.
+        let nodes = 40;
         let mut text = String::from("name = \"chain\"\ngravity = true\n");
         for i in 0..nodes {
+            let above = if i == 0 {
+                "ground".to_string()
+            } else {
+                format!("n{}", i - 1)
+            };
             text += &format!("[[node]]\nname = \"n{i}\"\nmass = 1.0\n");
             text += &format!(
-                "[[element]]\nkind = \"spring\"\nname = \"s{i}\"\nbetween = [\"n{i}\", \"ground\"]\nk = 1e4\n"
+                "[[element]]\nkind = \"spring\"\nname = \"s{i}\"\nbetween = [\"n{i}\", \"{above}\"]\nk = 1e4\n"
             );
         }
-        parse(&text).unwrap()
-    }
-
-    #[test]
-    fn models_of_up_to_sixteen_coordinates_are_solved_and_larger_ones_refused() {
-        // Eight nodes are the 32 states the duals carry; each sags by g·m/k = 9.81e-4 m.
-        let s = statics(&chain(8)).unwrap();
-        assert!(
-            s.q.iter()
-                .skip(1)
-                .step_by(2)
-                .all(|y| (y + 9.81e-4).abs() < 1e-15)
-        );
-        let e = statics(&chain(9)).unwrap_err();
-        assert_eq!(
-            e,
-            "model \"chain\" has 18 coordinates; the exact Jacobian is sized for 16 so far"
-        );
+        let r = parse(&text).unwrap();
+        let s = statics(&r).unwrap();
+        let mut y = 0.0;
+        for i in 0..nodes {
+            y -= (nodes - i) as f64 * 9.81 / 1e4;
+            assert!(
+                (s.q[2 * i + 1] - y).abs() < 1e-12,
+                "node {i}: {} vs {y}",
+                s.q[2 * i + 1]
+            );
+            assert_eq!(s.q[2 * i], 0.0);
+        }
+        // Its state matrix is the assembled linear part's, every entry exact.
+        let a = state_matrix(&r, &[], 0.0, &s.q);
+        assert_eq!(a.nrows(), 160);
+        assert_eq!(a, linear::assemble(&r).state_matrix());
     }
 
     const HUNG: &str = r#"
