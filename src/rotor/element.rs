@@ -218,6 +218,20 @@ const RUB: &[Field] = &[
         Rule::Sign,
         "+1: friction opposes a counter-clockwise spin",
     ),
+    field(
+        "contact_radius",
+        "m",
+        Some(0.0),
+        Rule::NonNegative,
+        "rotor radius R at the contact (sliding friction)",
+    ),
+    field(
+        "slip_velocity",
+        "m/s",
+        Some(1e-3),
+        Rule::Positive,
+        "sliding speed below which friction is regularised (sliding friction)",
+    ),
 ];
 const IMBALANCE: &[Field] = &[
     field(
@@ -294,11 +308,18 @@ impl Kind {
 
     pub fn choices(self) -> &'static [Choice] {
         match self {
-            Kind::Rub => &[Choice {
-                name: "reference",
-                words: &["static", "geometric"],
-                doc: "δ measured from the static rotor − stator offset, or from the axis",
-            }],
+            Kind::Rub => &[
+                Choice {
+                    name: "reference",
+                    words: &["static", "geometric"],
+                    doc: "δ measured from the static rotor − stator offset, or from the axis",
+                },
+                Choice {
+                    name: "friction",
+                    words: &["spin", "sliding"],
+                    doc: "friction opposes the spin alone, or the sliding velocity at the contact",
+                },
+            ],
             _ => &[],
         }
     }

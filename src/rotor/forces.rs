@@ -24,6 +24,23 @@ pub fn cage_ratio(e: &Element) -> f64 {
     ri / (ro + ri)
 }
 
+/// The signed friction coefficient of a rub with `friction = "sliding"`
+/// (docs/model-file.md §Forces): f times the regularised direction σ(v) = v/√(v² + v_ε²) of the
+/// sliding velocity v = s·ω·R + ḋ·t at the contact — the spin's surface speed plus the
+/// whirl, with t = (−dy, dx)/r the counter-clockwise tangent of the gap d — so that rolling
+/// (v = 0) carries no friction and backward whirl can reverse it. `surface` is s·ω·R,
+/// `slip` v_ε, (vx, vy) = ḋ, all in one unit of velocity.
+#[inline(always)]
+pub fn sliding_friction<T: Real>(f: T, surface: T, slip: T, d: [T; 2], v: [T; 2]) -> T {
+    let [dx, dy] = d;
+    // At r = 0 (no contact) the tangent is taken as zero rather than 0/0.
+    let r = (dx * dx + dy * dy)
+        .sqrt()
+        .max(T::from_f64(f64::MIN_POSITIVE));
+    let sliding = surface + (v[1] * dx - v[0] * dy) / r;
+    f * sliding / (sliding * sliding + slip * slip).sqrt()
+}
+
 /// The forces on every coordinate at positions `q` and velocities `v`; `rub_centres` holds
 /// each rub element's reference offset ρ0 [m], in file order (zero for `reference =
 /// "geometric"`).
@@ -103,8 +120,17 @@ pub fn forces<T: Real>(
                 let (gx, gy) = relative(e, q);
                 let (dx, dy) = (gx - c(centre[0]), gy - c(centre[1]));
                 let (kr, delta) = (c(e.value("kr")), c(e.value("clearance")));
-                let sf = c(e.value("friction_sign") * e.value("f"));
-                let [px, py] = rub_law(kr, delta, sf, dx, dy);
+                let s = e.value("friction_sign");
+                let friction = match e.choice("friction") {
+                    "sliding" => {
+                        let (vx, vy) = relative(e, v);
+                        let surface = c(s * drive.speed * e.value("contact_radius"));
+                        let slip = c(e.value("slip_velocity"));
+                        sliding_friction(c(e.value("f")), surface, slip, [dx, dy], [vx, vy])
+                    }
+                    _ => c(s * e.value("f")),
+                };
+                let [px, py] = rub_law(kr, delta, friction, dx, dy);
                 apply(&mut f, e, px, py);
             }
             Kind::Imbalance => {
@@ -158,6 +184,48 @@ mod tests {
         };
         let f = forces(&r, &[[0.0, 0.0]], quarter, &[5e-5, 0.0], &[0.0, 0.0]);
         close(&f, &[-50.0 + 1.0 * quarter.angle.cos(), 1.0]);
+    }
+
+    #[test]
+    fn sliding_friction_follows_the_sliding_velocity_at_the_contact() {
+        // The disk at (2e-4, 0) against δ = 1e-4, kr = 1e6: N = 100 N along −x, the tangent
+        // t = (0, 1); f = 0.2, R = 5 cm at ω = 100 rad/s: a surface speed of 5 m/s.
+        let text = JEFFCOTT.replace("f = 0.1", "f = 0.2").replace(
+            "kr = 5.0e6",
+            "kr = 1.0e6\nfriction = \"sliding\"\ncontact_radius = 0.05",
+        );
+        let mut r = parse(&text).unwrap();
+        r.set("shaft.k", 0.0).unwrap();
+        r.set("shaft_damping.c", 0.0).unwrap();
+        r.set("unbalance.me", 0.0).unwrap();
+        let drive = Drive {
+            angle: 0.0,
+            speed: 100.0,
+        };
+        let at = |r: &Rotor, vy: f64| forces(r, &[[0.0, 0.0]], drive, &[2e-4, 0.0], &[0.0, vy]);
+        // No whirl: sliding at 5 m/s, σ = 5/√(25 + 1e-6): the spin law's −f·N·t to 2e-8.
+        let spin = at(&r, 0.0);
+        close(&spin, &[-100.0, -20.0 * 5.0 / (25.0f64 + 1e-6).sqrt()]);
+        // Backward whirl at the surface speed: rolling, no friction.
+        close(&at(&r, -5.0), &[-100.0, 0.0]);
+        // A little faster: sliding backwards at the slip velocity 1 mm/s, σ = −1/√2.
+        close(&at(&r, -5.001), &[-100.0, 20.0 / 2f64.sqrt()]);
+        // A clockwise spin (s = −1) reverses the surface speed.
+        r.set("rub.friction_sign", -1.0).unwrap();
+        close(
+            &at(&r, 0.0),
+            &[-100.0, 20.0 * 5.0 / (25.0f64 + 1e-6).sqrt()],
+        );
+        // Out of contact, and at the centre with no clearance, no force (and no 0/0).
+        assert_eq!(
+            forces(&r, &[[0.0, 0.0]], drive, &[5e-5, 0.0], &[0.0, 1.0]),
+            [0.0, 0.0]
+        );
+        r.set("rub.clearance", 0.0).unwrap();
+        assert_eq!(
+            forces(&r, &[[0.0, 0.0]], drive, &[0.0, 0.0], &[1.0, 1.0]),
+            [0.0, 0.0]
+        );
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! them term by term; the generated kernel will read beside it, term for term.
 
 use super::element::Kind;
-use super::forces::cage_ratio;
+use super::forces::{cage_ratio, sliding_friction};
 use super::{Element, Rotor};
 use crate::model::Real;
 use crate::model::real::Lanes;
@@ -119,13 +119,15 @@ pub enum Term<T> {
         balls: Balls<T>,
     },
     /// docs/model.md §2.2: kr·L [N per unit u], δ/L, s·f, and (q_ref rotor − q_ref stator −
-    /// ρ0)/L: where u = 0 sits relative to the rub centre.
+    /// ρ0)/L: where u = 0 sits relative to the rub centre; with `friction = "sliding"` its
+    /// law (`forces::sliding_friction`) in units of L·ωs.
     Rub {
         joins: Joins,
         kr: T,
         clearance: T,
         friction: T,
         offset: [T; 2],
+        sliding: Option<Sliding<T>>,
     },
     /// eq. 1: the force m·e·ω² [N] along the heavy spot, its direction at φ = 0 as
     /// (cos, sin) of its phase.
@@ -134,6 +136,15 @@ pub enum Term<T> {
         force: T,
         heavy: [T; 2],
     },
+}
+
+/// A rub's sliding friction in a scaling: f, the spin's surface speed s·ω·R and the slip
+/// velocity v_ε, both over L·ωs (the unit of w).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sliding<T> {
+    pub f: T,
+    pub surface: T,
+    pub slip: T,
 }
 
 /// A model at one parameter point and speed in one scaling.
@@ -227,12 +238,19 @@ impl Scaled<f64> {
                     Kind::Rub => {
                         let d = rest(at);
                         let centre = centres.next().expect("a centre per rub element");
+                        let s = e.value("friction_sign");
+                        let sliding = (e.choice("friction") == "sliding").then(|| Sliding {
+                            f: e.value("f"),
+                            surface: s * speed * e.value("contact_radius") / (l * ws),
+                            slip: e.value("slip_velocity") / (l * ws),
+                        });
                         Term::Rub {
                             joins: at,
                             kr: e.value("kr") * l,
                             clearance: e.value("clearance") / l,
-                            friction: e.value("friction_sign") * e.value("f"),
+                            friction: s * e.value("f"),
                             offset: [(d[0] - centre[0]) / l, (d[1] - centre[1]) / l],
+                            sliding,
                         }
                     }
                     Kind::Imbalance => {
@@ -337,12 +355,18 @@ impl Scaled<f64> {
                         clearance,
                         friction,
                         offset,
+                        sliding,
                     } => Term::Rub {
                         joins: *joins,
                         kr: f(*kr),
                         clearance: f(*clearance),
                         friction: f(*friction),
                         offset: m2(offset),
+                        sliding: sliding.map(|g| Sliding {
+                            f: f(g.f),
+                            surface: f(g.surface),
+                            slip: f(g.slip),
+                        }),
                     },
                     Term::Imbalance { node, force, heavy } => Term::Imbalance {
                         node: *node,
@@ -454,11 +478,16 @@ pub fn forces<T: Real>(s: &Scaled<T>, angles: &Angles<T>, y: &[T], f: &mut [T]) 
                 clearance,
                 friction,
                 offset,
+                sliding,
             } => {
                 let [dx, dy] = across(u, *joins);
+                let d = [dx + offset[0], dy + offset[1]];
+                let friction = match sliding {
+                    Some(g) => sliding_friction(g.f, g.surface, g.slip, d, across(w, *joins)),
+                    None => *friction,
+                };
                 // docs/model.md §2.2, the hand-written model's law.
-                let p = rub_law(*kr, *clearance, *friction, dx + offset[0], dy + offset[1]);
-                apply(f, *joins, p);
+                apply(f, *joins, rub_law(*kr, *clearance, friction, d[0], d[1]));
             }
             Term::Imbalance { node, force, heavy } => {
                 // The heavy spot at φ + phase: (cos φ cos p − sin φ sin p, sin φ cos p + …).

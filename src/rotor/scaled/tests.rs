@@ -109,11 +109,25 @@ fn close(a: &[f64], b: &[f64], tol: f64) {
     }
 }
 
+/// EVERY_KIND with its rub's friction on the sliding velocity (R = 3 cm, v_ε = 1 cm/s).
+fn every_kind_sliding() -> String {
+    EVERY_KIND.replace(
+        "friction_sign = -1",
+        "friction_sign = -1\nfriction = \"sliding\"\ncontact_radius = 0.03\nslip_velocity = 0.01",
+    )
+}
+
 #[test]
 fn in_si_units_the_terms_are_the_element_laws_of_the_model() {
+    for text in [EVERY_KIND.to_string(), every_kind_sliding()] {
+        in_si_units(&text);
+    }
+}
+
+fn in_si_units(text: &str) {
     // Second path: `rotor::forces` sums each ball's law at θ1 + 2πj/Nb directly, with the
     // reference offsets applied to the raw state.
-    let r = parse(EVERY_KIND).unwrap();
+    let r = parse(text).unwrap();
     let (q, v) = state();
     let centres = vec![[1e-6, -2e-6]];
     let (phi, speed) = (2.3, 400.0);
@@ -143,9 +157,15 @@ fn in_si_units_the_terms_are_the_element_laws_of_the_model() {
 
 #[test]
 fn the_deviation_form_is_the_si_form_about_the_reference_in_its_units() {
+    for text in [EVERY_KIND.to_string(), every_kind_sliding()] {
+        deviation_against_si(&text);
+    }
+}
+
+fn deviation_against_si(text: &str) {
     // q = q_ref + L·u, q̇ = L·ω·w, and dw/dτ = F/(m·L·ω²): the deviation form at (u, w)
     // is the SI form at (q, q̇) rescaled, with the springs at q_ref moved into the bias.
-    let r = parse(EVERY_KIND).unwrap();
+    let r = parse(text).unwrap();
     let (q, v) = state();
     let reference = vec![3e-6, -4e-6, 1e-6, -1e-6, 1e-7, -1e-7];
     let centres = vec![[1e-6, -2e-6]];
