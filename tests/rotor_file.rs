@@ -469,3 +469,38 @@ fn the_scaled_form_of_the_model_file_is_the_hand_written_models_right_hand_side(
         }
     }
 }
+
+#[test]
+fn the_guard_of_the_model_file_is_the_hand_written_models() {
+    // The statics' linearisation with the Hertz tangent of the static loads and the rub
+    // engaged at its stiffest: the same |λ|max as `model::modal::rk4_step_limit`, at support
+    // stiffnesses that move the statics and with the rub off. The two statics agree to
+    // 1e-12 m over a Hertz deflection of ≈ 5 µm past the clearance: 2e-7 of it, 1e-7 of the
+    // tangent 1.5·Cb·√δ, at most that of |λ| (measured: up to 2.7e-9).
+    use rotorsweep::model::modal::rk4_step_limit;
+    use rotorsweep::rotor::guard::step_limit;
+    use rotorsweep::rotor::statics::statics;
+    for (preset, kt, kr) in [
+        ("paper_printed", 2.5e6, 2.5e7),
+        ("paper_printed", 2.5e8, 2.5e7),
+        ("paper_printed", 2.5e5, 0.0),
+        ("paper_fig5", 2.5e7, 2.5e7),
+        ("paper_literal_friction", 2.5e6, 2.5e7),
+    ] {
+        let mut p = Params::preset(preset).unwrap();
+        p.set_f64("kt", kt).unwrap();
+        p.set_f64("kr", kr).unwrap();
+        let mut rotor = chen(preset);
+        rotor.set("kt", kt).unwrap();
+        rotor.set("kr", kr).unwrap();
+        let hand = rk4_step_limit(&p, &static_equilibrium(&p).unwrap()).unwrap();
+        let generic = step_limit(&rotor, &statics(&rotor).unwrap()).unwrap();
+        let gap = (generic.lambda_max - hand.lambda_max).abs() / hand.lambda_max;
+        assert!(
+            gap < 1e-7,
+            "{preset} kt {kt} kr {kr}: {} vs {} ({gap:e})",
+            generic.lambda_max,
+            hand.lambda_max
+        );
+    }
+}

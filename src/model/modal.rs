@@ -109,7 +109,7 @@ const MAX_SCHUR_ITERATIONS: usize = 100_000;
 
 /// The eigenvalues of a state matrix, refused when it is not finite or its QR iteration does
 /// not converge, naming what to check.
-fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     if a.iter().any(|v| !v.is_finite()) {
         bail!(
             "the parameters give a non-finite stiffness, damping or mass ratio: a value is beyond any physical range"

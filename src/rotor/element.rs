@@ -188,6 +188,13 @@ const BALL_BEARING: &[Field] = &[
         Rule::Finite,
         "ball 1's angle at t = 0",
     ),
+    field(
+        "guard_deflection",
+        "m",
+        Some(0.0),
+        Rule::NonNegative,
+        "the RK4 guard's worst case: every ball this far past the clearance (0: the static loads)",
+    ),
 ];
 const RUB: &[Field] = &[
     field(
@@ -231,6 +238,13 @@ const RUB: &[Field] = &[
         Some(1e-3),
         Rule::Positive,
         "sliding speed below which friction is regularised (sliding friction)",
+    ),
+    field(
+        "guard_penetration",
+        "m",
+        Some(0.0),
+        Rule::NonNegative,
+        "the RK4 guard's deepest contact for sliding friction's rolling damping",
     ),
 ];
 const IMBALANCE: &[Field] = &[

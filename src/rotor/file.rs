@@ -480,8 +480,9 @@ f = 0.1
         assert_eq!(shaft.nodes, [Some(0), None]);
         assert_eq!(shaft.values, [1e6, 1e6, 0.0, 0.0]);
         let rub = r.element("rub").unwrap();
-        // The defaults: a counter-clockwise spin, friction on it alone (R = 0, v_ε = 1 mm/s).
-        assert_eq!(rub.values, [1e-4, 5e6, 0.1, 1.0, 0.0, 1e-3]);
+        // The defaults: a counter-clockwise spin, friction on it alone (R = 0, v_ε = 1 mm/s),
+        // no stated penetration for the guard.
+        assert_eq!(rub.values, [1e-4, 5e6, 0.1, 1.0, 0.0, 1e-3, 0.0]);
         assert_eq!(rub.choice("reference"), "static");
         assert_eq!(rub.choice("friction"), "spin");
         assert_eq!(r.element("unbalance").unwrap().value("me"), 1e-4);
@@ -587,7 +588,7 @@ f = 0.1
             (
                 format!("{JEFFCOTT}\n[alias]\nkr = \"rub.kq\"\n"),
                 "alias `kr`: `rub.kq`: a rub has no parameter `kq` (clearance, kr, f, \
-                 friction_sign, contact_radius, slip_velocity)",
+                 friction_sign, contact_radius, slip_velocity, guard_penetration)",
             ),
             (
                 format!("{JEFFCOTT}\n[alias]\nrub = \"rub.kr\"\n"),

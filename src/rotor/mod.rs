@@ -12,6 +12,7 @@
 pub mod element;
 pub mod file;
 pub mod forces;
+pub mod guard;
 pub mod linear;
 pub mod scaled;
 pub mod statics;
