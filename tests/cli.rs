@@ -560,6 +560,33 @@ fn model_checks_a_model_file_and_prints_its_closed_form_modes() {
             );
         }
     }
+    // The RK4 guard without the rub: |λ| = √(k/m) for an underdamped node (|λ|² = k/m),
+    // and at 100 rad/s ⌈2π·316.23/(100·2.83)⌉ = 8 steps a revolution.
+    let args = [
+        "model",
+        path_str(&file),
+        "--json",
+        "--set",
+        "kr=0",
+        "--speed",
+        "100",
+    ];
+    let o = rotorsweep(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let lambda = v["rk4"]["lambda_max_rad_s"].as_f64().unwrap();
+    assert!((lambda - 1e5f64.sqrt()).abs() < 1e-9 * lambda, "{lambda}");
+    assert_eq!(v["rk4"]["min_steps_per_rev"], 8);
+    let o = rotorsweep(&["model", path_str(&file), "--speed", "100"]);
+    assert!(
+        stdout(&o).contains("at 100 rad/s: at least"),
+        "{}",
+        stdout(&o)
+    );
+    refused(
+        &["model", path_str(&file), "--speed=-1"],
+        "--speed -1: must be finite and > 0 [rad/s]",
+    );
     let text = fs::read_to_string(&file).unwrap();
     fs::write(&file, text.replace("c = 200.0", "c = -200.0")).unwrap();
     refused(

@@ -1,6 +1,7 @@
 //! `rotorsweep model FILE`: reads and checks a model file (docs/model-file.md) and prints its
-//! nodes, elements, static equilibrium and linearised modes.
+//! nodes, elements, static equilibrium, linearised modes and RK4 step limit.
 
+use crate::rotor::guard::step_limit;
 use crate::rotor::statics::{modes, state_matrix, statics};
 use crate::rotor::{Rotor, file};
 use clap::Args;
@@ -17,6 +18,9 @@ pub struct ModelFileArgs {
     /// Set a parameter by its dotted name or an alias (repeatable): --set rub.kr=5e6.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Also print the fewest RK4 steps per revolution that are stable at this speed [rad/s].
+    #[arg(long, value_name = "RAD_S")]
+    pub speed: Option<f64>,
     /// Print JSON instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -53,6 +57,13 @@ pub fn run(args: ModelFileArgs) -> anyhow::Result<()> {
     let rotor = build(&args)?;
     let s = statics(&rotor).map_err(anyhow::Error::msg)?;
     let modes = modes(&state_matrix(&rotor, &s.rub_centres, 0.0, &s.q));
+    let limit = step_limit(&rotor, &s).map_err(anyhow::Error::msg)?;
+    if let Some(w) = args.speed
+        && !(w.is_finite() && w > 0.0)
+    {
+        anyhow::bail!("--speed {w}: must be finite and > 0 [rad/s]");
+    }
+    let min_steps = args.speed.map(|w| limit.min_steps_per_rev(w));
     if args.json {
         let nodes: Vec<_> = rotor
             .nodes
@@ -70,6 +81,12 @@ pub fn run(args: ModelFileArgs) -> anyhow::Result<()> {
             "nodes": nodes,
             "rub_centres_um": s.rub_centres.iter().map(|c| [um(c[0]), um(c[1])]).collect::<Vec<_>>(),
             "modes": modes,
+            "rk4": {
+                "lambda_max_rad_s": limit.lambda_max,
+                "max_step_s": limit.max_step,
+                "speed_rad_s": args.speed,
+                "min_steps_per_rev": min_steps,
+            },
         });
         crate::show!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
@@ -104,6 +121,16 @@ pub fn run(args: ModelFileArgs) -> anyhow::Result<()> {
             m.wn_rad_s / std::f64::consts::TAU,
             m.zeta
         );
+    }
+    crate::show!();
+    crate::show!(
+        "  RK4 guard (every element at its stated worst case): |λ|max {:.2} rad/s, \
+         largest stable step {:.4e} s",
+        limit.lambda_max,
+        limit.max_step
+    );
+    if let (Some(w), Some(n)) = (args.speed, min_steps) {
+        crate::show!("  at {w} rad/s: at least {n} steps a revolution");
     }
     Ok(())
 }
