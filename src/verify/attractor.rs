@@ -101,23 +101,9 @@ pub(super) fn same_attractor(
             Response::new(features, regime, &observed.points, &twin_run.lyap_growth)
         }
     };
-    let same = if kind == Kind::Unsettled {
-        // Unsettled: so would the reference be — unsettled itself, or joining none of the
-        // point's regular attractors.
-        match ours.role {
-            Role::Steady => ours.features.kind == Kind::Unsettled,
-            _ => {
-                let regular: Vec<Features> = founders
-                    .iter()
-                    .filter(|f| f.2 == Kind::Regular)
-                    .map(|f| features_of(f.1, f.2))
-                    .collect::<Result<_>>()?;
-                ours.first_joined(&regular).is_none()
-            }
-        }
-    } else {
-        ours.joins(&theirs)
-    };
+    let kinds: Vec<Kind> = founders.iter().map(|f| f.2).collect();
+    let founder = |i: usize| features_of(founders[i].1, founders[i].2);
+    let same = on_stored(&ours, kind, &theirs, &kinds, founder)?;
     ledger.push(
         &format!(
             "attractor {attractor} (its representative, instance {representative}{})",
@@ -132,6 +118,31 @@ pub(super) fn same_attractor(
         0.0,
     );
     Ok(())
+}
+
+/// Whether the reference's response `ours` is on the stored attractor of kind `kind`, whose
+/// representative has the features `theirs`. An unsettled attractor is matched by the
+/// reference being unsettled too: unsettled itself, or joining none of the point's regular
+/// attractors (the founders of kind `Regular` among `kinds`, the point's attractors in
+/// founding order, whose features `founder(i)` reads only then).
+fn on_stored(
+    ours: &Response,
+    kind: Kind,
+    theirs: &Features,
+    kinds: &[Kind],
+    founder: impl Fn(usize) -> Result<Features>,
+) -> Result<bool> {
+    Ok(match (kind, &ours.role) {
+        (Kind::Unsettled, Role::Steady) => ours.features.kind == Kind::Unsettled,
+        (Kind::Unsettled, _) => {
+            let regular = (0..kinds.len())
+                .filter(|&i| kinds[i] == Kind::Regular)
+                .map(founder)
+                .collect::<Result<Vec<Features>>>()?;
+            ours.first_joined(&regular).is_none()
+        }
+        _ => ours.joins(theirs),
+    })
 }
 
 /// The sweep's λ against the twin's: on the same side of the chaos threshold, or within
@@ -173,5 +184,50 @@ mod tests {
             !ok(0.02, 0.06),
             "0.02 is not chaotic: across it, 0.04 apart"
         );
+        assert!(!ok(0.06, 0.02), "nor is the twin's 0.02");
+    }
+
+    /// Features of `kind` whose Poincaré points all sit at x [µm].
+    fn at(kind: Kind, x: f64) -> Features {
+        let points = vec![[x, 0.0, 0.0, 0.0]; 8];
+        let mut f = Features::new(Class::Periodic(1), -0.1, [100.0, 100.0], &points, 1000.0);
+        f.kind = kind;
+        f
+    }
+
+    #[test]
+    fn an_unsettled_attractor_is_matched_by_a_reference_that_settles_on_no_regular_one() {
+        let (unsettled, regular, chaotic) = (Kind::Unsettled, Kind::Regular, Kind::Chaotic);
+        // The point's attractors: a regular one at x = 10, a chaotic one at x = 50 (its
+        // features as a regular response, so that only its kind keeps it out), the
+        // unsettled one.
+        let founders = [at(regular, 10.0), at(regular, 50.0), at(unsettled, 30.0)];
+        let kinds = [regular, chaotic, unsettled];
+        let founder = |i: usize| Ok(founders[i].clone());
+        let check =
+            |ours: &Response| on_stored(ours, unsettled, &founders[2], &kinds, founder).unwrap();
+        // A steady reference: by its own kind.
+        assert!(check(&Response::steady(at(unsettled, 30.0))));
+        assert!(
+            !check(&Response::steady(at(regular, 70.0))),
+            "regular, joining nothing"
+        );
+        // One whose window is not one regime: by the regular attractors it joins.
+        let drifting = |x: f64| Response {
+            features: at(regular, x),
+            role: Role::Intermittent,
+        };
+        assert!(!check(&drifting(10.0)), "on the regular attractor");
+        assert!(
+            check(&drifting(50.0)),
+            "the chaotic founder is not a regular one"
+        );
+        assert!(check(&drifting(70.0)), "on none");
+        // Any other attractor: by joining its representative.
+        let stored = |ours: &Response, theirs: &Features| {
+            on_stored(ours, regular, theirs, &kinds, founder).unwrap()
+        };
+        assert!(stored(&Response::steady(at(regular, 10.0)), &founders[0]));
+        assert!(!stored(&Response::steady(at(regular, 70.0)), &founders[0]));
     }
 }
