@@ -471,6 +471,26 @@ f = 0.1
 "#;
 
     #[test]
+    fn a_model_file_of_four_mebibytes_is_read_and_a_byte_more_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.toml");
+        // The Jeffcott file padded with a comment to exactly the limit, then one byte over.
+        let padded = |size: usize| {
+            let mut text = format!("{JEFFCOTT}\n#");
+            text.push_str(&"x".repeat(size - text.len() - 1));
+            text.push('\n');
+            assert_eq!(text.len(), size);
+            text
+        };
+        let limit = 4 * 1024 * 1024;
+        std::fs::write(&path, padded(limit)).unwrap();
+        assert_eq!(load(&path).unwrap().name, "Jeffcott rotor with rub");
+        std::fs::write(&path, padded(limit + 1)).unwrap();
+        let e = format!("{:#}", load(&path).unwrap_err());
+        assert!(e.contains("model file") && e.contains("4 MiB"), "{e}");
+    }
+
+    #[test]
     fn the_issues_jeffcott_file_reads_as_written() {
         let r = parse(JEFFCOTT).unwrap();
         assert_eq!(r.name, "Jeffcott rotor with rub");

@@ -298,6 +298,7 @@ impl Rotor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rotor::file::tests::JEFFCOTT;
 
     fn two_springs() -> Rotor {
         file::parse(
@@ -338,6 +339,27 @@ mod tests {
         assert_eq!(r.coord_masses(), [5.0, 5.0]);
         r.set("g", 1.62).unwrap();
         assert_eq!(r.g, 1.62);
+    }
+
+    #[test]
+    fn a_preset_sets_its_values_in_order_and_an_unknown_one_is_named() {
+        let text = format!(
+            "{JEFFCOTT}\n[preset.stiff]\n\"shaft.k\" = 4.0e6\n\"rub.kr\" = 0.0\n[preset.soft]\n\"shaft.kxx\" = 5.0e5\n"
+        );
+        let mut r = crate::rotor::file::parse(&text).unwrap();
+        r.apply_preset("stiff").unwrap();
+        assert_eq!(r.get("shaft.kxx").unwrap(), 4e6);
+        assert_eq!(r.get("shaft.kyy").unwrap(), 4e6);
+        assert_eq!(r.get("rub.kr").unwrap(), 0.0);
+        r.apply_preset("soft").unwrap();
+        assert_eq!(
+            (r.get("shaft.kxx").unwrap(), r.get("shaft.kyy").unwrap()),
+            (5e5, 4e6)
+        );
+        assert_eq!(
+            r.apply_preset("hard").unwrap_err(),
+            "preset \"hard\" is not in model \"Jeffcott rotor with rub\" (soft, stiff)"
+        );
     }
 
     #[test]
