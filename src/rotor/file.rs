@@ -606,6 +606,18 @@ f = 0.1
                 "node \"loose\": no element touches it (it would float free)",
             ),
             (
+                edited("name = \"rub\"", "name = \"2rub\""),
+                "element \"2rub\": a name is a letter or _ then letters, digits or _",
+            ),
+            (
+                edited("name = \"rub\"", "name = \"ground\""),
+                "element \"ground\": the name of the fixed frame",
+            ),
+            (
+                format!("{JEFFCOTT}\n[alias]\nkr = []\n"),
+                "alias `kr` = []: a dotted name or a list of them",
+            ),
+            (
                 format!("{JEFFCOTT}\n[alias]\nkr = \"rub.kq\"\n"),
                 "alias `kr`: `rub.kq`: a rub has no parameter `kq` (clearance, kr, f, \
                  friction_sign, contact_radius, slip_velocity, guard_penetration)",
