@@ -96,6 +96,20 @@ impl StepLimit {
             .min(u64::MAX as f64) as u64
     }
 
+    /// RK4's step limit for the state matrix `a`: its largest |λ| and 2.83/|λ|max (no limit
+    /// when every eigenvalue is zero).
+    pub fn of_state_matrix(a: &DMatrix<f64>) -> Result<StepLimit> {
+        let lambda_max = eigenvalues(a)?.iter().fold(0.0f64, |m, l| m.max(l.norm()));
+        Ok(StepLimit {
+            lambda_max,
+            max_step: if lambda_max > 0.0 {
+                RK4_STABILITY_RADIUS / lambda_max
+            } else {
+                f64::INFINITY
+            },
+        })
+    }
+
     /// The slowest speed [rad/s] at which `steps_per_rev` steps per revolution are stable.
     pub fn min_speed(&self, steps_per_rev: u32) -> f64 {
         std::f64::consts::TAU / (steps_per_rev as f64 * self.max_step)
@@ -109,7 +123,7 @@ const MAX_SCHUR_ITERATIONS: usize = 100_000;
 
 /// The eigenvalues of a state matrix, refused when it is not finite or its QR iteration does
 /// not converge, naming what to check.
-pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
+fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex64>> {
     if a.iter().any(|v| !v.is_finite()) {
         bail!(
             "the parameters give a non-finite stiffness, damping or mass ratio: a value is beyond any physical range"
@@ -149,15 +163,7 @@ pub fn rk4_step_limit(p: &Params, eq: &Equilibrium) -> Result<StepLimit> {
             }
         }
     }
-    let lambda_max = eigenvalues(&a)?.iter().fold(0.0f64, |m, l| m.max(l.norm()));
-    Ok(StepLimit {
-        lambda_max,
-        max_step: if lambda_max > 0.0 {
-            RK4_STABILITY_RADIUS / lambda_max
-        } else {
-            f64::INFINITY
-        },
-    })
+    StepLimit::of_state_matrix(&a)
 }
 
 /// Modes of the Jacobian at the static equilibrium, with the Hertz tangent stiffness of the

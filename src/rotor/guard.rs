@@ -10,7 +10,7 @@
 use super::element::Kind;
 use super::statics::{Statics, state_matrix};
 use super::{Element, Rotor};
-use crate::model::modal::{RK4_STABILITY_RADIUS, StepLimit, eigenvalues};
+use crate::model::modal::StepLimit;
 
 /// The step limit of `rotor` about its statics `st`.
 pub fn step_limit(rotor: &Rotor, st: &Statics) -> Result<StepLimit, String> {
@@ -66,23 +66,13 @@ pub fn step_limit(rotor: &Rotor, st: &Statics) -> Result<StepLimit, String> {
             _ => {}
         }
     }
-    let lambda_max = eigenvalues(&a)
-        .map_err(|e| format!("model \"{}\": {e}", rotor.name))?
-        .iter()
-        .fold(0.0f64, |m, l| m.max(l.norm()));
-    Ok(StepLimit {
-        lambda_max,
-        max_step: if lambda_max > 0.0 {
-            RK4_STABILITY_RADIUS / lambda_max
-        } else {
-            f64::INFINITY
-        },
-    })
+    StepLimit::of_state_matrix(&a).map_err(|e| format!("model \"{}\": {e}", rotor.name))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::modal::RK4_STABILITY_RADIUS;
     use crate::rotor::file::parse;
     use crate::rotor::file::tests::JEFFCOTT;
     use crate::rotor::statics::statics;
