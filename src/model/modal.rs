@@ -102,11 +102,8 @@ impl StepLimit {
         let lambda_max = eigenvalues(a)?.iter().fold(0.0f64, |m, l| m.max(l.norm()));
         Ok(StepLimit {
             lambda_max,
-            max_step: if lambda_max > 0.0 {
-                RK4_STABILITY_RADIUS / lambda_max
-            } else {
-                f64::INFINITY
-            },
+            // |λ|max ≥ +0, so 2.83/+0 is the +∞ of no limit.
+            max_step: RK4_STABILITY_RADIUS / lambda_max,
         })
     }
 
