@@ -1144,7 +1144,11 @@ fn an_interrupt_keeps_the_instances_finished_and_says_how_many() {
             None,
         );
         assert!(o.status.success(), "{}", stderr(&o));
-        assert!(stderr(&o).contains(&format!("{kept}")), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("resumed: {kept} instances from the earlier run")),
+            "{name}: interrupted with {kept} kept; {}",
+            stderr(&o)
+        );
         assert_eq!(
             fs::read(out.join("instances.csv")).unwrap(),
             fs::read(whole.join("instances.csv")).unwrap(),

@@ -122,7 +122,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     // the shell's own SIGINT would (130).
     let out = args.out.display().to_string();
     let _ = ctrlc::set_handler(move || {
-        let (kept, owned) = crate::runner::kept();
+        let (kept, owned) = crate::runner::stop_keeping();
         crate::say!("\n{}", interrupted_note(kept, owned, &out));
         std::process::exit(130);
     });

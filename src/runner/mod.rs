@@ -24,7 +24,7 @@ pub mod sweep_file;
 pub use commit::{finish_single_run, merge, tidy_single};
 pub use lock::DirGuard;
 pub use partition::{Partition, locate};
-pub use parts::kept;
+pub use parts::stop_keeping;
 pub use sweep_file::{SWEEP_FILE, SweepFile, join_sharded_sweep, read_sweep_file, start_sweep};
 
 use crate::instance::InstanceResult;

@@ -11,6 +11,7 @@ use crate::vocab::Integration;
 use anyhow::{Context, Result, bail};
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 pub(super) fn partial_dir(dir: &Path, shard: Shard) -> PathBuf {
@@ -93,7 +94,7 @@ impl PartWriter<'_> {
     }
 
     /// Persists the results of `positions` (their grid indices beside them) as one part,
-    /// and counts them as kept ([`kept`]).
+    /// and counts them as kept ([`stop_keeping`]).
     pub fn write(
         &self,
         positions: std::ops::Range<u64>,
@@ -101,10 +102,10 @@ impl PartWriter<'_> {
     ) -> Result<()> {
         let first = positions.start;
         let count = positions.end - positions.start;
-        write_atomic(
-            &self.parts.join(format!("part-{first:012}.bin")),
-            &encode_file(&self.header(positions), records)?,
-        )?;
+        let bytes = encode_file(&self.header(positions), records)?;
+        // A part on disk and the count an interrupt reports change together.
+        let _storing = STORING.lock().unwrap_or_else(|e| e.into_inner());
+        write_atomic(&self.parts.join(format!("part-{first:012}.bin")), &bytes)?;
         KEPT.fetch_add(count, Ordering::Relaxed);
         Ok(())
     }
@@ -114,6 +115,8 @@ impl PartWriter<'_> {
 /// included), and how many it owns: what an interrupt says was kept.
 static KEPT: AtomicU64 = AtomicU64::new(0);
 static OWNED: AtomicU64 = AtomicU64::new(0);
+/// Held while a part is stored and counted, and by [`stop_keeping`] until the process ends.
+static STORING: Mutex<()> = Mutex::new(());
 
 /// A shard run begins: `owned` instances, `resumed` of them already stored.
 pub(super) fn begin_keeping(owned: u64, resumed: u64) {
@@ -121,8 +124,12 @@ pub(super) fn begin_keeping(owned: u64, resumed: u64) {
     KEPT.store(resumed, Ordering::Relaxed);
 }
 
-/// (stored, owned) instances of the shard this process runs.
-pub fn kept() -> (u64, u64) {
+/// For a process about to exit on an interrupt: waits for a part being stored, stores no
+/// more, and gives (stored, owned) instances of the shard this process runs — then the
+/// count said is the count on disk (a worker that finishes a batch afterwards blocks until
+/// the exit).
+pub fn stop_keeping() -> (u64, u64) {
+    std::mem::forget(STORING.lock().unwrap_or_else(|e| e.into_inner()));
     (KEPT.load(Ordering::Relaxed), OWNED.load(Ordering::Relaxed))
 }
 
