@@ -210,6 +210,12 @@ impl Integration {
             .checked_div(self.series_per_rev)
             .unwrap_or(0)
     }
+    /// Whether the state after step `step` (from 0) of a sampled revolution is a series
+    /// sample.
+    pub fn series_sample(&self, step: u32) -> bool {
+        let every = self.series_every();
+        every != 0 && (step + 1).is_multiple_of(every)
+    }
     /// Series samples per instance.
     pub fn series_len(&self) -> usize {
         self.sampled_revs as usize * self.series_per_rev as usize

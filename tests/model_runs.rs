@@ -217,3 +217,172 @@ fn the_twin_of_a_jeffcott_model_with_rub_is_the_reference_within_rk4s_truncation
         }
     }
 }
+
+#[test]
+fn a_sweep_of_the_papers_model_file_observes_what_the_hand_written_sweep_observes() {
+    // The sweep's observables (the observer of `instance::observer`, the RK4 loop of
+    // `instance::twin`) of models/chen2010.toml against the hand-written model at one
+    // point, in f64 and f32: the disk's extremes, Poincaré points and series, the rub
+    // contact, the stator's acceleration, the Lyapunov twin's growth and the settle test,
+    // to verify's rounding tolerances of the p2p (measured at 500 rad/s: f64 2e-15 of the
+    // p2p, the casing 6e-13 of its largest, the growth 3e-10; f32 1.3e-6, 3.7e-4, 2e-2).
+    // The stator's acceleration is a small sum of large spring forces: in f32 the bound is
+    // the hand-written model's own f32 error against f64, twice.
+    use rotorsweep::instance::InstanceSetup;
+    use rotorsweep::instance::model_file::{Observed, integrate_file_lanes};
+    use rotorsweep::instance::twin::integrate_instance;
+    use rotorsweep::model::{Params, static_equilibrium};
+    use rotorsweep::verify::tolerances::TOLERANCES;
+    use rotorsweep::vocab::Integration;
+    let p = Params::preset("paper_printed").unwrap();
+    let mut rotor =
+        rotorsweep::rotor::file::load(std::path::Path::new("models/chen2010.toml")).unwrap();
+    rotor.apply_preset("paper_printed").unwrap();
+    let eq = static_equilibrium(&p).unwrap();
+    let observed = Observed {
+        node: Some("disk".into()),
+        rub: Some("rub".into()),
+        casing: Some("stator".into()),
+    };
+    let speed = 500.0;
+    let integ = Integration {
+        steps_per_rev: 512,
+        transient_revs: 40,
+        sampled_revs: 20,
+        series_per_rev: 8,
+        lyapunov: true,
+        states: false,
+        ramp_bins: 0,
+        casing: true,
+        settle: true,
+    };
+    let setup = InstanceSetup::new(&p, &eq, speed, integ.steps_per_rev);
+    let hand64 = integrate_instance::<f64>(&setup, &integ, 1e-3);
+    let flat = |v: &[[f64; 2]]| v.iter().flatten().copied().collect::<Vec<_>>();
+    let gap = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max)
+    };
+    for (precision, d0, tol) in [
+        ("f64", 1e-3, TOLERANCES.rounding_f64),
+        ("f32", 1e-2, TOLERANCES.rounding_f32),
+    ] {
+        let (hand, file) = if precision == "f64" {
+            (
+                integrate_instance::<f64>(&setup, &integ, d0),
+                integrate_file_lanes::<f64>(&[(&rotor, speed)], &observed, &integ, d0),
+            )
+        } else {
+            (
+                integrate_instance::<f32>(&setup, &integ, d0),
+                integrate_file_lanes::<f32>(&[(&rotor, speed)], &observed, &integ, d0),
+            )
+        };
+        let file = file.unwrap().remove(0);
+        assert_eq!(file.status, hand.status, "{precision}");
+        assert_eq!(file.settled_rev, hand.settled_rev, "{precision}");
+        assert_eq!(file.series.len(), hand.series.len(), "{precision}");
+        assert_eq!(file.poincare.len(), hand.poincare.len(), "{precision}");
+        let (px, py) = hand.p2p();
+        let scale = px.max(py);
+        assert!(scale > 1.0, "{precision}: p2p {scale} µm");
+        let e = |r: &rotorsweep::instance::InstanceResult| {
+            let e = r.extremes;
+            vec![e.x_min, e.x_max, e.y_min, e.y_max, e.r_max]
+        };
+        let flat4 = |v: &[[f64; 4]]| v.iter().flatten().copied().collect::<Vec<_>>();
+        let extremes = gap(&e(&file), &e(&hand)) / scale;
+        let series = gap(&flat(&file.series), &flat(&hand.series)) / scale;
+        // The section's rates w [µm/rad] are of the p2p's size over a radian.
+        let section = gap(&flat4(&file.poincare), &flat4(&hand.poincare)) / scale;
+        let casing_scale = hand
+            .casing
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let casing = gap(&flat(&file.casing), &flat(&hand.casing)) / casing_scale;
+        let growth = gap(&file.lyap_growth, &hand.lyap_growth);
+        eprintln!(
+            "{precision}: extremes {extremes:e}, series {series:e}, section {section:e}, \
+             casing {casing:e} (of {casing_scale:e}), growth {growth:e}, λ {} vs {}",
+            file.lyapunov_per_rev(),
+            hand.lyapunov_per_rev()
+        );
+        for (what, v) in [
+            ("extremes", extremes),
+            ("series", series),
+            ("section", section),
+        ] {
+            assert!(v <= tol, "{precision} {what}: {v:e} > {tol:e}");
+        }
+        let own = gap(&flat(&hand.casing), &flat(&hand64.casing)) / casing_scale;
+        assert!(
+            casing <= tol.max(2.0 * own),
+            "{precision} casing: {casing:e}, the hand-written model's own {own:e}"
+        );
+        // A state error of tol·p2p moves the twin's distance d0 by as much.
+        let bound = tol * scale / d0;
+        assert!(
+            growth <= bound,
+            "{precision} growth: {growth:e} > {bound:e}"
+        );
+        // A distance error of tol·p2p [µm] moves the rub force by kr [N/µm] times as much.
+        assert_eq!(file.contact.steps, hand.contact.steps, "{precision}");
+        let force = (file.contact.force_max - hand.contact.force_max).abs();
+        let bound = p.kr * 1e-6 * tol * scale;
+        assert!(
+            force <= bound,
+            "{precision} rub force: {force:e} N > {bound:e}"
+        );
+    }
+}
+
+#[test]
+fn a_model_files_sweep_observables_are_in_micrometres_whatever_its_scale() {
+    // The Jeffcott model runs in L = 10 µm (its 100 µm clearance): the sweep's disk
+    // extremes, once in µm, are the extremes of the twin's recorded q [m] over the same
+    // sampled revolutions (every step recorded), × 1e6.
+    use rotorsweep::instance::model_file::{Observed, integrate_file_lanes};
+    use rotorsweep::vocab::Integration;
+    let rotor = parse(&crate::common::model_file_example()).unwrap();
+    let (speed, transient, sampled, n) = (316.0, 30, 10, 128);
+    let integ = Integration {
+        steps_per_rev: n,
+        transient_revs: transient,
+        sampled_revs: sampled,
+        series_per_rev: 0,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: false,
+        settle: false,
+    };
+    let r = integrate_file_lanes::<f64>(&[(&rotor, speed)], &Observed::default(), &integ, 0.0)
+        .unwrap()
+        .remove(0);
+    let q = twin::<f64>(&rotor, speed, transient + sampled, n, n)
+        .unwrap()
+        .q;
+    let window = &q[(transient * n) as usize + 1..];
+    let fold =
+        |i: usize, f: fn(f64, f64) -> f64, v0: f64| window.iter().map(|q| q[i] * 1e6).fold(v0, f);
+    let expected = [
+        fold(0, f64::min, f64::INFINITY),
+        fold(0, f64::max, f64::NEG_INFINITY),
+        fold(1, f64::min, f64::INFINITY),
+        fold(1, f64::max, f64::NEG_INFINITY),
+    ];
+    let e = r.extremes;
+    let got = [e.x_min, e.x_max, e.y_min, e.y_max];
+    for (g, x) in got.iter().zip(expected) {
+        assert!(
+            (g - x).abs() <= 1e-9 * x.abs(),
+            "{got:?} µm against {expected:?}"
+        );
+    }
+    assert!(e.x_max - e.x_min > 100.0, "in contact: {got:?} µm");
+    // In contact with the 100 µm clearance.
+    assert!(e.r_max > 100.0 && r.contact.steps > 0, "{e:?}");
+}

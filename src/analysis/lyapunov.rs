@@ -16,7 +16,7 @@ pub fn d0_um(precision: Precision) -> f64 {
 /// growth d/d0 over the last interval (Euclidean distance over all states):
 /// z ← y + (d0/d)(z − y). The mean of ln(d/d0) over the intervals is the largest Lyapunov
 /// exponent per interval. The kernel's `distance_between` and renormalisation mirror this.
-pub fn renormalise<T: Real, const N: usize>(y: &[T; N], z: &mut [T; N], d0: T) -> T {
+pub fn renormalise<T: Real>(y: &[T], z: &mut [T], d0: T) -> T {
     let mut s = T::zero();
     for (a, b) in y.iter().zip(z.iter()) {
         let d = *b - *a;

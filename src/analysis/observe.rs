@@ -20,9 +20,13 @@ pub const POINCARE_COLUMNS: [Column; 4] = [
     Column::new("vy_mm_s", "mm/s"),
 ];
 
+/// The state indices of the hand-written model's Poincaré section: the disk's (u_x, u_y,
+/// w_x, w_y).
+pub const DISK_SECTION: [usize; 4] = [dof::XRP, dof::YRP, NQ + dof::XRP, NQ + dof::YRP];
+
 /// The disk's once-per-revolution point of a scaled state: (u_x, u_y, w_x, w_y).
-pub fn disk_section(y: &[f64; NY]) -> [f64; 4] {
-    [y[dof::XRP], y[dof::YRP], y[NQ + dof::XRP], y[NQ + dof::YRP]]
+pub fn disk_section(y: &[f64]) -> [f64; 4] {
+    DISK_SECTION.map(|j| y[j])
 }
 
 /// A scaled Poincaré point (u_x, u_y [µm], w_x, w_y [µm/rad]) in physical units at speed ω:

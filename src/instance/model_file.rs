@@ -8,17 +8,24 @@
 //! the paper's rotor), so the divergence bound `vocab::DIVERGE_UM` (1000 units of u) is
 //! 1000·L, and the reference's absolute tolerance is in units of L.
 
-use crate::instance::twin::LaneClocks;
+use crate::instance::InstanceResult;
+use crate::instance::observer::{LaneStart, Observe, RevolutionEnd, StepView, SweepObserver};
+use crate::instance::twin::{LaneClocks, Stepper, run_stepper};
 use crate::integrate::rk4::RK4_STAGE_HALF_STEPS;
 use crate::integrate::rkf45::{Rkf45Options, SolveStats, SolveStatus, solve_system};
 use crate::integrate::tableau::{RK4, low_storage_step_slice};
+use crate::model::Phase;
 use crate::model::phase::{MAX_STEPS_PER_REV, PhaseClock};
+use crate::model::ramp::{Drive, RampCoeffs};
 use crate::model::real::Lanes;
 use crate::rotor::Rotor;
 use crate::rotor::element::Kind;
 use crate::rotor::forces::cage_ratio;
-use crate::rotor::scaled::{Angles, Scaled, Scaling, deviation_length, rhs};
+use crate::rotor::scaled::{
+    Angles, RubAt, Scaled, Scaling, deviation_length, forces, micrometres, rhs,
+};
 use crate::rotor::statics::statics;
+use crate::vocab::Integration;
 use crate::vocab::{DIVERGE_UM, failure};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -115,116 +122,323 @@ pub fn twin_lanes<L: Lanes>(
     steps_per_rev: u32,
     per_rev: u32,
 ) -> Result<Vec<ModelRun>, String> {
-    if !(1..=L::LANES).contains(&instances.len()) {
-        return Err(format!(
-            "{} instances for {} lanes",
-            instances.len(),
-            L::LANES
-        ));
-    }
-    if !(1..=MAX_STEPS_PER_REV).contains(&steps_per_rev) {
-        return Err(format!(
-            "steps per revolution {steps_per_rev} outside 1..={MAX_STEPS_PER_REV}"
-        ));
-    }
+    check_steps(steps_per_rev)?;
     if per_rev == 0 || !steps_per_rev.is_multiple_of(per_rev) {
         return Err(format!(
             "{per_rev} samples a revolution do not divide {steps_per_rev} steps"
         ));
     }
-    let lanes = instances.len();
-    let rotor = instances[0].0;
-    let n = rotor.n_coords();
-    let mut references = Vec::with_capacity(lanes);
-    let mut lengths = Vec::with_capacity(lanes);
-    let mut sets = Vec::with_capacity(lanes);
-    for &(r, speed) in instances {
-        let st = statics(r)?;
-        let length = deviation_length(r);
-        sets.push(Scaled::new(
-            r,
-            speed,
-            &Scaling::deviation(speed, length, &st),
-        ));
-        references.push(st.q);
-        lengths.push(length);
-    }
-    if let Some(i) = (1..lanes).find(|&i| !sets[i].same_structure(&sets[0])) {
-        return Err(format!(
-            "instance {i} (model \"{}\") does not have the elements of instance 0 (model \"{}\") \
-             between the same nodes: one pack of lanes runs one structure",
-            instances[i].0.name, rotor.name
-        ));
-    }
-    let scaled: Scaled<L> = Scaled::pack(&sets.iter().collect::<Vec<_>>());
-    // The shaft angle from its table and each cage from its own integer clock, lane by lane
-    // (a clock that does not turn gives the shaft angles when there is no bearing).
-    let shaft = LaneClocks::<L>::of_clocks(&[PhaseClock::of_cage(0.0, 0.0, steps_per_rev)]);
-    let cages: Vec<LaneClocks<L>> = (0..rotor.of_kind(Kind::BallBearing).count())
-        .map(|j| {
-            let clocks: Vec<PhaseClock> = instances
-                .iter()
-                .map(|(r, _)| {
-                    let b = r.of_kind(Kind::BallBearing).nth(j).expect("one structure");
-                    let phase = b.value("cage_phase_deg").to_radians();
-                    PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
-                })
-                .collect();
-            LaneClocks::of_clocks(&clocks)
-        })
-        .collect();
-    let h = L::from_f64(TAU / steps_per_rev as f64);
-    let mut y = vec![L::zero(); 2 * n];
-    let (mut yi, mut k, mut acc, mut f) = (y.clone(), y.clone(), y.clone(), vec![L::zero(); n]);
-    let mut stage_cages = [(); 3].map(|_| vec![[L::zero(); 2]; cages.len()]);
-    let record = |lane: usize, y: &[L]| -> Vec<f64> {
-        (0..n)
-            .map(|i| references[lane][i] + lengths[lane] * Into::<f64>::into(y[i].lane(lane)))
-            .collect()
+    let mut pack = FilePack::<L>::new(instances, steps_per_rev, &Observed::default())?;
+    let n = pack.coords();
+    let mut recorder = Recorder {
+        every: steps_per_rev / per_rev,
+        n,
+        references: pack.references.clone(),
+        lengths: pack.lengths.clone(),
+        runs: (0..instances.len())
+            .map(|lane| ModelRun {
+                status: SolveStatus::Ok,
+                stats: None,
+                q: vec![pack.references[lane].clone()],
+            })
+            .collect(),
     };
-    let mut runs: Vec<ModelRun> = (0..lanes)
-        .map(|lane| ModelRun {
-            status: SolveStatus::Ok,
-            stats: None,
-            q: vec![record(lane, &y)],
+    let integration = Integration {
+        steps_per_rev,
+        transient_revs: 0,
+        sampled_revs: revs,
+        series_per_rev: 0,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: false,
+        settle: false,
+    };
+    let totals = vec![revs; instances.len()];
+    run_stepper(&mut pack, &totals, &integration, 0.0, &mut recorder);
+    Ok(recorder.runs)
+}
+
+/// The sweep's observables (`instance::observer`) of model-file instances (rotor, speed
+/// [rad/s]), one per lane, from their statics at rest, with the Lyapunov twin `d0` units of
+/// L away in the observed node's x: lane i computes bit for bit what it computes alone. The
+/// results are in µm, as the hand-written model's (u·L, `scaled::micrometres`).
+pub fn integrate_file_lanes<L: Lanes>(
+    instances: &[(&Rotor, f64)],
+    observed: &Observed,
+    integration: &Integration,
+    d0: f64,
+) -> Result<Vec<InstanceResult>, String> {
+    let mut pack = FilePack::<L>::new(instances, integration.steps_per_rev, observed)?;
+    let n = pack.coords();
+    let zeros = vec![0.0; 2 * n];
+    let clock = PhaseClock::of_cage(0.0, 0.0, integration.steps_per_rev);
+    let lanes: Vec<LaneStart> = pack
+        .contact
+        .iter()
+        .map(|&(delta, kr)| LaneStart {
+            delta,
+            kr,
+            bin_starts: &[],
+            clock,
+            initial: &zeros,
         })
         .collect();
-    let mut running = vec![true; lanes];
-    let every = steps_per_rev / per_rev;
-    for rev in 0..revs {
-        if !running.contains(&true) {
-            break;
+    let at = pack.observed();
+    let section = [at, at + 1, n + at, n + at + 1];
+    let mut observer = SweepObserver::<L>::of_lanes(&lanes, section, integration);
+    let totals = vec![integration.transient_revs + integration.sampled_revs; instances.len()];
+    let y = run_stepper(&mut pack, &totals, integration, d0, &mut observer);
+    let lengths = pack.lengths;
+    Ok(observer
+        .finish(&y)
+        .into_iter()
+        .zip(lengths)
+        .map(|(r, l)| r.scaled_by(micrometres(l)))
+        .collect())
+}
+
+/// Steps per revolution the integer clock represents.
+fn check_steps(steps_per_rev: u32) -> Result<(), String> {
+    if (1..=MAX_STEPS_PER_REV).contains(&steps_per_rev) {
+        Ok(())
+    } else {
+        Err(format!(
+            "steps per revolution {steps_per_rev} outside 1..={MAX_STEPS_PER_REV}"
+        ))
+    }
+}
+
+/// What [`twin_lanes`] records: q [m] of every lane at every `every`-th step.
+struct Recorder {
+    every: u32,
+    n: usize,
+    references: Vec<Vec<f64>>,
+    lengths: Vec<f64>,
+    runs: Vec<ModelRun>,
+}
+
+impl<L: Lanes> Observe<L> for Recorder {
+    fn step(&mut self, v: &StepView<L>, running: &[bool]) {
+        if !(v.step + 1).is_multiple_of(self.every) {
+            return;
         }
-        for step in 0..steps_per_rev {
-            let rotor_at = shaft.stage_phases(rev, step);
-            for (j, clock) in cages.iter().enumerate() {
-                for (s, ph) in clock.stage_phases(rev, step).iter().enumerate() {
-                    stage_cages[s][j] = [ph.cage_cos, ph.cage_sin];
-                }
-            }
-            low_storage_step_slice(&RK4, h, &mut y, [&mut yi, &mut k, &mut acc], |i, yi, dy| {
-                let s = RK4_STAGE_HALF_STEPS[i] as usize;
-                let angles = Angles {
-                    rotor: [rotor_at[s].rotor_cos, rotor_at[s].rotor_sin],
-                    cages: &stage_cages[s],
-                };
-                rhs(&scaled, &angles, yi, dy, &mut f);
-            });
-            if (step + 1).is_multiple_of(every) {
-                for (lane, run) in runs.iter_mut().enumerate().filter(|(l, _)| running[*l]) {
-                    run.q.push(record(lane, &y));
-                }
-            }
-        }
-        for (lane, run) in runs.iter_mut().enumerate() {
-            let u: Vec<f64> = y[..n].iter().map(|v| v.lane(lane).into()).collect();
-            if let (true, Some(status)) = (running[lane], diverged(&u)) {
-                run.status = status;
-                running[lane] = false;
-            }
+        for (lane, run) in self
+            .runs
+            .iter_mut()
+            .enumerate()
+            .filter(|(l, _)| running[*l])
+        {
+            let (q0, l) = (&self.references[lane], self.lengths[lane]);
+            run.q.push(
+                (0..self.n)
+                    .map(|i| q0[i] + l * Into::<f64>::into(v.y[i].lane(lane)))
+                    .collect(),
+            );
         }
     }
-    Ok(runs)
+
+    fn end_revolution(&mut self, lane: usize, _rev: u32, _y: &[f64], end: RevolutionEnd) {
+        if let RevolutionEnd::Failed(status) = end {
+            self.runs[lane].status = SolveStatus::from_failure(status);
+        }
+    }
+}
+
+/// What a sweep observes, by name: the node of the observables, the rub of the contact
+/// columns and the node of the casing acceleration (`None`: the first node, the first rub,
+/// the observed node).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Observed {
+    pub node: Option<String>,
+    pub rub: Option<String>,
+    pub casing: Option<String>,
+}
+
+/// Model-file instances of one structure in a pack of lanes, as the RK4 loop drives them
+/// (`instance::twin::Stepper`): their terms scaled and packed, the shaft's and each ball
+/// bearing's integer clock, and the node and the rub a sweep observes. Each lane runs in
+/// its own deviation scale L from its own statics.
+pub struct FilePack<L: Lanes> {
+    scaled: Scaled<L>,
+    shaft: LaneClocks<L>,
+    cages: Vec<LaneClocks<L>>,
+    h: L,
+    /// The cage angles of each stage time of the step [`Stepper::phases`] last gave.
+    stage_cages: [Vec<[L; 2]>; 3],
+    /// RK4's stage state, derivative and sum, and the forces.
+    work: [Vec<L>; 3],
+    forces: Vec<L>,
+    /// The state indices of the observed node's x and of the casing node's, and the
+    /// observed rub.
+    observed: usize,
+    casing: usize,
+    rub: Option<RubAt<L>>,
+    /// Each lane's q_ref [m] and L [m].
+    pub references: Vec<Vec<f64>>,
+    pub lengths: Vec<f64>,
+    /// Each lane's observed rub (δ, kr) in its scaling ((∞, 0) without a rub).
+    pub contact: Vec<(f64, f64)>,
+}
+
+impl<L: Lanes> FilePack<L> {
+    /// `instances` (rotor, speed [rad/s]), one per lane, from their statics at rest, at
+    /// `steps_per_rev`, observing `observed`.
+    pub fn new(
+        instances: &[(&Rotor, f64)],
+        steps_per_rev: u32,
+        observed: &Observed,
+    ) -> Result<Self, String> {
+        if !(1..=L::LANES).contains(&instances.len()) {
+            return Err(format!(
+                "{} instances for {} lanes",
+                instances.len(),
+                L::LANES
+            ));
+        }
+        check_steps(steps_per_rev)?;
+        let rotor = instances[0].0;
+        let n = rotor.n_coords();
+        let node_named = |name: &Option<String>, default: usize| match name {
+            None => Ok(default),
+            Some(name) => rotor
+                .nodes
+                .iter()
+                .position(|nd| &nd.name == name)
+                .ok_or_else(|| format!("no node \"{name}\" to observe in {}", rotor.name)),
+        };
+        let node = node_named(&observed.node, 0)?;
+        let casing = node_named(&observed.casing, node)?;
+        let rubs: Vec<&str> = rotor.of_kind(Kind::Rub).map(|e| e.name.as_str()).collect();
+        let rub = match &observed.rub {
+            None => (!rubs.is_empty()).then_some(0),
+            Some(name) => Some(
+                rubs.iter()
+                    .position(|r| r == name)
+                    .ok_or_else(|| format!("no rub \"{name}\" to observe in {}", rotor.name))?,
+            ),
+        };
+        let mut references = Vec::with_capacity(instances.len());
+        let mut lengths = Vec::with_capacity(instances.len());
+        let mut sets = Vec::with_capacity(instances.len());
+        for &(r, speed) in instances {
+            let st = statics(r)?;
+            let length = deviation_length(r);
+            sets.push(Scaled::new(
+                r,
+                speed,
+                &Scaling::deviation(speed, length, &st),
+            ));
+            references.push(st.q);
+            lengths.push(length);
+        }
+        if let Some(i) = (1..sets.len()).find(|&i| !sets[i].same_structure(&sets[0])) {
+            return Err(format!(
+                "instance {i} (model \"{}\") does not have the elements of instance 0 (model \"{}\") \
+                 between the same nodes: one pack of lanes runs one structure",
+                instances[i].0.name, rotor.name
+            ));
+        }
+        let contact = sets
+            .iter()
+            .map(|s| {
+                rub.and_then(|j| s.rubs().nth(j))
+                    .map_or((f64::INFINITY, 0.0), |r| (r.clearance, r.kr))
+            })
+            .collect();
+        let scaled: Scaled<L> = Scaled::pack(&sets.iter().collect::<Vec<_>>());
+        // The shaft angle from its table and each cage from its own integer clock, lane by
+        // lane (a clock that does not turn gives the shaft angles when there is no bearing).
+        let shaft = LaneClocks::<L>::of_clocks(&[PhaseClock::of_cage(0.0, 0.0, steps_per_rev)]);
+        let cages: Vec<LaneClocks<L>> = (0..rotor.of_kind(Kind::BallBearing).count())
+            .map(|j| {
+                let clocks: Vec<PhaseClock> = instances
+                    .iter()
+                    .map(|(r, _)| {
+                        let b = r.of_kind(Kind::BallBearing).nth(j).expect("one structure");
+                        let phase = b.value("cage_phase_deg").to_radians();
+                        PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
+                    })
+                    .collect();
+                LaneClocks::of_clocks(&clocks)
+            })
+            .collect();
+        let zeros = vec![L::zero(); 2 * n];
+        Ok(FilePack {
+            rub: rub.and_then(|j| scaled.rubs().nth(j)),
+            stage_cages: [(); 3].map(|_| vec![[L::zero(); 2]; cages.len()]),
+            work: [zeros.clone(), zeros.clone(), zeros],
+            forces: vec![L::zero(); n],
+            h: L::from_f64(TAU / steps_per_rev as f64),
+            observed: rotor.coord(node),
+            casing: rotor.coord(casing),
+            scaled,
+            shaft,
+            cages,
+            references,
+            lengths,
+            contact,
+        })
+    }
+}
+
+impl<L: Lanes> Stepper<L> for FilePack<L> {
+    type State = Vec<L>;
+    type Phases = [Phase<L>; 3];
+    fn coords(&self) -> usize {
+        self.forces.len()
+    }
+    fn start(&self) -> Vec<L> {
+        vec![L::zero(); 2 * self.coords()]
+    }
+    /// The shaft's stage angles; each cage's into `stage_cages`, for the step that follows.
+    fn phases(&mut self, rev: u32, step: u32) -> [Phase<L>; 3] {
+        for (j, clock) in self.cages.iter().enumerate() {
+            for (s, ph) in clock.stage_phases(rev, step).iter().enumerate() {
+                self.stage_cages[s][j] = [ph.cage_cos, ph.cage_sin];
+            }
+        }
+        self.shaft.stage_phases(rev, step)
+    }
+    fn rotor(&self, phases: &[Phase<L>; 3], s: usize) -> (L, L) {
+        (phases[s].rotor_cos, phases[s].rotor_sin)
+    }
+    fn advance(&mut self, phases: &[Phase<L>; 3], y: &mut Vec<L>) {
+        let [yi, k, acc] = &mut self.work;
+        let (scaled, cages, f) = (&self.scaled, &self.stage_cages, &mut self.forces);
+        low_storage_step_slice(&RK4, self.h, y, [yi, k, acc], |i, yi, dy| {
+            let s = RK4_STAGE_HALF_STEPS[i] as usize;
+            let angles = Angles {
+                rotor: [phases[s].rotor_cos, phases[s].rotor_sin],
+                cages: &cages[s],
+            };
+            rhs(scaled, &angles, yi, dy, f);
+        });
+    }
+    fn ramp(&self) -> Option<RampCoeffs<L>> {
+        None
+    }
+    fn advance_ramp(&mut self, _: &[Phase<L>; 3], _: &[Drive<L>; 3], _: &mut Vec<L>) {
+        unreachable!("a model file runs no ramp (the plan refuses one)")
+    }
+    fn observed(&self) -> usize {
+        self.observed
+    }
+    fn rub_distance(&self, y: &[L]) -> L {
+        self.rub
+            .map_or(L::zero(), |r| r.distance(&y[..self.coords()]))
+    }
+    /// The casing node's scaled acceleration at the step's end.
+    fn casing(&self, phases: &[Phase<L>; 3], y: &[L], _rate: L) -> (L, L) {
+        let mut f = vec![L::zero(); self.coords()];
+        let angles = Angles {
+            rotor: [phases[2].rotor_cos, phases[2].rotor_sin],
+            cages: &self.stage_cages[2],
+        };
+        forces(&self.scaled, &angles, y, &mut f);
+        let (i, m) = (self.casing, &self.scaled.inv_mass);
+        (f[i] * m[i], f[i + 1] * m[i + 1])
+    }
 }
 
 #[cfg(test)]

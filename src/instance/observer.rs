@@ -12,12 +12,12 @@
 
 use super::result::{InstanceResult, StateRecord};
 use super::setup::InstanceSetup;
-use crate::analysis::observe::{Extremes, RubContact, disk, disk_section, rub_distance};
+use crate::analysis::observe::{DISK_SECTION, Extremes, RubContact};
 use crate::analysis::runup::BinAccumulator;
+use crate::model::Real;
 use crate::model::phase::PhaseClock;
 use crate::model::real::Lanes;
-use crate::model::rhs::{NY, stator_force};
-use crate::model::{Coeffs, Real};
+use crate::model::rhs::NY;
 use crate::vocab::{Integration, Status};
 
 /// The state after one step, with what an observer needs to read it.
@@ -26,10 +26,17 @@ pub struct StepView<'a, L> {
     /// the state is at (step + 1)/N of the revolution.
     pub rev: u32,
     pub step: u32,
-    pub y: &'a [L; NY],
+    /// The scaled state: the deviations u of every coordinate, then their rates w.
+    pub y: &'a [L],
     /// The shaft angle τ [rad] of the state since the run's start (scaled time).
     pub angle: f64,
-    pub coeffs: &'a Coeffs<L>,
+    /// The observed node's deviation (x, y) and the rub distance r, scaled
+    /// ([`crate::instance::twin::Stepper`]).
+    pub node: (L, L),
+    pub rub: L,
+    /// The stator's scaled acceleration (the forces see the velocities at `rate`), for an
+    /// observer that records it.
+    pub casing: &'a dyn Fn() -> (L, L),
     /// The rotor angle at the step's end (cos, sin).
     pub rotor: (L, L),
     /// The rate ratio k = ω/ωr at the step's end (1 at constant speed): the velocities are
@@ -59,7 +66,7 @@ pub trait Observe<L: Lanes> {
     fn step(&mut self, view: &StepView<L>, running: &[bool]);
     /// At the end of revolution `rev`, for one running lane: its state (f64 of the run's
     /// precision) and how the revolution ended.
-    fn end_revolution(&mut self, lane: usize, rev: u32, y: &[f64; NY], end: RevolutionEnd);
+    fn end_revolution(&mut self, lane: usize, rev: u32, y: &[f64], end: RevolutionEnd);
     /// The Lyapunov twin's growth d/d0 over revolution `rev`, for one running lane.
     fn growth(&mut self, _lane: usize, _rev: u32, _growth: f64) {}
     /// Lane `lane` settled in its transient: its sampled window begins at revolution `rev`
@@ -80,6 +87,8 @@ pub struct SweepObserver<L: Lanes> {
     integration: Integration,
     /// Each lane's first sampled revolution: `transient_revs` until it settles.
     window_start: Vec<u32>,
+    /// The state indices of the Poincaré section.
+    section: [usize; 4],
     extremes: Extremes<L>,
     lanes: Vec<LaneObserver<L::Scalar>>,
     /// With [`SweepObserver::with_revolutions`]: lane 0's observables per sampled revolution.
@@ -94,26 +103,59 @@ struct LaneObserver<T> {
     bins: BinAccumulator<T>,
     clock: PhaseClock,
     /// The start, rounded to the run's precision.
-    start: [f64; NY],
+    start: Vec<f64>,
     /// The extremes as of the instance's end (failed, or its last revolution done).
     frozen: Option<Extremes<T>>,
     /// The state where it ended, and the revolutions completed then.
-    end: Option<([f64; NY], u32)>,
+    end: Option<(Vec<f64>, u32)>,
     result: InstanceResult,
 }
 
+/// What the observer needs of one lane's instance.
+pub struct LaneStart<'a> {
+    /// The rub's clearance δ and stiffness kr, scaled as the state is.
+    pub delta: f64,
+    pub kr: f64,
+    /// A ramp's bin starts (`RampSetup::bin_starts`; empty without a ramp).
+    pub bin_starts: &'a [u32],
+    pub clock: PhaseClock,
+    /// The scaled state it starts from.
+    pub initial: &'a [f64],
+}
+
 impl<L: Lanes> SweepObserver<L> {
-    /// For `setups` (one per lane, at most `L::LANES`) run with `integration`.
+    /// For `setups` (one per lane, at most `L::LANES`) of the hand-written model run with
+    /// `integration`.
     pub fn new(setups: &[&InstanceSetup], integration: &Integration) -> Self {
-        let lanes = setups
+        let lanes: Vec<LaneStart> = setups
+            .iter()
+            .map(|s| LaneStart {
+                delta: s.coeffs.delta,
+                kr: s.coeffs.kr,
+                bin_starts: s.ramp.as_ref().map_or(&[][..], |r| &r.bin_starts[..]),
+                clock: s.clock,
+                initial: &s.initial,
+            })
+            .collect();
+        Self::of_lanes(&lanes, DISK_SECTION, integration)
+    }
+
+    /// For the instances `lanes` of any model, with the state indices of its Poincaré
+    /// section: the observed node's (u_x, u_y, w_x, w_y).
+    pub fn of_lanes(lanes: &[LaneStart], section: [usize; 4], integration: &Integration) -> Self {
+        let lanes: Vec<LaneObserver<L::Scalar>> = lanes
             .iter()
             .map(|s| LaneObserver {
                 contact: RubContact::new(),
-                delta: L::Scalar::from_f64(s.coeffs.delta),
-                kr: L::Scalar::from_f64(s.coeffs.kr),
-                bins: BinAccumulator::new(s.ramp.as_ref().map_or(&[][..], |r| &r.bin_starts[..])),
+                delta: L::Scalar::from_f64(s.delta),
+                kr: L::Scalar::from_f64(s.kr),
+                bins: BinAccumulator::new(s.bin_starts),
                 clock: s.clock,
-                start: s.initial.map(|v| L::Scalar::from_f64(v).into()),
+                start: s
+                    .initial
+                    .iter()
+                    .map(|&v| L::Scalar::from_f64(v).into())
+                    .collect(),
                 frozen: None,
                 end: None,
                 result: InstanceResult::start(integration),
@@ -121,7 +163,8 @@ impl<L: Lanes> SweepObserver<L> {
             .collect();
         SweepObserver {
             integration: *integration,
-            window_start: vec![integration.transient_revs; setups.len()],
+            window_start: vec![integration.transient_revs; lanes.len()],
+            section,
             extremes: Extremes::new(),
             lanes,
             revolutions: None,
@@ -140,7 +183,7 @@ impl<L: Lanes> SweepObserver<L> {
     }
 
     /// The results, lane by lane, after the run ended in `y` (every lane's last state).
-    pub fn finish(self, y: &[L; NY]) -> Vec<InstanceResult> {
+    pub fn finish(self, y: &[L]) -> Vec<InstanceResult> {
         let integration = self.integration;
         let pack = self.extremes;
         self.lanes
@@ -152,11 +195,11 @@ impl<L: Lanes> SweepObserver<L> {
                     let total = self.window_start[i] + integration.sampled_revs;
                     let (end, revs) = lane
                         .end
-                        .unwrap_or_else(|| (y.map(|v| v.lane(i).into()), total));
+                        .unwrap_or_else(|| (y.iter().map(|v| v.lane(i).into()).collect(), total));
                     result.start = Some(Box::new(StateRecord {
-                        start: lane.start,
+                        start: state_array(&lane.start),
                         start_cage: lane.clock.cage0,
-                        end,
+                        end: state_array(&end),
                         end_cage: lane.clock.cage_fixed(revs, 0),
                     }));
                 }
@@ -177,7 +220,7 @@ impl<L: Lanes> SweepObserver<L> {
     /// [`SweepObserver::finish`] for one lane, with its observables per sampled revolution.
     pub fn finish_with_revolutions(
         mut self,
-        y: &[L; NY],
+        y: &[L],
     ) -> (InstanceResult, Vec<RevolutionObservables>) {
         let revolutions = self.revolutions.take().unwrap_or_default();
         (self.finish(y).remove(0), revolutions)
@@ -196,8 +239,7 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
 
     #[inline(always)]
     fn step(&mut self, v: &StepView<L>, running: &[bool]) {
-        let (x, yd) = disk(v.y);
-        let r = rub_distance(v.coeffs, v.y);
+        let ((x, yd), r) = (v.node, v.rub);
         if running.iter().all(|&r| r) {
             self.extremes.record(x, yd, r);
         } else {
@@ -214,15 +256,8 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
                 r_max: keep(e.r_max, old.r_max),
             };
         }
-        let every = self.integration.series_every();
-        let series_sample = every != 0 && (v.step + 1).is_multiple_of(every);
-        // The stator's scaled acceleration at a series sample (stator_force; the forces see
-        // the velocities at the step end's rate k under a ramp).
-        let casing = (self.integration.casing && series_sample).then(|| {
-            let (fx, fy) = stator_force(v.coeffs, v.y, v.rate);
-            let inv = v.coeffs.inv_mass[7];
-            (fx * inv, fy * inv)
-        });
+        let series_sample = self.integration.series_sample(v.step);
+        let casing = (self.integration.casing && series_sample).then(v.casing);
         for (i, lane) in self.lanes.iter_mut().enumerate() {
             if !running[i] {
                 continue;
@@ -254,13 +289,13 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
         }
     }
 
-    fn end_revolution(&mut self, i: usize, rev: u32, y: &[f64; NY], end: RevolutionEnd) {
+    fn end_revolution(&mut self, i: usize, rev: u32, y: &[f64], end: RevolutionEnd) {
         let integ = self.integration;
         let start = self.window_start[i];
         let sampled = rev >= start;
         if end != RevolutionEnd::Continues {
             self.lanes[i].frozen = Some(self.lane_extremes(i));
-            self.lanes[i].end = Some((*y, rev + 1));
+            self.lanes[i].end = Some((y.to_vec(), rev + 1));
         }
         let lane = &mut self.lanes[i];
         match end {
@@ -277,7 +312,7 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
                 r.casing.truncate(kept);
             }
             _ if sampled && integ.poincare_len() > 0 => {
-                lane.result.poincare.push(disk_section(y));
+                lane.result.poincare.push(self.section.map(|j| y[j]));
             }
             _ => {}
         }
@@ -297,4 +332,11 @@ impl<L: Lanes> Observe<L> for SweepObserver<L> {
             self.lanes[lane].result.lyap_growth.push(growth);
         }
     }
+}
+
+/// A recorded state as the results store it: states are recorded for the hand-written
+/// model's 32 only (the plan refuses `states` for a model file).
+fn state_array(y: &[f64]) -> [f64; NY] {
+    y.try_into()
+        .expect("states recorded for the hand-written model only")
 }

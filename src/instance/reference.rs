@@ -7,10 +7,11 @@
 use super::observer::{Observe, RevolutionEnd, RevolutionObservables, StepView, SweepObserver};
 use super::result::InstanceResult;
 use super::setup::InstanceSetup;
+use crate::analysis::observe::{disk, rub_distance};
 use crate::integrate::rkf45::{self, RampFrom, Rkf45Options, SolveStats, SolveStatus};
 use crate::model::Params;
 use crate::model::ramp::{Drive, RampCoeffs};
-use crate::model::rhs::{NQ, NY};
+use crate::model::rhs::{NQ, NY, stator_force};
 use crate::vocab::{DIVERGE_UM, Integration, failure};
 use std::f64::consts::TAU;
 use std::ops::ControlFlow;
@@ -79,12 +80,18 @@ pub fn run<O: Observe<f64>>(
                 let rate = ramp
                     .as_ref()
                     .map_or(1.0, |r| Drive::at(&r.coeffs, tau - r.start, cos, sin).k);
+                let casing = || {
+                    let (fx, fy) = stator_force(c, y, rate);
+                    (fx * c.inv_mass[7], fy * c.inv_mass[7])
+                };
                 let view = StepView {
                     rev: rev as u32,
                     step: step as u32,
                     y,
                     angle: tau,
-                    coeffs: c,
+                    node: disk(y),
+                    rub: rub_distance(c, y),
+                    casing: &casing,
                     rotor: (cos, sin),
                     rate,
                     driven: ramp.is_some(),

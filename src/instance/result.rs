@@ -79,6 +79,19 @@ impl InstanceResult {
         }
     }
 
+    /// The same result with every length (the extremes, Poincaré points, series and casing
+    /// acceleration) times `factor`: from units of a model's L to µm.
+    pub fn scaled_by(mut self, factor: f64) -> Self {
+        self.extremes = self.extremes.map(|v| v * factor);
+        for p in &mut self.poincare {
+            *p = p.map(|v| v * factor);
+        }
+        for s in self.series.iter_mut().chain(&mut self.casing) {
+            *s = s.map(|v| v * factor);
+        }
+        self
+    }
+
     /// Disk peak-to-peak in x and y [µm] over the sampled revolutions.
     pub fn p2p(&self) -> (f64, f64) {
         let e = &self.extremes;

@@ -9,6 +9,7 @@ use super::result::InstanceResult;
 use super::setup::InstanceSetup;
 use crate::analysis::escape::ChaosWindows;
 use crate::analysis::lyapunov::renormalise;
+use crate::analysis::observe::rub_distance;
 use crate::analysis::settle::Settle;
 use crate::integrate::Rk4;
 use crate::model::phase::{
@@ -16,13 +17,116 @@ use crate::model::phase::{
 };
 use crate::model::ramp::{Drive, RampCoeffs};
 use crate::model::real::Lanes;
-use crate::model::rhs::{NQ, NY, dof};
+use crate::model::rhs::{NQ, NY, dof, stator_force};
 use crate::model::{Coeffs, Phase, PhaseClock, Real};
 use crate::vocab::{DIVERGE_UM, Integration, failure};
 use std::f64::consts::TAU;
 
 /// Most lanes a [`Lanes`] type may have here (`wide::f32x8` has 8).
 pub const MAX_LANES: usize = 8;
+
+/// A model as the RK4 loop drives a pack of lanes of it: the state, one step, and what the
+/// observer reads of a state. The hand-written model is [`HandPack`]; a model file is
+/// `instance::model_file::FilePack`.
+pub trait Stepper<L: Lanes> {
+    /// The scaled state of every lane: the deviations u of every coordinate, then w.
+    type State: Clone + AsRef<[L]> + AsMut<[L]>;
+    /// The angles of one step's three stage times.
+    type Phases;
+    /// Coordinates (the state holds twice as many values).
+    fn coords(&self) -> usize;
+    /// Every lane's start.
+    fn start(&self) -> Self::State;
+    /// The stage angles of step `step` of revolution `rev`; the next [`Self::advance`]
+    /// takes that step.
+    fn phases(&mut self, rev: u32, step: u32) -> Self::Phases;
+    /// The rotor angle (cos, sin) at stage time s (0 the step's start, 1 its middle, 2 its
+    /// end).
+    fn rotor(&self, phases: &Self::Phases, s: usize) -> (L, L);
+    fn advance(&mut self, phases: &Self::Phases, y: &mut Self::State);
+    /// The coefficients of a speed ramp, for a model that runs one.
+    fn ramp(&self) -> Option<RampCoeffs<L>>;
+    /// One step under a ramp's drives of its stage times (only called when [`Self::ramp`]
+    /// gives coefficients).
+    fn advance_ramp(&mut self, phases: &Self::Phases, drives: &[Drive<L>; 3], y: &mut Self::State);
+    /// The state index of the observed node's x (its y follows, their rates `coords()`
+    /// later).
+    fn observed(&self) -> usize;
+    /// The rub distance r (scaled) of the observed rub.
+    fn rub_distance(&self, y: &[L]) -> L;
+    /// The stator's scaled acceleration, the velocities at rate k (a ramp's ω/ωr).
+    fn casing(&self, phases: &Self::Phases, y: &[L], rate: L) -> (L, L);
+}
+
+/// The hand-written model (`model::rhs`) for a pack of lanes: the RK4 step over the packed
+/// coefficients, each lane's clock, each lane's start.
+pub struct HandPack<L: Lanes> {
+    rk4: Rk4<L>,
+    clocks: LaneClocks<L>,
+    start: [L; NY],
+}
+
+impl<L: Lanes> HandPack<L> {
+    pub fn new(setups: &[&InstanceSetup]) -> Self {
+        let coeffs: Vec<_> = setups.iter().map(|s| &s.coeffs).collect();
+        let lane_setup = |i: usize| setups[i.min(setups.len() - 1)];
+        HandPack {
+            rk4: Rk4::new(Coeffs::pack::<L>(&coeffs), setups[0].clock),
+            clocks: LaneClocks::<L>::new(setups),
+            start: std::array::from_fn(|j| {
+                L::from_scalars(|i| L::Scalar::from_f64(lane_setup(i).initial[j]))
+            }),
+        }
+    }
+}
+
+impl<L: Lanes> Stepper<L> for HandPack<L> {
+    type State = [L; NY];
+    type Phases = [Phase<L>; 3];
+    fn coords(&self) -> usize {
+        NQ
+    }
+    fn start(&self) -> [L; NY] {
+        self.start
+    }
+    #[inline(always)]
+    fn phases(&mut self, rev: u32, step: u32) -> [Phase<L>; 3] {
+        self.clocks.stage_phases(rev, step)
+    }
+    #[inline(always)]
+    fn rotor(&self, phases: &[Phase<L>; 3], s: usize) -> (L, L) {
+        (phases[s].rotor_cos, phases[s].rotor_sin)
+    }
+    #[inline(always)]
+    fn advance(&mut self, phases: &[Phase<L>; 3], y: &mut [L; NY]) {
+        self.rk4.advance(phases, y);
+    }
+    fn ramp(&self) -> Option<RampCoeffs<L>> {
+        Some(RampCoeffs::from_packed(&self.rk4.coeffs.ramp))
+    }
+    #[inline(always)]
+    fn advance_ramp(&mut self, phases: &[Phase<L>; 3], drives: &[Drive<L>; 3], y: &mut [L; NY]) {
+        self.rk4.advance_ramp(phases, drives, y);
+    }
+    fn observed(&self) -> usize {
+        dof::XRP
+    }
+    #[inline(always)]
+    fn rub_distance(&self, y: &[L]) -> L {
+        rub_distance(&self.rk4.coeffs, as_state(y))
+    }
+    fn casing(&self, _phases: &[Phase<L>; 3], y: &[L], rate: L) -> (L, L) {
+        let (fx, fy) = stator_force(&self.rk4.coeffs, as_state(y), rate);
+        let inv = self.rk4.coeffs.inv_mass[7];
+        (fx * inv, fy * inv)
+    }
+}
+
+/// The hand-written model's state out of the loop's slice (always its 32 values).
+#[inline(always)]
+fn as_state<L>(y: &[L]) -> &[L; NY] {
+    y.try_into().expect("the hand-written model's 32 states")
+}
 
 /// Integrates one instance from its start (`setup.initial`, the static equilibrium unless
 /// set) through the transient and sampled revolutions, with the sweep's observables; with
@@ -48,9 +152,8 @@ pub fn integrate_lanes<L: Lanes>(
     observer.finish(&y)
 }
 
-/// Runs `setups` (one per lane) for their revolutions, calling `observer` (module docs), and
-/// returns the last state of every lane. A lane that failed or finished stops being
-/// observed; its arithmetic runs on until every lane has stopped.
+/// Runs `setups` (one per lane) of the hand-written model for their revolutions, calling
+/// `observer` (module docs), and returns the last state of every lane.
 pub fn run<L: Lanes, O: Observe<L>>(
     setups: &[&InstanceSetup],
     integration: &Integration,
@@ -59,18 +162,37 @@ pub fn run<L: Lanes, O: Observe<L>>(
 ) -> [L; NY] {
     let lanes = setups.len();
     assert!((1..=L::LANES.min(MAX_LANES)).contains(&lanes));
-    let coeffs: Vec<_> = setups.iter().map(|s| &s.coeffs).collect();
-    let rk4 = Rk4::new(Coeffs::pack::<L>(&coeffs), setups[0].clock);
-    let clocks = LaneClocks::<L>::new(setups);
+    let totals: Vec<u32> = setups.iter().map(|s| s.total_revs(integration)).collect();
+    run_stepper(
+        &mut HandPack::new(setups),
+        &totals,
+        integration,
+        d0,
+        observer,
+    )
+}
+
+/// Runs the lanes of `stepper` (one instance each, `totals[i]` revolutions for lane i) for
+/// their revolutions, calling `observer` (module docs), and returns the last state of every
+/// lane. A lane that failed or finished stops being observed; its arithmetic runs on until
+/// every lane has stopped.
+pub fn run_stepper<L: Lanes, S: Stepper<L>, O: Observe<L>>(
+    stepper: &mut S,
+    totals: &[u32],
+    integration: &Integration,
+    d0: f64,
+    observer: &mut O,
+) -> S::State {
+    let lanes = totals.len();
+    assert!((1..=L::LANES.min(MAX_LANES)).contains(&lanes));
+    let mut totals = totals.to_vec();
     let n = integration.steps_per_rev;
-    let lane_setup = |i: usize| setups[i.min(lanes - 1)];
-    let mut y: [L; NY] =
-        std::array::from_fn(|j| L::from_scalars(|i| L::Scalar::from_f64(lane_setup(i).initial[j])));
-    let mut z = y;
-    z[dof::XRP] += L::from_f64(d0);
+    let (nq, at) = (stepper.coords(), stepper.observed());
+    let mut y = stepper.start();
+    let mut z = y.clone();
+    z.as_mut()[at] += L::from_f64(d0);
     let d0 = L::from_f64(d0);
     let mut running = vec![true; lanes];
-    let mut totals: Vec<u32> = setups.iter().map(|s| s.total_revs(integration)).collect();
     // Each lane's first sampled revolution, and its settle test while in the transient
     // (analysis/settle.rs; the kernel's `settle_*`).
     let mut window_start = vec![integration.transient_revs; lanes];
@@ -80,11 +202,12 @@ pub fn run<L: Lanes, O: Observe<L>>(
     // Each lane's chaos windows over the whole run, with λ (analysis/escape.rs; the
     // kernel's `chaos_window_end`).
     let mut chaos = vec![ChaosWindows::<L::Scalar>::default(); lanes];
-    let ramp = integration.ramp_bins > 0;
-    let ramp_coeffs = RampCoeffs::from_packed(&rk4.coeffs.ramp);
+    let ramp_coeffs = (integration.ramp_bins > 0).then(|| stepper.ramp());
+    let ramp_coeffs =
+        ramp_coeffs.map(|c| c.expect("a ramp runs on a model with ramp coefficients"));
     let one = L::from_f64(1.0);
-    // The disk extremes of the current transient revolution, the whole pack at once
-    // (folded into each settling lane's test at the revolution's end).
+    // The observed node's extremes of the current transient revolution, the whole pack at
+    // once (folded into each settling lane's test at the revolution's end).
     let (inf, ninf) = (L::from_f64(f64::INFINITY), L::from_f64(f64::NEG_INFINITY));
     let mut rev_extremes = [inf, ninf, inf, ninf];
     let mut rev = 0;
@@ -97,33 +220,34 @@ pub fn run<L: Lanes, O: Observe<L>>(
             .collect();
         let any_sampling = sampling.contains(&true);
         // Ramps never settle: every lane samples from the one transient_revs on.
-        let driven = ramp && rev >= integration.transient_revs;
+        let driven = ramp_coeffs.is_some() && rev >= integration.transient_revs;
         observer.begin_revolution(rev, &sampling);
         for step in 0..n {
-            let phases = clocks.stage_phases(rev, step);
+            let phases = stepper.phases(rev, step);
             // The drive of each stage: the half steps since the ramp began (rk4.wgsl
             // `ramp_half_steps`).
-            let drives: Option<[Drive<L>; 3]> = driven.then(|| {
+            let drives: Option<[Drive<L>; 3]> = ramp_coeffs.as_ref().filter(|_| driven).map(|rc| {
                 let half = ramp_half_steps(rev - integration.transient_revs, n, step);
                 std::array::from_fn(|s| {
-                    let (cos, sin) = (phases[s].rotor_cos, phases[s].rotor_sin);
-                    ramp_drive(&ramp_coeffs, half + s as u32, n, cos, sin)
+                    let (cos, sin) = stepper.rotor(&phases, s);
+                    ramp_drive(rc, half + s as u32, n, cos, sin)
                 })
             });
             if let Some(drives) = &drives {
-                rk4.advance_ramp(&phases, drives, &mut y);
+                stepper.advance_ramp(&phases, drives, &mut y);
                 // The twin under the same drive (the kernel's `rk4_step` drives both).
                 if integration.lyapunov {
-                    rk4.advance_ramp(&phases, drives, &mut z);
+                    stepper.advance_ramp(&phases, drives, &mut z);
                 }
             } else {
-                rk4.advance(&phases, &mut y);
+                stepper.advance(&phases, &mut y);
                 if integration.lyapunov {
-                    rk4.advance(&phases, &mut z);
+                    stepper.advance(&phases, &mut z);
                 }
             }
+            let ys = y.as_ref();
             if !settling.is_empty() {
-                let (x, yy) = (y[dof::XRP], y[dof::YRP]);
+                let (x, yy) = (ys[at], ys[at + 1]);
                 let e = &mut rev_extremes;
                 e[0] = e[0].min(x);
                 e[1] = e[1].max(x);
@@ -131,15 +255,19 @@ pub fn run<L: Lanes, O: Observe<L>>(
                 e[3] = e[3].max(yy);
             }
             if any_sampling {
+                let rate = drives.as_ref().map_or(one, |d| d[2].k);
+                let casing = || stepper.casing(&phases, ys, rate);
                 let view = StepView {
                     rev,
                     step,
-                    y: &y,
+                    y: ys,
                     angle: TAU * (rev as f64 + (step + 1) as f64 / n as f64),
-                    coeffs: &rk4.coeffs,
-                    rotor: (phases[2].rotor_cos, phases[2].rotor_sin),
+                    node: (ys[at], ys[at + 1]),
+                    rub: stepper.rub_distance(ys),
+                    casing: &casing,
+                    rotor: stepper.rotor(&phases, 2),
                     // The step end's drive (its last stage).
-                    rate: drives.as_ref().map_or(one, |d| d[2].k),
+                    rate,
                     driven,
                 };
                 observer.step(&view, &sampling);
@@ -151,8 +279,8 @@ pub fn run<L: Lanes, O: Observe<L>>(
             if !running[i] {
                 continue;
             }
-            let lane: [f64; NY] = y.map(|v| v.lane(i).into());
-            let end = match failure(lane[..NQ].iter().copied(), DIVERGE_UM) {
+            let lane: Vec<f64> = y.as_ref().iter().map(|v| v.lane(i).into()).collect();
+            let end = match failure(lane[..nq].iter().copied(), DIVERGE_UM) {
                 Some(status) => RevolutionEnd::Failed(status),
                 None if rev + 1 == totals[i] => RevolutionEnd::Last,
                 None => RevolutionEnd::Continues,
@@ -164,7 +292,9 @@ pub fn run<L: Lanes, O: Observe<L>>(
                 RevolutionEnd::Continues => {}
             }
         }
-        let growth = integration.lyapunov.then(|| renormalise(&y, &mut z, d0));
+        let growth = integration
+            .lyapunov
+            .then(|| renormalise(y.as_ref(), z.as_mut(), d0));
         if let Some(growth) = growth {
             for i in (0..lanes).filter(|&i| running[i]) {
                 observer.growth(i, rev, growth.lane(i).into());
@@ -179,7 +309,8 @@ pub fn run<L: Lanes, O: Observe<L>>(
         // and the renormalisation (the kernel's order).
         for &i in settling.iter().filter(|&&i| running[i]) {
             settles[i].merge_extremes(rev_extremes.map(|e| e.lane(i)));
-            let q = [dof::XRP, dof::YRP, NQ + dof::XRP, NQ + dof::YRP].map(|j| y[j].lane(i));
+            let ys = y.as_ref();
+            let q = [at, at + 1, nq + at, nq + at + 1].map(|j| ys[j].lane(i));
             let g = growth.map_or(L::Scalar::from_f64(1.0), |g| g.lane(i));
             if settles[i].end_revolution(rev, q, g) && rev + 1 < window_start[i] {
                 window_start[i] = rev + 1;

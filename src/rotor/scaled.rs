@@ -379,6 +379,59 @@ impl Scaled<f64> {
     }
 }
 
+/// Micrometres in one unit of L = `length` [m], a power of ten ([`deviation_length`]),
+/// exactly: 1 for the paper's rotor.
+pub fn micrometres(length: f64) -> f64 {
+    let exponent = (length.log10().round()) as i32 + 6;
+    if exponent < 0 {
+        1.0 / 10f64.powi(-exponent)
+    } else {
+        10f64.powi(exponent)
+    }
+}
+
+/// One rub of a model in a scaling, as an observer reads it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RubAt<T> {
+    pub joins: Joins,
+    /// kr·L [N per unit u] and δ/L.
+    pub kr: T,
+    pub clearance: T,
+    pub offset: [T; 2],
+}
+
+impl<T: Real> RubAt<T> {
+    /// The distance r [units of L] from the rub's centre at deviations `u` (the r of
+    /// `rub_law`).
+    #[inline(always)]
+    pub fn distance(&self, u: &[T]) -> T {
+        let [dx, dy] = across(u, self.joins);
+        let d = [dx + self.offset[0], dy + self.offset[1]];
+        (d[0] * d[0] + d[1] * d[1]).sqrt()
+    }
+}
+
+impl<T: Real> Scaled<T> {
+    /// The rubs, in file order.
+    pub fn rubs(&self) -> impl Iterator<Item = RubAt<T>> + '_ {
+        self.terms.iter().filter_map(|t| match t {
+            Term::Rub {
+                joins,
+                kr,
+                clearance,
+                offset,
+                ..
+            } => Some(RubAt {
+                joins: *joins,
+                kr: *kr,
+                clearance: *clearance,
+                offset: *offset,
+            }),
+            _ => None,
+        })
+    }
+}
+
 /// The force of a spring (or, with velocities, a damper) `[kxx, kyy, kxy, kyx]` on its
 /// first node at relative displacement (dx, dy): −k·d.
 #[inline(always)]

@@ -158,12 +158,12 @@ impl Recorder<'_> {
 impl<L: Lanes> Observe<L> for Recorder<'_> {
     fn step(&mut self, v: &StepView<L>, _running: &[bool]) {
         if (v.step + 1).is_multiple_of(self.every) {
-            let y: [f64; NY] = v.y.map(|x| x.lane(0).into());
+            let y: [f64; NY] = std::array::from_fn(|j| v.y[j].lane(0).into());
             self.record(v.angle, &y);
         }
     }
 
-    fn end_revolution(&mut self, _lane: usize, rev: u32, y: &[f64; NY], end: RevolutionEnd) {
+    fn end_revolution(&mut self, _lane: usize, rev: u32, y: &[f64], end: RevolutionEnd) {
         match end {
             RevolutionEnd::Failed(status) => self.failed = Some(status),
             _ if (rev + 1) as f64 >= self.steady_rev - 1e-9 => {
@@ -175,7 +175,7 @@ impl<L: Lanes> Observe<L> for Recorder<'_> {
 }
 
 /// Disk Poincaré point of a scaled state at speed ω (velocity w·L·ω → mm/s).
-pub fn poincare_point(y: &[f64; NY], speed: f64) -> PoincarePoint {
+pub fn poincare_point(y: &[f64], speed: f64) -> PoincarePoint {
     [
         y[dof::XRP],
         y[dof::YRP],

@@ -347,3 +347,16 @@ fn the_deviation_length_is_a_power_of_ten_at_most_a_fifth_of_the_smallest_cleara
     j.set("rub.clearance", 50.0).unwrap();
     assert_eq!(deviation_length(&j), 10.0);
 }
+
+#[test]
+fn micrometres_in_a_unit_of_l_are_exact_powers_of_ten() {
+    for (length, um) in [
+        (1e-6, 1.0),
+        (1e-5, 10.0),
+        (1e-7, 0.1),
+        (1e-3, 1000.0),
+        (1e-9, 1e-3),
+    ] {
+        assert_eq!(micrometres(length), um, "L = {length:e} m");
+    }
+}
