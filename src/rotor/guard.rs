@@ -44,7 +44,8 @@ pub fn step_limit(rotor: &Rotor, st: &Statics) -> Result<StepLimit, String> {
     };
     for e in &rotor.elements {
         match e.kind {
-            Kind::Rub if e.value("kr") > 0.0 => {
+            // A rub off (kr = 0) or a bearing with no stated deflection adds nothing.
+            Kind::Rub => {
                 let (kr, f) = (e.value("kr"), e.value("f"));
                 let mu = e.value("friction_sign") * f;
                 add(e, [[kr, -kr * mu], [kr * mu, kr]], 0);
@@ -55,7 +56,7 @@ pub fn step_limit(rotor: &Rotor, st: &Statics) -> Result<StepLimit, String> {
                     add(e, [[c, 0.0], [0.0, c]], n);
                 }
             }
-            Kind::BallBearing if e.value("guard_deflection") > 0.0 => {
+            Kind::BallBearing => {
                 // Every ball at δ past the clearance: Σ_j 1.5·Cb·√δ·n_j·n_jᵀ = 1.5·Cb·√δ·Nb/2·I
                 // (equally spaced directions).
                 let k =
@@ -171,5 +172,81 @@ mod tests {
             loaded > 0.0 && (loaded - want).abs() > 1e-3 * want,
             "{loaded}"
         );
+    }
+
+    #[test]
+    fn a_rub_between_two_nodes_couples_them_with_opposite_signs() {
+        // A disk (10 kg on 1e6 N/m, 200 N s/m) and a stator (50 kg on 2e7 N/m, 1000 N s/m),
+        // each to the ground, a link (3e6 N/m) and the rub between them (kr = 5e6, μ = 0.1):
+        // against the state matrix assembled here by hand, K = [[k1·I + B, −B], [−B, k2·I +
+        // B]] with B = kl·I + kr·[[1, −μ], [μ, 1]]. (Without the link, turning the stator's
+        // coordinates over would give the same |λ| for either sign of the coupling.)
+        let text = r#"
+            name = "two"
+            gravity = false
+            [[node]]
+            name = "disk"
+            mass = 10.0
+            [[node]]
+            name = "stator"
+            mass = 50.0
+            [[element]]
+            kind = "spring"
+            name = "shaft"
+            between = ["disk", "ground"]
+            k = 1.0e6
+            [[element]]
+            kind = "spring"
+            name = "mount"
+            between = ["stator", "ground"]
+            k = 2.0e7
+            [[element]]
+            kind = "spring"
+            name = "link"
+            between = ["disk", "stator"]
+            k = 3.0e6
+            [[element]]
+            kind = "damper"
+            name = "shaft_damping"
+            between = ["disk", "ground"]
+            c = 200.0
+            [[element]]
+            kind = "damper"
+            name = "mount_damping"
+            between = ["stator", "ground"]
+            c = 1000.0
+            [[element]]
+            kind = "rub"
+            name = "rub"
+            between = ["disk", "stator"]
+            clearance = 1.0e-4
+            kr = 5.0e6
+            f = 0.1
+        "#;
+        let r = parse(text).unwrap();
+        let (kr, mu) = (5e6, 0.1);
+        let kl = 3e6;
+        let rub = [[kl + kr, -kr * mu], [kr * mu, kl + kr]];
+        let (mass, k, c) = (
+            [10.0, 10.0, 50.0, 50.0],
+            [1e6, 1e6, 2e7, 2e7],
+            [200.0, 200.0, 1e3, 1e3],
+        );
+        let mut a = nalgebra::DMatrix::<f64>::zeros(8, 8);
+        for i in 0..4 {
+            a[(i, 4 + i)] = 1.0;
+            a[(4 + i, i)] -= k[i] / mass[i];
+            a[(4 + i, 4 + i)] -= c[i] / mass[i];
+            for j in 0..4 {
+                let sign = if (i < 2) == (j < 2) { 1.0 } else { -1.0 };
+                a[(4 + i, j)] -= sign * rub[i % 2][j % 2] / mass[i];
+            }
+        }
+        let want = a
+            .complex_eigenvalues()
+            .iter()
+            .fold(0.0f64, |m, l| m.max(l.norm()));
+        let got = limit(&r).lambda_max;
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
     }
 }
