@@ -137,3 +137,103 @@ pub fn ramp_revolutions(revs: u64, transient_revs: u32, n: u32) -> Option<u32> {
             && r as u64 * n as u64 <= MAX_RAMP_STEPS
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::modal::RK4_STABILITY_RADIUS;
+    use crate::model::static_equilibrium;
+
+    fn case(speed: f64, max_step: f64, structure: &str) -> StabilityCase {
+        StabilityCase {
+            speed,
+            structure: structure.into(),
+            limit: StepLimit {
+                lambda_max: RK4_STABILITY_RADIUS / max_step,
+                max_step,
+            },
+        }
+    }
+
+    const SWEEP: GuardSite = GuardSite::Sweep { ramp: false };
+
+    #[test]
+    fn a_step_at_the_limit_passes_and_the_next_float_beyond_it_is_refused() {
+        let (n, speed) = (64, 100.0);
+        let step = TAU / (speed * n as f64);
+        assert!(guard(&[case(speed, step, "")], n, SWEEP).is_ok());
+        let e = guard(&[case(speed, step.next_down(), "")], n, SWEEP).unwrap_err();
+        assert!(e.to_string().contains("at 100 rad/s"), "{e}");
+    }
+
+    #[test]
+    fn the_refusal_names_the_case_furthest_beyond_its_limit() {
+        // At 100 rad/s the step is 2.5 times its limit, at 400 rad/s 3.5 times: the second is
+        // named, in either order. (Its step, and its step times its limit, are the smaller.)
+        let n = 64;
+        let step = |speed: f64| TAU / (speed * n as f64);
+        let a = case(100.0, step(100.0) / 2.5, "kt = 1");
+        let b = case(400.0, step(400.0) / 3.5, "kt = 2");
+        for cases in [[a.clone(), b.clone()], [b, a]] {
+            let e = guard(&cases, n, SWEEP).unwrap_err().to_string();
+            assert!(
+                e.contains("at 400 rad/s") && e.contains("with kt = 2"),
+                "{e}"
+            );
+            // 3.5 times 64 steps, within the clock's range: the advice is a step count.
+            assert!(e.contains("use steps_per_rev ≥ 22"), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_dynamic_only_keys_leave_the_static_equilibrium_where_it_was() {
+        // docs/model.md §4: the equilibrium has no imbalance and no rub, so e, f, δ and kr
+        // never move it, and every structural value does. From the geometric reference the
+        // rub is engaged at rest (δ = 0.1 µm here, below the disk's sag): kr then stiffens
+        // the linearisation's step limit and is not dynamic only.
+        use crate::model::modal::rk4_step_limit;
+        let moved = |p: &Params, key: &str| {
+            let mut q = p.clone();
+            let v = q.get_f64(key).unwrap();
+            q.set_f64(key, v * 1.5 + 1e-6).unwrap();
+            static_equilibrium(&q).unwrap().q != static_equilibrium(p).unwrap().q
+        };
+        let p = Params::preset("paper_printed").unwrap();
+        let mut geometric = p.clone();
+        geometric.rub_reference = RubReference::Geometric;
+        geometric.set_f64("delta", 1e-7).unwrap();
+        for key in ["e", "f", "delta"] {
+            for p in [&p, &geometric] {
+                assert!(dynamic_only(key, p) && !moved(p, key), "{key}");
+            }
+        }
+        assert!(dynamic_only("kr", &p) && !moved(&p, "kr"));
+        assert!(!dynamic_only("kr", &geometric));
+        let limit = |p: &Params| rk4_step_limit(p, &static_equilibrium(p).unwrap()).unwrap();
+        let mut stiffer = geometric.clone();
+        stiffer.set_f64("kr", geometric.kr * 10.0).unwrap();
+        assert!(limit(&stiffer).lambda_max > limit(&geometric).lambda_max);
+        assert!(!dynamic_only("kt", &p) && moved(&p, "kt"));
+    }
+
+    #[test]
+    fn a_ramp_fits_both_counters_up_to_their_last_step() {
+        // The half-step counter: at most u32::MAX / 2 ramp steps, one revolution a step.
+        let ramp = MAX_RAMP_STEPS;
+        assert_eq!(ramp_revolutions(ramp, 0, 1), Some(ramp as u32));
+        assert_eq!(ramp_revolutions(ramp + 1, 0, 1), None);
+        // At 2 steps a revolution, half as many revolutions.
+        let half = MAX_RAMP_STEPS / 2;
+        assert_eq!(ramp_revolutions(half, 0, 2), Some(half as u32));
+        assert_eq!(ramp_revolutions(half + 1, 0, 2), None);
+        // The instance's counter: transient and ramp at most u32::MAX steps (2 a
+        // revolution, after a transient long enough that the ramp's own 2·r stays within
+        // its counter).
+        let (t, n) = (1_500_000_000u32, 2u32);
+        let r = MAX_STEPS_PER_INSTANCE / n as u64 - t as u64;
+        assert!(r * n as u64 <= MAX_RAMP_STEPS);
+        assert_eq!(ramp_revolutions(r, t, n), Some(r as u32));
+        assert_eq!(ramp_revolutions(r + 1, t, n), None);
+        assert_eq!(ramp_revolutions(u32::MAX as u64 + 1, 0, 1), None);
+    }
+}
