@@ -603,3 +603,46 @@ fn model_checks_a_model_file_and_prints_its_closed_form_modes() {
         "preset \"dry\" is not in model",
     );
 }
+
+/// A bearing unloaded at rest (gravity off) with no stated `guard_deflection` is named: the
+/// guard has no bound for its Hertz stiffness. Stating one, or the paper's rotor under
+/// gravity, says nothing.
+#[test]
+fn model_names_a_bearing_the_guard_cannot_bound() {
+    let dir = tempdir();
+    let file = dir.path().join("bearing.toml");
+    fs::write(
+        &file,
+        r#"
+name = "one bearing"
+gravity = false
+[[node]]
+name = "m"
+mass = 2.0
+[[element]]
+kind = "ball_bearing"
+name = "b"
+between = ["m", "ground"]
+balls = 8
+outer_race_radius = 0.05
+inner_race_radius = 0.03
+clearance = 1.0e-6
+hertz = 1.0e10
+"#,
+    )
+    .unwrap();
+    let warning = "warning: ball bearing \"b\" is unloaded at rest and has no `guard_deflection`";
+    let o = rotorsweep(&["model", path_str(&file), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains(warning), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["rk4"]["unbounded_bearings"], serde_json::json!(["b"]));
+    let o = rotorsweep(&["model", path_str(&file), "--set", "b.guard_deflection=1e-6"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let o = rotorsweep(&["model", "models/chen2010.toml", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["rk4"]["unbounded_bearings"], serde_json::json!([]));
+}

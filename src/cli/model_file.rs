@@ -1,7 +1,7 @@
 //! `rotorsweep model FILE`: reads and checks a model file (docs/model-file.md) and prints its
 //! nodes, elements, static equilibrium, linearised modes and RK4 step limit.
 
-use crate::rotor::guard::step_limit;
+use crate::rotor::guard::{step_limit, unbounded_bearings};
 use crate::rotor::statics::{modes, state_matrix, statics};
 use crate::rotor::{Rotor, file};
 use clap::Args;
@@ -64,6 +64,17 @@ pub fn run(args: ModelFileArgs) -> anyhow::Result<()> {
         anyhow::bail!("--speed {w}: must be finite and > 0 [rad/s]");
     }
     let min_steps = args.speed.map(|w| limit.min_steps_per_rev(w));
+    let unbounded: Vec<&str> = unbounded_bearings(&rotor, &s)
+        .iter()
+        .map(|e| e.name.as_str())
+        .collect();
+    for name in &unbounded {
+        crate::say!(
+            "warning: ball bearing \"{name}\" is unloaded at rest and has no `guard_deflection`: \
+             the RK4 guard leaves out its Hertz stiffness 1.5·Cb·√δ, which a run that loads it \
+             meets; state its largest deflection [m] to bound it"
+        );
+    }
     if args.json {
         let nodes: Vec<_> = rotor
             .nodes
@@ -86,6 +97,7 @@ pub fn run(args: ModelFileArgs) -> anyhow::Result<()> {
                 "max_step_s": limit.max_step,
                 "speed_rad_s": args.speed,
                 "min_steps_per_rev": min_steps,
+                "unbounded_bearings": unbounded,
             },
         });
         crate::show!("{}", serde_json::to_string_pretty(&report)?);

@@ -70,6 +70,27 @@ pub fn step_limit(rotor: &Rotor, st: &Statics) -> Result<StepLimit, String> {
     StepLimit::of_state_matrix(&a).map_err(|e| format!("model \"{}\": {e}", rotor.name))
 }
 
+/// The ball bearings the guard has no bound for: unloaded at the statics `st` (the inner −
+/// outer displacement within the clearance, so no ball touches at any cage angle) and with
+/// no stated `guard_deflection` — their Hertz stiffness is then absent from the guard,
+/// though a run that loads them meets it.
+pub fn unbounded_bearings<'a>(rotor: &'a Rotor, st: &Statics) -> Vec<&'a Element> {
+    rotor
+        .of_kind(Kind::BallBearing)
+        .filter(|e| e.value("guard_deflection") == 0.0)
+        .filter(|e| {
+            let at = |k: usize| {
+                e.nodes.get(k).copied().flatten().map_or([0.0; 2], |n| {
+                    let c = rotor.coord(n);
+                    [st.q[c], st.q[c + 1]]
+                })
+            };
+            let (inner, outer) = (at(0), at(1));
+            (inner[0] - outer[0]).hypot(inner[1] - outer[1]) <= e.value("clearance")
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,5 +269,80 @@ mod tests {
             .fold(0.0f64, |m, l| m.max(l.norm()));
         let got = limit(&r).lambda_max;
         assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+    }
+
+    #[test]
+    fn a_bearing_unloaded_at_rest_without_a_stated_deflection_is_named() {
+        // The 2 kg on one bearing to the ground: unloaded with gravity off, so the guard has
+        // no bound for it until a deflection is stated; under gravity its weight sags it
+        // past the 1 µm clearance and loads it.
+        let text = r#"
+            name = "b"
+            gravity = false
+            [[node]]
+            name = "m"
+            mass = 2.0
+            [[element]]
+            kind = "ball_bearing"
+            name = "b"
+            between = ["m", "ground"]
+            balls = 8
+            outer_race_radius = 0.05
+            inner_race_radius = 0.03
+            clearance = 1.0e-6
+            hertz = 1.0e10
+        "#;
+        let mut r = parse(text).unwrap();
+        let names = |r: &Rotor| -> Vec<String> {
+            unbounded_bearings(r, &statics(r).unwrap())
+                .iter()
+                .map(|e| e.name.clone())
+                .collect()
+        };
+        assert_eq!(names(&r), ["b"]);
+        r.set("b.guard_deflection", 1e-6).unwrap();
+        assert!(names(&r).is_empty());
+        r.set("b.guard_deflection", 0.0).unwrap();
+        r.gravity = true;
+        let st = statics(&r).unwrap();
+        assert!(st.q[1].abs() > 1e-6, "the sag {} m", st.q[1]);
+        assert!(names(&r).is_empty());
+        // Between two nodes each on its own spring with the same k/m (cross-coupled, so
+        // that they sag sideways too), both move alike and the bearing between them stays
+        // unloaded: what counts is inner − outer.
+        let pair = format!(
+            "{}\n{}",
+            text.replace("gravity = false", "gravity = true")
+                .replace("[\"m\", \"ground\"]", "[\"m\", \"housing\"]"),
+            r#"
+            [[node]]
+            name = "housing"
+            mass = 4.0
+            [[element]]
+            kind = "spring"
+            name = "shaft"
+            between = ["m", "ground"]
+            kxx = 2.0e6
+            kyy = 2.0e6
+            kxy = 1.0e6
+            kyx = 1.0e6
+            [[element]]
+            kind = "spring"
+            name = "mount"
+            between = ["housing", "ground"]
+            kxx = 4.0e6
+            kyy = 4.0e6
+            kxy = 2.0e6
+            kyx = 2.0e6
+            "#
+        );
+        let r = parse(&pair).unwrap();
+        let st = statics(&r).unwrap();
+        // K·q = (0, −m·g) per node: q = (1, −2)·9.81e-6/1.5 m.
+        let sag = [9.81e-6 / 1.5, -2.0 * 9.81e-6 / 1.5];
+        for (got, want) in st.q[..2].iter().zip(sag) {
+            assert!((got - want).abs() < 1e-12, "{:?} m", &st.q[..2]);
+        }
+        assert_eq!(names(&r), ["b"]);
     }
 }
