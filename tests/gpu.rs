@@ -667,3 +667,188 @@ fn a_continuation_carried_on_the_device_starts_where_the_hosts_carry_does() {
         }
     }
 }
+
+/// Runs entry `probe_rhs` of `source` once per instance over `input` (binding 0) into
+/// `out_len` values (binding 1).
+fn run_probe<T: bytemuck::Pod>(
+    ctx: &rotorsweep::gpu::GpuContext,
+    source: &str,
+    input: &[T],
+    out_len: usize,
+) -> Vec<T> {
+    let device = &ctx.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("generated model probe"),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("probe_rhs"),
+        layout: None,
+        module: &module,
+        entry_point: Some("probe_rhs"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let size = |n: usize| (n * std::mem::size_of::<T>()) as u64;
+    let buffer = |n: usize, usage| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: None,
+            size: size(n),
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    use wgpu::BufferUsages as U;
+    let inputs = buffer(input.len(), U::STORAGE | U::COPY_DST);
+    let outputs = buffer(out_len, U::STORAGE | U::COPY_SRC);
+    let readback = buffer(out_len, U::MAP_READ | U::COPY_DST);
+    ctx.queue
+        .write_buffer(&inputs, 0, bytemuck::cast_slice(input));
+    let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: inputs.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: outputs.as_entire_binding(),
+            },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind, &[]);
+        pass.dispatch_workgroups((out_len as u32).div_ceil(64), 1, 1);
+    }
+    encoder.copy_buffer_to_buffer(&outputs, 0, &readback, 0, size(out_len));
+    ctx.queue.submit([encoder.finish()]);
+    let slice = readback.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |r| r.expect("mapped"));
+    device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .unwrap();
+    let values = bytemuck::pod_collect_to_vec(&slice.get_mapped_range().unwrap());
+    assert!(ctx.errors.lock().unwrap().is_none(), "{:?}", ctx.errors);
+    values
+}
+
+/// The right-hand side generated from a model file (src/gpu/model_wgsl.rs) on the device,
+/// against the CPU's (`rotor::scaled::rhs`) in f64 and in the device's precision, as the
+/// hand-written kernel's probe is held: the Jeffcott example (in and out of contact) and
+/// every shipped model, at two speeds, so that the damping, imbalance and masses are read
+/// per instance and the rest inlined.
+#[test]
+fn a_generated_models_rhs_on_the_device_is_the_cpus() {
+    use rotorsweep::gpu::model_wgsl::{generate, probe_source};
+    use rotorsweep::rotor::scaled::{Angles, Scaled, Scaling, cage_angles, deviation_length};
+    use rotorsweep::rotor::statics::statics;
+    let mut models =
+        vec![rotorsweep::rotor::file::parse(&crate::common::model_file_example()).unwrap()];
+    for entry in std::fs::read_dir("models").unwrap() {
+        models.push(rotorsweep::rotor::file::load(&entry.unwrap().path()).unwrap());
+    }
+    for precision in [Precision::F32, Precision::F64] {
+        for ctx in crate::common::gpu_contexts(precision) {
+            for rotor in &models {
+                let st = statics(rotor).unwrap();
+                let sets: Vec<Scaled<f64>> = [300.0, 900.0]
+                    .map(|w| {
+                        Scaled::new(
+                            rotor,
+                            w,
+                            &Scaling::deviation(w, deviation_length(rotor), &st),
+                        )
+                    })
+                    .into();
+                let refs: Vec<&Scaled<f64>> = sets.iter().collect();
+                let (source, width) = probe_source(rotor, &refs, precision).unwrap();
+                let generated = generate(rotor, &refs, precision).unwrap();
+                assert!(!generated.coef.is_empty());
+                let n = rotor.n_coords();
+                // Eight points of each instance: states ~10 units of L from the statics (the
+                // Jeffcott clearance is 10), shaft angles around the revolution.
+                let mut points = Vec::new();
+                for (i, s) in sets.iter().enumerate() {
+                    for k in 0..8 {
+                        let y: Vec<f64> = (0..2 * n)
+                            .map(|j| {
+                                let v = ((j * 7 + k * 13 + i * 5) as f64 * 0.37).sin();
+                                if j < n { 12.0 * v } else { 3.0 * v }
+                            })
+                            .collect();
+                        let phi = 0.7 * k as f64 + 0.3;
+                        let cages: Vec<[f64; 2]> = cage_angles(rotor, phi)
+                            .iter()
+                            .map(|t| [t.cos(), t.sin()])
+                            .collect();
+                        points.push((s, y, [phi.cos(), phi.sin()], cages));
+                    }
+                }
+                let mut input = Vec::new();
+                for (s, y, r, cages) in &points {
+                    input.extend(y.iter().copied());
+                    input.extend(r);
+                    input.extend(cages.iter().flatten());
+                    input.extend(generated.coef_values(s));
+                    assert_eq!(input.len() % width, 0);
+                }
+                let out_len = points.len() * 2 * n;
+                let got: Vec<f64> = match precision {
+                    Precision::F32 => {
+                        let x: Vec<f32> = input.iter().map(|&v| v as f32).collect();
+                        run_probe(&ctx, &source, &x, out_len)
+                            .into_iter()
+                            .map(f64::from)
+                            .collect()
+                    }
+                    Precision::F64 => run_probe(&ctx, &source, &input, out_len),
+                };
+                for (k, (s, y, r, cages)) in points.iter().enumerate() {
+                    let got = &got[k * 2 * n..(k + 1) * 2 * n];
+                    let mut d64 = vec![0.0; 2 * n];
+                    let at = Angles { rotor: *r, cages };
+                    rotorsweep::rotor::scaled::rhs(s, &at, y, &mut d64, &mut vec![0.0; n]);
+                    let s32 = s.cast::<f32>();
+                    let c32: Vec<[f32; 2]> = cages.iter().map(|c| c.map(|v| v as f32)).collect();
+                    let at32 = Angles {
+                        rotor: r.map(|v| v as f32),
+                        cages: &c32,
+                    };
+                    let y32: Vec<f32> = y.iter().map(|&v| v as f32).collect();
+                    let mut d32 = vec![0.0f32; 2 * n];
+                    rotorsweep::rotor::scaled::rhs(&s32, &at32, &y32, &mut d32, &mut vec![0.0; n]);
+                    let d32: Vec<f64> = d32.into_iter().map(f64::from).collect();
+                    let rel = |a: &[f64], b: &[f64]| {
+                        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                        a.iter()
+                            .zip(b)
+                            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+                            / scale
+                    };
+                    let bound = match precision {
+                        Precision::F32 => 1e-5,
+                        Precision::F64 => 1e-12,
+                    };
+                    let (e64, e32) = (rel(got, &d64), rel(got, &d32));
+                    assert!(
+                        e64 < bound,
+                        "{} {precision:?} {} point {k}: vs CPU f64 {e64:e}",
+                        ctx.adapter.name,
+                        rotor.name
+                    );
+                    if precision == Precision::F32 {
+                        assert!(e32 < 1e-5, "{} point {k}: vs CPU f32 {e32:e}", rotor.name);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -8,6 +8,7 @@ pub mod decode;
 pub mod kernel;
 pub mod layout;
 pub mod memory;
+pub mod model_wgsl;
 mod resources;
 pub mod shader;
 

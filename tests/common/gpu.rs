@@ -83,6 +83,21 @@ pub fn gpu_backends(precision: Precision) -> Vec<GpuBackend> {
     out
 }
 
+/// The device of every required API (or, with the variable unset, of those that have an
+/// adapter) in `precision`, for tests that run their own shaders.
+pub fn gpu_contexts(precision: Precision) -> Vec<GpuContext> {
+    let policy = GpuPolicy::from_env();
+    let mut out = Vec::new();
+    for api in policy.apis() {
+        let backends = parse_backends(Some(&api)).expect("a known API");
+        match GpuContext::open(backends, None, precision) {
+            Ok(ctx) => out.push(ctx),
+            Err(e) => policy.cannot_run(&api, precision, &format!("{e:#}")),
+        }
+    }
+    out
+}
+
 /// The `--gpu-backend` values command-line tests run sweeps on: the required APIs, or (with
 /// the variable unset) those of Vulkan and GL that have an adapter.
 pub fn gpu_cli_apis() -> Vec<String> {

@@ -104,7 +104,7 @@ pub fn log_log_slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
-pub use gpu::{gpu_backends, gpu_cli_apis};
+pub use gpu::{gpu_backends, gpu_cli_apis, gpu_contexts};
 
 /// A CSV file of a results directory read by column name, with the `csv` crate (not the
 /// product's own reader, which is what the tests check).
