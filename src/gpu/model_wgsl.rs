@@ -7,7 +7,7 @@
 //! against the twin); one that differs is read from the instance's `Coef` (`c.<name>`).
 
 use crate::rotor::Rotor;
-use crate::rotor::scaled::{Scaled, Term};
+use crate::rotor::scaled::{Joins, Scaled, Term};
 use crate::vocab::Precision;
 use std::fmt::Write;
 
@@ -170,15 +170,20 @@ pub fn model_wgsl(
     instances: &[&Scaled<f64>],
     precision: Precision,
 ) -> Result<String, String> {
-    let real = match precision {
-        Precision::F32 => "f32",
-        Precision::F64 => "f64",
-    };
-    Ok(format!(
-        "alias real = {real};\nconst REAL_MIN_POSITIVE: real = {};\n{ELEMENTS}\n{}",
-        literal(f64::MIN_POSITIVE, precision),
-        generate(rotor, instances, precision)?.source
+    Ok(whole_module(
+        &generate(rotor, instances, precision)?,
+        precision,
     ))
+}
+
+/// A generated model after `alias real` and the element laws.
+fn whole_module(g: &Generated, precision: Precision) -> String {
+    format!(
+        "{}\nconst REAL_MIN_POSITIVE: real = {};\n{ELEMENTS}\n{}",
+        super::shader::real_alias(precision),
+        literal(f64::MIN_POSITIVE, precision),
+        g.source
+    )
 }
 
 /// What is generated of `rotor` (the model of every instance in `instances`, which share its
@@ -237,11 +242,11 @@ pub fn generate(
             let field = term_values(t)[j].0;
             values.get(format!("{name}_{field}"), Slot::Term(i, j))
         };
-        let across = |state: &str, j: &crate::rotor::scaled::Joins| match j.b {
+        let across = |state: &str, j: &Joins| match j.b {
             Some(b) => format!("s.{state}_{} - s.{state}_{}", node_of(j.a), node_of(b)),
             None => format!("s.{state}_{}", node_of(j.a)),
         };
-        let apply = |body: &mut String, j: &crate::rotor::scaled::Joins| {
+        let apply = |body: &mut String, j: &Joins| {
             writeln!(body, "        f_{} += f;", node_of(j.a)).unwrap();
             if let Some(b) = j.b {
                 writeln!(body, "        f_{} -= f;", node_of(b)).unwrap();
@@ -423,7 +428,7 @@ pub fn probe_source(
     precision: Precision,
 ) -> Result<(String, usize), String> {
     let g = generate(rotor, instances, precision)?;
-    let whole = model_wgsl(rotor, instances, precision)?;
+    let whole = whole_module(&g, precision);
     let n = rotor.nodes.len();
     let mut k = 0usize;
     let mut pair = || {

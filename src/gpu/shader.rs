@@ -18,11 +18,19 @@ pub const WORKGROUP_SIZE: u32 = 64;
 
 /// The sweep module's source in `precision`: `alias real = f32|f64;` and the shader files.
 pub fn sweep_source(precision: Precision) -> String {
+    format!(
+        "{}\n{COMMON}\n{PHASE}\n{MODEL}\n{SETTLE}\n{RK4}",
+        real_alias(precision)
+    )
+}
+
+/// `alias real = f32;` or `f64`: the number type every kernel is written in.
+pub fn real_alias(precision: Precision) -> String {
     let real = match precision {
         Precision::F32 => "f32",
         Precision::F64 => "f64",
     };
-    format!("alias real = {real};\n{COMMON}\n{PHASE}\n{MODEL}\n{SETTLE}\n{RK4}")
+    format!("alias real = {real};")
 }
 
 /// The naga capabilities the module needs in `precision` (and nothing else, so that a stray

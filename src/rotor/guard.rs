@@ -100,6 +100,25 @@ mod tests {
     use crate::rotor::statics::statics;
     use num_complex::Complex64;
 
+    /// 2 kg on an 8-ball bearing to the ground (Cb = 1e10, r0 = 1 µm), nothing else, gravity
+    /// off.
+    const ONE_BEARING: &str = r#"
+            name = "b"
+            gravity = false
+            [[node]]
+            name = "m"
+            mass = 2.0
+            [[element]]
+            kind = "ball_bearing"
+            name = "b"
+            between = ["m", "ground"]
+            balls = 8
+            outer_race_radius = 0.05
+            inner_race_radius = 0.03
+            clearance = 1.0e-6
+            hertz = 1.0e10
+        "#;
+
     /// The largest |λ| of m·λ² + c·λ + (a ± i·b) = 0 (isotropic damping c, stiffness
     /// [[a, −b], [b, a]] on one node of mass m).
     fn closed_form(m: f64, c: f64, a: f64, b: f64) -> f64 {
@@ -158,23 +177,7 @@ mod tests {
 
     #[test]
     fn a_stated_deflection_replaces_the_static_loads_of_a_bearing() {
-        // 2 kg on an 8-ball bearing to the ground (Cb = 1e10, r0 = 1 µm), nothing else.
-        let text = r#"
-            name = "b"
-            gravity = false
-            [[node]]
-            name = "m"
-            mass = 2.0
-            [[element]]
-            kind = "ball_bearing"
-            name = "b"
-            between = ["m", "ground"]
-            balls = 8
-            outer_race_radius = 0.05
-            inner_race_radius = 0.03
-            clearance = 1.0e-6
-            hertz = 1.0e10
-        "#;
+        let text = ONE_BEARING;
         let mut r = parse(text).unwrap();
         // Unloaded at rest: no stiffness, no limit.
         let l = limit(&r);
@@ -276,22 +279,7 @@ mod tests {
         // The 2 kg on one bearing to the ground: unloaded with gravity off, so the guard has
         // no bound for it until a deflection is stated; under gravity its weight sags it
         // past the 1 µm clearance and loads it.
-        let text = r#"
-            name = "b"
-            gravity = false
-            [[node]]
-            name = "m"
-            mass = 2.0
-            [[element]]
-            kind = "ball_bearing"
-            name = "b"
-            between = ["m", "ground"]
-            balls = 8
-            outer_race_radius = 0.05
-            inner_race_radius = 0.03
-            clearance = 1.0e-6
-            hertz = 1.0e10
-        "#;
+        let text = ONE_BEARING;
         let mut r = parse(text).unwrap();
         let names = |r: &Rotor| -> Vec<String> {
             unbounded_bearings(r, &statics(r).unwrap())

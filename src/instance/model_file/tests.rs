@@ -1,0 +1,113 @@
+use super::*;
+use crate::rotor::file::parse;
+use crate::rotor::file::tests::JEFFCOTT;
+
+#[test]
+fn a_run_refuses_steps_and_samples_it_cannot_take() {
+    let r = parse(JEFFCOTT).unwrap();
+    let twin64 = |steps, per_rev| twin::<f64>(&r, 100.0, 1, steps, per_rev).unwrap_err();
+    assert!(twin64(0, 1).contains("steps per revolution 0 outside 1..=32767"));
+    assert!(twin64(MAX_STEPS_PER_REV + 1, 1).contains("32768 outside"));
+    assert!(twin64(64, 0).contains("0 samples a revolution do not divide 64 steps"));
+    assert!(twin64(64, 48).contains("48 samples a revolution do not divide 64 steps"));
+    assert_eq!(twin::<f64>(&r, 100.0, 1, 64, 16).unwrap().q.len(), 17);
+    assert_eq!(
+        twin::<f64>(&r, 100.0, 1, MAX_STEPS_PER_REV, 1)
+            .unwrap()
+            .q
+            .len(),
+        2
+    );
+    let o = Rkf45Options::default();
+    assert!(
+        reference(&r, 100.0, 1, 0, &o)
+            .unwrap_err()
+            .contains("no samples")
+    );
+    assert_eq!(reference(&r, 100.0, 2, 3, &o).unwrap().q.len(), 7);
+}
+
+#[test]
+fn lanes_compute_bit_for_bit_what_each_instance_computes_alone() {
+    // Four Jeffcott rotors of one structure at their own stiffness, rub and speed
+    // (two in contact, one clear, one unstable and stopped by the divergence rule), in
+    // f64x4 and f32x8 lanes, against each alone in f64 and f32.
+    let mut variants = Vec::new();
+    for (k, kr, kxy) in [
+        (1e6, 5e6, 0.0),
+        (2e6, 5e6, 0.0),
+        (1e6, 0.0, 0.0),
+        (1e6, 0.0, 1e5),
+    ] {
+        let mut r = parse(JEFFCOTT).unwrap();
+        r.set("shaft.k", k).unwrap();
+        r.set("rub.kr", kr).unwrap();
+        r.set("shaft.kxy", kxy).unwrap();
+        r.set("shaft.kyx", -kxy).unwrap();
+        variants.push(r);
+    }
+    let speeds = [316.0, 447.0, 150.0, 100.0];
+    let pack: Vec<(&Rotor, f64)> = variants.iter().zip(speeds).collect();
+    let (revs, steps, per_rev) = (40, 128, 4);
+    let wide64 = twin_lanes::<wide::f64x4>(&pack, revs, steps, per_rev).unwrap();
+    let wide32 = twin_lanes::<wide::f32x8>(&pack, revs, steps, per_rev).unwrap();
+    for (i, &(r, speed)) in pack.iter().enumerate() {
+        let alone64 = twin::<f64>(r, speed, revs, steps, per_rev).unwrap();
+        let alone32 = twin::<f32>(r, speed, revs, steps, per_rev).unwrap();
+        assert_eq!(wide64[i].q, alone64.q, "f64 lane {i}");
+        assert_eq!(wide32[i].q, alone32.q, "f32 lane {i}");
+        assert_eq!(
+            (wide64[i].status, wide32[i].status),
+            (alone64.status, alone32.status)
+        );
+    }
+    assert_eq!(wide64[3].status, SolveStatus::Diverged);
+    assert!(wide64[3].q.len() < wide64[2].q.len());
+    // Lanes past the instances repeat the last one and are not returned.
+    assert_eq!(wide32.len(), 4);
+    // One structure per pack; at most one instance per lane.
+    let mut other = parse(JEFFCOTT).unwrap();
+    other.name = "without its rub".into();
+    other.elements.retain(|e| e.name != "rub");
+    let err = twin_lanes::<wide::f64x4>(&[pack[0], (&other, 300.0)], 1, 16, 1).unwrap_err();
+    assert!(
+        err.contains("instance 1 (model \"without its rub\")"),
+        "{err}"
+    );
+    let five = [pack[0]; 5];
+    assert!(
+        twin_lanes::<wide::f64x4>(&five, 1, 16, 1)
+            .unwrap_err()
+            .contains("5 instances for 4 lanes")
+    );
+    assert!(
+        twin_lanes::<f64>(&[], 1, 16, 1)
+            .unwrap_err()
+            .contains("0 instances for 1 lanes")
+    );
+}
+
+#[test]
+fn a_run_that_leaves_the_divergence_bound_stops_at_that_revolutions_end() {
+    // A cross-coupled shaft stiffness (kxy = −kyx = 1e5 N/m) against c = 200 N s/m on
+    // 10 kg at ωn = 316 rad/s whirls unstably at ≈ kxy/(2·m·ωn) − c/(2m) ≈ 5.8/s: from
+    // the imbalance's µm it leaves the bound, 1000·L = 10 mm (L = 10 µm from the rub's
+    // 100 µm clearance), after some twenty-five revolutions at 100 rad/s.
+    let mut r = parse(JEFFCOTT).unwrap();
+    r.set("shaft.kxy", 1e5).unwrap();
+    r.set("shaft.kyx", -1e5).unwrap();
+    r.set("rub.kr", 0.0).unwrap();
+    let run = twin::<f64>(&r, 100.0, 50, 256, 1).unwrap();
+    assert_eq!(run.status, SolveStatus::Diverged);
+    let stopped = run.q.len() - 1;
+    assert!((1..50).contains(&stopped), "{stopped} revolutions");
+    let largest = |q: &[f64]| q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (last, before) = (largest(&run.q[stopped]), largest(&run.q[stopped - 1]));
+    let bound = DIVERGE_UM * deviation_length(&r);
+    assert_eq!(bound, 1e-2);
+    assert!(last > bound && before <= bound, "{before} then {last} m");
+    let o = Rkf45Options::default();
+    let rkf = reference(&r, 100.0, 50, 1, &o).unwrap();
+    assert_eq!(rkf.status, SolveStatus::Diverged);
+    assert_eq!(rkf.q.len(), run.q.len());
+}
