@@ -229,9 +229,10 @@ fn a_sweep_of_the_papers_model_file_observes_what_the_hand_written_sweep_observe
     // The stator's acceleration is a small sum of large spring forces: in f32 the bound is
     // the hand-written model's own f32 error against f64, twice.
     use rotorsweep::instance::InstanceSetup;
-    use rotorsweep::instance::model_file::{Observed, integrate_file_lanes};
+    use rotorsweep::instance::model_file::integrate_file_lanes;
     use rotorsweep::instance::twin::integrate_instance;
     use rotorsweep::model::{Params, static_equilibrium};
+    use rotorsweep::rotor::Observed;
     use rotorsweep::verify::tolerances::TOLERANCES;
     use rotorsweep::vocab::Integration;
     let p = Params::preset("paper_printed").unwrap();
@@ -344,7 +345,8 @@ fn a_model_files_sweep_observables_are_in_micrometres_whatever_its_scale() {
     // The Jeffcott model runs in L = 10 µm (its 100 µm clearance): the sweep's disk
     // extremes, once in µm, are the extremes of the twin's recorded q [m] over the same
     // sampled revolutions (every step recorded), × 1e6.
-    use rotorsweep::instance::model_file::{Observed, integrate_file_lanes};
+    use rotorsweep::instance::model_file::integrate_file_lanes;
+    use rotorsweep::rotor::Observed;
     use rotorsweep::vocab::Integration;
     let rotor = parse(&crate::common::model_file_example()).unwrap();
     let (speed, transient, sampled, n) = (316.0, 30, 10, 128);

@@ -138,7 +138,11 @@ pub fn run(args: SweepArgs) -> Result<()> {
         progress: std::io::stderr().is_terminal(),
     };
     let outcome = protocol::sweep(&request, || {
-        let opened = open(&args.backend.options())?;
+        let options = args.backend.options();
+        let opened = match plan.model {
+            Some(_) => crate::backends::open_for_model_file(&options)?,
+            None => open(&options)?,
+        };
         crate::say!(
             "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
             plan.count,

@@ -58,12 +58,15 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         );
     })?;
     let checks = &report.checks;
+    let names: Vec<&str> = checks
+        .first()
+        .map(|c| c.parameters.iter().map(|(n, _)| n.as_str()).collect())
+        .unwrap_or_default();
+    let named: String = names.iter().map(|n| format!(" {n:>10}")).collect();
     crate::show!(
-        "{:>8} {:>10} {:>10} {:>10} {:>14} {:>12} {:>12} {:>12} {:>8} {:>8}  verdict",
+        "{:>8} {:>10}{named} {:>14} {:>12} {:>12} {:>12} {:>8} {:>8}  verdict",
         "index",
         "speed",
-        "kt",
-        "kr",
         "regime",
         "p2p x sweep",
         "p2p x ref",
@@ -72,12 +75,11 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "λ twin"
     );
     for c in checks {
+        let values: String = c.parameters.iter().map(|(_, v)| format!(" {v:>10.3e}")).collect();
         crate::show!(
-            "{:>8} {:>10.1} {:>10.3e} {:>10.3e} {:>14} {:>12.5} {:>12.5} {:>12.5} {:>8.3} {:>8.3}  {} ({})",
+            "{:>8} {:>10.1}{values} {:>14} {:>12.5} {:>12.5} {:>12.5} {:>8.3} {:>8.3}  {} ({})",
             c.index,
             c.speed_rad_s,
-            c.kt,
-            c.kr,
             c.regime.name(),
             c.p2p_x_stored,
             c.p2p_x_reference,

@@ -9,7 +9,9 @@
 //! 1000·L, and the reference's absolute tolerance is in units of L.
 
 use crate::instance::InstanceResult;
-use crate::instance::observer::{LaneStart, Observe, RevolutionEnd, StepView, SweepObserver};
+use crate::instance::observer::{
+    LaneStart, Observe, RevolutionEnd, RevolutionObservables, StepView, SweepObserver,
+};
 use crate::instance::twin::{LaneClocks, Stepper, run_stepper};
 use crate::integrate::rk4::RK4_STAGE_HALF_STEPS;
 use crate::integrate::rkf45::{Rkf45Options, SolveStats, SolveStatus, solve_system};
@@ -18,13 +20,13 @@ use crate::model::Phase;
 use crate::model::phase::{MAX_STEPS_PER_REV, PhaseClock};
 use crate::model::ramp::{Drive, RampCoeffs};
 use crate::model::real::Lanes;
-use crate::rotor::Rotor;
 use crate::rotor::element::Kind;
 use crate::rotor::forces::cage_ratio;
 use crate::rotor::scaled::{
     Angles, RubAt, Scaled, Scaling, deviation_length, forces, micrometres, rhs,
 };
-use crate::rotor::statics::statics;
+use crate::rotor::statics::{Statics, statics};
+use crate::rotor::{Observed, Rotor};
 use crate::vocab::Integration;
 use crate::vocab::{DIVERGE_UM, failure};
 use std::f64::consts::TAU;
@@ -55,26 +57,9 @@ pub fn reference(
     }
     let st = statics(rotor)?;
     let length = deviation_length(rotor);
-    let scaled = Scaled::new(rotor, speed, &Scaling::deviation(speed, length, &st));
     let n = rotor.n_coords();
-    // θ1 = ratio·φ + phase of each ball bearing; in the deviation form φ = τ.
-    let cages: Vec<[f64; 2]> = rotor
-        .of_kind(Kind::BallBearing)
-        .map(|b| [cage_ratio(b), b.value("cage_phase_deg").to_radians()])
-        .collect();
-    let mut angles = vec![[0.0; 2]; cages.len()];
-    let mut f = vec![0.0; n];
-    let system = |tau: f64, y: &[f64], dy: &mut [f64]| {
-        for (a, [ratio, phase]) in angles.iter_mut().zip(&cages) {
-            let theta = ratio * tau + phase;
-            *a = [theta.cos(), theta.sin()];
-        }
-        let at = Angles {
-            rotor: [tau.cos(), tau.sin()],
-            cages: &angles,
-        };
-        rhs(&scaled, &at, y, dy, &mut f);
-    };
+    let mut continuous = Continuous::new(rotor, speed, length, &st);
+    let system = |tau: f64, y: &[f64], dy: &mut [f64]| continuous.rhs(tau, y, dy);
     let outputs: Vec<f64> = (0..=revs * per_rev)
         .map(|k| TAU * k as f64 / per_rev as f64)
         .collect();
@@ -92,6 +77,163 @@ pub fn reference(
         stats: Some(stats),
         q,
     })
+}
+
+/// The deviation form of one model-file instance in continuous time, as the reference
+/// evaluates it: the shaft angle τ and each cage at θ = ratio·τ + phase, by library
+/// trigonometry.
+struct Continuous {
+    scaled: Scaled<f64>,
+    /// Each ball bearing's cage ratio and phase [rad].
+    cages: Vec<[f64; 2]>,
+    angles: Vec<[f64; 2]>,
+    forces: Vec<f64>,
+}
+
+impl Continuous {
+    fn new(rotor: &Rotor, speed: f64, length: f64, st: &Statics) -> Self {
+        let cages: Vec<[f64; 2]> = rotor
+            .of_kind(Kind::BallBearing)
+            .map(|b| [cage_ratio(b), b.value("cage_phase_deg").to_radians()])
+            .collect();
+        Continuous {
+            scaled: Scaled::new(rotor, speed, &Scaling::deviation(speed, length, st)),
+            angles: vec![[0.0; 2]; cages.len()],
+            cages,
+            forces: vec![0.0; rotor.n_coords()],
+        }
+    }
+
+    fn rhs(&mut self, tau: f64, y: &[f64], dy: &mut [f64]) {
+        let Continuous {
+            scaled,
+            cages,
+            angles,
+            forces,
+        } = self;
+        rhs(scaled, &angles_at(cages, angles, tau), y, dy, forces);
+    }
+
+    /// The scaled acceleration of coordinates `i`, `i + 1` at (τ, y).
+    fn acceleration(&mut self, tau: f64, y: &[f64], i: usize) -> (f64, f64) {
+        let mut f = vec![0.0; self.forces.len()];
+        let at = angles_at(&self.cages, &mut self.angles, tau);
+        forces(&self.scaled, &at, y, &mut f);
+        let m = &self.scaled.inv_mass;
+        (f[i] * m[i], f[i + 1] * m[i + 1])
+    }
+}
+
+/// The angles at shaft angle τ: each cage at θ = ratio·τ + phase (`cages`), into `angles`.
+fn angles_at<'a>(cages: &[[f64; 2]], angles: &'a mut [[f64; 2]], tau: f64) -> Angles<'a, f64> {
+    for (a, [ratio, phase]) in angles.iter_mut().zip(cages) {
+        let theta = ratio * tau + phase;
+        *a = [theta.cos(), theta.sin()];
+    }
+    Angles {
+        rotor: [tau.cos(), tau.sin()],
+        cages: angles,
+    }
+}
+
+/// The sweep's observables of one model-file instance (rotor, speed [rad/s]) by the f64
+/// reference (adaptive RKF45 at `rtol`, atol `rtol` units of L, the continuous angles of
+/// [`Continuous`]), output at the sweep's N points a revolution and observed there by the
+/// same hooks, in the same order, as the twin; with the observables of each sampled
+/// revolution alone. In µm, as [`integrate_file_lanes`].
+pub fn reference_observed(
+    rotor: &Rotor,
+    speed: f64,
+    observed: &Observed,
+    integration: &Integration,
+    rtol: f64,
+) -> Result<(InstanceResult, Vec<RevolutionObservables>), String> {
+    // The pack gives the observed coordinates and rub exactly as the twin's.
+    let pack = FilePack::<f64>::new(&[(rotor, speed)], integration.steps_per_rev, observed)?;
+    let (at, casing_at, rub, (delta, kr)) = (pack.observed, pack.casing, pack.rub, pack.contact[0]);
+    let length = pack.lengths[0];
+    let st = statics(rotor)?;
+    let n = rotor.n_coords();
+    let zeros = vec![0.0; 2 * n];
+    let lane = LaneStart {
+        delta,
+        kr,
+        bin_starts: &[],
+        clock: PhaseClock::of_cage(0.0, 0.0, integration.steps_per_rev),
+        initial: &zeros,
+    };
+    let section = [at, at + 1, n + at, n + at + 1];
+    let mut observer =
+        SweepObserver::<f64>::of_lanes(&[lane], section, integration).with_revolutions();
+    let continuous = std::cell::RefCell::new(Continuous::new(rotor, speed, length, &st));
+    let per_rev = integration.steps_per_rev as usize;
+    let transient = integration.transient_revs as usize;
+    let count = integration.total_revs() as usize * per_rev;
+    let outputs: Vec<f64> = (0..=count)
+        .map(|k| TAU * k as f64 / per_rev as f64)
+        .collect();
+    let options = Rkf45Options {
+        rtol,
+        atol: rtol,
+        ..Rkf45Options::default()
+    };
+    let mut y = zeros.clone();
+    let running = [true];
+    let (mut failed, mut reached) = (false, 0);
+    let system = |tau: f64, y: &[f64], dy: &mut [f64]| continuous.borrow_mut().rhs(tau, y, dy);
+    let (status, _) = solve_system(system, &mut y, &outputs, &options, |k, tau, y| {
+        if k == 0 {
+            return ControlFlow::Continue(());
+        }
+        reached = k;
+        let (rev, step) = ((k - 1) / per_rev, (k - 1) % per_rev);
+        if step == 0 {
+            observer.begin_revolution(rev as u32, &running);
+        }
+        if rev >= transient {
+            let casing = || continuous.borrow_mut().acceleration(tau, y, casing_at);
+            let view = StepView {
+                rev: rev as u32,
+                step: step as u32,
+                y,
+                angle: tau,
+                node: (y[at], y[at + 1]),
+                rub: rub.map_or(0.0, |r| r.distance(&y[..n])),
+                casing: &casing,
+                rotor: (tau.cos(), tau.sin()),
+                rate: 1.0,
+                driven: false,
+            };
+            observer.step(&view, &running);
+        }
+        if step + 1 == per_rev {
+            let end = match failure(y[..n].iter().copied(), DIVERGE_UM) {
+                Some(status) => RevolutionEnd::Failed(status),
+                None if k == count => RevolutionEnd::Last,
+                None => RevolutionEnd::Continues,
+            };
+            observer.end_revolution(0, rev as u32, y, end);
+            if let RevolutionEnd::Failed(status) = end {
+                failed = true;
+                return ControlFlow::Break(SolveStatus::from_failure(status));
+            }
+        }
+        ControlFlow::Continue(())
+    });
+    if status != SolveStatus::Ok && !failed {
+        // The solver gave up: the run stops in the revolution it had reached.
+        let rev = (reached / per_rev) as u32;
+        observer.end_revolution(0, rev, &y, RevolutionEnd::Failed(status.instance_status()));
+    }
+    let (result, revolutions) = observer.finish_with_revolutions(&y);
+    let um = micrometres(length);
+    Ok((
+        result.scaled_by::<f64>(um),
+        revolutions
+            .into_iter()
+            .map(|(e, c)| (e.map(|v| v * um), c))
+            .collect(),
+    ))
 }
 
 /// The divergence rule on the deviations u = y[..n], as a solve's status.
@@ -194,7 +336,7 @@ pub fn integrate_file_lanes<L: Lanes>(
         .finish(&y)
         .into_iter()
         .zip(lengths)
-        .map(|(r, l)| r.scaled_by(micrometres(l)))
+        .map(|(r, l)| r.scaled_by::<L::Scalar>(micrometres(l)))
         .collect())
 }
 
@@ -243,16 +385,6 @@ impl<L: Lanes> Observe<L> for Recorder {
             self.runs[lane].status = SolveStatus::from_failure(status);
         }
     }
-}
-
-/// What a sweep observes, by name: the node of the observables, the rub of the contact
-/// columns and the node of the casing acceleration (`None`: the first node, the first rub,
-/// the observed node).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Observed {
-    pub node: Option<String>,
-    pub rub: Option<String>,
-    pub casing: Option<String>,
 }
 
 /// Model-file instances of one structure in a pack of lanes, as the RK4 loop drives them

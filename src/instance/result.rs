@@ -4,6 +4,7 @@
 
 use crate::analysis::observe::{Extremes, RubContact};
 pub use crate::analysis::runup::{BIN_VALUES, empty_bin};
+use crate::model::Real;
 use crate::model::rhs::NY;
 use crate::vocab::{Integration, Status};
 
@@ -80,14 +81,17 @@ impl InstanceResult {
     }
 
     /// The same result with every length (the extremes, Poincaré points, series and casing
-    /// acceleration) times `factor`: from units of a model's L to µm.
-    pub fn scaled_by(mut self, factor: f64) -> Self {
-        self.extremes = self.extremes.map(|v| v * factor);
+    /// acceleration) times `factor`, rounded to the run's precision `T` (what the results
+    /// store, and what their derived cells are computed from): from units of a model's L to
+    /// µm.
+    pub fn scaled_by<T: Real + Into<f64>>(mut self, factor: f64) -> Self {
+        let scale = |v: f64| T::from_f64(v * factor).into();
+        self.extremes = self.extremes.map(scale);
         for p in &mut self.poincare {
-            *p = p.map(|v| v * factor);
+            *p = p.map(scale);
         }
         for s in self.series.iter_mut().chain(&mut self.casing) {
-            *s = s.map(|v| v * factor);
+            *s = s.map(scale);
         }
         self
     }

@@ -1,6 +1,7 @@
 //! `[axes]`: what each axis varies and its values, parsed and checked value by value.
 
 use crate::model::Params;
+use crate::rotor::Rotor;
 use anyhow::{Context, Result, bail};
 use std::f64::consts::TAU;
 
@@ -38,8 +39,10 @@ pub const MAX_OFFSET_MM_S: f64 = 1e6;
 pub enum AxisKind {
     /// Rotor speed; values in rad/s (`speed`) or rev/min (`speed_rpm`) as written.
     Speed { rpm: bool },
-    /// A real-valued model parameter (or group key).
+    /// A real-valued parameter of the paper's rotor (or group key).
     Param(String),
+    /// A numeric field of a model file (its dotted name or an alias), with its unit.
+    Field { key: String, unit: &'static str },
     /// An initial offset of the disk (`x0_um`, `y0_um`, `vx0_mm_s`, `vy0_mm_s`).
     Initial(Offset),
     /// The random initial state of `[initial]` (`sample`, values 0 … samples − 1).
@@ -56,7 +59,10 @@ impl AxisKind {
     pub fn is_parameter(&self) -> bool {
         matches!(
             self,
-            AxisKind::Speed { .. } | AxisKind::Param(_) | AxisKind::RampRate
+            AxisKind::Speed { .. }
+                | AxisKind::Param(_)
+                | AxisKind::Field { .. }
+                | AxisKind::RampRate
         )
     }
 }
@@ -77,6 +83,7 @@ impl Axis {
             AxisKind::Speed { rpm: false } => "rad/s",
             AxisKind::Speed { rpm: true } => "rev/min",
             AxisKind::Param(key) => Params::unit(key).unwrap_or(""),
+            AxisKind::Field { unit, .. } => unit,
             AxisKind::Initial(Offset::X | Offset::Y) => "µm",
             AxisKind::Initial(Offset::Vx | Offset::Vy) => "mm/s",
             AxisKind::Sample | AxisKind::Branch => "",
@@ -179,10 +186,80 @@ fn axis_values(name: &str, value: &toml::Value) -> Result<Vec<f64>> {
     Ok(values)
 }
 
+/// What the parameter axes of a spec vary: the paper's rotor, or a model file's.
+#[derive(Clone, Copy)]
+pub(super) enum Space<'a> {
+    Paper(&'a Params),
+    File(&'a Rotor),
+}
+
+impl Space<'_> {
+    /// The kind of the parameter axis `key`, if it names one.
+    fn parameter(self, key: &str) -> Option<AxisKind> {
+        match self {
+            Space::Paper(_) => Params::is_numeric_key(key).then(|| AxisKind::Param(key.into())),
+            Space::File(rotor) => rotor.unit(key).ok().map(|unit| AxisKind::Field {
+                key: key.into(),
+                unit,
+            }),
+        }
+    }
+
+    /// Why `key` is no axis, with the axes there are.
+    fn unknown(self, key: &str) -> String {
+        match self {
+            Space::Paper(_) if Params::known_keys().contains(&key) => {
+                " (not a real-valued parameter, so it cannot be swept)".to_string()
+            }
+            Space::Paper(_) => format!(
+                " (axes are speed, speed_rpm, an initial offset x0_um, y0_um, vx0_mm_s, vy0_mm_s, or a real-valued parameter: {})",
+                Params::known_keys()
+                    .into_iter()
+                    .filter(|k| Params::is_numeric_key(k))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Space::File(rotor) => format!(
+                " ({}; the other axes are speed and speed_rpm)",
+                rotor.unit(key).err().unwrap_or_default()
+            ),
+        }
+    }
+
+    /// Whether keys `a` and `b` set a parameter in common.
+    fn overlap(self, a: &str, b: &str) -> bool {
+        match self {
+            Space::Paper(_) => Params::keys_overlap(a, b),
+            Space::File(rotor) => match (rotor.resolve(a), rotor.resolve(b)) {
+                (Ok(ta), Ok(tb)) => ta.iter().any(|t| tb.contains(t)),
+                _ => false,
+            },
+        }
+    }
+
+    /// Refuses a value of `key` its parameter does not take.
+    fn check(self, name: &str, key: &str, v: f64) -> Result<()> {
+        match self {
+            Space::Paper(base) => {
+                let mut p = base.clone();
+                p.set_f64(key, v)?;
+                p.validate()
+                    .with_context(|| format!("axes.{name}: value {v}"))?;
+            }
+            Space::File(rotor) => {
+                let mut r = rotor.clone();
+                r.set(key, v)
+                    .map_err(|e| anyhow::anyhow!("axes.{name}: {e}"))?;
+            }
+        }
+        Ok(())
+    }
+}
+
 pub(super) fn parse_axes(
     table: &toml::Table,
     params: &toml::Table,
-    base: &Params,
+    space: Space,
     ramp: bool,
 ) -> Result<Vec<Axis>> {
     if table.is_empty() && !ramp {
@@ -200,27 +277,20 @@ pub(super) fn parse_axes(
             "speed_rpm" => AxisKind::Speed { rpm: true },
             "ramp_rate" if ramp => AxisKind::RampRate,
             "ramp_rate" => bail!("[axes]: `ramp_rate` varies the rate of a [ramp]: add one"),
-            key if Params::is_numeric_key(key) => AxisKind::Param(key.to_string()),
-            key if Offset::KEYS.iter().any(|(k, _)| *k == key) => AxisKind::Initial(
-                Offset::KEYS
-                    .iter()
-                    .find(|(k, _)| *k == key)
-                    .expect("listed")
-                    .1,
-            ),
+            key if space.parameter(key).is_some() => space.parameter(key).expect("a parameter"),
+            key if matches!(space, Space::Paper(_))
+                && Offset::KEYS.iter().any(|(k, _)| *k == key) =>
+            {
+                AxisKind::Initial(
+                    Offset::KEYS
+                        .iter()
+                        .find(|(k, _)| *k == key)
+                        .expect("listed")
+                        .1,
+                )
+            }
             key => {
-                let hint = if Params::known_keys().contains(&key) {
-                    " (not a real-valued parameter, so it cannot be swept)".to_string()
-                } else {
-                    format!(
-                        " (axes are speed, speed_rpm, an initial offset x0_um, y0_um, vx0_mm_s, vy0_mm_s, or a real-valued parameter: {})",
-                        Params::known_keys()
-                            .into_iter()
-                            .filter(|k| Params::is_numeric_key(k))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                };
+                let hint = space.unknown(key);
                 bail!("[axes]: unknown axis `{key}`{hint}");
             }
         };
@@ -243,24 +313,21 @@ pub(super) fn parse_axes(
                     bail!("axes.{name}: speed {bad} must be > 0");
                 }
             }
-            AxisKind::Param(key) => {
-                if let Some(p) = params.keys().find(|p| Params::keys_overlap(p, key)) {
+            AxisKind::Param(key) | AxisKind::Field { key, .. } => {
+                if let Some(p) = params.keys().find(|p| space.overlap(p, key)) {
                     bail!(
                         "[params].{p} and [axes].{key} set the same parameter: give it in one of them"
                     );
                 }
                 for other in &axes {
-                    if let AxisKind::Param(k) = &other.kind
-                        && Params::keys_overlap(k, key)
+                    if let AxisKind::Param(k) | AxisKind::Field { key: k, .. } = &other.kind
+                        && space.overlap(k, key)
                     {
                         bail!("[axes]: `{key}` and `{k}` set the same parameter");
                     }
                 }
                 for &v in &values {
-                    let mut p = base.clone();
-                    p.set_f64(key, v)?;
-                    p.validate()
-                        .with_context(|| format!("axes.{name}: value {v}"))?;
+                    space.check(name, key, v)?;
                 }
             }
             AxisKind::Initial(o) => {

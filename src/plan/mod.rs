@@ -25,10 +25,16 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
-    /// Parameter preset the overrides apply to.
-    #[serde(default = "default_preset")]
-    pub preset: String,
-    /// Parameter overrides, keys as `rotorsweep params` prints them.
+    /// Parameter preset the overrides apply to: of the paper's rotor (`paper_printed` when
+    /// left out), or of the model file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// The rotor swept: a model file (docs/model-file.md), by its path or inline; left out,
+    /// the paper's rotor as written by hand (docs/model.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<ModelSpec>,
+    /// Parameter overrides, keys as `rotorsweep params` prints them (with a model file: its
+    /// dotted names and aliases).
     #[serde(default)]
     pub params: toml::Table,
     /// The grid axes, in order (the first varies slowest). Left out, the sweep is told what
@@ -54,6 +60,16 @@ pub struct SweepSpec {
     /// What the results are assessed against (critical speeds' margins).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub assessment: Option<AssessmentSpec>,
+}
+
+/// `model = "rotor.toml"` (a path, relative to the spec's directory) or `[model]` (the model
+/// file's tables inline). A spec read from a file holds its model inline from then on, so
+/// that the results directory keeps the model it ran and its hash covers it.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum ModelSpec {
+    File(String),
+    Inline(toml::Table),
 }
 
 /// `[ramp]`: ω from `from` to `to` at |dω/dt| = `rate` (a `ramp_rate` axis may vary it),
@@ -215,9 +231,8 @@ impl Branch {
     }
 }
 
-fn default_preset() -> String {
-    "paper_printed".into()
-}
+/// The paper's preset a spec without one sweeps.
+pub const DEFAULT_PRESET: &str = "paper_printed";
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -254,7 +269,7 @@ impl Default for IntegrationSpec {
     }
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputSpec {
     /// Decimated disk x/y series (for spectra) in `series.npy`.
@@ -270,6 +285,9 @@ pub struct OutputSpec {
     /// the sweep hash of a spec without it is unchanged.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub casing_acceleration: bool,
+    /// The node whose motion the observables are (a model file; default: its first node).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub node: Option<String>,
 }
 
 impl Default for OutputSpec {
@@ -280,6 +298,7 @@ impl Default for OutputSpec {
             lyapunov: false,
             plots: true,
             casing_acceleration: false,
+            node: None,
         }
     }
 }

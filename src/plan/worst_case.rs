@@ -5,10 +5,11 @@
 use super::axes::{Axis, AxisKind};
 use super::grid::SPEC_LIMIT;
 use super::stability::{GuardSite, StabilityCase, dynamic_only, guard};
-use super::{Plan, SweepSpec};
+use super::{ModelSpec, Plan, SweepSpec};
 use crate::io::sig;
 use crate::model::modal::rk4_step_limit;
 use crate::model::ramp::Ramp;
+use crate::rotor::file::MAX_MODEL_BYTES;
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::path::Path;
@@ -25,8 +26,18 @@ impl Plan {
         } else {
             crate::io::parse_toml(&text)
         };
-        let spec =
+        let mut spec: SweepSpec =
             parsed.with_context(|| format!("{} is not a valid sweep spec", path.display()))?;
+        if let Some(ModelSpec::File(file)) = &spec.model {
+            // Relative to the spec; the spec keeps the model inline from here on.
+            let at = path.parent().unwrap_or(Path::new(".")).join(file);
+            let text = crate::io::read_text_limited(&at, MAX_MODEL_BYTES, "model file")
+                .with_context(|| format!("model = {file:?} in sweep spec {}", path.display()))?;
+            let table = text
+                .parse::<toml::Table>()
+                .map_err(|e| anyhow::anyhow!("model file {}: {}", at.display(), e.message()))?;
+            spec.model = Some(ModelSpec::Inline(table));
+        }
         Plan::new(spec).with_context(|| format!("in sweep spec {}", path.display()))
     }
 
@@ -72,6 +83,9 @@ impl Plan {
     /// distinct structure is checked at the slowest speed of the grid with the largest kr
     /// and f of the grid; if these pass, every instance of the structure passes.
     pub fn stability_cases(&self) -> Result<Vec<StabilityCase>> {
+        if self.model.is_some() {
+            return self.model_stability_cases();
+        }
         let slowest = self.slowest_speed();
         // At every non-structural parameter axis, the index of its largest value (kr and f
         // decide; e and δ do not enter the linearisation).
@@ -126,6 +140,59 @@ impl Plan {
                 let eq = (self.equilibrium(g, &p)).with_context(|| self.set_values(&structure))?;
                 let limit = rk4_step_limit(&p, &eq).with_context(|| self.set_values(&structure))?;
                 // A refusal names the spec's [params] too: they may be what made it stiff.
+                Ok(StabilityCase {
+                    speed: slowest,
+                    structure: self.set_list(&structure).join(", "),
+                    limit,
+                })
+            })
+            .collect()
+    }
+
+    /// The worst cases of a model file's sweep: its linear part does not depend on the speed
+    /// (no element is speed-dependent yet), so the step is largest at the slowest speed,
+    /// but a field axis (a mass, a damping, a stiffness) is not monotone in |λ|max, so every
+    /// corner of the field axes — each at its smallest and its largest value — is a case.
+    fn model_stability_cases(&self) -> Result<Vec<StabilityCase>> {
+        let slowest = self.slowest_speed();
+        let fields: Vec<usize> = (0..self.axes.len())
+            .filter(|&k| matches!(self.axes[k].kind, AxisKind::Field { .. }))
+            .collect();
+        let ends = |a: &Axis| -> [usize; 2] {
+            let by = |i: &usize, j: &usize| a.values[*i].total_cmp(&a.values[*j]);
+            let n = 0..a.values.len();
+            [n.clone().min_by(by).unwrap_or(0), n.max_by(by).unwrap_or(0)]
+        };
+        let mut corners: Vec<Vec<usize>> = vec![vec![0; self.axes.len()]];
+        for &k in &fields {
+            let [lo, hi] = ends(&self.axes[k]);
+            corners = corners
+                .into_iter()
+                .flat_map(|c| {
+                    let ends = if lo == hi { vec![lo] } else { vec![lo, hi] };
+                    ends.into_iter().map(move |i| {
+                        let mut c = c.clone();
+                        c[k] = i;
+                        c
+                    })
+                })
+                .collect();
+        }
+        corners
+            .into_par_iter()
+            .map(|coords| {
+                let (rotor, _) = self.rotor_at(self.index_of(&coords))?;
+                let structure = fields
+                    .iter()
+                    .map(|&k| {
+                        let a = &self.axes[k];
+                        format!("{} = {}", a.name, sig(a.values[coords[k]], 5))
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let named = |e: String| anyhow::anyhow!("{e} ({})", self.set_values(&structure));
+                let st = crate::rotor::statics::statics(&rotor).map_err(named)?;
+                let limit = crate::rotor::guard::step_limit(&rotor, &st).map_err(named)?;
                 Ok(StabilityCase {
                     speed: slowest,
                     structure: self.set_list(&structure).join(", "),

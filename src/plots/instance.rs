@@ -262,7 +262,7 @@ fn instance_data(g: &Grid, index: usize) -> Result<InstanceData> {
     let series = r
         .series_of(index)
         .context("instance: the sweep stored no series (set [outputs] series = true)")?;
-    let (p, speed) = r.plan.instance(index as u64);
+    let speed = r.plan.speed(index as u64);
     let rev_s = TAU / speed;
     let dt = rev_s / integ.series_per_rev as f64;
     // The instance's own window: it began at its settled_rev (transient_revs unless it
@@ -276,10 +276,8 @@ fn instance_data(g: &Grid, index: usize) -> Result<InstanceData> {
     let t0 = window_start * rev_s;
     let data = InstanceData {
         title: format!(
-            "Instance {index}: speed {:.1} rad/s, kt {:e}, kr {:e} N/m — {}, window from revolution {window_start}",
-            speed,
-            p.kt_rh,
-            p.kr,
+            "Instance {index}: {} — {}, window from revolution {window_start}",
+            r.plan.describe(index as u64),
             r.cell(index, "class").unwrap_or("")
         ),
         t_s: (0..series.len())
@@ -289,7 +287,7 @@ fn instance_data(g: &Grid, index: usize) -> Result<InstanceData> {
         y_um: series.iter().map(|s| s[1]).collect(),
         sample_dt: dt,
         rotation_hz: speed / TAU,
-        ball_pass_order: p.ball_pass_order(),
+        ball_pass_order: r.plan.ball_pass_order(),
         poincare: crate::analysis::classify::positions(&r.poincare_of(index)),
     };
     Ok(data)

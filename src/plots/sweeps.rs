@@ -211,15 +211,19 @@ pub(super) fn series_spectrum(
     (orders, s.amplitude)
 }
 
+/// The orders marked on spectra: 0.5X … 3X, and BN, 2BN of a rotor with a ball bearing
+/// (`bn` NaN without one).
 pub(super) fn order_markers(bn: f64) -> Vec<(f64, String)> {
-    vec![
+    let mut markers = vec![
         (0.5, "0.5X".into()),
         (1.0, "1X".into()),
         (2.0, "2X".into()),
         (3.0, "3X".into()),
-        (bn, "BN".into()),
-        (2.0 * bn, "2BN".into()),
-    ]
+    ];
+    if bn.is_finite() {
+        markers.extend([(bn, "BN".into()), (2.0 * bn, "2BN".into())]);
+    }
+    markers
 }
 
 pub(super) fn cascade(g: &Grid, dir: &Path, full: bool) -> Result<Vec<PathBuf>> {
@@ -258,7 +262,7 @@ pub(super) fn cascade(g: &Grid, dir: &Path, full: bool) -> Result<Vec<PathBuf>> 
             title: g.titled(what, c, &[sp]),
             spectra,
             max_order: MAX_ORDER,
-            markers: order_markers(g.r.plan.base.ball_pass_order()),
+            markers: order_markers(g.r.plan.ball_pass_order()),
             hz: false,
             full,
         };

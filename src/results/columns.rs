@@ -177,13 +177,17 @@ pub fn initial_columns() -> Vec<Named> {
         .collect()
 }
 
-/// The orders of the amplitude columns: 0.5X, 1X, 2X, 3X, BN, 2BN.
+/// The orders of the amplitude columns: 0.5X, 1X, 2X, 3X, BN, 2BN (a model file's: those
+/// of its first ball bearing, none without one).
 pub fn spectral_orders(plan: &Plan) -> Vec<(String, f64)> {
-    let bn = plan.base.ball_pass_order();
+    let bn = Some(plan.ball_pass_order()).filter(|bn| bn.is_finite());
     FIXED_ORDERS
         .iter()
         .map(|(n, o)| (n.to_string(), *o))
-        .chain([("bn".to_string(), bn), ("2bn".to_string(), 2.0 * bn)])
+        .chain(
+            bn.into_iter()
+                .flat_map(|bn| [("bn".to_string(), bn), ("2bn".to_string(), 2.0 * bn)]),
+        )
         .collect()
 }
 
@@ -208,8 +212,17 @@ fn unit_of(key: &str) -> &'static str {
     crate::model::Params::unit(key).unwrap_or("")
 }
 
-/// The parameter columns of instances.csv (index excluded): speed, kt, kr and the extras.
+/// The parameter columns of instances.csv (index excluded): speed, kt, kr and the extras;
+/// with a model file, speed and its field axes (values: `Plan::parameter_values`).
 pub fn parameters(plan: &Plan) -> Vec<Named> {
+    if plan.model.is_some() {
+        let fields = (plan.axes.iter())
+            .filter(|a| matches!(a.kind, AxisKind::Field { .. }))
+            .map(|a| Named::new(a.name.clone(), a.unit()));
+        return std::iter::once(Named::new("speed_rad_s", "rad/s"))
+            .chain(fields)
+            .collect();
+    }
     [
         Named::new("speed_rad_s", "rad/s"),
         Named::new("kt", unit_of("kt")),

@@ -10,7 +10,7 @@ use super::{ATTRACTORS, CRITICALS, ESCAPES, HYSTERESIS, INSTANCES, MANIFEST, RUN
 use crate::analysis::escape::CHAOS_WINDOW;
 use crate::analysis::runup::{self, Bin, RUNUP_COLUMNS};
 use crate::io::{format_number, read_limited, read_text_limited};
-use crate::plan::{AxisKind, Plan};
+use crate::plan::Plan;
 use crate::vocab::Precision;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
@@ -558,38 +558,20 @@ fn check_files(
 /// Rows whose index or parameter cells are not those of their grid point (at most a few
 /// named).
 fn check_rows(plan: &Plan, header: &[String], rows: &[Vec<String>]) -> Vec<String> {
-    let mut columns: Vec<(usize, Option<&str>)> = vec![(0, None)];
     let col = |name: &str| header.iter().position(|h| h == name);
-    let key_of = |name: &str| -> Option<&str> {
-        plan.axes.iter().find_map(|a| match &a.kind {
-            AxisKind::Param(k) if a.name == name => Some(k.as_str()),
-            _ => None,
-        })
-    };
-    for name in ["speed_rad_s", "kt", "kr"] {
-        if let Some(c) = col(name) {
-            columns.push((c, Some(name)));
-        }
-    }
-    for a in plan.extra_param_axes() {
-        if let Some(c) = col(&a.name) {
-            columns.push((c, Some(a.name.as_str())));
-        }
-    }
+    // The parameter columns this table has, by their place among the plan's.
+    let columns: Vec<(usize, usize)> = (columns::parameters(plan).iter().enumerate())
+        .filter_map(|(k, c)| col(&c.name).map(|at| (k, at)))
+        .collect();
     let mut bad = Vec::new();
     for (g, row) in rows.iter().enumerate() {
-        let (p, speed) = plan.instance(g as u64);
-        for &(c, name) in &columns {
-            let expected = match name {
-                None => g.to_string(),
-                Some("speed_rad_s") => format_number(speed),
-                Some("kt") => format_number(p.kt_rh),
-                Some("kr") => format_number(p.kr),
-                Some(other) => {
-                    let key = key_of(other).unwrap_or(other);
-                    format_number(p.get_f64(key).unwrap_or(f64::NAN))
-                }
-            };
+        let values = plan.parameter_values(g as u64);
+        let expected = std::iter::once((0, g.to_string())).chain(
+            columns
+                .iter()
+                .map(|&(k, at)| (at, format_number(values[k]))),
+        );
+        for (c, expected) in expected {
             if row[c] != expected {
                 bad.push(format!(
                     "instances.csv, row of instance {g}: {} is {} where the grid gives {expected}",

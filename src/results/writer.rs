@@ -295,21 +295,14 @@ impl<'a> ResultsWriter<'a> {
                 self.write_arrays(r, f64::NAN, from)?;
                 continue;
             }
-            let (p, speed) = self.plan.instance(g);
+            let speed = self.plan.speed(g);
             // The speed the result's scaled velocities are converted at: a refined map's
             // filled row copies another instance's result, scaled at that one's speed.
-            let scaled_at = r.filled_from.map_or(speed, |s| self.plan.instance(s).1);
+            let scaled_at = r.filled_from.map_or(speed, |s| self.plan.speed(s));
             let ok = r.status == Status::Ok;
             let observed = |v: f64| if ok { v } else { f64::NAN };
-            let mut row = vec![
-                g.to_string(),
-                format_number(speed),
-                format_number(p.kt_rh),
-                format_number(p.kr),
-            ];
-            for key in &self.extra_keys {
-                row.push(format_number(p.get_f64(key).expect("validated key")));
-            }
+            let mut row = vec![g.to_string()];
+            row.extend(self.plan.parameter_values(g).into_iter().map(format_number));
             if let Some(init) = &mut self.initial {
                 let rec = r
                     .start

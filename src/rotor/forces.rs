@@ -24,6 +24,23 @@ pub fn cage_ratio(e: &Element) -> f64 {
     ri / (ro + ri)
 }
 
+/// The ball-passage order of the first ball bearing of `rotor` (balls × cage ratio: the
+/// balls pass a point of the outer race BN times a revolution), `None` without one.
+pub fn ball_pass_order(rotor: &Rotor) -> Option<f64> {
+    let b = rotor.of_kind(Kind::BallBearing).next()?;
+    Some(b.value("balls") * cage_ratio(b))
+}
+
+/// The rub element a sweep observes: the one named, or the first (`None` without rubs or
+/// with no rub of that name).
+pub fn observed_rub<'a>(rotor: &'a Rotor, name: Option<&str>) -> Option<&'a Element> {
+    let mut rubs = rotor.of_kind(Kind::Rub);
+    match name {
+        None => rubs.next(),
+        Some(name) => rubs.find(|e| e.name == name),
+    }
+}
+
 /// The signed friction coefficient of a rub with `friction = "sliding"`
 /// (docs/model-file.md §Forces): f times the regularised direction σ(v) = v/√(v² + v_ε²) of the
 /// sliding velocity v = s·ω·R + ḋ·t at the contact — the spin's surface speed plus the

@@ -64,6 +64,16 @@ impl Element {
     }
 }
 
+/// What a sweep observes, by name: the node of the observables, the rub of the contact
+/// columns and the node of the casing acceleration (`None`: the first node, the first rub,
+/// the observed node).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Observed {
+    pub node: Option<String>,
+    pub rub: Option<String>,
+    pub casing: Option<String>,
+}
+
 /// One parameter a dotted name or an alias resolves to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Target {
@@ -187,6 +197,26 @@ impl Rotor {
             "this model defines none".into()
         } else {
             self.aliases.keys().cloned().collect::<Vec<_>>().join(", ")
+        }
+    }
+
+    /// The unit of the parameters `key` sets (all of one unit, or it is refused).
+    pub fn unit(&self, key: &str) -> Result<&'static str, String> {
+        let units: Vec<&'static str> = self
+            .resolve(key)?
+            .into_iter()
+            .map(|t| match t {
+                Target::NodeMass(_) => "kg",
+                Target::Field(e, i) => self.elements[e].kind.fields()[i].unit,
+                Target::Gravity => "m/s^2",
+            })
+            .collect();
+        match units.iter().find(|&&u| u != units[0]) {
+            None => Ok(units[0]),
+            Some(other) => Err(format!(
+                "`{key}` sets parameters of different units ({} and {other})",
+                units[0]
+            )),
         }
     }
 

@@ -32,6 +32,7 @@ use crate::instance::setup;
 use crate::model::rhs::Balls;
 use crate::plan::Plan;
 use crate::results::shard::{ShardReader, sweep_hash};
+use crate::sweep::batch::FileBatch;
 use crate::sweep::{Backend, Batch};
 use crate::vocab::Status;
 use anyhow::{Context, Result, bail};
@@ -343,6 +344,20 @@ pub fn run_batch(
     indices: &[u64],
     progress: &mut dyn FnMut(u64),
 ) -> Result<Vec<InstanceResult>> {
+    if plan.model.is_some() {
+        let batch = FileBatch {
+            instances: indices
+                .iter()
+                .map(|&g| {
+                    let (rotor, speed) = plan.rotor_at(g)?;
+                    Ok((std::sync::Arc::new(rotor), speed))
+                })
+                .collect::<Result<_>>()?,
+            observed: plan.observed(),
+            integration: plan.integration,
+        };
+        return backend.run_file_batch(&batch, progress);
+    }
     let batch = Batch {
         instances: setup::of_plan(plan, indices)?,
         integration: plan.integration,

@@ -4,6 +4,7 @@
 use crate::instance::setup::Carry;
 use crate::instance::{InstanceResult, InstanceSetup};
 use crate::model::rhs::Balls;
+use crate::rotor::Observed;
 use crate::vocab::{Integration, Precision};
 use serde::{Deserialize, Serialize};
 
@@ -14,6 +15,15 @@ pub struct Batch {
     pub integration: Integration,
     /// The ball directions (Nb is the same for the whole sweep).
     pub balls: Balls<f64>,
+}
+
+/// Instances of a model file a backend integrates together: each a rotor (one structure,
+/// its own values) at its speed [rad/s], from its statics at rest.
+#[derive(Clone, Debug)]
+pub struct FileBatch {
+    pub instances: Vec<(std::sync::Arc<crate::rotor::Rotor>, f64)>,
+    pub observed: Observed,
+    pub integration: Integration,
 }
 
 /// What a GPU adapter is, as reported to users and written to manifests (filled in by the
@@ -77,5 +87,18 @@ pub trait Backend {
     ) -> anyhow::Result<Vec<InstanceResult>> {
         let _ = carried;
         self.run_batch(batch, progress)
+    }
+
+    /// Integrates every instance of a model file's `batch`, in order.
+    fn run_file_batch(
+        &mut self,
+        batch: &FileBatch,
+        progress: &mut dyn FnMut(u64),
+    ) -> anyhow::Result<Vec<InstanceResult>> {
+        let _ = (batch, progress);
+        anyhow::bail!(
+            "the {} backend does not run model files yet (its kernel is generated from the model in a later version): run this sweep with --backend cpu",
+            self.info().name
+        )
     }
 }

@@ -2,8 +2,9 @@
 //! cores, with instances packed into SIMD lanes (the packing never changes a result: each
 //! lane computes what the instance computes alone).
 
-use super::batch::{Backend, BackendInfo, Batch};
+use super::batch::{Backend, BackendInfo, Batch, FileBatch};
 use crate::analysis::lyapunov;
+use crate::instance::model_file::integrate_file_lanes;
 use crate::instance::twin::integrate_lanes;
 use crate::instance::{InstanceResult, InstanceSetup};
 use crate::model::real::Lanes;
@@ -91,6 +92,49 @@ impl Backend for CpuBackend {
         });
         progress(done.load(Ordering::Relaxed));
         Ok(results.into_iter().flatten().collect())
+    }
+
+    fn run_file_batch(
+        &mut self,
+        batch: &FileBatch,
+        progress: &mut dyn FnMut(u64),
+    ) -> anyhow::Result<Vec<InstanceResult>> {
+        let done = AtomicU64::new(0);
+        let integ = &batch.integration;
+        let steps = integ.steps();
+        let precision = self.precision;
+        let lanes = match precision {
+            Precision::F32 => <wide::f32x8 as Lanes>::LANES,
+            Precision::F64 => <wide::f64x4 as Lanes>::LANES,
+        };
+        let d0 = lyapunov::d0_um(precision);
+        let observed = &batch.observed;
+        let results: Result<Vec<Vec<InstanceResult>>, String> = self.pool.install(|| {
+            batch
+                .instances
+                .par_chunks(lanes)
+                .map(|pack| {
+                    let pack: Vec<(&crate::rotor::Rotor, f64)> =
+                        pack.iter().map(|(r, w)| (r.as_ref(), *w)).collect();
+                    let r = match precision {
+                        Precision::F32 => {
+                            integrate_file_lanes::<wide::f32x8>(&pack, observed, integ, d0)
+                        }
+                        Precision::F64 => {
+                            integrate_file_lanes::<wide::f64x4>(&pack, observed, integ, d0)
+                        }
+                    };
+                    done.fetch_add(steps * pack.len() as u64, Ordering::Relaxed);
+                    r
+                })
+                .collect()
+        });
+        progress(done.load(Ordering::Relaxed));
+        Ok(results
+            .map_err(anyhow::Error::msg)?
+            .into_iter()
+            .flatten()
+            .collect())
     }
 }
 

@@ -156,8 +156,7 @@ mod tests {
         Check {
             index: 3,
             speed_rad_s: 1000.0,
-            kt: 1.0,
-            kr: 2.0,
+            parameters: vec![("kt".into(), 1.0), ("kr".into(), 2.0)],
             regime: Regime::QuasiPeriodic,
             stored_status: Status::Ok,
             p2p_x_stored: 1.0,

@@ -30,10 +30,12 @@ use crate::analysis::classify::positions;
 use crate::analysis::escape::{Observation, StartRecord, WindowRegime, escape, revs_run};
 use crate::analysis::lyapunov;
 use crate::analysis::zones::zone_cells;
+use crate::instance::model_file::{integrate_file_lanes, reference_observed};
 use crate::instance::observer::RevolutionObservables;
 use crate::instance::reference::reference_with_revolutions;
 use crate::instance::twin::integrate_instance;
 use crate::instance::{InstanceResult, InstanceSetup};
+use crate::plan::Plan;
 use crate::results::Results;
 use crate::results::columns::derived_columns;
 use crate::results::{columns, writer};
@@ -100,8 +102,8 @@ pub struct Comparison {
 pub struct Check {
     pub index: u64,
     pub speed_rad_s: f64,
-    pub kt: f64,
-    pub kr: f64,
+    /// The row's other parameters, by column (kt, kr, …; a model file's field axes).
+    pub parameters: Vec<(String, f64)>,
     pub regime: Regime,
     pub stored_status: Status,
     pub p2p_x_stored: f64,
@@ -175,7 +177,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
 /// start, all 32 states and the cage phase, or the static equilibrium): the RKF45 reference
 /// with its revolutions, the f64 twin, and the twin's λ and amplification over the run.
 struct Reruns {
-    setup: InstanceSetup,
+    /// The observed rub's stiffness [N/µm] (0 without one): the force tolerance's scale.
+    kr: f64,
     reference: InstanceResult,
     per_rev: Vec<RevolutionObservables>,
     twin: InstanceResult,
@@ -194,14 +197,48 @@ impl Reruns {
             settle: false,
             ..plan.integration
         };
+        if plan.model.is_some() {
+            return Reruns::of_model_file(plan, g, &integ);
+        }
         let (p, _) = plan.instance(g);
         let setup = InstanceSetup::recorded(plan, g, results.start_of(g as usize))?;
         let (reference, per_rev) =
             reference_with_revolutions(&setup, &p, &integ, TOLERANCES.reference_rtol);
         let twin = integrate_instance::<f64>(&setup, &integ, lyapunov::d0_um(Precision::F64));
-        let (lambda_twin, amplification) = whole_run_lyapunov(&setup, &integ);
+        let whole =
+            integrate_instance::<f64>(&setup, &whole_run(&integ), lyapunov::d0_um(Precision::F64));
+        let (lambda_twin, amplification) = lyapunov_of_run(&whole.lyap_growth, &integ);
         Ok(Reruns {
-            setup,
+            kr: setup.coeffs.kr,
+            reference,
+            per_rev,
+            twin,
+            lambda_twin,
+            amplification,
+        })
+    }
+
+    /// The runs of a model file's instance `g`, from its statics at rest, sampled from
+    /// `integ`'s transient on.
+    fn of_model_file(plan: &Plan, g: u64, integ: &Integration) -> Result<Reruns> {
+        let (rotor, speed) = plan.rotor_at(g)?;
+        let observed = plan.observed();
+        let d0 = lyapunov::d0_um(Precision::F64);
+        let twin_of = |integ: &Integration| {
+            integrate_file_lanes::<f64>(&[(&rotor, speed)], &observed, integ, d0)
+                .map(|mut r| r.remove(0))
+                .map_err(anyhow::Error::msg)
+        };
+        let (reference, per_rev) =
+            reference_observed(&rotor, speed, &observed, integ, TOLERANCES.reference_rtol)
+                .map_err(anyhow::Error::msg)?;
+        let twin = twin_of(integ)?;
+        let whole = twin_of(&whole_run(integ))?;
+        let (lambda_twin, amplification) = lyapunov_of_run(&whole.lyap_growth, integ);
+        let kr = crate::rotor::forces::observed_rub(&rotor, observed.rub.as_deref())
+            .map_or(0.0, |e| e.value("kr") * 1e-6);
+        Ok(Reruns {
+            kr,
             reference,
             per_rev,
             twin,
@@ -234,10 +271,10 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let plan = &results.plan;
     // The observables depend on the sampled window's length only, not on where it began.
     let integ = plan.integration;
-    let (p, speed) = plan.instance(g);
+    let speed = plan.speed(g);
     let t = TOLERANCES;
     let Reruns {
-        setup,
+        kr,
         reference,
         per_rev,
         twin,
@@ -258,15 +295,17 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
         results.cell(row, "index")?,
         &g.to_string(),
     );
-    ledger.exact(
-        "speed_rad_s",
-        "manifest",
-        results.cell(row, "speed_rad_s")?,
-        &fmt(speed),
-    );
-    ledger.exact("kt", "manifest", results.cell(row, "kt")?, &fmt(p.kt_rh));
-    ledger.exact("kr", "manifest", results.cell(row, "kr")?, &fmt(p.kr));
-    ledger.extra_parameters(results, row, &p)?;
+    for (column, value) in columns::parameters(plan)
+        .iter()
+        .zip(plan.parameter_values(g))
+    {
+        ledger.exact(
+            &column.name,
+            "manifest",
+            results.cell(row, &column.name)?,
+            &fmt(value),
+        );
+    }
     let number = |name: &str| -> Result<f64> { Ok(results.value(row, results.column(name)?)) };
     let stored = Observables {
         p2p_x: number("p2p_x_um")?,
@@ -317,8 +356,7 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let mut check = Check {
         index: g,
         speed_rad_s: speed,
-        kt: p.kt_rh,
-        kr: p.kr,
+        parameters: parameters_of(plan, g),
         regime: Regime::Failed,
         stored_status,
         p2p_x_stored: stored.p2p_x,
@@ -350,7 +388,7 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
             amplification,
             precision: results.manifest.precision,
             steps_per_rev: integ.steps_per_rev,
-            kr: setup.coeffs.kr,
+            kr: *kr,
         },
     );
     if plan.has_starts() {
@@ -441,24 +479,32 @@ fn compare_observables(ledger: &mut Ledger, runs: &Runs, s: &Scales) -> Regime {
     }
 }
 
-/// λ over the whole run by the same Benettin twin as the sweep's (renormalised every
-/// revolution), its growth recorded from the first revolution on: the exponent over the
-/// sampled window and the largest growth over any stretch of the run (≥ 1).
-fn whole_run_lyapunov(setup: &InstanceSetup, integ: &Integration) -> (f64, f64) {
-    let whole = Integration {
+/// The integration of λ over the whole run by the same Benettin twin as the sweep's
+/// (renormalised every revolution), its growth recorded from the first revolution on.
+fn whole_run(integ: &Integration) -> Integration {
+    Integration {
         transient_revs: 0,
         sampled_revs: integ.total_revs(),
         series_per_rev: 0,
         lyapunov: true,
         ..*integ
-    };
-    let growth =
-        integrate_instance::<f64>(setup, &whole, lyapunov::d0_um(Precision::F64)).lyap_growth;
+    }
+}
+
+/// Of the whole run's `growth`: the exponent over the sampled window and the largest
+/// growth over any stretch of the run (≥ 1).
+fn lyapunov_of_run(growth: &[f64], integ: &Integration) -> (f64, f64) {
     let window = &growth[growth.len().saturating_sub(integ.sampled_revs as usize)..];
     (
         lyapunov::exponent(window),
-        lyapunov::largest_amplification(&growth),
+        lyapunov::largest_amplification(growth),
     )
+}
+
+/// The parameters of grid index `g` after the speed, by column.
+pub(super) fn parameters_of(plan: &Plan, g: u64) -> Vec<(String, f64)> {
+    let names = columns::parameters(plan).into_iter().map(|c| c.name);
+    names.zip(plan.parameter_values(g)).skip(1).collect()
 }
 
 /// The stored status of instance `row`, refused when it is none of the known ones.

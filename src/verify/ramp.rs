@@ -92,8 +92,7 @@ pub fn check_ramp_instance(results: &Results, g: u64) -> Result<Check> {
     let mut check = Check {
         index: g,
         speed_rad_s: ramp.from,
-        kt: p.kt_rh,
-        kr: p.kr,
+        parameters: super::parameters_of(plan, g),
         regime: Regime::Failed,
         stored_status,
         p2p_x_stored: number("peak_p2p_x_um")?,

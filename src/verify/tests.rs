@@ -166,7 +166,10 @@ fn an_honest_row_passes_and_every_tampered_column_is_named() {
         // The check reports what it compared.
         assert_eq!(honest.index, g);
         assert_eq!(honest.speed_rad_s, [900.0, 1300.0][row]);
-        assert_eq!((honest.kt, honest.kr), (2.5e7, 2.5e7));
+        assert_eq!(
+            honest.parameters,
+            [("kt".to_string(), 2.5e7), ("kr".to_string(), 2.5e7)]
+        );
         assert!(honest.lambda_twin < -0.02 && honest.amplification >= 1.0);
         let stored: f64 = results.cell(row, "p2p_x_um").unwrap().parse().unwrap();
         assert_eq!(honest.p2p_x_stored, stored);
