@@ -15,6 +15,7 @@ mod integrity;
 mod layering;
 mod modal;
 mod model_runs;
+mod model_sweeps;
 mod multistability;
 mod physics;
 mod refine;

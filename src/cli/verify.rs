@@ -75,7 +75,11 @@ pub fn run(args: VerifyArgs) -> Result<()> {
         "λ twin"
     );
     for c in checks {
-        let values: String = c.parameters.iter().map(|(_, v)| format!(" {v:>10.3e}")).collect();
+        let values: String = c
+            .parameters
+            .iter()
+            .map(|(_, v)| format!(" {v:>10.3e}"))
+            .collect();
         crate::show!(
             "{:>8} {:>10.1}{values} {:>14} {:>12.5} {:>12.5} {:>12.5} {:>8.3} {:>8.3}  {} ({})",
             c.index,

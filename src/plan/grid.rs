@@ -101,8 +101,18 @@ impl Plan {
             None => Space::Paper(&base),
         };
         let mut axes = parse_axes(&spec.axes, &spec.params, space, spec.ramp.is_some())?;
-        if model.is_some() {
+        if let Some(rotor) = &model {
             refuse_for_model_files(&spec)?;
+            if let Some(node) = &spec.outputs.node
+                && rotor.node_index(node).is_none()
+            {
+                let nodes: Vec<&str> = rotor.nodes.iter().map(|n| n.name.as_str()).collect();
+                bail!(
+                    "outputs.node = {node:?}: not a node of model \"{}\" ({})",
+                    rotor.name,
+                    nodes.join(", ")
+                );
+            }
         }
         if let Some(init) = &spec.initial {
             axes.push(sample_axis(init, &axes)?);

@@ -179,6 +179,8 @@ pub fn check_instance(results: &Results, g: u64) -> Result<Check> {
 struct Reruns {
     /// The observed rub's stiffness [N/µm] (0 without one): the force tolerance's scale.
     kr: f64,
+    /// A model file's guard |λ|max [rad/s] (`None`: the paper's rotor).
+    lambda_max: Option<f64>,
     reference: InstanceResult,
     per_rev: Vec<RevolutionObservables>,
     twin: InstanceResult,
@@ -210,6 +212,7 @@ impl Reruns {
         let (lambda_twin, amplification) = lyapunov_of_run(&whole.lyap_growth, &integ);
         Ok(Reruns {
             kr: setup.coeffs.kr,
+            lambda_max: None,
             reference,
             per_rev,
             twin,
@@ -237,8 +240,11 @@ impl Reruns {
         let (lambda_twin, amplification) = lyapunov_of_run(&whole.lyap_growth, integ);
         let kr = crate::rotor::forces::observed_rub(&rotor, observed.rub.as_deref())
             .map_or(0.0, |e| e.value("kr") * 1e-6);
+        let st = crate::rotor::statics::statics(&rotor).map_err(anyhow::Error::msg)?;
+        let limit = crate::rotor::guard::step_limit(&rotor, &st).map_err(anyhow::Error::msg)?;
         Ok(Reruns {
             kr,
+            lambda_max: Some(limit.lambda_max),
             reference,
             per_rev,
             twin,
@@ -275,6 +281,7 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
     let t = TOLERANCES;
     let Reruns {
         kr,
+        lambda_max,
         reference,
         per_rev,
         twin,
@@ -389,6 +396,7 @@ fn compare_instance(results: &Results, g: u64, runs: &Reruns) -> Result<Check> {
             precision: results.manifest.precision,
             steps_per_rev: integ.steps_per_rev,
             kr: *kr,
+            lambda_max: *lambda_max,
         },
     );
     if plan.has_starts() {
@@ -427,6 +435,9 @@ struct Scales {
     precision: Precision,
     steps_per_rev: u32,
     kr: f64,
+    /// A model file's stiffest eigenvalue [rad/s], which sets its truncation tolerance
+    /// (`None`: the paper's rotor, where the tolerance was fitted).
+    lambda_max: Option<f64>,
 }
 
 /// The observables compared as the physics allows (module docs): point by point where the
@@ -437,7 +448,11 @@ fn compare_observables(ledger: &mut Ledger, runs: &Runs, s: &Scales) -> Regime {
     let (speed, scale, n) = (s.speed, s.scale, s.steps_per_rev);
     let accumulation = t.accumulation(s.lambda_twin, s.amplification);
     let rounding = t.rounding(s.precision) * accumulation;
-    let truncation = t.truncation(TAU / (speed * n as f64)) * accumulation;
+    let h = TAU / (speed * n as f64);
+    let truncation = match s.lambda_max {
+        None => t.truncation(h),
+        Some(lambda_max) => t.truncation_of_model(h, lambda_max),
+    } * accumulation;
     if s.lambda_twin < 0.0 && rounding + truncation <= t.pointwise_limit {
         let refpts = positions(&runs.reference_run.poincare);
         let regime = match period(&refpts, t.periodic_repeat * scale, t.max_period) {

@@ -55,6 +55,10 @@ pub struct Tolerances {
     pub max_period: usize,
 }
 
+/// The paper rotor's |λ|max at its printed values with the rub engaged [rad/s] (`rotorsweep
+/// modal`): the time scale at which `truncation_at_10us` was fitted.
+pub const PAPER_LAMBDA_MAX: f64 = 7574.0;
+
 pub const TOLERANCES: Tolerances = Tolerances {
     reference_rtol: 1e-10,
     rounding_f32: 1e-4,
@@ -78,6 +82,13 @@ impl Tolerances {
     /// RK4's truncation tolerance relative to the response scale at the step `h` [s].
     pub fn truncation(&self, h: f64) -> f64 {
         self.truncation_at_10us * (h / 10e-6).powi(2)
+    }
+
+    /// [`Tolerances::truncation`] of a model file whose stiffest linearised eigenvalue (its
+    /// RK4 guard's |λ|max) is `lambda_max` [rad/s]: its step measured in the paper rotor's
+    /// time scale, h·|λ|max / [`PAPER_LAMBDA_MAX`], as RK4's error is a function of h·λ.
+    pub fn truncation_of_model(&self, h: f64, lambda_max: f64) -> f64 {
+        self.truncation(h * lambda_max / PAPER_LAMBDA_MAX)
     }
 
     /// The factor by which errors accumulate in a response decaying at λ per revolution
@@ -106,6 +117,11 @@ mod tests {
         assert!((t.truncation(10e-6) - 1e-4).abs() < 1e-18);
         assert!((t.truncation(20e-6) - 4e-4).abs() < 1e-18);
         assert!((t.truncation(5e-6) - 2.5e-5).abs() < 1e-18);
+        // A model ten times less stiff than the paper's rotor: a ten times longer step
+        // errs as much.
+        let lambda = PAPER_LAMBDA_MAX / 10.0;
+        assert!((t.truncation_of_model(100e-6, lambda) - 1e-4).abs() < 1e-18);
+        assert!((t.truncation_of_model(10e-6, PAPER_LAMBDA_MAX) - 1e-4).abs() < 1e-18);
     }
 
     #[test]

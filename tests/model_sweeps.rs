@@ -1,0 +1,166 @@
+//! Sweeps of a model file through the command line, from an empty directory: the documented
+//! Jeffcott model (docs/model-file.md) swept over speed and its rub's stiffness, checked
+//! against the closed form of its imbalance response, verified against its RKF45 reference,
+//! and refused before anything runs where the spec or the model is wrong.
+
+use crate::common::{
+    Csv, assert_refused, edit_cell, model_file_example, path_str, rotorsweep, stderr, tempdir,
+    write_file,
+};
+
+/// The Jeffcott sweep: speeds where the orbit stays inside the 100 µm clearance (the rub
+/// never engages, so both kr give the linear response), the series stored for the 1X line.
+const SWEEP: &str = r#"
+model = "jeffcott.toml"
+
+[axes]
+speed = [150.0, 200.0, 250.0, 400.0, 500.0]
+"rub.kr" = [0.0, 5.0e6]
+
+[integration]
+steps_per_rev = 128
+transient_revs = 100
+sampled_revs = 32
+
+[outputs]
+node = "disk"
+series = true
+lyapunov = true
+"#;
+
+/// The steady imbalance response of the Jeffcott model, m·ẍ + c·ẋ + k·x = me·ω²·cos ωt:
+/// |X| = me·ω² / √((k − m·ω²)² + (c·ω)²) [m].
+fn jeffcott_amplitude(speed: f64) -> f64 {
+    let (m, k, c, me) = (10.0, 1.0e6, 200.0, 1.0e-4);
+    me * speed * speed / ((k - m * speed * speed).powi(2) + (c * speed).powi(2)).sqrt()
+}
+
+#[test]
+fn a_model_file_is_swept_from_an_empty_directory_and_verified_against_its_reference() {
+    let dir = tempdir();
+    write_file(dir.path(), "jeffcott.toml", model_file_example());
+    // The model's path is relative to the spec, not to where the command runs.
+    let spec = write_file(dir.path(), "sweep.toml", SWEEP);
+    let out = dir.path().join("out");
+    let o = rotorsweep(&[
+        "sweep",
+        &spec,
+        "--out",
+        path_str(&out),
+        "--precision",
+        "f64",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("backend cpu") && stderr(&o).contains("a model file runs on the CPU"),
+        "{}",
+        stderr(&o)
+    );
+    let table = Csv::read(&out.join("instances.csv"));
+    let col = |name: &str| table.col(name);
+    assert_eq!(
+        &table.header[..4],
+        ["index", "speed_rad_s", "rub.kr", "status"],
+        "the parameter columns are the speed and the field axis by its dotted name"
+    );
+    // No ball bearing: no BN columns.
+    assert!(!table.header.iter().any(|h| h == "amp_bn_um"));
+    assert_eq!(table.rows.len(), 10);
+    for row in &table.rows {
+        let speed: f64 = row[col("speed_rad_s")].parse().unwrap();
+        let amp_1x: f64 = row[col("amp_1x_um")].parse().unwrap();
+        let expected = jeffcott_amplitude(speed) * 1e6;
+        assert!(
+            (amp_1x - expected).abs() <= 1e-4 * expected,
+            "{speed} rad/s: 1X amplitude {amp_1x} µm, the closed form {expected} µm"
+        );
+        assert_eq!(
+            row[col("rub_fraction")],
+            "0",
+            "inside the clearance at {speed}"
+        );
+        assert_eq!(row[col("class")], "P1");
+        let lambda: f64 = row[col("lyapunov_per_rev")].parse().unwrap();
+        assert!(
+            lambda < 0.0,
+            "a damped linear response at {speed}: λ {lambda}"
+        );
+    }
+    // The manifest keeps the model it ran (inline), so the directory stands alone.
+    let manifest = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+    assert!(
+        manifest.contains("\"Jeffcott rotor with rub\""),
+        "{manifest}"
+    );
+    std::fs::remove_file(dir.path().join("jeffcott.toml")).unwrap();
+    let o = rotorsweep(&["verify", path_str(&out), "--instances", "0,5,9"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A stored observable moved by 1 %: verify says so.
+    edit_cell(&out.join("instances.csv"), 5, "p2p_x_um", |v| {
+        (v.parse::<f64>().unwrap() * 1.01).to_string()
+    });
+    let o = rotorsweep(&["verify", path_str(&out), "--instances", "5"]);
+    assert_refused(&o, "p2p_x_um", "an edited p2p");
+}
+
+#[test]
+fn a_model_files_sweep_is_refused_before_it_runs_naming_what_is_wrong() {
+    let dir = tempdir();
+    write_file(dir.path(), "jeffcott.toml", model_file_example());
+    let cases: [(&str, &str, &str); 7] = [
+        (
+            "\"rub.kr\" = [0.0, 5.0e6]",
+            "\"rub.kx\" = [0.0, 5.0e6]",
+            "`rub.kx`",
+        ),
+        (
+            "node = \"disk\"",
+            "node = \"shaft\"",
+            "outputs.node = \"shaft\"",
+        ),
+        (
+            "[outputs]",
+            "[initial]\nsamples = 4\n[outputs]",
+            "[initial] with model",
+        ),
+        // RK4's stability at the corners of the field axes: the stiffest rub decides…
+        (
+            "\"rub.kr\" = [0.0, 5.0e6]",
+            "\"rub.kr\" = [0.0, 1.0e12]",
+            "with rub.kr = 1e12 the step",
+        ),
+        // …and the lightest disk (the largest √(k/m)), here the first value of its axis.
+        (
+            "\"rub.kr\" = [0.0, 5.0e6]",
+            "\"disk.mass\" = [1.0e-5, 10.0]",
+            "with disk.mass = 1e-5 the step",
+        ),
+        (
+            "\"rub.kr\" = [0.0, 5.0e6]",
+            "\"rub.kr\" = [0.0, -1.0]",
+            "`rub.kr` = -1",
+        ),
+        (
+            "model = \"jeffcott.toml\"",
+            "model = \"missing.toml\"",
+            "missing.toml",
+        ),
+    ];
+    for (from, to, needle) in cases {
+        assert!(SWEEP.contains(from), "{from}");
+        let spec = write_file(dir.path(), "bad.toml", SWEEP.replacen(from, to, 1));
+        let out = dir.path().join("out");
+        let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "cpu"]);
+        assert_refused(&o, needle, to);
+        assert!(
+            !out.exists(),
+            "{to}: nothing is written before the plan passes"
+        );
+    }
+    // The GPU runs no model file yet: refused by name, before anything is written.
+    let spec = write_file(dir.path(), "sweep.toml", SWEEP);
+    let out = dir.path().join("out");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "gpu"]);
+    assert_refused(&o, "--backend gpu: a sweep of a model file", "the GPU");
+    assert!(!out.exists());
+}
