@@ -6,8 +6,8 @@ use super::axes::{
 };
 use super::stability::{MAX_STEPS_PER_INSTANCE, dynamic_only, ramp_revolutions};
 use super::{
-    Branch, ContinuationSpec, DEFAULT_PRESET, InitialSpec, IntegrationSpec, ModelSpec, OutputSpec,
-    RampSpec, SettleSpec, SweepSpec,
+    Branch, ContinuationSpec, DEFAULT_PRESET, InitialSpec, IntegrationSpec, OutputSpec, RampSpec,
+    SettleSpec, SweepSpec,
 };
 use crate::analysis::escape::Observation;
 use crate::model::phase::MAX_STEPS_PER_REV;
@@ -77,7 +77,7 @@ impl Plan {
     pub fn reopen(mut spec: SweepSpec) -> Result<Plan> {
         let model = match &spec.model {
             None => None,
-            Some(m) => Some(Arc::new(model_of(m, &spec)?)),
+            Some(m) => Some(Arc::new(super::model_plan::model_of(m, &spec)?)),
         };
         let base = match &model {
             Some(_) => Params::preset(DEFAULT_PRESET)?,
@@ -102,17 +102,7 @@ impl Plan {
         };
         let mut axes = parse_axes(&spec.axes, &spec.params, space, spec.ramp.is_some())?;
         if let Some(rotor) = &model {
-            refuse_for_model_files(&spec)?;
-            if let Some(node) = &spec.outputs.node
-                && rotor.node_index(node).is_none()
-            {
-                let nodes: Vec<&str> = rotor.nodes.iter().map(|n| n.name.as_str()).collect();
-                bail!(
-                    "outputs.node = {node:?}: not a node of model \"{}\" ({})",
-                    rotor.name,
-                    nodes.join(", ")
-                );
-            }
+            super::model_plan::refuse_for_model_files(&spec, rotor)?;
         }
         if let Some(init) = &spec.initial {
             axes.push(sample_axis(init, &axes)?);
@@ -253,23 +243,6 @@ impl Plan {
         (p, speed)
     }
 
-    /// The rotor and the speed [rad/s] of grid index `g` of a model file's sweep.
-    pub fn rotor_at(&self, g: u64) -> Result<(Rotor, f64)> {
-        let base = self.model.as_ref().context("a sweep of a model file")?;
-        let mut rotor = Rotor::clone(base);
-        let mut speed = f64::NAN;
-        for (axis, &i) in self.axes.iter().zip(&self.coords(g)) {
-            match &axis.kind {
-                AxisKind::Speed { .. } => speed = axis.si(i),
-                AxisKind::Field { key, .. } => rotor
-                    .set(key, axis.values[i])
-                    .map_err(|e| anyhow::anyhow!("axes.{}: {e}", axis.name))?,
-                _ => {}
-            }
-        }
-        Ok((rotor, speed))
-    }
-
     /// The values of the parameter columns of grid index `g`, in the order of
     /// `results::columns::parameters`: the speed [rad/s], then the paper's kt and kr and its
     /// other parameter axes, or a model file's field axes.
@@ -287,39 +260,6 @@ impl Plan {
             _ => unreachable!("parameter axes only"),
         });
         [speed, p.kt_rh, p.kr].into_iter().chain(extras).collect()
-    }
-
-    /// What a model file's sweep observes (`[outputs] node`; the first rub).
-    pub fn observed(&self) -> crate::rotor::Observed {
-        crate::rotor::Observed {
-            node: self.spec.outputs.node.clone(),
-            ..Default::default()
-        }
-    }
-
-    /// The ball-passage order BN of the rotor swept (NaN for a model file with no ball
-    /// bearing).
-    pub fn ball_pass_order(&self) -> f64 {
-        match &self.model {
-            None => self.base.ball_pass_order(),
-            Some(rotor) => crate::rotor::forces::ball_pass_order(rotor).unwrap_or(f64::NAN),
-        }
-    }
-
-    /// The parameters of grid index `g` as "name value" (speed first), for titles.
-    pub fn describe(&self, g: u64) -> String {
-        let names = (self.axes.iter())
-            .filter(|a| a.kind.is_parameter() && !matches!(a.kind, AxisKind::Speed { .. }));
-        let values = self.parameter_values(g);
-        let mut parts = vec![format!("speed {:.1} rad/s", values[0])];
-        if self.model.is_none() {
-            parts.push(format!("kt {:e}, kr {:e} N/m", values[1], values[2]));
-        } else {
-            for (a, v) in names.zip(&values[1..]) {
-                parts.push(format!("{} {v:e} {}", a.name, a.unit()));
-            }
-        }
-        parts.join(", ")
     }
 
     /// The speed [rad/s] of grid index `g` (a ramp's start speed).
@@ -494,50 +434,6 @@ impl Plan {
             .filter(|a| matches!(&a.kind, AxisKind::Param(k) if k != "kt" && k != "kr"))
             .collect()
     }
-}
-
-/// The rotor of a spec's model: the file (or the inline tables), its preset, its `[params]`.
-fn model_of(m: &ModelSpec, spec: &SweepSpec) -> Result<Rotor> {
-    let mut rotor = match m {
-        ModelSpec::File(path) => crate::rotor::file::load(std::path::Path::new(path))?,
-        ModelSpec::Inline(t) => {
-            crate::rotor::file::from_table(t).map_err(|e| anyhow::anyhow!("[model]: {e}"))?
-        }
-    };
-    if let Some(p) = &spec.preset {
-        rotor
-            .apply_preset(p)
-            .map_err(|e| anyhow::anyhow!("preset = {p:?}: {e}"))?;
-    }
-    for (key, value) in &spec.params {
-        let v = match value {
-            toml::Value::Float(x) => *x,
-            toml::Value::Integer(i) => *i as f64,
-            other => bail!("[params].{key} = {other}: expected a number"),
-        };
-        rotor
-            .set(key, v)
-            .map_err(|e| anyhow::anyhow!("in [params]: {e}"))?;
-    }
-    Ok(rotor)
-}
-
-/// What a sweep of a model file does not run yet, refused by name.
-fn refuse_for_model_files(spec: &SweepSpec) -> Result<()> {
-    let unsupported = [
-        ("[initial]", spec.initial.is_some()),
-        ("[continuation]", spec.continuation.is_some()),
-        ("[ramp]", spec.ramp.is_some()),
-        ("[refine]", spec.refine.is_some()),
-        ("[assessment]", spec.assessment.is_some()),
-    ];
-    if let Some((table, _)) = unsupported.iter().find(|(_, on)| *on) {
-        bail!(
-            "{table} with model = …: a sweep of a model file runs from the statics at constant speeds \
-             (speed and field axes, with series, casing acceleration and λ); {table} runs on the paper's rotor for now"
-        );
-    }
-    Ok(())
 }
 
 /// The `sample` axis of `[initial]` (refused beside offset axes, or out of its bounds).

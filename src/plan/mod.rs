@@ -7,6 +7,7 @@
 pub mod assessment;
 pub mod axes;
 pub mod grid;
+mod model_plan;
 pub mod refine;
 pub mod stability;
 mod worst_case;

@@ -474,6 +474,9 @@ fn column_long_name(column: &str) -> String {
     crate::vocab::long_name(column).unwrap_or_else(|| {
         if crate::model::Params::is_numeric_key(column) {
             format!("model parameter {column}")
+        } else if let Some((owner, field)) = column.split_once('.') {
+            // A model file's dotted name (docs/model-file.md).
+            format!("{field} of {owner} (model file)")
         } else {
             column.to_string()
         }
@@ -577,5 +580,47 @@ mod tests {
             format!("[axes]\nspeed = [800.0]\nkt = [2.5e7]\nkr = [0.0]\n{parameter} = [0.1]\n");
         let plan = Plan::new(toml::from_str(&spec).expect("spec")).expect("plan");
         long_names(&plan)[super::super::INSTANCES][parameter].clone()
+    }
+
+    #[test]
+    fn a_model_files_parameter_columns_are_its_axes_and_its_orders_its_bearings() {
+        use crate::plan::{ModelSpec, SweepSpec};
+        let plan_of = |model: &str| {
+            let mut spec: SweepSpec = toml::from_str(
+                "[axes]\nspeed = [150.0, 300.0]\n\"rub.kr\" = [0.0, 5.0e6]\n[outputs]\nseries = true\n",
+            )
+            .unwrap();
+            spec.model = Some(ModelSpec::Inline(model.parse().unwrap()));
+            Plan::new(spec).unwrap()
+        };
+        let plan = plan_of(crate::rotor::file::tests::JEFFCOTT);
+        assert_eq!(
+            parameters(&plan),
+            [
+                Named::new("speed_rad_s", "rad/s"),
+                Named::new("rub.kr", "N/m")
+            ]
+        );
+        // No kt or kr of the paper's rotor, and no BN without a ball bearing.
+        let names: Vec<String> = instances(&plan).into_iter().map(|c| c.name).collect();
+        assert_eq!(&names[..4], ["index", "speed_rad_s", "rub.kr", "status"]);
+        assert!(!names.iter().any(|n| n == "kt" || n == "amp_bn_um"));
+        assert!(names.iter().any(|n| n == "amp_3x_um"));
+        assert_eq!(axis_long_name("rub.kr"), "kr of rub (model file)");
+        assert_eq!(axis_long_name("disk.mass"), "mass of disk (model file)");
+        let orders: Vec<String> = spectral_orders(&plan).into_iter().map(|o| o.0).collect();
+        assert_eq!(orders, ["0.5x", "1x", "2x", "3x"]);
+        // The paper's rotor as a file has its BN and 2BN.
+        let chen = include_str!("../../models/chen2010.toml");
+        let mut spec: SweepSpec =
+            toml::from_str("[axes]\nspeed = [1000.0]\n\"rub.kr\" = [0.0]\n").unwrap();
+        spec.model = Some(ModelSpec::Inline(chen.parse().unwrap()));
+        let plan = Plan::new(spec).unwrap();
+        let orders = spectral_orders(&plan);
+        let bn = crate::model::Params::default().ball_pass_order();
+        assert_eq!(orders[4].0, "bn");
+        assert!(
+            (orders[4].1 - bn).abs() < 1e-12 && (orders[5].1 - 2.0 * orders[4].1).abs() < 1e-12
+        );
     }
 }

@@ -404,4 +404,35 @@ mod tests {
         let f = forces(&r, &[[0.0, 0.0]], drive, &[0.0, 0.0], &[0.0, 0.0]);
         close(&f, &[0.0, 4.0]);
     }
+
+    #[test]
+    fn the_ball_pass_order_and_the_observed_rub_of_a_model() {
+        // The paper's rotor as a file has the hand-written model's BN (docs/model.md §2.1).
+        let chen = parse(include_str!("../../models/chen2010.toml")).unwrap();
+        let bn = ball_pass_order(&chen).unwrap();
+        let hand = crate::model::Params::default().ball_pass_order();
+        assert!((bn - hand).abs() < 1e-12 * hand, "{bn} {hand}");
+        assert!((bn - 3.0846).abs() < 1e-4, "{bn}");
+        // Ri/(Ri + Ro) of the first bearing, times its balls, by hand.
+        let text = chen.clone();
+        let b = text.of_kind(Kind::BallBearing).next().unwrap();
+        let (ro, ri) = (b.value("outer_race_radius"), b.value("inner_race_radius"));
+        assert_eq!(bn, b.value("balls") * ri / (ro + ri));
+        let j = parse(JEFFCOTT).unwrap();
+        assert_eq!(ball_pass_order(&j), None);
+        assert_eq!(observed_rub(&j, None).unwrap().name, "rub");
+        assert_eq!(observed_rub(&j, Some("rub")).unwrap().name, "rub");
+        assert!(observed_rub(&j, Some("seal")).is_none());
+        assert_eq!(
+            observed_rub(&chen, None).unwrap().name,
+            chen.of_kind(Kind::Rub).next().unwrap().name
+        );
+        let mut two = JEFFCOTT.to_string();
+        two.push_str(
+            "[[element]]\nkind = \"rub\"\nname = \"seal\"\nbetween = [\"disk\", \"ground\"]\nclearance = 2.0e-4\nkr = 1.0e6\n",
+        );
+        let two = parse(&two).unwrap();
+        assert_eq!(observed_rub(&two, None).unwrap().name, "rub");
+        assert_eq!(observed_rub(&two, Some("seal")).unwrap().value("kr"), 1.0e6);
+    }
 }

@@ -413,4 +413,20 @@ mod tests {
         let e = r.set("kt", 1.0).unwrap_err();
         assert!(e.contains("alias (both, ks)"), "{e}");
     }
+
+    #[test]
+    fn a_keys_unit_is_its_fields_and_one_of_mixed_units_is_refused() {
+        let mut text = JEFFCOTT.to_string();
+        text.push_str("[alias]\nkr = \"rub.kr\"\nmixed = [\"rub.kr\", \"disk.mass\"]\n");
+        let r = file::parse(&text).unwrap();
+        assert_eq!(r.unit("kr"), Ok("N/m"));
+        assert_eq!(r.unit("shaft.k"), Ok("N/m"));
+        assert_eq!(r.unit("shaft_damping.cxy"), Ok("N s/m"));
+        assert_eq!(r.unit("disk.mass"), Ok("kg"));
+        assert_eq!(r.unit("g"), Ok("m/s^2"));
+        assert_eq!(r.unit("rub.clearance"), Ok("m"));
+        let e = r.unit("mixed").unwrap_err();
+        assert!(e.contains("different units (N/m and kg)"), "{e}");
+        assert!(r.unit("rub.kx").is_err());
+    }
 }

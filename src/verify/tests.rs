@@ -624,3 +624,57 @@ fn a_uniform_map_is_sampled_from_its_corners_first() {
     chosen.sort();
     assert_eq!(chosen, [0, 4, 20, 24]);
 }
+
+/// The Jeffcott model without friction: clear of the stator at 300 rad/s, in full annular
+/// rub at 330 rad/s (both P1, docs/model-file.md §Sweeps).
+fn model_fixture() -> (tempfile::TempDir, Results) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let mut spec: crate::plan::SweepSpec = toml::from_str(
+        "[axes]\nspeed = [300.0, 330.0]\n\"rub.f\" = [0.0]\n\
+         [integration]\nsteps_per_rev = 128\ntransient_revs = 300\nsampled_revs = 24\n\
+         [outputs]\nlyapunov = true\nseries = true\nseries_samples_per_rev = 16\nplots = false\n",
+    )
+    .unwrap();
+    let model = crate::rotor::file::tests::JEFFCOTT.parse().unwrap();
+    spec.model = Some(crate::plan::ModelSpec::Inline(model));
+    let plan = Plan::new(spec).unwrap();
+    let mut cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
+    crate::runner::run_sweep(&plan, &mut cpu, &out, false).unwrap();
+    (dir, Results::open(&out).unwrap())
+}
+
+#[test]
+fn a_model_files_rows_are_verified_point_by_point_in_its_own_time_scale() {
+    let (_dir, mut results) = model_fixture();
+    let header = results.instances.header.clone();
+    for g in 0..2u64 {
+        let (runs, honest) = honest_check(&results, g);
+        assert_eq!(honest.regime, Regime::Periodic(1), "instance {g}");
+        assert_eq!(honest.parameters, [("rub.f".to_string(), 0.0)]);
+        // The guard's |λ|max of the Jeffcott model with its rub engaged, by hand: the
+        // rates of m·s² + c·s + (k + kr) = 0, |s| = √((k + kr)/m) (friction off).
+        let lambda_max = runs.lambda_max.unwrap();
+        assert!((lambda_max - (6.0e6f64 / 10.0).sqrt()).abs() < 1e-6 * lambda_max);
+        let speed = [300.0, 330.0][g as usize];
+        let h = std::f64::consts::TAU / (speed * 128.0) * lambda_max / 7574.0;
+        let slow = (0.05 / honest.lambda_twin.abs()).clamp(1.0, 20.0);
+        let expected = 1e-4 * (h / 1e-5).powi(2) * slow * honest.amplification.max(1.0);
+        let bound = bound_of(&honest, "p2p_x_um (twin)", "reference");
+        assert!(
+            (bound / expected - 1.0).abs() < 1e-9,
+            "{bound} against {expected}"
+        );
+        // The force tolerance's scale is the observed rub's kr [N/µm].
+        assert_eq!(runs.kr, 5.0);
+        let row = g as usize;
+        for (c, column) in header.iter().enumerate() {
+            if column == "lyapunov_per_rev" {
+                continue;
+            }
+            let value = tampered(column, &results.instances.rows[row][c]);
+            caught_with(&mut results, g, &runs, column, value, column);
+        }
+    }
+}

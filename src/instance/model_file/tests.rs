@@ -111,3 +111,70 @@ fn a_run_that_leaves_the_divergence_bound_stops_at_that_revolutions_end() {
     assert_eq!(rkf.status, SolveStatus::Diverged);
     assert_eq!(rkf.q.len(), run.q.len());
 }
+
+#[test]
+fn the_reference_observes_what_the_twin_observes_and_the_closed_form_orbit() {
+    // The Jeffcott rotor whirls on a circle, so r max is the orbit's radius: clear of the
+    // stator |X| = me·ω²/|k − m·ω² + i·c·ω|; in full annular rub without friction the rub
+    // adds kr·(1 − δ/R) along the radius, and R solves
+    // ((k + kr − m·ω²)·R − kr·δ)² + (c·ω·R)² = (me·ω²)² (its upper root at 330 rad/s, the
+    // branch a start from rest reaches; the clear orbit, 98 µm, coexists with it).
+    let mut r = parse(JEFFCOTT).unwrap();
+    r.set("rub.f", 0.0).unwrap();
+    let integration = Integration {
+        steps_per_rev: 256,
+        transient_revs: 300,
+        sampled_revs: 16,
+        series_per_rev: 0,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: false,
+        settle: false,
+    };
+    let observed = Observed::default();
+    let (m, k, c, me, kr, delta) = (10.0f64, 1.0e6f64, 200.0f64, 1.0e-4f64, 5.0e6f64, 1.0e-4f64);
+    let clear = |w: f64| me * w * w / ((k - m * w * w).powi(2) + (c * w).powi(2)).sqrt();
+    let rubbing = |w: f64| {
+        let g = |x: f64| {
+            ((k + kr - m * w * w) * x - kr * delta).powi(2) + (c * w * x).powi(2)
+                - (me * w * w).powi(2)
+        };
+        // g < 0 where the radial term vanishes, > 0 far out: bisect between.
+        let (mut lo, mut hi) = (kr * delta / (k + kr - m * w * w), 10.0 * delta);
+        assert!(g(lo) < 0.0 && g(hi) > 0.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if g(mid) < 0.0 { lo = mid } else { hi = mid }
+        }
+        lo
+    };
+    for (speed, radius, touches) in [
+        (300.0f64, clear(300.0), false),
+        (330.0, rubbing(330.0), true),
+    ] {
+        let (reference, revolutions) =
+            reference_observed(&r, speed, &observed, &integration, 1e-10).unwrap();
+        let twin = integrate_file_lanes::<f64>(&[(&r, speed)], &observed, &integration, 1e-3)
+            .unwrap()
+            .remove(0);
+        assert_eq!(revolutions.len(), 16);
+        assert_eq!(reference.poincare.len(), 16);
+        let (rp, tp) = (reference.p2p(), twin.p2p());
+        assert!((rp.0 - tp.0).abs() < 1e-5 * rp.0, "{speed}: {rp:?} {tp:?}");
+        let fraction = |res: &InstanceResult| res.contact.steps as f64 / (16.0 * 256.0);
+        assert_eq!(
+            fraction(&reference),
+            if touches { 1.0 } else { 0.0 },
+            "{speed}"
+        );
+        assert_eq!(fraction(&twin), fraction(&reference), "{speed}");
+        let x = radius * 1e6;
+        let r_max = reference.extremes.r_max;
+        assert!(
+            (r_max - x).abs() < 1e-6 * x,
+            "{speed}: r max {r_max} µm, closed form {x} µm"
+        );
+        assert!((twin.extremes.r_max - x).abs() < 1e-5 * x, "{speed}: twin");
+    }
+}
