@@ -85,7 +85,9 @@ def sweep(
     """Runs a sweep and returns its results as an :class:`xarray.Dataset`.
 
     ``spec`` is a path to a spec TOML file or a dict in its shape (``{"preset": …,
-    "axes": {"speed": {"start": 200.0, "stop": 3000.0, "num": 64}, …}, …}``). ``out`` is
+    "axes": {"speed": {"start": 200.0, "stop": 3000.0, "num": 64}, …}, …}``); a dict's
+    ``model`` (a model file, docs/model-file.md) is a path from the working directory, or
+    the model's tables as a dict. ``out`` is
     the results directory (default: a new temporary one). ``backend`` is ``auto``, ``gpu``
     or ``cpu``; ``precision`` ``f32`` or ``f64``. A spec the command refuses raises
     :class:`RotorsweepError` with the command's message (it names the key or value).
@@ -101,6 +103,9 @@ def sweep(
         raise RotorsweepError(f"spec: a path to a spec TOML file or a dict, not {type(spec).__name__}")
     if not isinstance(spec, dict) and not Path(spec).is_file():
         raise RotorsweepError(f"spec {spec}: no such file")
+    if isinstance(spec, dict) and isinstance(spec.get("model"), (str, os.PathLike)):
+        # A model file named in a dict is where the caller is, not where the spec is written.
+        spec = {**spec, "model": str(Path(spec["model"]).resolve())}
     # A temporary folder only where one is needed: the spec written from a dict (removed
     # after the run), the results when no `out` is given (kept: they are the answer).
     workdir = Path(tempfile.mkdtemp(prefix="rotorsweep-")) if isinstance(spec, dict) or out is None else None
