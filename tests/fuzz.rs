@@ -18,7 +18,7 @@ use rotorsweep::vocab::Precision;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 /// A TOML value, written as text.
-fn number() -> impl Strategy<Value = String> {
+pub(crate) fn number() -> impl Strategy<Value = String> {
     prop_oneof![
         // Plausible values of every scale the spec takes.
         4 => prop::sample::select(vec![
@@ -47,7 +47,7 @@ fn number() -> impl Strategy<Value = String> {
     ]
 }
 
-fn value() -> impl Strategy<Value = String> {
+pub(crate) fn value() -> impl Strategy<Value = String> {
     let scalar = prop_oneof![
         6 => number(),
         1 => prop::sample::select(vec![
@@ -71,7 +71,7 @@ fn value() -> impl Strategy<Value = String> {
 }
 
 /// Strings from `valid` mostly, anything now and then.
-fn words(valid: &[&'static str]) -> BoxedStrategy<String> {
+pub(crate) fn words(valid: &[&'static str]) -> BoxedStrategy<String> {
     prop_oneof![
         16 => prop::sample::select(valid.to_vec()).prop_map(|w| format!("\"{w}\"")),
         1 => value(),
@@ -81,7 +81,7 @@ fn words(valid: &[&'static str]) -> BoxedStrategy<String> {
 
 /// Numbers mostly plausible for the key (`plausible`), at the extremes now and then, and
 /// any value at all rarely.
-fn numbers(plausible: &[&'static str]) -> BoxedStrategy<String> {
+pub(crate) fn numbers(plausible: &[&'static str]) -> BoxedStrategy<String> {
     prop_oneof![
         12 => prop::sample::select(plausible.to_vec()).prop_map(String::from),
         3 => number(),
@@ -96,7 +96,7 @@ fn flags() -> BoxedStrategy<String> {
 }
 
 /// An axis: a short list or a range of plausible values for `key`, or anything.
-fn axis(plausible: &[&'static str]) -> BoxedStrategy<String> {
+pub(crate) fn axis(plausible: &[&'static str]) -> BoxedStrategy<String> {
     let one = prop_oneof![5 => prop::sample::select(plausible.to_vec()).prop_map(String::from), 1 => number()];
     prop_oneof![
         10 => prop::collection::vec(one.clone(), 0..4).prop_map(|v| format!("[{}]", v.join(", "))),
@@ -283,7 +283,7 @@ fn spec() -> impl Strategy<Value = String> {
 
 /// What a refusal must name: one of the spec's keys or values, a table, or the line of the
 /// file it stops at.
-fn names_something(message: &str, spec: &str) -> bool {
+pub(crate) fn names_something(message: &str, spec: &str) -> bool {
     let words: Vec<&str> = spec
         .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '.' || c == '-'))
         .filter(|w| !w.is_empty())

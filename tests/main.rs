@@ -8,6 +8,7 @@ mod common;
 mod docs;
 mod figures;
 mod fuzz;
+mod fuzz_model;
 mod gpu;
 mod hostile;
 mod integrators;

@@ -164,3 +164,97 @@ fn a_model_files_sweep_is_refused_before_it_runs_naming_what_is_wrong() {
     assert_refused(&o, "--backend gpu: a sweep of a model file", "the GPU");
     assert!(!out.exists());
 }
+
+/// A small sweep of the paper's rotor with the rub engaged at one of its speeds, λ and the
+/// series: the hand-written model's spec as written, and the same with the model file.
+const PAPER: &str = r#"
+preset = "paper_printed"
+[axes]
+speed = [500.0, 900.0, 1300.0, 1700.0]
+kr = [0.0, 2.5e7]
+[integration]
+steps_per_rev = 256
+transient_revs = 60
+sampled_revs = 40
+[outputs]
+lyapunov = true
+series = true
+plots = false
+"#;
+
+#[test]
+fn the_papers_rotor_as_a_model_file_sweeps_as_the_hand_written_model_within_rounding() {
+    let dir = tempdir();
+    let model = std::fs::canonicalize("models/chen2010.toml").unwrap();
+    let as_file = format!("model = {:?}\n{PAPER}", model.to_str().unwrap());
+    let hand = write_file(dir.path(), "hand.toml", PAPER);
+    let file = write_file(dir.path(), "file.toml", as_file);
+    // verify's rounding bounds of a stable response (docs/model.md §8.3): both are RK4 at
+    // the same steps, in another order of operations.
+    // λ [1/rev] on its own scale (a torus's is ≈ 0): in f32 the twin's separation d0 =
+    // 0.01 µm resolves states of ~100 µm to ≈ 6e-8·100/0.01 = 6e-4 a revolution.
+    for (precision, bound, lambda_bound) in [("f64", 1e-9, 1e-9), ("f32", 1e-4, 2e-3)] {
+        let run = |spec: &str, name: &str| {
+            let out = dir.path().join(format!("{name}-{precision}"));
+            let o = rotorsweep(&[
+                "sweep",
+                spec,
+                "--out",
+                path_str(&out),
+                "--backend",
+                "cpu",
+                "--precision",
+                precision,
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+            Csv::read(&out.join("instances.csv"))
+        };
+        let (a, b) = (run(&hand, "hand"), run(&file, "file"));
+        // The hand-written model writes kt always; the file its axes (speed, kr).
+        assert_eq!(
+            a.header
+                .iter()
+                .filter(|h| !b.header.contains(h))
+                .collect::<Vec<_>>(),
+            ["kt"]
+        );
+        // Lengths relative to the row's response (its p2p), as verify scales them: a
+        // spectral line at the noise floor moves by the rounding of the whole orbit. In
+        // f32 the weakest listed lines are noise, so their orders are not compared.
+        let p2p = a.numbers("p2p_x_um");
+        let mut checked = 0;
+        for name in &b.header {
+            let noise_order =
+                precision == "f32" && name.starts_with("line") && name.ends_with("_order");
+            if noise_order {
+                continue;
+            }
+            let (x, y) = (a.column(name), b.column(name));
+            for (k, (u, v)) in x.iter().zip(&y).enumerate() {
+                match (u.parse::<f64>(), v.parse::<f64>()) {
+                    (Ok(u), Ok(v)) if name != "index" => {
+                        let allowed = if name == "lyapunov_per_rev" {
+                            lambda_bound
+                        } else if name.ends_with("_um") {
+                            bound * u.abs().max(v.abs()).max(p2p[k])
+                        } else {
+                            bound * u.abs().max(v.abs()).max(1e-6)
+                        };
+                        assert!(
+                            (u - v).abs() <= allowed,
+                            "{precision} {name}, instance {k}: {u} against the file's {v}"
+                        );
+                    }
+                    _ => assert_eq!(u, v, "{precision} {name}, instance {k}"),
+                }
+                checked += 1;
+            }
+        }
+        assert!(
+            b.header.len() > 25 && checked >= 8 * (b.header.len() - 3),
+            "{checked}"
+        );
+        // The rub engaged somewhere: the comparison covers the contact law too.
+        assert!(a.numbers("rub_fraction").iter().any(|&f| f > 0.0));
+    }
+}
