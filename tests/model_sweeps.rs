@@ -258,3 +258,113 @@ fn the_papers_rotor_as_a_model_file_sweeps_as_the_hand_written_model_within_roun
         assert!(a.numbers("rub_fraction").iter().any(|&f| f > 0.0));
     }
 }
+
+/// A disk on a shaft inside a casing on its own supports: a rub between disk and casing, a
+/// seal (a second rub, wider) between the disk and the ground.
+const TWO_NODES: &str = r#"
+name = "disk in a flexible casing"
+[[node]]
+name = "disk"
+mass = 10.0
+[[node]]
+name = "casing"
+mass = 40.0
+[[element]]
+kind = "spring"
+name = "shaft"
+between = ["disk", "ground"]
+k = 1.0e6
+[[element]]
+kind = "damper"
+name = "shaft_damping"
+between = ["disk", "ground"]
+c = 200.0
+[[element]]
+kind = "spring"
+name = "mount"
+between = ["casing", "ground"]
+k = 4.0e7
+[[element]]
+kind = "damper"
+name = "mount_damping"
+between = ["casing", "ground"]
+c = 2000.0
+[[element]]
+kind = "imbalance"
+name = "unbalance"
+node = "disk"
+me = 1.0e-4
+[[element]]
+kind = "rub"
+name = "rub"
+between = ["disk", "casing"]
+clearance = 1.0e-4
+kr = 5.0e6
+[[element]]
+kind = "rub"
+name = "seal"
+between = ["disk", "ground"]
+clearance = 5.0e-4
+kr = 5.0e6
+"#;
+
+#[test]
+fn the_observed_node_rub_and_casing_node_are_the_ones_named() {
+    let dir = tempdir();
+    write_file(dir.path(), "two.toml", TWO_NODES);
+    // At 330 rad/s the disk whirls beyond the rub's 100 µm clearance but inside the seal's
+    // 500 µm: the rub touches, the seal does not.
+    let sweep_with = |outputs: &str, name: &str| {
+        let spec = format!(
+            "model = \"two.toml\"\n[axes]\nspeed = [330.0]\n[integration]\nsteps_per_rev = 128\n\
+             transient_revs = 200\nsampled_revs = 16\nsettle = \"off\"\n[outputs]\nplots = false\nseries = true\n\
+             casing_acceleration = true\n{outputs}"
+        );
+        let spec = write_file(dir.path(), &format!("{name}.toml"), spec);
+        let out = dir.path().join(name);
+        let o = rotorsweep(&[
+            "sweep",
+            &spec,
+            "--out",
+            path_str(&out),
+            "--precision",
+            "f64",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let csv = Csv::read(&out.join("instances.csv"));
+        let casing = std::fs::read(out.join("casing.npy")).unwrap();
+        (csv, casing)
+    };
+    let (first, casing_default) = sweep_with("", "default");
+    let (rub, _) = sweep_with("rub = \"rub\"\n", "rub");
+    let (seal, _) = sweep_with("rub = \"seal\"\n", "seal");
+    let (on_casing, casing_named) =
+        sweep_with("node = \"casing\"\ncasing_node = \"casing\"\n", "casing");
+    let (_, casing_of_casing) = sweep_with("casing_node = \"casing\"\n", "casing_only");
+    let fraction = |c: &Csv| c.numbers("rub_fraction")[0];
+    assert!(fraction(&first) > 0.0, "the first rub touches");
+    assert_eq!(
+        fraction(&first),
+        fraction(&rub),
+        "the default is the first rub"
+    );
+    assert_eq!(fraction(&seal), 0.0, "the seal is clear");
+    // The casing node moves far less than the disk (a 40 kg mount 40 times stiffer).
+    let p2p = |c: &Csv| c.numbers("p2p_x_um")[0];
+    assert!(
+        p2p(&on_casing) < 0.2 * p2p(&first),
+        "{} {}",
+        p2p(&on_casing),
+        p2p(&first)
+    );
+    // casing.npy is the named node's acceleration: the disk's by default, the casing's
+    // when named (whichever node the observables are; the same window: no settling).
+    assert!(
+        casing_default != casing_of_casing,
+        "the casing node is not the disk"
+    );
+    assert!(
+        casing_named == casing_of_casing,
+        "casing_node alone decides casing.npy"
+    );
+}

@@ -88,10 +88,17 @@ impl Plan {
                 base.validate()
                     .map_err(|e| e.as_given(spec.params.keys()))
                     .context("in [params]")?;
-                if let Some(node) = &spec.outputs.node {
-                    bail!(
-                        "outputs.node = {node:?}: names a node of a model file (model = \"…\"); the paper's rotor observes its disk"
-                    );
+                let o = &spec.outputs;
+                for (key, name) in [
+                    ("node", &o.node),
+                    ("rub", &o.rub),
+                    ("casing_node", &o.casing_node),
+                ] {
+                    if let Some(name) = name {
+                        bail!(
+                            "outputs.{key} = {name:?}: names a part of a model file (model = \"…\"); the paper's rotor observes its disk, its rub and its stator"
+                        );
+                    }
                 }
                 base
             }

@@ -289,6 +289,13 @@ pub struct OutputSpec {
     /// The node whose motion the observables are (a model file; default: its first node).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub node: Option<String>,
+    /// The rub element whose contact the rub columns are (a model file; default: its first).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rub: Option<String>,
+    /// The node whose acceleration `casing_acceleration` records (a model file; default:
+    /// the observed node).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub casing_node: Option<String>,
 }
 
 impl Default for OutputSpec {
@@ -300,6 +307,8 @@ impl Default for OutputSpec {
             plots: true,
             casing_acceleration: false,
             node: None,
+            rub: None,
+            casing_node: None,
         }
     }
 }

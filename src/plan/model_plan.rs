@@ -26,9 +26,11 @@ impl Plan {
 
     /// What a model file's sweep observes (`[outputs] node`; the first rub).
     pub fn observed(&self) -> Observed {
+        let o = &self.spec.outputs;
         Observed {
-            node: self.spec.outputs.node.clone(),
-            ..Default::default()
+            node: o.node.clone(),
+            rub: o.rub.clone(),
+            casing: o.casing_node.clone(),
         }
     }
 
@@ -99,14 +101,33 @@ pub(super) fn refuse_for_model_files(spec: &SweepSpec, rotor: &Rotor) -> Result<
              (speed and field axes, with series, casing acceleration and λ); {table} runs on the paper's rotor for now"
         );
     }
-    if let Some(node) = &spec.outputs.node
-        && rotor.node_index(node).is_none()
+    let o = &spec.outputs;
+    let nodes: Vec<&str> = rotor.nodes.iter().map(|n| n.name.as_str()).collect();
+    for (key, name) in [("node", &o.node), ("casing_node", &o.casing_node)] {
+        if let Some(name) = name
+            && rotor.node_index(name).is_none()
+        {
+            bail!(
+                "outputs.{key} = {name:?}: not a node of model \"{}\" ({})",
+                rotor.name,
+                nodes.join(", ")
+            );
+        }
+    }
+    if let Some(name) = &o.rub
+        && crate::rotor::forces::observed_rub(rotor, Some(name)).is_none()
     {
-        let nodes: Vec<&str> = rotor.nodes.iter().map(|n| n.name.as_str()).collect();
+        let rubs: Vec<&str> = (rotor.of_kind(crate::rotor::element::Kind::Rub))
+            .map(|e| e.name.as_str())
+            .collect();
         bail!(
-            "outputs.node = {node:?}: not a node of model \"{}\" ({})",
+            "outputs.rub = {name:?}: not a rub element of model \"{}\" ({})",
             rotor.name,
-            nodes.join(", ")
+            if rubs.is_empty() {
+                "it has none".to_string()
+            } else {
+                rubs.join(", ")
+            }
         );
     }
     Ok(())

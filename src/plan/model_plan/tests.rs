@@ -54,6 +54,18 @@ fn each_grid_index_is_the_model_with_its_axis_values_set() {
     // The paper's rotor is not involved: no ball bearing, no BN; the first node observed.
     assert!(p.ball_pass_order().is_nan());
     assert_eq!(p.observed(), Observed::default());
+    let p = plan(&format!(
+        "{AXES}[outputs]\nnode = \"disk\"\nrub = \"rub\"\ncasing_node = \"disk\"\n"
+    ));
+    let named = Some("disk".to_string());
+    assert_eq!(
+        p.unwrap().observed(),
+        Observed {
+            node: named.clone(),
+            rub: Some("rub".into()),
+            casing: named
+        }
+    );
 }
 
 #[test]
@@ -114,7 +126,7 @@ fn what_a_model_sweep_does_not_run_is_refused_by_name() {
     let e =
         Plan::new(toml::from_str("[axes]\nspeed = [900.0]\n[outputs]\nnode = \"disk\"\n").unwrap())
             .unwrap_err();
-    assert!(format!("{e:#}").contains("outputs.node = \"disk\": names a node of a model file"));
+    assert!(format!("{e:#}").contains("outputs.node = \"disk\": names a part of a model file"));
 }
 
 #[test]
