@@ -178,3 +178,32 @@ fn the_reference_observes_what_the_twin_observes_and_the_closed_form_orbit() {
         assert!((twin.extremes.r_max - x).abs() < 1e-5 * x, "{speed}: twin");
     }
 }
+
+#[test]
+fn the_references_angles_are_the_shaft_and_each_cage_at_its_ratio_and_phase() {
+    // Two cages: ratio 0.4 at phase 0.3 rad, ratio 0.25 at phase 0; τ = 2.
+    let cages = [[0.4, 0.3], [0.25, 0.0]];
+    let mut angles = [[0.0; 2]; 2];
+    let at = angles_at(&cages, &mut angles, 2.0);
+    assert_eq!(at.rotor, [2.0f64.cos(), 2.0f64.sin()]);
+    let theta = [0.4 * 2.0 + 0.3, 0.25 * 2.0];
+    for (got, theta) in at.cages.iter().zip(theta) {
+        assert_eq!(*got, [f64::cos(theta), f64::sin(theta)]);
+    }
+}
+
+#[test]
+fn the_reference_turns_each_ball_bearings_cage_from_its_own_geometry_and_phase() {
+    let mut chen = parse(include_str!("../../../models/chen2010.toml")).unwrap();
+    chen.set("bearing_left.cage_phase_deg", 90.0).unwrap();
+    let st = statics(&chen).unwrap();
+    let c = Continuous::new(&chen, 1000.0, 1e-6, &st);
+    let bearings: Vec<&crate::rotor::Element> = chen.of_kind(Kind::BallBearing).collect();
+    assert_eq!(c.cages.len(), 2);
+    for (cage, b) in c.cages.iter().zip(bearings) {
+        let (ro, ri) = (b.value("outer_race_radius"), b.value("inner_race_radius"));
+        assert_eq!(cage[0], ri / (ro + ri));
+        let phase = if b.name == "bearing_left" { std::f64::consts::FRAC_PI_2 } else { 0.0 };
+        assert_eq!(cage[1], phase, "{}", b.name);
+    }
+}
