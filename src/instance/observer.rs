@@ -340,3 +340,6 @@ fn state_array(y: &[f64]) -> [f64; NY] {
     y.try_into()
         .expect("states recorded for the hand-written model only")
 }
+
+#[cfg(test)]
+mod tests;

@@ -203,7 +203,11 @@ fn the_reference_turns_each_ball_bearings_cage_from_its_own_geometry_and_phase()
     for (cage, b) in c.cages.iter().zip(bearings) {
         let (ro, ri) = (b.value("outer_race_radius"), b.value("inner_race_radius"));
         assert_eq!(cage[0], ri / (ro + ri));
-        let phase = if b.name == "bearing_left" { std::f64::consts::FRAC_PI_2 } else { 0.0 };
+        let phase = if b.name == "bearing_left" {
+            std::f64::consts::FRAC_PI_2
+        } else {
+            0.0
+        };
         assert_eq!(cage[1], phase, "{}", b.name);
     }
 }
