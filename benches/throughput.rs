@@ -6,9 +6,11 @@
 //! workload of `rotorsweep bench` and `scripts/gpu-bench.sh`). `ROTORSWEEP_BENCH_INSTANCES`
 //! sets the instance count (default 4096; a large GPU wants 10^5 or more);
 //! `ROTORSWEEP_BENCH_TRANSIENT_REVS` and `ROTORSWEEP_BENCH_SAMPLED_REVS` the revolutions
-//! (default 4 + 4, at 256 steps per revolution).
+//! (default 4 + 4, at 256 steps per revolution). On the CPU also the same instances of
+//! models/chen2010.toml through the model-file path (`backend=cpu-model-chen2010`) and the
+//! Jeffcott example of docs/model-file.md (`backend=cpu-model-jeffcott`).
 
-use rotorsweep::bench::{Measurement, integration, measure};
+use rotorsweep::bench::{Measurement, ModelWorkload, integration, measure, measure_model_file};
 use rotorsweep::gpu::GpuBackend;
 use rotorsweep::gpu::context::{GpuContext, parse_backends};
 use rotorsweep::sweep::Backend;
@@ -56,9 +58,30 @@ fn main() {
             print(&measure(&mut gpu, count, integ).expect("bench"));
         }
     }
+    // The CPU: the hand-written model, the same instances of the paper's rotor as a model
+    // file, and the Jeffcott example (2 coordinates) across its own speeds with and without
+    // its rub engaged, side by side.
+    let chen = rotorsweep::rotor::file::load("models/chen2010.toml".as_ref()).expect("model");
+    let jeffcott_text = std::fs::read_to_string("docs/model-file.md").expect("docs");
+    let jeffcott_text = jeffcott_text.split("```toml\n").nth(1).expect("example");
+    let jeffcott = rotorsweep::rotor::file::parse(jeffcott_text.split("```").next().unwrap())
+        .expect("the Jeffcott example");
+    let workloads = [
+        ModelWorkload::paper(&chen).expect("chen2010"),
+        ModelWorkload::new(
+            "jeffcott",
+            &jeffcott,
+            &[&[("rub.kr", 0.0)], &[("rub.kr", 5.0e6)]],
+            (150.0, 600.0),
+        )
+        .expect("jeffcott"),
+    ];
     for precision in [Precision::F32, Precision::F64] {
         let mut cpu = CpuBackend::new(precision, None).expect("thread pool");
         rotorsweep::say!("# cpu: {} threads", cpu.info().threads.unwrap_or(0));
         print(&measure(&mut cpu, count, integ).expect("bench"));
+        for w in &workloads {
+            print(&measure_model_file(&mut cpu, w, count, integ).expect("bench"));
+        }
     }
 }

@@ -8,10 +8,13 @@
 use crate::instance::InstanceSetup;
 use crate::model::rhs::Balls;
 use crate::model::{Equilibrium, Params, static_equilibrium};
+use crate::rotor::{Observed, Rotor};
+use crate::sweep::batch::FileBatch;
 use crate::sweep::{Backend, Batch};
 use crate::vocab::Integration;
 use anyhow::{Context, Result};
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The six structures of the workload, with their static equilibria.
@@ -123,6 +126,113 @@ pub fn measure(
     let steps = integration.steps();
     Ok(Measurement {
         backend: info.name,
+        precision: info.precision.name().into(),
+        instances: count,
+        steps_per_instance: steps,
+        batches,
+        seconds,
+        inst_steps_per_s: (count as u64 * steps) as f64 / seconds.max(1e-9),
+    })
+}
+
+/// The workload of a model file: `model` at each of `variants` (dotted names or aliases set
+/// to values: the structures), interleaved, the speed rising from `speeds.0` to `speeds.1`
+/// along the list — for models/chen2010.toml, with kt and kr set as [`measure`]'s
+/// structures, the same instances as the hand-written model's.
+pub struct ModelWorkload {
+    pub name: String,
+    pub structures: Vec<Arc<Rotor>>,
+    pub speeds: (f64, f64),
+}
+
+impl ModelWorkload {
+    pub fn new(
+        name: &str,
+        model: &Rotor,
+        variants: &[&[(&str, f64)]],
+        speeds: (f64, f64),
+    ) -> Result<Self> {
+        let structures = variants
+            .iter()
+            .map(|values| {
+                let mut r = model.clone();
+                for (key, v) in *values {
+                    r.set(key, *v).map_err(anyhow::Error::msg)?;
+                }
+                Ok(Arc::new(r))
+            })
+            .collect::<Result<_>>()?;
+        Ok(ModelWorkload {
+            name: name.into(),
+            structures,
+            speeds,
+        })
+    }
+
+    /// The paper's rotor as a model file, at [`measure`]'s six structures and speeds.
+    pub fn paper(model: &Rotor) -> Result<Self> {
+        let mut variants: Vec<Vec<(&str, f64)>> = Vec::new();
+        for kt in [2.5e6, 2.5e7] {
+            for kr in [0.0, 2.5e7, 1.25e8] {
+                variants.push(vec![("kt", kt), ("kr", kr)]);
+            }
+        }
+        let refs: Vec<&[(&str, f64)]> = variants.iter().map(|v| &v[..]).collect();
+        Self::new("chen2010", model, &refs, (500.0, 2500.0))
+    }
+
+    fn batch(&self, count: usize, first: usize, len: usize, integration: Integration) -> FileBatch {
+        let n = self.structures.len();
+        let per = (count / n).max(1) as f64;
+        let (lo, hi) = self.speeds;
+        FileBatch {
+            instances: (first..first + len)
+                .map(|i| {
+                    let speed = lo + (hi - lo) * (i / n) as f64 / per;
+                    (self.structures[i % n].clone(), speed)
+                })
+                .collect(),
+            observed: Observed::default(),
+            integration,
+        }
+    }
+}
+
+/// [`measure`] for a model file's workload (`Backend::run_file_batch`).
+pub fn measure_model_file(
+    backend: &mut dyn Backend,
+    workload: &ModelWorkload,
+    count: usize,
+    integration: Integration,
+) -> Result<Measurement> {
+    let warm = Integration {
+        transient_revs: 0,
+        sampled_revs: 1,
+        ..integration
+    };
+    backend
+        .run_file_batch(&workload.batch(count, 0, count.min(64), warm), &mut |_| {})
+        .context("warm-up")?;
+    let batch_size = backend.max_batch(&integration).max(1);
+    let (mut seconds, mut batches, mut first) = (0.0, 0, 0);
+    while first < count {
+        let len = batch_size.min(count - first);
+        let batch = workload.batch(count, first, len, integration);
+        let start = Instant::now();
+        let results = backend.run_file_batch(&batch, &mut |_| {})?;
+        seconds += start.elapsed().as_secs_f64();
+        anyhow::ensure!(
+            results.len() == len,
+            "the backend returned {} results",
+            results.len()
+        );
+        first += len;
+        batches += 1;
+    }
+    let info = backend.info();
+    let steps = integration.steps();
+    Ok(Measurement {
+        backend: format!("{}-model-{}", info.name, workload.name),
         precision: info.precision.name().into(),
         instances: count,
         steps_per_instance: steps,
