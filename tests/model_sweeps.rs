@@ -368,3 +368,69 @@ fn the_observed_node_rub_and_casing_node_are_the_ones_named() {
         "casing_node alone decides casing.npy"
     );
 }
+
+#[test]
+fn a_model_files_critical_speed_and_margin_are_the_closed_forms_and_a_refined_map_verifies() {
+    let dir = tempdir();
+    write_file(dir.path(), "jeffcott.toml", model_file_example());
+    let spec = SWEEP
+        .replace(
+            "speed = [150.0, 200.0, 250.0, 400.0, 500.0]\n\"rub.kr\" = [0.0, 5.0e6]",
+            "speed = { start = 250.0, stop = 400.0, num = 61 }\n\"rub.kr\" = [0.0]",
+        )
+        .replace("lyapunov = true", "lyapunov = false\nplots = false")
+        + "[assessment]\noperating_range = [250.0, 280.0]\n";
+    let spec = write_file(dir.path(), "assess.toml", spec);
+    let out = dir.path().join("assess");
+    let o = rotorsweep(&[
+        "sweep",
+        &spec,
+        "--out",
+        path_str(&out),
+        "--precision",
+        "f64",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c = Csv::read(&out.join("criticals.csv"));
+    assert_eq!(c.rows.len(), 1, "one mode");
+    // The unbalance response peaks at ωn/√(1 − 2ζ²) = 316.54 rad/s (ωn = 316.23, ζ = 0.0316);
+    // the grid is 2.5 rad/s apart. Its amplification factor by half power is 1/(2ζ) = 15.81
+    // to O(ζ²) and the sampling of the curve.
+    let (m, k, cd) = (10.0f64, 1.0e6f64, 200.0f64);
+    let (wn, zeta) = ((k / m).sqrt(), cd / (2.0 * (k * m).sqrt()));
+    let peak = wn / (1.0 - 2.0 * zeta * zeta).sqrt();
+    let speed = c.numbers("speed_rad_s")[0];
+    assert!(
+        (speed - peak).abs() <= 2.5,
+        "critical at {speed}, closed form {peak}"
+    );
+    let af = c.numbers("af")[0];
+    assert!(
+        (af - 1.0 / (2.0 * zeta)).abs() <= 0.03 / (2.0 * zeta),
+        "AF {af}"
+    );
+    // API 684 for a mode above the operating range: SM = 10 + 17·(1 − 1/(AF − 1.5)) %,
+    // against (Nc − the range's top)/the range's top.
+    let required = 10.0 + 17.0 * (1.0 - 1.0 / (af - 1.5));
+    assert!((c.numbers("sm_required_pct")[0] - required).abs() < 1e-9);
+    let actual = 100.0 * (speed - 280.0) / 280.0;
+    assert!((c.numbers("sm_actual_pct")[0] - actual).abs() < 1e-9);
+    assert_eq!(c.column("passes"), ["false"]);
+    // A refined map over speed and the rub's stiffness runs on a model file and verifies.
+    let spec = SWEEP
+        .replace(
+            "speed = [150.0, 200.0, 250.0, 400.0, 500.0]\n\"rub.kr\" = [0.0, 5.0e6]",
+            "speed = { start = 150.0, stop = 600.0, num = 9 }\n\"rub.kr\" = { start = 0.0, stop = 2.0e7, num = 9 }",
+        )
+        .replace("series = true", "series = false\nplots = false")
+        + "[refine]\naxes = [\"speed\", \"rub.kr\"]\nlevels = 2\non = \"class\"\n";
+    let spec = write_file(dir.path(), "refine.toml", spec);
+    let out = dir.path().join("refine");
+    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = Csv::read(&out.join("instances.csv"));
+    let refined = rows.column("refined");
+    assert!(refined.contains(&"filled") && refined.contains(&"computed"));
+    let o = rotorsweep(&["verify", path_str(&out), "--instances", "0,8,72,80"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

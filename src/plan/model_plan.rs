@@ -92,8 +92,6 @@ pub(super) fn refuse_for_model_files(spec: &SweepSpec, rotor: &Rotor) -> Result<
         ("[initial]", spec.initial.is_some()),
         ("[continuation]", spec.continuation.is_some()),
         ("[ramp]", spec.ramp.is_some()),
-        ("[refine]", spec.refine.is_some()),
-        ("[assessment]", spec.assessment.is_some()),
     ];
     if let Some((table, _)) = unsupported.iter().find(|(_, on)| *on) {
         bail!(

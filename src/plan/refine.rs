@@ -82,7 +82,10 @@ impl RefineSpec {
                     names.join(", ")
                 );
             };
-            if !matches!(axes[i].kind, AxisKind::Speed { .. } | AxisKind::Param(_)) {
+            if !matches!(
+                axes[i].kind,
+                AxisKind::Speed { .. } | AxisKind::Param(_) | AxisKind::Field { .. }
+            ) {
                 bail!(
                     "refine.axes: {name:?} is not a parameter axis (a map is over speed or parameters)"
                 );

@@ -67,7 +67,7 @@ fn label(plan: &Plan, refine: &Refine, members: &[u64], results: &[&InstanceResu
                 .chunks(block)
                 .zip(results.chunks(block))
                 .map(|(gs, rs)| {
-                    let speed = plan.instance(gs[0]).1;
+                    let speed = plan.speed(gs[0]);
                     let classes: Vec<_> = rs.iter().map(|r| class(r)).collect();
                     let responses: Vec<_> = rs
                         .iter()
