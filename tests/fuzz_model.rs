@@ -189,7 +189,11 @@ fn one(model: &str, spec: &str, dir: &std::path::Path) -> Result<Reached, String
     let refused = |e: anyhow::Error| -> Result<Reached, String> {
         let message = format!("{e:#}").replace(&dir.display().to_string(), "DIR");
         let spec_words = spec.replace("model = \"m.toml\"", "");
-        if names_something(&message, model) || names_something(&message, &spec_words) {
+        // Or a table of the model's grammar that is missing or wrong.
+        let table = ["[[node]]", "[[element]]", "[alias]", "[preset"]
+            .iter()
+            .any(|t| message.contains(t));
+        if table || names_something(&message, model) || names_something(&message, &spec_words) {
             Ok(Reached::Refused)
         } else {
             Err(format!("refused without naming anything: {message}"))
