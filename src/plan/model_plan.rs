@@ -24,7 +24,8 @@ impl Plan {
         Ok((rotor, speed))
     }
 
-    /// What a model file's sweep observes (`[outputs] node`; the first rub).
+    /// What a model file's sweep observes: `[outputs] node`, `rub` and `casing_node` (unset:
+    /// the first node, the first rub, the observed node).
     pub fn observed(&self) -> Observed {
         let o = &self.spec.outputs;
         Observed {
@@ -96,7 +97,7 @@ pub(super) fn refuse_for_model_files(spec: &SweepSpec, rotor: &Rotor) -> Result<
     if let Some((table, _)) = unsupported.iter().find(|(_, on)| *on) {
         bail!(
             "{table} with model = …: a sweep of a model file runs from the statics at constant speeds \
-             (speed and field axes, with series, casing acceleration and λ); {table} runs on the paper's rotor for now"
+             (speed and field axes, series, casing acceleration, λ, [refine] and [assessment]); {table} runs on the paper's rotor for now"
         );
     }
     let o = &spec.outputs;

@@ -211,3 +211,37 @@ fn the_reference_turns_each_ball_bearings_cage_from_its_own_geometry_and_phase()
         assert_eq!(cage[1], phase, "{}", b.name);
     }
 }
+
+#[test]
+fn the_references_casing_acceleration_is_the_whirls() {
+    // Clear of the stator the disk whirls steadily on a circle: u(τ) at shaft angle τ, so
+    // d²u/dτ² = −u, and the casing node (here the disk itself) reads −(x, y) in the µm of
+    // the series, sample for sample; in the y direction too.
+    let r = parse(JEFFCOTT).unwrap();
+    let integration = Integration {
+        steps_per_rev: 256,
+        transient_revs: 300,
+        sampled_revs: 4,
+        series_per_rev: 16,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: true,
+        settle: false,
+    };
+    let (reference, _) =
+        reference_observed(&r, 300.0, &Observed::default(), &integration, 1e-10).unwrap();
+    let twin =
+        integrate_file_lanes::<f64>(&[(&r, 300.0)], &Observed::default(), &integration, 1e-3)
+            .unwrap()
+            .remove(0);
+    for run in [&reference, &twin] {
+        assert_eq!(run.casing.len(), 64);
+        let scale = run.extremes.r_max;
+        for (a, u) in run.casing.iter().zip(&run.series) {
+            for j in 0..2 {
+                assert!((a[j] + u[j]).abs() < 1e-5 * scale, "{a:?} against {u:?}");
+            }
+        }
+    }
+}
