@@ -245,3 +245,141 @@ fn the_references_casing_acceleration_is_the_whirls() {
         }
     }
 }
+
+/// A disk on an anisotropic shaft in a housing on its own mount: two nodes, so that the
+/// second node's coordinates are not the state's first, and an orbit that is not a circle.
+const TWO_NODES: &str = r#"
+name = "disk and housing"
+[[node]]
+name = "disk"
+mass = 10.0
+[[node]]
+name = "housing"
+mass = 40.0
+[[element]]
+kind = "spring"
+name = "shaft"
+between = ["disk", "housing"]
+kxx = 1.0e6
+kyy = 1.6e6
+[[element]]
+kind = "damper"
+name = "shaft_damping"
+between = ["disk", "housing"]
+c = 300.0
+[[element]]
+kind = "spring"
+name = "mount"
+between = ["housing", "ground"]
+k = 4.0e7
+[[element]]
+kind = "damper"
+name = "mount_damping"
+between = ["housing", "ground"]
+c = 2000.0
+[[element]]
+kind = "imbalance"
+name = "unbalance"
+node = "disk"
+me = 1.0e-4
+"#;
+
+#[test]
+fn the_reference_observes_a_second_nodes_elliptic_orbit_as_the_twin_does() {
+    let r = parse(TWO_NODES).unwrap();
+    let integration = Integration {
+        steps_per_rev: 256,
+        transient_revs: 200,
+        sampled_revs: 8,
+        series_per_rev: 8,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: true,
+        settle: false,
+    };
+    let observed = Observed {
+        node: Some("housing".into()),
+        rub: None,
+        casing: Some("housing".into()),
+    };
+    let speed = 280.0;
+    let (reference, revolutions) =
+        reference_observed(&r, speed, &observed, &integration, 1e-11).unwrap();
+    let twin = integrate_file_lanes::<f64>(&[(&r, speed)], &observed, &integration, 1e-3)
+        .unwrap()
+        .remove(0);
+    let (rp, tp) = (reference.p2p(), twin.p2p());
+    // The orbit is an ellipse: its x and y extents differ by far more than the bound.
+    assert!((rp.0 - rp.1).abs() > 0.05 * rp.0, "{rp:?}");
+    let scale = rp.0.max(rp.1);
+    let close = |a: f64, b: f64, what: &str| {
+        assert!(
+            (a - b).abs() < 1e-6 * scale,
+            "{what}: reference {a}, twin {b}"
+        );
+    };
+    close(rp.0, tp.0, "p2p x");
+    close(rp.1, tp.1, "p2p y");
+    close(reference.extremes.r_max, twin.extremes.r_max, "r max");
+    assert_eq!(reference.poincare.len(), 8);
+    for (a, b) in reference.poincare.iter().zip(&twin.poincare) {
+        for j in 0..4 {
+            close(a[j], b[j], "Poincaré point");
+        }
+    }
+    for (a, b) in reference.casing.iter().zip(&twin.casing) {
+        for j in 0..2 {
+            assert!(
+                (a[j] - b[j]).abs() < 1e-6 * a[j].abs().max(b[j].abs()).max(1e-9),
+                "casing"
+            );
+        }
+    }
+    // Each revolution's extremes lie within the window's, and together they are its.
+    let most = revolutions.iter().map(|(e, _)| e.r_max).fold(0.0, f64::max);
+    assert_eq!(most, reference.extremes.r_max);
+    let lowest = revolutions
+        .iter()
+        .map(|(e, _)| e.y_min)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(lowest, reference.extremes.y_min);
+}
+
+#[test]
+fn the_reference_runs_at_the_tolerance_it_is_given_and_says_when_it_gives_up() {
+    let r = parse(JEFFCOTT).unwrap();
+    let integration = Integration {
+        steps_per_rev: 64,
+        transient_revs: 5,
+        sampled_revs: 2,
+        series_per_rev: 0,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: false,
+        settle: false,
+    };
+    let o = Observed::default();
+    let p2p = |rtol: f64| {
+        reference_observed(&r, 250.0, &o, &integration, rtol)
+            .unwrap()
+            .0
+            .p2p()
+            .0
+    };
+    // A loose tolerance moves the response; a tight one does not (against a tighter one).
+    let (loose, tight, tighter) = (p2p(1e-3), p2p(1e-11), p2p(1e-12));
+    assert!(
+        (loose - tighter).abs() > 1e-7 * tighter,
+        "{loose} {tighter}"
+    );
+    assert!(
+        (tight - tighter).abs() < 1e-8 * tighter,
+        "{tight} {tighter}"
+    );
+    // A tolerance no step can meet: the solver gives up, and the run says where.
+    let (given_up, _) = reference_observed(&r, 250.0, &o, &integration, 1e-300).unwrap();
+    assert_ne!(given_up.status, crate::vocab::Status::Ok);
+    assert_eq!(given_up.fail_rev, 0);
+}
