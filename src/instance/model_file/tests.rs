@@ -164,7 +164,10 @@ fn the_reference_observes_what_the_twin_observes_and_the_closed_form_orbit() {
         // window's; a run that ended normally names no failure, as the twin's.
         let most = revolutions.iter().map(|(e, _)| e.r_max).fold(0.0, f64::max);
         assert_eq!(most, reference.extremes.r_max);
-        assert_eq!((reference.fail_rev, reference.fail_step), (twin.fail_rev, twin.fail_step));
+        assert_eq!(
+            (reference.fail_rev, reference.fail_step),
+            (twin.fail_rev, twin.fail_step)
+        );
         let (rp, tp) = (reference.p2p(), twin.p2p());
         assert!((rp.0 - tp.0).abs() < 1e-5 * rp.0, "{speed}: {rp:?} {tp:?}");
         let fraction = |res: &InstanceResult| res.contact.steps as f64 / (16.0 * 256.0);
