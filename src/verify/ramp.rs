@@ -359,6 +359,14 @@ mod tests {
     }
 
     #[test]
+    fn a_bin_is_empty_on_both_sides_only_when_neither_has_a_1x() {
+        let (empty, full) = (bin(f64::NAN, f64::NAN, f64::NAN), bin(10.0, 0.0, 20.0));
+        assert!(both_empty(&empty, &empty));
+        assert!(!both_empty(&empty, &full) && !both_empty(&full, &empty));
+        assert!(!both_empty(&full, &full));
+    }
+
+    #[test]
     fn the_1x_vector_difference_sees_a_phase_error() {
         // 10 µm at 0° against 10 µm at 6°: |Δ| = 2·10·sin 3° ≈ 1.05 µm, while the amplitudes
         // agree.
