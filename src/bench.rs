@@ -90,29 +90,44 @@ pub fn measure(
 ) -> Result<Measurement> {
     let structures = structures()?;
     let n = integration.steps_per_rev;
-    let warm = Batch {
-        instances: workload(&structures, count, 0, count.min(64), n),
-        integration: Integration {
-            transient_revs: 0,
-            sampled_revs: 1,
-            ..integration
-        },
-        balls: Balls::new(8),
-    };
-    backend.run_batch(&warm, &mut |_| {}).context("warm-up")?;
-    let batch_size = backend.max_batch(&integration).max(1);
-    let mut seconds = 0.0;
-    let mut batches = 0;
-    let mut first = 0;
-    while first < count {
-        let len = batch_size.min(count - first);
-        let batch = Batch {
+    timed(
+        backend,
+        count,
+        integration,
+        |first, len, integration| Batch {
             instances: workload(&structures, count, first, len, n),
             integration,
             balls: Balls::new(8),
-        };
+        },
+        |backend, batch| backend.run_batch(batch, &mut |_| {}),
+        "",
+    )
+}
+
+/// The timing of a workload: a warm-up batch (`prepare`d for the first instances, one
+/// revolution), then every instance in batches of at most the backend's `max_batch`, each
+/// prepared untimed and `run` timed; `suffix` follows the backend's name.
+fn timed<B>(
+    backend: &mut dyn Backend,
+    count: usize,
+    integration: Integration,
+    prepare: impl Fn(usize, usize, Integration) -> B,
+    run: impl Fn(&mut dyn Backend, &B) -> Result<Vec<crate::instance::InstanceResult>>,
+    suffix: &str,
+) -> Result<Measurement> {
+    let warm = Integration {
+        transient_revs: 0,
+        sampled_revs: 1,
+        ..integration
+    };
+    run(backend, &prepare(0, count.min(64), warm)).context("warm-up")?;
+    let batch_size = backend.max_batch(&integration).max(1);
+    let (mut seconds, mut batches, mut first) = (0.0, 0, 0);
+    while first < count {
+        let len = batch_size.min(count - first);
+        let batch = prepare(first, len, integration);
         let start = Instant::now();
-        let results = backend.run_batch(&batch, &mut |_| {})?;
+        let results = run(backend, &batch)?;
         seconds += start.elapsed().as_secs_f64();
         anyhow::ensure!(
             results.len() == len,
@@ -125,7 +140,7 @@ pub fn measure(
     let info = backend.info();
     let steps = integration.steps();
     Ok(Measurement {
-        backend: info.name,
+        backend: format!("{}{suffix}", info.name),
         precision: info.precision.name().into(),
         instances: count,
         steps_per_instance: steps,
@@ -205,39 +220,12 @@ pub fn measure_model_file(
     count: usize,
     integration: Integration,
 ) -> Result<Measurement> {
-    let warm = Integration {
-        transient_revs: 0,
-        sampled_revs: 1,
-        ..integration
-    };
-    backend
-        .run_file_batch(&workload.batch(count, 0, count.min(64), warm), &mut |_| {})
-        .context("warm-up")?;
-    let batch_size = backend.max_batch(&integration).max(1);
-    let (mut seconds, mut batches, mut first) = (0.0, 0, 0);
-    while first < count {
-        let len = batch_size.min(count - first);
-        let batch = workload.batch(count, first, len, integration);
-        let start = Instant::now();
-        let results = backend.run_file_batch(&batch, &mut |_| {})?;
-        seconds += start.elapsed().as_secs_f64();
-        anyhow::ensure!(
-            results.len() == len,
-            "the backend returned {} results",
-            results.len()
-        );
-        first += len;
-        batches += 1;
-    }
-    let info = backend.info();
-    let steps = integration.steps();
-    Ok(Measurement {
-        backend: format!("{}-model-{}", info.name, workload.name),
-        precision: info.precision.name().into(),
-        instances: count,
-        steps_per_instance: steps,
-        batches,
-        seconds,
-        inst_steps_per_s: (count as u64 * steps) as f64 / seconds.max(1e-9),
-    })
+    timed(
+        backend,
+        count,
+        integration,
+        |first, len, integration| workload.batch(count, first, len, integration),
+        |backend, batch| backend.run_file_batch(batch, &mut |_| {}),
+        &format!("-model-{}", workload.name),
+    )
 }

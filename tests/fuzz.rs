@@ -311,7 +311,7 @@ pub(crate) fn names_something(message: &str, spec: &str) -> bool {
 }
 
 /// The plans small enough to run in a case: a few instances of a few hundred steps.
-fn small(plan: &Plan) -> bool {
+pub(crate) fn small(plan: &Plan) -> bool {
     let i = &plan.integration;
     plan.count <= 8
         && (i.transient_revs as u64 + i.sampled_revs as u64) * i.steps_per_rev as u64 <= 4096
@@ -355,10 +355,22 @@ fn one(text: &str, dir: &std::path::Path) -> Result<Reached, String> {
     if !small(&plan) {
         return Ok(Reached::Planned);
     }
-    let out = dir.join("out");
+    match sweep_small(&plan, &dir.join("out"))? {
+        Err(e) => refused(Reached::SweepRefused, e),
+        Ok(()) => Ok(Reached::Ran),
+    }
+}
+
+/// Sweeps a small `plan` on one CPU thread into `out`: `Ok(Err(refusal))` when the sweep
+/// refuses, `Ok(Ok(()))` when it runs to a results directory that opens checked (removed
+/// after), and `Err` when that directory does not open.
+pub(crate) fn sweep_small(
+    plan: &Plan,
+    out: &std::path::Path,
+) -> Result<Result<(), anyhow::Error>, String> {
     let request = SweepRequest {
-        plan: &plan,
-        dir: &out,
+        plan,
+        dir: out,
         shard: None,
         resume: false,
         force: false,
@@ -371,11 +383,11 @@ fn one(text: &str, dir: &std::path::Path) -> Result<Reached, String> {
         Ok(Box::new(CpuBackend::new(Precision::F32, Some(1))?) as Box<_>)
     });
     match ran {
-        Err(e) => refused(Reached::SweepRefused, e),
+        Err(e) => Ok(Err(e)),
         Ok(_) => {
-            let opened = Results::open(&out).map_err(|e| format!("the results do not open: {e:#}"));
-            std::fs::remove_dir_all(&out).map_err(|e| e.to_string())?;
-            opened.map(|_| Reached::Ran)
+            let opened = Results::open(out).map_err(|e| format!("the results do not open: {e:#}"));
+            std::fs::remove_dir_all(out).map_err(|e| e.to_string())?;
+            opened.map(|_| Ok(()))
         }
     }
 }

@@ -9,14 +9,10 @@
 //!
 //! `ROTORSWEEP_FUZZ_CASES` sets the number of cases (a fifth of it here; default 2000).
 
-use crate::fuzz::{axis, names_something, number, numbers, value, words};
+use crate::fuzz::{axis, names_something, number, numbers, small, sweep_small, value, words};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use rotorsweep::plan::Plan;
-use rotorsweep::results::Results;
-use rotorsweep::runner::protocol::{SweepRequest, sweep};
-use rotorsweep::sweep::cpu::CpuBackend;
-use rotorsweep::vocab::Precision;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 const NODES: [&str; 5] = ["disk", "hub", "casing", "ground", "disk"];
@@ -203,31 +199,12 @@ fn one(model: &str, spec: &str, dir: &std::path::Path) -> Result<Reached, String
         Ok(p) => p,
         Err(e) => return refused(e),
     };
-    if plan.count > 8 || plan.integration.steps() > 4096 {
+    if !small(&plan) {
         return Ok(Reached::Planned);
     }
-    let out = dir.join("out");
-    let request = SweepRequest {
-        plan: &plan,
-        dir: &out,
-        shard: None,
-        resume: false,
-        force: false,
-        batch_size: None,
-        checkpoint_secs: None,
-        precision: Precision::F32,
-        progress: false,
-    };
-    let ran = sweep(&request, || {
-        Ok(Box::new(CpuBackend::new(Precision::F32, Some(1))?) as Box<_>)
-    });
-    match ran {
+    match sweep_small(&plan, &dir.join("out"))? {
         Err(e) => refused(e),
-        Ok(_) => {
-            let opened = Results::open(&out).map_err(|e| format!("the results do not open: {e:#}"));
-            std::fs::remove_dir_all(&out).map_err(|e| e.to_string())?;
-            opened.map(|_| Reached::Ran)
-        }
+        Ok(()) => Ok(Reached::Ran),
     }
 }
 
