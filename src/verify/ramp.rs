@@ -302,7 +302,6 @@ impl BinComparison<'_> {
                 continue;
             }
             worst_tol = worst_tol.max(sweep_tol + truncation);
-            let steps = ((starts[k + 1] - starts[k]) as f64 * n).max(1.0);
             for (a, b, against, tol) in [
                 (s, w, "twin", sweep_tol),
                 (w, r, "reference", truncation),
@@ -316,13 +315,13 @@ impl BinComparison<'_> {
                     tol,
                 );
                 // A distance error ε moves the contact boundary by ≈ ε/p2p of a revolution
-                // at each crossing, plus one step of quantisation each (as at constant speed).
-                let revs = steps / n;
+                // at each crossing, plus one step of quantisation each (as at constant speed):
+                // two crossings a revolution, each a step of the n of a revolution.
                 ledger.push(
                     &format!("runup.csv bin {k} rub_fraction{who}"),
                     against,
                     (a.rub_fraction - b.rub_fraction).abs(),
-                    2.0 * tol + 2.0 * revs / steps,
+                    2.0 * tol + 2.0 / n,
                 );
                 ledger.push(
                     &format!("runup.csv bin {k} max_rub_force_n{who}"),
@@ -364,6 +363,121 @@ mod tests {
         assert!(both_empty(&empty, &empty));
         assert!(!both_empty(&empty, &full) && !both_empty(&full, &empty));
         assert!(!both_empty(&full, &full));
+    }
+
+    /// A bin at `speed` with the disk's p2p, rub share and force set; NaN p2p makes it empty.
+    fn bin_at(speed: f64, p2p: f64, rub_fraction: f64, force: f64) -> Bin {
+        let amp = if p2p.is_nan() { f64::NAN } else { 10.0 };
+        Bin {
+            speed,
+            p2p_x: p2p,
+            rub_fraction,
+            max_rub_force: force,
+            ..bin(amp, 0.0, 20.0)
+        }
+    }
+
+    #[test]
+    fn bins_are_compared_point_by_point_with_their_accumulated_tolerances_or_by_invariants() {
+        let t = TOLERANCES;
+        // Four steps a revolution; a bin's speed sets its step h = 2π/(4ω).
+        let speed = |h: f64| TAU / (4.0 * h);
+        let (h0, h1, h2) = (10e-6, 60e-6, 20e-6);
+        let reference = [
+            bin_at(speed(h0), 20.0, 0.25, 1.0),
+            bin_at(speed(h1), 20.0, 0.25, 1.0),
+            bin_at(speed(h2), 20.0, 0.25, 1.0),
+            // Bin 3: the twin and the reference have no revolution of it, the sweep has one.
+            bin_at(speed(h2), f64::NAN, f64::NAN, f64::NAN),
+            // Bin 4: empty on every side, not compared.
+            bin_at(speed(h2), f64::NAN, f64::NAN, f64::NAN),
+        ];
+        let twin = [
+            bin_at(speed(h0), 20.001, 0.26, 1.05),
+            bin_at(speed(h1), 20.001, 0.26, 1.05),
+            bin_at(speed(h2), 20.001, 0.26, 1.05),
+            reference[3],
+            reference[4],
+        ];
+        let stored = [
+            bin_at(speed(h0), 20.002, 0.3, 1.1),
+            bin_at(speed(h1), 20.5, 0.3, 1.1),
+            bin_at(speed(h2), 20.002, 0.3, 1.1),
+            bin_at(speed(h2), 20.0, 0.25, 1.0),
+            reference[4],
+        ];
+        // E_j = g_j·E_{j−1} + 1 from E_0 = 1/0.05 = 20: 20, 11, 23, 70, 36. A bin takes the
+        // largest 0.05·E over its revolutions' ends, at least 1; the last two bins start past
+        // the four revolutions of growth and take E_4.
+        let growth = [0.5, 2.0, 3.0, 0.5];
+        let starts = [0, 2, 4, 6, 6, 6];
+        let accumulation = [0.05 * 23.0, 0.05 * 70.0, 0.05 * 36.0, 0.05 * 36.0];
+        let bins = BinComparison {
+            stored: &stored,
+            twin: &twin,
+            reference: &reference,
+            starts: &starts,
+            growth: &growth,
+            rounding: 1e-6,
+            steps_per_rev: 4,
+            scale: 2.0,
+            kr: 0.5,
+        };
+        let mut ledger = Ledger(Vec::new());
+        let (separated, worst, largest) = bins.compare(&mut ledger, &t);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1e-3);
+        // Bin 1's truncation, 1e-4·(60/10)²·3.5 = 1.26e-2, passes the pointwise limit 1e-2:
+        // by invariants, the sweep's and the twin's p2p against the reference's, per scale.
+        assert_eq!(separated, 1);
+        assert!(close(largest, 3.5), "{largest}");
+        let truncation = |h: f64, acc: f64| 1e-4 * (h / 10e-6).powi(2) * acc;
+        let worst_expected = 1e-6 * 1.8 + truncation(h2, 1.8);
+        assert!(
+            close(worst, worst_expected),
+            "{worst} against {worst_expected}"
+        );
+        let rows: Vec<_> = ledger.0.iter().collect();
+        // 9 rows for each pointwise bin (0, 2, 3), 2 for the separated bin 1, none for bin 4.
+        assert_eq!(rows.len(), 9 + 2 + 9 + 9, "{rows:?}");
+        let mut expected = Vec::new();
+        for (k, h, acc) in [(0, h0, accumulation[0]), (2, h2, accumulation[2])] {
+            let (sweep, trunc) = (1e-6 * acc, truncation(h, acc));
+            for (who, against, p2p, rub, force, tol) in [
+                ("", "twin", 0.001, 0.04, 0.05, sweep),
+                (" (twin)", "reference", 0.001, 0.01, 0.05, trunc),
+                ("", "reference", 0.002, 0.05, 0.1, sweep + trunc),
+            ] {
+                // Differences per scale 2 µm, the force per kr·scale = 1 N; the rub share's
+                // bound is two tolerances and two steps of the four of a revolution.
+                let p = format!("runup.csv bin {k} (1X, p2p, r max){who}");
+                expected.push((p, against, p2p / 2.0, tol));
+                let r = format!("runup.csv bin {k} rub_fraction{who}");
+                expected.push((r, against, rub, 2.0 * tol + 0.5));
+                let f = format!("runup.csv bin {k} max_rub_force_n{who}");
+                expected.push((f, against, force, tol));
+            }
+        }
+        for (who, p2p) in [("", 0.5), (" (twin)", 0.001)] {
+            let what = format!("runup.csv bin 1 (1X, p2p, r max){who}, by invariants");
+            expected.push((what, "reference", p2p / 2.0, 0.10));
+        }
+        for (what, against, difference, bound) in &expected {
+            let row = rows
+                .iter()
+                .find(|r| &r.what == what && r.against == *against)
+                .unwrap_or_else(|| panic!("no row {what} against {against}: {rows:?}"));
+            assert!(
+                close(row.difference, *difference) && close(row.bound, *bound),
+                "{what} against {against}: {} ≤ {}, expected {difference} ≤ {bound}",
+                row.difference,
+                row.bound
+            );
+            assert_eq!(row.ok, difference <= bound, "{what}");
+        }
+        // Bin 3, which the sweep has and the others lack, fails every comparison.
+        let bin3: Vec<_> = rows.iter().filter(|r| r.what.contains("bin 3")).collect();
+        assert_eq!(bin3.len(), 9);
+        assert!(bin3.iter().all(|r| !r.ok), "{bin3:?}");
     }
 
     #[test]

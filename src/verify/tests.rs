@@ -386,6 +386,120 @@ fn a_ramp_row_and_its_bins_are_checked_bin_by_bin() {
     }
 }
 
+/// The comparison of `check` named `what` against the reference.
+fn comparison<'a>(check: &'a Check, what: &str) -> &'a super::Comparison {
+    check
+        .comparisons
+        .iter()
+        .find(|c| c.what == what && c.against == "reference")
+        .unwrap_or_else(|| panic!("no comparison {what}: {:?}", check.comparisons))
+}
+
+/// The RAMP sweep at two rates (a second row, whose bins follow the first's in runup.csv) and
+/// `steps_per_rev` steps a revolution.
+fn ramp_fixture(steps_per_rev: u32) -> (tempfile::TempDir, Results) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let spec = RAMP
+        .replace("ramp_rate = [2000.0]", "ramp_rate = [2000.0, 3000.0]")
+        .replace(
+            "steps_per_rev = 128",
+            &format!("steps_per_rev = {steps_per_rev}"),
+        );
+    let plan = Plan::new(toml::from_str(&spec).unwrap()).unwrap();
+    let mut cpu = CpuBackend::new(Precision::F32, Some(1)).unwrap();
+    crate::runner::run_sweep(&plan, &mut cpu, &out, false).unwrap();
+    let results = Results::open(&out).unwrap();
+    (dir, results)
+}
+
+#[test]
+fn a_ramps_whole_run_extremes_are_bounded_as_its_bins_are() {
+    let (_dir, mut results) = ramp_fixture(128);
+    // The second row's bins: read from its own rows of runup.csv.
+    let honest = check_instance(&results, 1).unwrap();
+    assert!(honest.agrees, "{}", honest.reason);
+    assert_eq!(honest.regime, Regime::Ramp);
+    // Compared point by point, the whole run's r max and rub force take the largest bin
+    // tolerance of the sweep against the reference (at least the f32 rounding, 1e-4).
+    let worst = honest
+        .comparisons
+        .iter()
+        .filter(|c| c.what.ends_with("(1X, p2p, r max)") && c.against == "reference")
+        .map(|c| c.bound)
+        .fold(1e-4, f64::max);
+    for what in ["r_max_um", "max_rub_force_n"] {
+        assert_eq!(comparison(&honest, what).bound, worst, "{what}");
+    }
+    // Tampered by δ, the difference moves by δ per response scale (the reference's peak p2p),
+    // the force's per kr·scale (kr = 2.5e7 N/m = 25 N/µm).
+    let scale = honest.p2p_x_reference.max(1e-3);
+    for (what, delta, per) in [
+        ("r_max_um", 5.0, scale),
+        ("max_rub_force_n", 1e3, 25.0 * scale),
+    ] {
+        let c = results.column(what).unwrap();
+        let original = results.instances.rows[1][c].clone();
+        let v: f64 = original.parse().unwrap();
+        results.instances.rows[1][c] = crate::io::format_number(v + delta);
+        let check = check_instance(&results, 1).unwrap();
+        results.instances.rows[1][c] = original;
+        let (d0, d1) = (
+            comparison(&honest, what).difference,
+            comparison(&check, what).difference,
+        );
+        // |s + δ − r| is within |s − r| of δ.
+        assert!(
+            (d1 * per - delta).abs() <= d0 * per * (1.0 + 1e-9) + 1e-9 * delta,
+            "{what}: {d1} per {per}, honest {d0}"
+        );
+        assert!(
+            !check.agrees && check.reason.contains(what),
+            "{}",
+            check.reason
+        );
+    }
+}
+
+#[test]
+fn a_ramps_sensitive_bins_are_compared_by_invariants_and_its_extremes_as_chaotic() {
+    // At 48 steps a revolution RK4's truncation at 1200 rad/s (h = 109 µs: 1e-4·10.9² ≈
+    // 1.2e-2 of the scale) is past the pointwise limit of 1e-2 in every bin.
+    let (_dir, results) = ramp_fixture(48);
+    let check = check_instance(&results, 0).unwrap();
+    let bins = results.runup_of(0).unwrap();
+    let nonempty = bins.iter().filter(|b| !b.amp_1x.is_nan()).count();
+    assert!(nonempty >= 4, "{bins:?}");
+    assert_eq!(check.regime, Regime::RampSeparated(nonempty));
+    assert!(check.agrees, "{}", check.reason);
+    // By invariants: 10 % of the scale for the whole run's r max, 25 % for its rub force.
+    assert_eq!(comparison(&check, "r_max_um").bound, 0.10);
+    assert_eq!(comparison(&check, "max_rub_force_n").bound, 0.25);
+}
+
+#[test]
+fn a_ramp_through_chaos_accumulates_its_errors_with_the_twins_growth() {
+    // CHAOTIC's rotor (λ ≈ +0.08 a revolution at 1400 rad/s) ramped 1390 → 1410 rad/s at
+    // 500 rad/s² (≈ 9 revolutions): perturbations grow about 1.08-fold a revolution, so the
+    // accumulated errors E_j = g_j·E_{j−1} + 1 pass their settled 1/0.05 = 20 (a factor 1).
+    let spec = CHAOTIC
+        .replace("speed = [1400.0]", "ramp_rate = [500.0]")
+        .replace(
+            "[integration]",
+            "[ramp]\nfrom = 1390.0\nto = 1410.0\nbin_width = 5.0\n[integration]",
+        );
+    let spec = spec.replace("lyapunov = true\n", "");
+    let (_dir, results) = fixture_of(&spec);
+    let check = check_instance(&results, 0).unwrap();
+    assert!(
+        check.amplification > 1.2,
+        "{} ({})",
+        check.amplification,
+        check.reason
+    );
+}
+
 #[test]
 fn the_reruns_sample_from_the_stored_window_start() {
     let (_dir, mut results) = fixture();
