@@ -18,53 +18,6 @@ struct Run {
     _pad2: u32,
 }
 
-// Per-instance coefficients: src/model/rhs.rs `Coeffs` in the deviation scaling,
-// plus the cage half-step rotation. Forces are in newtons.
-struct Coeffs {
-    inv_mass: array<real, 8>,
-    k: real,
-    kt: array<real, 4>,
-    kf: array<real, 4>,
-    kc: array<real, 2>,
-    c: real,
-    crb: real,
-    ct: array<real, 4>,
-    cf: array<real, 4>,
-    cc: array<real, 2>,
-    hertz: real,
-    r0: real,
-    bearing_offset: array<real, 4>,
-    kr: real,
-    delta: real,
-    friction: real,
-    rub_offset: array<real, 2>,
-    unbalance: real,
-    bias: array<real, 16>,
-    // A speed ramp (docs/model.md §10, src/model/ramp.rs RampCoeffs): ω0², 2α, 1/ωr, α, m e.
-    ramp: array<real, 5>,
-    cage_half_cos: real,
-    cage_half_sin: real,
-}
-
-// Per-instance integer clock: src/model/phase.rs `PhaseClock` (cage phase in fixed point).
-struct Clock {
-    cage0: u32,
-    rev_high: u32,
-    rev_low16: u32,
-    half_high: u32,
-    half_low16: u32,
-    total_revs: u32,      // revolutions this instance integrates (ramps differ in length)
-    _pad1: u32,
-    _pad2: u32,
-}
-
-// Ball directions (Nb/2 when paired, src/model/rhs.rs `Balls`), whether they stand for
-// opposite pairs, and the pitch 2π/Nb between them.
-override BALL_DIRECTIONS: u32 = 4u;
-override BALLS_PAIRED: bool = true;
-override BALL_PITCH_COS: real = 0.7071067811865476;
-override BALL_PITCH_SIN: real = 0.7071067811865476;
-
 // Values shared by every instance of a sweep, as pipeline constants (no loads in the loop):
 // the step 2π/N in scaled time, the rotation of the rotor angle by a half step, π/N, and
 // the divergence bound |u| [µm].
@@ -87,11 +40,11 @@ override RAMP_HALF_ANGLE: real = 0.012271846303085129;
 override CASING: bool = false;
 
 @group(0) @binding(0) var<uniform> run: Run;
-@group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;
-@group(0) @binding(2) var<storage, read> clocks: array<Clock>;
+// Bindings 1 and 2, each instance's coefficients and clock, are the model's (its own
+// `Coeffs` and `Clock`: shaders/hand.wgsl, or generated from a model file).
 // (cos, sin) of the rotor angle πj/N at half steps j = 0 … 2N (src/model/phase.rs RotorTable).
 @group(0) @binding(3) var<storage, read> rotor: array<vec2<real>>;
-// 32 states per instance, resident across dispatches; with LYAPUNOV the twins follow
+// STATE_LEN states per instance, resident across dispatches; with LYAPUNOV the twins follow
 // (instance i's twin at run.count + i).
 @group(0) @binding(4) var<storage, read_write> state: array<real>;
 // OBS_REALS per instance (rk4.wgsl's slots): x min, x max, y min, y max, r max, rub force max.
@@ -117,10 +70,7 @@ override CASING: bool = false;
 // The instances a dispatch runs (run.active_count of them): those not yet finished or failed.
 @group(0) @binding(13) var<storage, read> active_list: array<u32>;
 // A continuation's carry of each instance to its next value (src/instance/setup.rs `Carry`):
-// 16 position shifts, then the velocity ratio (one element when the run keeps no states).
+// STATE_LEN / 2 position shifts, then the velocity ratio (one element when the run keeps no
+// states).
 @group(0) @binding(14) var<storage, read> carry_rule: array<real>;
 
-
-// This invocation's instance: its coefficients and its clock, loaded once per dispatch.
-var<private> coef: Coeffs;
-var<private> clock: Clock;

@@ -1,12 +1,5 @@
 // Shaft and cage angles from integer counters: the twin of src/model/phase.rs.
 
-struct Phase {
-    rotor_cos: real,
-    rotor_sin: real,
-    cage_cos: real,
-    cage_sin: real,
-}
-
 // (cos, sin) of quadrant·π/2 + r, |r| ≤ π/4: Taylor polynomials, no transcendental builtins
 // (f64 cos/sin are wrong on lavapipe). Coefficients as in SIN_COEFFS / COS_COEFFS.
 fn sincos_quadrant(quadrant: u32, r: real) -> vec2<real> {
@@ -45,27 +38,28 @@ fn fixed_times(high: u32, low16: u32, count: u32) -> u32 {
     return count * high + (count >> 16u) * low16 + (((count & 0xffffu) * low16) >> 16u);
 }
 
-// (cos, sin) of the cage angle at half step `half` of revolution `rev`, from the fixed-point
-// clock (PhaseClock::cage_fixed, cage_sincos).
-fn cage_at(rev: u32, half: u32) -> vec2<real> {
-    let psi = clock.cage0 + fixed_times(clock.rev_high, clock.rev_low16, rev)
-        + fixed_times(clock.half_high, clock.half_low16, half);
+// One cage's integer clock (src/model/phase.rs `PhaseClock`: its phase and its rates per
+// revolution and per half step, in fixed point).
+struct CageClock {
+    cage0: u32,
+    rev_high: u32,
+    rev_low16: u32,
+    half_high: u32,
+    half_low16: u32,
+}
+
+// (cos, sin) of the cage angle of clock `k` at half step `half` of revolution `rev`
+// (PhaseClock::cage_fixed, cage_sincos).
+fn cage_at(k: CageClock, rev: u32, half: u32) -> vec2<real> {
+    let psi = k.cage0 + fixed_times(k.rev_high, k.rev_low16, rev)
+        + fixed_times(k.half_high, k.half_low16, half);
     let q = (psi + (1u << 29u)) >> 30u;
     let r = i32(psi - (q << 30u));
     return sincos_quadrant(q, real(r) * real(1.4629180792671596e-9));
 }
 
-// The cage angle half a step later (Rotation::rotate of PhaseClock::half_steps).
-fn cage_rotate(p: vec2<real>) -> vec2<real> {
-    return vec2<real>(
-        p.x * coef.cage_half_cos - p.y * coef.cage_half_sin,
-        p.y * coef.cage_half_cos + p.x * coef.cage_half_sin,
-    );
-}
-
-// The phase at half step `half` (0 ≤ half ≤ 2N) of revolution `rev` (PhaseClock::phase).
-fn phase_at(rev: u32, half: u32) -> Phase {
-    let r = rotor[half];
-    let c = cage_at(rev, half);
-    return Phase(r.x, r.y, c.x, c.y);
+// The angle (cos, sin) p turned by the rotation (cos, sin) t (Rotation::rotate: a cage or the
+// rotor half a step later).
+fn rotate_by(p: vec2<real>, t: vec2<real>) -> vec2<real> {
+    return vec2<real>(p.x * t.x - p.y * t.y, p.y * t.x + p.x * t.y);
 }

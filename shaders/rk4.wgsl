@@ -1,10 +1,19 @@
 // Fixed-step RK4 with on-device observables, one instance per invocation: the twin of
-// src/integrate/rk4.rs (the step), src/instance/twin.rs `run` (the loop: the step, the
-// sampled step's observation, the divergence rule at each revolution's end, the Lyapunov
-// renormalisation, in that order) and src/instance/observer.rs `SweepObserver` (what is
-// observed, what a failed run keeps), with the observables of src/analysis/observe.rs and
-// the divergence rule of src/vocab.rs. The states are named by the paper's symbols as
-// src/model/rhs.rs `dof` names them (model.wgsl `State`).
+// src/integrate/rk4.rs (the step), src/instance/twin.rs `run_stepper` (the loop: the step,
+// the sampled step's observation, the divergence rule at each revolution's end, the
+// Lyapunov renormalisation, in that order) and src/instance/observer.rs `SweepObserver`
+// (what is observed, what a failed run keeps), with the observables of
+// src/analysis/observe.rs and the divergence rule of src/vocab.rs.
+//
+// The model interface. As run_stepper drives a `Stepper`, this loop drives a model that
+// provides, under these names: `State` with `axpy`, `STATE_LEN` and `OBSERVED_X`; `Coeffs`,
+// `Clock` (bindings 1 and 2) and `load_instance(i)`, `total_revs()`; `Phase`,
+// `StagePhases` and `step_phases(rev, step)`; `rhs(s, ph)`, and under a ramp `Drive`,
+// `drive_at` and `rhs_ramp`; `observed(s)`, `observed_rate(s)`, `rub_distance(s)`,
+// `rub_clearance()`, `rub_stiffness()`, `casing_accel(s, ph, rate)`; `failure(s)`,
+// `distance_between(a, b)`, `load_state(i)` and `store_state(i, s)`. The hand-written model
+// gives them in shaders/hand.wgsl (over shaders/model.wgsl); a model file's are generated
+// (src/gpu/model_wgsl.rs).
 //
 // Where the kernel and its CPU twin differ, and why:
 // * The kernel runs in chunks of steps (dispatches), keeping its accumulators in buffers
@@ -13,7 +22,7 @@
 //   kept (slot OBS_BIN) instead of entered at each revolution's start.
 // * The CPU reads the rotor angle of every stage from its table and rotates it; so does the
 //   kernel. Both rotate the cage angle from its integer value at the step start.
-// * The kernel keeps each body's (x, y) in a vec2 (software adapters gather run-time-indexed
+// * The kernel keeps each node's (x, y) in a vec2 (software adapters gather run-time-indexed
 //   private arrays slowly); the CPU indexes an array. The operations and their order are
 //   the same; adapters may fuse a multiply and an add (the CPU never does), a difference of
 //   rounding only (≈ 1e-6 of p2p in f32, tests/gpu.rs).
@@ -36,20 +45,12 @@ fn ramp_half_steps(ramp_rev: u32, step: u32) -> u32 {
     return (ramp_rev * run.steps_per_rev + step) * 2u;
 }
 
-fn rk4_step(y0: State, rev: u32, step: u32) -> State {
+// One step from y0 at the stage phases `ph` of step `step` of revolution `rev`.
+fn rk4_step(y0: State, ph: StagePhases, rev: u32, step: u32) -> State {
     let h = STEP_H;
-    // The three stage phases (PhaseClock::stage_phases).
-    let j = 2u * step;
-    let c0 = cage_at(rev, j);
-    let c1 = cage_rotate(c0);
-    let c2 = cage_rotate(c1);
-    // Rotor angle from the table at the step start, rotated by the exact half step.
-    let r0 = rotor[j];
-    let r1 = vec2<real>(r0.x * ROTOR_HALF_COS - r0.y * ROTOR_HALF_SIN, r0.y * ROTOR_HALF_COS + r0.x * ROTOR_HALF_SIN);
-    let r2 = vec2<real>(r1.x * ROTOR_HALF_COS - r1.y * ROTOR_HALF_SIN, r1.y * ROTOR_HALF_COS + r1.x * ROTOR_HALF_SIN);
-    let p0 = Phase(r0.x, r0.y, c0.x, c0.y);
-    let p1 = Phase(r1.x, r1.y, c1.x, c1.y);
-    let p2 = Phase(r2.x, r2.y, c2.x, c2.y);
+    let p0 = ph.p0;
+    let p1 = ph.p1;
+    let p2 = ph.p2;
     let b0 = h * real(1.0 / 6.0);
     let b1 = h * real(1.0 / 3.0);
     let a1 = h * real(0.5);
@@ -64,79 +65,6 @@ fn rk4_step(y0: State, rev: u32, step: u32) -> State {
     acc = axpy(b1, k, acc);
     k = stage(axpy(h, k, y0), p2, driven, half + 2u);
     return axpy(b0, k, acc);
-}
-
-// 0 while every deviation is finite and within the bound; else 1 (non-finite) or 2: the
-// divergence rule of src/vocab.rs `failure` (bound DIVERGE_UM, non-finite beyond
-// NONFINITE_FACTOR · bound), on the 16 positions at each revolution's end. NaN is caught
-// through a sum (max() drops NaN on some adapters).
-fn failure(s: State) -> u32 {
-    let m = max(max(max(abs(s.rp), abs(s.rR)), max(abs(s.rL), abs(s.wR))),
-        max(max(abs(s.wL), abs(s.bR)), max(abs(s.bL), abs(s.c))));
-    let t = s.rp + s.rR + s.rL + s.wR + s.wL + s.bR + s.bL + s.c;
-    if (t.x != t.x || t.y != t.y || !(m.x <= NONFINITE_BOUND && m.y <= NONFINITE_BOUND)) {
-        return 1u;
-    }
-    if (m.x > DIVERGE_BOUND || m.y > DIVERGE_BOUND) {
-        return 2u;
-    }
-    return 0u;
-}
-
-// Euclidean distance over the 32 scaled states (µm and µm/rad: docs/model.md §6.2's
-// ‖Δq‖/L ⊕ ‖Δv‖/(Lω)), summed in state order.
-fn distance_between(a: State, b: State) -> real {
-    let d = axpy(real(-1.0), a, b);
-    var s = real(0.0);
-    let v = array<vec2<real>, 16>(
-        d.rp, d.rR, d.rL, d.wR, d.wL, d.bR, d.bL, d.c,
-        d.v_rp, d.v_rR, d.v_rL, d.v_wR, d.v_wL, d.v_bR, d.v_bL,
-        d.v_c,
-    );
-    for (var j = 0u; j < 16u; j++) {
-        s += v[j].x * v[j].x;
-        s += v[j].y * v[j].y;
-    }
-    return sqrt(s);
-}
-
-fn pair_at(base: u32) -> vec2<real> {
-    return vec2<real>(state[base], state[base + 1u]);
-}
-
-fn load_state(i: u32) -> State {
-    let b = 32u * i;
-    return State(
-        pair_at(b), pair_at(b + 2u), pair_at(b + 4u), pair_at(b + 6u),
-        pair_at(b + 8u), pair_at(b + 10u), pair_at(b + 12u), pair_at(b + 14u),
-        pair_at(b + 16u), pair_at(b + 18u), pair_at(b + 20u), pair_at(b + 22u),
-        pair_at(b + 24u), pair_at(b + 26u), pair_at(b + 28u), pair_at(b + 30u),
-    );
-}
-
-fn store_pair(base: u32, v: vec2<real>) {
-    state[base] = v.x;
-    state[base + 1u] = v.y;
-}
-
-fn store_state(i: u32, s: State) {
-    let b = 32u * i;
-    store_pair(b, s.rp);
-    store_pair(b + 2u, s.rR);
-    store_pair(b + 4u, s.rL);
-    store_pair(b + 6u, s.wR);
-    store_pair(b + 8u, s.wL);
-    store_pair(b + 10u, s.bR);
-    store_pair(b + 12u, s.bL);
-    store_pair(b + 14u, s.c);
-    store_pair(b + 16u, s.v_rp);
-    store_pair(b + 18u, s.v_rR);
-    store_pair(b + 20u, s.v_rL);
-    store_pair(b + 22u, s.v_wR);
-    store_pair(b + 24u, s.v_wL);
-    store_pair(b + 26u, s.v_bR);
-    store_pair(b + 28u, s.v_bL);
-    store_pair(b + 30u, s.v_c);
 }
 
 // The slots of obs_real and obs_u32 per instance (src/gpu/layout.rs `ObsReals`, `ObsCodes`).
@@ -186,8 +114,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (obs_u32[cu + OBS_STATUS] != 0u) {
         return; // failed earlier: this instance has stopped
     }
-    coef = coeffs[i];
-    clock = clocks[i];
+    load_instance(i);
     var y = load_state(i);
     var z = y;
     if (LYAPUNOV) {
@@ -225,7 +152,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     var step = run.step0 % n;
     // An instance stops after its own revolutions (ramps differ in length; a settled one
     // samples from its settle on).
-    var total = clock.total_revs;
+    var total = total_revs();
     if (SETTLE) {
         total = settled + run.sampled_revs;
     }
@@ -237,42 +164,47 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
         // A transient span in a loop of its own: the same steps as the sampled loop's, without
         // the observation (one branch per span, not per step: software adapters do not hoist it).
         for (var s = 0u; s < span && !sampling; s++) {
-            // twin.rs: the step, the Lyapunov twin alongside.
-            y = rk4_step(y, rev, step + s);
+            // twin.rs: the step, the Lyapunov twin alongside at the same phases.
+            let ph = step_phases(rev, step + s);
+            y = rk4_step(y, ph, rev, step + s);
             if (LYAPUNOV) {
-                z = rk4_step(z, rev, step + s);
+                z = rk4_step(z, ph, rev, step + s);
             }
             if (SETTLE) {
-                rev_extremes = vec4<real>(min(rev_extremes.x, y.rp.x), max(rev_extremes.y, y.rp.x),
-                    min(rev_extremes.z, y.rp.y), max(rev_extremes.w, y.rp.y));
+                let u = observed(y);
+                rev_extremes = vec4<real>(min(rev_extremes.x, u.x), max(rev_extremes.y, u.x),
+                    min(rev_extremes.z, u.y), max(rev_extremes.w, u.y));
             }
         }
         for (var s = 0u; s < span && sampling; s++) {
             let st = step + s;
-            y = rk4_step(y, rev, st);
+            let ph = step_phases(rev, st);
+            y = rk4_step(y, ph, rev, st);
             if (LYAPUNOV) {
-                z = rk4_step(z, rev, st);
+                z = rk4_step(z, ph, rev, st);
             }
             // observer.rs `SweepObserver::step`: rub_distance, Extremes::record,
             // RubContact::record, the series (and casing) sample, the ramp's speed bin.
-            let gap = y.rp - y.c + vec2<real>(coef.rub_offset[0], coef.rub_offset[1]);
-            let r = sqrt(gap.x * gap.x + gap.y * gap.y);
-            x_min = min(x_min, y.rp.x);
-            x_max = max(x_max, y.rp.x);
-            y_min = min(y_min, y.rp.y);
-            y_max = max(y_max, y.rp.y);
+            let u = observed(y);
+            let r = rub_distance(y);
+            let delta = rub_clearance();
+            let kr = rub_stiffness();
+            x_min = min(x_min, u.x);
+            x_max = max(x_max, u.x);
+            y_min = min(y_min, u.y);
+            y_max = max(y_max, u.y);
             r_max = max(r_max, r);
-            let in_contact = r > coef.delta && coef.kr > real(0.0);
+            let in_contact = r > delta && kr > real(0.0);
             if (in_contact) {
                 contact += 1u;
-                force_max = max(force_max, coef.kr * (r - coef.delta));
+                force_max = max(force_max, kr * (r - delta));
             }
             if (run.series_every != 0u && (st + 1u) % run.series_every == 0u) {
                 let k = (i * run.sampled_revs + sampled) * run.series_per_rev
                     + (st + 1u) / run.series_every - 1u;
                 let width = select(2u, 4u, CASING);
-                series[width * k] = y.rp.x;
-                series[width * k + 1u] = y.rp.y;
+                series[width * k] = u.x;
+                series[width * k + 1u] = u.y;
                 if (CASING) {
                     // The stator's scaled acceleration, the velocities at the step end's
                     // rate k under a ramp (1 at constant speed).
@@ -282,7 +214,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                         rate = drive_at(real(ramp_half_steps(sampled, st) + 2u) * RAMP_HALF_ANGLE,
                             real(0.0), real(0.0)).k;
                     }
-                    let a = stator_force(y, rate) * coef.inv_mass[7];
+                    let a = casing_accel(y, ph.p2, rate);
                     series[width * k + 2u] = a.x;
                     series[width * k + 3u] = a.y;
                 }
@@ -296,20 +228,20 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
                 if (bin < run.bins && sampled >= bin_starts[starts + bin]) {
                     let b = 12u * (i * run.bins + bin);
                     let rot = rotor[2u * st + 2u];
-                    bins[b] += y.rp.x * rot.x;
-                    bins[b + 1u] += y.rp.x * rot.y;
+                    bins[b] += u.x * rot.x;
+                    bins[b + 1u] += u.x * rot.y;
                     bins[b + 2u] += real(1.0);
-                    bins[b + 3u] = min(bins[b + 3u], y.rp.x);
-                    bins[b + 4u] = max(bins[b + 4u], y.rp.x);
-                    bins[b + 5u] = min(bins[b + 5u], y.rp.y);
-                    bins[b + 6u] = max(bins[b + 6u], y.rp.y);
+                    bins[b + 3u] = min(bins[b + 3u], u.x);
+                    bins[b + 4u] = max(bins[b + 4u], u.x);
+                    bins[b + 5u] = min(bins[b + 5u], u.y);
+                    bins[b + 6u] = max(bins[b + 6u], u.y);
                     bins[b + 7u] = max(bins[b + 7u], r);
                     if (in_contact) {
                         bins[b + 8u] += real(1.0);
-                        bins[b + 9u] = max(bins[b + 9u], coef.kr * (r - coef.delta));
+                        bins[b + 9u] = max(bins[b + 9u], kr * (r - delta));
                     }
-                    bins[b + 10u] += y.rp.y * rot.x;
-                    bins[b + 11u] += y.rp.y * rot.y;
+                    bins[b + 10u] += u.y * rot.x;
+                    bins[b + 11u] += u.y * rot.y;
                 }
             }
         }
@@ -328,10 +260,12 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
             if (!RAMP && sampling) {
                 let p = 4u * (i * run.sampled_revs + sampled);
-                poincare[p] = y.rp.x;
-                poincare[p + 1u] = y.rp.y;
-                poincare[p + 2u] = y.v_rp.x;
-                poincare[p + 3u] = y.v_rp.y;
+                let u = observed(y);
+                let w = observed_rate(y);
+                poincare[p] = u.x;
+                poincare[p + 1u] = u.y;
+                poincare[p + 2u] = w.x;
+                poincare[p + 3u] = w.y;
             }
             var g = real(1.0);
             if (LYAPUNOV) {
@@ -364,14 +298,17 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
             // twin.rs: the settle test after the divergence rule and the renormalisation.
             if (SETTLE && !sampling) {
-                let q = vec4<real>(y.rp.x, y.rp.y, y.v_rp.x, y.v_rp.y);
+                let u = observed(y);
+                let w = observed_rate(y);
+                let q = vec4<real>(u.x, u.y, w.x, w.y);
                 if (settle_end_revolution(i, cu, rev, q, g, rev_extremes) && rev + 1u < settled) {
                     settled = rev + 1u;
                     // The instance now ends sooner: at most its sampled window is left.
                     left = min(left, run.sampled_revs * n);
                 }
                 // The next revolution's extremes start at its first point (settle.rs).
-                rev_extremes = vec4<real>(y.rp.x, y.rp.x, y.rp.y, y.rp.y);
+                let e = observed(y);
+                rev_extremes = vec4<real>(e.x, e.x, e.y, e.y);
             }
             step = 0u;
             rev += 1u;
@@ -406,30 +343,6 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
-// The right-hand side once per instance at (rev, half) = (run.step0, run.steps), from
-// `state`, into `series` (32 per instance): the probe that tests compare with the CPU.
-@compute @workgroup_size(64)
-fn probe_rhs(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= run.count) {
-        return;
-    }
-    coef = coeffs[i];
-    clock = clocks[i];
-    let dy = rhs(load_state(i), phase_at(run.step0, run.steps));
-    // Write through the state layout into `series`.
-    let b = 32u * i;
-    let v = array<vec2<real>, 16>(
-        dy.rp, dy.rR, dy.rL, dy.wR, dy.wL, dy.bR, dy.bL, dy.c,
-        dy.v_rp, dy.v_rR, dy.v_rL, dy.v_wR, dy.v_wL, dy.v_bR,
-        dy.v_bL, dy.v_c,
-    );
-    for (var j = 0u; j < 16u; j++) {
-        series[b + 2u * j] = v[j].x;
-        series[b + 2u * j + 1u] = v[j].y;
-    }
-}
-
 // A continuation's next value from where the previous one ended, where the state lies
 // (src/instance/setup.rs `Carry::apply`, line for line): each scaled position plus its shift
 // to the next instance's static equilibrium, each scaled velocity times the speed ratio, one
@@ -441,19 +354,20 @@ fn carry(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let i = active_list[gid.x];
-    let b = 32u * i;
-    let r = 17u * i;
-    for (var j = 0u; j < 16u; j++) {
+    let coords = STATE_LEN / 2u;
+    let b = STATE_LEN * i;
+    let r = (coords + 1u) * i;
+    for (var j = 0u; j < coords; j++) {
         state[b + j] = state[b + j] + carry_rule[r + j];
     }
-    for (var j = 16u; j < 32u; j++) {
-        state[b + j] = state[b + j] * carry_rule[r + 16u];
+    for (var j = coords; j < STATE_LEN; j++) {
+        state[b + j] = state[b + j] * carry_rule[r + coords];
     }
     if (LYAPUNOV) {
-        let t = 32u * (run.count + i);
-        for (var j = 0u; j < 32u; j++) {
+        let t = STATE_LEN * (run.count + i);
+        for (var j = 0u; j < STATE_LEN; j++) {
             state[t + j] = state[b + j];
         }
-        state[t] = state[b] + LYAP_D0;
+        state[t + OBSERVED_X] = state[b + OBSERVED_X] + LYAP_D0;
     }
 }

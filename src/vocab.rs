@@ -116,7 +116,7 @@ pub const NONFINITE_FACTOR: f64 = 1e30;
 /// (µm) is finite and within `bound`; `Nonfinite` if one is NaN or beyond
 /// [`NONFINITE_FACTOR`]·`bound`; otherwise `Diverged` if one is beyond `bound`. Every path
 /// checks it on the 16 positions at the end of each revolution: the CPU twin, the RKF45
-/// reference, `simulate`, and the kernel's `failure` (shaders/rk4.wgsl), which mirrors it.
+/// reference, `simulate`, and the kernel's `failure` (shaders/hand.wgsl), which mirrors it.
 pub fn failure(positions: impl IntoIterator<Item = f64>, bound: f64) -> Option<Status> {
     let mut status = None;
     for v in positions {

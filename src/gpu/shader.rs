@@ -5,6 +5,7 @@ use crate::vocab::Precision;
 const COMMON: &str = include_str!("../../shaders/common.wgsl");
 const PHASE: &str = include_str!("../../shaders/phase.wgsl");
 const MODEL: &str = include_str!("../../shaders/model.wgsl");
+const HAND: &str = include_str!("../../shaders/hand.wgsl");
 const RK4: &str = include_str!("../../shaders/rk4.wgsl");
 const SETTLE: &str = include_str!("../../shaders/settle.wgsl");
 
@@ -16,10 +17,17 @@ pub const CARRY_ENTRY: &str = "carry";
 /// Workgroup size of every entry point (`@workgroup_size(64)`).
 pub const WORKGROUP_SIZE: u32 = 64;
 
-/// The sweep module's source in `precision`: `alias real = f32|f64;` and the shader files.
+/// The sweep module's source in `precision`: `alias real = f32|f64;` and the shader files,
+/// the hand-written model (model.wgsl, hand.wgsl) as the loop's model.
 pub fn sweep_source(precision: Precision) -> String {
+    sweep_source_of(&format!("{MODEL}\n{HAND}"), precision)
+}
+
+/// The sweep module around `model`, a model's side of the loop (the interface rk4.wgsl names
+/// at its top).
+pub fn sweep_source_of(model: &str, precision: Precision) -> String {
     format!(
-        "{}\n{COMMON}\n{PHASE}\n{MODEL}\n{SETTLE}\n{RK4}",
+        "{}\n{COMMON}\n{PHASE}\n{model}\n{SETTLE}\n{RK4}",
         real_alias(precision)
     )
 }
