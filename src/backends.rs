@@ -117,19 +117,6 @@ fn open_gpu(opts: &BackendOptions) -> Result<Opened> {
     })
 }
 
-/// Opens a backend for a sweep of a model file: the CPU, which runs any model (`auto`
-/// chooses it; `gpu` is refused until the kernel is generated from the model).
-pub fn open_for_model_file(opts: &BackendOptions) -> Result<Opened> {
-    cpu_threads(opts.threads)?;
-    match opts.choice {
-        BackendChoice::Gpu => anyhow::bail!(
-            "--backend gpu: a sweep of a model file runs on the CPU in this version (the GPU kernel is not yet generated from the model); use --backend cpu or auto"
-        ),
-        BackendChoice::Cpu => open_cpu(opts, ""),
-        BackendChoice::Auto => open_cpu(opts, " (a model file runs on the CPU in this version)"),
-    }
-}
-
 /// Opens the backend `opts` asks for (its settings checked first, whichever it opens).
 pub fn open(opts: &BackendOptions) -> Result<Opened> {
     cpu_threads(opts.threads)?;

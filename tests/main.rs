@@ -10,6 +10,7 @@ mod figures;
 mod fuzz;
 mod fuzz_model;
 mod gpu;
+mod gpu_model;
 mod hostile;
 mod integrators;
 mod integrity;

@@ -139,10 +139,7 @@ pub fn run(args: SweepArgs) -> Result<()> {
     };
     let outcome = protocol::sweep(&request, || {
         let options = args.backend.options();
-        let opened = match plan.model {
-            Some(_) => crate::backends::open_for_model_file(&options)?,
-            None => open(&options)?,
-        };
+        let opened = open(&options)?;
         crate::say!(
             "rotorsweep sweep: {} instances ({}), {} steps each{}; {}",
             plan.count,

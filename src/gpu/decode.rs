@@ -7,7 +7,7 @@ use crate::analysis::observe::RubContact;
 use crate::instance::result::{BIN_VALUES, InstanceResult, StateRecord};
 use crate::model::rhs::NY;
 use crate::sweep::Batch;
-use crate::vocab::Status;
+use crate::vocab::{Integration, Status};
 
 /// The device buffers of a batch after its last dispatch, as f64 (converted from the run's
 /// precision without rounding) and u32.
@@ -33,22 +33,51 @@ pub struct Shortfall {
 /// Converts a start as the upload rounded it (`real`) back to f64.
 pub type Rounding = fn(f64) -> f64;
 
-/// Every instance's result, or the first one that ran short. `round` rounds an f64 as the
-/// upload rounded the starts (into the run's `real`).
+/// Every result of a hand-written model's batch, or the first one that ran short. `round`
+/// rounds an f64 as the upload rounded the starts (into the run's `real`).
 pub fn decode(
     batch: &Batch,
     back: &Readback,
     round: Rounding,
 ) -> Result<Vec<InstanceResult>, Shortfall> {
-    let integ = batch.integration;
+    let integ = &batch.integration;
+    let totals: Vec<u32> = batch
+        .instances
+        .iter()
+        .map(|s| s.total_revs(integ))
+        .collect();
+    // The start as uploaded; the end where the kernel stopped (the revolution of a failure
+    // included).
+    let record = |i: usize, revs: u32| {
+        let setup = &batch.instances[i];
+        Box::new(StateRecord {
+            start: setup.initial.map(round),
+            start_cage: setup.clock.cage0,
+            end: std::array::from_fn(|j| back.state[NY * i + j]),
+            end_cage: setup.clock.cage_fixed(revs, 0),
+        })
+    };
+    decode_results(integ, &totals, back, &record)
+}
+
+/// Every instance's result from the buffers, or the first one that ran short: instance i
+/// integrates `totals[i]` revolutions (unless it settles); with recorded states, `record`
+/// gives its start and end after `revs` revolutions.
+pub fn decode_results(
+    integ: &Integration,
+    totals: &[u32],
+    back: &Readback,
+    record: &dyn Fn(usize, u32) -> Box<StateRecord>,
+) -> Result<Vec<InstanceResult>, Shortfall> {
+    let integ = *integ;
     let n = integ.steps_per_rev;
     let nbins = integ.ramp_bins as usize;
     let sampled = integ.sampled_revs as usize;
     let points = integ.poincare_len();
     let series_len = integ.series_len();
     let width = integ.series_values();
-    let mut results = Vec::with_capacity(batch.instances.len());
-    for (i, setup) in batch.instances.iter().enumerate() {
+    let mut results = Vec::with_capacity(totals.len());
+    for (i, &total) in totals.iter().enumerate() {
         let reals = ObsReals::read(&back.obs_real[OBS_REALS * i..OBS_REALS * (i + 1)]);
         let codes = ObsCodes::read(&back.obs_u32[OBS_U32S * i..OBS_U32S * (i + 1)]);
         let status = Status::from_code(codes.status);
@@ -57,7 +86,7 @@ pub fn decode(
         let own_revs = if integ.settle {
             window_start + integ.sampled_revs
         } else {
-            setup.total_revs(&integ)
+            total
         };
         let expected = if status == Status::Ok {
             own_revs as u64 * n as u64
@@ -81,20 +110,13 @@ pub fn decode(
         let done_series = completed * integ.series_per_rev as usize;
         let pc = &back.poincare[4 * points * i..];
         let sr = &back.series[width * series_len * i..];
-        // The start as uploaded; the end where the kernel stopped (the revolution of a
-        // failure included).
         let start = integ.states.then(|| {
             let revs = if status == Status::Ok {
                 own_revs
             } else {
                 codes.fail_rev + 1
             };
-            Box::new(StateRecord {
-                start: setup.initial.map(round),
-                start_cage: setup.clock.cage0,
-                end: std::array::from_fn(|j| back.state[NY * i + j]),
-                end_cage: setup.clock.cage_fixed(revs, 0),
-            })
+            record(i, revs)
         });
         results.push(InstanceResult {
             filled_from: None,

@@ -1,19 +1,26 @@
 //! The GPU backend: pipelines, device-resident buffers, the chunked dispatch loop, readback.
 
 use super::context::GpuContext;
-use super::decode::{Readback, decode};
+use super::decode::{Readback, Shortfall, decode, decode_results};
 use super::layout::{
     CARRY_REALS, COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_SETTLED, OBS_U32S, ObsCodes, ObsReals,
     SETTLE_EXTREMES, SETTLE_REALS, pack_coeffs, pack_rotor,
 };
-use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
+use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, ModelShape, max_batch, max_batch_of};
+use super::model_wgsl::{
+    Generated, ModelInstance, sweep_module, sweep_source as model_sweep_source,
+};
 use super::resources::{Buffers, MAX_DISPATCHES_PER_SUBMIT, Pipelines, RUN_SLOT};
 use super::shader::{WORKGROUP_SIZE, sweep_source};
 use crate::analysis::lyapunov;
 use crate::instance::InstanceResult;
+use crate::instance::model_file::{FileInstance, ObservedAt};
 use crate::instance::setup::Carry;
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
+use crate::rotor::Rotor;
+use crate::rotor::scaled::micrometres;
+use crate::sweep::batch::FileBatch;
 use crate::sweep::{Backend, BackendInfo, Batch};
 use crate::vocab::{Integration, Precision};
 use anyhow::{Context, Result, anyhow, bail};
@@ -36,6 +43,9 @@ pub struct GpuBackend {
     pub ctx: GpuContext,
     pub precision: Precision,
     module: wgpu::ShaderModule,
+    /// The kernel generated for the model file of the last file batch: its source (what a
+    /// later batch's source is compared with) and its module.
+    file_module: Option<(String, wgpu::ShaderModule)>,
     pipelines: Option<Pipelines>,
     buffers: Option<Buffers>,
     /// Dispatches per submit, adapted to [`TARGET_SUBMIT`] (results do not depend on it).
@@ -65,30 +75,12 @@ enum Entry {
 
 impl GpuBackend {
     pub fn new(ctx: GpuContext, precision: Precision) -> Result<Self> {
-        let source = sweep_source(precision);
-        let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        // Trusted: every loop in the kernels has a bound set by the host (revolutions,
-        // steps per revolution, ball count); naga's forced loop bounding costs 2.3× on lavapipe.
-        let module = unsafe {
-            ctx.device.create_shader_module_trusted(
-                wgpu::ShaderModuleDescriptor {
-                    label: Some("rotorsweep sweep kernels"),
-                    source: wgpu::ShaderSource::Wgsl(source.into()),
-                },
-                wgpu::ShaderRuntimeChecks {
-                    bounds_checks: true,
-                    force_loop_bounding: false,
-                    ..wgpu::ShaderRuntimeChecks::checked()
-                },
-            )
-        };
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            bail!("the sweep kernels failed shader validation: {e}");
-        }
+        let module = compile(&ctx, sweep_source(precision), "rotorsweep sweep kernels")?;
         Ok(GpuBackend {
             ctx,
             precision,
             module,
+            file_module: None,
             pipelines: None,
             buffers: None,
             dispatches_per_submit: 1,
@@ -112,13 +104,41 @@ impl GpuBackend {
     }
 
     /// The pipelines of `balls`, N and the features (built once per combination; new
-    /// pipelines drop the buffers, whose bind group belongs to the old layout).
-    fn pipelines(&mut self, balls: &Balls<f64>, integ: &Integration) -> Result<()> {
+    /// pipelines drop the buffers, whose bind group belongs to the old layout), of the
+    /// hand-written model, or with `model` of the generated model of that source.
+    fn pipelines(
+        &mut self,
+        balls: &Balls<f64>,
+        integ: &Integration,
+        model: Option<&str>,
+    ) -> Result<()> {
         let key = super::layout::KernelKey::of(balls, integ);
-        if self.pipelines.as_ref().is_some_and(|p| p.key == key) {
+        if self
+            .pipelines
+            .as_ref()
+            .is_some_and(|p| p.key == key && p.model.as_deref() == model)
+        {
             return Ok(());
         }
-        let pipelines = Pipelines::new(&self.ctx.device, &self.module, self.precision, key, integ);
+        let module = match model {
+            None => &self.module,
+            Some(source) => {
+                if self.file_module.as_ref().is_none_or(|(s, _)| s != source) {
+                    let label = "rotorsweep sweep kernels of a model file";
+                    let module = compile(&self.ctx, source.to_string(), label)?;
+                    self.file_module = Some((source.to_string(), module));
+                }
+                &self.file_module.as_ref().expect("compiled").1
+            }
+        };
+        let pipelines = Pipelines::new(
+            &self.ctx.device,
+            module,
+            self.precision,
+            key,
+            integ,
+            model.map(str::to_string),
+        );
         self.check_device()
             .context("the sweep kernels failed to compile")?;
         self.pipelines = Some(pipelines);
@@ -127,24 +147,18 @@ impl GpuBackend {
         Ok(())
     }
 
-    /// Buffers for `count` instances of `integ` (kept while they fit).
-    fn buffers(&mut self, count: usize, integ: &Integration) {
+    /// Buffers for `count` instances of `integ` taking `per` each (kept while they fit).
+    fn buffers(&mut self, count: usize, integ: &Integration, per: DeviceBytes) {
         let fits = self
             .buffers
             .as_ref()
-            .is_some_and(|b| b.capacity >= count && b.integration == *integ);
+            .is_some_and(|b| b.capacity >= count && b.integration == *integ && b.per == per);
         if fits {
             return;
         }
         let layout = &self.pipelines.as_ref().expect("pipelines first").layout;
         self.resident = None;
-        self.buffers = Some(Buffers::new(
-            &self.ctx.device,
-            layout,
-            self.precision,
-            count,
-            integ,
-        ));
+        self.buffers = Some(Buffers::new(&self.ctx.device, layout, per, count, integ));
     }
 
     /// Uploads the batch's coefficients, clocks and globals and resets its state and
@@ -154,8 +168,8 @@ impl GpuBackend {
     fn upload<T: GpuReal>(&mut self, batch: &Batch, carried: &[Option<Carry>]) -> Result<()> {
         let count = batch.instances.len();
         let integ = &batch.integration;
-        self.pipelines(&batch.balls, integ)?;
-        self.buffers(count, integ);
+        self.pipelines(&batch.balls, integ, None)?;
+        self.buffers(count, integ, DeviceBytes::new(self.precision, integ));
         let on_device = self.device_carry
             && carried.len() == count
             && carried.iter().any(Option::is_some)
@@ -169,42 +183,9 @@ impl GpuBackend {
             pack_coeffs::<T>(&setup.coeffs, &setup.clock.cage_half_step(), &mut coeffs);
             clocks.push(GpuClock::new(&setup.clock, setup.total_revs(integ)));
         }
-        let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
-        // The accumulators before any sample (analysis::observe): the extremes, the force.
-        let start = ObsReals::start();
-        let obs: Vec<T> = (0..count).flat_map(|_| start.map(T::from_f64)).collect();
         queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
         queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
-        queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
-        queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
-        // The codes zero but the window start: transient_revs until an instance settles.
-        let mut codes = vec![0u32; count * OBS_U32S];
-        for c in codes.chunks_mut(OBS_U32S) {
-            c[OBS_SETTLED] = integ.transient_revs;
-        }
-        queue.write_buffer(&b.obs_u32, 0, bytemuck::cast_slice(&codes));
-        if integ.settle {
-            // settle.rs `Settle::new`: no returns yet, the first revolution's extremes ±∞.
-            let mut settle = vec![T::from_f64(0.0); count * SETTLE_REALS];
-            for s in settle.chunks_mut(SETTLE_REALS) {
-                let e = &mut s[SETTLE_EXTREMES..SETTLE_EXTREMES + 4];
-                e.copy_from_slice(
-                    &[
-                        f64::INFINITY,
-                        f64::NEG_INFINITY,
-                        f64::INFINITY,
-                        f64::NEG_INFINITY,
-                    ]
-                    .map(T::from_f64),
-                );
-            }
-            queue.write_buffer(&b.settle, 0, bytemuck::cast_slice(&settle));
-        }
-        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
-        for buffer in [&b.poincare, &b.series, &b.growth] {
-            encoder.clear_buffer(buffer, 0, None);
-        }
-        queue.submit([encoder.finish()]);
+        self.reset::<T>(count, integ);
         // Every instance from its start (the static equilibrium unless set), rounded as the
         // CPU twin rounds it; the Lyapunov twins (instance i at count + i) from the start
         // plus d0 in the disk x, added in `real` as the CPU twin adds it.
@@ -264,6 +245,48 @@ impl GpuBackend {
         Ok(())
     }
 
+    /// The rotor table and every accumulator of `count` instances as before their first
+    /// step (analysis::observe): extremes and force empty, codes zero but the window start
+    /// (transient_revs until an instance settles), the settle tests new, the arrays zero.
+    fn reset<T: GpuReal>(&self, count: usize, integ: &Integration) {
+        let b = self.buffers.as_ref().expect("buffers");
+        let queue = &self.ctx.queue;
+        let rotor: Vec<T> = pack_rotor(&RotorTable::new(integ.steps_per_rev));
+        // The accumulators before any sample (analysis::observe): the extremes, the force.
+        let start = ObsReals::start();
+        let obs: Vec<T> = (0..count).flat_map(|_| start.map(T::from_f64)).collect();
+        queue.write_buffer(&b.rotor, 0, bytemuck::cast_slice(&rotor));
+        queue.write_buffer(&b.obs_real, 0, bytemuck::cast_slice(&obs));
+        // The codes zero but the window start: transient_revs until an instance settles.
+        let mut codes = vec![0u32; count * OBS_U32S];
+        for c in codes.chunks_mut(OBS_U32S) {
+            c[OBS_SETTLED] = integ.transient_revs;
+        }
+        queue.write_buffer(&b.obs_u32, 0, bytemuck::cast_slice(&codes));
+        if integ.settle {
+            // settle.rs `Settle::new`: no returns yet, the first revolution's extremes ±∞.
+            let mut settle = vec![T::from_f64(0.0); count * SETTLE_REALS];
+            for s in settle.chunks_mut(SETTLE_REALS) {
+                let e = &mut s[SETTLE_EXTREMES..SETTLE_EXTREMES + 4];
+                e.copy_from_slice(
+                    &[
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                    ]
+                    .map(T::from_f64),
+                );
+            }
+            queue.write_buffer(&b.settle, 0, bytemuck::cast_slice(&settle));
+        }
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        for buffer in [&b.poincare, &b.series, &b.growth] {
+            encoder.clear_buffer(buffer, 0, None);
+        }
+        queue.submit([encoder.finish()]);
+    }
+
     /// Carries the slots of `carried` that hold a rule from the end states in the state
     /// buffer to their next value's start, on the device (the `carry` entry point: the
     /// host's [`Carry::apply`] in the run's precision, with the same bits).
@@ -315,7 +338,10 @@ impl GpuBackend {
             });
             pass.set_pipeline(match entry {
                 Entry::Integrate => &p.integrate,
-                Entry::Probe => &p.probe,
+                Entry::Probe => p
+                    .probe
+                    .as_ref()
+                    .expect("the probe runs the hand-written model's kernel"),
                 Entry::Carry => &p.carry,
             });
             for (k, run) in runs.iter().enumerate() {
@@ -433,15 +459,18 @@ impl GpuBackend {
         let back = self.read_back::<T>(&batch.integration, batch.instances.len())?;
         // Its end states stay where they are for a continuation's next value.
         self.resident = batch.integration.states.then_some(batch.instances.len());
-        decode(batch, &back, |v| T::from_f64(v).into()).map_err(|s| {
-            anyhow!(
-                "adapter {:?} stopped the kernel early: instance {} of the batch ran {} of {} steps (a driver limit on loop iterations or run time); rerun with --backend cpu or another adapter",
-                self.ctx.adapter.name,
-                s.instance,
-                s.done,
-                s.expected
-            )
-        })
+        decode(batch, &back, |v| T::from_f64(v).into()).map_err(|s| self.shortfall(s))
+    }
+
+    /// The error of a kernel a driver stopped early.
+    fn shortfall(&self, s: Shortfall) -> anyhow::Error {
+        anyhow!(
+            "adapter {:?} stopped the kernel early: instance {} of the batch ran {} of {} steps (a driver limit on loop iterations or run time); rerun with --backend cpu or another adapter",
+            self.ctx.adapter.name,
+            s.instance,
+            s.done,
+            s.expected
+        )
     }
 
     /// Runs every step of the uploaded batch, in dispatches of
@@ -557,7 +586,7 @@ impl GpuBackend {
     fn read_back<T: GpuReal>(&self, integ: &Integration, count: usize) -> Result<Readback> {
         let b = self.buffers.as_ref().expect("buffers");
         let n = count as u64;
-        let per = DeviceBytes::new(self.precision, integ);
+        let per = b.per;
         let state_bytes = if integ.states {
             (NY * count * std::mem::size_of::<T>()) as u64
         } else {
@@ -587,6 +616,147 @@ impl GpuBackend {
             state: reals(&parts[5]),
             bins: reals(&parts[6]),
         })
+    }
+
+    /// A model file's batch through its generated kernel (model_wgsl::sweep_module), in
+    /// pieces of at most as many instances as the device takes of that model. Each
+    /// instance starts from its statics at rest (u = 0), its Lyapunov twin `d0` units of
+    /// L away in the observed node's x, as `instance::model_file::integrate_file_lanes`
+    /// runs it; the results are in µm.
+    fn run_file_typed<T: GpuReal>(
+        &mut self,
+        batch: &FileBatch,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<Vec<InstanceResult>> {
+        let Some((rotor, _)) = batch.instances.first() else {
+            return Ok(Vec::new());
+        };
+        let integ = &batch.integration;
+        if integ.ramp_bins > 0 || integ.states {
+            bail!(
+                "a model file's kernel runs no ramps and records no states (the plan refuses them)"
+            );
+        }
+        let at = ObservedAt::of(rotor, &batch.observed).map_err(|e| anyhow!(e))?;
+        let runs = batch
+            .instances
+            .iter()
+            .map(|(r, speed)| FileInstance::new(r, *speed, integ.steps_per_rev))
+            .collect::<Result<Vec<_>, String>>()
+            .map_err(|e| anyhow!(e))?;
+        let mut results = Vec::with_capacity(runs.len());
+        let mut first = 0;
+        while first < runs.len() {
+            let g = self.file_kernel(rotor, &runs[first..], &at)?;
+            let shape = ModelShape {
+                state_len: 2 * rotor.n_coords(),
+                coeff_reals: g.coef.len().max(1),
+                clock_bytes: 4 * (1 + 5 * g.cages.len()),
+            };
+            let per = DeviceBytes::of_model(self.precision, integ, &shape);
+            let room = max_batch_of(&self.ctx.limits, &per, GPU_MEMORY_BUDGET);
+            let piece = &runs[first..(first + room).min(runs.len())];
+            // A smaller piece may inline more of its values: its own kernel.
+            let g = if piece.len() < runs.len() - first {
+                self.file_kernel(rotor, piece, &at)?
+            } else {
+                g
+            };
+            let x = rotor.coord(at.node);
+            results.extend(self.run_file_piece::<T>(integ, piece, x, &g, &shape, progress)?);
+            first += piece.len();
+        }
+        Ok(results)
+    }
+
+    /// The generated model of `runs` (one structure) with its pipelines built.
+    fn file_kernel(
+        &mut self,
+        rotor: &Rotor,
+        runs: &[FileInstance],
+        at: &ObservedAt,
+    ) -> Result<Generated> {
+        let instances: Vec<ModelInstance> = runs
+            .iter()
+            .map(|r| ModelInstance {
+                scaled: &r.scaled,
+                cages: &r.cages,
+            })
+            .collect();
+        sweep_module(rotor, &instances, at, self.precision).map_err(|e| anyhow!(e))
+    }
+
+    /// One piece of a model file's batch on the device (see [`GpuBackend::run_file_typed`]).
+    fn run_file_piece<T: GpuReal>(
+        &mut self,
+        integ: &Integration,
+        runs: &[FileInstance],
+        observed_x: usize,
+        g: &Generated,
+        shape: &ModelShape,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<Vec<InstanceResult>> {
+        let count = runs.len();
+        let source = model_sweep_source(g, self.precision);
+        // The ball set is the hand-written model's constant; a model file's kernel inlines
+        // its own (any set keys its pipelines alike).
+        let balls = Balls::new(1);
+        self.pipelines(&balls, integ, Some(&source))?;
+        self.buffers(
+            count,
+            integ,
+            DeviceBytes::of_model(self.precision, integ, shape),
+        );
+        let total = integ.transient_revs + integ.sampled_revs;
+        let mut coeffs: Vec<T> = Vec::with_capacity(count * shape.coeff_reals);
+        let mut clocks: Vec<u32> = Vec::with_capacity(count * shape.clock_bytes / 4);
+        for r in runs {
+            let m = ModelInstance {
+                scaled: &r.scaled,
+                cages: &r.cages,
+            };
+            let values = g.coef_values_of(&m);
+            coeffs.extend(values.iter().map(|&v| T::from_f64(v)));
+            if values.is_empty() {
+                coeffs.push(T::from_f64(0.0));
+            }
+            clocks.push(total);
+            for c in &r.cages {
+                let k = GpuClock::new(c, 0);
+                clocks.extend([k.cage0, k.rev_high, k.rev_low16, k.half_high, k.half_low16]);
+            }
+        }
+        // From the statics at rest (u = 0); the twins d0 away in the observed node's x,
+        // added in `real` as the CPU twin adds it (run_stepper).
+        let len = shape.state_len;
+        let mut states = vec![T::from_f64(0.0); count * len * if integ.lyapunov { 2 } else { 1 }];
+        if integ.lyapunov {
+            let d0 = T::from_f64(lyapunov::d0_um(self.precision));
+            for twin in states[count * len..].chunks_mut(len) {
+                twin[observed_x] += d0;
+            }
+        }
+        {
+            let b = self.buffers.as_ref().expect("buffers");
+            let queue = &self.ctx.queue;
+            queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
+            queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
+            queue.write_buffer(&b.state, 0, bytemuck::cast_slice(&states));
+        }
+        self.reset::<T>(count, integ);
+        self.resident = None;
+        let totals = vec![total; count];
+        self.integrate(integ, &totals, progress)?;
+        let back = self.read_back::<T>(integ, count)?;
+        let results = decode_results(integ, &totals, &back, &|_, _| {
+            unreachable!("a model file's batch records no states")
+        })
+        .map_err(|s| self.shortfall(s))?;
+        Ok(results
+            .into_iter()
+            .zip(runs)
+            .map(|(r, run)| r.scaled_by::<T>(micrometres(run.length)))
+            .collect())
     }
 
     /// The right-hand side of each instance at its state, on the device (a test probe).
@@ -641,6 +811,31 @@ impl GpuBackend {
     }
 }
 
+/// `source` compiled into a module on `ctx`'s device, refused with naga's message when it
+/// fails validation. Trusted: every loop in the kernels has a bound set by the host
+/// (revolutions, steps per revolution, ball count); naga's forced loop bounding costs 2.3×
+/// on lavapipe.
+fn compile(ctx: &GpuContext, source: String, label: &str) -> Result<wgpu::ShaderModule> {
+    let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = unsafe {
+        ctx.device.create_shader_module_trusted(
+            wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            },
+            wgpu::ShaderRuntimeChecks {
+                bounds_checks: true,
+                force_loop_bounding: false,
+                ..wgpu::ShaderRuntimeChecks::checked()
+            },
+        )
+    };
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        bail!("the {label} failed shader validation: {e}");
+    }
+    Ok(module)
+}
+
 /// The steps one dispatch runs on an adapter of `device_type`: capped on software adapters
 /// (see [`SOFTWARE_STEPS_PER_DISPATCH`]); on hardware at least a revolution, so that
 /// thousands of steps amortise the submit (a chunk may end mid-revolution either way).
@@ -691,6 +886,17 @@ impl Backend for GpuBackend {
         match self.precision {
             Precision::F32 => self.run_typed::<f32>(batch, carried, progress),
             Precision::F64 => self.run_typed::<f64>(batch, carried, progress),
+        }
+    }
+
+    fn run_file_batch(
+        &mut self,
+        batch: &FileBatch,
+        progress: &mut dyn FnMut(u64),
+    ) -> Result<Vec<InstanceResult>> {
+        match self.precision {
+            Precision::F32 => self.run_file_typed::<f32>(batch, progress),
+            Precision::F64 => self.run_file_typed::<f64>(batch, progress),
         }
     }
 }

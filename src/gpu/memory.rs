@@ -34,8 +34,30 @@ pub struct DeviceBytes {
     pub carry: u64,
 }
 
+/// The per-instance sizes of a model's side of the kernel: its state's values, its
+/// `Coeffs`' reals and its `Clock`'s bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModelShape {
+    pub state_len: usize,
+    pub coeff_reals: usize,
+    pub clock_bytes: usize,
+}
+
+/// The hand-written model's (shaders/hand.wgsl).
+pub const HAND_SHAPE: ModelShape = ModelShape {
+    state_len: NY,
+    coeff_reals: COEFF_LEN,
+    clock_bytes: std::mem::size_of::<GpuClock>(),
+};
+
 impl DeviceBytes {
+    /// The hand-written model's bytes.
     pub fn new(precision: Precision, integ: &Integration) -> Self {
+        Self::of_model(precision, integ, &HAND_SHAPE)
+    }
+
+    /// A model of `shape`'s bytes.
+    pub fn of_model(precision: Precision, integ: &Integration, shape: &ModelShape) -> Self {
         let real = match precision {
             Precision::F32 => 4,
             Precision::F64 => 8,
@@ -43,9 +65,9 @@ impl DeviceBytes {
         let twins = if integ.lyapunov { 2 } else { 1 };
         DeviceBytes {
             real,
-            coeffs: COEFF_LEN as u64 * real,
-            clock: std::mem::size_of::<GpuClock>() as u64,
-            state: twins * NY as u64 * real,
+            coeffs: shape.coeff_reals as u64 * real,
+            clock: shape.clock_bytes as u64,
+            state: twins * shape.state_len as u64 * real,
             obs_real: OBS_REALS as u64 * real,
             obs_u32: OBS_U32S as u64 * 4,
             poincare: 4 * integ.poincare_len() as u64 * real,
@@ -100,7 +122,12 @@ pub fn max_batch(
     integ: &Integration,
     memory_budget: u64,
 ) -> usize {
-    let per = DeviceBytes::new(precision, integ).buffers();
+    max_batch_of(limits, &DeviceBytes::new(precision, integ), memory_budget)
+}
+
+/// [`max_batch`] of instances that take `per` each.
+pub fn max_batch_of(limits: &wgpu::Limits, per: &DeviceBytes, memory_budget: u64) -> usize {
+    let per = per.buffers();
     let binding = limits
         .max_storage_buffer_binding_size
         .min(limits.max_buffer_size);

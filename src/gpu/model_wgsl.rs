@@ -4,8 +4,12 @@
 //! (`n_<node>`, its rate `v_<node>`), so that nothing is indexed at run time. A value that is
 //! the same in every instance given is inlined as a literal of the precision, already
 //! rounded (no arithmetic between literals, so that constant folding cannot change a bit
-//! against the twin); one that differs is read from the instance's `Coef` (`c.<name>`).
+//! against the twin); one that differs is read from the instance's `Coeffs` (`coef.<name>`).
+//! For a sweep it writes the model's side of the RK4 loop too ([`sweep_module`]: the twin of
+//! `instance::model_file::FilePack`), under the names shaders/rk4.wgsl calls.
 
+use crate::instance::model_file::ObservedAt;
+use crate::model::phase::PhaseClock;
 use crate::rotor::Rotor;
 use crate::rotor::scaled::{Joins, Scaled, Term};
 use crate::vocab::Precision;
@@ -96,7 +100,15 @@ pub fn literal(v: f64, precision: Precision) -> String {
     }
 }
 
-/// Where a value of a model sits in its scaled form.
+/// One instance as the generator reads its values: its scaled form and, in a sweep, each
+/// ball bearing's clock in file order (the probe of the right-hand side has none).
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInstance<'a> {
+    pub scaled: &'a Scaled<f64>,
+    pub cages: &'a [PhaseClock],
+}
+
+/// Where a value of a model sits in its scaled form or its clocks.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Slot {
     /// The constant force on coordinate i.
@@ -105,20 +117,27 @@ pub enum Slot {
     InvMass(usize),
     /// Value j of term i, in [`term_values`]' order.
     Term(usize, usize),
+    /// The half-step rotation of ball bearing j's cage: its cos (0) or sin (1).
+    CageHalf(usize, usize),
 }
 
 impl Slot {
-    /// The value at this slot of `s`.
-    pub fn of(self, s: &Scaled<f64>) -> f64 {
+    /// The value at this slot of `m`.
+    pub fn of(self, m: &ModelInstance) -> f64 {
+        let s = m.scaled;
         match self {
             Slot::Bias(i) => s.bias[i],
             Slot::InvMass(i) => s.inv_mass[i],
             Slot::Term(i, j) => term_values(&s.terms[i])[j].1,
+            Slot::CageHalf(j, k) => {
+                let half = m.cages[j].cage_half_step::<f64>();
+                [half.cos, half.sin][k]
+            }
         }
     }
 }
 
-/// What is generated of a model: its source, and the fields of its `Coef` (name and slot)
+/// What is generated of a model: its source, and the fields of its `Coeffs` (name and slot)
 /// and its ball bearings' cage angles (by element name), in declaration order.
 #[derive(Clone, Debug)]
 pub struct Generated {
@@ -128,16 +147,24 @@ pub struct Generated {
 }
 
 impl Generated {
-    /// The `Coef` of instance `s`, field by field.
+    /// The `Coeffs` of instance `s`, field by field (a right-hand side's, without clocks).
     pub fn coef_values(&self, s: &Scaled<f64>) -> Vec<f64> {
-        self.coef.iter().map(|(_, slot)| slot.of(s)).collect()
+        self.coef_values_of(&ModelInstance {
+            scaled: s,
+            cages: &[],
+        })
+    }
+
+    /// The `Coeffs` of instance `m`, field by field.
+    pub fn coef_values_of(&self, m: &ModelInstance) -> Vec<f64> {
+        self.coef.iter().map(|(_, slot)| slot.of(m)).collect()
     }
 }
 
 /// The values and how each is written: as a literal when every instance rounds it alike,
-/// else as a field of `Coef`.
+/// else as a field of `Coeffs` (each field once, however often it is read).
 struct Values<'a> {
-    instances: &'a [&'a Scaled<f64>],
+    instances: &'a [ModelInstance<'a>],
     precision: Precision,
     fields: Vec<(String, Slot)>,
 }
@@ -148,7 +175,7 @@ impl Values<'_> {
             Precision::F32 => (v as f32) as f64,
             Precision::F64 => v,
         };
-        let first = rounded(slot.of(self.instances[0]));
+        let first = rounded(slot.of(&self.instances[0]));
         let same = self
             .instances
             .iter()
@@ -156,8 +183,10 @@ impl Values<'_> {
         if same {
             literal(first, self.precision)
         } else {
-            let text = format!("c.{name}");
-            self.fields.push((name, slot));
+            let text = format!("coef.{name}");
+            if !self.fields.iter().any(|(f, _)| *f == name) {
+                self.fields.push((name, slot));
+            }
             text
         }
     }
@@ -203,7 +232,47 @@ pub fn generate(
     instances: &[&Scaled<f64>],
     precision: Precision,
 ) -> Result<Generated, String> {
-    let Some(first) = instances.first() else {
+    let instances: Vec<ModelInstance> = instances
+        .iter()
+        .map(|&scaled| ModelInstance { scaled, cages: &[] })
+        .collect();
+    generate_with(rotor, &instances, precision, None)
+}
+
+/// The model's side of the sweep kernel (the interface shaders/rk4.wgsl names at its top):
+/// [`generate`]'s right-hand side with `Clock` and `Coeffs` bound per instance, the stage
+/// phases of the shaft and of each cage's own clock, the observed node, rub and casing, the
+/// divergence rule and the state's layout — the CPU's, u of every coordinate then w. Each
+/// instance's ball bearings' clocks come with it, in file order.
+pub fn sweep_module(
+    rotor: &Rotor,
+    instances: &[ModelInstance],
+    observed: &ObservedAt,
+    precision: Precision,
+) -> Result<Generated, String> {
+    generate_with(rotor, instances, precision, Some(observed))
+}
+
+/// The source a sweep's pipelines compile for [`sweep_module`]'s `g`: the shared kernels
+/// around the element laws and the generated model.
+pub fn sweep_source(g: &Generated, precision: Precision) -> String {
+    super::shader::sweep_source_of(
+        &format!(
+            "const REAL_MIN_POSITIVE: real = {};\n{ELEMENTS}\n{}",
+            literal(f64::MIN_POSITIVE, precision),
+            g.source
+        ),
+        precision,
+    )
+}
+
+fn generate_with(
+    rotor: &Rotor,
+    instances: &[ModelInstance],
+    precision: Precision,
+    sweep: Option<&ObservedAt>,
+) -> Result<Generated, String> {
+    let Some(first) = instances.first().map(|m| m.scaled) else {
         return Err("no instance to write the model of".into());
     };
     if first.terms.len() != rotor.elements.len() {
@@ -214,7 +283,10 @@ pub fn generate(
             rotor.name
         ));
     }
-    if let Some(i) = instances.iter().position(|s| !s.same_structure(first)) {
+    if let Some(i) = instances
+        .iter()
+        .position(|m| !m.scaled.same_structure(first))
+    {
         return Err(format!(
             "instance {i} does not have the structure of instance 0: one kernel runs one structure"
         ));
@@ -237,7 +309,7 @@ pub fn generate(
     let mut cages = Vec::new();
     for (i, (e, t)) in rotor.elements.iter().zip(&first.terms).enumerate() {
         let name = ident(&e.name);
-        // The term's j-th value (`term_values`' order), as a literal or `c.<element>_<field>`.
+        // The term's j-th value (`term_values`' order), as a literal or `coef.<element>_<field>`.
         let mut v = |j: usize| {
             let field = term_values(t)[j].0;
             values.get(format!("{name}_{field}"), Slot::Term(i, j))
@@ -281,7 +353,7 @@ pub fn generate(
                 .unwrap();
                 writeln!(
                     body,
-                    "        let f = ball_bearing({h}, {r}, {}u, {}, {c}, {s}, a.cage_{name}, d);",
+                    "        let f = ball_bearing({h}, {r}, {}u, {}, {c}, {s}, ph.cage_{name}, d);",
                     balls.count, balls.paired
                 )
                 .unwrap();
@@ -313,8 +385,8 @@ pub fn generate(
                 // The heavy spot at φ + phase: (cos φ cos p − sin φ sin p, sin φ cos p + …).
                 writeln!(
                     body,
-                    "        f_{n} += vec2<real>({force} * (a.rotor.x * {hx} - a.rotor.y * {hy}), \
-                     {force} * (a.rotor.y * {hx} + a.rotor.x * {hy}));",
+                    "        f_{n} += vec2<real>({force} * (ph.rotor_cos * {hx} - ph.rotor_sin * {hy}), \
+                     {force} * (ph.rotor_sin * {hx} + ph.rotor_cos * {hy}));",
                     n = node_of(*node)
                 )
                 .unwrap();
@@ -329,6 +401,10 @@ pub fn generate(
         let y = values.get(format!("inv_mass_{}_y", ident(n)), Slot::InvMass(c + 1));
         inv.push(format!("vec2<real>({x}, {y})"));
     }
+    let interface = match sweep {
+        Some(o) => sweep_interface(rotor, first, &nodes, &inv, &cages, o, &mut values)?,
+        None => String::new(),
+    };
     let mut out = String::new();
     writeln!(
         out,
@@ -352,7 +428,8 @@ pub fn generate(
     .unwrap();
     writeln!(
         out,
-        "\n// The rotor angle and each ball bearing's cage angle (ball 1), as (cos, sin).\nstruct Angles {{\n    rotor: vec2<real>,\n{}}}",
+        "\n// The rotor angle and each ball bearing's cage angle (ball 1), as (cos, sin), at one\n\
+         // stage time.\nstruct Phase {{\n    rotor_cos: real,\n    rotor_sin: real,\n{}}}",
         cages
             .iter()
             .map(|c| format!("    cage_{c}: vec2<real>,\n"))
@@ -361,7 +438,8 @@ pub fn generate(
     .unwrap();
     writeln!(
         out,
-        "\n// The values that differ between instances.\nstruct Coef {{\n{}}}",
+        "\n// The values that differ between instances.\nstruct Coeffs {{\n{}}}\n\n\
+         var<private> coef: Coeffs;",
         if values.fields.is_empty() {
             "    unused: real,\n".to_string()
         } else {
@@ -386,7 +464,7 @@ pub fn generate(
     writeln!(
         out,
         "\n// Every force at state s (scaled.rs `forces`): the bias, then each term.\n\
-         fn forces(s: State, a: Angles, c: Coef) -> Forces {{\n{body}    return Forces({});\n}}",
+         fn forces(s: State, ph: Phase) -> Forces {{\n{body}    return Forces({});\n}}",
         list(&|n| format!("f_{n}"))
     )
     .unwrap();
@@ -398,7 +476,7 @@ pub fn generate(
     writeln!(
         out,
         "\n// dy/dτ = [w, F·inv_mass] (scaled.rs `rhs`).\n\
-         fn rhs(s: State, a: Angles, c: Coef) -> State {{\n    let f = forces(s, a, c);\n    return State({}, {});\n}}",
+         fn rhs(s: State, ph: Phase) -> State {{\n    let f = forces(s, ph);\n    return State({}, {});\n}}",
         list(&|n| format!("s.v_{n}")),
         accel.join(", ")
     )
@@ -411,6 +489,7 @@ pub fn generate(
         list(&|n| format!("y.v_{n} + h * x.v_{n}"))
     )
     .unwrap();
+    out.push_str(&interface);
     Ok(Generated {
         source: out,
         coef: values.fields,
@@ -418,9 +497,230 @@ pub fn generate(
     })
 }
 
+/// The sweep's side of the model (module docs, [`sweep_module`]), in the order of
+/// shaders/hand.wgsl: bindings and loading, the stage phases, what is observed, the casing,
+/// the divergence rule and the state's layout.
+fn sweep_interface(
+    rotor: &Rotor,
+    first: &Scaled<f64>,
+    nodes: &[String],
+    inv: &[String],
+    cages: &[String],
+    o: &ObservedAt,
+    values: &mut Values,
+) -> Result<String, String> {
+    let name_of = |i: usize| -> Result<&String, String> {
+        nodes
+            .get(i)
+            .ok_or_else(|| format!("no node {i} in model \"{}\"", rotor.name))
+    };
+    let (node, casing) = (name_of(o.node)?, name_of(o.casing)?);
+    let n = 2 * nodes.len();
+    let mut out = String::new();
+    let w = &mut out;
+    writeln!(
+        w,
+        "\n// The sweep's side of the model (shaders/rk4.wgsl's interface; the twin of\n\
+         // src/instance/model_file.rs `FilePack`).\n\
+         // The values of one instance's state, u of every coordinate then w, and where the\n\
+         // observed node's x sits among them (the Lyapunov twin's perturbation).\n\
+         const STATE_LEN: u32 = {}u;\nconst OBSERVED_X: u32 = {}u;",
+        2 * n,
+        rotor.coord(o.node)
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "\n// Each instance's clocks: its revolutions, and each ball bearing's cage.\n\
+         struct Clock {{\n    total_revs: u32,\n{}}}",
+        cages
+            .iter()
+            .map(|c| format!("    cage_{c}: CageClock,\n"))
+            .collect::<String>()
+    )
+    .unwrap();
+    w.push_str(
+        "\n@group(0) @binding(1) var<storage, read> coeffs: array<Coeffs>;\n\
+         @group(0) @binding(2) var<storage, read> clocks: array<Clock>;\n\
+         var<private> clock: Clock;\n\n\
+         fn load_instance(i: u32) {\n    coef = coeffs[i];\n    clock = clocks[i];\n}\n\n\
+         fn total_revs() -> u32 {\n    return clock.total_revs;\n}\n",
+    );
+    // The stage phases: the shaft from the table, each cage from its own clock.
+    let mut cage_lines = String::new();
+    let mut phase = [Vec::new(), Vec::new(), Vec::new()];
+    for (j, c) in cages.iter().enumerate() {
+        let (hc, hs) = (
+            values.get(format!("cage_{c}_half_cos"), Slot::CageHalf(j, 0)),
+            values.get(format!("cage_{c}_half_sin"), Slot::CageHalf(j, 1)),
+        );
+        writeln!(
+            cage_lines,
+            "    let h_{c} = vec2<real>({hc}, {hs});\n\
+             \x20   let c0_{c} = cage_at(clock.cage_{c}, rev, j);\n\
+             \x20   let c1_{c} = rotate_by(c0_{c}, h_{c});\n\
+             \x20   let c2_{c} = rotate_by(c1_{c}, h_{c});"
+        )
+        .unwrap();
+        for (k, p) in phase.iter_mut().enumerate() {
+            p.push(format!("c{k}_{c}"));
+        }
+    }
+    let phases: Vec<String> = phase
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let mut args = vec![format!("r{k}.x"), format!("r{k}.y")];
+            args.extend(p.iter().cloned());
+            format!("Phase({})", args.join(", "))
+        })
+        .collect();
+    writeln!(
+        w,
+        "\n// The angles of a step's three stage times: its start, middle and end.\n\
+         struct StagePhases {{\n    p0: Phase,\n    p1: Phase,\n    p2: Phase,\n}}\n\n\
+         // The stage phases of step `step` (FilePack::phases): the shaft from the table at the\n\
+         // step start, rotated by π/N; each cage from its own integer clock, rotated by the\n\
+         // exact half step of its rate.\n\
+         fn step_phases(rev: u32, step: u32) -> StagePhases {{\n    let j = 2u * step;\n\
+         {cage_lines}\
+         \x20   let rotor_half = vec2<real>(ROTOR_HALF_COS, ROTOR_HALF_SIN);\n\
+         \x20   let r0 = rotor[j];\n    let r1 = rotate_by(r0, rotor_half);\n\
+         \x20   let r2 = rotate_by(r1, rotor_half);\n\
+         \x20   return StagePhases({});\n}}",
+        phases.join(", ")
+    )
+    .unwrap();
+    writeln!(
+        w,
+        "\n// The observed node, \"{node}\": its deviation and its rate (FilePack::observed).\n\
+         fn observed(s: State) -> vec2<real> {{\n    return s.n_{node};\n}}\n\n\
+         fn observed_rate(s: State) -> vec2<real> {{\n    return s.v_{node};\n}}"
+    )
+    .unwrap();
+    // The observed rub's distance (RubAt::distance), clearance and stiffness; without a rub
+    // no step is in contact (the CPU's clearance ∞ and kr 0).
+    let rub = match o.rub {
+        Some(i) => {
+            let Some(Term::Rub { joins, .. }) = first.terms.get(i) else {
+                return Err(format!("element {i} of \"{}\" is not a rub", rotor.name));
+            };
+            let e = ident(&rotor.elements[i].name);
+            let mut v =
+                |j: usize, field: &str| values.get(format!("{e}_{field}"), Slot::Term(i, j));
+            let (kr, clearance, x, y) = (
+                v(0, "kr"),
+                v(1, "clearance"),
+                v(3, "offset_x"),
+                v(4, "offset_y"),
+            );
+            let across = match joins.b {
+                Some(b) => format!("s.n_{} - s.n_{}", nodes[joins.a / 2], nodes[b / 2]),
+                None => format!("s.n_{}", nodes[joins.a / 2]),
+            };
+            format!(
+                "// The observed rub, \"{}\": the distance r from its centre, its clearance and its\n\
+                 // stiffness (FilePack::rub_distance and contact).\n\
+                 fn rub_distance(s: State) -> real {{\n    let d = {across} + vec2<real>({x}, {y});\n\
+                 \x20   return sqrt(d.x * d.x + d.y * d.y);\n}}\n\n\
+                 fn rub_clearance() -> real {{\n    return {clearance};\n}}\n\n\
+                 fn rub_stiffness() -> real {{\n    return {kr};\n}}",
+                rotor.elements[i].name.escape_debug()
+            )
+        }
+        None => "// No rub: no step is in contact (FilePack::rub_distance).\n\
+                 fn rub_distance(s: State) -> real {\n    return real(0.0);\n}\n\n\
+                 fn rub_clearance() -> real {\n    return real(0.0);\n}\n\n\
+                 fn rub_stiffness() -> real {\n    return real(0.0);\n}"
+            .to_string(),
+    };
+    writeln!(w, "\n{rub}").unwrap();
+    writeln!(
+        w,
+        "\n// The casing node \"{casing}\"'s scaled acceleration at the step's end (FilePack::casing;\n\
+         // a model file runs at constant speed, so `rate` is 1).\n\
+         fn casing_accel(s: State, ph: Phase, rate: real) -> vec2<real> {{\n\
+         \x20   let f = forces(s, ph);\n    return f.f_{casing} * {};\n}}",
+        inv[o.casing]
+    )
+    .unwrap();
+    w.push_str(
+        "\n// A model file runs no speed ramp (the plan refuses one, and RAMP is never set for its\n\
+         // kernel): the loop's ramp branches see the constant-speed right-hand side.\n\
+         struct Drive {\n    k: real,\n}\n\n\
+         fn drive_at(phi: real, rc: real, rs: real) -> Drive {\n    return Drive(real(1.0));\n}\n\n\
+         fn rhs_ramp(s: State, ph: Phase, d: Drive) -> State {\n    return rhs(s, ph);\n}\n",
+    );
+    let positions: Vec<String> = nodes.iter().map(|n| format!("abs(s.n_{n})")).collect();
+    let fold = positions
+        .iter()
+        .skip(1)
+        .fold(positions[0].clone(), |m, p| format!("max({m}, {p})"));
+    let sum: Vec<String> = nodes.iter().map(|n| format!("s.n_{n}")).collect();
+    writeln!(
+        w,
+        "\n// 0 while every deviation is finite and within the bound; else 1 (non-finite) or 2: the\n\
+         // divergence rule of src/vocab.rs `failure` on every position at each revolution's end\n\
+         // (NaN caught through a sum: max() drops NaN on some adapters).\n\
+         fn failure(s: State) -> u32 {{\n    let m = {fold};\n    let t = {};\n\
+         \x20   if (t.x != t.x || t.y != t.y || !(m.x <= NONFINITE_BOUND && m.y <= NONFINITE_BOUND)) {{\n\
+         \x20       return 1u;\n    }}\n\
+         \x20   if (m.x > DIVERGE_BOUND || m.y > DIVERGE_BOUND) {{\n        return 2u;\n    }}\n\
+         \x20   return 0u;\n}}",
+        sum.join(" + ")
+    )
+    .unwrap();
+    let fields: Vec<String> = nodes
+        .iter()
+        .map(|n| format!("n_{n}"))
+        .chain(nodes.iter().map(|n| format!("v_{n}")))
+        .collect();
+    let squares: String = fields
+        .iter()
+        .map(|f| format!("    s += d.{f}.x * d.{f}.x;\n    s += d.{f}.y * d.{f}.y;\n"))
+        .collect();
+    writeln!(
+        w,
+        "\n// The Euclidean distance over every scaled state, summed in state order\n\
+         // (lyapunov.rs `renormalise`).\n\
+         fn distance_between(a: State, b: State) -> real {{\n    let d = axpy(real(-1.0), a, b);\n\
+         \x20   var s = real(0.0);\n{squares}    return sqrt(s);\n}}"
+    )
+    .unwrap();
+    let loads: Vec<String> = (0..fields.len())
+        .map(|k| {
+            format!(
+                "vec2<real>(state[b + {}u], state[b + {}u])",
+                2 * k,
+                2 * k + 1
+            )
+        })
+        .collect();
+    let stores: String = fields
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            format!(
+                "    state[b + {}u] = s.{f}.x;\n    state[b + {}u] = s.{f}.y;\n",
+                2 * k,
+                2 * k + 1
+            )
+        })
+        .collect();
+    writeln!(
+        w,
+        "\n// Instance i's state in `state`, in the CPU's layout.\n\
+         fn load_state(i: u32) -> State {{\n    let b = STATE_LEN * i;\n    return State({});\n}}\n\n\
+         fn store_state(i: u32, s: State) {{\n    let b = STATE_LEN * i;\n{stores}}}",
+        loads.join(", ")
+    )
+    .unwrap();
+    Ok(out)
+}
+
 /// A test probe appended to [`model_wgsl`]: entry point `probe_rhs` evaluates `rhs` for
 /// instance i at the values `probe_in[w·i ..]` — the state (u then w, node by node, x then
-/// y, as the CPU holds it), the rotor angle and each cage's (cos, sin), the `Coef` fields —
+/// y, as the CPU holds it), the rotor angle and each cage's (cos, sin), the `Coeffs` fields —
 /// into `probe_out[4n·i ..]` in the state's layout. Returns the source and w.
 pub fn probe_source(
     rotor: &Rotor,
@@ -430,14 +730,14 @@ pub fn probe_source(
     let g = generate(rotor, instances, precision)?;
     let whole = whole_module(&g, precision);
     let n = rotor.nodes.len();
-    let mut k = 0usize;
-    let mut pair = || {
-        let t = format!("vec2<real>(probe_in[b + {}u], probe_in[b + {}u])", k, k + 1);
-        k += 2;
-        t
-    };
-    let state: Vec<String> = (0..2 * n).map(|_| pair()).collect();
-    let angles: Vec<String> = (0..1 + g.cages.len()).map(|_| pair()).collect();
+    let at = |k: usize| format!("probe_in[b + {k}u]");
+    let pair = |k: usize| format!("vec2<real>({}, {})", at(k), at(k + 1));
+    let state: Vec<String> = (0..2 * n).map(|j| pair(2 * j)).collect();
+    let mut k = 4 * n;
+    // The shaft angle's two reals, then each cage's pair.
+    let mut angles = vec![at(k), at(k + 1)];
+    angles.extend((0..g.cages.len()).map(|j| pair(k + 2 + 2 * j)));
+    k += 2 + 2 * g.cages.len();
     let mut coef: Vec<String> = (0..g.coef.len())
         .map(|j| format!("probe_in[b + {}u]", k + j))
         .collect();
@@ -474,9 +774,9 @@ pub fn probe_source(
          \x20   let b = {k}u * i;\n\
          \x20   let o = {w_out}u * i;\n\
          \x20   let s = State({});\n\
-         \x20   let a = Angles({});\n\
-         \x20   let c = Coef({});\n\
-         \x20   let dy = rhs(s, a, c);\n{out}}}\n",
+         \x20   let ph = Phase({});\n\
+         \x20   coef = Coeffs({});\n\
+         \x20   let dy = rhs(s, ph);\n{out}}}\n",
         state.join(", "),
         angles.join(", "),
         coef.join(", "),

@@ -16,9 +16,13 @@ pub(super) const MAX_DISPATCHES_PER_SUBMIT: u32 = 64;
 
 pub(super) struct Pipelines {
     pub key: KernelKey,
+    /// The generated model's source the pipelines run (None: the hand-written model's).
+    pub model: Option<String>,
     pub layout: wgpu::BindGroupLayout,
     pub integrate: wgpu::ComputePipeline,
-    pub probe: wgpu::ComputePipeline,
+    /// The hand-written model's right-hand side probe (a generated model is probed by its
+    /// own module, `model_wgsl::probe_source`).
+    pub probe: Option<wgpu::ComputePipeline>,
     /// A continuation's carry on the device (`Carry`, in `rk4.wgsl`).
     pub carry: wgpu::ComputePipeline,
 }
@@ -43,16 +47,21 @@ pub(super) struct Buffers {
     pub readback: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
     pub integration: Integration,
+    /// What each instance takes.
+    pub per: DeviceBytes,
 }
 
 impl Pipelines {
-    /// The layout and both entry points for `key` (balls, N, the features).
+    /// The layout and the entry points of `module` for `key` (balls, N, the features):
+    /// the hand-written model's when `model` is None, else the generated model's of that
+    /// source (which has no ball-set constants and no probe).
     pub fn new(
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
         precision: Precision,
         key: KernelKey,
         integ: &Integration,
+        model: Option<String>,
     ) -> Self {
         let storage = |binding: u32, read_only: bool| wgpu::BindGroupLayoutEntry {
             binding,
@@ -90,7 +99,11 @@ impl Pipelines {
             immediate_size: 0,
         });
         let d0 = integ.lyapunov.then(|| lyapunov::d0_um(precision));
-        let constants = pipeline_constants(&key, DIVERGE_UM, d0);
+        let mut constants = pipeline_constants(&key, DIVERGE_UM, d0).to_vec();
+        if model.is_some() {
+            // The ball set is a hand-written-model constant; a generated model inlines its own.
+            constants.retain(|(name, _)| !name.starts_with("BALL"));
+        }
         let make = |entry: &str| {
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
@@ -108,22 +121,22 @@ impl Pipelines {
             key,
             layout,
             integrate: make(INTEGRATE_ENTRY),
-            probe: make(PROBE_ENTRY),
+            probe: model.is_none().then(|| make(PROBE_ENTRY)),
             carry: make(CARRY_ENTRY),
+            model,
         }
     }
 }
 
 impl Buffers {
-    /// Every buffer for `count` instances of `integ` in `precision`, bound to `layout`.
+    /// Every buffer for `count` instances of `integ` that take `per` each, bound to `layout`.
     pub fn new(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        precision: Precision,
+        per: DeviceBytes,
         count: usize,
         integ: &Integration,
     ) -> Self {
-        let per = DeviceBytes::new(precision, integ);
         let real = per.real;
         let make = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
@@ -220,6 +233,7 @@ impl Buffers {
             readback,
             bind_group,
             integration: *integ,
+            per,
         }
     }
 }

@@ -23,7 +23,7 @@ use crate::model::real::Lanes;
 use crate::rotor::element::Kind;
 use crate::rotor::forces::cage_ratio;
 use crate::rotor::scaled::{
-    Angles, RubAt, Scaled, Scaling, deviation_length, forces, micrometres, rhs,
+    Angles, RubAt, Scaled, Scaling, Term, deviation_length, forces, micrometres, rhs,
 };
 use crate::rotor::statics::{Statics, statics};
 use crate::rotor::{Observed, Rotor};
@@ -387,6 +387,85 @@ impl<L: Lanes> Observe<L> for Recorder {
     }
 }
 
+/// One model-file instance as its RK4 runs take it, on the CPU and the GPU alike: its terms
+/// scaled at its speed around its statics at rest, each ball bearing's integer clock in file
+/// order, its q_ref [m] and its deviation scale L [m].
+#[derive(Clone, Debug)]
+pub struct FileInstance {
+    pub scaled: Scaled<f64>,
+    pub cages: Vec<PhaseClock>,
+    pub reference: Vec<f64>,
+    pub length: f64,
+}
+
+impl FileInstance {
+    pub fn new(rotor: &Rotor, speed: f64, steps_per_rev: u32) -> Result<Self, String> {
+        check_steps(steps_per_rev)?;
+        let st = statics(rotor)?;
+        let length = deviation_length(rotor);
+        let cages = rotor
+            .of_kind(Kind::BallBearing)
+            .map(|b| {
+                let phase = b.value("cage_phase_deg").to_radians();
+                PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
+            })
+            .collect();
+        Ok(FileInstance {
+            scaled: Scaled::new(rotor, speed, &Scaling::deviation(speed, length, &st)),
+            cages,
+            reference: st.q,
+            length,
+        })
+    }
+
+    /// The observed rub's (δ, kr) in this instance's scaling ((∞, 0) without a rub).
+    pub fn contact(&self, at: &ObservedAt) -> (f64, f64) {
+        match at.rub.map(|e| &self.scaled.terms[e]) {
+            Some(Term::Rub { clearance, kr, .. }) => (*clearance, *kr),
+            _ => (f64::INFINITY, 0.0),
+        }
+    }
+}
+
+/// What a sweep observes of a model, resolved from `[outputs]`'s names: the node (its
+/// index; the first node by default), the casing node (the observed one by default) and the
+/// rub (its element's index; the first rub by default, none in a model without one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ObservedAt {
+    pub node: usize,
+    pub casing: usize,
+    pub rub: Option<usize>,
+}
+
+impl ObservedAt {
+    pub fn of(rotor: &Rotor, observed: &Observed) -> Result<Self, String> {
+        let node_named = |name: &Option<String>, default: usize| match name {
+            None => Ok(default),
+            Some(name) => rotor
+                .nodes
+                .iter()
+                .position(|nd| &nd.name == name)
+                .ok_or_else(|| format!("no node \"{name}\" to observe in {}", rotor.name)),
+        };
+        let node = node_named(&observed.node, 0)?;
+        let casing = node_named(&observed.casing, node)?;
+        let mut rubs = rotor
+            .elements
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.kind == Kind::Rub);
+        let rub = match &observed.rub {
+            None => rubs.next().map(|(i, _)| i),
+            Some(name) => Some(
+                rubs.find(|(_, e)| &e.name == name)
+                    .map(|(i, _)| i)
+                    .ok_or_else(|| format!("no rub \"{name}\" to observe in {}", rotor.name))?,
+            ),
+        };
+        Ok(ObservedAt { node, casing, rub })
+    }
+}
+
 /// Model-file instances of one structure in a pack of lanes, as the RK4 loop drives them
 /// (`instance::twin::Stepper`): their terms scaled and packed, the shaft's and each ball
 /// bearing's integer clock, and the node and the rub a sweep observes. Each lane runs in
@@ -431,79 +510,48 @@ impl<L: Lanes> FilePack<L> {
         check_steps(steps_per_rev)?;
         let rotor = instances[0].0;
         let n = rotor.n_coords();
-        let node_named = |name: &Option<String>, default: usize| match name {
-            None => Ok(default),
-            Some(name) => rotor
-                .nodes
-                .iter()
-                .position(|nd| &nd.name == name)
-                .ok_or_else(|| format!("no node \"{name}\" to observe in {}", rotor.name)),
-        };
-        let node = node_named(&observed.node, 0)?;
-        let casing = node_named(&observed.casing, node)?;
-        let rubs: Vec<&str> = rotor.of_kind(Kind::Rub).map(|e| e.name.as_str()).collect();
-        let rub = match &observed.rub {
-            None => (!rubs.is_empty()).then_some(0),
-            Some(name) => Some(
-                rubs.iter()
-                    .position(|r| r == name)
-                    .ok_or_else(|| format!("no rub \"{name}\" to observe in {}", rotor.name))?,
-            ),
-        };
-        let mut references = Vec::with_capacity(instances.len());
-        let mut lengths = Vec::with_capacity(instances.len());
-        let mut sets = Vec::with_capacity(instances.len());
-        for &(r, speed) in instances {
-            let st = statics(r)?;
-            let length = deviation_length(r);
-            sets.push(Scaled::new(
-                r,
-                speed,
-                &Scaling::deviation(speed, length, &st),
-            ));
-            references.push(st.q);
-            lengths.push(length);
-        }
-        if let Some(i) = (1..sets.len()).find(|&i| !sets[i].same_structure(&sets[0])) {
+        let at = ObservedAt::of(rotor, observed)?;
+        let runs = instances
+            .iter()
+            .map(|&(r, speed)| FileInstance::new(r, speed, steps_per_rev))
+            .collect::<Result<Vec<_>, String>>()?;
+        let sets: Vec<&Scaled<f64>> = runs.iter().map(|r| &r.scaled).collect();
+        if let Some(i) = (1..sets.len()).find(|&i| !sets[i].same_structure(sets[0])) {
             return Err(format!(
                 "instance {i} (model \"{}\") does not have the elements of instance 0 (model \"{}\") \
                  between the same nodes: one pack of lanes runs one structure",
                 instances[i].0.name, rotor.name
             ));
         }
-        let contact = sets
-            .iter()
-            .map(|s| {
-                rub.and_then(|j| s.rubs().nth(j))
-                    .map_or((f64::INFINITY, 0.0), |r| (r.clearance, r.kr))
-            })
-            .collect();
-        let scaled: Scaled<L> = Scaled::pack(&sets.iter().collect::<Vec<_>>());
+        let contact = runs.iter().map(|r| r.contact(&at)).collect();
+        let references = runs.iter().map(|r| r.reference.clone()).collect();
+        let lengths = runs.iter().map(|r| r.length).collect();
+        let scaled: Scaled<L> = Scaled::pack(&sets);
         // The shaft angle from its table and each cage from its own integer clock, lane by
         // lane (a clock that does not turn gives the shaft angles when there is no bearing).
         let shaft = LaneClocks::<L>::of_clocks(&[PhaseClock::of_cage(0.0, 0.0, steps_per_rev)]);
-        let cages: Vec<LaneClocks<L>> = (0..rotor.of_kind(Kind::BallBearing).count())
+        let cages: Vec<LaneClocks<L>> = (0..runs[0].cages.len())
             .map(|j| {
-                let clocks: Vec<PhaseClock> = instances
-                    .iter()
-                    .map(|(r, _)| {
-                        let b = r.of_kind(Kind::BallBearing).nth(j).expect("one structure");
-                        let phase = b.value("cage_phase_deg").to_radians();
-                        PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
-                    })
-                    .collect();
+                let clocks: Vec<PhaseClock> = runs.iter().map(|r| r.cages[j]).collect();
                 LaneClocks::of_clocks(&clocks)
             })
             .collect();
+        let rub = at.rub.map(|e| {
+            let j = rotor.elements[..e]
+                .iter()
+                .filter(|x| x.kind == Kind::Rub)
+                .count();
+            scaled.rubs().nth(j).expect("a rub of the structure")
+        });
         let zeros = vec![L::zero(); 2 * n];
         Ok(FilePack {
-            rub: rub.and_then(|j| scaled.rubs().nth(j)),
+            rub,
             stage_cages: [(); 3].map(|_| vec![[L::zero(); 2]; cages.len()]),
             work: [zeros.clone(), zeros.clone(), zeros],
             forces: vec![L::zero(); n],
             h: L::from_f64(TAU / steps_per_rev as f64),
-            observed: rotor.coord(node),
-            casing: rotor.coord(casing),
+            observed: rotor.coord(at.node),
+            casing: rotor.coord(at.casing),
             scaled,
             shaft,
             cages,

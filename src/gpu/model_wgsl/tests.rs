@@ -29,10 +29,31 @@ fn the_jeffcott_model_is_written_as_its_hand_checked_fixture() {
     // k·L = 10, the rub kr·L = 50, δ/L = 10, s·f = 0.1 inlined; the damping c·L·ω, the
     // imbalance m·e·ω² and 1/(m·L·ω²) differ between 300 and 400 rad/s and are read per
     // instance; no gravity, so no bias.
+    // Its sweep side (128 steps a revolution): 4 states, the disk observed and its x first,
+    // the rub's distance from the ground with its inlined clearance and stiffness, the casing
+    // the disk itself, no cage, the divergence rule and the Lyapunov distance over the one
+    // node, the state in the CPU's order.
     let r = parse(JEFFCOTT).unwrap();
+    let runs: Vec<_> = [300.0, 400.0]
+        .map(|w| crate::instance::model_file::FileInstance::new(&r, w, 128).unwrap())
+        .into();
+    let instances: Vec<ModelInstance> = runs
+        .iter()
+        .map(|f| ModelInstance {
+            scaled: &f.scaled,
+            cages: &f.cages,
+        })
+        .collect();
+    let at = crate::instance::model_file::ObservedAt::of(&r, &Default::default()).unwrap();
+    let got = sweep_module(&r, &instances, &at, Precision::F32)
+        .unwrap()
+        .source;
+    let fixture = include_str!("../../../tests/fixtures/jeffcott.wgsl");
+    assert_eq!(got, fixture, "{got}");
+    // The right-hand side alone is the sweep module's first part.
     let (a, b) = (scaled(&r, 300.0), scaled(&r, 400.0));
-    let got = model_module(&r, &[&a, &b], Precision::F32).unwrap();
-    assert_eq!(got, include_str!("../../../tests/fixtures/jeffcott.wgsl"));
+    let rhs = model_module(&r, &[&a, &b], Precision::F32).unwrap();
+    assert!(fixture.starts_with(&rhs));
 }
 
 #[test]
@@ -86,4 +107,36 @@ fn instances_of_another_structure_are_refused() {
             .unwrap_err()
             .contains("no instance")
     );
+}
+
+#[test]
+fn every_shipped_models_sweep_kernel_validates_in_both_precisions() {
+    use crate::instance::model_file::{FileInstance, ObservedAt};
+    let mut models = vec![parse(JEFFCOTT).unwrap()];
+    for entry in std::fs::read_dir("models").unwrap() {
+        models.push(crate::rotor::file::load(&entry.unwrap().path()).unwrap());
+    }
+    for r in &models {
+        let runs: Vec<FileInstance> = [300.0, 900.0]
+            .iter()
+            .map(|&w| FileInstance::new(r, w, 128).unwrap())
+            .collect();
+        let instances: Vec<ModelInstance> = runs
+            .iter()
+            .map(|f| ModelInstance {
+                scaled: &f.scaled,
+                cages: &f.cages,
+            })
+            .collect();
+        let at = ObservedAt::of(r, &Default::default()).unwrap();
+        for p in [Precision::F32, Precision::F64] {
+            let g = sweep_module(r, &instances, &at, p).unwrap();
+            let src = sweep_source(&g, p);
+            validate(&src, p).unwrap_or_else(|e| panic!("{}: {e}\n{}", r.name, g.source));
+            // One instance inlines every value: no field is read per instance.
+            let one = sweep_module(r, &instances[..1], &at, p).unwrap();
+            assert!(one.coef.is_empty(), "{:?}", one.coef);
+            validate(&sweep_source(&one, p), p).unwrap_or_else(|e| panic!("{}: {e}", r.name));
+        }
+    }
 }

@@ -1,0 +1,162 @@
+//! A model file's sweep on the device: its generated kernel (src/gpu/model_wgsl.rs
+//! `sweep_module` around shaders/rk4.wgsl) against the CPU twin of the same model
+//! (`instance::model_file::integrate_file_lanes`), on every required software adapter, as
+//! tests/gpu.rs holds the hand-written kernel.
+
+use crate::common::{gpu_backends, model_file_example};
+use rotorsweep::instance::InstanceResult;
+use rotorsweep::rotor::{Observed, Rotor};
+use rotorsweep::sweep::Backend;
+use rotorsweep::sweep::batch::FileBatch;
+use rotorsweep::sweep::cpu::CpuBackend;
+use rotorsweep::vocab::{Integration, Precision, Status};
+use std::sync::Arc;
+
+fn integration(steps_per_rev: u32, transient: u32, sampled: u32) -> Integration {
+    Integration {
+        steps_per_rev,
+        transient_revs: transient,
+        sampled_revs: sampled,
+        series_per_rev: 16,
+        lyapunov: true,
+        states: false,
+        ramp_bins: 0,
+        casing: true,
+        settle: false,
+    }
+}
+
+/// The largest difference of the samples `x` against `y`, relative to the largest of `y`.
+fn samples_rel(x: &[[f64; 2]], y: &[[f64; 2]]) -> f64 {
+    assert_eq!(x.len(), y.len());
+    let scale = y
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(1e-9);
+    x.iter()
+        .zip(y)
+        .flat_map(|(p, q)| [(p[0] - q[0]).abs(), (p[1] - q[1]).abs()])
+        .fold(0.0, f64::max)
+        / scale
+}
+
+/// The largest difference of the observables relative to the p2p (extremes, r max, every
+/// Poincaré point), or to the largest sample (the series).
+fn max_rel(a: &InstanceResult, b: &InstanceResult) -> f64 {
+    let ((ax, ay), (bx, by)) = (a.p2p(), b.p2p());
+    let p2p = bx.max(by).max(1e-9);
+    let mut dev = ((ax - bx).abs() / p2p).max((ay - by).abs() / p2p);
+    dev = dev.max((a.extremes.r_max - b.extremes.r_max).abs() / p2p);
+    let pairs = |p: &[[f64; 4]], q: &[[f64; 4]]| {
+        p.iter()
+            .zip(q)
+            .flat_map(|(p, q)| (0..4).map(move |j| (p[j] - q[j]).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    dev = dev.max(pairs(&a.poincare, &b.poincare) / p2p);
+    dev.max(samples_rel(&a.series, &b.series))
+}
+
+/// The largest difference of the Lyapunov twin's growths per revolution.
+fn growth_difference(a: &InstanceResult, b: &InstanceResult) -> f64 {
+    a.lyap_growth
+        .iter()
+        .zip(&b.lyap_growth)
+        .fold(0.0, |m, (g, h)| m.max((g - h).abs()))
+}
+
+fn batch(rotor: &Arc<Rotor>, speeds: &[f64], observed: Observed, integ: Integration) -> FileBatch {
+    FileBatch {
+        instances: speeds.iter().map(|&w| (rotor.clone(), w)).collect(),
+        observed,
+        integration: integ,
+    }
+}
+
+/// The Jeffcott example through and out of contact, and the paper's rotor as
+/// models/chen2010.toml (eight nodes, two ball bearings with their cages, the rub between
+/// the disk and the stator, the stator's casing acceleration), with the Lyapunov twin, the
+/// series and the casing: the device gives the CPU twin's results to rounding (the
+/// adapter's fused multiply-adds), its contact counts and statuses exactly.
+#[test]
+fn a_model_files_generated_kernel_follows_its_cpu_twin() {
+    let jeffcott = Arc::new(rotorsweep::rotor::file::parse(&model_file_example()).unwrap());
+    let mut chen = rotorsweep::rotor::file::load("models/chen2010.toml".as_ref()).unwrap();
+    // Fig. 6b's supports and rub (kt = kr = 2.5e7 N/m): in contact at the higher speeds.
+    chen.apply_preset("fig6b").unwrap();
+    let chen = Arc::new(chen);
+    let stator = Observed {
+        casing: Some("stator".into()),
+        ..Observed::default()
+    };
+    let cases = [
+        (
+            &jeffcott,
+            vec![150.0, 250.0, 316.0, 400.0, 600.0],
+            Observed::default(),
+            // Eight revolutions from rest: 316 rad/s rubs chaotically (λ ≈ +0.18), whose
+            // rounding grows e^{8λ} ≈ 4-fold in them, within the tolerances.
+            integration(128, 0, 8),
+        ),
+        (
+            &chen,
+            vec![600.0, 1250.0, 1600.0],
+            stator,
+            integration(256, 4, 6),
+        ),
+    ];
+    for precision in [Precision::F32, Precision::F64] {
+        let mut cpu = CpuBackend::new(precision, Some(1)).unwrap();
+        for (rotor, speeds, observed, integ) in &cases {
+            let b = batch(rotor, speeds, observed.clone(), *integ);
+            let twin = cpu.run_file_batch(&b, &mut |_| {}).unwrap();
+            assert!(
+                twin.iter().any(|r| r.contact.steps > 0)
+                    && twin.iter().any(|r| r.contact.steps == 0),
+                "{}: some instances rub, some do not",
+                rotor.name
+            );
+            for mut gpu in gpu_backends(precision) {
+                let got = gpu.run_file_batch(&b, &mut |_| {}).unwrap();
+                assert_eq!(got.len(), twin.len());
+                for (k, (g, t)) in got.iter().zip(&twin).enumerate() {
+                    let what = format!("{} {precision:?} {} instance {k}", gpu.name(), rotor.name);
+                    assert_eq!(g.status, Status::Ok, "{what}");
+                    assert_eq!(g.status, t.status, "{what}");
+                    assert_eq!(g.poincare.len(), integ.sampled_revs as usize, "{what}");
+                    assert_eq!(g.lyap_growth.len(), t.lyap_growth.len(), "{what}");
+                    assert_eq!(g.casing.len(), t.series.len(), "{what}");
+                    assert_eq!(g.contact.steps, t.contact.steps, "{what}");
+                    let bound = match precision {
+                        Precision::F32 => 1e-5,
+                        Precision::F64 => 1e-10,
+                    };
+                    let d = max_rel(g, t);
+                    assert!(d < bound, "{what}: {d:e} against the CPU twin");
+                    // The stator's acceleration is the small sum of large forces (its
+                    // supports' static deflection against the bias, m·g): rounded at the
+                    // scale of those, 100 times its own (6.6e-5 measured in f32 for the
+                    // paper's rotor at 600 rad/s on llvmpipe).
+                    let dc = samples_rel(&g.casing, &t.casing);
+                    assert!(
+                        dc < 100.0 * bound,
+                        "{what}: casing {dc:e} against the CPU twin"
+                    );
+                    // The run and its twin each differ between the paths as a trajectory
+                    // does (bound·p2p); their difference, d0 long, carries both: a growth is
+                    // known to 2·bound·p2p/d0 (p2p and d0 in units of L).
+                    let d0 = rotorsweep::analysis::lyapunov::d0_um(precision);
+                    let l = rotorsweep::rotor::scaled::deviation_length(rotor) * 1e6;
+                    let p2p = t.p2p().0.max(t.p2p().1) / l;
+                    let growth_bound = 2.0 * bound * p2p.max(1.0) / d0;
+                    let dg = growth_difference(g, t);
+                    assert!(
+                        dg < growth_bound,
+                        "{what}: growth {dg:e} (bound {growth_bound:e})"
+                    );
+                }
+            }
+        }
+    }
+}
