@@ -35,27 +35,47 @@ fn jeffcott_amplitude(speed: f64) -> f64 {
     me * speed * speed / ((k - m * speed * speed).powi(2) + (c * speed).powi(2)).sqrt()
 }
 
+/// The backends a model file is swept on: the CPU and the GPU of each required API, in f64
+/// where the adapter has it (GL has not).
+fn backends() -> Vec<Vec<String>> {
+    let mut all: Vec<Vec<String>> = vec![
+        ["--backend", "cpu", "--precision", "f64"]
+            .map(String::from)
+            .to_vec(),
+    ];
+    for api in crate::common::gpu_cli_apis() {
+        let precision = if api == "gl" { "f32" } else { "f64" };
+        all.push(
+            ["--backend", "gpu", "--gpu-backend", &api, "--precision", precision]
+                .map(String::from)
+                .to_vec(),
+        );
+    }
+    all
+}
+
 #[test]
 fn a_model_file_is_swept_from_an_empty_directory_and_verified_against_its_reference() {
+    for backend in backends() {
+        let args: Vec<&str> = backend.iter().map(String::as_str).collect();
+        sweep_and_verify_the_jeffcott_model(&args);
+    }
+}
+
+/// The Jeffcott sweep with `backend`'s arguments, checked against the closed form and
+/// verified.
+fn sweep_and_verify_the_jeffcott_model(backend: &[&str]) {
     let dir = tempdir();
     write_file(dir.path(), "jeffcott.toml", model_file_example());
     // The model's path is relative to the spec, not to where the command runs.
     let spec = write_file(dir.path(), "sweep.toml", SWEEP);
     let out = dir.path().join("out");
-    let o = rotorsweep(&[
-        "sweep",
-        &spec,
-        "--out",
-        path_str(&out),
-        "--precision",
-        "f64",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("backend cpu") && stderr(&o).contains("a model file runs on the CPU"),
-        "{}",
-        stderr(&o)
-    );
+    let mut args = vec!["sweep", &spec, "--out", path_str(&out)];
+    args.extend(backend);
+    let o = rotorsweep(&args);
+    assert!(o.status.success(), "{backend:?}: {}", stderr(&o));
+    let name = if backend[1] == "cpu" { "backend cpu" } else { "backend gpu-" };
+    assert!(stderr(&o).contains(name), "{}", stderr(&o));
     let table = Csv::read(&out.join("instances.csv"));
     let col = |name: &str| table.col(name);
     assert_eq!(
@@ -157,12 +177,6 @@ fn a_model_files_sweep_is_refused_before_it_runs_naming_what_is_wrong() {
             "{to}: nothing is written before the plan passes"
         );
     }
-    // The GPU runs no model file yet: refused by name, before anything is written.
-    let spec = write_file(dir.path(), "sweep.toml", SWEEP);
-    let out = dir.path().join("out");
-    let o = rotorsweep(&["sweep", &spec, "--out", path_str(&out), "--backend", "gpu"]);
-    assert_refused(&o, "--backend gpu: a sweep of a model file", "the GPU");
-    assert!(!out.exists());
 }
 
 /// A small sweep of the paper's rotor with the rub engaged at one of its speeds, λ and the

@@ -97,7 +97,7 @@ pub trait Backend {
     ) -> anyhow::Result<Vec<InstanceResult>> {
         let _ = (batch, progress);
         anyhow::bail!(
-            "the {} backend does not run model files yet (its kernel is generated from the model in a later version): run this sweep with --backend cpu",
+            "the {} backend does not run model files: run this sweep with --backend cpu or gpu",
             self.info().name
         )
     }

@@ -474,6 +474,20 @@ mod tests {
             );
             assert_eq!(row.ok, difference <= bound, "{what}");
         }
+        // A bin whose tolerance is exactly the pointwise limit (rounding 1e-2 at a factor of
+        // exactly 1, no truncation at an infinite speed) is still compared point by point.
+        let edge = [bin_at(f64::INFINITY, 20.0, 0.25, 1.0)];
+        let at_limit = BinComparison {
+            stored: &edge,
+            twin: &edge,
+            reference: &edge,
+            starts: &[0, 1],
+            growth: &[0.5],
+            rounding: t.pointwise_limit,
+            ..bins
+        };
+        let (separated, worst, largest) = at_limit.compare(&mut Ledger(Vec::new()), &t);
+        assert_eq!((separated, worst, largest), (0, t.pointwise_limit, 1.0));
         // Bin 3, which the sweep has and the others lack, fails every comparison.
         let bin3: Vec<_> = rows.iter().filter(|r| r.what.contains("bin 3")).collect();
         assert_eq!(bin3.len(), 9);
