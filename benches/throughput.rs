@@ -6,9 +6,10 @@
 //! workload of `rotorsweep bench` and `scripts/gpu-bench.sh`). `ROTORSWEEP_BENCH_INSTANCES`
 //! sets the instance count (default 4096; a large GPU wants 10^5 or more);
 //! `ROTORSWEEP_BENCH_TRANSIENT_REVS` and `ROTORSWEEP_BENCH_SAMPLED_REVS` the revolutions
-//! (default 4 + 4, at 256 steps per revolution). On the CPU also the same instances of
-//! models/chen2010.toml through the model-file path (`backend=cpu-model-chen2010`) and the
-//! Jeffcott example of docs/model-file.md (`backend=cpu-model-jeffcott`).
+//! (default 4 + 4, at 256 steps per revolution). On every backend also the same instances of
+//! models/chen2010.toml through the model-file path (`backend=cpu-model-chen2010`,
+//! `gpu-vulkan-model-chen2010`, …: on the GPU its generated kernel) and the Jeffcott example
+//! of docs/model-file.md (`backend=…-model-jeffcott`).
 
 use rotorsweep::bench::{Measurement, ModelWorkload, integration, measure, measure_model_file};
 use rotorsweep::gpu::GpuBackend;
@@ -42,25 +43,9 @@ fn main() {
         env_or("ROTORSWEEP_BENCH_TRANSIENT_REVS", 4),
         env_or("ROTORSWEEP_BENCH_SAMPLED_REVS", 4),
     );
-    for api in ["vulkan", "gl", "metal", "dx12"] {
-        for precision in [Precision::F32, Precision::F64] {
-            let backends = parse_backends(Some(api)).unwrap();
-            let Ok(ctx) = GpuContext::open(backends, None, precision) else {
-                continue;
-            };
-            rotorsweep::say!(
-                "# {api}: {} ({}, {})",
-                ctx.adapter.name,
-                ctx.adapter.device_type,
-                ctx.adapter.driver_info
-            );
-            let mut gpu = GpuBackend::new(ctx, precision).expect("kernels");
-            print(&measure(&mut gpu, count, integ).expect("bench"));
-        }
-    }
-    // The CPU: the hand-written model, the same instances of the paper's rotor as a model
-    // file, and the Jeffcott example (2 coordinates) across its own speeds with and without
-    // its rub engaged, side by side.
+    // On every backend: the hand-written model, the same instances of the paper's rotor as a
+    // model file, and the Jeffcott example (2 coordinates) across its own speeds with and
+    // without its rub engaged, side by side.
     let chen = rotorsweep::rotor::file::load("models/chen2010.toml".as_ref()).expect("model");
     let jeffcott_text = std::fs::read_to_string("docs/model-file.md").expect("docs");
     let jeffcott_text = jeffcott_text.split("```toml\n").nth(1).expect("example");
@@ -76,6 +61,25 @@ fn main() {
         )
         .expect("jeffcott"),
     ];
+    for api in ["vulkan", "gl", "metal", "dx12"] {
+        for precision in [Precision::F32, Precision::F64] {
+            let backends = parse_backends(Some(api)).unwrap();
+            let Ok(ctx) = GpuContext::open(backends, None, precision) else {
+                continue;
+            };
+            rotorsweep::say!(
+                "# {api}: {} ({}, {})",
+                ctx.adapter.name,
+                ctx.adapter.device_type,
+                ctx.adapter.driver_info
+            );
+            let mut gpu = GpuBackend::new(ctx, precision).expect("kernels");
+            print(&measure(&mut gpu, count, integ).expect("bench"));
+            for w in &workloads {
+                print(&measure_model_file(&mut gpu, w, count, integ).expect("bench"));
+            }
+        }
+    }
     for precision in [Precision::F32, Precision::F64] {
         let mut cpu = CpuBackend::new(precision, None).expect("thread pool");
         rotorsweep::say!("# cpu: {} threads", cpu.info().threads.unwrap_or(0));

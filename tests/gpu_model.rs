@@ -160,3 +160,48 @@ fn a_model_files_generated_kernel_follows_its_cpu_twin() {
         }
     }
 }
+
+/// With settling, each instance leaves its transient at the revolution the CPU twin's
+/// settle test gives, and samples the same window: the Jeffcott example's periodic responses
+/// settle well before their 150 revolutions of transient.
+#[test]
+fn a_model_files_instances_settle_at_the_cpu_twins_revolution_on_the_device() {
+    let jeffcott = Arc::new(rotorsweep::rotor::file::parse(&model_file_example()).unwrap());
+    let integ = Integration {
+        settle: true,
+        lyapunov: true,
+        casing: false,
+        ..integration(128, 150, 30)
+    };
+    let b = batch(
+        &jeffcott,
+        &[150.0, 250.0, 400.0, 600.0],
+        Observed::default(),
+        integ,
+    );
+    for precision in [Precision::F32, Precision::F64] {
+        let twin = CpuBackend::new(precision, Some(1))
+            .unwrap()
+            .run_file_batch(&b, &mut |_| {})
+            .unwrap();
+        assert!(
+            twin.iter().all(|t| t.settled_rev < 150),
+            "{:?}",
+            twin.iter().map(|t| t.settled_rev).collect::<Vec<_>>()
+        );
+        for mut gpu in gpu_backends(precision) {
+            let got = gpu.run_file_batch(&b, &mut |_| {}).unwrap();
+            for (k, (g, t)) in got.iter().zip(&twin).enumerate() {
+                let what = format!("{} {precision:?} instance {k}", gpu.name());
+                assert_eq!(g.settled_rev, t.settled_rev, "{what}");
+                assert_eq!(g.poincare.len(), 30, "{what}");
+                let bound = match precision {
+                    Precision::F32 => 1e-5,
+                    Precision::F64 => 1e-10,
+                };
+                let d = max_rel(g, t);
+                assert!(d < bound, "{what}: {d:e} against the CPU twin");
+            }
+        }
+    }
+}

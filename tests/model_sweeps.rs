@@ -46,9 +46,16 @@ fn backends() -> Vec<Vec<String>> {
     for api in crate::common::gpu_cli_apis() {
         let precision = if api == "gl" { "f32" } else { "f64" };
         all.push(
-            ["--backend", "gpu", "--gpu-backend", &api, "--precision", precision]
-                .map(String::from)
-                .to_vec(),
+            [
+                "--backend",
+                "gpu",
+                "--gpu-backend",
+                &api,
+                "--precision",
+                precision,
+            ]
+            .map(String::from)
+            .to_vec(),
         );
     }
     all
@@ -74,7 +81,11 @@ fn sweep_and_verify_the_jeffcott_model(backend: &[&str]) {
     args.extend(backend);
     let o = rotorsweep(&args);
     assert!(o.status.success(), "{backend:?}: {}", stderr(&o));
-    let name = if backend[1] == "cpu" { "backend cpu" } else { "backend gpu-" };
+    let name = if backend[1] == "cpu" {
+        "backend cpu"
+    } else {
+        "backend gpu-"
+    };
     assert!(stderr(&o).contains(name), "{}", stderr(&o));
     let table = Csv::read(&out.join("instances.csv"));
     let col = |name: &str| table.col(name);
