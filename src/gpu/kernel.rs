@@ -638,12 +638,13 @@ impl GpuBackend {
             );
         }
         let at = ObservedAt::of(rotor, &batch.observed).map_err(|e| anyhow!(e))?;
-        let runs = batch
+        let instances: Vec<(&Rotor, f64)> = batch
             .instances
             .iter()
-            .map(|(r, speed)| FileInstance::new(r, *speed, integ.steps_per_rev))
-            .collect::<Result<Vec<_>, String>>()
-            .map_err(|e| anyhow!(e))?;
+            .map(|(r, w)| (r.as_ref(), *w))
+            .collect();
+        let runs =
+            FileInstance::of_batch(&instances, integ.steps_per_rev).map_err(|e| anyhow!(e))?;
         let mut results = Vec::with_capacity(runs.len());
         let mut first = 0;
         while first < runs.len() {

@@ -311,7 +311,21 @@ pub fn integrate_file_lanes<L: Lanes>(
     integration: &Integration,
     d0: f64,
 ) -> Result<Vec<InstanceResult>, String> {
-    let mut pack = FilePack::<L>::new(instances, integration.steps_per_rev, observed)?;
+    let runs = FileInstance::of_batch(instances, integration.steps_per_rev)?;
+    let rotors: Vec<&Rotor> = instances.iter().map(|(r, _)| *r).collect();
+    integrate_file_runs::<L>(&rotors, &runs, observed, integration, d0)
+}
+
+/// [`integrate_file_lanes`] of instances already set up (`runs`, of `rotors`: a batch's,
+/// whose statics [`FileInstance::of_batch`] solved once for each rotor).
+pub fn integrate_file_runs<L: Lanes>(
+    rotors: &[&Rotor],
+    runs: &[FileInstance],
+    observed: &Observed,
+    integration: &Integration,
+    d0: f64,
+) -> Result<Vec<InstanceResult>, String> {
+    let mut pack = FilePack::<L>::of_runs(rotors, runs, integration.steps_per_rev, observed)?;
     let n = pack.coords();
     let zeros = vec![0.0; 2 * n];
     let clock = PhaseClock::of_cage(0.0, 0.0, integration.steps_per_rev);
@@ -329,7 +343,7 @@ pub fn integrate_file_lanes<L: Lanes>(
     let at = pack.observed();
     let section = [at, at + 1, n + at, n + at + 1];
     let mut observer = SweepObserver::<L>::of_lanes(&lanes, section, integration);
-    let totals = vec![integration.transient_revs + integration.sampled_revs; instances.len()];
+    let totals = vec![integration.transient_revs + integration.sampled_revs; runs.len()];
     let y = run_stepper(&mut pack, &totals, integration, d0, &mut observer);
     let lengths = pack.lengths;
     Ok(observer
@@ -390,7 +404,7 @@ impl<L: Lanes> Observe<L> for Recorder {
 /// One model-file instance as its RK4 runs take it, on the CPU and the GPU alike: its terms
 /// scaled at its speed around its statics at rest, each ball bearing's integer clock in file
 /// order, its q_ref [m] and its deviation scale L [m].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FileInstance {
     pub scaled: Scaled<f64>,
     pub cages: Vec<PhaseClock>,
@@ -401,7 +415,16 @@ pub struct FileInstance {
 impl FileInstance {
     pub fn new(rotor: &Rotor, speed: f64, steps_per_rev: u32) -> Result<Self, String> {
         check_steps(steps_per_rev)?;
-        let st = statics(rotor)?;
+        Ok(Self::at_speed(
+            rotor,
+            &statics(rotor)?,
+            speed,
+            steps_per_rev,
+        ))
+    }
+
+    /// `rotor` at `speed` from its statics `st`.
+    fn at_speed(rotor: &Rotor, st: &Statics, speed: f64, steps_per_rev: u32) -> Self {
         let length = deviation_length(rotor);
         let cages = rotor
             .of_kind(Kind::BallBearing)
@@ -410,12 +433,40 @@ impl FileInstance {
                 PhaseClock::of_cage(cage_ratio(b), phase, steps_per_rev)
             })
             .collect();
-        Ok(FileInstance {
-            scaled: Scaled::new(rotor, speed, &Scaling::deviation(speed, length, &st)),
+        FileInstance {
+            scaled: Scaled::new(rotor, speed, &Scaling::deviation(speed, length, st)),
             cages,
-            reference: st.q,
+            reference: st.q.clone(),
             length,
-        })
+        }
+    }
+
+    /// Every instance of `instances` (rotor, speed [rad/s]) as [`FileInstance::new`] gives
+    /// it, the statics solved once for each run of instances that share a rotor (the same
+    /// one, or equal to one of the last few met): the statics at rest do not depend on the
+    /// speed, and a batch of a speed axis holds the same rotor many times.
+    pub fn of_batch(instances: &[(&Rotor, f64)], steps_per_rev: u32) -> Result<Vec<Self>, String> {
+        const RECENT: usize = 8;
+        check_steps(steps_per_rev)?;
+        let mut recent: Vec<(&Rotor, Statics)> = Vec::with_capacity(RECENT);
+        let mut out = Vec::with_capacity(instances.len());
+        for &(rotor, speed) in instances {
+            let known = recent
+                .iter()
+                .position(|(r, _)| std::ptr::eq(*r, rotor) || *r == rotor);
+            let at = match known {
+                Some(i) => i,
+                None => {
+                    if recent.len() == RECENT {
+                        recent.remove(0);
+                    }
+                    recent.push((rotor, statics(rotor)?));
+                    recent.len() - 1
+                }
+            };
+            out.push(Self::at_speed(rotor, &recent[at].1, speed, steps_per_rev));
+        }
+        Ok(out)
     }
 
     /// The observed rub's (δ, kr) in this instance's scaling ((∞, 0) without a rub).
@@ -500,27 +551,38 @@ impl<L: Lanes> FilePack<L> {
         steps_per_rev: u32,
         observed: &Observed,
     ) -> Result<Self, String> {
-        if !(1..=L::LANES).contains(&instances.len()) {
+        let runs = FileInstance::of_batch(instances, steps_per_rev)?;
+        let rotors: Vec<&Rotor> = instances.iter().map(|(r, _)| *r).collect();
+        Self::of_runs(&rotors, &runs, steps_per_rev, observed)
+    }
+
+    /// [`FilePack::new`] of instances already set up (`runs`, of `rotors`).
+    pub fn of_runs(
+        rotors: &[&Rotor],
+        runs: &[FileInstance],
+        steps_per_rev: u32,
+        observed: &Observed,
+    ) -> Result<Self, String> {
+        if !(1..=L::LANES).contains(&runs.len()) {
+            return Err(format!("{} instances for {} lanes", runs.len(), L::LANES));
+        }
+        if rotors.len() != runs.len() {
             return Err(format!(
-                "{} instances for {} lanes",
-                instances.len(),
-                L::LANES
+                "{} rotors for {} instances",
+                rotors.len(),
+                runs.len()
             ));
         }
         check_steps(steps_per_rev)?;
-        let rotor = instances[0].0;
+        let rotor = rotors[0];
         let n = rotor.n_coords();
         let at = ObservedAt::of(rotor, observed)?;
-        let runs = instances
-            .iter()
-            .map(|&(r, speed)| FileInstance::new(r, speed, steps_per_rev))
-            .collect::<Result<Vec<_>, String>>()?;
         let sets: Vec<&Scaled<f64>> = runs.iter().map(|r| &r.scaled).collect();
         if let Some(i) = (1..sets.len()).find(|&i| !sets[i].same_structure(sets[0])) {
             return Err(format!(
                 "instance {i} (model \"{}\") does not have the elements of instance 0 (model \"{}\") \
                  between the same nodes: one pack of lanes runs one structure",
-                instances[i].0.name, rotor.name
+                rotors[i].name, rotor.name
             ));
         }
         let contact = runs.iter().map(|r| r.contact(&at)).collect();

@@ -175,3 +175,6 @@ pub fn reference_with_revolutions(
     );
     observer.finish_with_revolutions(&solved.end)
 }
+
+#[cfg(test)]
+mod tests;

@@ -4,7 +4,7 @@
 
 use super::batch::{Backend, BackendInfo, Batch, FileBatch};
 use crate::analysis::lyapunov;
-use crate::instance::model_file::integrate_file_lanes;
+use crate::instance::model_file::{FileInstance, integrate_file_runs};
 use crate::instance::twin::integrate_lanes;
 use crate::instance::{InstanceResult, InstanceSetup};
 use crate::model::real::Lanes;
@@ -109,22 +109,30 @@ impl Backend for CpuBackend {
         };
         let d0 = lyapunov::d0_um(precision);
         let observed = &batch.observed;
+        // Each rotor's statics once for the batch, then the packs of lanes.
+        let rotors: Vec<&crate::rotor::Rotor> =
+            batch.instances.iter().map(|(r, _)| r.as_ref()).collect();
+        let instances: Vec<(&crate::rotor::Rotor, f64)> = batch
+            .instances
+            .iter()
+            .map(|(r, w)| (r.as_ref(), *w))
+            .collect();
+        let runs =
+            FileInstance::of_batch(&instances, integ.steps_per_rev).map_err(anyhow::Error::msg)?;
         let results: Result<Vec<Vec<InstanceResult>>, String> = self.pool.install(|| {
-            batch
-                .instances
+            rotors
                 .par_chunks(lanes)
-                .map(|pack| {
-                    let pack: Vec<(&crate::rotor::Rotor, f64)> =
-                        pack.iter().map(|(r, w)| (r.as_ref(), *w)).collect();
+                .zip(runs.par_chunks(lanes))
+                .map(|(rotors, runs)| {
                     let r = match precision {
                         Precision::F32 => {
-                            integrate_file_lanes::<wide::f32x8>(&pack, observed, integ, d0)
+                            integrate_file_runs::<wide::f32x8>(rotors, runs, observed, integ, d0)
                         }
                         Precision::F64 => {
-                            integrate_file_lanes::<wide::f64x4>(&pack, observed, integ, d0)
+                            integrate_file_runs::<wide::f64x4>(rotors, runs, observed, integ, d0)
                         }
                     };
-                    done.fetch_add(steps * pack.len() as u64, Ordering::Relaxed);
+                    done.fetch_add(steps * runs.len() as u64, Ordering::Relaxed);
                     r
                 })
                 .collect()

@@ -391,3 +391,42 @@ fn the_reference_runs_at_the_tolerance_it_is_given_and_says_when_it_gives_up() {
     assert_ne!(given_up.status, crate::vocab::Status::Ok);
     assert_eq!(given_up.fail_rev, 0);
 }
+
+#[test]
+fn a_batchs_instances_share_each_rotors_statics_with_the_same_results() {
+    // Two rotors alternating (the same one, an equal copy), then ten distinct ones (more than
+    // the few remembered), each at its own speed: every instance as it is set up alone. With
+    // gravity on, each mass has its own sag.
+    let mut r = parse(JEFFCOTT).unwrap();
+    r.gravity = true;
+    let mut engaged = r.clone();
+    engaged.set("rub.kr", 5.0e6).unwrap();
+    let mut free = r.clone();
+    free.set("rub.kr", 0.0).unwrap();
+    let copy = free.clone();
+    let masses: Vec<Rotor> = (0..10)
+        .map(|k| {
+            let mut m = r.clone();
+            m.set("disk.mass", 8.0 + 0.5 * k as f64).unwrap();
+            m
+        })
+        .collect();
+    let mut instances: Vec<(&Rotor, f64)> = Vec::new();
+    for k in 0..6 {
+        let rotor = [&engaged, &free, &copy][k % 3];
+        instances.push((rotor, 150.0 + 50.0 * k as f64));
+    }
+    instances.extend(masses.iter().map(|m| (m, 300.0)));
+    instances.push((&masses[0], 310.0));
+    let batch = FileInstance::of_batch(&instances, 128).unwrap();
+    assert_eq!(batch.len(), instances.len());
+    for (k, ((rotor, speed), got)) in instances.iter().zip(&batch).enumerate() {
+        assert_eq!(
+            *got,
+            FileInstance::new(rotor, *speed, 128).unwrap(),
+            "instance {k}"
+        );
+    }
+    // The masses differ, and so do their statics: no instance took another's.
+    assert_ne!(batch[6].reference, batch[15].reference);
+}
