@@ -138,8 +138,14 @@ fn instances_run_only_in_the_instance_layer() {
                 strays.push(format!("{path} calls {call} (its home is {home})"));
             }
         }
-        // The divergence rule is defined in vocab and applied only where instances run.
-        if applies_rule(&code) && !path.starts_with("src/instance/") && path != "src/vocab.rs" {
+        // The divergence rule is defined in vocab and applied only where instances run; the
+        // generator writes the kernel's twin of it as WGSL text (as shaders/hand.wgsl holds
+        // the hand-written model's).
+        let mirrors = ["src/vocab.rs", "src/gpu/model_wgsl.rs"];
+        if applies_rule(&code)
+            && !path.starts_with("src/instance/")
+            && !mirrors.contains(&path.as_str())
+        {
             strays.push(format!("{path} applies the divergence rule itself"));
         }
     }
