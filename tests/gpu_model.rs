@@ -105,6 +105,18 @@ fn a_model_files_generated_kernel_follows_its_cpu_twin() {
             stator,
             integration(256, 4, 6),
         ),
+        // Another node observed (its x is state 10, where the Lyapunov twin's perturbation
+        // goes), the rub and the casing node named.
+        (
+            &chen,
+            vec![600.0, 1600.0],
+            Observed {
+                node: Some("housing_right".into()),
+                rub: Some("rub".into()),
+                casing: Some("race_left".into()),
+            },
+            integration(256, 4, 6),
+        ),
     ];
     for precision in [Precision::F32, Precision::F64] {
         let mut cpu = CpuBackend::new(precision, Some(1)).unwrap();
@@ -202,6 +214,30 @@ fn a_model_files_instances_settle_at_the_cpu_twins_revolution_on_the_device() {
                 let d = max_rel(g, t);
                 assert!(d < bound, "{what}: {d:e} against the CPU twin");
             }
+        }
+    }
+}
+
+/// A batch the device cannot hold at once runs in pieces (here of one instance each, each
+/// piece's kernel inlining all its values), with the results of one piece.
+#[test]
+fn a_model_files_batch_in_pieces_gives_the_results_of_one() {
+    let jeffcott = Arc::new(rotorsweep::rotor::file::parse(&model_file_example()).unwrap());
+    let integ = integration(64, 2, 4);
+    let speeds: Vec<f64> = (0..11).map(|k| 150.0 + 45.0 * k as f64).collect();
+    let b = batch(&jeffcott, &speeds, Observed::default(), integ);
+    for mut gpu in gpu_backends(Precision::F32) {
+        let whole = gpu.run_file_batch(&b, &mut |_| {}).unwrap();
+        // 900 bytes: less than two instances take with their readback (their observables
+        // alone are 19 values, their Poincaré points 64 bytes), so one instance a piece.
+        gpu.set_memory_budget(900);
+        let pieces = gpu.run_file_batch(&b, &mut |_| {}).unwrap();
+        assert_eq!(pieces.len(), whole.len());
+        for (k, (p, w)) in pieces.iter().zip(&whole).enumerate() {
+            assert_eq!(p.status, w.status, "instance {k}");
+            assert_eq!(p.contact.steps, w.contact.steps, "instance {k}");
+            let d = max_rel(p, w);
+            assert!(d < 1e-5, "{} instance {k}: {d:e}", gpu.name());
         }
     }
 }

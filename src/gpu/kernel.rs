@@ -57,6 +57,8 @@ pub struct GpuBackend {
     compaction: bool,
     /// Whether a continuation's next value is carried on the device (`--device-carry`).
     device_carry: bool,
+    /// The device memory a batch may take ([`GPU_MEMORY_BUDGET`] unless set).
+    memory_budget: u64,
     /// The instances of the last batch, whose end states (it kept states) lie in the state
     /// buffer, where a continuation's next value can start from them.
     resident: Option<usize>,
@@ -87,6 +89,7 @@ impl GpuBackend {
             steps_per_dispatch: None,
             compaction: true,
             device_carry: true,
+            memory_budget: GPU_MEMORY_BUDGET,
             resident: None,
         })
     }
@@ -381,6 +384,13 @@ impl GpuBackend {
         self.device_carry = on;
     }
 
+    /// Sizes every later batch to `bytes` of device memory instead of [`GPU_MEMORY_BUDGET`]
+    /// (results do not depend on it: a model file's batch runs in pieces that fit, which is
+    /// what the tests check with it).
+    pub fn set_memory_budget(&mut self, bytes: u64) {
+        self.memory_budget = bytes.max(1);
+    }
+
     /// Runs every later batch with `steps` steps per dispatch instead of the adapter's
     /// policy ([`steps_per_dispatch`]); results do not depend on it (chunks may end
     /// mid-revolution), which is what the tests check with it.
@@ -655,7 +665,7 @@ impl GpuBackend {
                 clock_bytes: 4 * (1 + 5 * g.cages.len()),
             };
             let per = DeviceBytes::of_model(self.precision, integ, &shape);
-            let room = max_batch_of(&self.ctx.limits, &per, GPU_MEMORY_BUDGET);
+            let room = max_batch_of(&self.ctx.limits, &per, self.memory_budget);
             let piece = &runs[first..(first + room).min(runs.len())];
             // A smaller piece may inline more of its values: its own kernel.
             let g = if piece.len() < runs.len() - first {
@@ -854,7 +864,7 @@ impl Backend for GpuBackend {
             &self.ctx.limits,
             self.precision,
             integration,
-            GPU_MEMORY_BUDGET,
+            self.memory_budget,
         )
     }
 
