@@ -148,6 +148,22 @@ pub fn reference_observed(
     integration: &Integration,
     rtol: f64,
 ) -> Result<(InstanceResult, Vec<RevolutionObservables>), String> {
+    let options = Rkf45Options {
+        rtol,
+        atol: rtol,
+        ..Rkf45Options::default()
+    };
+    reference_observed_with(rotor, speed, observed, integration, &options)
+}
+
+/// [`reference_observed`] with the solver's `options` (its step budget among them).
+fn reference_observed_with(
+    rotor: &Rotor,
+    speed: f64,
+    observed: &Observed,
+    integration: &Integration,
+    options: &Rkf45Options,
+) -> Result<(InstanceResult, Vec<RevolutionObservables>), String> {
     // The pack gives the observed coordinates and rub exactly as the twin's.
     let pack = FilePack::<f64>::new(&[(rotor, speed)], integration.steps_per_rev, observed)?;
     let (at, casing_at, rub, (delta, kr)) = (pack.observed, pack.casing, pack.rub, pack.contact[0]);
@@ -172,16 +188,11 @@ pub fn reference_observed(
     let outputs: Vec<f64> = (0..=count)
         .map(|k| TAU * k as f64 / per_rev as f64)
         .collect();
-    let options = Rkf45Options {
-        rtol,
-        atol: rtol,
-        ..Rkf45Options::default()
-    };
     let mut y = zeros.clone();
     let running = [true];
     let (mut failed, mut reached) = (false, 0);
     let system = |tau: f64, y: &[f64], dy: &mut [f64]| continuous.borrow_mut().rhs(tau, y, dy);
-    let (status, _) = solve_system(system, &mut y, &outputs, &options, |k, tau, y| {
+    let (status, _) = solve_system(system, &mut y, &outputs, options, |k, tau, y| {
         if k == 0 {
             return ControlFlow::Continue(());
         }

@@ -430,3 +430,96 @@ fn a_batchs_instances_share_each_rotors_statics_with_the_same_results() {
     // The masses differ, and so do their statics: no instance took another's.
     assert_ne!(batch[6].reference, batch[15].reference);
 }
+
+/// The Jeffcott example's steady imbalance response [m] at `speed` (inside its clearance):
+/// amplitude me·ω²/√((k − mω²)² + (cω)²), lagging the heavy spot by atan2(cω, k − mω²).
+fn jeffcott_steady(speed: f64) -> (f64, f64) {
+    let (m, k, c, me) = (10.0, 1.0e6, 200.0, 1.0e-4);
+    let (re, im) = (k - m * speed * speed, c * speed);
+    (me * speed * speed / re.hypot(im), im.atan2(re))
+}
+
+#[test]
+fn the_reference_and_the_twin_record_the_closed_form_orbit_in_metres() {
+    // 300 rad/s: a 77 µm circle inside the 100 µm clearance. After 60 revolutions the start
+    // (from rest) has decayed as e^{−ζωn t} to ≈ 3e-6 of it; sampled 16 times a revolution.
+    let r = parse(JEFFCOTT).unwrap();
+    let speed = 300.0;
+    let (amplitude, lag) = jeffcott_steady(speed);
+    assert!(amplitude > 7.0e-5 && amplitude < 1.0e-4, "{amplitude}");
+    let options = Rkf45Options {
+        rtol: 1e-10,
+        atol: 1e-10,
+        ..Rkf45Options::default()
+    };
+    let reference = reference(&r, speed, 61, 16, &options).unwrap();
+    let twin = twin::<f64>(&r, speed, 61, 256, 16).unwrap();
+    for (name, run, tol) in [("reference", &reference, 1e-5), ("twin", &twin, 1e-4)] {
+        assert_eq!(run.q.len(), 61 * 16 + 1, "{name}");
+        // The last revolution's 16 points at shaft angles τ = 2πk/16.
+        for k in 60 * 16..=61 * 16 {
+            let tau = TAU * k as f64 / 16.0;
+            let (x, y) = (amplitude * (tau - lag).cos(), amplitude * (tau - lag).sin());
+            let q = &run.q[k];
+            assert!(
+                (q[0] - x).abs() < tol * amplitude && (q[1] - y).abs() < tol * amplitude,
+                "{name} sample {k}: {q:?} against ({x}, {y})"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_observed_reference_samples_the_closed_form_orbit_and_stops_where_its_solver_gave_up() {
+    let r = parse(JEFFCOTT).unwrap();
+    let speed = 300.0;
+    let (amplitude, _) = jeffcott_steady(speed);
+    let integration = Integration {
+        steps_per_rev: 32,
+        transient_revs: 60,
+        sampled_revs: 4,
+        series_per_rev: 0,
+        lyapunov: false,
+        states: false,
+        ramp_bins: 0,
+        casing: false,
+        settle: false,
+    };
+    let o = Observed::default();
+    let (steady, _) = reference_observed(&r, speed, &o, &integration, 1e-10).unwrap();
+    // The circle sampled at its 32 points a revolution (τ = 2πk/32, the orbit lagging by
+    // `lag`): its p2p in x and y [µm].
+    let (px, py) = steady.p2p();
+    let (_, lag) = jeffcott_steady(speed);
+    let sampled = |f: fn(f64) -> f64| {
+        let v: Vec<f64> = (0..32)
+            .map(|k| amplitude * 1e6 * f(TAU * k as f64 / 32.0 - lag))
+            .collect();
+        v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+    };
+    let (ex, ey) = (sampled(f64::cos), sampled(f64::sin));
+    assert!(
+        (px - ex).abs() < 1e-5 * ex && (py - ey).abs() < 1e-5 * ey,
+        "p2p ({px}, {py}) against ({ex}, {ey})"
+    );
+    // A step budget for two and a half revolutions: the run stops in the third (index 2).
+    let per_rev = {
+        let options = Rkf45Options {
+            rtol: 1e-10,
+            atol: 1e-10,
+            ..Rkf45Options::default()
+        };
+        let whole = reference(&r, speed, 4, 32, &options).unwrap();
+        let stats = whole.stats.unwrap();
+        (stats.accepted + stats.rejected) / 4
+    };
+    let budget = Rkf45Options {
+        rtol: 1e-10,
+        atol: 1e-10,
+        max_steps: per_rev * 5 / 2,
+        ..Rkf45Options::default()
+    };
+    let (given_up, _) = reference_observed_with(&r, speed, &o, &integration, &budget).unwrap();
+    assert_ne!(given_up.status, crate::vocab::Status::Ok);
+    assert_eq!(given_up.fail_rev, 2);
+}
