@@ -453,8 +453,8 @@ impl FileInstance {
     }
 
     /// Every instance of `instances` (rotor, speed [rad/s]) as [`FileInstance::new`] gives
-    /// it, the statics solved once for each run of instances that share a rotor (the same
-    /// one, or equal to one of the last few met): the statics at rest do not depend on the
+    /// it, the statics solved once for each run of instances that share a rotor (one equal to
+    /// one of the last few met): the statics at rest do not depend on the
     /// speed, and a batch of a speed axis holds the same rotor many times.
     pub fn of_batch(instances: &[(&Rotor, f64)], steps_per_rev: u32) -> Result<Vec<Self>, String> {
         const RECENT: usize = 8;
@@ -462,9 +462,7 @@ impl FileInstance {
         let mut recent: Vec<(&Rotor, Statics)> = Vec::with_capacity(RECENT);
         let mut out = Vec::with_capacity(instances.len());
         for &(rotor, speed) in instances {
-            let known = recent
-                .iter()
-                .position(|(r, _)| std::ptr::eq(*r, rotor) || *r == rotor);
+            let known = recent.iter().position(|(r, _)| *r == rotor);
             let at = match known {
                 Some(i) => i,
                 None => {
