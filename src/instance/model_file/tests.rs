@@ -523,3 +523,43 @@ fn the_observed_reference_samples_the_closed_form_orbit_and_stops_where_its_solv
     assert_ne!(given_up.status, crate::vocab::Status::Ok);
     assert_eq!(given_up.fail_rev, 2);
 }
+
+#[test]
+fn the_observed_node_rub_and_casing_are_found_by_name_or_default_to_the_first() {
+    // The Jeffcott example with a second rub, a stop further out: elements shaft 0,
+    // shaft_damping 1, unbalance 2, rub 3, stop 4.
+    let text = format!(
+        "{JEFFCOTT}\n[[element]]\nkind = \"rub\"\nname = \"stop\"\nbetween = [\"disk\", \"ground\"]\n\
+         clearance = 2.0e-4\nkr = 1.0e7\nf = 0.0\n"
+    );
+    let r = parse(&text).unwrap();
+    let at = |node: Option<&str>, rub: Option<&str>, casing: Option<&str>| {
+        ObservedAt::of(
+            &r,
+            &Observed {
+                node: node.map(str::to_string),
+                rub: rub.map(str::to_string),
+                casing: casing.map(str::to_string),
+            },
+        )
+    };
+    let first = ObservedAt {
+        node: 0,
+        casing: 0,
+        rub: Some(3),
+    };
+    assert_eq!(at(None, None, None).unwrap(), first);
+    assert_eq!(at(None, Some("rub"), None).unwrap(), first);
+    assert_eq!(at(None, Some("stop"), None).unwrap().rub, Some(4));
+    assert_eq!(at(Some("disk"), None, Some("disk")).unwrap(), first);
+    let e = at(None, Some("seal"), None).unwrap_err();
+    assert!(e.contains("no rub \"seal\""), "{e}");
+    let e = at(Some("shaft"), None, None).unwrap_err();
+    assert!(e.contains("no node \"shaft\""), "{e}");
+    let e = at(None, None, Some("casing")).unwrap_err();
+    assert!(e.contains("no node \"casing\""), "{e}");
+    // A model without a rub observes none.
+    let mut free = r.clone();
+    free.elements.retain(|e| e.kind != Kind::Rub);
+    assert_eq!(ObservedAt::of(&free, &Observed::default()).unwrap().rub, None);
+}
