@@ -74,7 +74,8 @@ fn batch(rotor: &Arc<Rotor>, speeds: &[f64], observed: Observed, integ: Integrat
     }
 }
 
-/// The Jeffcott example through and out of contact, and the paper's rotor as
+/// The Jeffcott example through and out of contact (and without its rub), and the paper's
+/// rotor as
 /// models/chen2010.toml (eight nodes, two ball bearings with their cages, the rub between
 /// the disk and the stator, the stator's casing acceleration), with the Lyapunov twin, the
 /// series and the casing: the device gives the CPU twin's results to rounding (the
@@ -90,6 +91,10 @@ fn a_model_files_generated_kernel_follows_its_cpu_twin() {
         casing: Some("stator".into()),
         ..Observed::default()
     };
+    // The Jeffcott example without its rub: no step is in contact.
+    let mut free = rotorsweep::rotor::file::parse(&model_file_example()).unwrap();
+    free.elements.retain(|e| e.name != "rub");
+    let free = Arc::new(free);
     let cases = [
         (
             &jeffcott,
@@ -97,6 +102,12 @@ fn a_model_files_generated_kernel_follows_its_cpu_twin() {
             Observed::default(),
             // Eight revolutions from rest: 316 rad/s rubs chaotically (λ ≈ +0.18), whose
             // rounding grows e^{8λ} ≈ 4-fold in them, within the tolerances.
+            integration(128, 0, 8),
+        ),
+        (
+            &free,
+            vec![250.0, 316.0, 400.0],
+            Observed::default(),
             integration(128, 0, 8),
         ),
         (
@@ -123,10 +134,15 @@ fn a_model_files_generated_kernel_follows_its_cpu_twin() {
         for (rotor, speeds, observed, integ) in &cases {
             let b = batch(rotor, speeds, observed.clone(), *integ);
             let twin = cpu.run_file_batch(&b, &mut |_| {}).unwrap();
+            let rubs = rotor.elements.iter().any(|e| e.name == "rub");
             assert!(
-                twin.iter().any(|r| r.contact.steps > 0)
-                    && twin.iter().any(|r| r.contact.steps == 0),
-                "{}: some instances rub, some do not",
+                !rubs || twin.iter().any(|r| r.contact.steps > 0),
+                "{}: some instances rub",
+                rotor.name
+            );
+            assert!(
+                twin.iter().any(|r| r.contact.steps == 0),
+                "{}: some do not",
                 rotor.name
             );
             for mut gpu in gpu_backends(precision) {

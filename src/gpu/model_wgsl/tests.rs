@@ -113,6 +113,10 @@ fn instances_of_another_structure_are_refused() {
 fn every_shipped_models_sweep_kernel_validates_in_both_precisions() {
     use crate::instance::model_file::{FileInstance, ObservedAt};
     let mut models = vec![parse(JEFFCOTT).unwrap()];
+    // Without a rub: no step is in contact.
+    let mut free = models[0].clone();
+    free.elements.retain(|e| e.name != "rub");
+    models.push(free);
     for entry in std::fs::read_dir("models").unwrap() {
         models.push(crate::rotor::file::load(&entry.unwrap().path()).unwrap());
     }

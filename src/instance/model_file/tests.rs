@@ -561,5 +561,8 @@ fn the_observed_node_rub_and_casing_are_found_by_name_or_default_to_the_first() 
     // A model without a rub observes none.
     let mut free = r.clone();
     free.elements.retain(|e| e.kind != Kind::Rub);
-    assert_eq!(ObservedAt::of(&free, &Observed::default()).unwrap().rub, None);
+    assert_eq!(
+        ObservedAt::of(&free, &Observed::default()).unwrap().rub,
+        None
+    );
 }
