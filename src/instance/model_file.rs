@@ -599,7 +599,7 @@ impl<L: Lanes> FilePack<L> {
         let lengths = runs.iter().map(|r| r.length).collect();
         let scaled: Scaled<L> = Scaled::pack(&sets);
         // The shaft angle from its table and each cage from its own integer clock, lane by
-        // lane (a clock that does not turn gives the shaft angles when there is no bearing).
+        // lane (the shaft's clock, which does not turn, gives the rotor's table and step).
         let shaft = LaneClocks::<L>::of_clocks(&[PhaseClock::of_cage(0.0, 0.0, steps_per_rev)]);
         let cages: Vec<LaneClocks<L>> = (0..runs[0].cages.len())
             .map(|j| {
@@ -649,7 +649,7 @@ impl<L: Lanes> Stepper<L> for FilePack<L> {
                 self.stage_cages[s][j] = [ph.cage_cos, ph.cage_sin];
             }
         }
-        self.shaft.stage_phases(rev, step)
+        self.shaft.rotor_phases(step)
     }
     fn rotor(&self, phases: &[Phase<L>; 3], s: usize) -> (L, L) {
         (phases[s].rotor_cos, phases[s].rotor_sin)

@@ -389,6 +389,14 @@ impl<L: Lanes> LaneClocks<L> {
         }
     }
 
+    /// The rotor's stage angles of step `step` alone, with the cage at rest at angle 0: a
+    /// model file's shaft, whose ball bearings' cages keep clocks of their own (the same
+    /// rotor angles as [`LaneClocks::stage_phases`] gives, without its cage's sine).
+    #[inline(always)]
+    pub fn rotor_phases(&self, step: u32) -> [Phase<L>; 3] {
+        stage_phases_from(&self.rotor, &self.half, step, (L::from_f64(1.0), L::zero()))
+    }
+
     /// PhaseClock::stage_phases, lane by lane.
     #[inline(always)]
     pub fn stage_phases(&self, rev: u32, step: u32) -> [Phase<L>; 3] {
