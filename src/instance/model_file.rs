@@ -540,6 +540,8 @@ pub struct FilePack<L: Lanes> {
     /// RK4's stage state, derivative and sum, and the forces.
     work: [Vec<L>; 3],
     forces: Vec<L>,
+    /// The forces of the casing's acceleration, kept between samples.
+    casing_forces: std::cell::RefCell<Vec<L>>,
     /// The state indices of the observed node's x and of the casing node's, and the
     /// observed rub.
     observed: usize,
@@ -620,6 +622,7 @@ impl<L: Lanes> FilePack<L> {
             stage_cages: [(); 3].map(|_| vec![[L::zero(); 2]; cages.len()]),
             work: [zeros.clone(), zeros.clone(), zeros],
             forces: vec![L::zero(); n],
+            casing_forces: std::cell::RefCell::new(vec![L::zero(); n]),
             h: L::from_f64(TAU / steps_per_rev as f64),
             observed: rotor.coord(at.node),
             casing: rotor.coord(at.casing),
@@ -681,7 +684,7 @@ impl<L: Lanes> Stepper<L> for FilePack<L> {
     }
     /// The casing node's scaled acceleration at the step's end.
     fn casing(&self, phases: &[Phase<L>; 3], y: &[L], _rate: L) -> (L, L) {
-        let mut f = vec![L::zero(); self.coords()];
+        let mut f = self.casing_forces.borrow_mut();
         let angles = Angles {
             rotor: [phases[2].rotor_cos, phases[2].rotor_sin],
             cages: &self.stage_cages[2],
