@@ -770,3 +770,6 @@ fn features_of(r: &InstanceResult, class: Class, speed: f64, physical: &[[f64; 4
         speed,
     )
 }
+
+#[cfg(test)]
+mod tests;
