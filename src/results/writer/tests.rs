@@ -29,3 +29,32 @@ fn a_ramps_summary_cells_are_its_peaks_and_rub_speeds_blank_where_it_did_not_rub
         ["", ""].map(String::from)
     );
 }
+
+#[test]
+fn an_array_is_finished_only_with_every_value_its_shape_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    for precision in [Precision::F32, Precision::F64] {
+        let path = dir.path().join(format!("a-{}.npy", precision.name()));
+        let mut full = NpyOut::create(&path, precision, &[2, 2]).unwrap();
+        full.extend(&[1.0, 2.0, 3.0, 4.5]).unwrap();
+        full.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+        assert_eq!(npy.shape(), &[2, 2]);
+        let values: Vec<f64> = match precision {
+            Precision::F32 => npy
+                .into_vec::<f32>()
+                .unwrap()
+                .into_iter()
+                .map(f64::from)
+                .collect(),
+            Precision::F64 => npy.into_vec::<f64>().unwrap(),
+        };
+        assert_eq!(values, [1.0, 2.0, 3.0, 4.5]);
+        // A short one (3 of the 4 values) is refused when it is finished.
+        let short_path = dir.path().join(format!("b-{}.npy", precision.name()));
+        let mut short = NpyOut::create(&short_path, precision, &[2, 2]).unwrap();
+        short.extend(&[1.0, 2.0, 3.0]).unwrap();
+        assert!(short.finish().is_err(), "{precision:?}");
+    }
+}
