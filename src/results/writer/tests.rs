@@ -58,3 +58,16 @@ fn an_array_is_finished_only_with_every_value_its_shape_holds() {
         assert!(short.finish().is_err(), "{precision:?}");
     }
 }
+
+#[test]
+fn a_casing_acceleration_is_stored_in_metres_per_second_squared() {
+    // 2.5 µm a rad² at 400 rad/s: 2.5e-6 m · 400² s⁻² = 0.4 m/s²; −1 µm a rad² is −0.16.
+    let si = casing_m_s2(&[[2.5, -1.0], [0.0, 4.0]], 400.0);
+    let expected = [[0.4, -0.16], [0.0, 0.64]];
+    assert_eq!(si.len(), 2);
+    for (got, want) in si.iter().zip(&expected) {
+        for j in 0..2 {
+            assert!((got[j] - want[j]).abs() < 1e-15, "{si:?}");
+        }
+    }
+}
