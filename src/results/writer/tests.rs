@@ -71,3 +71,62 @@ fn a_casing_acceleration_is_stored_in_metres_per_second_squared() {
         }
     }
 }
+
+/// An escape of 10 at-risk starts from revolution 50 to 200, 4 escaped in 12 windows, at
+/// κ = 0.02 a revolution (interval 0.01 to ∞), with two windows of its survival curve.
+fn escape_of_ten() -> escape::Escape {
+    escape::Escape {
+        observation: escape::Observation {
+            from: 50,
+            until: 200,
+            lag: 50,
+        },
+        at_risk: 10,
+        escapes: 4,
+        windows: 12,
+        rate: 0.02,
+        lo: 0.01,
+        hi: f64::INFINITY,
+        curve: vec![
+            escape::SurvivalPoint {
+                rev: 50,
+                chaotic: 10,
+                escaped: 0,
+                survival: 1.0,
+            },
+            escape::SurvivalPoint {
+                rev: 100,
+                chaotic: 7,
+                escaped: 3,
+                survival: 0.7,
+            },
+        ],
+    }
+}
+
+#[test]
+fn a_points_escape_cells_are_its_observation_counts_and_rate() {
+    let e = escape_of_ten();
+    // From, until, at risk, escaped, still chaotic (10 − 4), windows, κ, its interval (the
+    // infinite upper end empty) and the lifetime 1/κ = 50 revolutions.
+    assert_eq!(
+        escape_cells(&e.observation, Some(&e)),
+        ["50", "200", "10", "4", "6", "12", "0.02", "0.01", "", "50"].map(String::from)
+    );
+    // Without starts at risk: zero counts, empty rate cells.
+    assert_eq!(
+        escape_cells(&e.observation, None),
+        ["50", "200", "0", "0", "0", "0", "", "", "", ""].map(String::from)
+    );
+}
+
+#[test]
+fn a_points_survival_rows_are_its_curve_beside_the_fitted_exponential() {
+    // At the observation's start the fit is 1; 50 revolutions on, e^(−0.02·50) = e^(−1).
+    let rows = survival_cells(&escape_of_ten());
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0], ["50", "10", "0", "1", "1"].map(String::from));
+    assert_eq!(rows[1][..4], ["100", "7", "3", "0.7"].map(String::from));
+    let fitted: f64 = rows[1][4].parse().unwrap();
+    assert!((fitted - (-1.0f64).exp()).abs() < 1e-15, "{fitted}");
+}
