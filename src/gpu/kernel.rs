@@ -6,20 +6,14 @@ use super::layout::{
     CARRY_REALS, COEFF_LEN, GpuClock, GpuReal, GpuRun, OBS_SETTLED, OBS_U32S, ObsCodes, ObsReals,
     SETTLE_EXTREMES, SETTLE_REALS, pack_coeffs, pack_rotor,
 };
-use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, ModelShape, max_batch, max_batch_of};
-use super::model_wgsl::{
-    Generated, ModelInstance, sweep_module, sweep_source as model_sweep_source,
-};
+use super::memory::{DeviceBytes, GPU_MEMORY_BUDGET, max_batch};
 use super::resources::{Buffers, MAX_DISPATCHES_PER_SUBMIT, Pipelines, RUN_SLOT};
 use super::shader::{WORKGROUP_SIZE, sweep_source};
 use crate::analysis::lyapunov;
 use crate::instance::InstanceResult;
-use crate::instance::model_file::{FileInstance, ObservedAt};
 use crate::instance::setup::Carry;
 use crate::model::phase::RotorTable;
 use crate::model::rhs::{Balls, NY};
-use crate::rotor::Rotor;
-use crate::rotor::scaled::micrometres;
 use crate::sweep::batch::FileBatch;
 use crate::sweep::{Backend, BackendInfo, Batch};
 use crate::vocab::{Integration, Precision};
@@ -288,38 +282,6 @@ impl GpuBackend {
             encoder.clear_buffer(buffer, 0, None);
         }
         queue.submit([encoder.finish()]);
-    }
-
-    /// Carries the slots of `carried` that hold a rule from the end states in the state
-    /// buffer to their next value's start, on the device (the `carry` entry point: the
-    /// host's [`Carry::apply`] in the run's precision, with the same bits).
-    fn carry<T: GpuReal>(&self, carried: &[Option<Carry>]) -> Result<()> {
-        let b = self.buffers.as_ref().expect("buffers");
-        let mut rules: Vec<T> = vec![T::from_f64(0.0); carried.len() * CARRY_REALS];
-        let mut slots: Vec<u32> = Vec::new();
-        for (i, rule) in carried.iter().enumerate() {
-            if let Some(rule) = rule {
-                let r = &mut rules[i * CARRY_REALS..(i + 1) * CARRY_REALS];
-                for (to, &shift) in r.iter_mut().zip(&rule.shift) {
-                    *to = T::from_f64(shift);
-                }
-                r[CARRY_REALS - 1] = T::from_f64(rule.ratio);
-                slots.push(i as u32);
-            }
-        }
-        self.ctx
-            .queue
-            .write_buffer(&b.carry, 0, bytemuck::cast_slice(&rules));
-        self.ctx
-            .queue
-            .write_buffer(&b.active, 0, bytemuck::cast_slice(&slots));
-        let run = GpuRun {
-            count: carried.len() as u32,
-            active: slots.len() as u32,
-            ..GpuRun::default()
-        };
-        self.dispatch(Entry::Carry, &[run])
-            .context("while carrying the continuation's states on the device")
     }
 
     /// Encodes one dispatch of `entry` per entry of `runs` into one submit, and waits for it.
@@ -627,199 +589,6 @@ impl GpuBackend {
             bins: reals(&parts[6]),
         })
     }
-
-    /// A model file's batch through its generated kernel (model_wgsl::sweep_module), in
-    /// pieces of at most as many instances as the device takes of that model. Each
-    /// instance starts from its statics at rest (u = 0), its Lyapunov twin `d0` units of
-    /// L away in the observed node's x, as `instance::model_file::integrate_file_lanes`
-    /// runs it; the results are in µm.
-    fn run_file_typed<T: GpuReal>(
-        &mut self,
-        batch: &FileBatch,
-        progress: &mut dyn FnMut(u64),
-    ) -> Result<Vec<InstanceResult>> {
-        let Some((rotor, _)) = batch.instances.first() else {
-            return Ok(Vec::new());
-        };
-        let integ = &batch.integration;
-        if integ.ramp_bins > 0 || integ.states {
-            bail!(
-                "a model file's kernel runs no ramps and records no states (the plan refuses them)"
-            );
-        }
-        let at = ObservedAt::of(rotor, &batch.observed).map_err(|e| anyhow!(e))?;
-        let instances: Vec<(&Rotor, f64)> = batch
-            .instances
-            .iter()
-            .map(|(r, w)| (r.as_ref(), *w))
-            .collect();
-        let runs =
-            FileInstance::of_batch(&instances, integ.steps_per_rev).map_err(|e| anyhow!(e))?;
-        let mut results = Vec::with_capacity(runs.len());
-        let mut first = 0;
-        while first < runs.len() {
-            let g = self.file_kernel(rotor, &runs[first..], &at)?;
-            let shape = ModelShape {
-                state_len: 2 * rotor.n_coords(),
-                coeff_reals: g.coef.len().max(1),
-                clock_bytes: 4 * (1 + 5 * g.cages.len()),
-            };
-            let per = DeviceBytes::of_model(self.precision, integ, &shape);
-            let room = max_batch_of(&self.ctx.limits, &per, self.memory_budget);
-            let piece = &runs[first..(first + room).min(runs.len())];
-            // A smaller piece may inline more of its values: its own kernel.
-            let g = if piece.len() < runs.len() - first {
-                self.file_kernel(rotor, piece, &at)?
-            } else {
-                g
-            };
-            let x = rotor.coord(at.node);
-            results.extend(self.run_file_piece::<T>(integ, piece, x, &g, &shape, progress)?);
-            first += piece.len();
-        }
-        Ok(results)
-    }
-
-    /// The generated model of `runs` (one structure) with its pipelines built.
-    fn file_kernel(
-        &mut self,
-        rotor: &Rotor,
-        runs: &[FileInstance],
-        at: &ObservedAt,
-    ) -> Result<Generated> {
-        let instances: Vec<ModelInstance> = runs
-            .iter()
-            .map(|r| ModelInstance {
-                scaled: &r.scaled,
-                cages: &r.cages,
-            })
-            .collect();
-        sweep_module(rotor, &instances, at, self.precision).map_err(|e| anyhow!(e))
-    }
-
-    /// One piece of a model file's batch on the device (see [`GpuBackend::run_file_typed`]).
-    fn run_file_piece<T: GpuReal>(
-        &mut self,
-        integ: &Integration,
-        runs: &[FileInstance],
-        observed_x: usize,
-        g: &Generated,
-        shape: &ModelShape,
-        progress: &mut dyn FnMut(u64),
-    ) -> Result<Vec<InstanceResult>> {
-        let count = runs.len();
-        let source = model_sweep_source(g, self.precision);
-        // The ball set is the hand-written model's constant; a model file's kernel inlines
-        // its own (any set keys its pipelines alike).
-        let balls = Balls::new(1);
-        self.pipelines(&balls, integ, Some(&source))?;
-        self.buffers(
-            count,
-            integ,
-            DeviceBytes::of_model(self.precision, integ, shape),
-        );
-        let total = integ.transient_revs + integ.sampled_revs;
-        let mut coeffs: Vec<T> = Vec::with_capacity(count * shape.coeff_reals);
-        let mut clocks: Vec<u32> = Vec::with_capacity(count * shape.clock_bytes / 4);
-        for r in runs {
-            let m = ModelInstance {
-                scaled: &r.scaled,
-                cages: &r.cages,
-            };
-            let values = g.coef_values_of(&m);
-            coeffs.extend(values.iter().map(|&v| T::from_f64(v)));
-            if values.is_empty() {
-                coeffs.push(T::from_f64(0.0));
-            }
-            clocks.push(total);
-            for c in &r.cages {
-                let k = GpuClock::new(c, 0);
-                clocks.extend([k.cage0, k.rev_high, k.rev_low16, k.half_high, k.half_low16]);
-            }
-        }
-        // From the statics at rest (u = 0); the twins d0 away in the observed node's x,
-        // added in `real` as the CPU twin adds it (run_stepper).
-        let len = shape.state_len;
-        let mut states = vec![T::from_f64(0.0); count * len * if integ.lyapunov { 2 } else { 1 }];
-        if integ.lyapunov {
-            let d0 = T::from_f64(lyapunov::d0_um(self.precision));
-            for twin in states[count * len..].chunks_mut(len) {
-                twin[observed_x] += d0;
-            }
-        }
-        {
-            let b = self.buffers.as_ref().expect("buffers");
-            let queue = &self.ctx.queue;
-            queue.write_buffer(&b.coeffs, 0, bytemuck::cast_slice(&coeffs));
-            queue.write_buffer(&b.clocks, 0, bytemuck::cast_slice(&clocks));
-            queue.write_buffer(&b.state, 0, bytemuck::cast_slice(&states));
-        }
-        self.reset::<T>(count, integ);
-        self.resident = None;
-        let totals = vec![total; count];
-        self.integrate(integ, &totals, progress)?;
-        let back = self.read_back::<T>(integ, count)?;
-        let results = decode_results(integ, &totals, &back, &|_, _| {
-            unreachable!("a model file's batch records no states")
-        })
-        .map_err(|s| self.shortfall(s))?;
-        Ok(results
-            .into_iter()
-            .zip(runs)
-            .map(|(r, run)| r.scaled_by::<T>(micrometres(run.length)))
-            .collect())
-    }
-
-    /// The right-hand side of each instance at its state, on the device (a test probe).
-    pub fn probe_rhs(
-        &mut self,
-        batch: &Batch,
-        states: &[[f64; NY]],
-        rev: u32,
-        half: u32,
-    ) -> Result<Vec<[f64; NY]>> {
-        match self.precision {
-            Precision::F32 => self.probe_typed::<f32>(batch, states, rev, half),
-            Precision::F64 => self.probe_typed::<f64>(batch, states, rev, half),
-        }
-    }
-
-    fn probe_typed<T: GpuReal>(
-        &mut self,
-        batch: &Batch,
-        states: &[[f64; NY]],
-        rev: u32,
-        half: u32,
-    ) -> Result<Vec<[f64; NY]>> {
-        let count = batch.instances.len();
-        if states.len() != count {
-            bail!("one state per instance");
-        }
-        self.upload::<T>(batch, &[])?;
-        let b = self.buffers.as_ref().expect("buffers");
-        let flat: Vec<T> = states.iter().flatten().map(|&x| T::from_f64(x)).collect();
-        self.ctx
-            .queue
-            .write_buffer(&b.state, 0, bytemuck::cast_slice(&flat));
-        self.dispatch(
-            Entry::Probe,
-            &[GpuRun {
-                step0: rev,
-                steps: half,
-                steps_per_rev: batch.integration.steps_per_rev,
-                count: count as u32,
-                ..GpuRun::default()
-            }],
-        )?;
-        let b = self.buffers.as_ref().expect("buffers");
-        let size = (NY * count * std::mem::size_of::<T>()) as u64;
-        let parts = self.read(&[(&b.series, size)])?;
-        let values: Vec<T> = bytemuck::pod_collect_to_vec(&parts[0]);
-        Ok(values
-            .chunks(NY)
-            .map(|c| std::array::from_fn(|j| c[j].into()))
-            .collect())
-    }
 }
 
 /// `source` compiled into a module on `ctx`'s device, refused with naga's message when it
@@ -915,3 +684,7 @@ impl Backend for GpuBackend {
 fn all_equal(values: &[u32]) -> bool {
     values.windows(2).all(|w| w[0] == w[1])
 }
+
+mod carry;
+mod file_batch;
+mod probe;

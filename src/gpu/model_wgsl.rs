@@ -8,7 +8,7 @@
 //! For a sweep it writes the model's side of the RK4 loop too ([`sweep_module`]: the twin of
 //! `instance::model_file::FilePack`), under the names shaders/rk4.wgsl calls.
 
-use crate::instance::model_file::ObservedAt;
+use crate::instance::model_file::{FileInstance, ObservedAt};
 use crate::model::phase::PhaseClock;
 use crate::rotor::Rotor;
 use crate::rotor::scaled::{Joins, Scaled, Term};
@@ -106,6 +106,16 @@ pub fn literal(v: f64, precision: Precision) -> String {
 pub struct ModelInstance<'a> {
     pub scaled: &'a Scaled<f64>,
     pub cages: &'a [PhaseClock],
+}
+
+impl<'a> From<&'a FileInstance> for ModelInstance<'a> {
+    /// A sweep's instance as the generator reads it: its scaled form and its cages' clocks.
+    fn from(f: &'a FileInstance) -> Self {
+        ModelInstance {
+            scaled: &f.scaled,
+            cages: &f.cages,
+        }
+    }
 }
 
 /// Where a value of a model sits in its scaled form or its clocks.

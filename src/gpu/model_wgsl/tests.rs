@@ -37,13 +37,7 @@ fn the_jeffcott_model_is_written_as_its_hand_checked_fixture() {
     let runs: Vec<_> = [300.0, 400.0]
         .map(|w| crate::instance::model_file::FileInstance::new(&r, w, 128).unwrap())
         .into();
-    let instances: Vec<ModelInstance> = runs
-        .iter()
-        .map(|f| ModelInstance {
-            scaled: &f.scaled,
-            cages: &f.cages,
-        })
-        .collect();
+    let instances: Vec<ModelInstance> = runs.iter().map(ModelInstance::from).collect();
     let at = crate::instance::model_file::ObservedAt::of(&r, &Default::default()).unwrap();
     let got = sweep_module(&r, &instances, &at, Precision::F32)
         .unwrap()
@@ -125,13 +119,7 @@ fn every_shipped_models_sweep_kernel_validates_in_both_precisions() {
             .iter()
             .map(|&w| FileInstance::new(r, w, 128).unwrap())
             .collect();
-        let instances: Vec<ModelInstance> = runs
-            .iter()
-            .map(|f| ModelInstance {
-                scaled: &f.scaled,
-                cages: &f.cages,
-            })
-            .collect();
+        let instances: Vec<ModelInstance> = runs.iter().map(ModelInstance::from).collect();
         let at = ObservedAt::of(r, &Default::default()).unwrap();
         for p in [Precision::F32, Precision::F64] {
             let g = sweep_module(r, &instances, &at, p).unwrap();
