@@ -141,7 +141,7 @@ fn instances_run_only_in_the_instance_layer() {
         // The divergence rule is defined in vocab and applied only where instances run; the
         // generator writes the kernel's twin of it as WGSL text (as shaders/hand.wgsl holds
         // the hand-written model's).
-        let mirrors = ["src/vocab.rs", "src/gpu/model_wgsl.rs"];
+        let mirrors = ["src/vocab.rs", "src/gpu/model_wgsl/sweep.rs"];
         if applies_rule(&code)
             && !path.starts_with("src/instance/")
             && !mirrors.contains(&path.as_str())
